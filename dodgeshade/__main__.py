@@ -1,0 +1,3 @@
+from dodgeshade.cli import main
+
+main()

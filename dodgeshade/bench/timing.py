@@ -1,0 +1,41 @@
+"""Repeated timing with medians and ranges; benchmarks interleave what they compare."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass
+
+
+@dataclass
+class Timing:
+    name: str
+    samples: list[float]  # seconds per repetition
+    unit_count: int  # work items per repetition (ticks, frames)
+
+    @property
+    def median(self) -> float:
+        return statistics.median(self.samples)
+
+    def rate(self) -> float:
+        """Work items per second at the median."""
+        return self.unit_count / self.median
+
+    def rate_range(self) -> tuple[float, float]:
+        return self.unit_count / max(self.samples), self.unit_count / min(self.samples)
+
+    def as_dict(self) -> dict:
+        lo, hi = self.rate_range()
+        return {"name": self.name, "samples_s": self.samples, "units": self.unit_count,
+                "median_s": self.median, "rate_median": self.rate(), "rate_min": lo, "rate_max": hi}  # fmt: skip
+
+
+def interleaved(cases: dict, repeats: int, unit_count: dict) -> dict[str, Timing]:
+    """Time each case `repeats` times, round-robin, so that machine noise hits all alike."""
+    samples = {name: [] for name in cases}
+    for _ in range(repeats):
+        for name, run in cases.items():
+            started = time.perf_counter()
+            run()
+            samples[name].append(time.perf_counter() - started)
+    return {name: Timing(name, s, unit_count[name]) for name, s in samples.items()}

@@ -1,0 +1,214 @@
+"""Every key a scene config may hold, with its default, range and meaning.
+
+The defaults are the numbers of the game's rules; a config overrides any of them. The limits
+keep a hostile config from exhausting the machine.
+"""
+
+from __future__ import annotations
+
+from dodgeshade.config.schema import (
+    Bool,
+    Cell,
+    Choice,
+    Float,
+    Int,
+    Optional,
+    Str,
+    Table,
+    TableList,
+    TableMap,
+    Vec,
+)
+
+MAX_MAP_ROWS = 200
+MAX_MAP_COLUMNS = 200
+MAX_ENEMIES = 500
+MAX_ITEMS_ON_BOARD = 500
+MAX_TICKS = 100_000_000
+
+BEHAVIOURS = ("patrol", "wander", "chase")
+DIRECTIONS = ("up", "down", "left", "right")
+CAMERA_MODES = ("follow", "top", "first")
+
+COLOUR = dict(lo=0.0, hi=4.0)
+
+GAME = Table(
+    {
+        "seed": Int(1, 0, 2**63 - 1, "seed of the game's random generator"),
+        "tick_rate": Int(60, 1, 1000, "simulation ticks per second (the fixed step is 1/tick_rate s)"),
+        "ticks_per_frame": Int(2, 1, 1000, "a frame is rendered every this many ticks"),
+        "ticks": Int(1800, 1, MAX_TICKS, "length of a run when no input script or --ticks says otherwise"),
+        "lives": Int(3, 1, 99, "lives at the start"),
+        "invulnerable_s": Float(2.0, 0.0, 60.0, "invulnerability after losing a life, seconds"),
+        "blink_s": Float(0.1, 0.0, 10.0, "the invulnerable player is drawn on alternate intervals this long", lo_open=True),
+        "difficulty_ramp": Float(0.01, 0.0, 10.0, "enemy speed factor gained per second of game time"),
+        "difficulty_max": Float(2.0, 1.0, 10.0, "the enemy speed factor never exceeds this"),
+    }
+)
+
+ARENA = Table(
+    {
+        "map": Str("", "ASCII map: # wall, . floor, P player, E enemy, I item spawn, space outside", max_len=200 * 201),
+    }
+)
+
+PLAYER = Table(
+    {
+        "radius": Float(0.3, 0.05, 0.49, "collision radius, world units"),
+        "speed": Float(3.0, 0.0, 20.0, "units per second"),
+        "mesh": Str("player.obj", "OBJ mesh, looked up next to the config, then in the packaged assets"),
+        "material": Str("player", "name of a [materials.NAME] table"),
+    }
+)
+
+ENEMY_DEFAULTS = Table(
+    {
+        "radius": Float(0.3, 0.05, 0.49, "collision radius, world units"),
+        "speed": Float(2.0, 0.0, 20.0, "units per second at game time 0"),
+        "behaviour": Choice("wander", BEHAVIOURS, "behaviour of E cells with no [[enemy]] table"),
+        "direction": Choice("right", DIRECTIONS, "patrol: initial direction of travel"),
+        "turn_interval_s": Float(1.5, 0.0, 3600.0, "wander: seconds between random turns", lo_open=True),
+        "aim_error_deg": Float(25.0, 0.0, 180.0, "chase: largest random error of the heading, degrees"),
+        "retarget_s": Float(0.25, 0.0, 3600.0, "chase: seconds between heading updates", lo_open=True),
+        "mesh": Str("enemy.obj", "OBJ mesh"),
+    }
+)
+
+ENEMY = Table(
+    {
+        "behaviour": Optional(Choice("wander", BEHAVIOURS), "patrol, wander or chase"),
+        "spawn": Cell("[row, column] of the spawn; default: the next E cell of the map in reading order"),
+        "speed": Optional(Float(2.0, 0.0, 20.0), "this enemy's speed, units per second"),
+        "direction": Optional(Choice("right", DIRECTIONS), "patrol: initial direction"),
+        "turn_interval_s": Optional(Float(1.5, 0.0, 3600.0, lo_open=True), "wander: seconds between turns"),
+        "aim_error_deg": Optional(Float(25.0, 0.0, 180.0), "chase: largest heading error"),
+        "retarget_s": Optional(Float(0.25, 0.0, 3600.0, lo_open=True), "chase: seconds between heading updates"),
+        "mesh": Optional(Str("enemy.obj"), "OBJ mesh"),
+        "material": Optional(Str("enemy_wander"), "a [materials.NAME] table; default: enemy_BEHAVIOUR"),
+    }
+)
+
+ITEMS = Table(
+    {
+        "max_on_board": Int(3, 0, MAX_ITEMS_ON_BOARD, "at most this many items on the board (K)"),
+        "respawn_delay_s": Float(2.0, 0.0, 3600.0, "a collected item is replaced after this delay"),
+        "radius": Float(0.25, 0.01, 0.5, "pickup radius, added to the player's"),
+        "spin_deg_per_s": Float(90.0, -3600.0, 3600.0, "spin about the vertical axis"),
+        "bob_height": Float(0.08, 0.0, 1.0, "amplitude of the bobbing, units"),
+        "bob_hz": Float(0.5, 0.0, 100.0, "bobbing frequency"),
+        "mesh": Str("item.obj", "OBJ mesh"),
+        "color": Vec((1.0, 0.78, 0.15), **COLOUR, doc="constant (unshaded) colour"),
+    }
+)
+
+DIRECTIONAL = Table(
+    {
+        "color": Vec((1.0, 1.0, 1.0), **COLOUR),
+        "intensity": Float(0.35, 0.0, 100.0, "a weak light"),
+        "elevation_deg": Float(50.0, 0.0, 90.0, "angle of the light above the horizon"),
+        "rotation_deg_per_s": Float(6.0, -3600.0, 3600.0, "its direction turns slowly about the vertical axis"),
+    }
+)
+
+POINT = Table(
+    {
+        "color": Vec((1.0, 1.0, 1.0), **COLOUR),
+        "intensity": Float(1.0, 0.0, 100.0),
+        "orbit_radius": Float(1.2, 0.0, 100.0, "the two lights orbit the player, opposite each other"),
+        "orbit_height": Float(1.1, -10.0, 100.0),
+        "orbit_deg_per_s": Float(40.0, -3600.0, 3600.0),
+        "attenuation": Vec((1.0, 0.35, 0.44), 0.0, 1000.0, doc="kc, kl, kq of 1/(kc + kl d + kq d^2); kc > 0"),
+        "star_size": Float(0.12, 0.0, 10.0, "size of the yellow star drawn at each light"),
+        "star_color": Vec((1.0, 0.9, 0.1), **COLOUR),
+    }
+)
+
+PARTY = Table(
+    {
+        "hue_cycle_s": Float(3.0, 0.0, 3600.0, "light colours go once round the hue circle in this time", lo_open=True),
+        "saturation": Float(1.0, 0.0, 1.0),
+        "radius_amplitude": Float(0.6, 0.0, 100.0, "the orbit radius oscillates by this many units"),
+        "height_amplitude": Float(0.5, 0.0, 100.0),
+        "motion_hz": Float(0.7, 0.0, 100.0, "frequency of the radius and height oscillation"),
+        "orbit_speedup": Float(3.0, 0.0, 100.0, "the lights orbit this many times faster"),
+        "wobble_amplitude": Float(0.08, 0.0, 1.0, "largest displacement of wall vertices, units"),
+        "wobble_hz": Float(1.0, 0.0, 100.0),
+    }
+)
+
+LIGHTS = Table(
+    {
+        "ambient": Vec((0.12, 0.12, 0.14), **COLOUR, doc="ambient light I_a"),
+        "directional": DIRECTIONAL,
+        "point": POINT,
+        "party": PARTY,
+    }
+)
+
+CAMERA = Table(
+    {
+        "mode": Choice("follow", CAMERA_MODES, "camera at the start; the c key cycles follow, top, first"),
+        "fov_deg": Float(60.0, 1.0, 170.0, "vertical field of view"),
+        "near": Float(0.05, 0.0, 10.0, lo_open=True),
+        "far": Float(200.0, 1.0, 1e6),
+        "follow_distance": Float(3.5, 0.0, 100.0, "behind the player (towards +z), units"),
+        "follow_height": Float(3.5, 0.0, 100.0, "above the floor, units"),
+        "follow_smoothing_s": Float(0.25, 0.0, 60.0, "time constant of the follow camera; 0 snaps"),
+        "eye_height": Float(0.55, 0.0, 10.0, "first-person eye height"),
+        "top_margin": Float(1.0, 0.0, 100.0, "top-down view: extra room around the arena, units"),
+    }
+)
+
+MATERIAL = Table(
+    {
+        "ambient": Vec((0.2, 0.2, 0.2), **COLOUR, doc="k_a (colour)"),
+        "diffuse": Vec((0.8, 0.8, 0.8), **COLOUR, doc="k_d (colour)"),
+        "specular": Vec((0.5, 0.5, 0.5), **COLOUR, doc="k_s O_s (colour)"),
+        "shininess": Float(32.0, 0.0, 4096.0, "Phong exponent n"),
+    }
+)
+
+
+def _material(rgb, specular=0.5, shininess=32.0, ambient_scale=0.35):
+    return {
+        "ambient": [c * ambient_scale for c in rgb],
+        "diffuse": list(rgb),
+        "specular": [specular] * 3,
+        "shininess": shininess,
+    }
+
+
+DEFAULT_MATERIALS = {
+    "player": _material((0.25, 0.55, 0.95), 0.6, 48.0),
+    "enemy_patrol": _material((0.85, 0.25, 0.2), 0.5, 32.0),
+    "enemy_wander": _material((0.6, 0.3, 0.85), 0.5, 32.0),
+    "enemy_chase": _material((0.95, 0.45, 0.1), 0.6, 64.0),
+    "wall": _material((0.78, 0.72, 0.66), 0.25, 16.0),
+    "floor": _material((0.55, 0.55, 0.58), 0.2, 12.0),
+}
+
+TEXTURES = Table(
+    {
+        "wall_normal": Str("brick_normal.png", "normal map of the walls (glTF convention: +Z out of the surface)"),
+        "wall_color": Str("brick_color.png", 'colour texture of the walls; "" for none'),
+        "floor_normal": Str("stone_normal.png", "normal map of the floor"),
+        "floor_color": Str("stone_color.png", 'colour texture of the floor; "" for none'),
+        "floor_uv_scale": Float(1.0, 0.0, 100.0, "texture repeats per world unit on the floor", lo_open=True),
+    }
+)
+
+SCENE = Table(
+    {
+        "game": GAME,
+        "arena": ARENA,
+        "player": PLAYER,
+        "enemies": ENEMY_DEFAULTS,
+        "enemy": TableList(ENEMY, MAX_ENEMIES, "one table per enemy"),
+        "items": ITEMS,
+        "lights": LIGHTS,
+        "camera": CAMERA,
+        "materials": TableMap(MATERIAL, DEFAULT_MATERIALS),
+        "textures": TEXTURES,
+    }
+)
+

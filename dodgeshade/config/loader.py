@@ -1,0 +1,225 @@
+"""Loading a scene config: TOML in, a checked and fully resolved `SceneConfig` out."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from dodgeshade.config.arena import Arena, parse_arena, where
+from dodgeshade.config.keys import SCENE
+from dodgeshade.errors import ConfigError
+
+MAX_CONFIG_BYTES = 4 << 20
+
+
+@dataclass(frozen=True)
+class EnemySpec:
+    """One enemy, with every per-enemy value resolved against the [enemies] defaults."""
+
+    index: int  # 1-based, as in messages
+    behaviour: str
+    cell: tuple[int, int]  # 0-based row, column
+    speed: float
+    radius: float
+    direction: str
+    turn_interval_s: float
+    aim_error_deg: float
+    retarget_s: float
+    mesh: str
+    material: str
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    path: str
+    values: dict[str, Any]  # the whole resolved tree, defaults filled in
+    arena: Arena
+    enemies: tuple[EnemySpec, ...]
+    sha256: str  # of the canonical JSON of `values`: formatting and comments do not count
+    file_sha256: str  # of the file's bytes
+
+    def __getitem__(self, section: str) -> Any:
+        return self.values[section]
+
+    @property
+    def base_dir(self) -> Path:
+        return Path(self.path).resolve().parent
+
+    def canonical_json(self) -> str:
+        return canonical_json(self.values)
+
+
+def canonical_json(values: dict[str, Any]) -> str:
+    return json.dumps(values, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def load_config(path: str | Path, overrides: dict | None = None) -> SceneConfig:
+    """Load and check a config; `overrides` (a nested dict of keys) replaces values before the checks."""
+    path = str(path)
+    try:
+        with open(path, "rb") as handle:
+            raw = handle.read(MAX_CONFIG_BYTES + 1)
+    except FileNotFoundError:
+        raise ConfigError("no such file; give the path of a scene config (a .toml file).", path=path) from None
+    except OSError as exc:
+        raise ConfigError(f"cannot be read: {exc.strerror}.", path=path) from None
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"is larger than {MAX_CONFIG_BYTES >> 20} MiB; a scene config is a small TOML file.", path=path)
+    return parse_config(raw, path, overrides)
+
+
+def _merge(tree: dict, overrides: dict) -> None:
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(tree.get(key), dict):
+            _merge(tree[key], value)
+        else:
+            tree[key] = value
+
+
+def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneConfig:
+    try:
+        tree = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"is not UTF-8 text (bad byte at offset {exc.start}).", path=path) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"is not valid TOML: {exc}.", path=path) from None
+    if overrides:
+        _merge(tree, overrides)
+    values = SCENE.check(tree, "", path)
+    arena = parse_arena(values["arena"]["map"], path)
+    enemies = _resolve_enemies(values, arena, path)
+    _check_items(values, tree, arena, path)
+    _check_materials(values, enemies, path)
+    _check_lights(values, path)
+    sha = hashlib.sha256(canonical_json(values).encode()).hexdigest()
+    return SceneConfig(
+        path=path,
+        values=values,
+        arena=arena,
+        enemies=enemies,
+        sha256=sha,
+        file_sha256=hashlib.sha256(raw).hexdigest(),
+    )
+
+
+def _resolve_enemies(values, arena: Arena, path: str) -> tuple[EnemySpec, ...]:
+    defaults = values["enemies"]
+    tables = values["enemy"]
+    free_cells = list(arena.enemy_cells)
+    claimed = set()
+    specs = []
+    for i, table in enumerate(tables, start=1):
+        key = f"key enemy[{i}].spawn"
+        if table["spawn"] is not None:
+            row, col = table["spawn"][0] - 1, table["spawn"][1] - 1
+            if not (0 <= row < arena.rows and 0 <= col < arena.columns):
+                raise ConfigError(
+                    f"the spawn [{row + 1}, {col + 1}] lies outside the map, which is {arena.rows} rows by "
+                    f"{arena.columns} columns.",
+                    path=path,
+                    where=key,
+                )
+            if arena.is_solid(row, col):
+                kind = "a wall" if arena.kind(row, col) == "#" else "the outside"
+                raise ConfigError(
+                    f"the spawn [{row + 1}, {col + 1}] is inside {kind} ({where(row, col)}); "
+                    "an enemy must start on a walkable cell.",
+                    path=path,
+                    where=key,
+                )
+            cell = (row, col)
+        else:
+            while free_cells and free_cells[0] in claimed:
+                free_cells.pop(0)
+            if not free_cells:
+                raise ConfigError(
+                    f"enemy[{i}] has no spawn: the map's {len(arena.enemy_cells)} 'E' cells are all taken; "
+                    "add an 'E' to the map or give this enemy spawn = [row, column].",
+                    path=path,
+                    where=key,
+                )
+            cell = free_cells.pop(0)
+        claimed.add(cell)
+        specs.append(_enemy_spec(i, table, defaults, cell))
+    # 'E' cells that no [[enemy]] table claimed get the [enemies] defaults.
+    for cell in free_cells:
+        if cell not in claimed:
+            specs.append(_enemy_spec(len(specs) + 1, None, defaults, cell))
+    return tuple(specs)
+
+
+def _enemy_spec(index, table, defaults, cell) -> EnemySpec:
+    table = table or {}
+
+    def pick(name):
+        value = table.get(name)
+        return defaults[name] if value is None else value
+
+    behaviour = pick("behaviour")
+    material = table.get("material") or f"enemy_{behaviour}"
+    return EnemySpec(
+        index=index,
+        behaviour=behaviour,
+        cell=cell,
+        speed=pick("speed"),
+        radius=defaults["radius"],
+        direction=pick("direction"),
+        turn_interval_s=pick("turn_interval_s"),
+        aim_error_deg=pick("aim_error_deg"),
+        retarget_s=pick("retarget_s"),
+        mesh=pick("mesh"),
+        material=material,
+    )
+
+
+def _check_items(values, tree, arena: Arena, path):
+    """A board holds at most as many items as it has 'I' cells; asking for more is an error,
+    while the default simply shrinks to fit a map with few (or no) item cells."""
+    k = values["items"]["max_on_board"]
+    n = len(arena.item_cells)
+    if "max_on_board" not in tree.get("items", {}):
+        values["items"]["max_on_board"] = min(k, n)
+    elif k > n:
+        raise ConfigError(
+            f"items.max_on_board is {k} but the map has only {n} item spawn cell(s) 'I'; "
+            f"lower max_on_board to at most {n} or add 'I' cells.",
+            path=path,
+            where="key items.max_on_board",
+        )
+
+
+def _check_materials(values, enemies, path):
+    known = values["materials"]
+    needed = [("player.material", values["player"]["material"])]
+    needed += [(f"enemy[{e.index}].material", e.material) for e in enemies]
+    for key, name in needed:
+        if name not in known:
+            options = ", ".join(sorted(known))
+            raise ConfigError(
+                f'names the material "{name}", which is not defined; add a [materials.{name}] table or use one '
+                f"of: {options}.",
+                path=path,
+                where=f"key {key}",
+            )
+
+
+def _check_lights(values, path):
+    kc = values["lights"]["point"]["attenuation"][0]
+    if kc <= 0.0:
+        raise ConfigError(
+            f"the constant term kc of attenuation = [kc, kl, kq] must be greater than 0 so that a light at "
+            f"distance 0 stays finite, found kc = {kc:g}.",
+            path=path,
+            where="key lights.point.attenuation",
+        )
+    camera = values["camera"]
+    if camera["far"] <= camera["near"]:
+        raise ConfigError(
+            f"camera.far ({camera['far']:g}) must be greater than camera.near ({camera['near']:g}).",
+            path=path,
+            where="key camera.far",
+        )

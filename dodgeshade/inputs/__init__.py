@@ -1,0 +1,1 @@
+"""Where the keys come from: recorded input scripts, and the autopilot."""

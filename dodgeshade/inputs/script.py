@@ -1,0 +1,261 @@
+"""The input-script format (version 1): a header, then per-tick key events and checkpoints.
+
+    dodgeshade-inputs 1
+    config_sha256 <64 hex digits>      the canonical config hash the script was recorded against
+    seed 7
+    ticks 1800                         steps the script covers (ticks 0 .. 1799)
+    checkpoint_every 60
+    config_path configs/default.toml   optional: where the config was
+    source autopilot                   optional: who played
+    config_json {...}                  optional: the resolved config, to explain a mismatch
+    ---
+    0 +up +right                       at tick 0, press up and right (held until released)
+    12 -right                          at tick 12, release right
+    30 f                               tap a toggle: f, p, c or space
+    60 check 1f0e...                   state hash after 60 ticks (32 hex digits)
+
+Events at tick t apply to the step from state t to state t+1. Lines are in tick order;
+blank lines and lines starting with # are ignored; every line ends with a newline.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dodgeshade.atomic import partial_name
+from dodgeshade.config.keys import MAX_TICKS
+from dodgeshade.errors import ScriptError
+from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
+
+MAGIC = "dodgeshade-inputs"
+FORMAT_VERSION = 1
+SEPARATOR = "---"
+HASH_RE = re.compile(r"^[0-9a-f]{32}$")
+SHA256_RE = re.compile(r"^[0-9a-f]{64}$")
+MAX_SCRIPT_BYTES = 256 << 20
+EVENT_WORDS = sorted([f"+{k}" for k in HELD_KEYS] + [f"-{k}" for k in HELD_KEYS] + list(TOGGLE_KEYS))
+REQUIRED = ("config_sha256", "seed", "ticks", "checkpoint_every")
+OPTIONAL = ("config_path", "source", "config_json")
+
+
+@dataclass
+class TickEvents:
+    press: int = 0
+    release: int = 0
+    taps: int = 0
+    line: int = 0  # first line that named this tick, for messages
+
+
+@dataclass
+class InputScript:
+    path: str
+    config_sha256: str
+    seed: int
+    ticks: int
+    checkpoint_every: int
+    config_path: str | None = None
+    source: str | None = None
+    config_json: str | None = None
+    events: dict[int, TickEvents] = field(default_factory=dict)
+    checkpoints: dict[int, str] = field(default_factory=dict)
+    checkpoint_lines: dict[int, int] = field(default_factory=dict)
+
+    def recorded_config(self) -> dict | None:
+        if not self.config_json:
+            return None
+        try:
+            return json.loads(self.config_json)
+        except ValueError:
+            return None
+
+
+def read_script(path: str | Path) -> InputScript:
+    path = str(path)
+    try:
+        with open(path, "rb") as handle:
+            raw = handle.read(MAX_SCRIPT_BYTES + 1)
+    except FileNotFoundError:
+        raise ScriptError("no such file; give the path of an input script.", path=path) from None
+    except OSError as exc:
+        raise ScriptError(f"cannot be read: {exc.strerror}.", path=path) from None
+    if len(raw) > MAX_SCRIPT_BYTES:
+        raise ScriptError(f"is larger than {MAX_SCRIPT_BYTES >> 20} MiB.", path=path)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScriptError(f"is not UTF-8 text (bad byte at offset {exc.start}).", path=path) from None
+    return parse_script(text, path)
+
+
+def _fail(path: str, line: int, message: str) -> ScriptError:
+    return ScriptError(message, path=path, where=f"line {line}")
+
+
+def parse_script(text: str, path: str) -> InputScript:
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    elif lines:
+        raise _fail(
+            path, len(lines),
+            "the last line has no newline at its end, so the file looks truncated (was the recording "
+            "interrupted?); remove the partial line or record the script again.",
+        )  # fmt: skip
+    if not lines:
+        raise ScriptError(f"is empty; an input script starts with the line '{MAGIC} {FORMAT_VERSION}'.", path=path)
+    first = lines[0].split()
+    if len(first) != 2 or first[0] != MAGIC:
+        raise _fail(path, 1, f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', found {lines[0][:60]!r}.")
+    if first[1] != str(FORMAT_VERSION):
+        raise _fail(path, 1, f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version {FORMAT_VERSION}.")
+    header: dict[str, tuple[str, int]] = {}
+    body_start = None
+    for number, line in enumerate(lines[1:], start=2):
+        if line.strip() == SEPARATOR:
+            body_start = number
+            break
+        if not line.strip() or line.startswith("#"):
+            continue
+        key, _, value = line.partition(" ")
+        if key not in REQUIRED + OPTIONAL:
+            close = difflib.get_close_matches(key, REQUIRED + OPTIONAL, n=1)
+            hint = f' Did you mean "{close[0]}"?' if close else ""
+            raise _fail(path, number, f"unknown header key {key!r}; the header keys are {', '.join(REQUIRED + OPTIONAL)}.{hint}")
+        if key in header:
+            raise _fail(path, number, f"header key {key!r} is given twice (first on line {header[key][1]}).")
+        header[key] = (value.strip(), number)
+    if body_start is None:
+        raise ScriptError(f"has no '{SEPARATOR}' line ending the header.", path=path)
+    for key in REQUIRED:
+        if key not in header:
+            raise ScriptError(f"the header has no {key!r} line (it needs {', '.join(REQUIRED)}).", path=path)
+    sha, sha_line = header["config_sha256"]
+    if not SHA256_RE.match(sha):
+        raise _fail(path, sha_line, f"config_sha256 must be 64 lowercase hex digits, found {sha[:70]!r}.")
+    seed = _header_int(path, header, "seed", 0, 2**63 - 1)
+    ticks = _header_int(path, header, "ticks", 0, MAX_TICKS)
+    every = _header_int(path, header, "checkpoint_every", 0, MAX_TICKS)
+    script = InputScript(
+        path=path, config_sha256=sha, seed=seed, ticks=ticks, checkpoint_every=every,
+        config_path=header.get("config_path", (None,))[0], source=header.get("source", (None,))[0],
+        config_json=header.get("config_json", (None,))[0],
+    )  # fmt: skip
+    _parse_body(script, lines, body_start, path)
+    return script
+
+
+def _header_int(path, header, key, lo, hi) -> int:
+    value, line = header[key]
+    if not re.fullmatch(r"\d+", value) or not lo <= int(value) <= hi:
+        raise _fail(path, line, f"{key} must be an integer from {lo} to {hi}, found {value[:40]!r}.")
+    return int(value)
+
+
+def _parse_body(script: InputScript, lines: list[str], body_start: int, path: str) -> None:
+    last_tick = -1
+    last_line = body_start
+    for number in range(body_start + 1, len(lines) + 1):
+        line = lines[number - 1]
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        words = line.split()
+        if not re.fullmatch(r"\d+", words[0]):
+            raise _fail(path, number, f"a line starts with its tick (an integer), found {words[0][:40]!r}.")
+        tick = int(words[0])
+        if tick < last_tick:
+            raise _fail(path, number, f"tick {tick} comes after tick {last_tick} (line {last_line}); lines must be in tick order.")
+        if len(words) < 2:
+            raise _fail(path, number, f"tick {tick} has no event; expected key events ({', '.join(EVENT_WORDS)}) or 'check HASH'.")
+        if words[1] == "check":
+            if tick > script.ticks:
+                raise _fail(path, number, f"checkpoint at tick {tick} is past the script's length (ticks {script.ticks}).")
+            if len(words) != 3 or not HASH_RE.match(words[2]):
+                found = " ".join(words[2:])[:50]
+                raise _fail(path, number, f"a checkpoint is 'TICK check HASH' with a state hash of 32 hex digits, found {found!r}.")
+            if tick in script.checkpoints:
+                raise _fail(path, number, f"tick {tick} has a second checkpoint (the first is on line {script.checkpoint_lines[tick]}).")
+            script.checkpoints[tick] = words[2]
+            script.checkpoint_lines[tick] = number
+        else:
+            if tick >= script.ticks:
+                raise _fail(path, number, f"an event at tick {tick} is past the script's last step (ticks {script.ticks} covers 0 to {script.ticks - 1}).")
+            events = script.events.setdefault(tick, TickEvents(line=number))
+            for word in words[1:]:
+                _add_event(events, word, path, number)
+        last_tick, last_line = tick, number
+
+
+def _add_event(events: TickEvents, word: str, path: str, number: int) -> None:
+    if word in TOGGLE_KEYS:
+        events.taps |= TOGGLE_KEYS[word]
+        return
+    if word[:1] in "+-" and word[1:] in HELD_KEYS:
+        bit = HELD_KEYS[word[1:]]
+        if word[0] == "+":
+            events.press |= bit
+        else:
+            events.release |= bit
+        return
+    close = difflib.get_close_matches(word, EVENT_WORDS, n=1)
+    hint = f' Did you mean "{close[0]}"?' if close else ""
+    raise _fail(
+        path, number,
+        f"unknown key event {word!r}; expected +KEY or -KEY for up, down, left, right, or a toggle f, p, c, space.{hint}",
+    )  # fmt: skip
+
+
+class ScriptWriter:
+    """Writes an input script. With `atomic`, it appears under its name only when closed."""
+
+    def __init__(self, path: str | Path, *, config_sha256: str, seed: int, ticks: int, checkpoint_every: int,
+                 config_path: str | None = None, source: str | None = None, config_json: str | None = None,
+                 atomic: bool = True):  # fmt: skip
+        self.path = Path(path)
+        self.atomic = atomic
+        self._target = partial_name(self.path) if atomic else self.path
+        self._file = open(self._target, "w", encoding="utf-8", newline="\n")
+        self._file.write(f"{MAGIC} {FORMAT_VERSION}\n")
+        self._file.write(f"config_sha256 {config_sha256}\nseed {seed}\n")
+        self._ticks_offset = self._file.tell() + len("ticks ")
+        self._file.write(f"ticks {ticks:010d}\ncheckpoint_every {checkpoint_every}\n")
+        for key, value in (("config_path", config_path), ("source", source), ("config_json", config_json)):
+            if value is not None:
+                self._file.write(f"{key} {value}\n")
+        self._file.write(f"{SEPARATOR}\n")
+
+    def events(self, tick: int, press: int, release: int, taps: int) -> None:
+        words = [f"-{k}" for k, b in HELD_KEYS.items() if release & b]
+        words += [f"+{k}" for k, b in HELD_KEYS.items() if press & b]
+        words += [k for k, b in TOGGLE_KEYS.items() if taps & b]
+        if words:
+            self._file.write(f"{tick} {' '.join(words)}\n")
+
+    def checkpoint(self, tick: int, state_hash: str) -> None:
+        self._file.write(f"{tick} check {state_hash}\n")
+
+    def set_ticks(self, ticks: int) -> None:
+        """Rewrite the header's tick count in place (it is written zero-padded for this)."""
+        self._file.flush()
+        position = self._file.tell()
+        self._file.seek(self._ticks_offset)
+        self._file.write(f"{ticks:010d}")
+        self._file.seek(position)
+
+    def flush(self) -> None:
+        self._file.flush()
+        os.fsync(self._file.fileno())
+
+    def close(self) -> None:
+        self._file.close()
+        if self.atomic:
+            os.replace(self._target, self.path)
+
+    def abandon(self) -> None:
+        self._file.close()
+        if self.atomic:
+            self._target.unlink(missing_ok=True)

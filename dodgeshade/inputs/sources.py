@@ -1,0 +1,34 @@
+"""Input sources: each gives, once per tick, the held-key mask and the toggles tapped."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from dodgeshade.inputs.script import InputScript
+from dodgeshade.sim.state import GameState
+
+
+class InputSource(Protocol):
+    def keys(self, state: GameState) -> tuple[int, int]: ...
+
+
+class ScriptSource:
+    """Plays an input script back, tick by tick from tick 0."""
+
+    def __init__(self, script: InputScript):
+        self.script = script
+        self.held = 0
+
+    def keys(self, state: GameState) -> tuple[int, int]:
+        events = self.script.events.get(state.tick)
+        if events is None:
+            return self.held, 0
+        self.held = (self.held & ~events.release) | events.press
+        return self.held, events.taps
+
+
+class IdleSource:
+    """Holds nothing and taps nothing."""
+
+    def keys(self, state: GameState) -> tuple[int, int]:
+        return 0, 0

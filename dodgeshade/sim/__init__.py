@@ -1,0 +1,1 @@
+"""The game simulation: pure Python, fixed timestep, no GL."""

@@ -1,0 +1,34 @@
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from dodgeshade.config import parse_config
+from dodgeshade.sim.game import Game
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIGS = ROOT / "configs"
+
+
+def make_config(map_text: str, extra: str = "", path: str = "test.toml"):
+    """A scene config from a map and extra TOML, checked by the real loader."""
+    text = f"[arena]\nmap = '''\n{textwrap.dedent(map_text).strip(chr(10))}\n'''\n" + textwrap.dedent(extra)
+    return parse_config(text.encode(), path)
+
+
+def make_game(map_text: str, extra: str = "", seed: int = 1) -> Game:
+    return Game(make_config(map_text, extra), seed)
+
+
+def run_cli(*args, cwd=ROOT, timeout=120):
+    """Run the dodgeshade command line in a separate process."""
+    return subprocess.run(
+        [sys.executable, "-m", "dodgeshade", *map(str, args)], cwd=cwd, capture_output=True, text=True, timeout=timeout
+    )
+
+
+@pytest.fixture
+def configs():
+    return CONFIGS

@@ -1,0 +1,55 @@
+"""The command line: exit codes, and errors as one paragraph without a traceback."""
+
+import json
+
+from conftest import CONFIGS, run_cli
+
+
+def assert_clean_error(result, *fragments, code=2):
+    assert result.returncode == code, (result.stdout, result.stderr)
+    assert "Traceback" not in result.stderr
+    assert result.stderr.startswith("error: ")
+    assert len(result.stderr.strip().splitlines()) == 1  # one paragraph
+    for fragment in fragments:
+        assert fragment in result.stderr
+
+
+def test_validate_accepts_the_bundled_configs():
+    result = run_cli("validate", *sorted(CONFIGS.glob("*.toml")))
+    assert result.returncode == 0
+    assert result.stdout.count(": valid.") == 3
+
+
+def test_validate_reports_a_bad_config(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[arena]\nmap = '''\n####\n#P.#\n####\n'''\n[camera]\nmode = \"side\"\n")
+    assert_clean_error(run_cli("validate", bad), str(bad), "key camera.mode", '"follow", "top", "first"')
+
+
+def test_simulate_prints_a_json_summary():
+    result = run_cli("simulate", CONFIGS / "tiny.toml", "--ticks", "120", "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["ticks"] == 120 and summary["source"] == "autopilot" and len(summary["state_hash"]) == 32
+
+
+def test_simulate_refuses_more_ticks_than_the_script(tmp_path):
+    script = tmp_path / "s.inputs"
+    assert run_cli("simulate", CONFIGS / "tiny.toml", "--ticks", "50", "--record", script).returncode == 0
+    result = run_cli("simulate", CONFIGS / "tiny.toml", "--inputs", script, "--ticks", "80")
+    assert_clean_error(result, "--ticks 80", "covers 50 ticks")
+
+
+def test_simulate_missing_config():
+    assert_clean_error(run_cli("simulate", "nope.toml"), "nope.toml: no such file")
+
+
+def test_bad_script_through_the_cli(tmp_path):
+    script = tmp_path / "s.inputs"
+    script.write_text("dodgeshade-inputs 2\n")
+    assert_clean_error(run_cli("verify", script, "--config", CONFIGS / "tiny.toml"), "line 1", "version '2'")
+
+
+def test_argument_errors_exit_2():
+    result = run_cli("simulate", CONFIGS / "tiny.toml", "--ticks", "-5")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
