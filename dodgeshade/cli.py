@@ -9,11 +9,31 @@ from pathlib import Path
 import click
 
 from dodgeshade import __version__
+from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import EXIT_MISMATCH, UserError
 
 
+# Commands that live in their own modules, imported only when used (keeps start-up fast).
+LAZY_COMMANDS = {
+    "diff": "dodgeshade.diff.cli:diff",
+    "golden": "dodgeshade.diff.cli:golden",
+}
+
+
 class Group(click.Group):
-    """Prints a `UserError` as one paragraph, without a traceback, and exits with its code."""
+    """Prints a `UserError` as one paragraph, without a traceback, and exits with its code.
+    Commands named in LAZY_COMMANDS are imported on first use."""
+
+    def list_commands(self, ctx):
+        return sorted(set(super().list_commands(ctx)) | set(LAZY_COMMANDS))
+
+    def get_command(self, ctx, name):
+        if name in LAZY_COMMANDS and name not in self.commands:
+            import importlib
+
+            module, attr = LAZY_COMMANDS[name].split(":")
+            self.add_command(getattr(importlib.import_module(module), attr), name)
+        return super().get_command(ctx, name)
 
     def invoke(self, ctx):
         try:
@@ -58,7 +78,7 @@ def validate(configs):
 
 @main.command()
 @click.argument("config_path", metavar="CONFIG")
-@click.option("--ticks", type=click.IntRange(1), help="Ticks to run (default: the script's length or game.ticks).")
+@click.option("--ticks", type=click.IntRange(1, MAX_TICKS), help="Ticks to run (default: the script's length or game.ticks).")
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Seed (default: game.seed; a script brings its own).")
 @click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Replay this input script.")
 @click.option("--record", type=click.Path(dir_okay=False), help="Record what was played as an input script.")
@@ -142,9 +162,72 @@ def _recorded_config_path(script) -> str:
 
 
 @main.command()
+@click.argument("config_path", metavar="CONFIG")
+@click.option("--out", "out_dir", required=True, type=click.Path(), help="Output folder (frames/, metrics.jsonl, manifest.json).")
+@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Replay this input script (default: the autopilot).")
+@click.option("--frames", help="Frames START:STOP[:STEP] (frame k is tick k * ticks_per_frame; default: all).")
+@click.option("--size", help="WIDTHxHEIGHT in pixels (default: render.width x render.height).")
+@click.option("--shading", default="auto", show_default=True, type=click.Choice(["auto", "phong", "normalmap", "flat"]),
+              help="Force one method on every lit object (auto: the game's, switched by f).")
+@click.option("--platform", "platform_name", default="auto", show_default=True, type=click.Choice(["auto", "osmesa", "egl"]),
+              help="GL platform (auto: OSMesa when it starts, else EGL).")
+@click.option("--samples", type=click.IntRange(1, 16), help="Multisamples per pixel (default: render.samples; 1 turns anti-aliasing off).")
+@click.option("--depth", is_flag=True, help="Also read depth back, into depth/frame_NNNNNN.npy.")
+@click.option("--png-level", default=1, show_default=True, type=click.IntRange(0, 9), help="PNG compression level.")
+@click.option("--force", is_flag=True, help="Replace a previous render in a non-empty --out folder.")
+@click.option("--preview", is_flag=True, help="Also write contact_sheet.png and preview.gif.")
+@click.option("--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config.")
+def render(config_path, out_dir, inputs_path, frames, size, shading, platform_name, samples, depth, png_level, force, preview,
+           allow_config_mismatch):  # fmt: skip
+    """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
+    from dodgeshade.inputs.script import read_script
+    from dodgeshade.render.frames import parse_size
+    from dodgeshade.render.run import RenderOptions, render_run
+    from dodgeshade.verify import check_config_matches
+
+    config = _load_config(config_path)
+    script = None
+    if inputs_path:
+        script = read_script(inputs_path)
+        check_config_matches(script, config, allow_config_mismatch)
+    options = RenderOptions(
+        out=out_dir, frames=frames, size=parse_size(size) if size else None, shading=shading, platform=platform_name,
+        samples=samples, depth=depth, force=force, preview=preview, png_level=png_level,
+    )  # fmt: skip
+    progress = None
+    if sys.stderr.isatty():
+        def progress(done, total):
+            click.echo(f"\rrendering: {done}/{total} frames", err=True, nl=done == total)
+    summary = render_run(config, options, script, progress=progress)
+    click.echo(
+        f"{summary.out}: {summary.frames} frames at {summary.size[0]}x{summary.size[1]} on {summary.platform} in "
+        f"{summary.seconds:.1f} s ({summary.fps:.1f} frames/s end to end; render {summary.render_ms_median:.1f} ms, "
+        f"PNG {summary.encode_ms_median:.1f} ms per frame, medians); final state hash {summary.final_state_hash}."
+    )
+
+
+@main.command()
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def info(as_json):
+    """Which GL platforms start here, with their GL vendor, renderer and version."""
+    from dodgeshade.render.probe import probe_all
+
+    results = probe_all()
+    if as_json:
+        click.echo(json.dumps(results, indent=2))
+        return
+    for name, result in results.items():
+        if result["ok"]:
+            gl = result["gl"]
+            click.echo(f"{name}: starts. {gl['vendor']} / {gl['renderer']} / OpenGL {gl['version']}, max {gl['max_samples']} samples")
+        else:
+            click.echo(f"{name}: does not start. {result['error']}")
+
+
+@main.command()
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write bench.json and bench.md here.")
-@click.option("--only", "sections", multiple=True, type=click.Choice(["sim"]), help="Run only these sections.")
+@click.option("--only", "sections", multiple=True, type=click.Choice(["sim", "diff"]), help="Run only these sections.")
 def bench(quick, out_dir, sections):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench

@@ -4,7 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-DEBIAN_PACKAGES=()
+# libosmesa6: OSMesa rendering; chromium: the diff report's screenshot test;
+# xvfb, xdotool: the play window's tests.
+DEBIAN_PACKAGES=(libosmesa6 chromium xvfb xdotool)
 
 missing=()
 for pkg in "${DEBIAN_PACKAGES[@]}"; do

@@ -53,3 +53,8 @@ def test_bad_script_through_the_cli(tmp_path):
 def test_argument_errors_exit_2():
     result = run_cli("simulate", CONFIGS / "tiny.toml", "--ticks", "-5")
     assert result.returncode == 2 and "Traceback" not in result.stderr
+
+
+def test_tick_limit_is_named():
+    result = run_cli("simulate", CONFIGS / "tiny.toml", "--ticks", "1000000000000")
+    assert result.returncode == 2 and "100000000" in result.stderr and "Traceback" not in result.stderr

@@ -138,7 +138,7 @@ PARTY = Table(
 
 LIGHTS = Table(
     {
-        "ambient": Vec((0.12, 0.12, 0.14), **COLOUR, doc="ambient light I_a"),
+        "ambient": Vec((0.3, 0.3, 0.33), **COLOUR, doc="ambient light I_a"),
         "directional": DIRECTIONAL,
         "point": POINT,
         "party": PARTY,
@@ -164,17 +164,21 @@ MATERIAL = Table(
         "ambient": Vec((0.2, 0.2, 0.2), **COLOUR, doc="k_a (colour)"),
         "diffuse": Vec((0.8, 0.8, 0.8), **COLOUR, doc="k_d (colour)"),
         "specular": Vec((0.5, 0.5, 0.5), **COLOUR, doc="k_s O_s (colour)"),
-        "shininess": Float(32.0, 0.0, 4096.0, "Phong exponent n"),
+        "shininess": Float(32.0, 0.0, 4096.0, "Phong exponent n (0: a constant specular on lit faces)"),
+        "normal_map": Str("", 'normal-map PNG (glTF convention, +Z out of the surface); "" for none'),
+        "color_map": Str("", 'colour PNG multiplying k_a and k_d; "" for none'),
     }
 )
 
 
-def _material(rgb, specular=0.5, shininess=32.0, ambient_scale=0.35):
+def _material(rgb, specular=0.5, shininess=32.0, ambient_scale=0.35, normal_map="", color_map=""):
     return {
         "ambient": [c * ambient_scale for c in rgb],
         "diffuse": list(rgb),
         "specular": [specular] * 3,
         "shininess": shininess,
+        "normal_map": normal_map,
+        "color_map": color_map,
     }
 
 
@@ -183,17 +187,18 @@ DEFAULT_MATERIALS = {
     "enemy_patrol": _material((0.85, 0.25, 0.2), 0.5, 32.0),
     "enemy_wander": _material((0.6, 0.3, 0.85), 0.5, 32.0),
     "enemy_chase": _material((0.95, 0.45, 0.1), 0.6, 64.0),
-    "wall": _material((0.78, 0.72, 0.66), 0.25, 16.0),
-    "floor": _material((0.55, 0.55, 0.58), 0.2, 12.0),
+    "wall": _material((1.0, 1.0, 1.0), 0.25, 16.0, 0.35, "brick_normal.png", "brick_color.png"),
+    "floor": _material((1.0, 1.0, 1.0), 0.2, 12.0, 0.35, "stone_normal.png", "stone_color.png"),
 }
 
-TEXTURES = Table(
+RENDER = Table(
     {
-        "wall_normal": Str("brick_normal.png", "normal map of the walls (glTF convention: +Z out of the surface)"),
-        "wall_color": Str("brick_color.png", 'colour texture of the walls; "" for none'),
-        "floor_normal": Str("stone_normal.png", "normal map of the floor"),
-        "floor_color": Str("stone_color.png", 'colour texture of the floor; "" for none'),
-        "floor_uv_scale": Float(1.0, 0.0, 100.0, "texture repeats per world unit on the floor", lo_open=True),
+        "width": Int(640, 16, 8192, "frame width in pixels (--size overrides)"),
+        "height": Int(480, 16, 8192, "frame height in pixels"),
+        "samples": Int(4, 1, 16, "multisamples per pixel for anti-aliasing (1: none; --samples overrides)"),
+        "background": Vec((0.04, 0.05, 0.08), 0.0, 1.0, doc="clear colour"),
+        "floor_uv_scale": Float(1.0, 0.0, 100.0, "floor texture repeats per world unit", lo_open=True),
+        "star_mesh": Str("star.obj", "drawn at each point light"),
     }
 )
 
@@ -208,7 +213,7 @@ SCENE = Table(
         "lights": LIGHTS,
         "camera": CAMERA,
         "materials": TableMap(MATERIAL, DEFAULT_MATERIALS),
-        "textures": TEXTURES,
+        "render": RENDER,
     }
 )
 

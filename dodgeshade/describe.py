@@ -1,0 +1,124 @@
+"""From game state to frame description: which meshes are drawn where, with which method,
+material and lights. Knows the game's look (what is Phong, what is normal-mapped), not GL."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dodgeshade.config import SceneConfig
+from dodgeshade.frame import DirectionalLight, Draw, Frame, Material, PointLight, look_at, perspective, translate_yaw_scale
+from dodgeshade.scene import SceneResources, mesh_key
+from dodgeshade.sim.camera import FIRST, CameraParams, camera_pose
+from dodgeshade.sim.lights import LightParams, light_rig, turn_fraction
+from dodgeshade.sim.params import SimParams
+from dodgeshade.sim.rules import item_position, player_visible
+from dodgeshade.sim.state import GameState
+
+SHADING_CHOICES = ("auto", "phong", "normalmap", "flat")
+ITEM_HEIGHT = 0.35  # centre of an item above the floor
+IDENTITY = np.eye(4)[None]
+
+
+class FrameBuilder:
+    """Builds the `Frame` of a state. `shading` is "auto" (the game's own choice, switched by
+    the f key) or one method forced on every lit object."""
+
+    def __init__(self, config: SceneConfig, resources: SceneResources, width: int, height: int, shading: str = "auto"):
+        self.config = config
+        self.resources = resources
+        self.width, self.height = width, height
+        self.shading = shading
+        self.sim = SimParams.from_config(config)
+        self.lights = LightParams.from_config(config)
+        self.camera = CameraParams.from_config(config)
+        self.aspect = width / height
+        items = config["items"]
+        self.item_spin = items["spin_deg_per_s"] / 360.0 / self.sim.tick_rate  # turns per tick
+        self.item_bob = (items["bob_height"], items["bob_hz"] / self.sim.tick_rate)
+        self.item_material = Material((0.0,) * 3, tuple(items["color"]), (0.0,) * 3, 1.0)
+        self.star_material = Material((0.0,) * 3, tuple(self.lights.star_color), (0.0,) * 3, 1.0)
+        self.background = tuple(config["render"]["background"])
+        m = resources.materials
+        self.player_material = m[config["player"]["material"]]
+        self.enemy_groups = {}  # mesh -> (indices, materials)
+        for i, e in enumerate(config.enemies):
+            group = self.enemy_groups.setdefault(mesh_key("enemy", e.mesh), ([], []))
+            group[0].append(i)
+            group[1].append(m[e.material])
+        self.player_mesh = mesh_key("player", config["player"]["mesh"])
+        self.item_mesh = mesh_key("item", items["mesh"])
+        self.star_mesh = mesh_key("star", config["render"]["star_mesh"])
+
+    def methods(self, flat_possible: bool) -> set[str]:
+        """The programs a run can need: compiled before the first frame, none after."""
+        if self.shading != "auto":
+            return {self.shading, "unlit"}
+        methods = {"phong", "normalmap", "unlit"}
+        if flat_possible:
+            methods.add("flat")
+        return methods
+
+    def _method(self, state: GameState, own: str) -> str:
+        if self.shading != "auto":
+            return self.shading
+        return "flat" if state.flat else own
+
+    def _surface(self, mesh: str, material_name: str, method: str, wobble: float = 0.0) -> Draw:
+        normal_map, color_map = self.resources.material_maps[material_name]
+        return Draw(mesh, method, IDENTITY, (self.resources.materials[material_name],), normal_map, color_map, wobble)
+
+    def describe(self, state: GameState, index: int) -> Frame:
+        s, sim = state, self.sim
+        rig = light_rig(self.lights, s.tick, s.party_ticks, s.party, s.px, s.pz)
+        pose = camera_pose(self.camera, s, self.aspect)
+        draws = [
+            self._surface("walls", "wall", self._method(s, "normalmap"), rig.wobble_amplitude),
+            self._surface("floor", "floor", self._method(s, "normalmap")),
+        ]
+        actor = self._method(s, "phong")
+        if s.camera_mode != FIRST and player_visible(sim, s):
+            model = translate_yaw_scale(s.px, 0.0, s.pz, s.facing_x, s.facing_z)[None]
+            draws.append(self._actor_draw(self.player_mesh, actor, model, (self.player_material,)))
+        for mesh, (indices, materials) in self.enemy_groups.items():
+            models = np.stack([translate_yaw_scale(s.enemies[i].x, 0.0, s.enemies[i].z, s.enemies[i].hx, s.enemies[i].hz) for i in indices])
+            draws.append(self._actor_draw(mesh, actor, models, tuple(materials)))
+        if s.items:
+            draws.append(self._items_draw(s))
+        stars = []
+        spin = math.tau * turn_fraction(s.tick, 0.25 / sim.tick_rate)
+        for light in rig.points:
+            x, y, z = light.position
+            stars.append(translate_yaw_scale(x, y, z, math.sin(spin), math.cos(spin), rig.star_size))
+        if rig.star_size > 0:
+            draws.append(Draw(self.star_mesh, "unlit", np.stack(stars), (self.star_material,) * len(stars)))
+        view = look_at(pose.eye, pose.target, pose.up)
+        return Frame(
+            index=index,
+            tick=s.tick,
+            width=self.width,
+            height=self.height,
+            view=view,
+            projection=perspective(pose.fov_y, self.aspect, pose.near, pose.far),
+            ambient=rig.ambient,
+            directional=DirectionalLight(rig.directional.direction, rig.directional.color),
+            points=tuple(PointLight(p.position, p.color, p.attenuation) for p in rig.points),
+            wobble_phase=rig.wobble_phase,
+            background=self.background,
+            draws=tuple(draws),
+        )
+
+    def _actor_draw(self, mesh: str, method: str, models: np.ndarray, materials) -> Draw:
+        return Draw(mesh, method, models, materials)
+
+    def _items_draw(self, s: GameState) -> Draw:
+        amplitude, bob_per_tick = self.item_bob
+        models = []
+        for it in s.items:
+            x, z = item_position(self.sim, it.cell)
+            age = s.world_tick - it.appeared
+            spin = math.tau * turn_fraction(age, self.item_spin)
+            bob = amplitude * math.sin(math.tau * turn_fraction(age, bob_per_tick))
+            models.append(translate_yaw_scale(x, ITEM_HEIGHT + bob, z, math.sin(spin), math.cos(spin)))
+        return Draw(self.item_mesh, "unlit", np.stack(models), (self.item_material,) * len(models))

@@ -1,0 +1,112 @@
+"""The frame description: everything a renderer needs to draw one frame, and nothing about
+the game's rules. The GL renderer and the float64 reference renderer consume the very same
+`Frame`, so their images are of the same scene by construction.
+
+World space: y up, floor at y = 0. Matrices are float64, column vectors (p' = M @ p).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+METHODS = ("phong", "normalmap", "flat", "unlit")
+LIT_METHODS = ("phong", "normalmap", "flat")
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Material:
+    ambient: Vec3  # k_a
+    diffuse: Vec3  # k_d (the constant colour of an unlit draw)
+    specular: Vec3  # k_s O_s
+    shininess: float  # n
+
+
+@dataclass(frozen=True, eq=False)
+class Draw:
+    mesh: str  # a key of the run's meshes
+    method: str  # one of METHODS
+    models: np.ndarray  # (n, 4, 4) object -> world, one per instance
+    materials: tuple[Material, ...]  # one per instance
+    normal_map: str | None = None  # texture names, keys of the run's textures
+    color_map: str | None = None
+    wobble: float = 0.0  # party-mode wall displacement amplitude, world units
+
+    @property
+    def instances(self) -> int:
+        return len(self.models)
+
+
+@dataclass(frozen=True)
+class DirectionalLight:
+    direction: Vec3  # unit, world space, from the surface towards the light
+    color: Vec3
+
+
+@dataclass(frozen=True)
+class PointLight:
+    position: Vec3  # world space
+    color: Vec3
+    attenuation: Vec3  # kc, kl, kq: 1 / (kc + kl d + kq d^2)
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    index: int
+    tick: int
+    width: int
+    height: int
+    view: np.ndarray  # (4, 4) world -> eye
+    projection: np.ndarray  # (4, 4) eye -> clip (OpenGL conventions)
+    ambient: Vec3  # I_a
+    directional: DirectionalLight
+    points: tuple[PointLight, ...]
+    wobble_phase: float  # [0, 1)
+    background: Vec3
+    draws: tuple[Draw, ...]
+
+    @property
+    def triangle_count_hint(self) -> int:
+        return sum(d.instances for d in self.draws)
+
+
+def look_at(eye, target, up) -> np.ndarray:
+    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
+    f = target - eye
+    f /= np.linalg.norm(f)
+    s = np.cross(f, up)
+    s /= np.linalg.norm(s)
+    u = np.cross(s, f)
+    view = np.eye(4)
+    view[0, :3], view[1, :3], view[2, :3] = s, u, -f
+    view[:3, 3] = -view[:3, :3] @ eye
+    return view
+
+
+def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndarray:
+    f = 1.0 / math.tan(fov_y / 2.0)
+    p = np.zeros((4, 4))
+    p[0, 0] = f / aspect
+    p[1, 1] = f
+    p[2, 2] = (far + near) / (near - far)
+    p[2, 3] = 2.0 * far * near / (near - far)
+    p[3, 2] = -1.0
+    return p
+
+
+def translate_yaw_scale(x: float, y: float, z: float, fx: float, fz: float, scale: float = 1.0) -> np.ndarray:
+    """Translate to (x, y, z) and turn the model's -z front towards (fx, 0, fz), scaled."""
+    length = math.hypot(fx, fz)
+    c, s = (-fz / length, -fx / length) if length > 0 else (1.0, 0.0)
+    m = np.array([[c, 0.0, s, x], [0.0, 1.0, 0.0, y], [-s, 0.0, c, z], [0.0, 0.0, 0.0, 1.0]])
+    m[:3, :3] *= scale
+    return m
+
+
+def normal_matrix(model_view: np.ndarray) -> np.ndarray:
+    """Inverse-transpose of the model-view's upper 3x3, for normals (float64)."""
+    return np.linalg.inv(model_view[..., :3, :3]).swapaxes(-1, -2)

@@ -1,0 +1,193 @@
+"""Mesh data shared by both renderers: loading OBJ sub-meshes, tangents, flat variants, and
+the two meshes built from the map (the merged walls and the floor). Pure numpy, no GL.
+
+Every sub-mesh carries the same attributes (positions, unit normals, UVs, tangents with
+handedness in w, triangle indices), so that every GPU program sees one vertex layout.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from dodgeshade.errors import AssetError
+
+MAX_MESH_VERTICES = 2_000_000
+
+
+@dataclass(frozen=True, eq=False)
+class SubMesh:
+    name: str
+    positions: np.ndarray  # (V, 3) float64
+    normals: np.ndarray  # (V, 3) float64, unit length
+    uvs: np.ndarray  # (V, 2) float64
+    tangents: np.ndarray  # (V, 4) float64: unit xyz orthogonal to the normal, w = +-1 (bitangent sign)
+    indices: np.ndarray  # (F, 3) int64, counter-clockwise seen from outside
+
+    @property
+    def triangle_count(self) -> int:
+        return len(self.indices)
+
+
+@dataclass(eq=False)
+class MeshData:
+    name: str
+    parts: tuple[SubMesh, ...]
+    _flat: MeshData | None = field(default=None, repr=False)
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(p.triangle_count for p in self.parts)
+
+    def flat(self) -> MeshData:
+        """The flat-shading variant: one vertex per triangle corner, each carrying its face normal."""
+        if self._flat is None:
+            self._flat = MeshData(self.name + "/flat", tuple(flat_variant(p) for p in self.parts))
+        return self._flat
+
+
+def unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """Rows of `v` scaled to unit length; rows too short to normalise take `fallback`'s row."""
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    ok = length > 1e-12
+    return np.where(ok, v / np.where(ok, length, 1.0), fallback)
+
+
+def frame_from_normal(n: np.ndarray) -> np.ndarray:
+    """A unit tangent for each unit normal, branch-free stable for every n (Duff et al. 2017)."""
+    sign = np.where(n[..., 2] >= 0.0, 1.0, -1.0)
+    a = -1.0 / (sign + n[..., 2])
+    b = n[..., 0] * n[..., 1] * a
+    return np.stack([1.0 + sign * n[..., 0] * n[..., 0] * a, sign * b, -sign * n[..., 0]], axis=-1)
+
+
+def vertex_tangents(positions, normals, uvs, indices) -> np.ndarray:
+    """Per-vertex tangents from the UV layout (Lengyel's method): per-triangle tangent and
+    bitangent accumulated at each vertex, Gram-Schmidt against the normal, handedness in w.
+    Where the UVs give no direction (collapsed or constant UVs), a stable frame from the
+    normal alone is used instead."""
+    p0, p1, p2 = (positions[indices[:, k]] for k in range(3))
+    t0, t1, t2 = (uvs[indices[:, k]] for k in range(3))
+    e1, e2 = p1 - p0, p2 - p0
+    d1, d2 = t1 - t0, t2 - t0
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    usable = np.abs(det) > 1e-20
+    r = np.where(usable, 1.0 / np.where(usable, det, 1.0), 0.0)[:, None]
+    face_t = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * r
+    face_b = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * r
+    tan = np.zeros_like(positions)
+    bit = np.zeros_like(positions)
+    for k in range(3):
+        np.add.at(tan, indices[:, k], face_t)
+        np.add.at(bit, indices[:, k], face_b)
+    fallback = frame_from_normal(normals)
+    t = unit(tan - normals * np.sum(normals * tan, axis=1, keepdims=True), fallback)
+    w = np.where(np.sum(np.cross(normals, t) * bit, axis=1) < 0.0, -1.0, 1.0)
+    return np.concatenate([t, w[:, None]], axis=1)
+
+
+def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """The true normal of each triangle (cross product of two edges), unit length."""
+    p0, p1, p2 = (positions[indices[:, k]] for k in range(3))
+    return np.cross(p1 - p0, p2 - p0)
+
+
+def flat_variant(part: SubMesh) -> SubMesh:
+    corners = part.indices.reshape(-1)
+    n_face = face_normals(part.positions, part.indices)
+    # A zero-area triangle covers no pixel; it only needs a finite normal.
+    fallback = unit(part.normals[part.indices].sum(axis=1), np.array([0.0, 1.0, 0.0]))
+    n_face = unit(n_face, fallback)
+    normals = np.repeat(n_face, 3, axis=0)
+    tangents = part.tangents[corners].copy()
+    tangents[:, :3] = unit(tangents[:, :3] - normals * np.sum(normals * tangents[:, :3], axis=1, keepdims=True),
+                           frame_from_normal(normals))  # fmt: skip
+    return SubMesh(
+        name=part.name,
+        positions=part.positions[corners],
+        normals=normals,
+        uvs=part.uvs[corners],
+        tangents=tangents,
+        indices=np.arange(len(corners), dtype=np.int64).reshape(-1, 3),
+    )
+
+
+def make_submesh(name, positions, normals, uvs, indices) -> SubMesh:
+    positions = np.asarray(positions, dtype=np.float64)
+    indices = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
+    uvs = np.zeros((len(positions), 2)) if uvs is None else np.asarray(uvs, dtype=np.float64)
+    if normals is None:
+        acc = np.zeros_like(positions)
+        fn = face_normals(positions, indices)
+        for k in range(3):
+            np.add.at(acc, indices[:, k], fn)
+        normals = acc
+    normals = unit(np.asarray(normals, dtype=np.float64), np.array([0.0, 1.0, 0.0]))
+    return SubMesh(name, positions, normals, uvs, vertex_tangents(positions, normals, uvs, indices), indices)
+
+
+def load_obj(path: Path, name: str) -> MeshData:
+    """Load an OBJ file; every object in it becomes its own sub-mesh (its own GPU primitive)."""
+    import trimesh
+
+    try:
+        loaded = trimesh.load(str(path), file_type="obj", process=False, maintain_order=True, force=None)
+    except Exception as exc:  # trimesh raises many kinds of errors for a broken file
+        raise AssetError(f"cannot be read as an OBJ mesh ({type(exc).__name__}: {exc}).", path=path) from None
+    geometries = list(loaded.geometry.items()) if isinstance(loaded, trimesh.Scene) else [(name, loaded)]
+    parts = []
+    for part_name, geometry in geometries:
+        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+            continue
+        vertices = np.asarray(geometry.vertices, dtype=np.float64)
+        if len(vertices) > MAX_MESH_VERTICES:
+            raise AssetError(f"has {len(vertices)} vertices in {part_name!r}; at most {MAX_MESH_VERTICES} are allowed.", path=path)
+        if not np.all(np.isfinite(vertices)):
+            raise AssetError(f"has vertices that are not finite numbers in {part_name!r}.", path=path)
+        uv = getattr(geometry.visual, "uv", None)
+        normals = geometry.vertex_normals if "vertex_normals" in geometry._cache else None
+        parts.append(make_submesh(str(part_name), vertices, normals, uv, geometry.faces))
+    if not parts:
+        raise AssetError("holds no triangles; an OBJ mesh needs 'v' and 'f' lines.", path=path)
+    return MeshData(name, tuple(parts))
+
+
+# The six faces of the unit cube [0,1]^3 by outward direction, as (corner offsets, uv) quads,
+# counter-clockwise seen from outside; side faces are upright (v grows with y).
+_CUBE_FACES = {
+    (1, 0, 0): ((1, 0, 1), (1, 0, 0), (1, 1, 0), (1, 1, 1)),
+    (-1, 0, 0): ((0, 0, 0), (0, 0, 1), (0, 1, 1), (0, 1, 0)),
+    (0, 0, 1): ((0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)),
+    (0, 0, -1): ((1, 0, 0), (0, 0, 0), (0, 1, 0), (1, 1, 0)),
+    (0, 1, 0): ((0, 1, 1), (1, 1, 1), (1, 1, 0), (0, 1, 0)),
+}
+_QUAD_UV = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
+
+
+def wall_mesh(arena) -> MeshData:
+    """All wall cells as one mesh: each cell's top and its sides, less the sides that face
+    another wall (never visible). Vertex coordinates are world coordinates."""
+    positions, normals, uvs, indices = [], [], [], []
+    is_wall = {(r, c) for r, c in arena.wall_cells}
+    for r, c in arena.wall_cells:
+        for (nx, ny, nz), corners in _CUBE_FACES.items():
+            if ny == 0 and (r + nz, c + nx) in is_wall:
+                continue
+            base = len(positions)
+            for (x, y, z), uv in zip(corners, _QUAD_UV):
+                positions.append((c + x, y, r + z))
+                normals.append((nx, ny, nz))
+                uvs.append(uv)
+            indices += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    return MeshData("walls", (make_submesh("walls", positions, normals, uvs, indices),))
+
+
+def floor_mesh(arena, uv_scale: float) -> MeshData:
+    """One quad under the whole map at y = 0; u runs along +x, v along -z (upright seen from above)."""
+    w, h = float(arena.columns), float(arena.rows)
+    positions = [(0.0, 0.0, h), (w, 0.0, h), (w, 0.0, 0.0), (0.0, 0.0, 0.0)]
+    uvs = [(x * uv_scale, -z * uv_scale) for x, _, z in positions]
+    normals = [(0.0, 1.0, 0.0)] * 4
+    return MeshData("floor", (make_submesh("floor", positions, normals, uvs, [(0, 1, 2), (0, 2, 3)]),))

@@ -1,0 +1,1 @@
+"""Offscreen GL rendering: platform choice, the pyrender bridge, our programs, the renderer."""

@@ -1,0 +1,48 @@
+"""Which frames a run renders: frame k shows the state after k * ticks_per_frame ticks."""
+
+from __future__ import annotations
+
+import re
+
+from dodgeshade.errors import UserError
+
+SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
+MAX_SIDE = 8192
+
+
+def frame_count(ticks: int, ticks_per_frame: int) -> int:
+    return ticks // ticks_per_frame
+
+
+def parse_frames(text: str | None, count: int, source: str) -> range:
+    """START:STOP[:STEP] over the run's frames 0 .. count-1 (STOP exclusive, as in Python)."""
+    if text is None:
+        frames = range(count)
+    else:
+        parts = text.split(":")
+        if len(parts) not in (2, 3) or not all(re.fullmatch(r"\d*", p) for p in parts):
+            raise UserError(f"--frames must be START:STOP or START:STOP:STEP with whole numbers, found {text!r}.")
+        start = int(parts[0]) if parts[0] else 0
+        stop = int(parts[1]) if parts[1] else count
+        step = int(parts[2]) if len(parts) == 3 and parts[2] else 1
+        if step == 0:
+            raise UserError(f"--frames {text}: the step must be at least 1.")
+        if stop > count:
+            raise UserError(
+                f"--frames {text} asks for frames up to {stop - 1}, but the run has {count} frames (0 to {count - 1}, "
+                f"from {source}); lower STOP or make the run longer."
+            )
+        frames = range(start, stop, step)
+    if len(frames) == 0:
+        raise UserError(f"the frame range {text or '(all)'} is empty; the run has {count} frames (from {source}).")
+    return frames
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    match = SIZE_RE.match(text.strip().lower())
+    if not match:
+        raise UserError(f"--size must be WIDTHxHEIGHT in pixels (e.g. 640x480), found {text!r}.")
+    width, height = int(match.group(1)), int(match.group(2))
+    if not (1 <= width <= MAX_SIDE and 1 <= height <= MAX_SIDE):
+        raise UserError(f"--size {text}: each side must be from 1 to {MAX_SIDE} pixels.")
+    return width, height

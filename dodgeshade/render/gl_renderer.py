@@ -1,0 +1,199 @@
+"""The GL renderer: draws a `Frame` with our programs into our framebuffer.
+
+Per frame it uploads only what changes: per-frame uniforms (projection, lights in eye
+space), and for each draw its instances' model-view and normal matrices (computed in
+float64 on the CPU) and materials, into buffers allocated once. Draws are sorted by program
+and textures; each is one instanced draw call per sub-mesh.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from dodgeshade.frame import Frame, normal_matrix
+from dodgeshade.render import pyrender_bridge as bridge
+from dodgeshade.render.framebuffer import Framebuffer
+from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
+from dodgeshade.render.programs import ProgramCache
+from dodgeshade.scene import SceneResources
+
+PROGRAM_ORDER = {"normalmap": 0, "phong": 1, "flat": 2, "unlit": 3}
+NORMAL_UNIT, COLOR_UNIT = 0, 1
+
+
+@dataclass
+class RenderStats:
+    draw_calls: int
+    triangles: int
+    render_ms: float
+    readback_ms: float
+
+
+def instance_data(view: np.ndarray, models: np.ndarray, materials) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-instance GPU data: model-view matrices (column-major float32, 16 per instance),
+    our extra floats (normal matrix, materials, orientation sign), and the orientation signs."""
+    mv = view @ models  # float64: small eye-space numbers even for far-away world coordinates
+    nm = normal_matrix(mv)
+    sign = np.where(np.linalg.det(mv[:, :3, :3]) < 0.0, -1.0, 1.0)
+    n = len(models)
+    extra = np.empty((n, bridge.INSTANCE_EXTRA_FLOATS), dtype=np.float64)
+    extra[:, 0:9] = nm.transpose(0, 2, 1).reshape(n, 9)  # columns, as GLSL's mat3 attribute
+    for i, m in enumerate(materials):
+        extra[i, 9:12], extra[i, 12] = m.ambient, m.shininess
+        extra[i, 13:16], extra[i, 16] = m.diffuse, sign[i]
+        extra[i, 17:20], extra[i, 20] = m.specular, 0.0
+    matrices = np.ascontiguousarray(mv.transpose(0, 2, 1), dtype=np.float32)
+    return matrices, np.ascontiguousarray(extra, dtype=np.float32), sign
+
+
+class GLRenderer:
+    """Renders frames of one run: one context, one framebuffer and one upload of the assets."""
+
+    def __init__(self, resources: SceneResources, width: int, height: int, *, samples: int, platform: str,
+                 methods: set[str], capacities: dict[str, int]):  # fmt: skip
+        from OpenGL import GL
+
+        self.width, self.height, self.samples = width, height, samples
+        self.platform = platform
+        try:
+            self.context = bridge.create_context(platform, width, height)
+        except Exception as exc:  # each platform fails in its own way (ctypes, EGL, assertions)
+            raise PlatformError(
+                f"the {platform} platform did not start a GL context ({type(exc).__name__}: {exc}); "
+                f"{INSTALL_HINTS[platform]}."
+            ) from None
+        self.gl_info = {
+            "vendor": GL.glGetString(GL.GL_VENDOR).decode(),
+            "renderer": GL.glGetString(GL.GL_RENDERER).decode(),
+            "version": GL.glGetString(GL.GL_VERSION).decode(),
+        }
+        self.framebuffer = Framebuffer(width, height, samples)
+        self.programs = ProgramCache()
+        for method in sorted(methods):
+            self.programs.get(method)
+        self.methods = set(methods)
+        self.meshes = {}  # (mesh name, flat?) -> list of GpuMesh
+        self.triangles = {}
+        for name, mesh in resources.meshes.items():
+            capacity = capacities.get(name, 1)
+            variants = [False] + ([True] if "flat" in methods else [])
+            for flat in variants:
+                data = mesh.flat() if flat else mesh
+                self.meshes[name, flat] = [bridge.upload_submesh(part, capacity) for part in data.parts]
+            self.triangles[name] = mesh.triangle_count
+        self.textures = {name: bridge.upload_texture(image) for name, image in resources.textures.items()}
+        self.texture_means = {name: image.reshape(-1, 3).mean(axis=0) / 255.0 for name, image in resources.textures.items()}
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glDepthFunc(GL.GL_LESS)
+        GL.glEnable(GL.GL_CULL_FACE)
+        GL.glCullFace(GL.GL_BACK)
+        GL.glDisable(GL.GL_BLEND)
+        if samples > 1:
+            GL.glEnable(GL.GL_MULTISAMPLE)
+        error = GL.glGetError()
+        if error != GL.GL_NO_ERROR:
+            raise RuntimeError(f"GL error 0x{int(error):x} while setting up the renderer")
+
+    def render(self, frame: Frame, depth: bool = False):
+        """Draw `frame`; returns (colour (H, W, 3) uint8 top row first, depth or None, RenderStats)."""
+        from OpenGL import GL
+
+        started = time.perf_counter()
+        fb = self.framebuffer
+        fb.bind()
+        GL.glClearColor(*frame.background, 1.0)
+        GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+        per_frame = self._frame_uniforms(frame)
+        draws = sorted(frame.draws, key=lambda d: (PROGRAM_ORDER[d.method], d.normal_map or "", d.color_map or ""))
+        calls = triangles = 0
+        current = None
+        for draw in draws:
+            program = self.programs.programs.get(draw.method)
+            if program is None:
+                raise RuntimeError(f"the {draw.method} program was not compiled before the first frame")
+            if program is not current:
+                GL.glUseProgram(program.handle)
+                for name, value in per_frame.items():
+                    if name in program.locations:
+                        program.set(name, value)
+                current = program
+            self._draw_uniforms(program, draw)
+            matrices, extra, sign = instance_data(frame.view, draw.models, draw.materials)
+            parts = self.meshes[draw.mesh, draw.method == "flat"]
+            for orientation in (1.0, -1.0):
+                chosen = sign == orientation
+                count = int(chosen.sum())
+                if count == 0:
+                    continue
+                # Mirroring transforms flip the winding: their front faces are clockwise.
+                GL.glFrontFace(GL.GL_CCW if orientation > 0 else GL.GL_CW)
+                m, e = (matrices, extra) if count == len(sign) else (matrices[chosen], extra[chosen])
+                for gpu in parts:
+                    if count > gpu.capacity:
+                        raise RuntimeError(f"{draw.mesh}: {count} instances but room for {gpu.capacity}")
+                    GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
+                    GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, m.nbytes, m)
+                    GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.extra_buffer)
+                    GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, e.nbytes, e)
+                    GL.glBindVertexArray(gpu.vao)
+                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, count)
+                    calls += 1
+                triangles += self.triangles[draw.mesh] * count
+        GL.glBindVertexArray(0)
+        GL.glFrontFace(GL.GL_CCW)
+        fb.resolve(depth)
+        drawn = time.perf_counter()
+        color = fb.read_color()
+        depth_image = fb.read_depth() if depth else None
+        done = time.perf_counter()
+        stats = RenderStats(calls, triangles, (drawn - started) * 1e3, (done - drawn) * 1e3)
+        return color, depth_image, stats
+
+    def _frame_uniforms(self, frame: Frame) -> dict:
+        view = frame.view
+        rotation = view[:3, :3]
+
+        def eye_point(p):
+            return rotation @ np.asarray(p) + view[:3, 3]
+
+        return {
+            "u_projection": frame.projection,
+            "u_ambient": np.asarray(frame.ambient),
+            "u_dir_direction": rotation @ np.asarray(frame.directional.direction),
+            "u_dir_color": np.asarray(frame.directional.color),
+            "u_point_position": np.array([eye_point(p.position) for p in frame.points]),
+            "u_point_color": np.array([p.color for p in frame.points]),
+            "u_point_attenuation": np.array([p.attenuation for p in frame.points]),
+            "u_wobble_phase": float(frame.wobble_phase),
+        }
+
+    def _draw_uniforms(self, program, draw) -> None:
+        if "u_wobble" in program.locations:
+            program.set("u_wobble", float(draw.wobble))
+        if draw.method == "normalmap":
+            for slot, unit, flag in ((draw.normal_map, NORMAL_UNIT, "u_has_normal_map"), (draw.color_map, COLOR_UNIT, "u_has_color_map")):
+                if slot is not None:
+                    bridge.bind_texture(self.textures[slot], unit)
+                program.set(flag, 1 if slot is not None else 0)
+            program.set("u_normal_map", NORMAL_UNIT)
+            program.set("u_color_map", COLOR_UNIT)
+        elif draw.method == "flat":
+            mean = self.texture_means[draw.color_map] if draw.color_map else np.ones(3)
+            program.set("u_color_mean", mean)
+
+    def program_count(self) -> int:
+        """GL programs compiled so far in this renderer (constant after the first frame)."""
+        return self.programs.compiled
+
+    def delete(self) -> None:
+        for parts in self.meshes.values():
+            for gpu in parts:
+                bridge.delete_mesh(gpu)
+        for texture in self.textures.values():
+            bridge.delete_texture(texture)
+        self.programs.delete()
+        self.framebuffer.delete()
+        self.context.delete_context()

@@ -1,0 +1,51 @@
+"""Probing which GL platforms start, each in its own process (PyOpenGL fixes its platform
+once per process). Run as `python -m dodgeshade.render.probe PLATFORM`: prints one JSON line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from dodgeshade.render.platform import PLATFORMS
+
+
+def probe(platform: str) -> dict:
+    """Start a tiny context on `platform` in this process and describe it."""
+    from dodgeshade.render.platform import select_platform
+
+    try:
+        select_platform(platform)
+        from OpenGL import GL
+
+        from dodgeshade.render import pyrender_bridge as bridge
+
+        context = bridge.create_context(platform, 16, 16)
+        gl = {
+            "vendor": GL.glGetString(GL.GL_VENDOR).decode(),
+            "renderer": GL.glGetString(GL.GL_RENDERER).decode(),
+            "version": GL.glGetString(GL.GL_VERSION).decode(),
+            "max_samples": int(GL.glGetIntegerv(GL.GL_MAX_SAMPLES)),
+        }
+        context.delete_context()
+        return {"ok": True, "gl": gl}
+    except Exception as exc:  # report any failure to start, whatever raised it
+        return {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
+
+
+def probe_all(timeout: float = 60.0) -> dict[str, dict]:
+    results = {}
+    for platform in PLATFORMS:
+        try:
+            done = subprocess.run(
+                [sys.executable, "-m", "dodgeshade.render.probe", platform], capture_output=True, text=True, timeout=timeout
+            )
+            lines = done.stdout.strip().splitlines()
+            results[platform] = json.loads(lines[-1]) if lines else {"ok": False, "error": done.stderr.strip()[-300:]}
+        except subprocess.TimeoutExpired:
+            results[platform] = {"ok": False, "error": f"no answer within {timeout:.0f} s"}
+    return results
+
+
+if __name__ == "__main__":
+    print(json.dumps(probe(sys.argv[1])))

@@ -1,0 +1,102 @@
+"""What a run needs from disk, loaded once: the meshes and textures its config references
+(and only those), and its materials."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dodgeshade.config import SceneConfig
+from dodgeshade.errors import AssetError
+from dodgeshade.frame import Material
+from dodgeshade.meshes import MeshData, floor_mesh, load_obj, wall_mesh
+from dodgeshade.resources import data_dir
+
+MAX_TEXTURE_SIDE = 8192
+
+
+@dataclass
+class SceneResources:
+    meshes: dict[str, MeshData]
+    textures: dict[str, np.ndarray]  # name -> (H, W, 3) uint8, row 0 = top of the image
+    materials: dict[str, Material]
+    material_maps: dict[str, tuple[str | None, str | None]]  # material -> (normal map, colour map)
+
+    def triangle_count(self, mesh: str) -> int:
+        return self.meshes[mesh].triangle_count
+
+
+def find_asset(name: str, config: SceneConfig, key: str) -> Path:
+    """An asset named in a config: next to the config first, then among the packaged assets."""
+    candidates = [config.base_dir / name, data_dir("assets") / name]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    looked = " and ".join(str(c.parent) for c in candidates)
+    raise AssetError(
+        f"names the asset {name!r}, which is in neither {looked}; fix the name or put the file next to the config.",
+        path=config.path,
+        where=f"key {key}",
+    )
+
+
+def load_texture(path: Path) -> np.ndarray:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as image:
+            if max(image.size) > MAX_TEXTURE_SIDE:
+                raise AssetError(f"is {image.size[0]} x {image.size[1]} pixels; at most {MAX_TEXTURE_SIDE} a side.", path=path)
+            return np.asarray(image.convert("RGB"), dtype=np.uint8).copy()
+    except AssetError:
+        raise
+    except Exception as exc:
+        raise AssetError(f"cannot be read as an image ({type(exc).__name__}: {exc}).", path=path) from None
+
+
+def _material(values: dict) -> Material:
+    return Material(values["ambient"], values["diffuse"], values["specular"], values["shininess"])
+
+
+def mesh_key(kind: str, file_name: str) -> str:
+    return f"{kind}:{file_name}"
+
+
+def load_resources(config: SceneConfig) -> SceneResources:
+    """Load every asset the config references, each once."""
+    meshes: dict[str, MeshData] = {}
+    render = config["render"]
+
+    def mesh(kind: str, name: str, key: str) -> str:
+        k = mesh_key(kind, name)
+        if k not in meshes:
+            meshes[k] = load_obj(find_asset(name, config, key), k)
+        return k
+
+    mesh("player", config["player"]["mesh"], "player.mesh")
+    for e in config.enemies:
+        mesh("enemy", e.mesh, f"enemy[{e.index}].mesh")
+    if config["items"]["max_on_board"] > 0:
+        mesh("item", config["items"]["mesh"], "items.mesh")
+    mesh("star", render["star_mesh"], "render.star_mesh")
+    meshes["walls"] = wall_mesh(config.arena)
+    meshes["floor"] = floor_mesh(config.arena, render["floor_uv_scale"])
+
+    used = {"wall", "floor", config["player"]["material"]} | {e.material for e in config.enemies}
+    textures: dict[str, np.ndarray] = {}
+    material_maps = {}
+    for name, values in config["materials"].items():
+        maps = []
+        for slot in ("normal_map", "color_map"):
+            file_name = values[slot]
+            if not file_name or name not in used:
+                maps.append(None)
+                continue
+            if file_name not in textures:
+                textures[file_name] = load_texture(find_asset(file_name, config, f"materials.{name}.{slot}"))
+            maps.append(file_name)
+        material_maps[name] = (maps[0], maps[1])
+    materials = {name: _material(values) for name, values in config["materials"].items()}
+    return SceneResources(meshes, textures, materials, material_maps)

@@ -1,0 +1,25 @@
+#ifndef COMMON_GLSL
+#define COMMON_GLSL
+// Shared by every program: the vertex layout, the per-instance data, the safe maths.
+// Vertex attributes (pyrender's layout, then our per-instance buffer):
+//   0 position, 1 normal, 2 tangent (xyz, w = bitangent sign), 3 uv,
+//   4-7 model-view matrix (per instance), 8-10 normal matrix (per instance),
+//   11 k_a + shininess, 12 k_d + orientation sign (det of the model-view), 13 k_s.
+
+const float TINY = 1e-30;
+
+// v / |v|, or `fallback` where v has no direction (GLSL's normalize(0) is undefined).
+vec3 safe_normalize(vec3 v, vec3 fallback) {
+    float l2 = dot(v, v);
+    return l2 > TINY ? v * inversesqrt(l2) : fallback;
+}
+
+// A unit tangent of unit normal n, branch-free stable for every n (Duff et al. 2017).
+vec3 tangent_from_normal(vec3 n) {
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float b = n.x * n.y * a;
+    return vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+}
+
+#endif

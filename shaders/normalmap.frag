@@ -1,0 +1,44 @@
+#version 330 core
+// Normal mapping: the fragment normal is read from the normal map (tangent space, +Z out
+// of the surface, glTF convention) and turned onto the surface by the tangent frame built
+// from the UV layout. A colour map, if any, multiplies k_a and k_d.
+#include "common.glsl"
+#include "lighting.glsl"
+
+in vec3 v_position;
+in vec3 v_normal;
+in vec4 v_tangent;
+in vec2 v_uv;
+flat in vec3 v_ambient;
+flat in vec4 v_diffuse_shininess;
+flat in vec3 v_specular;
+out vec4 frag_color;
+
+uniform sampler2D u_normal_map;
+uniform sampler2D u_color_map;
+uniform int u_has_normal_map;
+uniform int u_has_color_map;
+
+// Trilinear sample at an explicit level of detail from the UV footprint of the pixel, so
+// that the float64 reference can choose the very same level.
+vec3 sample_map(sampler2D map) {
+    vec2 size = vec2(textureSize(map, 0));
+    vec2 dx = dFdx(v_uv * size);
+    vec2 dy = dFdy(v_uv * size);
+    float rho2 = max(dot(dx, dx), dot(dy, dy));
+    float lod = rho2 > 1.0 ? 0.5 * log2(rho2) : 0.0;
+    return textureLod(map, v_uv, lod).rgb;
+}
+
+void main() {
+    vec3 V = safe_normalize(-v_position, vec3(0.0, 0.0, 1.0));
+    vec3 N = safe_normalize(v_normal, V);
+    vec3 T = v_tangent.xyz - N * dot(N, v_tangent.xyz);
+    T = safe_normalize(T, tangent_from_normal(N));
+    vec3 B = cross(N, T) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
+    vec3 m = u_has_normal_map != 0 ? sample_map(u_normal_map) * 2.0 - 1.0 : vec3(0.0, 0.0, 1.0);
+    vec3 Nm = safe_normalize(T * m.x + B * m.y + N * m.z, N);
+    vec3 albedo = u_has_color_map != 0 ? sample_map(u_color_map) : vec3(1.0);
+    vec3 color = shade(v_position, Nm, v_ambient * albedo, v_diffuse_shininess.rgb * albedo, v_specular, v_diffuse_shininess.a);
+    frag_color = vec4(color, 1.0);
+}
