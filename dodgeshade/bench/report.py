@@ -26,12 +26,17 @@ def machine_description() -> dict:
 def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
     from dodgeshade.bench.sim import bench_simulation, simulation_table
 
-    wanted = set(sections or ["sim"])
+    wanted = set(sections or ["sim", "diff"])
     result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
     lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
     if "sim" in wanted:
         result["sim"] = bench_simulation(quick)
         lines += simulation_table(result["sim"])
+    if "diff" in wanted:
+        from dodgeshade.bench.diff import bench_diff, diff_table
+
+        result["diff"] = bench_diff(quick)
+        lines += ([""] if len(lines) > 2 else []) + diff_table(result["diff"])
     text = "\n".join(lines) + "\n"
     echo(text)
     if out_dir:

@@ -1,0 +1,104 @@
+"""`dodgeshade diff` and `dodgeshade golden update`: thin click commands over dodgeshade.diff.
+Only click is imported here, so that `dodgeshade --help` stays fast."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from dodgeshade.errors import EXIT_MISMATCH
+
+# The defaults of dodgeshade.diff.gates.Gates, repeated so that --help does not import numpy;
+# a test checks that they agree.
+DEFAULTS = {"threshold": 3, "max_fraction": 0.001, "blob_limit": 16, "hard_cap": 64}
+
+
+class Fraction(click.ParamType):
+    name = "FRACTION"
+
+    def convert(self, value, param, ctx):
+        from dodgeshade.diff.gates import parse_fraction
+
+        if isinstance(value, float):
+            return value
+        try:
+            return parse_fraction(value)
+        except ValueError as exc:
+            self.fail(str(exc), param, ctx)
+
+
+def gate_options(command):
+    options = [
+        click.option("--threshold", type=click.IntRange(0, 255), default=DEFAULTS["threshold"], show_default=True,
+                     help="Counts: a pixel is over when its largest channel difference exceeds this."),
+        click.option("--max-fraction", type=Fraction(), default=DEFAULTS["max_fraction"], show_default=True,
+                     help='Largest share of over pixels, as a fraction (0.001) or a percentage ("0.1%").'),
+        click.option("--blob-limit", type=click.IntRange(1), default=DEFAULTS["blob_limit"], show_default=True,
+                     help="A connected blob of this many over pixels fails (16: a 4 x 4 sprite)."),
+        click.option("--hard-cap", type=click.IntRange(0, 255), default=DEFAULTS["hard_cap"], show_default=True,
+                     help="No pixel may differ by more than this many counts."),
+    ]  # fmt: skip
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
+def _gates(threshold, max_fraction, blob_limit, hard_cap):
+    from dodgeshade.diff.gates import Gates
+
+    return Gates(threshold=threshold, max_fraction=max_fraction, blob_limit=blob_limit, hard_cap=hard_cap)
+
+
+@click.command(short_help="Compare frames with approved goldens; exit 0 match, 1 differences, 2 bad input.")
+@click.argument("expected", metavar="EXPECTED")
+@click.argument("actual", metavar="ACTUAL")
+@click.option("--report", "report_dir", type=click.Path(file_okay=False), help="Write index.html and report.json here.")
+@click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON (what report.json holds).")
+@gate_options
+@click.option("--report-limit", type=click.IntRange(1), default=50, show_default=True,
+              help="Frames shown with pictures in the report; the rest are listed.")  # fmt: skip
+@click.option("-v", "--verbose", is_flag=True, help="List every frame, not only those that fail.")
+def diff(expected, actual, report_dir, as_json, threshold, max_fraction, blob_limit, hard_cap, report_limit, verbose):
+    """Compare frames with approved goldens: two PNG files, or two render output folders
+    (frames matched by name). Exit 0 if every frame matches a golden, 1 if any differs, is
+    missing or is new, 2 on bad input. The gates are in the README; a dodgeshade-gates.toml
+    next to the goldens overrides them per test, with a reason."""
+    from dodgeshade.diff.run import diff_paths
+
+    result = diff_paths(expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap))
+    if report_dir:
+        from dodgeshade.diff.report import write_report
+
+        write_report(result, report_dir, limit=report_limit)
+    if as_json:
+        click.echo(json.dumps(result.as_dict(), indent=2))
+    else:
+        click.echo("\n".join(result.lines(verbose=verbose)), err=not result.ok)
+    if not result.ok:
+        sys.exit(EXIT_MISMATCH)
+
+
+@click.group()
+def golden():
+    """Manage approved golden frames."""
+
+
+@golden.command()
+@click.argument("golden_dir", metavar="GOLDEN_DIR")
+@click.argument("actual_dir", metavar="ACTUAL_DIR")
+@gate_options
+@click.option("--add-alternate", is_flag=True,
+              help="Approve a differing frame as a new alternate (NAME.altN.png) instead of replacing its closest golden.")
+@click.option("--dry-run", is_flag=True, help="Say what would be copied; write nothing.")
+def update(golden_dir, actual_dir, threshold, max_fraction, blob_limit, hard_cap, add_alternate, dry_run):
+    """Copy the frames of ACTUAL_DIR that differ from their goldens, or have none, into
+    GOLDEN_DIR (which must exist), and list the goldens no frame uses any more. Frames that
+    pass the gates are left alone."""
+    from dodgeshade.diff.goldens import apply_update, plan_update
+
+    plan = plan_update(golden_dir, actual_dir, _gates(threshold, max_fraction, blob_limit, hard_cap), add_alternate=add_alternate)
+    if not dry_run:
+        apply_update(plan)
+    click.echo("\n".join(plan.lines(dry_run=dry_run)))
