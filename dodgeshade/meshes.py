@@ -133,7 +133,8 @@ def load_obj(path: Path, name: str) -> MeshData:
     import trimesh
 
     try:
-        loaded = trimesh.load(str(path), file_type="obj", process=False, maintain_order=True, force=None)
+        # process=False keeps the file's normals; the default vertex splitting keeps UV seams.
+        loaded = trimesh.load(str(path), file_type="obj", process=False, split_objects=True)
     except Exception as exc:  # trimesh raises many kinds of errors for a broken file
         raise AssetError(f"cannot be read as an OBJ mesh ({type(exc).__name__}: {exc}).", path=path) from None
     geometries = list(loaded.geometry.items()) if isinstance(loaded, trimesh.Scene) else [(name, loaded)]

@@ -1,3 +1,4 @@
+import os
 import subprocess
 import sys
 import textwrap
@@ -5,8 +6,14 @@ from pathlib import Path
 
 import pytest
 
-from dodgeshade.config import parse_config
-from dodgeshade.sim.game import Game
+from dodgeshade.render.platform import select_platform
+
+# GL tests in this process render on OSMesa (PyOpenGL fixes its platform once per process);
+# EGL is exercised in child processes.
+select_platform("osmesa")
+
+from dodgeshade.config import parse_config  # noqa: E402
+from dodgeshade.sim.game import Game  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"
@@ -22,11 +29,12 @@ def make_game(map_text: str, extra: str = "", seed: int = 1) -> Game:
     return Game(make_config(map_text, extra), seed)
 
 
-def run_cli(*args, cwd=ROOT, timeout=120):
-    """Run the dodgeshade command line in a separate process."""
+def run_cli(*args, cwd=ROOT, timeout=120, env=None):
+    """Run the dodgeshade command line in a separate process (with extra environment `env`)."""
     return subprocess.run(
-        [sys.executable, "-m", "dodgeshade", *map(str, args)], cwd=cwd, capture_output=True, text=True, timeout=timeout
-    )
+        [sys.executable, "-m", "dodgeshade", *map(str, args)], cwd=cwd, capture_output=True, text=True,
+        timeout=timeout, env=dict(os.environ, **env) if env else None,
+    )  # fmt: skip
 
 
 @pytest.fixture

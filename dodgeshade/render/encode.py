@@ -4,20 +4,38 @@ disk slows rendering down instead of filling memory."""
 
 from __future__ import annotations
 
-import io
+import struct
 import time
+import zlib
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+SUB_FILTER = 1
+
+
+def _chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
 
 def encode_png(rgb: np.ndarray, level: int) -> bytes:
-    from PIL import Image
-
-    buffer = io.BytesIO()
-    Image.fromarray(rgb).save(buffer, format="PNG", compress_level=level)
-    return buffer.getvalue()
+    """An 8-bit RGB PNG. Every row uses the Sub filter (the difference to the pixel on the
+    left, computed with numpy at once), then zlib at `level` (0: stored, 1: run-length
+    matching, the fastest that still compresses well). Same pixels and zlib, same bytes.
+    About twice as fast as Pillow's encoder at level 1, for a file a few percent larger."""
+    height, width, _ = rgb.shape
+    flat = np.ascontiguousarray(rgb).reshape(height, width * 3)
+    rows = np.empty((height, width * 3 + 1), dtype=np.uint8)
+    rows[:, 0] = SUB_FILTER
+    rows[:, 1:4] = flat[:, :3]
+    np.subtract(flat[:, 3:], flat[:, :-3], out=rows[:, 4:])  # uint8 arithmetic wraps, as PNG wants
+    strategy = zlib.Z_RLE if level == 1 else zlib.Z_DEFAULT_STRATEGY
+    packer = zlib.compressobj(level, zlib.DEFLATED, 15, 9, strategy)
+    data = packer.compress(rows.data) + packer.flush()
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8-bit truecolour, no interlace
+    return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
 
 
 class FrameWriter:

@@ -102,12 +102,15 @@ class GLRenderer:
         from OpenGL import GL
 
         started = time.perf_counter()
+        self.context.make_current()  # another renderer in this process may have taken over
         fb = self.framebuffer
         fb.bind()
         GL.glClearColor(*frame.background, 1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         per_frame = self._frame_uniforms(frame)
-        draws = sorted(frame.draws, key=lambda d: (PROGRAM_ORDER[d.method], d.normal_map or "", d.color_map or ""))
+        # By program, then textures; walls before the floor they hide (the depth test then
+        # rejects hidden floor fragments before they are shaded).
+        draws = sorted(frame.draws, key=lambda d: (PROGRAM_ORDER[d.method], d.mesh == "floor", d.normal_map or "", d.color_map or ""))
         calls = triangles = 0
         current = None
         for draw in draws:
@@ -189,6 +192,7 @@ class GLRenderer:
         return self.programs.compiled
 
     def delete(self) -> None:
+        self.context.make_current()
         for parts in self.meshes.values():
             for gpu in parts:
                 bridge.delete_mesh(gpu)

@@ -1,0 +1,218 @@
+"""The render pipeline end to end: outputs, toggles, platforms, memory, and bad input."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from dodgeshade.config import load_config
+from dodgeshade.describe import FrameBuilder
+from dodgeshade.inputs.autopilot import Autopilot
+from dodgeshade.render.gl_renderer import GLRenderer
+from dodgeshade.render.run import instance_capacities
+from dodgeshade.scene import load_resources
+from dodgeshade.sim.game import Game
+
+from conftest import CONFIGS, ROOT, run_cli
+
+TINY = CONFIGS / "tiny.toml"
+
+
+def frames_of(out):
+    return sorted((out / "frames").glob("frame_*.png"))
+
+
+def pixels(path):
+    return np.asarray(Image.open(path).convert("RGB")).astype(int)
+
+
+def write_script(path, config_path, ticks, events):
+    config = load_config(config_path)
+    lines = [
+        "dodgeshade-inputs 1", f"config_sha256 {config.sha256}", f"seed {config['game']['seed']}",
+        f"ticks {ticks}", "checkpoint_every 0", "---",
+    ] + [f"{tick} {words}" for tick, words in events]  # fmt: skip
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_render_writes_frames_metrics_and_a_complete_manifest(tmp_path):
+    out = tmp_path / "out"
+    result = run_cli("render", TINY, "--out", out, "--frames", "0:12:3", "--size", "80x60", "--preview")
+    assert result.returncode == 0, result.stderr
+    names = [p.name for p in frames_of(out)]
+    assert names == ["frame_000000.png", "frame_000003.png", "frame_000006.png", "frame_000009.png"]
+    assert pixels(out / "frames" / names[0]).shape == (60, 80, 3)
+    records = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [r["frame"] for r in records] == [0, 3, 6, 9] and [r["tick"] for r in records] == [0, 6, 12, 18]
+    for key in ("state_hash", "score", "lives", "shading", "party", "camera", "draw_calls", "triangles",
+                "sim_ms", "render_ms", "readback_ms", "encode_ms"):  # fmt: skip
+        assert key in records[0]
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is True and manifest["frames_written"] == 4
+    assert manifest["config_sha256"] == load_config(TINY).sha256
+    assert manifest["gl"]["renderer"] and manifest["platform"] in ("osmesa", "egl")
+    assert (out / "contact_sheet.png").exists() and (out / "preview.gif").exists()
+    # The frame shows the scene, not a blank: walls, floor and the player give many colours.
+    image = pixels(out / "frames" / names[1])
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200
+
+
+def test_frames_are_identical_in_a_second_process(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    for out in (a, b):
+        assert run_cli("render", TINY, "--out", out, "--frames", "10:14", "--size", "64x48").returncode == 0
+    for x, y in zip(frames_of(a), frames_of(b)):
+        assert x.read_bytes() == y.read_bytes()
+
+
+def test_osmesa_and_egl_render_the_same_frames(tmp_path):
+    outs = {}
+    for platform in ("osmesa", "egl"):
+        outs[platform] = tmp_path / platform
+        result = run_cli("render", TINY, "--out", outs[platform], "--frames", "0:40:8", "--size", "96x72", "--platform", platform)
+        assert result.returncode == 0, result.stderr
+        assert json.loads((outs[platform] / "manifest.json").read_text())["platform"] == platform
+    for x, y in zip(frames_of(outs["osmesa"]), frames_of(outs["egl"])):
+        assert np.abs(pixels(x) - pixels(y)).max() <= 2
+
+
+def test_f_toggle_changes_the_method_at_the_scripted_tick_and_p_starts_the_party(tmp_path):
+    script = write_script(tmp_path / "toggles.inputs", TINY, 48, [(0, "+right"), (10, "f"), (20, "p")])
+    out = tmp_path / "out"
+    result = run_cli("render", TINY, "--inputs", script, "--out", out, "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    records = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    # Events at tick t act on the step from t to t+1: frame 5 (tick 10) is before the toggle.
+    assert [r["shading"] for r in records[:7]] == ["normal"] * 6 + ["flat"]
+    assert [r["party"] for r in records[9:12]] == [False, False, True]  # frame 10 is tick 20
+    assert "flat" in json.loads((out / "manifest.json").read_text())["programs"]
+
+
+def test_party_mode_colours_the_light(tmp_path):
+    plain = write_script(tmp_path / "plain.inputs", TINY, 80, [(0, "+down")])
+    party = write_script(tmp_path / "party.inputs", TINY, 80, [(0, "+down p")])
+    means = {}
+    for name, script in (("plain", plain), ("party", party)):
+        out = tmp_path / name
+        assert run_cli("render", TINY, "--inputs", script, "--out", out, "--frames", "30:31", "--size", "96x72").returncode == 0
+        means[name] = pixels(frames_of(out)[0]).reshape(-1, 3).mean(axis=0)
+    ratio = lambda m: m / m.sum()  # noqa: E731
+    assert np.abs(ratio(means["plain"]) - ratio(means["party"])).max() > 0.01
+
+
+def test_program_count_is_constant_after_the_first_frame_and_memory_stays_flat():
+    config = load_config(TINY)
+    resources = load_resources(config)
+    builder = FrameBuilder(config, resources, 64, 48)
+    renderer = GLRenderer(resources, 64, 48, samples=4, platform="osmesa", methods=builder.methods(True),
+                          capacities=instance_capacities(config, resources))  # fmt: skip
+    game = Game(config)
+    pilot = Autopilot(game.params, game.seed)
+
+    def rss_kib():
+        for line in open("/proc/self/status"):
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+
+    try:
+        counts = []
+        for index in range(300):
+            game.step(*pilot.keys(game.state))
+            game.step(*pilot.keys(game.state))
+            renderer.render(builder.describe(game.state, index))
+            counts.append(renderer.program_count())
+            if index == 30:
+                early = rss_kib()
+        late = rss_kib()
+    finally:
+        renderer.delete()
+    assert set(counts) == {counts[0]}
+    assert late - early < 8 * 1024, f"memory grew by {late - early} KiB over 270 frames"
+
+
+def assert_bad_input(result, *fragments):
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    assert "Traceback" not in result.stderr and result.stderr.startswith("error: ")
+    for fragment in fragments:
+        assert fragment in result.stderr, result.stderr
+
+
+def config_copy(tmp_path, **replace):
+    text = TINY.read_text()
+    for extra in replace.values():
+        text += "\n" + extra + "\n"
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    return path
+
+
+def test_missing_mesh_names_the_key(tmp_path):
+    path = config_copy(tmp_path, player='[player]\nmesh = "ghost.obj"')
+    assert_bad_input(run_cli("render", path, "--out", tmp_path / "o"), "key player.mesh", "ghost.obj")
+
+
+def test_corrupt_texture_names_the_file(tmp_path):
+    (tmp_path / "broken.png").write_bytes(b"\x89PNG\r\n\x1a\n not really")
+    path = config_copy(tmp_path, wall='[materials.wall]\nnormal_map = "broken.png"')
+    assert_bad_input(run_cli("render", path, "--out", tmp_path / "o"), "broken.png", "cannot be read as an image")
+
+
+def test_corrupt_mesh_names_the_file(tmp_path):
+    (tmp_path / "broken.obj").write_text("v 0 0 0\nf 1 2 3 4\nthis is not an obj\n")
+    path = config_copy(tmp_path, player='[player]\nmesh = "broken.obj"')
+    assert_bad_input(run_cli("render", path, "--out", tmp_path / "o"), "broken.obj")
+
+
+def test_shader_that_fails_to_compile_shows_the_file_and_line(tmp_path):
+    shaders = tmp_path / "shaders"
+    shutil.copytree(ROOT / "shaders", shaders)
+    text = (shaders / "lighting.glsl").read_text().replace("float ndl = dot(N, L);", "float ndl = dot(N, L) +;")
+    (shaders / "lighting.glsl").write_text(text)
+    line = next(i for i, text_line in enumerate(text.splitlines(), 1) if "dot(N, L) +;" in text_line)
+    result = run_cli("render", TINY, "--out", tmp_path / "o", env={"DODGESHADE_SHADERS": str(shaders)})
+    assert_bad_input(result, f"lighting.glsl:{line}", "does not compile")
+    manifest = tmp_path / "o" / "manifest.json"
+    assert not manifest.exists() or json.loads(manifest.read_text())["complete"] is False
+
+
+def test_absurd_size_is_refused_with_the_memory_it_needs(tmp_path):
+    assert_bad_input(run_cli("render", TINY, "--out", tmp_path / "o", "--size", "8000x8000"), "GiB", "8000x8000")
+
+
+def test_bad_size_text(tmp_path):
+    assert_bad_input(run_cli("render", TINY, "--out", tmp_path / "o", "--size", "big"), "WIDTHxHEIGHT")
+
+
+def test_empty_frame_range(tmp_path):
+    assert_bad_input(run_cli("render", TINY, "--out", tmp_path / "o", "--frames", "5:5"), "frame range 5:5 is empty")
+
+
+def test_frame_range_past_the_run(tmp_path):
+    assert_bad_input(run_cli("render", TINY, "--out", tmp_path / "o", "--frames", "0:500"), "the run has 120 frames")
+
+
+def test_too_many_samples(tmp_path):
+    assert_bad_input(run_cli("render", TINY, "--out", tmp_path / "o", "--samples", "16", "--size", "32x32"), "--samples 16")
+
+
+def test_non_empty_output_needs_force(tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert_bad_input(run_cli("render", TINY, "--out", out, "--frames", "0:1"), "not empty", "--force")
+    result = run_cli("render", TINY, "--out", out, "--frames", "0:1", "--size", "32x32", "--force")
+    assert result.returncode == 0 and (out / "notes.txt").read_text() == "mine"
+
+
+def test_platform_that_cannot_start_says_what_to_install(monkeypatch):
+    from dodgeshade.render import platform as plat
+
+    monkeypatch.setattr(plat, "active_platform", lambda: None)
+    monkeypatch.setattr(plat, "library_loads", lambda name: "libOSMesa.so.8 could not be loaded (not found)")
+    monkeypatch.setenv("PYOPENGL_PLATFORM", "osmesa")
+    with pytest.raises(plat.PlatformError) as info:
+        plat.select_platform("osmesa")
+    assert "libosmesa6" in str(info.value) and "--platform egl" in str(info.value)
