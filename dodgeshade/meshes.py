@@ -186,9 +186,15 @@ def wall_mesh(arena) -> MeshData:
 
 
 def floor_mesh(arena, uv_scale: float) -> MeshData:
-    """One quad under the whole map at y = 0; u runs along +x, v along -z (upright seen from above)."""
-    w, h = float(arena.columns), float(arena.rows)
-    positions = [(0.0, 0.0, h), (w, 0.0, h), (w, 0.0, 0.0), (0.0, 0.0, 0.0)]
-    uvs = [(x * uv_scale, -z * uv_scale) for x, _, z in positions]
-    normals = [(0.0, 1.0, 0.0)] * 4
-    return MeshData("floor", (make_submesh("floor", positions, normals, uvs, [(0, 1, 2), (0, 2, 3)]),))
+    """The floor plane at y = 0, as one quad per walkable cell (none under walls, so no floor
+    fragment is shaded only to be hidden, and flat shading lights it cell by cell).
+    u runs along +x, v along -z, so the texture is upright seen from above."""
+    positions, uvs, indices = [], [], []
+    for r, c in arena.floor_cells:
+        base = len(positions)
+        for x, z in ((c, r + 1), (c + 1, r + 1), (c + 1, r), (c, r)):
+            positions.append((float(x), 0.0, float(z)))
+            uvs.append((x * uv_scale, -z * uv_scale))
+        indices += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    normals = [(0.0, 1.0, 0.0)] * len(positions)
+    return MeshData("floor", (make_submesh("floor", positions, normals, uvs, indices),))

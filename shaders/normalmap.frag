@@ -19,14 +19,17 @@ uniform sampler2D u_color_map;
 uniform int u_has_normal_map;
 uniform int u_has_color_map;
 
-// Trilinear sample at an explicit level of detail from the UV footprint of the pixel, so
-// that the float64 reference can choose the very same level.
-vec3 sample_map(sampler2D map) {
-    vec2 size = vec2(textureSize(map, 0));
-    vec2 dx = dFdx(v_uv * size);
-    vec2 dy = dFdy(v_uv * size);
-    float rho2 = max(dot(dx, dx), dot(dy, dy));
-    float lod = rho2 > 1.0 ? 0.5 * log2(rho2) : 0.0;
+// Trilinear samples at an explicit level of detail, from the UV footprint of the pixel
+// (derivatives in texels of a 1 x 1 reference map), so that the float64 reference can
+// choose the very same level: lod = log2(footprint * texture side), at least 0.
+float footprint_log2() {
+    vec2 dx = dFdx(v_uv);
+    vec2 dy = dFdy(v_uv);
+    return 0.5 * log2(max(max(dot(dx, dx), dot(dy, dy)), TINY));
+}
+
+vec3 sample_map(sampler2D map, float footprint) {
+    float lod = max(footprint + log2(float(textureSize(map, 0).x)), 0.0);
     return textureLod(map, v_uv, lod).rgb;
 }
 
@@ -36,9 +39,10 @@ void main() {
     vec3 T = v_tangent.xyz - N * dot(N, v_tangent.xyz);
     T = safe_normalize(T, tangent_from_normal(N));
     vec3 B = cross(N, T) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
-    vec3 m = u_has_normal_map != 0 ? sample_map(u_normal_map) * 2.0 - 1.0 : vec3(0.0, 0.0, 1.0);
+    float footprint = footprint_log2();
+    vec3 m = u_has_normal_map != 0 ? sample_map(u_normal_map, footprint) * 2.0 - 1.0 : vec3(0.0, 0.0, 1.0);
     vec3 Nm = safe_normalize(T * m.x + B * m.y + N * m.z, N);
-    vec3 albedo = u_has_color_map != 0 ? sample_map(u_color_map) : vec3(1.0);
+    vec3 albedo = u_has_color_map != 0 ? sample_map(u_color_map, footprint) : vec3(1.0);
     vec3 color = shade(v_position, Nm, v_ambient * albedo, v_diffuse_shininess.rgb * albedo, v_specular, v_diffuse_shininess.a);
     frag_color = vec4(color, 1.0);
 }

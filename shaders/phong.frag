@@ -1,5 +1,6 @@
 #version 330 core
 // Phong shading: the reflection model per fragment, on the interpolated vertex normal.
+// A colour map, if any, contributes its mean colour (Phong reads no textures).
 #include "common.glsl"
 #include "lighting.glsl"
 
@@ -10,9 +11,12 @@ flat in vec4 v_diffuse_shininess;
 flat in vec3 v_specular;
 out vec4 frag_color;
 
+uniform vec3 u_color_mean;  // mean colour of the material's colour map (1 without one)
+
 void main() {
     vec3 V = safe_normalize(-v_position, vec3(0.0, 0.0, 1.0));
     // Interpolated normals can cancel (n and -n on one edge): then face the viewer.
     vec3 N = safe_normalize(v_normal, V);
-    frag_color = vec4(shade(v_position, N, v_ambient, v_diffuse_shininess.rgb, v_specular, v_diffuse_shininess.a), 1.0);
+    vec3 ka = v_ambient * u_color_mean, kd = v_diffuse_shininess.rgb * u_color_mean;
+    frag_color = vec4(shade(v_position, N, ka, kd, v_specular, v_diffuse_shininess.a), 1.0);
 }

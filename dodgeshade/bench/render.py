@@ -91,8 +91,8 @@ def measure(platform: str, quick: bool) -> dict:
             started = time.perf_counter()
             run()
             samples[name].append((time.perf_counter() - started) * 1e3 / n)
-    stock.delete()
     ours.delete()
+    stock.delete()  # last: pyrender's EGL teardown terminates the display every context shares
     folder.cleanup()
     return {"platform": platform, "gl": ours.gl_info, "size": list(SIZE), "samples": config["render"]["samples"],
             "frames_per_round": count, "rounds": rounds, "ms_per_frame": samples}  # fmt: skip

@@ -4,9 +4,12 @@ moved with `scene.set_pose`, and pyrender's OffscreenRenderer."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from dodgeshade.frame import Frame
+from dodgeshade.meshes import wall_mesh
 
 
 def _look_pose(view: np.ndarray) -> np.ndarray:
@@ -45,19 +48,21 @@ class StockPyrenderScene:
                 baseColorTexture=texture(color), normalTexture=texture(normal),
             )  # fmt: skip
 
+        def textured(part):
+            mesh = trimesh.Trimesh(vertices=part.positions, faces=part.indices, vertex_normals=part.normals, process=False)
+            mesh.visual = trimesh.visual.TextureVisuals(uv=part.uvs)
+            return mesh
+
+        # One textured unit cube (its 5 visible faces, as the walls are built), one node per wall cell.
+        cube = wall_mesh(SimpleNamespace(wall_cells=((0, 0),))).parts[0]
         wall_normal, wall_color = resources.material_maps["wall"]
-        cube = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
-        cube.visual = trimesh.visual.TextureVisuals(uv=_box_uvs(cube))
-        wall_mesh = pyrender.Mesh.from_trimesh(cube, material=material(resources.materials["wall"], wall_normal, wall_color))
+        cube_mesh = pyrender.Mesh.from_trimesh(textured(cube), material=material(resources.materials["wall"], wall_normal, wall_color))
         for r, c in config.arena.wall_cells:
             pose = np.eye(4)
-            pose[:3, 3] = (c + 0.5, 0.5, r + 0.5)
-            self.scene.add(wall_mesh, pose=pose)
+            pose[:3, 3] = (c, 0.0, r)
+            self.scene.add(cube_mesh, pose=pose)
         floor_normal, floor_color = resources.material_maps["floor"]
-        floor = trimesh.Trimesh(
-            vertices=resources.meshes["floor"].parts[0].positions, faces=resources.meshes["floor"].parts[0].indices, process=False
-        )
-        floor.visual = trimesh.visual.TextureVisuals(uv=resources.meshes["floor"].parts[0].uvs)
+        floor = textured(resources.meshes["floor"].parts[0])
         self.scene.add(pyrender.Mesh.from_trimesh(floor, material=material(resources.materials["floor"], floor_normal, floor_color)))
         self.nodes = {}  # mesh name -> its nodes, one per possible instance
         first_materials = {draw.mesh: draw.materials[0] for draw in first.draws}
@@ -100,9 +105,3 @@ class StockPyrenderScene:
 
     def delete(self) -> None:
         self.renderer.delete()
-
-
-def _box_uvs(cube) -> np.ndarray:
-    """UVs for trimesh's box: each vertex's two coordinates across the face it is on."""
-    v = np.asarray(cube.vertices) + 0.5
-    return np.stack([v[:, 0] + v[:, 2], v[:, 1]], axis=1) % 1.0

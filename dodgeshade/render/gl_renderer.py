@@ -183,7 +183,7 @@ class GLRenderer:
                 program.set(flag, 1 if slot is not None else 0)
             program.set("u_normal_map", NORMAL_UNIT)
             program.set("u_color_map", COLOR_UNIT)
-        elif draw.method == "flat":
+        elif draw.method in ("flat", "phong"):
             mean = self.texture_means[draw.color_map] if draw.color_map else np.ones(3)
             program.set("u_color_mean", mean)
 
