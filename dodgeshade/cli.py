@@ -227,7 +227,7 @@ def info(as_json):
 @main.command()
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write bench.json and bench.md here.")
-@click.option("--only", "sections", multiple=True, type=click.Choice(["sim", "diff"]), help="Run only these sections.")
+@click.option("--only", "sections", multiple=True, type=click.Choice(["sim", "diff", "render"]), help="Run only these sections.")
 def bench(quick, out_dir, sections):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench

@@ -26,7 +26,7 @@ def machine_description() -> dict:
 def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
     from dodgeshade.bench.sim import bench_simulation, simulation_table
 
-    wanted = set(sections or ["sim", "diff"])
+    wanted = set(sections or ["sim", "diff", "render"])
     result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
     lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
     if "sim" in wanted:
@@ -37,6 +37,11 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
 
         result["diff"] = bench_diff(quick)
         lines += ([""] if len(lines) > 2 else []) + diff_table(result["diff"])
+    if "render" in wanted:
+        from dodgeshade.bench.render import bench_render, render_table
+
+        result["render"] = bench_render(quick)
+        lines += ([""] if len(lines) > 2 else []) + render_table(result["render"])
     text = "\n".join(lines) + "\n"
     echo(text)
     if out_dir:
