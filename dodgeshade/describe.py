@@ -16,7 +16,6 @@ from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.rules import item_position, player_visible
 from dodgeshade.sim.state import GameState
 
-SHADING_CHOICES = ("auto", "phong", "normalmap", "flat")
 ITEM_HEIGHT = 0.35  # centre of an item above the floor
 IDENTITY = np.eye(4)[None]
 
@@ -80,10 +79,10 @@ class FrameBuilder:
         actor = self._method(s, "phong")
         if s.camera_mode != FIRST and player_visible(sim, s):
             model = translate_yaw_scale(s.px, 0.0, s.pz, s.facing_x, s.facing_z)[None]
-            draws.append(self._actor_draw(self.player_mesh, actor, model, (self.player_material,)))
+            draws.append(Draw(self.player_mesh, actor, model, (self.player_material,)))
         for mesh, (indices, materials) in self.enemy_groups.items():
             models = np.stack([translate_yaw_scale(s.enemies[i].x, 0.0, s.enemies[i].z, s.enemies[i].hx, s.enemies[i].hz) for i in indices])
-            draws.append(self._actor_draw(mesh, actor, models, tuple(materials)))
+            draws.append(Draw(mesh, actor, models, tuple(materials)))
         if s.items:
             draws.append(self._items_draw(s))
         stars = []
@@ -108,9 +107,6 @@ class FrameBuilder:
             background=self.background,
             draws=tuple(draws),
         )
-
-    def _actor_draw(self, mesh: str, method: str, models: np.ndarray, materials) -> Draw:
-        return Draw(mesh, method, models, materials)
 
     def _items_draw(self, s: GameState) -> Draw:
         amplitude, bob_per_tick = self.item_bob

@@ -69,10 +69,6 @@ class Frame:
     background: Vec3
     draws: tuple[Draw, ...]
 
-    @property
-    def triangle_count_hint(self) -> int:
-        return sum(d.instances for d in self.draws)
-
 
 def look_at(eye, target, up) -> np.ndarray:
     eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))

@@ -24,9 +24,6 @@ class SceneResources:
     materials: dict[str, Material]
     material_maps: dict[str, tuple[str | None, str | None]]  # material -> (normal map, colour map)
 
-    def triangle_count(self, mesh: str) -> int:
-        return self.meshes[mesh].triangle_count
-
 
 def find_asset(name: str, config: SceneConfig, key: str) -> Path:
     """An asset named in a config: next to the config first, then among the packaged assets."""

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from dodgeshade.sim.collision import overlaps_wall
-from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
+from dodgeshade.sim.keys import LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
 from dodgeshade.sim.lights import LightParams, light_rig
 from dodgeshade.sim.rules import player_visible, speed_factor
 

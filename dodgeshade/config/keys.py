@@ -7,7 +7,6 @@ keep a hostile config from exhausting the machine.
 from __future__ import annotations
 
 from dodgeshade.config.schema import (
-    Bool,
     Cell,
     Choice,
     Float,

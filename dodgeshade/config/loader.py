@@ -11,7 +11,7 @@ from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
 from dodgeshade.config.keys import SCENE
-from dodgeshade.errors import ConfigError
+from dodgeshade.errors import ConfigError, read_user_file
 
 MAX_CONFIG_BYTES = 4 << 20
 
@@ -60,15 +60,7 @@ def canonical_json(values: dict[str, Any]) -> str:
 def load_config(path: str | Path, overrides: dict | None = None) -> SceneConfig:
     """Load and check a config; `overrides` (a nested dict of keys) replaces values before the checks."""
     path = str(path)
-    try:
-        with open(path, "rb") as handle:
-            raw = handle.read(MAX_CONFIG_BYTES + 1)
-    except FileNotFoundError:
-        raise ConfigError("no such file; give the path of a scene config (a .toml file).", path=path) from None
-    except OSError as exc:
-        raise ConfigError(f"cannot be read: {exc.strerror}.", path=path) from None
-    if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(f"is larger than {MAX_CONFIG_BYTES >> 20} MiB; a scene config is a small TOML file.", path=path)
+    raw = read_user_file(path, MAX_CONFIG_BYTES, ConfigError, "a scene config (a .toml file)")
     return parse_config(raw, path, overrides)
 
 

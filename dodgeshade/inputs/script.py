@@ -29,7 +29,7 @@ from pathlib import Path
 
 from dodgeshade.atomic import partial_name
 from dodgeshade.config.keys import MAX_TICKS
-from dodgeshade.errors import ScriptError
+from dodgeshade.errors import ScriptError, read_user_file
 from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
 
 MAGIC = "dodgeshade-inputs"
@@ -76,15 +76,7 @@ class InputScript:
 
 def read_script(path: str | Path) -> InputScript:
     path = str(path)
-    try:
-        with open(path, "rb") as handle:
-            raw = handle.read(MAX_SCRIPT_BYTES + 1)
-    except FileNotFoundError:
-        raise ScriptError("no such file; give the path of an input script.", path=path) from None
-    except OSError as exc:
-        raise ScriptError(f"cannot be read: {exc.strerror}.", path=path) from None
-    if len(raw) > MAX_SCRIPT_BYTES:
-        raise ScriptError(f"is larger than {MAX_SCRIPT_BYTES >> 20} MiB.", path=path)
+    raw = read_user_file(path, MAX_SCRIPT_BYTES, ScriptError, "an input script")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
