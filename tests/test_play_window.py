@@ -1,0 +1,382 @@
+"""`dodgeshade play` in a real window: under Xvfb (started here), keys sent with xdotool.
+
+A played session records a script that replays (verify, simulate, render) to the state the
+window ended in, and the window's last image is the frame `render` draws for that state;
+closing the window, Ctrl-C or a kill mid-run leave a valid script; without a display, play
+fails at once, saying that render works headless.
+"""
+
+import ctypes
+import ctypes.util
+import json
+import os
+import select
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dodgeshade.inputs.script import read_script
+
+from conftest import CONFIGS, ROOT, run_cli
+
+XVFB, XDOTOOL = shutil.which("Xvfb"), shutil.which("xdotool")
+needs_x = pytest.mark.skipif(not (XVFB and XDOTOOL), reason="needs Xvfb and xdotool (Debian: apt-get install xvfb xdotool)")
+SIZE = (160, 120)
+TIMEOUT = 60  # generous: a loaded CI machine starts the renderer slowly
+
+
+@pytest.fixture(scope="module")
+def display():
+    if not (XVFB and XDOTOOL):
+        pytest.skip("needs Xvfb and xdotool (Debian: apt-get install xvfb xdotool)")
+    read_end, write_end = os.pipe()
+    # -displayfd: Xvfb picks a free display number and writes it to the pipe when it is ready.
+    proc = subprocess.Popen([XVFB, "-displayfd", str(write_end), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+                            pass_fds=(write_end,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    os.close(write_end)
+    number = b""
+    deadline = time.monotonic() + 30
+    while not number.endswith(b"\n") and time.monotonic() < deadline:
+        if select.select([read_end], [], [], 0.5)[0]:
+            chunk = os.read(read_end, 16)
+            if not chunk:
+                break
+            number += chunk
+    os.close(read_end)
+    if not number.strip().isdigit():
+        proc.kill()
+        pytest.fail(f"Xvfb did not start (it said {number!r}, exit status {proc.poll()})")
+    yield f":{number.decode().strip()}"
+    proc.terminate()
+    proc.wait(10)
+
+
+class Play:
+    """One `dodgeshade play` process on its own copy of tiny.toml (so that its window title
+    and its renderer's command line are its own)."""
+
+    def __init__(self, display, tmp_path, name, *args, env=None, size=SIZE):
+        self.display = display
+        self.config = tmp_path / f"{name}.toml"
+        shutil.copy(CONFIGS / "tiny.toml", self.config)
+        self.record = tmp_path / f"{name}.inputs"
+        self.title = f"play: .*{name}[.]toml"
+        width, height = size
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "dodgeshade", "play", str(self.config), "--record", str(self.record),
+             "--size", f"{width}x{height}", "--platform", "osmesa", "--json", *map(str, args)],
+            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            env=dict(os.environ, DISPLAY=display, **(env or {})),
+        )  # fmt: skip
+
+    def xdo(self, *args):
+        return subprocess.run([XDOTOOL, *args], env=dict(os.environ, DISPLAY=self.display), capture_output=True,
+                              text=True, timeout=TIMEOUT, check=True).stdout  # fmt: skip
+
+    def window(self) -> str:
+        return self.xdo("search", "--sync", "--name", self.title).split()[0]
+
+    def wait_ticks(self, ticks) -> int:
+        """Wait until the recording on disk covers `ticks` (the game is running)."""
+        deadline = time.monotonic() + TIMEOUT
+        while time.monotonic() < deadline:
+            assert self.proc.poll() is None, self.proc.communicate()
+            if self.record.exists():
+                covered = read_script(self.record).ticks  # valid whenever we look
+                if covered >= ticks:
+                    return covered
+            time.sleep(0.05)
+        pytest.fail(f"the recording did not reach tick {ticks}")
+
+    def finish(self):
+        out, err = self.proc.communicate(timeout=TIMEOUT)
+        return self.proc.returncode, out, err
+
+    def renderer_pid(self) -> int | None:
+        """The pid of this session's renderer child while it runs."""
+        for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+            try:
+                words = cmdline.read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if b"dodgeshade.play.render_worker" in words and str(self.config).encode() in words:
+                return int(cmdline.parent.name)
+        return None
+
+    def renderer_alive(self) -> bool:
+        return self.renderer_pid() is not None
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.communicate()
+
+
+@pytest.fixture
+def session(display, tmp_path):
+    started = []
+
+    def start(name, *args, **kwargs):
+        play = Play(display, tmp_path, name, *args, **kwargs)
+        started.append(play)
+        return play
+
+    yield start
+    for play in started:
+        play.kill()
+
+
+def send_wm_delete(display: str, window: str) -> None:
+    """What a window manager does when the close button is clicked: a WM_DELETE_WINDOW message."""
+    x11 = ctypes.cdll.LoadLibrary(ctypes.util.find_library("X11") or "libX11.so.6")
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    x11.XInternAtom.restype = ctypes.c_ulong
+    x11.XInternAtom.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int]
+    x11.XSendEvent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_long, ctypes.c_void_p]
+    x11.XFlush.argtypes = x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+
+    class ClientMessage(ctypes.Structure):
+        _fields_ = [("type", ctypes.c_int), ("serial", ctypes.c_ulong), ("send_event", ctypes.c_int),
+                    ("display", ctypes.c_void_p), ("window", ctypes.c_ulong), ("message_type", ctypes.c_ulong),
+                    ("format", ctypes.c_int), ("data", ctypes.c_long * 5)]  # fmt: skip
+
+    class XEvent(ctypes.Union):
+        _fields_ = [("xclient", ClientMessage), ("pad", ctypes.c_long * 24)]
+
+    dpy = x11.XOpenDisplay(display.encode())
+    assert dpy, f"cannot open {display}"
+    event = XEvent()
+    event.xclient.type = 33  # ClientMessage
+    event.xclient.window = int(window)
+    event.xclient.message_type = x11.XInternAtom(dpy, b"WM_PROTOCOLS", 0)
+    event.xclient.format = 32
+    event.xclient.data[0] = x11.XInternAtom(dpy, b"WM_DELETE_WINDOW", 0)
+    assert x11.XSendEvent(dpy, int(window), 0, 0, ctypes.byref(event))
+    x11.XFlush(dpy)
+    x11.XCloseDisplay(dpy)
+
+
+def events_of(script) -> list[str]:
+    from dodgeshade.sim.keys import held_names, tap_names
+
+    words = []
+    for _, ev in sorted(script.events.items()):
+        words += [f"-{k}" for k in held_names(ev.release)] + [f"+{k}" for k in held_names(ev.press)] + tap_names(ev.taps)
+    return words
+
+
+def replay_final_frame(config_path, script) -> np.ndarray:
+    """The final state of the script's replay, drawn the way `render` draws a frame."""
+    from dodgeshade.config import load_config
+    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.inputs.sources import ScriptSource
+    from dodgeshade.render.gl_renderer import GLRenderer
+    from dodgeshade.render.run import instance_capacities
+    from dodgeshade.scene import load_resources
+    from dodgeshade.sim.game import Game
+
+    config = load_config(config_path)
+    game = Game(config, script.seed)
+    source = ScriptSource(script)
+    while game.state.tick < script.ticks:
+        game.step(*source.keys(game.state))
+    resources = load_resources(config)
+    builder = FrameBuilder(config, resources, *SIZE)
+    renderer = GLRenderer(resources, *SIZE, samples=config["render"]["samples"], platform="osmesa",
+                          methods=builder.methods(True), capacities=instance_capacities(config, resources))  # fmt: skip
+    try:
+        rgb, _, _ = renderer.render(builder.describe(game.state, 0))
+        return rgb.copy()
+    finally:
+        renderer.delete()
+
+
+@needs_x
+def test_a_played_session_replays_to_what_the_window_showed(session, tmp_path):
+    from PIL import Image
+
+    shot = tmp_path / "shot.png"
+    play = session("keys", "--screenshot", shot)
+    window = play.window()
+    play.wait_ticks(30)
+    play.xdo("windowfocus", "--sync", window)
+    play.xdo("keydown", "Right")
+    time.sleep(0.4)
+    play.xdo("keyup", "Right")
+    for key in ("f", "p", "c", "space"):
+        play.xdo("key", key)
+        time.sleep(0.1)
+    play.xdo("key", "space")  # unpause
+    play.xdo("keydown", "s")
+    time.sleep(0.3)
+    play.xdo("keyup", "s")
+    time.sleep(0.2)
+    play.xdo("key", "Escape")
+    code, out, err = play.finish()
+    assert code == 0, err
+    summary = json.loads(out)
+    script = read_script(play.record)
+    assert summary["stop"] == "quit" and summary["ticks"] == script.ticks
+    assert script.source == "play" and script.checkpoints[script.ticks] == summary["state_hash"]
+    words = events_of(script)
+    for word in ("+right", "-right", "+down", "-down", "f", "p", "c"):
+        assert words.count(word) == 1, words
+    assert words.count("space") == 2, words
+    assert (summary["shading"], summary["party"], summary["camera"]) == ("flat", True, "top")
+    # The round trip: verify, simulate and render replay it to the states that were played.
+    verify = run_cli("verify", play.record)
+    assert verify.returncode == 0, verify.stderr
+    replay = run_cli("simulate", play.config, "--inputs", play.record, "--json")
+    assert json.loads(replay.stdout)["state_hash"] == summary["state_hash"]
+    out_dir = tmp_path / "render"
+    stop = script.ticks // 2  # frames of ticks 0, 60, 120, ... (ticks_per_frame 2)
+    rendered = run_cli("render", play.config, "--inputs", play.record, "--out", out_dir, "--size", "160x120",
+                       "--platform", "osmesa", "--frames", f"0:{stop}:30")  # fmt: skip
+    assert rendered.returncode == 0, rendered.stderr
+    metrics = [json.loads(line) for line in (out_dir / "metrics.jsonl").read_text().splitlines()]
+    assert len(metrics) >= 2
+    for record in metrics:
+        assert record["state_hash"] == script.checkpoints[record["tick"]]
+    # The window's last image (above its status band) is the frame render draws for the final state.
+    image = np.asarray(Image.open(shot).convert("RGB"))
+    assert image.shape[1] == SIZE[0] and image.shape[0] > SIZE[1]
+    assert np.array_equal(image[: SIZE[1]], replay_final_frame(play.config, script))
+    assert not play.renderer_alive()
+
+
+@needs_x
+@pytest.mark.parametrize("how", ["close button", "window destroyed", "ctrl-c", "ctrl-c in the window"])
+def test_closing_mid_run_leaves_a_complete_script(session, tmp_path, how):
+    shot = tmp_path / "shot.png"
+    play = session(how.replace(" ", "_").replace("-", "_"), "--screenshot", shot)
+    window = play.window()
+    play.wait_ticks(30)
+    play.xdo("windowfocus", "--sync", window)
+    play.xdo("keydown", "Left")  # still held when the window goes
+    time.sleep(0.2)
+    if how == "close button":
+        send_wm_delete(play.display, window)
+    elif how == "window destroyed":
+        play.xdo("windowclose", window)
+    elif how == "ctrl-c":
+        play.proc.send_signal(signal.SIGINT)
+    else:
+        play.xdo("key", "ctrl+c")  # a shortcut, not the c key: the camera does not change
+    code, out, err = play.finish()
+    play.xdo("keyup", "Left")
+    summary = json.loads(out)
+    if how.startswith("ctrl-c"):
+        assert code == 130 and "interrupted" in err and summary["stop"] == "interrupt"
+    else:
+        assert code == 0, err
+        assert summary["stop"] == "close"
+    script = read_script(play.record)
+    assert script.ticks == summary["ticks"] >= 30 and script.checkpoints[script.ticks] == summary["state_hash"]
+    assert "+left" in events_of(script) and "c" not in events_of(script)
+    # A destroyed window cannot be read back; the others show their last state to the end.
+    assert shot.exists() == (how != "window destroyed") and (summary["screenshot"] is None) == (how == "window destroyed")
+    verify = run_cli("verify", play.record)
+    assert verify.returncode == 0, verify.stderr
+    assert not play.renderer_alive()
+
+
+@needs_x
+def test_a_killed_session_leaves_a_valid_script_of_all_but_the_last_half_second(session):
+    play = session("killed")
+    play.window()
+    seen = play.wait_ticks(30)
+    time.sleep(1.0)  # two more flushes at 60 ticks/s, unless the machine stalls badly
+    play.proc.kill()  # no chance to clean up
+    play.finish()
+    script = read_script(play.record)  # whole lines only, a consistent header
+    assert script.ticks >= seen + 30 and script.checkpoints[script.ticks]
+    verify = run_cli("verify", play.record)
+    assert verify.returncode == 0, verify.stderr
+    deadline = time.monotonic() + 10
+    while play.renderer_alive() and time.monotonic() < deadline:  # its input closed with the window's process
+        time.sleep(0.1)
+    assert not play.renderer_alive()
+
+
+@needs_x
+def test_a_crashed_renderer_ends_play_with_the_recording_intact(session):
+    play = session("crashed")
+    play.window()
+    play.wait_ticks(30)
+    os.kill(play.renderer_pid(), signal.SIGKILL)
+    code, out, err = play.finish()
+    assert code == 2 and "the renderer process was killed by signal 9" in err, err
+    script = read_script(play.record)
+    assert f"The recording {play.record} is complete up to tick {script.ticks}." in err
+    assert script.ticks >= 30 and script.checkpoints[script.ticks]
+    assert run_cli("verify", play.record).returncode == 0
+
+
+@needs_x
+def test_real_time_whatever_the_frame_rate(session):
+    """A frame size the renderer cannot draw 60 times a second: frames drop, ticks do not."""
+    play = session("slow", "--ticks", 90, size=(1280, 960))
+    code, out, err = play.finish()
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["stop"] == "ticks" and summary["ticks"] == 90
+    assert summary["seconds"] >= 1.49  # 90 ticks at 60 per second: never faster than real time
+    assert 1 <= summary["frames_shown"] < 60
+    script = read_script(play.record)
+    assert script.ticks == 90 and script.checkpoints[90] == summary["state_hash"]
+    assert run_cli("verify", play.record).returncode == 0
+
+
+@needs_x
+def test_a_renderer_that_cannot_start_is_reported(session, tmp_path):
+    shaders = tmp_path / "shaders"
+    shaders.mkdir()  # DODGESHADE_SHADERS pointing at a folder with no GLSL in it
+    play = session("broken", env={"DODGESHADE_SHADERS": str(shaders)})
+    code, out, err = play.finish()
+    assert code == 2 and f"error: {shaders}" in err and "Traceback" not in err, err
+    assert f"The recording {play.record} is complete up to tick 0." in err
+    script = read_script(play.record)  # what there is, is valid: the initial checkpoint
+    assert script.ticks == 0 and list(script.checkpoints) == [0]
+
+
+def test_without_a_display_play_fails_at_once(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    record = tmp_path / "never.inputs"
+    started = time.monotonic()
+    result = subprocess.run([sys.executable, "-m", "dodgeshade", "play", CONFIGS / "tiny.toml", "--record", record],
+                            cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT, env=env)  # fmt: skip
+    assert result.returncode == 2
+    message = result.stderr
+    assert "DISPLAY is not set" in message and "needs a display" in message
+    assert "dodgeshade render" in message and "headless" in message and "Traceback" not in message
+    assert time.monotonic() - started < 10  # nothing was loaded or started first
+    assert not record.exists()
+
+
+def test_an_unreachable_display_is_the_same_clear_error(tmp_path):
+    number = next(n for n in range(977, 1100) if not Path(f"/tmp/.X11-unix/X{n}").exists())
+    record = tmp_path / "never.inputs"
+    result = run_cli("play", CONFIGS / "tiny.toml", "--record", record, env={"DISPLAY": f":{number}"})
+    assert result.returncode == 2
+    assert f"cannot connect to the display ':{number}'" in result.stderr and "headless" in result.stderr
+    assert not record.exists()
+
+
+def test_the_window_process_never_imports_pyopengl():
+    """PyOpenGL (the renderer's GL) and pyglet's GLX cannot share a process; only the
+    renderer child may import it."""
+    code = (
+        "import sys, dodgeshade.play.cli, dodgeshade.play.window, dodgeshade.play.session, dodgeshade.play.render_worker\n"
+        "import dodgeshade.play.recorder, dodgeshade.config, dodgeshade.render.frames, dodgeshade.render.run, pyglet\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('OpenGL', 'pyrender')))"
+    )
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]"
