@@ -8,7 +8,17 @@ import math
 import numpy as np
 
 from dodgeshade.config import SceneConfig
-from dodgeshade.frame import DirectionalLight, Draw, Frame, Material, PointLight, look_at, perspective, translate_yaw_scale
+from dodgeshade.frame import (
+    DirectionalLight,
+    Draw,
+    Frame,
+    Material,
+    PointLight,
+    look_at,
+    perspective,
+    program_key,
+    translate_yaw_scale,
+)
 from dodgeshade.scene import SceneResources, mesh_key
 from dodgeshade.sim.camera import FIRST, CameraParams, camera_pose
 from dodgeshade.sim.lights import LightParams, light_rig, turn_fraction
@@ -39,6 +49,7 @@ class FrameBuilder:
         self.item_material = Material((0.0,) * 3, tuple(items["color"]), (0.0,) * 3, 1.0)
         self.star_material = Material((0.0,) * 3, tuple(self.lights.star_color), (0.0,) * 3, 1.0)
         self.background = tuple(config["render"]["background"])
+        self.lighting = config["lighting"]["model"]
         m = resources.materials
         self.player_material = m[config["player"]["material"]]
         self.enemy_groups = {}  # mesh -> (indices, materials)
@@ -51,13 +62,13 @@ class FrameBuilder:
         self.star_mesh = mesh_key("star", config["render"]["star_mesh"])
 
     def methods(self, flat_possible: bool) -> set[str]:
-        """The programs a run can need: compiled before the first frame, none after."""
+        """The programs a run can need (keys of dodgeshade.frame.program_key: the method, and
+        the lighting model unless classic): compiled before the first frame, none after."""
         if self.shading != "auto":
-            return {self.shading, "unlit"}
-        methods = {"phong", "normalmap", "unlit"}
-        if flat_possible:
-            methods.add("flat")
-        return methods
+            methods = {self.shading, "unlit"}
+        else:
+            methods = {"phong", "normalmap", "unlit"} | ({"flat"} if flat_possible else set())
+        return {program_key(m, self.lighting) for m in methods}
 
     def _method(self, state: GameState, own: str) -> str:
         if self.shading != "auto":
@@ -106,6 +117,7 @@ class FrameBuilder:
             wobble_phase=rig.wobble_phase,
             background=self.background,
             draws=tuple(draws),
+            lighting=self.lighting,
         )
 
     def _items_draw(self, s: GameState) -> Draw:

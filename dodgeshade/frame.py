@@ -12,8 +12,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dodgeshade.frame_check import check_frame
+
 METHODS = ("phong", "normalmap", "flat", "unlit")
 LIT_METHODS = ("phong", "normalmap", "flat")
+# The reflection models: "classic" (ours, README "Shading") and "seed" (the seed game's own
+# formulas, a preset for comparing them: README "Accuracy").
+LIGHTING_MODELS = ("classic", "seed")
+# The order both renderers draw in: by program, then textures; walls before the floor they
+# hide. Only exact depth ties depend on it (GL_LESS keeps the first drawn).
+PROGRAM_ORDER = {"normalmap": 0, "phong": 1, "flat": 2, "unlit": 3}
 
 Vec3 = tuple[float, float, float]
 
@@ -68,6 +76,27 @@ class Frame:
     wobble_phase: float  # [0, 1)
     background: Vec3
     draws: tuple[Draw, ...]
+    lighting: str = "classic"  # one of LIGHTING_MODELS
+
+    def validate(self) -> None:
+        """Refuse a frame that cannot be drawn: NaN or infinity anywhere, a singular
+        transform, an attenuation that is not finite at d = 0."""
+        check_frame(self)
+
+
+def program_key(method: str, lighting: str) -> str:
+    """The GL program that draws `method` under `lighting`: "phong", "phong:seed", ...
+    (unlit has no lighting, so it has one program)."""
+    return method if lighting == "classic" or method == "unlit" else f"{method}:{lighting}"
+
+
+def split_program_key(key: str) -> tuple[str, str]:
+    method, _, lighting = key.partition(":")
+    return method, lighting or "classic"
+
+
+def draw_order(draws) -> list[Draw]:
+    return sorted(draws, key=lambda d: (PROGRAM_ORDER[d.method], d.mesh == "floor", d.normal_map or "", d.color_map or ""))
 
 
 def look_at(eye, target, up) -> np.ndarray:

@@ -188,13 +188,16 @@ def wall_mesh(arena) -> MeshData:
 def floor_mesh(arena, uv_scale: float) -> MeshData:
     """The floor plane at y = 0, as one quad per walkable cell (none under walls, so no floor
     fragment is shaded only to be hidden, and flat shading lights it cell by cell).
-    u runs along +x, v along -z, so the texture is upright seen from above."""
+    u runs along +x, v along -z, so the texture is upright seen from above. Each quad's uvs
+    are shifted by whole repeats towards 0 (the same texels, as the texture repeats): float32
+    keeps about 1e-3 texel of precision at u = 20 on a 512-texel map, 1e-5 near 0."""
     positions, uvs, indices = [], [], []
     for r, c in arena.floor_cells:
         base = len(positions)
+        shift = (np.floor(c * uv_scale), np.floor(-(r + 1) * uv_scale))
         for x, z in ((c, r + 1), (c + 1, r + 1), (c + 1, r), (c, r)):
             positions.append((float(x), 0.0, float(z)))
-            uvs.append((x * uv_scale, -z * uv_scale))
+            uvs.append((x * uv_scale - shift[0], -z * uv_scale - shift[1]))
         indices += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
     normals = [(0.0, 1.0, 0.0)] * len(positions)
     return MeshData("floor", (make_submesh("floor", positions, normals, uvs, indices),))

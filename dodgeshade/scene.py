@@ -23,6 +23,7 @@ class SceneResources:
     textures: dict[str, np.ndarray]  # name -> (H, W, 3) uint8, row 0 = top of the image
     materials: dict[str, Material]
     material_maps: dict[str, tuple[str | None, str | None]]  # material -> (normal map, colour map)
+    texture_filter: str = "fast"  # how textures are stored on the GPU (dodgeshade.textures); both renderers read it
 
 
 def find_asset(name: str, config: SceneConfig, key: str) -> Path:
@@ -96,4 +97,4 @@ def load_resources(config: SceneConfig) -> SceneResources:
             maps.append(file_name)
         material_maps[name] = (maps[0], maps[1])
     materials = {name: _material(values) for name, values in config["materials"].items()}
-    return SceneResources(meshes, textures, materials, material_maps)
+    return SceneResources(meshes, textures, materials, material_maps, render["texture_filter"])

@@ -5,8 +5,15 @@
 //   0 position, 1 normal, 2 tangent (xyz, w = bitangent sign), 3 uv,
 //   4-7 model-view matrix (per instance), 8-10 normal matrix (per instance),
 //   11 k_a + shininess, 12 k_d + orientation sign (det of the model-view), 13 k_s.
+// The float64 reference renderer (dodgeshade/reference/shading.py) mirrors every guard here.
 
-const float TINY = 1e-30;
+// Below this squared length a vector has no direction worth trusting: float32 noise in an
+// interpolated unit vector is about 1e-7, so |v| < 1e-6 counts as zero (a normal that
+// cancels out exactly on a pixel gives the same fallback in float32 and in float64).
+const float TINY = 1e-12;
+// Eye-space positions carry float32 rounding of about 1e-7 |P| (more through the model-view
+// product): nearer than POSITION_EPS * max(1, |P|), two points count as one.
+const float POSITION_EPS = 4e-6;
 
 // v / |v|, or `fallback` where v has no direction (GLSL's normalize(0) is undefined).
 vec3 safe_normalize(vec3 v, vec3 fallback) {

@@ -1,9 +1,15 @@
 #include "common.glsl"
 
-// The reflection model, once for all three lit methods (eye space):
-//   I = I_a k_a + sum over lights of  C att (k_d max(N.L, 0) + k_s max(R.V, 0)^n),
-// with R = reflect(-L, N), no highlight where N.L <= 0, att = 1 / (kc + kl d + kq d^2)
-// (finite at d = 0), and the sum clamped to [0, 1].
+// The reflection model, once for all three lit methods (eye space), with one directional and
+// two point lights. Two models, chosen at compile time (one program per model a run uses):
+//
+// classic (ours):
+//   I = I_a k_a + sum over lights with N.L > 0 of  C att (k_d N.L + k_s max(R.V, 0)^n),
+//   R = 2 (N.L) N - L, att = 1 / (kc + kl d + kq d^2) (finite at d = 0: kc > 0), clamped to [0, 1].
+// seed (#define SEED_LIGHTING; the seed game's formulas, to compare against):
+//   I = I_a k_a + sum over lights of  clamp(C katt k_d max(N.L, 0), 0, 1)
+//                                   + clamp(C katt k_s max(R.V, 0)^0.8, 0, 0.5),
+//   katt = 5 / d (1 for the directional light), R = normalize(-reflect(L, N)), clamped to [0, 1].
 
 uniform vec3 u_ambient;
 uniform vec3 u_dir_direction;         // unit, towards the light
@@ -18,6 +24,21 @@ float specular_power(float x, float n) {
     return x > 0.0 ? pow(x, n) : 0.0;
 }
 
+// How near two eye-space points may be and still be told apart, around P.
+float position_eps(vec3 P) {
+    return POSITION_EPS * max(1.0, length(P));
+}
+
+// Direction L from P to point light i, and d^2 = dot(d, d): a light at the fragment lights
+// it head-on (L = N).
+vec3 point_direction(int i, vec3 P, vec3 N, float eps, out float d2) {
+    vec3 d = u_point_position[i] - P;
+    d2 = dot(d, d);
+    return d2 <= eps * eps ? N : d * inversesqrt(d2);
+}
+
+#ifndef SEED_LIGHTING
+
 vec3 one_light(vec3 N, vec3 V, vec3 L, vec3 color, float att, vec3 kd, vec3 ks, float n) {
     float ndl = dot(N, L);
     if (ndl <= 0.0) return vec3(0.0);
@@ -29,13 +50,45 @@ vec3 one_light(vec3 N, vec3 V, vec3 L, vec3 color, float att, vec3 kd, vec3 ks, 
 vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
     vec3 color = u_ambient * ka + one_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks, n);
+    float eps = position_eps(P);
     for (int i = 0; i < 2; ++i) {
-        vec3 d = u_point_position[i] - P;
-        float d2 = dot(d, d);
-        vec3 L = d2 > TINY ? d * inversesqrt(d2) : N;  // a light at the fragment lights it head-on
+        float d2;
+        vec3 L = point_direction(i, P, N, eps, d2);
         vec3 k = u_point_attenuation[i];
-        float att = 1.0 / (k.x + k.y * sqrt(d2) + k.z * d2);
+        // A light in the fragment's tangent plane (its height N.L d within rounding of 0) does
+        // not light it: float32 noise would otherwise decide, pixel by pixel, whether a
+        // highlight shows (lights at orbit_height 0 lie in the floor's plane).
+        bool in_plane = d2 > eps * eps && dot(N, L) * sqrt(d2) <= eps;
+        float att = in_plane ? 0.0 : 1.0 / (k.x + k.y * sqrt(d2) + k.z * d2);
         color += one_light(N, V, L, u_point_color[i], att, kd, ks, n);
     }
     return clamp(color, 0.0, 1.0);
 }
+
+#else
+
+const float SEED_EXPONENT = 0.8;  // the seed's shininess, whatever the material's
+
+// One light as the seed lit it: clamped per light, and a highlight even where N.L < 0.
+vec3 seed_light(vec3 N, vec3 V, vec3 L, vec3 color, float katt, vec3 kd, vec3 ks) {
+    float ndl = dot(N, L);
+    vec3 R = safe_normalize(2.0 * ndl * N - L, N);  // normalize(-reflect(L, N))
+    vec3 diffuse = clamp(color * katt * kd * max(ndl, 0.0), 0.0, 1.0);
+    vec3 specular = clamp(color * katt * ks * specular_power(max(dot(R, V), 0.0), SEED_EXPONENT), 0.0, 0.5);
+    return diffuse + specular;
+}
+
+vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
+    vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
+    vec3 color = u_ambient * ka + seed_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks);
+    float eps = position_eps(P);
+    for (int i = 0; i < 2; ++i) {
+        float d2;
+        vec3 L = point_direction(i, P, N, eps, d2);
+        float katt = 5.0 / max(sqrt(d2), eps);  // the seed's 5/d, singular at d = 0: floored
+        color += seed_light(N, V, L, u_point_color[i], katt, kd, ks);
+    }
+    return clamp(color, 0.0, 1.0);
+}
+
+#endif

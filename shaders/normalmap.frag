@@ -33,15 +33,50 @@ vec3 sample_map(sampler2D map, float footprint) {
     return textureLod(map, v_uv, lod).rgb;
 }
 
-void main() {
-    vec3 V = safe_normalize(-v_position, vec3(0.0, 0.0, 1.0));
-    vec3 N = safe_normalize(v_normal, V);
+#ifndef SEED_LIGHTING
+
+// The map's normal m turned onto the surface by the tangent frame (T, B, N) of the UVs.
+vec3 mapped_normal(vec3 N, vec3 m) {
     vec3 T = v_tangent.xyz - N * dot(N, v_tangent.xyz);
     T = safe_normalize(T, tangent_from_normal(N));
     vec3 B = cross(N, T) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
+    return safe_normalize(T * m.x + B * m.y + N * m.z, N);
+}
+
+#else
+
+in vec3 v_object_normal;
+flat in mat3 v_normal_matrix;
+
+// The seed's skew matrix, as it wrote it: its columns make ss(v) w = w x v, the transpose
+// of the cross-product matrix [v]x.
+mat3 ss(vec3 v) {
+    mat3 m;
+    m[0] = vec3(0.0, -v[2], v[1]);
+    m[1] = vec3(v[2], 0.0, -v[0]);
+    m[2] = vec3(-v[1], v[0], 0.0);
+    return m;
+}
+
+// The seed's normal mapping: a Rodrigues-style rotation from -Z and the object-space vertex
+// normal, R = I + ss(c) + ss(c)^2 / (1 + z.n + 0.001) with z = (0, 0, -1), c = z x n; the UVs
+// play no part.
+vec3 mapped_normal(vec3 N, vec3 m) {
+    vec3 n = safe_normalize(v_object_normal, vec3(0.0, 0.0, 1.0));
+    vec3 z = vec3(0.0, 0.0, -1.0);
+    mat3 S = ss(cross(z, n));
+    mat3 R = mat3(1.0) + S + S * S * (1.0 / (1.0 + dot(z, n) + 0.001));
+    return safe_normalize(v_normal_matrix * (R * safe_normalize(m, vec3(0.0, 0.0, 1.0))), N);
+}
+
+#endif
+
+void main() {
+    vec3 V = safe_normalize(-v_position, vec3(0.0, 0.0, 1.0));
+    vec3 N = safe_normalize(v_normal, V);
     float footprint = footprint_log2();
     vec3 m = u_has_normal_map != 0 ? sample_map(u_normal_map, footprint) * 2.0 - 1.0 : vec3(0.0, 0.0, 1.0);
-    vec3 Nm = safe_normalize(T * m.x + B * m.y + N * m.z, N);
+    vec3 Nm = mapped_normal(N, m);
     vec3 albedo = u_has_color_map != 0 ? sample_map(u_color_map, footprint) : vec3(1.0);
     vec3 color = shade(v_position, Nm, v_ambient * albedo, v_diffuse_shininess.rgb * albedo, v_specular, v_diffuse_shininess.a);
     frag_color = vec4(color, 1.0);

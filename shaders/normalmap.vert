@@ -8,6 +8,10 @@ out vec2 v_uv;
 flat out vec3 v_ambient;
 flat out vec4 v_diffuse_shininess;
 flat out vec3 v_specular;
+#ifdef SEED_LIGHTING
+out vec3 v_object_normal;       // the seed built its rotation from the object-space normal
+flat out mat3 v_normal_matrix;
+#endif
 
 void main() {
     vec4 p = i_model_view * vec4(wobbled(a_position), 1.0);
@@ -19,5 +23,9 @@ void main() {
     v_ambient = i_ambient_shininess.rgb;
     v_diffuse_shininess = vec4(i_diffuse_sign.rgb, i_ambient_shininess.a);
     v_specular = i_specular.rgb;
+#ifdef SEED_LIGHTING
+    v_object_normal = a_normal;
+    v_normal_matrix = i_normal_matrix;
+#endif
     gl_Position = u_projection * p;
 }

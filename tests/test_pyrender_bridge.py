@@ -58,21 +58,6 @@ def test_primitive_vertex_layout_is_the_one_our_shaders_declare(context):
         bridge.delete_mesh(mesh)
 
 
-def test_texture_upload_keeps_image_orientation(context):
-    from OpenGL import GL
-
-    image = np.zeros((4, 2, 3), dtype=np.uint8)
-    image[0] = (255, 0, 0)  # top row red
-    texture = bridge.upload_texture(image)
-    try:
-        bridge.bind_texture(texture, 0)
-        data = np.frombuffer(GL.glGetTexImage(GL.GL_TEXTURE_2D, 0, GL.GL_RGB, GL.GL_UNSIGNED_BYTE), np.uint8).reshape(4, 2, 3)
-        assert (data[3] == (255, 0, 0)).all()  # GL row 3 (v = 1, top) holds the image's top row
-        assert GL.glGetTexParameteriv(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER) == GL.GL_LINEAR_MIPMAP_LINEAR
-    finally:
-        bridge.delete_texture(texture)
-
-
 def test_egl_platform_attributes_the_bridge_overrides():
     # In a child process: importing pyrender's EGL module switches PyOpenGL's platform to EGL.
     code = (

@@ -18,6 +18,8 @@ from dodgeshade.config.schema import (
     TableMap,
     Vec,
 )
+from dodgeshade.frame import LIGHTING_MODELS
+from dodgeshade.textures import TEXTURE_FILTERS
 
 MAX_MAP_ROWS = 200
 MAX_MAP_COLUMNS = 200
@@ -144,6 +146,17 @@ LIGHTS = Table(
     }
 )
 
+LIGHTING = Table(
+    {
+        "model": Choice(
+            "classic",
+            LIGHTING_MODELS,
+            "reflection model: classic (ours) or seed (the seed game's formulas: 5/d attenuation, exponent 0.8, "
+            "per-light clamps, Rodrigues normal-map rotation; for comparison)",
+        ),
+    }
+)
+
 CAMERA = Table(
     {
         "mode": Choice("follow", CAMERA_MODES, "camera at the start; the c key cycles follow, top, first"),
@@ -197,6 +210,12 @@ RENDER = Table(
         "samples": Int(4, 1, 16, "multisamples per pixel for anti-aliasing (1: none; --samples overrides)"),
         "background": Vec((0.04, 0.05, 0.08), 0.0, 1.0, doc="clear colour"),
         "floor_uv_scale": Float(1.0, 0.0, 100.0, "floor texture repeats per world unit", lo_open=True),
+        "texture_filter": Choice(
+            "fast",
+            TEXTURE_FILTERS,
+            "fast: 8-bit texels (llvmpipe filters them in 8-bit fixed point); exact: 16-bit texels, filtered in "
+            "float, as the reference renderer does (for accuracy runs; slower)",
+        ),
         "star_mesh": Str("star.obj", "drawn at each point light"),
     }
 )
@@ -210,6 +229,7 @@ SCENE = Table(
         "enemy": TableList(ENEMY, MAX_ENEMIES, "one table per enemy"),
         "items": ITEMS,
         "lights": LIGHTS,
+        "lighting": LIGHTING,
         "camera": CAMERA,
         "materials": TableMap(MATERIAL, DEFAULT_MATERIALS),
         "render": RENDER,

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
+from dodgeshade.frame import split_program_key
 from dodgeshade.resources import data_dir
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -27,6 +28,11 @@ PROGRAM_FILES = {
 }
 
 
+# Compile-time variants of the lighting model: the seed's formulas are a second set of
+# functions in lighting.glsl and normalmap.frag behind this #define (README "Accuracy").
+LIGHTING_DEFINES = {"classic": (), "seed": ("SEED_LIGHTING",)}
+
+
 class ShaderError(AssetError):
     """A shader that does not compile or link."""
 
@@ -37,9 +43,10 @@ class Source:
     files: list[Path]  # source-string number -> file, for error messages
 
 
-def assemble(name: str, shader_dir: Path | None = None) -> Source:
-    """The text of shader `name` with its includes expanded; `#line` directives keep the
-    numbering of each file, with one source-string number per file."""
+def assemble(name: str, shader_dir: Path | None = None, defines: tuple[str, ...] = ()) -> Source:
+    """The text of shader `name` with its includes expanded and `defines` defined after the
+    #version line; `#line` directives keep the numbering of each file, with one source-string
+    number per file."""
     shader_dir = shader_dir or data_dir("shaders")
     files: list[Path] = []
 
@@ -61,6 +68,7 @@ def assemble(name: str, shader_dir: Path | None = None) -> Source:
             else:
                 out.append(line)
                 if i == 1 and line.startswith("#version"):
+                    out += [f"#define {d} 1" for d in (defines if not stack else ())]
                     out.append(f"#line 2 {number}")
         return out
 
@@ -141,10 +149,13 @@ class Program:
 
 
 def build_program(name: str, shader_dir: Path | None = None) -> Program:
+    """Compile the program `name`, a key of dodgeshade.frame.program_key ("phong", "phong:seed")."""
     from OpenGL import GL
 
-    vert_name, frag_name = PROGRAM_FILES[name]
-    vert, frag = assemble(vert_name, shader_dir), assemble(frag_name, shader_dir)
+    method, lighting = split_program_key(name)
+    vert_name, frag_name = PROGRAM_FILES[method]
+    defines = LIGHTING_DEFINES[lighting]
+    vert, frag = assemble(vert_name, shader_dir, defines), assemble(frag_name, shader_dir, defines)
     shaders = [_compile(GL.GL_VERTEX_SHADER, vert), _compile(GL.GL_FRAGMENT_SHADER, frag)]
     handle = GL.glCreateProgram()
     for s in shaders:
@@ -168,8 +179,8 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
 
 
 class ProgramCache:
-    """One program per shading method, keyed by the method alone (never by a context object,
-    which is what keeps pyrender's own cache from ever hitting under OSMesa)."""
+    """One program per shading method and lighting model, keyed by those alone (never by a
+    context object, which is what keeps pyrender's own cache from ever hitting under OSMesa)."""
 
     def __init__(self, shader_dir: Path | None = None):
         self.shader_dir = shader_dir

@@ -1,8 +1,9 @@
 """The one module that touches pyrender's private API.
 
 dodgeshade takes from pyrender what it does well: starting an OSMesa or EGL context, and
-uploading meshes (VAO, vertex and instance buffers, GL_STATIC_DRAW) and textures (with
-mipmaps) once. It owns the rest (programs, uniforms, draw order, framebuffer, readback).
+uploading meshes (VAO, vertex and instance buffers, GL_STATIC_DRAW) once. It owns the rest
+(programs, uniforms, draw order, textures with their mip chains (dodgeshade.render.textures),
+framebuffer, readback).
 pyrender-maintained is pinned (pyproject.toml); tests/test_pyrender_bridge.py checks every
 internal relied on here, so a changed pyrender fails loudly instead of drawing garbage.
 """
@@ -112,29 +113,3 @@ def upload_submesh(part, capacity: int) -> GpuMesh:
 
 def delete_mesh(mesh: GpuMesh) -> None:
     mesh.primitive.delete()
-
-
-def upload_texture(image: np.ndarray):
-    """Upload an (H, W, 3) uint8 image (row 0 at the top) with mipmaps, repeating; returns
-    pyrender's Texture (bind with `bind_texture`)."""
-    import pyrender
-    from OpenGL import GL
-
-    GL.glPixelStorei(GL.GL_UNPACK_ALIGNMENT, 1)  # rows of any width
-    sampler = pyrender.Sampler(
-        magFilter=GL.GL_LINEAR, minFilter=GL.GL_LINEAR_MIPMAP_LINEAR, wrapS=GL.GL_REPEAT, wrapT=GL.GL_REPEAT
-    )
-    texture = pyrender.Texture(source=image, source_channels="RGB", sampler=sampler)
-    texture._add_to_context()
-    return texture
-
-
-def bind_texture(texture, unit: int) -> None:
-    from OpenGL import GL
-
-    GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
-    texture._bind()
-
-
-def delete_texture(texture) -> None:
-    texture._remove_from_context()

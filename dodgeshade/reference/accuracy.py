@@ -1,0 +1,202 @@
+"""`dodgeshade accuracy`: the figures of README "Accuracy", measured here and now: the GL
+renderer against the reference on a game scene (per method, 1 and 4 samples, both texture
+filters), on every hard case (both lighting models), the seed's formulas against ours, and
+the tessellated sphere and torus against their exact surfaces.
+
+GL renders in this process, so the platform must have been chosen before OpenGL was imported
+(dodgeshade.render.platform.select_platform); the command line does that.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from dodgeshade.frame import program_key
+from dodgeshade.reference import analytic
+from dodgeshade.reference.errors import Comparison, combine, combine_comparisons, compare, metrics, table
+from dodgeshade.reference.hardcases import all_cases
+from dodgeshade.reference.render import ReferenceRenderer
+from dodgeshade.reference.shading import MODELS, SEED_CHOICES, Model
+
+SHADINGS = ("auto", "phong", "normalmap", "flat")
+ALL_PROGRAMS = ("phong", "normalmap", "flat", "unlit")
+
+
+class GL:
+    """GL renderers for one platform, made on demand and kept for the frames that follow."""
+
+    def __init__(self, platform: str = "osmesa"):
+        self.platform = platform
+
+    def renderer(self, resources, width, height, samples, lighting="classic", capacities=None):
+        from dodgeshade.render.gl_renderer import GLRenderer
+
+        methods = {program_key(m, lighting) for m in ALL_PROGRAMS}
+        return GLRenderer(resources, width, height, samples=samples, platform=self.platform, methods=methods,
+                          capacities=capacities or {name: 1 for name in resources.meshes})  # fmt: skip
+
+    def image(self, frame, resources, samples=1) -> np.ndarray:
+        renderer = self.renderer(resources, frame.width, frame.height, samples, frame.lighting)
+        try:
+            return renderer.render(frame)[0].copy()
+        finally:
+            renderer.delete()
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    config: str
+    inputs: str | None
+    frames: str
+    size: tuple[int, int] = (160, 120)
+
+
+def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: str = "classic"):
+    """(frames, resources, capacities) of a config's run, with the filter and model given."""
+    from dodgeshade.config import load_config
+    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.inputs.script import read_script
+    from dodgeshade.reference.run import described_frames, frame_range
+    from dodgeshade.render.run import instance_capacities
+    from dodgeshade.scene import load_resources
+
+    config = load_config(spec.config, overrides={"render": {"texture_filter": texture_filter}, "lighting": {"model": lighting}})
+    script = read_script(spec.inputs) if spec.inputs else None
+    resources = load_resources(config)
+    builder = FrameBuilder(config, resources, *spec.size, shading)
+    frames = [frame for _, frame in described_frames(config, script, frame_range(config, script, spec.frames), builder)]
+    return frames, resources, instance_capacities(config, resources)
+
+
+def scene_accuracy(gl: GL, spec: SceneSpec, texture_filters=("exact", "fast"), samples_list=(1, 4), lighting="classic"):
+    """Rows (label, Comparison over all frames) for every shading, sample count and filter."""
+    rows = []
+    for texture_filter in texture_filters:
+        for shading in SHADINGS:
+            frames, resources, capacities = scene_frames(spec, shading, texture_filter, lighting)
+            for samples in samples_list:
+                renderer = gl.renderer(resources, *spec.size, samples, lighting, capacities)
+                reference = ReferenceRenderer(resources, samples)
+                try:
+                    parts = []
+                    for frame in frames:
+                        image = renderer.render(frame)[0].copy()
+                        ref = reference.render(frame)
+                        parts.append(compare(image, ref.color, ref.edges))
+                finally:
+                    renderer.delete()
+                rows.append((f"{shading}, {samples} sample{'s' if samples > 1 else ''}, {texture_filter}", combine_comparisons(parts)))
+    return rows
+
+
+@dataclass(frozen=True)
+class HardCaseResult:
+    name: str
+    what: str
+    lighting: str
+    samples: int
+    comparison: Comparison
+    finite: bool  # no NaN or infinity anywhere in the reference's colours
+
+
+def hard_case_accuracy(gl: GL, lightings=("classic", "seed"), samples_list=(1, 4), cases=None) -> list[HardCaseResult]:
+    out = []
+    for case in cases or all_cases():
+        frame, resources = case.build("exact")
+        for lighting in lightings:
+            f = replace(frame, lighting=lighting)
+            for samples in samples_list:
+                ref = ReferenceRenderer(resources, samples).render(f)
+                image = gl.image(f, resources, samples)
+                out.append(HardCaseResult(case.name, case.what, lighting, samples, compare(image, ref.color, ref.edges),
+                                          bool(np.isfinite(ref.exact).all())))  # fmt: skip
+    return out
+
+
+def hard_case_table(results: list[HardCaseResult]) -> list[str]:
+    """One row per case: the worst interior and silhouette figures over models and samples."""
+    lines = ["| case | what it exercises | interior max | % > 0 | % > 1 | silhouette max | % > 1 | finite | target |",
+             "|---|---|---:|---:|---:|---:|---:|---|---|"]  # fmt: skip
+    by_case: dict[str, list[HardCaseResult]] = {}
+    for r in results:
+        by_case.setdefault(r.name, []).append(r)
+    for name, rs in by_case.items():
+        interior = combine([r.comparison.interior for r in rs])
+        silhouette = combine([r.comparison.silhouette for r in rs])
+        finite = all(r.finite for r in rs)
+        verdict = "met" if all(r.comparison.interior.meets_target for r in rs) else "missed"
+        lines.append(f"| {name} | {rs[0].what} | {interior.max_error} | {100 * interior.over_0:.2f} | {100 * interior.over_1:.3f} | {silhouette.max_error} | "
+                     f"{100 * silhouette.over_1:.3f} | {'yes' if finite else 'NO'} | {verdict} |")  # fmt: skip
+    return lines
+
+
+def seed_breakdown(scene: SceneSpec | None = None, cases=None) -> list[tuple[str, dict]]:
+    """Each of the seed's choices alone, and all of them (the seed preset), against ours, in
+    the reference (so only the formulas differ): (scene, {choice: Metrics over all pixels})
+    for every hard case and, with `scene`, the game scene's frames together."""
+
+    def row(frames_and_resources):
+        out = {}
+        for label, model in [(c, Model(**{c: True})) for c in SEED_CHOICES] + [("seed preset", MODELS["seed"])]:
+            parts = []
+            for frame, resources in frames_and_resources:
+                ours = ReferenceRenderer(resources, 1).render(frame).color
+                parts.append(metrics(ReferenceRenderer(resources, 1, model).render(frame).color, ours))
+            out[label] = combine(parts)
+        return out
+
+    rows = []
+    if scene is not None:
+        frames, resources, _ = scene_frames(scene, "auto", "exact")
+        rows.append((f"{scene.config}, frames {scene.frames}", row([(f, resources) for f in frames])))
+    for case in cases or all_cases():
+        rows.append((case.name, row([case.build("exact")])))
+    return rows
+
+
+def seed_table(rows) -> list[str]:
+    labels = list(SEED_CHOICES) + ["seed preset"]
+    lines = ["| scene | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels),
+             "| (mean error in counts / % of pixels off by more than 2) |" + " |" * len(labels)]  # fmt: skip
+    for name, by_choice in rows:
+        cells = [f"{by_choice[c].mean_error:.1f} / {100 * by_choice[c].over_2:.0f}%" for c in labels]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def analytic_accuracy(gl: GL, quick: bool = False):
+    levels = {"sphere": ((8, 4), (16, 8), (32, 16)), "torus": ((12, 6), (24, 12), (48, 24))} if quick else analytic.LEVELS
+    rows = []
+    for surface in ("sphere", "torus"):
+        rows += analytic.study(lambda frame, resources: gl.image(frame, resources, 1), (surface,), levels[surface])
+    return rows
+
+
+def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print) -> dict:
+    """Everything above, as markdown sections (echoed as they are done) and a JSON-able dict."""
+    sections, data = [], {}
+
+    def section(title, lines):
+        text = f"### {title}\n\n" + "\n".join(lines) + "\n"
+        sections.append(text)
+        echo(text)
+
+    scene_rows = scene_accuracy(gl, scene, texture_filters=("exact",) if quick else ("exact", "fast"))
+    section(f"{scene.config} at {scene.size[0]}x{scene.size[1]}, frames {scene.frames}: GL against the reference", table(scene_rows, "method"))
+    data["scene"] = {name: c.as_dict() for name, c in scene_rows}
+    cases = all_cases()[::4] if quick else None
+    hard = hard_case_accuracy(gl, cases=cases)
+    section("hard cases: GL against the reference (worst of both lighting models, 1 and 4 samples)", hard_case_table(hard))
+    data["hard_cases"] = [{"name": r.name, "lighting": r.lighting, "samples": r.samples, "finite": r.finite,
+                           **r.comparison.as_dict()} for r in hard]  # fmt: skip
+    seed = seed_breakdown(scene, cases)
+    section("the seed's formulas against ours, one choice at a time (reference, 1 sample, all pixels)", seed_table(seed))
+    data["seed_vs_classic"] = {name: {c: m.as_dict() for c, m in by.items()} for name, by in seed}
+    study = analytic_accuracy(gl, quick)
+    section("tessellations against the exact surfaces (GL, 1 sample, pixels both cover)", analytic.study_table(study))
+    data["analytic"] = [{"surface": r.surface, "grid": [r.columns, r.rows], "triangles": r.triangles, "method": r.method,
+                         "only_one_covers": r.coverage_only_one, **r.error.as_dict()} for r in study]  # fmt: skip
+    data["markdown"] = "\n".join(sections)
+    return data

@@ -1,0 +1,99 @@
+"""The accuracy commands: `reference`, `error` and `accuracy`, thin over dodgeshade.reference."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from dodgeshade.errors import EXIT_MISMATCH
+
+
+@click.command()
+@click.argument("config_path", metavar="CONFIG")
+@click.option("--out", "out_dir", required=True, type=click.Path(), help="Output folder (frames/, edges/, manifest.json).")
+@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Replay this input script (default: the autopilot).")
+@click.option("--frames", help="Frames START:STOP[:STEP], as for render (default: all; the reference is slow).")
+@click.option("--size", help="WIDTHxHEIGHT (default: render.width x render.height; 160x120 is a good size).")
+@click.option("--shading", default="auto", show_default=True, type=click.Choice(["auto", "phong", "normalmap", "flat"]),
+              help="Force one method on every lit object, as for render.")
+@click.option("--samples", type=click.Choice(["1", "4"]), help="Samples per pixel, as GL's (default: render.samples).")
+@click.option("--exact", is_flag=True, help="Also write the unquantised colours, exact/frame_NNNNNN.npy (float32).")
+@click.option("--force", is_flag=True, help="Replace a previous reference run in a non-empty --out folder.")
+@click.option("--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config.")
+def reference(config_path, out_dir, inputs_path, frames, size, shading, samples, exact, force, allow_config_mismatch):
+    """Render frames with the float64 reference renderer (the same frames render would draw)."""
+    from dodgeshade.config import load_config
+    from dodgeshade.inputs.script import read_script
+    from dodgeshade.reference.run import ReferenceOptions, reference_run
+    from dodgeshade.render.frames import parse_size
+    from dodgeshade.verify import check_config_matches
+
+    config = load_config(config_path)
+    script = None
+    if inputs_path:
+        script = read_script(inputs_path)
+        check_config_matches(script, config, allow_config_mismatch)
+    options = ReferenceOptions(out=out_dir, frames=frames, size=parse_size(size) if size else None, shading=shading,
+                               samples=int(samples) if samples else None, exact=exact, force=force)  # fmt: skip
+    progress = None
+    if sys.stderr.isatty():
+        def progress(done, total):
+            click.echo(f"\rreference: {done}/{total} frames", err=True, nl=done == total)
+    manifest = reference_run(config, options, script, progress)
+    width, height = manifest["size"]
+    click.echo(f"{out_dir}: {manifest['frames_written']} reference frames at {width}x{height}, {manifest['samples']} "
+               f"sample(s), {manifest['seconds_per_frame']} s per frame.")  # fmt: skip
+
+
+@click.command()
+@click.argument("gl_dir", metavar="GL_DIR", type=click.Path(file_okay=False))
+@click.argument("ref_dir", metavar="REF_DIR", type=click.Path(file_okay=False))
+@click.option("--maps", "maps_dir", type=click.Path(file_okay=False), help="Write a heat map per frame, error.json and error.md here.")
+@click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
+def error(gl_dir, ref_dir, maps_dir, as_json):
+    """Compare GL frames with reference frames: errors of interior and silhouette pixels;
+    exit 1 when a frame misses the accuracy target on its interior pixels."""
+    from dodgeshade.reference.compare import compare_folders
+
+    result = compare_folders(gl_dir, ref_dir, maps_dir)
+    if as_json:
+        click.echo(json.dumps(result.as_dict(), indent=2))
+    else:
+        click.echo("\n".join(result.markdown()))
+        for note in result.notes:
+            click.echo(f"note: {note}")
+        verdict = "meet" if result.meets_target else "miss"
+        click.echo(f"the interior pixels {verdict} the accuracy target (max 2 counts, 99.9% within 1)"
+                   + (f"; heat maps in {maps_dir}" if maps_dir else "") + ".")  # fmt: skip
+    if not result.meets_target:
+        sys.exit(EXIT_MISMATCH)
+
+
+@click.command()
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write accuracy.md and accuracy.json here.")
+@click.option("--config", "config_path", help="The game scene to measure (default: the bundled default.toml).")
+@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Its input script (default: the autopilot).")
+@click.option("--frames", default="0:120:20", show_default=True, help="Frames of the game scene.")
+@click.option("--size", default="160x120", show_default=True, help="Size of the game scene's frames.")
+@click.option("--platform", "platform_name", default="auto", show_default=True, type=click.Choice(["auto", "osmesa", "egl"]))
+@click.option("--quick", is_flag=True, help="Fewer cases and levels, for a fast look.")
+def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, quick):
+    """Measure the GL renderer against the reference and the exact surfaces (README "Accuracy")."""
+    from dodgeshade.atomic import write_text_atomic
+    from dodgeshade.render.frames import parse_size
+    from dodgeshade.render.platform import select_platform
+
+    chosen = select_platform(platform_name)  # before anything imports OpenGL
+    from dodgeshade.reference.accuracy import GL, SceneSpec, report
+
+    from dodgeshade.resources import bundled_config
+
+    spec = SceneSpec(config_path or str(bundled_config("default")), inputs_path, frames, parse_size(size))
+    data = report(GL(chosen), spec, quick, echo=click.echo)
+    if out_dir:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        write_text_atomic(Path(out_dir) / "accuracy.md", data["markdown"])
+        write_text_atomic(Path(out_dir) / "accuracy.json", json.dumps(data, indent=2) + "\n")

@@ -1,0 +1,87 @@
+"""`dodgeshade error GL_DIR REF_DIR`: a GL render folder against a reference folder, frame by
+frame, interior and silhouette pixels apart (the silhouette masks come from the reference
+run's edges/), with heat maps on request."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
+from dodgeshade.diff.folders import open_folder
+from dodgeshade.diff.images import decode_png, encode_png
+from dodgeshade.errors import UserError
+from dodgeshade.reference.errors import Comparison, combine_comparisons, compare, error_map, heatmap, table
+
+# Manifest fields that must agree for the comparison to mean what it says.
+MATCHING = ("size", "samples", "shading", "config_sha256", "frames")
+
+
+@dataclass
+class FolderComparison:
+    frames: list[tuple[str, Comparison]]
+    total: Comparison
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def meets_target(self) -> bool:
+        return all(c.interior.meets_target for _, c in self.frames)
+
+    def as_dict(self) -> dict:
+        return {"frames": {name: c.as_dict() for name, c in self.frames}, "total": self.total.as_dict(),
+                "meets_target": self.meets_target, "notes": self.notes}  # fmt: skip
+
+    def markdown(self) -> list[str]:
+        return table(self.frames + [("all frames", self.total)])
+
+
+def _notes(gl_manifest: dict | None, ref_manifest: dict | None) -> list[str]:
+    if not gl_manifest or not ref_manifest:
+        return ["no manifest on one side: the runs' settings could not be checked against each other"]
+    notes = []
+    for key in MATCHING:
+        if key in gl_manifest and key in ref_manifest and gl_manifest[key] != ref_manifest[key]:
+            notes.append(f"{key} differs: GL {gl_manifest[key]!r}, reference {ref_manifest[key]!r}")
+    if ref_manifest.get("texture_filter") == "fast":
+        notes.append('render.texture_filter is "fast": llvmpipe filters 8-bit textures in fixed point, which the '
+                     'reference does not imitate; use "exact" for the accuracy target')  # fmt: skip
+    return notes
+
+
+def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Path | None = None) -> FolderComparison:
+    gl = open_folder(Path(gl_dir), "GL")
+    ref = open_folder(Path(ref_dir), "reference")
+    edges_dir = Path(ref_dir) / "edges"
+    if not edges_dir.is_dir():
+        raise UserError("has no edges/ folder: it must be the output of `dodgeshade reference`, whose silhouette "
+                        "masks tell interior from silhouette pixels.", path=ref_dir)  # fmt: skip
+    names = [n for n in ref.pngs if n in gl.pngs]
+    missing = [n for n in ref.pngs if n not in gl.pngs]
+    if not names:
+        raise UserError(f"has none of the reference's frames ({', '.join(list(ref.pngs)[:3]) or 'none'}); "
+                        "render the same --frames into it.", path=gl_dir)  # fmt: skip
+    notes = _notes(gl.manifest, ref.manifest)
+    if missing:
+        notes.append(f"{len(missing)} reference frame(s) have no GL frame: {', '.join(missing[:5])}")
+    if maps_dir is not None:
+        Path(maps_dir).mkdir(parents=True, exist_ok=True)
+    rows = []
+    for name in names:
+        a, b = decode_png(gl.pngs[name])[..., :3], decode_png(ref.pngs[name])[..., :3]
+        edge_path = edges_dir / f"{name}.png"
+        if not edge_path.is_file():
+            raise UserError(f"has no silhouette mask for {name} (expected {edge_path.name}).", path=edges_dir)
+        edges = decode_png(edge_path)[..., 0] > 127
+        if a.shape != b.shape or edges.shape != a.shape[:2]:
+            raise UserError(f"{name}: GL frame is {a.shape[1]} x {a.shape[0]}, reference {b.shape[1]} x {b.shape[0]}; "
+                            "render both at the same --size.", path=gl.pngs[name])  # fmt: skip
+        rows.append((name, compare(a, b, edges)))
+        if maps_dir is not None:
+            write_bytes_atomic(Path(maps_dir) / f"{name}.png", encode_png(heatmap(error_map(a, b), edges)))
+    total = combine_comparisons([c for _, c in rows])
+    result = FolderComparison(rows, total, notes)
+    if maps_dir is not None:
+        write_text_atomic(Path(maps_dir) / "error.json", json.dumps(result.as_dict(), indent=2) + "\n")
+        write_text_atomic(Path(maps_dir) / "error.md", "\n".join(result.markdown()) + "\n")
+    return result

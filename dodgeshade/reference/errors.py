@@ -1,0 +1,140 @@
+"""How far a GL frame is from its reference: per-pixel error maps and metrics, reported apart
+for interior and silhouette pixels.
+
+A pixel is a *silhouette* (edge) pixel when the reference does not see the same triangle at
+its centre and at its four 4x sample positions (raster.PROBES): a triangle edge, an
+intersection or the outline of an object crosses it. Every other pixel is *interior*: one
+triangle covers it whole, so the two renderers can differ there only by arithmetic.
+
+Errors are in 8-bit counts; a pixel's error is its largest channel difference.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+# The accuracy target (README "Accuracy"): at most 2 counts anywhere, at least 99.9% of the
+# pixels within 1 count.
+TARGET_MAX = 2
+TARGET_WITHIN_1 = 0.999
+
+
+@dataclass(frozen=True)
+class Metrics:
+    pixels: int
+    max_error: int  # counts, the largest channel difference
+    mean_error: float  # counts, mean absolute difference over channels
+    rmse: float  # counts, over channels
+    psnr_db: float | None  # None where the images are equal (infinite)
+    over_0: float  # fraction of pixels that differ at all
+    over_1: float  # fraction of pixels whose error is more than 1 count
+    over_2: float  # ... more than 2 counts
+
+    @property
+    def meets_target(self) -> bool:
+        return self.max_error <= TARGET_MAX and 1.0 - self.over_1 >= TARGET_WITHIN_1
+
+    def as_dict(self) -> dict:
+        return {**asdict(self), "meets_target": self.meets_target}
+
+
+def error_map(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(H, W) int: each pixel's largest channel difference, in counts."""
+    return np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=-1)
+
+
+def metrics(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> Metrics:
+    """The metrics of the pixels of `mask` (all when None) of two (H, W, 3) uint8 images."""
+    mask = np.ones(a.shape[:2], bool) if mask is None else mask
+    d = np.abs(a[mask].astype(np.int64) - b[mask].astype(np.int64))  # (n, 3)
+    n = int(mask.sum())
+    if n == 0:
+        return Metrics(0, 0, 0.0, 0.0, None, 0.0, 0.0, 0.0)
+    worst = d.max(axis=1)
+    squares = float(np.square(d).mean())
+    rmse = math.sqrt(squares)
+    return Metrics(
+        pixels=n,
+        max_error=int(worst.max()),
+        mean_error=float(d.mean()),
+        rmse=rmse,
+        psnr_db=None if squares == 0 else 20.0 * math.log10(255.0 / rmse),
+        over_0=float((worst > 0).mean()),
+        over_1=float((worst > 1).mean()),
+        over_2=float((worst > 2).mean()),
+    )
+
+
+@dataclass(frozen=True)
+class Comparison:
+    interior: Metrics
+    silhouette: Metrics
+    all: Metrics
+
+    def as_dict(self) -> dict:
+        return {"interior": self.interior.as_dict(), "silhouette": self.silhouette.as_dict(), "all": self.all.as_dict()}
+
+
+def compare(gl: np.ndarray, reference: np.ndarray, edges: np.ndarray) -> Comparison:
+    return Comparison(metrics(gl, reference, ~edges), metrics(gl, reference, edges), metrics(gl, reference))
+
+
+def combine_comparisons(parts: list[Comparison]) -> Comparison:
+    """The comparisons of several frames together, side by side."""
+    return Comparison(*(combine([getattr(c, side) for c in parts]) for side in ("interior", "silhouette", "all")))
+
+
+def combine(parts: list[Metrics]) -> Metrics:
+    """The metrics of several frames' pixels together (weighted by their pixel counts)."""
+    n = sum(p.pixels for p in parts)
+    if n == 0:
+        return Metrics(0, 0, 0.0, 0.0, None, 0.0, 0.0, 0.0)
+    squares = sum(p.rmse**2 * p.pixels for p in parts) / n
+    return Metrics(
+        pixels=n,
+        max_error=max(p.max_error for p in parts),
+        mean_error=sum(p.mean_error * p.pixels for p in parts) / n,
+        rmse=math.sqrt(squares),
+        psnr_db=None if squares == 0 else 20.0 * math.log10(255.0 / math.sqrt(squares)),
+        over_0=sum(p.over_0 * p.pixels for p in parts) / n,
+        over_1=sum(p.over_1 * p.pixels for p in parts) / n,
+        over_2=sum(p.over_2 * p.pixels for p in parts) / n,
+    )
+
+
+# Heat map colours by error in counts: 0 black (silhouette pixels dark grey, so the split
+# shows), 1 blue, 2 green, 3-4 yellow, 5-16 orange, more red.
+HEAT = ((1, (40, 60, 220)), (2, (0, 190, 60)), (4, (230, 220, 0)), (16, (255, 130, 0)), (256, (255, 0, 0)))
+EDGE_GREY = (48, 48, 48)
+
+
+def heatmap(errors: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
+    """An (H, W, 3) uint8 picture of an error map (README "Accuracy" has the legend)."""
+    out = np.zeros(errors.shape + (3,), np.uint8)
+    if edges is not None:
+        out[edges & (errors == 0)] = EDGE_GREY
+    low = 0
+    for high, colour in HEAT:
+        out[(errors > low) & (errors <= high)] = colour
+        low = high
+    return out
+
+
+def table(rows: list[tuple[str, Comparison]], title: str = "frames") -> list[str]:
+    """Markdown rows: interior and silhouette metrics side by side, and the target's verdict
+    (on interior pixels)."""
+
+    def cells(m: Metrics) -> str:
+        psnr = "inf" if m.psnr_db is None else f"{m.psnr_db:.1f}"
+        return (f"{m.pixels} | {m.max_error} | {m.mean_error:.4f} | {m.rmse:.3f} | {psnr} | {100 * m.over_0:.3f} | "
+                f"{100 * m.over_1:.3f} | {100 * m.over_2:.3f}")
+
+    columns = "px | max | mean | RMSE | PSNR dB | % > 0 | % > 1 | % > 2"
+    lines = [f"| {title} | interior {columns} | silhouette {columns} | target |", "|---|" + "---:|" * 16 + "---|"]
+    for name, c in rows:
+        verdict = "met" if c.interior.meets_target else "missed"
+        lines.append(f"| {name} | {cells(c.interior)} | {cells(c.silhouette)} | {verdict} |")
+    return lines

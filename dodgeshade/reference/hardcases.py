@@ -1,0 +1,299 @@
+"""The numerically hard cases: scenes where a careless shader shows NaN specks, a flipped
+frame or a wrong guard. Each is rendered by both renderers (tests/test_reference_hardcases.py,
+`dodgeshade accuracy`), which must agree within the accuracy target, with no pixel that is
+not finite. Every scene is small (64 x 48) and built from dodgeshade's own meshes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+
+from dodgeshade.frame import DirectionalLight, Frame, PointLight
+from dodgeshade.reference import scenes as s
+from dodgeshade.scene import SceneResources
+
+LIGHT = DirectionalLight(s.unit((0.3, 0.5, 1.0)), (0.7, 0.7, 0.7))
+WARM = PointLight((0.8, 0.9, -1.6), (0.9, 0.8, 0.6), (1.0, 0.2, 0.1))
+COOL = PointLight((-1.2, -0.5, -2.0), (0.3, 0.4, 0.9), (1.0, 0.1, 0.3))
+MAPS = {"ridges": s.ridge_map(), "bumps": s.bumps_map(), "checker": s.checker_map()}
+NEAR_Z = (1.0, 1.0 - 1e-7, -(1.0 - 1e-7), -1.0, -0.9999, -0.999, 0.0)
+
+
+@dataclass(frozen=True)
+class HardCase:
+    name: str
+    what: str  # what it exercises, for the README table
+    build: Callable[[str], tuple[Frame, SceneResources]]  # texture_filter -> (frame, resources)
+
+
+def _normal(nz: float) -> np.ndarray:
+    """A unit normal with this z, leaning towards (cos 30, sin 30) in x and y."""
+    side = math.sqrt(max(0.0, 1.0 - nz * nz))
+    return np.array([side * math.cos(math.pi / 6), side * math.sin(math.pi / 6), nz])
+
+
+def _facing(nz: float, method: str = "normalmap", texture: str | None = "bumps", uvs=None, color_map=None):
+    """A normal-mapped quad whose world (and object) normal has this z, seen head-on."""
+
+    def build(texture_filter):
+        n = _normal(nz)
+        quad = s.quad("quad", (0.0, 0.0, 0.0), n, size=1.6, uvs=uvs, spin=0.3)
+        eye = 3.0 * n
+        up = (0.0, 1.0, 0.0) if abs(n[1]) < 0.9 else (1.0, 0.0, 0.0)
+        light = DirectionalLight(s.unit(n + np.array([0.3, 0.4, 0.2])), (0.7, 0.7, 0.7))
+        warm = replace(WARM, position=tuple(1.5 * n + np.array([0.4, 0.5, 0.1])))
+        d = s.draw("quad", method, None, s.material(), normal_map=texture, color_map=color_map)
+        f = s.frame([d], eye=eye, target=(0.0, 0.0, 0.0), up=up, directional=light, points=(warm, s.OFF))
+        return f, s.resources({"quad": quad}, MAPS, texture_filter)
+
+    return build
+
+
+def _shading_normal(nz: float):
+    """A quad facing the camera whose vertex normals (hence eye-space shading normals) have this z."""
+
+    def build(texture_filter):
+        n = _normal(nz)
+        quad = s.quad("quad", (0.0, 0.0, -3.0), (0, 0, 1), size=1.6, normals=[n] * 4, spin=0.3)
+        back = PointLight((0.5, 0.4, -4.5), (0.8, 0.8, 0.8), (1.0, 0.1, 0.1))
+        f = s.frame([s.draw("quad", "normalmap", None, s.material(), normal_map="bumps")], directional=LIGHT, points=(WARM, back))
+        return f, s.resources({"quad": quad}, MAPS, texture_filter)
+
+    return build
+
+
+def _map_value(rgb):
+    def build(texture_filter):
+        quad = s.quad("quad", (0.0, 0.0, -3.0), (0, 0, 1), size=1.6, spin=0.2)
+        maps = {"constant": s.constant_map(rgb)}
+        f = s.frame([s.draw("quad", "normalmap", None, s.material(), normal_map="constant")], directional=LIGHT, points=(WARM, COOL))
+        return f, s.resources({"quad": quad}, maps, texture_filter)
+
+    return build
+
+
+def _sphere(model, method="phong", mat=None, segments=16, rings=10, texture=None, **frame_kw):
+    def build(texture_filter):
+        sphere = s.uv_sphere("sphere", segments, rings)
+        d = s.draw("sphere", method, model, mat or s.material(), normal_map=texture)
+        kw = {"directional": LIGHT, "points": (WARM, COOL)} | frame_kw
+        return s.frame([d], **kw), s.resources({"sphere": sphere}, MAPS, texture_filter)
+
+    return build
+
+
+def _slivers(method):
+    """In one mesh: a sliver 1/64 pixel high along a row of pixel centres (on its bottom edge),
+    a collinear triangle, one with a repeated vertex, and an ordinary one."""
+
+    def build(texture_filter):
+        f = s.frame([], directional=LIGHT, points=(WARM, COOL))
+        window = [(5.5, 10.5), (58.5, 10.5), (58.5, 10.5 + 1 / 64),  # sliver
+                  (8.3, 25.1), (20.3, 28.1), (32.3, 31.1),  # collinear
+                  (40.2, 5.3), (40.2, 5.3), (50.1, 15.7),  # repeated vertex
+                  (10.2, 35.3), (30.7, 36.1), (18.9, 45.2)]  # ordinary  # fmt: skip
+        p = [_pixel_point(f, x, y, -3.0) for x, y in window]
+        normals = [s.unit((0.1 * i - 0.5, 0.2, 1.0)) for i in range(len(p))]
+        uvs = [(x / 16, y / 16) for x, y in window]
+        mesh = s.mesh("slivers", p, normals, uvs, _facing_viewer(p, [(0, 1, 2), (3, 4, 5), (6, 7, 8), (9, 10, 11)]))
+        d = s.draw("slivers", method, None, s.material(), normal_map="bumps" if method == "normalmap" else None)
+        return replace(f, draws=(d,)), s.resources({"slivers": mesh}, MAPS, texture_filter)
+
+    return build
+
+
+def _facing_viewer(p, triangles):
+    """Triangles wound counter-clockwise as seen from the eye at the origin."""
+    out = []
+    for a, b, c in triangles:
+        normal = np.cross(np.subtract(p[b], p[a]), np.subtract(p[c], p[a]))
+        out.append((a, b, c) if np.dot(normal, p[a]) <= 0 else (a, c, b))
+    return out
+
+
+def _pixel_point(f: Frame, px: float, py: float, plane_z: float, normal=(0.0, 0.0, 1.0)) -> tuple[float, float, float]:
+    """The point seen through window point (px, py) of the plane through (0, 0, plane_z) with
+    this normal (world space)."""
+    origin, direction = s.window_ray(f, px, py)
+    n, q = np.asarray(normal, dtype=np.float64), np.array([0.0, 0.0, plane_z])
+    t = np.dot(q - origin, n) / np.dot(direction, n)
+    return tuple(float(x) for x in origin + t * direction)
+
+
+def _light_at(height: float, attenuation=(1.0, 0.2, 0.1), color=(0.9, 0.9, 0.9)):
+    """A point light `height` off a tilted surface, above the point seen through a pixel
+    centre. At height 0 the light lies in the surface's plane, where float32 rounding of the
+    fragment position decides the sign of N.L, pixel by pixel, unless the shader guards it."""
+
+    def build(texture_filter):
+        n = s.unit((0.35, -0.25, 1.0))
+        quad = s.quad("quad", (0.0, 0.0, -3.0), n, size=1.6, spin=0.2)
+        d = s.draw("quad", "phong", None, s.material(specular=0.8, shininess=1.0))
+        f = s.frame([d], directional=DirectionalLight((0.0, 0.0, 1.0), s.DARK), ambient=(0.1, 0.1, 0.1))
+        point = np.array(_pixel_point(f, 30.5, 20.5, -3.0, n)) + height * np.array(n)
+        light = PointLight(tuple(float(x) for x in point), color, attenuation)
+        return replace(f, points=(light, s.OFF)), s.resources({"quad": quad}, MAPS, texture_filter)
+
+    return build
+
+
+def _eye_in_surface(method):
+    """The eye in the surface: an orthographic view (near plane behind the eye) of a fan of
+    four triangles around a vertex at the eye, which is every triangle's provoking (last)
+    vertex and lies on a pixel centre; a point light at the eye. So V = normalize(0) and
+    d = 0 at that vertex (flat) and that pixel (phong)."""
+
+    def build(texture_filter):
+        w, h = 64, 48
+        left, bottom = -(32.5 / w) * 2.4, -(24.5 / h) * 1.8  # pixel (32, 24)'s centre at x = y = 0
+        corners = [(-1.0, -0.75, -0.4), (1.0, -0.75, -0.2), (1.0, 0.75, -0.5), (-1.0, 0.75, -0.3)]
+        positions = corners + [(0.0, 0.0, 0.0)]
+        normals = [s.unit((0.3 * x, 0.2 * y, 1.0)) for x, y, _ in corners] + [(0.0, 0.0, 1.0)]
+        uvs = [((x + 1) / 2, (y + 0.75) / 1.5) for x, y, _ in positions]
+        fan = s.mesh("fan", positions, normals, uvs, [(0, 1, 4), (1, 2, 4), (2, 3, 4), (3, 0, 4)])
+        eye_light = PointLight((0.0, 0.0, 0.0), (0.8, 0.8, 0.8), (1.0, 0.3, 0.2))
+        d = s.draw("fan", method, None, s.material(), normal_map="bumps" if method == "normalmap" else None)
+        f = s.frame([d], width=w, height=h, directional=LIGHT, points=(eye_light, WARM))
+        f = replace(f, projection=s.orthographic(left, left + 2.4, bottom, bottom + 1.8, -0.5, 10.0))
+        return f, s.resources({"fan": fan}, MAPS, texture_filter)
+
+    return build
+
+
+def _eye_near(method):
+    """Looking straight down at a surface 2e-4 below the eye (near plane 1e-4), lit from the eye."""
+
+    def build(texture_filter):
+        quad = s.quad("quad", (0.0, -2e-4, 0.0), (0, 1, 0), size=0.01, spin=0.3)
+        eye_light = PointLight((0.0, 0.0, 0.0), (0.8, 0.8, 0.8), (1.0, 0.3, 0.2))
+        d = s.draw("quad", method, None, s.material(), normal_map="bumps" if method == "normalmap" else None)
+        f = s.frame([d], target=(0.0, -1.0, 0.0), up=(0.0, 0.0, -1.0), near=1e-4, directional=LIGHT, points=(eye_light, s.OFF))
+        return f, s.resources({"quad": quad}, MAPS, texture_filter)
+
+    return build
+
+
+def _grazing(light_direction, tilt_deg):
+    def build(texture_filter):
+        n = (0.0, math.sin(math.radians(tilt_deg)), math.cos(math.radians(tilt_deg)))
+        quad = s.quad("quad", (0.0, 0.0, -3.0), n, size=1.6)
+        mat = s.material(specular=0.8, shininess=4.0)
+        light = DirectionalLight(tuple(light_direction), (0.9, 0.9, 0.9))
+        return s.frame([s.draw("quad", "phong", None, mat)], directional=light), s.resources({"quad": quad}, MAPS, texture_filter)
+
+    return build
+
+
+def _cancelling(kind):
+    """Vertex normals that cancel: n and -n on one edge (its midpoint on a pixel centre), or
+    three normals summing to zero at the triangle's centroid (on a pixel centre)."""
+
+    def build(texture_filter):
+        f = s.frame([], directional=LIGHT, points=(WARM, COOL))
+        if kind == "edge":
+            window = [(14.5, 20.5), (46.5, 20.5), (30.5, 40.5)]  # bottom edge, midpoint (30.5, 20.5)
+            normals = [s.unit((0.3, 0.2, 1.0)), tuple(-x for x in s.unit((0.3, 0.2, 1.0))), s.unit((0.0, 1.0, 0.5))]
+        else:
+            window = [(30.5, 8.5), (48.5, 35.5), (12.5, 35.5)]  # centroid (30.5, 26.5)
+            normals = [(1.0, 0.0, 0.0), (-0.5, math.sqrt(3) / 2, 0.0), (-0.5, -math.sqrt(3) / 2, 0.0)]
+        p = [_pixel_point(f, x, y, -3.0) for x, y in window]
+        if np.cross(np.subtract(p[1], p[0]), np.subtract(p[2], p[0]))[2] < 0:
+            p, normals = [p[0], p[2], p[1]], [normals[0], normals[2], normals[1]]
+        tri = s.mesh("tri", p, normals, [(0, 0), (1, 0), (0.5, 1)], [(0, 1, 2)])
+        draws = [s.draw("tri", "phong", None, s.material(specular=0.5))]
+        return replace(f, draws=tuple(draws)), s.resources({"tri": tri}, MAPS, texture_filter)
+
+    return build
+
+
+def _colours(method):
+    def build(texture_filter):
+        mat = s.Material((1.0001, -0.0001, 0.5), (1.0001, -1e-4, 1.5), (-0.0001, 1.0001, 0.2), 16.0)
+        bright = DirectionalLight(LIGHT.direction, (1.5, 1.0001, -0.0001))
+        sphere = s.uv_sphere("sphere", 16, 10)
+        d = s.draw("sphere", method, s.translate(0.0, 0.0, -3.5), mat)
+        return s.frame([d], directional=bright, points=(WARM, COOL)), s.resources({"sphere": sphere}, MAPS, texture_filter)
+
+    return build
+
+
+def _far_world(method):
+    """Everything around (1e4, 0, 1e4): object, camera and lights."""
+
+    def build(texture_filter):
+        o = np.array([1e4, 0.0, 1e4])
+        sphere = s.uv_sphere("sphere", 16, 10)
+        d = s.draw("sphere", method, s.translate(*(o + (0.0, 0.0, -3.5))), s.material(), normal_map="bumps" if method == "normalmap" else None)
+        warm = replace(WARM, position=tuple(o + WARM.position))
+        f = s.frame([d], eye=tuple(o), target=tuple(o + (0.0, 0.0, -1.0)), directional=LIGHT, points=(warm, s.OFF))
+        return f, s.resources({"sphere": sphere}, MAPS, texture_filter)
+
+    return build
+
+
+def _shear():
+    m = s.translate(0.0, 0.0, -4.0)
+    m[:3, :3] = [[1.0, 0.6, 0.0], [0.0, 1.0, 0.0], [0.3, 0.0, 1.0]]
+    return m
+
+
+def _scaled(scale):
+    m = s.translate(0.0, 0.0, -6.0)
+    m[:3, :3] = np.diag(scale) @ np.array([[1, 0, 0], [0, 0.8, -0.6], [0, 0.6, 0.8]])  # tilted, then scaled
+    return m
+
+
+def _shininess(n):
+    return _sphere(s.translate(0.0, 0.0, -3.5), "phong", s.material(specular=0.6, shininess=n))
+
+
+def all_cases() -> list[HardCase]:
+    cases = []
+    for nz in NEAR_Z:
+        cases.append(HardCase(f"normal-map frame, n_z = {nz:.10g}", "object normal at or near +-Z: tangents, Duff frame, seed's Rodrigues", _facing(nz)))
+    for nz in (1.0, -1.0, -0.999, 0.0):
+        cases.append(HardCase(f"shading normal n_z = {nz:g}", "eye-space normal at +-Z: the shader's fallback frame", _shading_normal(nz)))
+    for name, rgb in (("(0,0,1)", (128, 128, 255)), ("(+1,0,0)", (255, 128, 128)), ("(-1,0,0)", (0, 128, 128)),
+                      ("(0,+1,0)", (128, 255, 128)), ("(0,-1,0)", (128, 0, 128)), ("128 everywhere", (128, 128, 128))):  # fmt: skip
+        cases.append(HardCase(f"tangent-space normal {name}", "texel values at the ends of the range, and 128 (not 0 in 8 bits)", _map_value(rgb)))
+    cases += [
+        HardCase("collapsed UVs", "u and v on one line: no UV tangent, Duff fallback", _facing(0.6, uvs=[(0.2, 0.1), (0.6, 0.3), (0.6, 0.3), (0.2, 0.1)])),
+        HardCase("constant UVs", "one UV everywhere: zero derivatives, lod from TINY", _facing(0.6, uvs=[(0.3, 0.7)] * 4, color_map="checker")),
+        HardCase("mirrored UVs", "u running backwards: bitangent sign w = -1", _facing(0.6, uvs=[(1, 0), (0, 0), (0, 1), (1, 1)], color_map="checker")),
+    ]
+    for method in ("phong", "normalmap", "flat"):
+        cases.append(HardCase(f"slivers and zero-area triangles, {method}", "1e-3 pixel wide, collinear and repeated vertices", _slivers(method)))
+    for method, texture in (("phong", None), ("normalmap", "bumps"), ("flat", None)):
+        cases.append(HardCase(f"scale (1, 10, 0.1), {method}", "non-uniform scale: inverse-transpose normals", _sphere(_scaled((1.0, 10.0, 0.1)), method, texture=texture)))
+        cases.append(HardCase(f"shear, {method}", "shear: inverse-transpose normals", _sphere(_shear(), method, texture=texture)))
+        cases.append(HardCase(f"mirror (det < 0), {method}", "mirroring: clockwise front faces, bitangent flipped",
+                              _sphere(_scaled((-1.0, 1.0, 1.0)), method, texture=texture)))  # fmt: skip
+    cases += [
+        HardCase("point light at the fragment", "d = 0 on a pixel: attenuation finite, L = N; the rest in its plane", _light_at(0.0)),
+        HardCase("point light 1e-4 above the fragment", "d = 1e-4: steep falloff, N.L near 1", _light_at(1e-4)),
+        HardCase("point light 1e4 above the fragment", "d = 1e4, constant attenuation so that it shows", _light_at(1e4, (1.0, 0.0, 0.0), (2.0, 2.0, 2.0))),
+        HardCase("point light 1e4 above, attenuated", "d = 1e4, att about 1e-9: nothing but ambient", _light_at(1e4)),
+        HardCase("eye in the surface, flat", "orthographic: V = normalize(0) and d = 0 at the provoking vertex", _eye_in_surface("flat")),
+        HardCase("eye in the surface, phong", "orthographic: V = normalize(0) and d = 0 on a pixel centre", _eye_in_surface("phong")),
+        HardCase("eye in the surface, normalmap", "the same, normal-mapped", _eye_in_surface("normalmap")),
+        HardCase("eye 2e-4 from the fragment, phong", "fragments 2e-4 from the eye, lit from the eye", _eye_near("phong")),
+        HardCase("eye 2e-4 from the fragment, normalmap", "the same, normal-mapped (huge uv derivatives)", _eye_near("normalmap")),
+        HardCase("N.L = 0 exactly", "light in the surface's plane: no light, no highlight", _grazing((1.0, 0.0, 0.0), 0.0)),
+        HardCase("N.L < 0 with R.V > 0", "light behind: no highlight (the seed shows one)", _grazing(s.unit((0.0, -0.3, -0.954)), 60.0)),
+    ]
+    for n in (0.0, 1.0, 128.0, 1000.0):
+        cases.append(HardCase(f"shininess {n:g}", "pow(0, 0) = 1, pow(x <= 0, n) = 0, narrow highlights", _shininess(n)))
+    cases += [
+        HardCase("normals cancel on an edge", "n and -n on one edge: normalize(0) at a pixel centre", _cancelling("edge")),
+        HardCase("normals cancel inside", "three normals summing to 0 at a pixel centre", _cancelling("centroid")),
+        HardCase("colours above 1 and below 0, phong", "materials and lights out of [0, 1]: clamped once", _colours("phong")),
+        HardCase("colours above 1 and below 0, flat", "the same, per vertex", _colours("flat")),
+        HardCase("colours above 1 and below 0, unlit", "an unlit colour out of [0, 1]", _colours("unlit")),
+        HardCase("world coordinates around 1e4, phong", "model-view in float64: small eye-space numbers", _far_world("phong")),
+        HardCase("world coordinates around 1e4, normalmap", "the same, normal-mapped", _far_world("normalmap")),
+    ]
+    return cases

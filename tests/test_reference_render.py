@@ -1,0 +1,108 @@
+"""The GL renderer against the float64 reference on the game itself (README "Accuracy"): the
+default scene at 160 x 120, every method, 1 and 4 samples, both lighting models."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from dodgeshade.errors import UserError
+from dodgeshade.frame import DirectionalLight
+from dodgeshade.reference import raster
+from dodgeshade.reference import scenes as s
+from dodgeshade.reference.accuracy import GL, SceneSpec, scene_frames
+from dodgeshade.reference.errors import TARGET_WITHIN_1, compare
+from dodgeshade.reference.render import ReferenceRenderer, resolve
+
+from conftest import ROOT
+
+# Frames 0, 40 and 80 of the golden script: the follow camera, then party mode (p at tick 150).
+SCENE = SceneSpec(str(ROOT / "configs/default.toml"), str(ROOT / "tests/golden/inputs/default.inputs"), "0:120:40")
+
+
+# The seed model on the game's own look; its equations meet every method in the hard cases.
+@pytest.mark.parametrize("shading, lighting", [("auto", "classic"), ("phong", "classic"), ("normalmap", "classic"),
+                                               ("flat", "classic"), ("auto", "seed")])  # fmt: skip
+def test_default_scene_meets_the_accuracy_target(shading, lighting):
+    frames, resources, capacities = scene_frames(SCENE, shading, "exact", lighting)
+    for samples in (1, 4):
+        gl = GL().renderer(resources, 160, 120, samples, lighting, capacities)
+        reference = ReferenceRenderer(resources, samples)
+        try:
+            for frame in frames:
+                image = gl.render(frame)[0].copy()
+                ref = reference.render(frame)
+                c = compare(image, ref.color, ref.edges)
+                where = f"{shading}, {lighting}, frame {frame.index}, {samples} sample(s)"
+                assert c.interior.pixels > 0.8 * 160 * 120, where
+                assert c.interior.meets_target, (where, c.interior)
+                # Same coverage rule: silhouette pixels differ only where one sample fell on the
+                # other side of an edge through a vertex that float32 snapped differently.
+                assert 1.0 - c.silhouette.over_1 >= TARGET_WITHIN_1, (where, c.silhouette)
+        finally:
+            gl.delete()
+
+
+def test_fast_texture_filter_is_within_a_few_counts_but_not_the_target():
+    """llvmpipe's 8-bit texture filtering, which the reference does not imitate: close, but
+    the reason accuracy runs use render.texture_filter = "exact"."""
+    frames, resources, capacities = scene_frames(SCENE, "normalmap", "fast")
+    gl = GL().renderer(resources, 160, 120, 1, "classic", capacities)
+    try:
+        c = compare(gl.render(frames[0])[0].copy(), *(lambda r: (r.color, r.edges))(ReferenceRenderer(resources, 1).render(frames[0])))
+    finally:
+        gl.delete()
+    assert 2 <= c.interior.max_error <= 6
+    assert c.interior.mean_error < 0.3
+
+
+def test_nan_and_infinity_in_a_frame_are_refused_by_both_renderers_before_drawing():
+    quad = s.quad("quad", (0.0, 0.0, -3.0), (0, 0, 1))
+    res = s.resources({"quad": quad})
+    good = s.frame([s.draw("quad", "phong")])
+    bad_model = np.eye(4)
+    bad_model[1, 3] = np.nan
+    cases = {
+        "model matrices": s.frame([s.draw("quad", "phong", bad_model)]),
+        "projection": replace(good, projection=np.where(np.eye(4) > 0, np.inf, good.projection)),
+        "point light 1's position": s.frame([s.draw("quad", "phong")], points=(s.PointLight((np.inf, 0, 0), (1, 1, 1), (1, 0, 0)), s.OFF)),
+        "directional light's colour": s.frame([s.draw("quad", "phong")], directional=DirectionalLight((0, 0, 1), (np.nan, 0, 0))),
+        "singular": s.frame([s.draw("quad", "phong", np.diag([1.0, 0.0, 1.0, 1.0]))]),
+        "attenuation": s.frame([s.draw("quad", "phong")], points=(s.PointLight((0, 0, 0), (1, 1, 1), (0.0, 0.0, 1.0)), s.OFF)),
+    }
+    gl = GL().renderer(res, good.width, good.height, 1)
+    try:
+        assert gl.render(good)[0].any()
+        for what, frame in cases.items():
+            for render in (gl.render, ReferenceRenderer(res).render):
+                with pytest.raises(UserError) as caught:
+                    render(frame)
+                text = str(caught.value)
+                assert text.startswith("frame 0: ") and ("NaN" in text or "singular" in text or "kc must" in text), text
+                assert what.split()[0] in text or what == "singular", text
+    finally:
+        gl.delete()
+
+
+def test_edges_through_pixel_centres_cover_each_centre_once():
+    """The top-left rule on a square of two triangles whose every edge runs through pixel
+    centres: the left and bottom edges' centres are in, the right and top ones out, and the
+    diagonal's belong to exactly one triangle."""
+    def clip(x, y):
+        return [x / 16 * 2 - 1, y / 16 * 2 - 1, 0.0, 1.0]
+
+    corners = [clip(2.5, 2.5), clip(6.5, 2.5), clip(6.5, 6.5), clip(2.5, 6.5)]
+    tris = raster.Triangles(np.array([[corners[0], corners[1], corners[2]], [corners[0], corners[2], corners[3]]]),
+                            np.array([True, True]))  # fmt: skip
+    seen = raster.visible(tris, raster.interpolation_matrices(tris.clip, 16, 16), 16, 16, probes=((0.5, 0.5),))[..., 0]
+    ys, xs = np.nonzero(seen >= 0)
+    assert sorted(set(xs)) == [2, 3, 4, 5] and sorted(set(ys)) == [2, 3, 4, 5]  # x = 6.5 and y = 6.5 left out
+    assert ((seen == 0) & (seen == 1)).sum() == 0 and (seen >= 0).sum() == 16
+
+
+def test_resolve_rounds_as_llvmpipe_does():
+    """Four 8-bit samples averaged in float32 and stored round-half-to-even at 1/256: an exact
+    .5 (here 1 + 2 + 2 + 2 = 7, 1.75 -> 2; 0 + 0 + 1 + 1 = 2 -> 0.5) may go either way."""
+    samples = np.array([[[1, 1, 1], [2, 2, 2], [2, 2, 2], [2, 2, 2]], [[0, 0, 0], [0, 0, 0], [1, 1, 1], [1, 1, 1]]], np.uint8)
+    out = resolve(samples)
+    assert out[0, 0] == 2 and out[1, 0] in (0, 1)
