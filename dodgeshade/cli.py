@@ -17,6 +17,10 @@ from dodgeshade.errors import EXIT_MISMATCH, UserError
 LAZY_COMMANDS = {
     "diff": "dodgeshade.diff.cli:diff",
     "golden": "dodgeshade.diff.cli:golden",
+    "play": "dodgeshade.play.cli:play",
+    "reference": "dodgeshade.reference.cli:reference",
+    "error": "dodgeshade.reference.cli:error",
+    "accuracy": "dodgeshade.reference.cli:accuracy",
 }
 
 
@@ -85,8 +89,12 @@ def validate(configs):
 @click.option("--hashes", type=click.Path(dir_okay=False), help="Write the state hash of every tick ('TICK HASH' lines).")
 @click.option("--checkpoint-every", default=60, show_default=True, type=click.IntRange(1), help="Checkpoint spacing of --record.")
 @click.option("--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config.")
+@click.option("--save-checkpoints", type=click.Path(file_okay=False), help="Save the full state here every --checkpoint-interval ticks.")
+@click.option("--checkpoint-interval", default=3600, show_default=True, type=click.IntRange(1), help="Ticks between saved checkpoints.")
+@click.option("--from-checkpoint", type=click.Path(dir_okay=False), help="Continue the run from this checkpoint file.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_every, allow_config_mismatch, as_json):
+def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_every, allow_config_mismatch, save_checkpoints,
+             checkpoint_interval, from_checkpoint, as_json):  # fmt: skip
     """Run the game headless from an input script or the autopilot and print a summary."""
     from dodgeshade.inputs.script import read_script
     from dodgeshade.simulate import simulate as run
@@ -101,21 +109,28 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
             raise UserError(f"--seed {seed} contradicts the script's seed {script.seed}; leave --seed out.", path=inputs_path)
     if ticks is None:
         ticks = script.ticks if script else config["game"]["ticks"]
-    summary = run(config, ticks=ticks, seed=seed, script=script, record=record, hashes=hashes, checkpoint_every=checkpoint_every)
+    start = None
+    if from_checkpoint:
+        from dodgeshade.sim.checkpoint import load_checkpoint
+
+        start = load_checkpoint(from_checkpoint)
+    summary = run(config, ticks=ticks, seed=seed, script=script, record=record, hashes=hashes, checkpoint_every=checkpoint_every,
+                  save_checkpoints=save_checkpoints, checkpoint_interval=checkpoint_interval, start=start)  # fmt: skip
     if as_json:
         click.echo(json.dumps(summary.as_dict(), indent=2))
         return
     state = "game over" if summary.game_over else f"{summary.lives} lives left"
     rate = summary.ticks / summary.seconds if summary.seconds > 0 else float("inf")
     click.echo(
-        f"{summary.config}: {summary.ticks} ticks played by the {summary.source} (seed {summary.seed}).\n"
+        f"{summary.config}: {summary.ticks - summary.start_tick} ticks played by the {summary.source} (seed {summary.seed})"
+        + (f", from the checkpoint at tick {summary.start_tick}" if summary.start_tick else "") + ".\n"
         f"score {summary.score}, {state}; shading {summary.shading}, party {'on' if summary.party else 'off'}, "
         f"camera {summary.camera}.\nfinal state hash {summary.state_hash}\n({rate:,.0f} ticks/s)"
     )
     if record:
         click.echo(f"recorded the inputs to {record}")
     if hashes:
-        click.echo(f"wrote {summary.ticks + 1} state hashes to {hashes}")
+        click.echo(f"wrote {summary.ticks - summary.start_tick + 1} state hashes to {hashes}")
 
 
 @main.command()
@@ -174,11 +189,21 @@ def _recorded_config_path(script) -> str:
 @click.option("--samples", type=click.IntRange(1, 16), help="Multisamples per pixel (default: render.samples; 1 turns anti-aliasing off).")
 @click.option("--depth", is_flag=True, help="Also read depth back, into depth/frame_NNNNNN.npy.")
 @click.option("--png-level", default=1, show_default=True, type=click.IntRange(0, 9), help="PNG compression level.")
+@click.option("--format", "image_format", default="png", show_default=True, type=click.Choice(["png", "npy"]),
+              help="Frame files: PNG, or raw .npy arrays (no compression, fastest).")
 @click.option("--force", is_flag=True, help="Replace a previous render in a non-empty --out folder.")
 @click.option("--preview", is_flag=True, help="Also write contact_sheet.png and preview.gif.")
 @click.option("--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config.")
-def render(config_path, out_dir, inputs_path, frames, size, shading, platform_name, samples, depth, png_level, force, preview,
-           allow_config_mismatch):  # fmt: skip
+@click.option("--resume", is_flag=True, help="Finish an interrupted render in --out: render only the frames it lacks.")
+@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256), help="Local worker processes (shards of frames).")
+@click.option("--scheduler", help="Send the shards to this dask.distributed scheduler (e.g. tcp://host:8786).")
+@click.option("--scheduler-timeout", default=10.0, show_default=True, type=click.FloatRange(0.1), help="Seconds to wait for the scheduler.")
+@click.option("--collect", is_flag=True, help="With --scheduler: workers return frames to this process instead of writing --out.")
+@click.option("--checkpoints", type=click.Path(file_okay=False), help="Start shards from the latest checkpoint in this folder.")
+@click.option("--gl-threads", type=click.IntRange(1, 64), help="llvmpipe threads per worker (LP_NUM_THREADS).")
+def render(config_path, out_dir, inputs_path, frames, size, shading, platform_name, samples, depth, png_level, image_format,
+           force, preview, allow_config_mismatch, resume, workers, scheduler, scheduler_timeout, collect, checkpoints,
+           gl_threads):  # fmt: skip
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
     from dodgeshade.inputs.script import read_script
     from dodgeshade.render.frames import parse_size
@@ -192,18 +217,45 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
         check_config_matches(script, config, allow_config_mismatch)
     options = RenderOptions(
         out=out_dir, frames=frames, size=parse_size(size) if size else None, shading=shading, platform=platform_name,
-        samples=samples, depth=depth, force=force, preview=preview, png_level=png_level,
+        samples=samples, depth=depth, force=force, preview=preview, png_level=png_level, image_format=image_format,
+        resume=resume, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout, collect=collect,
+        checkpoints=checkpoints, gl_threads=gl_threads,
     )  # fmt: skip
+    if force and resume:
+        raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
     progress = None
     if sys.stderr.isatty():
         def progress(done, total):
             click.echo(f"\rrendering: {done}/{total} frames", err=True, nl=done == total)
     summary = render_run(config, options, script, progress=progress)
+    rendered = f"{summary.frames} frames" if summary.rendered == summary.frames else f"{summary.rendered} of {summary.frames} frames"
     click.echo(
-        f"{summary.out}: {summary.frames} frames at {summary.size[0]}x{summary.size[1]} on {summary.platform} in "
+        f"{summary.out}: {rendered} at {summary.size[0]}x{summary.size[1]} on {summary.platform} in "
         f"{summary.seconds:.1f} s ({summary.fps:.1f} frames/s end to end; render {summary.render_ms_median:.1f} ms, "
-        f"PNG {summary.encode_ms_median:.1f} ms per frame, medians); final state hash {summary.final_state_hash}."
+        f"writing {summary.encode_ms_median:.1f} ms per frame, medians); final state hash {summary.final_state_hash}."
     )
+
+
+@main.command()
+@click.argument("jobs_path", metavar="JOBS.toml")
+@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256), help="Local worker processes.")
+@click.option("--scheduler", help="Send the shards to this dask.distributed scheduler.")
+@click.option("--scheduler-timeout", default=10.0, show_default=True, type=click.FloatRange(0.1), help="Seconds to wait for the scheduler.")
+@click.option("--collect", is_flag=True, help="With --scheduler: workers return frames to this process.")
+@click.option("--platform", "platform_name", default="auto", show_default=True, type=click.Choice(["auto", "osmesa", "egl"]))
+@click.option("--force", is_flag=True, help="Replace previous renders in the jobs' output folders.")
+@click.option("--resume", is_flag=True, help="Finish interrupted renders: render only the frames they lack.")
+def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_name, force, resume):
+    """Render many (config, inputs, output) jobs on the same workers."""
+    from dodgeshade.render.batch import run_batch
+    from dodgeshade.render.run import RenderOptions
+
+    if force and resume:
+        raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
+    options = RenderOptions(out="", platform=platform_name, force=force, resume=resume, workers=workers, scheduler=scheduler,
+                            scheduler_timeout=scheduler_timeout, collect=collect)  # fmt: skip
+    summaries = run_batch(jobs_path, options, click.echo)
+    click.echo(f"{jobs_path}: {len(summaries)} jobs, {sum(s.rendered for s in summaries)} frames rendered.")
 
 
 @main.command()
@@ -227,7 +279,7 @@ def info(as_json):
 @main.command()
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write bench.json and bench.md here.")
-@click.option("--only", "sections", multiple=True, type=click.Choice(["sim", "diff", "render"]), help="Run only these sections.")
+@click.option("--only", "sections", multiple=True, type=click.Choice(["sim", "diff", "render", "scaling", "memory", "workers"]), help="Run only these sections.")
 def bench(quick, out_dir, sections):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench

@@ -216,3 +216,12 @@ def test_platform_that_cannot_start_says_what_to_install(monkeypatch):
     with pytest.raises(plat.PlatformError) as info:
         plat.select_platform("osmesa")
     assert "libosmesa6" in str(info.value) and "--platform egl" in str(info.value)
+
+
+def test_npy_output_holds_the_same_pixels_as_png(tmp_path):
+    png, npy = tmp_path / "png", tmp_path / "npy"
+    assert run_cli("render", TINY, "--out", png, "--frames", "3:5", "--size", "48x36").returncode == 0
+    assert run_cli("render", TINY, "--out", npy, "--frames", "3:5", "--size", "48x36", "--format", "npy").returncode == 0
+    for index in (3, 4):
+        array = np.load(npy / "frames" / f"frame_{index:06d}.npy")
+        assert array.dtype == np.uint8 and (array == pixels(png / "frames" / f"frame_{index:06d}.png")).all()

@@ -9,21 +9,23 @@ it, every case is timed in turn, round after round, so machine noise hits all al
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import tempfile
 import time
 
 METHODS = ("auto", "phong", "normalmap", "flat")
-SIZE = (640, 480)
+SIZES = ((320, 240), (640, 480), (1280, 720))
+STOCK_SIZE = (640, 480)
 
 
-def _frames(config, resources, shading, count):
+def _frames(config, resources, shading, count, size=STOCK_SIZE):
     from dodgeshade.describe import FrameBuilder
     from dodgeshade.inputs.autopilot import Autopilot
     from dodgeshade.sim.game import Game
 
-    builder = FrameBuilder(config, resources, *SIZE, shading)
+    builder = FrameBuilder(config, resources, *size, shading)
     game = Game(config)
     pilot = Autopilot(game.params, game.seed)
     frames = []
@@ -34,13 +36,64 @@ def _frames(config, resources, shading, count):
     return frames
 
 
+def encoders() -> dict:
+    """The frame encodings offered (PNG at each level, raw .npy), and Pillow's for comparison."""
+    import io
+
+    from PIL import Image
+
+    from dodgeshade.render.encode import encode_npy, encode_png
+
+    def pillow(image, level=1):
+        buffer = io.BytesIO()
+        Image.fromarray(image).save(buffer, format="PNG", compress_level=level)
+        return buffer.getvalue()
+
+    out = {f"png level {level}": (lambda image, level=level: encode_png(image, level)) for level in (0, 1, 3, 6, 9)}
+    out["npy"] = encode_npy
+    out["Pillow png level 1"] = pillow
+    return out
+
+
+def encode_table(results: dict) -> list[str]:
+    import statistics
+
+    lines = ["Frame encoding alone (640x480 frames of the default scene, one thread, ms per frame):", "",
+             "| encoding | ms (median) | min - max |", "|---|---:|---:|"]  # fmt: skip
+    for platform, r in results.items():
+        ms = r.get("ms_per_frame", {}).get("640x480", {})
+        for name, values in ms.items():
+            if name.startswith("encode "):
+                lines.append(f"| {name[7:]} | {statistics.median(values):.1f} | {min(values):.1f} - {max(values):.1f} |")
+        if len(lines) > 4:
+            break
+    return lines
+
+
+def _interleave(cases: dict, rounds: int) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
+    """Wall and CPU ms per frame of each case (CPU: all the process's threads, llvmpipe's
+    included), one sample per round; every case runs once first to warm up."""
+    for run, _ in cases.values():
+        run()
+    wall = {name: [] for name in cases}
+    cpu = {name: [] for name in cases}
+    for _ in range(rounds):
+        for name, (run, n) in cases.items():
+            started, started_cpu = time.perf_counter(), time.process_time()
+            run()
+            wall[name].append((time.perf_counter() - started) * 1e3 / n)
+            cpu[name].append((time.process_time() - started_cpu) * 1e3 / n)
+    return wall, cpu
+
+
 def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.render.platform import select_platform
 
     select_platform(platform)
+    from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.bench.stock_pyrender import StockPyrenderScene
     from dodgeshade.config import load_config
-    from dodgeshade.render.encode import FrameWriter
+    from dodgeshade.render.encode import FrameWriter, encode_png
     from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.render.output import frame_name
     from dodgeshade.render.run import instance_capacities
@@ -52,50 +105,59 @@ def measure(platform: str, quick: bool) -> dict:
     count = 8 if quick else 20
     rounds = 2 if quick else 5
     stock_count = 2 if (quick or platform == "osmesa") else 5
-    frames = {m: _frames(config, resources, m, count) for m in METHODS}
     capacities = instance_capacities(config, resources)
-    ours = GLRenderer(resources, *SIZE, samples=config["render"]["samples"], platform=platform,
-                      methods={"phong", "normalmap", "flat", "unlit"}, capacities=capacities)  # fmt: skip
-    stock = StockPyrenderScene(config, resources, frames["auto"][0], capacities)
+    samples_per_pixel = config["render"]["samples"]
+    methods = {"phong", "normalmap", "flat", "unlit"}
     folder = tempfile.TemporaryDirectory(prefix="dodgeshade-bench-")
 
     def write(index, png):
         with open(f"{folder.name}/{frame_name(index)}", "wb") as handle:
             handle.write(png)
 
-    def render_only(method):
-        for frame in frames[method]:
-            ours.render(frame)
+    results, cpu_results = {}, {}
+    gl_info = None
+    for size in SIZES if not quick else (STOCK_SIZE,):
+        frames = {m: _frames(config, resources, m, count, size) for m in METHODS}
+        ours = GLRenderer(resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities)
+        raw = RawGLRenderer(resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities)
+        gl_info = ours.gl_info
+        stock = StockPyrenderScene(config, resources, frames["auto"][0], capacities) if size == STOCK_SIZE else None
+        encoded = [ours.render(f)[0].copy() for f in frames["auto"]]
 
-    def end_to_end(method):
-        writer = FrameWriter(write, lambda context, ms: None, level=1)
-        for frame in frames[method]:
-            color, _, _ = ours.render(frame)
-            writer.submit(frame.index, color.copy(), None)
-        writer.close()
+        def render_only(method, renderer):
+            for frame in frames[method]:
+                renderer.render(frame)
 
-    def stock_render():
-        for frame in frames["auto"][:stock_count]:
-            stock.render(frame)
+        def end_to_end(method):
+            writer = FrameWriter(write, lambda context, ms: None, level=1)
+            for frame in frames[method]:
+                color, _, _ = ours.render(frame)
+                writer.submit(frame.index, color.copy(), None)
+            writer.close()
 
-    cases = {}
-    for m in METHODS:
-        cases[f"render {m}"] = (lambda m=m: render_only(m), count)
-        cases[f"end to end {m}"] = (lambda m=m: end_to_end(m), count)
-    cases["stock pyrender"] = (stock_render, stock_count)
-    for run, _ in cases.values():  # warm up: first uploads, caches, page faults
-        run()
-    samples = {name: [] for name in cases}
-    for _ in range(rounds):
-        for name, (run, n) in cases.items():
-            started = time.perf_counter()
-            run()
-            samples[name].append((time.perf_counter() - started) * 1e3 / n)
-    ours.delete()
-    stock.delete()  # last: pyrender's EGL teardown terminates the display every context shares
+        def encode_only():
+            for image in encoded:
+                encode_png(image, 1)
+
+        cases = {}
+        for m in METHODS:
+            cases[f"render {m}"] = (lambda m=m: render_only(m, ours), count)
+            cases[f"raw GL {m}"] = (lambda m=m: render_only(m, raw), count)
+            cases[f"end to end {m}"] = (lambda m=m: end_to_end(m), count)
+        cases["PNG encode"] = (encode_only, count)
+        if size == STOCK_SIZE:
+            for name, encode in encoders().items():
+                cases[f"encode {name}"] = (lambda encode=encode: [encode(image) for image in encoded], count)
+        if stock is not None:
+            cases["stock pyrender"] = (lambda: [stock.render(f) for f in frames["auto"][:stock_count]], stock_count)
+        key = "x".join(map(str, size))
+        results[key], cpu_results[key] = _interleave(cases, rounds)
+        ours.delete()
+        if stock is not None:
+            stock.delete()  # after ours: pyrender's EGL teardown terminates the display every context shares
     folder.cleanup()
-    return {"platform": platform, "gl": ours.gl_info, "size": list(SIZE), "samples": config["render"]["samples"],
-            "frames_per_round": count, "rounds": rounds, "ms_per_frame": samples}  # fmt: skip
+    return {"platform": platform, "gl": gl_info, "samples": samples_per_pixel, "frames_per_round": count,
+            "rounds": rounds, "cpus": os.cpu_count(), "ms_per_frame": results, "cpu_ms_per_frame": cpu_results}  # fmt: skip
 
 
 def bench_render(quick: bool) -> dict:
@@ -114,26 +176,35 @@ def render_table(results: dict) -> list[str]:
     import statistics
 
     lines = [
-        "Render speed, default scene at 640x480 (ms per frame, median of rounds, min - max; end to end includes PNG",
-        "writing at level 1, overlapped; stock pyrender draws the same scene with its own shaders, one node per object):",
+        "Render speed, default scene (ms per frame: median of rounds, min - max). End to end: render, PNG encoding at",
+        "level 1 and writing, overlapped on writer threads; 'e2e / bound' is its frame rate against 1 / max(render, encode);",
+        "'e2e / CPU bound' against what the CPUs allow: CPUs / (render CPU ms + encode CPU ms), llvmpipe's threads included.",
+        "Raw GL: the same geometry and shaders with the fewest calls. Stock pyrender: the same scene with pyrender's own",
+        "shaders and renderer, one node per object, at 640x480.",
         "",
-        "| platform | method | render ms | end to end ms | end-to-end frames/s | stock pyrender ms | stock / ours |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        "| platform | size | method | render ms | raw GL ms | ours / raw | end to end ms | e2e frames/s | e2e / bound | e2e / CPU bound | stock ms | stock / ours |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for platform, r in results.items():
         if "error" in r:
-            lines.append(f"| {platform} | (failed: {r['error'][:80]}) | | | | | |")
+            lines.append(f"| {platform} | | (failed: {r['error'][:80]}) | | | | | | | | |")
             continue
-        ms = r["ms_per_frame"]
-        med = {k: statistics.median(v) for k, v in ms.items()}
-        span = {k: f"{min(v):.1f} - {max(v):.1f}" for k, v in ms.items()}
-        stock = med["stock pyrender"]
-        for m in METHODS:
-            render, e2e = med[f"render {m}"], med[f"end to end {m}"]
-            lines.append(
-                f"| {platform} | {m} | {render:.1f} ({span[f'render {m}']}) | {e2e:.1f} ({span[f'end to end {m}']}) | "
-                f"{1000 / e2e:.1f} | {stock:.0f} ({span['stock pyrender']}) | {stock / render:.1f}x |"
-            )
+        for size, ms in r["ms_per_frame"].items():
+            med = {k: statistics.median(v) for k, v in ms.items()}
+            cpu = {k: statistics.median(v) for k, v in r["cpu_ms_per_frame"][size].items()}
+            span = {k: f"{min(v):.1f} - {max(v):.1f}" for k, v in ms.items()}
+            stock = med.get("stock pyrender")
+            encode = med["PNG encode"]
+            for m in METHODS:
+                render, raw, e2e = med[f"render {m}"], med[f"raw GL {m}"], med[f"end to end {m}"]
+                bound = 1000 / max(render, encode)
+                cpu_bound = 1000 * r["cpus"] / (cpu[f"render {m}"] + cpu["PNG encode"])
+                stock_cells = f"{stock:.0f} | {stock / render:.1f}x" if stock else "| "
+                lines.append(
+                    f"| {platform} | {size} | {m} | {render:.1f} ({span[f'render {m}']}) | {raw:.1f} | {render / raw:.2f} | "
+                    f"{e2e:.1f} ({span[f'end to end {m}']}) | {1000 / e2e:.1f} | {(1000 / e2e) / bound:.2f} | "
+                    f"{min(1.0, (1000 / e2e) / cpu_bound):.2f} | {stock_cells} |"
+                )
     return lines
 
 

@@ -26,7 +26,7 @@ def machine_description() -> dict:
 def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
     from dodgeshade.bench.sim import bench_simulation, simulation_table
 
-    wanted = set(sections or ["sim", "diff", "render"])
+    wanted = set(sections or ["sim", "diff", "render", "scaling", "memory", "workers"])
     result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
     lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
     if "sim" in wanted:
@@ -40,8 +40,26 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
     if "render" in wanted:
         from dodgeshade.bench.render import bench_render, render_table
 
+        from dodgeshade.bench.render import encode_table
+
         result["render"] = bench_render(quick)
         lines += ([""] if len(lines) > 2 else []) + render_table(result["render"])
+        lines += [""] + encode_table(result["render"])
+    if "scaling" in wanted:
+        from dodgeshade.bench.scaling import bench_scaling, scaling_table
+
+        result["scaling"] = bench_scaling(quick)
+        lines += [""] + scaling_table(result["scaling"])
+    if "memory" in wanted:
+        from dodgeshade.bench.memory import bench_memory, memory_table
+
+        result["memory"] = bench_memory(quick)
+        lines += [""] + memory_table(result["memory"])
+    if "workers" in wanted:
+        from dodgeshade.bench.workers import bench_workers, workers_table
+
+        result["workers"] = bench_workers(quick)
+        lines += [""] + workers_table(result["workers"])
     text = "\n".join(lines) + "\n"
     echo(text)
     if out_dir:

@@ -31,6 +31,8 @@ STUCK_TICKS = 20
 
 
 class Autopilot:
+    kind = "autopilot"
+
     def __init__(self, params: SimParams, seed: int, danger_radius: float = 2.4, wander_chance: float = 0.004):
         self.p = params
         self.rng = Pcg32(seed, AUTOPILOT_STREAM)
@@ -41,6 +43,16 @@ class Autopilot:
         self._fields: dict[frozenset, list[int]] = {}
         self._last = (None, None)
         self._still = 0
+
+    def snapshot(self) -> dict:
+        """Everything the bot remembers (its distance fields are only a cache)."""
+        return {"rng": [self.rng.state, self.rng.inc], "wander_ticks": self.wander_ticks, "wander_keys": self.wander_keys,
+                "last": list(self._last), "still": self._still}  # fmt: skip
+
+    def restore(self, snapshot: dict) -> None:
+        self.rng = Pcg32.from_state(*snapshot["rng"])
+        self.wander_ticks, self.wander_keys = snapshot["wander_ticks"], snapshot["wander_keys"]
+        self._last, self._still = tuple(snapshot["last"]), snapshot["still"]
 
     def keys(self, s: GameState) -> tuple[int, int]:
         """The keys to hold for this tick, and the toggles to tap (the autopilot taps none)."""

@@ -13,11 +13,19 @@ class InputSource(Protocol):
 
 
 class ScriptSource:
-    """Plays an input script back, tick by tick from tick 0."""
+    """Plays an input script back, tick by tick (from tick 0, or from a restored snapshot)."""
+
+    kind = "script"
 
     def __init__(self, script: InputScript):
         self.script = script
         self.held = 0
+
+    def snapshot(self) -> dict:
+        return {"held": self.held}
+
+    def restore(self, snapshot: dict) -> None:
+        self.held = int(snapshot["held"])
 
     def keys(self, state: GameState) -> tuple[int, int]:
         events = self.script.events.get(state.tick)

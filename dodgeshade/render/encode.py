@@ -4,6 +4,7 @@ disk slows rendering down instead of filling memory."""
 
 from __future__ import annotations
 
+import io
 import struct
 import time
 import zlib
@@ -38,19 +39,36 @@ def encode_png(rgb: np.ndarray, level: int) -> bytes:
     return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
 
 
+def encode_npy(rgb: np.ndarray) -> bytes:
+    """The raw (H, W, 3) uint8 array as a .npy file: no compression, for speed."""
+    buffer = io.BytesIO()
+    np.save(buffer, np.ascontiguousarray(rgb))
+    return buffer.getvalue()
+
+
+FORMATS = ("png", "npy")
+
+
+def encoder(image_format: str, level: int):
+    """The function turning a frame into file bytes for `image_format`."""
+    if image_format == "npy":
+        return encode_npy
+    return lambda rgb: encode_png(rgb, level)
+
+
 class FrameWriter:
     """Encodes and writes frames on `threads` threads; `done` is called in frame order."""
 
-    def __init__(self, write, done, level: int, threads: int = 2, max_pending: int = 4):
-        self.write, self.done, self.level = write, done, level
+    def __init__(self, write, done, level: int = 1, threads: int = 2, max_pending: int = 4, image_format: str = "png"):
+        self.write, self.done = write, done
+        self.encode = encoder(image_format, level)
         self.pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="png")
         self.pending: deque[tuple[Future, object]] = deque()
         self.max_pending = max_pending
 
     def _job(self, index: int, rgb: np.ndarray) -> float:
         started = time.perf_counter()
-        png = encode_png(rgb, self.level)
-        self.write(index, png)
+        self.write(index, self.encode(rgb))
         return (time.perf_counter() - started) * 1e3
 
     def submit(self, index: int, rgb: np.ndarray, context) -> None:

@@ -10,17 +10,18 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
-from dodgeshade.frame import Frame, normal_matrix
+from dodgeshade.frame import Frame, draw_order, normal_matrix, program_key, split_program_key
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.framebuffer import Framebuffer
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
 from dodgeshade.render.programs import ProgramCache
+from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
 from dodgeshade.scene import SceneResources
 
-PROGRAM_ORDER = {"normalmap": 0, "phong": 1, "flat": 2, "unlit": 3}
 NORMAL_UNIT, COLOR_UNIT = 0, 1
 
 
@@ -32,21 +33,30 @@ class RenderStats:
     readback_ms: float
 
 
-def instance_data(view: np.ndarray, models: np.ndarray, materials) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+@lru_cache(maxsize=256)
+def material_block(materials: tuple) -> np.ndarray:
+    """The materials of a draw's instances as the instance buffer holds them (k_a, shininess,
+    k_d, sign slot, k_s, spare): packed once per distinct tuple, not per frame."""
+    block = np.zeros((len(materials), 12))
+    for i, m in enumerate(materials):
+        block[i, 0:3], block[i, 3] = m.ambient, m.shininess
+        block[i, 4:7], block[i, 8:11] = m.diffuse, m.specular
+    return block
+
+
+def instance_data(view: np.ndarray, models: np.ndarray, materials: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per-instance GPU data: model-view matrices (column-major float32, 16 per instance),
     our extra floats (normal matrix, materials, orientation sign), and the orientation signs."""
     mv = view @ models  # float64: small eye-space numbers even for far-away world coordinates
     nm = normal_matrix(mv)
     sign = np.where(np.linalg.det(mv[:, :3, :3]) < 0.0, -1.0, 1.0)
     n = len(models)
-    extra = np.empty((n, bridge.INSTANCE_EXTRA_FLOATS), dtype=np.float64)
+    extra = np.empty((n, bridge.INSTANCE_EXTRA_FLOATS), dtype=np.float32)
     extra[:, 0:9] = nm.transpose(0, 2, 1).reshape(n, 9)  # columns, as GLSL's mat3 attribute
-    for i, m in enumerate(materials):
-        extra[i, 9:12], extra[i, 12] = m.ambient, m.shininess
-        extra[i, 13:16], extra[i, 16] = m.diffuse, sign[i]
-        extra[i, 17:20], extra[i, 20] = m.specular, 0.0
+    extra[:, 9:21] = material_block(materials)
+    extra[:, 16] = sign
     matrices = np.ascontiguousarray(mv.transpose(0, 2, 1), dtype=np.float32)
-    return matrices, np.ascontiguousarray(extra, dtype=np.float32), sign
+    return matrices, extra, sign
 
 
 class GLRenderer:
@@ -79,12 +89,12 @@ class GLRenderer:
         self.triangles = {}
         for name, mesh in resources.meshes.items():
             capacity = capacities.get(name, 1)
-            variants = [False] + ([True] if "flat" in methods else [])
+            variants = [False] + ([True] if any(split_program_key(m)[0] == "flat" for m in methods) else [])
             for flat in variants:
                 data = mesh.flat() if flat else mesh
                 self.meshes[name, flat] = [bridge.upload_submesh(part, capacity) for part in data.parts]
             self.triangles[name] = mesh.triangle_count
-        self.textures = {name: bridge.upload_texture(image) for name, image in resources.textures.items()}
+        self.textures = {name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()}
         self.texture_means = {name: image.reshape(-1, 3).mean(axis=0) / 255.0 for name, image in resources.textures.items()}
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)
@@ -101,6 +111,7 @@ class GLRenderer:
         """Draw `frame`; returns (colour (H, W, 3) uint8 top row first, depth or None, RenderStats)."""
         from OpenGL import GL
 
+        frame.validate()  # NaN, infinity or a singular transform is refused, not drawn
         started = time.perf_counter()
         self.context.make_current()  # another renderer in this process may have taken over
         fb = self.framebuffer
@@ -110,13 +121,14 @@ class GLRenderer:
         per_frame = self._frame_uniforms(frame)
         # By program, then textures; walls before the floor they hide (the depth test then
         # rejects hidden floor fragments before they are shaded).
-        draws = sorted(frame.draws, key=lambda d: (PROGRAM_ORDER[d.method], d.mesh == "floor", d.normal_map or "", d.color_map or ""))
+        draws = draw_order(frame.draws)
         calls = triangles = 0
         current = None
         for draw in draws:
-            program = self.programs.programs.get(draw.method)
+            key = program_key(draw.method, frame.lighting)
+            program = self.programs.programs.get(key)
             if program is None:
-                raise RuntimeError(f"the {draw.method} program was not compiled before the first frame")
+                raise RuntimeError(f"the {key} program was not compiled before the first frame")
             if program is not current:
                 GL.glUseProgram(program.handle)
                 for name, value in per_frame.items():
@@ -179,7 +191,7 @@ class GLRenderer:
         if draw.method == "normalmap":
             for slot, unit, flag in ((draw.normal_map, NORMAL_UNIT, "u_has_normal_map"), (draw.color_map, COLOR_UNIT, "u_has_color_map")):
                 if slot is not None:
-                    bridge.bind_texture(self.textures[slot], unit)
+                    bind_texture(self.textures[slot], unit)
                 program.set(flag, 1 if slot is not None else 0)
             program.set("u_normal_map", NORMAL_UNIT)
             program.set("u_color_map", COLOR_UNIT)
@@ -197,7 +209,7 @@ class GLRenderer:
             for gpu in parts:
                 bridge.delete_mesh(gpu)
         for texture in self.textures.values():
-            bridge.delete_texture(texture)
+            delete_texture(texture)
         self.programs.delete()
         self.framebuffer.delete()
         self.context.delete_context()

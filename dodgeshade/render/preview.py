@@ -19,9 +19,12 @@ class PreviewCollector:
         self.every = max(1, math.ceil(len(frames) / GIF_FRAMES))
         self.thumbs: dict[int, np.ndarray] = {}
 
+    def wants(self, position: int) -> bool:
+        """A thumbnail of every `every`-th frame (and of the last) is kept."""
+        return position % self.every == 0 or position == len(self.frames) - 1
+
     def offer(self, position: int, index: int, rgb: np.ndarray) -> None:
-        """Keep a thumbnail of every `every`-th frame (and of the last)."""
-        if position % self.every and position != len(self.frames) - 1:
+        if not self.wants(position):
             return
         from PIL import Image
 

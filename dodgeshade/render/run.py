@@ -1,10 +1,16 @@
-"""`dodgeshade render`: simulate a run and render the frames asked for, with metrics and a manifest."""
+"""`dodgeshade render`: the coordinator. It checks the job, prepares the output folder (new,
+replaced, or resumed), splits the frames still to do into contiguous shards, runs them (here,
+on local worker processes or on a Dask cluster), checks each shard's state hash at its first
+frame against the serial simulation, merges the metrics in frame order and writes the
+manifest. A run killed at any point leaves only complete frames and a manifest that says
+`"complete": false`; `--resume` renders only what is missing."""
 
 from __future__ import annotations
 
-import hashlib
+import os
 import platform as host
 import statistics
+from contextlib import contextmanager
 import sys
 import time
 from dataclasses import dataclass, field
@@ -24,6 +30,10 @@ from dodgeshade.sim.state import state_hash
 MAX_FRAMEBUFFER_BYTES = 1 << 30
 
 
+class Interrupted(UserError):
+    exit_code = 130  # as for SIGINT
+
+
 @dataclass
 class RenderOptions:
     out: str
@@ -36,12 +46,21 @@ class RenderOptions:
     force: bool = False
     preview: bool = False
     png_level: int = 1
+    image_format: str = "png"
+    resume: bool = False
+    workers: int = 1
+    scheduler: str | None = None
+    scheduler_timeout: float = 10.0
+    collect: bool = False
+    checkpoints: str | None = None
+    gl_threads: int | None = None
 
 
 @dataclass
 class RenderSummary:
     out: str
-    frames: int
+    frames: int  # frames in the run's range
+    rendered: int  # frames rendered by this command (fewer when resuming)
     platform: str
     size: tuple[int, int]
     seconds: float
@@ -53,7 +72,7 @@ class RenderSummary:
 
     @property
     def fps(self) -> float:
-        return self.frames / self.seconds if self.seconds > 0 else float("inf")
+        return self.rendered / self.seconds if self.seconds > 0 else float("inf")
 
 
 def package_versions() -> dict:
@@ -66,10 +85,6 @@ def package_versions() -> dict:
         except PackageNotFoundError:
             out[name] = None
     return out
-
-
-def file_sha256(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def check_size(width: int, height: int, samples: int) -> None:
@@ -95,18 +110,73 @@ def instance_capacities(config: SceneConfig, resources) -> dict[str, int]:
     return capacities
 
 
-def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None) -> RenderSummary:
-    chosen = select_platform(options.platform)  # before anything imports OpenGL
+def needs_flat(script: InputScript | None) -> bool:
+    """Whether the game can switch to flat shading in this run (only a script taps f)."""
+    return script is not None and any(ev.taps & TAP_F for ev in script.events.values())
 
-    from dodgeshade.describe import FrameBuilder
-    from dodgeshade.inputs.sources import ScriptSource
-    from dodgeshade.render.encode import FrameWriter
-    from dodgeshade.render.output import OutputFolder
-    from dodgeshade.render.preview import PreviewCollector
+
+def frame_record(index: int, state, shading: str, stats, sim_ms: float) -> dict:
+    return {
+        "frame": index,
+        "tick": state.tick,
+        "state_hash": state_hash(state),
+        "score": state.score,
+        "lives": state.lives,
+        "game_over": state.game_over,
+        "shading": shading if shading != "auto" else ("flat" if state.flat else "normal"),
+        "party": state.party,
+        "camera": CAMERA_NAMES[state.camera_mode],
+        "draw_calls": stats.draw_calls,
+        "triangles": stats.triangles,
+        "sim_ms": round(sim_ms, 3),
+        "render_ms": round(stats.render_ms, 3),
+        "readback_ms": round(stats.readback_ms, 3),
+    }
+
+
+def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256, ticks: list[int]) -> dict[int, str]:
+    """The state hash at each of `ticks`, from one serial simulation from tick 0."""
+    from dodgeshade.playthrough import Playthrough
+
+    play = Playthrough(config, script, inputs_sha256=inputs_sha256)
+    out = {}
+    for tick in sorted(set(ticks)):
+        play.advance_to(tick)
+        out[tick] = state_hash(play.state)
+    return out
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _executor(options: RenderOptions, progress):
+    from dodgeshade.render.workers import DaskExecutor, LocalWorkers, SerialExecutor
+
+    if options.scheduler:
+        return DaskExecutor(options.scheduler, options.collect, options.scheduler_timeout)
+    if options.workers > 1:
+        return LocalWorkers(options.workers)
+    return SerialExecutor(progress)
+
+
+@dataclass
+class RunPlan:
+    """A checked render job: which frames, with what, for whom."""
+
+    frames: range
+    job: object  # RenderJob
+    manifest: dict
+    tick_rate: int
+    ticks_per_frame: int
+
+
+def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | None, config_overrides: dict | None) -> RunPlan:
+    """Every check that needs no output: frame range, size, assets, inputs."""
+    from dodgeshade.render.shard import RenderJob, file_sha256
     from dodgeshade.scene import load_resources
-    from dodgeshade.sim.game import Game
-    from dodgeshade.simulate import make_source
 
+    chosen = select_platform(options.platform)  # before anything imports OpenGL
     game_values = config["game"]
     ticks = script.ticks if script is not None else game_values["ticks"]
     tpf = game_values["ticks_per_frame"]
@@ -115,126 +185,162 @@ def render_run(config: SceneConfig, options: RenderOptions, script: InputScript 
     width, height = options.size or (config["render"]["width"], config["render"]["height"])
     samples = options.samples or config["render"]["samples"]
     check_size(width, height, samples)
-    resources = load_resources(config)
-    builder = FrameBuilder(config, resources, width, height, options.shading)
-    flat_possible = script is not None and any(ev.taps & TAP_F for ev in script.events.values())
-    methods = builder.methods(flat_possible)
-    out = OutputFolder(options.out, options.force)
-    try:
-        renderer = _start_renderer(resources, width, height, samples, chosen, methods, instance_capacities(config, resources))
-    except BaseException:
-        out.abandon()
-        raise
-    game = Game(config, script.seed if script else None)
-    source = ScriptSource(script) if script else make_source(game, None)[0]
-    started_at = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    if options.collect and not options.scheduler:
+        raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
+    load_resources(config)  # every asset is checked here, before any output is touched
+    gl_threads = options.gl_threads
+    if gl_threads is None and options.workers > 1 and not options.scheduler:
+        gl_threads = max(1, (os.cpu_count() or 1) // options.workers)  # local workers share this machine's cores
+    inputs_sha = file_sha256(script.path) if script else None
+    job = RenderJob(
+        out=str(Path(options.out).resolve()), config_path=str(Path(config.path).resolve()), config_sha256=config.sha256,
+        inputs_path=str(Path(script.path).resolve()) if script else None, inputs_sha256=inputs_sha, width=width,
+        height=height, samples=samples, shading=options.shading, platform=chosen, image_format=options.image_format,
+        png_level=options.png_level, depth=options.depth, config_overrides=config_overrides,
+        checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None, gl_threads=gl_threads,
+    )  # fmt: skip
     manifest = {
-        "complete": False,
-        "command": sys.argv,
-        "config": config.path,
-        "config_sha256": config.sha256,
-        "config_file_sha256": config.file_sha256,
-        "seed": game.seed,
-        "inputs": script.path if script else None,
-        "inputs_sha256": file_sha256(script.path) if script else None,
-        "source": "script" if script else "autopilot",
+        "complete": False, "command": sys.argv, "config": config.path, "config_sha256": config.sha256,
+        "config_file_sha256": config.file_sha256, "seed": script.seed if script else game_values["seed"],
+        "inputs": script.path if script else None, "inputs_sha256": inputs_sha, "source": "script" if script else "autopilot",
         "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
-        "ticks_per_frame": tpf,
-        "size": [width, height],
-        "samples": samples,
-        "shading": options.shading,
-        "png_level": options.png_level,
-        "depth": options.depth,
-        "platform": chosen,
-        "gl": renderer.gl_info,
-        "programs": sorted(methods),
-        "packages": package_versions(),
-        "started": started_at,
-        "ended": None,
-        "frames_written": 0,
-        "final_state_hash": None,
-    }
-    out.write_manifest(manifest)
-    records = []
-    preview = PreviewCollector(frames, game_values["tick_rate"] / tpf) if options.preview else None
+        "ticks_per_frame": tpf, "size": [width, height], "samples": samples, "shading": options.shading,
+        "format": options.image_format, "png_level": options.png_level, "depth": options.depth, "platform": chosen,
+        "gl": None, "programs": None, "packages": package_versions(), "started": _now(), "ended": None,
+        "frames_written": 0, "final_state_hash": None,
+        "workers": {"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
+                    "count": options.workers, "scheduler": options.scheduler},
+    }  # fmt: skip
+    return RunPlan(frames, job, manifest, game_values["tick_rate"], tpf)
 
-    def frame_done(record, encode_ms):
-        record["encode_ms"] = round(encode_ms, 3)
-        out.write_metrics(record)
-        records.append(record)
-        if progress:
-            progress(len(records), len(frames))
 
-    writer = FrameWriter(out.write_frame, frame_done, options.png_level)
-    wanted = iter(frames)
-    next_frame = next(wanted, None)
-    state = game.state
-    began = time.perf_counter()
+def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None,
+               config_overrides: dict | None = None) -> RenderSummary:  # fmt: skip
+    plan = plan_run(config, options, script, config_overrides)
+    executor = _executor(options, progress=None)  # a scheduler that does not answer fails before any output is touched
     try:
-        sim_started = time.perf_counter()
-        position = 0
-        while next_frame is not None:
-            while state.tick < next_frame * tpf:
-                held, taps = source.keys(state)
-                game.step(held, taps)
-            sim_ms = (time.perf_counter() - sim_started) * 1e3
-            frame = builder.describe(state, next_frame)
-            color, depth, stats = renderer.render(frame, depth=options.depth)
-            rgb = color.copy()  # the renderer reuses its buffer for the next frame
-            if depth is not None:
-                out.write_depth(next_frame, depth)
-            if preview:
-                preview.offer(position, next_frame, rgb)
-            record = {
-                "frame": next_frame,
-                "tick": state.tick,
-                "state_hash": state_hash(state),
-                "score": state.score,
-                "lives": state.lives,
-                "game_over": state.game_over,
-                "shading": options.shading if options.shading != "auto" else ("flat" if state.flat else "normal"),
-                "party": state.party,
-                "camera": CAMERA_NAMES[state.camera_mode],
-                "draw_calls": stats.draw_calls,
-                "triangles": stats.triangles,
-                "sim_ms": round(sim_ms, 3),
-                "render_ms": round(stats.render_ms, 3),
-                "readback_ms": round(stats.readback_ms, 3),
-            }
-            writer.submit(next_frame, rgb, record)
-            position += 1
-            next_frame = next(wanted, None)
-            sim_started = time.perf_counter()
-        writer.close()
-    except BaseException:
-        writer.abandon()
-        out.abandon()
-        manifest.update(ended=datetime.now(timezone.utc).isoformat(timespec="seconds"), frames_written=len(records))
-        out.write_manifest(manifest)
-        renderer.delete()
-        raise
-    elapsed = time.perf_counter() - began
-    programs = renderer.program_count()
-    renderer.delete()
-    out.finish()
-    if preview:
-        from dodgeshade.atomic import write_bytes_atomic
+        return execute_run(plan, config, script, options, executor, progress)
+    finally:
+        if hasattr(executor, "close"):
+            executor.close()
 
-        write_bytes_atomic(out.path / "contact_sheet.png", preview.contact_sheet())
-        write_bytes_atomic(out.path / "preview.gif", preview.gif())
-    final_hash = records[-1]["state_hash"]
-    manifest.update(complete=True, ended=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                    frames_written=len(records), final_state_hash=final_hash)  # fmt: skip
-    out.write_manifest(manifest)
+
+def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor, progress=None) -> RenderSummary:
+    from dodgeshade.render.output import OutputFolder
+    from dodgeshade.render.records import RecordLog, read_records
+    from dodgeshade.render.workers import split
+
+    frames, job, manifest = plan.frames, plan.job, plan.manifest
+    out = OutputFolder(options.out, options.image_format)
+    with _writing(options.out):
+        done = out.resume(manifest) if options.resume else (out.start_new(options.force) or {})
+        out.write_manifest(manifest)
+    todo = [f for f in frames if f not in done]
+    began = time.perf_counter()
+    results = []
+    if todo:
+        if progress:
+            executor.progress = lambda n: progress(len(done) + n, len(frames))
+        shards = split(todo, 1 if executor.name == "serial" else max(options.workers, 1))
+
+        def remaining(shard_frames):
+            finished = read_records(job.out)
+            return [f for f in shard_frames if f not in finished]
+
+        try:
+            results = executor.run(job, shards, remaining)
+        except KeyboardInterrupt:
+            have = len(set(done) | set(read_records(job.out)))
+            manifest.update(ended=_now(), frames_written=have, interrupted=True)
+            out.write_manifest(manifest)
+            raise Interrupted(
+                f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to render the rest.",
+                path=options.out,
+            ) from None
+        if options.collect:
+            _write_collected(out, job, results, RecordLog)
+    elapsed = time.perf_counter() - began
+    _check_shard_hashes(config, script, job.inputs_sha256, plan.ticks_per_frame, results)
+    records = {**done, **read_records(job.out)}
+    missing = [f for f in frames if f not in records]
+    if missing:
+        raise UserError(f"{len(missing)} frames (the first {missing[0]}) were not rendered; run the same command with --resume.",
+                        path=options.out)  # fmt: skip
+    ordered = [records[f] for f in frames]
+    with _writing(options.out):
+        out.finish(ordered)
+        if options.preview:
+            _write_preview(out, frames, plan.tick_rate / plan.ticks_per_frame)
+        if results:
+            manifest["gl"] = results[0].gl
+            manifest["programs"] = results[0].methods
+        manifest.update(complete=True, ended=_now(), frames_written=len(ordered), final_state_hash=ordered[-1]["state_hash"])
+        if options.resume:
+            manifest["resumed"] = True
+        out.write_manifest(manifest)
+    fresh = [records[f] for f in todo]
     return RenderSummary(
-        out=str(out.path), frames=len(records), platform=chosen, size=(width, height), seconds=elapsed,
-        render_ms_median=statistics.median(r["render_ms"] for r in records),
-        encode_ms_median=statistics.median(r["encode_ms"] for r in records),
-        programs=programs, final_state_hash=final_hash, metrics=records,
+        out=str(out.path), frames=len(ordered), rendered=len(todo), platform=job.platform, size=(job.width, job.height),
+        seconds=elapsed, render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
+        encode_ms_median=statistics.median(r["encode_ms"] for r in fresh) if fresh else 0.0,
+        programs=results[0].programs if results else 0, final_state_hash=ordered[-1]["state_hash"], metrics=ordered,
     )  # fmt: skip
 
 
-def _start_renderer(resources, width, height, samples, platform, methods, capacities):
-    from dodgeshade.render.gl_renderer import GLRenderer
+@contextmanager
+def _writing(out: str):
+    """Turn a failed write of the run's own files (a full disk, a vanished folder) into a clear error."""
+    try:
+        yield
+    except OSError as exc:
+        raise UserError(
+            f"cannot write the run's files ({exc.strerror or exc}); the run is not complete. Free some space (or fix "
+            "the folder) and run the same command with --resume.",
+            path=out,
+        ) from None
 
-    return GLRenderer(resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities)
+
+def _check_shard_hashes(config, script, inputs_sha, tpf, results) -> None:
+    """Every shard's state at its first frame must be the serial simulation's."""
+    starts = [(r.frames[0], r.first_state_hash) for r in results if r.frames and r.first_state_hash]
+    if not starts:
+        return
+    expected = serial_hashes(config, script, inputs_sha, [frame * tpf for frame, _ in starts])
+    for frame, found in starts:
+        if expected[frame * tpf] != found:
+            raise UserError(
+                f"the shard starting at frame {frame} reached state hash {found} there, but the serial simulation "
+                f"reaches {expected[frame * tpf]}; a worker simulates differently (another platform or version?), "
+                "so its frames are not merged."
+            )
+
+
+def _write_collected(out, job, results, record_log) -> None:
+    from dodgeshade.render.output import write_frame_file
+
+    log = record_log(out.path)
+    try:
+        for result in results:
+            for record in result.records:
+                write_frame_file(out.path, record["frame"], job.image_format, result.files[record["frame"]])
+                log.append(record)
+    finally:
+        log.close()
+
+
+def _write_preview(out, frames, fps: float) -> None:
+    import numpy as np
+    from PIL import Image
+
+    from dodgeshade.atomic import write_bytes_atomic
+    from dodgeshade.render.output import frame_name
+    from dodgeshade.render.preview import PreviewCollector
+
+    preview = PreviewCollector(frames, fps)
+    for position, index in enumerate(frames):
+        if preview.wants(position):
+            path = out.path / "frames" / frame_name(index, out.image_format)
+            image = np.load(path) if out.image_format == "npy" else np.asarray(Image.open(path).convert("RGB"))
+            preview.offer(position, index, image)
+    write_bytes_atomic(out.path / "contact_sheet.png", preview.contact_sheet())
+    write_bytes_atomic(out.path / "preview.gif", preview.gif())

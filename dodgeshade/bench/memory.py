@@ -1,0 +1,48 @@
+"""Memory: peak resident memory of a whole render of the default scene at 640x480, for a short
+and a long run (it must not grow with the run), each in a fresh child process
+(`python -m dodgeshade.bench.memory FRAMES` prints JSON)."""
+
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+
+
+def measure(frames: int) -> dict:
+    from dodgeshade.config import load_config
+    from dodgeshade.render.run import RenderOptions, render_run
+    from dodgeshade.resources import bundled_config
+
+    config = load_config(bundled_config("default"), overrides={"game": {"ticks": 2 * frames, "lives": 99}})
+    with tempfile.TemporaryDirectory(prefix="dodgeshade-memory-") as out:
+        summary = render_run(config, RenderOptions(out=out, force=True))
+    return {"frames": summary.frames, "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def bench_memory(quick: bool) -> dict:
+    runs = []
+    for frames in ((100, 300) if quick else (100, 2000)):
+        done = subprocess.run([sys.executable, "-m", "dodgeshade.bench.memory", str(frames)], capture_output=True,
+                              text=True, timeout=3600)  # fmt: skip
+        runs.append(json.loads(done.stdout.strip().splitlines()[-1]) if done.returncode == 0 else {"frames": frames, "error": done.stderr[-300:]})
+    return {"runs": runs}
+
+
+def memory_table(result: dict) -> list[str]:
+    from dodgeshade.render.framebuffer import framebuffer_bytes
+
+    lines = ["Peak resident memory of a whole render (default scene, 640x480, PNG frames), each in a fresh process:", "",
+             "| frames | peak RSS MiB |", "|---:|---:|"]  # fmt: skip
+    for run in result["runs"]:
+        lines.append(f"| {run['frames']} | {run['peak_rss_mib']:.0f} |" if "error" not in run else f"| {run['frames']} | failed |")
+    lines += ["", f"Frame-buffer memory estimate (the one that refuses absurd sizes): 640x480 at 4 samples "
+              f"{framebuffer_bytes(640, 480, 4) / 2**20:.1f} MiB, 1280x720 {framebuffer_bytes(1280, 720, 4) / 2**20:.1f} MiB; "
+              "a size needing more than 1 GiB is refused."]  # fmt: skip
+    return lines
+
+
+if __name__ == "__main__":
+    print(json.dumps(measure(int(sys.argv[1]))))

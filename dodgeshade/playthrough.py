@@ -1,0 +1,42 @@
+"""A playthrough: a game and the source of its keys, stepped together from tick 0 or from a
+checkpoint. Renders, shards and checkpoints all advance the game through this one path."""
+
+from __future__ import annotations
+
+from dodgeshade.config import SceneConfig
+from dodgeshade.inputs.autopilot import Autopilot
+from dodgeshade.inputs.script import InputScript
+from dodgeshade.inputs.sources import ScriptSource
+from dodgeshade.sim.checkpoint import Checkpoint
+from dodgeshade.sim.game import Game
+
+
+class Playthrough:
+    def __init__(self, config: SceneConfig, script: InputScript | None = None, seed: int | None = None,
+                 inputs_sha256: str | None = None):  # fmt: skip
+        self.config = config
+        self.game = Game(config, script.seed if script is not None else seed)
+        self.source = ScriptSource(script) if script is not None else Autopilot(self.game.params, self.game.seed)
+        self.inputs_sha256 = inputs_sha256
+
+    @property
+    def state(self):
+        return self.game.state
+
+    def advance_to(self, tick: int) -> None:
+        state, game, source = self.game.state, self.game, self.source
+        if tick < state.tick:
+            raise ValueError(f"cannot go back from tick {state.tick} to {tick}")
+        while state.tick < tick:
+            held, taps = source.keys(state)
+            game.step(held, taps)
+
+    def checkpoint(self) -> Checkpoint:
+        return Checkpoint(self.game.state.tick, self.config.sha256, self.game.seed, self.source.kind,
+                          self.inputs_sha256, self.source.snapshot(), self.game.state.copy())  # fmt: skip
+
+    def restore(self, checkpoint: Checkpoint) -> None:
+        if (checkpoint.config_sha256, checkpoint.seed, checkpoint.source) != (self.config.sha256, self.game.seed, self.source.kind):
+            raise ValueError("the checkpoint belongs to another run")
+        self.game.state = checkpoint.state.copy()
+        self.source.restore(checkpoint.source_state)

@@ -1,0 +1,54 @@
+"""Per-frame metrics records while a run is in progress: each shard (or the single serial
+pass) appends its records, one JSON line flushed per frame, to a file of its own under
+OUT/.partial-metrics/, after the frame's file is in place. A record whose line is complete
+therefore always has its frame on disk; a killed run loses at most a line being written.
+At the end the coordinator merges them, in frame order, into OUT/metrics.jsonl."""
+
+from __future__ import annotations
+
+import json
+import os
+import uuid
+from pathlib import Path
+
+PARTIAL_DIR = ".partial-metrics"
+
+
+class RecordLog:
+    def __init__(self, out: str | Path):
+        folder = Path(out) / PARTIAL_DIR
+        folder.mkdir(exist_ok=True)
+        self.path = folder / f"{os.getpid()}-{uuid.uuid4().hex[:12]}.jsonl"
+        self.file = open(self.path, "a", encoding="utf-8", newline="\n")
+
+    def append(self, record: dict) -> None:
+        self.file.write(json.dumps(record) + "\n")
+        self.file.flush()
+
+    def close(self) -> None:
+        self.file.close()
+
+
+def read_records(out: str | Path) -> dict[int, dict]:
+    """Every complete record left by the shards of this run (and of interrupted earlier runs)."""
+    records: dict[int, dict] = {}
+    folder = Path(out) / PARTIAL_DIR
+    if not folder.is_dir():
+        return records
+    for path in sorted(folder.glob("*.jsonl")):
+        for line in path.read_text(encoding="utf-8").split("\n"):
+            try:
+                record = json.loads(line)
+            except ValueError:
+                continue  # the line a killed writer did not finish
+            if isinstance(record, dict) and isinstance(record.get("frame"), int):
+                records[record["frame"]] = record
+    return records
+
+
+def clear_records(out: str | Path) -> None:
+    folder = Path(out) / PARTIAL_DIR
+    if folder.is_dir():
+        for path in folder.glob("*.jsonl"):
+            path.unlink()
+        folder.rmdir()

@@ -1,0 +1,202 @@
+"""Sharded, distributed and resumed renders end identical to one serial render."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import CONFIGS, ROOT, run_cli
+
+DEFAULT = CONFIGS / "default.toml"
+RUN = ("--frames", "0:120", "--size", "160x120")
+
+
+def frames_bytes(out):
+    return {p.name: p.read_bytes() for p in sorted((out / "frames").iterdir())}
+
+
+def deterministic_metrics(out):
+    """metrics.jsonl without the timings (which no two runs share)."""
+    lines = (out / "metrics.jsonl").read_text().splitlines()
+    return [{k: v for k, v in json.loads(line).items() if not k.endswith("_ms")} for line in lines]
+
+
+def assert_same_run(a, b):
+    assert frames_bytes(a) == frames_bytes(b)
+    assert deterministic_metrics(a) == deterministic_metrics(b)
+    assert json.loads((b / "manifest.json").read_text())["complete"] is True
+    assert not (b / ".partial-metrics").exists()
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial") / "out"
+    result = run_cli("render", DEFAULT, "--out", out, *RUN)
+    assert result.returncode == 0, result.stderr
+    return out
+
+
+def start_render(out, *extra):
+    return subprocess.Popen([sys.executable, "-m", "dodgeshade", "render", str(DEFAULT), "--out", str(out), *RUN, *extra],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+
+
+def wait_for_frames(out, count, process, timeout=60):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        frames = out / "frames"
+        if frames.is_dir() and len([p for p in frames.iterdir() if not p.name.startswith(".")]) >= count:
+            return
+        if process.poll() is not None:
+            pytest.fail(f"the render ended before {count} frames: {process.stderr.read()}")
+        time.sleep(0.05)
+    pytest.fail(f"no {count} frames within {timeout} s")
+
+
+def test_two_local_workers_give_the_serial_output(serial, tmp_path):
+    out = tmp_path / "w2"
+    result = run_cli("render", DEFAULT, "--out", out, *RUN, "--workers", "2")
+    assert result.returncode == 0, result.stderr
+    assert_same_run(serial, out)
+    assert json.loads((out / "manifest.json").read_text())["workers"]["mode"] == "local"
+
+
+def test_dask_local_cluster_gives_the_serial_output(serial, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        for extra in ([], ["--collect"]):
+            out = tmp_path / ("dask" + "".join(extra))
+            result = run_cli("render", DEFAULT, "--out", out, *RUN, "--workers", "2", "--scheduler", cluster.scheduler_address, *extra)
+            assert result.returncode == 0, result.stderr
+            assert_same_run(serial, out)
+
+
+def test_sigkill_leaves_complete_frames_and_resume_finishes_identically(serial, tmp_path):
+    out = tmp_path / "killed"
+    process = start_render(out)
+    wait_for_frames(out, 15, process)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is False
+    assert not (out / "metrics.jsonl").exists()
+    visible = [p for p in (out / "frames").iterdir() if not p.name.startswith(".")]
+    assert 15 <= len(visible) < 120
+    for path in visible:  # every frame there is whole
+        assert path.read_bytes() == frames_bytes(serial)[path.name]
+    result = run_cli("render", DEFAULT, "--out", out, *RUN, "--resume")
+    assert result.returncode == 0, result.stderr
+    assert f"of 120 frames" in result.stdout
+    assert_same_run(serial, out)
+
+
+def test_ctrl_c_stops_within_a_second_and_says_how_to_resume(serial, tmp_path):
+    out = tmp_path / "interrupted"
+    process = start_render(out)
+    wait_for_frames(out, 10, process)
+    sent = time.time()
+    os.killpg(process.pid, signal.SIGINT)
+    _, stderr = process.communicate(timeout=30)
+    assert time.time() - sent < 1.5
+    assert process.returncode == 130
+    assert "--resume" in stderr and "Traceback" not in stderr
+    assert json.loads((out / "manifest.json").read_text())["complete"] is False
+    assert run_cli("render", DEFAULT, "--out", out, *RUN, "--resume").returncode == 0
+    assert_same_run(serial, out)
+
+
+def test_a_worker_killed_mid_run_is_replaced_and_the_run_completes(serial, tmp_path):
+    out = tmp_path / "lost-worker"
+    process = start_render(out, "--workers", "2")
+    wait_for_frames(out, 8, process)
+    children = subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split()
+    workers = [pid for pid in children if "spawn_main" in open(f"/proc/{pid}/cmdline").read()]
+    assert workers, "no worker process found"
+    os.kill(int(workers[0]), signal.SIGKILL)
+    _, stderr = process.communicate(timeout=180)
+    assert process.returncode == 0, stderr
+    assert_same_run(serial, out)
+
+
+def test_a_shard_that_simulates_differently_is_not_merged():
+    from dodgeshade.config import load_config
+    from dodgeshade.errors import UserError
+    from dodgeshade.render.run import _check_shard_hashes, serial_hashes
+    from dodgeshade.render.shard import ShardResult
+
+    config = load_config(DEFAULT)
+    good = ShardResult([10, 11], serial_hashes(config, None, None, [20])[20], [], {}, 0)
+    _check_shard_hashes(config, None, None, 2, [good])  # the serial simulation's own hash passes
+    bad = ShardResult([60, 61], "0" * 32, [], {}, 0)
+    with pytest.raises(UserError) as info:
+        _check_shard_hashes(config, None, None, 2, [good, bad])
+    assert "frame 60" in str(info.value) and "not merged" in str(info.value)
+
+
+def test_a_scheduler_that_does_not_answer_is_a_clear_error(tmp_path):
+    out = tmp_path / "never"
+    started = time.time()
+    result = run_cli("render", DEFAULT, "--out", out, *RUN, "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "2")
+    assert result.returncode == 2 and "did not answer within 2 s" in result.stderr
+    assert time.time() - started < 20
+    assert not out.exists()
+
+
+def test_an_unwritable_output_folder_is_a_clear_error():
+    result = run_cli("render", DEFAULT, "--out", "/dev/null/out", *RUN)
+    assert result.returncode == 2 and "/dev/null/out" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_a_full_disk_is_a_clear_error_and_nothing_is_marked_complete(tmp_path):
+    disk = tmp_path / "small"
+    disk.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)]).returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here")
+    try:
+        result = run_cli("render", DEFAULT, "--out", disk / "out", *RUN)
+        assert result.returncode == 2, result.stderr
+        assert "--resume" in result.stderr and "Traceback" not in result.stderr
+        manifest = disk / "out" / "manifest.json"
+        assert not manifest.exists() or json.loads(manifest.read_text())["complete"] is False
+    finally:
+        subprocess.run(["umount", str(disk)])
+
+
+def test_checkpoints_round_trip_and_shards_can_start_from_them(serial, tmp_path):
+    saved = tmp_path / "checkpoints"
+    full, part = tmp_path / "full.hashes", tmp_path / "part.hashes"
+    assert run_cli("simulate", DEFAULT, "--ticks", "240", "--save-checkpoints", saved, "--checkpoint-interval", "60",
+                   "--hashes", full).returncode == 0  # fmt: skip
+    assert sorted(p.name for p in saved.iterdir()) == [f"tick_{t:012d}.ckpt" for t in (60, 120, 180, 240)]
+    result = run_cli("simulate", DEFAULT, "--ticks", "240", "--from-checkpoint", saved / "tick_000000000120.ckpt", "--hashes", part)
+    assert result.returncode == 0, result.stderr
+    assert part.read_text().splitlines() == full.read_text().splitlines()[120:]
+    out = tmp_path / "from-checkpoints"
+    assert run_cli("render", DEFAULT, "--out", out, *RUN, "--workers", "2", "--checkpoints", saved).returncode == 0
+    assert_same_run(serial, out)
+
+
+def test_batch_renders_every_job(tmp_path):
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text(
+        f'[defaults]\nsize = "64x48"\nframes = "0:6"\n'
+        f'[[job]]\nconfig = "{CONFIGS / "tiny.toml"}"\nout = "tiny"\n'
+        f'[[job]]\nconfig = "{DEFAULT}"\nout = "default"\nshading = "flat"\n'
+    )
+    result = run_cli("batch", jobs, "--workers", "2")
+    assert result.returncode == 0, result.stderr
+    single = tmp_path / "single"
+    assert run_cli("render", DEFAULT, "--out", single, "--size", "64x48", "--frames", "0:6", "--shading", "flat").returncode == 0
+    assert frames_bytes(tmp_path / "default") == frames_bytes(single)
+    assert len(frames_bytes(tmp_path / "tiny")) == 6
+
+
+def test_a_bad_jobs_file_names_the_job(tmp_path):
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text('[[job]]\nconfig = "x.toml"\nout = "o"\nshadng = "flat"\n')
+    result = run_cli("batch", jobs)
+    assert result.returncode == 2 and "job 1" in result.stderr and 'Did you mean "shading"?' in result.stderr
