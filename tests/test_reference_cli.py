@@ -59,8 +59,10 @@ def test_error_finds_a_wrong_frame_and_maps_where(tmp_path):
 
 def test_error_notes_a_fast_texture_filter_and_mismatched_runs(tmp_path):
     gl, ref = tmp_path / "gl", tmp_path / "ref"
-    assert run_cli("render", TINY, "--out", gl, *FRAMES, "--samples", "4", "--platform", "osmesa").returncode == 0
-    assert run_cli("reference", TINY, "--out", ref, *FRAMES, "--samples", "1").returncode == 0
+    fast = tmp_path / "fast.toml"
+    fast.write_text(TINY.read_text() + '\n[render]\ntexture_filter = "fast"\n')
+    assert run_cli("render", fast, "--out", gl, *FRAMES, "--samples", "4", "--platform", "osmesa").returncode == 0
+    assert run_cli("reference", fast, "--out", ref, *FRAMES, "--samples", "1").returncode == 0
     result = run_cli("error", gl, ref)
     assert "samples differs: GL 4, reference 1" in result.stdout
     assert 'texture_filter is "fast"' in result.stdout

@@ -211,10 +211,10 @@ RENDER = Table(
         "background": Vec((0.04, 0.05, 0.08), 0.0, 1.0, doc="clear colour"),
         "floor_uv_scale": Float(1.0, 0.0, 100.0, "floor texture repeats per world unit", lo_open=True),
         "texture_filter": Choice(
-            "fast",
+            "exact",
             TEXTURE_FILTERS,
-            "fast: 8-bit texels (llvmpipe filters them in 8-bit fixed point); exact: 16-bit texels, filtered in "
-            "float, as the reference renderer does (for accuracy runs; slower)",
+            "exact: 16-bit texels, filtered in float, as the reference renderer does (agrees with it to a count); "
+            "fast: 8-bit texels, which llvmpipe filters in 8-bit fixed point (5-10% faster, up to 3 counts off)",
         ),
         "star_mesh": Str("star.obj", "drawn at each point light"),
     }
