@@ -279,7 +279,7 @@ def info(as_json):
 @main.command()
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write bench.json and bench.md here.")
-@click.option("--only", "sections", multiple=True, type=click.Choice(["sim", "diff", "render", "scaling", "memory", "workers"]), help="Run only these sections.")
+@click.option("--only", "sections", multiple=True, type=click.Choice(["sim", "diff", "render", "scaling", "memory", "workers", "tradeoff"]), help="Run only these sections.")
 def bench(quick, out_dir, sections):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench

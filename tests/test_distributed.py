@@ -200,3 +200,13 @@ def test_a_bad_jobs_file_names_the_job(tmp_path):
     jobs.write_text('[[job]]\nconfig = "x.toml"\nout = "o"\nshadng = "flat"\n')
     result = run_cli("batch", jobs)
     assert result.returncode == 2 and "job 1" in result.stderr and 'Did you mean "shading"?' in result.stderr
+
+
+def test_a_config_loaded_with_overrides_renders_with_them(tmp_path):
+    from dodgeshade.config import load_config
+    from dodgeshade.render.run import RenderOptions, render_run
+
+    config = load_config(CONFIGS / "tiny.toml", overrides={"game": {"ticks": 20, "seed": 9}})
+    summary = render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24)))
+    assert summary.frames == 10
+    assert json.loads((tmp_path / "o" / "manifest.json").read_text())["seed"] == 9

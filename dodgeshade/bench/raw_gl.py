@@ -14,6 +14,7 @@ from dodgeshade.frame import Frame
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.gl_renderer import instance_data
 from dodgeshade.render.programs import build_program
+from dodgeshade.render.textures import upload_texture
 
 FLOATS_PER_VERTEX = 12  # position 3, normal 3, tangent 4, uv 2
 FLOATS_PER_INSTANCE = 16 + bridge.INSTANCE_EXTRA_FLOATS
@@ -69,17 +70,8 @@ class RawGLRenderer:
             self.meshes[name, False] = _Mesh(data, capacity)
             if "flat" in methods:
                 self.meshes[name, True] = _Mesh(data.flat(), capacity)
-        self.textures = {}
-        GL.glPixelStorei(GL.GL_UNPACK_ALIGNMENT, 1)
-        for name, image in resources.textures.items():
-            tex = GL.glGenTextures(1)
-            GL.glBindTexture(GL.GL_TEXTURE_2D, tex)
-            GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGB, image.shape[1], image.shape[0], 0, GL.GL_RGB,
-                            GL.GL_UNSIGNED_BYTE, np.ascontiguousarray(image[::-1]))  # fmt: skip
-            GL.glGenerateMipmap(GL.GL_TEXTURE_2D)
-            GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_LINEAR_MIPMAP_LINEAR)
-            GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_LINEAR)
-            self.textures[name] = tex
+        # The very texels the renderer uploads (our mip chain, at the config's precision).
+        self.textures = {name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()}
         self.means = {n: im.reshape(-1, 3).mean(axis=0) / 255.0 for n, im in resources.textures.items()}
         self.fbo, self.resolve_fbo = GL.glGenFramebuffers(2)
         buffers = GL.glGenRenderbuffers(4)

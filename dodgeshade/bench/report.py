@@ -23,10 +23,59 @@ def machine_description() -> dict:
     }
 
 
+def targets_table(result: dict) -> list[str]:
+    """Each speed target of the project against what this run measured (ratios from the same run)."""
+    import statistics
+
+    rows = []
+
+    def row(target, measured, ok):
+        rows.append(f"| {target} | {measured} | {'met' if ok else 'missed'} |")
+
+    for platform, r in result.get("render", {}).items():
+        ms = r.get("ms_per_frame", {}).get("640x480")
+        if not ms:
+            continue
+        med = {k: statistics.median(v) for k, v in ms.items()}
+        methods = [k[7:] for k in med if k.startswith("render ")]
+        worst_raw = max(med[f"render {m}"] / med[f"raw GL {m}"] for m in methods)
+        row(f"{platform}: render within 1.5x of raw GL (640x480, worst method)", f"{worst_raw:.2f}x", worst_raw <= 1.5)
+        if "stock pyrender" in med:
+            need = 5.0 if platform == "osmesa" else 3.0
+            least = min(med["stock pyrender"] / med[f"render {m}"] for m in methods)
+            row(f"{platform}: at least {need:g}x faster than stock pyrender (least method)", f"{least:.1f}x", least >= need)
+        e2e = min((1000 / med[f"end to end {m}"]) / (1000 / max(med[f"render {m}"], med["PNG encode"])) for m in methods)
+        row(f"{platform}: end to end at least 0.8 of 1 / max(render, encode) (worst method)", f"{e2e:.2f}", e2e >= 0.8)
+        fps = min(1000 / med[f"end to end {m}"] for m in methods)
+        row(f"{platform}: at least 30 frames/s end to end (slowest method)", f"{fps:.1f}", fps >= 30)
+    if "scaling" in result:
+        f = result["scaling"]["fits"]["enemies"]
+        ratio = f["ours"]["slope_ms"] / f["raw"]["slope_ms"]
+        row("cost per added enemy within 2x of raw GL's", f"{ratio:.2f}x", ratio <= 2.0)
+    if "memory" in result:
+        runs = [r for r in result["memory"]["runs"] if "peak_rss_mib" in r]
+        if len(runs) == 2:
+            growth = runs[1]["peak_rss_mib"] - runs[0]["peak_rss_mib"]
+            row(f"peak memory flat from {runs[0]['frames']} to {runs[1]['frames']} frames", f"{growth:+.0f} MiB", growth < 32)
+    if "workers" in result:
+        w = result["workers"]["rows"]
+        base = next(r for r in w if r["one_core"])
+        two = max((r for r in w if r["workers"] == 2), key=lambda r: r["fps"])
+        row("2 workers keep both cores at least 90% busy (best setting)", f"{two['busy']:.0%}", two["busy"] >= 0.9)
+        scale = two["fps"] / (2 * base["fps"])
+        row("2 workers at least 0.8 x 2 x one worker on one core", f"{scale:.2f}", scale >= 0.8)
+    if "sim" in result:
+        slowest = min(c["rate_median"] for c in result["sim"]["cases"])
+        row("at least 20,000 ticks/s (slowest case)", f"{slowest:,.0f}", slowest >= 20000)
+    if not rows:
+        return []
+    return ["Targets, from this run:", "", "| target | measured | |", "|---|---:|---|", *rows]
+
+
 def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
     from dodgeshade.bench.sim import bench_simulation, simulation_table
 
-    wanted = set(sections or ["sim", "diff", "render", "scaling", "memory", "workers"])
+    wanted = set(sections or ["sim", "diff", "render", "scaling", "memory", "workers", "tradeoff"])
     result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
     lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
     if "sim" in wanted:
@@ -60,6 +109,12 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
 
         result["workers"] = bench_workers(quick)
         lines += [""] + workers_table(result["workers"])
+    if "tradeoff" in wanted:
+        from dodgeshade.bench.tradeoff import bench_tradeoff, tradeoff_table
+
+        result["tradeoff"] = bench_tradeoff(quick)
+        lines += [""] + tradeoff_table(result["tradeoff"])
+    lines += [""] + targets_table(result)
     text = "\n".join(lines) + "\n"
     echo(text)
     if out_dir:
@@ -67,4 +122,8 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
         out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(out / "bench.json", json.dumps(result, indent=2) + "\n")
         write_text_atomic(out / "bench.md", text)
+        if "tradeoff" in result:
+            from dodgeshade.bench.tradeoff import plot
+
+            plot(result["tradeoff"], out / "speed_vs_error.png")
     return result

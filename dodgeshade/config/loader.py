@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import tomllib
@@ -41,6 +42,7 @@ class SceneConfig:
     enemies: tuple[EnemySpec, ...]
     sha256: str  # of the canonical JSON of `values`: formatting and comments do not count
     file_sha256: str  # of the file's bytes
+    overrides: dict | None = None  # values given on top of the file (a worker reloads the file with them)
 
     def __getitem__(self, section: str) -> Any:
         return self.values[section]
@@ -80,7 +82,7 @@ def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneC
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"is not valid TOML: {exc}.", path=path) from None
     if overrides:
-        _merge(tree, overrides)
+        _merge(tree, copy.deepcopy(overrides))
     values = SCENE.check(tree, "", path)
     arena = parse_arena(values["arena"]["map"], path)
     enemies = _resolve_enemies(values, arena, path)
@@ -95,6 +97,7 @@ def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneC
         enemies=enemies,
         sha256=sha,
         file_sha256=hashlib.sha256(raw).hexdigest(),
+        overrides=copy.deepcopy(overrides) if overrides else None,
     )
 
 

@@ -77,7 +77,7 @@ def run_batch(path: str, base_options, echo) -> list:
             shading=job.get("shading", "auto"), samples=job.get("samples"), png_level=job.get("png_level", base_options.png_level),
             image_format=job.get("format", base_options.image_format),
         )  # fmt: skip
-        planned.append((job, config, script, options, plan_run(config, options, script, None)))
+        planned.append((job, config, script, options, plan_run(config, options, script)))
     executor = _executor(base_options, progress=None)
     summaries = []
     try:

@@ -171,7 +171,7 @@ class RunPlan:
     ticks_per_frame: int
 
 
-def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | None, config_overrides: dict | None) -> RunPlan:
+def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | None) -> RunPlan:
     """Every check that needs no output: frame range, size, assets, inputs."""
     from dodgeshade.render.shard import RenderJob, file_sha256
     from dodgeshade.scene import load_resources
@@ -196,7 +196,7 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         out=str(Path(options.out).resolve()), config_path=str(Path(config.path).resolve()), config_sha256=config.sha256,
         inputs_path=str(Path(script.path).resolve()) if script else None, inputs_sha256=inputs_sha, width=width,
         height=height, samples=samples, shading=options.shading, platform=chosen, image_format=options.image_format,
-        png_level=options.png_level, depth=options.depth, config_overrides=config_overrides,
+        png_level=options.png_level, depth=options.depth, config_overrides=config.overrides,
         checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None, gl_threads=gl_threads,
     )  # fmt: skip
     manifest = {
@@ -214,9 +214,8 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     return RunPlan(frames, job, manifest, game_values["tick_rate"], tpf)
 
 
-def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None,
-               config_overrides: dict | None = None) -> RenderSummary:  # fmt: skip
-    plan = plan_run(config, options, script, config_overrides)
+def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None) -> RenderSummary:
+    plan = plan_run(config, options, script)
     executor = _executor(options, progress=None)  # a scheduler that does not answer fails before any output is touched
     try:
         return execute_run(plan, config, script, options, executor, progress)
