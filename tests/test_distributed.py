@@ -90,7 +90,7 @@ def test_sigkill_leaves_complete_frames_and_resume_finishes_identically(serial, 
         assert path.read_bytes() == frames_bytes(serial)[path.name]
     result = run_cli("render", DEFAULT, "--out", out, *RUN, "--resume")
     assert result.returncode == 0, result.stderr
-    assert f"of 120 frames" in result.stdout
+    assert "of 120 frames" in result.stdout
     assert_same_run(serial, out)
 
 

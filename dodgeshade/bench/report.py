@@ -32,22 +32,22 @@ def targets_table(result: dict) -> list[str]:
     def row(target, measured, ok):
         rows.append(f"| {target} | {measured} | {'met' if ok else 'missed'} |")
 
-    for platform, r in result.get("render", {}).items():
+    for gl_platform, r in result.get("render", {}).items():
         ms = r.get("ms_per_frame", {}).get("640x480")
         if not ms:
             continue
         med = {k: statistics.median(v) for k, v in ms.items()}
         methods = [k[7:] for k in med if k.startswith("render ")]
         worst_raw = max(med[f"render {m}"] / med[f"raw GL {m}"] for m in methods)
-        row(f"{platform}: render within 1.5x of raw GL (640x480, worst method)", f"{worst_raw:.2f}x", worst_raw <= 1.5)
+        row(f"{gl_platform}: render within 1.5x of raw GL (640x480, worst method)", f"{worst_raw:.2f}x", worst_raw <= 1.5)
         if "stock pyrender" in med:
-            need = 5.0 if platform == "osmesa" else 3.0
+            need = 5.0 if gl_platform == "osmesa" else 3.0
             least = min(med["stock pyrender"] / med[f"render {m}"] for m in methods)
-            row(f"{platform}: at least {need:g}x faster than stock pyrender (least method)", f"{least:.1f}x", least >= need)
+            row(f"{gl_platform}: at least {need:g}x faster than stock pyrender (least method)", f"{least:.1f}x", least >= need)
         e2e = min((1000 / med[f"end to end {m}"]) / (1000 / max(med[f"render {m}"], med["PNG encode"])) for m in methods)
-        row(f"{platform}: end to end at least 0.8 of 1 / max(render, encode) (worst method)", f"{e2e:.2f}", e2e >= 0.8)
+        row(f"{gl_platform}: end to end at least 0.8 of 1 / max(render, encode) (worst method)", f"{e2e:.2f}", e2e >= 0.8)
         fps = min(1000 / med[f"end to end {m}"] for m in methods)
-        row(f"{platform}: at least 30 frames/s end to end (slowest method)", f"{fps:.1f}", fps >= 30)
+        row(f"{gl_platform}: at least 30 frames/s end to end (slowest method)", f"{fps:.1f}", fps >= 30)
     if "scaling" in result:
         f = result["scaling"]["fits"]["enemies"]
         ratio = f["ours"]["slope_ms"] / f["raw"]["slope_ms"]
