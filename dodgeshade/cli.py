@@ -9,6 +9,8 @@ from pathlib import Path
 import click
 
 from dodgeshade import __version__
+from dodgeshade.bench.report import SECTIONS as BENCH_SECTIONS
+from dodgeshade.cli_options import inputs_option, mismatch_option, platform_option, shading_option, workers_options
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import EXIT_MISMATCH, UserError
 
@@ -84,11 +86,11 @@ def validate(configs):
 @click.argument("config_path", metavar="CONFIG")
 @click.option("--ticks", type=click.IntRange(1, MAX_TICKS), help="Ticks to run (default: the script's length or game.ticks).")
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Seed (default: game.seed; a script brings its own).")
-@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Replay this input script.")
+@inputs_option
 @click.option("--record", type=click.Path(dir_okay=False), help="Record what was played as an input script.")
 @click.option("--hashes", type=click.Path(dir_okay=False), help="Write the state hash of every tick ('TICK HASH' lines).")
 @click.option("--checkpoint-every", default=60, show_default=True, type=click.IntRange(1), help="Checkpoint spacing of --record.")
-@click.option("--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config.")
+@mismatch_option
 @click.option("--save-checkpoints", type=click.Path(file_okay=False), help="Save the full state here every --checkpoint-interval ticks.")
 @click.option("--checkpoint-interval", default=3600, show_default=True, type=click.IntRange(1), help="Ticks between saved checkpoints.")
 @click.option("--from-checkpoint", type=click.Path(dir_okay=False), help="Continue the run from this checkpoint file.")
@@ -179,13 +181,11 @@ def _recorded_config_path(script) -> str:
 @main.command()
 @click.argument("config_path", metavar="CONFIG")
 @click.option("--out", "out_dir", required=True, type=click.Path(), help="Output folder (frames/, metrics.jsonl, manifest.json).")
-@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Replay this input script (default: the autopilot).")
+@inputs_option
 @click.option("--frames", help="Frames START:STOP[:STEP] (frame k is tick k * ticks_per_frame; default: all).")
 @click.option("--size", help="WIDTHxHEIGHT in pixels (default: render.width x render.height).")
-@click.option("--shading", default="auto", show_default=True, type=click.Choice(["auto", "phong", "normalmap", "flat"]),
-              help="Force one method on every lit object (auto: the game's, switched by f).")
-@click.option("--platform", "platform_name", default="auto", show_default=True, type=click.Choice(["auto", "osmesa", "egl"]),
-              help="GL platform (auto: OSMesa when it starts, else EGL).")
+@shading_option
+@platform_option
 @click.option("--samples", type=click.IntRange(1, 16), help="Multisamples per pixel (default: render.samples; 1 turns anti-aliasing off).")
 @click.option("--depth", is_flag=True, help="Also read depth back, into depth/frame_NNNNNN.npy.")
 @click.option("--png-level", default=1, show_default=True, type=click.IntRange(0, 9), help="PNG compression level.")
@@ -193,12 +193,9 @@ def _recorded_config_path(script) -> str:
               help="Frame files: PNG, or raw .npy arrays (no compression, fastest).")
 @click.option("--force", is_flag=True, help="Replace a previous render in a non-empty --out folder.")
 @click.option("--preview", is_flag=True, help="Also write contact_sheet.png and preview.gif.")
-@click.option("--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config.")
+@mismatch_option
 @click.option("--resume", is_flag=True, help="Finish an interrupted render in --out: render only the frames it lacks.")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256), help="Local worker processes (shards of frames).")
-@click.option("--scheduler", help="Send the shards to this dask.distributed scheduler (e.g. tcp://host:8786).")
-@click.option("--scheduler-timeout", default=10.0, show_default=True, type=click.FloatRange(0.1), help="Seconds to wait for the scheduler.")
-@click.option("--collect", is_flag=True, help="With --scheduler: workers return frames to this process instead of writing --out.")
+@workers_options
 @click.option("--checkpoints", type=click.Path(file_okay=False), help="Start shards from the latest checkpoint in this folder.")
 @click.option("--gl-threads", type=click.IntRange(1, 64), help="llvmpipe threads per worker (LP_NUM_THREADS).")
 def render(config_path, out_dir, inputs_path, frames, size, shading, platform_name, samples, depth, png_level, image_format,
@@ -238,11 +235,8 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
 
 @main.command()
 @click.argument("jobs_path", metavar="JOBS.toml")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256), help="Local worker processes.")
-@click.option("--scheduler", help="Send the shards to this dask.distributed scheduler.")
-@click.option("--scheduler-timeout", default=10.0, show_default=True, type=click.FloatRange(0.1), help="Seconds to wait for the scheduler.")
-@click.option("--collect", is_flag=True, help="With --scheduler: workers return frames to this process.")
-@click.option("--platform", "platform_name", default="auto", show_default=True, type=click.Choice(["auto", "osmesa", "egl"]))
+@workers_options
+@platform_option
 @click.option("--force", is_flag=True, help="Replace previous renders in the jobs' output folders.")
 @click.option("--resume", is_flag=True, help="Finish interrupted renders: render only the frames they lack.")
 def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_name, force, resume):
@@ -279,7 +273,7 @@ def info(as_json):
 @main.command()
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write bench.json and bench.md here.")
-@click.option("--only", "sections", multiple=True, type=click.Choice(["sim", "diff", "render", "scaling", "memory", "workers", "tradeoff"]), help="Run only these sections.")
+@click.option("--only", "sections", multiple=True, type=click.Choice(list(BENCH_SECTIONS)), help="Run only these sections.")
 def bench(quick, out_dir, sections):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import resource
-import subprocess
 import sys
 import tempfile
 
@@ -23,12 +22,9 @@ def measure(frames: int) -> dict:
 
 
 def bench_memory(quick: bool) -> dict:
-    runs = []
-    for frames in ((100, 300) if quick else (100, 2000)):
-        done = subprocess.run([sys.executable, "-m", "dodgeshade.bench.memory", str(frames)], capture_output=True,
-                              text=True, timeout=3600)  # fmt: skip
-        runs.append(json.loads(done.stdout.strip().splitlines()[-1]) if done.returncode == 0 else {"frames": frames, "error": done.stderr[-300:]})
-    return {"runs": runs}
+    from dodgeshade.bench.timing import run_child
+
+    return {"runs": [{"frames": n, **run_child("dodgeshade.bench.memory", str(n))} for n in ((100, 300) if quick else (100, 2000))]}
 
 
 def memory_table(result: dict) -> list[str]:

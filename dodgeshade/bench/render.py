@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -161,15 +160,9 @@ def measure(platform: str, quick: bool) -> dict:
 
 
 def bench_render(quick: bool) -> dict:
-    results = {}
-    for platform in ("osmesa", "egl"):
-        args = [sys.executable, "-m", "dodgeshade.bench.render", platform] + (["--quick"] if quick else [])
-        done = subprocess.run(args, capture_output=True, text=True, timeout=1800)
-        if done.returncode != 0:
-            results[platform] = {"error": done.stderr.strip()[-500:]}
-            continue
-        results[platform] = json.loads(done.stdout.strip().splitlines()[-1])
-    return results
+    from dodgeshade.bench.timing import run_child
+
+    return {p: run_child("dodgeshade.bench.render", p, *(["--quick"] if quick else [])) for p in ("osmesa", "egl")}
 
 
 def render_table(results: dict) -> list[str]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import platform
 from datetime import datetime, timezone
@@ -21,6 +22,18 @@ def machine_description() -> dict:
         "cpus": os.cpu_count(),
         "dodgeshade": __version__,
     }
+
+
+# section -> (module in dodgeshade.bench, its measuring function, its table functions)
+SECTIONS = {
+    "sim": ("sim", "bench_simulation", "simulation_table"),
+    "diff": ("diff", "bench_diff", "diff_table"),
+    "render": ("render", "bench_render", "render_table", "encode_table"),
+    "scaling": ("scaling", "bench_scaling", "scaling_table"),
+    "memory": ("memory", "bench_memory", "memory_table"),
+    "workers": ("workers", "bench_workers", "workers_table"),
+    "tradeoff": ("tradeoff", "bench_tradeoff", "tradeoff_table"),
+}
 
 
 def targets_table(result: dict) -> list[str]:
@@ -73,47 +86,16 @@ def targets_table(result: dict) -> list[str]:
 
 
 def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
-    from dodgeshade.bench.sim import bench_simulation, simulation_table
-
-    wanted = set(sections or ["sim", "diff", "render", "scaling", "memory", "workers", "tradeoff"])
+    wanted = set(sections or SECTIONS)
     result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
     lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
-    if "sim" in wanted:
-        result["sim"] = bench_simulation(quick)
-        lines += simulation_table(result["sim"])
-    if "diff" in wanted:
-        from dodgeshade.bench.diff import bench_diff, diff_table
-
-        result["diff"] = bench_diff(quick)
-        lines += ([""] if len(lines) > 2 else []) + diff_table(result["diff"])
-    if "render" in wanted:
-        from dodgeshade.bench.render import bench_render, render_table
-
-        from dodgeshade.bench.render import encode_table
-
-        result["render"] = bench_render(quick)
-        lines += ([""] if len(lines) > 2 else []) + render_table(result["render"])
-        lines += [""] + encode_table(result["render"])
-    if "scaling" in wanted:
-        from dodgeshade.bench.scaling import bench_scaling, scaling_table
-
-        result["scaling"] = bench_scaling(quick)
-        lines += [""] + scaling_table(result["scaling"])
-    if "memory" in wanted:
-        from dodgeshade.bench.memory import bench_memory, memory_table
-
-        result["memory"] = bench_memory(quick)
-        lines += [""] + memory_table(result["memory"])
-    if "workers" in wanted:
-        from dodgeshade.bench.workers import bench_workers, workers_table
-
-        result["workers"] = bench_workers(quick)
-        lines += [""] + workers_table(result["workers"])
-    if "tradeoff" in wanted:
-        from dodgeshade.bench.tradeoff import bench_tradeoff, tradeoff_table
-
-        result["tradeoff"] = bench_tradeoff(quick)
-        lines += [""] + tradeoff_table(result["tradeoff"])
+    for name in SECTIONS:
+        if name in wanted:
+            module = importlib.import_module(f"dodgeshade.bench.{SECTIONS[name][0]}")
+            run, *tables = SECTIONS[name][1:]
+            result[name] = getattr(module, run)(quick)
+            for table in tables:
+                lines += [""] + getattr(module, table)(result[name])
     lines += [""] + targets_table(result)
     text = "\n".join(lines) + "\n"
     echo(text)

@@ -92,13 +92,12 @@ def measure(quick: bool, platform: str = "osmesa") -> dict:
 
 
 def bench_scaling(quick: bool) -> dict:
-    import subprocess
+    from dodgeshade.bench.timing import run_child
 
-    args = [sys.executable, "-m", "dodgeshade.bench.scaling"] + (["--quick"] if quick else [])
-    done = subprocess.run(args, capture_output=True, text=True, timeout=3600)
-    if done.returncode != 0:
-        raise RuntimeError(f"the scaling benchmark failed: {done.stderr.strip()[-500:]}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    result = run_child("dodgeshade.bench.scaling", *(["--quick"] if quick else []))
+    if "error" in result:
+        raise RuntimeError(f"the scaling benchmark failed: {result['error']}")
+    return result
 
 
 def scaling_table(result: dict) -> list[str]:

@@ -39,3 +39,16 @@ def interleaved(cases: dict, repeats: int, unit_count: dict) -> dict[str, Timing
             run()
             samples[name].append(time.perf_counter() - started)
     return {name: Timing(name, s, unit_count[name]) for name, s in samples.items()}
+
+
+def run_child(module: str, *args: str, timeout: float = 3600) -> dict:
+    """Run `python -m module args` (a benchmark that needs a process of its own: a GL platform,
+    a fresh heap) and return the JSON its last line printed; {"error": ...} if it failed."""
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=timeout)
+    if done.returncode != 0:
+        return {"error": done.stderr.strip()[-500:] or f"exit status {done.returncode}"}
+    return json.loads(done.stdout.strip().splitlines()[-1])

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import statistics
-import subprocess
 import sys
 import time
 
@@ -111,11 +110,12 @@ def plot(result: dict, path) -> None:
 
 
 def bench_tradeoff(quick: bool) -> dict:
-    args = [sys.executable, "-m", "dodgeshade.bench.tradeoff"] + (["--quick"] if quick else [])
-    done = subprocess.run(args, capture_output=True, text=True, timeout=3600)
-    if done.returncode != 0:
-        raise RuntimeError(f"the speed-vs-error benchmark failed: {done.stderr.strip()[-500:]}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    from dodgeshade.bench.timing import run_child
+
+    result = run_child("dodgeshade.bench.tradeoff", *(["--quick"] if quick else []))
+    if "error" in result:
+        raise RuntimeError(f"the speed-vs-error benchmark failed: {result['error']}")
+    return result
 
 
 def tradeoff_table(result: dict) -> list[str]:

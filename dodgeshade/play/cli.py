@@ -8,6 +8,7 @@ import signal
 
 import click
 
+from dodgeshade.cli_options import platform_option, shading_option
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import UserError
 
@@ -18,10 +19,8 @@ SIGNAL_STOPS = {signal.SIGINT: "interrupt", signal.SIGTERM: "terminate"}
 @click.argument("config_path", metavar="CONFIG")
 @click.option("--record", type=click.Path(dir_okay=False), help="Record what is played as an input script (written as it goes).")
 @click.option("--size", help="WIDTHxHEIGHT of the frame in pixels (default: render.width x render.height).")
-@click.option("--shading", default="auto", show_default=True, type=click.Choice(["auto", "phong", "normalmap", "flat"]),
-              help="Force one method on every lit object (auto: the game's, switched by f).")
-@click.option("--platform", "platform_name", default="auto", show_default=True, type=click.Choice(["auto", "osmesa", "egl"]),
-              help="GL platform of the renderer (auto: OSMesa when it starts, else EGL).")
+@shading_option
+@platform_option
 @click.option("--samples", type=click.IntRange(1, 16), help="Multisamples per pixel (default: render.samples).")
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Seed (default: game.seed).")
 @click.option("--checkpoint-every", default=60, show_default=True, type=click.IntRange(1), help="Checkpoint spacing of --record.")

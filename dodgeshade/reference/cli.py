@@ -8,21 +8,21 @@ from pathlib import Path
 
 import click
 
+from dodgeshade.cli_options import inputs_option, mismatch_option, platform_option, shading_option
 from dodgeshade.errors import EXIT_MISMATCH
 
 
 @click.command()
 @click.argument("config_path", metavar="CONFIG")
 @click.option("--out", "out_dir", required=True, type=click.Path(), help="Output folder (frames/, edges/, manifest.json).")
-@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Replay this input script (default: the autopilot).")
+@inputs_option
 @click.option("--frames", help="Frames START:STOP[:STEP], as for render (default: all; the reference is slow).")
 @click.option("--size", help="WIDTHxHEIGHT (default: render.width x render.height; 160x120 is a good size).")
-@click.option("--shading", default="auto", show_default=True, type=click.Choice(["auto", "phong", "normalmap", "flat"]),
-              help="Force one method on every lit object, as for render.")
+@shading_option
 @click.option("--samples", type=click.Choice(["1", "4"]), help="Samples per pixel, as GL's (default: render.samples).")
 @click.option("--exact", is_flag=True, help="Also write the unquantised colours, exact/frame_NNNNNN.npy (float32).")
 @click.option("--force", is_flag=True, help="Replace a previous reference run in a non-empty --out folder.")
-@click.option("--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config.")
+@mismatch_option
 def reference(config_path, out_dir, inputs_path, frames, size, shading, samples, exact, force, allow_config_mismatch):
     """Render frames with the float64 reference renderer (the same frames render would draw)."""
     from dodgeshade.config import load_config
@@ -75,10 +75,10 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
 @click.command()
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write accuracy.md and accuracy.json here.")
 @click.option("--config", "config_path", help="The game scene to measure (default: the bundled default.toml).")
-@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Its input script (default: the autopilot).")
+@inputs_option
 @click.option("--frames", default="0:120:20", show_default=True, help="Frames of the game scene.")
 @click.option("--size", default="160x120", show_default=True, help="Size of the game scene's frames.")
-@click.option("--platform", "platform_name", default="auto", show_default=True, type=click.Choice(["auto", "osmesa", "egl"]))
+@platform_option
 @click.option("--quick", is_flag=True, help="Fewer cases and levels, for a fast look.")
 def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, quick):
     """Measure the GL renderer against the reference and the exact surfaces (README "Accuracy")."""

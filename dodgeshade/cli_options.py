@@ -1,0 +1,36 @@
+"""Options that several commands share, defined once so that they mean the same everywhere."""
+
+from __future__ import annotations
+
+import click
+
+from dodgeshade.render.platform import PLATFORM_CHOICES
+
+SHADINGS = ("auto", "phong", "normalmap", "flat")
+
+shading_option = click.option(
+    "--shading", default="auto", show_default=True, type=click.Choice(SHADINGS),
+    help="Force one method on every lit object (auto: the game's, switched by f).",
+)  # fmt: skip
+platform_option = click.option(
+    "--platform", "platform_name", default="auto", show_default=True, type=click.Choice(PLATFORM_CHOICES),
+    help="GL platform (auto: OSMesa when it starts, else EGL).",
+)  # fmt: skip
+inputs_option = click.option(
+    "--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Replay this input script (default: the autopilot)."
+)
+mismatch_option = click.option(
+    "--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config."
+)
+
+
+def workers_options(command):
+    """--workers, --scheduler, --scheduler-timeout, --collect: where shards run."""
+    for option in reversed((
+        click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256), help="Local worker processes (shards of frames)."),
+        click.option("--scheduler", help="Send the shards to this dask.distributed scheduler (e.g. tcp://host:8786)."),
+        click.option("--scheduler-timeout", default=10.0, show_default=True, type=click.FloatRange(0.1), help="Seconds to wait for the scheduler."),
+        click.option("--collect", is_flag=True, help="With --scheduler: workers return frames to this process instead of writing --out."),
+    )):  # fmt: skip
+        command = option(command)
+    return command
