@@ -101,9 +101,11 @@ class PlayWindow:
         from pyglet import gl
 
         self.gl = gl
+        self._gl_exception = gl.lib.GLException
         self.width, self.height = width, height
         self.keyboard = keyboard
         self.stop: str | None = None
+        self.gone = False  # destroyed from outside, found out by a failed GL call
         try:
             self.window = _window_class()(width, height + BAND, caption=caption, resizable=False, vsync=False)
         except Exception as exc:  # no GLX on that X server, no usable visual
@@ -152,13 +154,24 @@ class PlayWindow:
 
     @property
     def destroyed(self) -> bool:
-        return getattr(self.window, "destroyed", False)
+        return self.gone or getattr(self.window, "destroyed", False)
 
     def dispatch_events(self) -> None:
         self.window.dispatch_events()
 
     def show(self, rgb: bytes | None, status: tuple[str, ...], screenshot: str | None = None) -> None:
-        """Draw a frame (or the last one, if None) with a status line, and present it."""
+        """Draw a frame (or the last one, if None) with a status line, and present it. A window
+        destroyed from outside (before its close event arrives) fails its first GL call: that
+        is a close, not a crash."""
+        if self.destroyed:
+            return
+        try:
+            self._draw(rgb, status, screenshot)
+        except self._gl_exception:
+            self.gone = True
+            self.stop = self.stop or "close"
+
+    def _draw(self, rgb: bytes | None, status: tuple[str, ...], screenshot: str | None) -> None:
         import numpy as np
 
         gl = self.gl
