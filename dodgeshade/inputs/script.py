@@ -201,53 +201,54 @@ def _add_event(events: TickEvents, word: str, path: str, number: int) -> None:
     )  # fmt: skip
 
 
-class ScriptWriter:
-    """Writes an input script. With `atomic`, it appears under its name only when closed."""
+TICKS_DIGITS = 10  # the header's tick count is zero-padded, so a live recorder can rewrite it in place
 
-    def __init__(self, path: str | Path, *, config_sha256: str, seed: int, ticks: int, checkpoint_every: int,
-                 config_path: str | None = None, source: str | None = None, config_json: str | None = None,
-                 atomic: bool = True):  # fmt: skip
+
+def header_text(*, config_sha256: str, seed: int, ticks: int, checkpoint_every: int, config_path: str | None = None,
+                source: str | None = None, config_json: str | None = None) -> str:  # fmt: skip
+    """The header of a script, through its "---" line."""
+    lines = [f"{MAGIC} {FORMAT_VERSION}", f"config_sha256 {config_sha256}", f"seed {seed}",
+             f"ticks {ticks:0{TICKS_DIGITS}d}", f"checkpoint_every {checkpoint_every}"]  # fmt: skip
+    for key, value in (("config_path", config_path), ("source", source), ("config_json", config_json)):
+        if value is not None:
+            lines.append(f"{key} {value}")
+    lines.append(SEPARATOR)
+    return "\n".join(lines) + "\n"
+
+
+def event_line(tick: int, press: int, release: int, taps: int) -> str | None:
+    """One tick's events (releases, presses, taps, in that order), or None when there are none."""
+    words = [f"-{k}" for k, b in HELD_KEYS.items() if release & b]
+    words += [f"+{k}" for k, b in HELD_KEYS.items() if press & b]
+    words += [k for k, b in TOGGLE_KEYS.items() if taps & b]
+    return f"{tick} {' '.join(words)}\n" if words else None
+
+
+def checkpoint_line(tick: int, state_hash: str) -> str:
+    return f"{tick} check {state_hash}\n"
+
+
+class ScriptWriter:
+    """Writes a whole input script; it appears under its name only when closed."""
+
+    def __init__(self, path: str | Path, **header):
         self.path = Path(path)
-        self.atomic = atomic
-        self._target = partial_name(self.path) if atomic else self.path
+        self._target = partial_name(self.path)
         self._file = open(self._target, "w", encoding="utf-8", newline="\n")
-        self._file.write(f"{MAGIC} {FORMAT_VERSION}\n")
-        self._file.write(f"config_sha256 {config_sha256}\nseed {seed}\n")
-        self._ticks_offset = self._file.tell() + len("ticks ")
-        self._file.write(f"ticks {ticks:010d}\ncheckpoint_every {checkpoint_every}\n")
-        for key, value in (("config_path", config_path), ("source", source), ("config_json", config_json)):
-            if value is not None:
-                self._file.write(f"{key} {value}\n")
-        self._file.write(f"{SEPARATOR}\n")
+        self._file.write(header_text(**header))
 
     def events(self, tick: int, press: int, release: int, taps: int) -> None:
-        words = [f"-{k}" for k, b in HELD_KEYS.items() if release & b]
-        words += [f"+{k}" for k, b in HELD_KEYS.items() if press & b]
-        words += [k for k, b in TOGGLE_KEYS.items() if taps & b]
-        if words:
-            self._file.write(f"{tick} {' '.join(words)}\n")
+        line = event_line(tick, press, release, taps)
+        if line:
+            self._file.write(line)
 
     def checkpoint(self, tick: int, state_hash: str) -> None:
-        self._file.write(f"{tick} check {state_hash}\n")
-
-    def set_ticks(self, ticks: int) -> None:
-        """Rewrite the header's tick count in place (it is written zero-padded for this)."""
-        self._file.flush()
-        position = self._file.tell()
-        self._file.seek(self._ticks_offset)
-        self._file.write(f"{ticks:010d}")
-        self._file.seek(position)
-
-    def flush(self) -> None:
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        self._file.write(checkpoint_line(tick, state_hash))
 
     def close(self) -> None:
         self._file.close()
-        if self.atomic:
-            os.replace(self._target, self.path)
+        os.replace(self._target, self.path)
 
     def abandon(self) -> None:
         self._file.close()
-        if self.atomic:
-            self._target.unlink(missing_ok=True)
+        self._target.unlink(missing_ok=True)

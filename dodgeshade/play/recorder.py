@@ -22,31 +22,8 @@ from pathlib import Path
 
 from dodgeshade.atomic import partial_name
 from dodgeshade.errors import UserError
-from dodgeshade.inputs.script import FORMAT_VERSION, MAGIC, SEPARATOR
-from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
+from dodgeshade.inputs.script import TICKS_DIGITS, checkpoint_line, event_line, header_text
 from dodgeshade.sim.state import GameState, state_hash
-
-TICKS_DIGITS = 10  # as ScriptWriter pads it, so it can be rewritten in place
-
-
-def header_text(*, config_sha256: str, seed: int, ticks: int, checkpoint_every: int, config_path: str | None,
-                source: str | None, config_json: str | None) -> str:  # fmt: skip
-    lines = [f"{MAGIC} {FORMAT_VERSION}", f"config_sha256 {config_sha256}", f"seed {seed}",
-             f"ticks {ticks:0{TICKS_DIGITS}d}", f"checkpoint_every {checkpoint_every}"]  # fmt: skip
-    for key, value in (("config_path", config_path), ("source", source), ("config_json", config_json)):
-        if value is not None:
-            lines.append(f"{key} {value}")
-    lines.append(SEPARATOR)
-    return "\n".join(lines) + "\n"
-
-
-def event_line(tick: int, press: int, release: int, taps: int) -> str | None:
-    """One tick's events in ScriptWriter's order (releases, presses, taps), or None."""
-    words = [f"-{k}" for k, b in HELD_KEYS.items() if release & b]
-    words += [f"+{k}" for k, b in HELD_KEYS.items() if press & b]
-    words += [k for k, b in TOGGLE_KEYS.items() if taps & b]
-    return f"{tick} {' '.join(words)}\n" if words else None
-
 
 class LiveRecorder:
     def __init__(self, path: str | Path, *, config_sha256: str, seed: int, checkpoint_every: int, flush_every: int,
@@ -105,7 +82,7 @@ class LiveRecorder:
 
     def _checkpoint(self, state: GameState) -> None:
         if state.tick != self._last_check:
-            self._lines.append(f"{state.tick} check {state_hash(state)}\n")
+            self._lines.append(checkpoint_line(state.tick, state_hash(state)))
             self._last_check = state.tick
 
     def flush(self, ticks: int) -> None:

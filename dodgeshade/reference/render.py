@@ -215,7 +215,3 @@ class ReferenceRenderer:
             levels = self.levels(draw.color_map)
             albedo = trilinear(levels, uv, level_of_detail(footprint, levels[0].shape[1]))
         return shading.shade(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model)
-
-
-def render_reference(frame: Frame, resources: SceneResources, samples: int = 1) -> ReferenceImage:
-    return ReferenceRenderer(resources, samples).render(frame)
