@@ -20,9 +20,9 @@ LAZY_COMMANDS = {
     "diff": "dodgeshade.diff.cli:diff",
     "golden": "dodgeshade.diff.cli:golden",
     "play": "dodgeshade.play.cli:play",
-    "reference": "dodgeshade.reference.cli:reference",
-    "error": "dodgeshade.reference.cli:error",
-    "accuracy": "dodgeshade.reference.cli:accuracy",
+    "reference": "dodgeshade.accuracy.cli:reference",
+    "error": "dodgeshade.accuracy.cli:error",
+    "accuracy": "dodgeshade.accuracy.cli:accuracy",
 }
 
 
@@ -99,8 +99,8 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
              checkpoint_interval, from_checkpoint, as_json):  # fmt: skip
     """Run the game headless from an input script or the autopilot and print a summary."""
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.simulate import simulate as run
-    from dodgeshade.verify import check_config_matches
+    from dodgeshade.runs.simulate import simulate as run
+    from dodgeshade.runs.verify import check_config_matches
 
     config = _load_config(config_path)
     script = None
@@ -143,7 +143,7 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
 def verify(script_path, config_path, allow_config_mismatch, as_json):
     """Replay an input script; exit 0 if every checkpoint matches, 1 at the first that does not."""
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.verify import verify_script
+    from dodgeshade.runs.verify import verify_script
 
     script = read_script(script_path)
     config = _load_config(config_path or _recorded_config_path(script))
@@ -203,9 +203,9 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
            gl_threads):  # fmt: skip
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.render.frames import parse_size
+    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.run import RenderOptions, render_run
-    from dodgeshade.verify import check_config_matches
+    from dodgeshade.runs.verify import check_config_matches
 
     config = _load_config(config_path)
     script = None

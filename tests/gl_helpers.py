@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 
-from dodgeshade.frame import DirectionalLight, Draw, Frame, Material, PointLight, perspective
-from dodgeshade.meshes import MeshData, make_submesh
-from dodgeshade.scene import SceneResources
+from dodgeshade.frame.description import DirectionalLight, Draw, Frame, Material, PointLight, perspective
+from dodgeshade.frame.meshes import MeshData, make_submesh
+from dodgeshade.frame.scene import SceneResources
 
 DARK = (0.0, 0.0, 0.0)
 NO_POINTS = (PointLight((0.0, 0.0, 0.0), DARK, (1.0, 0.0, 0.0)), PointLight((0.0, 0.0, 0.0), DARK, (1.0, 0.0, 0.0)))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dodgeshade.errors import AssetError
-from dodgeshade.meshes import MeshData, frame_from_normal, load_obj, make_submesh, wall_mesh
+from dodgeshade.frame.meshes import MeshData, frame_from_normal, load_obj, make_submesh, wall_mesh
 
 from conftest import ROOT, make_config
 

@@ -10,9 +10,9 @@ from dodgeshade.inputs.script import parse_script, read_script
 from dodgeshade.inputs.sources import ScriptSource
 from dodgeshade.play.recorder import LiveRecorder
 from dodgeshade.play.session import PlaySession, status_lines
-from dodgeshade.simulate import simulate
+from dodgeshade.runs.simulate import simulate
 from dodgeshade.sim.state import state_hash
-from dodgeshade.verify import verify_script
+from dodgeshade.runs.verify import verify_script
 
 from conftest import CONFIGS
 

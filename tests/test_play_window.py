@@ -175,11 +175,11 @@ def events_of(script) -> list[str]:
 def replay_final_frame(config_path, script) -> np.ndarray:
     """The final state of the script's replay, drawn the way `render` draws a frame."""
     from dodgeshade.config import load_config
-    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.inputs.sources import ScriptSource
     from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.render.run import instance_capacities
-    from dodgeshade.scene import load_resources
+    from dodgeshade.frame.scene import load_resources
     from dodgeshade.sim.game import Game
 
     config = load_config(config_path)
@@ -374,7 +374,7 @@ def test_the_window_process_never_imports_pyopengl():
     renderer child may import it."""
     code = (
         "import sys, dodgeshade.play.cli, dodgeshade.play.window, dodgeshade.play.session, dodgeshade.play.render_worker\n"
-        "import dodgeshade.play.recorder, dodgeshade.config, dodgeshade.render.frames, dodgeshade.render.run, pyglet\n"
+        "import dodgeshade.play.recorder, dodgeshade.config, dodgeshade.runs.frame_range, dodgeshade.render.run, pyglet\n"
         "print(sorted(m for m in sys.modules if m.split('.')[0] in ('OpenGL', 'pyrender')))"
     )
     result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT)

@@ -4,8 +4,8 @@ comparison (README "Accuracy")."""
 import numpy as np
 import pytest
 
-from dodgeshade.reference import analytic as A
-from dodgeshade.reference.accuracy import GL
+from dodgeshade.accuracy import analytic as A
+from dodgeshade.accuracy.study import GL
 from dodgeshade.reference.render import ReferenceRenderer
 
 

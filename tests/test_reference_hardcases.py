@@ -1,4 +1,4 @@
-"""The numerically hard cases (dodgeshade.reference.hardcases), each drawn by both renderers
+"""The numerically hard cases (dodgeshade.accuracy.hardcases), each drawn by both renderers
 with both lighting models at 1 and 4 samples: no pixel that is not finite, and GL within the
 accuracy target of the reference. Also: NaN and infinity in a config, and 10^7 ticks."""
 
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from dodgeshade.config import load_config
-from dodgeshade.reference.accuracy import GL
-from dodgeshade.reference.errors import TARGET_WITHIN_1, compare
-from dodgeshade.reference.hardcases import all_cases
+from dodgeshade.accuracy.study import GL
+from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare
+from dodgeshade.accuracy.hardcases import all_cases
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.sim.lights import LightParams, light_rig
 
@@ -87,9 +87,9 @@ def test_lights_keep_their_precision_after_ten_million_ticks():
 
 
 def test_a_frame_at_ten_million_ticks_in_party_mode_meets_the_target(gl):
-    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.render.run import instance_capacities
-    from dodgeshade.scene import load_resources
+    from dodgeshade.frame.scene import load_resources
     from dodgeshade.sim.game import Game
 
     config = load_config(CONFIGS / "tiny.toml", overrides={"render": {"texture_filter": "exact"}})

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from dodgeshade.errors import UserError
-from dodgeshade.frame import DirectionalLight
+from dodgeshade.frame.description import DirectionalLight
 from dodgeshade.reference import raster
-from dodgeshade.reference import scenes as s
-from dodgeshade.reference.accuracy import GL, SceneSpec, scene_frames
-from dodgeshade.reference.errors import TARGET_WITHIN_1, compare
+from dodgeshade.accuracy import scenes as s
+from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
+from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare
 from dodgeshade.reference.render import ReferenceRenderer, resolve
 
 from conftest import ROOT

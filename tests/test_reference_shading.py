@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from dodgeshade.frame import DirectionalLight, PointLight
-from dodgeshade.reference import scenes as s
+from dodgeshade.frame.description import DirectionalLight, PointLight
+from dodgeshade.accuracy import scenes as s
 from dodgeshade.reference import shading as sh
 
 LIGHTS = sh.EyeLights.of(s.frame([], directional=DirectionalLight(s.unit((0.2, 0.3, 1.0)), (0.8, 0.8, 0.8)),

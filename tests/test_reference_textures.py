@@ -8,7 +8,7 @@ import pytest
 from dodgeshade.reference.textures import bilinear, sampler_levels, trilinear
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
-from dodgeshade.textures import mip_chain, stored_levels, texel_values
+from dodgeshade.frame.textures import mip_chain, stored_levels, texel_values
 
 RNG = np.random.default_rng(3)
 

@@ -8,11 +8,11 @@ import pytest
 from PIL import Image
 
 from dodgeshade.config import load_config
-from dodgeshade.describe import FrameBuilder
+from dodgeshade.frame.builder import FrameBuilder
 from dodgeshade.inputs.autopilot import Autopilot
 from dodgeshade.render.gl_renderer import GLRenderer
 from dodgeshade.render.run import instance_capacities
-from dodgeshade.scene import load_resources
+from dodgeshade.frame.scene import load_resources
 from dodgeshade.sim.game import Game
 
 from conftest import CONFIGS, ROOT, run_cli

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from dodgeshade.frame import DirectionalLight, PointLight, normal_matrix
+from dodgeshade.frame.description import DirectionalLight, PointLight, normal_matrix
 
 import gl_helpers as g
 

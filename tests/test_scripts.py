@@ -5,8 +5,8 @@ import pytest
 from dodgeshade.config import load_config
 from dodgeshade.errors import ScriptError
 from dodgeshade.inputs.script import parse_script, read_script
-from dodgeshade.simulate import simulate
-from dodgeshade.verify import verify_script
+from dodgeshade.runs.simulate import simulate
+from dodgeshade.runs.verify import verify_script
 
 from conftest import CONFIGS, run_cli
 

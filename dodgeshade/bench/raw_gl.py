@@ -10,7 +10,7 @@ import ctypes
 
 import numpy as np
 
-from dodgeshade.frame import Frame
+from dodgeshade.frame.description import Frame
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.gl_renderer import instance_data
 from dodgeshade.render.programs import build_program

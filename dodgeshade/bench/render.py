@@ -20,7 +20,7 @@ STOCK_SIZE = (640, 480)
 
 
 def _frames(config, resources, shading, count, size=STOCK_SIZE):
-    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.inputs.autopilot import Autopilot
     from dodgeshade.sim.game import Game
 
@@ -96,8 +96,8 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.render.output import frame_name
     from dodgeshade.render.run import instance_capacities
-    from dodgeshade.resources import bundled_config
-    from dodgeshade.scene import load_resources
+    from dodgeshade.package_data import bundled_config
+    from dodgeshade.frame.scene import load_resources
 
     config = load_config(bundled_config("default"))
     resources = load_resources(config)

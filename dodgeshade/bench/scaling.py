@@ -13,7 +13,7 @@ import numpy as np
 
 
 def _frames(config, resources, width, height, count):
-    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.inputs.autopilot import Autopilot
     from dodgeshade.sim.game import Game
 
@@ -45,7 +45,7 @@ def _point(config, width, height, frame_count, rounds, platform):
     from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.render.run import instance_capacities
-    from dodgeshade.scene import load_resources
+    from dodgeshade.frame.scene import load_resources
 
     resources = load_resources(config)
     capacities = instance_capacities(config, resources)
@@ -71,7 +71,7 @@ def measure(quick: bool, platform: str = "osmesa") -> dict:
     select_platform(platform)
     from dodgeshade.bench.scenes import enemies_scene, walls_scene
     from dodgeshade.config import load_config
-    from dodgeshade.resources import bundled_config
+    from dodgeshade.package_data import bundled_config
 
     frames, rounds = (4, 2) if quick else (10, 3)
     size = (320, 240) if quick else (640, 480)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dodgeshade.bench.timing import interleaved
 from dodgeshade.config import load_config
 from dodgeshade.inputs.autopilot import Autopilot
-from dodgeshade.resources import bundled_config
+from dodgeshade.package_data import bundled_config
 from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.rules import reset, step
 from dodgeshade.sim.state import state_hash

@@ -8,8 +8,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from dodgeshade.frame import Frame
-from dodgeshade.meshes import wall_mesh
+from dodgeshade.frame.description import Frame
+from dodgeshade.frame.meshes import wall_mesh
 
 
 def _look_pose(view: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Speed against error: each shading method at several tessellations and sample counts,
 timed by the GL renderer and measured against the exact surface (the analytic sphere and
-torus of dodgeshade.reference.analytic), plus each method's error against the float64
+torus of dodgeshade.accuracy.analytic), plus each method's error against the float64
 reference on the default scene. Runs in a child process (`python -m dodgeshade.bench.tradeoff
 [--quick]`, JSON) because GL renders in it; `plot` draws the speed-vs-error chart."""
 
@@ -18,9 +18,9 @@ def measure(quick: bool) -> dict:
     from dodgeshade.render.platform import select_platform
 
     select_platform("osmesa")
-    from dodgeshade.reference import analytic
-    from dodgeshade.reference.accuracy import GL, SceneSpec, scene_accuracy
-    from dodgeshade.resources import bundled_config
+    from dodgeshade.accuracy import analytic
+    from dodgeshade.accuracy.study import GL, SceneSpec, scene_accuracy
+    from dodgeshade.package_data import bundled_config
 
     gl = GL("osmesa")
     repeats = 5 if quick else 20

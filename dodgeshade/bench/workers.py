@@ -14,7 +14,7 @@ import tempfile
 import time
 
 from dodgeshade.render.workers import split
-from dodgeshade.resources import bundled_config
+from dodgeshade.package_data import bundled_config
 
 
 def _run(frames: str, workers: int, gl_threads: int, one_core: bool) -> dict:

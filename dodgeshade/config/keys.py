@@ -18,8 +18,8 @@ from dodgeshade.config.schema import (
     TableMap,
     Vec,
 )
-from dodgeshade.frame import LIGHTING_MODELS
-from dodgeshade.textures import TEXTURE_FILTERS
+from dodgeshade.frame.description import LIGHTING_MODELS
+from dodgeshade.frame.textures import TEXTURE_FILTERS
 
 MAX_MAP_ROWS = 200
 MAX_MAP_COLUMNS = 200

@@ -40,7 +40,7 @@ def play(config_path, record, size, shading, platform_name, samples, seed, check
     from dodgeshade.play.render_worker import RenderProcess, RendererGone
     from dodgeshade.play.session import PlaySession
     from dodgeshade.play.window import WINDOW_TITLE, PlayWindow, run_window
-    from dodgeshade.render.frames import parse_size
+    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.run import check_size
 
     config = load_config(config_path)

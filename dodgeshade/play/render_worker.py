@@ -101,10 +101,10 @@ def _start(config_path, width, height, shading, platform_name, samples):
 
     chosen = select_platform(platform_name)  # before anything imports OpenGL
     from dodgeshade.config import load_config
-    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.render.run import check_size, instance_capacities
-    from dodgeshade.scene import load_resources
+    from dodgeshade.frame.scene import load_resources
 
     config = load_config(config_path)
     check_size(width, height, samples)

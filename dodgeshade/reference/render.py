@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.errors import UserError
-from dodgeshade.frame import Frame, draw_order, normal_matrix
+from dodgeshade.frame.description import Frame, draw_order, normal_matrix
 from dodgeshade.reference import raster, shading
 from dodgeshade.reference.textures import level_of_detail, sampler_levels, trilinear
-from dodgeshade.scene import SceneResources
+from dodgeshade.frame.scene import SceneResources
 
 SAMPLE_COUNTS = (1, 4)
 TAU = 6.283185307179586

@@ -1,5 +1,5 @@
 """Texture sampling as GL_LINEAR_MIPMAP_LINEAR with GL_REPEAT defines it, on the very levels
-the GL renderer uploads (dodgeshade.textures), at normalmap.frag's explicit level of detail.
+the GL renderer uploads (dodgeshade.frame.textures), at normalmap.frag's explicit level of detail.
 
 Rows are in GL order (row 0 is v = 0). llvmpipe filters 16-bit ("exact") textures in float,
 as here; 8-bit ("fast") ones in 8-bit fixed point, which this does not imitate.
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dodgeshade.textures import stored_levels, texel_values
+from dodgeshade.frame.textures import stored_levels, texel_values
 
 
 def sampler_levels(image: np.ndarray, texture_filter: str) -> list[np.ndarray]:

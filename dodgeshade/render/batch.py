@@ -62,9 +62,9 @@ def run_batch(path: str, base_options, echo) -> list:
     """Check every job, then render them one after another on the same executor."""
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.render.frames import parse_size
+    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.run import _executor, execute_run, plan_run
-    from dodgeshade.verify import check_config_matches
+    from dodgeshade.runs.verify import check_config_matches
 
     planned = []
     for job in load_jobs(path):

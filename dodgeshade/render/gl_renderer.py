@@ -14,13 +14,13 @@ from functools import lru_cache
 
 import numpy as np
 
-from dodgeshade.frame import Frame, draw_order, normal_matrix, program_key, split_program_key
+from dodgeshade.frame.description import Frame, draw_order, normal_matrix, program_key, split_program_key
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.framebuffer import Framebuffer
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
 from dodgeshade.render.programs import ProgramCache
 from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
-from dodgeshade.scene import SceneResources
+from dodgeshade.frame.scene import SceneResources
 
 NORMAL_UNIT, COLOR_UNIT = 0, 1
 

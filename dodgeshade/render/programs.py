@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
-from dodgeshade.frame import split_program_key
-from dodgeshade.resources import data_dir
+from dodgeshade.frame.description import split_program_key
+from dodgeshade.package_data import data_dir
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(5): error: ..."; others: "ERROR: 0:12: ..."
@@ -149,7 +149,7 @@ class Program:
 
 
 def build_program(name: str, shader_dir: Path | None = None) -> Program:
-    """Compile the program `name`, a key of dodgeshade.frame.program_key ("phong", "phong:seed")."""
+    """Compile the program `name`, a key of dodgeshade.frame.description.program_key ("phong", "phong:seed")."""
     from OpenGL import GL
 
     method, lighting = split_program_key(name)

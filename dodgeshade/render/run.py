@@ -21,7 +21,7 @@ from dodgeshade import __version__
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
-from dodgeshade.render.frames import frame_count, parse_frames
+from dodgeshade.runs.frame_range import frame_count, parse_frames
 from dodgeshade.render.platform import select_platform
 from dodgeshade.sim.keys import TAP_F
 from dodgeshade.sim.params import CAMERA_NAMES
@@ -99,7 +99,7 @@ def check_size(width: int, height: int, samples: int) -> None:
 
 
 def instance_capacities(config: SceneConfig, resources) -> dict[str, int]:
-    from dodgeshade.scene import mesh_key
+    from dodgeshade.frame.scene import mesh_key
 
     capacities = {name: 1 for name in resources.meshes}
     for e in config.enemies:
@@ -136,7 +136,7 @@ def frame_record(index: int, state, shading: str, stats, sim_ms: float) -> dict:
 
 def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256, ticks: list[int]) -> dict[int, str]:
     """The state hash at each of `ticks`, from one serial simulation from tick 0."""
-    from dodgeshade.playthrough import Playthrough
+    from dodgeshade.runs.playthrough import Playthrough
 
     play = Playthrough(config, script, inputs_sha256=inputs_sha256)
     out = {}
@@ -174,7 +174,7 @@ class RunPlan:
 def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | None) -> RunPlan:
     """Every check that needs no output: frame range, size, assets, inputs."""
     from dodgeshade.render.shard import RenderJob, file_sha256
-    from dodgeshade.scene import load_resources
+    from dodgeshade.frame.scene import load_resources
 
     chosen = select_platform(options.platform)  # before anything imports OpenGL
     game_values = config["game"]

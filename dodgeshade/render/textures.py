@@ -1,11 +1,11 @@
-"""Textures on the GPU: our own mip chain (dodgeshade.textures) uploaded level by level,
+"""Textures on the GPU: our own mip chain (dodgeshade.frame.textures) uploaded level by level,
 trilinear and repeating. The reference renderer samples the same stored levels."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from dodgeshade.textures import stored_levels
+from dodgeshade.frame.textures import stored_levels
 
 
 def upload_texture(image: np.ndarray, texture_filter: str) -> int:

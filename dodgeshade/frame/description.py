@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dodgeshade.frame_check import check_frame
+from dodgeshade.frame.check import check_frame
 
 METHODS = ("phong", "normalmap", "flat", "unlit")
 LIT_METHODS = ("phong", "normalmap", "flat")

@@ -10,9 +10,9 @@ import numpy as np
 
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import AssetError
-from dodgeshade.frame import Material
-from dodgeshade.meshes import MeshData, floor_mesh, load_obj, wall_mesh
-from dodgeshade.resources import data_dir
+from dodgeshade.frame.description import Material
+from dodgeshade.frame.meshes import MeshData, floor_mesh, load_obj, wall_mesh
+from dodgeshade.package_data import data_dir
 
 MAX_TEXTURE_SIDE = 8192
 
@@ -23,7 +23,7 @@ class SceneResources:
     textures: dict[str, np.ndarray]  # name -> (H, W, 3) uint8, row 0 = top of the image
     materials: dict[str, Material]
     material_maps: dict[str, tuple[str | None, str | None]]  # material -> (normal map, colour map)
-    texture_filter: str = "fast"  # how textures are stored on the GPU (dodgeshade.textures); both renderers read it
+    texture_filter: str = "fast"  # how textures are stored on the GPU (dodgeshade.frame.textures); both renderers read it
 
 
 def find_asset(name: str, config: SceneConfig, key: str) -> Path:

@@ -27,9 +27,9 @@ def reference(config_path, out_dir, inputs_path, frames, size, shading, samples,
     """Render frames with the float64 reference renderer (the same frames render would draw)."""
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.reference.run import ReferenceOptions, reference_run
-    from dodgeshade.render.frames import parse_size
-    from dodgeshade.verify import check_config_matches
+    from dodgeshade.accuracy.reference_run import ReferenceOptions, reference_run
+    from dodgeshade.runs.frame_range import parse_size
+    from dodgeshade.runs.verify import check_config_matches
 
     config = load_config(config_path)
     script = None
@@ -56,7 +56,7 @@ def reference(config_path, out_dir, inputs_path, frames, size, shading, samples,
 def error(gl_dir, ref_dir, maps_dir, as_json):
     """Compare GL frames with reference frames: errors of interior and silhouette pixels;
     exit 1 when a frame misses the accuracy target on its interior pixels."""
-    from dodgeshade.reference.compare import compare_folders
+    from dodgeshade.accuracy.compare import compare_folders
 
     result = compare_folders(gl_dir, ref_dir, maps_dir)
     if as_json:
@@ -83,13 +83,13 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
 def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, quick):
     """Measure the GL renderer against the reference and the exact surfaces (README "Accuracy")."""
     from dodgeshade.atomic import write_text_atomic
-    from dodgeshade.render.frames import parse_size
+    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.platform import select_platform
 
     chosen = select_platform(platform_name)  # before anything imports OpenGL
-    from dodgeshade.reference.accuracy import GL, SceneSpec, report
+    from dodgeshade.accuracy.study import GL, SceneSpec, report
 
-    from dodgeshade.resources import bundled_config
+    from dodgeshade.package_data import bundled_config
 
     spec = SceneSpec(config_path or str(bundled_config("default")), inputs_path, frames, parse_size(size))
     data = report(GL(chosen), spec, quick, echo=click.echo)

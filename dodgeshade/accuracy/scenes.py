@@ -1,4 +1,4 @@
-"""Small hand-made scenes for the accuracy work: meshes (through dodgeshade.meshes, so their
+"""Small hand-made scenes for the accuracy work: meshes (through dodgeshade.frame.meshes, so their
 tangents are the project's own), textures, and frames around them."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dodgeshade.frame import DirectionalLight, Draw, Frame, Material, PointLight, look_at, perspective
-from dodgeshade.meshes import MeshData, make_submesh
-from dodgeshade.scene import SceneResources
+from dodgeshade.frame.description import DirectionalLight, Draw, Frame, Material, PointLight, look_at, perspective
+from dodgeshade.frame.meshes import MeshData, make_submesh
+from dodgeshade.frame.scene import SceneResources
 
 DARK = (0.0, 0.0, 0.0)
 OFF = PointLight((0.0, 0.0, 0.0), DARK, (1.0, 0.0, 0.0))

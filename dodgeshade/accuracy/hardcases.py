@@ -12,9 +12,9 @@ from typing import Callable
 
 import numpy as np
 
-from dodgeshade.frame import DirectionalLight, Frame, PointLight
-from dodgeshade.reference import scenes as s
-from dodgeshade.scene import SceneResources
+from dodgeshade.frame.description import DirectionalLight, Frame, PointLight
+from dodgeshade.accuracy import scenes as s
+from dodgeshade.frame.scene import SceneResources
 
 LIGHT = DirectionalLight(s.unit((0.3, 0.5, 1.0)), (0.7, 0.7, 0.7))
 WARM = PointLight((0.8, 0.9, -1.6), (0.9, 0.8, 0.6), (1.0, 0.2, 0.1))

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dodgeshade.frame import DirectionalLight, Frame, PointLight, normal_matrix
-from dodgeshade.reference import scenes as s
-from dodgeshade.reference.errors import Metrics, metrics
+from dodgeshade.frame.description import DirectionalLight, Frame, PointLight, normal_matrix
+from dodgeshade.accuracy import scenes as s
+from dodgeshade.accuracy.error_maps import Metrics, metrics
 from dodgeshade.reference.render import ReferenceRenderer, to_unorm8
 from dodgeshade.reference.shading import MODELS, EyeLights, safe_normalize, shade, tangent_from_normal
 

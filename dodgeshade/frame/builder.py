@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from dodgeshade.config import SceneConfig
-from dodgeshade.frame import (
+from dodgeshade.frame.description import (
     DirectionalLight,
     Draw,
     Frame,
@@ -19,7 +19,7 @@ from dodgeshade.frame import (
     program_key,
     translate_yaw_scale,
 )
-from dodgeshade.scene import SceneResources, mesh_key
+from dodgeshade.frame.scene import SceneResources, mesh_key
 from dodgeshade.sim.camera import FIRST, CameraParams, camera_pose
 from dodgeshade.sim.lights import LightParams, light_rig, turn_fraction
 from dodgeshade.sim.params import SimParams
@@ -62,7 +62,7 @@ class FrameBuilder:
         self.star_mesh = mesh_key("star", config["render"]["star_mesh"])
 
     def methods(self, flat_possible: bool) -> set[str]:
-        """The programs a run can need (keys of dodgeshade.frame.program_key: the method, and
+        """The programs a run can need (keys of dodgeshade.frame.description.program_key: the method, and
         the lighting model unless classic): compiled before the first frame, none after."""
         if self.shading != "auto":
             methods = {self.shading, "unlit"}

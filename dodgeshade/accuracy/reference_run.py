@@ -25,7 +25,7 @@ from dodgeshade.config import SceneConfig
 from dodgeshade.diff.images import encode_png
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
-from dodgeshade.render.frames import frame_count, parse_frames
+from dodgeshade.runs.frame_range import frame_count, parse_frames
 from dodgeshade.render.output import frame_name
 
 OUR_FILES = ("frames", "edges", "exact", "manifest.json")
@@ -74,7 +74,7 @@ def frame_range(config: SceneConfig, script: InputScript | None, text: str | Non
 
 def described_frames(config: SceneConfig, script: InputScript | None, frames: range, builder):
     """(index, Frame) of each frame asked for, the game advanced as `render` advances it."""
-    from dodgeshade.playthrough import Playthrough
+    from dodgeshade.runs.playthrough import Playthrough
 
     play = Playthrough(config, script)
     tpf = config["game"]["ticks_per_frame"]
@@ -85,9 +85,9 @@ def described_frames(config: SceneConfig, script: InputScript | None, frames: ra
 
 def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputScript | None = None, progress=None) -> dict:
     """Render the frames asked for with the reference renderer; returns the manifest."""
-    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.reference.render import ReferenceRenderer
-    from dodgeshade.scene import load_resources
+    from dodgeshade.frame.scene import load_resources
 
     frames = frame_range(config, script, options.frames)
     width, height = options.size or (config["render"]["width"], config["render"]["height"])

@@ -12,7 +12,7 @@ from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.diff.folders import open_folder
 from dodgeshade.diff.images import decode_png, encode_png
 from dodgeshade.errors import UserError
-from dodgeshade.reference.errors import Comparison, combine_comparisons, compare, error_map, heatmap, table
+from dodgeshade.accuracy.error_maps import Comparison, combine_comparisons, compare, error_map, heatmap, table
 
 # Manifest fields that must agree for the comparison to mean what it says.
 MATCHING = ("size", "samples", "shading", "config_sha256", "frames")

@@ -13,10 +13,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from dodgeshade.frame import program_key
-from dodgeshade.reference import analytic
-from dodgeshade.reference.errors import Comparison, combine, combine_comparisons, compare, metrics, table
-from dodgeshade.reference.hardcases import all_cases
+from dodgeshade.frame.description import program_key
+from dodgeshade.accuracy import analytic
+from dodgeshade.accuracy.error_maps import Comparison, combine, combine_comparisons, compare, metrics, table
+from dodgeshade.accuracy.hardcases import all_cases
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.reference.shading import MODELS, SEED_CHOICES, Model
 
@@ -56,11 +56,11 @@ class SceneSpec:
 def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: str = "classic"):
     """(frames, resources, capacities) of a config's run, with the filter and model given."""
     from dodgeshade.config import load_config
-    from dodgeshade.describe import FrameBuilder
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.reference.run import described_frames, frame_range
+    from dodgeshade.accuracy.reference_run import described_frames, frame_range
     from dodgeshade.render.run import instance_capacities
-    from dodgeshade.scene import load_resources
+    from dodgeshade.frame.scene import load_resources
 
     config = load_config(spec.config, overrides={"render": {"texture_filter": texture_filter}, "lighting": {"model": lighting}})
     script = read_script(spec.inputs) if spec.inputs else None

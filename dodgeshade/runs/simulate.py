@@ -12,7 +12,7 @@ from dodgeshade.atomic import AtomicTextFile
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript, ScriptWriter
-from dodgeshade.playthrough import Playthrough
+from dodgeshade.runs.playthrough import Playthrough
 from dodgeshade.sim.checkpoint import Checkpoint, checkpoint_name, save_checkpoint
 from dodgeshade.sim.params import CAMERA_NAMES
 from dodgeshade.sim.state import state_hash

@@ -1,0 +1,11 @@
+"""The frame stage: from game state to a frame description both renderers draw.
+
+In: a `GameState` and the run's `SceneConfig`. Out: a `Frame` (camera, lights, draws).
+
+- description: the `Frame` and its parts (draws, materials, lights), matrices and draw order
+- check: refuses frames that cannot be drawn (NaN, singular transforms)
+- builder: `FrameBuilder`, game state to frame (knows the game's look, not GL)
+- scene: `SceneResources`, what a run loads from disk once (meshes, textures, materials)
+- meshes: OBJ sub-meshes, tangents, flat variants, the wall and floor meshes from the map
+- textures: the mip chain both renderers sample
+"""

@@ -1,0 +1,10 @@
+"""Run-level pieces that advance a game and need no renderer.
+
+In: a `SceneConfig`, an input script or the autopilot, a frame range. Out: states, hashes,
+scripts, checkpoints, summaries.
+
+- playthrough: a game and its key source, stepped together from tick 0 or a checkpoint
+- simulate: the `simulate` command's run (summary, recording, hash log, checkpoints)
+- verify: replaying a script against its checkpoints; config mismatch explanations
+- frame_range: parsing `--frames` and `--size`
+"""
