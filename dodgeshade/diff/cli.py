@@ -56,11 +56,13 @@ def _gates(threshold, max_fraction, blob_limit, hard_cap):
 @click.argument("actual", metavar="ACTUAL")
 @click.option("--report", "report_dir", type=click.Path(file_okay=False), help="Write index.html and report.json here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON (what report.json holds).")
+@click.option("--markdown", "markdown_path", type=click.Path(dir_okay=False),
+              help="Also write a short markdown summary here (for a pull-request comment or $GITHUB_STEP_SUMMARY).")
 @gate_options
 @click.option("--report-limit", type=click.IntRange(1), default=50, show_default=True,
               help="Frames shown with pictures in the report; the rest are listed.")  # fmt: skip
 @click.option("-v", "--verbose", is_flag=True, help="List every frame, not only those that fail.")
-def diff(expected, actual, report_dir, as_json, threshold, max_fraction, blob_limit, hard_cap, report_limit, verbose):
+def diff(expected, actual, report_dir, as_json, markdown_path, threshold, max_fraction, blob_limit, hard_cap, report_limit, verbose):
     """Compare frames with approved goldens: two PNG files, or two render output folders
     (frames matched by name). Exit 0 if every frame matches a golden, 1 if any differs, is
     missing or is new, 2 on bad input. The gates are in the README; a dodgeshade-gates.toml
@@ -72,6 +74,10 @@ def diff(expected, actual, report_dir, as_json, threshold, max_fraction, blob_li
         from dodgeshade.diff.report import write_report
 
         write_report(result, report_dir, limit=report_limit)
+    if markdown_path:
+        from dodgeshade.diff.markdown import diff_markdown, write_markdown
+
+        write_markdown(markdown_path, diff_markdown(result))
     if as_json:
         click.echo(json.dumps(result.as_dict(), indent=2))
     else:
