@@ -23,16 +23,36 @@ WORKER_OUTPUT_KEY = "dodgeshade"
 
 def pytest_addoption(parser):
     group = parser.getgroup("dodgeshade", "dodgeshade golden frames")
-    group.addoption("--dodgeshade-update", action="store_true", dest="dodgeshade_update",
-                    help="Write new and changed goldens (the rules of `dodgeshade golden update`) instead of failing.")
-    group.addoption("--dodgeshade-report", metavar="DIR", dest="dodgeshade_report",
-                    help="Write the session's report here: index.html, summary.json, summary.md, cases/.")
-    group.addoption("--dodgeshade-platform", choices=PLATFORM_CHOICES, default="auto", dest="dodgeshade_platform",
-                    help="GL platform of checks that name none (default: auto).")
-    group.addoption("--dodgeshade-prune", action="store_true", dest="dodgeshade_prune",
-                    help="List golden folders and frames no check used; with --dodgeshade-update, remove them.")
-    parser.addini("dodgeshade_goldens", f"folder of golden frames, one subfolder per case (default: {DEFAULT_GOLDENS})",
-                  default=DEFAULT_GOLDENS)  # fmt: skip
+    group.addoption(
+        "--dodgeshade-update",
+        action="store_true",
+        dest="dodgeshade_update",
+        help="Write new and changed goldens (the rules of `dodgeshade golden update`) instead of failing.",
+    )
+    group.addoption(
+        "--dodgeshade-report",
+        metavar="DIR",
+        dest="dodgeshade_report",
+        help="Write the session's report here: index.html, summary.json, summary.md, cases/.",
+    )
+    group.addoption(
+        "--dodgeshade-platform",
+        choices=PLATFORM_CHOICES,
+        default="auto",
+        dest="dodgeshade_platform",
+        help="GL platform of checks that name none (default: auto).",
+    )
+    group.addoption(
+        "--dodgeshade-prune",
+        action="store_true",
+        dest="dodgeshade_prune",
+        help="List golden folders and frames no check used; with --dodgeshade-update, remove them.",
+    )
+    parser.addini(
+        "dodgeshade_goldens",
+        f"folder of golden frames, one subfolder per case (default: {DEFAULT_GOLDENS})",
+        default=DEFAULT_GOLDENS,
+    )
 
 
 class GoldenFrames:
@@ -41,17 +61,40 @@ class GoldenFrames:
     def __init__(self, state: _State, test: str, tmp_path_factory):
         self._state, self._test, self._tmp = state, test, tmp_path_factory
 
-    def check(self, case, config, *, inputs=None, frames="0:10", size=(160, 120), shading="auto", samples=None,
-              platform=None, **gates):  # fmt: skip
+    def check(
+        self,
+        case,
+        config,
+        *,
+        inputs=None,
+        frames="0:10",
+        size=(160, 120),
+        shading="auto",
+        samples=None,
+        platform=None,
+        **gates,
+    ):
         """Render `config` (with the input script `inputs`, or the autopilot) and diff the frames
         against <goldens>/<case>/ under the gates (threshold, max_fraction, blob_limit, hard_cap).
         Fails the test with what `dodgeshade diff` says and where the report is."""
         suite = self._state.suite(self._tmp)
-        outcome = suite.check(self._test, case, config, inputs=inputs, frames=frames, size=size, shading=shading,
-                              samples=samples, platform=platform, gates=gates)  # fmt: skip
+        outcome = suite.check(
+            self._test,
+            case,
+            config,
+            inputs=inputs,
+            frames=frames,
+            size=size,
+            shading=shading,
+            samples=samples,
+            platform=platform,
+            gates=gates,
+        )
         if not outcome.ok:
             page = self._state.report_root() / "index.html"
-            pytest.fail("\n".join(outcome.lines + [f"session report: {page} (written when the session ends)"]), pytrace=False)
+            pytest.fail(
+                "\n".join(outcome.lines + [f"session report: {page} (written when the session ends)"]), pytrace=False
+            )
         return outcome
 
 
@@ -100,8 +143,14 @@ class _State:
             from dodgeshade.golden_suite.suite import GoldenSuite, SuiteSettings
 
             worker = self.workerinput.get("workerid", "") if self.workerinput else ""
-            settings = SuiteSettings(rootdir=self.config.rootpath, goldens=self.goldens(), report_root=self.report_root(),
-                                     update=self.update, platform=self.platform, slug_prefix=f"{worker}-" if worker else "")  # fmt: skip
+            settings = SuiteSettings(
+                rootdir=self.config.rootpath,
+                goldens=self.goldens(),
+                report_root=self.report_root(),
+                update=self.update,
+                platform=self.platform,
+                slug_prefix=f"{worker}-" if worker else "",
+            )
             self._suite = GoldenSuite(settings, RenderCache(lambda: tmp_path_factory.mktemp("dodgeshade-render")))
         return self._suite
 
@@ -226,9 +275,12 @@ def _prune(state: _State, session, summary) -> None:
     summary.unused = [u.line(removed=remove) for u in unused]
     summary.unused_removed = bool(remove)
     if unused and not remove:
-        summary.prune_note = (f"not removed: {narrowed}; goldens are removed only by --dodgeshade-prune --dodgeshade-update "
-                              "on a whole run of the suite in which every test passed." if state.update and narrowed
-                              else "run with --dodgeshade-prune --dodgeshade-update to remove them.")  # fmt: skip
+        summary.prune_note = (
+            f"not removed: {narrowed}; goldens are removed only by --dodgeshade-prune --dodgeshade-update "
+            "on a whole run of the suite in which every test passed."
+            if state.update and narrowed
+            else "run with --dodgeshade-prune --dodgeshade-update to remove them."
+        )
     elif not unused:
         summary.unused = []
         summary.prune_note = f"no unused goldens under {state.goldens()}."

@@ -1,4 +1,5 @@
-"""The golden-image cases of tests/golden/cases.toml, and how each is rendered."""
+"""The golden-image cases of tests/golden/cases.toml (diffed by tests/test_goldens.py), and how
+scripts/make-goldens renders each for review."""
 
 import subprocess
 import sys
@@ -7,7 +8,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "tests" / "golden"
-REPORTS = ROOT / "out" / "golden-report"  # where a failing golden run leaves its HTML reports
 
 
 def load_cases() -> dict[str, dict]:

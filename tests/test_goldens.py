@@ -1,18 +1,18 @@
-"""Our own golden images: each case rendered on OSMesa and on EGL, diffed with the default
-gates. A failure leaves its HTML report in out/golden-report/PLATFORM/CASE/index.html."""
+"""Our own golden images: every case of tests/golden/cases.toml rendered on OSMesa (in this
+process) and on EGL (in a child process: PyOpenGL fixes one platform per process) and diffed
+against tests/golden/<case>/ by the golden_frames fixture with the default gates. A failure
+says where its diff report is; --dodgeshade-report=DIR writes the whole session's report."""
 
 import pytest
 
-from dodgeshade.testing import assert_frames_match
-
-from golden_cases import GOLDEN, REPORTS, load_cases, render_case
+from golden_cases import load_cases
 
 CASES = load_cases()
 
 
 @pytest.mark.parametrize("platform", ["osmesa", "egl"])
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_golden(name, platform, tmp_path):
-    done = render_case(CASES[name], tmp_path, platform)
-    assert done.returncode == 0, done.stderr
-    assert_frames_match(GOLDEN / name, tmp_path, report_dir=REPORTS / platform / name)
+def test_golden(name, platform, golden_frames):
+    case = CASES[name]
+    golden_frames.check(name, case["config"], inputs=case["inputs"], frames=case["frames"], size=case["size"],
+                        shading=case.get("shading", "auto"), platform=platform)  # fmt: skip

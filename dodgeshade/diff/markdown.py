@@ -18,7 +18,7 @@ DEFAULT_ROWS = 20  # failing rows listed; GitHub caps a step summary at 1 MiB an
 MAX_CELL = 300  # characters of one cell; a longer message is cut
 # Backslashed anywhere; & < > " ' become entities instead (a backslash before an entity would show it).
 _PUNCTUATION = set("\\`*_{}[]()#!|~$")
-_LEADING = set("-+=>")  # start a list, a heading underline or a quote only at the start of a line
+_LEADING = set("-+=")  # start a list or a heading underline only at the start of a line (">" is an entity)
 _NUMBERED = re.compile(r"^([0-9]+)([.)])")
 
 
@@ -42,8 +42,11 @@ def frame_brief(verdict: FrameVerdict) -> str:
         return f"differs: {verdict.note}" if verdict.note else verdict.status.replace("_", " ")
     m = verdict.comparison.metrics
     gates = ", ".join(r.gate for r in verdict.comparison.failed)
-    return (f"{gates} gate{'s' if len(verdict.comparison.failed) != 1 else ''} failed (max error {m['max_error']}, "
-            f"{percent(m['over_fraction'])} over {verdict.gates.threshold} counts, largest blob {m['largest_blob_pixels']} px)")  # fmt: skip
+    return (
+        f"{gates} gate{'s' if len(verdict.comparison.failed) != 1 else ''} failed (max error {m['max_error']}, "
+        f"{percent(m['over_fraction'])} over {verdict.gates.threshold} counts, "
+        f"largest blob {m['largest_blob_pixels']} px)"
+    )
 
 
 def _cell(text: object) -> str:
@@ -53,8 +56,16 @@ def _cell(text: object) -> str:
     return escape(flat)
 
 
-def summary_markdown(title: str, ok: bool, counts: str, header: tuple[str, ...], rows: list[tuple], *,
-                     notes: list[str] = (), limit: int = DEFAULT_ROWS) -> str:  # fmt: skip
+def summary_markdown(
+    title: str,
+    ok: bool,
+    counts: str,
+    header: tuple[str, ...],
+    rows: list[tuple],
+    *,
+    notes: list[str] = (),
+    limit: int = DEFAULT_ROWS,
+) -> str:
     """The summary: `title` and `counts` are ours (not escaped); every cell of `rows` and every
     note is escaped. Only the first `limit` rows are listed."""
     mark = "PASSED" if ok else "FAILED"
@@ -78,8 +89,15 @@ def diff_markdown(result: DiffResult, *, limit: int = DEFAULT_ROWS) -> str:
     notes = [f"expected {shown(result.expected)}, actual {shown(result.actual)}"]
     if result.report is not None:
         notes.append(f"report: {shown(result.report)}")
-    return summary_markdown("dodgeshade diff", result.ok, escape(result.summary()), ("frame", "verdict", "what failed"),
-                            rows, notes=notes, limit=limit)  # fmt: skip
+    return summary_markdown(
+        "dodgeshade diff",
+        result.ok,
+        escape(result.summary()),
+        ("frame", "verdict", "what failed"),
+        rows,
+        notes=notes,
+        limit=limit,
+    )
 
 
 def write_markdown(path, text: str) -> None:

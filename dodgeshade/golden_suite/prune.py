@@ -21,7 +21,9 @@ class Unused:
         verb = "removed" if removed else "unused"
         n = len(self.files)
         if self.whole:
-            return f"{verb}: golden folder {shown(self.folder)} ({n} frame file{'s' if n != 1 else ''}), used by no check"
+            return (
+                f"{verb}: golden folder {shown(self.folder)} ({n} frame file{'s' if n != 1 else ''}), used by no check"
+            )
         return f"{verb}: {', '.join(shown(p.name) for p in self.files)} in {shown(self.folder)}, rendered by no check"
 
 

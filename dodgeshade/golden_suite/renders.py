@@ -11,9 +11,9 @@ import json
 import os
 import subprocess
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from dodgeshade.errors import UserError
 from dodgeshade.render.platform import PLATFORMS, select_platform
@@ -40,14 +40,29 @@ class RenderRequest:
         description = {
             "config": _sha256_of(self.config, "the scene config"),
             "inputs": None if self.inputs is None else _sha256_of(self.inputs, "the input script"),
-            "frames": self.frames, "size": list(self.size), "shading": self.shading, "samples": self.samples,
+            "frames": self.frames,
+            "size": list(self.size),
+            "shading": self.shading,
+            "samples": self.samples,
             "platform": self.platform,
-        }  # fmt: skip
+        }
         return hashlib.sha256(json.dumps(description, sort_keys=True).encode()).hexdigest()
 
     def cli_args(self, out: Path) -> list[str]:
-        args = ["render", str(self.config), "--out", str(out), "--frames", self.frames,
-                "--size", f"{self.size[0]}x{self.size[1]}", "--shading", self.shading, "--platform", self.platform]  # fmt: skip
+        args = [
+            "render",
+            str(self.config),
+            "--out",
+            str(out),
+            "--frames",
+            self.frames,
+            "--size",
+            f"{self.size[0]}x{self.size[1]}",
+            "--shading",
+            self.shading,
+            "--platform",
+            self.platform,
+        ]
         if self.inputs is not None:
             args += ["--inputs", str(self.inputs)]
         if self.samples is not None:
@@ -72,7 +87,7 @@ def process_platform() -> str | None:
 
 
 def resolve_platform(requested: str) -> str:
-    """"auto" is this process's platform if it has one, else OSMesa when it loads, else EGL."""
+    """ "auto" is this process's platform if it has one, else OSMesa when it loads, else EGL."""
     if requested == "auto":
         return process_platform() or select_platform("auto")
     if requested not in PLATFORMS:
@@ -130,8 +145,14 @@ def _render_here(request: RenderRequest, out: Path) -> None:
     if request.inputs is not None:
         script = read_script(request.inputs)
         check_config_matches(script, config, False)
-    options = run.RenderOptions(out=str(out), frames=request.frames, size=request.size, shading=request.shading,
-                                platform=request.platform, samples=request.samples)  # fmt: skip
+    options = run.RenderOptions(
+        out=str(out),
+        frames=request.frames,
+        size=request.size,
+        shading=request.shading,
+        platform=request.platform,
+        samples=request.samples,
+    )
     run.render_run(config, options, script)
 
 
@@ -140,9 +161,11 @@ def _render_in_child(request: RenderRequest, out: Path) -> None:
 
     args = [sys.executable, "-m", "dodgeshade", *request.cli_args(out)]
     try:
-        done = subprocess.run(args, capture_output=True, text=True, timeout=CHILD_TIMEOUT_S)
+        done = subprocess.run(args, capture_output=True, text=True, timeout=CHILD_TIMEOUT_S, check=False)
     except subprocess.TimeoutExpired:
-        raise RenderFailed(f"the {request.platform} render in a child process took longer than {CHILD_TIMEOUT_S} s") from None
+        raise RenderFailed(
+            f"the {request.platform} render in a child process took longer than {CHILD_TIMEOUT_S} s"
+        ) from None
     if done.returncode == 0:
         return
     said = done.stderr.strip().removeprefix("error: ")

@@ -16,6 +16,11 @@ from dodgeshade.diff.report import e
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite.outcome import APPROVED, ERROR, FAILED, PASSED, VERDICTS, CheckOutcome
 
+# Nothing is fetched and nothing runs: images are data: URIs, styles inline.
+_CSP = (
+    '<meta http-equiv="Content-Security-Policy" '
+    "content=\"default-src 'none'; img-src data:; style-src 'unsafe-inline'\">"
+)
 HTML_NAME, JSON_NAME, MARKDOWN_NAME, CASES = "index.html", "summary.json", "summary.md", "cases"
 FORMAT = "dodgeshade-pytest 1"
 
@@ -55,16 +60,26 @@ class SessionSummary:
         c = self.counts()
         n = len(self.outcomes)
         renders = f"{self.renders} render{'s' if self.renders != 1 else ''}"
-        return (f"{n} golden check{'s' if n != 1 else ''}: {c[PASSED]} passed, {c[FAILED]} failed, {c[ERROR]} errors, "
-                f"{c[APPROVED]} approved ({renders}).")  # fmt: skip
+        return (
+            f"{n} golden check{'s' if n != 1 else ''}: {c[PASSED]} passed, {c[FAILED]} failed, {c[ERROR]} errors, "
+            f"{c[APPROVED]} approved ({renders})."
+        )
 
     def as_dict(self) -> dict:
         return {
-            "format": FORMAT, "ok": self.ok, "counts": self.counts(), "checks": len(self.outcomes), "renders": self.renders,
-            "goldens": self.goldens, "update": self.update, "summary": self.counts_line(),
-            "unused_goldens": self.unused, "unused_removed": self.unused_removed, "prune_note": self.prune_note,
+            "format": FORMAT,
+            "ok": self.ok,
+            "counts": self.counts(),
+            "checks": len(self.outcomes),
+            "renders": self.renders,
+            "goldens": self.goldens,
+            "update": self.update,
+            "summary": self.counts_line(),
+            "unused_goldens": self.unused,
+            "unused_removed": self.unused_removed,
+            "prune_note": self.prune_note,
             "cases": [o.as_dict(thumbnails=False) for o in _ordered(self.outcomes)],
-        }  # fmt: skip
+        }
 
 
 def _ordered(outcomes: list[CheckOutcome]) -> list[CheckOutcome]:
@@ -83,8 +98,11 @@ def prepare_folder(folder: Path) -> None:
         ours = {HTML_NAME, JSON_NAME, MARKDOWN_NAME, CASES}
         if names and (JSON_NAME not in names or names - ours - {f".{n}.partial" for n in ours}):
             shown_names = ", ".join(sorted(names)[:5])
-            raise UserError(f"is not empty and holds no earlier dodgeshade report (it holds {shown_names}); give "
-                            "--dodgeshade-report a new or empty folder.", path=folder)  # fmt: skip
+            raise UserError(
+                f"is not empty and holds no earlier dodgeshade report (it holds {shown_names}); give "
+                "--dodgeshade-report a new or empty folder.",
+                path=folder,
+            )
         if (folder / CASES).is_dir():
             shutil.rmtree(folder / CASES)
     try:
@@ -98,14 +116,24 @@ def session_markdown(summary: SessionSummary, page: Path | None) -> str:
     notes = []
     approved = summary.counts()[APPROVED]
     if approved:
-        notes.append(f"{approved} check{'s' if approved != 1 else ''} approved new goldens (--dodgeshade-update); commit them.")
+        notes.append(
+            f"{approved} check{'s' if approved != 1 else ''} approved new goldens (--dodgeshade-update); commit them."
+        )
     if summary.unused:
-        notes.append(f"{len(summary.unused)} unused golden entr{'ies' if len(summary.unused) != 1 else 'y'} "
-                     f"({'removed' if summary.unused_removed else 'listed by --dodgeshade-prune'}).")  # fmt: skip
+        notes.append(
+            f"{len(summary.unused)} unused golden entr{'ies' if len(summary.unused) != 1 else 'y'} "
+            f"({'removed' if summary.unused_removed else 'listed by --dodgeshade-prune'})."
+        )
     if page is not None:
         notes.append(f"report: {page}")
-    return summary_markdown("dodgeshade golden frames", summary.ok, summary.counts_line(), ("case", "test", "verdict", "what failed"),
-                            rows, notes=notes)  # fmt: skip
+    return summary_markdown(
+        "dodgeshade golden frames",
+        summary.ok,
+        summary.counts_line(),
+        ("case", "test", "verdict", "what failed"),
+        rows,
+        notes=notes,
+    )
 
 
 def write_session_report(folder: Path, summary: SessionSummary) -> Path:
@@ -125,11 +153,12 @@ def render_html(summary: SessionSummary, folder: Path) -> str:
     parts = [
         "<!doctype html>",
         '<html lang="en"><head><meta charset="utf-8">',
-        "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; img-src data:; style-src 'unsafe-inline'\">",
+        _CSP,
         f"<title>dodgeshade golden frames: {e(verdict)}</title><style>{_STYLE}</style></head><body>",
         f'<h1 class="{"ok" if summary.ok else "fail"}">{e(verdict)}</h1>',
         f"<p>{e(summary.counts_line())}<br>goldens: <code>{e(summary.goldens)}</code>"
-        + (" (updated with --dodgeshade-update)" if summary.update else "") + "</p>",
+        + (" (updated with --dodgeshade-update)" if summary.update else "")
+        + "</p>",
         "<table><tr><th>case</th><th>test</th><th>platform</th><th>verdict</th><th>details</th></tr>",
     ]
     parts += [_row(o, folder) for o in _ordered(summary.outcomes)]
@@ -147,14 +176,21 @@ def _row(outcome: CheckOutcome, folder: Path) -> str:
     details = [f"<div>{e(outcome.brief or outcome.summary)}</div>"]
     if outcome.lines:
         said = "what dodgeshade diff says" if outcome.status == FAILED else "details"
-        details.append(f'<details><summary>{said}</summary><div class="lines">'
-                       + "".join(f"<div>{e(line)}</div>" for line in outcome.lines) + "</div></details>")  # fmt: skip
+        details.append(
+            f'<details><summary>{said}</summary><div class="lines">'
+            + "".join(f"<div>{e(line)}</div>" for line in outcome.lines)
+            + "</div></details>"
+        )
     if outcome.report_slug:
         link = f"{CASES}/{outcome.report_slug}/index.html"
         if (folder / link).is_file():
             details.append(f'<div><a href="{e(link)}">diff report of this check</a></div>')
     for thumb in outcome.thumbnails:
-        details.append(f'<figure><img alt="{e(thumb["caption"])}" src="data:image/png;base64,{thumb["png_base64"]}">'
-                       f"<figcaption>{e(thumb['caption'])}</figcaption></figure>")  # fmt: skip
-    return (f"<tr><td>{e(outcome.case)}</td><td>{e(outcome.test)}</td><td>{e(outcome.platform or '')}</td>"
-            f'<td class="{outcome.status}">{e(outcome.status)}</td><td>{"".join(details)}</td></tr>')
+        details.append(
+            f'<figure><img alt="{e(thumb["caption"])}" src="data:image/png;base64,{thumb["png_base64"]}">'
+            f"<figcaption>{e(thumb['caption'])}</figcaption></figure>"
+        )
+    return (
+        f"<tr><td>{e(outcome.case)}</td><td>{e(outcome.test)}</td><td>{e(outcome.platform or '')}</td>"
+        f'<td class="{outcome.status}">{e(outcome.status)}</td><td>{"".join(details)}</td></tr>'
+    )

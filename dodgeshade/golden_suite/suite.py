@@ -13,7 +13,7 @@ from dodgeshade.diff.run import PASSING, shown
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite import thumbnails
 from dodgeshade.golden_suite.outcome import APPROVED, ERROR, FAILED, PASSED, CheckOutcome
-from dodgeshade.golden_suite.renders import RenderCache, RenderFailed, RenderRequest, resolve_platform
+from dodgeshade.golden_suite.renders import RenderCache, RenderRequest, resolve_platform
 
 UPDATE_HINT = "run with --dodgeshade-update to create them"
 SHADINGS = ("auto", "phong", "normalmap", "flat")
@@ -35,28 +35,50 @@ class GoldenSuite:
     cache: RenderCache
     outcomes: list[CheckOutcome] = field(default_factory=list)
 
-    def check(self, test: str, case: str, config, *, inputs=None, frames: str = "0:10", size=(160, 120),
-              shading: str = "auto", samples: int | None = None, platform: str | None = None,
-              gates: dict | None = None) -> CheckOutcome:  # fmt: skip
+    def check(
+        self,
+        test: str,
+        case: str,
+        config,
+        *,
+        inputs=None,
+        frames: str = "0:10",
+        size=(160, 120),
+        shading: str = "auto",
+        samples: int | None = None,
+        platform: str | None = None,
+        gates: dict | None = None,
+    ) -> CheckOutcome:
         golden_dir = None
         try:
             golden_dir = self.golden_dir(case)
             request, gate_values = self._request(config, inputs, frames, size, shading, samples, platform, gates or {})
             outcome = self._run(test, case, golden_dir, request, gate_values)
         except UserError as exc:
-            outcome = CheckOutcome(case, test, ERROR, f"{shown(case)}: bad input", [f"{shown(case)}: {exc}"],
-                                   f"bad input: {exc}", golden_dir=str(golden_dir or ""))  # fmt: skip
+            outcome = CheckOutcome(
+                case,
+                test,
+                ERROR,
+                f"{shown(case)}: bad input",
+                [f"{shown(case)}: {exc}"],
+                f"bad input: {exc}",
+                golden_dir=str(golden_dir or ""),
+            )
         self.outcomes.append(outcome)
         return outcome
 
     def golden_dir(self, case) -> Path:
         if not isinstance(case, str) or not case:
-            raise UserError(f"a case is named by a non-empty string (its folder under {self.settings.goldens}); found {case!r}.")
+            raise UserError(
+                f"a case is named by a non-empty string (its folder under {self.settings.goldens}); found {case!r}."
+            )
         parts = case.split("/")
         bad = [p for p in parts if p in ("", ".", "..") or not p.isprintable() or "\\" in p]
         if case.startswith("/") or bad:
-            raise UserError(f"the case name {case!r} must be a relative folder name under {self.settings.goldens} "
-                            "(letters, digits and punctuation; no '..', '.', empty parts, backslashes or control characters).")  # fmt: skip
+            raise UserError(
+                f"the case name {case!r} must be a relative folder name under {self.settings.goldens} "
+                "(letters, digits and punctuation; no '..', '.', empty parts, backslashes or control characters)."
+            )
         return self.settings.goldens / case
 
     def _request(self, config, inputs, frames, size, shading, samples, platform, gates):
@@ -64,22 +86,30 @@ class GoldenSuite:
 
         unknown = sorted(set(gates) - set(GATE_KEYS))
         if unknown:
-            raise UserError(f"golden_frames.check() got the unknown gate {unknown[0]!r}; the gates are {', '.join(GATE_KEYS)}.")
+            raise UserError(
+                f"golden_frames.check() got the unknown gate {unknown[0]!r}; the gates are {', '.join(GATE_KEYS)}."
+            )
         try:
             gate_values = Gates(**gates)
         except ValueError as exc:
             raise UserError(f"a gate of golden_frames.check() is out of range: {exc}.") from None
         if not isinstance(frames, str):
-            raise UserError(f"frames must be a string START:STOP[:STEP] such as \"0:10\"; found {frames!r}.")
+            raise UserError(f'frames must be a string START:STOP[:STEP] such as "0:10"; found {frames!r}.')
         if shading not in SHADINGS:
             raise UserError(f"shading must be one of {', '.join(SHADINGS)}; found {shading!r}.")
-        if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= 16):
+        if samples is not None and (
+            isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= 16
+        ):
             raise UserError(f"samples must be a whole number from 1 to 16 (or None: the config's); found {samples!r}.")
         request = RenderRequest(
-            config=self._path(config, "config"), inputs=None if inputs is None else self._path(inputs, "inputs"),
-            frames=frames, size=_size(size), shading=shading, samples=samples,
+            config=self._path(config, "config"),
+            inputs=None if inputs is None else self._path(inputs, "inputs"),
+            frames=frames,
+            size=_size(size),
+            shading=shading,
+            samples=samples,
             platform=resolve_platform(platform or self.settings.platform),
-        )  # fmt: skip
+        )
         return request, gate_values
 
     def _path(self, value, what: str) -> Path:
@@ -90,19 +120,36 @@ class GoldenSuite:
 
     def _run(self, test, case, golden_dir: Path, request: RenderRequest, gates) -> CheckOutcome:
         render = self.cache.get(request)
-        base = dict(golden_dir=str(golden_dir), platform=request.platform, render_key=render.key)
+        base = {"golden_dir": str(golden_dir), "platform": request.platform, "render_key": render.key}
         name = shown(case)
         if render.error is not None:
             status = ERROR if isinstance(render.error, UserError) else FAILED
-            return CheckOutcome(case, test, status, f"{name}: the render failed", [f"{name}: {render.error}"],
-                                f"the render failed: {render.error}", **base)  # fmt: skip
+            return CheckOutcome(
+                case,
+                test,
+                status,
+                f"{name}: the render failed",
+                [f"{name}: {render.error}"],
+                f"the render failed: {render.error}",
+                **base,
+            )
         base["frames_used"] = list(render.frames)
         if self.settings.update:
             return self._approve(test, case, golden_dir, render, gates, base)
         if not _has_goldens(golden_dir):
-            lines = [f"{name}: no goldens in {shown(golden_dir)}; {UPDATE_HINT} (then look at them and commit the folder)."]
-            return CheckOutcome(case, test, FAILED, f"{name}: no goldens; {UPDATE_HINT}", lines, f"no goldens; {UPDATE_HINT}",
-                                thumbnails=thumbnails.frame_thumbnails(render.out / "frames", render.frames), **base)  # fmt: skip
+            lines = [
+                f"{name}: no goldens in {shown(golden_dir)}; {UPDATE_HINT} (then look at them and commit the folder)."
+            ]
+            return CheckOutcome(
+                case,
+                test,
+                FAILED,
+                f"{name}: no goldens; {UPDATE_HINT}",
+                lines,
+                f"no goldens; {UPDATE_HINT}",
+                thumbnails=thumbnails.frame_thumbnails(render.out / "frames", render.frames),
+                **base,
+            )
         return self._diff(test, case, golden_dir, render, gates, base)
 
     def _diff(self, test, case, golden_dir, render, gates, base) -> CheckOutcome:
@@ -119,11 +166,27 @@ class GoldenSuite:
         if counts["new"] or counts["differ"]:
             lines.append("if the new frames are right, approve them: run with --dodgeshade-update")
         if counts["missing"]:
-            lines.append("goldens this check no longer renders are listed by --dodgeshade-prune (removed with --dodgeshade-update)")
+            lines.append(
+                "goldens this check no longer renders are listed by --dodgeshade-prune "
+                "(removed with --dodgeshade-update)"
+            )
         failing = [f for f in result.frames if f.status not in PASSING]
-        brief = f"{len(failing)} of {len(result.frames)} frames fail; {shown(failing[0].name)}: {frame_brief(failing[0])}"
-        return CheckOutcome(case, test, FAILED, f"{shown(case)}: {result.summary()}", lines, brief, counts=counts, report=str(page),
-                            report_slug=slug, thumbnails=thumbnails.failing_thumbnails(failing), **base)  # fmt: skip
+        brief = (
+            f"{len(failing)} of {len(result.frames)} frames fail; {shown(failing[0].name)}: {frame_brief(failing[0])}"
+        )
+        return CheckOutcome(
+            case,
+            test,
+            FAILED,
+            f"{shown(case)}: {result.summary()}",
+            lines,
+            brief,
+            counts=counts,
+            report=str(page),
+            report_slug=slug,
+            thumbnails=thumbnails.failing_thumbnails(failing),
+            **base,
+        )
 
     def _approve(self, test, case, golden_dir: Path, render, gates, base) -> CheckOutcome:
         from dodgeshade.diff.goldens import apply_update, plan_update
@@ -131,7 +194,9 @@ class GoldenSuite:
         try:
             golden_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise UserError(f"cannot be created as the golden folder ({exc.strerror or exc}).", path=golden_dir) from None
+            raise UserError(
+                f"cannot be created as the golden folder ({exc.strerror or exc}).", path=golden_dir
+            ) from None
         plan = plan_update(golden_dir, render.out, gates)
         apply_update(plan)
         counts = plan.result.counts()
@@ -155,10 +220,13 @@ def _size(size) -> tuple[int, int]:
         from dodgeshade.runs.frame_range import parse_size
 
         return parse_size(size)
-    if (isinstance(size, (tuple, list)) and len(size) == 2
-            and all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in size)):  # fmt: skip
+    if (
+        isinstance(size, (tuple, list))
+        and len(size) == 2
+        and all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in size)
+    ):
         return int(size[0]), int(size[1])
-    raise UserError(f"size must be (WIDTH, HEIGHT) in pixels or \"WIDTHxHEIGHT\"; found {size!r}.")
+    raise UserError(f'size must be (WIDTH, HEIGHT) in pixels or "WIDTHxHEIGHT"; found {size!r}.')
 
 
 def _safe(case: str) -> str:

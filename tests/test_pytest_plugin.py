@@ -1,0 +1,231 @@
+"""The pytest plugin in a temporary project, run by pytester in a child pytest (which finds the
+plugin through its entry point, as a user's would): missing goldens, --dodgeshade-update, a
+changed light, the session report, --dodgeshade-prune and the render cache."""
+
+import itertools
+import json
+import shutil
+
+import pytest
+from conftest import CONFIGS
+
+pytest_plugins = ["pytester"]
+
+SIZE = (48, 36)
+TEST_FILE = f"""
+def test_intro(golden_frames):
+    golden_frames.check("intro", "scenes/intro.toml", frames="0:2", size={SIZE})
+"""
+
+
+@pytest.fixture
+def project(pytester):
+    """A user's project: one scene config and one golden test, no goldens yet."""
+    pytester.makeini("[pytest]\n")
+    (pytester.path / "scenes").mkdir()
+    shutil.copy(CONFIGS / "tiny.toml", pytester.path / "scenes" / "intro.toml")
+    pytester.makepyfile(test_intro=TEST_FILE)
+    return pytester
+
+
+def run(project, *args):
+    return project.runpytest_subprocess(*args, timeout=300)
+
+
+def goldens(project, case="intro"):
+    return sorted(p.name for p in (project.path / "tests" / "golden" / case).glob("*.png"))
+
+
+def output(result) -> str:
+    return "\n".join(result.outlines + result.errlines)
+
+
+def change_light_colour(project):
+    with open(project.path / "scenes" / "intro.toml", "a") as config:
+        config.write("\n[lights.point]\ncolor = [1.0, 0.2, 0.2]\n")
+
+
+def test_a_first_run_without_goldens_fails_with_the_hint_and_update_creates_them(project):
+    first = run(project)
+    first.assert_outcomes(failed=1)
+    assert "intro: no goldens in" in output(first) and "run with --dodgeshade-update to create them" in output(first)
+    assert goldens(project) == []
+
+    update = run(project, "--dodgeshade-update")
+    update.assert_outcomes(passed=1)
+    assert goldens(project) == ["frame_000000.png", "frame_000001.png"]
+    assert "intro: added" in output(update) and "2 added" in output(update)
+
+    again = run(project)
+    again.assert_outcomes(passed=1)
+    assert "1 golden check: 1 passed, 0 failed, 0 errors, 0 approved (1 render)." in output(again)
+
+
+def test_a_changed_light_fails_with_the_report_and_update_approves_it(project):
+    run(project, "--dodgeshade-update").assert_outcomes(passed=1)
+    before = (project.path / "tests/golden/intro/frame_000000.png").read_bytes()
+    change_light_colour(project)
+
+    failed = run(project, "--dodgeshade-report=report")
+    failed.assert_outcomes(failed=1)
+    text = output(failed)
+    report = project.path / "report"
+    assert "frame_000000: DIFFERS from frame_000000.png" in text and "gate failed" in text
+    assert f"session report: {report / 'index.html'}" in text
+    section = list(
+        itertools.takewhile(
+            lambda line: not line.startswith("="), text.split("dodgeshade golden frames ")[1].splitlines()[1:]
+        )
+    )
+    assert section[-1] == f"dodgeshade report: {report / 'index.html'}"  # our section ends with the report
+    summary = json.loads((report / "summary.json").read_text())
+    assert summary["ok"] is False and summary["counts"]["failed"] == 1
+    case = summary["cases"][0]
+    assert case["case"] == "intro" and case["status"] == "failed" and case["test"] == "test_intro.py::test_intro"
+    assert f"report: {case['report']}" in text
+    case_page = report / "cases" / case["report_slug"] / "index.html"
+    assert case_page.is_file() and str(case_page) == case["report"]
+    page = (report / "index.html").read_text()
+    assert f'href="cases/{case["report_slug"]}/index.html"' in page and "data:image/png;base64," in page
+    markdown = (report / "summary.md").read_text()
+    assert "FAILED" in markdown and "| intro |" in markdown and "fraction" in markdown
+    assert len(markdown) < 4000
+
+    approve = run(project, "--dodgeshade-update")
+    approve.assert_outcomes(passed=1)
+    assert "intro: replaced" in output(approve) and "1 approved" in output(approve)
+    assert (project.path / "tests/golden/intro/frame_000000.png").read_bytes() != before
+    run(project).assert_outcomes(passed=1)
+
+
+def test_prune_lists_unused_goldens_and_removes_them_only_with_update_on_a_whole_run(project):
+    run(project, "--dodgeshade-update").assert_outcomes(passed=1)
+    golden = project.path / "tests" / "golden"
+    (golden / "old").mkdir()
+    shutil.copy(golden / "intro" / "frame_000000.png", golden / "old" / "frame_000000.png")
+    shutil.copy(golden / "intro" / "frame_000000.png", golden / "intro" / "frame_000009.png")
+
+    listed = run(project, "--dodgeshade-prune")
+    assert f"unused: golden folder {golden / 'old'} (1 frame file), used by no check" in output(listed)
+    assert f"unused: frame_000009.png in {golden / 'intro'}, rendered by no check" in output(listed)
+    assert (golden / "old" / "frame_000000.png").exists()
+
+    narrowed = run(project, "--dodgeshade-prune", "--dodgeshade-update", "-k", "no_such_test")
+    assert "not removed: tests were chosen with -k" in output(narrowed)
+    assert (golden / "old" / "frame_000000.png").exists() and (golden / "intro" / "frame_000000.png").exists()
+
+    removed = run(project, "--dodgeshade-prune", "--dodgeshade-update")
+    removed.assert_outcomes(passed=1)
+    assert f"removed: golden folder {golden / 'old'}" in output(removed)
+    assert not (golden / "old").exists()
+    assert goldens(project) == ["frame_000000.png", "frame_000001.png"]
+
+
+def test_two_checks_of_one_render_render_once(project):
+    project.makeconftest("""
+from dodgeshade.render import run
+
+real = run.render_run
+
+def counted(*args, **kwargs):
+    with open("renders.log", "a") as log:
+        log.write("render\\n")
+    return real(*args, **kwargs)
+
+run.render_run = counted
+""")
+    project.makepyfile(
+        test_intro=f"""
+def test_a(golden_frames):
+    golden_frames.check("a", "scenes/intro.toml", frames="0:2", size={SIZE})
+
+def test_b(golden_frames):
+    golden_frames.check("b", "scenes/intro.toml", frames="0:2", size={SIZE})
+
+def test_c(golden_frames):
+    golden_frames.check("c", "scenes/intro.toml", frames="0:2", size=(32, 24))
+"""
+    )
+    result = run(project, "--dodgeshade-update", "--dodgeshade-report=report")
+    result.assert_outcomes(passed=3)
+    assert (project.path / "renders.log").read_text().splitlines() == [
+        "render"
+    ] * 2  # a and b share one; c is another size
+    summary = json.loads((project.path / "report" / "summary.json").read_text())
+    assert summary["renders"] == 2 and summary["checks"] == 3
+    keys = {case["case"]: case["render_key"] for case in summary["cases"]}
+    assert keys["a"] == keys["b"] != keys["c"]
+    assert goldens(project, "a") == goldens(project, "b") == ["frame_000000.png", "frame_000001.png"]
+
+
+def test_bad_input_fails_the_test_with_one_paragraph_and_no_traceback(project):
+    project.makepyfile(
+        test_intro="""
+def test_missing_config(golden_frames):
+    golden_frames.check("intro", "scenes/nothing.toml", frames="0:2")
+
+def test_unknown_gate(golden_frames):
+    golden_frames.check("intro", "scenes/intro.toml", frames="0:2", treshold=4)
+
+def test_escaping_case(golden_frames):
+    golden_frames.check("../outside", "scenes/intro.toml", frames="0:2")
+"""
+    )
+    result = run(project, "--dodgeshade-update")
+    result.assert_outcomes(failed=3)
+    text = output(result)
+    assert f"{project.path / 'scenes' / 'nothing.toml'}: no such file" in text
+    assert "unknown gate 'treshold'" in text
+    assert "must be a relative folder name" in text
+    assert "Traceback" not in text and "def test_" not in text  # pytrace off: the message only
+    assert not (project.path / "tests" / "outside").exists() and not (project.path / "tests" / "golden").exists()
+
+
+def test_a_report_folder_holding_other_files_is_refused(project):
+    (project.path / "notes").mkdir()
+    (project.path / "notes" / "todo.txt").write_text("mine")
+    result = run(project, "--dodgeshade-report=notes")
+    assert result.ret == pytest.ExitCode.USAGE_ERROR
+    assert "holds no earlier dodgeshade report" in output(result) and "todo.txt" in output(result)
+    assert (project.path / "notes" / "todo.txt").read_text() == "mine"
+
+
+def test_the_goldens_folder_is_the_ini_option(project):
+    project.makeini("[pytest]\ndodgeshade_goldens = approved/frames\n")
+    run(project, "--dodgeshade-update").assert_outcomes(passed=1)
+    assert sorted(p.name for p in (project.path / "approved/frames/intro").glob("*.png")) == [
+        "frame_000000.png",
+        "frame_000001.png",
+    ]
+    assert not (project.path / "tests").exists()
+
+
+def test_the_platform_choices_are_the_renderers():
+    from dodgeshade.pytest_plugin import PLATFORM_CHOICES
+    from dodgeshade.render.platform import PLATFORM_CHOICES as RENDER_CHOICES
+
+    assert PLATFORM_CHOICES == RENDER_CHOICES
+
+
+def test_parallel_workers_report_in_one_session_report(project):
+    pytest.importorskip("xdist")
+    project.makepyfile(
+        test_intro="""
+import pytest
+
+@pytest.mark.parametrize("n", range(3))
+def test_case(golden_frames, n):
+    golden_frames.check(f"case{n}", "scenes/intro.toml", frames="0:1", size=(32 + 8 * n, 24))
+"""
+    )
+    run(project, "-n", "2", "--dodgeshade-update").assert_outcomes(passed=3)
+    change_light_colour(project)
+    result = run(project, "-n", "2", "--dodgeshade-report=report")
+    result.assert_outcomes(failed=3)
+    summary = json.loads((project.path / "report" / "summary.json").read_text())
+    assert summary["checks"] == 3 and summary["renders"] == 3 and summary["counts"]["failed"] == 3
+    slugs = sorted(case["report_slug"] for case in summary["cases"])
+    assert {slug.split("-")[0] for slug in slugs} <= {"gw0", "gw1"} and len(set(slugs)) == 3
+    for case in summary["cases"]:
+        assert (project.path / "report" / "cases" / case["report_slug"] / "index.html").is_file()
+    assert f"dodgeshade report: {project.path / 'report' / 'index.html'}" in output(result)
