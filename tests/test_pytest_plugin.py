@@ -229,3 +229,13 @@ def test_case(golden_frames, n):
     for case in summary["cases"]:
         assert (project.path / "report" / "cases" / case["report_slug"] / "index.html").is_file()
     assert f"dodgeshade report: {project.path / 'report' / 'index.html'}" in output(result)
+
+
+def test_the_platform_option_sets_the_platform_of_checks_that_name_none(project):
+    # This process (and so the child pytest) renders on OSMesa; an EGL check renders in a child process.
+    result = run(project, "--dodgeshade-update", "--dodgeshade-platform=egl", "--dodgeshade-report=report")
+    result.assert_outcomes(passed=1)
+    summary = json.loads((project.path / "report" / "summary.json").read_text())
+    assert summary["cases"][0]["platform"] == "egl"
+    manifests = {m.resolve() for m in project.path.glob("runpytest-*/dodgeshade-render*/out/manifest.json")}
+    assert [json.loads(m.read_text())["platform"] for m in manifests] == ["egl"]  # ("current" links resolved)
