@@ -34,7 +34,7 @@ def plugin_options() -> set[str]:
 
 def test_the_page_shows_the_files_as_they_are():
     page = (ROOT / "docs" / "ci.md").read_text()
-    blocks = re.findall(r"```yaml\n(.*?)```", page, re.S)
+    blocks = re.findall(r"```yaml\n(.*?)```", page, re.DOTALL)
     assert blocks == [RECIPES["github"].read_text(), RECIPES["gitlab"].read_text()]
 
 
