@@ -178,8 +178,7 @@ def replay_final_frame(config_path, script) -> np.ndarray:
     from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.inputs.sources import ScriptSource
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.render.run import instance_capacities
-    from dodgeshade.frame.scene import load_resources
+    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.sim.game import Game
 
     config = load_config(config_path)
@@ -189,7 +188,7 @@ def replay_final_frame(config_path, script) -> np.ndarray:
         game.step(*source.keys(game.state))
     resources = load_resources(config)
     builder = FrameBuilder(config, resources, *SIZE)
-    renderer = GLRenderer(resources, *SIZE, samples=config["render"]["samples"], platform="osmesa",
+    renderer = GLRenderer(resources, *SIZE, samples=config.render.samples, platform="osmesa",
                           methods=builder.methods(True), capacities=instance_capacities(config, resources))  # fmt: skip
     try:
         rgb, _, _ = renderer.render(builder.describe(game.state, 0))

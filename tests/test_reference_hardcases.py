@@ -88,8 +88,7 @@ def test_lights_keep_their_precision_after_ten_million_ticks():
 
 def test_a_frame_at_ten_million_ticks_in_party_mode_meets_the_target(gl):
     from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.render.run import instance_capacities
-    from dodgeshade.frame.scene import load_resources
+    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.sim.game import Game
 
     config = load_config(CONFIGS / "tiny.toml", overrides={"render": {"texture_filter": "exact"}})

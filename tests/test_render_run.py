@@ -11,8 +11,7 @@ from dodgeshade.config import load_config
 from dodgeshade.frame.builder import FrameBuilder
 from dodgeshade.inputs.autopilot import Autopilot
 from dodgeshade.render.gl_renderer import GLRenderer
-from dodgeshade.render.run import instance_capacities
-from dodgeshade.frame.scene import load_resources
+from dodgeshade.frame.scene import instance_capacities, load_resources
 from dodgeshade.sim.game import Game
 
 from conftest import CONFIGS, ROOT, run_cli

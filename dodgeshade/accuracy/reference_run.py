@@ -90,8 +90,8 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
     from dodgeshade.frame.scene import load_resources
 
     frames = frame_range(config, script, options.frames)
-    width, height = options.size or (config["render"]["width"], config["render"]["height"])
-    samples = options.samples or config["render"]["samples"]
+    width, height = options.size or config.render.size
+    samples = options.samples or config.render.samples
     resources = load_resources(config)
     renderer = ReferenceRenderer(resources, samples)  # refuses sample counts it does not emulate
     builder = FrameBuilder(config, resources, width, height, options.shading)
@@ -105,7 +105,7 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
         "inputs": script.path if script else None,
         "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
         "size": [width, height], "samples": samples, "shading": options.shading,
-        "lighting": config["lighting"]["model"], "texture_filter": config["render"]["texture_filter"],
+        "lighting": config["lighting"]["model"], "texture_filter": config.render.texture_filter,
         "started": datetime.now(timezone.utc).isoformat(timespec="seconds"), "frames_written": 0, "seconds_per_frame": None,
     }  # fmt: skip
     write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")

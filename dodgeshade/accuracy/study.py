@@ -59,8 +59,7 @@ def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: s
     from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.inputs.script import read_script
     from dodgeshade.accuracy.reference_run import described_frames, frame_range
-    from dodgeshade.render.run import instance_capacities
-    from dodgeshade.frame.scene import load_resources
+    from dodgeshade.frame.scene import instance_capacities, load_resources
 
     config = load_config(spec.config, overrides={"render": {"texture_filter": texture_filter}, "lighting": {"model": lighting}})
     script = read_script(spec.inputs) if spec.inputs else None

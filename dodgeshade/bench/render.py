@@ -95,9 +95,8 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.render.encode import FrameWriter, encode_png
     from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.render.output import frame_name
-    from dodgeshade.render.run import instance_capacities
     from dodgeshade.package_data import bundled_config
-    from dodgeshade.frame.scene import load_resources
+    from dodgeshade.frame.scene import instance_capacities, load_resources
 
     config = load_config(bundled_config("default"))
     resources = load_resources(config)
@@ -105,7 +104,7 @@ def measure(platform: str, quick: bool) -> dict:
     rounds = 2 if quick else 5
     stock_count = 2 if (quick or platform == "osmesa") else 5
     capacities = instance_capacities(config, resources)
-    samples_per_pixel = config["render"]["samples"]
+    samples_per_pixel = config.render.samples
     methods = {"phong", "normalmap", "flat", "unlit"}
     folder = tempfile.TemporaryDirectory(prefix="dodgeshade-bench-")
 

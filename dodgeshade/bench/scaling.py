@@ -44,13 +44,12 @@ def _time(renderers, frames, rounds):
 def _point(config, width, height, frame_count, rounds, platform):
     from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.render.run import instance_capacities
-    from dodgeshade.frame.scene import load_resources
+    from dodgeshade.frame.scene import instance_capacities, load_resources
 
     resources = load_resources(config)
     capacities = instance_capacities(config, resources)
     methods = {"phong", "normalmap", "unlit"}
-    samples = config["render"]["samples"]
+    samples = config.render.samples
     ours = GLRenderer(resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities)
     raw = RawGLRenderer(resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities)
     frames = _frames(config, resources, width, height, frame_count)

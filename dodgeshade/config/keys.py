@@ -19,7 +19,7 @@ from dodgeshade.config.schema import (
     Vec,
 )
 from dodgeshade.frame.description import LIGHTING_MODELS
-from dodgeshade.frame.textures import TEXTURE_FILTERS
+from dodgeshade.frame.textures import DEFAULT_TEXTURE_FILTER, TEXTURE_FILTERS
 
 MAX_MAP_ROWS = 200
 MAX_MAP_COLUMNS = 200
@@ -211,7 +211,7 @@ RENDER = Table(
         "background": Vec((0.04, 0.05, 0.08), 0.0, 1.0, doc="clear colour"),
         "floor_uv_scale": Float(1.0, 0.0, 100.0, "floor texture repeats per world unit", lo_open=True),
         "texture_filter": Choice(
-            "exact",
+            DEFAULT_TEXTURE_FILTER,
             TEXTURE_FILTERS,
             "exact: 16-bit texels, filtered in float, as the reference renderer does (agrees with it to a count); "
             "fast: 8-bit texels, which llvmpipe filters in 8-bit fixed point (5-10% faster, up to 3 counts off)",

@@ -12,6 +12,7 @@ from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
 from dodgeshade.config.keys import SCENE
+from dodgeshade.config.settings import RenderSettings
 from dodgeshade.errors import ConfigError, read_user_file
 
 MAX_CONFIG_BYTES = 4 << 20
@@ -42,6 +43,7 @@ class SceneConfig:
     enemies: tuple[EnemySpec, ...]
     sha256: str  # of the canonical JSON of `values`: formatting and comments do not count
     file_sha256: str  # of the file's bytes
+    render: RenderSettings  # the [render] table, typed
     overrides: dict | None = None  # values given on top of the file (a worker reloads the file with them)
 
     def __getitem__(self, section: str) -> Any:
@@ -97,6 +99,7 @@ def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneC
         enemies=enemies,
         sha256=sha,
         file_sha256=hashlib.sha256(raw).hexdigest(),
+        render=RenderSettings.from_values(values["render"]),
         overrides=copy.deepcopy(overrides) if overrides else None,
     )
 

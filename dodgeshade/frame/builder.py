@@ -20,7 +20,9 @@ from dodgeshade.frame.description import (
     translate_yaw_scale,
 )
 from dodgeshade.frame.scene import SceneResources, mesh_key
+from dodgeshade.inputs.script import InputScript
 from dodgeshade.sim.camera import FIRST, CameraParams, camera_pose
+from dodgeshade.sim.keys import TAP_F
 from dodgeshade.sim.lights import LightParams, light_rig, turn_fraction
 from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.rules import item_position, player_visible
@@ -28,6 +30,11 @@ from dodgeshade.sim.state import GameState
 
 ITEM_HEIGHT = 0.35  # centre of an item above the floor
 IDENTITY = np.eye(4)[None]
+
+
+def needs_flat(script: InputScript | None) -> bool:
+    """Whether the game can switch to flat shading in this run (only a script taps f)."""
+    return script is not None and any(ev.taps & TAP_F for ev in script.events.values())
 
 
 class FrameBuilder:
@@ -48,7 +55,7 @@ class FrameBuilder:
         self.item_bob = (items["bob_height"], items["bob_hz"] / self.sim.tick_rate)
         self.item_material = Material((0.0,) * 3, tuple(items["color"]), (0.0,) * 3, 1.0)
         self.star_material = Material((0.0,) * 3, tuple(self.lights.star_color), (0.0,) * 3, 1.0)
-        self.background = tuple(config["render"]["background"])
+        self.background = config.render.background
         self.lighting = config["lighting"]["model"]
         m = resources.materials
         self.player_material = m[config["player"]["material"]]
@@ -59,7 +66,7 @@ class FrameBuilder:
             group[1].append(m[e.material])
         self.player_mesh = mesh_key("player", config["player"]["mesh"])
         self.item_mesh = mesh_key("item", items["mesh"])
-        self.star_mesh = mesh_key("star", config["render"]["star_mesh"])
+        self.star_mesh = mesh_key("star", config.render.star_mesh)
 
     def methods(self, flat_possible: bool) -> set[str]:
         """The programs a run can need (keys of dodgeshade.frame.description.program_key: the method, and

@@ -12,6 +12,7 @@ from dodgeshade.config import SceneConfig
 from dodgeshade.errors import AssetError
 from dodgeshade.frame.description import Material
 from dodgeshade.frame.meshes import MeshData, floor_mesh, load_obj, wall_mesh
+from dodgeshade.frame.textures import DEFAULT_TEXTURE_FILTER
 from dodgeshade.package_data import data_dir
 
 MAX_TEXTURE_SIDE = 8192
@@ -23,7 +24,8 @@ class SceneResources:
     textures: dict[str, np.ndarray]  # name -> (H, W, 3) uint8, row 0 = top of the image
     materials: dict[str, Material]
     material_maps: dict[str, tuple[str | None, str | None]]  # material -> (normal map, colour map)
-    texture_filter: str = "fast"  # how textures are stored on the GPU (dodgeshade.frame.textures); both renderers read it
+    # how textures are stored on the GPU (dodgeshade.frame.textures); both renderers read it
+    texture_filter: str = DEFAULT_TEXTURE_FILTER
 
 
 def find_asset(name: str, config: SceneConfig, key: str) -> Path:
@@ -65,7 +67,7 @@ def mesh_key(kind: str, file_name: str) -> str:
 def load_resources(config: SceneConfig) -> SceneResources:
     """Load every asset the config references, each once."""
     meshes: dict[str, MeshData] = {}
-    render = config["render"]
+    render = config.render
 
     def mesh(kind: str, name: str, key: str) -> str:
         k = mesh_key(kind, name)
@@ -78,9 +80,9 @@ def load_resources(config: SceneConfig) -> SceneResources:
         mesh("enemy", e.mesh, f"enemy[{e.index}].mesh")
     if config["items"]["max_on_board"] > 0:
         mesh("item", config["items"]["mesh"], "items.mesh")
-    mesh("star", render["star_mesh"], "render.star_mesh")
+    mesh("star", render.star_mesh, "render.star_mesh")
     meshes["walls"] = wall_mesh(config.arena)
-    meshes["floor"] = floor_mesh(config.arena, render["floor_uv_scale"])
+    meshes["floor"] = floor_mesh(config.arena, render.floor_uv_scale)
 
     used = {"wall", "floor", config["player"]["material"]} | {e.material for e in config.enemies}
     textures: dict[str, np.ndarray] = {}
@@ -97,4 +99,16 @@ def load_resources(config: SceneConfig) -> SceneResources:
             maps.append(file_name)
         material_maps[name] = (maps[0], maps[1])
     materials = {name: _material(values) for name, values in config["materials"].items()}
-    return SceneResources(meshes, textures, materials, material_maps, render["texture_filter"])
+    return SceneResources(meshes, textures, materials, material_maps, render.texture_filter)
+
+
+def instance_capacities(config: SceneConfig, resources: SceneResources) -> dict[str, int]:
+    """The most instances of each mesh one frame can draw (the GL renderer sizes its instance
+    buffers by it): one of each, every enemy sharing a mesh, the items on board, two stars."""
+    capacities = {name: 1 for name in resources.meshes}
+    for e in config.enemies:
+        key = mesh_key("enemy", e.mesh)
+        capacities[key] = sum(1 for other in config.enemies if other.mesh == e.mesh)
+    capacities[mesh_key("item", config["items"]["mesh"])] = max(1, config["items"]["max_on_board"])
+    capacities[mesh_key("star", config.render.star_mesh)] = 2
+    return capacities

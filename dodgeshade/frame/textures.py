@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 TEXTURE_FILTERS = ("fast", "exact")
+DEFAULT_TEXTURE_FILTER = "exact"  # the product default (render.texture_filter)
 STORAGE = {"fast": (np.uint8, 255), "exact": (np.uint16, 65535)}
 
 

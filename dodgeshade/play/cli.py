@@ -41,11 +41,11 @@ def play(config_path, record, size, shading, platform_name, samples, seed, check
     from dodgeshade.play.session import PlaySession
     from dodgeshade.play.window import WINDOW_TITLE, PlayWindow, run_window
     from dodgeshade.runs.frame_range import parse_size
-    from dodgeshade.render.run import check_size
+    from dodgeshade.render.framebuffer import check_size
 
     config = load_config(config_path)
-    width, height = parse_size(size) if size else (config["render"]["width"], config["render"]["height"])
-    samples = samples or config["render"]["samples"]
+    width, height = parse_size(size) if size else config.render.size
+    samples = samples or config.render.samples
     check_size(width, height, samples)
     connect_display()
     tick_rate = config["game"]["tick_rate"]

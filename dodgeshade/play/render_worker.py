@@ -103,8 +103,8 @@ def _start(config_path, width, height, shading, platform_name, samples):
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.render.run import check_size, instance_capacities
-    from dodgeshade.frame.scene import load_resources
+    from dodgeshade.render.framebuffer import check_size
+    from dodgeshade.frame.scene import instance_capacities, load_resources
 
     config = load_config(config_path)
     check_size(width, height, samples)

@@ -63,7 +63,7 @@ def run_batch(path: str, base_options, echo) -> list:
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
     from dodgeshade.runs.frame_range import parse_size
-    from dodgeshade.render.run import _executor, execute_run, plan_run
+    from dodgeshade.render.run import execute_run, executor_for, plan_run
     from dodgeshade.runs.verify import check_config_matches
 
     planned = []
@@ -78,7 +78,7 @@ def run_batch(path: str, base_options, echo) -> list:
             image_format=job.get("format", base_options.image_format),
         )  # fmt: skip
         planned.append((job, config, script, options, plan_run(config, options, script)))
-    executor = _executor(base_options, progress=None)
+    executor = executor_for(base_options)
     summaries = []
     try:
         for job, config, script, options, plan in planned:
@@ -87,6 +87,5 @@ def run_batch(path: str, base_options, echo) -> list:
                  f"final state hash {summary.final_state_hash}")  # fmt: skip
             summaries.append(summary)
     finally:
-        if hasattr(executor, "close"):
-            executor.close()
+        executor.close()
     return summaries

@@ -10,12 +10,24 @@ import numpy as np
 
 from dodgeshade.errors import UserError
 
+MAX_FRAMEBUFFER_BYTES = 1 << 30
+
 
 def framebuffer_bytes(width: int, height: int, samples: int) -> int:
     """GPU memory a framebuffer of this size needs: colour (RGBA8) and depth (4 bytes) per
     sample, plus the single-sampled resolve target and the host readback buffer."""
     per_pixel = 8 * samples + (8 if samples > 1 else 0) + 3
     return width * height * per_pixel
+
+
+def check_size(width: int, height: int, samples: int) -> None:
+    """Refuse a size whose framebuffer would need more than MAX_FRAMEBUFFER_BYTES."""
+    need = framebuffer_bytes(width, height, samples)
+    if need > MAX_FRAMEBUFFER_BYTES:
+        raise UserError(
+            f"--size {width}x{height} with {samples} samples would need {need / (1 << 30):.1f} GiB of frame-buffer "
+            f"memory; the limit is {MAX_FRAMEBUFFER_BYTES / (1 << 30):.0f} GiB. Use a smaller size or fewer --samples."
+        )
 
 
 class Framebuffer:

@@ -11,7 +11,31 @@ import os
 import uuid
 from pathlib import Path
 
+from dodgeshade.sim.params import CAMERA_NAMES
+from dodgeshade.sim.state import state_hash
+
 PARTIAL_DIR = ".partial-metrics"
+
+
+def frame_record(index: int, state, shading: str, stats, sim_ms: float) -> dict:
+    """The metrics line of one rendered frame (README "Output"): the game's state, the draw's
+    statistics (a `dodgeshade.render.gl_renderer.RenderStats`) and timings in ms."""
+    return {
+        "frame": index,
+        "tick": state.tick,
+        "state_hash": state_hash(state),
+        "score": state.score,
+        "lives": state.lives,
+        "game_over": state.game_over,
+        "shading": shading if shading != "auto" else ("flat" if state.flat else "normal"),
+        "party": state.party,
+        "camera": CAMERA_NAMES[state.camera_mode],
+        "draw_calls": stats.draw_calls,
+        "triangles": stats.triangles,
+        "sim_ms": round(sim_ms, 3),
+        "render_ms": round(stats.render_ms, 3),
+        "readback_ms": round(stats.readback_ms, 3),
+    }
 
 
 class RecordLog:

@@ -10,9 +10,10 @@ from __future__ import annotations
 import os
 import platform as host
 import statistics
-from contextlib import contextmanager
 import sys
 import time
+from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -21,13 +22,12 @@ from dodgeshade import __version__
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
-from dodgeshade.runs.frame_range import frame_count, parse_frames
+from dodgeshade.render.framebuffer import check_size
 from dodgeshade.render.platform import select_platform
-from dodgeshade.sim.keys import TAP_F
-from dodgeshade.sim.params import CAMERA_NAMES
+from dodgeshade.render.shard import RenderJob, file_sha256
+from dodgeshade.render.workers import DaskExecutor, Executor, LocalWorkers, SerialExecutor, split
+from dodgeshade.runs.frame_range import frame_count, parse_frames
 from dodgeshade.sim.state import state_hash
-
-MAX_FRAMEBUFFER_BYTES = 1 << 30
 
 
 class Interrupted(UserError):
@@ -87,53 +87,6 @@ def package_versions() -> dict:
     return out
 
 
-def check_size(width: int, height: int, samples: int) -> None:
-    from dodgeshade.render.framebuffer import framebuffer_bytes
-
-    need = framebuffer_bytes(width, height, samples)
-    if need > MAX_FRAMEBUFFER_BYTES:
-        raise UserError(
-            f"--size {width}x{height} with {samples} samples would need {need / (1 << 30):.1f} GiB of frame-buffer "
-            f"memory; the limit is {MAX_FRAMEBUFFER_BYTES / (1 << 30):.0f} GiB. Use a smaller size or fewer --samples."
-        )
-
-
-def instance_capacities(config: SceneConfig, resources) -> dict[str, int]:
-    from dodgeshade.frame.scene import mesh_key
-
-    capacities = {name: 1 for name in resources.meshes}
-    for e in config.enemies:
-        key = mesh_key("enemy", e.mesh)
-        capacities[key] = sum(1 for other in config.enemies if other.mesh == e.mesh)
-    capacities[mesh_key("item", config["items"]["mesh"])] = max(1, config["items"]["max_on_board"])
-    capacities[mesh_key("star", config["render"]["star_mesh"])] = 2
-    return capacities
-
-
-def needs_flat(script: InputScript | None) -> bool:
-    """Whether the game can switch to flat shading in this run (only a script taps f)."""
-    return script is not None and any(ev.taps & TAP_F for ev in script.events.values())
-
-
-def frame_record(index: int, state, shading: str, stats, sim_ms: float) -> dict:
-    return {
-        "frame": index,
-        "tick": state.tick,
-        "state_hash": state_hash(state),
-        "score": state.score,
-        "lives": state.lives,
-        "game_over": state.game_over,
-        "shading": shading if shading != "auto" else ("flat" if state.flat else "normal"),
-        "party": state.party,
-        "camera": CAMERA_NAMES[state.camera_mode],
-        "draw_calls": stats.draw_calls,
-        "triangles": stats.triangles,
-        "sim_ms": round(sim_ms, 3),
-        "render_ms": round(stats.render_ms, 3),
-        "readback_ms": round(stats.readback_ms, 3),
-    }
-
-
 def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256, ticks: list[int]) -> dict[int, str]:
     """The state hash at each of `ticks`, from one serial simulation from tick 0."""
     from dodgeshade.runs.playthrough import Playthrough
@@ -150,14 +103,13 @@ def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
-def _executor(options: RenderOptions, progress):
-    from dodgeshade.render.workers import DaskExecutor, LocalWorkers, SerialExecutor
-
+def executor_for(options: RenderOptions) -> Executor:
+    """Where the options say shards run: a Dask cluster, local worker processes, or here."""
     if options.scheduler:
         return DaskExecutor(options.scheduler, options.collect, options.scheduler_timeout)
     if options.workers > 1:
         return LocalWorkers(options.workers)
-    return SerialExecutor(progress)
+    return SerialExecutor()
 
 
 @dataclass
@@ -165,7 +117,7 @@ class RunPlan:
     """A checked render job: which frames, with what, for whom."""
 
     frames: range
-    job: object  # RenderJob
+    job: RenderJob
     manifest: dict
     tick_rate: int
     ticks_per_frame: int
@@ -173,7 +125,6 @@ class RunPlan:
 
 def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | None) -> RunPlan:
     """Every check that needs no output: frame range, size, assets, inputs."""
-    from dodgeshade.render.shard import RenderJob, file_sha256
     from dodgeshade.frame.scene import load_resources
 
     chosen = select_platform(options.platform)  # before anything imports OpenGL
@@ -182,8 +133,8 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     tpf = game_values["ticks_per_frame"]
     source_text = f"{script.path}: {ticks} ticks" if script else f"game.ticks {ticks}"
     frames = parse_frames(options.frames, frame_count(ticks, tpf), f"{source_text} / ticks_per_frame {tpf}")
-    width, height = options.size or (config["render"]["width"], config["render"]["height"])
-    samples = options.samples or config["render"]["samples"]
+    width, height = options.size or config.render.size
+    samples = options.samples or config.render.samples
     check_size(width, height, samples)
     if options.collect and not options.scheduler:
         raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
@@ -216,18 +167,18 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
 
 def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None) -> RenderSummary:
     plan = plan_run(config, options, script)
-    executor = _executor(options, progress=None)  # a scheduler that does not answer fails before any output is touched
+    executor = executor_for(options)  # a scheduler that does not answer fails before any output is touched
     try:
         return execute_run(plan, config, script, options, executor, progress)
     finally:
-        if hasattr(executor, "close"):
-            executor.close()
+        executor.close()
 
 
-def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor, progress=None) -> RenderSummary:
+def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor: Executor,
+                progress: Callable[[int, int], None] | None = None) -> RenderSummary:  # fmt: skip
+    """Render `plan` on `executor`; `progress(done, total)` counts the frames of the run's range."""
     from dodgeshade.render.output import OutputFolder
     from dodgeshade.render.records import RecordLog, read_records
-    from dodgeshade.render.workers import split
 
     frames, job, manifest = plan.frames, plan.job, plan.manifest
     out = OutputFolder(options.out, options.image_format)
@@ -238,8 +189,6 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
     began = time.perf_counter()
     results = []
     if todo:
-        if progress:
-            executor.progress = lambda n: progress(len(done) + n, len(frames))
         shards = split(todo, 1 if executor.name == "serial" else max(options.workers, 1))
 
         def remaining(shard_frames):
@@ -247,7 +196,8 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
             return [f for f in shard_frames if f not in finished]
 
         try:
-            results = executor.run(job, shards, remaining)
+            counted = (lambda n: progress(len(done) + n, len(frames))) if progress else None
+            results = executor.run(job, shards, remaining, counted)
         except KeyboardInterrupt:
             have = len(set(done) | set(read_records(job.out)))
             manifest.update(ended=_now(), frames_written=have, interrupted=True)

@@ -1,4 +1,6 @@
-"""Where shards run: in this process, in local worker processes, or on a Dask cluster.
+"""Where shards run: in this process, in local worker processes, or on a Dask cluster. Each
+is an `Executor`: `run` renders a job's shards and returns their results, calling `progress`
+with the number of frames finished so far; `close` lets go of what it holds.
 
 Local workers are spawned processes (one GL context each, created in the worker). A worker
 that dies (a crash, a kill, a lost machine) fails only its shard's unfinished frames, which
@@ -8,13 +10,33 @@ after their frame, so a retry never duplicates or half-writes anything."""
 from __future__ import annotations
 
 import multiprocessing
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
+from typing import Protocol, runtime_checkable
 
 from dodgeshade.errors import UserError
 from dodgeshade.render.shard import RenderJob, ShardResult, render_shard
 
 MAX_ATTEMPTS = 3
+
+Progress = Callable[[int], None]  # frames of this run finished so far
+Remaining = Callable[[list[int]], list[int]]  # which of a shard's frames are still not on disk
+
+
+@runtime_checkable
+class Executor(Protocol):
+    name: str  # "serial", "local" or "dask", as the manifest's workers.mode says
+
+    def run(self, job: RenderJob, shards: list[list[int]], remaining: Remaining,
+            progress: Progress | None = None) -> list[ShardResult]: ...  # fmt: skip
+
+    def close(self) -> None: ...
+
+
+def _report(progress: Progress | None, count: int) -> None:
+    if progress is not None:
+        progress(count)
 
 
 def split(frames: list[int], parts: int) -> list[list[int]]:
@@ -30,35 +52,37 @@ def split(frames: list[int], parts: int) -> list[list[int]]:
 
 
 class SerialExecutor:
+    """Every shard in this process, one after another; progress after every frame."""
+
     name = "serial"
 
-    def __init__(self, progress=None):
-        self.progress = progress
-
-    def run(self, job: RenderJob, shards: list[list[int]], remaining) -> list[ShardResult]:
+    def run(self, job: RenderJob, shards: list[list[int]], remaining: Remaining,
+            progress: Progress | None = None) -> list[ShardResult]:  # fmt: skip
         results = []
         done_before = 0
         for frames in shards:
-            def progress(count, base=done_before):
-                if self.progress:
-                    self.progress(base + count)
-
-            results.append(render_shard(job, frames, progress=progress))
+            results.append(render_shard(job, frames, progress=lambda count, base=done_before: _report(progress, base + count)))
             done_before += len(frames)
         return results
 
+    def close(self) -> None:
+        pass
+
 
 class LocalWorkers:
+    """Shards on local worker processes; progress as each shard finishes."""
+
     name = "local"
 
-    def __init__(self, workers: int, progress=None):
+    def __init__(self, workers: int):
         self.workers = workers
-        self.progress = progress
 
-    def run(self, job: RenderJob, shards: list[list[int]], remaining) -> list[ShardResult]:
+    def run(self, job: RenderJob, shards: list[list[int]], remaining: Remaining,
+            progress: Progress | None = None) -> list[ShardResult]:  # fmt: skip
         """Run the shards on `workers` processes; retry what a dead worker left undone.
         `remaining(frames)` says which of a shard's frames are still not on disk."""
         results: list[ShardResult] = []
+        finished = 0
         todo = [(frames, 1) for frames in shards]
         context = multiprocessing.get_context("spawn")
         while todo:
@@ -69,6 +93,8 @@ class LocalWorkers:
                     frames, attempt = futures[future]
                     try:
                         results.append(future.result())
+                        finished += len(frames)
+                        _report(progress, finished)
                     except UserError:
                         raise
                     except (BrokenProcessPool, OSError, RuntimeError) as exc:
@@ -79,7 +105,13 @@ class LocalWorkers:
                             ) from None
                         failed.append((frames, attempt + 1))
             todo = [(left, attempt) for frames, attempt in failed if (left := remaining(frames))]
+        total = sum(len(frames) for frames in shards)
+        if finished < total:  # a retried shard's frames done before its worker died count too
+            _report(progress, total)
         return results
+
+    def close(self) -> None:
+        pass  # each run's pool is shut down when the run ends
 
 
 class DaskExecutor:
@@ -102,11 +134,15 @@ class DaskExecutor:
             ) from None
         self.collect = collect
 
-    def run(self, job: RenderJob, shards: list[list[int]], remaining) -> list[ShardResult]:
+    def run(self, job: RenderJob, shards: list[list[int]], remaining: Remaining,
+            progress: Progress | None = None) -> list[ShardResult]:  # fmt: skip
+        """Retries are the scheduler's; progress once all shards are gathered."""
         futures = [self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
                    for frames in shards]  # fmt: skip
         try:
-            return self.client.gather(futures)
+            results = self.client.gather(futures)
+            _report(progress, sum(len(frames) for frames in shards))
+            return results
         except UserError:
             raise
         except Exception as exc:  # a task that failed on every retry, whatever raised it there
