@@ -10,7 +10,16 @@ import click
 
 from dodgeshade import __version__
 from dodgeshade.bench.report import SECTIONS as BENCH_SECTIONS
-from dodgeshade.cli_options import inputs_option, mismatch_option, platform_option, shading_option, workers_options
+from dodgeshade.cli_options import (
+    frames_option,
+    inputs_option,
+    mismatch_option,
+    out_option,
+    platform_option,
+    shading_option,
+    size_option,
+    workers_options,
+)
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import EXIT_MISMATCH, UserError
 
@@ -180,10 +189,10 @@ def _recorded_config_path(script) -> str:
 
 @main.command()
 @click.argument("config_path", metavar="CONFIG")
-@click.option("--out", "out_dir", required=True, type=click.Path(), help="Output folder (frames/, metrics.jsonl, manifest.json).")
+@out_option("Output folder (frames/, metrics.jsonl, manifest.json).")
 @inputs_option
-@click.option("--frames", help="Frames START:STOP[:STEP] (frame k is tick k * ticks_per_frame; default: all).")
-@click.option("--size", help="WIDTHxHEIGHT in pixels (default: render.width x render.height).")
+@frames_option("Which frames (frame k is tick k * ticks_per_frame; default: all).")
+@size_option("Width x height in pixels (default: render.width x render.height).")
 @shading_option
 @platform_option
 @click.option("--samples", type=click.IntRange(1, 16), help="Multisamples per pixel (default: render.samples; 1 turns anti-aliasing off).")
@@ -203,7 +212,6 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
            gl_threads):  # fmt: skip
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.run import RenderOptions, render_run
     from dodgeshade.runs.verify import check_config_matches
 
@@ -213,7 +221,7 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
         script = read_script(inputs_path)
         check_config_matches(script, config, allow_config_mismatch)
     options = RenderOptions(
-        out=out_dir, frames=frames, size=parse_size(size) if size else None, shading=shading, platform=platform_name,
+        out=out_dir, frames=frames, size=size, shading=shading, platform=platform_name,
         samples=samples, depth=depth, force=force, preview=preview, png_level=png_level, image_format=image_format,
         resume=resume, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout, collect=collect,
         checkpoints=checkpoints, gl_threads=gl_threads,

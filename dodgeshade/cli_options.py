@@ -1,12 +1,49 @@
-"""Options that several commands share, defined once so that they mean the same everywhere."""
+"""Options that several commands share, defined once so that they mean the same everywhere
+(each command words its own help)."""
 
 from __future__ import annotations
 
 import click
 
+from dodgeshade.frame.methods import SHADINGS
 from dodgeshade.render.platform import PLATFORM_CHOICES
 
-SHADINGS = ("auto", "phong", "normalmap", "flat")
+
+
+class SizeType(click.ParamType):
+    """WIDTHxHEIGHT in pixels, to (width, height), each side in the config's range. A bad value
+    is a UserError, so that it reads like every other bad input (one paragraph, exit 2)."""
+
+    name = "size"
+
+    def get_metavar(self, param, ctx=None):
+        return "WxH"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        from dodgeshade.runs.frame_range import parse_size
+
+        return parse_size(value)
+
+
+SIZE = SizeType()
+
+
+def out_option(help: str, required: bool = True):
+    """--out FOLDER (as `out_dir`)."""
+    return click.option("--out", "out_dir", required=required, type=click.Path(file_okay=False), help=help)
+
+
+def frames_option(help: str, default: str | None = None):
+    """--frames START:STOP[:STEP], checked against the run's length once that is known (runs.frame_range)."""
+    return click.option("--frames", default=default, show_default=default is not None, metavar="START:STOP[:STEP]", help=help)
+
+
+def size_option(help: str, default: str | None = None):
+    """--size WxH, as (width, height) or None."""
+    return click.option("--size", default=default, show_default=default is not None, type=SIZE, help=help)
+
 
 shading_option = click.option(
     "--shading", default="auto", show_default=True, type=click.Choice(SHADINGS),

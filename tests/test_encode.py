@@ -22,6 +22,20 @@ def test_png_round_trips_exactly(level):
     assert encode_png(image, level) == data
 
 
+@pytest.mark.parametrize("shape, mode", [((19, 23), "L"), ((19, 23, 4), "RGBA"), ((1, 1, 3), "RGB")])
+def test_grey_and_rgba_round_trip_exactly_too(shape, mode):
+    image = np.random.default_rng(3).integers(0, 256, size=shape, dtype=np.uint8)
+    with Image.open(io.BytesIO(encode_png(image, 1))) as decoded:
+        assert decoded.mode == mode and (np.asarray(decoded) == image).all()
+
+
+def test_other_arrays_are_refused():
+    with pytest.raises(ValueError):
+        encode_png(np.zeros((4, 4, 2), np.uint8), 1)
+    with pytest.raises(ValueError):
+        encode_png(np.zeros((4, 4, 3), np.float32), 1)
+
+
 def test_higher_levels_compress_smooth_images_more():
     y, x = np.mgrid[0:120, 0:160]
     image = np.stack([x, y, (x + y) // 2], axis=2).astype(np.uint8)

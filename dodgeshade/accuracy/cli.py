@@ -8,16 +8,24 @@ from pathlib import Path
 
 import click
 
-from dodgeshade.cli_options import inputs_option, mismatch_option, platform_option, shading_option
+from dodgeshade.cli_options import (
+    frames_option,
+    inputs_option,
+    mismatch_option,
+    out_option,
+    platform_option,
+    shading_option,
+    size_option,
+)
 from dodgeshade.errors import EXIT_MISMATCH
 
 
 @click.command()
 @click.argument("config_path", metavar="CONFIG")
-@click.option("--out", "out_dir", required=True, type=click.Path(), help="Output folder (frames/, edges/, manifest.json).")
+@out_option("Output folder (frames/, edges/, manifest.json).")
 @inputs_option
-@click.option("--frames", help="Frames START:STOP[:STEP], as for render (default: all; the reference is slow).")
-@click.option("--size", help="WIDTHxHEIGHT (default: render.width x render.height; 160x120 is a good size).")
+@frames_option("Which frames, as for render (default: all; the reference is slow).")
+@size_option("Width x height in pixels (default: render.width x render.height; 160x120 is a good size).")
 @shading_option
 @click.option("--samples", type=click.Choice(["1", "4"]), help="Samples per pixel, as GL's (default: render.samples).")
 @click.option("--exact", is_flag=True, help="Also write the unquantised colours, exact/frame_NNNNNN.npy (float32).")
@@ -28,7 +36,6 @@ def reference(config_path, out_dir, inputs_path, frames, size, shading, samples,
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
     from dodgeshade.accuracy.reference_run import ReferenceOptions, reference_run
-    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.runs.verify import check_config_matches
 
     config = load_config(config_path)
@@ -36,7 +43,7 @@ def reference(config_path, out_dir, inputs_path, frames, size, shading, samples,
     if inputs_path:
         script = read_script(inputs_path)
         check_config_matches(script, config, allow_config_mismatch)
-    options = ReferenceOptions(out=out_dir, frames=frames, size=parse_size(size) if size else None, shading=shading,
+    options = ReferenceOptions(out=out_dir, frames=frames, size=size, shading=shading,
                                samples=int(samples) if samples else None, exact=exact, force=force)  # fmt: skip
     progress = None
     if sys.stderr.isatty():
@@ -73,17 +80,16 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
 
 
 @click.command()
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write accuracy.md and accuracy.json here.")
+@out_option("Also write accuracy.md and accuracy.json here.", required=False)
 @click.option("--config", "config_path", help="The game scene to measure (default: the bundled default.toml).")
 @inputs_option
-@click.option("--frames", default="0:120:20", show_default=True, help="Frames of the game scene.")
-@click.option("--size", default="160x120", show_default=True, help="Size of the game scene's frames.")
+@frames_option("Frames of the game scene.", default="0:120:20")
+@size_option("Size of the game scene's frames.", default="160x120")
 @platform_option
 @click.option("--quick", is_flag=True, help="Fewer cases and levels, for a fast look.")
 def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, quick):
     """Measure the GL renderer against the reference and the exact surfaces (README "Accuracy")."""
     from dodgeshade.atomic import write_text_atomic
-    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.platform import select_platform
 
     chosen = select_platform(platform_name)  # before anything imports OpenGL
@@ -91,7 +97,7 @@ def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, qui
 
     from dodgeshade.package_data import bundled_config
 
-    spec = SceneSpec(config_path or str(bundled_config("default")), inputs_path, frames, parse_size(size))
+    spec = SceneSpec(config_path or str(bundled_config("default")), inputs_path, frames, size)
     data = report(GL(chosen), spec, quick, echo=click.echo)
     if out_dir:
         Path(out_dir).mkdir(parents=True, exist_ok=True)

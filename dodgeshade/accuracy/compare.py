@@ -10,7 +10,8 @@ from pathlib import Path
 
 from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.diff.folders import open_folder
-from dodgeshade.diff.images import decode_png, encode_png
+from dodgeshade.diff.images import decode_png
+from dodgeshade.render.encode import encode_png
 from dodgeshade.errors import UserError
 from dodgeshade.accuracy.error_maps import Comparison, combine_comparisons, compare, error_map, heatmap, table
 

@@ -6,7 +6,9 @@ its centre and at its four 4x sample positions (raster.PROBES): a triangle edge,
 intersection or the outline of an object crosses it. Every other pixel is *interior*: one
 triangle covers it whole, so the two renderers can differ there only by arithmetic.
 
-Errors are in 8-bit counts; a pixel's error is its largest channel difference.
+Errors are in 8-bit counts; a pixel's error is its largest channel difference. The measures
+themselves are dodgeshade.diff.metrics' (the golden diffs report the same ones); this module
+splits them by pixel class, combines frames and draws the maps.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from dodgeshade.diff.metrics import abs_difference, error_stats, pixel_delta
 
 # The accuracy target (README "Accuracy"): at most 2 counts anywhere, at least 99.9% of the
 # pixels within 1 count.
@@ -42,26 +46,21 @@ class Metrics:
 
 
 def error_map(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(H, W) int: each pixel's largest channel difference, in counts."""
-    return np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=-1)
+    """(H, W) uint8: each pixel's largest channel difference, in counts."""
+    return pixel_delta(abs_difference(a, b))
 
 
 def metrics(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> Metrics:
     """The metrics of the pixels of `mask` (all when None) of two (H, W, 3) uint8 images."""
     mask = np.ones(a.shape[:2], bool) if mask is None else mask
-    d = np.abs(a[mask].astype(np.int64) - b[mask].astype(np.int64))  # (n, 3)
     n = int(mask.sum())
     if n == 0:
         return Metrics(0, 0, 0.0, 0.0, None, 0.0, 0.0, 0.0)
-    worst = d.max(axis=1)
-    squares = float(np.square(d).mean())
-    rmse = math.sqrt(squares)
+    absdiff = abs_difference(a, b)
+    worst = pixel_delta(absdiff)[mask]
     return Metrics(
         pixels=n,
-        max_error=int(worst.max()),
-        mean_error=float(d.mean()),
-        rmse=rmse,
-        psnr_db=None if squares == 0 else 20.0 * math.log10(255.0 / rmse),
+        **error_stats(absdiff[mask]),
         over_0=float((worst > 0).mean()),
         over_1=float((worst > 1).mean()),
         over_2=float((worst > 2).mean()),

@@ -22,24 +22,19 @@ import numpy as np
 
 from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.config import SceneConfig
-from dodgeshade.diff.images import encode_png
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.runs.frame_range import frame_count, parse_frames
+from dodgeshade.runs.options import FrameOptions
+from dodgeshade.render.encode import encode_png
 from dodgeshade.render.output import frame_name
 
 OUR_FILES = ("frames", "edges", "exact", "manifest.json")
 
 
 @dataclass
-class ReferenceOptions:
-    out: str
-    frames: str | None = None
-    size: tuple[int, int] | None = None
-    shading: str = "auto"
-    samples: int | None = None
-    exact: bool = False
-    force: bool = False
+class ReferenceOptions(FrameOptions):
+    exact: bool = False  # also write the unquantised colours
 
 
 def prepare_output(path: Path, force: bool) -> None:

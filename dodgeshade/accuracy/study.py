@@ -14,14 +14,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from dodgeshade.frame.description import program_key
+from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.accuracy import analytic
 from dodgeshade.accuracy.error_maps import Comparison, combine, combine_comparisons, compare, metrics, table
 from dodgeshade.accuracy.hardcases import all_cases
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.reference.shading import MODELS, SEED_CHOICES, Model
 
-SHADINGS = ("auto", "phong", "normalmap", "flat")
-ALL_PROGRAMS = ("phong", "normalmap", "flat", "unlit")
 
 
 class GL:
@@ -33,7 +32,7 @@ class GL:
     def renderer(self, resources, width, height, samples, lighting="classic", capacities=None):
         from dodgeshade.render.gl_renderer import GLRenderer
 
-        methods = {program_key(m, lighting) for m in ALL_PROGRAMS}
+        methods = {program_key(m, lighting) for m in METHODS}
         return GLRenderer(resources, width, height, samples=samples, platform=self.platform, methods=methods,
                           capacities=capacities or {name: 1 for name in resources.meshes})  # fmt: skip
 

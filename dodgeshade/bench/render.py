@@ -14,7 +14,8 @@ import sys
 import tempfile
 import time
 
-METHODS = ("auto", "phong", "normalmap", "flat")
+from dodgeshade.frame.methods import METHODS, SHADINGS
+
 SIZES = ((320, 240), (640, 480), (1280, 720))
 STOCK_SIZE = (640, 480)
 
@@ -105,7 +106,7 @@ def measure(platform: str, quick: bool) -> dict:
     stock_count = 2 if (quick or platform == "osmesa") else 5
     capacities = instance_capacities(config, resources)
     samples_per_pixel = config.render.samples
-    methods = {"phong", "normalmap", "flat", "unlit"}
+    methods = set(METHODS)
     folder = tempfile.TemporaryDirectory(prefix="dodgeshade-bench-")
 
     def write(index, png):
@@ -115,7 +116,7 @@ def measure(platform: str, quick: bool) -> dict:
     results, cpu_results = {}, {}
     gl_info = None
     for size in SIZES if not quick else (STOCK_SIZE,):
-        frames = {m: _frames(config, resources, m, count, size) for m in METHODS}
+        frames = {m: _frames(config, resources, m, count, size) for m in SHADINGS}
         ours = GLRenderer(resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities)
         raw = RawGLRenderer(resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities)
         gl_info = ours.gl_info
@@ -138,7 +139,7 @@ def measure(platform: str, quick: bool) -> dict:
                 encode_png(image, 1)
 
         cases = {}
-        for m in METHODS:
+        for m in SHADINGS:
             cases[f"render {m}"] = (lambda m=m: render_only(m, ours), count)
             cases[f"raw GL {m}"] = (lambda m=m: render_only(m, raw), count)
             cases[f"end to end {m}"] = (lambda m=m: end_to_end(m), count)
@@ -187,7 +188,7 @@ def render_table(results: dict) -> list[str]:
             span = {k: f"{min(v):.1f} - {max(v):.1f}" for k, v in ms.items()}
             stock = med.get("stock pyrender")
             encode = med["PNG encode"]
-            for m in METHODS:
+            for m in SHADINGS:
                 render, raw, e2e = med[f"render {m}"], med[f"raw GL {m}"], med[f"end to end {m}"]
                 bound = 1000 / max(render, encode)
                 cpu_bound = 1000 * r["cpus"] / (cpu[f"render {m}"] + cpu["PNG encode"])

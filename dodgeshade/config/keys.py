@@ -18,7 +18,7 @@ from dodgeshade.config.schema import (
     TableMap,
     Vec,
 )
-from dodgeshade.frame.description import LIGHTING_MODELS
+from dodgeshade.frame.methods import LIGHTING_MODELS
 from dodgeshade.frame.textures import DEFAULT_TEXTURE_FILTER, TEXTURE_FILTERS
 
 MAX_MAP_ROWS = 200
@@ -26,6 +26,9 @@ MAX_MAP_COLUMNS = 200
 MAX_ENEMIES = 500
 MAX_ITEMS_ON_BOARD = 500
 MAX_TICKS = 100_000_000
+# Frame sides in pixels, for render.width and render.height and for every command's --size.
+MIN_FRAME_SIDE = 16
+MAX_FRAME_SIDE = 8192
 
 BEHAVIOURS = ("patrol", "wander", "chase")
 DIRECTIONS = ("up", "down", "left", "right")
@@ -205,8 +208,8 @@ DEFAULT_MATERIALS = {
 
 RENDER = Table(
     {
-        "width": Int(640, 16, 8192, "frame width in pixels (--size overrides)"),
-        "height": Int(480, 16, 8192, "frame height in pixels"),
+        "width": Int(640, MIN_FRAME_SIDE, MAX_FRAME_SIDE, "frame width in pixels (--size overrides)"),
+        "height": Int(480, MIN_FRAME_SIDE, MAX_FRAME_SIDE, "frame height in pixels"),
         "samples": Int(4, 1, 16, "multisamples per pixel for anti-aliasing (1: none; --samples overrides)"),
         "background": Vec((0.04, 0.05, 0.08), 0.0, 1.0, doc="clear colour"),
         "floor_uv_scale": Float(1.0, 0.0, 100.0, "floor texture repeats per world unit", lo_open=True),

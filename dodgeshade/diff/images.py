@@ -82,10 +82,3 @@ def _with_alpha(x: np.ndarray) -> np.ndarray:
     if x.shape[2] == 4:
         return x
     return np.concatenate([x, np.full(x.shape[:2] + (1,), 255, np.uint8)], axis=2)
-
-
-def encode_png(pixels: np.ndarray) -> bytes:
-    """A PNG of an RGB(A) or grey uint8 array; fast compression (report images are throwaway)."""
-    out = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(pixels)).save(out, format="PNG", compress_level=1)
-    return out.getvalue()

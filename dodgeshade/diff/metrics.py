@@ -1,4 +1,6 @@
-"""Error measures of two same-sized uint8 images: reported alongside the gates, not gated.
+"""Error measures of two same-sized uint8 images, in one place for every command: the golden
+diffs report them alongside their gates, the accuracy commands per pixel class
+(dodgeshade.accuracy.error_maps).
 
 All differences are in counts (0..255 per channel). SSIM is Wang et al. 2004 on Rec. 601 luma:
 Gaussian window sigma 1.5 (11 x 11), K1 = 0.01, K2 = 0.03, L = 255, averaged over all pixels.
@@ -36,7 +38,8 @@ def pixel_delta(absdiff: np.ndarray) -> np.ndarray:
 
 
 def error_stats(absdiff: np.ndarray) -> dict:
-    """max, mean absolute and RMS error over all channels, and PSNR (None when identical: infinite)."""
+    """max, mean absolute and RMS error over all channels, and PSNR (None when identical: infinite).
+    `absdiff` is any uint8 array of channel differences: an image's, or the (n, channels) pixels a mask picks."""
     n = absdiff.size
     total = int(absdiff.sum(dtype=np.uint64))
     squares = int(np.square(absdiff, dtype=np.uint32).sum(dtype=np.uint64))

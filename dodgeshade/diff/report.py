@@ -13,8 +13,9 @@ from dodgeshade.atomic import write_text_atomic
 from dodgeshade.diff import visuals
 from dodgeshade.diff.blobs import largest_blob
 from dodgeshade.diff.gates import percent
-from dodgeshade.diff.images import align_channels, decode_png, encode_png, read_bytes
+from dodgeshade.diff.images import align_channels, decode_png, read_bytes
 from dodgeshade.diff.metrics import abs_difference, pixel_delta
+from dodgeshade.render.encode import encode_png
 from dodgeshade.diff.run import DiffResult, FrameVerdict, shown
 from dodgeshade.errors import UserError
 

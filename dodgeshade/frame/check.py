@@ -13,9 +13,7 @@ from functools import lru_cache
 import numpy as np
 
 from dodgeshade.errors import UserError
-
-_METHODS = ("phong", "normalmap", "flat", "unlit")
-_MODELS = ("classic", "seed")
+from dodgeshade.frame.methods import LIGHTING_MODELS, METHODS
 MAX_CONDITION = 1e12
 
 
@@ -61,8 +59,8 @@ def _material_problem(material) -> str | None:
 
 
 def check_frame(frame) -> None:
-    if frame.lighting not in _MODELS:
-        raise FrameError(f"frame {frame.index}: lighting model {frame.lighting!r}; expected one of {', '.join(_MODELS)}.")
+    if frame.lighting not in LIGHTING_MODELS:
+        raise FrameError(f"frame {frame.index}: lighting model {frame.lighting!r}; expected one of {', '.join(LIGHTING_MODELS)}.")
     if frame.width < 1 or frame.height < 1:
         raise FrameError(f"frame {frame.index}: size {frame.width} x {frame.height}; both must be at least 1.")
     view = _finite(frame.view, "the view matrix", frame)
@@ -84,8 +82,8 @@ def check_frame(frame) -> None:
                              "kc must be greater than 0 and kl, kq at least 0, so that it stays finite at every distance.")  # fmt: skip
     for d, draw in enumerate(frame.draws, start=1):
         name = f"draw {d} (mesh {draw.mesh!r})"
-        if draw.method not in _METHODS:
-            raise FrameError(f"frame {frame.index}: {name} has method {draw.method!r}; expected one of {', '.join(_METHODS)}.")
+        if draw.method not in METHODS:
+            raise FrameError(f"frame {frame.index}: {name} has method {draw.method!r}; expected one of {', '.join(METHODS)}.")
         models = _finite(draw.models, f"the model matrices of {name}", frame)
         if models.ndim != 3 or models.shape[1:] != (4, 4) or len(draw.materials) != len(models):
             raise FrameError(f"frame {frame.index}: {name} has model matrices of shape {models.shape} and "

@@ -13,12 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.frame.check import check_frame
-
-METHODS = ("phong", "normalmap", "flat", "unlit")
-LIT_METHODS = ("phong", "normalmap", "flat")
-# The reflection models: "classic" (ours, README "Shading") and "seed" (the seed game's own
-# formulas, a preset for comparing them: README "Accuracy").
-LIGHTING_MODELS = ("classic", "seed")
 # The order both renderers draw in: by program, then textures; walls before the floor they
 # hide. Only exact depth ties depend on it (GL_LESS keeps the first drawn).
 PROGRAM_ORDER = {"normalmap": 0, "phong": 1, "flat": 2, "unlit": 3}
@@ -37,7 +31,7 @@ class Material:
 @dataclass(frozen=True, eq=False)
 class Draw:
     mesh: str  # a key of the run's meshes
-    method: str  # one of METHODS
+    method: str  # one of dodgeshade.frame.methods.METHODS
     models: np.ndarray  # (n, 4, 4) object -> world, one per instance
     materials: tuple[Material, ...]  # one per instance
     normal_map: str | None = None  # texture names, keys of the run's textures
@@ -76,7 +70,7 @@ class Frame:
     wobble_phase: float  # [0, 1)
     background: Vec3
     draws: tuple[Draw, ...]
-    lighting: str = "classic"  # one of LIGHTING_MODELS
+    lighting: str = "classic"  # one of dodgeshade.frame.methods.LIGHTING_MODELS
 
     def validate(self) -> None:
         """Refuse a frame that cannot be drawn: NaN or infinity anywhere, a singular

@@ -8,7 +8,7 @@ import signal
 
 import click
 
-from dodgeshade.cli_options import platform_option, shading_option
+from dodgeshade.cli_options import platform_option, shading_option, size_option
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import UserError
 
@@ -18,7 +18,7 @@ SIGNAL_STOPS = {signal.SIGINT: "interrupt", signal.SIGTERM: "terminate"}
 @click.command()
 @click.argument("config_path", metavar="CONFIG")
 @click.option("--record", type=click.Path(dir_okay=False), help="Record what is played as an input script (written as it goes).")
-@click.option("--size", help="WIDTHxHEIGHT of the frame in pixels (default: render.width x render.height).")
+@size_option("Width x height of the frame in pixels (default: render.width x render.height).")
 @shading_option
 @platform_option
 @click.option("--samples", type=click.IntRange(1, 16), help="Multisamples per pixel (default: render.samples).")
@@ -40,11 +40,10 @@ def play(config_path, record, size, shading, platform_name, samples, seed, check
     from dodgeshade.play.render_worker import RenderProcess, RendererGone
     from dodgeshade.play.session import PlaySession
     from dodgeshade.play.window import WINDOW_TITLE, PlayWindow, run_window
-    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.framebuffer import check_size
 
     config = load_config(config_path)
-    width, height = parse_size(size) if size else config.render.size
+    width, height = size or config.render.size
     samples = samples or config.render.samples
     check_size(width, height, samples)
     connect_display()

@@ -1,6 +1,7 @@
 """PNG encoding, overlapped with rendering: zlib releases the GIL, so a small pool of writer
 threads encodes and writes frame k while frame k+1 renders. The queue is bounded, so a slow
-disk slows rendering down instead of filling memory."""
+disk slows rendering down instead of filling memory. `encode_png` is the project's one PNG
+encoder: frames, reference frames, error maps and report pictures all go through it."""
 
 from __future__ import annotations
 
@@ -15,28 +16,34 @@ import numpy as np
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUB_FILTER = 1
+COLOUR_TYPES = {1: 0, 3: 2, 4: 6}  # channels -> PNG colour type: grey, truecolour, truecolour with alpha
 
 
 def _chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
 
-def encode_png(rgb: np.ndarray, level: int) -> bytes:
-    """An 8-bit RGB PNG. Every row uses the Sub filter (the difference to the pixel on the
-    left, computed with numpy at once), then zlib at `level` (0: stored; 1: Huffman coding
-    alone, as the Sub filter already turns smooth runs into small repeated values, about a
-    quarter faster than level 1's string matching for 1-2% more bytes). Same pixels and zlib,
-    same bytes. Over twice as fast as Pillow's encoder at level 1, for a file a few percent larger."""
-    height, width, _ = rgb.shape
-    flat = np.ascontiguousarray(rgb).reshape(height, width * 3)
-    rows = np.empty((height, width * 3 + 1), dtype=np.uint8)
+def encode_png(pixels: np.ndarray, level: int = 1) -> bytes:
+    """An 8-bit PNG of a uint8 (H, W, 3) RGB, (H, W, 4) RGBA or (H, W) grey array. Every row
+    uses the Sub filter (the difference to the pixel on the left, computed with numpy at once),
+    then zlib at `level` (0: stored; 1: Huffman coding alone, as the Sub filter already turns
+    smooth runs into small repeated values, about a quarter faster than level 1's string
+    matching for 1-2% more bytes). Same pixels and zlib, same bytes. Over twice as fast as
+    Pillow's encoder at level 1, for a file a few percent larger."""
+    if pixels.ndim == 2:
+        pixels = pixels[:, :, None]
+    height, width, channels = pixels.shape
+    if pixels.dtype != np.uint8 or channels not in COLOUR_TYPES:
+        raise ValueError(f"encode_png takes uint8 grey, RGB or RGBA pixels, not {pixels.dtype} {pixels.shape}")
+    flat = np.ascontiguousarray(pixels).reshape(height, width * channels)
+    rows = np.empty((height, width * channels + 1), dtype=np.uint8)
     rows[:, 0] = SUB_FILTER
-    rows[:, 1:4] = flat[:, :3]
-    np.subtract(flat[:, 3:], flat[:, :-3], out=rows[:, 4:])  # uint8 arithmetic wraps, as PNG wants
+    rows[:, 1 : 1 + channels] = flat[:, :channels]
+    np.subtract(flat[:, channels:], flat[:, :-channels], out=rows[:, 1 + channels :])  # uint8 wraps, as PNG wants
     strategy = zlib.Z_HUFFMAN_ONLY if level == 1 else zlib.Z_DEFAULT_STRATEGY
     packer = zlib.compressobj(level, zlib.DEFLATED, 15, 9, strategy)
     data = packer.compress(rows.data) + packer.flush()
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8-bit truecolour, no interlace
+    header = struct.pack(">IIBBBBB", width, height, 8, COLOUR_TYPES[channels], 0, 0, 0)  # 8-bit, no interlace
     return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
 
 

@@ -27,6 +27,7 @@ from dodgeshade.render.platform import select_platform
 from dodgeshade.render.shard import RenderJob, file_sha256
 from dodgeshade.render.workers import DaskExecutor, Executor, LocalWorkers, SerialExecutor, split
 from dodgeshade.runs.frame_range import frame_count, parse_frames
+from dodgeshade.runs.options import FrameOptions
 from dodgeshade.sim.state import state_hash
 
 
@@ -35,15 +36,9 @@ class Interrupted(UserError):
 
 
 @dataclass
-class RenderOptions:
-    out: str
-    frames: str | None = None
-    size: tuple[int, int] | None = None
-    shading: str = "auto"
+class RenderOptions(FrameOptions):
     platform: str = "auto"
-    samples: int | None = None
     depth: bool = False
-    force: bool = False
     preview: bool = False
     png_level: int = 1
     image_format: str = "png"

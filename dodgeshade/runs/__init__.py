@@ -7,4 +7,5 @@ scripts, checkpoints, summaries.
 - simulate: the `simulate` command's run (summary, recording, hash log, checkpoints)
 - verify: replaying a script against its checkpoints; config mismatch explanations
 - frame_range: parsing `--frames` and `--size`
+- options: `FrameOptions`, what render and reference are both asked for
 """

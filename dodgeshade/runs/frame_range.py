@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import re
 
+from dodgeshade.config.keys import MAX_FRAME_SIDE, MIN_FRAME_SIDE
 from dodgeshade.errors import UserError
 
 SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
-MAX_SIDE = 8192
 
 
 def frame_count(ticks: int, ticks_per_frame: int) -> int:
@@ -39,10 +39,11 @@ def parse_frames(text: str | None, count: int, source: str) -> range:
 
 
 def parse_size(text: str) -> tuple[int, int]:
+    """WIDTHxHEIGHT, each side in the range render.width and render.height allow."""
     match = SIZE_RE.match(text.strip().lower())
     if not match:
         raise UserError(f"--size must be WIDTHxHEIGHT in pixels (e.g. 640x480), found {text!r}.")
     width, height = int(match.group(1)), int(match.group(2))
-    if not (1 <= width <= MAX_SIDE and 1 <= height <= MAX_SIDE):
-        raise UserError(f"--size {text}: each side must be from 1 to {MAX_SIDE} pixels.")
+    if not (MIN_FRAME_SIDE <= width <= MAX_FRAME_SIDE and MIN_FRAME_SIDE <= height <= MAX_FRAME_SIDE):
+        raise UserError(f"--size {text}: each side must be from {MIN_FRAME_SIDE} to {MAX_FRAME_SIDE} pixels.")
     return width, height
