@@ -37,7 +37,9 @@ def out_option(help: str, required: bool = True):
 
 def frames_option(help: str, default: str | None = None):
     """--frames START:STOP[:STEP], checked against the run's length once that is known (runs.frame_range)."""
-    return click.option("--frames", default=default, show_default=default is not None, metavar="START:STOP[:STEP]", help=help)
+    return click.option(
+        "--frames", default=default, show_default=default is not None, metavar="START:STOP[:STEP]", help=help
+    )
 
 
 def size_option(help: str, default: str | None = None):

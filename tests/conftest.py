@@ -40,3 +40,50 @@ def run_cli(*args, cwd=ROOT, timeout=120, env=None):
 @pytest.fixture
 def configs():
     return CONFIGS
+
+
+# Markers (registered in pyproject.toml), assigned here and only here, by module, fixture or test
+# name, so that test files carry no marker lines. The fast loop is `scripts/dev quick`:
+# pytest -m "not slow and not x11" (docs/testing.md).
+GL_MODULES = {
+    "test_distributed", "test_executors", "test_goldens", "test_play_window", "test_pyrender_bridge",
+    "test_reference_analytic", "test_reference_cli", "test_reference_hardcases", "test_reference_render",
+    "test_render_run", "test_render_shading",
+}  # fmt: skip
+GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}
+X11_MODULES = {"test_play_window"}
+SLOW_MODULES = {
+    "test_diff_cli", "test_distributed", "test_executors", "test_goldens", "test_play_window",
+    "test_reference_analytic", "test_reference_cli", "test_reference_hardcases", "test_reference_render",
+    "test_render_run",
+}  # fmt: skip
+SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
+# "module::test" of slow tests in otherwise quick modules (child processes, a browser).
+SLOW_TESTS = {
+    "test_assets::test_stone_normals_lean_towards_the_gaps",
+    "test_determinism::test_two_processes_give_identical_hash_logs",
+    "test_determinism::test_a_different_seed_gives_a_different_log",
+    "test_determinism::test_recorded_autopilot_replays_every_hash",
+    "test_diff_report::test_the_report_opens_in_chromium_and_shows_the_failing_frame",
+    "test_pyrender_bridge::test_egl_platform_attributes_the_bridge_overrides",
+    "test_scripts::test_verify_command_exit_codes",
+}
+
+
+def markers_for(module: str, test: str, fixtures) -> set[str]:
+    """The markers a test gets from its module's name, its own name and the fixtures it uses."""
+    found = set()
+    if module in GL_MODULES or GL_FIXTURES & set(fixtures):
+        found.add("gl")
+    if module in X11_MODULES:
+        found.add("x11")
+    if module in SLOW_MODULES or f"{module}::{test}" in SLOW_TESTS or SLOW_FIXTURES & set(fixtures):
+        found.add("slow")
+    return found
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        module = item.module.__name__.rpartition(".")[2] if item.module else ""
+        for name in sorted(markers_for(module, item.originalname, getattr(item, "fixturenames", ()))):
+            item.add_marker(name)

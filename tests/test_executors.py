@@ -2,6 +2,7 @@
 frames of the run's range."""
 
 from conftest import CONFIGS
+
 from dodgeshade.config import load_config
 from dodgeshade.render.run import RenderOptions, executor_for, render_run
 from dodgeshade.render.workers import Executor, LocalWorkers, SerialExecutor
@@ -21,7 +22,8 @@ def test_the_options_pick_the_executor_and_every_one_has_the_interface():
 def test_a_serial_run_reports_every_frame_and_a_resumed_one_counts_the_frames_already_done(tmp_path):
     config = load_config(TINY)
     calls = []
-    render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24), frames="0:4"), progress=lambda *a: calls.append(a))
+    options = RenderOptions(out=str(tmp_path / "o"), size=(32, 24), frames="0:4")
+    render_run(config, options, progress=lambda *a: calls.append(a))
     assert calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
     (tmp_path / "o" / "frames" / "frame_000003.png").unlink()
     calls.clear()

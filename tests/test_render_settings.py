@@ -3,8 +3,8 @@
 import dataclasses
 
 import pytest
-
 from conftest import CONFIGS, make_config
+
 from dodgeshade.config import load_config
 from dodgeshade.config.settings import RenderSettings
 from dodgeshade.frame.scene import SceneResources

@@ -60,7 +60,9 @@ def _material_problem(material) -> str | None:
 
 def check_frame(frame) -> None:
     if frame.lighting not in LIGHTING_MODELS:
-        raise FrameError(f"frame {frame.index}: lighting model {frame.lighting!r}; expected one of {', '.join(LIGHTING_MODELS)}.")
+        raise FrameError(
+            f"frame {frame.index}: lighting model {frame.lighting!r}; expected one of {', '.join(LIGHTING_MODELS)}."
+        )
     if frame.width < 1 or frame.height < 1:
         raise FrameError(f"frame {frame.index}: size {frame.width} x {frame.height}; both must be at least 1.")
     view = _finite(frame.view, "the view matrix", frame)
@@ -83,7 +85,9 @@ def check_frame(frame) -> None:
     for d, draw in enumerate(frame.draws, start=1):
         name = f"draw {d} (mesh {draw.mesh!r})"
         if draw.method not in METHODS:
-            raise FrameError(f"frame {frame.index}: {name} has method {draw.method!r}; expected one of {', '.join(METHODS)}.")
+            raise FrameError(
+                f"frame {frame.index}: {name} has method {draw.method!r}; expected one of {', '.join(METHODS)}."
+            )
         models = _finite(draw.models, f"the model matrices of {name}", frame)
         if models.ndim != 3 or models.shape[1:] != (4, 4) or len(draw.materials) != len(models):
             raise FrameError(f"frame {frame.index}: {name} has model matrices of shape {models.shape} and "

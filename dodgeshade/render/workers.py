@@ -61,7 +61,10 @@ class SerialExecutor:
         results = []
         done_before = 0
         for frames in shards:
-            results.append(render_shard(job, frames, progress=lambda count, base=done_before: _report(progress, base + count)))
+            def counted(count: int, base: int = done_before) -> None:
+                _report(progress, base + count)
+
+            results.append(render_shard(job, frames, progress=counted))
             done_before += len(frames)
         return results
 
