@@ -1,5 +1,6 @@
-"""The package's import graph has no cycles (README "Layout": each stage imports only the
-stages below it). The graph is read with ast from the source, imports inside functions
+"""The package's import graph has no cycles, between modules nor between stages (the top-level
+modules and sub-packages of dodgeshade: docs/layout.md's layering rule, each stage imports only
+the stages below it). The graph is read with ast from the source, imports inside functions
 included, so that a lazy import cannot hide a circle."""
 
 import ast
@@ -100,6 +101,24 @@ def _path_within(graph: dict[str, set[str]], group: set[str]) -> list[str]:
     raise AssertionError(f"{sorted(group)} is not a cycle")
 
 
+def stage_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """The module graph folded onto stages: dodgeshade.render.run -> "render", dodgeshade.cli -> "cli"."""
+
+    def stage(module: str) -> str:
+        parts = module.split(".")
+        return parts[1] if len(parts) > 1 else parts[0]
+
+    stages: dict[str, set[str]] = {stage(m): set() for m in graph}
+    for module, targets in graph.items():
+        stages[stage(module)] |= {stage(t) for t in targets} - {stage(module)}
+    return stages
+
+
+def test_the_stages_import_one_way():
+    found = cycles(stage_graph(import_graph(PACKAGE)))
+    assert not found, "stages importing each other: " + "; ".join(" -> ".join(c) for c in found)
+
+
 def test_the_package_has_no_import_cycles():
     found = cycles(import_graph(PACKAGE))
     assert not found, "import cycles: " + "; ".join(" -> ".join(c) for c in found)
@@ -122,6 +141,12 @@ def test_the_graph_holds_lazy_relative_and_from_imports(tmp_path):
     assert graph["pkg.sub.b"] == {"pkg.sub.c"}
     assert graph["pkg.d"] == {"pkg.a"}
     assert cycles(graph) == [["pkg.a", "pkg.sub.b", "pkg.sub.c", "pkg.a"]]
+
+
+def test_stages_fold_modules_onto_their_package():
+    graph = {"d": set(), "d.cli": {"d.render.run"}, "d.render.run": {"d.render.shard", "d.sim.state"},
+             "d.render.shard": set(), "d.sim.state": {"d.errors"}, "d.errors": set()}  # fmt: skip
+    assert stage_graph(graph) == {"d": set(), "cli": {"render"}, "render": {"sim"}, "sim": {"errors"}, "errors": set()}
 
 
 def test_a_graph_without_cycles_has_none_and_two_circles_are_both_named():

@@ -18,8 +18,6 @@ from dodgeshade.config.schema import (
     TableMap,
     Vec,
 )
-from dodgeshade.frame.methods import LIGHTING_MODELS
-from dodgeshade.frame.textures import DEFAULT_TEXTURE_FILTER, TEXTURE_FILTERS
 
 MAX_MAP_ROWS = 200
 MAX_MAP_COLUMNS = 200
@@ -33,6 +31,12 @@ MAX_FRAME_SIDE = 8192
 BEHAVIOURS = ("patrol", "wander", "chase")
 DIRECTIONS = ("up", "down", "left", "right")
 CAMERA_MODES = ("follow", "top", "first")
+# The reflection models: "classic" (ours, README "Shading") and "seed" (the seed game's own
+# formulas, a preset for comparing them: README "Accuracy").
+LIGHTING_MODELS = ("classic", "seed")
+# How textures are stored on the GPU (dodgeshade.frame.textures); "exact" is the product default.
+TEXTURE_FILTERS = ("fast", "exact")
+DEFAULT_TEXTURE_FILTER = "exact"
 
 COLOUR = dict(lo=0.0, hi=4.0)
 

@@ -12,8 +12,10 @@ from functools import lru_cache
 
 import numpy as np
 
+from dodgeshade.config.keys import LIGHTING_MODELS
 from dodgeshade.errors import UserError
-from dodgeshade.frame.methods import LIGHTING_MODELS, METHODS
+from dodgeshade.frame.methods import METHODS
+
 MAX_CONDITION = 1e12
 
 

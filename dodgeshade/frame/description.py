@@ -70,7 +70,7 @@ class Frame:
     wobble_phase: float  # [0, 1)
     background: Vec3
     draws: tuple[Draw, ...]
-    lighting: str = "classic"  # one of dodgeshade.frame.methods.LIGHTING_MODELS
+    lighting: str = "classic"  # one of dodgeshade.config.keys.LIGHTING_MODELS
 
     def validate(self) -> None:
         """Refuse a frame that cannot be drawn: NaN or infinity anywhere, a singular

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.config import SceneConfig
+from dodgeshade.config.keys import DEFAULT_TEXTURE_FILTER
 from dodgeshade.errors import AssetError
 from dodgeshade.frame.description import Material
 from dodgeshade.frame.meshes import MeshData, floor_mesh, load_obj, wall_mesh
-from dodgeshade.frame.textures import DEFAULT_TEXTURE_FILTER
 from dodgeshade.package_data import data_dir
 
 MAX_TEXTURE_SIDE = 8192

@@ -17,9 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-TEXTURE_FILTERS = ("fast", "exact")
-DEFAULT_TEXTURE_FILTER = "exact"  # the product default (render.texture_filter)
-STORAGE = {"fast": (np.uint8, 255), "exact": (np.uint16, 65535)}
+STORAGE = {"fast": (np.uint8, 255), "exact": (np.uint16, 65535)}  # dodgeshade.config.keys.TEXTURE_FILTERS
 
 
 def _halve(level: np.ndarray, axis: int) -> np.ndarray:
