@@ -3,9 +3,11 @@
 In: a `GameState` and the run's `SceneConfig`. Out: a `Frame` (camera, lights, draws).
 
 - description: the `Frame` and its parts (draws, materials, lights), matrices and draw order
+- methods: the names of the shading methods and of what --shading may force
 - check: refuses frames that cannot be drawn (NaN, singular transforms)
-- builder: `FrameBuilder`, game state to frame (knows the game's look, not GL)
-- scene: `SceneResources`, what a run loads from disk once (meshes, textures, materials)
+- builder: `FrameBuilder`, game state to frame (knows the game's look, not GL); `needs_flat`
+- scene: `SceneResources`, what a run loads from disk once (meshes, textures, materials), and
+  `instance_capacities`, the most instances of each mesh a frame draws
 - meshes: OBJ sub-meshes, tangents, flat variants, the wall and floor meshes from the map
 - textures: the mip chain both renderers sample
 """
