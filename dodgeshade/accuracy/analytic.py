@@ -30,7 +30,7 @@ WIDTH, HEIGHT = 160, 120
 MAP_SIZE = (256, 512)  # normal map rows x columns: u goes round, twice the length of v
 LEVELS = {"sphere": ((6, 3), (8, 4), (12, 6), (16, 8), (24, 12), (32, 16), (48, 24), (64, 32)),
           "torus": ((8, 4), (12, 6), (16, 8), (24, 12), (32, 16), (48, 24), (64, 32))}  # fmt: skip
-METHODS = ("flat", "phong", "normalmap")
+METHODS = ("flat", "phong", "normalmap")  # frame.methods.LIT_METHODS, in the order of the table's columns
 MATERIAL = s.material(ambient=0.15, diffuse=(0.75, 0.6, 0.45), specular=0.5, shininess=32.0)
 LIGHT = DirectionalLight(s.unit((0.4, 0.6, 0.8)), (0.7, 0.7, 0.7))
 POINT = PointLight((-1.6, 1.2, -1.5), (0.6, 0.6, 0.7), (1.0, 0.1, 0.05))

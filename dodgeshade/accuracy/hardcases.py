@@ -13,6 +13,7 @@ from typing import Callable
 import numpy as np
 
 from dodgeshade.frame.description import DirectionalLight, Frame, PointLight
+from dodgeshade.frame.methods import LIT_METHODS
 from dodgeshade.accuracy import scenes as s
 from dodgeshade.frame.scene import SceneResources
 
@@ -265,7 +266,7 @@ def all_cases() -> list[HardCase]:
         HardCase("constant UVs", "one UV everywhere: zero derivatives, lod from TINY", _facing(0.6, uvs=[(0.3, 0.7)] * 4, color_map="checker")),
         HardCase("mirrored UVs", "u running backwards: bitangent sign w = -1", _facing(0.6, uvs=[(1, 0), (0, 0), (0, 1), (1, 1)], color_map="checker")),
     ]
-    for method in ("phong", "normalmap", "flat"):
+    for method in LIT_METHODS:
         cases.append(HardCase(f"slivers and zero-area triangles, {method}", "1e-3 pixel wide, collinear and repeated vertices", _slivers(method)))
     for method, texture in (("phong", None), ("normalmap", "bumps"), ("flat", None)):
         cases.append(HardCase(f"scale (1, 10, 0.1), {method}", "non-uniform scale: inverse-transpose normals", _sphere(_scaled((1.0, 10.0, 0.1)), method, texture=texture)))
