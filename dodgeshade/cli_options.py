@@ -9,7 +9,6 @@ from dodgeshade.frame.methods import SHADINGS
 from dodgeshade.render.platform import PLATFORM_CHOICES
 
 
-
 class SizeType(click.ParamType):
     """WIDTHxHEIGHT in pixels, to (width, height), each side in the config's range. A bad value
     is a UserError, so that it reads like every other bad input (one paragraph, exit 2)."""

@@ -46,17 +46,32 @@ def configs():
 # name, so that test files carry no marker lines. The fast loop is `scripts/dev quick`:
 # pytest -m "not slow and not x11" (docs/testing.md).
 GL_MODULES = {
-    "test_distributed", "test_executors", "test_goldens", "test_play_window", "test_pyrender_bridge",
-    "test_reference_analytic", "test_reference_cli", "test_reference_hardcases", "test_reference_render",
-    "test_render_run", "test_render_shading",
-}  # fmt: skip
+    "test_distributed",
+    "test_executors",
+    "test_goldens",
+    "test_play_window",
+    "test_pyrender_bridge",
+    "test_reference_analytic",
+    "test_reference_cli",
+    "test_reference_hardcases",
+    "test_reference_render",
+    "test_render_run",
+    "test_render_shading",
+}
 GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}
 X11_MODULES = {"test_play_window"}
 SLOW_MODULES = {
-    "test_diff_cli", "test_distributed", "test_executors", "test_goldens", "test_play_window",
-    "test_reference_analytic", "test_reference_cli", "test_reference_hardcases", "test_reference_render",
+    "test_diff_cli",
+    "test_distributed",
+    "test_executors",
+    "test_goldens",
+    "test_play_window",
+    "test_reference_analytic",
+    "test_reference_cli",
+    "test_reference_hardcases",
+    "test_reference_render",
     "test_render_run",
-}  # fmt: skip
+}
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 # "module::test" of slow tests in otherwise quick modules (child processes, a browser).
 SLOW_TESTS = {

@@ -144,8 +144,14 @@ def test_the_graph_holds_lazy_relative_and_from_imports(tmp_path):
 
 
 def test_stages_fold_modules_onto_their_package():
-    graph = {"d": set(), "d.cli": {"d.render.run"}, "d.render.run": {"d.render.shard", "d.sim.state"},
-             "d.render.shard": set(), "d.sim.state": {"d.errors"}, "d.errors": set()}  # fmt: skip
+    graph = {
+        "d": set(),
+        "d.cli": {"d.render.run"},
+        "d.render.run": {"d.render.shard", "d.sim.state"},
+        "d.render.shard": set(),
+        "d.sim.state": {"d.errors"},
+        "d.errors": set(),
+    }
     assert stage_graph(graph) == {"d": set(), "cli": {"render"}, "render": {"sim"}, "sim": {"errors"}, "errors": set()}
 
 

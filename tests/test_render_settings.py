@@ -17,7 +17,9 @@ MAP = """
 
 
 def test_render_settings_carry_every_key_of_the_render_table_with_its_value():
-    config = make_config(MAP, """
+    config = make_config(
+        MAP,
+        """
         [render]
         width = 320
         height = 200
@@ -26,7 +28,8 @@ def test_render_settings_carry_every_key_of_the_render_table_with_its_value():
         floor_uv_scale = 2.5
         texture_filter = "fast"
         star_mesh = "cube.obj"
-        """)  # fmt: skip
+        """,
+    )
     assert config.render == RenderSettings(320, 200, 1, (0.5, 0.25, 0.125), 2.5, "fast", "cube.obj")
     assert config.render.size == (320, 200)
     assert {f.name for f in dataclasses.fields(RenderSettings)} == set(config["render"])

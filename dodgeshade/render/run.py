@@ -169,8 +169,14 @@ def render_run(config: SceneConfig, options: RenderOptions, script: InputScript 
         executor.close()
 
 
-def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor: Executor,
-                progress: Callable[[int, int], None] | None = None) -> RenderSummary:  # fmt: skip
+def execute_run(
+    plan: RunPlan,
+    config,
+    script,
+    options: RenderOptions,
+    executor: Executor,
+    progress: Callable[[int, int], None] | None = None,
+) -> RenderSummary:
     """Render `plan` on `executor`; `progress(done, total)` counts the frames of the run's range."""
     from dodgeshade.render.output import OutputFolder
     from dodgeshade.render.records import RecordLog, read_records

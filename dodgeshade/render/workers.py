@@ -28,8 +28,9 @@ Remaining = Callable[[list[int]], list[int]]  # which of a shard's frames are st
 class Executor(Protocol):
     name: str  # "serial", "local" or "dask", as the manifest's workers.mode says
 
-    def run(self, job: RenderJob, shards: list[list[int]], remaining: Remaining,
-            progress: Progress | None = None) -> list[ShardResult]: ...  # fmt: skip
+    def run(
+        self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
+    ) -> list[ShardResult]: ...
 
     def close(self) -> None: ...
 
@@ -56,11 +57,13 @@ class SerialExecutor:
 
     name = "serial"
 
-    def run(self, job: RenderJob, shards: list[list[int]], remaining: Remaining,
-            progress: Progress | None = None) -> list[ShardResult]:  # fmt: skip
+    def run(
+        self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
+    ) -> list[ShardResult]:
         results = []
         done_before = 0
         for frames in shards:
+
             def counted(count: int, base: int = done_before) -> None:
                 _report(progress, base + count)
 
@@ -80,8 +83,9 @@ class LocalWorkers:
     def __init__(self, workers: int):
         self.workers = workers
 
-    def run(self, job: RenderJob, shards: list[list[int]], remaining: Remaining,
-            progress: Progress | None = None) -> list[ShardResult]:  # fmt: skip
+    def run(
+        self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
+    ) -> list[ShardResult]:
         """Run the shards on `workers` processes; retry what a dead worker left undone.
         `remaining(frames)` says which of a shard's frames are still not on disk."""
         results: list[ShardResult] = []
@@ -137,8 +141,9 @@ class DaskExecutor:
             ) from None
         self.collect = collect
 
-    def run(self, job: RenderJob, shards: list[list[int]], remaining: Remaining,
-            progress: Progress | None = None) -> list[ShardResult]:  # fmt: skip
+    def run(
+        self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
+    ) -> list[ShardResult]:
         """Retries are the scheduler's; progress once all shards are gathered."""
         futures = [self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
                    for frames in shards]  # fmt: skip
