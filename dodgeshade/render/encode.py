@@ -23,13 +23,15 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
 
-def encode_png(pixels: np.ndarray, level: int = 1) -> bytes:
+def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
     """An 8-bit PNG of a uint8 (H, W, 3) RGB, (H, W, 4) RGBA or (H, W) grey array. Every row
     uses the Sub filter (the difference to the pixel on the left, computed with numpy at once),
     then zlib at `level` (0: stored; 1: Huffman coding alone, as the Sub filter already turns
     smooth runs into small repeated values, about a quarter faster than level 1's string
     matching for 1-2% more bytes). Same pixels and zlib, same bytes. Over twice as fast as
-    Pillow's encoder at level 1, for a file a few percent larger."""
+    Pillow's encoder at level 1, for a file a few percent larger. Frames pass --png-level; the
+    default, 3, is for pictures with long flat runs (error maps, masks, zooms), where string
+    matching makes files a quarter the size of Huffman coding alone."""
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
     height, width, channels = pixels.shape
