@@ -22,24 +22,19 @@ import numpy as np
 
 from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.config import SceneConfig
-from dodgeshade.diff.images import encode_png
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.runs.frame_range import frame_count, parse_frames
+from dodgeshade.runs.options import FrameOptions
+from dodgeshade.render.encode import encode_png
 from dodgeshade.render.output import frame_name
 
 OUR_FILES = ("frames", "edges", "exact", "manifest.json")
 
 
 @dataclass
-class ReferenceOptions:
-    out: str
-    frames: str | None = None
-    size: tuple[int, int] | None = None
-    shading: str = "auto"
-    samples: int | None = None
-    exact: bool = False
-    force: bool = False
+class ReferenceOptions(FrameOptions):
+    exact: bool = False  # also write the unquantised colours
 
 
 def prepare_output(path: Path, force: bool) -> None:
@@ -90,8 +85,8 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
     from dodgeshade.frame.scene import load_resources
 
     frames = frame_range(config, script, options.frames)
-    width, height = options.size or (config["render"]["width"], config["render"]["height"])
-    samples = options.samples or config["render"]["samples"]
+    width, height = options.size or config.render.size
+    samples = options.samples or config.render.samples
     resources = load_resources(config)
     renderer = ReferenceRenderer(resources, samples)  # refuses sample counts it does not emulate
     builder = FrameBuilder(config, resources, width, height, options.shading)
@@ -105,7 +100,7 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
         "inputs": script.path if script else None,
         "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
         "size": [width, height], "samples": samples, "shading": options.shading,
-        "lighting": config["lighting"]["model"], "texture_filter": config["render"]["texture_filter"],
+        "lighting": config["lighting"]["model"], "texture_filter": config.render.texture_filter,
         "started": datetime.now(timezone.utc).isoformat(timespec="seconds"), "frames_written": 0, "seconds_per_frame": None,
     }  # fmt: skip
     write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")

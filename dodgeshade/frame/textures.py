@@ -17,8 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-TEXTURE_FILTERS = ("fast", "exact")
-STORAGE = {"fast": (np.uint8, 255), "exact": (np.uint16, 65535)}
+STORAGE = {"fast": (np.uint8, 255), "exact": (np.uint16, 65535)}  # dodgeshade.config.keys.TEXTURE_FILTERS
 
 
 def _halve(level: np.ndarray, axis: int) -> np.ndarray:
