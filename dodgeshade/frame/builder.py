@@ -1,9 +1,9 @@
 """From game state to frame description: which meshes are drawn where, with which method,
-material and lights. Knows the game's look (what is Phong, what is normal-mapped), not GL."""
+material and lights. Knows the game's look (what is Phong, what is normal-mapped), not GL.
+Every number computed here from a state uses IEEE operations and dodgeshade.sim.detmath only
+(tests/test_detmath_guard.py checks), so frames differ between machines only from the GL stage on."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -21,6 +21,7 @@ from dodgeshade.frame.description import (
 )
 from dodgeshade.frame.scene import SceneResources, mesh_key
 from dodgeshade.sim.camera import FIRST, CameraParams, camera_pose
+from dodgeshade.sim.detmath import sin_turns, sincos_turns
 from dodgeshade.sim.lights import LightParams, light_rig, turn_fraction
 from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.rules import item_position, player_visible
@@ -97,10 +98,10 @@ class FrameBuilder:
         if s.items:
             draws.append(self._items_draw(s))
         stars = []
-        spin = math.tau * turn_fraction(s.tick, 0.25 / sim.tick_rate)
+        spin_sin, spin_cos = sincos_turns(turn_fraction(s.tick, 0.25 / sim.tick_rate))
         for light in rig.points:
             x, y, z = light.position
-            stars.append(translate_yaw_scale(x, y, z, math.sin(spin), math.cos(spin), rig.star_size))
+            stars.append(translate_yaw_scale(x, y, z, spin_sin, spin_cos, rig.star_size))
         if rig.star_size > 0:
             draws.append(Draw(self.star_mesh, "unlit", np.stack(stars), (self.star_material,) * len(stars)))
         view = look_at(pose.eye, pose.target, pose.up)
@@ -126,7 +127,7 @@ class FrameBuilder:
         for it in s.items:
             x, z = item_position(self.sim, it.cell)
             age = s.world_tick - it.appeared
-            spin = math.tau * turn_fraction(age, self.item_spin)
-            bob = amplitude * math.sin(math.tau * turn_fraction(age, bob_per_tick))
-            models.append(translate_yaw_scale(x, ITEM_HEIGHT + bob, z, math.sin(spin), math.cos(spin)))
+            spin_sin, spin_cos = sincos_turns(turn_fraction(age, self.item_spin))
+            bob = amplitude * sin_turns(turn_fraction(age, bob_per_tick))
+            models.append(translate_yaw_scale(x, ITEM_HEIGHT + bob, z, spin_sin, spin_cos))
         return Draw(self.item_mesh, "unlit", np.stack(models), (self.item_material,) * len(models))

@@ -2,7 +2,10 @@
 the game's rules. The GL renderer and the float64 reference renderer consume the very same
 `Frame`, so their images are of the same scene by construction.
 
-World space: y up, floor at y = 0. Matrices are float64, column vectors (p' = M @ p).
+World space: y up, floor at y = 0. Matrices are float64, column vectors (p' = M @ p). The
+matrices made here from a state (view, projection, model) are computed with + - * / and sqrt
+on Python floats (dodgeshade.sim.detmath for the tangent), so a frame description is the same
+bits on every IEEE-754 machine; numpy only holds them.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.frame.check import check_frame
+from dodgeshade.sim import detmath
 
 METHODS = ("phong", "normalmap", "flat", "unlit")
 LIT_METHODS = ("phong", "normalmap", "flat")
@@ -99,21 +103,37 @@ def draw_order(draws) -> list[Draw]:
     return sorted(draws, key=lambda d: (PROGRAM_ORDER[d.method], d.mesh == "floor", d.normal_map or "", d.color_map or ""))
 
 
+def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    length = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    return v[0] / length, v[1] / length, v[2] / length
+
+
+def _cross(a, b) -> tuple[float, float, float]:
+    return a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+
+
+def _dot(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
 def look_at(eye, target, up) -> np.ndarray:
-    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
-    f = target - eye
-    f /= np.linalg.norm(f)
-    s = np.cross(f, up)
-    s /= np.linalg.norm(s)
-    u = np.cross(s, f)
-    view = np.eye(4)
-    view[0, :3], view[1, :3], view[2, :3] = s, u, -f
-    view[:3, 3] = -view[:3, :3] @ eye
-    return view
+    # Written out in Python floats: numpy's norm, dot and matmul may use BLAS kernels whose
+    # summation order and fused multiply-adds differ between machines.
+    eye, target, up = (tuple(float(c) for c in v) for v in (eye, target, up))
+    f = _unit((target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]))
+    s = _unit(_cross(f, up))
+    u = _cross(s, f)
+    back = (-f[0], -f[1], -f[2])
+    return np.array([
+        [s[0], s[1], s[2], -_dot(s, eye)],
+        [u[0], u[1], u[2], -_dot(u, eye)],
+        [back[0], back[1], back[2], -_dot(back, eye)],
+        [0.0, 0.0, 0.0, 1.0],
+    ])  # fmt: skip
 
 
 def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndarray:
-    f = 1.0 / math.tan(fov_y / 2.0)
+    f = 1.0 / detmath.tan(fov_y / 2.0)
     p = np.zeros((4, 4))
     p[0, 0] = f / aspect
     p[1, 1] = f
@@ -125,7 +145,7 @@ def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndar
 
 def translate_yaw_scale(x: float, y: float, z: float, fx: float, fz: float, scale: float = 1.0) -> np.ndarray:
     """Translate to (x, y, z) and turn the model's -z front towards (fx, 0, fz), scaled."""
-    length = math.hypot(fx, fz)
+    length = math.sqrt(fx * fx + fz * fz)
     c, s = (-fz / length, -fx / length) if length > 0 else (1.0, 0.0)
     m = np.array([[c, 0.0, s, x], [0.0, 1.0, 0.0, y], [-s, 0.0, c, z], [0.0, 0.0, 0.0, 1.0]])
     m[:3, :3] *= scale

@@ -12,10 +12,10 @@ stream is its own, never the game's.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 
 from dodgeshade.sim.collision import move_axis
+from dodgeshade.sim.detmath import hypot
 from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, UP
 from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.rng import Pcg32
@@ -102,7 +102,7 @@ class Autopilot:
 
     def _in_danger(self, s: GameState) -> bool:
         r2 = self.danger_radius * self.danger_radius
-        return any((e.x - s.px) ** 2 + (e.z - s.pz) ** 2 < r2 for e in s.enemies)
+        return any((e.x - s.px) * (e.x - s.px) + (e.z - s.pz) * (e.z - s.pz) < r2 for e in s.enemies)
 
     def _evade(self, s: GameState, gx: float, gz: float) -> int:
         """Of the 8 directions (and standing still), the one whose short look-ahead keeps
@@ -120,9 +120,10 @@ class Autopilot:
             z, _ = move_axis(s.pz, x, dz * step, p.player_radius, False, p.solid, p.columns, p.rows)
             score = 0.5 * (dx * gx + dz * gz)
             for fx, fz, ex, ez in futures:
-                d = min(math.hypot(x - fx, z - fz), math.hypot(x - ex, z - ez))
+                d = min(hypot(x - fx, z - fz), hypot(x - ex, z - ez))
                 if d < self.danger_radius:
-                    score -= 3.0 * (1.0 - d / self.danger_radius) ** 2
+                    closeness = 1.0 - d / self.danger_radius
+                    score -= 3.0 * closeness * closeness
             if best_score is None or score > best_score:
                 best_keys, best_score = keys, score
         return best_keys
@@ -157,7 +158,7 @@ class Autopilot:
 
 def _clip(x: float, z: float) -> tuple[float, float]:
     """The offset (x, z), shortened to length 1 if longer."""
-    d = math.hypot(x, z)
+    d = hypot(x, z)
     return (x / d, z / d) if d > 1.0 else (x, z)
 
 

@@ -1,11 +1,14 @@
-"""Where the camera is for each of the three modes (follow, top-down, first-person)."""
+"""Where the camera is for each of the three modes (follow, top-down, first-person).
+
+The field of view is configured in degrees and kept in turns, so that its tangent comes from
+dodgeshade.sim.detmath like every other angle the frames depend on."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from dodgeshade.config import SceneConfig
+from dodgeshade.sim.detmath import TAU, tan_turns
 from dodgeshade.sim.state import GameState
 
 Vec3 = tuple[float, float, float]
@@ -25,7 +28,7 @@ class CameraPose:
 
 @dataclass(frozen=True)
 class CameraParams:
-    fov_y: float
+    fov_turns: float
     near: float
     far: float
     follow_height: float
@@ -38,7 +41,7 @@ class CameraParams:
     def from_config(cls, config: SceneConfig) -> CameraParams:
         c = config["camera"]
         return cls(
-            fov_y=math.radians(c["fov_deg"]),
+            fov_turns=c["fov_deg"] / 360.0,
             near=c["near"],
             far=c["far"],
             follow_height=c["follow_height"],
@@ -48,6 +51,11 @@ class CameraParams:
             arena_depth=float(config.arena.rows),
         )
 
+    @property
+    def fov_y(self) -> float:
+        """The vertical field of view in radians, as the frame description takes it."""
+        return self.fov_turns * TAU
+
 
 def camera_pose(cp: CameraParams, s: GameState, aspect: float) -> CameraPose:
     if s.camera_mode == TOP:
@@ -55,7 +63,7 @@ def camera_pose(cp: CameraParams, s: GameState, aspect: float) -> CameraPose:
         half_h = cp.arena_depth / 2.0 + cp.top_margin
         half_w = cp.arena_width / 2.0 + cp.top_margin
         half = max(half_h, half_w / aspect)
-        height = 1.0 + half / math.tan(cp.fov_y / 2.0)  # the wall tops (y = 1) fit the view
+        height = 1.0 + half / tan_turns(0.5 * cp.fov_turns)  # the wall tops (y = 1) fit the view
         # up = -z puts map row 1 at the top of the image, as the map is written.
         return CameraPose((cx, height, cz), (cx, 0.0, cz), (0.0, 0.0, -1.0), cp.fov_y, cp.near, max(cp.far, height + 1.0))
     if s.camera_mode == FIRST:

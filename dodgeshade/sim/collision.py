@@ -32,7 +32,7 @@ def move_axis(a: float, b: float, delta: float, r: float, along_x: bool, solid: 
         d = cb - b if b < cb else (b - cb - 1 if b > cb + 1 else 0.0)
         if d >= r:
             continue
-        half = (r2 - d * d) ** 0.5
+        half = math.sqrt(r2 - d * d)
         for ca in range(first, last + 1):
             if not (solid[cb * columns + ca] if along_x else solid[ca * columns + cb]):
                 continue
@@ -71,6 +71,6 @@ def overlaps_wall(x: float, z: float, r: float, solid: bytes, columns: int, rows
                 continue
             px = min(max(x, col), col + 1)
             pz = min(max(z, row), row + 1)
-            if (x - px) ** 2 + (z - pz) ** 2 < reach * reach:
+            if (x - px) * (x - px) + (z - pz) * (z - pz) < reach * reach:
                 return True
     return False

@@ -1,16 +1,17 @@
 """Light animation, computed from tick counters only (never from wall-clock time).
 
-Angles are reduced modulo a full turn in float64 before they are used, so that the lights
-keep their precision in runs of millions of ticks.
+Angles are in turns, reduced modulo a full turn in float64 before they are used, so that the
+lights keep their precision in runs of millions of ticks; dodgeshade.sim.detmath turns them into
+sines and cosines, so that a frame's lights are the same bits on every machine.
 """
 
 from __future__ import annotations
 
-import colorsys
 import math
 from dataclasses import dataclass
 
 from dodgeshade.config import SceneConfig
+from dodgeshade.sim.detmath import sin_turns, sincos_turns
 
 Vec3 = tuple[float, float, float]
 
@@ -44,7 +45,7 @@ class LightParams:
     tick_rate: int
     ambient: Vec3
     dir_color: Vec3
-    dir_elevation: float
+    dir_elevation_turns: float
     dir_deg_per_tick: float
     point_color: Vec3
     point_intensity: float
@@ -72,7 +73,7 @@ class LightParams:
             tick_rate=rate,
             ambient=lights["ambient"],
             dir_color=tuple(c * d["intensity"] for c in d["color"]),
-            dir_elevation=math.radians(d["elevation_deg"]),
+            dir_elevation_turns=d["elevation_deg"] / 360.0,
             dir_deg_per_tick=d["rotation_deg_per_s"] / rate,
             point_color=tuple(c * pt["intensity"] for c in pt["color"]),
             point_intensity=pt["intensity"],
@@ -94,15 +95,24 @@ class LightParams:
 
 
 def turn_fraction(ticks: int, cycles_per_tick: float) -> float:
-    """The fractional part of ticks * cycles_per_tick, in [0, 1)."""
+    """The fractional part of ticks * cycles_per_tick, in [0, 1) (fmod and % are exact)."""
     return math.fmod(ticks * cycles_per_tick, 1.0) % 1.0
 
 
+def hsv_to_rgb(h: float, s: float, v: float) -> Vec3:
+    """The hexcone HSV model (h in turns), written here so that its arithmetic is ours."""
+    h6 = (h % 1.0) * 6.0
+    sector = int(h6)
+    f = h6 - sector
+    p, q, t = v * (1.0 - s), v * (1.0 - s * f), v * (1.0 - s * (1.0 - f))
+    return ((v, t, p), (q, v, p), (p, v, t), (p, q, v), (t, p, v), (v, p, q))[sector % 6]
+
+
 def light_rig(lp: LightParams, tick: int, party_ticks: int, party: bool, px: float, pz: float) -> LightRig:
-    az = math.tau * turn_fraction(tick, lp.dir_deg_per_tick / 360.0)
-    ce = math.cos(lp.dir_elevation)
+    sa, ca = sincos_turns(turn_fraction(tick, lp.dir_deg_per_tick / 360.0))
+    se, ce = sincos_turns(lp.dir_elevation_turns)
     directional = DirectionalLight(
-        direction=(ce * math.cos(az), math.sin(lp.dir_elevation), ce * math.sin(az)),
+        direction=(ce * ca, se, ce * sa),
         color=lp.dir_color,
     )
     # Party time speeds the orbit up without a jump: extra angle accrues only in party ticks.
@@ -113,20 +123,20 @@ def light_rig(lp: LightParams, tick: int, party_ticks: int, party: bool, px: flo
     colors = (lp.point_color, lp.point_color)
     wobble_phase, wobble_amplitude = 0.0, 0.0
     if party:
-        motion = math.tau * turn_fraction(party_ticks, lp.party_motion_per_tick)
-        radius = max(0.0, radius + lp.party_radius_amplitude * math.sin(motion))
-        height = height + lp.party_height_amplitude * math.sin(2.0 * motion)
+        motion = turn_fraction(party_ticks, lp.party_motion_per_tick)
+        radius = max(0.0, radius + lp.party_radius_amplitude * sin_turns(motion))
+        height = height + lp.party_height_amplitude * sin_turns(2.0 * motion)
         hue = turn_fraction(party_ticks, 1.0 / lp.party_hue_ticks)
         colors = tuple(
-            tuple(c * lp.point_intensity for c in colorsys.hsv_to_rgb((hue + k * 0.5) % 1.0, lp.party_saturation, 1.0))
+            tuple(c * lp.point_intensity for c in hsv_to_rgb((hue + k * 0.5) % 1.0, lp.party_saturation, 1.0))
             for k in (0, 1)
         )
         wobble_phase = turn_fraction(party_ticks, lp.wobble_per_tick)
         wobble_amplitude = lp.wobble_amplitude
     points = []
     for k in (0, 1):
-        angle = math.tau * ((orbit + 0.5 * k) % 1.0)
-        position = (px + radius * math.cos(angle), height, pz + radius * math.sin(angle))
+        so, co = sincos_turns((orbit + 0.5 * k) % 1.0)
+        position = (px + radius * co, height, pz + radius * so)
         points.append(PointLight(position=position, color=colors[k], attenuation=lp.attenuation))
     return LightRig(
         ambient=lp.ambient,

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from dodgeshade.config import SceneConfig
+from dodgeshade.sim.detmath import exp
 
 BEHAVIOUR_CODES = {"patrol": 0, "wander": 1, "chase": 2}
 DIRECTION_VECTORS = {"up": (0.0, -1.0), "down": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
@@ -25,7 +25,7 @@ class EnemyParams:
     radius: float
     direction: tuple[float, float]
     turn_ticks: int
-    aim_error: float  # radians
+    aim_error_turns: float  # largest heading error, in turns
     retarget_ticks: int
 
 
@@ -64,7 +64,7 @@ class SimParams:
         pr, pc = arena.player_start
         camera = config["camera"]
         tau = camera["follow_smoothing_s"]
-        alpha = 1.0 if tau == 0.0 else 1.0 - math.exp(-dt / tau)
+        alpha = 1.0 if tau == 0.0 else 1.0 - exp(-dt / tau)
         enemies = tuple(
             EnemyParams(
                 behaviour=BEHAVIOUR_CODES[e.behaviour],
@@ -73,12 +73,13 @@ class SimParams:
                 radius=e.radius,
                 direction=DIRECTION_VECTORS[e.direction],
                 turn_ticks=max(1, seconds_to_ticks(e.turn_interval_s, rate)),
-                aim_error=math.radians(e.aim_error_deg),
+                aim_error_turns=e.aim_error_deg / 360.0,
                 retarget_ticks=max(1, seconds_to_ticks(e.retarget_s, rate)),
             )
             for e in config.enemies
         )
         items = config["items"]
+        reach = player["radius"] + items["radius"]
         return cls(
             tick_rate=rate,
             dt=dt,
@@ -97,7 +98,7 @@ class SimParams:
             item_cells=arena.item_cells,
             items_max=items["max_on_board"],
             item_respawn_ticks=seconds_to_ticks(items["respawn_delay_s"], rate),
-            pickup_distance2=(player["radius"] + items["radius"]) ** 2,
+            pickup_distance2=reach * reach,
             camera_mode=CAMERA_CODES[camera["mode"]],
             camera_alpha=alpha,
             follow_distance=camera["follow_distance"],

@@ -5,7 +5,8 @@ Order within a tick (fixed, and part of what a state hash means):
   2. unless paused or over: the player moves (x, then z), each enemy moves, enemy contact,
      item pickup, due respawns;
   3. the follow camera moves towards its target; the tick counters advance.
-All randomness is drawn from `state.rng`, in enemy order, then item order.
+All randomness is drawn from `state.rng`, in enemy order, then item order. Headings are
+drawn in turns and turned into vectors by dodgeshade.sim.detmath, never by the C library.
 """
 
 from __future__ import annotations
@@ -13,13 +14,13 @@ from __future__ import annotations
 import math
 
 from dodgeshade.sim.collision import move_circle
+from dodgeshade.sim.detmath import hypot, sincos_turns
 from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
 from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.rng import Pcg32
 from dodgeshade.sim.state import Enemy, GameState, Item
 
 PATROL, WANDER, CHASE = 0, 1, 2
-TAU = 2.0 * math.pi
 DIAGONAL = 1.0 / math.sqrt(2.0)
 
 
@@ -32,8 +33,8 @@ def reset(p: SimParams, seed: int) -> GameState:
         if e.behaviour == PATROL:
             enemies.append(Enemy(x, z, e.direction[0], e.direction[1], 0))
         elif e.behaviour == WANDER:
-            angle = TAU * rng.random()
-            enemies.append(Enemy(x, z, math.cos(angle), math.sin(angle), e.turn_ticks))
+            hz, hx = sincos_turns(rng.random())
+            enemies.append(Enemy(x, z, hx, hz, e.turn_ticks))
         else:
             enemies.append(Enemy(x, z, 0.0, 0.0, 0))  # heads for the player on its first tick
     state = GameState(
@@ -107,13 +108,12 @@ def _move_enemies(p: SimParams, s: GameState) -> None:
         if kind == WANDER:
             e.timer -= 1
             if e.timer <= 0:
-                angle = TAU * rng.random()
-                e.hx, e.hz = math.cos(angle), math.sin(angle)
+                e.hz, e.hx = sincos_turns(rng.random())
                 e.timer = ep.turn_ticks
         elif kind == CHASE:
             e.timer -= 1
             if e.timer <= 0:
-                _aim(e, s.px, s.pz, ep.aim_error * (2.0 * rng.random() - 1.0))
+                _aim(e, s.px, s.pz, ep.aim_error_turns * (2.0 * rng.random() - 1.0))
                 e.timer = ep.retarget_ticks
         step_len = ep.step * factor
         e.x, e.z, bx, bz = move_circle(
@@ -125,18 +125,17 @@ def _move_enemies(p: SimParams, s: GameState) -> None:
             if bz:
                 e.hz = -e.hz
         elif kind == WANDER and (bx or bz):
-            angle = TAU * rng.random()
-            e.hx, e.hz = math.cos(angle), math.sin(angle)
+            e.hz, e.hx = sincos_turns(rng.random())
             e.timer = ep.turn_ticks
 
 
-def _aim(e: Enemy, tx: float, tz: float, error: float) -> None:
+def _aim(e: Enemy, tx: float, tz: float, error_turns: float) -> None:
     dx, dz = tx - e.x, tz - e.z
-    length = math.hypot(dx, dz)
+    length = hypot(dx, dz)
     if length == 0.0:
         return  # on top of the target: keep the old heading
     dx, dz = dx / length, dz / length
-    c, s = math.cos(error), math.sin(error)
+    s, c = sincos_turns(error_turns)
     e.hx, e.hz = c * dx - s * dz, s * dx + c * dz
 
 
@@ -186,7 +185,8 @@ def _respawns(p: SimParams, s: GameState) -> None:
             if cell in taken:
                 continue
             x, z = item_position(p, cell)
-            if (x - s.px) ** 2 + (z - s.pz) ** 2 < p.pickup_distance2:
+            dx, dz = x - s.px, z - s.pz
+            if dx * dx + dz * dz < p.pickup_distance2:
                 continue  # never under the player: it would be collected at once
             free.append(cell)
         if not free:
