@@ -48,7 +48,8 @@ def _check(node, math_names, numpy_names, numpy_ok) -> list[tuple[int, str]]:
             top = module.split(".")[0]
             if top == "numpy" and numpy_ok:
                 if isinstance(node, ast.ImportFrom):
-                    out += [(line, f"from numpy import {a.name}") for a in node.names if a.name not in detmath.NUMPY_CONTAINERS]
+                    kept = detmath.NUMPY_CONTAINERS
+                    out += [(line, f"from numpy import {a.name}") for a in node.names if a.name not in kept]
             elif top in detmath.FORBIDDEN_MODULES:
                 out.append((line, f"imports {module}: {detmath.FORBIDDEN_MODULES[top]}"))
             elif top == "math" and isinstance(node, ast.ImportFrom):

@@ -80,7 +80,8 @@ def look_hash(config: SceneConfig, lights: LightParams, camera: CameraParams, ga
         values += (*point.position, *point.color)
     values += (*pose.eye, *pose.target, *pose.up, pose.fov_y, pose.near, pose.far)
     data = struct.pack(f"<{len(values)}d", *values)
-    data += look_at(pose.eye, pose.target, pose.up).tobytes() + perspective(pose.fov_y, ASPECT, pose.near, pose.far).tobytes()
+    data += look_at(pose.eye, pose.target, pose.up).tobytes()
+    data += perspective(pose.fov_y, ASPECT, pose.near, pose.far).tobytes()
     return hashlib.blake2b(data, digest_size=16).hexdigest()
 
 
@@ -102,7 +103,8 @@ def run_log(config: SceneConfig, config_name: str, script: InputScript | None, s
 
 
 def format_log(log: HashLog) -> str:
-    head = [MAGIC, f"config {log.config}", f"overrides {json.dumps(log.overrides, sort_keys=True)}", f"config_sha256 {log.config_sha256}",
+    head = [MAGIC, f"config {log.config}", f"overrides {json.dumps(log.overrides, sort_keys=True)}",
+            f"config_sha256 {log.config_sha256}",
             f"seed {log.seed}", f"source {log.source}", f"ticks {log.ticks}", f"every {log.every}",
             f"world_ticks {log.world_ticks}", f"final {log.final}", "---"]  # fmt: skip
     return "\n".join(head + log.lines) + "\n"
@@ -114,7 +116,8 @@ def parse_log(text: str) -> HashLog:
     if lines[0] != MAGIC:
         raise ValueError(f"not a hash log (first line {lines[0][:40]!r})")
     fields = dict(line.split(" ", 1) for line in lines[1:])
-    return HashLog(fields["config"], json.loads(fields["overrides"]), fields["config_sha256"], int(fields["seed"]), fields["source"],
+    return HashLog(fields["config"], json.loads(fields["overrides"]), fields["config_sha256"], int(fields["seed"]),
+                   fields["source"],
                    int(fields["ticks"]), int(fields["every"]), int(fields["world_ticks"]), fields["final"],
                    body.split("\n")[:-1])  # fmt: skip
 

@@ -103,7 +103,8 @@ def _reduce(t: float) -> tuple[float, int]:
 def _sin_poly(r: float) -> float:
     z = r * r
     s = SIN_COEFFICIENTS
-    return r * (s[0] + z * (s[1] + z * (s[2] + z * (s[3] + z * (s[4] + z * (s[5] + z * (s[6] + z * (s[7] + z * s[8]))))))))
+    return r * (s[0] + z * (s[1] + z * (s[2] + z * (s[3] + z * (s[4] + z * (s[5] + z * (s[6] + z * (
+        s[7] + z * s[8]))))))))  # fmt: skip
 
 
 def _cos_poly(r: float) -> float:
