@@ -48,6 +48,14 @@ def test_a_replay_names_the_first_tick_that_differs(tmp_path):
     assert replay_log(path, ROOT).startswith("the states differ first at tick 300")
 
 
+def test_a_replay_tells_lights_and_camera_from_states(tmp_path):
+    log = make_log(CONFIGS / "tiny.toml", ROOT, tmp_path, "autopilot", 600, 60)
+    path = tmp_path / "tiny_autopilot.hashlog"
+    log.lines[2] = log.lines[2][:17] + "0" * 8
+    path.write_text(format_log(log), encoding="utf-8")
+    assert replay_log(path, ROOT).startswith("the lights and camera differ first at tick 180")
+
+
 def test_a_replay_notices_changed_inputs(tmp_path):
     make_log(CONFIGS / "tiny.toml", ROOT, tmp_path, "toggles", 1200, 60)
     script = tmp_path / "tiny_toggles.inputs"
