@@ -229,7 +229,8 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
     click.echo(
         f"{summary.out}: {rendered} at {summary.size[0]}x{summary.size[1]} on {summary.platform} in "
         f"{summary.seconds:.1f} s ({summary.fps:.1f} frames/s end to end; render {summary.render_ms_median:.1f} ms, "
-        f"writing {summary.encode_ms_median:.1f} ms per frame, medians); final state hash {summary.final_state_hash}."
+        f"writing {summary.encode_ms_median:.1f} ms per frame, medians); last frame's state hash "
+        f"{summary.last_frame_state_hash}, final state hash (after the run's last tick) {summary.final_state_hash}."
     )
 
 

@@ -1,7 +1,9 @@
 """Finding the files that ship with dodgeshade: shaders, assets and the bundled configs.
 
-From a source checkout they are the top-level folders `shaders/`, `assets/` and `configs/`;
-from an installed wheel they are `dodgeshade/_data/...` (pyproject.toml maps one onto the other).
+From an installed wheel they are `dodgeshade/_data/...` (pyproject.toml maps the top-level
+folders onto them); from a source checkout (the package's parent holds pyproject.toml) they are
+the top-level folders `shaders/`, `assets/` and `configs/`. Nothing else is looked in, so a
+folder called `assets` that another package put into site-packages is never picked up.
 """
 
 from __future__ import annotations
@@ -10,23 +12,38 @@ import os
 from functools import cache
 from pathlib import Path
 
-_PACKAGE = Path(__file__).resolve().parent
+from dodgeshade.errors import UserError
 
+_PACKAGE = Path(__file__).resolve().parent
+_CHECKOUT = _PACKAGE.parent
 
 SHADER_DIR_VARIABLE = "DODGESHADE_SHADERS"
 
 
+def _candidates(name: str) -> list[Path]:
+    out = [_PACKAGE / "_data" / name]
+    if (_CHECKOUT / "pyproject.toml").is_file():
+        out.append(_CHECKOUT / name)
+    return out
+
+
 @cache
 def data_dir(name: str) -> Path:
-    """The folder `name` (shaders, assets or configs), from a checkout or an installed wheel.
+    """The folder `name` (shaders, assets or configs), from an installed wheel or a checkout.
     DODGESHADE_SHADERS=DIR takes the GLSL from DIR instead (for shader development)."""
     override = os.environ.get(SHADER_DIR_VARIABLE)
     if name == "shaders" and override:
         return Path(override)
-    for candidate in (_PACKAGE.parent / name, _PACKAGE / "_data" / name):
+    for candidate in _candidates(name):
         if candidate.is_dir():
             return candidate
-    raise FileNotFoundError(f"dodgeshade's {name}/ folder is missing from {_PACKAGE.parent}; reinstall dodgeshade")
+    looked = ", ".join(str(c) for c in _candidates(name))
+    raise UserError(f"dodgeshade's {name}/ folder is missing (looked in {looked}); reinstall dodgeshade.")
+
+
+def bundled_config_names() -> list[str]:
+    """The names of the configs that ship with dodgeshade ("default", "tiny", ...)."""
+    return sorted(p.stem for p in data_dir("configs").glob("*.toml"))
 
 
 def bundled_config(name: str) -> Path:
@@ -34,3 +51,23 @@ def bundled_config(name: str) -> Path:
     if not name.endswith(".toml"):
         name += ".toml"
     return data_dir("configs") / name
+
+
+def is_config_name(text: str) -> bool:
+    """Whether `text` can name a bundled config: no folder separator and no .toml suffix."""
+    return bool(text) and "/" not in text and os.sep not in text and not text.endswith(".toml")
+
+
+def resolve_config_path(text: str) -> str:
+    """A config argument as the commands take it: a file path, or, when no such file exists and
+    the text has no folder separator and no .toml suffix, the name of a bundled config."""
+    if os.path.exists(text) or not is_config_name(text):
+        return text
+    path = bundled_config(text)
+    if path.is_file():
+        return str(path)
+    names = ", ".join(bundled_config_names())
+    raise UserError(
+        f"{text!r} is neither a file nor the name of a bundled config; the bundled configs are {names} "
+        "(or give the path of a .toml file)."
+    )

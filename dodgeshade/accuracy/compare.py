@@ -15,7 +15,7 @@ from dodgeshade.errors import UserError
 from dodgeshade.accuracy.error_maps import Comparison, combine_comparisons, compare, error_map, heatmap, table
 
 # Manifest fields that must agree for the comparison to mean what it says.
-MATCHING = ("size", "samples", "shading", "config_sha256", "frames")
+MATCHING = ("size", "samples", "shading", "config_sha256", "frames", "texture_filter")
 
 
 @dataclass
@@ -43,7 +43,7 @@ def _notes(gl_manifest: dict | None, ref_manifest: dict | None) -> list[str]:
     for key in MATCHING:
         if key in gl_manifest and key in ref_manifest and gl_manifest[key] != ref_manifest[key]:
             notes.append(f"{key} differs: GL {gl_manifest[key]!r}, reference {ref_manifest[key]!r}")
-    if ref_manifest.get("texture_filter") == "fast":
+    if "fast" in (gl_manifest.get("texture_filter"), ref_manifest.get("texture_filter")):
         notes.append('render.texture_filter is "fast": llvmpipe filters 8-bit textures in fixed point, which the '
                      'reference does not imitate; use "exact" for the accuracy target')  # fmt: skip
     return notes

@@ -95,7 +95,7 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.render.encode import FrameWriter, encode_png
     from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.render.output import frame_name
-    from dodgeshade.render.run import instance_capacities
+    from dodgeshade.render.run import instance_capacities, package_versions
     from dodgeshade.package_data import bundled_config
     from dodgeshade.frame.scene import load_resources
 
@@ -155,7 +155,9 @@ def measure(platform: str, quick: bool) -> dict:
         if stock is not None:
             stock.delete()  # after ours: pyrender's EGL teardown terminates the display every context shares
     folder.cleanup()
-    return {"platform": platform, "gl": gl_info, "samples": samples_per_pixel, "frames_per_round": count,
+    # Stock pyrender's speed depends on PyOpenGL's major version (3.1.x: its shader cache misses under OSMesa).
+    versions = {name: package_versions()[name] for name in ("PyOpenGL", "pyrender-maintained", "numpy")}
+    return {"platform": platform, "gl": gl_info, "versions": versions, "samples": samples_per_pixel, "frames_per_round": count,
             "rounds": rounds, "cpus": os.cpu_count(), "ms_per_frame": results, "cpu_ms_per_frame": cpu_results}  # fmt: skip
 
 
@@ -163,6 +165,14 @@ def bench_render(quick: bool) -> dict:
     from dodgeshade.bench.timing import run_child
 
     return {p: run_child("dodgeshade.bench.render", p, *(["--quick"] if quick else [])) for p in ("osmesa", "egl")}
+
+
+def stock_versions(result: dict) -> str:
+    """What a platform's figures were measured with: PyOpenGL, pyrender and numpy, and the GL driver."""
+    v = result.get("versions") or {}
+    gl = result.get("gl") or {}
+    return (f"PyOpenGL {v.get('PyOpenGL')}, pyrender-maintained {v.get('pyrender-maintained')}, numpy {v.get('numpy')}, "
+            f"{gl.get('renderer')} OpenGL {gl.get('version')}")  # fmt: skip
 
 
 def render_table(results: dict) -> list[str]:
@@ -174,6 +184,7 @@ def render_table(results: dict) -> list[str]:
         "'e2e / CPU bound' against what the CPUs allow: CPUs / (render CPU ms + encode CPU ms), llvmpipe's threads included.",
         "Raw GL: the same geometry and shaders with the fewest calls. Stock pyrender: the same scene with pyrender's own",
         "shaders and renderer, one node per object, at 640x480.",
+        *[f"{platform}: {stock_versions(r)}." for platform, r in results.items() if "error" not in r],
         "",
         "| platform | size | method | render ms | raw GL ms | ours / raw | end to end ms | e2e frames/s | e2e / bound | e2e / CPU bound | stock ms | stock / ours |",
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",

@@ -10,10 +10,13 @@ from pathlib import Path
 
 from dodgeshade import __version__
 from dodgeshade.atomic import write_text_atomic
+from dodgeshade.extras import require_extra
 
 
 def machine_description() -> dict:
     import os
+
+    from dodgeshade.render.run import package_versions
 
     return {
         "python": platform.python_version(),
@@ -21,6 +24,7 @@ def machine_description() -> dict:
         "system": platform.platform(),
         "cpus": os.cpu_count(),
         "dodgeshade": __version__,
+        "packages": package_versions(),
     }
 
 
@@ -56,7 +60,9 @@ def targets_table(result: dict) -> list[str]:
         if "stock pyrender" in med:
             need = 5.0 if gl_platform == "osmesa" else 3.0
             least = min(med["stock pyrender"] / med[f"render {m}"] for m in methods)
-            row(f"{gl_platform}: at least {need:g}x faster than stock pyrender (least method)", f"{least:.1f}x", least >= need)
+            pyopengl = (r.get("versions") or {}).get("PyOpenGL")
+            row(f"{gl_platform}: at least {need:g}x faster than stock pyrender (least method; PyOpenGL {pyopengl})",
+                f"{least:.1f}x", least >= need)  # fmt: skip
         e2e = min((1000 / med[f"end to end {m}"]) / (1000 / max(med[f"render {m}"], med["PNG encode"])) for m in methods)
         row(f"{gl_platform}: end to end at least 0.8 of 1 / max(render, encode) (worst method)", f"{e2e:.2f}", e2e >= 0.8)
         fps = min(1000 / med[f"end to end {m}"] for m in methods)
@@ -89,6 +95,8 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
     wanted = set(sections or SECTIONS)
     result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
     lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
+    if out_dir and "tradeoff" in wanted:
+        require_extra("matplotlib", "bench", "bench --out with the tradeoff section (its plot)")
     for name in SECTIONS:
         if name in wanted:
             module = importlib.import_module(f"dodgeshade.bench.{SECTIONS[name][0]}")

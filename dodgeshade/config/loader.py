@@ -60,8 +60,11 @@ def canonical_json(values: dict[str, Any]) -> str:
 
 
 def load_config(path: str | Path, overrides: dict | None = None) -> SceneConfig:
-    """Load and check a config; `overrides` (a nested dict of keys) replaces values before the checks."""
-    path = str(path)
+    """Load and check a config; `overrides` (a nested dict of keys) replaces values before the checks.
+    A bare name ("default") that is not a file names a bundled config."""
+    from dodgeshade.package_data import resolve_config_path
+
+    path = resolve_config_path(str(path))
     raw = read_user_file(path, MAX_CONFIG_BYTES, ConfigError, "a scene config (a .toml file)")
     return parse_config(raw, path, overrides)
 

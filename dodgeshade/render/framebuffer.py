@@ -29,6 +29,7 @@ class Framebuffer:
         self.resolve_fbo, self.resolve_color, self.resolve_depth = self._create(1)
         if samples > 1:
             self.draw_fbo, self.draw_color, self.draw_depth = self._create(samples)
+            self._check_samples_honoured()
         else:
             self.draw_fbo = self.resolve_fbo
         self.color = np.empty((height, width, 3), dtype=np.uint8)
@@ -51,6 +52,20 @@ class Framebuffer:
         if status != GL.GL_FRAMEBUFFER_COMPLETE:
             raise RuntimeError(f"framebuffer with {samples} samples is incomplete (status 0x{int(status):x})")
         return fbo, color, depth
+
+    def _check_samples_honoured(self) -> None:
+        """GL may give more samples than asked (llvmpipe gives 4 for 2 or 3); refuse rather than
+        record a count the frames were not drawn with."""
+        from OpenGL import GL
+
+        GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, self.draw_color)
+        given = int(GL.glGetRenderbufferParameteriv(GL.GL_RENDERBUFFER, GL.GL_RENDERBUFFER_SAMPLES))
+        if given != self.samples:
+            self.delete()
+            raise UserError(
+                f"--samples {self.samples}: this GL draws {given} samples per pixel when asked for {self.samples}; "
+                f"ask for a count it honours (1, or {given})."
+            )
 
     def bind(self) -> None:
         from OpenGL import GL

@@ -67,7 +67,8 @@ class RenderSummary:
     render_ms_median: float
     encode_ms_median: float
     programs: int
-    final_state_hash: str
+    final_state_hash: str  # after the run's last tick, as simulate and verify print it
+    last_frame_state_hash: str  # at the last rendered frame's tick
     metrics: list[dict] = field(default_factory=list, repr=False)
 
     @property
@@ -169,6 +170,7 @@ class RunPlan:
     manifest: dict
     tick_rate: int
     ticks_per_frame: int
+    ticks: int  # the run's length: the final state is the one after this many ticks
 
 
 def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | None) -> RunPlan:
@@ -204,14 +206,15 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         "config_file_sha256": config.file_sha256, "seed": script.seed if script else game_values["seed"],
         "inputs": script.path if script else None, "inputs_sha256": inputs_sha, "source": "script" if script else "autopilot",
         "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
-        "ticks_per_frame": tpf, "size": [width, height], "samples": samples, "shading": options.shading,
+        "ticks_per_frame": tpf, "ticks": ticks, "size": [width, height], "samples": samples, "shading": options.shading,
+        "texture_filter": config["render"]["texture_filter"], "lighting": config["lighting"]["model"],
         "format": options.image_format, "png_level": options.png_level, "depth": options.depth, "platform": chosen,
         "gl": None, "programs": None, "packages": package_versions(), "started": _now(), "ended": None,
-        "frames_written": 0, "final_state_hash": None,
+        "frames_written": 0, "final_state_hash": None, "last_frame_state_hash": None,
         "workers": {"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
                     "count": options.workers, "scheduler": options.scheduler},
     }  # fmt: skip
-    return RunPlan(frames, job, manifest, game_values["tick_rate"], tpf)
+    return RunPlan(frames, job, manifest, game_values["tick_rate"], tpf, ticks)
 
 
 def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None) -> RenderSummary:
@@ -259,7 +262,7 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
         if options.collect:
             _write_collected(out, job, results, RecordLog)
     elapsed = time.perf_counter() - began
-    _check_shard_hashes(config, script, job.inputs_sha256, plan.ticks_per_frame, results)
+    final_hash = _check_shard_hashes(config, script, job.inputs_sha256, plan.ticks_per_frame, results, plan.ticks)
     records = {**done, **read_records(job.out)}
     missing = [f for f in frames if f not in records]
     if missing:
@@ -273,7 +276,8 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
         if results:
             manifest["gl"] = results[0].gl
             manifest["programs"] = results[0].methods
-        manifest.update(complete=True, ended=_now(), frames_written=len(ordered), final_state_hash=ordered[-1]["state_hash"])
+        manifest.update(complete=True, ended=_now(), frames_written=len(ordered), final_state_hash=final_hash,
+                        last_frame_state_hash=ordered[-1]["state_hash"])  # fmt: skip
         if options.resume:
             manifest["resumed"] = True
         out.write_manifest(manifest)
@@ -282,7 +286,8 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
         out=str(out.path), frames=len(ordered), rendered=len(todo), platform=job.platform, size=(job.width, job.height),
         seconds=elapsed, render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
         encode_ms_median=statistics.median(r["encode_ms"] for r in fresh) if fresh else 0.0,
-        programs=results[0].programs if results else 0, final_state_hash=ordered[-1]["state_hash"], metrics=ordered,
+        programs=results[0].programs if results else 0, final_state_hash=final_hash,
+        last_frame_state_hash=ordered[-1]["state_hash"], metrics=ordered,
     )  # fmt: skip
 
 
@@ -299,12 +304,14 @@ def _writing(out: str):
         ) from None
 
 
-def _check_shard_hashes(config, script, inputs_sha, tpf, results) -> None:
-    """Every shard's state at its first frame must be the serial simulation's."""
+def _check_shard_hashes(config, script, inputs_sha, tpf, results, final_tick: int | None = None) -> str | None:
+    """Every shard's state at its first frame must be the serial simulation's. Returns the state
+    hash after `final_tick` (the run's last), from the same serial simulation."""
     starts = [(r.frames[0], r.first_state_hash) for r in results if r.frames and r.first_state_hash]
-    if not starts:
-        return
-    expected = serial_hashes(config, script, inputs_sha, [frame * tpf for frame, _ in starts])
+    ticks = [frame * tpf for frame, _ in starts] + ([final_tick] if final_tick is not None else [])
+    if not ticks:
+        return None
+    expected = serial_hashes(config, script, inputs_sha, ticks)
     for frame, found in starts:
         if expected[frame * tpf] != found:
             raise UserError(
@@ -312,6 +319,7 @@ def _check_shard_hashes(config, script, inputs_sha, tpf, results) -> None:
                 f"reaches {expected[frame * tpf]}; a worker simulates differently (another platform or version?), "
                 "so its frames are not merged."
             )
+    return expected.get(final_tick)
 
 
 def _write_collected(out, job, results, record_log) -> None:

@@ -89,10 +89,11 @@ class DaskExecutor:
     name = "dask"
 
     def __init__(self, address: str, collect: bool, timeout: float = 10.0):
-        try:
-            from distributed import Client
-        except ImportError:
-            raise UserError("--scheduler needs the dask.distributed package (pip install 'dask[distributed]').") from None
+        from dodgeshade.extras import require_extra
+
+        require_extra("distributed", "dask", "--scheduler (rendering on a Dask cluster)")
+        from distributed import Client
+
         try:
             self.client = Client(address, timeout=timeout)
         except (OSError, TimeoutError) as exc:
