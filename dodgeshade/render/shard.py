@@ -33,6 +33,18 @@ class RenderJob:
     config_overrides: dict | None = None
     checkpoints: str | None = None
     gl_threads: int | None = None  # LP_NUM_THREADS for llvmpipe in worker processes
+    # The files' bytes, for workers that cannot read the paths (another machine); None: read the paths.
+    config_bytes: bytes | None = field(default=None, repr=False)
+    inputs_bytes: bytes | None = field(default=None, repr=False)
+
+
+def with_input_bytes(job: RenderJob) -> RenderJob:
+    """`job` carrying its config's and input script's bytes, so a worker needs neither file."""
+    from dataclasses import replace
+
+    config = Path(job.config_path).read_bytes()
+    inputs = Path(job.inputs_path).read_bytes() if job.inputs_path is not None else None
+    return replace(job, config_bytes=config, inputs_bytes=inputs)
 
 
 @dataclass
@@ -52,10 +64,13 @@ def file_sha256(path: str) -> str:
 
 def load_job_inputs(job: RenderJob):
     """The config and input script of `job`, refusing files that changed since the run began."""
-    from dodgeshade.config import load_config
-    from dodgeshade.inputs.script import read_script
+    from dodgeshade.config import load_config, parse_config
+    from dodgeshade.inputs.script import parse_script, read_script
 
-    config = load_config(job.config_path, overrides=job.config_overrides)
+    if job.config_bytes is not None:
+        config = parse_config(job.config_bytes, job.config_path, job.config_overrides)
+    else:
+        config = load_config(job.config_path, overrides=job.config_overrides)
     if config.sha256 != job.config_sha256:
         raise UserError(
             f"changed since the run started (config sha256 {config.sha256}, the run's {job.config_sha256}); "
@@ -63,7 +78,11 @@ def load_job_inputs(job: RenderJob):
             path=job.config_path,
         )
     script = None
-    if job.inputs_path is not None:
+    if job.inputs_path is not None and job.inputs_bytes is not None:
+        if hashlib.sha256(job.inputs_bytes).hexdigest() != job.inputs_sha256:
+            raise UserError("changed since the run started; a shard must replay the same inputs.", path=job.inputs_path)
+        script = parse_script(job.inputs_bytes.decode("utf-8"), job.inputs_path)
+    elif job.inputs_path is not None:
         if file_sha256(job.inputs_path) != job.inputs_sha256:
             raise UserError("changed since the run started; a shard must replay the same inputs.", path=job.inputs_path)
         script = read_script(job.inputs_path)

@@ -12,7 +12,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
 from dodgeshade.errors import UserError
-from dodgeshade.render.shard import RenderJob, ShardResult, render_shard
+from dodgeshade.render.shard import RenderJob, ShardResult, render_shard, with_input_bytes
 
 MAX_ATTEMPTS = 3
 
@@ -83,8 +83,9 @@ class LocalWorkers:
 
 
 class DaskExecutor:
-    """Shards as tasks on an existing dask.distributed scheduler (workers need dodgeshade and,
-    unless `collect`, the output folder at the same path)."""
+    """Shards as tasks on an existing dask.distributed scheduler. The tasks carry the config's and
+    the input script's bytes; workers need the same dodgeshade and, unless `collect`, the output
+    folder at the same path."""
 
     name = "dask"
 
@@ -104,6 +105,7 @@ class DaskExecutor:
         self.collect = collect
 
     def run(self, job: RenderJob, shards: list[list[int]], remaining) -> list[ShardResult]:
+        job = with_input_bytes(job)  # a worker on another machine has no copy of the config or the script
         futures = [self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
                    for frames in shards]  # fmt: skip
         try:
