@@ -2,12 +2,15 @@
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
 
 import pytest
+
+from dodgeshade.errors import UserError
 
 from conftest import CONFIGS, ROOT, run_cli
 
@@ -210,3 +213,24 @@ def test_a_config_loaded_with_overrides_renders_with_them(tmp_path):
     summary = render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24)))
     assert summary.frames == 10
     assert json.loads((tmp_path / "o" / "manifest.json").read_text())["seed"] == 9
+
+
+def test_a_job_for_another_machine_needs_neither_the_config_nor_the_script_file(tmp_path):
+    from dataclasses import replace
+
+    from dodgeshade.config import load_config
+    from dodgeshade.inputs.script import read_script
+    from dodgeshade.render.run import RenderOptions, plan_run
+    from dodgeshade.render.shard import load_job_inputs, with_input_bytes
+
+    config_path, script_path = tmp_path / "scene.toml", tmp_path / "take.inputs"
+    shutil.copy(CONFIGS / "tiny.toml", config_path)
+    shutil.copy(ROOT / "tests" / "golden" / "inputs" / "tiny.inputs", script_path)
+    config, script = load_config(config_path), read_script(script_path)
+    job = with_input_bytes(plan_run(config, RenderOptions(out=str(tmp_path / "o")), script).job)
+    config_path.unlink()
+    script_path.unlink()  # as on a worker that has no copy of either
+    loaded, replayed = load_job_inputs(job)
+    assert loaded.sha256 == config.sha256 and replayed.events == script.events
+    with pytest.raises(UserError, match="changed since the run started"):
+        load_job_inputs(replace(job, inputs_bytes=job.inputs_bytes + b"# edited\n"))
