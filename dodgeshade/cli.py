@@ -273,8 +273,10 @@ def info(as_json):
 
 @main.command()
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write bench.json and bench.md here.")
-@click.option("--only", "sections", multiple=True, type=click.Choice(list(BENCH_SECTIONS)), help="Run only these sections.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+              help="Also write bench.json, bench.md and (with the tradeoff section) speed_vs_error.png here.")
+@click.option("--only", "sections", multiple=True, type=click.Choice(list(BENCH_SECTIONS)),
+              help="Run only this section; repeat for several.")
 def bench(quick, out_dir, sections):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench

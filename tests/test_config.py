@@ -197,12 +197,3 @@ def test_config_hash_ignores_formatting_but_not_values():
     c = make_config(OPEN_MAP, "[game]\nseed = 5\n")
     assert a.sha256 == b.sha256
     assert a.sha256 != c.sha256
-
-
-def test_readme_key_table_is_current():
-    from dodgeshade.config.keys import SCENE
-    from dodgeshade.config.schema import key_table
-
-    readme = (CONFIGS.parent / "README.md").read_text()
-    documented = readme.split("<!-- keys:start -->\n")[1].split("<!-- keys:end -->")[0].strip().splitlines()
-    assert documented == key_table(SCENE), "run `python -m dodgeshade.config` and paste its table into the README"

@@ -1,5 +1,5 @@
 """Tessellated spheres and tori against their exact surfaces: the error axis of the method
-comparison (README "Accuracy")."""
+comparison (docs/accuracy.md)."""
 
 import numpy as np
 import pytest

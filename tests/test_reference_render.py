@@ -1,4 +1,4 @@
-"""The GL renderer against the float64 reference on the game itself (README "Accuracy"): the
+"""The GL renderer against the float64 reference on the game itself (docs/accuracy.md): the
 default scene at 160 x 120, every method, 1 and 4 samples, both lighting models."""
 
 from dataclasses import replace

@@ -81,7 +81,7 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
 @platform_option
 @click.option("--quick", is_flag=True, help="Fewer cases and levels, for a fast look.")
 def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, quick):
-    """Measure the GL renderer against the reference and the exact surfaces (README "Accuracy")."""
+    """Measure the GL renderer against the reference and the exact surfaces (docs/accuracy.md)."""
     from dodgeshade.atomic import write_text_atomic
     from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.platform import select_platform

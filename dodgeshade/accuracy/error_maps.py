@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-# The accuracy target (README "Accuracy"): at most 2 counts anywhere, at least 99.9% of the
+# The accuracy target (docs/accuracy.md): at most 2 counts anywhere, at least 99.9% of the
 # pixels within 1 count.
 TARGET_MAX = 2
 TARGET_WITHIN_1 = 0.999
@@ -112,7 +112,7 @@ EDGE_GREY = (48, 48, 48)
 
 
 def heatmap(errors: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
-    """An (H, W, 3) uint8 picture of an error map (README "Accuracy" has the legend)."""
+    """An (H, W, 3) uint8 picture of an error map (docs/accuracy.md has the legend)."""
     out = np.zeros(errors.shape + (3,), np.uint8)
     if edges is not None:
         out[edges & (errors == 0)] = EDGE_GREY

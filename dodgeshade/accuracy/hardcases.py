@@ -26,7 +26,7 @@ NEAR_Z = (1.0, 1.0 - 1e-7, -(1.0 - 1e-7), -1.0, -0.9999, -0.999, 0.0)
 @dataclass(frozen=True)
 class HardCase:
     name: str
-    what: str  # what it exercises, for the README table
+    what: str  # what it exercises, for the docs table
     build: Callable[[str], tuple[Frame, SceneResources]]  # texture_filter -> (frame, resources)
 
 

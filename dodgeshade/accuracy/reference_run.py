@@ -2,7 +2,7 @@
 the float64 reference renderer.
 
     DIR/frames/frame_000123.png   the reference frame (8-bit RGB, as GL would store it)
-    DIR/edges/frame_000123.png    its silhouette pixels (white; README "Accuracy")
+    DIR/edges/frame_000123.png    its silhouette pixels (white; docs/accuracy.md)
     DIR/exact/frame_000123.npy    with --exact: the unquantised colour, float32 (H, W, 3)
     DIR/manifest.json             the run (config, frames, size, samples, lighting, texture filter)
 """

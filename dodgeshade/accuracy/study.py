@@ -1,4 +1,4 @@
-"""`dodgeshade accuracy`: the figures of README "Accuracy", measured here and now: the GL
+"""`dodgeshade accuracy`: the figures of docs/accuracy.md, measured here and now: the GL
 renderer against the reference on a game scene (per method, 1 and 4 samples, both texture
 filters), on every hard case (both lighting models), the seed's formulas against ours, and
 the tessellated sphere and torus against their exact surfaces.

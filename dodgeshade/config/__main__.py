@@ -1,4 +1,4 @@
-"""`python -m dodgeshade.config` prints the config key table that the README carries."""
+"""`python -m dodgeshade.config` prints the config key table that docs/config.md carries."""
 
 from dodgeshade.config.keys import SCENE
 from dodgeshade.config.schema import key_table

@@ -286,7 +286,7 @@ def _describe(spec: Spec) -> tuple[str, str]:
 
 
 def key_table(table: Table) -> list[str]:
-    """Markdown rows describing every key of `table` (used by the README; a test keeps them in step)."""
+    """Markdown rows describing every key of `table` (docs/config.md carries them; a test keeps them in step)."""
     rows = ["| key | default | allowed | meaning |", "|---|---|---|---|"]
 
     def walk(spec: Spec, key: str):

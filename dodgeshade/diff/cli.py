@@ -63,7 +63,7 @@ def _gates(threshold, max_fraction, blob_limit, hard_cap):
 def diff(expected, actual, report_dir, as_json, threshold, max_fraction, blob_limit, hard_cap, report_limit, verbose):
     """Compare frames with approved goldens: two PNG files, or two render output folders
     (frames matched by name). Exit 0 if every frame matches a golden, 1 if any differs, is
-    missing or is new, 2 on bad input. The gates are in the README; a dodgeshade-gates.toml
+    missing or is new, 2 on bad input. The gates are in docs/goldens.md; a dodgeshade-gates.toml
     next to the goldens overrides them per test, with a reason."""
     from dodgeshade.diff.run import diff_paths
 

@@ -16,8 +16,8 @@ from dodgeshade.frame.check import check_frame
 
 METHODS = ("phong", "normalmap", "flat", "unlit")
 LIT_METHODS = ("phong", "normalmap", "flat")
-# The reflection models: "classic" (ours, README "Shading") and "seed" (the seed game's own
-# formulas, a preset for comparing them: README "Accuracy").
+# The reflection models: "classic" (ours, docs/rendering.md) and "seed" (the seed game's own
+# formulas, a preset for comparing them: docs/accuracy.md).
 LIGHTING_MODELS = ("classic", "seed")
 # The order both renderers draw in: by program, then textures; walls before the floor they
 # hide. Only exact depth ties depend on it (GL_LESS keeps the first drawn).

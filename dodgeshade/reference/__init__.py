@@ -1,5 +1,5 @@
 """The float64 reference renderer: the same `Frame` as the GL renderer, the same methods and
-equations, evaluated in numpy to be read and trusted (README "Accuracy").
+equations, evaluated in numpy to be read and trusted (docs/accuracy.md).
 
 - raster: clipping, coverage (snapping, top-left rule, samples), interpolation, depth
 - shading: one function per equation of shaders/lighting.glsl and the fragment shaders

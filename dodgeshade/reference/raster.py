@@ -1,4 +1,4 @@
-"""Rasterisation with GL's conventions, as llvmpipe applies them (measured: README "Accuracy").
+"""Rasterisation with GL's conventions, as llvmpipe applies them (measured: docs/accuracy.md).
 
 - Window coordinates x_w = (x/w + 1) W/2, y_w = (y/w + 1) H/2, y up; pixel (i, j) has its
   centre at (i + 0.5, j + 0.5).

@@ -26,7 +26,7 @@ TAU = 6.283185307179586
 class ReferenceImage:
     color: np.ndarray  # (H, W, 3) uint8, top row first: what GL's framebuffer would hold
     exact: np.ndarray  # (H, W, 3) float64: the unquantised colour (mean of the samples)
-    edges: np.ndarray  # (H, W) bool: silhouette pixels (README "Accuracy")
+    edges: np.ndarray  # (H, W) bool: silhouette pixels (docs/accuracy.md)
     visible: np.ndarray  # (H, W, 5) triangle ids seen at the probes (raster.PROBES), -1 none; top row first
 
 

@@ -87,7 +87,7 @@ def point_direction(position, P, N, eps):
 class Model:
     """Which formulas the reflection model uses: ours, or any of the seed's five choices. GL
     compiles two, "classic" (none) and "seed" (all); the reference can take them one at a
-    time, to show what each of the seed's choices does (README "Accuracy")."""
+    time, to show what each of the seed's choices does (docs/accuracy.md)."""
 
     attenuation_5_over_d: bool = False  # katt = 5/d instead of 1 / (kc + kl d + kq d^2)
     exponent_0_8: bool = False  # the seed's shininess 0.8 instead of the material's

@@ -29,7 +29,7 @@ PROGRAM_FILES = {
 
 
 # Compile-time variants of the lighting model: the seed's formulas are a second set of
-# functions in lighting.glsl and normalmap.frag behind this #define (README "Accuracy").
+# functions in lighting.glsl and normalmap.frag behind this #define (docs/accuracy.md).
 LIGHTING_DEFINES = {"classic": (), "seed": ("SEED_LIGHTING",)}
 
 

@@ -1,0 +1,106 @@
+"""The tables the docs carry that are generated from the code: the command table (from click's
+own commands and parameters) and the config key table (from config/keys.py). Each sits in a
+docs file between `<!-- NAME:start -->` and `<!-- NAME:end -->`; a test keeps them current.
+
+`python -m dodgeshade.doc_tables` rewrites them in place; `--check` only says which are stale.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def commands() -> dict[str, click.Command]:
+    """Every command by its full name ("render", "golden update"), subcommands of groups included."""
+    from dodgeshade.cli import main
+
+    ctx = click.Context(main)
+    out = {}
+    for name in main.list_commands(ctx):
+        command = main.get_command(ctx, name)
+        if isinstance(command, click.Group):
+            for sub in command.list_commands(click.Context(command)):
+                out[f"{name} {sub}"] = command.get_command(click.Context(command), sub)
+        else:
+            out[name] = command
+    return out
+
+
+def option_names(command: click.Command) -> set[str]:
+    names = {"--help", "-h"}
+    for param in command.params:
+        if isinstance(param, click.Option):
+            names.update(param.opts)
+            names.update(param.secondary_opts)
+    return names
+
+
+def _usage(name: str, command: click.Command) -> str:
+    arguments = [p.make_metavar(click.Context(command)) for p in command.params if isinstance(p, click.Argument)]
+    return " ".join(["dodgeshade", name, *arguments])
+
+
+def command_table() -> list[str]:
+    rows = ["| command | what it does | options |", "|---|---|---|",
+            "| `dodgeshade --version` | Print the version. | `-h`, `--help` (every command has it) |"]
+    for name, command in commands().items():
+        options = sorted({p.opts[0] for p in command.params if isinstance(p, click.Option)} - {"--help"})
+        summary = " ".join((command.help or "").split("\n\n")[0].split())
+        summary = summary.split(". ")[0].rstrip(".") + "."
+        rows.append(f"| `{_usage(name, command)}` | {summary} | {', '.join(f'`{o}`' for o in options)} |")
+    return rows
+
+
+def key_table_rows() -> list[str]:
+    from dodgeshade.config.keys import SCENE
+    from dodgeshade.config.schema import key_table
+
+    return key_table(SCENE)
+
+
+# marker name -> (docs file, generator)
+TABLES = {
+    "commands": ("README.md", command_table),
+    "keys": ("docs/config.md", key_table_rows),
+}
+
+
+def current_block(text: str, name: str) -> list[str] | None:
+    start, end = f"<!-- {name}:start -->\n", f"<!-- {name}:end -->"
+    if start not in text or end not in text:
+        return None
+    return text.split(start)[1].split(end)[0].strip().splitlines()
+
+
+def replace_block(text: str, name: str, rows: list[str]) -> str:
+    start, end = f"<!-- {name}:start -->\n", f"<!-- {name}:end -->"
+    before, rest = text.split(start)
+    after = rest.split(end)[1]
+    return before + start + "\n".join(rows) + "\n" + end + after
+
+
+def main(argv: list[str]) -> int:
+    stale = []
+    for name, (relative, generate) in TABLES.items():
+        path = ROOT / relative
+        text = path.read_text()
+        rows = generate()
+        if current_block(text, name) != rows:
+            stale.append(f"{relative} ({name})")
+            if "--check" not in argv:
+                path.write_text(replace_block(text, name, rows))
+    if stale:
+        verb = "stale" if "--check" in argv else "rewritten"
+        print(f"{verb}: {', '.join(stale)}")
+        return 1 if "--check" in argv else 0
+    print("every generated table is current")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,96 @@
+"""The docs stay true: generated tables are current, links resolve, and every command and
+option the README and docs/ name in code exists (checked against click's own parameters)."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+from dodgeshade.doc_tables import TABLES, commands, current_block, option_names
+
+from conftest import ROOT
+
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+# Pages the README links to that are written alongside this one; each must exist once merged.
+PENDING_PAGES = {
+    "docs/layout.md", "docs/testing.md", "docs/reliability.md", "docs/determinism.md", "docs/pytest-plugin.md",
+    "docs/ci.md", "docs/watching.md", "docs/config-search.md",
+}  # fmt: skip
+
+# Options of other programs that the docs show in passing (dask's worker).
+FOREIGN_OPTIONS = {"--nthreads", "--nworkers", "--no-dashboard"}
+
+COMMAND = re.compile(r"(?<![\w./-])dodgeshade\s+([a-z][a-z-]*)((?:\s+[^\s;&#]+)*)")
+OPTION = re.compile(r"(?<![\w-])(--?[a-zA-Z][\w-]*)")
+
+
+def code_snippets(text: str) -> list[str]:
+    """Inline code spans and the lines of fenced code blocks."""
+    snippets = []
+    fenced = re.findall(r"(?ms)^```[^\n]*\n(.*?)^```", text)
+    for block in fenced:
+        snippets += [re.sub(r"(^|\s)#.*", "", line) for line in block.splitlines()]  # shell comments
+    prose = re.sub(r"(?ms)^```[^\n]*\n.*?^```", "", text)
+    snippets += re.findall(r"`([^`\n]+)`", prose)
+    return snippets
+
+
+def named_commands(snippet: str):
+    """(command name, options given) for each `dodgeshade COMMAND ...` in a snippet."""
+    for match in COMMAND.finditer(snippet.replace("\\|", "|")):
+        name, rest = match.group(1), match.group(2)
+        rest = rest.split(" dodgeshade ")[0]
+        yield name, rest
+
+
+@pytest.mark.parametrize("name", sorted(TABLES))
+def test_generated_tables_are_current(name):
+    relative, generate = TABLES[name]
+    text = (ROOT / relative).read_text()
+    assert current_block(text, name) == generate(), f"{relative}: run `python -m dodgeshade.doc_tables`"
+
+
+@pytest.mark.parametrize("page", DOCS, ids=lambda p: p.name)
+def test_links_resolve(page):
+    text = page.read_text()
+    for target in re.findall(r"\]\(([^)\s]+)\)", text):
+        if re.match(r"[a-z]+://", target) or target.startswith("#"):
+            continue
+        path = (page.parent / target.split("#")[0]).resolve()
+        if path.relative_to(ROOT).as_posix() in PENDING_PAGES:
+            continue
+        assert path.exists(), f"{page.name} links to {target}, which does not exist"
+
+
+@pytest.mark.parametrize("page", DOCS, ids=lambda p: p.name)
+def test_every_command_and_option_the_docs_name_exists(page):
+    known = commands()
+    all_options = set().union(*(option_names(c) for c in known.values())) | {"--version"}
+    problems = []
+    for snippet in code_snippets(page.read_text()):
+        for name, rest in named_commands(snippet):
+            words = rest.split()
+            full = f"{name} {words[0]}" if words and f"{name} {words[0]}" in known else name
+            if full not in known:
+                if not (name == "" or snippet.lstrip().startswith(("pip", "python -m pip"))):
+                    problems.append(f"`{snippet}`: no command {name!r}")
+                continue
+            for option in OPTION.findall(rest):
+                if option not in option_names(known[full]):
+                    problems.append(f"`{snippet}`: {full} has no option {option}")
+        standalone = re.fullmatch(r"(--[a-z][\w-]*)(?:[ =].*)?", snippet.strip())
+        if standalone and standalone.group(1) not in all_options | FOREIGN_OPTIONS:
+            problems.append(f"`{snippet}`: no command has the option {standalone.group(1)}")
+    assert not problems, f"{page.name}:\n" + "\n".join(problems)
+
+
+def test_the_checker_catches_a_wrong_option_and_a_wrong_command():
+    known = commands()
+    found = dict(named_commands("dodgeshade render default --out o --frame 0:3"))
+    assert "--frame" not in option_names(known["render"]) and "--frame" in OPTION.findall(found["render"])
+    assert "rendre" not in known and dict(named_commands("dodgeshade rendre x"))
+
+
+def test_the_readme_stays_short():
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 300
