@@ -59,10 +59,12 @@ def wheel(tmp_path_factory) -> Path:
 
 
 def contents_hash(wheel: Path) -> str:
-    """The hash of the wheel's RECORD (every file's own hash), unlike the file's, free of timestamps."""
+    """A hash of every installed file's own hash (from the wheel's RECORD): unlike the wheel file's,
+    free of timestamps, and blind to METADATA, which carries the README."""
     with zipfile.ZipFile(wheel) as archive:
         (record,) = [n for n in archive.namelist() if n.endswith(".dist-info/RECORD")]
-        return hashlib.sha256(archive.read(record)).hexdigest()[:16]
+        lines = [line for line in archive.read(record).decode().splitlines() if "/METADATA," not in line]
+        return hashlib.sha256("\n".join(lines).encode()).hexdigest()[:16]
 
 
 def installed(wheel: Path, extras: str = "") -> Path:
