@@ -68,6 +68,14 @@ def test_error_notes_a_fast_texture_filter_and_mismatched_runs(tmp_path):
     assert 'texture_filter is "fast"' in result.stdout
 
 
+def test_error_notes_a_fast_filter_on_the_gl_side_alone():
+    from dodgeshade.accuracy.compare import _notes
+
+    notes = _notes({"texture_filter": "fast"}, {"texture_filter": "exact"})
+    assert "texture_filter differs: GL 'fast', reference 'exact'" in notes
+    assert any('texture_filter is "fast"' in note for note in notes)
+
+
 def test_bad_input_is_refused_with_a_message(tmp_path):
     ref = tmp_path / "ref"
     ref.mkdir()
