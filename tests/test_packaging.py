@@ -83,7 +83,8 @@ def test_a_command_that_needs_a_missing_extra_names_it(tmp_path):
     import sys
 
     def run(*args):
-        return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=tmp_path,
+                              timeout=120)  # fmt: skip
 
     result = run("render", "tiny", "--out", str(tmp_path / "o"), "--frames", "0:1", "--scheduler", "tcp://127.0.0.1:1")
     assert result.returncode == 2 and "Traceback" not in result.stderr
@@ -105,7 +106,8 @@ def test_one_size_range_for_the_config_and_size():
 
 @pytest.mark.parametrize(
     "text, expected",
-    [("-3:", range(7, 10)), (":-8", range(0, 2)), ("-4:-1:2", range(6, 9, 2)), ("2:10", range(2, 10)), (":", range(10))],
+    [("-3:", range(7, 10)), (":-8", range(0, 2)), ("-4:-1:2", range(6, 9, 2)), ("2:10", range(2, 10)),
+     (":", range(10))],
 )
 def test_frames_follow_slice_rules(text, expected):
     assert parse_frames(text, 10, "test") == expected
@@ -134,7 +136,7 @@ def test_manifest_names_the_final_and_the_last_frames_state_hash(tmp_path):
 
 @pytest.mark.parametrize("samples", [2, 3])
 def test_sample_counts_the_platform_does_not_honour_are_refused(tmp_path, samples):
-    result = run_cli("render", "tiny", "--out", tmp_path / "o", "--frames", "0:1", "--size", "32x32", "--samples", samples,
-                     "--platform", "osmesa")  # fmt: skip
+    result = run_cli("render", "tiny", "--out", tmp_path / "o", "--frames", "0:1", "--size", "32x32",
+                     "--samples", samples, "--platform", "osmesa")  # fmt: skip
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert f"--samples {samples}: this GL draws 4 samples" in result.stderr, result.stderr

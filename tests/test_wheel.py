@@ -51,8 +51,8 @@ def wheel(tmp_path_factory) -> Path:
     source = tmp_path_factory.mktemp("source") / "dodgeshade"
     shutil.copytree(ROOT, source, ignore=NOT_BUILT_FROM)
     dist = tmp_path_factory.mktemp("dist")
-    result = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(dist), str(source)],
-                            capture_output=True, text=True, timeout=600, env=clean_env())  # fmt: skip
+    command = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(dist), str(source)]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600, env=clean_env())
     assert result.returncode == 0, result.stderr
     (path,) = dist.glob("dodgeshade-*.whl")
     return path
@@ -114,7 +114,8 @@ def state_hashes(out: Path) -> list[str]:
 
 def test_the_wheel_carries_shaders_assets_configs_and_the_license(wheel):
     names = zipfile.ZipFile(wheel).namelist()
-    for folder, suffixes in (("shaders", (".glsl", ".vert", ".frag")), ("assets", (".obj", ".png")), ("configs", (".toml",))):
+    shipped_kinds = (("shaders", (".glsl", ".vert", ".frag")), ("assets", (".obj", ".png")), ("configs", (".toml",)))
+    for folder, suffixes in shipped_kinds:
         shipped = {Path(n).name for n in names if n.startswith(f"dodgeshade/_data/{folder}/")}
         in_checkout = {p.name for p in (ROOT / folder).iterdir() if p.suffix in suffixes}
         assert in_checkout and in_checkout <= shipped, (folder, in_checkout - shipped)
@@ -199,9 +200,10 @@ def test_dask_workers_from_the_install_in_their_own_folder_give_the_same_bytes(w
         while not address_file.is_file() and time.time() < deadline:
             time.sleep(0.2)
         address = json.loads(address_file.read_text())["address"]
-        workers = subprocess.Popen([str(venv / "bin" / "dask"), "worker", address, "--nworkers", "2", "--nthreads", "1",
-                                    "--no-dashboard", "--local-directory", str(worker_folder)], cwd=worker_folder, env=env,
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        worker_command = [str(venv / "bin" / "dask"), "worker", address, "--nworkers", "2", "--nthreads", "1",
+                          "--no-dashboard", "--local-directory", str(worker_folder)]  # fmt: skip
+        workers = subprocess.Popen(worker_command, cwd=worker_folder, env=env, stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL)  # fmt: skip
         _wait_for_workers(address, 2)
         out = tmp_path / "client" / "out"
         result = run_cli("render", "tiny", "--out", out, *RUN, "--scheduler", address, "--workers", "2", "--collect")

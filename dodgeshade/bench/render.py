@@ -157,7 +157,8 @@ def measure(platform: str, quick: bool) -> dict:
     folder.cleanup()
     # Stock pyrender's speed depends on PyOpenGL's major version (3.1.x: its shader cache misses under OSMesa).
     versions = {name: package_versions()[name] for name in ("PyOpenGL", "pyrender-maintained", "numpy")}
-    return {"platform": platform, "gl": gl_info, "versions": versions, "samples": samples_per_pixel, "frames_per_round": count,
+    return {"platform": platform, "gl": gl_info, "versions": versions, "samples": samples_per_pixel,
+            "frames_per_round": count,
             "rounds": rounds, "cpus": os.cpu_count(), "ms_per_frame": results, "cpu_ms_per_frame": cpu_results}  # fmt: skip
 
 
@@ -171,8 +172,8 @@ def stock_versions(result: dict) -> str:
     """What a platform's figures were measured with: PyOpenGL, pyrender and numpy, and the GL driver."""
     v = result.get("versions") or {}
     gl = result.get("gl") or {}
-    return (f"PyOpenGL {v.get('PyOpenGL')}, pyrender-maintained {v.get('pyrender-maintained')}, numpy {v.get('numpy')}, "
-            f"{gl.get('renderer')} OpenGL {gl.get('version')}")  # fmt: skip
+    return (f"PyOpenGL {v.get('PyOpenGL')}, pyrender-maintained {v.get('pyrender-maintained')}, "
+            f"numpy {v.get('numpy')}, {gl.get('renderer')} OpenGL {gl.get('version')}")  # fmt: skip
 
 
 def render_table(results: dict) -> list[str]:
