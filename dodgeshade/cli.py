@@ -237,7 +237,8 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
     click.echo(
         f"{summary.out}: {rendered} at {summary.size[0]}x{summary.size[1]} on {summary.platform} in "
         f"{summary.seconds:.1f} s ({summary.fps:.1f} frames/s end to end; render {summary.render_ms_median:.1f} ms, "
-        f"writing {summary.encode_ms_median:.1f} ms per frame, medians); final state hash {summary.final_state_hash}."
+        f"writing {summary.encode_ms_median:.1f} ms per frame, medians); last frame's state hash "
+        f"{summary.last_frame_state_hash}, final state hash (after the run's last tick) {summary.final_state_hash}."
     )
 
 
@@ -280,8 +281,10 @@ def info(as_json):
 
 @main.command()
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write bench.json and bench.md here.")
-@click.option("--only", "sections", multiple=True, type=click.Choice(list(BENCH_SECTIONS)), help="Run only these sections.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+              help="Also write bench.json, bench.md and (with the tradeoff section) speed_vs_error.png here.")
+@click.option("--only", "sections", multiple=True, type=click.Choice(list(BENCH_SECTIONS)),
+              help="Run only this section; repeat for several.")
 def bench(quick, out_dir, sections):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench

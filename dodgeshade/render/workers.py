@@ -16,7 +16,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol, runtime_checkable
 
 from dodgeshade.errors import UserError
-from dodgeshade.render.shard import RenderJob, ShardResult, render_shard
+from dodgeshade.render.shard import RenderJob, ShardResult, render_shard, with_input_bytes
 
 MAX_ATTEMPTS = 3
 
@@ -122,16 +122,18 @@ class LocalWorkers:
 
 
 class DaskExecutor:
-    """Shards as tasks on an existing dask.distributed scheduler (workers need dodgeshade and,
-    unless `collect`, the output folder at the same path)."""
+    """Shards as tasks on an existing dask.distributed scheduler. The tasks carry the config's and
+    the input script's bytes; workers need the same dodgeshade and, unless `collect`, the output
+    folder at the same path."""
 
     name = "dask"
 
     def __init__(self, address: str, collect: bool, timeout: float = 10.0):
-        try:
-            from distributed import Client
-        except ImportError:
-            raise UserError("--scheduler needs the dask.distributed package (pip install 'dask[distributed]').") from None
+        from dodgeshade.extras import require_extra
+
+        require_extra("distributed", "dask", "--scheduler (rendering on a Dask cluster)")
+        from distributed import Client
+
         try:
             self.client = Client(address, timeout=timeout)
         except (OSError, TimeoutError) as exc:
@@ -145,6 +147,7 @@ class DaskExecutor:
         self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
     ) -> list[ShardResult]:
         """Retries are the scheduler's; progress once all shards are gathered."""
+        job = with_input_bytes(job)  # a worker on another machine has no copy of the config or the script
         futures = [self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
                    for frames in shards]  # fmt: skip
         try:
