@@ -19,7 +19,31 @@ PENDING_PAGES = {
 }  # fmt: skip
 
 # Options of other programs that the docs show in passing (dask's worker).
-FOREIGN_OPTIONS = {"--nthreads", "--nworkers", "--no-dashboard"}
+# Options of other programs the docs show: dask's worker, curl, and pytest's own.
+FOREIGN_OPTIONS = {"--nthreads", "--nworkers", "--no-dashboard", "--data-urlencode", "--durations", "--lf"}
+
+
+def plugin_options() -> set[str]:
+    """The options the pytest plugin adds, asked of its own pytest_addoption."""
+    from dodgeshade import pytest_plugin
+
+    names: set[str] = set()
+
+    class Group:
+        def addoption(self, *opts, **_):
+            names.update(opts)
+
+    class Parser:
+        def getgroup(self, *_, **__):
+            return Group()
+
+        def addini(self, *_, **__):
+            pass
+
+        addoption = Group.addoption
+
+    pytest_plugin.pytest_addoption(Parser())
+    return names
 
 COMMAND = re.compile(r"(?<![\w./-])dodgeshade\s+([a-z][a-z-]*)((?:\s+[^\s;&#]+)*)")
 OPTION = re.compile(r"(?<![\w-])(--?[a-zA-Z][\w-]*)")
@@ -66,7 +90,7 @@ def test_links_resolve(page):
 @pytest.mark.parametrize("page", DOCS, ids=lambda p: p.name)
 def test_every_command_and_option_the_docs_name_exists(page):
     known = commands()
-    all_options = set().union(*(option_names(c) for c in known.values())) | {"--version"}
+    all_options = set().union(*(option_names(c) for c in known.values())) | {"--version"} | plugin_options()
     problems = []
     for snippet in code_snippets(page.read_text()):
         for name, rest in named_commands(snippet):
