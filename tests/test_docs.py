@@ -18,7 +18,6 @@ PENDING_PAGES = {
     "docs/ci.md", "docs/watching.md", "docs/config-search.md",
 }  # fmt: skip
 
-# Options of other programs that the docs show in passing (dask's worker).
 # Options of other programs the docs show: dask's worker, curl, and pytest's own.
 FOREIGN_OPTIONS = {"--nthreads", "--nworkers", "--no-dashboard", "--data-urlencode", "--durations", "--lf"}
 
