@@ -10,7 +10,16 @@ import click
 
 from dodgeshade import __version__
 from dodgeshade.bench.report import SECTIONS as BENCH_SECTIONS
-from dodgeshade.cli_options import inputs_option, mismatch_option, platform_option, shading_option, workers_options
+from dodgeshade.cli_options import (
+    echo_json,
+    inputs_option,
+    json_option,
+    mismatch_option,
+    platform_option,
+    quiet_option,
+    shading_option,
+    workers_options,
+)
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import EXIT_MISMATCH, UserError
 
@@ -192,15 +201,19 @@ def _recorded_config_path(script) -> str:
 @click.option("--format", "image_format", default="png", show_default=True, type=click.Choice(["png", "npy"]),
               help="Frame files: PNG, or raw .npy arrays (no compression, fastest).")
 @click.option("--force", is_flag=True, help="Replace a previous render in a non-empty --out folder.")
-@click.option("--preview", is_flag=True, help="Also write contact_sheet.png and preview.gif.")
+@click.option("--preview", is_flag=True, help="Also write preview.mp4 (H.264, every frame) and contact_sheet.png.")
+@click.option("--preview-gif", is_flag=True, help="Also write preview.gif (thumbnails) and contact_sheet.png.")
+@click.option("--scene-data", is_flag=True, help="Also write cameras.jsonl: each frame's K, pose, near/far, lights, actors.")
 @mismatch_option
 @click.option("--resume", is_flag=True, help="Finish an interrupted render in --out: render only the frames it lacks.")
 @workers_options
 @click.option("--checkpoints", type=click.Path(file_okay=False), help="Start shards from the latest checkpoint in this folder.")
 @click.option("--gl-threads", type=click.IntRange(1, 64), help="llvmpipe threads per worker (LP_NUM_THREADS).")
+@quiet_option
+@json_option
 def render(config_path, out_dir, inputs_path, frames, size, shading, platform_name, samples, depth, png_level, image_format,
-           force, preview, allow_config_mismatch, resume, workers, scheduler, scheduler_timeout, collect, checkpoints,
-           gl_threads):  # fmt: skip
+           force, preview, preview_gif, scene_data, allow_config_mismatch, resume, workers, scheduler, scheduler_timeout,
+           collect, checkpoints, gl_threads, quiet, as_json):  # fmt: skip
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
     from dodgeshade.inputs.script import read_script
     from dodgeshade.runs.frame_range import parse_size
@@ -214,23 +227,21 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
         check_config_matches(script, config, allow_config_mismatch)
     options = RenderOptions(
         out=out_dir, frames=frames, size=parse_size(size) if size else None, shading=shading, platform=platform_name,
-        samples=samples, depth=depth, force=force, preview=preview, png_level=png_level, image_format=image_format,
+        samples=samples, depth=depth, force=force, preview=preview, preview_gif=preview_gif, scene_data=scene_data,
+        png_level=png_level, image_format=image_format,
         resume=resume, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout, collect=collect,
         checkpoints=checkpoints, gl_threads=gl_threads,
     )  # fmt: skip
     if force and resume:
         raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
-    progress = None
-    if sys.stderr.isatty():
-        def progress(done, total):
-            click.echo(f"\rrendering: {done}/{total} frames", err=True, nl=done == total)
-    summary = render_run(config, options, script, progress=progress)
-    rendered = f"{summary.frames} frames" if summary.rendered == summary.frames else f"{summary.rendered} of {summary.frames} frames"
-    click.echo(
-        f"{summary.out}: {rendered} at {summary.size[0]}x{summary.size[1]} on {summary.platform} in "
-        f"{summary.seconds:.1f} s ({summary.fps:.1f} frames/s end to end; render {summary.render_ms_median:.1f} ms, "
-        f"writing {summary.encode_ms_median:.1f} ms per frame, medians); final state hash {summary.final_state_hash}."
-    )
+    from dodgeshade.progress import reporter
+    from dodgeshade.render.summary import render_lines, with_wall_time
+
+    summary = render_run(config, options, script, progress=reporter("render", quiet))
+    if as_json:
+        echo_json(with_wall_time(summary))
+    else:
+        click.echo("\n".join(render_lines(summary)))
 
 
 @main.command()

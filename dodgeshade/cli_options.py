@@ -34,3 +34,14 @@ def workers_options(command):
     )):  # fmt: skip
         command = option(command)
     return command
+json_option = click.option(
+    "--json", "as_json", is_flag=True, help="Print one JSON object on stdout (messages stay on stderr)."
+)
+quiet_option = click.option("--quiet", "-q", is_flag=True, help="No progress on stderr (errors are still shown).")
+
+
+def echo_json(data) -> None:
+    """A command's result as one JSON object on stdout."""
+    import json
+
+    click.echo(json.dumps(data, indent=2))

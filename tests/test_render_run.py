@@ -54,7 +54,8 @@ def test_render_writes_frames_metrics_and_a_complete_manifest(tmp_path):
     assert manifest["complete"] is True and manifest["frames_written"] == 4
     assert manifest["config_sha256"] == load_config(TINY).sha256
     assert manifest["gl"]["renderer"] and manifest["platform"] in ("osmesa", "egl")
-    assert (out / "contact_sheet.png").exists() and (out / "preview.gif").exists()
+    assert (out / "contact_sheet.png").exists() and (out / "preview.mp4").exists()
+    assert not (out / "preview.gif").exists()  # only with --preview-gif
     # The frame shows the scene, not a blank: walls, floor and the player give many colours.
     image = pixels(out / "frames" / names[1])
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200

@@ -3,6 +3,7 @@
     OUT/frames/frame_000123.png   one per rendered frame (six digits or more); .npy with --format npy
     OUT/depth/frame_000123.npy    window-space depth, float32, only with --depth
     OUT/metrics.jsonl             one JSON object per rendered frame, in frame order (when complete)
+    OUT/cameras.jsonl             camera, lights and actors of every frame, only with --scene-data
     OUT/manifest.json             the run: inputs, environment, frame range, complete or not
     OUT/.partial-metrics/         records of a run in progress (see records.py)
 """
@@ -21,9 +22,11 @@ from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.errors import UserError
 from dodgeshade.render.records import PARTIAL_DIR, clear_records, read_records
 
-OUR_FILES = ("frames", "depth", "metrics.jsonl", "manifest.json", "contact_sheet.png", "preview.gif", PARTIAL_DIR)
+OUR_FILES = ("frames", "depth", "metrics.jsonl", "cameras.jsonl", "manifest.json", "contact_sheet.png", "preview.gif",
+             "preview.mp4", PARTIAL_DIR)  # fmt: skip
 # Manifest fields that must match for --resume to continue a run (the rest describe the attempt).
-RESUME_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples", "shading", "format", "png_level", "depth")
+RESUME_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples", "shading", "format", "png_level", "depth",
+               "scene_data")  # fmt: skip
 
 
 def frame_name(index: int, image_format: str = "png") -> str:
@@ -109,8 +112,25 @@ class OutputFolder:
     def write_manifest(self, manifest: dict) -> None:
         write_text_atomic(self.manifest_path, json.dumps(manifest, indent=2) + "\n")
 
-    def finish(self, records: list[dict]) -> None:
-        """The merged metrics, in frame order, then the partial logs go."""
-        text = "".join(json.dumps(r) + "\n" for r in sorted(records, key=lambda r: r["frame"]))
-        write_text_atomic(self.path / "metrics.jsonl", text)
+    def finish(self, records: list[dict], scene_data: bool = False) -> list[str]:
+        """The merged metrics, in frame order (and with `scene_data` the cameras, which the
+        records carry as "scene" until here), then the partial logs go. Returns the names written."""
+        ordered = sorted(records, key=lambda r: r["frame"])
+        metrics = [{k: v for k, v in r.items() if k != "scene"} for r in ordered]
+        write_text_atomic(self.path / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in metrics))
+        written = ["metrics.jsonl"]
+        if scene_data:
+            earlier = self._cameras()  # frames a resumed run did not render again
+            cameras = [{"frame": r["frame"], "tick": r["tick"], **r["scene"]} if "scene" in r else earlier[r["frame"]]
+                       for r in ordered if "scene" in r or r["frame"] in earlier]  # fmt: skip
+            write_text_atomic(self.path / "cameras.jsonl", "".join(json.dumps(c) + "\n" for c in cameras))
+            written.append("cameras.jsonl")
         clear_records(self.path)
+        return written
+
+    def _cameras(self) -> dict[int, dict]:
+        try:
+            lines = (self.path / "cameras.jsonl").read_text().splitlines()
+        except OSError:
+            return {}
+        return {c["frame"]: c for c in map(json.loads, lines)}

@@ -1,15 +1,72 @@
-"""A look at a whole run: a contact sheet and an animated GIF, from thumbnails kept while rendering."""
+"""A look at a whole run: an H.264 MP4 of every frame (through PyAV, the `preview` extra), a
+contact sheet, and on request an animated GIF of thumbnails.
+
+The MP4 is what a browser plays: H.264 in yuv420p (the only chroma layout browsers decode),
+even width and height (yuv420p halves both), and the index at the front of the file
+(`faststart`), so that playback starts before the whole file has arrived."""
 
 from __future__ import annotations
 
 import io
 import math
+import os
+from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 
 THUMB_WIDTH = 320
 SHEET_FRAMES = 16
 GIF_FRAMES = 150
+MP4_CRF = 28  # half the size of x264's default 23, still clear at preview sizes
+MP4_PRESET = "veryfast"  # measured against "medium" in docs/watching.md
+
+
+def mp4_missing() -> str | None:
+    """Why --preview cannot write an MP4 here (PyAV is not installed), or None."""
+    import importlib.util
+
+    if importlib.util.find_spec("av") is None:
+        return "--preview writes an H.264 MP4 through PyAV, which is not installed; pip install 'dodgeshade[preview]'."
+    return None
+
+
+def read_frame(path: Path) -> np.ndarray:
+    """A frame file (PNG or .npy) as RGB."""
+    if path.suffix == ".npy":
+        return np.load(path)
+    from PIL import Image
+
+    with Image.open(path) as image:
+        return np.asarray(image.convert("RGB"))
+
+
+def write_mp4(path: Path, frame_paths: list[Path], fps: float) -> None:
+    """Every frame, in order, as H.264 (yuv420p, faststart), written atomically. An odd width
+    or height loses its last column or row."""
+    import av
+
+    from dodgeshade.atomic import partial_name
+
+    partial = partial_name(path)
+    try:
+        with av.open(str(partial), mode="w", format="mp4", options={"movflags": "+faststart"}) as container:
+            stream = None
+            for frame_path in frame_paths:
+                rgb = read_frame(frame_path)
+                height, width = rgb.shape[0] & ~1, rgb.shape[1] & ~1
+                if stream is None:
+                    stream = container.add_stream("libx264", rate=Fraction(fps).limit_denominator(1001))
+                    stream.width, stream.height, stream.pix_fmt = width, height, "yuv420p"
+                    stream.options = {"crf": str(MP4_CRF), "preset": MP4_PRESET}
+                frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb[:height, :width]), format="rgb24")
+                container.mux(stream.encode(frame))
+            if stream is not None:
+                container.mux(stream.encode(None))
+        os.replace(partial, path)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
 
 
 class PreviewCollector:

@@ -44,7 +44,9 @@ class RenderOptions:
     samples: int | None = None
     depth: bool = False
     force: bool = False
-    preview: bool = False
+    preview: bool = False  # contact sheet and MP4
+    preview_gif: bool = False
+    scene_data: bool = False  # cameras.jsonl: camera, lights, actors per frame
     png_level: int = 1
     image_format: str = "png"
     resume: bool = False
@@ -69,10 +71,28 @@ class RenderSummary:
     programs: int
     final_state_hash: str
     metrics: list[dict] = field(default_factory=list, repr=False)
+    finish_seconds: float = 0.0  # metrics merge, preview, manifest: after the last frame
+    already_complete: bool = False  # --resume of a finished run: nothing was done
+    manifest: dict = field(default_factory=dict, repr=False)
+    written: list[str] = field(default_factory=list)  # files besides the frames, e.g. preview.mp4
 
     @property
     def fps(self) -> float:
         return self.rendered / self.seconds if self.seconds > 0 else float("inf")
+
+    def as_dict(self) -> dict:
+        """The summary as JSON: the manifest's names where they mean the same."""
+        m = self.manifest
+        keys = ("config", "config_sha256", "seed", "inputs", "source", "frames", "size", "samples", "shading", "format",
+                "platform", "complete", "frames_written", "final_state_hash", "started", "ended", "workers")
+        return {
+            "out": self.out, **{k: m.get(k) for k in keys}, "rendered": self.rendered,
+            "already_complete": self.already_complete, "seconds": round(self.seconds, 3),
+            "finish_seconds": round(self.finish_seconds, 3), "frames_per_s": round(self.fps, 2) if self.rendered else None,
+            "render_ms_median": self.render_ms_median if self.rendered else None,
+            "encode_ms_median": self.encode_ms_median if self.rendered else None,
+            "programs": m.get("programs"), "written": self.written,
+        }  # fmt: skip
 
 
 def package_versions() -> dict:
@@ -188,6 +208,11 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     if options.collect and not options.scheduler:
         raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
     load_resources(config)  # every asset is checked here, before any output is touched
+    if options.preview:
+        from dodgeshade.render.preview import mp4_missing
+
+        if why := mp4_missing():
+            raise UserError(why + " Or leave --preview out (--preview-gif needs only Pillow).")
     gl_threads = options.gl_threads
     if gl_threads is None and options.workers > 1 and not options.scheduler:
         gl_threads = max(1, (os.cpu_count() or 1) // options.workers)  # local workers share this machine's cores
@@ -196,7 +221,7 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         out=str(Path(options.out).resolve()), config_path=str(Path(config.path).resolve()), config_sha256=config.sha256,
         inputs_path=str(Path(script.path).resolve()) if script else None, inputs_sha256=inputs_sha, width=width,
         height=height, samples=samples, shading=options.shading, platform=chosen, image_format=options.image_format,
-        png_level=options.png_level, depth=options.depth, config_overrides=config.overrides,
+        png_level=options.png_level, depth=options.depth, config_overrides=config.overrides, scene_data=options.scene_data,
         checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None, gl_threads=gl_threads,
     )  # fmt: skip
     manifest = {
@@ -205,7 +230,8 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         "inputs": script.path if script else None, "inputs_sha256": inputs_sha, "source": "script" if script else "autopilot",
         "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
         "ticks_per_frame": tpf, "size": [width, height], "samples": samples, "shading": options.shading,
-        "format": options.image_format, "png_level": options.png_level, "depth": options.depth, "platform": chosen,
+        "format": options.image_format, "png_level": options.png_level, "depth": options.depth, "scene_data": options.scene_data,
+        "platform": chosen,
         "gl": None, "programs": None, "packages": package_versions(), "started": _now(), "ended": None,
         "frames_written": 0, "final_state_hash": None,
         "workers": {"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
@@ -215,6 +241,7 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
 
 
 def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None) -> RenderSummary:
+    """`progress(total, initial)` makes the run's dodgeshade.progress.Progress (none: silent)."""
     plan = plan_run(config, options, script)
     executor = _executor(options, progress=None)  # a scheduler that does not answer fails before any output is touched
     try:
@@ -231,15 +258,23 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
 
     frames, job, manifest = plan.frames, plan.job, plan.manifest
     out = OutputFolder(options.out, options.image_format)
+    if options.resume:
+        done = out.resume(manifest)
+        finished = _finished_run(out, frames, done)
+        if finished is not None:  # nothing to do, so nothing is written
+            return _summary(out, job, frames, finished, [], [], 0.0, manifest=finished_manifest(out), already_complete=True)
     with _writing(options.out):
-        done = out.resume(manifest) if options.resume else (out.start_new(options.force) or {})
+        if not options.resume:
+            done = out.start_new(options.force) or {}
         out.write_manifest(manifest)
     todo = [f for f in frames if f not in done]
     began = time.perf_counter()
     results = []
     if todo:
-        if progress:
-            executor.progress = lambda n: progress(len(done) + n, len(frames))
+        bar = progress(len(frames), len(done)) if progress else None
+        if bar is not None:
+            executor.progress = lambda n: bar.update(len(done) + n)
+            executor.count_done = lambda: len(set(read_records(job.out)) - set(done))
         shards = split(todo, 1 if executor.name == "serial" else max(options.workers, 1))
 
         def remaining(shard_frames):
@@ -248,6 +283,8 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
 
         try:
             results = executor.run(job, shards, remaining)
+            if bar is not None:
+                bar.update(len(frames))
         except KeyboardInterrupt:
             have = len(set(done) | set(read_records(job.out)))
             manifest.update(ended=_now(), frames_written=have, interrupted=True)
@@ -256,6 +293,10 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
                 f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to render the rest.",
                 path=options.out,
             ) from None
+        finally:
+            executor.progress = executor.count_done = None
+            if bar is not None:
+                bar.close()
         if options.collect:
             _write_collected(out, job, results, RecordLog)
     elapsed = time.perf_counter() - began
@@ -266,10 +307,11 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
         raise UserError(f"{len(missing)} frames (the first {missing[0]}) were not rendered; run the same command with --resume.",
                         path=options.out)  # fmt: skip
     ordered = [records[f] for f in frames]
+    written = []
     with _writing(options.out):
-        out.finish(ordered)
-        if options.preview:
-            _write_preview(out, frames, plan.tick_rate / plan.ticks_per_frame)
+        written += out.finish(ordered, scene_data=options.scene_data)
+        if options.preview or options.preview_gif:
+            written += _write_preview(out, frames, plan.tick_rate / plan.ticks_per_frame, options)
         if results:
             manifest["gl"] = results[0].gl
             manifest["programs"] = results[0].methods
@@ -277,13 +319,36 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
         if options.resume:
             manifest["resumed"] = True
         out.write_manifest(manifest)
-    fresh = [records[f] for f in todo]
+    finish = time.perf_counter() - began - elapsed
+    return _summary(out, job, frames, ordered, [records[f] for f in todo], results, elapsed, finish, manifest, written=written)
+
+
+def _summary(out, job, frames, ordered, fresh, results, seconds, finish=0.0, manifest=None, already_complete=False,
+             written=()) -> RenderSummary:  # fmt: skip
     return RenderSummary(
-        out=str(out.path), frames=len(ordered), rendered=len(todo), platform=job.platform, size=(job.width, job.height),
-        seconds=elapsed, render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
+        out=str(out.path), frames=len(frames), rendered=len(fresh), platform=job.platform, size=(job.width, job.height),
+        seconds=seconds, render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
         encode_ms_median=statistics.median(r["encode_ms"] for r in fresh) if fresh else 0.0,
         programs=results[0].programs if results else 0, final_state_hash=ordered[-1]["state_hash"], metrics=ordered,
+        finish_seconds=finish, already_complete=already_complete, manifest=manifest or {}, written=list(written),
     )  # fmt: skip
+
+
+def _finished_run(out, frames: range, done: dict[int, dict]) -> list[dict] | None:
+    """The records of a run that --resume finds complete (every frame, merged metrics), else None."""
+    previous = finished_manifest(out)
+    if previous.get("complete") and all(f in done for f in frames) and (out.path / "metrics.jsonl").is_file():
+        return [done[f] for f in frames]
+    return None
+
+
+def finished_manifest(out) -> dict:
+    import json
+
+    try:
+        return json.loads(out.manifest_path.read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 @contextmanager
@@ -327,19 +392,24 @@ def _write_collected(out, job, results, record_log) -> None:
         log.close()
 
 
-def _write_preview(out, frames, fps: float) -> None:
-    import numpy as np
-    from PIL import Image
-
+def _write_preview(out, frames, fps: float, options: RenderOptions) -> list[str]:
+    """The contact sheet and MP4 (--preview) and the GIF (--preview-gif); returns their names."""
     from dodgeshade.atomic import write_bytes_atomic
     from dodgeshade.render.output import frame_name
-    from dodgeshade.render.preview import PreviewCollector
+    from dodgeshade.render.preview import PreviewCollector, read_frame, write_mp4
 
+    paths = [out.path / "frames" / frame_name(index, out.image_format) for index in frames]
+    written = []
+    if options.preview:
+        write_mp4(out.path / "preview.mp4", paths, fps)
+        written.append("preview.mp4")
     preview = PreviewCollector(frames, fps)
-    for position, index in enumerate(frames):
+    for position, (index, path) in enumerate(zip(frames, paths)):
         if preview.wants(position):
-            path = out.path / "frames" / frame_name(index, out.image_format)
-            image = np.load(path) if out.image_format == "npy" else np.asarray(Image.open(path).convert("RGB"))
-            preview.offer(position, index, image)
+            preview.offer(position, index, read_frame(path))
     write_bytes_atomic(out.path / "contact_sheet.png", preview.contact_sheet())
-    write_bytes_atomic(out.path / "preview.gif", preview.gif())
+    written.append("contact_sheet.png")
+    if options.preview_gif:
+        write_bytes_atomic(out.path / "preview.gif", preview.gif())
+        written.append("preview.gif")
+    return written

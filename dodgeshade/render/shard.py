@@ -33,6 +33,7 @@ class RenderJob:
     config_overrides: dict | None = None
     checkpoints: str | None = None
     gl_threads: int | None = None  # LP_NUM_THREADS for llvmpipe in worker processes
+    scene_data: bool = False  # each record also carries the frame's "scene" (dodgeshade/frame/scene_data.py)
 
 
 @dataclass
@@ -104,6 +105,11 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
     resources = load_resources(config)
     builder = FrameBuilder(config, resources, job.width, job.height, job.shading)
     methods = builder.methods(needs_flat(script))
+    scene = None
+    if job.scene_data:
+        from dodgeshade.frame.scene_data import SceneRecorder
+
+        scene = SceneRecorder(builder)
     renderer = GLRenderer(resources, job.width, job.height, samples=job.samples, platform=job.platform, methods=methods,
                           capacities=instance_capacities(config, resources))  # fmt: skip
     play = Playthrough(config, script, inputs_sha256=job.inputs_sha256)
@@ -143,10 +149,14 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
             state = play.state
             if result.first_state_hash is None:
                 result.first_state_hash = state_hash(state)
-            color, depth, stats = renderer.render(builder.describe(state, frame_index), depth=job.depth)
+            frame = builder.describe(state, frame_index)
+            color, depth, stats = renderer.render(frame, depth=job.depth)
             if depth is not None:
                 write_depth_file(job.out, frame_index, depth)
-            writer.submit(frame_index, color.copy(), frame_record(frame_index, state, job.shading, stats, sim_ms))
+            record = frame_record(frame_index, state, job.shading, stats, sim_ms)
+            if scene is not None:
+                record["scene"] = scene.record(frame, state)
+            writer.submit(frame_index, color.copy(), record)
         writer.close()
     except BaseException:
         writer.abandon()

@@ -8,7 +8,7 @@ after their frame, so a retry never duplicates or half-writes anything."""
 from __future__ import annotations
 
 import multiprocessing
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
 from dodgeshade.errors import UserError
@@ -53,7 +53,8 @@ class LocalWorkers:
 
     def __init__(self, workers: int, progress=None):
         self.workers = workers
-        self.progress = progress
+        self.progress = progress  # called with the frames done so far, counted by `count_done`
+        self.count_done = None
 
     def run(self, job: RenderJob, shards: list[list[int]], remaining) -> list[ShardResult]:
         """Run the shards on `workers` processes; retry what a dead worker left undone.
@@ -65,7 +66,7 @@ class LocalWorkers:
             failed = []
             with ProcessPoolExecutor(max_workers=min(self.workers, len(todo)), mp_context=context) as pool:
                 futures = {pool.submit(render_shard, job, frames): (frames, attempt) for frames, attempt in todo}
-                for future in as_completed(futures):
+                for future in self._as_completed(futures):
                     frames, attempt = futures[future]
                     try:
                         results.append(future.result())
@@ -80,6 +81,15 @@ class LocalWorkers:
                         failed.append((frames, attempt + 1))
             todo = [(left, attempt) for frames, attempt in failed if (left := remaining(frames))]
         return results
+
+    def _as_completed(self, futures):
+        """The futures as they finish, reporting progress about once a second meanwhile."""
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+            if self.progress and self.count_done:
+                self.progress(self.count_done())
+            yield from finished
 
 
 class DaskExecutor:
