@@ -75,20 +75,30 @@ def _load_config(path):
 
 @main.command()
 @click.argument("configs", nargs=-1, required=True, metavar="CONFIG...")
-def validate(configs):
+@json_option
+def validate(configs, as_json):
     """Check scene configs without running them."""
+    results = []
     for path in configs:
         config = _load_config(path)
         arena = config.arena
         kinds = {}
         for e in config.enemies:
             kinds[e.behaviour] = kinds.get(e.behaviour, 0) + 1
+        if as_json:
+            results.append({"config": path, "valid": True, "config_sha256": config.sha256,
+                            "arena": {"columns": arena.columns, "rows": arena.rows, "walls": len(arena.wall_cells)},
+                            "enemies": dict(sorted(kinds.items())), "items_max_on_board": config["items"]["max_on_board"],
+                            "item_cells": len(arena.item_cells)})  # fmt: skip
+            continue
         enemies = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
         click.echo(
             f"{path}: valid. Arena {arena.columns} x {arena.rows} cells ({len(arena.wall_cells)} walls), "
             f"{len(config.enemies)} enemies ({enemies}), up to {config['items']['max_on_board']} items on "
             f"{len(arena.item_cells)} spawn cells; config sha256 {config.sha256}."
         )
+    if as_json:
+        echo_json({"valid": True, "configs": results})
 
 
 @main.command()
@@ -250,7 +260,9 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
 @platform_option
 @click.option("--force", is_flag=True, help="Replace previous renders in the jobs' output folders.")
 @click.option("--resume", is_flag=True, help="Finish interrupted renders: render only the frames they lack.")
-def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_name, force, resume):
+@quiet_option
+@json_option
+def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_name, force, resume, quiet, as_json):
     """Render many (config, inputs, output) jobs on the same workers."""
     from dodgeshade.render.batch import run_batch
     from dodgeshade.render.run import RenderOptions
@@ -259,8 +271,18 @@ def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_na
         raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
     options = RenderOptions(out="", platform=platform_name, force=force, resume=resume, workers=workers, scheduler=scheduler,
                             scheduler_timeout=scheduler_timeout, collect=collect)  # fmt: skip
-    summaries = run_batch(jobs_path, options, click.echo)
-    click.echo(f"{jobs_path}: {len(summaries)} jobs, {sum(s.rendered for s in summaries)} frames rendered.")
+    from dodgeshade.render.summary import wall_times
+
+    summaries = run_batch(jobs_path, options, (lambda line: None) if as_json else click.echo, quiet)
+    rendering = sum(s.seconds for s in summaries)
+    times = wall_times(rendering, sum(s.finish_seconds for s in summaries))
+    rendered = sum(s.rendered for s in summaries)
+    if as_json:
+        echo_json({"jobs_file": jobs_path, "jobs": [s.as_dict() for s in summaries], "rendered": rendered,
+                   "rendering_seconds": round(rendering, 3), **times})  # fmt: skip
+        return
+    click.echo(f"{jobs_path}: {len(summaries)} jobs, {rendered} frames rendered; {times['wall_seconds']:.1f} s wall from "
+               f"{times['wall_from']} (start-up {times['startup_seconds']:.1f} s, rendering {rendering:.1f} s).")  # fmt: skip
 
 
 @main.command()
@@ -285,11 +307,16 @@ def info(as_json):
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Also write bench.json and bench.md here.")
 @click.option("--only", "sections", multiple=True, type=click.Choice(list(BENCH_SECTIONS)), help="Run only these sections.")
-def bench(quick, out_dir, sections):
+@quiet_option
+@json_option
+def bench(quick, out_dir, sections, quiet, as_json):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench
 
-    run_bench(quick=quick, out_dir=out_dir, sections=sections or None, echo=click.echo)
+    result = run_bench(quick=quick, out_dir=out_dir, sections=sections or None, echo=None if as_json else click.echo,
+                       quiet=quiet)  # fmt: skip
+    if as_json:
+        echo_json(result)
 
 
 if __name__ == "__main__":

@@ -15,8 +15,7 @@ import threading
 import time
 
 PLAIN_EVERY = 5.0  # seconds between plain lines
-PLAIN_FORMAT = "{desc}: {n_fmt}/{total_fmt}{unit} ({percentage:.0f}%), {rate_fmt}, {elapsed} elapsed, {remaining} to go"
-BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt}{unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
+BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
 
 
 def is_terminal(stream) -> bool:
@@ -27,14 +26,15 @@ def is_terminal(stream) -> bool:
 
 
 class Progress:
-    """`done` of `total` things (`unit`, e.g. " frames") under `label`. `initial` are done
+    """`done` of `total` things (`unit`, e.g. "frames") under `label`. `initial` are done
     before this command started (a resumed render): they count in the total, not in the rate.
     `note` is what is being done now (a bench case, a batch job's folder). With `heartbeat`,
     plain lines keep coming while nothing is counted (steps that last minutes)."""
 
-    def __init__(self, label: str, total: int, *, unit: str = " frames", quiet: bool = False, stream=None,
+    def __init__(self, label: str, total: int, *, unit: str = "frames", quiet: bool = False, stream=None,
                  initial: int = 0, every: float = PLAIN_EVERY, clock=time.monotonic, heartbeat: bool = False):  # fmt: skip
-        self.label, self.total, self.unit, self.initial = label, total, unit, initial
+        self.label, self.total, self.initial = label, total, initial
+        self.unit = unit.strip() or "items"
         self.stream = stream if stream is not None else sys.stderr
         self.mode = "off" if quiet else ("bar" if is_terminal(self.stream) else "plain")
         self.every, self.clock = every, clock
@@ -49,18 +49,28 @@ class Progress:
         if self.mode == "bar":
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, initial=initial, desc=label, unit=unit, file=self.stream,
+            self._bar = tqdm(total=total, initial=initial, desc=label, unit=self.unit, file=self.stream,
                              bar_format=BAR_FORMAT, dynamic_ncols=True, leave=True)  # fmt: skip
         elif self.mode == "plain" and heartbeat:
             self._stop = threading.Event()
             threading.Thread(target=self._beat, daemon=True).start()
 
     def line(self) -> str:
-        """The plain line for where things stand now."""
+        """The plain line for where things stand now: count, share, rate, elapsed, time left."""
         from tqdm import tqdm
 
-        text = tqdm.format_meter(self.done, self.total, self.clock() - self.started, unit=self.unit, prefix=self.label,
-                                 bar_format=PLAIN_FORMAT, initial=self.initial)  # fmt: skip
+        elapsed = self.clock() - self.started
+        counted = self.done - self.initial
+        rate = counted / elapsed if elapsed > 0 and counted > 0 else None
+        if rate is None:
+            speed, left = f"? {self.unit}/s", "?"
+        else:
+            one = self.unit[:-1] if self.unit.endswith("s") else self.unit
+            speed = f"{rate:.1f} {self.unit}/s" if rate >= 1 else f"{1 / rate:.1f} s per {one}"
+            left = tqdm.format_interval((self.total - self.done) / rate)
+        share = f"{100 * self.done / self.total:.0f}%" if self.total else "100%"
+        text = (f"{self.label}: {self.done}/{self.total} {self.unit} ({share}), {speed}, "
+                f"{tqdm.format_interval(elapsed)} elapsed, {left} to go")  # fmt: skip
         return text + (f"; {self.note}" if self.note else "")
 
     def update(self, done: int) -> None:
@@ -85,8 +95,9 @@ class Progress:
             elif self.mode == "plain" and self.clock() - self.last_line >= self.every:
                 self._emit()
 
-    def close(self) -> None:
-        """The last line (plain), or the finished bar. Safe to call twice."""
+    def close(self, failed: bool = False) -> None:
+        """The last line (plain), or the finished bar. Safe to call twice. A run that `failed`
+        gets no last plain line: its error message is what follows."""
         with self._lock:
             if self.closed:
                 return
@@ -96,7 +107,7 @@ class Progress:
             if self.mode == "bar":
                 self._bar.n = self.done
                 self._bar.close()
-            elif self.mode == "plain":
+            elif self.mode == "plain" and not failed:
                 self._emit()
 
     def _emit(self) -> None:
@@ -112,8 +123,8 @@ class Progress:
     def __enter__(self) -> Progress:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, value, traceback) -> None:
+        self.close(failed=kind is not None)
 
 
 class Silent(Progress):
@@ -123,7 +134,7 @@ class Silent(Progress):
         super().__init__(label, total, quiet=True)
 
 
-def reporter(label: str, quiet: bool = False, unit: str = " frames", **options):
+def reporter(label: str, quiet: bool = False, unit: str = "frames", **options):
     """A `make(total, initial=0)` for library functions that make their own Progress once they
     know how much there is to do."""
 

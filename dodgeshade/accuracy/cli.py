@@ -8,7 +8,15 @@ from pathlib import Path
 
 import click
 
-from dodgeshade.cli_options import inputs_option, mismatch_option, platform_option, shading_option
+from dodgeshade.cli_options import (
+    echo_json,
+    inputs_option,
+    json_option,
+    mismatch_option,
+    platform_option,
+    quiet_option,
+    shading_option,
+)
 from dodgeshade.errors import EXIT_MISMATCH
 
 
@@ -23,7 +31,10 @@ from dodgeshade.errors import EXIT_MISMATCH
 @click.option("--exact", is_flag=True, help="Also write the unquantised colours, exact/frame_NNNNNN.npy (float32).")
 @click.option("--force", is_flag=True, help="Replace a previous reference run in a non-empty --out folder.")
 @mismatch_option
-def reference(config_path, out_dir, inputs_path, frames, size, shading, samples, exact, force, allow_config_mismatch):
+@quiet_option
+@json_option
+def reference(config_path, out_dir, inputs_path, frames, size, shading, samples, exact, force, allow_config_mismatch, quiet,
+              as_json):  # fmt: skip
     """Render frames with the float64 reference renderer (the same frames render would draw)."""
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
@@ -38,11 +49,12 @@ def reference(config_path, out_dir, inputs_path, frames, size, shading, samples,
         check_config_matches(script, config, allow_config_mismatch)
     options = ReferenceOptions(out=out_dir, frames=frames, size=parse_size(size) if size else None, shading=shading,
                                samples=int(samples) if samples else None, exact=exact, force=force)  # fmt: skip
-    progress = None
-    if sys.stderr.isatty():
-        def progress(done, total):
-            click.echo(f"\rreference: {done}/{total} frames", err=True, nl=done == total)
-    manifest = reference_run(config, options, script, progress)
+    from dodgeshade.progress import reporter
+
+    manifest = reference_run(config, options, script, reporter("reference", quiet))
+    if as_json:
+        echo_json({"out": out_dir, **{k: v for k, v in manifest.items() if k != "command"}})
+        return
     width, height = manifest["size"]
     click.echo(f"{out_dir}: {manifest['frames_written']} reference frames at {width}x{height}, {manifest['samples']} "
                f"sample(s), {manifest['seconds_per_frame']} s per frame.")  # fmt: skip
@@ -80,7 +92,9 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
 @click.option("--size", default="160x120", show_default=True, help="Size of the game scene's frames.")
 @platform_option
 @click.option("--quick", is_flag=True, help="Fewer cases and levels, for a fast look.")
-def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, quick):
+@quiet_option
+@json_option
+def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, quick, quiet, as_json):
     """Measure the GL renderer against the reference and the exact surfaces (README "Accuracy")."""
     from dodgeshade.atomic import write_text_atomic
     from dodgeshade.runs.frame_range import parse_size
@@ -89,11 +103,16 @@ def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, qui
     chosen = select_platform(platform_name)  # before anything imports OpenGL
     from dodgeshade.accuracy.study import GL, SceneSpec, report
 
+    from dodgeshade.accuracy.study import PARTS
     from dodgeshade.package_data import bundled_config
+    from dodgeshade.progress import Progress
 
     spec = SceneSpec(config_path or str(bundled_config("default")), inputs_path, frames, parse_size(size))
-    data = report(GL(chosen), spec, quick, echo=click.echo)
+    with Progress("accuracy", len(PARTS), unit="parts", quiet=quiet, heartbeat=True) as progress:
+        data = report(GL(chosen), spec, quick, echo=None if as_json else click.echo, progress=progress)
     if out_dir:
         Path(out_dir).mkdir(parents=True, exist_ok=True)
         write_text_atomic(Path(out_dir) / "accuracy.md", data["markdown"])
         write_text_atomic(Path(out_dir) / "accuracy.json", json.dumps(data, indent=2) + "\n")
+    if as_json:
+        echo_json(data)

@@ -84,7 +84,8 @@ def described_frames(config: SceneConfig, script: InputScript | None, frames: ra
 
 
 def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputScript | None = None, progress=None) -> dict:
-    """Render the frames asked for with the reference renderer; returns the manifest."""
+    """Render the frames asked for with the reference renderer; returns the manifest.
+    `progress(total)` makes the run's dodgeshade.progress.Progress (none: silent)."""
     from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.reference.render import ReferenceRenderer
     from dodgeshade.frame.scene import load_resources
@@ -110,6 +111,19 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
     }  # fmt: skip
     write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")
     began = time.perf_counter()
+    bar = progress(len(frames)) if progress else None
+    try:
+        _render_frames(config, script, frames, builder, renderer, options, out, manifest, bar)
+    finally:
+        if bar is not None:
+            bar.close(failed=sys.exc_info()[0] is not None)
+    manifest.update(complete=True, ended=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                    seconds_per_frame=round((time.perf_counter() - began) / max(len(frames), 1), 3))  # fmt: skip
+    write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")
+    return manifest
+
+
+def _render_frames(config, script, frames, builder, renderer, options, out, manifest, bar) -> None:
     for done, (index, frame) in enumerate(described_frames(config, script, frames, builder), start=1):
         image = renderer.render(frame)
         write_bytes_atomic(out / "frames" / frame_name(index), encode_png(image.color))
@@ -119,9 +133,5 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
             np.save(buffer, image.exact.astype(np.float32))
             write_bytes_atomic(out / "exact" / frame_name(index, "npy"), buffer.getvalue())
         manifest["frames_written"] = done
-        if progress:
-            progress(done, len(frames))
-    manifest.update(complete=True, ended=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                    seconds_per_frame=round((time.perf_counter() - began) / max(len(frames), 1), 3))  # fmt: skip
-    write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")
-    return manifest
+        if bar is not None:
+            bar.update(done)

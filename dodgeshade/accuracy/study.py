@@ -174,14 +174,24 @@ def analytic_accuracy(gl: GL, quick: bool = False):
     return rows
 
 
-def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print) -> dict:
-    """Everything above, as markdown sections (echoed as they are done) and a JSON-able dict."""
+PARTS = ("the game scene", "hard cases", "the seed's formulas", "tessellations")
+
+
+def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print, progress=None) -> dict:
+    """Everything above, as markdown sections (echoed as they are done, unless `echo` is None)
+    and a JSON-able dict. `progress`, a dodgeshade.progress.Progress over PARTS, is told each part."""
     sections, data = [], {}
+    if progress is not None:
+        progress.describe(PARTS[0])
 
     def section(title, lines):
         text = f"### {title}\n\n" + "\n".join(lines) + "\n"
         sections.append(text)
-        echo(text)
+        if echo is not None:
+            echo(text)
+        if progress is not None:
+            progress.update(len(sections))
+            progress.describe(PARTS[len(sections)] if len(sections) < len(PARTS) else "")
 
     scene_rows = scene_accuracy(gl, scene, texture_filters=("exact",) if quick else ("exact", "fast"))
     section(f"{scene.config} at {scene.size[0]}x{scene.size[1]}, frames {scene.frames}: GL against the reference", table(scene_rows, "method"))

@@ -85,20 +85,30 @@ def targets_table(result: dict) -> list[str]:
     return ["Targets, from this run:", "", "| target | measured | |", "|---|---:|---|", *rows]
 
 
-def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
-    wanted = set(sections or SECTIONS)
+def run_bench(*, quick: bool, out_dir: str | None, sections, echo, quiet: bool = True) -> dict:
+    """Run the sections (progress on stderr names the section, the case and how many sections
+    remain, unless `quiet`); echo the tables unless `echo` is None."""
+    from dodgeshade.bench.timing import cases_announced_to
+    from dodgeshade.progress import Progress
+
+    wanted = [name for name in SECTIONS if name in set(sections or SECTIONS)]
     result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
     lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
-    for name in SECTIONS:
-        if name in wanted:
+    with Progress("bench", len(wanted), unit="sections", quiet=quiet, heartbeat=True) as progress:
+        for done, name in enumerate(wanted):
+            progress.describe(f"section {name}")
             module = importlib.import_module(f"dodgeshade.bench.{SECTIONS[name][0]}")
             run, *tables = SECTIONS[name][1:]
-            result[name] = getattr(module, run)(quick)
+            with cases_announced_to(lambda case, name=name: progress.describe(f"section {name}, case {case}")):
+                result[name] = getattr(module, run)(quick)
+            progress.update(done + 1)
             for table in tables:
                 lines += [""] + getattr(module, table)(result[name])
+        progress.describe("")
     lines += [""] + targets_table(result)
     text = "\n".join(lines) + "\n"
-    echo(text)
+    if echo is not None:
+        echo(text)
     if out_dir:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)

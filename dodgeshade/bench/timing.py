@@ -4,7 +4,25 @@ from __future__ import annotations
 
 import statistics
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
+
+_listener = None  # while the bench runs: told the name of each case as it starts (its progress line)
+
+
+@contextmanager
+def cases_announced_to(listener):
+    global _listener
+    _listener, before = listener, _listener
+    try:
+        yield
+    finally:
+        _listener = before
+
+
+def announce(case: str) -> None:
+    if _listener is not None:
+        _listener(case)
 
 
 @dataclass
@@ -33,8 +51,9 @@ class Timing:
 def interleaved(cases: dict, repeats: int, unit_count: dict) -> dict[str, Timing]:
     """Time each case `repeats` times, round-robin, so that machine noise hits all alike."""
     samples = {name: [] for name in cases}
-    for _ in range(repeats):
+    for round_ in range(repeats):
         for name, run in cases.items():
+            announce(f"{name}, round {round_ + 1} of {repeats}")
             started = time.perf_counter()
             run()
             samples[name].append(time.perf_counter() - started)
@@ -48,6 +67,7 @@ def run_child(module: str, *args: str, timeout: float = 3600) -> dict:
     import subprocess
     import sys
 
+    announce(f"{module.rsplit('.', 1)[-1]} {' '.join(args)} (a child process)".replace("  ", " "))
     done = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=timeout)
     if done.returncode != 0:
         return {"error": done.stderr.strip()[-500:] or f"exit status {done.returncode}"}

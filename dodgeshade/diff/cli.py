@@ -8,6 +8,7 @@ import sys
 
 import click
 
+from dodgeshade.cli_options import echo_json, json_option, quiet_option
 from dodgeshade.errors import EXIT_MISMATCH
 
 # The defaults of dodgeshade.diff.gates.Gates, repeated so that --help does not import numpy;
@@ -60,14 +61,17 @@ def _gates(threshold, max_fraction, blob_limit, hard_cap):
 @click.option("--report-limit", type=click.IntRange(1), default=50, show_default=True,
               help="Frames shown with pictures in the report; the rest are listed.")  # fmt: skip
 @click.option("-v", "--verbose", is_flag=True, help="List every frame, not only those that fail.")
-def diff(expected, actual, report_dir, as_json, threshold, max_fraction, blob_limit, hard_cap, report_limit, verbose):
+@quiet_option
+def diff(expected, actual, report_dir, as_json, threshold, max_fraction, blob_limit, hard_cap, report_limit, verbose, quiet):
     """Compare frames with approved goldens: two PNG files, or two render output folders
     (frames matched by name). Exit 0 if every frame matches a golden, 1 if any differs, is
     missing or is new, 2 on bad input. The gates are in the README; a dodgeshade-gates.toml
     next to the goldens overrides them per test, with a reason."""
     from dodgeshade.diff.run import diff_paths
+    from dodgeshade.progress import reporter
 
-    result = diff_paths(expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap))
+    result = diff_paths(expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap),
+                        progress=reporter("diff", quiet))  # fmt: skip
     if report_dir:
         from dodgeshade.diff.report import write_report
 
@@ -92,13 +96,20 @@ def golden():
 @click.option("--add-alternate", is_flag=True,
               help="Approve a differing frame as a new alternate (NAME.altN.png) instead of replacing its closest golden.")
 @click.option("--dry-run", is_flag=True, help="Say what would be copied; write nothing.")
-def update(golden_dir, actual_dir, threshold, max_fraction, blob_limit, hard_cap, add_alternate, dry_run):
+@quiet_option
+@json_option
+def update(golden_dir, actual_dir, threshold, max_fraction, blob_limit, hard_cap, add_alternate, dry_run, quiet, as_json):
     """Copy the frames of ACTUAL_DIR that differ from their goldens, or have none, into
     GOLDEN_DIR (which must exist), and list the goldens no frame uses any more. Frames that
     pass the gates are left alone."""
     from dodgeshade.diff.goldens import apply_update, plan_update
+    from dodgeshade.progress import reporter
 
-    plan = plan_update(golden_dir, actual_dir, _gates(threshold, max_fraction, blob_limit, hard_cap), add_alternate=add_alternate)
+    plan = plan_update(golden_dir, actual_dir, _gates(threshold, max_fraction, blob_limit, hard_cap), add_alternate=add_alternate,
+                       progress=reporter("golden update: comparing", quiet))  # fmt: skip
     if not dry_run:
         apply_update(plan)
-    click.echo("\n".join(plan.lines(dry_run=dry_run)))
+    if as_json:
+        echo_json(plan.as_dict(dry_run=dry_run))
+    else:
+        click.echo("\n".join(plan.lines(dry_run=dry_run)))

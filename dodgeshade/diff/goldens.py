@@ -34,6 +34,18 @@ class UpdatePlan:
     def copies(self) -> list[Copy]:
         return self.replaced + self.added
 
+    def as_dict(self, *, dry_run: bool) -> dict:
+        """What was (or, with dry_run, would be) copied, as JSON."""
+        def copy(c: Copy) -> dict:
+            return {"name": c.verdict.name, "source": str(c.source), "destination": str(c.destination), "why": c.why}
+
+        return {
+            "golden_dir": str(self.result.expected), "actual_dir": str(self.result.actual), "dry_run": dry_run,
+            "replaced": [copy(c) for c in self.replaced], "added": [copy(c) for c in self.added],
+            "kept": sum(1 for f in self.result.frames if f.ok), "unused": [str(p) for p in self.unused],
+            "gates": self.result.gates.as_dict(),
+        }  # fmt: skip
+
     def lines(self, *, dry_run: bool) -> list[str]:
         verb = {"replace": "would replace" if dry_run else "replaced", "add": "would add" if dry_run else "added"}
         out = [f"{verb['replace']} {shown(c.destination)} with {shown(c.source)} ({c.why})" for c in self.replaced]
@@ -48,7 +60,7 @@ class UpdatePlan:
         return out
 
 
-def plan_update(golden_dir, actual_dir, gates: Gates = Gates(), *, add_alternate: bool = False) -> UpdatePlan:
+def plan_update(golden_dir, actual_dir, gates: Gates = Gates(), *, add_alternate: bool = False, progress=None) -> UpdatePlan:
     """What `golden update` would do; every frame it would copy has been decoded (no corrupt golden)."""
     golden_dir, actual_dir = Path(golden_dir), Path(actual_dir)
     if not golden_dir.is_dir():
@@ -59,7 +71,7 @@ def plan_update(golden_dir, actual_dir, gates: Gates = Gates(), *, add_alternate
         )
     if not actual_dir.is_dir():
         raise UserError("is not a folder; expected a render output folder.", path=actual_dir)
-    result = diff_paths(golden_dir, actual_dir, gates, size_mismatch="differ", flip=False)
+    result = diff_paths(golden_dir, actual_dir, gates, size_mismatch="differ", flip=False, progress=progress)
     plan = UpdatePlan(result)
     frames_dir = result.golden_folder.frames_dir
     for verdict in result.frames:

@@ -3,6 +3,8 @@ gates in force for it; the verdicts, their one-line wording and their JSON form.
 
 from __future__ import annotations
 
+import sys
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -151,11 +153,12 @@ class DiffResult:
 
 
 def diff_paths(expected, actual, gates: Gates = Gates(), *, size_mismatch: str = "error", flip: bool = True,
-               allow_empty_goldens: bool = True) -> DiffResult:  # fmt: skip
+               allow_empty_goldens: bool = True, progress=None) -> DiffResult:  # fmt: skip
     """Compare EXPECTED with ACTUAL: two PNG files, or two folders (render output or plain PNGs).
 
     `size_mismatch="error"` refuses frames of another size than their goldens (a UserError);
-    "differ" counts them as differing (what `golden update` needs to approve a new size)."""
+    "differ" counts them as differing (what `golden update` needs to approve a new size).
+    `progress(total)` makes a dodgeshade.progress.Progress over the frames of two folders."""
     from dodgeshade.diff.environment import fingerprint
 
     expected, actual = Path(expected), Path(actual)
@@ -165,7 +168,7 @@ def diff_paths(expected, actual, gates: Gates = Gates(), *, size_mismatch: str =
     if expected.is_file() and actual.is_file():
         return _diff_files(expected, actual, gates, size_mismatch, flip, fingerprint)
     if expected.is_dir() and actual.is_dir():
-        return _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, allow_empty_goldens)
+        return _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, allow_empty_goldens, progress)
     kinds = {True: "a folder", False: "a file"}
     raise UserError(
         f"expected two PNG files or two folders, found {kinds[expected.is_dir()]} (expected side) and "
@@ -186,28 +189,40 @@ def _diff_files(expected, actual, gates, size_mismatch, flip, fingerprint) -> Di
     return DiffResult(expected, actual, "files", gates, [verdict], overrides, env)
 
 
-def _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, allow_empty) -> DiffResult:
+def _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, allow_empty, progress=None) -> DiffResult:
     golden_folder = folders.open_folder(expected, "expected", allow_empty=allow_empty)
     actual_folder = folders.open_folder(actual, "actual")
     overrides = read_overrides(find_overrides([golden_folder.root, golden_folder.frames_dir]))
     goldens = folders.group_goldens(golden_folder.pngs)
     names = sorted(set(goldens) | set(actual_folder.pngs), key=folders.natural_key)
     verdicts = []
-    for name in names:
-        frame_gates, applied = overrides.for_frame(name, gates)
-        actual_png = actual_folder.pngs.get(name)
-        if actual_png is None:
-            verdict = FrameVerdict(name, "missing", goldens[name], None, goldens[name][0], frame_gates,
-                                   note=f"no {name}.png in {actual_folder.frames_dir}")  # fmt: skip
-        elif name not in goldens:
-            verdict = FrameVerdict(name, "new", [], actual_png, None, frame_gates,
-                                   note=f"no golden {name}.png in {golden_folder.frames_dir}")  # fmt: skip
-        else:
-            verdict = compare_frame(name, goldens[name], actual_png, frame_gates, size_mismatch=size_mismatch, flip=flip)
-        verdict.overrides = applied
-        verdicts.append(verdict)
+    bar = progress(len(names)) if progress else None
+    try:
+        for name in names:
+            verdicts.append(_folder_verdict(name, goldens, actual_folder, golden_folder, overrides, gates, size_mismatch, flip))
+            if bar is not None:
+                bar.update(len(verdicts))
+    finally:
+        if bar is not None:
+            bar.close(failed=sys.exc_info()[0] is not None)
     env = fingerprint((golden_folder.manifest, golden_folder.manifest_problem), (actual_folder.manifest, actual_folder.manifest_problem))
     return DiffResult(expected, actual, "folders", gates, verdicts, overrides, env, golden_folder, actual_folder)
+
+
+def _folder_verdict(name, goldens, actual_folder, golden_folder, overrides, gates, size_mismatch, flip) -> FrameVerdict:
+    """One frame of two folders: missing, new, or compared with its goldens."""
+    frame_gates, applied = overrides.for_frame(name, gates)
+    actual_png = actual_folder.pngs.get(name)
+    if actual_png is None:
+        verdict = FrameVerdict(name, "missing", goldens[name], None, goldens[name][0], frame_gates,
+                               note=f"no {name}.png in {actual_folder.frames_dir}")  # fmt: skip
+    elif name not in goldens:
+        verdict = FrameVerdict(name, "new", [], actual_png, None, frame_gates,
+                               note=f"no golden {name}.png in {golden_folder.frames_dir}")  # fmt: skip
+    else:
+        verdict = compare_frame(name, goldens[name], actual_png, frame_gates, size_mismatch=size_mismatch, flip=flip)
+    verdict.overrides = applied
+    return verdict
 
 
 def compare_frame(name: str, goldens: list[Path], actual: Path, gates: Gates = Gates(), *,

@@ -58,8 +58,10 @@ def load_jobs(path: str) -> list[dict]:
     return out
 
 
-def run_batch(path: str, base_options, echo) -> list:
-    """Check every job, then render them one after another on the same executor."""
+def run_batch(path: str, base_options, echo, quiet: bool = True) -> list:
+    """Check every job, then render them one after another on the same executor; progress
+    (unless `quiet`) shows "job i of n" and that job's frames."""
+    from dodgeshade.progress import reporter
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
     from dodgeshade.runs.frame_range import parse_size
@@ -82,9 +84,10 @@ def run_batch(path: str, base_options, echo) -> list:
     summaries = []
     try:
         for job, config, script, options, plan in planned:
-            summary = execute_run(plan, config, script, options, executor)
-            echo(f"job {job['number']}: {summary.out}: {summary.rendered} of {summary.frames} frames rendered; "
-                 f"final state hash {summary.final_state_hash}")  # fmt: skip
+            label = f"job {job['number']} of {len(planned)}"
+            summary = execute_run(plan, config, script, options, executor, reporter(label, quiet))
+            done = "already complete" if summary.already_complete else f"{summary.rendered} of {summary.frames} frames rendered"
+            echo(f"job {job['number']}: {summary.out}: {done}; final state hash {summary.final_state_hash}")
             summaries.append(summary)
     finally:
         if hasattr(executor, "close"):

@@ -296,7 +296,7 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
         finally:
             executor.progress = executor.count_done = None
             if bar is not None:
-                bar.close()
+                bar.close(failed=sys.exc_info()[0] is not None)
         if options.collect:
             _write_collected(out, job, results, RecordLog)
     elapsed = time.perf_counter() - began

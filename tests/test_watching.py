@@ -1,0 +1,297 @@
+"""Runs you can watch and use: progress on stderr, honest summaries, the MP4 preview, --json on
+every command, per-frame scene data, shell completion."""
+
+import io
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import click
+import numpy as np
+import pytest
+
+from dodgeshade.progress import Progress
+
+from conftest import CONFIGS, ROOT, run_cli
+
+TINY = CONFIGS / "tiny.toml"
+
+
+class FakeClock:
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+class Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+# --- progress ---------------------------------------------------------------------------------
+
+
+def test_plain_progress_prints_a_line_every_few_seconds_and_at_the_end():
+    clock, stream = FakeClock(), io.StringIO()
+    progress = Progress("render", 100, stream=stream, every=5.0, clock=clock)
+    for done in range(1, 101):
+        clock.now += 0.25  # 4 frames/s: 25 s in all
+        progress.update(done)
+    progress.close()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 6  # at 5, 10, 15, 20 s and 25 s (the 25 s update), then the closing line
+    assert lines[0] == "render: 20/100 frames (20%), 4.0 frames/s, 00:05 elapsed, 00:20 to go"
+    assert lines[-1] == "render: 100/100 frames (100%), 4.0 frames/s, 00:25 elapsed, 00:00 to go"
+    assert "\r" not in stream.getvalue()
+
+
+def test_resumed_frames_count_in_the_total_but_not_in_the_rate():
+    clock, stream = FakeClock(), io.StringIO()
+    progress = Progress("render", 100, stream=stream, initial=60, clock=clock)
+    clock.now += 10.0
+    progress.update(80)
+    progress.close()
+    assert stream.getvalue().splitlines()[-1].startswith("render: 80/100 frames (80%), 2.0 frames/s, 00:10 elapsed, 00:10")
+
+
+def test_slow_steps_show_seconds_per_step_and_what_is_being_done():
+    clock, stream = FakeClock(), io.StringIO()
+    progress = Progress("bench", 4, unit="sections", stream=stream, every=0.0, clock=clock)
+    clock.now += 30.0
+    progress.describe("section render, case osmesa")
+    clock.now += 30.0
+    progress.update(1)
+    lines = stream.getvalue().splitlines()
+    assert lines[0].endswith("; section render, case osmesa") and lines[0].startswith("bench: 0/4 sections (0%), ?")
+    assert lines[1].startswith("bench: 1/4 sections (25%), 60.0 s per section, 01:00 elapsed, 03:00 to go")
+
+
+def test_quiet_progress_prints_nothing_and_a_terminal_gets_a_bar():
+    stream = Terminal()
+    quiet = Progress("render", 10, stream=stream, quiet=True)
+    quiet.update(10)
+    quiet.close()
+    assert stream.getvalue() == ""
+    bar = Progress("render", 10, stream=stream)
+    bar.update(5)
+    bar.close()
+    text = stream.getvalue()
+    assert "\r" in text and "5/10 frames" in text and "frames/s" in text
+
+
+def test_bench_cases_are_announced_while_they_run():
+    from dodgeshade.bench.timing import cases_announced_to, interleaved
+
+    heard = []
+    with cases_announced_to(heard.append):
+        interleaved({"a": lambda: None, "b": lambda: None}, 2, {"a": 1, "b": 1})
+    interleaved({"c": lambda: None}, 1, {"c": 1})  # nobody listening: nothing heard
+    assert heard == ["a, round 1 of 2", "b, round 1 of 2", "a, round 2 of 2", "b, round 2 of 2"]
+
+
+def test_render_outside_a_terminal_reports_progress_on_stderr_and_results_on_stdout(tmp_path):
+    result = run_cli("render", TINY, "--out", tmp_path / "o", "--frames", "0:6", "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.splitlines()[-1].startswith("render: 6/6 frames (100%), ")
+    assert "frames/s" in result.stderr and "render:" not in result.stdout
+    assert result.stdout.startswith(f"{tmp_path / 'o'}: 6 frames at 64x48")
+    quiet = run_cli("render", TINY, "--out", tmp_path / "q", "--frames", "0:6", "--size", "64x48", "--quiet")
+    assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+# --- summaries --------------------------------------------------------------------------------
+
+
+def test_render_summary_counts_the_start_up_in_the_wall_time(tmp_path):
+    began = time.perf_counter()
+    result = run_cli("render", TINY, "--out", tmp_path / "o", "--frames", "0:4", "--size", "64x48", "--json")
+    outside = time.perf_counter() - began
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["wall_from"] == "process start"
+    parts = summary["startup_seconds"] + summary["seconds"] + summary["finish_seconds"]
+    assert summary["wall_seconds"] == pytest.approx(parts, abs=0.05)
+    # Python's own start and the imports are in it: more than the run's own timing, less than what the test saw.
+    assert summary["startup_seconds"] > 0.1 and summary["seconds"] < summary["wall_seconds"] <= outside
+
+
+def test_resume_of_a_complete_run_says_so_and_touches_nothing(tmp_path):
+    out = tmp_path / "o"
+    args = ("render", TINY, "--out", out, "--frames", "0:5", "--size", "64x48", "--scene-data")
+    assert run_cli(*args).returncode == 0
+    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(out.rglob("*")) if p.is_file()}
+    result = run_cli(*args, "--resume")
+    assert result.returncode == 0, result.stderr
+    assert "already complete" in result.stdout and "nothing was rendered or written" in result.stdout
+    after = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(out.rglob("*")) if p.is_file()}
+    assert after == before
+    again = json.loads(run_cli(*args, "--resume", "--json").stdout)
+    assert again["already_complete"] is True and again["rendered"] == 0 and again["complete"] is True
+
+
+# --- preview ----------------------------------------------------------------------------------
+
+
+def test_preview_is_an_mp4_a_browser_plays(tmp_path):
+    av = pytest.importorskip("av")
+    out = tmp_path / "o"
+    result = run_cli("render", TINY, "--out", out, "--frames", "0:24", "--size", "81x61", "--preview")
+    assert result.returncode == 0, result.stderr
+    assert not (out / "preview.gif").exists() and (out / "contact_sheet.png").exists()
+    data = (out / "preview.mp4").read_bytes()
+    assert data.find(b"moov") < data.find(b"mdat")  # faststart: the index first, so playback starts at once
+    with av.open(str(out / "preview.mp4")) as container:
+        stream = container.streams.video[0]
+        assert stream.codec_context.name == "h264" and stream.codec_context.pix_fmt == "yuv420p"
+        frames = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+    assert len(frames) == 24 and frames[0].shape == (60, 80, 3)  # even sizes: yuv420p halves both
+    # It is the render, not a blank: the decoded frame is close to the PNG it came from.
+    from PIL import Image
+
+    png = np.asarray(Image.open(out / "frames" / "frame_000012.png").convert("RGB"))[:60, :80].astype(int)
+    assert np.abs(frames[12].astype(int) - png).mean() < 12
+
+
+def test_preview_gif_only_on_request(tmp_path):
+    out = tmp_path / "o"
+    result = run_cli("render", TINY, "--out", out, "--frames", "0:6", "--size", "64x48", "--preview-gif")
+    assert result.returncode == 0, result.stderr
+    assert (out / "preview.gif").exists() and not (out / "preview.mp4").exists()
+
+
+# --- JSON -------------------------------------------------------------------------------------
+
+
+def _leaf_commands(command, path=()):
+    if isinstance(command, click.Group):
+        ctx = click.Context(command)
+        for name in command.list_commands(ctx):
+            yield from _leaf_commands(command.get_command(ctx, name), (*path, name))
+    else:
+        yield " ".join(path), command
+
+
+def test_every_command_has_json():
+    from dodgeshade.cli import main
+
+    commands = dict(_leaf_commands(main))
+    assert {"render", "batch", "validate", "bench", "reference", "accuracy", "golden update", "diff"} <= set(commands)
+    lacking = [name for name, command in commands.items() if "--json" not in {o for p in command.params for o in p.opts}]
+    assert lacking == []
+
+
+def test_json_summaries_use_the_manifests_names(tmp_path):
+    out = tmp_path / "o"
+    summary = json.loads(run_cli("render", TINY, "--out", out, "--frames", "0:3", "--size", "64x48", "--json").stdout)
+    manifest = json.loads((out / "manifest.json").read_text())
+    for key in ("config", "config_sha256", "seed", "frames", "size", "platform", "final_state_hash", "frames_written"):
+        assert summary[key] == manifest[key]
+    valid = json.loads(run_cli("validate", TINY, "--json").stdout)
+    assert valid["configs"][0]["config_sha256"] == manifest["config_sha256"]
+    golden = tmp_path / "golden"
+    golden.mkdir()
+    update = json.loads(run_cli("golden", "update", golden, out, "--json").stdout)
+    assert [c["name"] for c in update["added"]] == ["frame_000000", "frame_000001", "frame_000002"]
+    assert update["dry_run"] is False and len(list(golden.rglob("*.png"))) == 3
+
+
+# --- scene data -------------------------------------------------------------------------------
+
+
+def _eye_distance(depth: float, near: float, far: float) -> float:
+    return 2.0 * near * far / (far + near - (2.0 * depth - 1.0) * (far - near))
+
+
+def test_scene_data_projects_the_player_and_enemies_onto_their_pixels(tmp_path):
+    from dodgeshade.config import load_config
+    from dodgeshade.frame.scene import load_resources, mesh_key
+    from dodgeshade.frame.scene_data import project
+
+    # The top-down camera (one tap of c) sees every actor unhidden by walls; the player walks about.
+    config = load_config(TINY)
+    script = tmp_path / "walk.inputs"
+    header = [f"config_sha256 {config.sha256}", f"seed {config['game']['seed']}", "ticks 240", "checkpoint_every 0"]
+    events = ["0 c +right", "40 -right +down", "90 -down +left", "150 -left +up"]
+    script.write_text("\n".join(["dodgeshade-inputs 1", *header, "---", *events]) + "\n")
+    out = tmp_path / "o"
+    result = run_cli("render", TINY, "--out", out, "--inputs", script, "--frames", "1:120:7", "--size", "160x120",
+                     "--samples", "1", "--depth", "--scene-data")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    cameras = [json.loads(line) for line in (out / "cameras.jsonl").read_text().splitlines()]
+    assert [c["frame"] for c in cameras] == list(range(1, 120, 7))
+    assert "scene" not in json.loads((out / "metrics.jsonl").read_text().splitlines()[0])
+    assert len({tuple(c["player"]["position"]) for c in cameras}) >= 8  # it moved
+    meshes = load_resources(config).meshes
+    # How far a mesh's visible surface can be in front of its centre: half its bounding box's diagonal.
+    reach = {}
+    for kind, name in [("player", config["player"]["mesh"])] + [("enemy", e.mesh) for e in config.enemies]:
+        points = np.concatenate([p.positions for p in meshes[mesh_key(kind, name)].parts])
+        reach[kind] = np.linalg.norm(points.max(axis=0) - points.min(axis=0)) / 2.0
+    checked = 0
+    for camera in cameras:
+        K, pose = np.array(camera["K"]), np.array(camera["world_to_camera"])
+        depth = np.load(out / "depth" / f"frame_{camera['frame']:06d}.npy")
+        actors = [("player", camera["player"])] + [("enemy", e) for e in camera["enemies"]]
+        for kind, actor in actors:
+            if not actor["visible"]:
+                continue
+            u, v, z = project(K, pose, actor["center"])
+            assert 0 <= u < camera["width"] and 0 <= v < camera["height"] and z > 0  # in view; OpenCV: in front is +z
+            seen = _eye_distance(float(depth[round(v), round(u)]), camera["near"], camera["far"])
+            # The actor's own surface: in front of its centre by at most its reach, never the floor behind it.
+            assert z - reach[kind] <= seen <= z + 1e-3, (camera["frame"], kind, u, v, z, seen)
+            checked += 1
+    assert checked >= 30
+
+
+def test_scene_data_is_written_only_when_asked(tmp_path):
+    out = tmp_path / "o"
+    assert run_cli("render", TINY, "--out", out, "--frames", "0:2", "--size", "64x48").returncode == 0
+    assert not (out / "cameras.jsonl").exists()
+
+
+def test_intrinsics_of_an_off_centre_projection_match_gl():
+    from dodgeshade.frame.description import look_at, perspective
+    from dodgeshade.frame.scene_data import GL_TO_CV, intrinsics, project
+
+    width, height = 200, 100
+    projection = perspective(1.0, width / height, 0.1, 50.0)
+    projection[0, 2], projection[1, 2] = 0.2, -0.1  # a shifted lens
+    view = look_at((1.0, 2.0, 3.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    point = np.array([0.3, 0.2, -0.4, 1.0])
+    clip = projection @ view @ point
+    ndc = clip[:3] / clip[3]
+    # GL's window: x from the left, y from the bottom, pixel centres at .5; images count rows from the top.
+    u_gl, v_gl = (ndc[0] + 1) / 2 * width - 0.5, height - (ndc[1] + 1) / 2 * height - 0.5
+    u, v, z = project(intrinsics(projection, width, height), GL_TO_CV @ view, point[:3])
+    assert (u, v) == pytest.approx((u_gl, v_gl), abs=1e-9) and z == pytest.approx(-(view @ point)[2])
+
+
+# --- shell completion -------------------------------------------------------------------------
+
+ENTRY_POINT = str(Path(sys.executable).parent / "dodgeshade")  # completion keys on the program's name
+
+
+def _complete(**env):
+    return subprocess.run([ENTRY_POINT], capture_output=True, text=True, cwd=ROOT, timeout=60, env={**os.environ, **env})
+
+
+@pytest.mark.parametrize("shell, marker", [("bash", "complete -o nosort -F"), ("zsh", "compdef"),
+                                           ("fish", "complete --no-files --command dodgeshade")])  # fmt: skip
+def test_completion_script_is_produced(shell, marker):
+    done = _complete(_DODGESHADE_COMPLETE=f"{shell}_source")
+    assert done.returncode == 0, done.stderr
+    assert marker in done.stdout and "_DODGESHADE_COMPLETE" in done.stdout
+
+
+def test_completion_offers_the_commands_and_options():
+    done = _complete(_DODGESHADE_COMPLETE="bash_complete", COMP_WORDS="dodgeshade ren", COMP_CWORD="1")
+    assert "plain,render" in done.stdout.splitlines()
+    done = _complete(_DODGESHADE_COMPLETE="bash_complete", COMP_WORDS="dodgeshade render configs/tiny.toml --scene",
+                     COMP_CWORD="3")  # fmt: skip
+    assert "plain,--scene-data" in done.stdout.splitlines()
