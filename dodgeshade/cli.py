@@ -88,8 +88,8 @@ def validate(configs, as_json):
         if as_json:
             results.append({"config": path, "valid": True, "config_sha256": config.sha256,
                             "arena": {"columns": arena.columns, "rows": arena.rows, "walls": len(arena.wall_cells)},
-                            "enemies": dict(sorted(kinds.items())), "items_max_on_board": config["items"]["max_on_board"],
-                            "item_cells": len(arena.item_cells)})  # fmt: skip
+                            "enemies": dict(sorted(kinds.items())), "item_cells": len(arena.item_cells),
+                            "items_max_on_board": config["items"]["max_on_board"]})  # fmt: skip
             continue
         enemies = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
         click.echo(
@@ -213,7 +213,7 @@ def _recorded_config_path(script) -> str:
 @click.option("--force", is_flag=True, help="Replace a previous render in a non-empty --out folder.")
 @click.option("--preview", is_flag=True, help="Also write preview.mp4 (H.264, every frame) and contact_sheet.png.")
 @click.option("--preview-gif", is_flag=True, help="Also write preview.gif (thumbnails) and contact_sheet.png.")
-@click.option("--scene-data", is_flag=True, help="Also write cameras.jsonl: each frame's K, pose, near/far, lights, actors.")
+@click.option("--scene-data", is_flag=True, help="Also write cameras.jsonl: K, pose, clip planes, lights, actors.")
 @mismatch_option
 @click.option("--resume", is_flag=True, help="Finish an interrupted render in --out: render only the frames it lacks.")
 @workers_options
@@ -281,8 +281,10 @@ def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_na
         echo_json({"jobs_file": jobs_path, "jobs": [s.as_dict() for s in summaries], "rendered": rendered,
                    "rendering_seconds": round(rendering, 3), **times})  # fmt: skip
         return
-    click.echo(f"{jobs_path}: {len(summaries)} jobs, {rendered} frames rendered; {times['wall_seconds']:.1f} s wall from "
-               f"{times['wall_from']} (start-up {times['startup_seconds']:.1f} s, rendering {rendering:.1f} s).")  # fmt: skip
+    click.echo(
+        f"{jobs_path}: {len(summaries)} jobs, {rendered} frames rendered; {times['wall_seconds']:.1f} s wall "
+        f"from {times['wall_from']} (start-up {times['startup_seconds']:.1f} s, rendering {rendering:.1f} s)."
+    )
 
 
 @main.command()

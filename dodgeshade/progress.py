@@ -4,9 +4,9 @@ In a terminal: a tqdm bar with the count, the rate and the time left. Elsewhere 
 pipe, a file) a bar would be one endless line of carriage returns, so instead one plain line
 every PLAIN_EVERY seconds and one at the end. `quiet` silences both.
 
-tqdm rather than rich: it imports in about a third of the time, installs in 0.7 MB against
-rich's 14 MB (with pygments and markdown-it), has no dependencies, and its `format_meter`
-gives the plain lines the same rate and ETA arithmetic as the bar (docs/watching.md)."""
+tqdm rather than rich: it installs in 0.7 MB with no dependencies against rich's 14 MB (with
+pygments and markdown-it), imports a little faster, and a bar is all these commands need
+(measurements in docs/watching.md). It is imported only when a line or bar is drawn."""
 
 from __future__ import annotations
 
@@ -32,7 +32,8 @@ class Progress:
     plain lines keep coming while nothing is counted (steps that last minutes)."""
 
     def __init__(self, label: str, total: int, *, unit: str = "frames", quiet: bool = False, stream=None,
-                 initial: int = 0, every: float = PLAIN_EVERY, clock=time.monotonic, heartbeat: bool = False):  # fmt: skip
+                 initial: int = 0, every: float = PLAIN_EVERY, clock=time.monotonic,
+                 heartbeat: bool = False):  # fmt: skip
         self.label, self.total, self.initial = label, total, initial
         self.unit = unit.strip() or "items"
         self.stream = stream if stream is not None else sys.stderr

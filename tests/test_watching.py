@@ -56,7 +56,8 @@ def test_resumed_frames_count_in_the_total_but_not_in_the_rate():
     clock.now += 10.0
     progress.update(80)
     progress.close()
-    assert stream.getvalue().splitlines()[-1].startswith("render: 80/100 frames (80%), 2.0 frames/s, 00:10 elapsed, 00:10")
+    last = stream.getvalue().splitlines()[-1]
+    assert last.startswith("render: 80/100 frames (80%), 2.0 frames/s, 00:10 elapsed, 00:10")
 
 
 def test_slow_steps_show_seconds_per_step_and_what_is_being_done():

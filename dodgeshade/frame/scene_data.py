@@ -94,7 +94,8 @@ class SceneRecorder:
         self.sim = builder.sim
         self.player_mesh = builder.player_mesh
         self.enemy_meshes = [mesh_key("enemy", e.mesh) for e in builder.config.enemies]
-        self.centers = {name: mesh_center(builder.resources.meshes[name]) for name in {self.player_mesh, *self.enemy_meshes}}
+        names = {self.player_mesh, *self.enemy_meshes}
+        self.centers = {name: mesh_center(builder.resources.meshes[name]) for name in names}
 
     def record(self, frame: Frame, state) -> dict:
         from dodgeshade.sim.camera import FIRST

@@ -86,7 +86,9 @@ def run_batch(path: str, base_options, echo, quiet: bool = True) -> list:
         for job, config, script, options, plan in planned:
             label = f"job {job['number']} of {len(planned)}"
             summary = execute_run(plan, config, script, options, executor, reporter(label, quiet))
-            done = "already complete" if summary.already_complete else f"{summary.rendered} of {summary.frames} frames rendered"
+            done = f"{summary.rendered} of {summary.frames} frames rendered"
+            if summary.already_complete:
+                done = "already complete"
             echo(f"job {job['number']}: {summary.out}: {done}; final state hash {summary.final_state_hash}")
             summaries.append(summary)
     finally:

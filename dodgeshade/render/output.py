@@ -25,8 +25,8 @@ from dodgeshade.render.records import PARTIAL_DIR, clear_records, read_records
 OUR_FILES = ("frames", "depth", "metrics.jsonl", "cameras.jsonl", "manifest.json", "contact_sheet.png", "preview.gif",
              "preview.mp4", PARTIAL_DIR)  # fmt: skip
 # Manifest fields that must match for --resume to continue a run (the rest describe the attempt).
-RESUME_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples", "shading", "format", "png_level", "depth",
-               "scene_data")  # fmt: skip
+RESUME_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples", "shading", "format", "png_level",
+               "depth", "scene_data")  # fmt: skip
 
 
 def frame_name(index: int, image_format: str = "png") -> str:

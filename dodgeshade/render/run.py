@@ -88,7 +88,8 @@ class RenderSummary:
         return {
             "out": self.out, **{k: m.get(k) for k in keys}, "rendered": self.rendered,
             "already_complete": self.already_complete, "seconds": round(self.seconds, 3),
-            "finish_seconds": round(self.finish_seconds, 3), "frames_per_s": round(self.fps, 2) if self.rendered else None,
+            "finish_seconds": round(self.finish_seconds, 3),
+            "frames_per_s": round(self.fps, 2) if self.rendered else None,
             "render_ms_median": self.render_ms_median if self.rendered else None,
             "encode_ms_median": self.encode_ms_median if self.rendered else None,
             "programs": m.get("programs"), "written": self.written,
@@ -221,7 +222,8 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         out=str(Path(options.out).resolve()), config_path=str(Path(config.path).resolve()), config_sha256=config.sha256,
         inputs_path=str(Path(script.path).resolve()) if script else None, inputs_sha256=inputs_sha, width=width,
         height=height, samples=samples, shading=options.shading, platform=chosen, image_format=options.image_format,
-        png_level=options.png_level, depth=options.depth, config_overrides=config.overrides, scene_data=options.scene_data,
+        png_level=options.png_level, depth=options.depth, config_overrides=config.overrides,
+        scene_data=options.scene_data,
         checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None, gl_threads=gl_threads,
     )  # fmt: skip
     manifest = {
@@ -230,8 +232,8 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         "inputs": script.path if script else None, "inputs_sha256": inputs_sha, "source": "script" if script else "autopilot",
         "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
         "ticks_per_frame": tpf, "size": [width, height], "samples": samples, "shading": options.shading,
-        "format": options.image_format, "png_level": options.png_level, "depth": options.depth, "scene_data": options.scene_data,
-        "platform": chosen,
+        "format": options.image_format, "png_level": options.png_level, "depth": options.depth,
+        "scene_data": options.scene_data, "platform": chosen,
         "gl": None, "programs": None, "packages": package_versions(), "started": _now(), "ended": None,
         "frames_written": 0, "final_state_hash": None,
         "workers": {"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
@@ -259,10 +261,12 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
     frames, job, manifest = plan.frames, plan.job, plan.manifest
     out = OutputFolder(options.out, options.image_format)
     if options.resume:
-        done = out.resume(manifest)
+        with _writing(options.out):
+            done = out.resume(manifest)
         finished = _finished_run(out, frames, done)
         if finished is not None:  # nothing to do, so nothing is written
-            return _summary(out, job, frames, finished, [], [], 0.0, manifest=finished_manifest(out), already_complete=True)
+            previous = finished_manifest(out)
+            return _summary(out, job, frames, finished, [], [], 0.0, manifest=previous, already_complete=True)
     with _writing(options.out):
         if not options.resume:
             done = out.start_new(options.force) or {}
@@ -320,7 +324,8 @@ def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor,
             manifest["resumed"] = True
         out.write_manifest(manifest)
     finish = time.perf_counter() - began - elapsed
-    return _summary(out, job, frames, ordered, [records[f] for f in todo], results, elapsed, finish, manifest, written=written)
+    fresh = [records[f] for f in todo]
+    return _summary(out, job, frames, ordered, fresh, results, elapsed, finish, manifest, written=written)
 
 
 def _summary(out, job, frames, ordered, fresh, results, seconds, finish=0.0, manifest=None, already_complete=False,

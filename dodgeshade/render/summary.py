@@ -24,17 +24,20 @@ def with_wall_time(summary) -> dict:
 
 def render_lines(summary) -> list[str]:
     if summary.already_complete:
-        return [f"{summary.out}: already complete ({summary.frames} frames at {summary.size[0]}x{summary.size[1]}, final "
-                f"state hash {summary.final_state_hash}); nothing was rendered or written."]  # fmt: skip
+        return [f"{summary.out}: already complete ({summary.frames} frames at {summary.size[0]}x{summary.size[1]}, "
+                f"final state hash {summary.final_state_hash}); nothing was rendered or written."]  # fmt: skip
     times = wall_times(summary.seconds, summary.finish_seconds)
-    count = f"{summary.frames} frames" if summary.rendered == summary.frames else f"{summary.rendered} of {summary.frames} frames"
+    count = f"{summary.frames} frames"
+    if summary.rendered != summary.frames:
+        count = f"{summary.rendered} of {count}"
     lines = [
         f"{summary.out}: {count} at {summary.size[0]}x{summary.size[1]} on {summary.platform}; final state hash "
         f"{summary.final_state_hash}.",
-        f"{times['wall_seconds']:.1f} s wall from {times['wall_from']}: start-up {times['startup_seconds']:.1f} s (Python, "
-        f"imports, checks, output folder), rendering {summary.seconds:.1f} s ({summary.fps:.1f} frames/s, GL start "
-        f"included; per frame render {summary.render_ms_median:.1f} ms, writing {summary.encode_ms_median:.1f} ms, "
-        f"medians), finishing {summary.finish_seconds:.1f} s (metrics" + (", preview" if _previewed(summary) else "") + ").",
+        f"{times['wall_seconds']:.1f} s wall from {times['wall_from']}: start-up {times['startup_seconds']:.1f} s "
+        f"(Python, imports, checks, output folder), rendering {summary.seconds:.1f} s ({summary.fps:.1f} frames/s, "
+        f"GL start included; per frame render {summary.render_ms_median:.1f} ms, "
+        f"writing {summary.encode_ms_median:.1f} ms, medians), finishing {summary.finish_seconds:.1f} s (metrics"
+        + (", preview" if _previewed(summary) else "") + ").",
     ]  # fmt: skip
     extra = [name for name in summary.written if name != "metrics.jsonl"]
     if extra:
