@@ -41,9 +41,9 @@ def read_frame(path: Path) -> np.ndarray:
         return np.asarray(image.convert("RGB"))
 
 
-def write_mp4(path: Path, frame_paths: list[Path], fps: float) -> None:
-    """Every frame, in order, as H.264 (yuv420p, faststart), written atomically. An odd width
-    or height loses its last column or row."""
+def write_mp4(path: Path, images, fps: float) -> None:
+    """`images` (RGB arrays, in order) as H.264 (yuv420p, faststart), written atomically. An
+    odd width or height loses its last column or row."""
     import av
 
     from dodgeshade.atomic import partial_name
@@ -52,8 +52,7 @@ def write_mp4(path: Path, frame_paths: list[Path], fps: float) -> None:
     try:
         with av.open(str(partial), mode="w", format="mp4", options={"movflags": "+faststart"}) as container:
             stream = None
-            for frame_path in frame_paths:
-                rgb = read_frame(frame_path)
+            for rgb in images:
                 height, width = rgb.shape[0] & ~1, rgb.shape[1] & ~1
                 if stream is None:
                     stream = container.add_stream("libx264", rate=Fraction(fps).limit_denominator(1001))

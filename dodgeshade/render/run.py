@@ -403,15 +403,23 @@ def _write_preview(out, frames, fps: float, options: RenderOptions) -> list[str]
     from dodgeshade.render.output import frame_name
     from dodgeshade.render.preview import PreviewCollector, read_frame, write_mp4
 
-    paths = [out.path / "frames" / frame_name(index, out.image_format) for index in frames]
+    preview = PreviewCollector(frames, fps)
+
+    def images(every_frame: bool):
+        """Each frame read once, for the MP4 and the thumbnails alike."""
+        for position, index in enumerate(frames):
+            if every_frame or preview.wants(position):
+                rgb = read_frame(out.path / "frames" / frame_name(index, out.image_format))
+                preview.offer(position, index, rgb)
+                yield rgb
+
     written = []
     if options.preview:
-        write_mp4(out.path / "preview.mp4", paths, fps)
+        write_mp4(out.path / "preview.mp4", images(True), fps)
         written.append("preview.mp4")
-    preview = PreviewCollector(frames, fps)
-    for position, (index, path) in enumerate(zip(frames, paths)):
-        if preview.wants(position):
-            preview.offer(position, index, read_frame(path))
+    else:
+        for _ in images(False):
+            pass
     write_bytes_atomic(out.path / "contact_sheet.png", preview.contact_sheet())
     written.append("contact_sheet.png")
     if options.preview_gif:
