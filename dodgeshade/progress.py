@@ -43,6 +43,7 @@ class Progress:
         self.note = ""
         self.started = clock()
         self.last_line = self.started
+        self.last_shown = None  # (done, note) of the last plain line
         self.closed = False
         self._lock = threading.Lock()
         self._bar = None
@@ -108,11 +109,12 @@ class Progress:
             if self.mode == "bar":
                 self._bar.n = self.done
                 self._bar.close()
-            elif self.mode == "plain" and not failed:
+            elif self.mode == "plain" and not failed and self.last_shown != (self.done, self.note):
                 self._emit()
 
     def _emit(self) -> None:
         self.last_line = self.clock()
+        self.last_shown = (self.done, self.note)
         print(self.line(), file=self.stream, flush=True)
 
     def _beat(self) -> None:

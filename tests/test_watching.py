@@ -44,10 +44,35 @@ def test_plain_progress_prints_a_line_every_few_seconds_and_at_the_end():
         progress.update(done)
     progress.close()
     lines = stream.getvalue().splitlines()
-    assert len(lines) == 6  # at 5, 10, 15, 20 s and 25 s (the 25 s update), then the closing line
+    assert len(lines) == 5  # at 5, 10, 15, 20 and 25 s; the closing line would repeat the last
     assert lines[0] == "render: 20/100 frames (20%), 4.0 frames/s, 00:05 elapsed, 00:20 to go"
     assert lines[-1] == "render: 100/100 frames (100%), 4.0 frames/s, 00:25 elapsed, 00:00 to go"
     assert "\r" not in stream.getvalue()
+
+
+def test_the_closing_line_is_not_a_repeat():
+    clock, stream = FakeClock(), io.StringIO()
+    progress = Progress("render", 10, stream=stream, every=5.0, clock=clock)
+    clock.now += 6.0
+    progress.update(10)  # a line, as 5 s have passed; it already says everything
+    clock.now += 0.5
+    progress.close()
+    assert stream.getvalue().splitlines() == ["render: 10/10 frames (100%), 1.7 frames/s, 00:06 elapsed, 00:00 to go"]
+    short = io.StringIO()
+    progress = Progress("render", 10, stream=short, every=5.0, clock=clock)
+    clock.now += 2.0
+    progress.update(10)  # too soon for a line: the closing line says it
+    progress.close()
+    assert short.getvalue().splitlines() == ["render: 10/10 frames (100%), 5.0 frames/s, 00:02 elapsed, 00:00 to go"]
+
+
+def test_a_failed_run_gets_no_closing_line():
+    stream = io.StringIO()
+    with pytest.raises(ValueError):
+        with Progress("render", 10, stream=stream) as progress:
+            progress.update(3)
+            raise ValueError
+    assert stream.getvalue() == ""
 
 
 def test_resumed_frames_count_in_the_total_but_not_in_the_rate():
