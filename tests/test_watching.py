@@ -130,6 +130,25 @@ def test_render_outside_a_terminal_reports_progress_on_stderr_and_results_on_std
     assert quiet.returncode == 0 and quiet.stderr == ""
 
 
+def test_bench_reports_its_sections_on_stderr_and_json_on_stdout():
+    result = run_cli("bench", "--quick", "--only", "sim", "--json")
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.splitlines()[-1].startswith("bench: 1/1 sections (100%), ")
+    assert json.loads(result.stdout)["sim"]["cases"]  # stdout is the JSON alone
+
+
+def test_batch_reports_job_i_of_n_and_its_json_lists_every_job(tmp_path):
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text(f'[defaults]\nconfig = "{TINY}"\nsize = "64x48"\nframes = "0:3"\n'
+                    '[[job]]\nout = "a"\n[[job]]\nout = "b"\nshading = "flat"\n')  # fmt: skip
+    result = run_cli("batch", jobs, "--json")
+    assert result.returncode == 0, result.stderr
+    assert [line.split(":")[0] for line in result.stderr.splitlines()] == ["job 1 of 2", "job 2 of 2"]
+    summary = json.loads(result.stdout)
+    assert [j["out"] for j in summary["jobs"]] == [str(tmp_path / "a"), str(tmp_path / "b")]
+    assert summary["rendered"] == 6 and [j["shading"] for j in summary["jobs"]] == ["auto", "flat"]
+
+
 # --- summaries --------------------------------------------------------------------------------
 
 
@@ -181,6 +200,16 @@ def test_preview_is_an_mp4_a_browser_plays(tmp_path):
 
     png = np.asarray(Image.open(out / "frames" / "frame_000012.png").convert("RGB"))[:60, :80].astype(int)
     assert np.abs(frames[12].astype(int) - png).mean() < 12
+
+
+def test_preview_without_pyav_is_refused_before_anything_renders(tmp_path):
+    hide_av = "import sys; sys.modules['av'] = None; from dodgeshade.cli import main; main()"
+    out = tmp_path / "o"
+    done = subprocess.run([sys.executable, "-c", hide_av, "render", str(TINY), "--out", str(out), "--preview"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=120)  # fmt: skip
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "pip install 'dodgeshade[preview]'" in done.stderr and "--preview-gif" in done.stderr
+    assert not out.exists()
 
 
 def test_preview_gif_only_on_request(tmp_path):
