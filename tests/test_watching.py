@@ -4,6 +4,8 @@ every command, per-frame scene data, shell completion."""
 import io
 import json
 import os
+import re
+import shutil
 import subprocess
 import sys
 import time
@@ -200,6 +202,30 @@ def test_preview_is_an_mp4_a_browser_plays(tmp_path):
 
     png = np.asarray(Image.open(out / "frames" / "frame_000012.png").convert("RGB"))[:60, :80].astype(int)
     assert np.abs(frames[12].astype(int) - png).mean() < 12
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+PLAYER_PAGE = """<html><body><video id="v" src="preview.mp4" muted autoplay></video><div id="out"></div><script>
+const v = document.getElementById("v"), out = document.getElementById("out");
+v.addEventListener("loadeddata", () => { out.textContent += `loaded ${v.videoWidth}x${v.videoHeight} `; });
+v.addEventListener("timeupdate", () => { if (v.currentTime > 0.3) out.dataset.played = "yes"; });
+v.addEventListener("error", () => { out.textContent += `error ${v.error && v.error.code} `; });
+</script></body></html>"""
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (Debian package chromium)")
+def test_a_browser_plays_the_preview(tmp_path):
+    out = tmp_path / "o"
+    result = run_cli("render", TINY, "--out", out, "--frames", "0:30", "--size", "96x72", "--preview")
+    assert result.returncode == 0, result.stderr
+    (out / "player.html").write_text(PLAYER_PAGE)
+    command = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
+               "--autoplay-policy=no-user-gesture-required", "--allow-file-access-from-files",
+               f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=5000", "--dump-dom",
+               (out / "player.html").as_uri()]  # fmt: skip
+    page = subprocess.run(command, capture_output=True, text=True, timeout=120).stdout
+    status = re.search(r'<div id="out"[^>]*>([^<]*)</div>', page)
+    assert status and status.group(1).strip() == "loaded 96x72" and 'data-played="yes"' in status.group(0), page
 
 
 def test_preview_without_pyav_is_refused_before_anything_renders(tmp_path):

@@ -111,12 +111,13 @@ class DaskExecutor:
                 "check the address, or start one with `dask scheduler` and workers with `dask worker ADDRESS --nthreads 1`."
             ) from None
         self.collect = collect
+        self.progress = None  # called with the frames of the shards finished so far
 
     def run(self, job: RenderJob, shards: list[list[int]], remaining) -> list[ShardResult]:
         futures = [self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
                    for frames in shards]  # fmt: skip
         try:
-            return self.client.gather(futures)
+            return self._gather(futures)
         except UserError:
             raise
         except Exception as exc:  # a task that failed on every retry, whatever raised it there
@@ -124,6 +125,17 @@ class DaskExecutor:
                 f"a shard failed on the Dask cluster after {MAX_ATTEMPTS} attempts ({type(exc).__name__}: {exc}); "
                 "the run is incomplete; run the same command with --resume to try again."
             ) from None
+
+    def _gather(self, futures) -> list[ShardResult]:
+        """The shards' results in submission order; progress counts the frames of those finished."""
+        from distributed import as_completed
+
+        finished = {}
+        for future in as_completed(futures):
+            finished[future.key] = future.result()
+            if self.progress:
+                self.progress(sum(len(r.records) for r in finished.values()))
+        return [finished[f.key] for f in futures]
 
     def close(self) -> None:
         self.client.close()
