@@ -11,11 +11,14 @@ import click
 from dodgeshade import __version__
 from dodgeshade.bench.report import SECTIONS as BENCH_SECTIONS
 from dodgeshade.cli_options import (
+    echo_json,
     frames_option,
     inputs_option,
+    json_option,
     mismatch_option,
     out_option,
     platform_option,
+    quiet_option,
     shading_option,
     size_option,
     workers_options,
@@ -75,20 +78,30 @@ def _load_config(path):
 
 @main.command()
 @click.argument("configs", nargs=-1, required=True, metavar="CONFIG...")
-def validate(configs):
+@json_option
+def validate(configs, as_json):
     """Check scene configs without running them."""
+    results = []
     for path in configs:
         config = _load_config(path)
         arena = config.arena
         kinds = {}
         for e in config.enemies:
             kinds[e.behaviour] = kinds.get(e.behaviour, 0) + 1
+        if as_json:
+            results.append({"config": path, "valid": True, "config_sha256": config.sha256,
+                            "arena": {"columns": arena.columns, "rows": arena.rows, "walls": len(arena.wall_cells)},
+                            "enemies": dict(sorted(kinds.items())), "item_cells": len(arena.item_cells),
+                            "items_max_on_board": config["items"]["max_on_board"]})  # fmt: skip
+            continue
         enemies = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
         click.echo(
             f"{path}: valid. Arena {arena.columns} x {arena.rows} cells ({len(arena.wall_cells)} walls), "
             f"{len(config.enemies)} enemies ({enemies}), up to {config['items']['max_on_board']} items on "
             f"{len(arena.item_cells)} spawn cells; config sha256 {config.sha256}."
         )
+    if as_json:
+        echo_json({"valid": True, "configs": results})
 
 
 @main.command()
@@ -201,15 +214,19 @@ def _recorded_config_path(script) -> str:
 @click.option("--format", "image_format", default="png", show_default=True, type=click.Choice(["png", "npy"]),
               help="Frame files: PNG, or raw .npy arrays (no compression, fastest).")
 @click.option("--force", is_flag=True, help="Replace a previous render in a non-empty --out folder.")
-@click.option("--preview", is_flag=True, help="Also write contact_sheet.png and preview.gif.")
+@click.option("--preview", is_flag=True, help="Also write preview.mp4 (H.264, every frame) and contact_sheet.png.")
+@click.option("--preview-gif", is_flag=True, help="Also write preview.gif (thumbnails) and contact_sheet.png.")
+@click.option("--scene-data", is_flag=True, help="Also write cameras.jsonl: K, pose, clip planes, lights, actors.")
 @mismatch_option
 @click.option("--resume", is_flag=True, help="Finish an interrupted render in --out: render only the frames it lacks.")
 @workers_options
 @click.option("--checkpoints", type=click.Path(file_okay=False), help="Start shards from the latest checkpoint in this folder.")
 @click.option("--gl-threads", type=click.IntRange(1, 64), help="llvmpipe threads per worker (LP_NUM_THREADS).")
+@quiet_option
+@json_option
 def render(config_path, out_dir, inputs_path, frames, size, shading, platform_name, samples, depth, png_level, image_format,
-           force, preview, allow_config_mismatch, resume, workers, scheduler, scheduler_timeout, collect, checkpoints,
-           gl_threads):  # fmt: skip
+           force, preview, preview_gif, scene_data, allow_config_mismatch, resume, workers, scheduler, scheduler_timeout,
+           collect, checkpoints, gl_threads, quiet, as_json):  # fmt: skip
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
     from dodgeshade.inputs.script import read_script
     from dodgeshade.render.run import RenderOptions, render_run
@@ -222,24 +239,21 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
         check_config_matches(script, config, allow_config_mismatch)
     options = RenderOptions(
         out=out_dir, frames=frames, size=size, shading=shading, platform=platform_name,
-        samples=samples, depth=depth, force=force, preview=preview, png_level=png_level, image_format=image_format,
+        samples=samples, depth=depth, force=force, preview=preview, preview_gif=preview_gif, scene_data=scene_data,
+        png_level=png_level, image_format=image_format,
         resume=resume, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout, collect=collect,
         checkpoints=checkpoints, gl_threads=gl_threads,
     )  # fmt: skip
     if force and resume:
         raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
-    progress = None
-    if sys.stderr.isatty():
-        def progress(done, total):
-            click.echo(f"\rrendering: {done}/{total} frames", err=True, nl=done == total)
-    summary = render_run(config, options, script, progress=progress)
-    rendered = f"{summary.frames} frames" if summary.rendered == summary.frames else f"{summary.rendered} of {summary.frames} frames"
-    click.echo(
-        f"{summary.out}: {rendered} at {summary.size[0]}x{summary.size[1]} on {summary.platform} in "
-        f"{summary.seconds:.1f} s ({summary.fps:.1f} frames/s end to end; render {summary.render_ms_median:.1f} ms, "
-        f"writing {summary.encode_ms_median:.1f} ms per frame, medians); last frame's state hash "
-        f"{summary.last_frame_state_hash}, final state hash (after the run's last tick) {summary.final_state_hash}."
-    )
+    from dodgeshade.progress import reporter
+    from dodgeshade.render.summary import render_lines, with_wall_time
+
+    summary = render_run(config, options, script, progress=reporter("render", quiet))
+    if as_json:
+        echo_json(with_wall_time(summary))
+    else:
+        click.echo("\n".join(render_lines(summary)))
 
 
 @main.command()
@@ -248,7 +262,9 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
 @platform_option
 @click.option("--force", is_flag=True, help="Replace previous renders in the jobs' output folders.")
 @click.option("--resume", is_flag=True, help="Finish interrupted renders: render only the frames they lack.")
-def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_name, force, resume):
+@quiet_option
+@json_option
+def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_name, force, resume, quiet, as_json):
     """Render many (config, inputs, output) jobs on the same workers."""
     from dodgeshade.render.batch import run_batch
     from dodgeshade.render.run import RenderOptions
@@ -257,8 +273,20 @@ def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_na
         raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
     options = RenderOptions(out="", platform=platform_name, force=force, resume=resume, workers=workers, scheduler=scheduler,
                             scheduler_timeout=scheduler_timeout, collect=collect)  # fmt: skip
-    summaries = run_batch(jobs_path, options, click.echo)
-    click.echo(f"{jobs_path}: {len(summaries)} jobs, {sum(s.rendered for s in summaries)} frames rendered.")
+    from dodgeshade.render.summary import wall_times
+
+    summaries = run_batch(jobs_path, options, (lambda line: None) if as_json else click.echo, quiet)
+    rendering = sum(s.seconds for s in summaries)
+    times = wall_times(rendering, sum(s.finish_seconds for s in summaries))
+    rendered = sum(s.rendered for s in summaries)
+    if as_json:
+        echo_json({"jobs_file": jobs_path, "jobs": [s.as_dict() for s in summaries], "rendered": rendered,
+                   "rendering_seconds": round(rendering, 3), **times})  # fmt: skip
+        return
+    click.echo(
+        f"{jobs_path}: {len(summaries)} jobs, {rendered} frames rendered; {times['wall_seconds']:.1f} s wall "
+        f"from {times['wall_from']} (start-up {times['startup_seconds']:.1f} s, rendering {rendering:.1f} s)."
+    )
 
 
 @main.command()
@@ -285,11 +313,16 @@ def info(as_json):
               help="Also write bench.json, bench.md and (with the tradeoff section) speed_vs_error.png here.")
 @click.option("--only", "sections", multiple=True, type=click.Choice(list(BENCH_SECTIONS)),
               help="Run only this section; repeat for several.")
-def bench(quick, out_dir, sections):
+@quiet_option
+@json_option
+def bench(quick, out_dir, sections, quiet, as_json):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench
 
-    run_bench(quick=quick, out_dir=out_dir, sections=sections or None, echo=click.echo)
+    result = run_bench(quick=quick, out_dir=out_dir, sections=sections or None, echo=None if as_json else click.echo,
+                       quiet=quiet)  # fmt: skip
+    if as_json:
+        echo_json(result)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,23 @@ from dodgeshade.render.workers import Executor, LocalWorkers, SerialExecutor
 TINY = CONFIGS / "tiny.toml"
 
 
+class Recorded:
+    """A progress factory, as render_run takes: records the bar's start and every count."""
+
+    def __init__(self):
+        self.started, self.counts, self.closed = None, [], False
+
+    def __call__(self, total, initial=0):
+        self.started = (total, initial)
+        return self
+
+    def update(self, done):
+        self.counts.append(done)
+
+    def close(self, failed=False):
+        self.closed = True
+
+
 def test_the_options_pick_the_executor_and_every_one_has_the_interface():
     serial = executor_for(RenderOptions(out="x"))
     local = executor_for(RenderOptions(out="x", workers=3))
@@ -21,19 +38,20 @@ def test_the_options_pick_the_executor_and_every_one_has_the_interface():
 
 def test_a_serial_run_reports_every_frame_and_a_resumed_one_counts_the_frames_already_done(tmp_path):
     config = load_config(TINY)
-    calls = []
+    bar = Recorded()
     options = RenderOptions(out=str(tmp_path / "o"), size=(32, 24), frames="0:4")
-    render_run(config, options, progress=lambda *a: calls.append(a))
-    assert calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    render_run(config, options, progress=bar)
+    assert bar.started == (4, 0) and bar.counts == [1, 2, 3, 4, 4] and bar.closed
     (tmp_path / "o" / "frames" / "frame_000003.png").unlink()
-    calls.clear()
+    bar = Recorded()
     options = RenderOptions(out=str(tmp_path / "o"), size=(32, 24), frames="0:4", resume=True)
-    summary = render_run(config, options, progress=lambda *a: calls.append(a))
-    assert summary.rendered == 1 and calls == [(4, 4)]
+    summary = render_run(config, options, progress=bar)
+    assert summary.rendered == 1 and bar.started == (4, 3) and bar.counts == [4, 4] and bar.closed
 
 
-def test_local_workers_report_each_finished_shard_and_end_at_the_total(tmp_path):
-    calls = []
+def test_local_workers_report_counts_that_only_grow_and_end_at_the_total(tmp_path):
+    bar = Recorded()
     options = RenderOptions(out=str(tmp_path / "o"), size=(32, 24), frames="0:4", workers=2)
-    render_run(load_config(TINY), options, progress=lambda *a: calls.append(a))
-    assert calls == [(2, 4), (4, 4)]
+    render_run(load_config(TINY), options, progress=bar)
+    assert bar.started == (4, 0) and bar.closed
+    assert bar.counts == sorted(bar.counts) and bar.counts[-1] == 4 and all(0 <= n <= 4 for n in bar.counts)

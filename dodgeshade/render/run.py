@@ -39,7 +39,10 @@ class Interrupted(UserError):
 class RenderOptions(FrameOptions):
     platform: str = "auto"
     depth: bool = False
-    preview: bool = False
+    force: bool = False
+    preview: bool = False  # contact sheet and MP4
+    preview_gif: bool = False
+    scene_data: bool = False  # cameras.jsonl: camera, lights, actors per frame
     png_level: int = 1
     image_format: str = "png"
     resume: bool = False
@@ -65,10 +68,29 @@ class RenderSummary:
     final_state_hash: str  # after the run's last tick, as simulate and verify print it
     last_frame_state_hash: str  # at the last rendered frame's tick
     metrics: list[dict] = field(default_factory=list, repr=False)
+    finish_seconds: float = 0.0  # metrics merge, preview, manifest: after the last frame
+    already_complete: bool = False  # --resume of a finished run: nothing was done
+    manifest: dict = field(default_factory=dict, repr=False)
+    written: list[str] = field(default_factory=list)  # files besides the frames, e.g. preview.mp4
 
     @property
     def fps(self) -> float:
         return self.rendered / self.seconds if self.seconds > 0 else float("inf")
+
+    def as_dict(self) -> dict:
+        """The summary as JSON: the manifest's names where they mean the same."""
+        m = self.manifest
+        keys = ("config", "config_sha256", "seed", "inputs", "source", "frames", "size", "samples", "shading", "format",
+                "platform", "complete", "frames_written", "final_state_hash", "started", "ended", "workers")
+        return {
+            "out": self.out, **{k: m.get(k) for k in keys}, "rendered": self.rendered,
+            "already_complete": self.already_complete, "seconds": round(self.seconds, 3),
+            "finish_seconds": round(self.finish_seconds, 3),
+            "frames_per_s": round(self.fps, 2) if self.rendered else None,
+            "render_ms_median": self.render_ms_median if self.rendered else None,
+            "encode_ms_median": self.encode_ms_median if self.rendered else None,
+            "programs": m.get("programs"), "written": self.written,
+        }  # fmt: skip
 
 
 def package_versions() -> dict:
@@ -136,6 +158,11 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     if options.collect and not options.scheduler:
         raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
     load_resources(config)  # every asset is checked here, before any output is touched
+    if options.preview:
+        from dodgeshade.render.preview import mp4_missing
+
+        if why := mp4_missing():
+            raise UserError(why + " Or leave --preview out (--preview-gif needs only Pillow).")
     gl_threads = options.gl_threads
     if gl_threads is None and options.workers > 1 and not options.scheduler:
         gl_threads = max(1, (os.cpu_count() or 1) // options.workers)  # local workers share this machine's cores
@@ -145,6 +172,7 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         inputs_path=str(Path(script.path).resolve()) if script else None, inputs_sha256=inputs_sha, width=width,
         height=height, samples=samples, shading=options.shading, platform=chosen, image_format=options.image_format,
         png_level=options.png_level, depth=options.depth, config_overrides=config.overrides,
+        scene_data=options.scene_data,
         checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None, gl_threads=gl_threads,
     )  # fmt: skip
     manifest = {
@@ -153,8 +181,9 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         "inputs": script.path if script else None, "inputs_sha256": inputs_sha, "source": "script" if script else "autopilot",
         "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
         "ticks_per_frame": tpf, "ticks": ticks, "size": [width, height], "samples": samples, "shading": options.shading,
-        "texture_filter": config["render"]["texture_filter"], "lighting": config["lighting"]["model"],
-        "format": options.image_format, "png_level": options.png_level, "depth": options.depth, "platform": chosen,
+        "texture_filter": config.render.texture_filter, "lighting": config["lighting"]["model"],
+        "format": options.image_format, "png_level": options.png_level, "depth": options.depth,
+        "scene_data": options.scene_data, "platform": chosen,
         "gl": None, "programs": None, "packages": package_versions(), "started": _now(), "ended": None,
         "frames_written": 0, "final_state_hash": None, "last_frame_state_hash": None,
         "workers": {"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
@@ -164,6 +193,7 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
 
 
 def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None) -> RenderSummary:
+    """`progress(total, initial)` makes the run's dodgeshade.progress.Progress (none: silent)."""
     plan = plan_run(config, options, script)
     executor = executor_for(options)  # a scheduler that does not answer fails before any output is touched
     try:
@@ -186,13 +216,23 @@ def execute_run(
 
     frames, job, manifest = plan.frames, plan.job, plan.manifest
     out = OutputFolder(options.out, options.image_format)
+    if options.resume:
+        with _writing(options.out):
+            done = out.resume(manifest)
+        finished = _finished_run(out, frames, done)
+        if finished is not None:  # nothing to do, so nothing is written
+            previous = finished_manifest(out)
+            return _summary(out, job, frames, finished, [], [], previous.get("final_state_hash"), 0.0, manifest=previous,
+                            already_complete=True)  # fmt: skip
     with _writing(options.out):
-        done = out.resume(manifest) if options.resume else (out.start_new(options.force) or {})
+        if not options.resume:
+            done = out.start_new(options.force) or {}
         out.write_manifest(manifest)
     todo = [f for f in frames if f not in done]
     began = time.perf_counter()
     results = []
     if todo:
+        bar = progress(len(frames), len(done)) if progress else None
         shards = split(todo, 1 if executor.name == "serial" else max(options.workers, 1))
 
         def remaining(shard_frames):
@@ -200,8 +240,10 @@ def execute_run(
             return [f for f in shard_frames if f not in finished]
 
         try:
-            counted = (lambda n: progress(len(done) + n, len(frames))) if progress else None
+            counted = (lambda n: bar.update(len(done) + n)) if bar is not None else None
             results = executor.run(job, shards, remaining, counted)
+            if bar is not None:
+                bar.update(len(frames))
         except KeyboardInterrupt:
             have = len(set(done) | set(read_records(job.out)))
             manifest.update(ended=_now(), frames_written=have, interrupted=True)
@@ -210,6 +252,9 @@ def execute_run(
                 f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to render the rest.",
                 path=options.out,
             ) from None
+        finally:
+            if bar is not None:
+                bar.close(failed=sys.exc_info()[0] is not None)
         if options.collect:
             _write_collected(out, job, results, RecordLog)
     elapsed = time.perf_counter() - began
@@ -220,10 +265,11 @@ def execute_run(
         raise UserError(f"{len(missing)} frames (the first {missing[0]}) were not rendered; run the same command with --resume.",
                         path=options.out)  # fmt: skip
     ordered = [records[f] for f in frames]
+    written = []
     with _writing(options.out):
-        out.finish(ordered)
-        if options.preview:
-            _write_preview(out, frames, plan.tick_rate / plan.ticks_per_frame)
+        written += out.finish(ordered, scene_data=options.scene_data)
+        if options.preview or options.preview_gif:
+            written += _write_preview(out, frames, plan.tick_rate / plan.ticks_per_frame, options)
         if results:
             manifest["gl"] = results[0].gl
             manifest["programs"] = results[0].methods
@@ -232,14 +278,38 @@ def execute_run(
         if options.resume:
             manifest["resumed"] = True
         out.write_manifest(manifest)
+    finish = time.perf_counter() - began - elapsed
     fresh = [records[f] for f in todo]
+    return _summary(out, job, frames, ordered, fresh, results, final_hash, elapsed, finish, manifest, written=written)
+
+
+def _summary(out, job, frames, ordered, fresh, results, final_hash, seconds, finish=0.0, manifest=None, already_complete=False,
+             written=()) -> RenderSummary:  # fmt: skip
     return RenderSummary(
-        out=str(out.path), frames=len(ordered), rendered=len(todo), platform=job.platform, size=(job.width, job.height),
-        seconds=elapsed, render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
+        out=str(out.path), frames=len(frames), rendered=len(fresh), platform=job.platform, size=(job.width, job.height),
+        seconds=seconds, render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
         encode_ms_median=statistics.median(r["encode_ms"] for r in fresh) if fresh else 0.0,
         programs=results[0].programs if results else 0, final_state_hash=final_hash,
         last_frame_state_hash=ordered[-1]["state_hash"], metrics=ordered,
+        finish_seconds=finish, already_complete=already_complete, manifest=manifest or {}, written=list(written),
     )  # fmt: skip
+
+
+def _finished_run(out, frames: range, done: dict[int, dict]) -> list[dict] | None:
+    """The records of a run that --resume finds complete (every frame, merged metrics), else None."""
+    previous = finished_manifest(out)
+    if previous.get("complete") and all(f in done for f in frames) and (out.path / "metrics.jsonl").is_file():
+        return [done[f] for f in frames]
+    return None
+
+
+def finished_manifest(out) -> dict:
+    import json
+
+    try:
+        return json.loads(out.manifest_path.read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 @contextmanager
@@ -286,19 +356,32 @@ def _write_collected(out, job, results, record_log) -> None:
         log.close()
 
 
-def _write_preview(out, frames, fps: float) -> None:
-    import numpy as np
-    from PIL import Image
-
+def _write_preview(out, frames, fps: float, options: RenderOptions) -> list[str]:
+    """The contact sheet and MP4 (--preview) and the GIF (--preview-gif); returns their names."""
     from dodgeshade.atomic import write_bytes_atomic
     from dodgeshade.render.output import frame_name
-    from dodgeshade.render.preview import PreviewCollector
+    from dodgeshade.render.preview import PreviewCollector, read_frame, write_mp4
 
     preview = PreviewCollector(frames, fps)
-    for position, index in enumerate(frames):
-        if preview.wants(position):
-            path = out.path / "frames" / frame_name(index, out.image_format)
-            image = np.load(path) if out.image_format == "npy" else np.asarray(Image.open(path).convert("RGB"))
-            preview.offer(position, index, image)
+
+    def images(every_frame: bool):
+        """Each frame read once, for the MP4 and the thumbnails alike."""
+        for position, index in enumerate(frames):
+            if every_frame or preview.wants(position):
+                rgb = read_frame(out.path / "frames" / frame_name(index, out.image_format))
+                preview.offer(position, index, rgb)
+                yield rgb
+
+    written = []
+    if options.preview:
+        write_mp4(out.path / "preview.mp4", images(True), fps)
+        written.append("preview.mp4")
+    else:
+        for _ in images(False):
+            pass
     write_bytes_atomic(out.path / "contact_sheet.png", preview.contact_sheet())
-    write_bytes_atomic(out.path / "preview.gif", preview.gif())
+    written.append("contact_sheet.png")
+    if options.preview_gif:
+        write_bytes_atomic(out.path / "preview.gif", preview.gif())
+        written.append("preview.gif")
+    return written

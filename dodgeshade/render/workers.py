@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol, runtime_checkable
 
@@ -76,7 +76,7 @@ class SerialExecutor:
 
 
 class LocalWorkers:
-    """Shards on local worker processes; progress as each shard finishes."""
+    """Shards on local worker processes; progress about once a second, from the records on disk."""
 
     name = "local"
 
@@ -89,19 +89,17 @@ class LocalWorkers:
         """Run the shards on `workers` processes; retry what a dead worker left undone.
         `remaining(frames)` says which of a shard's frames are still not on disk."""
         results: list[ShardResult] = []
-        finished = 0
+        wanted = {f for frames in shards for f in frames}
         todo = [(frames, 1) for frames in shards]
         context = multiprocessing.get_context("spawn")
         while todo:
             failed = []
             with ProcessPoolExecutor(max_workers=min(self.workers, len(todo)), mp_context=context) as pool:
                 futures = {pool.submit(render_shard, job, frames): (frames, attempt) for frames, attempt in todo}
-                for future in as_completed(futures):
+                for future in self._as_completed(futures, job, wanted, progress):
                     frames, attempt = futures[future]
                     try:
                         results.append(future.result())
-                        finished += len(frames)
-                        _report(progress, finished)
                     except UserError:
                         raise
                     except (BrokenProcessPool, OSError, RuntimeError) as exc:
@@ -112,13 +110,24 @@ class LocalWorkers:
                             ) from None
                         failed.append((frames, attempt + 1))
             todo = [(left, attempt) for frames, attempt in failed if (left := remaining(frames))]
-        total = sum(len(frames) for frames in shards)
-        if finished < total:  # a retried shard's frames done before its worker died count too
-            _report(progress, total)
+        _report(progress, len(wanted))
         return results
 
     def close(self) -> None:
         pass  # each run's pool is shut down when the run ends
+
+    @staticmethod
+    def _as_completed(futures, job: RenderJob, frames: set[int], progress: Progress | None):
+        """The futures as they finish; meanwhile, about once a second, progress counts this run's
+        frames whose records are on disk (workers log a record as each frame is in place)."""
+        from dodgeshade.render.records import read_records
+
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+            if progress is not None:
+                progress(len(frames & set(read_records(job.out))))
+            yield from finished
 
 
 class DaskExecutor:
@@ -146,14 +155,12 @@ class DaskExecutor:
     def run(
         self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
     ) -> list[ShardResult]:
-        """Retries are the scheduler's; progress once all shards are gathered."""
+        """Retries are the scheduler's; progress as each shard finishes."""
         job = with_input_bytes(job)  # a worker on another machine has no copy of the config or the script
         futures = [self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
                    for frames in shards]  # fmt: skip
         try:
-            results = self.client.gather(futures)
-            _report(progress, sum(len(frames) for frames in shards))
-            return results
+            return self._gather(futures, progress)
         except UserError:
             raise
         except Exception as exc:  # a task that failed on every retry, whatever raised it there
@@ -161,6 +168,16 @@ class DaskExecutor:
                 f"a shard failed on the Dask cluster after {MAX_ATTEMPTS} attempts ({type(exc).__name__}: {exc}); "
                 "the run is incomplete; run the same command with --resume to try again."
             ) from None
+
+    def _gather(self, futures, progress: Progress | None) -> list[ShardResult]:
+        """The shards' results in submission order; progress counts the frames of those finished."""
+        from distributed import as_completed
+
+        finished = {}
+        for future in as_completed(futures):
+            finished[future.key] = future.result()
+            _report(progress, sum(len(r.records) for r in finished.values()))
+        return [finished[f.key] for f in futures]
 
     def close(self) -> None:
         self.client.close()
