@@ -50,19 +50,3 @@ def describe(value: object) -> str:
     if len(text) > 60:
         text = text[:57] + "..."
     return f"{text} ({type(value).__name__})"
-
-
-def read_user_file(path: str, limit: int, error: type[UserError], what: str) -> bytes:
-    """The bytes of a file the user named, at most `limit` of them, or a clear `error`."""
-    try:
-        with open(path, "rb") as handle:
-            raw = handle.read(limit + 1)
-    except FileNotFoundError:
-        raise error(f"no such file; give the path of {what}.", path=path) from None
-    except IsADirectoryError:
-        raise error(f"is a folder; give the path of {what}.", path=path) from None
-    except OSError as exc:
-        raise error(f"cannot be read: {exc.strerror}.", path=path) from None
-    if len(raw) > limit:
-        raise error(f"is larger than {limit >> 20} MiB, too large for {what}.", path=path)
-    return raw

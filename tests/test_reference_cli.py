@@ -74,8 +74,13 @@ def test_bad_input_is_refused_with_a_message(tmp_path):
     (ref / "mine.txt").write_text("not ours")
     result = run_cli("reference", TINY, "--out", ref, *FRAMES)
     assert result.returncode == 2 and "is not empty" in result.stderr and "Traceback" not in result.stderr
+    (ref / "frames").mkdir()
+    (ref / "frames" / "frame_000000.png").write_text("a user's file where the run would write")
     result = run_cli("reference", TINY, "--out", ref, *FRAMES, "--force")
-    assert result.returncode == 2 and "mine.txt" in result.stderr
+    assert result.returncode == 2 and "frames/frame_000000.png" in result.stderr  # --force replaces only its own files
+    (ref / "frames" / "frame_000000.png").unlink()
+    assert run_cli("reference", TINY, "--out", ref, *FRAMES, "--force").returncode == 0
+    assert (ref / "mine.txt").read_text() == "not ours"
     assert run_cli("reference", TINY, "--out", tmp_path / "r2", "--samples", "2").returncode == 2  # not a choice
     plain = tmp_path / "plain"
     plain.mkdir()

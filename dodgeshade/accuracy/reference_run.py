@@ -10,25 +10,20 @@ the float64 reference renderer.
 from __future__ import annotations
 
 import io
-import json
-import shutil
 import sys
 import time
 from dataclasses import dataclass
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
 
-from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
+from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.config import SceneConfig
 from dodgeshade.diff.images import encode_png
-from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
-from dodgeshade.runs.frame_range import frame_count, parse_frames
-from dodgeshade.render.output import frame_name
-
-OUR_FILES = ("frames", "edges", "exact", "manifest.json")
+from dodgeshade.runs.manifest import Manifest, now, run_setup
+from dodgeshade.errors import UserError
+from dodgeshade.runs.output import OutputFolder, frame_name
 
 
 @dataclass
@@ -42,34 +37,9 @@ class ReferenceOptions:
     force: bool = False
 
 
-def prepare_output(path: Path, force: bool) -> None:
-    """An empty folder, or with --force one whose dodgeshade files are removed; anything else
-    in a non-empty folder is refused."""
-    if path.exists() and not path.is_dir():
-        raise UserError("exists and is not a folder; give --out a folder.", path=path)
-    if path.exists() and any(path.iterdir()):
-        if not force:
-            raise UserError("is not empty; choose an empty folder or pass --force to replace a previous reference run.", path=path)
-        others = [p.name for p in path.iterdir() if p.name not in OUR_FILES]
-        if others:
-            raise UserError(f"holds files that are not a reference run's ({', '.join(sorted(others)[:5])}); "
-                            "--force replaces only dodgeshade's own files, so choose another folder.", path=path)  # fmt: skip
-        for name in OUR_FILES:
-            target = path / name
-            if target.is_dir():
-                shutil.rmtree(target)
-            elif target.exists():
-                target.unlink()
-    for sub in ("frames", "edges"):
-        (path / sub).mkdir(parents=True, exist_ok=True)
-
-
 def frame_range(config: SceneConfig, script: InputScript | None, text: str | None) -> range:
     """The frames `--frames` picks, as `render` reads it."""
-    ticks = script.ticks if script is not None else config["game"]["ticks"]
-    tpf = config["game"]["ticks_per_frame"]
-    source_text = f"{script.path}: {ticks} ticks" if script else f"game.ticks {ticks}"
-    return parse_frames(text, frame_count(ticks, tpf), f"{source_text} / ticks_per_frame {tpf}")
+    return run_setup(config, script, text, None, None).frames
 
 
 def described_frames(config: SceneConfig, script: InputScript | None, frames: range, builder):
@@ -89,26 +59,34 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
     from dodgeshade.reference.render import ReferenceRenderer
     from dodgeshade.frame.scene import load_resources
 
-    frames = frame_range(config, script, options.frames)
-    width, height = options.size or (config["render"]["width"], config["render"]["height"])
-    samples = options.samples or config["render"]["samples"]
+    from dodgeshade.output_paths import check_apart
+
+    setup = run_setup(config, script, options.frames, options.size, options.samples)
+    frames, width, height, samples = setup.frames, setup.width, setup.height, setup.samples
     resources = load_resources(config)
     renderer = ReferenceRenderer(resources, samples)  # refuses sample counts it does not emulate
     builder = FrameBuilder(config, resources, width, height, options.shading)
-    out = Path(options.out)
-    prepare_output(out, options.force)
-    if options.exact:
-        (out / "exact").mkdir(exist_ok=True)
-    manifest = {
-        "renderer": "reference", "complete": False, "command": sys.argv, "config": config.path,
-        "config_sha256": config.sha256, "seed": script.seed if script else config["game"]["seed"],
-        "inputs": script.path if script else None,
-        "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
-        "size": [width, height], "samples": samples, "shading": options.shading,
-        "lighting": config["lighting"]["model"], "texture_filter": config["render"]["texture_filter"],
-        "started": datetime.now(timezone.utc).isoformat(timespec="seconds"), "frames_written": 0, "seconds_per_frame": None,
-    }  # fmt: skip
-    write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")
+    check_apart({"CONFIG": config.path, "--inputs": script.path if script else None}, {}, {"--out": options.out})
+    manifest = Manifest.new(
+        "reference", config, script, setup, renderer="reference", shading=options.shading, exact=options.exact,
+        lighting=config["lighting"]["model"], texture_filter=config["render"]["texture_filter"], seconds_per_frame=None,
+    )  # fmt: skip
+    folder = OutputFolder(options.out, "reference")
+    with folder:
+        try:
+            return _render_locked(config, script, options, folder, manifest, renderer, builder, progress)
+        except OSError as exc:
+            raise UserError(f"cannot write the run's files ({exc.strerror or exc}); the run is not complete and its "
+                            "manifest says so. Free some space (or fix the folder) and run it again.",
+                            path=options.out) from None  # fmt: skip
+
+
+def _render_locked(config, script, options, folder, manifest, renderer, builder, progress) -> dict:
+    out, frames = folder.path, manifest.frame_range
+    folder.start_new(manifest, options.force)
+    for sub in ("frames", "edges") + (("exact",) if options.exact else ()):
+        (out / sub).mkdir(exist_ok=True)
+    manifest.write(out)
     began = time.perf_counter()
     for done, (index, frame) in enumerate(described_frames(config, script, frames, builder), start=1):
         image = renderer.render(frame)
@@ -121,7 +99,7 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
         manifest["frames_written"] = done
         if progress:
             progress(done, len(frames))
-    manifest.update(complete=True, ended=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    manifest.update(complete=True, ended=now(),
                     seconds_per_frame=round((time.perf_counter() - began) / max(len(frames), 1), 3))  # fmt: skip
-    write_text_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")
+    manifest.write(out)
     return manifest

@@ -94,7 +94,7 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.config import load_config
     from dodgeshade.render.encode import FrameWriter, encode_png
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.render.output import frame_name
+    from dodgeshade.runs.output import frame_name
     from dodgeshade.render.run import instance_capacities
     from dodgeshade.package_data import bundled_config
     from dodgeshade.frame.scene import load_resources

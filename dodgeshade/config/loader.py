@@ -5,14 +5,14 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
-from dodgeshade.config.keys import SCENE
-from dodgeshade.errors import ConfigError, read_user_file
+from dodgeshade.config.keys import MAX_ENEMIES, SCENE
+from dodgeshade.errors import ConfigError
+from dodgeshade.userfiles import decode_text, parse_toml, read_user_file
 
 MAX_CONFIG_BYTES = 4 << 20
 
@@ -75,12 +75,7 @@ def _merge(tree: dict, overrides: dict) -> None:
 
 
 def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneConfig:
-    try:
-        tree = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"is not UTF-8 text (bad byte at offset {exc.start}).", path=path) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"is not valid TOML: {exc}.", path=path) from None
+    tree = parse_toml(decode_text(raw, path, ConfigError), path, ConfigError)
     if overrides:
         _merge(tree, copy.deepcopy(overrides))
     values = SCENE.check(tree, "", path)
@@ -141,9 +136,16 @@ def _resolve_enemies(values, arena: Arena, path: str) -> tuple[EnemySpec, ...]:
         claimed.add(cell)
         specs.append(_enemy_spec(i, table, defaults, cell))
     # 'E' cells that no [[enemy]] table claimed get the [enemies] defaults.
-    for cell in free_cells:
-        if cell not in claimed:
-            specs.append(_enemy_spec(len(specs) + 1, None, defaults, cell))
+    unclaimed = [cell for cell in free_cells if cell not in claimed]
+    if len(specs) + len(unclaimed) > MAX_ENEMIES:
+        raise ConfigError(
+            f"the config has {len(specs) + len(unclaimed)} enemies ({len(specs)} [[enemy]] tables and "
+            f"{len(unclaimed)} more 'E' cells in the map); at most {MAX_ENEMIES} are allowed, counting both.",
+            path=path,
+            where="arena.map",
+        )
+    for cell in unclaimed:
+        specs.append(_enemy_spec(len(specs) + 1, None, defaults, cell))
     return tuple(specs)
 
 

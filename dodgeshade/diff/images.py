@@ -10,19 +10,18 @@ import numpy as np
 from PIL import Image
 
 from dodgeshade.errors import UserError
+from dodgeshade.userfiles import read_user_file
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 # A frame larger than this is refused before decoding (a hostile or mistaken file).
 MAX_PIXELS = 64 * 1024 * 1024
 
 
+MAX_PNG_BYTES = 512 << 20
+
+
 def read_bytes(path: Path) -> bytes:
-    try:
-        return Path(path).read_bytes()
-    except IsADirectoryError:
-        raise UserError("is a folder where a PNG file was expected.", path=path) from None
-    except OSError as exc:
-        raise UserError(f"cannot be read ({exc.strerror or exc}).", path=path) from None
+    return read_user_file(str(path), MAX_PNG_BYTES, UserError, "a PNG file")
 
 
 def png_size(path: Path, data: bytes) -> tuple[int, int]:

@@ -15,12 +15,12 @@ not empty). The file wins over the command line's gate options, which set the de
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from dodgeshade.diff.gates import GATE_KEYS, Gates, check_gate_value
 from dodgeshade.errors import UserError
+from dodgeshade.userfiles import decode_text, parse_toml, read_user_file
 
 OVERRIDES_FILE = "dodgeshade-gates.toml"
 MAX_BYTES = 1024 * 1024
@@ -72,17 +72,8 @@ def find_overrides(folders: list[Path]) -> Path | None:
 def read_overrides(path: Path | None) -> Overrides:
     if path is None:
         return Overrides()
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise UserError(f"cannot be read ({exc.strerror or exc}).", path=path) from None
-    if len(data) > MAX_BYTES:
-        raise UserError(f"is {len(data):,} bytes; an override file may be at most {MAX_BYTES:,}.", path=path)
-    try:
-        table = tomllib.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise UserError(f"is not valid TOML ({exc}).", path=path) from None
-    return parse_overrides(table, path)
+    data = read_user_file(str(path), MAX_BYTES, UserError, "a gates override file")
+    return parse_overrides(parse_toml(decode_text(data, str(path), UserError), str(path), UserError), path)
 
 
 def parse_overrides(table: dict, path: Path) -> Overrides:

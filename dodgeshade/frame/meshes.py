@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
+from dodgeshade.userfiles import read_user_file
 
 MAX_MESH_VERTICES = 2_000_000
 
@@ -128,10 +129,37 @@ def make_submesh(name, positions, normals, uvs, indices) -> SubMesh:
     return SubMesh(name, positions, normals, uvs, vertex_tangents(positions, normals, uvs, indices), indices)
 
 
+MAX_OBJ_BYTES = 64 << 20
+_NUMBER_LINES = {"v": "vertex position", "vt": "texture coordinate", "vn": "normal"}
+
+
+def check_obj_numbers(path: Path) -> None:
+    """Every v, vt and vn line's numbers are finite in float32 (what the GPU gets): a value like
+    1e39 overflows to inf, a NaN texture coordinate samples garbage. Refused with the line."""
+    raw = read_user_file(str(path), MAX_OBJ_BYTES, AssetError, "an OBJ mesh")
+    for number, line in enumerate(raw.split(b"\n"), start=1):
+        fields = line.split()
+        if not fields or fields[0].decode("ascii", "replace") not in _NUMBER_LINES:
+            continue
+        what = _NUMBER_LINES[fields[0].decode()]
+        try:
+            values = np.array([float(f) for f in fields[1:]], dtype=np.float64)
+        except ValueError:
+            continue  # trimesh words malformed lines itself
+        with np.errstate(over="ignore", invalid="ignore"):
+            as_float32 = values.astype(np.float32)
+        if not np.all(np.isfinite(as_float32)):
+            found = line.decode("utf-8", "replace").strip()[:60]
+            raise AssetError(f"has a {what} that is not a finite float32 number ({found!r}); every coordinate "
+                             "must be finite and within float32 range (about 3.4e38).", path=path,
+                             where=f"line {number}")  # fmt: skip
+
+
 def load_obj(path: Path, name: str) -> MeshData:
     """Load an OBJ file; every object in it becomes its own sub-mesh (its own GPU primitive)."""
     import trimesh
 
+    check_obj_numbers(path)
     try:
         # process=False keeps the file's normals; the default vertex splitting keeps UV seams.
         loaded = trimesh.load(str(path), file_type="obj", process=False, split_objects=True)

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PurePosixPath, PureWindowsPath
 
 import numpy as np
 
@@ -14,7 +14,7 @@ from dodgeshade.frame.description import Material
 from dodgeshade.frame.meshes import MeshData, floor_mesh, load_obj, wall_mesh
 from dodgeshade.package_data import data_dir
 
-MAX_TEXTURE_SIDE = 8192
+MAX_TEXTURE_SIDE = 4096
 
 
 @dataclass
@@ -27,7 +27,9 @@ class SceneResources:
 
 
 def find_asset(name: str, config: SceneConfig, key: str) -> Path:
-    """An asset named in a config: next to the config first, then among the packaged assets."""
+    """An asset named in a config: next to the config first, then among the packaged assets.
+    A name is a file name or a relative path downwards from the config's folder."""
+    check_asset_name(name, config, key)
     candidates = [config.base_dir / name, data_dir("assets") / name]
     for candidate in candidates:
         if candidate.is_file():
@@ -40,13 +42,37 @@ def find_asset(name: str, config: SceneConfig, key: str) -> Path:
     )
 
 
-def load_texture(path: Path) -> np.ndarray:
+def check_asset_name(name: str, config: SceneConfig, key: str) -> None:
+    """Assets stay inside the config's folder: no absolute paths, no `..` (a config from
+    elsewhere must not read arbitrary files)."""
+    posix, windows = PurePosixPath(name), PureWindowsPath(name)
+    if not name or posix.is_absolute() or windows.is_absolute() or windows.drive or ".." in posix.parts or ".." in windows.parts:
+        raise AssetError(
+            f"names the asset {name!r}; an asset name must be a file name or a relative path inside the config's "
+            "folder (no absolute path, no '..').",
+            path=config.path,
+            where=f"key {key}",
+        )
+
+
+def load_texture(path: Path, texture_filter: str = "exact") -> np.ndarray:
     from PIL import Image
 
+    from dodgeshade.frame.textures import MAX_CHAIN_BYTES, MAX_TEXTURE_PIXELS, chain_bytes
+
     try:
-        with Image.open(path) as image:
-            if max(image.size) > MAX_TEXTURE_SIDE:
-                raise AssetError(f"is {image.size[0]} x {image.size[1]} pixels; at most {MAX_TEXTURE_SIDE} a side.", path=path)
+        with Image.open(path) as image:  # reads the header only: the size is checked before decoding
+            width, height = image.size
+            if max(width, height) > MAX_TEXTURE_SIDE or width * height > MAX_TEXTURE_PIXELS:
+                raise AssetError(
+                    f"is {width} x {height} pixels; a texture may have at most {MAX_TEXTURE_SIDE} a side and "
+                    f"{MAX_TEXTURE_PIXELS:,} pixels (4096 x 4096).",
+                    path=path,
+                )
+            need = chain_bytes(width, height, texture_filter)
+            if need > MAX_CHAIN_BYTES:
+                raise AssetError(f"would need {need / 2**20:.0f} MiB for its mip chain with texture_filter "
+                                 f"{texture_filter!r}; the limit is {MAX_CHAIN_BYTES >> 20} MiB.", path=path)  # fmt: skip
             return np.asarray(image.convert("RGB"), dtype=np.uint8).copy()
     except AssetError:
         raise
@@ -93,7 +119,8 @@ def load_resources(config: SceneConfig) -> SceneResources:
                 maps.append(None)
                 continue
             if file_name not in textures:
-                textures[file_name] = load_texture(find_asset(file_name, config, f"materials.{name}.{slot}"))
+                where = f"materials.{name}.{slot}"
+                textures[file_name] = load_texture(find_asset(file_name, config, where), render["texture_filter"])
             maps.append(file_name)
         material_maps[name] = (maps[0], maps[1])
     materials = {name: _material(values) for name, values in config["materials"].items()}

@@ -1,4 +1,4 @@
-"""Texture levels shared by both renderers: the mip chain is built here once, in float64, and
+"""Texture levels shared by both renderers: the mip chain is built here once, in float64 strips, and
 stored as the GL renderer uploads it, so that the reference samples the very texels GL samples.
 
 Why not glGenerateMipmap: its filter and rounding are the driver's; a chain of our own is
@@ -21,32 +21,96 @@ TEXTURE_FILTERS = ("fast", "exact")
 STORAGE = {"fast": (np.uint8, 255), "exact": (np.uint16, 65535)}
 
 
-def _halve(level: np.ndarray, axis: int) -> np.ndarray:
-    """Area average along one axis down to max(1, n // 2) texels: output texel i covers input
-    [i n / m, (i + 1) n / m), so odd sizes are averaged too, not dropped."""
-    n = level.shape[axis]
+# Texture limits: a 4096 x 4096 image, and the chain's stored levels at most this many bytes
+# (a 4096 x 4096 chain in 16-bit storage takes about 134 MB).
+MAX_TEXTURE_PIXELS = 4096 * 4096
+MAX_CHAIN_BYTES = 160 << 20
+_STRIP = 64  # output rows per step: bounds the float64 working set to a strip, not the image
+
+
+def chain_bytes(width: int, height: int, texture_filter: str) -> int:
+    """Bytes of the stored levels of a width x height RGB texture, level 0 down to 1 x 1."""
+    itemsize = np.dtype(STORAGE[texture_filter][0]).itemsize
+    total = 0
+    while True:
+        total += width * height * 3 * itemsize
+        if max(width, height) == 1:
+            return total
+        width, height = max(1, width // 2), max(1, height // 2)
+
+
+def _taps(n: int, out: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Area average down to m = max(1, n // 2) texels: output texel i covers input
+    [i n / m, (i + 1) n / m), so odd sizes are averaged too, not dropped. At most three input
+    texels cover one output texel; each tap is (input index, weight) per output texel."""
     m = max(1, n // 2)
     edges = np.arange(m + 1) * (n / m)
-    weights = np.zeros((m, n))
-    for i in range(m):
-        lo, hi = edges[i], edges[i + 1]
-        j = np.arange(int(np.floor(lo)), int(np.ceil(hi)))
-        weights[i, j] = (np.minimum(j + 1, hi) - np.maximum(j, lo)) / (hi - lo)
-    return np.moveaxis(np.tensordot(weights, np.moveaxis(level, axis, 0), axes=1), 0, axis)
+    lo, hi = edges[out], edges[out + 1]
+    first = np.floor(lo).astype(np.int64)
+    taps = []
+    for k in range(3):
+        j = first + k
+        weight = np.where(j < np.ceil(hi), (np.minimum(j + 1, hi) - np.maximum(j, lo)) / (hi - lo), 0.0)
+        taps.append((np.minimum(j, n - 1), weight))
+    return taps
+
+
+def _weighted(level: np.ndarray, axis: int, taps, to_float) -> np.ndarray:
+    total = None
+    for index, weight in taps:
+        part = to_float(np.take(level, index, axis=axis))
+        shape = [1] * level.ndim
+        shape[axis] = len(weight)
+        term = weight.reshape(shape) * part
+        total = term if total is None else total + term
+    return total
+
+
+def _unit(texels: np.ndarray) -> np.ndarray:
+    return texels.astype(np.float64) / 255.0
+
+
+def _same(values: np.ndarray) -> np.ndarray:
+    return values
+
+
+def _next_level(level: np.ndarray, to_float) -> np.ndarray:
+    """The level below: rows halved, then columns, a strip of output rows at a time."""
+    rows, columns = level.shape[:2]
+    out_rows, out_columns = max(1, rows // 2), max(1, columns // 2)
+    column_taps = _taps(columns, np.arange(out_columns))
+    out = np.empty((out_rows, out_columns) + level.shape[2:], np.float64)
+    for start in range(0, out_rows, _STRIP):
+        strip = np.arange(start, min(out_rows, start + _STRIP))
+        halved_rows = _weighted(level, 0, _taps(rows, strip), to_float)
+        out[start : start + len(strip)] = _weighted(halved_rows, 1, column_taps, _same)
+    return out
+
+
+def _levels(image: np.ndarray):
+    """Float64 levels in [0, 1] below level 0, one at a time (level 0 is never held in float64)."""
+    level, to_float = image[::-1], _unit
+    while max(level.shape[:2]) > 1:
+        level, to_float = _next_level(level, to_float), _same
+        yield level
 
 
 def mip_chain(image: np.ndarray) -> list[np.ndarray]:
     """Float64 levels in [0, 1], from an (H, W, 3) uint8 image (row 0 at the top) down to 1 x 1."""
-    levels = [image[::-1].astype(np.float64) / 255.0]
-    while max(levels[-1].shape[:2]) > 1:
-        levels.append(_halve(_halve(levels[-1], 0), 1))
-    return levels
+    return [_unit(image[::-1]), *_levels(image)]
+
+
+def _store(level: np.ndarray, to_float, dtype, scale) -> np.ndarray:
+    out = np.empty(level.shape, dtype)
+    for start in range(0, level.shape[0], _STRIP):
+        out[start : start + _STRIP] = np.round(to_float(level[start : start + _STRIP]) * scale)
+    return out
 
 
 def stored_levels(image: np.ndarray, texture_filter: str) -> list[np.ndarray]:
     """The levels as uploaded: unsigned integers of the filter's precision, rounded once each."""
     dtype, scale = STORAGE[texture_filter]
-    return [np.round(level * scale).astype(dtype) for level in mip_chain(image)]
+    return [_store(image[::-1], _unit, dtype, scale)] + [_store(level, _same, dtype, scale) for level in _levels(image)]
 
 
 def texel_values(stored: list[np.ndarray]) -> list[np.ndarray]:

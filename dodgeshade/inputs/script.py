@@ -29,7 +29,8 @@ from pathlib import Path
 
 from dodgeshade.atomic import partial_name
 from dodgeshade.config.keys import MAX_TICKS
-from dodgeshade.errors import ScriptError, read_user_file
+from dodgeshade.errors import ScriptError
+from dodgeshade.userfiles import decode_text, read_user_file
 from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
 
 MAGIC = "dodgeshade-inputs"
@@ -77,11 +78,7 @@ class InputScript:
 def read_script(path: str | Path) -> InputScript:
     path = str(path)
     raw = read_user_file(path, MAX_SCRIPT_BYTES, ScriptError, "an input script")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScriptError(f"is not UTF-8 text (bad byte at offset {exc.start}).", path=path) from None
-    return parse_script(text, path)
+    return parse_script(decode_text(raw, path, ScriptError), path)
 
 
 def _fail(path: str, line: int, message: str) -> ScriptError:

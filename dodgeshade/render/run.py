@@ -14,14 +14,12 @@ from contextlib import contextmanager
 import sys
 import time
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 
 from dodgeshade import __version__
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
-from dodgeshade.runs.frame_range import frame_count, parse_frames
 from dodgeshade.render.platform import select_platform
 from dodgeshade.sim.keys import TAP_F
 from dodgeshade.sim.params import CAMERA_NAMES
@@ -147,7 +145,9 @@ def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256
 
 
 def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    from dodgeshade.runs.manifest import now
+
+    return now()
 
 
 def _executor(options: RenderOptions, progress):
@@ -176,17 +176,20 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     from dodgeshade.render.shard import RenderJob, file_sha256
     from dodgeshade.frame.scene import load_resources
 
+    from dodgeshade.output_paths import check_apart
+    from dodgeshade.runs.manifest import Manifest, run_setup
+    from dodgeshade.runs.output import OutputFolder
+
     chosen = select_platform(options.platform)  # before anything imports OpenGL
     game_values = config["game"]
-    ticks = script.ticks if script is not None else game_values["ticks"]
-    tpf = game_values["ticks_per_frame"]
-    source_text = f"{script.path}: {ticks} ticks" if script else f"game.ticks {ticks}"
-    frames = parse_frames(options.frames, frame_count(ticks, tpf), f"{source_text} / ticks_per_frame {tpf}")
-    width, height = options.size or (config["render"]["width"], config["render"]["height"])
-    samples = options.samples or config["render"]["samples"]
+    setup = run_setup(config, script, options.frames, options.size, options.samples)
+    frames, width, height, samples, tpf = setup.frames, setup.width, setup.height, setup.samples, setup.ticks_per_frame
     check_size(width, height, samples)
     if options.collect and not options.scheduler:
         raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
+    check_apart({"CONFIG": config.path, "--inputs": script.path if script else None, "--checkpoints": options.checkpoints},
+                {}, {"--out": options.out})  # fmt: skip
+    OutputFolder(options.out).check()
     load_resources(config)  # every asset is checked here, before any output is touched
     gl_threads = options.gl_threads
     if gl_threads is None and options.workers > 1 and not options.scheduler:
@@ -199,18 +202,14 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         png_level=options.png_level, depth=options.depth, config_overrides=config.overrides,
         checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None, gl_threads=gl_threads,
     )  # fmt: skip
-    manifest = {
-        "complete": False, "command": sys.argv, "config": config.path, "config_sha256": config.sha256,
-        "config_file_sha256": config.file_sha256, "seed": script.seed if script else game_values["seed"],
-        "inputs": script.path if script else None, "inputs_sha256": inputs_sha, "source": "script" if script else "autopilot",
-        "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
-        "ticks_per_frame": tpf, "size": [width, height], "samples": samples, "shading": options.shading,
-        "format": options.image_format, "png_level": options.png_level, "depth": options.depth, "platform": chosen,
-        "gl": None, "programs": None, "packages": package_versions(), "started": _now(), "ended": None,
-        "frames_written": 0, "final_state_hash": None,
-        "workers": {"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
-                    "count": options.workers, "scheduler": options.scheduler},
-    }  # fmt: skip
+    manifest = Manifest.new(
+        "render", config, script, setup, config_file_sha256=config.file_sha256, inputs_sha256=inputs_sha,
+        source="script" if script else "autopilot", ticks_per_frame=tpf, shading=options.shading,
+        format=options.image_format, png_level=options.png_level, depth=options.depth, preview=options.preview,
+        platform=chosen, gl=None, programs=None, packages=package_versions(), final_state_hash=None,
+        workers={"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
+                 "count": options.workers, "scheduler": options.scheduler},
+    )  # fmt: skip
     return RunPlan(frames, job, manifest, game_values["tick_rate"], tpf)
 
 
@@ -225,14 +224,24 @@ def render_run(config: SceneConfig, options: RenderOptions, script: InputScript 
 
 
 def execute_run(plan: RunPlan, config, script, options: RenderOptions, executor, progress=None) -> RenderSummary:
-    from dodgeshade.render.output import OutputFolder
-    from dodgeshade.render.records import RecordLog, read_records
+    from dodgeshade.runs.output import OutputFolder
+
+    frames, job, manifest = plan.frames, plan.job, plan.manifest
+    out = OutputFolder(options.out, "render", options.image_format)
+    out.open()  # the folder's lock: no other run writes it until this one ends
+    try:
+        return _execute_locked(plan, config, script, options, executor, out, progress)
+    finally:
+        out.close()
+
+
+def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, executor, out, progress) -> RenderSummary:
+    from dodgeshade.runs.records import RecordLog, read_records
     from dodgeshade.render.workers import split
 
     frames, job, manifest = plan.frames, plan.job, plan.manifest
-    out = OutputFolder(options.out, options.image_format)
     with _writing(options.out):
-        done = out.resume(manifest) if options.resume else (out.start_new(options.force) or {})
+        done = out.resume(manifest) if options.resume else (out.start_new(manifest, options.force) or {})
         out.write_manifest(manifest)
     todo = [f for f in frames if f not in done]
     began = time.perf_counter()
@@ -315,7 +324,7 @@ def _check_shard_hashes(config, script, inputs_sha, tpf, results) -> None:
 
 
 def _write_collected(out, job, results, record_log) -> None:
-    from dodgeshade.render.output import write_frame_file
+    from dodgeshade.runs.output import write_frame_file
 
     log = record_log(out.path)
     try:
@@ -332,7 +341,7 @@ def _write_preview(out, frames, fps: float) -> None:
     from PIL import Image
 
     from dodgeshade.atomic import write_bytes_atomic
-    from dodgeshade.render.output import frame_name
+    from dodgeshade.runs.output import frame_name
     from dodgeshade.render.preview import PreviewCollector
 
     preview = PreviewCollector(frames, fps)

@@ -92,8 +92,8 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
     from dodgeshade.runs.playthrough import Playthrough
     from dodgeshade.render.encode import FrameWriter
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.render.output import write_frame_file, write_depth_file
-    from dodgeshade.render.records import RecordLog
+    from dodgeshade.runs.output import write_frame_file, write_depth_file
+    from dodgeshade.runs.records import RecordLog
     from dodgeshade.render.run import frame_record, instance_capacities, needs_flat
     from dodgeshade.frame.scene import load_resources
     from dodgeshade.sim.checkpoint import latest_checkpoint

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import uuid
 from pathlib import Path
 
 PARTIAL_DIR = ".partial-metrics"
+RECORD_NAME = re.compile(r"^[0-9]+-[0-9a-f]{12}\.jsonl$")  # PID-RANDOM.jsonl, as RecordLog names them
 
 
 class RecordLog:
@@ -36,7 +38,9 @@ def read_records(out: str | Path) -> dict[int, dict]:
     if not folder.is_dir():
         return records
     for path in sorted(folder.glob("*.jsonl")):
-        for line in path.read_text(encoding="utf-8").split("\n"):
+        if not RECORD_NAME.match(path.name) or not path.is_file():
+            continue
+        for line in path.read_text(encoding="utf-8", errors="replace").split("\n"):
             try:
                 record = json.loads(line)
             except ValueError:
@@ -48,7 +52,9 @@ def read_records(out: str | Path) -> dict[int, dict]:
 
 def clear_records(out: str | Path) -> None:
     folder = Path(out) / PARTIAL_DIR
-    if folder.is_dir():
+    if folder.is_dir() and not folder.is_symlink():
         for path in folder.glob("*.jsonl"):
-            path.unlink()
-        folder.rmdir()
+            if RECORD_NAME.match(path.name) and path.is_file():
+                path.unlink()
+        if not any(folder.iterdir()):
+            folder.rmdir()

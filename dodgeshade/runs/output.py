@@ -1,0 +1,239 @@
+"""The output-folder policy of every run that writes frames (`render`, `batch`, `reference`).
+
+    OUT/manifest.json             the run (runs/manifest.py): what wrote the folder, which frames
+    OUT/frames/frame_000123.png   one per frame (six digits or more); .npy with --format npy
+    OUT/...                       each kind's other files (KIND_FILES below)
+    OUT/.partial-metrics/         records of a render in progress (runs/records.py)
+    OUT/.dodgeshade.lock          held (flock) by the run writing the folder
+
+One writer per folder: a run holds an exclusive flock on the lock file while it writes, so a
+second run is refused; a killed run's lock dies with its process and is taken over.
+A new run needs an empty folder. With `--force` it removes only the files the previous
+manifest names in dodgeshade's naming scheme; a user's files survive, and a folder whose
+manifest is not dodgeshade's, or which holds a file where the new run would write one, is
+refused rather than guessed at. `--resume` counts a frame as done only if its record exists
+and its file decodes at the run's size.
+"""
+
+from __future__ import annotations
+
+import errno
+import fcntl
+import io
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from dodgeshade.atomic import partial_name, write_bytes_atomic, write_text_atomic
+from dodgeshade.errors import UserError
+from dodgeshade.output_paths import check_output_folder
+from dodgeshade.runs.manifest import MANIFEST, Manifest
+from dodgeshade.runs.records import PARTIAL_DIR, clear_records, read_records
+
+LOCK_NAME = ".dodgeshade.lock"
+# Manifest fields that must match for --resume to continue a run (the rest describe the attempt).
+RESUME_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples", "shading", "format", "png_level", "depth")
+SUBFOLDERS = ("frames", "depth", "edges", "exact", PARTIAL_DIR)
+
+
+def frame_name(index: int, image_format: str = "png") -> str:
+    return f"frame_{index:06d}.{image_format}"
+
+
+def write_frame_file(out: str | Path, index: int, image_format: str, data: bytes) -> None:
+    write_bytes_atomic(Path(out) / "frames" / frame_name(index, image_format), data)
+
+
+def write_depth_file(out: str | Path, index: int, depth: np.ndarray) -> None:
+    folder = Path(out) / "depth"
+    folder.mkdir(exist_ok=True)
+    buffer = io.BytesIO()
+    np.save(buffer, depth)
+    write_bytes_atomic(folder / frame_name(index, "npy"), buffer.getvalue())
+
+
+def owned_files(manifest: Manifest) -> list[str]:
+    """The files (relative to OUT) a run with this manifest writes, in dodgeshade's naming."""
+    frames = manifest.frame_range
+    names = [MANIFEST]
+    if manifest.kind == "render":
+        names += [f"frames/{frame_name(i, manifest.image_format)}" for i in frames]
+        if manifest.get("depth"):
+            names += [f"depth/{frame_name(i, 'npy')}" for i in frames]
+        names.append("metrics.jsonl")
+        if manifest.get("preview"):
+            names += ["contact_sheet.png", "preview.gif"]
+    else:
+        for folder in ("frames", "edges"):
+            names += [f"{folder}/{frame_name(i)}" for i in frames]
+        if manifest.get("exact"):
+            names += [f"exact/{frame_name(i, 'npy')}" for i in frames]
+    return names
+
+
+class FolderLock:
+    """An exclusive flock on OUT/.dodgeshade.lock, held while this process writes OUT."""
+
+    def __init__(self, folder: Path):
+        self.path = folder / LOCK_NAME
+        self.fd: int | None = None
+
+    def acquire(self) -> None:
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
+            os.close(fd)
+            if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
+                raise
+            raise UserError(
+                f"is being written by another dodgeshade run (process {holder or 'unknown'}); one run writes a folder "
+                "at a time, --force included. Wait for it to finish, or choose another --out.",
+                path=self.path.parent,
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        self.fd = fd
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # closing drops the flock; the file stays (unlinking it would race)
+            self.fd = None
+
+
+def _entries(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name != LOCK_NAME)
+
+
+def frame_decodes(path: Path, image_format: str, width: int, height: int) -> bool:
+    """Whether a frame file holds a whole image of the run's size (a crash can leave a torn one)."""
+    try:
+        if image_format == "npy":
+            array = np.load(path, mmap_mode="r", allow_pickle=False)
+            return array.shape == (height, width, 3) and array.dtype == np.uint8
+        from PIL import Image
+
+        with Image.open(path) as image:
+            if image.size != (width, height):
+                return False
+            image.load()
+        return True
+    except Exception:  # any file that does not decode is simply not done
+        return False
+
+
+class OutputFolder:
+    """A run's output folder: checked, locked, prepared (new, replaced, resumed), finished."""
+
+    def __init__(self, path: str | Path, kind: str = "render", image_format: str = "png"):
+        self.path = Path(path)
+        self.kind = kind
+        self.image_format = image_format
+        self.lock = FolderLock(self.path)
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.path / MANIFEST
+
+    def check(self) -> None:
+        """Every check that creates nothing: a folder that is or can be made, writable, with room."""
+        check_output_folder(self.path, "--out")
+
+    def open(self) -> None:
+        """Create the folder and take its lock (before it is inspected, so two runs started at
+        once cannot both see it empty)."""
+        self.check()
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            self.lock.acquire()
+        except OSError as exc:
+            raise UserError(f"cannot be created or locked: {exc.strerror or exc}.", path=self.path) from None
+
+    def close(self) -> None:
+        self.lock.release()
+
+    def __enter__(self) -> "OutputFolder":
+        self.open()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def start_new(self, manifest: Manifest, force: bool) -> None:
+        """An empty folder, or (with force) one whose previous run's own files are removed."""
+        existing = _entries(self.path)
+        if existing and not force:
+            shown = ", ".join(existing[:5]) + (", ..." if len(existing) > 5 else "")
+            raise UserError(
+                f"is not empty (it holds {shown}); choose an empty folder, pass --force to replace a previous "
+                "run there (only dodgeshade's own files are removed), or --resume to finish an interrupted one.",
+                path=self.path,
+            )
+        previous = Manifest.read(self.path) if existing else None  # refuses a manifest it cannot trust
+        if previous is not None and previous.kind != self.kind:
+            raise UserError(f"holds a {previous.kind} run, not a {self.kind} run; --force replaces only a run of the "
+                            "same kind. Choose another folder.", path=self.path)  # fmt: skip
+        ours = set(owned_files(previous)) if previous is not None else set()
+        clashes = [name for name in owned_files(manifest) if name not in ours and os.path.lexists(self.path / name)]
+        if clashes:
+            raise UserError(
+                f"holds {clashes[0]}" + (f" and {len(clashes) - 1} more files" if len(clashes) > 1 else "")
+                + " where this run would write, and no dodgeshade manifest names it; --force replaces only files a "
+                "previous dodgeshade run wrote. Move them away or choose another folder.",
+                path=self.path,
+            )  # fmt: skip
+        for name in ours:
+            target = self.path / name
+            for candidate in (target, partial_name(target)):
+                if candidate.is_file() or candidate.is_symlink():
+                    candidate.unlink()
+        clear_records(self.path)
+        for sub in SUBFOLDERS:
+            folder = self.path / sub
+            if folder.is_dir() and not folder.is_symlink() and not any(folder.iterdir()):
+                folder.rmdir()
+        (self.path / "frames").mkdir(exist_ok=True)
+
+    def resume(self, manifest: Manifest) -> dict[int, dict]:
+        """Check that the folder holds an earlier attempt at this very run; return the records
+        of the frames it finished (a record, and a frame file that decodes at the run's size)."""
+        previous = Manifest.read(self.path)
+        if previous is None:
+            raise UserError("holds no manifest.json, so there is no run to resume; render without --resume.", path=self.path)
+        different = [k for k in RESUME_KEYS if previous.get(k) != manifest.get(k)]
+        if different or previous.kind != self.kind:
+            k = different[0] if different else "kind"
+            raise UserError(
+                f"holds a different run ({k} was {previous.get(k)!r}, this command's is {manifest.get(k)!r}); "
+                "resume with the same command, or render into another folder.",
+                path=self.manifest_path,
+            )
+        (self.path / "frames").mkdir(exist_ok=True)
+        done = read_records(self.path)
+        metrics = self.path / "metrics.jsonl"
+        if previous.get("complete") and metrics.is_file():
+            for line in metrics.read_text(encoding="utf-8", errors="replace").splitlines():
+                try:
+                    record = json.loads(line)
+                except ValueError:
+                    continue  # a damaged line: its frame is rendered again
+                if isinstance(record, dict) and isinstance(record.get("frame"), int):
+                    done[record["frame"]] = record
+        width, height = manifest["size"]
+        wanted = set(manifest.frame_range)
+        return {
+            i: r for i, r in done.items()
+            if i in wanted and frame_decodes(self.path / "frames" / frame_name(i, self.image_format), self.image_format, width, height)
+        }  # fmt: skip
+
+    def write_manifest(self, manifest: Manifest) -> None:
+        manifest.write(self.path)
+
+    def finish(self, records: list[dict]) -> None:
+        """The merged metrics, in frame order, then the partial logs go."""
+        text = "".join(json.dumps(r) + "\n" for r in sorted(records, key=lambda r: r["frame"]))
+        write_text_atomic(self.path / "metrics.jsonl", text)
+        clear_records(self.path)
