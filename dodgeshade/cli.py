@@ -117,7 +117,8 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
 
         start = load_checkpoint(from_checkpoint)
     summary = run(config, ticks=ticks, seed=seed, script=script, record=record, hashes=hashes, checkpoint_every=checkpoint_every,
-                  save_checkpoints=save_checkpoints, checkpoint_interval=checkpoint_interval, start=start)  # fmt: skip
+                  save_checkpoints=save_checkpoints, checkpoint_interval=checkpoint_interval, start=start,
+                  start_path=from_checkpoint)  # fmt: skip
     if as_json:
         click.echo(json.dumps(summary.as_dict(), indent=2))
         return

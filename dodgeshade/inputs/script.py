@@ -22,12 +22,11 @@ from __future__ import annotations
 
 import difflib
 import json
-import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade.atomic import partial_name
+from dodgeshade.atomic import AtomicTextFile
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import ScriptError
 from dodgeshade.userfiles import decode_text, read_user_file
@@ -230,8 +229,7 @@ class ScriptWriter:
 
     def __init__(self, path: str | Path, **header):
         self.path = Path(path)
-        self._target = partial_name(self.path)
-        self._file = open(self._target, "w", encoding="utf-8", newline="\n")
+        self._file = AtomicTextFile(self.path)
         self._file.write(header_text(**header))
 
     def events(self, tick: int, press: int, release: int, taps: int) -> None:
@@ -244,8 +242,6 @@ class ScriptWriter:
 
     def close(self) -> None:
         self._file.close()
-        os.replace(self._target, self.path)
 
     def abandon(self) -> None:
-        self._file.close()
-        self._target.unlink(missing_ok=True)
+        self._file.abandon()

@@ -13,7 +13,7 @@ from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript, ScriptWriter
 from dodgeshade.runs.playthrough import Playthrough
-from dodgeshade.sim.checkpoint import Checkpoint, checkpoint_name, save_checkpoint
+from dodgeshade.sim.checkpoint import Checkpoint, check_fits, checkpoint_name, save_checkpoint
 from dodgeshade.sim.params import CAMERA_NAMES
 from dodgeshade.sim.state import state_hash
 
@@ -52,6 +52,7 @@ def simulate(
     save_checkpoints: str | Path | None = None,
     checkpoint_interval: int = 0,
     start: Checkpoint | None = None,
+    start_path: str | None = None,
 ) -> SimulationSummary:
     if script is not None:
         seed = script.seed
@@ -60,29 +61,68 @@ def simulate(
                 f"--ticks {ticks} is longer than the input script, which covers {script.ticks} ticks.",
                 path=script.path,
             )
+    check_simulate_outputs(config, script, record, hashes, save_checkpoints, start_path)
     inputs_sha = hashlib.sha256(Path(script.path).read_bytes()).hexdigest() if script is not None else None
     play = Playthrough(config, script, seed, inputs_sha)
     if start is not None:
         if record is not None:
             raise UserError("--record needs the whole run: it cannot start from a checkpoint.")
-        if start.inputs_sha256 != inputs_sha or start.config_sha256 != config.sha256 or start.source != play.source.kind:
-            raise UserError("the checkpoint belongs to another run (its config, inputs or source differ).")
+        differ = [name for name, ours, theirs in (("config", config.sha256, start.config_sha256),
+                  ("inputs", inputs_sha, start.inputs_sha256), ("source", play.source.kind, start.source)) if ours != theirs]  # fmt: skip
+        if differ:
+            raise UserError(f"the checkpoint belongs to another run (its {' and '.join(differ)} differ from this "
+                            "command's).", path=start_path)  # fmt: skip
         if start.tick > ticks:
-            raise UserError(f"the checkpoint is at tick {start.tick}, after the run's end at tick {ticks}.")
+            raise UserError(f"the checkpoint is at tick {start.tick}, after the run's end at tick {ticks}.", path=start_path)
+        check_fits(start, config, start_path)
         seed = start.seed
         play = Playthrough(config, script, seed, inputs_sha)
-        play.restore(start)
+        try:
+            play.restore(start)
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise UserError(f"is damaged or not a dodgeshade checkpoint: its source state does not fit this run "
+                            f"({type(exc).__name__}: {exc}).", path=start_path) from None  # fmt: skip
     game, source, source_name = play.game, play.source, play.source.kind
     start_tick = game.state.tick
+    try:
+        return _run(config, game, source, source_name, start_tick, ticks, record, hashes, checkpoint_every,
+                    save_checkpoints, checkpoint_interval, play)  # fmt: skip
+    except OSError as exc:
+        where = exc.filename or record or hashes or save_checkpoints
+        raise UserError(f"cannot be written ({exc.strerror or exc}); nothing was written in its place. Free some space "
+                        "(or fix the folder) and run the command again.", path=where) from None  # fmt: skip
+
+
+def check_simulate_outputs(config, script, record, hashes, save_checkpoints, start_path) -> None:
+    """Every output option of `simulate` checked before anything is written."""
+    from dodgeshade.output_paths import check_apart, check_output_file, check_output_folder
+
+    if record is not None:
+        check_output_file(record, "--record")
+    if hashes is not None:
+        check_output_file(hashes, "--hashes")
+    if save_checkpoints is not None:
+        check_output_folder(save_checkpoints, "--save-checkpoints")
+    check_apart({"CONFIG": config.path, "--inputs": script.path if script else None, "--from-checkpoint": start_path},
+                {"--record": record, "--hashes": hashes}, {"--save-checkpoints": save_checkpoints})  # fmt: skip
+
+
+def _run(config, game, source, source_name, start_tick, ticks, record, hashes, checkpoint_every, save_checkpoints,
+         checkpoint_interval, play) -> SimulationSummary:  # fmt: skip
     if save_checkpoints is not None:
         Path(save_checkpoints).mkdir(parents=True, exist_ok=True)
     writer = None
-    if record is not None:
-        writer = ScriptWriter(
-            record, config_sha256=config.sha256, seed=game.seed, ticks=ticks, checkpoint_every=checkpoint_every,
-            config_path=config.path, source=source_name, config_json=config.canonical_json(),
-        )  # fmt: skip
     hash_log = _open_hash_log(hashes)
+    if record is not None:
+        try:
+            writer = ScriptWriter(
+                record, config_sha256=config.sha256, seed=game.seed, ticks=ticks, checkpoint_every=checkpoint_every,
+                config_path=config.path, source=source_name, config_json=config.canonical_json(),
+            )  # fmt: skip
+        except BaseException:
+            if hash_log:
+                hash_log.abandon()
+            raise
     started = time.perf_counter()
     try:
         state = game.state
@@ -112,8 +152,13 @@ def simulate(
             hash_log.abandon()
         raise
     elapsed = time.perf_counter() - started
-    if writer:
-        writer.close()
+    try:
+        if writer:
+            writer.close()
+    except BaseException:
+        if hash_log:
+            hash_log.abandon()
+        raise
     if hash_log:
         hash_log.close()
     return SimulationSummary(
@@ -124,9 +169,4 @@ def simulate(
 
 
 def _open_hash_log(path) -> AtomicTextFile | None:
-    if path is None:
-        return None
-    try:
-        return AtomicTextFile(path)
-    except OSError as exc:
-        raise UserError(f"cannot write the hash log: {exc.strerror}.", path=path) from None
+    return None if path is None else AtomicTextFile(path)

@@ -27,6 +27,7 @@ _HEAD = struct.Struct("<4sH5Q3B4d3i2d3I")
 _ENEMY = "4di"
 _ITEM = "IQ"
 _RESPAWN = "Q"
+_ENEMY_SIZE, _ITEM_SIZE, _RESPAWN_SIZE = (struct.calcsize("<" + f) for f in (_ENEMY, _ITEM, _RESPAWN))
 
 GAME_OVER, PAUSED, FLAT, PARTY = 1, 2, 4, 8
 
@@ -118,10 +119,13 @@ def decode_state(data: bytes) -> GameState:
      px, pz, fx, fz, lives, score, invulnerable, cam_x, cam_z, n_enemies, n_items, n_respawns) = head  # fmt: skip
     if version != VERSION:
         raise ValueError(f"game state version {version}; this dodgeshade reads version {VERSION}")
-    body_format = "<" + _ENEMY * n_enemies + _ITEM * n_items + _RESPAWN * n_respawns
-    expected = _HEAD.size + struct.calcsize(body_format)
+    if flags & ~(GAME_OVER | PAUSED | FLAT | PARTY):
+        raise ValueError(f"game state flags 0x{flags:02x} hold unknown bits")
+    # The counts are checked against the data's length before any format string or list is built.
+    expected = _HEAD.size + n_enemies * _ENEMY_SIZE + n_items * _ITEM_SIZE + n_respawns * _RESPAWN_SIZE
     if len(data) != expected:
         raise ValueError(f"game state is {len(data)} bytes, its counts say {expected}")
+    body_format = "<" + _ENEMY * n_enemies + _ITEM * n_items + _RESPAWN * n_respawns
     body = struct.unpack_from(body_format, data, _HEAD.size)
     enemies = [Enemy(*body[i * 5 : i * 5 + 5]) for i in range(n_enemies)]
     offset = n_enemies * 5
