@@ -12,7 +12,7 @@ from dodgeshade import __version__
 from dodgeshade.bench.report import SECTIONS as BENCH_SECTIONS
 from dodgeshade.cli_options import inputs_option, mismatch_option, platform_option, shading_option, workers_options
 from dodgeshade.config.keys import MAX_TICKS
-from dodgeshade.errors import EXIT_MISMATCH, UserError
+from dodgeshade.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_MISMATCH, UserError
 
 
 # Commands that live in their own modules, imported only when used (keeps start-up fast).
@@ -49,13 +49,23 @@ class Group(click.Group):
             ctx.exit(exc.exit_code)
         except KeyboardInterrupt:
             click.echo("interrupted.", err=True)
-            ctx.exit(130)
+            ctx.exit(EXIT_INTERRUPTED)
+        except (click.exceptions.Exit, click.exceptions.ClickException, click.exceptions.Abort, SystemExit):
+            raise
+        except Exception as exc:  # a bug: one line, the traceback kept for the report
+            from dodgeshade.internal_error import report_internal_error
+
+            click.echo(report_internal_error(exc, debug=bool(ctx.meta.get("debug"))), err=True)
+            ctx.exit(EXIT_INTERNAL)
 
 
 @click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="dodgeshade")
-def main():
+@click.option("--debug", is_flag=True, help="On an internal error, print the traceback instead of saving it to a file.")
+@click.pass_context
+def main(ctx, debug):
     """dodgeshade: a deterministic 3D dodge game, simulated and rendered headless."""
+    ctx.meta["debug"] = debug
 
 
 def _load_config(path):

@@ -12,6 +12,8 @@ from pathlib import Path
 EXIT_OK = 0
 EXIT_MISMATCH = 1  # a replay diverged, images differ
 EXIT_BAD_INPUT = 2  # config, script, asset or argument the user must fix
+EXIT_INTERRUPTED = 130  # as for SIGINT
+EXIT_INTERNAL = 3  # a bug in dodgeshade (never 1, which CI reads as "differences")
 
 
 class UserError(Exception):

@@ -64,10 +64,11 @@ def test_an_unreadable_png_exits_2(tmp_path):
     assert_clean_error(run_cli("diff", golden, bad), str(bad), "cannot be decoded as a PNG")
 
 
-def test_not_a_render_folder_exits_2(tmp_path):
+def test_an_empty_actual_folder_fails_and_an_absent_one_exits_2(tmp_path):
     goldens = render_folder(tmp_path / "goldens", {"f": frame(1)})
     (tmp_path / "empty").mkdir()
-    assert_clean_error(run_cli("diff", goldens, tmp_path / "empty"), "is not a render output folder")
+    result = run_cli("diff", goldens, tmp_path / "empty")
+    assert result.returncode == 1 and "f: MISSING" in result.stderr  # every golden is missing, not bad input
     assert_clean_error(run_cli("diff", goldens, tmp_path / "absent"), "does not exist")
 
 

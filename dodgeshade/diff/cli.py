@@ -67,6 +67,11 @@ def diff(expected, actual, report_dir, as_json, threshold, max_fraction, blob_li
     next to the goldens overrides them per test, with a reason."""
     from dodgeshade.diff.run import diff_paths
 
+    if report_dir:
+        from dodgeshade.output_paths import check_apart, check_output_folder
+
+        check_output_folder(report_dir, "--report")
+        check_apart({"EXPECTED": expected, "ACTUAL": actual}, {}, {"--report": report_dir})
     result = diff_paths(expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap))
     if report_dir:
         from dodgeshade.diff.report import write_report
@@ -97,6 +102,11 @@ def update(golden_dir, actual_dir, threshold, max_fraction, blob_limit, hard_cap
     GOLDEN_DIR (which must exist), and list the goldens no frame uses any more. Frames that
     pass the gates are left alone."""
     from dodgeshade.diff.goldens import apply_update, plan_update
+    from dodgeshade.output_paths import check_apart, check_output_folder
+
+    check_apart({"ACTUAL_DIR": actual_dir}, {}, {"GOLDEN_DIR": golden_dir})
+    if not dry_run:
+        check_output_folder(golden_dir, "GOLDEN_DIR")
 
     plan = plan_update(golden_dir, actual_dir, _gates(threshold, max_fraction, blob_limit, hard_cap), add_alternate=add_alternate)
     if not dry_run:

@@ -53,17 +53,41 @@ def open_folder(path: Path, role: str, *, allow_empty: bool = False) -> Folder:
     return Folder(path, frames_dir, pngs, manifest, problem, render_output)
 
 
+def is_empty(folder: Path) -> bool:
+    """A folder with nothing in it but hidden files (what a render step that wrote nothing leaves)."""
+    try:
+        return not any(not entry.name.startswith(".") for entry in Path(folder).iterdir())
+    except OSError:
+        return False
+
+
 def _list_pngs(folder: Path) -> dict[str, Path]:
     try:
         entries = list(folder.iterdir())
     except OSError as exc:
         raise UserError(f"cannot be listed ({exc.strerror or exc}).", path=folder) from None
-    found = {}
-    for entry in entries:
+    found: dict[str, Path] = {}
+    folded: dict[str, Path] = {}
+    arrays = set()
+    for entry in sorted(entries):
         name = entry.name
-        if name.startswith(".") or not name.lower().endswith(".png") or not entry.is_file():
+        if name.startswith(".") or not entry.is_file():
             continue  # .frame.png.partial and the like are files still being written
-        found[name[:-4]] = entry
+        if name.lower().endswith(".npy"):
+            arrays.add(name[:-4].casefold())
+        if not name.lower().endswith(".png"):
+            continue
+        stem = name[:-4]
+        twin = folded.get(stem.casefold())
+        if twin is not None:
+            raise UserError(f"holds both {twin.name} and {name}, names that differ only in case; a frame is matched "
+                            "by name, so keep one of them.", path=folder)  # fmt: skip
+        folded[stem.casefold()] = entry
+        found[stem] = entry
+    both = sorted(stem for stem in found if stem.casefold() in arrays)
+    if both:
+        raise UserError(f"holds both {both[0]}.png and {both[0]}.npy; it is not clear which is the frame. Keep PNG "
+                        "frames and .npy arrays in separate folders.", path=folder)  # fmt: skip
     return dict(sorted(found.items(), key=lambda item: natural_key(item[0])))
 
 

@@ -188,10 +188,15 @@ def _diff_files(expected, actual, gates, size_mismatch, flip, fingerprint) -> Di
 
 def _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, allow_empty) -> DiffResult:
     golden_folder = folders.open_folder(expected, "expected", allow_empty=allow_empty)
-    actual_folder = folders.open_folder(actual, "actual")
+    # An empty actual folder is not bad input when there are goldens: every golden is missing.
+    actual_folder = folders.open_folder(actual, "actual", allow_empty=bool(golden_folder.pngs) and folders.is_empty(actual))
     overrides = read_overrides(find_overrides([golden_folder.root, golden_folder.frames_dir]))
     goldens = folders.group_goldens(golden_folder.pngs)
     names = sorted(set(goldens) | set(actual_folder.pngs), key=folders.natural_key)
+    if not names:
+        raise UserError(f"nothing to compare: neither {golden_folder.frames_dir} (expected) nor {actual_folder.frames_dir} "
+                        "(actual) holds a frame PNG. A diff never passes on nothing; check the step that should have "
+                        "written the frames.")  # fmt: skip
     verdicts = []
     for name in names:
         frame_gates, applied = overrides.for_frame(name, gates)

@@ -8,10 +8,12 @@ after their frame, so a retry never duplicates or half-writes anything."""
 from __future__ import annotations
 
 import multiprocessing
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
 from dodgeshade.errors import UserError
+from dodgeshade.render.orphans import exit_with_parent
 from dodgeshade.render.shard import RenderJob, ShardResult, render_shard
 
 MAX_ATTEMPTS = 3
@@ -63,7 +65,9 @@ class LocalWorkers:
         context = multiprocessing.get_context("spawn")
         while todo:
             failed = []
-            with ProcessPoolExecutor(max_workers=min(self.workers, len(todo)), mp_context=context) as pool:
+            pool = ProcessPoolExecutor(max_workers=min(self.workers, len(todo)), mp_context=context,
+                                       initializer=exit_with_parent, initargs=(os.getpid(),))  # fmt: skip
+            with pool:
                 futures = {pool.submit(render_shard, job, frames): (frames, attempt) for frames, attempt in todo}
                 for future in as_completed(futures):
                     frames, attempt = futures[future]
