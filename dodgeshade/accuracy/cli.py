@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from dodgeshade.cli_options import inputs_option, mismatch_option, platform_option, shading_option
-from dodgeshade.errors import EXIT_MISMATCH
+from dodgeshade.errors import EXIT_MISMATCH, UserError
 
 
 @click.command()
@@ -58,6 +58,11 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
     exit 1 when a frame misses the accuracy target on its interior pixels."""
     from dodgeshade.accuracy.compare import compare_folders
 
+    if maps_dir:
+        from dodgeshade.output_paths import check_apart, check_output_folder
+
+        check_output_folder(maps_dir, "--maps")
+        check_apart({"GL_DIR": gl_dir, "REF_DIR": ref_dir}, {}, {"--maps": maps_dir})
     result = compare_folders(gl_dir, ref_dir, maps_dir)
     if as_json:
         click.echo(json.dumps(result.as_dict(), indent=2))
@@ -86,6 +91,10 @@ def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, qui
     from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.render.platform import select_platform
 
+    if out_dir:
+        from dodgeshade.output_paths import check_output_folder
+
+        check_output_folder(out_dir, "--out")  # before minutes of measuring
     chosen = select_platform(platform_name)  # before anything imports OpenGL
     from dodgeshade.accuracy.study import GL, SceneSpec, report
 
@@ -94,6 +103,9 @@ def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, qui
     spec = SceneSpec(config_path or str(bundled_config("default")), inputs_path, frames, parse_size(size))
     data = report(GL(chosen), spec, quick, echo=click.echo)
     if out_dir:
-        Path(out_dir).mkdir(parents=True, exist_ok=True)
-        write_text_atomic(Path(out_dir) / "accuracy.md", data["markdown"])
-        write_text_atomic(Path(out_dir) / "accuracy.json", json.dumps(data, indent=2) + "\n")
+        try:
+            Path(out_dir).mkdir(parents=True, exist_ok=True)
+            write_text_atomic(Path(out_dir) / "accuracy.md", data["markdown"])
+            write_text_atomic(Path(out_dir) / "accuracy.json", json.dumps(data, indent=2) + "\n")
+        except OSError as exc:
+            raise UserError(f"cannot be written ({exc.strerror or exc}).", path=out_dir) from None

@@ -86,6 +86,10 @@ def targets_table(result: dict) -> list[str]:
 
 
 def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
+    if out_dir:
+        from dodgeshade.output_paths import check_output_folder
+
+        check_output_folder(out_dir, "--out")  # before minutes of measuring
     wanted = set(sections or SECTIONS)
     result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
     lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
@@ -101,11 +105,16 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo) -> dict:
     echo(text)
     if out_dir:
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(out / "bench.json", json.dumps(result, indent=2) + "\n")
-        write_text_atomic(out / "bench.md", text)
-        if "tradeoff" in result:
-            from dodgeshade.bench.tradeoff import plot
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            write_text_atomic(out / "bench.json", json.dumps(result, indent=2) + "\n")
+            write_text_atomic(out / "bench.md", text)
+            if "tradeoff" in result:
+                from dodgeshade.bench.tradeoff import plot
 
-            plot(result["tradeoff"], out / "speed_vs_error.png")
+                plot(result["tradeoff"], out / "speed_vs_error.png")
+        except OSError as exc:
+            from dodgeshade.errors import UserError
+
+            raise UserError(f"cannot be written ({exc.strerror or exc}).", path=out) from None
     return result

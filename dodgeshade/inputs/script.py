@@ -21,6 +21,7 @@ blank lines and lines starting with # are ignored; every line ends with a newlin
 from __future__ import annotations
 
 import difflib
+import io
 import json
 import re
 from dataclasses import dataclass, field
@@ -29,7 +30,7 @@ from pathlib import Path
 from dodgeshade.atomic import AtomicTextFile
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import ScriptError
-from dodgeshade.userfiles import decode_text, read_user_file
+from dodgeshade.userfiles import open_user_file
 from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
 
 MAGIC = "dodgeshade-inputs"
@@ -75,9 +76,24 @@ class InputScript:
 
 
 def read_script(path: str | Path) -> InputScript:
+    """Read and check a script, streaming: one line in memory at a time, besides the events."""
     path = str(path)
-    raw = read_user_file(path, MAX_SCRIPT_BYTES, ScriptError, "an input script")
-    return parse_script(decode_text(raw, path, ScriptError), path)
+    with open_user_file(path, MAX_SCRIPT_BYTES, ScriptError, "an input script") as handle:
+        return parse_lines(_file_lines(handle, path), path)
+
+
+def _file_lines(handle, path: str):
+    offset = 0
+    for raw in handle:
+        try:
+            line = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ScriptError(f"is not UTF-8 text (bad byte 0x{raw[exc.start]:02x} at byte offset {offset + exc.start}).",
+                              path=path) from None  # fmt: skip
+        offset += len(raw)
+        if offset > MAX_SCRIPT_BYTES:  # grew while being read
+            raise ScriptError(f"is larger than the {MAX_SCRIPT_BYTES >> 20} MiB allowed for an input script.", path=path)
+        yield line
 
 
 def _fail(path: str, line: int, message: str) -> ScriptError:
@@ -85,25 +101,35 @@ def _fail(path: str, line: int, message: str) -> ScriptError:
 
 
 def parse_script(text: str, path: str) -> InputScript:
-    lines = text.split("\n")
-    if lines and lines[-1] == "":
-        lines.pop()
-    elif lines:
-        raise _fail(
-            path, len(lines),
-            "the last line has no newline at its end, so the file looks truncated (was the recording "
-            "interrupted?); remove the partial line or record the script again.",
-        )  # fmt: skip
-    if not lines:
+    return parse_lines(io.StringIO(text, newline="\n"), path)
+
+
+def _complete_lines(lines, path: str):
+    """(number, line without its newline); a last line with no newline is a truncated file."""
+    for number, line in enumerate(lines, start=1):
+        if not line.endswith("\n"):
+            raise _fail(
+                path, number,
+                "the last line has no newline at its end, so the file looks truncated (was the recording "
+                "interrupted?); remove the partial line or record the script again.",
+            )  # fmt: skip
+        yield number, line[:-1]
+
+
+def parse_lines(lines, path: str) -> InputScript:
+    """A script from its lines (each with its newline), read once, in order."""
+    numbered = _complete_lines(lines, path)
+    first_line = next(numbered, None)
+    if first_line is None:
         raise ScriptError(f"is empty; an input script starts with the line '{MAGIC} {FORMAT_VERSION}'.", path=path)
-    first = lines[0].split()
+    first = first_line[1].split()
     if len(first) != 2 or first[0] != MAGIC:
-        raise _fail(path, 1, f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', found {lines[0][:60]!r}.")
+        raise _fail(path, 1, f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', found {first_line[1][:60]!r}.")
     if first[1] != str(FORMAT_VERSION):
         raise _fail(path, 1, f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version {FORMAT_VERSION}.")
     header: dict[str, tuple[str, int]] = {}
     body_start = None
-    for number, line in enumerate(lines[1:], start=2):
+    for number, line in numbered:
         if line.strip() == SEPARATOR:
             body_start = number
             break
@@ -133,7 +159,7 @@ def parse_script(text: str, path: str) -> InputScript:
         config_path=header.get("config_path", (None,))[0], source=header.get("source", (None,))[0],
         config_json=header.get("config_json", (None,))[0],
     )  # fmt: skip
-    _parse_body(script, lines, body_start, path)
+    _parse_body(script, numbered, body_start, path)
     return script
 
 
@@ -144,11 +170,10 @@ def _header_int(path, header, key, lo, hi) -> int:
     return int(value)
 
 
-def _parse_body(script: InputScript, lines: list[str], body_start: int, path: str) -> None:
+def _parse_body(script: InputScript, numbered, body_start: int, path: str) -> None:
     last_tick = -1
     last_line = body_start
-    for number in range(body_start + 1, len(lines) + 1):
-        line = lines[number - 1]
+    for number, line in numbered:
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         words = line.split()

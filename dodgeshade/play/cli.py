@@ -44,6 +44,12 @@ def play(config_path, record, size, shading, platform_name, samples, seed, check
     from dodgeshade.render.run import check_size
 
     config = load_config(config_path)
+    from dodgeshade.output_paths import check_apart, check_output_file
+
+    for option, path in (("--record", record), ("--screenshot", screenshot)):
+        if path:
+            check_output_file(path, option)
+    check_apart({"CONFIG": config.path}, {"--record": record, "--screenshot": screenshot})
     width, height = parse_size(size) if size else (config["render"]["width"], config["render"]["height"])
     samples = samples or config["render"]["samples"]
     check_size(width, height, samples)
