@@ -189,7 +189,7 @@ def _diff_files(expected, actual, gates, size_mismatch, flip, fingerprint) -> Di
 def _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, allow_empty) -> DiffResult:
     golden_folder = folders.open_folder(expected, "expected", allow_empty=allow_empty)
     # An empty actual folder is not bad input when there are goldens: every golden is missing.
-    actual_folder = folders.open_folder(actual, "actual", allow_empty=bool(golden_folder.pngs) and folders.is_empty(actual))
+    actual_folder = folders.open_folder(actual, "actual", allow_empty=folders.is_empty(actual))
     overrides = read_overrides(find_overrides([golden_folder.root, golden_folder.frames_dir]))
     goldens = folders.group_goldens(golden_folder.pngs)
     names = sorted(set(goldens) | set(actual_folder.pngs), key=folders.natural_key)
