@@ -25,6 +25,11 @@ def _kind(mode: int) -> str:
     return "not a regular file"
 
 
+def special_kind(path) -> str:
+    """What a path that is not a regular file is ("a named pipe (FIFO)", "a device", ...)."""
+    return _kind(os.stat(path).st_mode)
+
+
 def open_user_file(path: str, limit: int, error: type[UserError], what: str):
     """A binary handle on a regular file the user named, of at most `limit` bytes, or a clear
     `error`. Opened without blocking (a FIFO would wait forever) and checked by fstat."""

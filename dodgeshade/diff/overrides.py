@@ -15,6 +15,7 @@ not empty). The file wins over the command line's gate options, which set the de
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -60,7 +61,7 @@ def find_overrides(folders: list[Path]) -> Path | None:
     """The override file in the first of `folders` that has one; two of them is ambiguous."""
     found = []
     for folder in dict.fromkeys(folders):
-        if (folder / OVERRIDES_FILE).is_file():
+        if os.path.lexists(folder / OVERRIDES_FILE):  # a folder or FIFO by that name is refused when read
             found.append(folder / OVERRIDES_FILE)
     if len(found) > 1:
         raise UserError(

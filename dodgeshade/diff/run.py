@@ -11,6 +11,7 @@ from dodgeshade.diff.gates import Comparison, Gates, compare, identical_comparis
 from dodgeshade.diff.images import decode_png, png_size, read_bytes
 from dodgeshade.diff.overrides import Override, Overrides, find_overrides, read_overrides
 from dodgeshade.errors import UserError
+from dodgeshade.userfiles import special_kind
 
 PASSING = ("identical", "within_tolerance")
 STATUSES = ("identical", "within_tolerance", "differ", "missing", "new")
@@ -162,6 +163,9 @@ def diff_paths(expected, actual, gates: Gates = Gates(), *, size_mismatch: str =
     for path, role in ((expected, "expected"), (actual, "actual")):
         if not path.exists():
             raise UserError(f"does not exist; the {role} side must be a PNG file or a render output folder.", path=path)
+        if not path.is_file() and not path.is_dir():
+            raise UserError(f"is {special_kind(path)}; the {role} side must be a PNG file or a render output folder.",
+                            path=path)  # fmt: skip
     if expected.is_file() and actual.is_file():
         return _diff_files(expected, actual, gates, size_mismatch, flip, fingerprint)
     if expected.is_dir() and actual.is_dir():
