@@ -77,9 +77,12 @@ def _load_config(path):
 @main.command()
 @click.argument("configs", nargs=-1, required=True, metavar="CONFIG...")
 def validate(configs):
-    """Check scene configs without running them."""
+    """Check scene configs, and the assets they name, without running them."""
+    from dodgeshade.frame.scene import load_resources
+
     for path in configs:
         config = _load_config(path)
+        load_resources(config)
         arena = config.arena
         kinds = {}
         for e in config.enemies:
