@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import difflib
 import io
+from array import array
+from bisect import bisect_left
 import json
 import re
 from dataclasses import dataclass, field
@@ -44,12 +46,61 @@ REQUIRED = ("config_sha256", "seed", "ticks", "checkpoint_every")
 OPTIONAL = ("config_path", "source", "config_json")
 
 
-@dataclass
+@dataclass(slots=True)
 class TickEvents:
     press: int = 0
     release: int = 0
     taps: int = 0
     line: int = 0  # first line that named this tick, for messages
+
+
+class EventTable:
+    """Each tick's events, in two flat arrays (ticks ascending; press, release, taps and the
+    line packed in one integer): 16 bytes a tick, so a long script costs about its file size,
+    not an object per line. Reads like a dict of tick -> TickEvents."""
+
+    def __init__(self):
+        self._ticks = array("q")
+        self._packed = array("q")
+
+    def add(self, tick: int, line: int, press: int, release: int, taps: int) -> None:
+        """Events of `tick` (ticks come in order; a tick named again merges into its first line)."""
+        if self._ticks and self._ticks[-1] == tick:
+            self._packed[-1] |= press | release << 8 | taps << 16
+            return
+        self._ticks.append(tick)
+        self._packed.append(press | release << 8 | taps << 16 | line << 24)
+
+    @staticmethod
+    def _unpack(packed: int) -> TickEvents:
+        return TickEvents(packed & 0xFF, packed >> 8 & 0xFF, packed >> 16 & 0xFF, packed >> 24)
+
+    def get(self, tick: int, default=None) -> TickEvents | None:
+        i = bisect_left(self._ticks, tick)
+        if i < len(self._ticks) and self._ticks[i] == tick:
+            return self._unpack(self._packed[i])
+        return default
+
+    def __getitem__(self, tick: int) -> TickEvents:
+        found = self.get(tick)
+        if found is None:
+            raise KeyError(tick)
+        return found
+
+    def __contains__(self, tick: int) -> bool:
+        return self.get(tick) is not None
+
+    def __iter__(self):
+        return iter(self._ticks)
+
+    def __len__(self) -> int:
+        return len(self._ticks)
+
+    def values(self):
+        return (self._unpack(p) for p in self._packed)
+
+    def items(self):
+        return ((t, self._unpack(p)) for t, p in zip(self._ticks, self._packed))
 
 
 @dataclass
@@ -62,7 +113,7 @@ class InputScript:
     config_path: str | None = None
     source: str | None = None
     config_json: str | None = None
-    events: dict[int, TickEvents] = field(default_factory=dict)
+    events: EventTable = field(default_factory=EventTable)
     checkpoints: dict[int, str] = field(default_factory=dict)
     checkpoint_lines: dict[int, int] = field(default_factory=dict)
 
@@ -197,9 +248,10 @@ def _parse_body(script: InputScript, numbered, body_start: int, path: str) -> No
         else:
             if tick >= script.ticks:
                 raise _fail(path, number, f"an event at tick {tick} is past the script's last step (ticks {script.ticks} covers 0 to {script.ticks - 1}).")
-            events = script.events.setdefault(tick, TickEvents(line=number))
+            events = TickEvents(line=number)
             for word in words[1:]:
                 _add_event(events, word, path, number)
+            script.events.add(tick, number, events.press, events.release, events.taps)
         last_tick, last_line = tick, number
 
 

@@ -12,7 +12,7 @@ import time
 import pytest
 from PIL import Image
 
-from tests.faults.helpers import FAST, TINY, assert_clean_error, run_cli, start_cli
+from .helpers import FAST, TINY, assert_clean_error, run_cli, start_cli
 
 
 def hold_lock(folder):

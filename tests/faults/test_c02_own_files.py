@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from tests.faults.helpers import FAST, TINY, assert_clean_error, run_cli, tree
+from .helpers import FAST, TINY, assert_clean_error, run_cli, tree
 
 REF = ("--frames", "0:1", "--size", "24x18")
 

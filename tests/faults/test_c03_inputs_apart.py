@@ -8,7 +8,7 @@ import os
 import numpy as np
 from PIL import Image
 
-from tests.faults.helpers import FAST, TINY, assert_clean_error, copy_config, run_cli, tree
+from .helpers import FAST, TINY, assert_clean_error, copy_config, run_cli, tree
 
 
 def test_simulate_outputs_onto_its_inputs_are_refused(tmp_path):

@@ -16,7 +16,7 @@ from PIL import Image
 
 from dodgeshade.sim.checkpoint import decode_checkpoint, encode_checkpoint
 from dodgeshade.sim.state import _HEAD as STATE_HEAD
-from tests.faults.helpers import TINY, assert_clean_error, copy_config, run_cli, start_cli
+from .helpers import TINY, assert_clean_error, copy_config, run_cli, start_cli
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from PIL import Image
 
-from tests.faults.helpers import assert_clean_error, run_cli
+from .helpers import assert_clean_error, run_cli
 
 
 def png(path, value=0):

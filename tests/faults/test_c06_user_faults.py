@@ -9,7 +9,7 @@ import os
 
 import pytest
 
-from tests.faults.helpers import TINY, assert_clean_error, copy_config, fill, run_cli, tmpfs
+from .helpers import TINY, assert_clean_error, copy_config, fill, run_cli, tmpfs
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import numpy as np
 
 from dodgeshade.frame.textures import mip_chain, stored_levels
 from dodgeshade.inputs.script import read_script
-from tests.faults.helpers import assert_clean_error, copy_config, run_cli
+from .helpers import assert_clean_error, copy_config, run_cli
 
 
 def huge_png(path, width, height):

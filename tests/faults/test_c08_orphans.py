@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.faults.helpers import TINY, start_cli
+from .helpers import TINY, start_cli
 
 
 def children(pid: int) -> set[int]:

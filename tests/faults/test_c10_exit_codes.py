@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from tests.faults.helpers import ROOT, TINY, run_cli, start_cli
+from .helpers import ROOT, TINY, run_cli, start_cli
 
 # A bug planted in a child process only: the command's library function raises.
 BUGGY = """
