@@ -19,7 +19,8 @@ def report_internal_error(exc: BaseException, debug: bool = False) -> str:
         sys.stderr.write(text)
         return f"internal error (a bug in dodgeshade, exit 3): {summary}"
     try:
-        fd, path = tempfile.mkstemp(prefix=f"dodgeshade-internal-error-{time.strftime('%Y%m%dT%H%M%S')}-", suffix=".txt")
+        stamp = time.strftime("%Y%m%dT%H%M%S")
+        fd, path = tempfile.mkstemp(prefix=f"dodgeshade-internal-error-{stamp}-", suffix=".txt")
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(f"command: {' '.join(sys.argv)}\n\n{text}")
         where = f"the traceback is in {path}"

@@ -98,8 +98,10 @@ def check_apart(inputs: dict[str, str | Path | None], outputs: dict[str, str | P
             given = inputs.get(label, outputs.get(label))
             if path == folder or folder in path.parents:
                 role = "input" if label in ins else "output"
-                raise UserError(f"{dir_label} {folders[dir_label]} holds the {role} {label} {given}; a run writes into its "
-                                f"{dir_label} folder, so keep its inputs and other outputs elsewhere.")  # fmt: skip
+                raise UserError(
+                    f"{dir_label} {folders[dir_label]} holds the {role} {label} {given}; a run writes into its "
+                    f"{dir_label} folder, so keep its inputs and other outputs elsewhere."
+                )
         for other_label, other in dirs.items():
             if other_label != dir_label and (other == folder or folder in other.parents):
                 raise UserError(f"{dir_label} {folders[dir_label]} and {other_label} {folders[other_label]} overlap; "

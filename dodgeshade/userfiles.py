@@ -85,7 +85,8 @@ def decode_text(raw: bytes, path: str, error: type[UserError]) -> str:
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise error(f"is not UTF-8 text (bad byte 0x{raw[exc.start]:02x} at byte offset {exc.start}).", path=path) from None
+        bad = raw[exc.start]
+        raise error(f"is not UTF-8 text (bad byte 0x{bad:02x} at byte offset {exc.start}).", path=path) from None
 
 
 def toml_depth(text: str) -> int:

@@ -10,10 +10,8 @@ the float64 reference renderer.
 from __future__ import annotations
 
 import io
-import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 

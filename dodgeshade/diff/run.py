@@ -198,9 +198,9 @@ def _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, all
     goldens = folders.group_goldens(golden_folder.pngs)
     names = sorted(set(goldens) | set(actual_folder.pngs), key=folders.natural_key)
     if not names:
-        raise UserError(f"nothing to compare: neither {golden_folder.frames_dir} (expected) nor {actual_folder.frames_dir} "
-                        "(actual) holds a frame PNG. A diff never passes on nothing; check the step that should have "
-                        "written the frames.")  # fmt: skip
+        raise UserError(f"nothing to compare: neither {golden_folder.frames_dir} (expected) nor "
+                        f"{actual_folder.frames_dir} (actual) holds a frame PNG. A diff never passes on nothing; "
+                        "check the step that should have written the frames.")  # fmt: skip
     verdicts = []
     for name in names:
         frame_gates, applied = overrides.for_frame(name, gates)

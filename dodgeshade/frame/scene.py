@@ -46,7 +46,8 @@ def check_asset_name(name: str, config: SceneConfig, key: str) -> None:
     """Assets stay inside the config's folder: no absolute paths, no `..` (a config from
     elsewhere must not read arbitrary files)."""
     posix, windows = PurePosixPath(name), PureWindowsPath(name)
-    if not name or posix.is_absolute() or windows.is_absolute() or windows.drive or ".." in posix.parts or ".." in windows.parts:
+    escapes = ".." in posix.parts or ".." in windows.parts
+    if not name or posix.is_absolute() or windows.is_absolute() or windows.drive or escapes:
         raise AssetError(
             f"names the asset {name!r}; an asset name must be a file name or a relative path inside the config's "
             "folder (no absolute path, no '..').",
@@ -71,8 +72,11 @@ def load_texture(path: Path, texture_filter: str = "exact") -> np.ndarray:
                 )
             need = chain_bytes(width, height, texture_filter)
             if need > MAX_CHAIN_BYTES:
-                raise AssetError(f"would need {need / 2**20:.0f} MiB for its mip chain with texture_filter "
-                                 f"{texture_filter!r}; the limit is {MAX_CHAIN_BYTES >> 20} MiB.", path=path)  # fmt: skip
+                raise AssetError(
+                    f"would need {need / 2**20:.0f} MiB for its mip chain with texture_filter {texture_filter!r}; "
+                    f"the limit is {MAX_CHAIN_BYTES >> 20} MiB.",
+                    path=path,
+                )
             return np.asarray(image.convert("RGB"), dtype=np.uint8).copy()
     except AssetError:
         raise

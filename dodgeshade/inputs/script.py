@@ -139,11 +139,12 @@ def _file_lines(handle, path: str):
         try:
             line = raw.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise ScriptError(f"is not UTF-8 text (bad byte 0x{raw[exc.start]:02x} at byte offset {offset + exc.start}).",
-                              path=path) from None  # fmt: skip
+            bad, at = raw[exc.start], offset + exc.start
+            raise ScriptError(f"is not UTF-8 text (bad byte 0x{bad:02x} at byte offset {at}).", path=path) from None
         offset += len(raw)
         if offset > MAX_SCRIPT_BYTES:  # grew while being read
-            raise ScriptError(f"is larger than the {MAX_SCRIPT_BYTES >> 20} MiB allowed for an input script.", path=path)
+            limit = MAX_SCRIPT_BYTES >> 20
+            raise ScriptError(f"is larger than the {limit} MiB allowed for an input script.", path=path)
         yield line
 
 
@@ -175,7 +176,8 @@ def parse_lines(lines, path: str) -> InputScript:
         raise ScriptError(f"is empty; an input script starts with the line '{MAGIC} {FORMAT_VERSION}'.", path=path)
     first = first_line[1].split()
     if len(first) != 2 or first[0] != MAGIC:
-        raise _fail(path, 1, f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', found {first_line[1][:60]!r}.")
+        raise _fail(path, 1, f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', "
+                             f"found {first_line[1][:60]!r}.")  # fmt: skip
     if first[1] != str(FORMAT_VERSION):
         raise _fail(path, 1, f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version {FORMAT_VERSION}.")
     header: dict[str, tuple[str, int]] = {}

@@ -88,15 +88,18 @@ def check_jobs_apart(path: str, jobs: list[dict]) -> None:
     from dodgeshade.output_paths import resolved
 
     outs = [(job["number"], resolved(job["out"])) for job in jobs]
-    inputs = [("the jobs file", resolved(path))] + [
-        (f"job {job['number']}'s {key}", resolved(job[key])) for job in jobs for key in ("config", "inputs") if key in job
-    ]
+    inputs = [("the jobs file", resolved(path))]
+    for job in jobs:
+        inputs += [(f"job {job['number']}'s {key}", resolved(job[key])) for key in ("config", "inputs") if key in job]
     for i, (number, out) in enumerate(outs):
         for other, other_out in outs[i + 1 :]:
             if out == other_out or out in other_out.parents or other_out in out.parents:
                 same = "the same out" if out == other_out else "nested outs"
-                raise UserError(f"jobs {number} and {other} have {same} ({jobs[i]['out']}); the second would replace or "
-                                "mix with the first's frames. Give every job its own folder.", path=path)  # fmt: skip
+                raise UserError(
+                    f"jobs {number} and {other} have {same} ({jobs[i]['out']}); the second would replace or mix with "
+                    "the first's frames. Give every job its own folder.",
+                    path=path,
+                )
         for label, source in inputs:
             if out in source.parents or out == source:
                 raise UserError(f"job {number}'s out {jobs[i]['out']} holds {label} ({source}); a job's out folder "

@@ -11,7 +11,6 @@ import os
 import platform as host
 import statistics
 from contextlib import contextmanager
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +20,7 @@ from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.render.platform import select_platform
+from dodgeshade.runs.manifest import now
 from dodgeshade.sim.keys import TAP_F
 from dodgeshade.sim.params import CAMERA_NAMES
 from dodgeshade.sim.state import state_hash
@@ -144,12 +144,6 @@ def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256
     return out
 
 
-def _now() -> str:
-    from dodgeshade.runs.manifest import now
-
-    return now()
-
-
 def _executor(options: RenderOptions, progress):
     from dodgeshade.render.workers import DaskExecutor, LocalWorkers, SerialExecutor
 
@@ -187,8 +181,8 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     check_size(width, height, samples)
     if options.collect and not options.scheduler:
         raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
-    check_apart({"CONFIG": config.path, "--inputs": script.path if script else None, "--checkpoints": options.checkpoints},
-                {}, {"--out": options.out})  # fmt: skip
+    inputs = {"CONFIG": config.path, "--inputs": script.path if script else None, "--checkpoints": options.checkpoints}
+    check_apart(inputs, {}, {"--out": options.out})
     OutputFolder(options.out).check()
     load_resources(config)  # every asset is checked here, before any output is touched
     gl_threads = options.gl_threads
@@ -259,7 +253,7 @@ def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, execu
             results = executor.run(job, shards, remaining)
         except KeyboardInterrupt:
             have = len(set(done) | set(read_records(job.out)))
-            manifest.update(ended=_now(), frames_written=have, interrupted=True)
+            manifest.update(ended=now(), frames_written=have, interrupted=True)
             out.write_manifest(manifest)
             raise Interrupted(
                 f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to render the rest.",
@@ -282,7 +276,8 @@ def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, execu
         if results:
             manifest["gl"] = results[0].gl
             manifest["programs"] = results[0].methods
-        manifest.update(complete=True, ended=_now(), frames_written=len(ordered), final_state_hash=ordered[-1]["state_hash"])
+        manifest.update(complete=True, ended=now(), frames_written=len(ordered),
+                        final_state_hash=ordered[-1]["state_hash"])  # fmt: skip
         if options.resume:
             manifest["resumed"] = True
         out.write_manifest(manifest)

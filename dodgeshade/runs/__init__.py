@@ -7,4 +7,7 @@ scripts, checkpoints, summaries.
 - simulate: the `simulate` command's run (summary, recording, hash log, checkpoints)
 - verify: replaying a script against its checkpoints; config mismatch explanations
 - frame_range: parsing `--frames` and `--size`
+- manifest: a run's setup (frames, size, samples) and its manifest, shared by render and reference
+- output: the output-folder policy (lock, --force, --resume, frame files) of every run that writes frames
+- records: per-frame metrics records of a render in progress
 """

@@ -34,7 +34,8 @@ from dodgeshade.runs.records import PARTIAL_DIR, clear_records, read_records
 
 LOCK_NAME = ".dodgeshade.lock"
 # Manifest fields that must match for --resume to continue a run (the rest describe the attempt).
-RESUME_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples", "shading", "format", "png_level", "depth")
+RESUME_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples", "shading", "format", "png_level",
+               "depth")  # fmt: skip
 SUBFOLDERS = ("frames", "depth", "edges", "exact", PARTIAL_DIR)
 
 
@@ -202,7 +203,8 @@ class OutputFolder:
         of the frames it finished (a record, and a frame file that decodes at the run's size)."""
         previous = Manifest.read(self.path)
         if previous is None:
-            raise UserError("holds no manifest.json, so there is no run to resume; render without --resume.", path=self.path)
+            raise UserError("holds no manifest.json, so there is no run to resume; render without --resume.",
+                            path=self.path)  # fmt: skip
         different = [k for k in RESUME_KEYS if previous.get(k) != manifest.get(k)]
         if different or previous.kind != self.kind:
             k = different[0] if different else "kind"
@@ -224,9 +226,10 @@ class OutputFolder:
                     done[record["frame"]] = record
         width, height = manifest["size"]
         wanted = set(manifest.frame_range)
+        frames, image_format = self.path / "frames", self.image_format
         return {
             i: r for i, r in done.items()
-            if i in wanted and frame_decodes(self.path / "frames" / frame_name(i, self.image_format), self.image_format, width, height)
+            if i in wanted and frame_decodes(frames / frame_name(i, image_format), image_format, width, height)
         }  # fmt: skip
 
     def write_manifest(self, manifest: Manifest) -> None:

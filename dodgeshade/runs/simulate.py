@@ -67,13 +67,15 @@ def simulate(
     if start is not None:
         if record is not None:
             raise UserError("--record needs the whole run: it cannot start from a checkpoint.")
-        differ = [name for name, ours, theirs in (("config", config.sha256, start.config_sha256),
-                  ("inputs", inputs_sha, start.inputs_sha256), ("source", play.source.kind, start.source)) if ours != theirs]  # fmt: skip
+        pairs = (("config", config.sha256, start.config_sha256), ("inputs", inputs_sha, start.inputs_sha256),
+                 ("source", play.source.kind, start.source))  # fmt: skip
+        differ = [name for name, ours, theirs in pairs if ours != theirs]
         if differ:
             raise UserError(f"the checkpoint belongs to another run (its {' and '.join(differ)} differ from this "
                             "command's).", path=start_path)  # fmt: skip
         if start.tick > ticks:
-            raise UserError(f"the checkpoint is at tick {start.tick}, after the run's end at tick {ticks}.", path=start_path)
+            raise UserError(f"the checkpoint is at tick {start.tick}, after the run's end at tick {ticks}.",
+                            path=start_path)  # fmt: skip
         check_fits(start, config, start_path)
         seed = start.seed
         play = Playthrough(config, script, seed, inputs_sha)

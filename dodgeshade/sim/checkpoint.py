@@ -149,7 +149,8 @@ def state_problem(state: GameState) -> str | None:
     floats = {"player x": state.px, "player z": state.pz, "facing x": state.facing_x, "facing z": state.facing_z,
               "camera x": state.cam_x, "camera z": state.cam_z}  # fmt: skip
     for i, e in enumerate(state.enemies, start=1):
-        floats.update({f"enemy {i} x": e.x, f"enemy {i} z": e.z, f"enemy {i} heading x": e.hx, f"enemy {i} heading z": e.hz})
+        floats.update({f"enemy {i} x": e.x, f"enemy {i} z": e.z, f"enemy {i} heading x": e.hx,
+                       f"enemy {i} heading z": e.hz})  # fmt: skip
     for name, value in floats.items():
         if not math.isfinite(value):
             return f"its {name} is {value}, not a finite number"
@@ -161,7 +162,8 @@ def state_problem(state: GameState) -> str | None:
         return f"its world tick {state.world_tick} or party ticks {state.party_ticks} exceed its tick {state.tick}"
     if state.held > 0xFF or not state.rng.inc & 1:
         return "its held keys or random-number state are out of range"
-    for name, count in (("enemies", len(state.enemies)), ("items", len(state.items)), ("respawns", len(state.respawns))):
+    counts = (("enemies", len(state.enemies)), ("items", len(state.items)), ("respawns", len(state.respawns)))
+    for name, count in counts:
         if count > _MAX_COUNT:
             return f"it has {count} {name}"
     return None

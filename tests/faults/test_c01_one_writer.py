@@ -71,7 +71,7 @@ def test_a_lock_left_by_a_killed_run_is_taken_over(tmp_path):
     first = start_cli("render", TINY, "--out", out, "--frames", "0:120", "--size", "64x48")
     deadline = time.monotonic() + 120
     while not any((out / "frames").glob("frame_*.png")):
-        assert time.monotonic() < deadline and first.poll() is None, first.stderr.read() if first.poll() is not None else ""
+        assert time.monotonic() < deadline and first.poll() is None, "the first render ended before it could be killed"
         time.sleep(0.2)
     first.send_signal(signal.SIGKILL)
     first.wait()

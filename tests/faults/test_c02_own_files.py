@@ -49,8 +49,8 @@ def test_force_refuses_a_user_file_where_the_run_would_write(tmp_path):
     out = tmp_path / "out"
     (out / "frames").mkdir(parents=True)
     (out / "frames" / "frame_000001.png").write_bytes(b"mine")
-    for command in (("render", TINY, "--out", out, *FAST, "--force"), ("reference", TINY, "--out", out, "--frames", "0:2",
-                                                                      "--size", "24x18", "--force")):  # fmt: skip
+    reference = ("reference", TINY, "--out", out, "--frames", "0:2", "--size", "24x18", "--force")
+    for command in (("render", TINY, "--out", out, *FAST, "--force"), reference):
         assert_clean_error(run_cli(*command), "frames/frame_000001.png", "where this run would write")
         assert (out / "frames" / "frame_000001.png").read_bytes() == b"mine"
     (out / "frames" / "frame_000001.png").unlink()

@@ -40,7 +40,8 @@ def test_simulate_outputs_onto_its_inputs_are_refused(tmp_path):
 
 def test_render_and_reference_out_holding_an_input_is_refused(tmp_path):
     config = copy_config(tmp_path / "proj")
-    assert_clean_error(run_cli("render", config, "--out", tmp_path / "proj", *FAST, "--force"), "holds the input CONFIG")
+    result = run_cli("render", config, "--out", tmp_path / "proj", *FAST, "--force")
+    assert_clean_error(result, "holds the input CONFIG")
     assert_clean_error(run_cli("render", config, "--out", tmp_path / "proj" / ".." / "proj", *FAST, "--force"),
                        "holds the input CONFIG")  # fmt: skip
     assert_clean_error(run_cli("reference", config, "--out", tmp_path / "proj", "--frames", "0:1", "--force"),

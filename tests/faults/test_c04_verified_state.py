@@ -23,7 +23,8 @@ from .helpers import TINY, assert_clean_error, copy_config, run_cli, start_cli
 def saved(tmp_path_factory):
     folder = tmp_path_factory.mktemp("ckpt")
     config = copy_config(folder / "c")
-    result = run_cli("simulate", config, "--ticks", "100", "--save-checkpoints", folder / "k", "--checkpoint-interval", "50")
+    result = run_cli("simulate", config, "--ticks", "100", "--save-checkpoints", folder / "k",
+                     "--checkpoint-interval", "50")  # fmt: skip
     assert result.returncode == 0, result.stderr
     return config, folder / "k" / "tick_000000000050.ckpt"
 

@@ -185,7 +185,8 @@ def test_nothing_is_created_when_an_argument_is_bad(tmp_path, recorded):
         ("render", config, "--out", tmp_path / "o", "--size", "0x0"),
         ("render", config, "--out", tmp_path / "o", "--inputs", tmp_path / "none.inputs"),
         ("reference", config, "--out", tmp_path / "o", "--frames", "5:1"),
-        ("simulate", config, "--ticks", "5", "--save-checkpoints", tmp_path / "o", "--from-checkpoint", tmp_path / "no"),
+        ("simulate", config, "--ticks", "5", "--save-checkpoints", tmp_path / "o",
+         "--from-checkpoint", tmp_path / "no"),
     ]:
         result = run_cli(*command)
         assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr

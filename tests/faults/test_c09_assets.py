@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from .helpers import ROOT, assert_clean_error, copy_config, run_cli
 
-QUAD = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n"
+QUAD = ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+        "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n")
 
 
 def with_mesh(folder, text, name="bad.obj"):
@@ -40,7 +41,8 @@ def test_asset_names_must_stay_inside_the_config_folder(tmp_path):
     inside = tmp_path / "proj" / "meshes"
     inside.mkdir(parents=True)
     (inside / "ok.obj").write_text(QUAD)
-    for name in ("../outside.obj", str(outside), "meshes/../../outside.obj", "/etc/passwd", "C:\\\\x.obj", "..\\\\x.obj"):
+    names = ("../outside.obj", str(outside), "meshes/../../outside.obj", "/etc/passwd", "C:\\\\x.obj", "..\\\\x.obj")
+    for name in names:
         config = copy_config(tmp_path / "proj", f'\n[player]\nmesh = "{name}"\n', name="scene.toml")
         for command in (("validate", config), ("reference", config, "--out", tmp_path / "r", "--frames", "0:1")):
             assert_clean_error(run_cli(*command), "key player.mesh", "a relative path inside the config's folder")
