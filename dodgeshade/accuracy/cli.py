@@ -63,7 +63,10 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
 
         check_output_folder(maps_dir, "--maps")
         check_apart({"GL_DIR": gl_dir, "REF_DIR": ref_dir}, {}, {"--maps": maps_dir})
-    result = compare_folders(gl_dir, ref_dir, maps_dir)
+    try:
+        result = compare_folders(gl_dir, ref_dir, maps_dir)
+    except OSError as exc:  # the maps folder filled or vanished while being written
+        raise UserError(f"cannot be written ({exc.strerror or exc}).", path=maps_dir) from None
     if as_json:
         click.echo(json.dumps(result.as_dict(), indent=2))
     else:

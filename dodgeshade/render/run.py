@@ -184,6 +184,9 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     inputs = {"CONFIG": config.path, "--inputs": script.path if script else None, "--checkpoints": options.checkpoints}
     check_apart(inputs, {}, {"--out": options.out})
     OutputFolder(options.out).check()
+    if options.resume and not (Path(options.out) / "manifest.json").is_file():
+        raise UserError("holds no manifest.json, so there is no run to resume; render without --resume.",
+                        path=options.out)  # fmt: skip
     load_resources(config)  # every asset is checked here, before any output is touched
     gl_threads = options.gl_threads
     if gl_threads is None and options.workers > 1 and not options.scheduler:

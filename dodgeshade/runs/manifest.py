@@ -22,7 +22,7 @@ MANIFEST = "manifest.json"
 KINDS = ("render", "reference")
 IMAGE_FORMATS = ("png", "npy")
 MAX_MANIFEST_BYTES = 4 << 20
-MAX_FRAMES = 10_000_000
+MAX_FRAMES = 100_000_000  # game.ticks is at most this, at one tick per frame
 
 
 @dataclass(frozen=True)

@@ -22,11 +22,12 @@ import fcntl
 import io
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
 
-from dodgeshade.atomic import partial_name, write_bytes_atomic, write_text_atomic
+from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.errors import UserError
 from dodgeshade.output_paths import check_output_folder
 from dodgeshade.runs.manifest import MANIFEST, Manifest
@@ -55,23 +56,48 @@ def write_depth_file(out: str | Path, index: int, depth: np.ndarray) -> None:
     write_bytes_atomic(folder / frame_name(index, "npy"), buffer.getvalue())
 
 
-def owned_files(manifest: Manifest) -> list[str]:
-    """The files (relative to OUT) a run with this manifest writes, in dodgeshade's naming."""
-    frames = manifest.frame_range
-    names = [MANIFEST]
+_FRAME_FILE = re.compile(r"^frame_([0-9]{6,})\.(png|npy)$")
+
+
+def owns(manifest: Manifest, name: str) -> bool:
+    """Whether a run with this manifest writes OUT/`name` (a relative, /-separated name), in
+    dodgeshade's naming: decided from the name, so a run of millions of frames costs nothing."""
+    folder, _, file = name.rpartition("/")
+    if not folder:
+        top = {MANIFEST} | ({"metrics.jsonl"} if manifest.kind == "render" else set())
+        if manifest.kind == "render" and manifest.get("preview"):
+            top |= {"contact_sheet.png", "preview.gif"}
+        return name in top
+    match = _FRAME_FILE.match(file)
+    if not match or int(match[1]) not in manifest.frame_range or file != frame_name(int(match[1]), match[2]):
+        return False
+    kind = match[2]
     if manifest.kind == "render":
-        names += [f"frames/{frame_name(i, manifest.image_format)}" for i in frames]
-        if manifest.get("depth"):
-            names += [f"depth/{frame_name(i, 'npy')}" for i in frames]
-        names.append("metrics.jsonl")
-        if manifest.get("preview"):
-            names += ["contact_sheet.png", "preview.gif"]
-    else:
-        for folder in ("frames", "edges"):
-            names += [f"{folder}/{frame_name(i)}" for i in frames]
-        if manifest.get("exact"):
-            names += [f"exact/{frame_name(i, 'npy')}" for i in frames]
-    return names
+        return (folder == "frames" and kind == manifest.image_format) or (folder == "depth" and kind == "npy"
+                                                                          and bool(manifest.get("depth")))  # fmt: skip
+    return (folder in ("frames", "edges") and kind == "png") or (folder == "exact" and kind == "npy"
+                                                                 and bool(manifest.get("exact")))  # fmt: skip
+
+
+def present_names(folder: Path) -> list[str]:
+    """The files in OUT and in its frame folders, as relative names (what --force weighs)."""
+    names = []
+    for entry in folder.iterdir():
+        if entry.name == LOCK_NAME:
+            continue
+        if entry.is_dir() and not entry.is_symlink() and entry.name in SUBFOLDERS:
+            names += [f"{entry.name}/{inner.name}" for inner in entry.iterdir()]
+        else:
+            names.append(entry.name)
+    return sorted(names)
+
+
+def _partial_of(manifest: Manifest, name: str) -> bool:
+    """A temporary file (.NAME.partial) of a file the run owns, left by a killed writer."""
+    folder, _, file = name.rpartition("/")
+    if not (file.startswith(".") and file.endswith(".partial")):
+        return False
+    return owns(manifest, f"{folder}/{file[1:-8]}" if folder else file[1:-8])
 
 
 class FolderLock:
@@ -177,8 +203,9 @@ class OutputFolder:
         if previous is not None and previous.kind != self.kind:
             raise UserError(f"holds a {previous.kind} run, not a {self.kind} run; --force replaces only a run of the "
                             "same kind. Choose another folder.", path=self.path)  # fmt: skip
-        ours = set(owned_files(previous)) if previous is not None else set()
-        clashes = [name for name in owned_files(manifest) if name not in ours and os.path.lexists(self.path / name)]
+        present = present_names(self.path)
+        ours = [name for name in present if previous is not None and owns(previous, name)]
+        clashes = [name for name in present if owns(manifest, name) and name not in ours]
         if clashes:
             raise UserError(
                 f"holds {clashes[0]}" + (f" and {len(clashes) - 1} more files" if len(clashes) > 1 else "")
@@ -186,11 +213,11 @@ class OutputFolder:
                 "previous dodgeshade run wrote. Move them away or choose another folder.",
                 path=self.path,
             )  # fmt: skip
-        for name in ours:
+        temporary = [name for name in present if previous is not None and _partial_of(previous, name)]
+        for name in ours + temporary:
             target = self.path / name
-            for candidate in (target, partial_name(target)):
-                if candidate.is_file() or candidate.is_symlink():
-                    candidate.unlink()
+            if target.is_file() or target.is_symlink():
+                target.unlink()
         clear_records(self.path)
         for sub in SUBFOLDERS:
             folder = self.path / sub

@@ -184,6 +184,7 @@ def test_nothing_is_created_when_an_argument_is_bad(tmp_path, recorded):
         ("render", config, "--out", tmp_path / "o", "--frames", "0:99999"),
         ("render", config, "--out", tmp_path / "o", "--size", "0x0"),
         ("render", config, "--out", tmp_path / "o", "--inputs", tmp_path / "none.inputs"),
+        ("render", config, "--out", tmp_path / "o", "--frames", "0:1", "--resume"),
         ("reference", config, "--out", tmp_path / "o", "--frames", "5:1"),
         ("simulate", config, "--ticks", "5", "--save-checkpoints", tmp_path / "o",
          "--from-checkpoint", tmp_path / "no"),
