@@ -24,7 +24,7 @@ from dodgeshade.cli_options import (
     workers_options,
 )
 from dodgeshade.config.keys import MAX_TICKS
-from dodgeshade.errors import EXIT_MISMATCH, UserError
+from dodgeshade.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_MISMATCH, UserError
 
 
 # Commands that live in their own modules, imported only when used (keeps start-up fast).
@@ -61,13 +61,23 @@ class Group(click.Group):
             ctx.exit(exc.exit_code)
         except KeyboardInterrupt:
             click.echo("interrupted.", err=True)
-            ctx.exit(130)
+            ctx.exit(EXIT_INTERRUPTED)
+        except (click.exceptions.Exit, click.exceptions.ClickException, click.exceptions.Abort, SystemExit):
+            raise
+        except Exception as exc:  # a bug: one line, the traceback kept for the report
+            from dodgeshade.internal_error import report_internal_error
+
+            click.echo(report_internal_error(exc, debug=bool(ctx.meta.get("debug"))), err=True)
+            ctx.exit(EXIT_INTERNAL)
 
 
 @click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="dodgeshade")
-def main():
+@click.option("--debug", is_flag=True, help="On an internal error, print the traceback instead of saving it to a file.")
+@click.pass_context
+def main(ctx, debug):
     """dodgeshade: a deterministic 3D dodge game, simulated and rendered headless."""
+    ctx.meta["debug"] = debug
 
 
 def _load_config(path):
@@ -80,10 +90,13 @@ def _load_config(path):
 @click.argument("configs", nargs=-1, required=True, metavar="CONFIG...")
 @json_option
 def validate(configs, as_json):
-    """Check scene configs without running them."""
+    """Check scene configs, and the assets they name, without running them."""
+    from dodgeshade.frame.scene import load_resources
+
     results = []
     for path in configs:
         config = _load_config(path)
+        load_resources(config)
         arena = config.arena
         kinds = {}
         for e in config.enemies:
@@ -139,7 +152,8 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
 
         start = load_checkpoint(from_checkpoint)
     summary = run(config, ticks=ticks, seed=seed, script=script, record=record, hashes=hashes, checkpoint_every=checkpoint_every,
-                  save_checkpoints=save_checkpoints, checkpoint_interval=checkpoint_interval, start=start)  # fmt: skip
+                  save_checkpoints=save_checkpoints, checkpoint_interval=checkpoint_interval, start=start,
+                  start_path=from_checkpoint)  # fmt: skip
     if as_json:
         click.echo(json.dumps(summary.as_dict(), indent=2))
         return

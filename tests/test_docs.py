@@ -2,7 +2,6 @@
 option the README and docs/ name in code exists (checked against click's own parameters)."""
 
 import re
-from pathlib import Path
 
 import pytest
 

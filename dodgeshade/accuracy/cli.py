@@ -20,7 +20,7 @@ from dodgeshade.cli_options import (
     shading_option,
     size_option,
 )
-from dodgeshade.errors import EXIT_MISMATCH
+from dodgeshade.errors import EXIT_MISMATCH, UserError
 
 
 @click.command()
@@ -72,7 +72,15 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
     exit 1 when a frame misses the accuracy target on its interior pixels."""
     from dodgeshade.accuracy.compare import compare_folders
 
-    result = compare_folders(gl_dir, ref_dir, maps_dir)
+    if maps_dir:
+        from dodgeshade.output_paths import check_apart, check_output_folder
+
+        check_output_folder(maps_dir, "--maps")
+        check_apart({"GL_DIR": gl_dir, "REF_DIR": ref_dir}, {}, {"--maps": maps_dir})
+    try:
+        result = compare_folders(gl_dir, ref_dir, maps_dir)
+    except OSError as exc:  # the maps folder filled or vanished while being written
+        raise UserError(f"cannot be written ({exc.strerror or exc}).", path=maps_dir) from None
     if as_json:
         click.echo(json.dumps(result.as_dict(), indent=2))
     else:
@@ -101,6 +109,10 @@ def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, qui
     from dodgeshade.atomic import write_text_atomic
     from dodgeshade.render.platform import select_platform
 
+    if out_dir:
+        from dodgeshade.output_paths import check_output_folder
+
+        check_output_folder(out_dir, "--out")  # before minutes of measuring
     chosen = select_platform(platform_name)  # before anything imports OpenGL
     from dodgeshade.accuracy.study import GL, SceneSpec, report
 
@@ -112,8 +124,11 @@ def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, qui
     with Progress("accuracy", len(PARTS), unit="parts", quiet=quiet, heartbeat=True) as progress:
         data = report(GL(chosen), spec, quick, echo=None if as_json else click.echo, progress=progress)
     if out_dir:
-        Path(out_dir).mkdir(parents=True, exist_ok=True)
-        write_text_atomic(Path(out_dir) / "accuracy.md", data["markdown"])
-        write_text_atomic(Path(out_dir) / "accuracy.json", json.dumps(data, indent=2) + "\n")
+        try:
+            Path(out_dir).mkdir(parents=True, exist_ok=True)
+            write_text_atomic(Path(out_dir) / "accuracy.md", data["markdown"])
+            write_text_atomic(Path(out_dir) / "accuracy.json", json.dumps(data, indent=2) + "\n")
+        except OSError as exc:
+            raise UserError(f"cannot be written ({exc.strerror or exc}).", path=out_dir) from None
     if as_json:
         echo_json(data)

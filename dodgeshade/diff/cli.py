@@ -73,6 +73,11 @@ def diff(expected, actual, report_dir, as_json, markdown_path, threshold, max_fr
     from dodgeshade.diff.run import diff_paths
     from dodgeshade.progress import reporter
 
+    if report_dir:
+        from dodgeshade.output_paths import check_apart, check_output_folder
+
+        check_output_folder(report_dir, "--report")
+        check_apart({"EXPECTED": expected, "ACTUAL": actual}, {}, {"--report": report_dir})
     result = diff_paths(expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap),
                         progress=reporter("diff", quiet))  # fmt: skip
     if report_dir:
@@ -111,6 +116,11 @@ def update(golden_dir, actual_dir, threshold, max_fraction, blob_limit, hard_cap
     pass the gates are left alone."""
     from dodgeshade.diff.goldens import apply_update, plan_update
     from dodgeshade.progress import reporter
+    from dodgeshade.output_paths import check_apart, check_output_folder
+
+    check_apart({"ACTUAL_DIR": actual_dir}, {}, {"GOLDEN_DIR": golden_dir})
+    if not dry_run:
+        check_output_folder(golden_dir, "GOLDEN_DIR")
 
     plan = plan_update(golden_dir, actual_dir, _gates(threshold, max_fraction, blob_limit, hard_cap), add_alternate=add_alternate,
                        progress=reporter("golden update: comparing", quiet))  # fmt: skip

@@ -13,6 +13,7 @@ from dodgeshade.diff.gates import Comparison, Gates, compare, identical_comparis
 from dodgeshade.diff.images import decode_png, png_size, read_bytes
 from dodgeshade.diff.overrides import Override, Overrides, find_overrides, read_overrides
 from dodgeshade.errors import UserError
+from dodgeshade.userfiles import special_kind
 
 PASSING = ("identical", "within_tolerance")
 STATUSES = ("identical", "within_tolerance", "differ", "missing", "new")
@@ -165,6 +166,9 @@ def diff_paths(expected, actual, gates: Gates = Gates(), *, size_mismatch: str =
     for path, role in ((expected, "expected"), (actual, "actual")):
         if not path.exists():
             raise UserError(f"does not exist; the {role} side must be a PNG file or a render output folder.", path=path)
+        if not path.is_file() and not path.is_dir():
+            raise UserError(f"is {special_kind(path)}; the {role} side must be a PNG file or a render output folder.",
+                            path=path)  # fmt: skip
     if expected.is_file() and actual.is_file():
         return _diff_files(expected, actual, gates, size_mismatch, flip, fingerprint)
     if expected.is_dir() and actual.is_dir():
@@ -191,10 +195,15 @@ def _diff_files(expected, actual, gates, size_mismatch, flip, fingerprint) -> Di
 
 def _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, allow_empty, progress=None) -> DiffResult:
     golden_folder = folders.open_folder(expected, "expected", allow_empty=allow_empty)
-    actual_folder = folders.open_folder(actual, "actual")
+    # An empty actual folder is not bad input when there are goldens: every golden is missing.
+    actual_folder = folders.open_folder(actual, "actual", allow_empty=folders.is_empty(actual))
     overrides = read_overrides(find_overrides([golden_folder.root, golden_folder.frames_dir]))
     goldens = folders.group_goldens(golden_folder.pngs)
     names = sorted(set(goldens) | set(actual_folder.pngs), key=folders.natural_key)
+    if not names:
+        raise UserError(f"nothing to compare: neither {golden_folder.frames_dir} (expected) nor "
+                        f"{actual_folder.frames_dir} (actual) holds a frame PNG. A diff never passes on nothing; "
+                        "check the step that should have written the frames.")  # fmt: skip
     verdicts = []
     bar = progress(len(names)) if progress else None
     try:

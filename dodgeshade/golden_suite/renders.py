@@ -129,7 +129,7 @@ class RenderCache:
 
 
 def _sha256_of(path: Path, what: str) -> str:
-    from dodgeshade.errors import read_user_file
+    from dodgeshade.userfiles import read_user_file
 
     return hashlib.sha256(read_user_file(str(path), 64 << 20, UserError, what)).hexdigest()
 

@@ -21,6 +21,9 @@ blank lines and lines starting with # are ignored; every line ends with a newlin
 from __future__ import annotations
 
 import difflib
+import io
+from array import array
+from bisect import bisect_left
 import json
 import re
 from dataclasses import dataclass, field
@@ -28,7 +31,8 @@ from pathlib import Path
 
 from dodgeshade.atomic import AtomicTextFile
 from dodgeshade.config.keys import MAX_TICKS
-from dodgeshade.errors import ScriptError, read_user_file
+from dodgeshade.errors import ScriptError
+from dodgeshade.userfiles import open_user_file
 from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
 
 MAGIC = "dodgeshade-inputs"
@@ -42,12 +46,61 @@ REQUIRED = ("config_sha256", "seed", "ticks", "checkpoint_every")
 OPTIONAL = ("config_path", "source", "config_json")
 
 
-@dataclass
+@dataclass(slots=True)
 class TickEvents:
     press: int = 0
     release: int = 0
     taps: int = 0
     line: int = 0  # first line that named this tick, for messages
+
+
+class EventTable:
+    """Each tick's events, in two flat arrays (ticks ascending; press, release, taps and the
+    line packed in one integer): 16 bytes a tick, so a long script costs about its file size,
+    not an object per line. Reads like a dict of tick -> TickEvents."""
+
+    def __init__(self):
+        self._ticks = array("q")
+        self._packed = array("q")
+
+    def add(self, tick: int, line: int, press: int, release: int, taps: int) -> None:
+        """Events of `tick` (ticks come in order; a tick named again merges into its first line)."""
+        if self._ticks and self._ticks[-1] == tick:
+            self._packed[-1] |= press | release << 8 | taps << 16
+            return
+        self._ticks.append(tick)
+        self._packed.append(press | release << 8 | taps << 16 | line << 24)
+
+    @staticmethod
+    def _unpack(packed: int) -> TickEvents:
+        return TickEvents(packed & 0xFF, packed >> 8 & 0xFF, packed >> 16 & 0xFF, packed >> 24)
+
+    def get(self, tick: int, default=None) -> TickEvents | None:
+        i = bisect_left(self._ticks, tick)
+        if i < len(self._ticks) and self._ticks[i] == tick:
+            return self._unpack(self._packed[i])
+        return default
+
+    def __getitem__(self, tick: int) -> TickEvents:
+        found = self.get(tick)
+        if found is None:
+            raise KeyError(tick)
+        return found
+
+    def __contains__(self, tick: int) -> bool:
+        return self.get(tick) is not None
+
+    def __iter__(self):
+        return iter(self._ticks)
+
+    def __len__(self) -> int:
+        return len(self._ticks)
+
+    def values(self):
+        return (self._unpack(p) for p in self._packed)
+
+    def items(self):
+        return ((t, self._unpack(p)) for t, p in zip(self._ticks, self._packed))
 
 
 @dataclass
@@ -60,7 +113,7 @@ class InputScript:
     config_path: str | None = None
     source: str | None = None
     config_json: str | None = None
-    events: dict[int, TickEvents] = field(default_factory=dict)
+    events: EventTable = field(default_factory=EventTable)
     checkpoints: dict[int, str] = field(default_factory=dict)
     checkpoint_lines: dict[int, int] = field(default_factory=dict)
 
@@ -74,13 +127,25 @@ class InputScript:
 
 
 def read_script(path: str | Path) -> InputScript:
+    """Read and check a script, streaming: one line in memory at a time, besides the events."""
     path = str(path)
-    raw = read_user_file(path, MAX_SCRIPT_BYTES, ScriptError, "an input script")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScriptError(f"is not UTF-8 text (bad byte at offset {exc.start}).", path=path) from None
-    return parse_script(text, path)
+    with open_user_file(path, MAX_SCRIPT_BYTES, ScriptError, "an input script") as handle:
+        return parse_lines(_file_lines(handle, path), path)
+
+
+def _file_lines(handle, path: str):
+    offset = 0
+    for raw in handle:
+        try:
+            line = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            bad, at = raw[exc.start], offset + exc.start
+            raise ScriptError(f"is not UTF-8 text (bad byte 0x{bad:02x} at byte offset {at}).", path=path) from None
+        offset += len(raw)
+        if offset > MAX_SCRIPT_BYTES:  # grew while being read
+            limit = MAX_SCRIPT_BYTES >> 20
+            raise ScriptError(f"is larger than the {limit} MiB allowed for an input script.", path=path)
+        yield line
 
 
 def _fail(path: str, line: int, message: str) -> ScriptError:
@@ -88,25 +153,36 @@ def _fail(path: str, line: int, message: str) -> ScriptError:
 
 
 def parse_script(text: str, path: str) -> InputScript:
-    lines = text.split("\n")
-    if lines and lines[-1] == "":
-        lines.pop()
-    elif lines:
-        raise _fail(
-            path, len(lines),
-            "the last line has no newline at its end, so the file looks truncated (was the recording "
-            "interrupted?); remove the partial line or record the script again.",
-        )  # fmt: skip
-    if not lines:
+    return parse_lines(io.StringIO(text, newline="\n"), path)
+
+
+def _complete_lines(lines, path: str):
+    """(number, line without its newline); a last line with no newline is a truncated file."""
+    for number, line in enumerate(lines, start=1):
+        if not line.endswith("\n"):
+            raise _fail(
+                path, number,
+                "the last line has no newline at its end, so the file looks truncated (was the recording "
+                "interrupted?); remove the partial line or record the script again.",
+            )  # fmt: skip
+        yield number, line[:-1]
+
+
+def parse_lines(lines, path: str) -> InputScript:
+    """A script from its lines (each with its newline), read once, in order."""
+    numbered = _complete_lines(lines, path)
+    first_line = next(numbered, None)
+    if first_line is None:
         raise ScriptError(f"is empty; an input script starts with the line '{MAGIC} {FORMAT_VERSION}'.", path=path)
-    first = lines[0].split()
+    first = first_line[1].split()
     if len(first) != 2 or first[0] != MAGIC:
-        raise _fail(path, 1, f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', found {lines[0][:60]!r}.")
+        raise _fail(path, 1, f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', "
+                             f"found {first_line[1][:60]!r}.")  # fmt: skip
     if first[1] != str(FORMAT_VERSION):
         raise _fail(path, 1, f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version {FORMAT_VERSION}.")
     header: dict[str, tuple[str, int]] = {}
     body_start = None
-    for number, line in enumerate(lines[1:], start=2):
+    for number, line in numbered:
         if line.strip() == SEPARATOR:
             body_start = number
             break
@@ -136,7 +212,7 @@ def parse_script(text: str, path: str) -> InputScript:
         config_path=header.get("config_path", (None,))[0], source=header.get("source", (None,))[0],
         config_json=header.get("config_json", (None,))[0],
     )  # fmt: skip
-    _parse_body(script, lines, body_start, path)
+    _parse_body(script, numbered, body_start, path)
     return script
 
 
@@ -147,11 +223,10 @@ def _header_int(path, header, key, lo, hi) -> int:
     return int(value)
 
 
-def _parse_body(script: InputScript, lines: list[str], body_start: int, path: str) -> None:
+def _parse_body(script: InputScript, numbered, body_start: int, path: str) -> None:
     last_tick = -1
     last_line = body_start
-    for number in range(body_start + 1, len(lines) + 1):
-        line = lines[number - 1]
+    for number, line in numbered:
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         words = line.split()
@@ -175,9 +250,10 @@ def _parse_body(script: InputScript, lines: list[str], body_start: int, path: st
         else:
             if tick >= script.ticks:
                 raise _fail(path, number, f"an event at tick {tick} is past the script's last step (ticks {script.ticks} covers 0 to {script.ticks - 1}).")
-            events = script.events.setdefault(tick, TickEvents(line=number))
+            events = TickEvents(line=number)
             for word in words[1:]:
                 _add_event(events, word, path, number)
+            script.events.add(tick, number, events.press, events.release, events.taps)
         last_tick, last_line = tick, number
 
 

@@ -43,6 +43,12 @@ def play(config_path, record, size, shading, platform_name, samples, seed, check
     from dodgeshade.render.framebuffer import check_size
 
     config = load_config(config_path)
+    from dodgeshade.output_paths import check_apart, check_output_file
+
+    for option, path in (("--record", record), ("--screenshot", screenshot)):
+        if path:
+            check_output_file(path, option)
+    check_apart({"CONFIG": config.path}, {"--record": record, "--screenshot": screenshot})
     width, height = size or config.render.size
     samples = samples or config.render.samples
     check_size(width, height, samples)

@@ -15,7 +15,6 @@ import time
 from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 
 from dodgeshade import __version__
@@ -26,8 +25,8 @@ from dodgeshade.render.framebuffer import check_size
 from dodgeshade.render.platform import select_platform
 from dodgeshade.render.shard import RenderJob, file_sha256
 from dodgeshade.render.workers import DaskExecutor, Executor, LocalWorkers, SerialExecutor, split
-from dodgeshade.runs.frame_range import frame_count, parse_frames
 from dodgeshade.runs.options import FrameOptions
+from dodgeshade.runs.manifest import now
 from dodgeshade.sim.state import state_hash
 
 
@@ -117,10 +116,6 @@ def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256
     return out
 
 
-def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
-
-
 def executor_for(options: RenderOptions) -> Executor:
     """Where the options say shards run: a Dask cluster, local worker processes, or here."""
     if options.scheduler:
@@ -146,17 +141,24 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     """Every check that needs no output: frame range, size, assets, inputs."""
     from dodgeshade.frame.scene import load_resources
 
+    from dodgeshade.output_paths import check_apart
+    from dodgeshade.runs.manifest import Manifest, run_setup
+    from dodgeshade.runs.output import OutputFolder
+
     chosen = select_platform(options.platform)  # before anything imports OpenGL
     game_values = config["game"]
-    ticks = script.ticks if script is not None else game_values["ticks"]
-    tpf = game_values["ticks_per_frame"]
-    source_text = f"{script.path}: {ticks} ticks" if script else f"game.ticks {ticks}"
-    frames = parse_frames(options.frames, frame_count(ticks, tpf), f"{source_text} / ticks_per_frame {tpf}")
-    width, height = options.size or config.render.size
-    samples = options.samples or config.render.samples
+    setup = run_setup(config, script, options.frames, options.size, options.samples)
+    frames, width, height, samples, tpf = setup.frames, setup.width, setup.height, setup.samples, setup.ticks_per_frame
+    ticks = setup.ticks
     check_size(width, height, samples)
     if options.collect and not options.scheduler:
         raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
+    inputs = {"CONFIG": config.path, "--inputs": script.path if script else None, "--checkpoints": options.checkpoints}
+    check_apart(inputs, {}, {"--out": options.out})
+    OutputFolder(options.out).check()
+    if options.resume and not (Path(options.out) / "manifest.json").is_file():
+        raise UserError("holds no manifest.json, so there is no run to resume; render without --resume.",
+                        path=options.out)  # fmt: skip
     load_resources(config)  # every asset is checked here, before any output is touched
     if options.preview:
         from dodgeshade.render.preview import mp4_missing
@@ -175,20 +177,16 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         scene_data=options.scene_data,
         checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None, gl_threads=gl_threads,
     )  # fmt: skip
-    manifest = {
-        "complete": False, "command": sys.argv, "config": config.path, "config_sha256": config.sha256,
-        "config_file_sha256": config.file_sha256, "seed": script.seed if script else game_values["seed"],
-        "inputs": script.path if script else None, "inputs_sha256": inputs_sha, "source": "script" if script else "autopilot",
-        "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
-        "ticks_per_frame": tpf, "ticks": ticks, "size": [width, height], "samples": samples, "shading": options.shading,
-        "texture_filter": config.render.texture_filter, "lighting": config["lighting"]["model"],
-        "format": options.image_format, "png_level": options.png_level, "depth": options.depth,
-        "scene_data": options.scene_data, "platform": chosen,
-        "gl": None, "programs": None, "packages": package_versions(), "started": _now(), "ended": None,
-        "frames_written": 0, "final_state_hash": None, "last_frame_state_hash": None,
-        "workers": {"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
-                    "count": options.workers, "scheduler": options.scheduler},
-    }  # fmt: skip
+    manifest = Manifest.new(
+        "render", config, script, setup, config_file_sha256=config.file_sha256, inputs_sha256=inputs_sha,
+        source="script" if script else "autopilot", ticks_per_frame=tpf, ticks=ticks, shading=options.shading,
+        texture_filter=config.render.texture_filter, lighting=config["lighting"]["model"],
+        format=options.image_format, png_level=options.png_level, depth=options.depth, scene_data=options.scene_data,
+        preview=options.preview, preview_gif=options.preview_gif, platform=chosen, gl=None, programs=None,
+        packages=package_versions(), final_state_hash=None, last_frame_state_hash=None,
+        workers={"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
+                 "count": options.workers, "scheduler": options.scheduler},
+    )  # fmt: skip
     return RunPlan(frames, job, manifest, game_values["tick_rate"], tpf, ticks)
 
 
@@ -208,14 +206,25 @@ def execute_run(
     script,
     options: RenderOptions,
     executor: Executor,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[int, int], object] | None = None,
 ) -> RenderSummary:
-    """Render `plan` on `executor`; `progress(done, total)` counts the frames of the run's range."""
-    from dodgeshade.render.output import OutputFolder
-    from dodgeshade.render.records import RecordLog, read_records
+    """Render `plan` on `executor`, holding the output folder's lock throughout. `progress(total,
+    initial)` makes the bar that counts the frames of the run's range (dodgeshade.progress)."""
+    from dodgeshade.runs.output import OutputFolder
+
+    out = OutputFolder(options.out, "render", options.image_format)
+    out.open()  # the folder's lock: no other run writes it until this one ends
+    try:
+        return _execute_locked(plan, config, script, options, executor, out, progress)
+    finally:
+        out.close()
+
+
+def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, executor: Executor, out,
+                    progress) -> RenderSummary:  # fmt: skip
+    from dodgeshade.runs.records import RecordLog, read_records
 
     frames, job, manifest = plan.frames, plan.job, plan.manifest
-    out = OutputFolder(options.out, options.image_format)
     if options.resume:
         with _writing(options.out):
             done = out.resume(manifest)
@@ -226,7 +235,7 @@ def execute_run(
                             already_complete=True)  # fmt: skip
     with _writing(options.out):
         if not options.resume:
-            done = out.start_new(options.force) or {}
+            done = out.start_new(manifest, options.force) or {}
         out.write_manifest(manifest)
     todo = [f for f in frames if f not in done]
     began = time.perf_counter()
@@ -246,7 +255,7 @@ def execute_run(
                 bar.update(len(frames))
         except KeyboardInterrupt:
             have = len(set(done) | set(read_records(job.out)))
-            manifest.update(ended=_now(), frames_written=have, interrupted=True)
+            manifest.update(ended=now(), frames_written=have, interrupted=True)
             out.write_manifest(manifest)
             raise Interrupted(
                 f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to render the rest.",
@@ -273,7 +282,7 @@ def execute_run(
         if results:
             manifest["gl"] = results[0].gl
             manifest["programs"] = results[0].methods
-        manifest.update(complete=True, ended=_now(), frames_written=len(ordered), final_state_hash=final_hash,
+        manifest.update(complete=True, ended=now(), frames_written=len(ordered), final_state_hash=final_hash,
                         last_frame_state_hash=ordered[-1]["state_hash"])  # fmt: skip
         if options.resume:
             manifest["resumed"] = True
@@ -304,12 +313,9 @@ def _finished_run(out, frames: range, done: dict[int, dict]) -> list[dict] | Non
 
 
 def finished_manifest(out) -> dict:
-    import json
+    from dodgeshade.runs.manifest import Manifest
 
-    try:
-        return json.loads(out.manifest_path.read_text())
-    except (OSError, ValueError):
-        return {}
+    return Manifest.read(out.path) or {}
 
 
 @contextmanager
@@ -344,7 +350,7 @@ def _check_shard_hashes(config, script, inputs_sha, tpf, results, final_tick: in
 
 
 def _write_collected(out, job, results, record_log) -> None:
-    from dodgeshade.render.output import write_frame_file
+    from dodgeshade.runs.output import write_frame_file
 
     log = record_log(out.path)
     try:
@@ -359,8 +365,8 @@ def _write_collected(out, job, results, record_log) -> None:
 def _write_preview(out, frames, fps: float, options: RenderOptions) -> list[str]:
     """The contact sheet and MP4 (--preview) and the GIF (--preview-gif); returns their names."""
     from dodgeshade.atomic import write_bytes_atomic
-    from dodgeshade.render.output import frame_name
     from dodgeshade.render.preview import PreviewCollector, read_frame, write_mp4
+    from dodgeshade.runs.output import frame_name
 
     preview = PreviewCollector(frames, fps)
 

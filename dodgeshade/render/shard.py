@@ -112,9 +112,9 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
     from dodgeshade.runs.playthrough import Playthrough
     from dodgeshade.render.encode import FrameWriter
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.render.output import write_frame_file, write_depth_file
-    from dodgeshade.render.records import RecordLog, frame_record
     from dodgeshade.frame.scene import instance_capacities, load_resources
+    from dodgeshade.runs.output import write_depth_file, write_frame_file
+    from dodgeshade.runs.records import RecordLog, frame_record
     from dodgeshade.sim.checkpoint import latest_checkpoint
     from dodgeshade.sim.state import state_hash
 

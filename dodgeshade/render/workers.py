@@ -10,12 +10,14 @@ after their frame, so a retry never duplicates or half-writes anything."""
 from __future__ import annotations
 
 import multiprocessing
+import os
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol, runtime_checkable
 
 from dodgeshade.errors import UserError
+from dodgeshade.render.orphans import exit_with_parent
 from dodgeshade.render.shard import RenderJob, ShardResult, render_shard, with_input_bytes
 
 MAX_ATTEMPTS = 3
@@ -94,7 +96,9 @@ class LocalWorkers:
         context = multiprocessing.get_context("spawn")
         while todo:
             failed = []
-            with ProcessPoolExecutor(max_workers=min(self.workers, len(todo)), mp_context=context) as pool:
+            pool = ProcessPoolExecutor(max_workers=min(self.workers, len(todo)), mp_context=context,
+                                       initializer=exit_with_parent, initargs=(os.getpid(),))  # fmt: skip
+            with pool:
                 futures = {pool.submit(render_shard, job, frames): (frames, attempt) for frames, attempt in todo}
                 for future in self._as_completed(futures, job, wanted, progress):
                     frames, attempt = futures[future]
@@ -120,7 +124,7 @@ class LocalWorkers:
     def _as_completed(futures, job: RenderJob, frames: set[int], progress: Progress | None):
         """The futures as they finish; meanwhile, about once a second, progress counts this run's
         frames whose records are on disk (workers log a record as each frame is in place)."""
-        from dodgeshade.render.records import read_records
+        from dodgeshade.runs.records import read_records
 
         pending = set(futures)
         while pending:
