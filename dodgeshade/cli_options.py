@@ -30,8 +30,9 @@ SIZE = SizeType()
 
 
 def out_option(help: str, required: bool = True):
-    """--out FOLDER (as `out_dir`)."""
-    return click.option("--out", "out_dir", required=required, type=click.Path(file_okay=False), help=help)
+    """--out FOLDER (as `out_dir`); checked by the run (dodgeshade.output_paths), so that a file
+    in its place gets the same one-paragraph error as every other unusable folder."""
+    return click.option("--out", "out_dir", required=required, metavar="DIRECTORY", help=help)
 
 
 def frames_option(help: str, default: str | None = None):

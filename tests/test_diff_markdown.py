@@ -137,5 +137,5 @@ def test_diff_markdown_into_a_missing_folder_is_a_clear_error(tmp_path):
     result = run_cli("diff", goldens, goldens, "--markdown", tmp_path / "no" / "such" / "summary.md")
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert result.stderr.startswith(
-        f"error: {tmp_path / 'no' / 'such' / 'summary.md'}: the markdown summary cannot be written"
+        f"error: {tmp_path / 'no' / 'such' / 'summary.md'}: cannot be written: its folder"
     )

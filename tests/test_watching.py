@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from dodgeshade.progress import Progress
+from dodgeshade.runs.output import LOCK_NAME
 
 from conftest import CONFIGS, ROOT, run_cli
 
@@ -171,12 +172,15 @@ def test_resume_of_a_complete_run_says_so_and_touches_nothing(tmp_path):
     out = tmp_path / "o"
     args = ("render", TINY, "--out", out, "--frames", "0:5", "--size", "64x48", "--scene-data")
     assert run_cli(*args).returncode == 0
-    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(out.rglob("*")) if p.is_file()}
+    # every file but the folder's lock, which any run, even one with nothing to do, takes to look
+    kept = lambda: {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(out.rglob("*"))  # noqa: E731
+                    if p.is_file() and p.name != LOCK_NAME}  # fmt: skip
+    before = kept()
+    assert before and (out / LOCK_NAME).exists()
     result = run_cli(*args, "--resume")
     assert result.returncode == 0, result.stderr
     assert "already complete" in result.stdout and "nothing was rendered or written" in result.stdout
-    after = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(out.rglob("*")) if p.is_file()}
-    assert after == before
+    assert kept() == before
     again = json.loads(run_cli(*args, "--resume", "--json").stdout)
     assert again["already_complete"] is True and again["rendered"] == 0 and again["complete"] is True
 

@@ -73,11 +73,13 @@ def diff(expected, actual, report_dir, as_json, markdown_path, threshold, max_fr
     from dodgeshade.diff.run import diff_paths
     from dodgeshade.progress import reporter
 
-    if report_dir:
-        from dodgeshade.output_paths import check_apart, check_output_folder
+    from dodgeshade.output_paths import check_apart, check_output_file, check_output_folder
 
+    if report_dir:
         check_output_folder(report_dir, "--report")
-        check_apart({"EXPECTED": expected, "ACTUAL": actual}, {}, {"--report": report_dir})
+    if markdown_path:
+        check_output_file(markdown_path, "--markdown")  # before the diff, which can take minutes
+    check_apart({"EXPECTED": expected, "ACTUAL": actual}, {"--markdown": markdown_path}, {"--report": report_dir})
     result = diff_paths(expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap),
                         progress=reporter("diff", quiet))  # fmt: skip
     if report_dir:

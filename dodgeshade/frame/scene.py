@@ -126,7 +126,7 @@ def load_resources(config: SceneConfig) -> SceneResources:
                 continue
             if file_name not in textures:
                 where = f"materials.{name}.{slot}"
-                textures[file_name] = load_texture(find_asset(file_name, config, where), render["texture_filter"])
+                textures[file_name] = load_texture(find_asset(file_name, config, where), render.texture_filter)
             maps.append(file_name)
         material_maps[name] = (maps[0], maps[1])
     materials = {name: _material(values) for name, values in config["materials"].items()}
