@@ -161,7 +161,13 @@ CAMERA = Table(
     {
         "mode": Choice("follow", CAMERA_MODES, "camera at the start; the c key cycles follow, top, first"),
         "fov_deg": Float(60.0, 1.0, 170.0, "vertical field of view"),
-        "near": Float(0.05, 0.0, 10.0, lo_open=True),
+        "near": Float(
+            0.05,
+            0.001,
+            10.0,
+            "near clipping plane, units; nearer planes leave the 24-bit depth buffer unable to tell surfaces "
+            "apart (it resolves about 6e-8 z^2 / near units at distance z)",
+        ),
         "far": Float(200.0, 1.0, 1e6),
         "follow_distance": Float(3.5, 0.0, 100.0, "behind the player (towards +z), units"),
         "follow_height": Float(3.5, 0.0, 100.0, "above the floor, units"),

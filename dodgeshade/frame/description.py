@@ -100,16 +100,36 @@ def draw_order(draws) -> list[Draw]:
 
 
 def look_at(eye, target, up) -> np.ndarray:
+    """World -> eye for a camera at `eye` looking at `target`; the image's up is the part of
+    `up` perpendicular to the view. A view parallel to `up` leaves the roll undefined: the
+    cameras choose `up` so that it never is (dodgeshade.sim.camera), and here the matrix
+    stays a rotation anyway, with the world axis most perpendicular to the view as its up."""
     eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
     f = target - eye
-    f /= np.linalg.norm(f)
+    length = np.linalg.norm(f)
+    if not length > 0.0:
+        raise ValueError(f"look_at: the eye {eye.tolist()} is at its target, so the view has no direction")
+    f /= length
     s = np.cross(f, up)
+    if not np.linalg.norm(s) > PARALLEL * np.linalg.norm(up):
+        s = np.cross(f, _most_perpendicular_axis(f))
     s /= np.linalg.norm(s)
     u = np.cross(s, f)
     view = np.eye(4)
     view[0, :3], view[1, :3], view[2, :3] = s, u, -f
     view[:3, 3] = -view[:3, :3] @ eye
     return view
+
+
+# Below this sine of the angle between the view and `up`, cross(f, up) has lost most of its
+# digits and its direction is rounding noise.
+PARALLEL = 1e-6
+# In order of preference: the top camera's up (-z: map row 1 at the top), then x, then y.
+_FALLBACK_AXES = np.array([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def _most_perpendicular_axis(f: np.ndarray) -> np.ndarray:
+    return _FALLBACK_AXES[int(np.argmin(np.abs(_FALLBACK_AXES @ f)))]
 
 
 def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndarray:

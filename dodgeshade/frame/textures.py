@@ -15,6 +15,8 @@ Levels are in GL's row order: row 0 is v = 0, the bottom row of the image.
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 TEXTURE_FILTERS = ("fast", "exact")
@@ -44,9 +46,22 @@ def mip_chain(image: np.ndarray) -> list[np.ndarray]:
 
 
 def stored_levels(image: np.ndarray, texture_filter: str) -> list[np.ndarray]:
-    """The levels as uploaded: unsigned integers of the filter's precision, rounded once each."""
-    dtype, scale = STORAGE[texture_filter]
-    return [np.round(level * scale).astype(dtype) for level in mip_chain(image)]
+    """The levels as uploaded: unsigned integers of the filter's precision, rounded once each.
+    Both renderers ask for the same chains, and a chain costs far more than a frame, so the
+    last few are kept (read-only) for the process."""
+    key = (hashlib.sha256(image.tobytes()).hexdigest(), image.shape, image.dtype.str, texture_filter)
+    if key not in _STORED:
+        dtype, scale = STORAGE[texture_filter]
+        levels = [np.round(level * scale).astype(dtype) for level in mip_chain(image)]
+        for level in levels:
+            level.setflags(write=False)
+        if len(_STORED) >= 8:
+            del _STORED[next(iter(_STORED))]
+        _STORED[key] = levels
+    return list(_STORED[key])
+
+
+_STORED: dict[tuple, list[np.ndarray]] = {}
 
 
 def texel_values(stored: list[np.ndarray]) -> list[np.ndarray]:

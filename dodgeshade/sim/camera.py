@@ -33,6 +33,7 @@ class CameraParams:
     top_margin: float
     arena_width: float
     arena_depth: float
+    follow_up: Vec3 = (0.0, 1.0, 0.0)  # the follow camera's up hint (follow_up_hint)
 
     @classmethod
     def from_config(cls, config: SceneConfig) -> CameraParams:
@@ -46,6 +47,7 @@ class CameraParams:
             top_margin=c["top_margin"],
             arena_width=float(config.arena.columns),
             arena_depth=float(config.arena.rows),
+            follow_up=follow_up_hint(config),
         )
 
 
@@ -57,10 +59,87 @@ def camera_pose(cp: CameraParams, s: GameState, aspect: float) -> CameraPose:
         half = max(half_h, half_w / aspect)
         height = 1.0 + half / math.tan(cp.fov_y / 2.0)  # the wall tops (y = 1) fit the view
         # up = -z puts map row 1 at the top of the image, as the map is written.
-        return CameraPose((cx, height, cz), (cx, 0.0, cz), (0.0, 0.0, -1.0), cp.fov_y, cp.near, max(cp.far, height + 1.0))
+        near = resolving_near(cp.near, height)
+        return CameraPose((cx, height, cz), (cx, 0.0, cz), (0.0, 0.0, -1.0), cp.fov_y, near, max(cp.far, height + 1.0))
     if s.camera_mode == FIRST:
         eye = (s.px, cp.eye_height, s.pz)
-        target = (s.px + s.facing_x, cp.eye_height - 0.15, s.pz + s.facing_z)
+        fx, fz = facing(s)
+        target = (s.px + fx, cp.eye_height - 0.15, s.pz + fz)
         return CameraPose(eye, target, (0.0, 1.0, 0.0), cp.fov_y, cp.near, cp.far)
     eye = (s.cam_x, cp.follow_height, s.cam_z)
-    return CameraPose(eye, (s.px, 0.35, s.pz), (0.0, 1.0, 0.0), cp.fov_y, cp.near, cp.far)
+    target = follow_target(eye, (s.px, FOLLOW_TARGET_HEIGHT, s.pz), s)
+    near = resolving_near(cp.near, math.dist(eye, target))
+    return CameraPose(eye, target, cp.follow_up, cp.fov_y, near, max(cp.far, 2.0 * near))
+
+
+# --- Cameras that never degenerate -------------------------------------------------------
+# A look-at has no roll when the view is parallel to its up hint, and flips the image when
+# the view passes over it. Any rule for the image's up must leave the roll undefined for
+# some view direction (the hairy-ball theorem); the hints below put that direction where
+# the camera cannot look.
+
+FOLLOW_TARGET_HEIGHT = 0.35  # the follow camera looks at this point above the player
+EYE_AT_TARGET = 1e-6  # units: closer than this the eye has no direction to its target
+
+
+def facing(s: GameState) -> tuple[float, float]:
+    """The player's facing (the last move), or -z (the facing at the start) if it is zero."""
+    if s.facing_x == 0.0 and s.facing_z == 0.0:
+        return 0.0, -1.0
+    return s.facing_x, s.facing_z
+
+
+def follow_target(eye: Vec3, target: Vec3, s: GameState) -> Vec3:
+    """The follow camera's target; with the eye at it (follow_distance 0 and follow_height
+    at the target's height), the camera looks along the player's facing, as in first person."""
+    offset = [t - e for t, e in zip(target, eye)]
+    if math.sqrt(sum(d * d for d in offset)) >= EYE_AT_TARGET:
+        return target
+    fx, fz = facing(s)
+    return (eye[0] + fx, eye[1], eye[2] + fz)
+
+
+def follow_up_hint(config: SceneConfig) -> Vec3:
+    """The follow camera's up hint, chosen so that no view it can take is parallel to it.
+
+    At rest the camera looks from (0, h, d) above and behind its target; the image's up is
+    then r = (0, d, -h) / |(0, d, -h)| (h: height above the target), which is -z, the top
+    camera's up, when d = 0. Smoothing lets the eye lag behind its rest point by at most
+    L = step (1 - alpha) / alpha. While d - L >= 0.3 |h| the view stays over 16 degrees from
+    the vertical, and the world's up keeps the horizon level, as it always did. Where the
+    view can come near the vertical or pass over it, the hint is r: the image does not
+    flip over the vertical, and a view is parallel to r only 90 degrees from rest. Between
+    the two (0.1 |h| < d - L < 0.3 |h|) a smooth mix, whose parallel views lie behind the
+    target, where a camera that never passes over it cannot look.
+    """
+    from dodgeshade.sim.params import SimParams  # noqa: PLC0415 (params imports this package's config)
+
+    p = SimParams.from_config(config)
+    d, h = p.follow_distance, p.follow_height - FOLLOW_TARGET_HEIGHT
+    if h == 0.0:
+        return (0.0, 1.0, 0.0)  # the views are horizontal
+    lag = 2.0 * p.player_step * (1.0 - p.camera_alpha) / p.camera_alpha  # twice the bound, for slides
+    w = _smoothstep(0.1, 0.3, (d - lag) / abs(h))
+    if w == 1.0:
+        return (0.0, 1.0, 0.0)
+    n = math.sqrt(d * d + h * h)
+    ry, rz = d / n, -h / n
+    y, z = w + (1.0 - w) * ry, (1.0 - w) * rz
+    m = math.sqrt(y * y + z * z)
+    return (0.0, y / m, z / m)
+
+
+# A 24-bit depth buffer resolves about DEPTH_STEP z^2 / near units at distance z. A camera
+# looking at its target from far off (a narrow top view of a large arena) moves its near
+# plane out so that surfaces 1/100 unit apart stay apart there; nothing is drawn that close.
+DEPTH_STEP = 2.0**-24
+RESOLVED = 0.01
+
+
+def resolving_near(near: float, distance: float) -> float:
+    return max(near, min(DEPTH_STEP * distance * distance / RESOLVED, 0.5 * distance))
+
+
+def _smoothstep(lo: float, hi: float, x: float) -> float:
+    t = min(max((x - lo) / (hi - lo), 0.0), 1.0)
+    return t * t * (3.0 - 2.0 * t)

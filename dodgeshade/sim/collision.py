@@ -19,12 +19,15 @@ def move_axis(a: float, b: float, delta: float, r: float, along_x: bool, solid: 
     `along_x` says whether `a` is x (then b is z) or z (then b is x). Returns the new `a` and
     whether a wall stopped the move. Movers stay on walkable cells of a closed map, so every
     cell looked at here lies inside the grid and coordinates are positive (int() floors them).
+    A sweep longer than the grid (a look-ahead) is cut at the grid's edge: the map's border
+    walls stop it before that.
     """
     target = a + delta
     if delta > 0.0:
         first, last = int(a - r), int(target + r)
     else:
         first, last = int(target - r), int(a + r)
+    first, last = max(first, 0), min(last, (columns if along_x else rows) - 1)
     r2 = r * r
     result = target
     for cb in range(int(b - r), int(b + r) + 1):

@@ -1,0 +1,114 @@
+"""What every config the schema accepts must do (docs/config-search.md): validate or be
+refused with a located error; run a few hundred ticks with the autopilot and some toggles,
+every frame valid; GL and the float64 reference agree at 64 x 48 on the interior target,
+with nothing NaN or infinite.
+
+Hypothesis profiles (DODGESHADE_SEARCH): "default" (about a minute, the ordinary test run)
+and "deep" (an hour, more ticks, both sample counts, more frames compared).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+from hypothesis import HealthCheck, settings
+
+from dodgeshade.accuracy.error_maps import compare
+from dodgeshade.accuracy.study import GL
+from dodgeshade.config import parse_config
+from dodgeshade.errors import ConfigError, UserError
+from dodgeshade.frame.builder import FrameBuilder
+from dodgeshade.frame.scene import load_resources
+from dodgeshade.inputs.autopilot import Autopilot
+from dodgeshade.reference.render import ReferenceRenderer
+from dodgeshade.render.run import instance_capacities
+from dodgeshade.sim.game import Game
+
+WIDTH, HEIGHT = 64, 48
+
+
+@dataclass(frozen=True)
+class Budget:
+    ticks: int  # simulated per config
+    compared: int  # frames rendered by both renderers, spread over the run
+    samples: tuple[int, ...]  # sample counts drawn from
+
+
+PROFILES = {
+    "default": Budget(ticks=240, compared=2, samples=(1,)),
+    "deep": Budget(ticks=600, compared=4, samples=(1, 4)),
+}
+settings.register_profile("config-default", max_examples=40, deadline=None, derandomize=False,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
+settings.register_profile("config-deep", max_examples=100_000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
+PROFILE = os.environ.get("DODGESHADE_SEARCH", "default")
+if PROFILE not in PROFILES:
+    raise SystemExit(f"DODGESHADE_SEARCH={PROFILE!r}: expected one of {', '.join(PROFILES)}")
+BUDGET = PROFILES[PROFILE]
+SEARCH_SETTINGS = settings.get_profile(f"config-{PROFILE}")
+
+
+@dataclass
+class Outcome:
+    refused: str | None = None  # the located error of a refused config
+    frames: int = 0  # frames described and validated
+    compared: int = 0  # frames both renderers drew
+
+
+def is_located(error: UserError, path: str) -> bool:
+    """A refusal names the file, and for a config the place in it."""
+    if error.path != path or not error.detail:
+        return False
+    return not isinstance(error, ConfigError) or bool(error.where) or "TOML" in error.detail
+
+
+def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, samples: int = 1) -> Outcome:
+    """Load `text` as the config at `path` and run it through every check; an assertion names
+    what failed. `taps` maps a tick to the toggles tapped then."""
+    try:
+        config = parse_config(text.encode(), path)
+        resources = load_resources(config)
+    except UserError as error:
+        assert is_located(error, path), f"refusal without a place: {error}"
+        return Outcome(refused=str(error))
+    game = Game(config)
+    pilot = Autopilot(game.params, config["game"]["seed"])
+    builder = FrameBuilder(config, resources, WIDTH, HEIGHT)
+    tpf = config["game"]["ticks_per_frame"]
+    count = budget.ticks // tpf + 1
+    picked = set(np.linspace(0, count - 1, budget.compared).round().astype(int).tolist())
+    gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], instance_capacities(config, resources))
+    reference = ReferenceRenderer(resources, samples)
+    outcome = Outcome()
+    try:
+        for index in range(count):
+            while game.tick < index * tpf:
+                held, _ = pilot.keys(game.state)
+                game.step(held, taps.get(game.tick, 0))
+            frame = builder.describe(game.state, index)
+            frame.validate()
+            outcome.frames += 1
+            if index in picked:
+                check_pixels(gl, reference, frame, config["render"]["texture_filter"], f"frame {index} (tick {game.tick})")
+                outcome.compared += 1
+    finally:
+        gl.delete()
+    return outcome
+
+
+# render.texture_filter = "fast" is documented as up to 3 counts off, not held to the target.
+FAST_MAX_ERROR = 3
+
+
+def check_pixels(gl, reference, frame, texture_filter: str, where: str) -> None:
+    image = gl.render(frame)[0].copy()
+    ref = reference.render(frame)
+    assert np.isfinite(ref.exact).all(), f"{where}: the reference holds NaN or infinity"
+    c = compare(image, ref.color, ref.edges)
+    if texture_filter == "fast":
+        assert c.interior.max_error <= FAST_MAX_ERROR, f"{where}: GL (fast filter) against the reference, {c.interior}"
+    else:
+        assert c.interior.meets_target, f"{where}: GL against the reference, interior {c.interior}"

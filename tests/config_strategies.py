@@ -1,0 +1,165 @@
+"""Hypothesis strategies for scene configs, built from the schema's own declarations
+(dodgeshade/config/keys.py), so that a key added there is drawn here without a change.
+
+Every number is drawn within its declared range, with the ends of the range, zero and tiny
+values weighted; strings keep their defaults, except that meshes and textures are drawn from
+the packaged assets; arenas are small random closed maps with a player and some E and I cells.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import strategies as st
+
+from dodgeshade.config.keys import SCENE
+from dodgeshade.config.schema import Cell, Choice, Float, Int, Optional, Str, Table, TableList, TableMap, Vec
+
+MESHES = ("player.obj", "enemy.obj", "item.obj", "star.obj")
+NORMAL_MAPS = ("", "brick_normal.png", "stone_normal.png")
+COLOR_MAPS = ("", "brick_color.png", "stone_color.png")
+TINY = (1e-300, 1e-12, 1e-6)
+MAX_ROWS, MAX_COLUMNS = 7, 9
+
+
+def special_floats(lo: float, hi: float, lo_open: bool = False) -> list[float]:
+    """The values worth weighting in [lo, hi]: its ends, zero, tiny values near zero and
+    next to each end (the smallest step inside an open lower end)."""
+    out = [hi, math.nextafter(hi, -math.inf)]
+    out.append(math.nextafter(lo, math.inf) if lo_open else lo)
+    out += [lo + t for t in TINY] + [0.0, 1.0] + [t for t in TINY] + [-t for t in TINY]
+    return sorted({v for v in out if (lo < v if lo_open else lo <= v) and v <= hi})
+
+
+def floats_of(spec: Float) -> st.SearchStrategy[float]:
+    body = st.floats(spec.lo, spec.hi, exclude_min=spec.lo_open, allow_nan=False, allow_infinity=False)
+    return st.one_of(st.sampled_from(special_floats(spec.lo, spec.hi, spec.lo_open)), body)
+
+
+def ints_of(spec: Int) -> st.SearchStrategy[int]:
+    specials = sorted({v for v in (spec.lo, spec.lo + 1, spec.hi - 1, spec.hi, 0, 1) if spec.lo <= v <= spec.hi})
+    # Ranges that only guard the machine (ticks up to 10^8, sizes up to 8192) are drawn
+    # mostly near their small end: a run is a few hundred ticks at 64 x 48 anyway.
+    small = st.integers(spec.lo, min(spec.hi, spec.lo + 64))
+    return st.one_of(st.sampled_from(specials), small, st.integers(spec.lo, spec.hi))
+
+
+def vec_of(spec: Vec) -> st.SearchStrategy[list[float]]:
+    component = floats_of(Float(spec.lo, spec.lo, spec.hi))
+    n = len(spec.default)
+    same = component.map(lambda v: [v] * n)
+    return st.one_of(same, st.lists(component, min_size=n, max_size=n))
+
+
+def string_of(spec: Str, key: str) -> st.SearchStrategy[str] | None:
+    if key.endswith("mesh"):
+        return st.sampled_from(MESHES)
+    if key.endswith("normal_map"):
+        return st.sampled_from(NORMAL_MAPS)
+    if key.endswith("color_map"):
+        return st.sampled_from(COLOR_MAPS)
+    return None  # names (materials) and the map are drawn elsewhere or keep their default
+
+
+def value_of(spec, key: str, arena: st.SearchStrategy | None):
+    """A strategy for the value of `key` (dotted path), or None to leave the key out."""
+    if isinstance(spec, Optional):
+        return value_of(spec.inner, key, arena)
+    if isinstance(spec, Float):
+        return floats_of(spec)
+    if isinstance(spec, Int):
+        return ints_of(spec)
+    if isinstance(spec, Vec):
+        return vec_of(spec)
+    if isinstance(spec, Choice):
+        return st.sampled_from(spec.options)
+    if isinstance(spec, Str):
+        if key == "arena.map":
+            return arena
+        return string_of(spec, key)
+    if isinstance(spec, Cell):
+        return st.lists(st.integers(1, MAX_COLUMNS), min_size=2, max_size=2)
+    if isinstance(spec, Table):
+        return table_of(spec, key, arena)
+    if isinstance(spec, TableList):
+        return st.lists(table_of(spec.item, key, arena), max_size=3)
+    if isinstance(spec, TableMap):
+        names = st.sampled_from(sorted(spec.defaults) + ["spare"])
+        return st.dictionaries(names, table_of(spec.item, key, arena), max_size=3)
+    raise TypeError(f"no strategy for {type(spec).__name__} at {key}")
+
+
+def table_of(spec: Table, key: str, arena) -> st.SearchStrategy[dict]:
+    """Each key of the table left out (its default) or drawn; shrinking leaves keys out."""
+    optional = {}
+    for name, sub in spec.fields.items():
+        strategy = value_of(sub, f"{key}.{name}" if key else name, arena)
+        if strategy is not None:
+            optional[name] = strategy
+    # Every config has a map: without one it is refused before anything else is looked at.
+    required = {name: optional.pop(name) for name in REQUIRED.get(key, ()) if name in optional}
+    return st.fixed_dictionaries(required, optional=optional)
+
+
+REQUIRED = {"": ("arena",), "arena": ("map",)}
+
+
+@st.composite
+def arenas(draw) -> str:
+    """A small closed map: a wall border round random floor, wall, E and I cells, one P."""
+    rows = draw(st.integers(3, MAX_ROWS))
+    columns = draw(st.integers(3, MAX_COLUMNS))
+    inner = [(r, c) for r in range(1, rows - 1) for c in range(1, columns - 1)]
+    cell = st.sampled_from(".......##EI")
+    grid = [["#"] * columns for _ in range(rows)]
+    for r, c in inner:
+        grid[r][c] = draw(cell)
+    pr, pc = draw(st.sampled_from(inner))
+    grid[pr][pc] = "P"
+    return "\n".join("".join(row) for row in grid) + "\n"
+
+
+def configs() -> st.SearchStrategy[dict]:
+    """A whole scene config as a TOML-shaped tree (every section optional but the arena)."""
+    return table_of(SCENE, "", arenas())
+
+
+def to_toml(tree: dict) -> str:
+    """TOML text of a config tree (tables, arrays of tables, strings, numbers, lists)."""
+    lines: list[str] = []
+
+    def scalar(value) -> str:
+        if isinstance(value, bool):
+            return "true" if value else "false"
+        if isinstance(value, str):
+            if "\n" in value:
+                return "'''\n" + value + "'''"
+            return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(value, float):
+            return repr(value)
+        if isinstance(value, (list, tuple)):
+            return "[" + ", ".join(scalar(v) for v in value) + "]"
+        return str(value)
+
+    def table(path: str, values: dict) -> None:
+        plain = {k: v for k, v in values.items() if not isinstance(v, dict) and not _is_table_list(v)}
+        if path and (plain or not values):
+            lines.append(f"\n[{path}]")
+        for k, v in plain.items():
+            lines.append(f"{k} = {scalar(v)}")
+        for k, v in values.items():
+            sub = f"{path}.{k}" if path else k
+            if isinstance(v, dict):
+                table(sub, v)
+            elif _is_table_list(v):
+                for item in v:
+                    lines.append(f"\n[[{sub}]]")
+                    for ik, iv in item.items():
+                        lines.append(f"{ik} = {scalar(iv)}")
+
+    table("", tree)
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def _is_table_list(value) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
