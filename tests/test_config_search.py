@@ -4,12 +4,12 @@ minimal configs it found, kept as named regression cases in tests/config_cases/.
 from pathlib import Path
 
 import pytest
-from hypothesis import given, note
+from hypothesis import given, note, settings
 from hypothesis import strategies as st
 
 from config_search import BUDGET, SEARCH_SETTINGS, check_config
 from config_strategies import configs, to_toml
-from dodgeshade.sim.keys import TAP_C, TAP_F, TAP_P, TAP_SPACE
+from dodgeshade.sim.keys import TAP_C, TAP_F, TAP_P, TAP_SPACE, TOGGLE_KEYS
 
 CASES = Path(__file__).parent / "config_cases"
 TOGGLES = st.sampled_from([TAP_C, TAP_C, TAP_F, TAP_P, TAP_SPACE, TAP_C | TAP_P])
@@ -32,21 +32,30 @@ def test_the_strategy_draws_both_valid_and_refused_configs():
     from dodgeshade.config import parse_config
     from dodgeshade.errors import UserError
 
-    valid = refused = 0
-    for tree in (configs().example() for _ in range(60)):
+    outcomes = []
+
+    @settings(max_examples=60, database=None)
+    @given(configs())
+    def draw(tree):
         try:
             parse_config(to_toml(tree).encode(), "drawn.toml")
-            valid += 1
+            outcomes.append("valid")
         except UserError:
-            refused += 1
-    assert valid >= 10 and refused >= 1, (valid, refused)
+            outcomes.append("refused")
+
+    draw()
+    assert outcomes.count("valid") >= 10 and outcomes.count("refused") >= 1, outcomes
 
 
 def case_taps(text: str) -> dict[int, int]:
-    """A case's toggles, from its '# taps: TICK=MASK ...' comment line."""
+    """A case's toggles, from its '# taps: TICK=KEY[+KEY] ...' line (keys f, p, c, space)."""
     for line in text.splitlines():
         if line.startswith("# taps:"):
-            return {int(t): int(m) for t, m in (item.split("=") for item in line[7:].split())}
+            taps = {}
+            for item in line[len("# taps:"):].split():
+                tick, keys = item.split("=")
+                taps[int(tick)] = sum(TOGGLE_KEYS[k] for k in keys.split("+"))
+            return taps
     return {}
 
 
@@ -56,3 +65,16 @@ def test_config_case(path):
     outcome = check_config(text, str(path), case_taps(text), BUDGET)
     assert outcome.refused is None, outcome.refused
     assert outcome.frames > 0 and outcome.compared > 0
+
+
+@pytest.mark.parametrize("key, value, found", [("camera.near", 1e-300, "at least 0.001"),
+                                               ("lights.point.star_size", 1e-300, "0 [(]no stars[)] or at least 0.001")])
+def test_ranges_narrowed_by_the_search_are_refused_with_their_reason(key, value, found):
+    from dodgeshade.config import parse_config
+    from dodgeshade.errors import ConfigError
+
+    section, name = key.rsplit(".", 1)
+    text = to_toml({"arena": {"map": "###\n#P#\n###\n"}, section: {name: value}})
+    with pytest.raises(ConfigError, match=found) as refused:
+        parse_config(text.encode(), "narrow.toml")
+    assert refused.value.where == f"key {key}"

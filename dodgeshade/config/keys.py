@@ -32,6 +32,7 @@ DIRECTIONS = ("up", "down", "left", "right")
 CAMERA_MODES = ("follow", "top", "first")
 
 COLOUR = dict(lo=0.0, hi=4.0)
+MIN_STAR_SIZE = 0.001
 
 GAME = Table(
     {
@@ -119,7 +120,13 @@ POINT = Table(
         "orbit_height": Float(1.1, -10.0, 100.0),
         "orbit_deg_per_s": Float(40.0, -3600.0, 3600.0),
         "attenuation": Vec((1.0, 0.35, 0.44), 0.0, 1000.0, doc="kc, kl, kq of 1/(kc + kl d + kq d^2); kc > 0"),
-        "star_size": Float(0.12, 0.0, 10.0, "size of the yellow star drawn at each light"),
+        "star_size": Float(
+            0.12,
+            0.0,
+            10.0,
+            f"size of the yellow star drawn at each light: 0 for none, else at least {MIN_STAR_SIZE:g} "
+            "(a smaller star covers no pixel, and its transform underflows)",
+        ),
         "star_color": Vec((1.0, 0.9, 0.1), **COLOUR),
     }
 )

@@ -103,7 +103,7 @@ def look_at(eye, target, up) -> np.ndarray:
     """World -> eye for a camera at `eye` looking at `target`; the image's up is the part of
     `up` perpendicular to the view. A view parallel to `up` leaves the roll undefined: the
     cameras choose `up` so that it never is (dodgeshade.sim.camera), and here the matrix
-    stays a rotation anyway, with the world axis most perpendicular to the view as its up."""
+    stays a rotation anyway, with the top camera's up (or another world axis) as its up."""
     eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
     f = target - eye
     length = np.linalg.norm(f)
@@ -112,7 +112,7 @@ def look_at(eye, target, up) -> np.ndarray:
     f /= length
     s = np.cross(f, up)
     if not np.linalg.norm(s) > PARALLEL * np.linalg.norm(up):
-        s = np.cross(f, _most_perpendicular_axis(f))
+        s = np.cross(f, _fallback_up(f))
     s /= np.linalg.norm(s)
     u = np.cross(s, f)
     view = np.eye(4)
@@ -124,12 +124,13 @@ def look_at(eye, target, up) -> np.ndarray:
 # Below this sine of the angle between the view and `up`, cross(f, up) has lost most of its
 # digits and its direction is rounding noise.
 PARALLEL = 1e-6
-# In order of preference: the top camera's up (-z: map row 1 at the top), then x, then y.
+# In order of preference: the top camera's up (-z: map row 1 at the top), then x, then y;
+# the first one well away from the view (one of three orthogonal axes always is).
 _FALLBACK_AXES = np.array([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
-def _most_perpendicular_axis(f: np.ndarray) -> np.ndarray:
-    return _FALLBACK_AXES[int(np.argmin(np.abs(_FALLBACK_AXES @ f)))]
+def _fallback_up(f: np.ndarray) -> np.ndarray:
+    return next(axis for axis in _FALLBACK_AXES if abs(axis @ f) < 0.6)
 
 
 def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndarray:
