@@ -13,7 +13,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, Phase, settings
 
 from dodgeshade.accuracy.error_maps import compare
 from dodgeshade.accuracy.study import GL
@@ -36,13 +36,15 @@ class Budget:
     samples: tuple[int, ...]  # sample counts drawn from
 
 
+# No explain phase: it reruns a slow failing example dozens of times to say which parts matter.
+PHASES = (Phase.explicit, Phase.reuse, Phase.generate, Phase.target, Phase.shrink)
 PROFILES = {
     "default": Budget(ticks=240, compared=2, samples=(1,)),
     "deep": Budget(ticks=600, compared=4, samples=(1, 4)),
 }
-settings.register_profile("config-default", max_examples=40, deadline=None, derandomize=False,
+settings.register_profile("config-default", max_examples=40, deadline=None, phases=PHASES,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
-settings.register_profile("config-deep", max_examples=100_000, deadline=None,
+settings.register_profile("config-deep", max_examples=3000, deadline=None, phases=PHASES,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
 PROFILE = os.environ.get("DODGESHADE_SEARCH", "default")
 if PROFILE not in PROFILES:

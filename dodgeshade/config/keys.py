@@ -32,7 +32,6 @@ DIRECTIONS = ("up", "down", "left", "right")
 CAMERA_MODES = ("follow", "top", "first")
 
 COLOUR = dict(lo=0.0, hi=4.0)
-MIN_STAR_SIZE = 0.001
 
 GAME = Table(
     {
@@ -124,8 +123,8 @@ POINT = Table(
             0.12,
             0.0,
             10.0,
-            f"size of the yellow star drawn at each light: 0 for none, else at least {MIN_STAR_SIZE:g} "
-            "(a smaller star covers no pixel, and its transform underflows)",
+            "size of the yellow star drawn at each light (a smaller one covers no pixel, and its transform underflows)",
+            min_positive=0.001,
         ),
         "star_color": Vec((1.0, 0.9, 0.1), **COLOUR),
     }
@@ -189,7 +188,14 @@ MATERIAL = Table(
         "ambient": Vec((0.2, 0.2, 0.2), **COLOUR, doc="k_a (colour)"),
         "diffuse": Vec((0.8, 0.8, 0.8), **COLOUR, doc="k_d (colour)"),
         "specular": Vec((0.5, 0.5, 0.5), **COLOUR, doc="k_s O_s (colour)"),
-        "shininess": Float(32.0, 0.0, 4096.0, "Phong exponent n (0: a constant specular on lit faces)"),
+        "shininess": Float(
+            32.0,
+            0.0,
+            4096.0,
+            "Phong exponent n (0: a constant specular on lit faces; a smaller positive n is 0 in float32, "
+            "while x^n tends to 0, not 1, at x = 0)",
+            min_positive=0.001,
+        ),
         "normal_map": Str("", 'normal-map PNG (glTF convention, +Z out of the surface); "" for none'),
         "color_map": Str("", 'colour PNG multiplying k_a and k_d; "" for none'),
     }

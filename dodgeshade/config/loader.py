@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
-from dodgeshade.config.keys import MIN_STAR_SIZE, SCENE
+from dodgeshade.config.keys import SCENE
 from dodgeshade.errors import ConfigError, read_user_file
 
 MAX_CONFIG_BYTES = 4 << 20
@@ -210,14 +210,6 @@ def _check_lights(values, path):
             f"distance 0 stays finite, found kc = {kc:g}.",
             path=path,
             where="key lights.point.attenuation",
-        )
-    star = values["lights"]["point"]["star_size"]
-    if 0.0 < star < MIN_STAR_SIZE:
-        raise ConfigError(
-            f"star_size must be 0 (no stars) or at least {MIN_STAR_SIZE:g}, found {star:g}: a smaller star covers "
-            "no pixel, and its transform underflows.",
-            path=path,
-            where="key lights.point.star_size",
         )
     camera = values["camera"]
     if camera["far"] <= camera["near"]:

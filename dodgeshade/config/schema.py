@@ -52,10 +52,13 @@ class Float(Spec):
     hi: float
     doc: str = ""
     lo_open: bool = False  # True: the value must be strictly greater than lo
+    # > 0: values between 0 and this are refused (0 itself means "none", tinier ones vanish in float32)
+    min_positive: float = 0.0
 
     def _range(self) -> str:
         left = "greater than" if self.lo_open else "at least"
-        return f"a finite number {left} {self.lo:g} and at most {self.hi:g}"
+        text = f"a finite number {left} {self.lo:g} and at most {self.hi:g}"
+        return text + (f", and 0 or at least {self.min_positive:g}" if self.min_positive else "")
 
     def check(self, value, key, path):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -64,7 +67,7 @@ class Float(Spec):
         if not math.isfinite(value):
             raise self.fail(key, path, self._range() + " (NaN and infinity are refused)", value)
         too_low = value <= self.lo if self.lo_open else value < self.lo
-        if too_low or value > self.hi:
+        if too_low or value > self.hi or 0.0 < value < self.min_positive:
             raise self.fail(key, path, self._range(), value)
         return value
 
@@ -271,6 +274,8 @@ def _describe(spec: Spec) -> tuple[str, str]:
         return str(spec.default), f"{spec.lo} .. {spec.hi}"
     if isinstance(spec, Float):
         left = "(" if spec.lo_open else "["
+        if spec.min_positive:
+            return f"{spec.default:g}", f"0 or [{spec.min_positive:g}, {spec.hi:g}]"
         return f"{spec.default:g}", f"{left}{spec.lo:g}, {spec.hi:g}]"
     if isinstance(spec, Bool):
         return str(spec.default).lower(), "true, false"
