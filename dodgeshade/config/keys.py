@@ -233,7 +233,8 @@ RENDER = Table(
             "exact",
             TEXTURE_FILTERS,
             "exact: 16-bit texels, filtered in float, as the reference renderer does (agrees with it to a count); "
-            "fast: 8-bit texels, which llvmpipe filters in 8-bit fixed point (5-10% faster, up to 3 counts off)",
+            "fast: 8-bit texels, which llvmpipe filters in 8-bit fixed point (5-10% faster, up to 3 counts off under "
+            "ordinary lights, more under blinding ones)",
         ),
         "star_mesh": Str("star.obj", "drawn at each point light"),
     }
