@@ -4,7 +4,8 @@ every frame valid; GL and the float64 reference agree at 64 x 48 on the interior
 with nothing NaN or infinite.
 
 Hypothesis profiles (DODGESHADE_SEARCH): "default" (about a minute, the ordinary test run)
-and "deep" (an hour, more ticks, both sample counts, more frames compared).
+and "deep" (an hour, more ticks, both sample counts, more frames compared);
+DODGESHADE_SEARCH_EXAMPLES=N changes a profile's number of examples.
 """
 
 from __future__ import annotations
@@ -51,6 +52,8 @@ if PROFILE not in PROFILES:
     raise SystemExit(f"DODGESHADE_SEARCH={PROFILE!r}: expected one of {', '.join(PROFILES)}")
 BUDGET = PROFILES[PROFILE]
 SEARCH_SETTINGS = settings.get_profile(f"config-{PROFILE}")
+if os.environ.get("DODGESHADE_SEARCH_EXAMPLES"):  # a shorter (or longer) run of a profile
+    SEARCH_SETTINGS = settings(SEARCH_SETTINGS, max_examples=int(os.environ["DODGESHADE_SEARCH_EXAMPLES"]))
 
 
 @dataclass
