@@ -64,10 +64,12 @@ class Outcome:
 
 
 def is_located(error: UserError, path: str) -> bool:
-    """A refusal names the file, and for a config the place in it."""
-    if error.path != path or not error.detail:
+    """A refusal names a file (an asset's, or the config), and in a config the place in it."""
+    if not error.path or not error.detail:
         return False
-    return not isinstance(error, ConfigError) or bool(error.where) or "TOML" in error.detail
+    if isinstance(error, ConfigError):
+        return error.path == path and (bool(error.where) or "TOML" in error.detail)
+    return True
 
 
 def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, samples: int = 1) -> Outcome:

@@ -116,7 +116,7 @@ def follow_up_hint(config: SceneConfig) -> Vec3:
 
     p = SimParams.from_config(config)
     d, h = p.follow_distance, p.follow_height - FOLLOW_TARGET_HEIGHT
-    if h == 0.0:
+    if abs(h) < EYE_AT_TARGET:
         return (0.0, 1.0, 0.0)  # the views are horizontal
     lag = 2.0 * p.player_step * (1.0 - p.camera_alpha) / p.camera_alpha  # twice the bound, for slides
     w = _smoothstep(0.1, 0.3, (d - lag) / abs(h))
