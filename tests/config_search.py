@@ -87,7 +87,8 @@ def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, sam
     tpf = config["game"]["ticks_per_frame"]
     count = budget.ticks // tpf + 1
     picked = set(np.linspace(0, count - 1, budget.compared).round().astype(int).tolist())
-    gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], instance_capacities(config, resources))
+    capacities = instance_capacities(config, resources)
+    gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities)
     reference = ReferenceRenderer(resources, samples)
     outcome = Outcome()
     try:
@@ -99,7 +100,8 @@ def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, sam
             frame.validate()
             outcome.frames += 1
             if index in picked:
-                check_pixels(gl, reference, frame, config["render"]["texture_filter"], f"frame {index} (tick {game.tick})")
+                where = f"frame {index} (tick {game.tick})"
+                check_pixels(gl, reference, frame, config["render"]["texture_filter"], where)
                 outcome.compared += 1
     finally:
         gl.delete()

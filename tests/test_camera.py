@@ -136,7 +136,8 @@ def test_the_first_person_camera_with_no_facing_looks_ahead():
 @pytest.mark.parametrize("height", [3.5, 0.0, 0.35])
 def test_gl_and_the_reference_agree_at_and_near_the_vertical(height):
     """The issue's configs (and the eye at its target): frames finite, both renderers agree."""
-    config = load_config(CONFIGS / "default.toml", overrides={"camera": {"follow_distance": 0.0, "follow_height": height}})
+    camera = {"follow_distance": 0.0, "follow_height": height}
+    config = load_config(CONFIGS / "default.toml", overrides={"camera": camera})
     resources = load_resources(config)
     builder = FrameBuilder(config, resources, 64, 48)
     gl = GL().renderer(resources, 64, 48, 1, "classic", instance_capacities(config, resources))
