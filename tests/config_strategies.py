@@ -24,18 +24,22 @@ MAX_ROWS, MAX_COLUMNS = 7, 9
 
 def special_floats(lo: float, hi: float, lo_open: bool = False, min_positive: float = 0.0) -> list[float]:
     """The values worth weighting in [lo, hi]: its ends, zero, tiny values near zero and
-    next to each end (the smallest step inside an open lower end), and either side of a
-    smallest positive value."""
+    next to each end (the smallest step inside an open lower end), and a smallest positive
+    value and the step above it (values between 0 and it are outside the range)."""
     out = [hi, math.nextafter(hi, -math.inf)]
     out.append(math.nextafter(lo, math.inf) if lo_open else lo)
     out += [lo + t for t in TINY] + [0.0, 1.0] + [t for t in TINY] + [-t for t in TINY]
     if min_positive:
-        out += [min_positive, math.nextafter(min_positive, -math.inf)]
-    return sorted({v for v in out if (lo < v if lo_open else lo <= v) and v <= hi})
+        out += [min_positive, math.nextafter(min_positive, math.inf)]
+    allowed = {v for v in out if (lo < v if lo_open else lo <= v) and v <= hi and not 0.0 < v < min_positive}
+    return sorted(allowed)
 
 
 def floats_of(spec: Float) -> st.SearchStrategy[float]:
     body = st.floats(spec.lo, spec.hi, exclude_min=spec.lo_open, allow_nan=False, allow_infinity=False)
+    if spec.min_positive:
+        # (0, min_positive) is refused: shift it above, so every draw is within the range.
+        body = body.map(lambda v: v + spec.min_positive if 0.0 < v < spec.min_positive else v)
     return st.one_of(st.sampled_from(special_floats(spec.lo, spec.hi, spec.lo_open, spec.min_positive)), body)
 
 

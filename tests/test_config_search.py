@@ -79,3 +79,16 @@ def test_ranges_narrowed_by_the_search_are_refused_with_their_reason(key, value,
     with pytest.raises(ConfigError, match=found) as refused:
         parse_config(text.encode(), "narrow.toml")
     assert refused.value.where == f"key {key}"
+
+
+def test_the_strategy_draws_every_key_within_its_declared_range():
+    """Refusals come from the checks across keys (map, spawns, items), never from a value
+    outside its own range: the search spends its time on configs the schema accepts."""
+    from dodgeshade.config.keys import SCENE
+
+    @settings(max_examples=200, database=None)
+    @given(configs())
+    def draw(tree):
+        SCENE.check(tree, "", "drawn.toml")
+
+    draw()
