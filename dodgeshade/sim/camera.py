@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from dodgeshade.config import SceneConfig
+from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.state import GameState
 
 Vec3 = tuple[float, float, float]
@@ -112,8 +113,6 @@ def follow_up_hint(config: SceneConfig) -> Vec3:
     the two (0.1 |h| < d - L < 0.3 |h|) a smooth mix, whose parallel views lie behind the
     target, where a camera that never passes over it cannot look.
     """
-    from dodgeshade.sim.params import SimParams  # noqa: PLC0415 (params imports this package's config)
-
     p = SimParams.from_config(config)
     d, h = p.follow_distance, p.follow_height - FOLLOW_TARGET_HEIGHT
     if abs(h) < EYE_AT_TARGET:
