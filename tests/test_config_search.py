@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, note, settings
 from hypothesis import strategies as st
 
-from config_search import BUDGET, SEARCH_SETTINGS, check_config
+from config_search import BUDGET, PROFILES, SEARCH_SETTINGS, Budget, check_config
 from config_strategies import configs, to_toml
 from dodgeshade.sim.keys import TAP_C, TAP_F, TAP_P, TAP_SPACE, TOGGLE_KEYS
 
@@ -47,29 +47,36 @@ def test_the_strategy_draws_both_valid_and_refused_configs():
     assert outcomes.count("valid") >= 10 and outcomes.count("refused") >= 1, outcomes
 
 
-def case_taps(text: str) -> dict[int, int]:
-    """A case's toggles, from its '# taps: TICK=KEY[+KEY] ...' line (keys f, p, c, space)."""
+def case_header(text: str) -> tuple[dict[int, int], Budget, int]:
+    """A case's toggles, budget and sample count, from its comment lines
+    '# taps: TICK=KEY[+KEY] ...' (keys f, p, c, space), '# profile: NAME' (the default's
+    budget unless given) and '# samples: N' (1 unless given)."""
+    taps, budget, samples = {}, PROFILES["default"], 1
     for line in text.splitlines():
         if line.startswith("# taps:"):
-            taps = {}
             for item in line[len("# taps:"):].split():
                 tick, keys = item.split("=")
                 taps[int(tick)] = sum(TOGGLE_KEYS[k] for k in keys.split("+"))
-            return taps
-    return {}
+        elif line.startswith("# profile:"):
+            budget = PROFILES[line[len("# profile:"):].strip()]
+        elif line.startswith("# samples:"):
+            samples = int(line[len("# samples:"):])
+    return taps, budget, samples
 
 
 @pytest.mark.parametrize("path", sorted(CASES.glob("*.toml")), ids=lambda p: p.stem)
 def test_config_case(path):
     text = path.read_text()
-    outcome = check_config(text, str(path), case_taps(text), BUDGET)
+    taps, budget, samples = case_header(text)
+    outcome = check_config(text, str(path), taps, budget, samples)
     assert outcome.refused is None, outcome.refused
     assert outcome.frames > 0 and outcome.compared > 0
 
 
 @pytest.mark.parametrize("key, value, found", [("camera.near", 1e-300, "at least 0.001"),
                                                ("lights.point.star_size", 1e-300, "0 or at least 0.001"),
-                                               ("materials.wall.shininess", 0.0009, "0 or at least 0.001")])
+                                               ("materials.wall.shininess", 0.0009, "0 or at least 0.001"),
+                                               ("lights.point.attenuation", [1e-300, 0.0, 0.0], "at least 1e-06")])
 def test_ranges_narrowed_by_the_search_are_refused_with_their_reason(key, value, found):
     from dodgeshade.config import parse_config
     from dodgeshade.errors import ConfigError

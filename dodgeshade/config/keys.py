@@ -32,6 +32,7 @@ DIRECTIONS = ("up", "down", "left", "right")
 CAMERA_MODES = ("follow", "top", "first")
 
 COLOUR = dict(lo=0.0, hi=4.0)
+MIN_KC = 1e-6  # the smallest constant term of a point light's attenuation
 
 GAME = Table(
     {
@@ -118,7 +119,13 @@ POINT = Table(
         "orbit_radius": Float(1.2, 0.0, 100.0, "the two lights orbit the player, opposite each other"),
         "orbit_height": Float(1.1, -10.0, 100.0),
         "orbit_deg_per_s": Float(40.0, -3600.0, 3600.0),
-        "attenuation": Vec((1.0, 0.35, 0.44), 0.0, 1000.0, doc="kc, kl, kq of 1/(kc + kl d + kq d^2); kc > 0"),
+        "attenuation": Vec(
+            (1.0, 0.35, 0.44),
+            0.0,
+            1000.0,
+            doc=f"kc, kl, kq of 1/(kc + kl d + kq d^2); kc >= {MIN_KC:g} (a smaller one is 0 in float32, and a light "
+            "at d = 0 infinite)",
+        ),
         "star_size": Float(
             0.12,
             0.0,

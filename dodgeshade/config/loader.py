@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
-from dodgeshade.config.keys import SCENE
+from dodgeshade.config.keys import MIN_KC, SCENE
 from dodgeshade.errors import ConfigError, read_user_file
 
 MAX_CONFIG_BYTES = 4 << 20
@@ -204,10 +204,10 @@ def _check_materials(values, enemies, path):
 
 def _check_lights(values, path):
     kc = values["lights"]["point"]["attenuation"][0]
-    if kc <= 0.0:
+    if kc < MIN_KC:
         raise ConfigError(
-            f"the constant term kc of attenuation = [kc, kl, kq] must be greater than 0 so that a light at "
-            f"distance 0 stays finite, found kc = {kc:g}.",
+            f"the constant term kc of attenuation = [kc, kl, kq] must be at least {MIN_KC:g} so that a light at "
+            f"distance 0 stays finite (a smaller kc is 0 in float32, where GL computes it), found kc = {kc:g}.",
             path=path,
             where="key lights.point.attenuation",
         )

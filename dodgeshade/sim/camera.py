@@ -63,11 +63,11 @@ def camera_pose(cp: CameraParams, s: GameState, aspect: float) -> CameraPose:
         near = resolving_near(cp.near, height)
         return CameraPose((cx, height, cz), (cx, 0.0, cz), (0.0, 0.0, -1.0), cp.fov_y, near, max(cp.far, height + 1.0))
     if s.camera_mode == FIRST:
-        eye = (s.px, cp.eye_height, s.pz)
+        eye = (s.px, off_the_floor(cp.eye_height), s.pz)
         fx, fz = facing(s)
-        target = (s.px + fx, cp.eye_height - 0.15, s.pz + fz)
+        target = (s.px + fx, eye[1] - 0.15, s.pz + fz)
         return CameraPose(eye, target, (0.0, 1.0, 0.0), cp.fov_y, cp.near, cp.far)
-    eye = (s.cam_x, cp.follow_height, s.cam_z)
+    eye = (s.cam_x, off_the_floor(cp.follow_height), s.cam_z)
     target = follow_target(eye, (s.px, FOLLOW_TARGET_HEIGHT, s.pz), s)
     near = resolving_near(cp.near, math.dist(eye, target))
     return CameraPose(eye, target, cp.follow_up, cp.fov_y, near, max(cp.far, 2.0 * near))
@@ -80,6 +80,13 @@ def camera_pose(cp: CameraParams, s: GameState, aspect: float) -> CameraPose:
 # the camera cannot look.
 
 FOLLOW_TARGET_HEIGHT = 0.35  # the follow camera looks at this point above the player
+# An eye in the floor's plane sees the floor edge-on: zero-area triangles, whose pixels are
+# a matter of rounding (GL in float32 drew some that the float64 reference did not).
+MIN_EYE_HEIGHT = 0.001
+
+
+def off_the_floor(height: float) -> float:
+    return max(height, MIN_EYE_HEIGHT)
 EYE_AT_TARGET = 1e-6  # units: closer than this the eye has no direction to its target
 
 
@@ -114,7 +121,7 @@ def follow_up_hint(config: SceneConfig) -> Vec3:
     target, where a camera that never passes over it cannot look.
     """
     p = SimParams.from_config(config)
-    d, h = p.follow_distance, p.follow_height - FOLLOW_TARGET_HEIGHT
+    d, h = p.follow_distance, off_the_floor(p.follow_height) - FOLLOW_TARGET_HEIGHT
     if abs(h) < EYE_AT_TARGET:
         return (0.0, 1.0, 0.0)  # the views are horizontal
     lag = 2.0 * p.player_step * (1.0 - p.camera_alpha) / p.camera_alpha  # twice the bound, for slides
