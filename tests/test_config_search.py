@@ -76,7 +76,8 @@ def test_config_case(path):
 @pytest.mark.parametrize("key, value, found", [("camera.near", 1e-300, "at least 0.001"),
                                                ("lights.point.star_size", 1e-300, "0 or at least 0.001"),
                                                ("materials.wall.shininess", 0.0009, "0 or at least 0.001"),
-                                               ("lights.point.attenuation", [1e-300, 0.0, 0.0], "at least 1e-06")])
+                                               ("lights.point.attenuation", [1e-300, 0.0, 0.0], "at least 1e-06"),
+                                               ("lights.party.hue_cycle_s", 5e-324, "at least 0.001")])
 def test_ranges_narrowed_by_the_search_are_refused_with_their_reason(key, value, found):
     from dodgeshade.config import parse_config
     from dodgeshade.errors import ConfigError

@@ -139,7 +139,13 @@ POINT = Table(
 
 PARTY = Table(
     {
-        "hue_cycle_s": Float(3.0, 0.0, 3600.0, "light colours go once round the hue circle in this time", lo_open=True),
+        "hue_cycle_s": Float(
+            3.0,
+            0.001,
+            3600.0,
+            "light colours go once round the hue circle in this time, seconds (a shorter cycle, under a tick at "
+            "1000 ticks/s, is no colour at all: 1 / 5e-324 is infinite)",
+        ),
         "saturation": Float(1.0, 0.0, 1.0),
         "radius_amplitude": Float(0.6, 0.0, 100.0, "the orbit radius oscillates by this many units"),
         "height_amplitude": Float(0.5, 0.0, 100.0),
