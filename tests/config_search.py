@@ -43,9 +43,9 @@ PROFILES = {
     "default": Budget(ticks=240, compared=2, samples=(1,)),
     "deep": Budget(ticks=600, compared=4, samples=(1, 4)),
 }
-settings.register_profile("config-default", max_examples=40, deadline=None, phases=PHASES,
+settings.register_profile("config-default", max_examples=100, deadline=None, phases=PHASES,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
-settings.register_profile("config-deep", max_examples=3000, deadline=None, phases=PHASES,
+settings.register_profile("config-deep", max_examples=10_000, deadline=None, phases=PHASES,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
 PROFILE = os.environ.get("DODGESHADE_SEARCH", "default")
 if PROFILE not in PROFILES:
