@@ -46,6 +46,8 @@ def configs():
 # name, so that test files carry no marker lines. The fast loop is `scripts/dev quick`:
 # pytest -m "not slow and not x11" (docs/testing.md).
 GL_MODULES = {
+    "test_camera",
+    "test_config_search",
     "test_distributed",
     "test_executors",
     "test_goldens",
@@ -62,6 +64,7 @@ GL_MODULES = {
 GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}
 X11_MODULES = {"test_play_window"}
 SLOW_MODULES = {
+    "test_config_search",
     "test_diff_cli",
     "test_distributed",
     "test_executors",

@@ -39,6 +39,7 @@ TEXTURE_FILTERS = ("fast", "exact")
 DEFAULT_TEXTURE_FILTER = "exact"
 
 COLOUR = dict(lo=0.0, hi=4.0)
+MIN_KC = 1e-6  # the smallest constant term of a point light's attenuation
 
 GAME = Table(
     {
@@ -125,15 +126,33 @@ POINT = Table(
         "orbit_radius": Float(1.2, 0.0, 100.0, "the two lights orbit the player, opposite each other"),
         "orbit_height": Float(1.1, -10.0, 100.0),
         "orbit_deg_per_s": Float(40.0, -3600.0, 3600.0),
-        "attenuation": Vec((1.0, 0.35, 0.44), 0.0, 1000.0, doc="kc, kl, kq of 1/(kc + kl d + kq d^2); kc > 0"),
-        "star_size": Float(0.12, 0.0, 10.0, "size of the yellow star drawn at each light"),
+        "attenuation": Vec(
+            (1.0, 0.35, 0.44),
+            0.0,
+            1000.0,
+            doc=f"kc, kl, kq of 1/(kc + kl d + kq d^2); kc >= {MIN_KC:g} (a smaller one is 0 in float32, and a light "
+            "at d = 0 infinite)",
+        ),
+        "star_size": Float(
+            0.12,
+            0.0,
+            10.0,
+            "size of the yellow star drawn at each light (a smaller one covers no pixel, and its transform underflows)",
+            min_positive=0.001,
+        ),
         "star_color": Vec((1.0, 0.9, 0.1), **COLOUR),
     }
 )
 
 PARTY = Table(
     {
-        "hue_cycle_s": Float(3.0, 0.0, 3600.0, "light colours go once round the hue circle in this time", lo_open=True),
+        "hue_cycle_s": Float(
+            3.0,
+            0.001,
+            3600.0,
+            "light colours go once round the hue circle in this time, seconds (a shorter cycle, under a tick at "
+            "1000 ticks/s, is no colour at all: 1 / 5e-324 is infinite)",
+        ),
         "saturation": Float(1.0, 0.0, 1.0),
         "radius_amplitude": Float(0.6, 0.0, 100.0, "the orbit radius oscillates by this many units"),
         "height_amplitude": Float(0.5, 0.0, 100.0),
@@ -168,12 +187,18 @@ CAMERA = Table(
     {
         "mode": Choice("follow", CAMERA_MODES, "camera at the start; the c key cycles follow, top, first"),
         "fov_deg": Float(60.0, 1.0, 170.0, "vertical field of view"),
-        "near": Float(0.05, 0.0, 10.0, lo_open=True),
+        "near": Float(
+            0.05,
+            0.001,
+            10.0,
+            "near clipping plane, units; nearer planes leave the 24-bit depth buffer unable to tell surfaces "
+            "apart (it resolves about 6e-8 z^2 / near units at distance z)",
+        ),
         "far": Float(200.0, 1.0, 1e6),
         "follow_distance": Float(3.5, 0.0, 100.0, "behind the player (towards +z), units"),
-        "follow_height": Float(3.5, 0.0, 100.0, "above the floor, units"),
+        "follow_height": Float(3.5, 0.0, 100.0, "above the floor, units (the eye stays at least 0.001 above it)"),
         "follow_smoothing_s": Float(0.25, 0.0, 60.0, "time constant of the follow camera; 0 snaps"),
-        "eye_height": Float(0.55, 0.0, 10.0, "first-person eye height"),
+        "eye_height": Float(0.55, 0.0, 10.0, "first-person eye height (at least 0.001 is used)"),
         "top_margin": Float(1.0, 0.0, 100.0, "top-down view: extra room around the arena, units"),
     }
 )
@@ -183,7 +208,14 @@ MATERIAL = Table(
         "ambient": Vec((0.2, 0.2, 0.2), **COLOUR, doc="k_a (colour)"),
         "diffuse": Vec((0.8, 0.8, 0.8), **COLOUR, doc="k_d (colour)"),
         "specular": Vec((0.5, 0.5, 0.5), **COLOUR, doc="k_s O_s (colour)"),
-        "shininess": Float(32.0, 0.0, 4096.0, "Phong exponent n (0: a constant specular on lit faces)"),
+        "shininess": Float(
+            32.0,
+            0.0,
+            4096.0,
+            "Phong exponent n (0: a constant specular on lit faces; a smaller positive n is 0 in float32, "
+            "while x^n tends to 0, not 1, at x = 0)",
+            min_positive=0.001,
+        ),
         "normal_map": Str("", 'normal-map PNG (glTF convention, +Z out of the surface); "" for none'),
         "color_map": Str("", 'colour PNG multiplying k_a and k_d; "" for none'),
     }
@@ -221,7 +253,8 @@ RENDER = Table(
             DEFAULT_TEXTURE_FILTER,
             TEXTURE_FILTERS,
             "exact: 16-bit texels, filtered in float, as the reference renderer does (agrees with it to a count); "
-            "fast: 8-bit texels, which llvmpipe filters in 8-bit fixed point (5-10% faster, up to 3 counts off)",
+            "fast: 8-bit texels, which llvmpipe filters in 8-bit fixed point (5-10% faster, up to 3 counts off under "
+            "ordinary lights, more under blinding ones)",
         ),
         "star_mesh": Str("star.obj", "drawn at each point light"),
     }

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
-from dodgeshade.config.keys import MAX_ENEMIES, SCENE
+from dodgeshade.config.keys import MAX_ENEMIES, MIN_KC, SCENE
 from dodgeshade.config.settings import RenderSettings
 from dodgeshade.errors import ConfigError
 from dodgeshade.userfiles import decode_text, parse_toml, read_user_file
@@ -212,10 +212,10 @@ def _check_materials(values, enemies, path):
 
 def _check_lights(values, path):
     kc = values["lights"]["point"]["attenuation"][0]
-    if kc <= 0.0:
+    if kc < MIN_KC:
         raise ConfigError(
-            f"the constant term kc of attenuation = [kc, kl, kq] must be greater than 0 so that a light at "
-            f"distance 0 stays finite, found kc = {kc:g}.",
+            f"the constant term kc of attenuation = [kc, kl, kq] must be at least {MIN_KC:g} so that a light at "
+            f"distance 0 stays finite (a smaller kc is 0 in float32, where GL computes it), found kc = {kc:g}.",
             path=path,
             where="key lights.point.attenuation",
         )

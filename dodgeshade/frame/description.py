@@ -112,11 +112,21 @@ def _dot(a, b) -> float:
 
 
 def look_at(eye, target, up) -> np.ndarray:
+    """World -> eye for a camera at `eye` looking at `target`; the image's up is the part of
+    `up` perpendicular to the view. A view parallel to `up` leaves the roll undefined: the
+    cameras choose `up` so that it never is (dodgeshade.sim.camera), and here the matrix
+    stays a rotation anyway, with the top camera's up (or another world axis) as its up."""
     # Written out in Python floats: numpy's norm, dot and matmul may use BLAS kernels whose
     # summation order and fused multiply-adds differ between machines.
     eye, target, up = (tuple(float(c) for c in v) for v in (eye, target, up))
-    f = _unit((target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]))
-    s = _unit(_cross(f, up))
+    view = (target[0] - eye[0], target[1] - eye[1], target[2] - eye[2])
+    if not _dot(view, view) > 0.0:
+        raise ValueError(f"look_at: the eye {list(eye)} is at its target, so the view has no direction")
+    f = _unit(view)
+    s = _cross(f, up)
+    if not math.sqrt(_dot(s, s)) > PARALLEL * math.sqrt(_dot(up, up)):
+        s = _cross(f, _fallback_up(f))
+    s = _unit(s)
     u = _cross(s, f)
     back = (-f[0], -f[1], -f[2])
     return np.array([
@@ -125,6 +135,18 @@ def look_at(eye, target, up) -> np.ndarray:
         [back[0], back[1], back[2], -_dot(back, eye)],
         [0.0, 0.0, 0.0, 1.0],
     ])  # fmt: skip
+
+
+# Below this sine of the angle between the view and `up`, cross(f, up) has lost most of its
+# digits and its direction is rounding noise.
+PARALLEL = 1e-6
+# In order of preference: the top camera's up (-z: map row 1 at the top), then x, then y;
+# the first one well away from the view (one of three orthogonal axes always is).
+_FALLBACK_AXES = ((0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+
+
+def _fallback_up(f: tuple[float, float, float]) -> tuple[float, float, float]:
+    return next(axis for axis in _FALLBACK_AXES if abs(_dot(axis, f)) < 0.6)
 
 
 def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndarray:

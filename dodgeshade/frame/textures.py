@@ -15,6 +15,8 @@ Levels are in GL's row order: row 0 is v = 0, the bottom row of the image.
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 STORAGE = {"fast": (np.uint8, 255), "exact": (np.uint16, 65535)}  # dodgeshade.config.keys.TEXTURE_FILTERS
@@ -107,9 +109,22 @@ def _store(level: np.ndarray, to_float, dtype, scale) -> np.ndarray:
 
 
 def stored_levels(image: np.ndarray, texture_filter: str) -> list[np.ndarray]:
-    """The levels as uploaded: unsigned integers of the filter's precision, rounded once each."""
-    dtype, scale = STORAGE[texture_filter]
-    return [_store(image[::-1], _unit, dtype, scale)] + [_store(level, _same, dtype, scale) for level in _levels(image)]
+    """The levels as uploaded: unsigned integers of the filter's precision, rounded once each.
+    Both renderers ask for the same chains, and a chain costs far more than a frame, so the
+    last few are kept (read-only) for the process."""
+    key = (hashlib.sha256(image.tobytes()).hexdigest(), image.shape, image.dtype.str, texture_filter)
+    if key not in _STORED:
+        dtype, scale = STORAGE[texture_filter]
+        levels = [_store(image[::-1], _unit, dtype, scale)] + [_store(level, _same, dtype, scale) for level in _levels(image)]
+        for level in levels:
+            level.setflags(write=False)
+        if len(_STORED) >= 8:
+            del _STORED[next(iter(_STORED))]
+        _STORED[key] = levels
+    return list(_STORED[key])
+
+
+_STORED: dict[tuple, list[np.ndarray]] = {}
 
 
 def texel_values(stored: list[np.ndarray]) -> list[np.ndarray]:

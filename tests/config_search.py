@@ -1,0 +1,122 @@
+"""What every config the schema accepts must do (docs/config-search.md): validate or be
+refused with a located error; run a few hundred ticks with the autopilot and some toggles,
+every frame valid; GL and the float64 reference agree at 64 x 48 on the interior target,
+with nothing NaN or infinite.
+
+Hypothesis profiles (DODGESHADE_SEARCH): "default" (about a minute, the ordinary test run)
+and "deep" (an hour, more ticks, both sample counts, more frames compared);
+DODGESHADE_SEARCH_EXAMPLES=N changes a profile's number of examples.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+from hypothesis import HealthCheck, Phase, settings
+
+from dodgeshade.accuracy.error_maps import compare
+from dodgeshade.accuracy.study import GL
+from dodgeshade.config import parse_config
+from dodgeshade.errors import ConfigError, UserError
+from dodgeshade.frame.builder import FrameBuilder
+from dodgeshade.frame.scene import load_resources
+from dodgeshade.inputs.autopilot import Autopilot
+from dodgeshade.reference.render import ReferenceRenderer
+from dodgeshade.frame.scene import instance_capacities
+from dodgeshade.sim.game import Game
+
+WIDTH, HEIGHT = 64, 48
+
+
+@dataclass(frozen=True)
+class Budget:
+    ticks: int  # simulated per config
+    compared: int  # frames rendered by both renderers, spread over the run
+    samples: tuple[int, ...]  # sample counts drawn from
+
+
+# No explain phase: it reruns a slow failing example dozens of times to say which parts matter.
+PHASES = (Phase.explicit, Phase.reuse, Phase.generate, Phase.target, Phase.shrink)
+PROFILES = {
+    "default": Budget(ticks=240, compared=2, samples=(1,)),
+    "deep": Budget(ticks=600, compared=4, samples=(1, 4)),
+}
+settings.register_profile("config-default", max_examples=100, deadline=None, phases=PHASES,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
+settings.register_profile("config-deep", max_examples=10_000, deadline=None, phases=PHASES,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
+PROFILE = os.environ.get("DODGESHADE_SEARCH", "default")
+if PROFILE not in PROFILES:
+    raise SystemExit(f"DODGESHADE_SEARCH={PROFILE!r}: expected one of {', '.join(PROFILES)}")
+BUDGET = PROFILES[PROFILE]
+SEARCH_SETTINGS = settings.get_profile(f"config-{PROFILE}")
+if os.environ.get("DODGESHADE_SEARCH_EXAMPLES"):  # a shorter (or longer) run of a profile
+    SEARCH_SETTINGS = settings(SEARCH_SETTINGS, max_examples=int(os.environ["DODGESHADE_SEARCH_EXAMPLES"]))
+
+
+@dataclass
+class Outcome:
+    refused: str | None = None  # the located error of a refused config
+    frames: int = 0  # frames described and validated
+    compared: int = 0  # frames both renderers drew
+
+
+def is_located(error: UserError, path: str) -> bool:
+    """A refusal names a file (an asset's, or the config), and in a config the place in it."""
+    if not error.path or not error.detail:
+        return False
+    if isinstance(error, ConfigError):
+        return error.path == path and (bool(error.where) or "TOML" in error.detail)
+    return True
+
+
+def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, samples: int = 1) -> Outcome:
+    """Load `text` as the config at `path` and run it through every check; an assertion names
+    what failed. `taps` maps a tick to the toggles tapped then."""
+    try:
+        config = parse_config(text.encode(), path)
+        resources = load_resources(config)
+    except UserError as error:
+        assert is_located(error, path), f"refusal without a place: {error}"
+        return Outcome(refused=str(error))
+    game = Game(config)
+    pilot = Autopilot(game.params, config["game"]["seed"])
+    builder = FrameBuilder(config, resources, WIDTH, HEIGHT)
+    tpf = config["game"]["ticks_per_frame"]
+    count = budget.ticks // tpf + 1
+    picked = set(np.linspace(0, count - 1, budget.compared).round().astype(int).tolist())
+    capacities = instance_capacities(config, resources)
+    gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities)
+    reference = ReferenceRenderer(resources, samples)
+    outcome = Outcome()
+    try:
+        for index in range(count):
+            while game.tick < index * tpf:
+                held, _ = pilot.keys(game.state)
+                game.step(held, taps.get(game.tick, 0))
+            frame = builder.describe(game.state, index)
+            frame.validate()
+            outcome.frames += 1
+            if index in picked:
+                where = f"frame {index} (tick {game.tick})"
+                check_pixels(gl, reference, frame, config["render"]["texture_filter"], where)
+                outcome.compared += 1
+    finally:
+        gl.delete()
+    return outcome
+
+
+def check_pixels(gl, reference, frame, texture_filter: str, where: str) -> None:
+    """Both renderers draw the frame, finite; with the exact texture filter (what accuracy
+    runs use) GL meets the interior target. The fast filter is held to no bound: llvmpipe
+    filters its 8-bit texels in 8-bit fixed point, and under a light a million times the
+    usual (attenuation = [1e-6, 1e-6, 1e-6]) the normal map's error of a count moves the
+    terminator by whole pixels (docs/config-search.md)."""
+    image = gl.render(frame)[0].copy()
+    ref = reference.render(frame)
+    assert np.isfinite(ref.exact).all(), f"{where}: the reference holds NaN or infinity"
+    if texture_filter == "exact":
+        c = compare(image, ref.color, ref.edges)
+        assert c.interior.meets_target, f"{where}: GL against the reference, interior {c.interior}"
