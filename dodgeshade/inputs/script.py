@@ -96,6 +96,13 @@ class EventTable:
     def __len__(self) -> int:
         return len(self._ticks)
 
+    def __eq__(self, other) -> bool:  # as two dicts of the same events compare
+        if not isinstance(other, EventTable):
+            return NotImplemented
+        return self._ticks == other._ticks and self._packed == other._packed
+
+    __hash__ = None  # mutable, like a dict
+
     def values(self):
         return (self._unpack(p) for p in self._packed)
 
