@@ -38,10 +38,7 @@ def check_output_folder(path: str | Path, what: str) -> None:
     base = _nearest_existing(path)
     if not base.is_dir():
         raise UserError(f"cannot be created: {base} is a file, not a folder ({what}).", path=path)
-    if not os.access(base, os.W_OK | os.X_OK):
-        reason = "is on a read-only file system" if _read_only(base) else "is not writable"
-        raise UserError(f"cannot be written: {base} {reason}; choose a folder you can write to ({what}).", path=path)
-    _check_room(base, what, path)
+    _check_writable(base, f"{base} {{reason}}; choose a folder you can write to ({what})", what, path)
 
 
 def check_output_file(path: str | Path, what: str) -> None:
@@ -54,10 +51,16 @@ def check_output_file(path: str | Path, what: str) -> None:
         raise UserError(f"cannot be written: its folder {parent} does not exist ({what}).", path=path)
     if not parent.is_dir():
         raise UserError(f"cannot be written: {parent} is not a folder ({what}).", path=path)
-    if not os.access(parent, os.W_OK | os.X_OK):
-        reason = "is on a read-only file system" if _read_only(parent) else "is not writable"
-        raise UserError(f"cannot be written: its folder {parent} {reason} ({what}).", path=path)
-    _check_room(parent, what, path)
+    _check_writable(parent, f"its folder {parent} {{reason}} ({what})", what, path)
+
+
+def _check_writable(folder: Path, problem: str, what: str, path: Path) -> None:
+    """`folder` can be written into and has room; else a UserError about `path` that says
+    `problem` (with "{reason}" filled in)."""
+    if not os.access(folder, os.W_OK | os.X_OK):
+        reason = "is on a read-only file system" if _read_only(folder) else "is not writable"
+        raise UserError("cannot be written: " + problem.format(reason=reason) + ".", path=path)
+    _check_room(folder, what, path)
 
 
 def _read_only(path: Path) -> bool:

@@ -52,22 +52,9 @@ def open_user_file(path: str, limit: int, error: type[UserError], what: str):
 
 
 def read_user_file(path: str, limit: int, error: type[UserError], what: str) -> bytes:
-    """The bytes of a regular file the user named, at most `limit` of them, or a clear `error`.
-    Opened without blocking (a FIFO would wait forever) and checked by fstat before reading."""
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except FileNotFoundError:
-        raise error(f"no such file; give the path of {what}.", path=path) from None
-    except IsADirectoryError:
-        raise error(f"is a folder; give the path of {what}.", path=path) from None
-    except OSError as exc:
-        raise error(f"cannot be read: {exc.strerror}.", path=path) from None
-    with os.fdopen(fd, "rb") as handle:
-        info = os.fstat(fd)
-        if not stat.S_ISREG(info.st_mode):
-            raise error(f"is {_kind(info.st_mode)}; give the path of {what} (a regular file).", path=path)
-        if info.st_size > limit:
-            raise error(f"is {info.st_size} bytes, larger than the {_size(limit)} allowed for {what}.", path=path)
+    """The bytes of a regular file the user named, at most `limit` of them, or a clear `error`
+    (opened and checked as `open_user_file` does, before anything is read)."""
+    with open_user_file(path, limit, error, what) as handle:
         try:
             raw = handle.read(limit + 1)
         except OSError as exc:
