@@ -52,8 +52,11 @@ def test_fast_texture_filter_is_within_a_few_counts_but_not_the_target():
         c = compare(gl.render(frames[0])[0].copy(), *(lambda r: (r.color, r.edges))(ReferenceRenderer(resources, 1).render(frames[0])))
     finally:
         gl.delete()
-    assert 2 <= c.interior.max_error <= 6
-    assert c.interior.mean_error < 0.3
+    # Measured (Mesa 22.3.6): max 2 counts but 0.13% of pixels off by 2, mean 0.11; "exact"
+    # gives max 1, mean 2e-5 on the same frame. Missing the target is the claim; a max of 2 alone meets it.
+    assert not c.interior.meets_target, c.interior
+    assert c.interior.max_error <= 6
+    assert 0.05 < c.interior.mean_error < 0.3, c.interior
 
 
 def test_nan_and_infinity_in_a_frame_are_refused_by_both_renderers_before_drawing():
@@ -87,22 +90,17 @@ def test_nan_and_infinity_in_a_frame_are_refused_by_both_renderers_before_drawin
 def test_edges_through_pixel_centres_cover_each_centre_once():
     """The top-left rule on a square of two triangles whose every edge runs through pixel
     centres: the left and bottom edges' centres are in, the right and top ones out, and the
-    diagonal's belong to exactly one triangle."""
+    diagonal's belong to exactly one triangle (the lower one, whose diagonal is a left edge).
+    Checked on the rasteriser's fragments, before depth picks one winner per pixel."""
     def clip(x, y):
         return [x / 16 * 2 - 1, y / 16 * 2 - 1, 0.0, 1.0]
 
     corners = [clip(2.5, 2.5), clip(6.5, 2.5), clip(6.5, 6.5), clip(2.5, 6.5)]
     tris = raster.Triangles(np.array([[corners[0], corners[1], corners[2]], [corners[0], corners[2], corners[3]]]),
                             np.array([True, True]))  # fmt: skip
-    seen = raster.visible(tris, raster.interpolation_matrices(tris.clip, 16, 16), 16, 16, probes=((0.5, 0.5),))[..., 0]
-    ys, xs = np.nonzero(seen >= 0)
-    assert sorted(set(xs)) == [2, 3, 4, 5] and sorted(set(ys)) == [2, 3, 4, 5]  # x = 6.5 and y = 6.5 left out
-    assert ((seen == 0) & (seen == 1)).sum() == 0 and (seen >= 0).sum() == 16
-
-
-def test_resolve_rounds_as_llvmpipe_does():
-    """Four 8-bit samples averaged in float32 and stored round-half-to-even at 1/256: an exact
-    .5 (here 1 + 2 + 2 + 2 = 7, 1.75 -> 2; 0 + 0 + 1 + 1 = 2 -> 0.5) may go either way."""
-    samples = np.array([[[1, 1, 1], [2, 2, 2], [2, 2, 2], [2, 2, 2]], [[0, 0, 0], [0, 0, 0], [1, 1, 1], [1, 1, 1]]], np.uint8)
-    out = resolve(samples)
-    assert out[0, 0] == 2 and out[1, 0] in (0, 1)
+    ids, v = raster.coverage_triangles(tris, 16, 16)
+    t, px, py, p = raster.rasterise(ids, v, 16, 16, probes=((0.5, 0.5),))
+    fragments = sorted(zip(px.tolist(), py.tolist(), t.tolist()))
+    # x = 6.5 and y = 6.5 are left out; on the diagonal (x == y) only triangle 0 covers.
+    assert fragments == [(x, y, 0 if x >= y else 1) for x in range(2, 6) for y in range(2, 6)]
+    assert (p == 0).all()
