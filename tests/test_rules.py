@@ -113,11 +113,25 @@ def test_wander_turns_at_its_interval():
     assert all(math.hypot(*h) == pytest.approx(1.0) for h in headings)
 
 
+def wander_turns(seed, ticks=600):
+    """The headings a wandering enemy takes at each of its turns (timer or wall)."""
+    game = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 0.25\n', seed=seed)
+    e = game.state.enemies[0]
+    turns = [(e.hx, e.hz)]
+    for _ in range(ticks):
+        game.step(0)
+        if (e.hx, e.hz) != turns[-1]:
+            turns.append((e.hx, e.hz))
+    return turns
+
+
 def test_wander_turns_depend_on_the_seed():
-    text = '[[enemy]]\nbehaviour = "wander"\n'
-    a = make_game(CORRIDOR, text, seed=1).state.enemies[0]
-    b = make_game(CORRIDOR, text, seed=2).state.enemies[0]
-    assert (a.hx, a.hz) != (b.hx, b.hz)
+    a, b = wander_turns(1), wander_turns(2)
+    assert wander_turns(1) == a  # the same seed, the same turns
+    assert len(a) > 30 and len(b) > 30  # every 15 ticks, and at walls
+    # Not only the first heading: every turn is drawn from the seeded generator.
+    assert all(ha != hb for ha, hb in zip(a, b))
+    assert len(set(a)) == len(a)
 
 
 def test_chase_closes_in_on_the_player():
@@ -144,17 +158,36 @@ def test_chase_closes_in_on_the_player():
 
 
 def test_chase_aim_error_stays_within_bounds():
-    game = make_game(CORRIDOR.replace(".E", "E."), '[[enemy]]\nbehaviour = "chase"\naim_error_deg = 20.0\nretarget_s = 0.05\n')
+    """Each retarget aims at the player plus an error drawn uniformly from +-aim_error_deg:
+    never outside the bound, and spread over it (an aim error ignored would give zeros)."""
+    game = make_game(
+        """
+        ######################
+        #P...................#
+        #....................#
+        #....................#
+        #...................E#
+        ######################
+        """,
+        '[[enemy]]\nbehaviour = "chase"\naim_error_deg = 20.0\nretarget_s = 0.05\nspeed = 0.3\n'
+        "[game]\ndifficulty_ramp = 0.0\n",
+    )
     s = game.state
     e = s.enemies[0]
-    for _ in range(100):
-        x, z = e.x, e.z
+    errors = []
+    for _ in range(600):
+        x, z, heading = e.x, e.z, (e.hx, e.hz)
         game.step(0)
-        if e.timer == game.params.enemies[0].retarget_ticks:
+        if (e.hx, e.hz) != heading:  # it retargeted this tick, from (x, z)
             ideal = math.atan2(s.pz - z, s.px - x)
             actual = math.atan2(e.hz, e.hx)
-            error = (actual - ideal + math.pi) % (2 * math.pi) - math.pi
-            assert abs(error) <= math.radians(20.0) + 1e-9
+            errors.append((actual - ideal + math.pi) % (2 * math.pi) - math.pi)
+    assert len(errors) == 200  # every 3 ticks, and never blocked on the way
+    bound = math.radians(20.0)
+    assert max(abs(a) for a in errors) <= bound + 1e-9
+    assert min(errors) < -0.8 * bound and max(errors) > 0.8 * bound
+    spread = math.sqrt(sum(a * a for a in errors) / len(errors))
+    assert 0.45 * bound < spread < 0.7 * bound  # uniform on +-bound: bound / sqrt(3) = 0.577 bound
 
 
 def test_difficulty_ramp_speeds_enemies_up_to_the_cap():
