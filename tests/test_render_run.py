@@ -2,6 +2,7 @@
 
 import json
 import shutil
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -22,6 +23,13 @@ TINY = CONFIGS / "tiny.toml"
 
 def frames_of(out):
     return sorted((out / "frames").glob("frame_*.png"))
+
+
+def same_frame_names(a, b, count):
+    """The frame file names of two outputs, which must be the same `count` names."""
+    names = [p.name for p in frames_of(a)]
+    assert names == [p.name for p in frames_of(b)] and len(names) == count, (names, [p.name for p in frames_of(b)])
+    return names
 
 
 def pixels(path):
@@ -64,8 +72,9 @@ def test_frames_are_identical_in_a_second_process(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     for out in (a, b):
         assert run_cli("render", TINY, "--out", out, "--frames", "10:14", "--size", "64x48").returncode == 0
-    for x, y in zip(frames_of(a), frames_of(b)):
-        assert x.read_bytes() == y.read_bytes()
+    names = same_frame_names(a, b, 4)
+    for name in names:
+        assert (a / "frames" / name).read_bytes() == (b / "frames" / name).read_bytes(), name
 
 
 def test_osmesa_and_egl_render_the_same_frames(tmp_path):
@@ -75,8 +84,8 @@ def test_osmesa_and_egl_render_the_same_frames(tmp_path):
         result = run_cli("render", TINY, "--out", outs[platform], "--frames", "0:40:8", "--size", "96x72", "--platform", platform)
         assert result.returncode == 0, result.stderr
         assert json.loads((outs[platform] / "manifest.json").read_text())["platform"] == platform
-    for x, y in zip(frames_of(outs["osmesa"]), frames_of(outs["egl"])):
-        assert np.abs(pixels(x) - pixels(y)).max() <= 2
+    for name in same_frame_names(outs["osmesa"], outs["egl"], 5):
+        assert np.abs(pixels(outs["osmesa"] / "frames" / name) - pixels(outs["egl"] / "frames" / name)).max() <= 2, name
 
 
 def test_f_toggle_changes_the_method_at_the_scripted_tick_and_p_starts_the_party(tmp_path):
@@ -103,34 +112,45 @@ def test_party_mode_colours_the_light(tmp_path):
     assert np.abs(ratio(means["plain"]) - ratio(means["party"])).max() > 0.01
 
 
-def test_program_count_is_constant_after_the_first_frame_and_memory_stays_flat():
+def test_program_count_is_constant_after_the_first_frame_and_memory_stays_flat(monkeypatch):
+    """No GL program or shader is built once frames are drawn (every compile and link is
+    counted at the GL entry points), and Python-side memory (numpy's buffers included, which
+    tracemalloc sees) stays flat: a kept 64 x 48 readback alone would add 9 KiB a frame.
+    PyOpenGL's and numpy's caches fill during the first ~200 frames (measured: 230 KB after
+    70 frames, then 40 KB over the next 200), so the measured window starts after them."""
+    from OpenGL import GL
+
     config = load_config(TINY)
     resources = load_resources(config)
     builder = FrameBuilder(config, resources, 64, 48)
+    builds = []
+    for name in ("glCreateProgram", "glLinkProgram", "glCreateShader", "glCompileShader"):
+        real = getattr(GL, name)
+        monkeypatch.setattr(GL, name, lambda *a, _real=real, _name=name: builds.append(_name) or _real(*a))
     renderer = GLRenderer(resources, 64, 48, samples=4, platform="osmesa", methods=builder.methods(True),
                           capacities=instance_capacities(config, resources))  # fmt: skip
+    at_start = len(builds)
     game = Game(config)
     pilot = Autopilot(game.params, game.seed)
-
-    def rss_kib():
-        for line in open("/proc/self/status"):
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-
     try:
         counts = []
-        for index in range(300):
+        for index in range(400):
             game.step(*pilot.keys(game.state))
             game.step(*pilot.keys(game.state))
             renderer.render(builder.describe(game.state, index))
             counts.append(renderer.program_count())
-            if index == 30:
-                early = rss_kib()
-        late = rss_kib()
+            if index == 199:
+                tracemalloc.start()
+                early = tracemalloc.take_snapshot()
+        late = tracemalloc.take_snapshot()
     finally:
+        tracemalloc.stop()
         renderer.delete()
-    assert set(counts) == {counts[0]}
-    assert late - early < 8 * 1024, f"memory grew by {late - early} KiB over 270 frames"
+    assert at_start >= 4 * len(builder.methods(True))  # the counting sees the start-up builds
+    assert builds[at_start:] == [], f"{len(builds) - at_start} GL builds while drawing frames"
+    assert set(counts) == {counts[0]} == {len(builder.methods(True))}
+    grown = sum(stat.size_diff for stat in late.compare_to(early, "filename"))
+    assert grown < 128 * 1024, f"Python memory grew by {grown} bytes over 200 frames"
 
 
 def assert_bad_input(result, *fragments):
