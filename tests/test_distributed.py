@@ -203,10 +203,24 @@ def test_a_bad_jobs_file_names_the_job(tmp_path):
 
 
 def test_a_config_loaded_with_overrides_renders_with_them(tmp_path):
+    """The shards reload the config file; what they render must be the overridden run, the
+    same as a file that says seed = 9 and ticks = 20, and not the file's own seed."""
     from dodgeshade.config import load_config
     from dodgeshade.render.run import RenderOptions, render_run
 
     config = load_config(CONFIGS / "tiny.toml", overrides={"game": {"ticks": 20, "seed": 9}})
-    summary = render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24)))
+    summary = render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24), workers=2))
     assert summary.frames == 10
     assert json.loads((tmp_path / "o" / "manifest.json").read_text())["seed"] == 9
+    text = (CONFIGS / "tiny.toml").read_text()
+    assert "seed = 3\nticks = 240\n" in text
+    written = tmp_path / "tiny-seed-9.toml"
+    written.write_text(text.replace("seed = 3\nticks = 240\n", "seed = 9\nticks = 20\n"))
+    for name, path, extra in (("file", written, ()), ("plain", CONFIGS / "tiny.toml", ("--frames", "0:10"))):
+        result = run_cli("render", path, "--out", tmp_path / name, "--size", "32x24", *extra)
+        assert result.returncode == 0, result.stderr
+    assert len(frames_bytes(tmp_path / "o")) == 10
+    assert frames_bytes(tmp_path / "o") == frames_bytes(tmp_path / "file")
+    assert deterministic_metrics(tmp_path / "o") == deterministic_metrics(tmp_path / "file")
+    hashes = [[r["state_hash"] for r in deterministic_metrics(tmp_path / n)] for n in ("o", "plain")]
+    assert all(a != b for a, b in zip(*hashes)) and len(hashes[1]) == 10
