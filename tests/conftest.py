@@ -1,9 +1,11 @@
 import os
 import subprocess
+import zlib
 import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dodgeshade.render.platform import select_platform
@@ -40,3 +42,10 @@ def run_cli(*args, cwd=ROOT, timeout=120, env=None):
 @pytest.fixture
 def configs():
     return CONFIGS
+
+
+@pytest.fixture
+def rng(request):
+    """A generator of the test's own, seeded from its id: the same data whichever tests run
+    before it, so `pytest -k` reproduces a failure."""
+    return np.random.default_rng(zlib.crc32(request.node.nodeid.encode()))

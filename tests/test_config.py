@@ -28,8 +28,11 @@ def with_map(extra: str, map_text: str = OPEN_MAP) -> str:
 @pytest.mark.parametrize("name", ["default", "tiny", "crowded"])
 def test_bundled_configs_are_valid(name):
     config = load_config(CONFIGS / f"{name}.toml")
-    assert config.arena.player_start
-    assert len(config.sha256) == 64
+    rows = config["arena"]["map"].strip("\n").splitlines()
+    cells = lambda mark: [(r, c) for r, row in enumerate(rows) for c, ch in enumerate(row) if ch == mark]  # noqa: E731
+    assert [config.arena.player_start] == cells("P")  # the one 'P' of the map, as (row, column)
+    assert list(config.arena.item_cells) == cells("I") and [e.cell for e in config.enemies] == cells("E")
+    assert len(config.sha256) == 64 and int(config.sha256, 16) >= 0
 
 
 def test_default_scene_is_a_real_arena():
@@ -206,3 +209,14 @@ def test_readme_key_table_is_current():
     readme = (CONFIGS.parent / "README.md").read_text()
     documented = readme.split("<!-- keys:start -->\n")[1].split("<!-- keys:end -->")[0].strip().splitlines()
     assert documented == key_table(SCENE), "run `python -m dodgeshade.config` and paste its table into the README"
+
+
+def test_map_cells_are_found_as_row_and_column():
+    config = make_config("""
+        ######
+        #.E..#
+        #..IP#
+        ######
+        """, '[[enemy]]\nbehaviour = "patrol"\n')
+    assert config.arena.player_start == (2, 4)
+    assert config.arena.item_cells == ((2, 3),) and [e.cell for e in config.enemies] == [(1, 2)]

@@ -43,7 +43,7 @@ def play(script, seed):
     return hashes, game
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(scripts, st.integers(0, 2**32))
 def test_nobody_ever_ends_inside_a_wall(script, seed):
     game = Game(CONFIG, seed)
@@ -57,7 +57,7 @@ def test_nobody_ever_ends_inside_a_wall(script, seed):
                 assert not overlaps_wall(e.x, e.z, ep.radius, p.solid, p.columns, p.rows)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(scripts, st.integers(0, 2**32), st.data())
 def test_state_hash_is_a_pure_function_of_the_inputs_so_far(script, seed, data):
     hashes, _ = play(script, seed)
@@ -69,7 +69,7 @@ def test_state_hash_is_a_pure_function_of_the_inputs_so_far(script, seed, data):
     assert hashes[: len(prefix)] == prefix
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30, deadline=None, derandomize=True)
 @given(scripts, st.integers(0, 2**32))
 def test_checkpoint_round_trip_at_any_tick(script, seed):
     _, game = play(script, seed)

@@ -10,15 +10,12 @@ from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
 from dodgeshade.frame.textures import mip_chain, stored_levels, texel_values
 
-RNG = np.random.default_rng(3)
-
-
 def box(level):
     return 0.25 * (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2])
 
 
-def test_mip_chain_of_a_power_of_two_is_the_2x2_box_filter_down_to_one_texel():
-    image = RNG.integers(0, 256, (16, 8, 3), dtype=np.uint8)
+def test_mip_chain_of_a_power_of_two_is_the_2x2_box_filter_down_to_one_texel(rng):
+    image = rng.integers(0, 256, (16, 8, 3), dtype=np.uint8)
     chain = mip_chain(image)
     assert [lv.shape[:2] for lv in chain] == [(16, 8), (8, 4), (4, 2), (2, 1), (1, 1)]
     assert np.array_equal(chain[0], image[::-1] / 255.0)  # GL's row order: row 0 is v = 0
@@ -26,8 +23,8 @@ def test_mip_chain_of_a_power_of_two_is_the_2x2_box_filter_down_to_one_texel():
 
 
 @pytest.mark.parametrize("shape", [(5, 7), (1, 9), (3, 1)])
-def test_odd_sizes_are_area_averaged_so_every_level_keeps_the_mean(shape):
-    image = RNG.integers(0, 256, shape + (3,), dtype=np.uint8)
+def test_odd_sizes_are_area_averaged_so_every_level_keeps_the_mean(shape, rng):
+    image = rng.integers(0, 256, shape + (3,), dtype=np.uint8)
     chain = mip_chain(image)
     for lower, upper in zip(chain, chain[1:]):
         assert upper.shape[:2] == tuple(max(1, n // 2) for n in lower.shape[:2])
@@ -35,8 +32,8 @@ def test_odd_sizes_are_area_averaged_so_every_level_keeps_the_mean(shape):
         assert np.allclose(level.mean(axis=(0, 1)), image.reshape(-1, 3).mean(axis=0) / 255.0)
 
 
-def test_exact_storage_holds_the_8_bit_values_exactly():
-    image = RNG.integers(0, 256, (8, 8, 3), dtype=np.uint8)
+def test_exact_storage_holds_the_8_bit_values_exactly(rng):
+    image = rng.integers(0, 256, (8, 8, 3), dtype=np.uint8)
     fast, exact = stored_levels(image, "fast"), stored_levels(image, "exact")
     assert fast[0].dtype == np.uint8 and exact[0].dtype == np.uint16
     assert np.array_equal(texel_values(exact)[0], texel_values(fast)[0])  # k * 257 / 65535 == k / 255
@@ -117,23 +114,23 @@ def test_upload_keeps_the_image_upright_and_uploads_the_whole_chain(gl_sampler):
 
 
 @pytest.mark.parametrize("lods", [(0.0, 0.0), (0.3, 1e-3), (1.0, 6e-4), (-1.0, 2e-3)])
-def test_gl_filters_exact_textures_as_the_reference_does(gl_sampler, lods):
-    image = RNG.integers(0, 256, (32, 32, 3), dtype=np.uint8)
+def test_gl_filters_exact_textures_as_the_reference_does(gl_sampler, lods, rng):
+    image = rng.integers(0, 256, (32, 32, 3), dtype=np.uint8)
     out, uv, lod = gl_sampler(image, "exact", (-0.37, 0.21), (0.0131, 0.0117), *lods)
     expected = trilinear(sampler_levels(image, "exact"), uv, lod)
     assert np.abs(out - expected).max() * 255 < 0.01  # float filtering: float32 rounding only
 
 
-def test_fast_textures_are_filtered_in_8_bit_fixed_point(gl_sampler):
+def test_fast_textures_are_filtered_in_8_bit_fixed_point(gl_sampler, rng):
     # What "exact" is for: llvmpipe's 8-bit path is within about 1.3 counts, not within 0.01.
-    image = RNG.integers(0, 256, (32, 32, 3), dtype=np.uint8)
+    image = rng.integers(0, 256, (32, 32, 3), dtype=np.uint8)
     out, uv, lod = gl_sampler(image, "fast", (0.013, 0.021), (0.0057, 0.0061), 0.0, 0.0)
     error = np.abs(out - bilinear(sampler_levels(image, "fast")[0], uv)).max() * 255
     assert 0.5 < error < 2.0
 
 
-def test_bilinear_repeats_and_puts_texel_centres_at_half_texels():
-    level = RNG.random((4, 4, 3))
+def test_bilinear_repeats_and_puts_texel_centres_at_half_texels(rng):
+    level = rng.random((4, 4, 3))
     centres = np.array([[0.125, 0.375], [1.125, -0.625]])  # texel (0, 1), then the same one a repeat away
     assert np.allclose(bilinear(level, centres), level[[1, 1], [0, 0]])
     between = bilinear(level, np.array([[0.25, 0.125]]))  # halfway between texels (0, 0) and (1, 0)
