@@ -49,3 +49,14 @@ def rng(request):
     """A generator of the test's own, seeded from its id: the same data whichever tests run
     before it, so `pytest -k` reproduces a failure."""
     return np.random.default_rng(zlib.crc32(request.node.nodeid.encode()))
+
+
+def require_system(available: bool, what: str, package: str) -> None:
+    """Every test that needs a system dependency calls this: without it the test is skipped,
+    except under CI=true, where it fails naming the Debian package (CI must not pass by skipping)."""
+    if available:
+        return
+    message = f"needs {what} (Debian package {package}: apt-get install {package})"
+    if os.environ.get("CI", "").lower() == "true":
+        pytest.fail(f"{message}; under CI=true a missing system dependency is an error, not a skip", pytrace=False)
+    pytest.skip(message)

@@ -4,11 +4,11 @@ import shutil
 import subprocess
 
 import numpy as np
-import pytest
 from PIL import Image
 
 from dodgeshade.diff.report import write_report
 from dodgeshade.diff.run import diff_paths
+from conftest import require_system
 from test_diff_gates import shifted
 from test_diff_goldens import render_folder
 
@@ -31,8 +31,8 @@ def magenta_pixels(shot):
     return int(np.count_nonzero((r > 230) & (g < 40) & (b > 230)))
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (Debian package chromium); the report's screenshot test needs it")
 def test_the_report_opens_in_chromium_and_shows_the_failing_frame(tmp_path):
+    require_system(CHROMIUM is not None, "chromium, for the report's screenshot", "chromium")
     grey = np.full((240, 320, 3), 128, np.uint8)
     wrong = grey.copy()
     wrong[100:124, 150:174] = MAGENTA  # a pure magenta sprite: nothing else in the page has that colour

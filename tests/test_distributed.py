@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -9,7 +10,7 @@ import time
 
 import pytest
 
-from conftest import CONFIGS, ROOT, run_cli
+from conftest import CONFIGS, ROOT, require_system, run_cli
 
 DEFAULT = CONFIGS / "default.toml"
 RUN = ("--frames", "0:120", "--size", "160x120")
@@ -66,7 +67,8 @@ def test_two_local_workers_give_the_serial_output(serial, tmp_path):
 
 
 def test_dask_local_cluster_gives_the_serial_output(serial, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         for extra in ([], ["--collect"]):
             out = tmp_path / ("dask" + "".join(extra))
@@ -154,8 +156,9 @@ def test_an_unwritable_output_folder_is_a_clear_error():
 def test_a_full_disk_is_a_clear_error_and_nothing_is_marked_complete(tmp_path):
     disk = tmp_path / "small"
     disk.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)]).returncode != 0:
-        pytest.skip("cannot mount a small tmpfs here")
+    require_system(os.geteuid() == 0 and shutil.which("mount") is not None, "mount, run as root", "mount")
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)], capture_output=True, text=True)
+    require_system(mounted.returncode == 0, f"a small tmpfs mount (mount said: {mounted.stderr.strip()})", "mount")
     try:
         result = run_cli("render", DEFAULT, "--out", disk / "out", *RUN)
         assert result.returncode == 2, result.stderr

@@ -23,18 +23,17 @@ import pytest
 
 from dodgeshade.inputs.script import read_script
 
-from conftest import CONFIGS, ROOT, run_cli
+from conftest import CONFIGS, ROOT, require_system, run_cli
 
 XVFB, XDOTOOL = shutil.which("Xvfb"), shutil.which("xdotool")
-needs_x = pytest.mark.skipif(not (XVFB and XDOTOOL), reason="needs Xvfb and xdotool (Debian: apt-get install xvfb xdotool)")
 SIZE = (160, 120)
 TIMEOUT = 60  # generous: a loaded CI machine starts the renderer slowly
 
 
 @pytest.fixture(scope="module")
 def display():
-    if not (XVFB and XDOTOOL):
-        pytest.skip("needs Xvfb and xdotool (Debian: apt-get install xvfb xdotool)")
+    require_system(XVFB is not None, "Xvfb", "xvfb")
+    require_system(XDOTOOL is not None, "xdotool", "xdotool")
     read_end, write_end = os.pipe()
     # -displayfd: Xvfb picks a free display number and writes it to the pipe when it is ready.
     proc = subprocess.Popen([XVFB, "-displayfd", str(write_end), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
@@ -198,7 +197,6 @@ def replay_final_frame(config_path, script) -> np.ndarray:
         renderer.delete()
 
 
-@needs_x
 def test_a_played_session_replays_to_what_the_window_showed(session, tmp_path):
     from PIL import Image
 
@@ -251,7 +249,6 @@ def test_a_played_session_replays_to_what_the_window_showed(session, tmp_path):
     assert not play.renderer_alive()
 
 
-@needs_x
 @pytest.mark.parametrize("how", ["close button", "window destroyed", "ctrl-c", "ctrl-c in the window"])
 def test_closing_mid_run_leaves_a_complete_script(session, tmp_path, how):
     shot = tmp_path / "shot.png"
@@ -287,7 +284,6 @@ def test_closing_mid_run_leaves_a_complete_script(session, tmp_path, how):
     assert not play.renderer_alive()
 
 
-@needs_x
 def test_a_killed_session_leaves_a_valid_script_of_all_but_the_last_half_second(session):
     play = session("killed")
     play.window()
@@ -305,7 +301,6 @@ def test_a_killed_session_leaves_a_valid_script_of_all_but_the_last_half_second(
     assert not play.renderer_alive()
 
 
-@needs_x
 def test_a_crashed_renderer_ends_play_with_the_recording_intact(session):
     play = session("crashed")
     play.window()
@@ -319,7 +314,6 @@ def test_a_crashed_renderer_ends_play_with_the_recording_intact(session):
     assert run_cli("verify", play.record).returncode == 0
 
 
-@needs_x
 def test_real_time_whatever_the_frame_rate(session):
     """A frame size the renderer cannot draw 60 times a second: frames drop, ticks do not."""
     play = session("slow", "--ticks", 90, size=(1280, 960))
@@ -334,7 +328,6 @@ def test_real_time_whatever_the_frame_rate(session):
     assert run_cli("verify", play.record).returncode == 0
 
 
-@needs_x
 def test_a_renderer_that_cannot_start_is_reported(session, tmp_path):
     shaders = tmp_path / "shaders"
     shaders.mkdir()  # DODGESHADE_SHADERS pointing at a folder with no GLSL in it
