@@ -99,3 +99,56 @@ def test_overlap_tolerance_and_cells_outside_the_grid():
     assert overlaps_wall(1.0, 1.0, 0.3, open_grid, 2, 2) is False
     assert overlaps_wall(0.2, 1.0, 0.3, open_grid, 2, 2) is True
     assert overlaps_wall(1.0, 1.85, 0.3, open_grid, 2, 2) is True
+
+
+def test_exact_tangency_is_not_overlap_and_does_not_block():
+    # r = 0.25 and quarter coordinates: every distance here is exact in binary.
+    assert overlaps_wall(1.25, 1.5, 0.25, SOLID, COLUMNS, ROWS) is False  # touching the wall at x = 1
+    assert axis(4.5, 2.75, 0.9, r=0.25) == (pytest.approx(5.4), False)  # passes the cell's corner row at d = r
+    assert axis(4.5, 3.5, 0.25, r=0.25) == (4.75 - SKIN, True)  # a move that ends touching stops SKIN short
+
+
+def test_the_nearest_of_two_cells_ahead_stops_a_long_move():
+    assert axis(4.5, 3.5, 4.0) == (pytest.approx(5 - 0.3 - SKIN, abs=1e-12), True)  # not the wall at column 8
+
+
+def test_cells_behind_the_mover_never_block_it():
+    # Diagonally next to the cell at row 3, column 5, clear of it by 0.02 (0.32 from its corner).
+    assert not overlaps_wall(4.75, 2.8, 0.3, SOLID, COLUMNS, ROWS)
+    assert axis(4.75, 2.8, -0.1) == (pytest.approx(4.65), False)  # moving away to the left
+    assert axis(6.25, 2.8, 0.1) == (pytest.approx(6.35), False)  # beyond its right side, moving away
+
+
+def test_a_corner_only_blocks_as_far_as_the_circle_reaches_it():
+    half = math.sqrt(0.09 - 0.0625)  # the circle's half-chord at 0.25 from the cell's row
+    assert axis(7.5, 2.75, -1.3) == (pytest.approx(6.2), False)  # ends short of 6 + half: free
+    x, hit = axis(7.5, 2.75, -1.4)
+    assert hit and x == pytest.approx(6 + half + SKIN, abs=1e-12)
+
+
+def test_a_mover_closer_than_the_skin_is_held_not_pushed_back():
+    a = 8 - 0.3 - SKIN / 2
+    assert axis(a, 1.5, 0.05) == (a, True)
+    a = 1 + 0.3 + SKIN / 2
+    assert axis(a, 1.5, -0.05) == (a, True)
+
+
+def test_steps_never_exceed_half_the_radius_and_a_still_axis_is_not_moved(monkeypatch):
+    from dodgeshade.sim import collision
+
+    calls = []
+    real = collision.move_axis
+    monkeypatch.setattr(collision, "move_axis", lambda *args: calls.append(args[2:5]) or real(*args))
+    collision.move_circle(2.5, 1.5, 0.4, 0.0, 0.3, SOLID, COLUMNS, ROWS)
+    assert calls == [(pytest.approx(0.4 / 3), 0.3, True)] * 3  # ceil(0.4 / 0.15) steps, z never moved
+    calls.clear()
+    collision.move_circle(2.5, 1.5, 0.0, -0.15, 0.3, SOLID, COLUMNS, ROWS)
+    assert calls == [(-0.15, 0.3, False)]  # exactly half the radius: one step
+    calls.clear()
+    collision.move_circle(2.5, 1.5, 1.0, 0.5, 0.2, SOLID, COLUMNS, ROWS)
+    assert calls == [(0.1, 0.2, True), (0.05, 0.2, False)] * 10
+
+
+def test_outside_the_grid_on_the_right_counts_as_solid():
+    open_grid = bytes(4)
+    assert overlaps_wall(1.85, 0.5, 0.3, open_grid, 2, 2) is True  # column 2 is outside, not row 1's first cell

@@ -5,9 +5,9 @@ import math
 import pytest
 
 from dodgeshade.sim.collision import overlaps_wall
-from dodgeshade.sim.keys import LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
+from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
 from dodgeshade.sim.lights import LightParams, light_rig
-from dodgeshade.sim.rules import player_visible, speed_factor
+from dodgeshade.sim.rules import DIAGONAL, move_direction, player_visible, speed_factor
 
 from conftest import make_game
 
@@ -383,3 +383,186 @@ def test_light_animation_keeps_its_precision_in_long_runs():
     expected = (lp.orbit_radius * math.cos(math.radians(degrees)), lp.orbit_radius * math.sin(math.radians(degrees)))
     assert rig.points[0].position[0] == pytest.approx(expected[0], abs=1e-9)
     assert rig.points[0].position[2] == pytest.approx(expected[1], abs=1e-9)
+
+
+THREE = """
+##########
+#P.......#
+#........#
+#.E..E..E#
+#..I..I..#
+##########
+"""
+
+
+def test_reset_starts_every_field_where_the_rules_say():
+    game = make_game(THREE, '[[enemy]]\nbehaviour = "patrol"\ndirection = "down"\n[[enemy]]\nbehaviour = "wander"\n'
+                            'turn_interval_s = 0.5\n[[enemy]]\nbehaviour = "chase"\n[items]\nmax_on_board = 2\n'
+                            '[camera]\nfollow_distance = 3.0\n[game]\nlives = 4\n')  # fmt: skip
+    s, p = game.state, game.params
+    assert (s.tick, s.world_tick, s.party_ticks, s.held, s.score, s.invulnerable, s.lives) == (0, 0, 0, 0, 0, 0, 4)
+    assert [s.game_over, s.paused, s.flat, s.party] == [False] * 4 and s.camera_mode == p.camera_mode
+    assert (s.px, s.pz, s.facing_x, s.facing_z) == (1.5, 1.5, 0.0, -1.0)
+    assert (s.cam_x, s.cam_z) == (1.5, 4.5)
+    patrol, wander, chase = s.enemies
+    assert (patrol.x, patrol.z, patrol.hx, patrol.hz, patrol.timer) == (2.5, 3.5, 0.0, 1.0, 0)
+    assert (wander.x, wander.z, wander.timer) == (5.5, 3.5, 30) and math.hypot(wander.hx, wander.hz) == pytest.approx(1)
+    assert (chase.x, chase.z, chase.hx, chase.hz, chase.timer) == (8.5, 3.5, 0.0, 0.0, 0)
+    assert sorted(it.cell for it in s.items) == [0, 1] and [it.appeared for it in s.items] == [0, 0]
+    assert s.respawns == []
+
+
+def test_each_tap_toggles_only_its_own_setting_and_held_keys_are_recorded():
+    game = make_game(ROOM)
+    s = game.state
+    for tap, name in ((TAP_F, "flat"), (TAP_P, "party"), (TAP_SPACE, "paused")):
+        before = (s.flat, s.party, s.paused, s.camera_mode)
+        game.step(UP | LEFT, tap)
+        after = {"flat": s.flat, "party": s.party, "paused": s.paused}
+        assert after[name] != dict(zip(("flat", "party", "paused"), before))[name]
+        assert [v for k, v in after.items() if k != name] == [v for k, v in zip(("flat", "party", "paused"), before) if k != name]
+        assert s.camera_mode == before[3] and s.held == UP | LEFT
+    game.step(RIGHT, TAP_C)
+    assert (s.flat, s.party, s.paused, s.camera_mode, s.held) == (True, True, True, 1, RIGHT)
+
+
+def test_the_follow_camera_closes_the_camera_alpha_share_of_its_gap_each_tick():
+    game = make_game(ROOM, "[camera]\nfollow_distance = 2.0\n")
+    s, a = game.state, game.params.camera_alpha
+    assert 0 < a < 1
+    s.cam_x, s.cam_z = s.px + 1.0, s.pz - 3.0
+    game.step(0)
+    assert s.cam_x == pytest.approx(s.px + 1.0 - a * 1.0)
+    assert s.cam_z == pytest.approx(s.pz - 3.0 + a * 5.0)  # its target is 2 behind the player
+
+
+def test_party_ticks_count_only_party_time():
+    game = make_game(ROOM)
+    s = game.state
+    run(game, 0, 5)
+    run(game, 0, 7, taps=TAP_P)
+    assert s.party_ticks == 7
+    run(game, 0, 4, taps=TAP_P)
+    assert s.party_ticks == 7 and s.tick == 16
+
+
+@pytest.mark.parametrize("held, direction", [
+    (0, (0.0, 0.0)), (UP, (0.0, -1.0)), (DOWN, (0.0, 1.0)), (LEFT, (-1.0, 0.0)), (RIGHT, (1.0, 0.0)),
+    (UP | DOWN, (0.0, 0.0)), (DOWN | RIGHT, (DIAGONAL, DIAGONAL)), (UP | LEFT, (-DIAGONAL, -DIAGONAL)),
+    (UP | DOWN | LEFT, (-1.0, 0.0)),
+])  # fmt: skip
+def test_held_keys_give_a_unit_direction(held, direction):
+    assert move_direction(held) == direction
+
+
+def test_moving_along_z_alone_moves_and_turns_the_player():
+    game = make_game(ROOM)
+    s = game.state
+    z0 = s.pz
+    game.step(DOWN)
+    assert s.pz == pytest.approx(z0 + 3.0 / 60) and (s.facing_x, s.facing_z) == (0.0, 1.0)
+
+
+def test_a_patrol_turns_back_at_walls_along_z_too():
+    game = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "patrol"\ndirection = "down"\n[game]\ndifficulty_ramp = 0.0\n')
+    e = game.state.enemies[0]
+    zs = []
+    for _ in range(200):
+        game.step(0)
+        zs.append(e.z)
+        assert e.hx == 0.0 and abs(e.hz) == 1.0
+    assert max(zs) == pytest.approx(5 - 0.3, abs=1e-6) and min(zs[60:]) == pytest.approx(1 + 0.3, abs=1e-6)
+
+
+def test_a_wanderer_turns_when_it_meets_a_wall_not_only_on_its_timer():
+    game = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 5.0\n')
+    e = game.state.enemies[0]
+    headings = {(e.hx, e.hz)}
+    for _ in range(300):  # 5 s, far less than the 100 s timer
+        game.step(0)
+        headings.add((e.hx, e.hz))
+        assert e.timer > 6000 - 301
+    assert len(headings) > 3  # a new heading at each wall it met
+
+
+def test_a_chaser_that_meets_a_wall_keeps_its_heading_until_it_retargets():
+    game = make_game(CORRIDOR.replace(".E", "E."), '[[enemy]]\nbehaviour = "chase"\nretarget_s = 100.0\nspeed = 5.0\n')
+    s = game.state
+    e = s.enemies[0]
+    game.step(0)
+    heading = (e.hx, e.hz)
+    run(game, 0, 200)
+    assert (e.hx, e.hz) == heading and e.timer == 6000 - 200
+
+
+def test_a_chaser_one_unit_away_aims_at_the_player():
+    game = make_game(ROOM.replace("...P", "E..P"), '[[enemy]]\nbehaviour = "chase"\naim_error_deg = 0.0\n')
+    s = game.state
+    e = s.enemies[0]
+    e.x, e.z = s.px - 1.0, s.pz  # exactly one unit to the player's left
+    game.step(0)
+    assert (e.hx, e.hz) == (1.0, 0.0)
+
+
+def test_contact_needs_the_circles_to_overlap_not_touch():
+    text = '[player]\nradius = 0.25\n[enemies]\nbehaviour = "patrol"\nspeed = 0.0\nradius = 0.25\n'
+    game = make_game(TOUCH, text)
+    s = touching(game, (0.5, 0.0), (0.0, 0.75))  # the first exactly touching (0.5 = 0.25 + 0.25)
+    game.step(0)
+    assert s.lives == 3 and s.invulnerable == 0
+    touching(game, (0.0, 0.9), (0.9, 0.0))  # apart by less than 1 but more than the reach
+    game.step(0)
+    assert s.lives == 3
+
+
+def test_an_item_in_line_with_the_player_but_out_of_reach_stays():
+    game = make_game(ITEMS, "[items]\nmax_on_board = 2\n")
+    s, p = game.state, game.params
+    s.items[0].cell, s.items[1].cell = p.item_cells.index((1, 3)), p.item_cells.index((3, 6))
+    s.px, s.pz = 3.5, 3.0  # 2 units below the first item (dx = 0), far from the second
+    game.step(0)
+    assert s.score == 0 and [it.cell for it in s.items] == [p.item_cells.index((1, 3)), p.item_cells.index((3, 6))]
+
+
+def test_every_pickup_adds_one_and_the_others_stay_on_the_board():
+    game = make_game(ITEMS, "[items]\nmax_on_board = 2\nrespawn_delay_s = 100.0\n")
+    s, p = game.state, game.params
+    far = p.item_cells.index((3, 6))
+    s.items[0].cell, s.items[1].cell = p.item_cells.index((1, 3)), far
+    s.score = 5
+    run(game, RIGHT, 60)
+    assert s.score == 6 and len(s.items) == 1
+    assert isinstance(s.items[0], type(game.state.items[0])) and s.items[0].cell == far
+
+
+def test_a_respawn_takes_the_one_free_cell_that_is_not_under_the_player():
+    game = make_game(
+        """
+        #######
+        #I.P..#
+        #..I..#
+        #.....#
+        #I....#
+        #######
+        """,
+        "[items]\nmax_on_board = 1\nrespawn_delay_s = 0.0\n",
+    )
+    s, p = game.state, game.params
+    under, taken = p.item_cells.index((2, 3)), p.item_cells.index((1, 1))
+    free = p.item_cells.index((4, 1))
+    s.items = [type(s.items[0])(taken, 0)]
+    s.px, s.pz = 3.5, 2.5
+    s.respawns = [0]
+    game.step(0)
+    assert [it.cell for it in s.items] == [taken, free] and s.respawns == []
+    assert under not in [it.cell for it in s.items]
+
+
+def test_the_player_is_hidden_on_the_last_tick_of_an_even_blink():
+    game = make_game(TOUCH, '[enemies]\nbehaviour = "patrol"\nspeed = 0.0\n[game]\nblink_s = 0.1\ninvulnerable_s = 0.5\n')
+    p, s = game.params, game.state
+    assert (p.invulnerable_ticks, p.blink_ticks) == (30, 6)
+    s.invulnerable = 1  # 29 ticks in: blink interval 4, an even one
+    assert player_visible(p, s) is False
+    s.invulnerable = 0
+    assert player_visible(p, s) is True
