@@ -121,15 +121,33 @@ def test_the_hash_sees_every_field():
 
 
 @pytest.mark.parametrize("damage, message", [
-    (lambda d: b"XSST" + d[4:], "bad magic"),
-    (lambda d: d[:3], "bad magic"),
-    (lambda d: d[:4] + struct.pack("<H", 2) + d[6:], "version 2"),
-    (lambda d: d[:-1], "its counts say"),
-    (lambda d: d + b"\0", "its counts say"),
+    (lambda d: b"XSST" + d[4:], r"^not a dodgeshade game state \(bad magic\)$"),
+    (lambda d: d[:3], "^not a dodgeshade game state"),
+    (lambda d: d[:4] + struct.pack("<H", 2) + d[6:], "^game state version 2; this dodgeshade reads version 1$"),
+    (lambda d: d[:-1], r"^game state is 244 bytes, its counts say 245$"),
+    (lambda d: d + b"\0", r"^game state is 246 bytes, its counts say 245$"),
 ])  # fmt: skip
 def test_a_damaged_encoding_is_refused(damage, message):
     with pytest.raises(ValueError, match=message):
         decode_state(damage(encode_state(busy_state())))
+
+
+def test_a_state_with_no_enemies_items_or_respawns_is_just_the_head():
+    s = busy_state()
+    s.enemies, s.items, s.respawns = [], [], []
+    data = encode_state(s)
+    assert len(data) == size(HEAD_LAYOUT)
+    assert fields_of(decode_state(data)) == fields_of(s)
+
+
+def test_a_copy_is_equal_and_independent():
+    s = busy_state()
+    twin = s.copy()
+    assert fields_of(twin) == fields_of(s) and twin.rng is not s.rng and twin.enemies[0] is not s.enemies[0]
+    twin.rng.next_u32()
+    twin.enemies[0].x += 1
+    twin.respawns.append(1)
+    assert fields_of(s) == fields_of(busy_state())
 
 
 def checkpoint(tick=120, **changes):
@@ -147,9 +165,11 @@ def test_a_checkpoint_round_trips_through_its_file(tmp_path):
     data = path.read_bytes()
     assert data[:4] == b"DSCK" and struct.unpack_from("<HI", data, 4)[0] == 1
     length = struct.unpack_from("<I", data, 6)[0]
-    header = json.loads(data[10 : 10 + length])
-    assert header == {"format": 1, "tick": 120, "config_sha256": "ab" * 32, "seed": 7, "source": "script",
-                      "inputs_sha256": "cd" * 32, "source_state": {"line": 12, "held": ["up"]}}  # fmt: skip
+    # The header's keys are sorted, so its bytes depend on the values alone.
+    assert data[10 : 10 + length] == (
+        '{"config_sha256": "' + "ab" * 32 + '", "format": 1, "inputs_sha256": "' + "cd" * 32 + '", "seed": 7, '
+        '"source": "script", "source_state": {"held": ["up"], "line": 12}, "tick": 120}'
+    ).encode()
     assert data[10 + length :] == encode_state(original.state)
     loaded = ck.load_checkpoint(path)
     for f in dataclasses.fields(ck.Checkpoint):
@@ -159,12 +179,17 @@ def test_a_checkpoint_round_trips_through_its_file(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary file left behind
 
 
+NOT_ONE = "is not a dodgeshade checkpoint (it does not start with DSCK)."
+
+
 @pytest.mark.parametrize("damage, message", [
-    (lambda d: b"", "does not start with DSCK"),
-    (lambda d: b"DSCX" + d[4:], "does not start with DSCK"),
-    (lambda d: d[:4] + struct.pack("<H", 9) + d[6:], "is a version 9 checkpoint; this dodgeshade reads version 1"),
-    (lambda d: d[:-3], "is damaged (game state is"),
+    (lambda d: b"", NOT_ONE),
+    (lambda d: d[:9], NOT_ONE),
+    (lambda d: b"DSCX" + d[4:], NOT_ONE),
+    (lambda d: d[:4] + struct.pack("<H", 9) + d[6:], "is a version 9 checkpoint; this dodgeshade reads version 1."),
+    (lambda d: d[:-3], "is damaged (game state is 242 bytes, its counts say 245)."),
     (lambda d: d[:10] + b"[" + d[11:], "is damaged ("),
+    (lambda d: d[:6] + struct.pack("<I", 0), "is damaged ("),  # the head alone: 10 bytes, an empty header
 ])  # fmt: skip
 def test_a_damaged_checkpoint_is_a_user_error_naming_the_file(tmp_path, damage, message):
     path = tmp_path / "tick_000000000120.ckpt"
@@ -172,7 +197,8 @@ def test_a_damaged_checkpoint_is_a_user_error_naming_the_file(tmp_path, damage, 
     path.write_bytes(damage(path.read_bytes()))
     with pytest.raises(UserError) as caught:
         ck.load_checkpoint(path)
-    assert str(path) in str(caught.value) and message in str(caught.value), str(caught.value)
+    text = str(caught.value)
+    assert text == f"{path}: {message}" if message.endswith(".") else text.startswith(f"{path}: {message}"), text
 
 
 def test_a_missing_checkpoint_is_a_user_error(tmp_path):
@@ -187,6 +213,7 @@ def test_the_latest_checkpoint_is_the_highest_tick_of_this_run_not_after_the_lim
         ck.save_checkpoint(tmp_path / ck.checkpoint_name(tick), checkpoint(tick))
     ck.save_checkpoint(tmp_path / ck.checkpoint_name(200), checkpoint(200, seed=8))  # another run's
     (tmp_path / "tick_junk.ckpt").write_bytes(b"not a checkpoint, and not named as one")
+    (tmp_path / "tick_-.ckpt").write_bytes(b"named before every other one, and not a tick")
     assert ck.latest_checkpoint(tmp_path, 239, **run).tick == 180
     assert ck.latest_checkpoint(tmp_path, 240, **run).tick == 240
     assert ck.latest_checkpoint(tmp_path, 120, **run).tick == 120
@@ -194,3 +221,13 @@ def test_the_latest_checkpoint_is_the_highest_tick_of_this_run_not_after_the_lim
     assert ck.latest_checkpoint(tmp_path, 10**6, **dict(run, seed=8)).tick == 200
     assert ck.latest_checkpoint(tmp_path, 10**6, **dict(run, inputs_sha256=None)) is None
     assert ck.latest_checkpoint(tmp_path, 10**6, **dict(run, config_sha256="ef" * 32)) is None
+
+
+def test_the_latest_checkpoint_whatever_the_names_padding_and_only_it_is_read(tmp_path):
+    run = dict(config_sha256="ab" * 32, seed=7, inputs_sha256="cd" * 32)
+    ck.save_checkpoint(tmp_path / ck.checkpoint_name(60), checkpoint(60))
+    ck.save_checkpoint(tmp_path / "tick_50.ckpt", checkpoint(50))  # sorts after tick_000000000060
+    ck.save_checkpoint(tmp_path / "tick_90.ckpt", checkpoint(90))
+    (tmp_path / "tick_060.ckpt").write_bytes(b"damaged, at a tick already found: never read")
+    assert ck.latest_checkpoint(tmp_path, 100, **run).tick == 90
+    assert ck.latest_checkpoint(tmp_path, 89, **run).tick == 60
