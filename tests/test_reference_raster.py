@@ -1,0 +1,154 @@
+"""The reference rasteriser on its own (dodgeshade/reference/raster.py), against oracles
+written out here: window coordinates, perspective-correct barycentrics, clipping, 1/256
+snapping, culling, the top-left rule point by point, and the depth test."""
+
+import numpy as np
+import pytest
+
+from dodgeshade.reference import raster
+
+
+def clip_of(points, w=1.0, z=0.0, width=16, height=16):
+    """Clip-space vertices (x, y, z, w) whose window positions are `points` (pixels, y up)."""
+    return np.array([[(x / width * 2 - 1) * w, (y / height * 2 - 1) * w, z * w, w] for x, y in points])
+
+
+def test_window_coordinates_before_the_division_by_w():
+    clip = np.array([[[0.5, -0.25, 0.3, 2.0], [-1.0, 1.0, 0.0, 1.0], [0.0, 0.0, 0.0, 4.0]]])
+    h = raster.homogeneous_window(clip, 20, 10)
+    assert np.allclose(h, [[[25.0, 8.75, 2.0], [0.0, 10.0, 1.0], [40.0, 20.0, 4.0]]])
+
+
+def test_barycentrics_are_perspective_correct():
+    # Vertices at w = 1, 2 and 4; the window point of the clip-space midpoint of v0 and v1
+    # has barycentrics (1/2, 1/2, 0), not its screen-space ones.
+    tri = np.stack([clip_of([(2, 2)], 1.0)[0], clip_of([(12, 3)], 2.0)[0], clip_of([(5, 13)], 4.0)[0]])
+    minv = raster.interpolation_matrices(tri[None], 16, 16)
+    mid = 0.5 * (tri[0] + tri[1])
+    x, y = (mid[0] / mid[3] + 1) * 8, (mid[1] / mid[3] + 1) * 8
+    assert np.allclose(raster.barycentrics(minv, np.array([x]), np.array([y])), [[0.5, 0.5, 0.0]])
+    corners = np.array([[2.0, 2.0], [12.0, 3.0], [5.0, 13.0]])
+    assert np.allclose(raster.barycentrics(np.repeat(minv, 3, 0), corners[:, 0], corners[:, 1]), np.eye(3))
+    c = raster.plane_coordinates(minv, np.array([2.0]), np.array([2.0]))
+    assert np.allclose(c, [[1.0, 0.0, 0.0]])  # c = M^-1 (x, y, 1) is 1/w at vertex 0 (w = 1)
+
+
+def test_a_degenerate_triangle_gives_infinities_not_an_error():
+    tri = clip_of([(1, 1), (3, 3), (5, 5)])[None]
+    minv = raster.interpolation_matrices(tri, 16, 16)
+    assert not np.isfinite(minv).all()
+
+
+def test_snapping_is_to_the_nearest_256th_half_to_even():
+    # Window x = (x_ndc + 1) * 8 for a 16-pixel width: chosen so that x * 256 ends in .5 exactly.
+    xs = np.array([2.5 / 256, 3.5 / 256, 1.0 + 0.25 / 256, 7.0 / 3.0])
+    clip = np.stack([xs / 8 - 1, np.zeros(4), np.zeros(4), np.ones(4)], axis=-1)
+    snapped = raster._snap(clip, 16, 16)
+    assert snapped[:, 0].tolist() == [2, 4, 256, round(7 / 3 * 256)] and snapped[:, 1].tolist() == [2048] * 4
+    assert snapped.dtype == np.int64
+
+
+def test_clipping_keeps_the_part_inside_the_plane_as_a_polygon():
+    # x <= w cuts a triangle with one vertex beyond it into a quadrilateral.
+    tri = np.array([[0.0, 0.0, 0.0, 1.0], [3.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]])
+    poly = raster._clip_polygon(tri, [0])
+    assert np.allclose(poly, [[0, 0, 0, 1], [1, 0, 0, 1], [1, 2 / 3, 0, 1], [0, 1, 0, 1]])
+    assert raster._clip_polygon(tri + [5.0, 0, 0, 0], [0]) == []  # wholly beyond it
+    near = np.array([[0.0, 0.0, -2.0, 1.0], [0.5, 0.0, 0.0, 1.0], [0.0, 0.5, 0.0, 1.0]])  # v0 before the near plane
+    poly = raster._clip_polygon(near, [4])
+    assert len(poly) == 4 and all(v[2] >= -v[3] - 1e-12 for v in poly)
+    assert np.allclose(poly[0], [0.25, 0.0, -1.0, 1.0]) and np.allclose(poly[3], [0.0, 0.25, -1.0, 1.0])
+
+
+def test_coverage_culls_back_faces_and_empty_triangles_and_fans_clipped_ones():
+    ccw = clip_of([(2, 2), (10, 2), (2, 10)])
+    cw = ccw[[0, 2, 1]]
+    flat = clip_of([(2, 2), (6, 6), (10, 10)])
+    gone = clip_of([(20, 2), (30, 2), (20, 10)])  # wholly right of the viewport
+    cut = clip_of([(8, 8), (40, 8), (8, 12)])  # crosses the right side: a quadrilateral, 2 triangles
+    tris = raster.Triangles(np.stack([ccw, cw, flat, gone, cut]), np.array([True] * 5))
+    ids, v = raster.coverage_triangles(tris, 16, 16)
+    assert sorted(ids.tolist()) == [0, 4, 4]
+    first = v[ids.tolist().index(0)]
+    assert first.tolist() == [[512, 512], [2560, 512], [512, 2560]]
+    e1, e2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
+    assert ((e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) > 0).all()  # every one turned counter-clockwise
+    assert v[ids == 4][:, :, 0].max() == 16 * 256  # cut at the viewport's right side
+    mirrored = raster.Triangles(np.stack([ccw, cw]), np.array([False, False]))  # front faces clockwise
+    ids, v = raster.coverage_triangles(mirrored, 16, 16)
+    assert ids.tolist() == [1] and v[0].tolist() == [[512, 512], [2560, 512], [512, 2560]]
+
+
+@pytest.mark.parametrize("a, b, point, inside", [
+    ((0, 0), (8, 0), (4, 0), True),  # bottom edge (dx > 0, dy = 0): in
+    ((8, 8), (0, 8), (4, 8), False),  # top edge: out
+    ((0, 8), (0, 0), (0, 4), True),  # left edge (dy < 0): in
+    ((8, 0), (8, 8), (8, 4), False),  # right edge: out
+    ((0, 0), (8, 0), (4, 1), True), ((0, 0), (8, 0), (4, -1), False),  # strictly inside and outside
+])  # fmt: skip
+def test_edge_function_and_the_top_left_rule(a, b, point, inside):
+    assert bool(raster._edge_inside(*a, *b, *point)) is inside
+
+
+def covered_by_hand(v, px, py, offset):
+    """One probe against one snapped CCW triangle, in exact integers (the oracle)."""
+    sx, sy = px * 256 + round(offset[0] * 256), py * 256 + round(offset[1] * 256)
+    for k in range(3):
+        (ax, ay), (bx, by) = v[k], v[(k + 1) % 3]
+        e = (bx - ax) * (sy - ay) - (by - ay) * (sx - ax)
+        top_left = (by - ay) < 0 or ((by - ay) == 0 and (bx - ax) > 0)
+        if not (e > 0 or (e == 0 and top_left)):
+            return False
+    return True
+
+
+def test_rasterised_probes_are_exactly_the_covered_ones(rng):
+    width, height = 24, 20
+    points = rng.uniform(-3, [width + 3, height + 3], (60, 3, 2))
+    points[:10] = np.round(points[:10] * 2) / 2  # some through pixel centres and edges exactly
+    points[10:12] = [[[1, 1], [40, 1], [1, 30]], [[0.5, 0.5], [0.5, 19.5], [23.5, 0.5]]]  # large ones
+    tris = raster.Triangles(np.stack([clip_of(p, width=width, height=height) for p in points]), np.ones(60, bool))
+    ids, v = raster.coverage_triangles(tris, width, height)
+    t, px, py, p = raster.rasterise(ids, v, width, height)
+    got = set(zip(t.tolist(), px.tolist(), py.tolist(), p.tolist()))
+    expected = set()
+    for tid, tri in zip(ids.tolist(), v.tolist()):
+        xs, ys = [q[0] // 256 for q in tri], [q[1] // 256 for q in tri]
+        for y in range(max(0, min(ys)), min(height, max(ys) + 1)):
+            for x in range(max(0, min(xs)), min(width, max(xs) + 1)):
+                for k, offset in enumerate(raster.PROBES):
+                    if covered_by_hand(tri, x, y, offset):
+                        expected.add((tid, x, y, k))
+    assert len(got) == len(t)  # no probe twice
+    assert got == expected and len(expected) > 1000
+    assert raster.rasterise(ids[:0], v[:0], width, height)[0].size == 0
+
+
+def test_the_nearest_wins_and_a_24_bit_tie_goes_to_the_first_drawn():
+    square = [(2, 2), (10, 2), (10, 10)], [(2, 2), (10, 10), (2, 10)]
+    far = [clip_of(t, z=0.5) for t in square]
+    near = [clip_of(t, z=-0.5) for t in square]
+    tie = [clip_of(t, z=0.5 + 2.0 ** -27) for t in square]  # nearer by less than a 24-bit step... but later
+    clip = np.stack(far + near + tie)
+    tris = raster.Triangles(clip, np.ones(6, bool))
+    minv = raster.interpolation_matrices(clip, 16, 16)
+    seen = raster.visible(tris, minv, 16, 16)
+    inside = seen[5, 5]
+    assert set(inside.tolist()) <= {2, 3} and (seen[12, 12] == -1).all()
+    without_near = raster.Triangles(np.stack(far + tie), np.ones(4, bool))
+    seen = raster.visible(without_near, raster.interpolation_matrices(without_near.clip, 16, 16), 16, 16)
+    assert set(seen[5, 5].tolist()) <= {0, 1}  # the tie goes to the first drawn
+    depth = raster.window_depth(tris, minv, np.array([0, 2]), np.array([5.5, 5.5]), np.array([3.5, 3.5]))
+    assert np.allclose(depth, [0.75, 0.25])
+    assert raster.DEPTH_MAX == 2**24 - 1
+
+
+def test_window_depth_is_clamped_to_the_unit_range():
+    tri = np.stack([clip_of([(2, 2), (10, 2), (2, 10)], z=z) for z in (2.0,)])
+    minv = raster.interpolation_matrices(tri, 16, 16)
+    assert raster.window_depth(raster.Triangles(tri, np.ones(1, bool)), minv, np.array([0]), np.array([3.0]), np.array([3.0]))[0] == 1.0
+
+
+def test_probe_positions_are_gl_standard_4x_and_the_centre():
+    assert raster.PROBES == ((0.5, 0.5), (0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875))
+    assert raster.SUBPIXEL == 256
