@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from dodgeshade.sim.collision import overlaps_wall
@@ -566,3 +567,40 @@ def test_the_player_is_hidden_on_the_last_tick_of_an_even_blink():
     assert player_visible(p, s) is False
     s.invulnerable = 0
     assert player_visible(p, s) is True
+
+
+def test_pickup_and_respawn_reach_is_strict():
+    # Radii 0.25 + 0.25: the reach is 0.5, exact in binary, as are the positions below.
+    game = make_game(ITEMS, "[player]\nradius = 0.25\n[items]\nmax_on_board = 1\nradius = 0.25\nrespawn_delay_s = 0.0\n")
+    s, p = game.state, game.params
+    assert p.pickup_distance2 == 0.25
+    s.items[0].cell = p.item_cells.index((1, 3))
+    s.px, s.pz = 3.0, 1.5  # exactly 0.5 left of the item's centre (3.5, 1.5): touching, not reaching
+    game.step(0)
+    assert s.score == 0 and len(s.items) == 1
+    # Taken now; the other spawn point (3, 6), at (6.5, 3.5), is exactly 0.5 from the player: free to use.
+    s.px, s.pz = 3.5, 1.5
+    game.step(0)
+    assert s.score == 1
+    s.px, s.pz = 6.5, 3.0
+    game.step(0)
+    assert [it.cell for it in s.items] == [p.item_cells.index((3, 6))]
+
+
+def test_wander_headings_are_uniform_over_the_circle():
+    from dodgeshade.sim.rules import reset
+
+    game = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "wander"\n')
+    starts = [reset(game.params, seed).enemies[0] for seed in range(2000)]
+    turns = []
+    # A turn every tick, too slow to reach a wall: every heading is a timer turn.
+    wide = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 0.0167\nspeed = 0.01\n')
+    e = wide.state.enemies[0]
+    for _ in range(2000):
+        wide.step(0)
+        turns.append((e.hx, e.hz))
+    for headings in ([(e.hx, e.hz) for e in starts], turns):
+        hx, hz = np.array(headings).T
+        assert abs(hx.mean()) < 0.05 and abs(hz.mean()) < 0.05
+        quadrants = np.bincount((hx > 0) * 2 + (hz > 0), minlength=4) / len(hx)
+        assert (abs(quadrants - 0.25) < 0.03).all(), quadrants
