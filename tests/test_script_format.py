@@ -2,6 +2,8 @@
 message, with its line, since the message is what a user acts on; what parses and how; and
 the writer's lines read back by the parser."""
 
+import re
+
 import pytest
 
 from dodgeshade.errors import ScriptError
@@ -140,3 +142,40 @@ def test_a_file_that_is_not_utf8_is_refused_with_the_offset(tmp_path):
 def test_tick_events_and_scripts_default_to_nothing():
     assert (TickEvents().press, TickEvents().release, TickEvents().taps, TickEvents().line) == (0, 0, 0, 0)
     assert InputScript("p", SHA, 1, 2, 3).events == {}
+
+
+def test_read_script_names_the_file_in_every_message(tmp_path):
+    with pytest.raises(ScriptError) as caught:
+        read_script(tmp_path)
+    assert str(caught.value) == f"{tmp_path}: is a folder; give the path of an input script."
+    path = tmp_path / "bad.inputs"
+    path.write_text(H + "1 +lefft\n")
+    with pytest.raises(ScriptError) as caught:
+        read_script(path)
+    assert str(caught.value).startswith(f"{path}, line 7: unknown key event '+lefft'")
+
+
+@pytest.mark.parametrize("text, quoted", [
+    (H.replace("seed 3", "seed " + "9" * 80), "9" * 40),
+    (H + "x" * 80 + " +up\n", "x" * 40),
+    (H + "10 check " + "a" * 80 + "\n", "a" * 50),
+    (H.replace(SHA, "g" * 100), "g" * 70),
+    ("q" * 100 + " 1\n", "q" * 60),
+])  # fmt: skip
+def test_a_message_quotes_at_most_the_start_of_a_long_value(text, quoted):
+    with pytest.raises(ScriptError) as caught:
+        parse_script(text, "p")
+    assert f"found {quoted!r}" in str(caught.value)
+
+
+def test_only_plus_and_minus_prefix_a_held_key():
+    for word in ("Xup", "*up", "up", "++up"):
+        with pytest.raises(ScriptError, match=f"unknown key event '{re.escape(word)}'"):
+            parse_script(H + f"1 {word}\n", "p")
+
+
+def test_abandoning_a_script_whose_partial_file_is_gone_is_quiet(tmp_path):
+    writer = ScriptWriter(tmp_path / "run.inputs", config_sha256=SHA, seed=1, ticks=10, checkpoint_every=5)
+    writer._target.unlink()
+    writer.abandon()
+    assert list(tmp_path.iterdir()) == []
