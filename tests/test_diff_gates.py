@@ -225,3 +225,94 @@ def test_unreadable_pngs_are_user_errors(tmp_path):
     (tmp_path / "empty.png").write_bytes(b"")
     with pytest.raises(UserError, match="empty"):
         images.decode_png(tmp_path / "empty.png")
+
+
+@pytest.mark.parametrize("key, good, bad", [
+    ("threshold", (0, 255), (-1, 256)), ("hard_cap", (0, 255), (-1, 256)), ("blob_limit", (1, 2**31), (0, 2**31 + 1)),
+])  # fmt: skip
+def test_gate_ranges_include_both_ends(key, good, bad):
+    from dodgeshade.diff.gates import check_gate_value
+
+    lowest, highest = good
+    for value in good:
+        assert check_gate_value(key, value) == value
+    for value in bad:
+        with pytest.raises(ValueError) as caught:
+            check_gate_value(key, value)
+        assert str(caught.value) == f"expected a whole number from {lowest} to {highest}, found {value}"
+    for value in (1.5, "3", True):
+        with pytest.raises(ValueError) as caught:
+            check_gate_value(key, value)
+        assert str(caught.value) == f"expected a whole number from {lowest} to {highest}, found {value!r}"
+
+
+def test_fraction_messages_and_the_full_range():
+    assert parse_fraction(1.0) == 1.0 and parse_fraction("100%") == 1.0 and parse_fraction(" 50% ") == 0.5
+    form = 'expected a fraction such as 0.001 or a percentage such as "0.1%", found '
+    for bad in (True, "abc", [0.1]):
+        with pytest.raises(ValueError) as caught:
+            parse_fraction(bad)
+        assert str(caught.value) == form + repr(bad)
+    for bad in (1.5, "-1%", float("nan")):
+        with pytest.raises(ValueError) as caught:
+            parse_fraction(bad)
+        assert str(caught.value) == f"expected a fraction from 0 to 1 (0% to 100%), found {bad!r}"
+
+
+def test_percentages_are_written_with_three_significant_digits():
+    from dodgeshade.diff.gates import percent
+
+    assert [percent(f) for f in (0, 0.001, 0.5, 1 / 3, 1.0, 2.5e-6)] == ["0%", "0.1%", "50%", "33.3%", "100%", "0.00025%"]
+
+
+def test_an_identical_comparison_reports_zeros_everywhere():
+    from dodgeshade.diff.gates import identical_comparison
+
+    c = identical_comparison(4, 3, Gates(max_fraction=0.01, blob_limit=9, hard_cap=7))
+    assert c.as_dict() == {
+        "identical": True, "passed": True, "size": [4, 3],
+        "gates": [{"gate": "fraction", "passed": True, "value": 0, "limit": 0.01, "why": "identical pixels"},
+                  {"gate": "blob", "passed": True, "value": 0, "limit": 9, "why": "identical pixels"},
+                  {"gate": "hard_cap", "passed": True, "value": 0, "limit": 7, "why": "identical pixels"}],
+        "metrics": {"max_error": 0, "mean_error": 0.0, "rmse": 0.0, "psnr_db": None, "ssim": 1.0, "flip": None,
+                    "changed_pixels": 0, "over_pixels": 0, "over_fraction": 0.0, "largest_blob_pixels": 0},
+        "largest_blob": None, "worst_pixel": None,
+    }  # fmt: skip
+    assert c.failed == [] and c.badness() == (0, 0, 0, 0.0)
+
+
+def test_a_failing_comparison_as_a_record():
+    a = base_frame(20, 30)
+    b = with_sprite(a, 10, 5, size=4, counts=40)
+    b[0, 0] = shifted(a[0:1, 0:1], 100)[0, 0]
+    c = compare(a, b, Gates(max_fraction="10%"), flip=False)
+    record = c.as_dict()
+    assert record["identical"] is False and record["passed"] is False and record["size"] == [30, 20]
+    assert record["largest_blob"] == {"pixels": 16, "box": [10, 5, 13, 8], "blobs": 2}
+    assert record["worst_pixel"] == [0, 0] and record["metrics"]["max_error"] == 100
+    assert [g["gate"] for g in record["gates"]] == ["fraction", "blob", "hard_cap"]
+    assert [(g["passed"], g["value"], g["limit"]) for g in record["gates"]] == [
+        (True, 17 / 600, 0.1), (False, 16, 16), (False, 100, 64)]
+    assert record["gates"][2]["why"] == "the largest difference is 100 counts, at pixel (0, 0); no pixel may differ by more than 64"
+    assert record["gates"][0]["why"] == "17 of 600 pixels (2.83%) differ by more than 3 counts; at most 10% may"
+    assert c.badness() == (2, 17, 100, c.metrics["rmse"])
+    assert c.blob.describe_box() == "x 10-13, y 5-8"
+
+
+def test_gates_describe_themselves_and_replace_one_value():
+    g = Gates().replace(threshold=5)
+    assert (g.threshold, g.max_fraction, g.blob_limit, g.hard_cap) == (5, 0.001, 16, 64)
+    assert g.as_dict() == {"threshold": 5, "max_fraction": 0.001, "blob_limit": 16, "hard_cap": 64}
+    assert g.describe() == ("over = a channel off by more than 5 counts; at most 0.1% over; "
+                            "blobs under 16 pixels; no pixel off by more than 64")
+    with pytest.raises(ValueError):
+        Gates().replace(hard_cap=300)
+
+
+def test_among_one_pixel_blobs_the_first_in_reading_order_is_reported():
+    mask = np.zeros((6, 9), bool)
+    mask[1, 7] = mask[3, 2] = mask[5, 5] = True
+    assert largest_blob(mask) == type(largest_blob(mask))(1, (7, 1, 7, 1), 3)
+    mask[4, 3] = True  # touching (3, 2) at a corner: one blob of 2
+    blob = largest_blob(mask)
+    assert (blob.pixels, blob.box, blob.blobs) == (2, (2, 3, 3, 4), 3)
