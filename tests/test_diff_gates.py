@@ -262,7 +262,8 @@ def test_fraction_messages_and_the_full_range():
 def test_percentages_are_written_with_three_significant_digits():
     from dodgeshade.diff.gates import percent
 
-    assert [percent(f) for f in (0, 0.001, 0.5, 1 / 3, 1.0, 2.5e-6)] == ["0%", "0.1%", "50%", "33.3%", "100%", "0.00025%"]
+    fractions = (0, 0.001, 0.5, 1 / 3, 1.0, 2.5e-6)
+    assert [percent(f) for f in fractions] == ["0%", "0.1%", "50%", "33.3%", "100%", "0.00025%"]
 
 
 def test_an_identical_comparison_reports_zeros_everywhere():
@@ -293,7 +294,8 @@ def test_a_failing_comparison_as_a_record():
     assert [g["gate"] for g in record["gates"]] == ["fraction", "blob", "hard_cap"]
     assert [(g["passed"], g["value"], g["limit"]) for g in record["gates"]] == [
         (True, 17 / 600, 0.1), (False, 16, 16), (False, 100, 64)]
-    assert record["gates"][2]["why"] == "the largest difference is 100 counts, at pixel (0, 0); no pixel may differ by more than 64"
+    assert record["gates"][2]["why"] == ("the largest difference is 100 counts, at pixel (0, 0); "
+                                         "no pixel may differ by more than 64")
     assert record["gates"][0]["why"] == "17 of 600 pixels (2.83%) differ by more than 3 counts; at most 10% may"
     assert c.badness() == (2, 17, 100, c.metrics["rmse"])
     assert c.blob.describe_box() == "x 10-13, y 5-8"

@@ -157,7 +157,8 @@ def test_a_full_disk_is_a_clear_error_and_nothing_is_marked_complete(tmp_path):
     disk = tmp_path / "small"
     disk.mkdir()
     require_system(os.geteuid() == 0 and shutil.which("mount") is not None, "mount, run as root", "mount")
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)], capture_output=True, text=True)
+    mount = ["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)]
+    mounted = subprocess.run(mount, capture_output=True, text=True)
     require_system(mounted.returncode == 0, f"a small tmpfs mount (mount said: {mounted.stderr.strip()})", "mount")
     try:
         result = run_cli("render", DEFAULT, "--out", disk / "out", *RUN)

@@ -13,7 +13,8 @@ TESTS = Path(__file__).resolve().parent
 
 def test_a_missing_dependency_fails_under_ci_naming_the_package(monkeypatch):
     monkeypatch.setenv("CI", "true")
-    with pytest.raises(pytest.fail.Exception, match=r"needs xdotool \(Debian package xdotool: apt-get install xdotool\)"):
+    message = r"needs xdotool \(Debian package xdotool: apt-get install xdotool\)"
+    with pytest.raises(pytest.fail.Exception, match=message):
         require_system(False, "xdotool", "xdotool")
     require_system(True, "xdotool", "xdotool")  # present: nothing happens
 

@@ -146,7 +146,8 @@ def test_the_nearest_wins_and_a_24_bit_tie_goes_to_the_first_drawn():
 def test_window_depth_is_clamped_to_the_unit_range():
     tri = np.stack([clip_of([(2, 2), (10, 2), (2, 10)], z=z) for z in (2.0,)])
     minv = raster.interpolation_matrices(tri, 16, 16)
-    assert raster.window_depth(raster.Triangles(tri, np.ones(1, bool)), minv, np.array([0]), np.array([3.0]), np.array([3.0]))[0] == 1.0
+    tris = raster.Triangles(tri, np.ones(1, bool))
+    assert raster.window_depth(tris, minv, np.array([0]), np.array([3.0]), np.array([3.0]))[0] == 1.0
 
 
 def test_probe_positions_are_gl_standard_4x_and_the_centre():

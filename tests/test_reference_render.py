@@ -12,7 +12,7 @@ from dodgeshade.reference import raster
 from dodgeshade.accuracy import scenes as s
 from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
 from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare
-from dodgeshade.reference.render import ReferenceRenderer, resolve
+from dodgeshade.reference.render import ReferenceRenderer
 
 from conftest import ROOT
 

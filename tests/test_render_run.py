@@ -81,7 +81,8 @@ def test_osmesa_and_egl_render_the_same_frames(tmp_path):
     outs = {}
     for platform in ("osmesa", "egl"):
         outs[platform] = tmp_path / platform
-        result = run_cli("render", TINY, "--out", outs[platform], "--frames", "0:40:8", "--size", "96x72", "--platform", platform)
+        result = run_cli("render", TINY, "--out", outs[platform], "--frames", "0:40:8", "--size", "96x72",
+                         "--platform", platform)
         assert result.returncode == 0, result.stderr
         assert json.loads((outs[platform] / "manifest.json").read_text())["platform"] == platform
     for name in same_frame_names(outs["osmesa"], outs["egl"], 5):

@@ -421,7 +421,8 @@ def test_each_tap_toggles_only_its_own_setting_and_held_keys_are_recorded():
         game.step(UP | LEFT, tap)
         after = {"flat": s.flat, "party": s.party, "paused": s.paused}
         assert after[name] != dict(zip(("flat", "party", "paused"), before))[name]
-        assert [v for k, v in after.items() if k != name] == [v for k, v in zip(("flat", "party", "paused"), before) if k != name]
+        others = [k for k in after if k != name]
+        assert [after[k] for k in others] == [dict(zip(("flat", "party", "paused"), before))[k] for k in others]
         assert s.camera_mode == before[3] and s.held == UP | LEFT
     game.step(RIGHT, TAP_C)
     assert (s.flat, s.party, s.paused, s.camera_mode, s.held) == (True, True, True, 1, RIGHT)
@@ -560,7 +561,8 @@ def test_a_respawn_takes_the_one_free_cell_that_is_not_under_the_player():
 
 
 def test_the_player_is_hidden_on_the_last_tick_of_an_even_blink():
-    game = make_game(TOUCH, '[enemies]\nbehaviour = "patrol"\nspeed = 0.0\n[game]\nblink_s = 0.1\ninvulnerable_s = 0.5\n')
+    text = '[enemies]\nbehaviour = "patrol"\nspeed = 0.0\n[game]\nblink_s = 0.1\ninvulnerable_s = 0.5\n'
+    game = make_game(TOUCH, text)
     p, s = game.params, game.state
     assert (p.invulnerable_ticks, p.blink_ticks) == (30, 6)
     s.invulnerable = 1  # 29 ticks in: blink interval 4, an even one
@@ -571,7 +573,8 @@ def test_the_player_is_hidden_on_the_last_tick_of_an_even_blink():
 
 def test_pickup_and_respawn_reach_is_strict():
     # Radii 0.25 + 0.25: the reach is 0.5, exact in binary, as are the positions below.
-    game = make_game(ITEMS, "[player]\nradius = 0.25\n[items]\nmax_on_board = 1\nradius = 0.25\nrespawn_delay_s = 0.0\n")
+    game = make_game(ITEMS, "[player]\nradius = 0.25\n[items]\nmax_on_board = 1\nradius = 0.25\n"
+                            "respawn_delay_s = 0.0\n")
     s, p = game.state, game.params
     assert p.pickup_distance2 == 0.25
     s.items[0].cell = p.item_cells.index((1, 3))

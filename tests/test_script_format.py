@@ -33,11 +33,13 @@ HASH_FORM = "a checkpoint is 'TICK check HASH' with a state hash of 32 hex digit
     (H.replace("seed 3", "sed 3"), f"play.inputs, line 3: unknown header key 'sed'; the header keys are {KEYS}. "
                                    'Did you mean "seed"?'),
     (H.replace("seed 3", "zzz 3"), f"play.inputs, line 3: unknown header key 'zzz'; the header keys are {KEYS}."),
-    (H.replace("seed 3\n", "seed 3\nseed 4\n"), "play.inputs, line 4: header key 'seed' is given twice (first on line 3)."),
+    (H.replace("seed 3\n", "seed 3\nseed 4\n"),
+     "play.inputs, line 4: header key 'seed' is given twice (first on line 3)."),
     (H.replace("---\n", ""), "play.inputs: has no '---' line ending the header."),
     (H.replace("ticks 100\n", ""),
      "play.inputs: the header has no 'ticks' line (it needs config_sha256, seed, ticks, checkpoint_every)."),
-    (H.replace(SHA, "AB" * 32), f"play.inputs, line 2: config_sha256 must be 64 lowercase hex digits, found '{'AB' * 32}'."),
+    (H.replace(SHA, "AB" * 32),
+     f"play.inputs, line 2: config_sha256 must be 64 lowercase hex digits, found '{'AB' * 32}'."),
     (H.replace("seed 3", "seed -1"), f"play.inputs, line 3: seed must be {SEED_RANGE}, found '-1'."),
     (H.replace("seed 3", f"seed {2**63}"), f"play.inputs, line 3: seed must be {SEED_RANGE}, found '{2**63}'."),
     (H.replace("ticks 100", "ticks 100000001"),
@@ -45,7 +47,8 @@ HASH_FORM = "a checkpoint is 'TICK check HASH' with a state hash of 32 hex digit
     (H.replace("checkpoint_every 10", "checkpoint_every x"),
      "play.inputs, line 5: checkpoint_every must be an integer from 0 to 100000000, found 'x'."),
     (H + "x +up\n", "play.inputs, line 7: a line starts with its tick (an integer), found 'x'."),
-    (H + "5 +up\n\n# c\n3 -up\n", "play.inputs, line 10: tick 3 comes after tick 5 (line 7); lines must be in tick order."),
+    (H + "5 +up\n\n# c\n3 -up\n",
+     "play.inputs, line 10: tick 3 comes after tick 5 (line 7); lines must be in tick order."),
     (H + "5\n", "play.inputs, line 7: tick 5 has no event; expected key events (+down, +left, +right, +up, -down, "
                 "-left, -right, -up, c, f, p, space) or 'check HASH'."),
     (H + "101 check " + "0" * 32 + "\n",
@@ -81,7 +84,8 @@ def test_a_full_script_parses_into_its_header_events_and_checkpoints():
     assert sorted(s.events) == [0, 3, 99999999]
     first, third, last = s.events[0], s.events[3], s.events[99999999]
     assert (first.press, first.release, first.taps, first.line) == (UP | RIGHT, 0, TAP_P, 12)  # two lines, one tick
-    assert (third.press, third.release, third.taps, third.line) == (DOWN | LEFT, UP | RIGHT | DOWN, TAP_F | TAP_C | TAP_SPACE, 16)
+    assert (third.press, third.release, third.line) == (DOWN | LEFT, UP | RIGHT | DOWN, 16)
+    assert third.taps == TAP_F | TAP_C | TAP_SPACE
     assert (last.press, last.release, last.taps) == (0, LEFT, 0)
     assert s.checkpoints == {3: "0123456789abcdef" * 2, 10**8: "f" * 32}
     assert s.checkpoint_lines == {3: 18, 10**8: 20}
@@ -105,13 +109,15 @@ def test_a_checkpoint_may_sit_at_the_script_length_and_ticks_zero_has_no_events(
 
 def test_header_text_and_event_lines_are_what_the_parser_reads():
     head = header_text(config_sha256=SHA, seed=5, ticks=42, checkpoint_every=7, source="play")
-    assert head == f"dodgeshade-inputs 1\nconfig_sha256 {SHA}\nseed 5\nticks 0000000042\ncheckpoint_every 7\nsource play\n---\n"
+    assert head == (f"dodgeshade-inputs 1\nconfig_sha256 {SHA}\nseed 5\nticks 0000000042\ncheckpoint_every 7\n"
+                    "source play\n---\n")
     assert event_line(4, UP | LEFT, DOWN, TAP_SPACE | TAP_F) == "4 -down +up +left f space\n"
     assert event_line(4, 0, 0, 0) is None
     assert event_line(0, 0, 0, TAP_C) == "0 c\n"
     assert checkpoint_line(12, "e" * 32) == f"12 check {'e' * 32}\n"
     s = parse_script(head + event_line(4, UP | LEFT, DOWN, TAP_SPACE | TAP_F) + checkpoint_line(12, "e" * 32), "p")
-    assert (s.ticks, s.source, s.events[4].press, s.events[4].release, s.events[4].taps) == (42, "play", UP | LEFT, DOWN, TAP_SPACE | TAP_F)
+    four = s.events[4]
+    assert (s.ticks, s.source, four.press, four.release, four.taps) == (42, "play", UP | LEFT, DOWN, TAP_SPACE | TAP_F)
     assert s.checkpoints == {12: "e" * 32}
 
 

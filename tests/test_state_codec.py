@@ -2,7 +2,6 @@
 round-trips, the byte layout is the documented one, and damaged files are clear errors."""
 
 import dataclasses
-import json
 import struct
 
 import pytest
