@@ -99,3 +99,146 @@ def test_seed_choices_one_at_a_time():
     V_side = np.array([[0.0, 0.0, -1.0]])  # fragment straight ahead
     assert sh.shade(V_side * 3, tilted, KA, KD, KS, 1.0, behind)[0].max() == 0.0
     assert sh.shade(V_side * 3, tilted, KA, KD, KS, 1.0, behind, sh.Model(highlight_behind=True))[0].max() > 0.05
+
+
+def test_attenuation_is_one_over_kc_plus_kl_d_plus_kq_d_squared():
+    k = np.array([1.5, 0.25, 0.125])
+    d2 = np.array([0.0, 4.0, 16.0])
+    assert sh.attenuation(k, d2).tolist() == [1 / 1.5, 1 / (1.5 + 0.5 + 0.5), 1 / (1.5 + 1.0 + 2.0)]
+
+
+def test_one_light_classic_terms_and_the_seed_clamps():
+    N = np.array([[0.0, 0.0, 1.0]] * 3)
+    V = np.array([[0.0, 0.0, 1.0]] * 3)
+    L = np.array([[0.0, 0.0, 1.0], [0.0, 0.6, 0.8], [0.0, 0.0, -1.0]])  # head on, tilted, behind
+    att = np.array([1.0, 2.0, 1.0])
+    color, kd, ks = np.array([1.0, 0.5, 0.25]), np.full(3, 0.5), np.full(3, 0.25)
+    out = sh.one_light(N, V, L, color, att, kd, ks, 4.0)
+    R_tilted_dot_V = 2 * 0.8 * 1.0 - 0.8  # R = 2 (N.L) N - L = (0, -0.6, 0.8): R.V = 0.8
+    assert np.allclose(out[0], color * (0.5 + 0.25))
+    assert np.allclose(out[1], color * 2.0 * (0.5 * 0.8 + 0.25 * R_tilted_dot_V**4))
+    assert (out[2] == 0).all()  # behind: neither diffuse nor a highlight
+    clamped = sh.Model(per_light_clamps=True)
+    bright = sh.one_light(N[:1], V[:1], L[:1], np.full(3, 3.0), np.ones(1), kd, ks, 4.0, clamped)
+    assert np.allclose(bright, 1.0 + 0.5)  # diffuse 1.5 clamped to 1, specular 0.75 to 0.5
+    dim = sh.one_light(N[:1], V[:1], L[:1], np.full(3, 0.1), np.ones(1), kd, ks, 4.0, clamped)
+    assert np.allclose(dim, 0.1 * 0.75)  # within the clamps: untouched
+    seed = sh.one_light(N[1:2], V[1:2], L[1:2], color, np.ones(1), kd, ks, 64.0, sh.Model(exponent_0_8=True))
+    assert np.allclose(seed, color * (0.5 * 0.8 + 0.25 * R_tilted_dot_V**0.8))
+
+
+def test_a_highlight_needs_the_light_in_front_and_r_dot_v_clamps_at_zero():
+    N = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    L = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    V = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])  # the second eye looks against R
+    ks, kd = np.full(3, 0.5), np.zeros(3)
+    out = sh.one_light(N, V, L, np.ones(3), np.ones(2), kd, ks, 0.0)  # n = 0: max(R.V, 0)^0 = 1 wherever lit
+    assert np.allclose(out, 0.5)
+    grazing = sh.one_light(N[:1], V[:1], np.array([[1.0, 0.0, 0.0]]), np.ones(3), np.ones(1), kd, ks, 0.0)
+    assert (grazing == 0).all()  # N.L = 0: not lit, not highlighted
+
+
+def test_shade_adds_ambient_times_ka_and_clamps_to_one():
+    P = np.array([[0.0, 0.0, -2.0]])
+    N = np.array([[0.0, 0.0, 1.0]])
+    lights = sh.EyeLights(np.array([0.5, 0.25, 1.0]), np.array([0.0, 0.0, 1.0]), np.zeros(3),
+                          np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]), np.zeros((2, 3)), np.ones((2, 3)))  # fmt: skip
+    assert np.allclose(sh.shade(P, N, np.array([0.5, 2.0, 0.5]), KD, KS, 8.0, lights), [0.25, 0.5, 0.5])
+    hot = sh.EyeLights(np.full(3, 10.0), lights.dir_direction, lights.dir_color, lights.point_positions,
+                       lights.point_colors, lights.point_attenuations)  # fmt: skip
+    assert (sh.shade(P, N, KA, KD, KS, 8.0, hot) == 1.0).all()
+    negative = sh.EyeLights(np.full(3, -1.0), lights.dir_direction, lights.dir_color, lights.point_positions,
+                            lights.point_colors, lights.point_attenuations)  # fmt: skip
+    assert (sh.shade(P, N, KA, KD, KS, 8.0, negative) == 0.0).all()
+
+
+def test_point_lights_use_the_models_own_formulas_in_shade():
+    P = np.array([[0.0, 0.0, -2.0]])
+    N = np.array([[0.0, 0.0, 1.0]])
+    positions = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 99.0]])
+    colors, constant = np.array([[0.1, 0.1, 0.1], [0.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    lights = sh.EyeLights(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), positions, colors, constant)
+    kd, ks = np.full(3, 0.5), np.full(3, 0.25)
+    # Light 1 two units in front, head on: diffuse 0.5, R.V = 1, specular 0.25; the seed's 5/d = 2.5
+    # and exponent 0.8 (1^0.8 = 1); no clamp reached.
+    assert np.allclose(sh.shade(P, N, KA, kd, ks, 8.0, lights), 0.1 * 0.75)
+    assert np.allclose(sh.shade(P, N, KA, kd, ks, 8.0, lights, sh.Model(attenuation_5_over_d=True)), 0.1 * 2.5 * 0.75)
+
+
+def test_a_light_just_off_the_tangent_plane_lights_and_one_in_it_does_not():
+    N = np.array([[0.0, 0.0, 1.0]] * 2)
+    P = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, -1e-3]])  # 1 unit from light 1 at the origin
+    colors, constant = np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    dark = sh.EyeLights(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), np.zeros((2, 3)), colors, constant)
+    color = sh.shade(P, N, KA, np.full(3, 1.0), np.zeros(3), 1.0, dark)
+    assert (color[0] == 0).all()  # N.L d = 0 <= eps
+    assert np.allclose(color[1], 1e-3, rtol=1e-3)  # N.L = 1e-3: lit, however faintly
+
+
+def test_position_eps_is_relative_beyond_one_unit():
+    eps = sh.position_eps(np.array([[0.0, 0.0, 0.5], [0.0, 3.0, 4.0]]))
+    assert eps.tolist() == [sh.POSITION_EPS, 5 * sh.POSITION_EPS]
+
+
+def test_a_light_within_eps_of_the_fragment_lights_it_along_the_normal():
+    N = np.array([[0.0, 1.0, 0.0]] * 3)
+    eps = np.full(3, 1e-3)
+    P = np.array([[0.0, 0.0, 0.0], [1e-3, 0.0, 0.0], [0.0, 0.0, 3.0]])
+    L, d2 = sh.point_direction(np.zeros(3), P, N, eps)
+    assert np.allclose(L, [[0, 1, 0], [0, 1, 0], [0, 0, -1]]) and np.allclose(d2, [0.0, 1e-6, 9.0])
+
+
+def test_safe_normalize_at_exactly_tiny():
+    v = np.array([[1e-6, 0.0, 0.0], [0.0, 3.0, 4.0]])  # |v|^2 = 1e-12 = TINY: no direction
+    assert np.allclose(sh.safe_normalize(v, np.array([1.0, 0.0, 0.0]))[0], [1, 0, 0])
+    assert sh.safe_normalize(v, np.zeros(3))[1].tolist() == [0.0, 0.6, 0.8]
+
+
+@pytest.mark.parametrize("n", [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0), s.unit((0.3, -0.4, 0.5)), s.unit((0.2, 0.9, -0.1)),
+                               s.unit((-1.0, 1e-9, -1e-12))])  # fmt: skip
+def test_the_tangent_from_a_normal_is_a_unit_vector_at_right_angles(n):
+    t = sh.tangent_from_normal(np.array([n]))[0]
+    assert np.linalg.norm(t) == pytest.approx(1.0) and abs(np.dot(t, n)) < 1e-12
+    assert np.allclose(sh.tangent_from_normal(np.array([[0.0, 0.0, 1.0]]))[0], [1, 0, 0])
+    assert np.allclose(sh.tangent_from_normal(np.array([[0.0, 0.0, -1.0]]))[0], [1, 0, 0])
+
+
+def test_a_mapped_normal_turns_by_the_uv_frame_and_its_handedness():
+    N = np.array([[0.0, 0.0, 1.0]] * 4)
+    tangent = np.array([[1.0, 0.0, 0.5]] * 4)  # not at right angles: Gram-Schmidt keeps (1, 0, 0)
+    sign = np.array([1.0, 1.0, -1.0, 1.0])
+    m = np.array([[0.0, 0.0, 1.0], [0.6, 0.8, 0.0], [0.6, 0.8, 0.0], [0.0, 0.0, 0.0]])
+    out = sh.mapped_normal_classic(N, tangent, sign, m)
+    assert np.allclose(out, [[0, 0, 1], [0.6, 0.8, 0], [0.6, -0.8, 0], [0, 0, 1]])  # m = 0 falls back to N
+    along = sh.mapped_normal_classic(N[:1], np.array([[0.0, 0.0, 2.0]]), sign[:1], m[1:2])  # tangent along N
+    assert np.allclose(along, [[0.6, 0.8, 0.0]])  # the frame from N alone: T = (1, 0, 0)
+
+
+def test_the_seed_mapped_normal_goes_to_eye_space_by_the_normal_matrix():
+    N = np.array([[0.0, 0.0, 1.0]])
+    turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 90 degrees about z
+    out = sh.mapped_normal_seed(N, np.array([[0.0, 0.0, 2.0]]), turn, np.array([[0.0, 3.0, 4.0]]))
+    assert np.allclose(out, [[-0.6, 0.0, 0.8]])  # +Z object normal: the seed's rotation is I; then turned
+    fallback = sh.mapped_normal_seed(N, np.zeros((1, 3)), np.zeros((3, 3)), np.array([[0.0, 0.0, 1.0]]))
+    assert np.allclose(fallback, N)
+
+
+def test_the_footprint_is_half_the_log2_of_the_larger_squared_derivative():
+    dx = np.array([[0.25, 0.0], [0.0, 0.0], [1.0, 1.0]])
+    dy = np.array([[0.0, 0.5], [0.0, 0.0], [0.0, 0.0]])
+    assert sh.footprint_log2(dx, dy).tolist() == [-1.0, 0.5 * math.log2(sh.TINY), 0.5]
+
+
+def test_eye_lights_are_the_frames_lights_in_eye_space():
+    view = np.array([[0.0, -1.0, 0.0, 1.0], [1.0, 0.0, 0.0, 2.0], [0.0, 0.0, 1.0, 3.0], [0.0, 0.0, 0.0, 1.0]])
+    frame = s.frame([], directional=DirectionalLight((1.0, 0.0, 0.0), (0.5, 0.5, 0.5)),
+                    points=(PointLight((1.0, 0.0, 0.0), (0.9, 0.8, 0.7), (1.0, 0.2, 0.1)), s.OFF))  # fmt: skip
+    from dataclasses import replace
+
+    lights = sh.EyeLights.of(replace(frame, view=view, ambient=(0.1, 0.2, 0.3)))
+    assert lights.ambient.tolist() == [0.1, 0.2, 0.3] and lights.dir_color.tolist() == [0.5, 0.5, 0.5]
+    assert lights.dir_direction.tolist() == [0.0, 1.0, 0.0]  # turned, not moved
+    assert lights.point_positions[0].tolist() == [1.0, 3.0, 3.0]  # turned and moved
+    assert lights.point_colors[0].tolist() == [0.9, 0.8, 0.7]
+    assert lights.point_attenuations[0].tolist() == [1.0, 0.2, 0.1]
+    assert lights.point_positions.shape == (2, 3)
