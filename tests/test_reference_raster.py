@@ -153,3 +153,66 @@ def test_window_depth_is_clamped_to_the_unit_range():
 def test_probe_positions_are_gl_standard_4x_and_the_centre():
     assert raster.PROBES == ((0.5, 0.5), (0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875))
     assert raster.SUBPIXEL == 256
+
+
+def test_barycentrics_sum_to_one_at_any_point():
+    tri = np.stack([clip_of([(2, 2)], 1.0)[0], clip_of([(12, 3)], 2.0)[0], clip_of([(5, 13)], 4.0)[0]])
+    minv = np.repeat(raster.interpolation_matrices(tri[None], 16, 16), 2, axis=0)
+    b = raster.barycentrics(minv, np.array([6.0, 20.0]), np.array([5.0, -3.0]))  # inside, and far outside
+    assert b.shape == (2, 3) and np.allclose(b.sum(axis=1), 1.0)
+    c = raster.plane_coordinates(minv, np.array([6.0, 20.0]), np.array([5.0, -3.0]))
+    assert np.allclose(b, c / c.sum(axis=1)[:, None]) and not np.allclose(b[0], b[1])
+
+
+def test_a_vertex_on_a_clip_plane_stays_and_a_triangle_inside_stays_whole():
+    on = np.array([[1.0, 0.0, 0.0, 1.0], [0.0, 0.5, 0.0, 1.0], [0.0, -0.5, 0.0, 1.0]])  # v0 on x = w
+    assert np.array_equal(np.array(raster._clip_polygon(on, [0])), on)
+    inside = on * [0.5, 1, 1, 1]
+    assert np.array_equal(np.array(raster._clip_polygon(inside, [0, 1, 2, 3, 4, 5])), inside)
+    # Two vertices on the plane and one beyond: what is left lies on the plane (no area; culled later).
+    edge = np.array([[1.0, 0.5, 0.0, 1.0], [1.0, -0.5, 0.0, 1.0], [2.0, 0.0, 0.0, 1.0]])
+    left = np.array(raster._clip_polygon(edge, [0]))
+    assert len(left) == 4 and np.array_equal(left[:, 0], left[:, 3])
+    assert sorted(left[:, 1].tolist()) == [-0.5, -0.5, 0.5, 0.5]
+    # Entering and leaving through a plane: each crossing gives one new vertex on it.
+    through = np.array([[2.0, 0.0, 0.0, 1.0], [0.0, 0.5, 0.0, 1.0], [0.0, -0.5, 0.0, 1.0]])
+    poly = np.array(raster._clip_polygon(through, [0]))
+    assert len(poly) == 4 and np.allclose(poly[:, 0], [1.0, 0.0, 0.0, 1.0])
+    assert np.allclose(poly[0], [1.0, 0.25, 0.0, 1.0]) and np.allclose(poly[3], [1.0, -0.25, 0.0, 1.0])
+
+
+def test_visible_is_the_nearest_covering_triangle_at_every_probe(rng):
+    width, height = 20, 16
+    n = 24
+    points = rng.uniform(-2, [width + 2, height + 2], (n, 3, 2))
+    depth = rng.uniform(-0.9, 0.9, (n, 3))  # tilted planes that cross each other
+    clip = np.stack([np.concatenate([clip_of(p, width=width, height=height)[:, :2], depth[i][:, None],
+                                     np.ones((3, 1))], axis=1) for i, p in enumerate(points)])  # fmt: skip
+    tris = raster.Triangles(clip, np.ones(n, bool))
+    minv = raster.interpolation_matrices(clip, width, height)
+    seen = raster.visible(tris, minv, width, height)
+    assert seen.shape == (height, width, 5) and seen.dtype == np.int64
+    ids, v = raster.coverage_triangles(tris, width, height)
+    t, px, py, p = raster.rasterise(ids, v, width, height)
+    offsets = np.array(raster.PROBES)
+    z = raster.window_depth(tris, minv, t, px + offsets[p, 0], py + offsets[p, 1])
+    zq = np.round(z * raster.DEPTH_MAX).astype(np.int64)
+    expected = np.full((height, width, 5), -1)
+    best = {}
+    for k in range(len(t)):
+        key = (int(py[k]), int(px[k]), int(p[k]))
+        if key not in best or (zq[k], t[k]) < best[key]:
+            best[key] = (zq[k], t[k])
+    for (y, x, probe), (_, tid) in best.items():
+        expected[y, x, probe] = tid
+    assert np.array_equal(seen, expected) and len(best) > 500
+    assert len(set(expected[..., 0].ravel().tolist())) > 8  # many triangles win somewhere
+    centre = raster.visible(tris, minv, width, height, probes=((0.5, 0.5),))
+    assert centre.shape == (height, width, 1) and np.array_equal(centre[..., 0], expected[..., 0])
+
+
+def test_window_depth_clamps_below_zero_too():
+    tri = clip_of([(2, 2), (10, 2), (2, 10)], z=-2.0)[None]
+    minv = raster.interpolation_matrices(tri, 16, 16)
+    tris = raster.Triangles(tri, np.ones(1, bool))
+    assert raster.window_depth(tris, minv, np.array([0]), np.array([3.0]), np.array([3.0]))[0] == 0.0

@@ -131,3 +131,11 @@ def test_the_reference_resolves_random_sample_sets_as_gl_does(gl_resolve):
     assert np.array_equal(resolve(samples), gl)
     naive = np.round(samples.mean(axis=2)).astype(np.uint8)
     assert 0.05 < (naive != gl).mean() < 0.12  # the sets a plain rounding gets wrong are many
+
+
+def test_eight_bit_storage_rounds_to_nearest_and_clamps():
+    from dodgeshade.reference.render import to_unorm8
+
+    x = np.array([-0.5, 0.0, 0.5 / 255, 1.49 / 255, 1.51 / 255, 0.5, 254.5 / 255 + 1e-9, 1.0, 3.0])
+    out = to_unorm8(x)
+    assert out.dtype == np.uint8 and out.tolist() == [0, 0, 0, 1, 2, 128, 255, 255, 255]
