@@ -216,3 +216,55 @@ def test_window_depth_clamps_below_zero_too():
     minv = raster.interpolation_matrices(tri, 16, 16)
     tris = raster.Triangles(tri, np.ones(1, bool))
     assert raster.window_depth(tris, minv, np.array([0]), np.array([3.0]), np.array([3.0]))[0] == 0.0
+
+
+def covered_centres(v):
+    """Pixel-centre probes covered by snapped CCW triangles v (subpixel units)."""
+    v = np.array(v, dtype=np.int64)
+    t, px, py, p = raster.rasterise(np.arange(len(v)), v, 16, 16, probes=((0.5, 0.5),))
+    return sorted(zip(t.tolist(), px.tolist(), py.tolist()))
+
+
+def test_the_top_left_rule_at_the_smallest_steps():
+    # A bottom edge one subpixel long through pixel (0, 0)'s centre (128, 128), which is also on the
+    # triangle's left edge: in. A sample one unit inside an edge that is not top-left: in.
+    assert (0, 0, 0) in covered_centres([[[128, 128], [129, 128], [128, 1000]]])
+    assert (0, 0, 0) in covered_centres([[[127, 127], [129, 128], [0, 1000]]])
+    # The same centre on a top edge: out.
+    assert (0, 0, 0) not in covered_centres([[[129, 128], [128, 128], [129, -1000]]])
+
+
+def test_snapping_divides_by_w():
+    tri = np.stack([clip_of([(2, 2), (10, 2), (2, 10)], w=2.0)])
+    ids, v = raster.coverage_triangles(raster.Triangles(tri, np.ones(1, bool)), 16, 16)
+    assert v.tolist() == [[[512, 512], [2560, 512], [512, 2560]]]
+
+
+def test_the_smallest_front_face_is_kept_and_zero_area_is_dropped_either_way():
+    # Clip coordinates whose window positions are exact subpixels: area 1 (in 1/256^2 units, doubled).
+    def sub(points):
+        return clip_of([(x / 256, y / 256) for x, y in points])
+
+    tiny = sub([(1000, 1000), (1001, 1000), (1000, 1001)])
+    flat = sub([(1000, 1000), (1100, 1000), (1200, 1000)])
+    for front_ccw, kept in ((True, [0]), (False, [])):
+        ids, _ = raster.coverage_triangles(raster.Triangles(np.stack([tiny, flat]), np.array([front_ccw] * 2)), 16, 16)
+        assert ids.tolist() == kept
+
+
+def test_a_triangle_with_a_vertex_behind_the_eye_is_clipped_not_dropped():
+    # v0 has w < 0 with |x|, |y|, |z| < |w|: outside all six planes at once; the others are in view.
+    # (Seen through the eye's back, its winding flips: its front faces are clockwise here.)
+    tri = np.array([[[0.0, 0.0, 0.0, -1.0], [0.5, 0.5, 0.0, 1.0], [-0.5, 0.5, 0.0, 1.0]]])
+    ids, v = raster.coverage_triangles(raster.Triangles(tri, np.zeros(1, bool)), 16, 16)
+    assert ids.tolist() == [0, 0] and v[:, :, 1].min() == 3072 and v[:, :, 1].max() == 4096
+
+
+def test_nothing_on_screen_gives_empty_integer_fragments_and_no_winners():
+    back = clip_of([(2, 2), (2, 10), (10, 2)])[None]  # clockwise: culled
+    tris = raster.Triangles(back, np.ones(1, bool))
+    ids, v = raster.coverage_triangles(tris, 16, 16)
+    fragments = raster.rasterise(ids, v, 16, 16)
+    assert len(fragments) == 4 and all(f.dtype == np.int64 and f.size == 0 for f in fragments)
+    seen = raster.visible(tris, raster.interpolation_matrices(back, 16, 16), 16, 16)
+    assert seen.dtype == np.int64 and (seen == -1).all()

@@ -242,3 +242,26 @@ def test_eye_lights_are_the_frames_lights_in_eye_space():
     assert lights.point_colors[0].tolist() == [0.9, 0.8, 0.7]
     assert lights.point_attenuations[0].tolist() == [1.0, 0.2, 0.1]
     assert lights.point_positions.shape == (2, 3)
+
+
+def test_the_tangent_plane_test_scales_with_distance_and_a_light_at_eps_is_head_on():
+    N = np.array([[0.0, 0.0, 1.0]] * 2)
+    # Half a unit from light 1, 2e-6 below its plane: N.L d = 2e-6 <= eps (4e-6), so dark,
+    # though N.L / d = 8e-6 would not be.
+    P = np.array([[0.5, 0.0, -2e-6], [4e-6, 0.0, 0.0]])  # the second exactly eps from the light
+    colors, constant = np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    dark = sh.EyeLights(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), np.zeros((2, 3)), colors, constant)
+    color = sh.shade(P, N, KA, np.full(3, 0.5), np.zeros(3), 1.0, dark)
+    assert (color[0] == 0).all()
+    assert np.allclose(color[1], 0.5)  # within eps: lit along the normal, not treated as in the plane
+
+
+def test_point_lights_are_shaded_with_the_models_exponent():
+    P = np.array([[0.0, 0.0, -2.0]])
+    N = np.array([[0.0, 0.0, 1.0]])
+    positions = np.array([[0.0, 1.0, -1.0], [0.0, 0.0, 99.0]])  # L = (0, 1, 1) / sqrt(2): R.V = 1 / sqrt(2)
+    colors, constant = np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    lights = sh.EyeLights(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), positions, colors, constant)
+    ks = np.full(3, 0.5)
+    seed = sh.shade(P, N, KA, np.zeros(3), ks, 8.0, lights, sh.Model(exponent_0_8=True))
+    assert np.allclose(seed, 0.5 * 2 ** -0.4)  # (1/sqrt(2))^0.8, not ^8
