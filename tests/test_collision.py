@@ -152,3 +152,9 @@ def test_steps_never_exceed_half_the_radius_and_a_still_axis_is_not_moved(monkey
 def test_outside_the_grid_on_the_right_counts_as_solid():
     open_grid = bytes(4)
     assert overlaps_wall(1.85, 0.5, 0.3, open_grid, 2, 2) is True  # column 2 is outside, not row 1's first cell
+
+
+def test_touching_a_scanned_cell_is_not_overlap():
+    # r = 0.25 at x = 7.75: the column at x = 8 is scanned and exactly touched.
+    assert overlaps_wall(7.75, 1.5, 0.25, SOLID, COLUMNS, ROWS) is False
+    assert overlaps_wall(7.76, 1.5, 0.25, SOLID, COLUMNS, ROWS) is True

@@ -607,3 +607,76 @@ def test_wander_headings_are_uniform_over_the_circle():
         assert abs(hx.mean()) < 0.05 and abs(hz.mean()) < 0.05
         quadrants = np.bincount((hx > 0) * 2 + (hz > 0), minlength=4) / len(hx)
         assert (abs(quadrants - 0.25) < 0.03).all(), quadrants
+
+
+def test_a_step_without_taps_toggles_nothing():
+    from dodgeshade.sim.rules import step
+
+    game = make_game(ROOM)
+    s = game.state
+    step(game.params, s, 0)
+    assert (s.flat, s.party, s.paused, s.camera_mode) == (False, False, False, game.params.camera_mode)
+
+
+def test_a_respawn_may_land_exactly_at_the_reach_but_not_inside_it():
+    game = make_game(
+        """
+        ######
+        #.I..#
+        #.I..#
+        #.P..#
+        ######
+        """,
+        "[player]\nradius = 0.25\n[items]\nmax_on_board = 2\nradius = 0.25\nrespawn_delay_s = 0.0\n",
+    )
+    s, p = game.state, game.params
+    upper, lower = p.item_cells.index((1, 2)), p.item_cells.index((2, 2))
+    s.items = [type(s.items[0])(lower, 0)]
+    s.respawns = [s.world_tick]
+    s.px, s.pz = 2.5, 2.0  # 0.5 below the upper cell's centre (2.5, 1.5), 0.5 above the lower one's
+    game.step(0)
+    assert [it.cell for it in s.items] == [lower, upper] and s.score == 0
+
+
+PEN = """
+##########
+#P#......#
+###......#
+#..E.....#
+#........#
+##########
+"""  # the player shut away: nothing ends the game while an enemy roams
+
+
+def test_a_wanderer_never_slides_along_a_wall_it_meets():
+    game = make_game(PEN, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 5.0\n'
+                               "[game]\ndifficulty_ramp = 0.0\n")  # fmt: skip
+    e = game.state.enemies[0]
+    step = 5.0 / 60
+    bumps = 0
+    for _ in range(600):
+        before = (e.x, e.z, e.hx, e.hz)
+        game.step(0)
+        if (e.hx, e.hz) == before[2:]:
+            # Not turned this tick, so not blocked: it moved its whole step.
+            assert math.hypot(e.x - before[0], e.z - before[1]) == pytest.approx(step, rel=1e-9)
+        else:
+            bumps += 1
+    assert bumps > 20
+
+
+def test_wall_turn_headings_are_uniform_too():
+    game = make_game(PEN, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 20.0\n'
+                               "[game]\ndifficulty_ramp = 0.0\n")  # fmt: skip
+    e = game.state.enemies[0]
+    turns = []
+    for _ in range(6000):
+        heading = (e.hx, e.hz)
+        game.step(0)
+        if (e.hx, e.hz) != heading:
+            turns.append((e.hx, e.hz))
+    hx, hz = np.array(turns).T
+    assert len(turns) > 1000
+    assert abs(hx.mean()) < 0.06 and abs(hz.mean()) < 0.06
+    quadrants = np.bincount((hx > 0) * 2 + (hz > 0), minlength=4) / len(hx)
+    assert (abs(quadrants - 0.25) < 0.04).all(), quadrants
