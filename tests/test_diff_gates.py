@@ -318,3 +318,39 @@ def test_among_one_pixel_blobs_the_first_in_reading_order_is_reported():
     mask[4, 3] = True  # touching (3, 2) at a corner: one blob of 2
     blob = largest_blob(mask)
     assert (blob.pixels, blob.box, blob.blobs) == (2, (2, 3, 3, 4), 3)
+
+
+def test_every_metric_is_reported():
+    a = base_frame(24, 32)
+    b = with_sprite(a, 4, 4, size=4, counts=40)
+    b[20, 30] = shifted(a[20:21, 30:31], 1)[0, 0]  # one more changed pixel, not over
+    c = compare(a, b)
+    m = c.metrics
+    assert set(m) == {"max_error", "mean_error", "rmse", "psnr_db", "ssim", "flip", "changed_pixels", "over_pixels",
+                      "over_fraction", "largest_blob_pixels"}  # fmt: skip
+    assert m["changed_pixels"] == 17 and m["over_pixels"] == 16 and m["largest_blob_pixels"] == 16
+    assert m["ssim"] < 1.0 and c.gates == Gates()
+    # FLIP needs the optional flip_evaluator package; without it the metric is None, not a failure.
+    assert m["flip"] is None or 0.0 < m["flip"] < 1.0
+    assert compare(a, b, flip=False).metrics["flip"] is None
+    quiet = compare(a, shifted(a, 1))  # changed everywhere by one count: no over pixels, no blob
+    assert quiet.metrics["largest_blob_pixels"] == 0 and quiet.results[1].value == 0 and quiet.blob is None
+    assert quiet.metrics["ssim"] < 1.0  # one-count changes count for SSIM too
+    gates = Gates(threshold=5)
+    assert compare(a, b, gates).gates is gates and compare(a, a.copy(), gates).gates is gates
+    same = compare(a, a.copy())
+    assert (same.width, same.height) == (32, 24)
+
+
+def test_exactly_the_allowed_fraction_passes():
+    a = base_frame(10, 10)
+    b = a.copy()
+    b[5, 5] = shifted(a[5:6, 5:6], 50)[0, 0]  # 1 of 100 pixels
+    assert compare(a, b, Gates(max_fraction=0.01), flip=False).results[0].passed
+    assert not compare(a, b, Gates(max_fraction=0.009), flip=False).results[0].passed
+
+
+def test_images_of_different_sizes_are_refused_naming_both():
+    with pytest.raises(ValueError) as caught:
+        compare(np.zeros((2, 3, 3), np.uint8), np.zeros((4, 5, 3), np.uint8))
+    assert str(caught.value) == "sizes differ: 3x2 and 5x4"
