@@ -11,6 +11,7 @@ from dodgeshade.sim.rng import Pcg32
 from dodgeshade.sim.state import decode_state, encode_state, state_hash
 
 from conftest import CONFIGS, ROOT
+from test_state_codec import fields_of
 
 
 def hash_log_in_subprocess(tmp_path, name, *args, hashseed="0"):
@@ -63,6 +64,7 @@ def test_state_encoding_round_trips_and_stepping_on_agrees():
     saved = encode_state(game.state)
     restored = decode_state(saved)
     assert encode_state(restored) == saved
+    assert fields_of(restored) == fields_of(game.state)  # field by field: a field dropped from both shows here
     twin = Game(config)
     twin.state = restored
     for _ in range(300):
