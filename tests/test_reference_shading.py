@@ -190,7 +190,7 @@ def test_a_light_within_eps_of_the_fragment_lights_it_along_the_normal():
 
 def test_safe_normalize_at_exactly_tiny():
     v = np.array([[1e-6, 0.0, 0.0], [0.0, 3.0, 4.0]])  # |v|^2 = 1e-12 = TINY: no direction
-    assert np.allclose(sh.safe_normalize(v, np.array([1.0, 0.0, 0.0]))[0], [1, 0, 0])
+    assert sh.safe_normalize(v, np.array([0.0, 0.0, 1.0]))[0].tolist() == [0.0, 0.0, 1.0]
     assert sh.safe_normalize(v, np.zeros(3))[1].tolist() == [0.0, 0.6, 0.8]
 
 
@@ -201,6 +201,8 @@ def test_the_tangent_from_a_normal_is_a_unit_vector_at_right_angles(n):
     assert np.linalg.norm(t) == pytest.approx(1.0) and abs(np.dot(t, n)) < 1e-12
     assert np.allclose(sh.tangent_from_normal(np.array([[0.0, 0.0, 1.0]]))[0], [1, 0, 0])
     assert np.allclose(sh.tangent_from_normal(np.array([[0.0, 0.0, -1.0]]))[0], [1, 0, 0])
+    # Duff et al.'s branch on the sign of n_z, with n_z = 0 on the + side (as common.glsl has it).
+    assert np.allclose(sh.tangent_from_normal(np.array([[0.6, 0.0, 0.8], [1.0, 0.0, 0.0]])), [[0.8, 0, -0.6], [0, 0, -1]])
 
 
 def test_a_mapped_normal_turns_by_the_uv_frame_and_its_handedness():
