@@ -352,5 +352,5 @@ def test_exactly_the_allowed_fraction_passes():
 
 def test_images_of_different_sizes_are_refused_naming_both():
     with pytest.raises(ValueError) as caught:
-        compare(np.zeros((2, 3, 3), np.uint8), np.zeros((4, 5, 3), np.uint8))
-    assert str(caught.value) == "sizes differ: 3x2 and 5x4"
+        compare(np.zeros((2, 5, 3), np.uint8), np.zeros((4, 7, 3), np.uint8))
+    assert str(caught.value) == "sizes differ: 5x2 and 7x4"
