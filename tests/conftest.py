@@ -1,9 +1,11 @@
 import os
 import subprocess
+import zlib
 import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dodgeshade.render.platform import select_platform
@@ -107,3 +109,19 @@ def pytest_collection_modifyitems(config, items):
         module = item.module.__name__.rpartition(".")[2] if item.module else ""
         for name in sorted(markers_for(module, item.originalname, getattr(item, "fixturenames", ()))):
             item.add_marker(name)
+@pytest.fixture
+def rng(request):
+    """A generator of the test's own, seeded from its id: the same data whichever tests run
+    before it, so `pytest -k` reproduces a failure."""
+    return np.random.default_rng(zlib.crc32(request.node.nodeid.encode()))
+
+
+def require_system(available: bool, what: str, package: str) -> None:
+    """Every test that needs a system dependency calls this: without it the test is skipped,
+    except under CI=true, where it fails naming the Debian package (CI must not pass by skipping)."""
+    if available:
+        return
+    message = f"needs {what} (Debian package {package}: apt-get install {package})"
+    if os.environ.get("CI", "").lower() == "true":
+        pytest.fail(f"{message}; under CI=true a missing system dependency is an error, not a skip", pytrace=False)
+    pytest.skip(message)

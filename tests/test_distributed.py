@@ -10,9 +10,8 @@ import time
 
 import pytest
 
+from conftest import CONFIGS, ROOT, require_system, run_cli
 from dodgeshade.errors import UserError
-
-from conftest import CONFIGS, ROOT, run_cli
 
 DEFAULT = CONFIGS / "default.toml"
 RUN = ("--frames", "0:120", "--size", "160x120")
@@ -69,7 +68,8 @@ def test_two_local_workers_give_the_serial_output(serial, tmp_path):
 
 
 def test_dask_local_cluster_gives_the_serial_output(serial, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         for extra in ([], ["--collect"]):
             out = tmp_path / ("dask" + "".join(extra))
@@ -157,8 +157,10 @@ def test_an_unwritable_output_folder_is_a_clear_error():
 def test_a_full_disk_is_a_clear_error_and_nothing_is_marked_complete(tmp_path):
     disk = tmp_path / "small"
     disk.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)]).returncode != 0:
-        pytest.skip("cannot mount a small tmpfs here")
+    require_system(os.geteuid() == 0 and shutil.which("mount") is not None, "mount, run as root", "mount")
+    mount = ["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)]
+    mounted = subprocess.run(mount, capture_output=True, text=True)
+    require_system(mounted.returncode == 0, f"a small tmpfs mount (mount said: {mounted.stderr.strip()})", "mount")
     try:
         result = run_cli("render", DEFAULT, "--out", disk / "out", *RUN)
         assert result.returncode == 2, result.stderr
@@ -206,13 +208,27 @@ def test_a_bad_jobs_file_names_the_job(tmp_path):
 
 
 def test_a_config_loaded_with_overrides_renders_with_them(tmp_path):
+    """The shards reload the config file; what they render must be the overridden run, the
+    same as a file that says seed = 9 and ticks = 20, and not the file's own seed."""
     from dodgeshade.config import load_config
     from dodgeshade.render.run import RenderOptions, render_run
 
     config = load_config(CONFIGS / "tiny.toml", overrides={"game": {"ticks": 20, "seed": 9}})
-    summary = render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24)))
+    summary = render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24), workers=2))
     assert summary.frames == 10
     assert json.loads((tmp_path / "o" / "manifest.json").read_text())["seed"] == 9
+    text = (CONFIGS / "tiny.toml").read_text()
+    assert "seed = 3\nticks = 240\n" in text
+    written = tmp_path / "tiny-seed-9.toml"
+    written.write_text(text.replace("seed = 3\nticks = 240\n", "seed = 9\nticks = 20\n"))
+    for name, path, extra in (("file", written, ()), ("plain", CONFIGS / "tiny.toml", ("--frames", "0:10"))):
+        result = run_cli("render", path, "--out", tmp_path / name, "--size", "32x24", *extra)
+        assert result.returncode == 0, result.stderr
+    assert len(frames_bytes(tmp_path / "o")) == 10
+    assert frames_bytes(tmp_path / "o") == frames_bytes(tmp_path / "file")
+    assert deterministic_metrics(tmp_path / "o") == deterministic_metrics(tmp_path / "file")
+    hashes = [[r["state_hash"] for r in deterministic_metrics(tmp_path / n)] for n in ("o", "plain")]
+    assert all(a != b for a, b in zip(*hashes)) and len(hashes[1]) == 10
 
 
 def test_a_job_for_another_machine_needs_neither_the_config_nor_the_script_file(tmp_path):

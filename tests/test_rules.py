@@ -2,12 +2,13 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from dodgeshade.sim.collision import overlaps_wall
-from dodgeshade.sim.keys import LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
+from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
 from dodgeshade.sim.lights import LightParams, light_rig
-from dodgeshade.sim.rules import player_visible, speed_factor
+from dodgeshade.sim.rules import DIAGONAL, move_direction, player_visible, speed_factor
 
 from conftest import make_game
 
@@ -113,11 +114,25 @@ def test_wander_turns_at_its_interval():
     assert all(math.hypot(*h) == pytest.approx(1.0) for h in headings)
 
 
+def wander_turns(seed, ticks=600):
+    """The headings a wandering enemy takes at each of its turns (timer or wall)."""
+    game = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 0.25\n', seed=seed)
+    e = game.state.enemies[0]
+    turns = [(e.hx, e.hz)]
+    for _ in range(ticks):
+        game.step(0)
+        if (e.hx, e.hz) != turns[-1]:
+            turns.append((e.hx, e.hz))
+    return turns
+
+
 def test_wander_turns_depend_on_the_seed():
-    text = '[[enemy]]\nbehaviour = "wander"\n'
-    a = make_game(CORRIDOR, text, seed=1).state.enemies[0]
-    b = make_game(CORRIDOR, text, seed=2).state.enemies[0]
-    assert (a.hx, a.hz) != (b.hx, b.hz)
+    a, b = wander_turns(1), wander_turns(2)
+    assert wander_turns(1) == a  # the same seed, the same turns
+    assert len(a) > 30 and len(b) > 30  # every 15 ticks, and at walls
+    # Not only the first heading: every turn is drawn from the seeded generator.
+    assert all(ha != hb for ha, hb in zip(a, b))
+    assert len(set(a)) == len(a)
 
 
 def test_chase_closes_in_on_the_player():
@@ -144,17 +159,36 @@ def test_chase_closes_in_on_the_player():
 
 
 def test_chase_aim_error_stays_within_bounds():
-    game = make_game(CORRIDOR.replace(".E", "E."), '[[enemy]]\nbehaviour = "chase"\naim_error_deg = 20.0\nretarget_s = 0.05\n')
+    """Each retarget aims at the player plus an error drawn uniformly from +-aim_error_deg:
+    never outside the bound, and spread over it (an aim error ignored would give zeros)."""
+    game = make_game(
+        """
+        ######################
+        #P...................#
+        #....................#
+        #....................#
+        #...................E#
+        ######################
+        """,
+        '[[enemy]]\nbehaviour = "chase"\naim_error_deg = 20.0\nretarget_s = 0.05\nspeed = 0.3\n'
+        "[game]\ndifficulty_ramp = 0.0\n",
+    )
     s = game.state
     e = s.enemies[0]
-    for _ in range(100):
-        x, z = e.x, e.z
+    errors = []
+    for _ in range(600):
+        x, z, heading = e.x, e.z, (e.hx, e.hz)
         game.step(0)
-        if e.timer == game.params.enemies[0].retarget_ticks:
+        if (e.hx, e.hz) != heading:  # it retargeted this tick, from (x, z)
             ideal = math.atan2(s.pz - z, s.px - x)
             actual = math.atan2(e.hz, e.hx)
-            error = (actual - ideal + math.pi) % (2 * math.pi) - math.pi
-            assert abs(error) <= math.radians(20.0) + 1e-9
+            errors.append((actual - ideal + math.pi) % (2 * math.pi) - math.pi)
+    assert len(errors) == 200  # every 3 ticks, and never blocked on the way
+    bound = math.radians(20.0)
+    assert max(abs(a) for a in errors) <= bound + 1e-9
+    assert min(errors) < -0.8 * bound and max(errors) > 0.8 * bound
+    spread = math.sqrt(sum(a * a for a in errors) / len(errors))
+    assert 0.45 * bound < spread < 0.7 * bound  # uniform on +-bound: bound / sqrt(3) = 0.577 bound
 
 
 def test_difficulty_ramp_speeds_enemies_up_to_the_cap():
@@ -350,3 +384,299 @@ def test_light_animation_keeps_its_precision_in_long_runs():
     expected = (lp.orbit_radius * math.cos(math.radians(degrees)), lp.orbit_radius * math.sin(math.radians(degrees)))
     assert rig.points[0].position[0] == pytest.approx(expected[0], abs=1e-9)
     assert rig.points[0].position[2] == pytest.approx(expected[1], abs=1e-9)
+
+
+THREE = """
+##########
+#P.......#
+#........#
+#.E..E..E#
+#..I..I..#
+##########
+"""
+
+
+def test_reset_starts_every_field_where_the_rules_say():
+    game = make_game(THREE, '[[enemy]]\nbehaviour = "patrol"\ndirection = "down"\n[[enemy]]\nbehaviour = "wander"\n'
+                            'turn_interval_s = 0.5\n[[enemy]]\nbehaviour = "chase"\n[items]\nmax_on_board = 2\n'
+                            '[camera]\nfollow_distance = 3.0\n[game]\nlives = 4\n')  # fmt: skip
+    s, p = game.state, game.params
+    assert (s.tick, s.world_tick, s.party_ticks, s.held, s.score, s.invulnerable, s.lives) == (0, 0, 0, 0, 0, 0, 4)
+    assert [s.game_over, s.paused, s.flat, s.party] == [False] * 4 and s.camera_mode == p.camera_mode
+    assert (s.px, s.pz, s.facing_x, s.facing_z) == (1.5, 1.5, 0.0, -1.0)
+    assert (s.cam_x, s.cam_z) == (1.5, 4.5)
+    patrol, wander, chase = s.enemies
+    assert (patrol.x, patrol.z, patrol.hx, patrol.hz, patrol.timer) == (2.5, 3.5, 0.0, 1.0, 0)
+    assert (wander.x, wander.z, wander.timer) == (5.5, 3.5, 30) and math.hypot(wander.hx, wander.hz) == pytest.approx(1)
+    assert (chase.x, chase.z, chase.hx, chase.hz, chase.timer) == (8.5, 3.5, 0.0, 0.0, 0)
+    assert sorted(it.cell for it in s.items) == [0, 1] and [it.appeared for it in s.items] == [0, 0]
+    assert s.respawns == []
+
+
+def test_each_tap_toggles_only_its_own_setting_and_held_keys_are_recorded():
+    game = make_game(ROOM)
+    s = game.state
+    for tap, name in ((TAP_F, "flat"), (TAP_P, "party"), (TAP_SPACE, "paused")):
+        before = (s.flat, s.party, s.paused, s.camera_mode)
+        game.step(UP | LEFT, tap)
+        after = {"flat": s.flat, "party": s.party, "paused": s.paused}
+        assert after[name] != dict(zip(("flat", "party", "paused"), before))[name]
+        others = [k for k in after if k != name]
+        assert [after[k] for k in others] == [dict(zip(("flat", "party", "paused"), before))[k] for k in others]
+        assert s.camera_mode == before[3] and s.held == UP | LEFT
+    game.step(RIGHT, TAP_C)
+    assert (s.flat, s.party, s.paused, s.camera_mode, s.held) == (True, True, True, 1, RIGHT)
+
+
+def test_the_follow_camera_closes_the_camera_alpha_share_of_its_gap_each_tick():
+    game = make_game(ROOM, "[camera]\nfollow_distance = 2.0\n")
+    s, a = game.state, game.params.camera_alpha
+    assert 0 < a < 1
+    s.cam_x, s.cam_z = s.px + 1.0, s.pz - 3.0
+    game.step(0)
+    assert s.cam_x == pytest.approx(s.px + 1.0 - a * 1.0)
+    assert s.cam_z == pytest.approx(s.pz - 3.0 + a * 5.0)  # its target is 2 behind the player
+
+
+def test_party_ticks_count_only_party_time():
+    game = make_game(ROOM)
+    s = game.state
+    run(game, 0, 5)
+    run(game, 0, 7, taps=TAP_P)
+    assert s.party_ticks == 7
+    run(game, 0, 4, taps=TAP_P)
+    assert s.party_ticks == 7 and s.tick == 16
+
+
+@pytest.mark.parametrize("held, direction", [
+    (0, (0.0, 0.0)), (UP, (0.0, -1.0)), (DOWN, (0.0, 1.0)), (LEFT, (-1.0, 0.0)), (RIGHT, (1.0, 0.0)),
+    (UP | DOWN, (0.0, 0.0)), (DOWN | RIGHT, (DIAGONAL, DIAGONAL)), (UP | LEFT, (-DIAGONAL, -DIAGONAL)),
+    (UP | DOWN | LEFT, (-1.0, 0.0)),
+])  # fmt: skip
+def test_held_keys_give_a_unit_direction(held, direction):
+    assert move_direction(held) == direction
+
+
+def test_moving_along_z_alone_moves_and_turns_the_player():
+    game = make_game(ROOM)
+    s = game.state
+    z0 = s.pz
+    game.step(DOWN)
+    assert s.pz == pytest.approx(z0 + 3.0 / 60) and (s.facing_x, s.facing_z) == (0.0, 1.0)
+
+
+def test_a_patrol_turns_back_at_walls_along_z_too():
+    game = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "patrol"\ndirection = "down"\n[game]\ndifficulty_ramp = 0.0\n')
+    e = game.state.enemies[0]
+    zs = []
+    for _ in range(200):
+        game.step(0)
+        zs.append(e.z)
+        assert e.hx == 0.0 and abs(e.hz) == 1.0
+    assert max(zs) == pytest.approx(5 - 0.3, abs=1e-6) and min(zs[60:]) == pytest.approx(1 + 0.3, abs=1e-6)
+
+
+def test_a_wanderer_turns_when_it_meets_a_wall_not_only_on_its_timer():
+    game = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 5.0\n')
+    e = game.state.enemies[0]
+    headings = {(e.hx, e.hz)}
+    for _ in range(300):  # 5 s, far less than the 100 s timer
+        game.step(0)
+        headings.add((e.hx, e.hz))
+        assert e.timer > 6000 - 301
+    assert len(headings) > 3  # a new heading at each wall it met
+
+
+def test_a_chaser_that_meets_a_wall_keeps_its_heading_until_it_retargets():
+    game = make_game(CORRIDOR.replace(".E", "E."), '[[enemy]]\nbehaviour = "chase"\nretarget_s = 100.0\nspeed = 5.0\n')
+    s = game.state
+    e = s.enemies[0]
+    game.step(0)
+    heading = (e.hx, e.hz)
+    run(game, 0, 200)
+    assert (e.hx, e.hz) == heading and e.timer == 6000 - 200
+
+
+def test_a_chaser_one_unit_away_aims_at_the_player():
+    game = make_game(ROOM.replace("...P", "E..P"), '[[enemy]]\nbehaviour = "chase"\naim_error_deg = 0.0\n')
+    s = game.state
+    e = s.enemies[0]
+    e.x, e.z = s.px - 1.0, s.pz  # exactly one unit to the player's left
+    game.step(0)
+    assert (e.hx, e.hz) == (1.0, 0.0)
+
+
+def test_contact_needs_the_circles_to_overlap_not_touch():
+    text = '[player]\nradius = 0.25\n[enemies]\nbehaviour = "patrol"\nspeed = 0.0\nradius = 0.25\n'
+    game = make_game(TOUCH, text)
+    s = touching(game, (0.5, 0.0), (0.0, 0.75))  # the first exactly touching (0.5 = 0.25 + 0.25)
+    game.step(0)
+    assert s.lives == 3 and s.invulnerable == 0
+    touching(game, (0.0, 0.9), (0.9, 0.0))  # apart by less than 1 but more than the reach
+    game.step(0)
+    assert s.lives == 3
+
+
+def test_an_item_in_line_with_the_player_but_out_of_reach_stays():
+    game = make_game(ITEMS, "[items]\nmax_on_board = 2\n")
+    s, p = game.state, game.params
+    s.items[0].cell, s.items[1].cell = p.item_cells.index((1, 3)), p.item_cells.index((3, 6))
+    s.px, s.pz = 3.5, 3.0  # 2 units below the first item (dx = 0), far from the second
+    game.step(0)
+    assert s.score == 0 and [it.cell for it in s.items] == [p.item_cells.index((1, 3)), p.item_cells.index((3, 6))]
+
+
+def test_every_pickup_adds_one_and_the_others_stay_on_the_board():
+    game = make_game(ITEMS, "[items]\nmax_on_board = 2\nrespawn_delay_s = 100.0\n")
+    s, p = game.state, game.params
+    far = p.item_cells.index((3, 6))
+    s.items[0].cell, s.items[1].cell = p.item_cells.index((1, 3)), far
+    s.score = 5
+    run(game, RIGHT, 60)
+    assert s.score == 6 and len(s.items) == 1
+    assert isinstance(s.items[0], type(game.state.items[0])) and s.items[0].cell == far
+
+
+def test_a_respawn_takes_the_one_free_cell_that_is_not_under_the_player():
+    game = make_game(
+        """
+        #######
+        #I.P..#
+        #..I..#
+        #.....#
+        #I....#
+        #######
+        """,
+        "[items]\nmax_on_board = 1\nrespawn_delay_s = 0.0\n",
+    )
+    s, p = game.state, game.params
+    under, taken = p.item_cells.index((2, 3)), p.item_cells.index((1, 1))
+    free = p.item_cells.index((4, 1))
+    s.items = [type(s.items[0])(taken, 0)]
+    s.px, s.pz = 3.5, 2.5
+    s.respawns = [0]
+    game.step(0)
+    assert [it.cell for it in s.items] == [taken, free] and s.respawns == []
+    assert under not in [it.cell for it in s.items]
+
+
+def test_the_player_is_hidden_on_the_last_tick_of_an_even_blink():
+    text = '[enemies]\nbehaviour = "patrol"\nspeed = 0.0\n[game]\nblink_s = 0.1\ninvulnerable_s = 0.5\n'
+    game = make_game(TOUCH, text)
+    p, s = game.params, game.state
+    assert (p.invulnerable_ticks, p.blink_ticks) == (30, 6)
+    s.invulnerable = 1  # 29 ticks in: blink interval 4, an even one
+    assert player_visible(p, s) is False
+    s.invulnerable = 0
+    assert player_visible(p, s) is True
+
+
+def test_pickup_and_respawn_reach_is_strict():
+    # Radii 0.25 + 0.25: the reach is 0.5, exact in binary, as are the positions below.
+    game = make_game(ITEMS, "[player]\nradius = 0.25\n[items]\nmax_on_board = 1\nradius = 0.25\n"
+                            "respawn_delay_s = 0.0\n")
+    s, p = game.state, game.params
+    assert p.pickup_distance2 == 0.25
+    s.items[0].cell = p.item_cells.index((1, 3))
+    s.px, s.pz = 3.0, 1.5  # exactly 0.5 left of the item's centre (3.5, 1.5): touching, not reaching
+    game.step(0)
+    assert s.score == 0 and len(s.items) == 1
+    # Taken now; the other spawn point (3, 6), at (6.5, 3.5), is exactly 0.5 from the player: free to use.
+    s.px, s.pz = 3.5, 1.5
+    game.step(0)
+    assert s.score == 1
+    s.px, s.pz = 6.5, 3.0
+    game.step(0)
+    assert [it.cell for it in s.items] == [p.item_cells.index((3, 6))]
+
+
+def test_wander_headings_are_uniform_over_the_circle():
+    from dodgeshade.sim.rules import reset
+
+    game = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "wander"\n')
+    starts = [reset(game.params, seed).enemies[0] for seed in range(2000)]
+    turns = []
+    # A turn every tick, too slow to reach a wall: every heading is a timer turn.
+    wide = make_game(CORRIDOR, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 0.0167\nspeed = 0.01\n')
+    e = wide.state.enemies[0]
+    for _ in range(2000):
+        wide.step(0)
+        turns.append((e.hx, e.hz))
+    for headings in ([(e.hx, e.hz) for e in starts], turns):
+        hx, hz = np.array(headings).T
+        assert abs(hx.mean()) < 0.05 and abs(hz.mean()) < 0.05
+        quadrants = np.bincount((hx > 0) * 2 + (hz > 0), minlength=4) / len(hx)
+        assert (abs(quadrants - 0.25) < 0.03).all(), quadrants
+
+
+def test_a_step_without_taps_toggles_nothing():
+    from dodgeshade.sim.rules import step
+
+    game = make_game(ROOM)
+    s = game.state
+    step(game.params, s, 0)
+    assert (s.flat, s.party, s.paused, s.camera_mode) == (False, False, False, game.params.camera_mode)
+
+
+def test_a_respawn_may_land_exactly_at_the_reach_but_not_inside_it():
+    game = make_game(
+        """
+        ######
+        #.I..#
+        #.I..#
+        #.P..#
+        ######
+        """,
+        "[player]\nradius = 0.25\n[items]\nmax_on_board = 2\nradius = 0.25\nrespawn_delay_s = 0.0\n",
+    )
+    s, p = game.state, game.params
+    upper, lower = p.item_cells.index((1, 2)), p.item_cells.index((2, 2))
+    s.items = [type(s.items[0])(lower, 0)]
+    s.respawns = [s.world_tick]
+    s.px, s.pz = 2.5, 2.0  # 0.5 below the upper cell's centre (2.5, 1.5), 0.5 above the lower one's
+    game.step(0)
+    assert [it.cell for it in s.items] == [lower, upper] and s.score == 0
+
+
+PEN = """
+##########
+#P#......#
+###......#
+#..E.....#
+#........#
+##########
+"""  # the player shut away: nothing ends the game while an enemy roams
+
+
+def test_a_wanderer_never_slides_along_a_wall_it_meets():
+    game = make_game(PEN, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 5.0\n'
+                               "[game]\ndifficulty_ramp = 0.0\n")  # fmt: skip
+    e = game.state.enemies[0]
+    step = 5.0 / 60
+    bumps = 0
+    for _ in range(600):
+        before = (e.x, e.z, e.hx, e.hz)
+        game.step(0)
+        if (e.hx, e.hz) == before[2:]:
+            # Not turned this tick, so not blocked: it moved its whole step.
+            assert math.hypot(e.x - before[0], e.z - before[1]) == pytest.approx(step, rel=1e-9)
+        else:
+            bumps += 1
+    assert bumps > 20
+
+
+def test_wall_turn_headings_are_uniform_too():
+    game = make_game(PEN, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 20.0\n'
+                               "[game]\ndifficulty_ramp = 0.0\n")  # fmt: skip
+    e = game.state.enemies[0]
+    turns = []
+    for _ in range(6000):
+        heading = (e.hx, e.hz)
+        game.step(0)
+        if (e.hx, e.hz) != heading:
+            turns.append((e.hx, e.hz))
+    hx, hz = np.array(turns).T
+    assert len(turns) > 1000
+    assert abs(hx.mean()) < 0.06 and abs(hz.mean()) < 0.06
+    quadrants = np.bincount((hx > 0) * 2 + (hz > 0), minlength=4) / len(hx)
+    assert (abs(quadrants - 0.25) < 0.04).all(), quadrants
