@@ -60,12 +60,26 @@ GL_MODULES = {
     "test_reference_cli",
     "test_reference_hardcases",
     "test_reference_render",
+    "test_reference_resolve",
     "test_render_run",
     "test_render_shading",
+    "test_watching",
 }
 GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}
 X11_MODULES = {"test_play_window"}
 SLOW_MODULES = {
+    "test_c01_one_writer",
+    "test_c02_own_files",
+    "test_c03_inputs_apart",
+    "test_c04_verified_state",
+    "test_c05_diff",
+    "test_c06_user_faults",
+    "test_c07_bounded",
+    "test_c08_orphans",
+    "test_c09_assets",
+    "test_c10_exit_codes",
+    "test_watching",
+    "test_wheel",
     "test_config_search",
     "test_diff_cli",
     "test_distributed",

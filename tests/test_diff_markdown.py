@@ -14,7 +14,7 @@ from dodgeshade.diff.run import shown
 from dodgeshade.golden_suite.outcome import CheckOutcome
 from dodgeshade.golden_suite.session_report import SessionSummary, render_html, session_markdown
 
-markdown_it = pytest.importorskip("markdown_it")
+import markdown_it  # the test extra installs it
 
 HOSTILE = [
     "<img src=x onerror=alert(1)>",

@@ -10,7 +10,7 @@ TESTS = Path(__file__).resolve().parent
 
 
 def test_every_module_the_markers_name_exists():
-    modules = {p.stem for p in TESTS.glob("test_*.py")}
+    modules = {p.stem for p in TESTS.rglob("test_*.py")}
     named = conftest.GL_MODULES | conftest.X11_MODULES | conftest.SLOW_MODULES
     named |= {entry.partition("::")[0] for entry in conftest.SLOW_TESTS}
     assert named <= modules, f"no such test modules: {sorted(named - modules)}"

@@ -1,7 +1,6 @@
 """What an installed dodgeshade relies on: shipped data found in the package (or the checkout)
 only, bundled configs by name, extras named when missing, one size range, --version."""
 
-import importlib.util
 import json
 
 import pytest
@@ -73,7 +72,6 @@ def test_version_option():
     assert result.returncode == 0 and result.stdout.strip() == f"dodgeshade, version {__version__}"
 
 
-@pytest.mark.skipif(importlib.util.find_spec("distributed") is None, reason="needs the [dask] extra to pretend it away")
 def test_a_command_that_needs_a_missing_extra_names_it(tmp_path):
     # A module set to None in sys.modules cannot be imported: the base install, as far as dask goes.
     code = (

@@ -93,7 +93,7 @@ def test_a_full_script_parses_into_its_header_events_and_checkpoints():
 
 def test_optional_header_keys_default_to_none_and_bad_json_is_no_config():
     s = parse_script(H, "play.inputs")
-    assert (s.config_path, s.source, s.config_json, s.events, s.checkpoints) == (None, None, None, {}, {})
+    assert (s.config_path, s.source, s.config_json, dict(s.events.items()), s.checkpoints) == (None, None, None, {}, {})
     assert s.recorded_config() is None
     assert parse_script(H.replace("---", "config_json {nope\n---"), "p").recorded_config() is None
     assert parse_script(H.replace("seed 3", "seed 0"), "p").seed == 0
@@ -142,18 +142,18 @@ def test_a_file_that_is_not_utf8_is_refused_with_the_offset(tmp_path):
     path.write_bytes(H.encode() + b"0 +up \xff\n")
     with pytest.raises(ScriptError) as caught:
         read_script(path)
-    assert str(caught.value) == f"{path}: is not UTF-8 text (bad byte at offset {len(H) + 6})."
+    assert str(caught.value) == f"{path}: is not UTF-8 text (bad byte 0xff at byte offset {len(H) + 6})."
 
 
 def test_tick_events_and_scripts_default_to_nothing():
     assert (TickEvents().press, TickEvents().release, TickEvents().taps, TickEvents().line) == (0, 0, 0, 0)
-    assert InputScript("p", SHA, 1, 2, 3).events == {}
+    assert dict(InputScript("p", SHA, 1, 2, 3).events.items()) == {}
 
 
 def test_read_script_names_the_file_in_every_message(tmp_path):
     with pytest.raises(ScriptError) as caught:
         read_script(tmp_path)
-    assert str(caught.value) == f"{tmp_path}: is a folder; give the path of an input script."
+    assert str(caught.value) == f"{tmp_path}: is a folder; give the path of an input script (a regular file)."
     path = tmp_path / "bad.inputs"
     path.write_text(H + "1 +lefft\n")
     with pytest.raises(ScriptError) as caught:
@@ -182,6 +182,6 @@ def test_only_plus_and_minus_prefix_a_held_key():
 
 def test_abandoning_a_script_whose_partial_file_is_gone_is_quiet(tmp_path):
     writer = ScriptWriter(tmp_path / "run.inputs", config_sha256=SHA, seed=1, ticks=10, checkpoint_every=5)
-    writer._target.unlink()
+    writer._file.partial.unlink()
     writer.abandon()
     assert list(tmp_path.iterdir()) == []

@@ -2,6 +2,7 @@
 round-trips, the byte layout is the documented one, and damaged files are clear errors."""
 
 import dataclasses
+import hashlib
 import struct
 
 import pytest
@@ -149,9 +150,24 @@ def test_a_copy_is_equal_and_independent():
     assert fields_of(s) == fields_of(busy_state())
 
 
+def played_state(tick: int) -> GameState:
+    """A state a real game reaches (a checkpoint refuses states no game could be in, such as
+    busy_state's negative lives or ticks beyond its own)."""
+    from conftest import CONFIGS
+
+    from dodgeshade.config import load_config
+    from dodgeshade.sim.game import Game
+
+    game = Game(load_config(CONFIGS / "tiny.toml"), 7)
+    for t in range(tick):
+        game.step(0b1 if t % 40 < 20 else 0b10)
+    return game.state
+
+
 def checkpoint(tick=120, **changes):
+    state = played_state(tick)
     values = dict(tick=tick, config_sha256="ab" * 32, seed=7, source="script", inputs_sha256="cd" * 32,
-                  source_state={"line": 12, "held": ["up"]}, state=busy_state())  # fmt: skip
+                  source_state={"line": 12, "held": ["up"]}, state=state)  # fmt: skip
     values.update(changes)
     return ck.Checkpoint(**values)
 
@@ -162,14 +178,15 @@ def test_a_checkpoint_round_trips_through_its_file(tmp_path):
     original = checkpoint()
     ck.save_checkpoint(path, original)
     data = path.read_bytes()
-    assert data[:4] == b"DSCK" and struct.unpack_from("<HI", data, 4)[0] == 1
+    assert data[:4] == b"DSCK" and struct.unpack_from("<HI", data, 4)[0] == 2
     length = struct.unpack_from("<I", data, 6)[0]
     # The header's keys are sorted, so its bytes depend on the values alone.
     assert data[10 : 10 + length] == (
-        '{"config_sha256": "' + "ab" * 32 + '", "format": 1, "inputs_sha256": "' + "cd" * 32 + '", "seed": 7, '
+        '{"config_sha256": "' + "ab" * 32 + '", "format": 2, "inputs_sha256": "' + "cd" * 32 + '", "seed": 7, '
         '"source": "script", "source_state": {"held": ["up"], "line": 12}, "tick": 120}'
     ).encode()
-    assert data[10 + length :] == encode_state(original.state)
+    assert data[10 + length : -32] == encode_state(original.state)
+    assert data[-32:] == hashlib.sha256(data[:-32]).digest()
     loaded = ck.load_checkpoint(path)
     for f in dataclasses.fields(ck.Checkpoint):
         if f.name != "state":
@@ -179,16 +196,23 @@ def test_a_checkpoint_round_trips_through_its_file(tmp_path):
 
 
 NOT_ONE = "is not a dodgeshade checkpoint (it does not start with DSCK)."
+DAMAGED = "is damaged or not a dodgeshade checkpoint: "
+
+
+def signed(body: bytes) -> bytes:
+    """A damaged body with a checksum that fits it, to reach the checks behind the checksum."""
+    return body + hashlib.sha256(body).digest()
 
 
 @pytest.mark.parametrize("damage, message", [
     (lambda d: b"", NOT_ONE),
     (lambda d: d[:9], NOT_ONE),
     (lambda d: b"DSCX" + d[4:], NOT_ONE),
-    (lambda d: d[:4] + struct.pack("<H", 9) + d[6:], "is a version 9 checkpoint; this dodgeshade reads version 1."),
-    (lambda d: d[:-3], "is damaged (game state is 242 bytes, its counts say 245)."),
-    (lambda d: d[:10] + b"[" + d[11:], "is damaged ("),
-    (lambda d: d[:6] + struct.pack("<I", 0), "is damaged ("),  # the head alone: 10 bytes, an empty header
+    (lambda d: d[:4] + struct.pack("<H", 9) + d[6:], "is a version 9 checkpoint; this dodgeshade reads version 2."),
+    (lambda d: d[:-3], DAMAGED + "its checksum does not match its contents (the file was changed or truncated)."),
+    (lambda d: signed(d[:-35]), DAMAGED + "its game state does not decode (game state is 178 bytes, its counts say 181)."),
+    (lambda d: signed(d[:10] + b"[" + d[11:-32]), DAMAGED + "its header is not JSON ("),
+    (lambda d: d[:6] + struct.pack("<I", 0), DAMAGED + "its header length 0 does not fit the file's 10 bytes."),
 ])  # fmt: skip
 def test_a_damaged_checkpoint_is_a_user_error_naming_the_file(tmp_path, damage, message):
     path = tmp_path / "tick_000000000120.ckpt"
@@ -203,7 +227,7 @@ def test_a_damaged_checkpoint_is_a_user_error_naming_the_file(tmp_path, damage, 
 def test_a_missing_checkpoint_is_a_user_error(tmp_path):
     with pytest.raises(UserError) as caught:
         ck.load_checkpoint(tmp_path / "none.ckpt")
-    assert "none.ckpt" in str(caught.value) and "cannot be read" in str(caught.value)
+    assert str(caught.value) == f"{tmp_path / 'none.ckpt'}: no such file; give the path of a dodgeshade checkpoint (a .ckpt file)."
 
 
 def test_the_latest_checkpoint_is_the_highest_tick_of_this_run_not_after_the_limit(tmp_path):

@@ -18,7 +18,7 @@ import pytest
 from dodgeshade.progress import Progress
 from dodgeshade.runs.output import LOCK_NAME
 
-from conftest import CONFIGS, ROOT, run_cli
+from conftest import CONFIGS, ROOT, require_system, run_cli
 
 TINY = CONFIGS / "tiny.toml"
 
@@ -189,7 +189,7 @@ def test_resume_of_a_complete_run_says_so_and_touches_nothing(tmp_path):
 
 
 def test_preview_is_an_mp4_a_browser_plays(tmp_path):
-    av = pytest.importorskip("av")
+    import av  # the test extra installs the preview extra
     out = tmp_path / "o"
     result = run_cli("render", TINY, "--out", out, "--frames", "0:24", "--size", "81x61", "--preview")
     assert result.returncode == 0, result.stderr
@@ -217,8 +217,8 @@ v.addEventListener("error", () => { out.textContent += `error ${v.error && v.err
 </script></body></html>"""
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (Debian package chromium)")
 def test_a_browser_plays_the_preview(tmp_path):
+    require_system(CHROMIUM is not None, "chromium, to play the preview", "chromium")
     out = tmp_path / "o"
     result = run_cli("render", TINY, "--out", out, "--frames", "0:30", "--size", "96x72", "--preview")
     assert result.returncode == 0, result.stderr

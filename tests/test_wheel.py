@@ -185,7 +185,7 @@ def test_a_command_that_needs_an_extra_names_it(venv, elsewhere):
 
 
 def test_dask_workers_from_the_install_in_their_own_folder_give_the_same_bytes(wheel, tmp_path, checkout_render):
-    pytest.importorskip("distributed")  # the client, this checkout's environment
+    import distributed  # noqa: F401  (the client, this checkout's environment: the test extra has it)
     venv = installed(wheel, "dask")
     worker_folder = tmp_path / "worker"
     worker_folder.mkdir()

@@ -10,7 +10,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "configs" / "tiny.toml"
@@ -56,14 +55,15 @@ def tree(folder: Path) -> dict[str, bytes]:
 @contextlib.contextmanager
 def tmpfs(size: str = "1m", read_only: bool = False):
     """A small tmpfs mounted for the test (root only), unmounted after."""
-    if os.geteuid() != 0:
-        pytest.skip("mounting a tmpfs needs root")
+    from conftest import require_system
+
+    require_system(os.geteuid() == 0, "root, to mount a tmpfs", "mount (and running as root)")
     point = Path(tempfile.mkdtemp(prefix="dodgeshade-tmpfs-"))
     options = f"size={size}" + (",ro" if read_only else "")
     done = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(point)], capture_output=True, text=True)
     if done.returncode != 0:
         point.rmdir()
-        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
+        require_system(False, f"a tmpfs mount ({done.stderr.strip()})", "mount")
     try:
         yield point
     finally:
