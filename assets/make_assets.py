@@ -71,7 +71,9 @@ def rotation(axis: str, degrees: float) -> np.ndarray:
 
 def transformed(part: Part, matrix: np.ndarray, offset=(0.0, 0.0, 0.0)) -> Part:
     """Rotate (about the origin) then move; rotations keep normals unit and winding unchanged."""
-    return Part(part.name, part.positions @ matrix.T + np.asarray(offset), part.normals @ matrix.T, part.uvs, part.faces)
+    return Part(
+        part.name, part.positions @ matrix.T + np.asarray(offset), part.normals @ matrix.T, part.uvs, part.faces
+    )
 
 
 def _orient_and_clean(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -155,10 +157,12 @@ def cone(name: str, base_center, tip, radius: float, segments: int = 10) -> Part
     ring = base_center + radius * radial(angles)
     pos = np.concatenate([ring, np.repeat(tip[None], segments, 0)])
     nrm = np.concatenate([slant_normal(angles), slant_normal(mid)])
-    uvs = np.concatenate([
-        np.stack([angles / (2 * np.pi), np.zeros_like(angles)], 1),
-        np.stack([mid / (2 * np.pi), np.ones_like(mid)], 1),
-    ])
+    uvs = np.concatenate(
+        [
+            np.stack([angles / (2 * np.pi), np.zeros_like(angles)], 1),
+            np.stack([mid / (2 * np.pi), np.ones_like(mid)], 1),
+        ]
+    )
     j = np.arange(segments)
     faces = np.stack([j, j + 1, segments + 1 + j], 1)
     return _compacted(name, pos, nrm, uvs, _orient_and_clean(pos, nrm, faces))
@@ -339,7 +343,11 @@ def brick_fields(size: int = TEXTURE_SIZE) -> tuple[np.ndarray, np.ndarray]:
 
     base = np.array([0.55, 0.26, 0.18])
     shade = rng.uniform(0.8, 1.1, n_bricks)
-    hue = rng.normal(0.0, 0.015, (n_bricks, 3)) + rng.normal(0.0, 0.03, (n_bricks, 1)) * [1.0, 0.6, 0.3]  # mostly red-brown
+    hue = rng.normal(0.0, 0.015, (n_bricks, 3)) + rng.normal(0.0, 0.03, (n_bricks, 1)) * [
+        1.0,
+        0.6,
+        0.3,
+    ]  # mostly red-brown
     burnt = rng.random(n_bricks) < 0.15  # a few darker bricks, as in real walls
     shade[burnt] *= 0.65
     brick_rgb = (base + hue[ident]) * shade[ident, None]

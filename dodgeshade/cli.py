@@ -26,7 +26,6 @@ from dodgeshade.cli_options import (
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_MISMATCH, UserError
 
-
 # Commands that live in their own modules, imported only when used (keeps start-up fast).
 LAZY_COMMANDS = {
     "diff": "dodgeshade.diff.cli:diff",
@@ -102,10 +101,17 @@ def validate(configs, as_json):
         for e in config.enemies:
             kinds[e.behaviour] = kinds.get(e.behaviour, 0) + 1
         if as_json:
-            results.append({"config": path, "valid": True, "config_sha256": config.sha256,
-                            "arena": {"columns": arena.columns, "rows": arena.rows, "walls": len(arena.wall_cells)},
-                            "enemies": dict(sorted(kinds.items())), "item_cells": len(arena.item_cells),
-                            "items_max_on_board": config["items"]["max_on_board"]})  # fmt: skip
+            results.append(
+                {
+                    "config": path,
+                    "valid": True,
+                    "config_sha256": config.sha256,
+                    "arena": {"columns": arena.columns, "rows": arena.rows, "walls": len(arena.wall_cells)},
+                    "enemies": dict(sorted(kinds.items())),
+                    "item_cells": len(arena.item_cells),
+                    "items_max_on_board": config["items"]["max_on_board"],
+                }
+            )
             continue
         enemies = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
         click.echo(
@@ -119,19 +125,47 @@ def validate(configs, as_json):
 
 @main.command()
 @click.argument("config_path", metavar="CONFIG")
-@click.option("--ticks", type=click.IntRange(1, MAX_TICKS), help="Ticks to run (default: the script's length or game.ticks).")
+@click.option(
+    "--ticks", type=click.IntRange(1, MAX_TICKS), help="Ticks to run (default: the script's length or game.ticks)."
+)
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Seed (default: game.seed; a script brings its own).")
 @inputs_option
 @click.option("--record", type=click.Path(dir_okay=False), help="Record what was played as an input script.")
-@click.option("--hashes", type=click.Path(dir_okay=False), help="Write the state hash of every tick ('TICK HASH' lines).")
-@click.option("--checkpoint-every", default=60, show_default=True, type=click.IntRange(1), help="Checkpoint spacing of --record.")
+@click.option(
+    "--hashes", type=click.Path(dir_okay=False), help="Write the state hash of every tick ('TICK HASH' lines)."
+)
+@click.option(
+    "--checkpoint-every", default=60, show_default=True, type=click.IntRange(1), help="Checkpoint spacing of --record."
+)
 @mismatch_option
-@click.option("--save-checkpoints", type=click.Path(file_okay=False), help="Save the full state here every --checkpoint-interval ticks.")
-@click.option("--checkpoint-interval", default=3600, show_default=True, type=click.IntRange(1), help="Ticks between saved checkpoints.")
+@click.option(
+    "--save-checkpoints",
+    type=click.Path(file_okay=False),
+    help="Save the full state here every --checkpoint-interval ticks.",
+)
+@click.option(
+    "--checkpoint-interval",
+    default=3600,
+    show_default=True,
+    type=click.IntRange(1),
+    help="Ticks between saved checkpoints.",
+)
 @click.option("--from-checkpoint", type=click.Path(dir_okay=False), help="Continue the run from this checkpoint file.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_every, allow_config_mismatch, save_checkpoints,
-             checkpoint_interval, from_checkpoint, as_json):  # fmt: skip
+def simulate(
+    config_path,
+    ticks,
+    seed,
+    inputs_path,
+    record,
+    hashes,
+    checkpoint_every,
+    allow_config_mismatch,
+    save_checkpoints,
+    checkpoint_interval,
+    from_checkpoint,
+    as_json,
+):
     """Run the game headless from an input script or the autopilot and print a summary."""
     from dodgeshade.inputs.script import read_script
     from dodgeshade.runs.simulate import simulate as run
@@ -143,7 +177,9 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
         script = read_script(inputs_path)
         check_config_matches(script, config, allow_config_mismatch)
         if seed is not None and seed != script.seed:
-            raise UserError(f"--seed {seed} contradicts the script's seed {script.seed}; leave --seed out.", path=inputs_path)
+            raise UserError(
+                f"--seed {seed} contradicts the script's seed {script.seed}; leave --seed out.", path=inputs_path
+            )
     if ticks is None:
         ticks = script.ticks if script else config["game"]["ticks"]
     start = None
@@ -151,9 +187,19 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
         from dodgeshade.sim.checkpoint import load_checkpoint
 
         start = load_checkpoint(from_checkpoint)
-    summary = run(config, ticks=ticks, seed=seed, script=script, record=record, hashes=hashes, checkpoint_every=checkpoint_every,
-                  save_checkpoints=save_checkpoints, checkpoint_interval=checkpoint_interval, start=start,
-                  start_path=from_checkpoint)  # fmt: skip
+    summary = run(
+        config,
+        ticks=ticks,
+        seed=seed,
+        script=script,
+        record=record,
+        hashes=hashes,
+        checkpoint_every=checkpoint_every,
+        save_checkpoints=save_checkpoints,
+        checkpoint_interval=checkpoint_interval,
+        start=start,
+        start_path=from_checkpoint,
+    )
     if as_json:
         click.echo(json.dumps(summary.as_dict(), indent=2))
         return
@@ -161,7 +207,8 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
     rate = summary.ticks / summary.seconds if summary.seconds > 0 else float("inf")
     click.echo(
         f"{summary.config}: {summary.ticks - summary.start_tick} ticks played by the {summary.source} (seed {summary.seed})"
-        + (f", from the checkpoint at tick {summary.start_tick}" if summary.start_tick else "") + ".\n"
+        + (f", from the checkpoint at tick {summary.start_tick}" if summary.start_tick else "")
+        + ".\n"
         f"score {summary.score}, {state}; shading {summary.shading}, party {'on' if summary.party else 'off'}, "
         f"camera {summary.camera}.\nfinal state hash {summary.state_hash}\n({rate:,.0f} ticks/s)"
     )
@@ -173,8 +220,12 @@ def simulate(config_path, ticks, seed, inputs_path, record, hashes, checkpoint_e
 
 @main.command()
 @click.argument("script_path", metavar="FILE")
-@click.option("--config", "config_path", type=click.Path(dir_okay=False), help="Scene config (default: the script's config_path).")
-@click.option("--allow-config-mismatch", is_flag=True, help="Replay even if the config is not the one recorded against.")
+@click.option(
+    "--config", "config_path", type=click.Path(dir_okay=False), help="Scene config (default: the script's config_path)."
+)
+@click.option(
+    "--allow-config-mismatch", is_flag=True, help="Replay even if the config is not the one recorded against."
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def verify(script_path, config_path, allow_config_mismatch, as_json):
     """Replay an input script; exit 0 if every checkpoint matches, 1 at the first that does not."""
@@ -186,13 +237,28 @@ def verify(script_path, config_path, allow_config_mismatch, as_json):
     report = verify_script(script, config, allow_config_mismatch)
     if as_json:
         d = report.divergence
-        click.echo(json.dumps({
-            "ok": report.ok, "script": report.script, "config": report.config, "ticks": report.ticks,
-            "checkpoints_checked": report.checkpoints_checked,
-            "divergence": None if d is None else {"tick": d.tick, "last_good_tick": d.last_good_tick,
-                                                  "expected": d.expected, "found": d.found, "line": d.line},
-            "explanations": report.explanations,
-        }, indent=2))  # fmt: skip
+        click.echo(
+            json.dumps(
+                {
+                    "ok": report.ok,
+                    "script": report.script,
+                    "config": report.config,
+                    "ticks": report.ticks,
+                    "checkpoints_checked": report.checkpoints_checked,
+                    "divergence": None
+                    if d is None
+                    else {
+                        "tick": d.tick,
+                        "last_good_tick": d.last_good_tick,
+                        "expected": d.expected,
+                        "found": d.found,
+                        "line": d.line,
+                    },
+                    "explanations": report.explanations,
+                },
+                indent=2,
+            )
+        )
     else:
         click.echo(report.message(), err=not report.ok)
     if not report.ok:
@@ -222,11 +288,21 @@ def _recorded_config_path(script) -> str:
 @size_option("Width x height in pixels (default: render.width x render.height).")
 @shading_option
 @platform_option
-@click.option("--samples", type=click.IntRange(1, 16), help="Multisamples per pixel (default: render.samples; 1 turns anti-aliasing off).")
+@click.option(
+    "--samples",
+    type=click.IntRange(1, 16),
+    help="Multisamples per pixel (default: render.samples; 1 turns anti-aliasing off).",
+)
 @click.option("--depth", is_flag=True, help="Also read depth back, into depth/frame_NNNNNN.npy.")
 @click.option("--png-level", default=1, show_default=True, type=click.IntRange(0, 9), help="PNG compression level.")
-@click.option("--format", "image_format", default="png", show_default=True, type=click.Choice(["png", "npy"]),
-              help="Frame files: PNG, or raw .npy arrays (no compression, fastest).")
+@click.option(
+    "--format",
+    "image_format",
+    default="png",
+    show_default=True,
+    type=click.Choice(["png", "npy"]),
+    help="Frame files: PNG, or raw .npy arrays (no compression, fastest).",
+)
 @click.option("--force", is_flag=True, help="Replace a previous render in a non-empty --out folder.")
 @click.option("--preview", is_flag=True, help="Also write preview.mp4 (H.264, every frame) and contact_sheet.png.")
 @click.option("--preview-gif", is_flag=True, help="Also write preview.gif (thumbnails) and contact_sheet.png.")
@@ -234,13 +310,39 @@ def _recorded_config_path(script) -> str:
 @mismatch_option
 @click.option("--resume", is_flag=True, help="Finish an interrupted render in --out: render only the frames it lacks.")
 @workers_options
-@click.option("--checkpoints", type=click.Path(file_okay=False), help="Start shards from the latest checkpoint in this folder.")
+@click.option(
+    "--checkpoints", type=click.Path(file_okay=False), help="Start shards from the latest checkpoint in this folder."
+)
 @click.option("--gl-threads", type=click.IntRange(1, 64), help="llvmpipe threads per worker (LP_NUM_THREADS).")
 @quiet_option
 @json_option
-def render(config_path, out_dir, inputs_path, frames, size, shading, platform_name, samples, depth, png_level, image_format,
-           force, preview, preview_gif, scene_data, allow_config_mismatch, resume, workers, scheduler, scheduler_timeout,
-           collect, checkpoints, gl_threads, quiet, as_json):  # fmt: skip
+def render(
+    config_path,
+    out_dir,
+    inputs_path,
+    frames,
+    size,
+    shading,
+    platform_name,
+    samples,
+    depth,
+    png_level,
+    image_format,
+    force,
+    preview,
+    preview_gif,
+    scene_data,
+    allow_config_mismatch,
+    resume,
+    workers,
+    scheduler,
+    scheduler_timeout,
+    collect,
+    checkpoints,
+    gl_threads,
+    quiet,
+    as_json,
+):
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
     from dodgeshade.inputs.script import read_script
     from dodgeshade.render.run import RenderOptions, render_run
@@ -252,12 +354,27 @@ def render(config_path, out_dir, inputs_path, frames, size, shading, platform_na
         script = read_script(inputs_path)
         check_config_matches(script, config, allow_config_mismatch)
     options = RenderOptions(
-        out=out_dir, frames=frames, size=size, shading=shading, platform=platform_name,
-        samples=samples, depth=depth, force=force, preview=preview, preview_gif=preview_gif, scene_data=scene_data,
-        png_level=png_level, image_format=image_format,
-        resume=resume, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout, collect=collect,
-        checkpoints=checkpoints, gl_threads=gl_threads,
-    )  # fmt: skip
+        out=out_dir,
+        frames=frames,
+        size=size,
+        shading=shading,
+        platform=platform_name,
+        samples=samples,
+        depth=depth,
+        force=force,
+        preview=preview,
+        preview_gif=preview_gif,
+        scene_data=scene_data,
+        png_level=png_level,
+        image_format=image_format,
+        resume=resume,
+        workers=workers,
+        scheduler=scheduler,
+        scheduler_timeout=scheduler_timeout,
+        collect=collect,
+        checkpoints=checkpoints,
+        gl_threads=gl_threads,
+    )
     if force and resume:
         raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
     from dodgeshade.progress import reporter
@@ -285,8 +402,16 @@ def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_na
 
     if force and resume:
         raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
-    options = RenderOptions(out="", platform=platform_name, force=force, resume=resume, workers=workers, scheduler=scheduler,
-                            scheduler_timeout=scheduler_timeout, collect=collect)  # fmt: skip
+    options = RenderOptions(
+        out="",
+        platform=platform_name,
+        force=force,
+        resume=resume,
+        workers=workers,
+        scheduler=scheduler,
+        scheduler_timeout=scheduler_timeout,
+        collect=collect,
+    )
     from dodgeshade.render.summary import wall_times
 
     summaries = run_batch(jobs_path, options, (lambda line: None) if as_json else click.echo, quiet)
@@ -294,8 +419,15 @@ def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_na
     times = wall_times(rendering, sum(s.finish_seconds for s in summaries))
     rendered = sum(s.rendered for s in summaries)
     if as_json:
-        echo_json({"jobs_file": jobs_path, "jobs": [s.as_dict() for s in summaries], "rendered": rendered,
-                   "rendering_seconds": round(rendering, 3), **times})  # fmt: skip
+        echo_json(
+            {
+                "jobs_file": jobs_path,
+                "jobs": [s.as_dict() for s in summaries],
+                "rendered": rendered,
+                "rendering_seconds": round(rendering, 3),
+                **times,
+            }
+        )
         return
     click.echo(
         f"{jobs_path}: {len(summaries)} jobs, {rendered} frames rendered; {times['wall_seconds']:.1f} s wall "
@@ -316,25 +448,37 @@ def info(as_json):
     for name, result in results.items():
         if result["ok"]:
             gl = result["gl"]
-            click.echo(f"{name}: starts. {gl['vendor']} / {gl['renderer']} / OpenGL {gl['version']}, max {gl['max_samples']} samples")
+            click.echo(
+                f"{name}: starts. {gl['vendor']} / {gl['renderer']} / OpenGL {gl['version']}, max {gl['max_samples']} samples"
+            )
         else:
             click.echo(f"{name}: does not start. {result['error']}")
 
 
 @main.command()
 @click.option("--quick", is_flag=True, help="Fewer repetitions, for a fast look.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False),
-              help="Also write bench.json, bench.md and (with the tradeoff section) speed_vs_error.png here.")
-@click.option("--only", "sections", multiple=True, type=click.Choice(list(BENCH_SECTIONS)),
-              help="Run only this section; repeat for several.")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False),
+    help="Also write bench.json, bench.md and (with the tradeoff section) speed_vs_error.png here.",
+)
+@click.option(
+    "--only",
+    "sections",
+    multiple=True,
+    type=click.Choice(list(BENCH_SECTIONS)),
+    help="Run only this section; repeat for several.",
+)
 @quiet_option
 @json_option
 def bench(quick, out_dir, sections, quiet, as_json):
     """Measure speed (medians over repeated runs); print a table."""
     from dodgeshade.bench.report import run_bench
 
-    result = run_bench(quick=quick, out_dir=out_dir, sections=sections or None, echo=None if as_json else click.echo,
-                       quiet=quiet)  # fmt: skip
+    result = run_bench(
+        quick=quick, out_dir=out_dir, sections=sections or None, echo=None if as_json else click.echo, quiet=quiet
+    )
     if as_json:
         echo_json(result)
 

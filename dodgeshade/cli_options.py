@@ -48,15 +48,25 @@ def size_option(help: str, default: str | None = None):
 
 
 shading_option = click.option(
-    "--shading", default="auto", show_default=True, type=click.Choice(SHADINGS),
+    "--shading",
+    default="auto",
+    show_default=True,
+    type=click.Choice(SHADINGS),
     help="Force one method on every lit object (auto: the game's, switched by f).",
-)  # fmt: skip
+)
 platform_option = click.option(
-    "--platform", "platform_name", default="auto", show_default=True, type=click.Choice(PLATFORM_CHOICES),
+    "--platform",
+    "platform_name",
+    default="auto",
+    show_default=True,
+    type=click.Choice(PLATFORM_CHOICES),
     help="GL platform (auto: OSMesa when it starts, else EGL).",
-)  # fmt: skip
+)
 inputs_option = click.option(
-    "--inputs", "inputs_path", type=click.Path(dir_okay=False), help="Replay this input script (default: the autopilot)."
+    "--inputs",
+    "inputs_path",
+    type=click.Path(dir_okay=False),
+    help="Replay this input script (default: the autopilot).",
 )
 mismatch_option = click.option(
     "--allow-config-mismatch", is_flag=True, help="Replay a script recorded against another config."
@@ -65,14 +75,36 @@ mismatch_option = click.option(
 
 def workers_options(command):
     """--workers, --scheduler, --scheduler-timeout, --collect: where shards run."""
-    for option in reversed((
-        click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256), help="Local worker processes (shards of frames)."),
-        click.option("--scheduler", help="Send the shards to this dask.distributed scheduler (e.g. tcp://host:8786)."),
-        click.option("--scheduler-timeout", default=10.0, show_default=True, type=click.FloatRange(0.1), help="Seconds to wait for the scheduler."),
-        click.option("--collect", is_flag=True, help="With --scheduler: workers return frames to this process instead of writing --out."),
-    )):  # fmt: skip
+    for option in reversed(
+        (
+            click.option(
+                "--workers",
+                default=1,
+                show_default=True,
+                type=click.IntRange(1, 256),
+                help="Local worker processes (shards of frames).",
+            ),
+            click.option(
+                "--scheduler", help="Send the shards to this dask.distributed scheduler (e.g. tcp://host:8786)."
+            ),
+            click.option(
+                "--scheduler-timeout",
+                default=10.0,
+                show_default=True,
+                type=click.FloatRange(0.1),
+                help="Seconds to wait for the scheduler.",
+            ),
+            click.option(
+                "--collect",
+                is_flag=True,
+                help="With --scheduler: workers return frames to this process instead of writing --out.",
+            ),
+        )
+    ):
         command = option(command)
     return command
+
+
 json_option = click.option(
     "--json", "as_json", is_flag=True, help="Print one JSON object on stdout (messages stay on stderr)."
 )

@@ -46,8 +46,11 @@ def _usage(name: str, command: click.Command) -> str:
 
 
 def command_table() -> list[str]:
-    rows = ["| command | what it does | options |", "|---|---|---|",
-            "| `dodgeshade --version` | Print the version. | `-h`, `--help` (every command has it) |"]
+    rows = [
+        "| command | what it does | options |",
+        "|---|---|---|",
+        "| `dodgeshade --version` | Print the version. | `-h`, `--help` (every command has it) |",
+    ]
     for name, command in commands().items():
         options = sorted({p.opts[0] for p in command.params if isinstance(p, click.Option)} - {"--help"})
         summary = " ".join((command.help or "").split("\n\n")[0].split())

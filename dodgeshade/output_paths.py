@@ -79,8 +79,11 @@ def _same(a: Path, b: Path) -> bool:
         return False
 
 
-def check_apart(inputs: dict[str, str | Path | None], outputs: dict[str, str | Path | None],
-                folders: dict[str, str | Path | None] | None = None) -> None:  # fmt: skip
+def check_apart(
+    inputs: dict[str, str | Path | None],
+    outputs: dict[str, str | Path | None],
+    folders: dict[str, str | Path | None] | None = None,
+) -> None:
     """No output file is an input or another output, and no input lies inside an output folder.
     Keys are the options as the user wrote them ("--record", "CONFIG"), values their paths."""
     ins = {label: resolved(p) for label, p in inputs.items() if p is not None}
@@ -89,8 +92,10 @@ def check_apart(inputs: dict[str, str | Path | None], outputs: dict[str, str | P
     for out_label, out in outs.items():
         for in_label, source in ins.items():
             if _same(out, source):
-                raise UserError(f"{out_label} {outputs[out_label]} is the same file as {in_label} {inputs[in_label]}; "
-                                "an output never replaces an input. Write it somewhere else.")  # fmt: skip
+                raise UserError(
+                    f"{out_label} {outputs[out_label]} is the same file as {in_label} {inputs[in_label]}; "
+                    "an output never replaces an input. Write it somewhere else."
+                )
     labels = list(outs)
     for i, a in enumerate(labels):
         for b in labels[i + 1 :]:
@@ -107,5 +112,7 @@ def check_apart(inputs: dict[str, str | Path | None], outputs: dict[str, str | P
                 )
         for other_label, other in dirs.items():
             if other_label != dir_label and (other == folder or folder in other.parents):
-                raise UserError(f"{dir_label} {folders[dir_label]} and {other_label} {folders[other_label]} overlap; "
-                                "give each its own folder.")  # fmt: skip
+                raise UserError(
+                    f"{dir_label} {folders[dir_label]} and {other_label} {folders[other_label]} overlap; "
+                    "give each its own folder."
+                )

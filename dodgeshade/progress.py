@@ -31,9 +31,19 @@ class Progress:
     `note` is what is being done now (a bench case, a batch job's folder). With `heartbeat`,
     plain lines keep coming while nothing is counted (steps that last minutes)."""
 
-    def __init__(self, label: str, total: int, *, unit: str = "frames", quiet: bool = False, stream=None,
-                 initial: int = 0, every: float = PLAIN_EVERY, clock=time.monotonic,
-                 heartbeat: bool = False):  # fmt: skip
+    def __init__(
+        self,
+        label: str,
+        total: int,
+        *,
+        unit: str = "frames",
+        quiet: bool = False,
+        stream=None,
+        initial: int = 0,
+        every: float = PLAIN_EVERY,
+        clock=time.monotonic,
+        heartbeat: bool = False,
+    ):
         self.label, self.total, self.initial = label, total, initial
         self.unit = unit.strip() or "items"
         self.stream = stream if stream is not None else sys.stderr
@@ -51,8 +61,16 @@ class Progress:
         if self.mode == "bar":
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, initial=initial, desc=label, unit=self.unit, file=self.stream,
-                             bar_format=BAR_FORMAT, dynamic_ncols=True, leave=True)  # fmt: skip
+            self._bar = tqdm(
+                total=total,
+                initial=initial,
+                desc=label,
+                unit=self.unit,
+                file=self.stream,
+                bar_format=BAR_FORMAT,
+                dynamic_ncols=True,
+                leave=True,
+            )
         elif self.mode == "plain" and heartbeat:
             self._stop = threading.Event()
             threading.Thread(target=self._beat, daemon=True).start()
@@ -71,8 +89,10 @@ class Progress:
             speed = f"{rate:.1f} {self.unit}/s" if rate >= 1 else f"{1 / rate:.1f} s per {one}"
             left = tqdm.format_interval((self.total - self.done) / rate)
         share = f"{100 * self.done / self.total:.0f}%" if self.total else "100%"
-        text = (f"{self.label}: {self.done}/{self.total} {self.unit} ({share}), {speed}, "
-                f"{tqdm.format_interval(elapsed)} elapsed, {left} to go")  # fmt: skip
+        text = (
+            f"{self.label}: {self.done}/{self.total} {self.unit} ({share}), {speed}, "
+            f"{tqdm.format_interval(elapsed)} elapsed, {left} to go"
+        )
         return text + (f"; {self.note}" if self.note else "")
 
     def update(self, done: int) -> None:

@@ -21,10 +21,9 @@ from dodgeshade.accuracy.study import GL
 from dodgeshade.config import parse_config
 from dodgeshade.errors import ConfigError, UserError
 from dodgeshade.frame.builder import FrameBuilder
-from dodgeshade.frame.scene import load_resources
+from dodgeshade.frame.scene import instance_capacities, load_resources
 from dodgeshade.inputs.autopilot import Autopilot
 from dodgeshade.reference.render import ReferenceRenderer
-from dodgeshade.frame.scene import instance_capacities
 from dodgeshade.sim.game import Game
 
 WIDTH, HEIGHT = 64, 48
@@ -43,10 +42,20 @@ PROFILES = {
     "default": Budget(ticks=240, compared=2, samples=(1,)),
     "deep": Budget(ticks=600, compared=4, samples=(1, 4)),
 }
-settings.register_profile("config-default", max_examples=100, deadline=None, phases=PHASES,
-                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
-settings.register_profile("config-deep", max_examples=10_000, deadline=None, phases=PHASES,
-                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
+settings.register_profile(
+    "config-default",
+    max_examples=100,
+    deadline=None,
+    phases=PHASES,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+settings.register_profile(
+    "config-deep",
+    max_examples=10_000,
+    deadline=None,
+    phases=PHASES,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 PROFILE = os.environ.get("DODGESHADE_SEARCH", "default")
 if PROFILE not in PROFILES:
     raise SystemExit(f"DODGESHADE_SEARCH={PROFILE!r}: expected one of {', '.join(PROFILES)}")

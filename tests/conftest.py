@@ -1,8 +1,8 @@
 import os
 import subprocess
-import zlib
 import sys
 import textwrap
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -34,9 +34,13 @@ def make_game(map_text: str, extra: str = "", seed: int = 1) -> Game:
 def run_cli(*args, cwd=ROOT, timeout=120, env=None):
     """Run the dodgeshade command line in a separate process (with extra environment `env`)."""
     return subprocess.run(
-        [sys.executable, "-m", "dodgeshade", *map(str, args)], cwd=cwd, capture_output=True, text=True,
-        timeout=timeout, env=dict(os.environ, **env) if env else None,
-    )  # fmt: skip
+        [sys.executable, "-m", "dodgeshade", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=dict(os.environ, **env) if env else None,
+    )
 
 
 @pytest.fixture
@@ -123,6 +127,8 @@ def pytest_collection_modifyitems(config, items):
         module = item.module.__name__.rpartition(".")[2] if item.module else ""
         for name in sorted(markers_for(module, item.originalname, getattr(item, "fixturenames", ()))):
             item.add_marker(name)
+
+
 @pytest.fixture
 def rng(request):
     """A generator of the test's own, seeded from its id: the same data whichever tests run

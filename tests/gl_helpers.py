@@ -62,10 +62,19 @@ def frame(draws, width=96, height=96, ambient=(0.2, 0.2, 0.2), directional=None,
     """A frame seen from the origin looking down -z (view = identity)."""
     directional = directional or DirectionalLight((0.0, 0.0, 1.0), DARK)
     return Frame(
-        index=0, tick=0, width=width, height=height, view=np.eye(4),
-        projection=perspective(math.radians(fov), width / height, 0.1, 100.0), ambient=ambient,
-        directional=directional, points=points, wobble_phase=0.0, background=(0.0, 0.0, 0.0), draws=tuple(draws),
-    )  # fmt: skip
+        index=0,
+        tick=0,
+        width=width,
+        height=height,
+        view=np.eye(4),
+        projection=perspective(math.radians(fov), width / height, 0.1, 100.0),
+        ambient=ambient,
+        directional=directional,
+        points=points,
+        wobble_phase=0.0,
+        background=(0.0, 0.0, 0.0),
+        draws=tuple(draws),
+    )
 
 
 def draw(mesh, method, model, mat=None, **kw) -> Draw:
@@ -75,8 +84,15 @@ def draw(mesh, method, model, mat=None, **kw) -> Draw:
 def renderer(res, width=96, height=96, samples=1, methods=("phong", "normalmap", "flat", "unlit")):
     from dodgeshade.render.gl_renderer import GLRenderer
 
-    return GLRenderer(res, width, height, samples=samples, platform="osmesa", methods=set(methods),
-                      capacities={name: 4 for name in res.meshes})  # fmt: skip
+    return GLRenderer(
+        res,
+        width,
+        height,
+        samples=samples,
+        platform="osmesa",
+        methods=set(methods),
+        capacities={name: 4 for name in res.meshes},
+    )
 
 
 def render(res, frame_, **kw) -> np.ndarray:

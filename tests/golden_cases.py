@@ -16,8 +16,24 @@ def load_cases() -> dict[str, dict]:
 
 
 def render_case(case: dict, out: Path, platform: str) -> subprocess.CompletedProcess:
-    args = [sys.executable, "-m", "dodgeshade", "render", case["config"], "--inputs", case["inputs"], "--out", str(out),
-            "--frames", case["frames"], "--size", case["size"], "--platform", platform, "--force"]  # fmt: skip
+    args = [
+        sys.executable,
+        "-m",
+        "dodgeshade",
+        "render",
+        case["config"],
+        "--inputs",
+        case["inputs"],
+        "--out",
+        str(out),
+        "--frames",
+        case["frames"],
+        "--size",
+        case["size"],
+        "--platform",
+        platform,
+        "--force",
+    ]
     if "shading" in case:
         args += ["--shading", case["shading"]]
     return subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=300)

@@ -111,7 +111,9 @@ def test_committed_assets_are_what_the_generator_makes(generated):
                 stale.append(name)
         elif committed.read_bytes() != data:
             stale.append(name)
-    assert not stale, f"assets differ from make_assets.py's output: {stale}; run python assets/make_assets.py and commit"
+    assert not stale, (
+        f"assets differ from make_assets.py's output: {stale}; run python assets/make_assets.py and commit"
+    )
 
 
 def test_the_script_writes_byte_identical_files_on_every_run(tmp_path, generated):
@@ -306,7 +308,9 @@ def test_stone_normals_lean_towards_the_gaps():
     # the gradient of the distance to the gap, in u (columns) and v (up = previous row) order
     d_u = (np.roll(edge, -1, 1) - np.roll(edge, 1, 1)) / 2
     d_v = (np.roll(edge, 1, 0) - np.roll(edge, -1, 0)) / 2
-    bevel = (edge > gen.STONE_GAP_PX + 2) & (edge < gen.STONE_GAP_PX + gen.STONE_BEVEL_PX - 2) & (np.hypot(d_u, d_v) > 0.9)
+    bevel = (
+        (edge > gen.STONE_GAP_PX + 2) & (edge < gen.STONE_GAP_PX + gen.STONE_BEVEL_PX - 2) & (np.hypot(d_u, d_v) > 0.9)
+    )
     lean = n[..., 0] * d_u + n[..., 1] * d_v  # > 0 would lean into the stone
     assert bevel.mean() > 0.05
     assert (lean[bevel] < 0).mean() > 0.97

@@ -6,16 +6,15 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
 from config_search import check_pixels
 from conftest import CONFIGS, make_config
+
 from dodgeshade.accuracy.study import GL
 from dodgeshade.config import load_config
 from dodgeshade.frame.builder import FrameBuilder
 from dodgeshade.frame.description import look_at
-from dodgeshade.frame.scene import load_resources
+from dodgeshade.frame.scene import instance_capacities, load_resources
 from dodgeshade.reference.render import ReferenceRenderer
-from dodgeshade.frame.scene import instance_capacities
 from dodgeshade.sim.camera import FIRST, FOLLOW, CameraParams, camera_pose, follow_up_hint
 from dodgeshade.sim.game import Game
 
@@ -32,6 +31,7 @@ NEAR_VERTICAL = [(0.0, 0.0), (1e-12, 0.0), (-1e-12, 0.0), (0.0, 1e-12), (0.0, -1
 def old_look_at(eye, target, up):
     """The look-at before the guards for vertical views (in Python floats, as the simulation's
     maths is: docs/determinism.md)."""
+
     def unit(v):
         n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         return v[0] / n, v[1] / n, v[2] / n
@@ -85,8 +85,9 @@ def test_look_at_with_the_eye_at_its_target_is_refused_not_nan():
 
 def pose(config, dx=0.0, dz=0.0, **state):
     game = Game(config)
-    s = replace(game.state, cam_x=game.state.px + dx, cam_z=game.state.pz + config["camera"]["follow_distance"] + dz,
-                **state)  # fmt: skip
+    s = replace(
+        game.state, cam_x=game.state.px + dx, cam_z=game.state.pz + config["camera"]["follow_distance"] + dz, **state
+    )
     p = camera_pose(CameraParams.from_config(config), s, 4 / 3)
     return p, look_at(p.eye, p.target, p.up)
 

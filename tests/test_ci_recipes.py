@@ -5,7 +5,6 @@ import re
 
 import pytest
 import yaml
-
 from conftest import ROOT
 
 RECIPES = {"github": ROOT / "docs" / "ci" / "github-actions.yml", "gitlab": ROOT / "docs" / "ci" / "gitlab-ci.yml"}

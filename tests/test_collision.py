@@ -81,13 +81,22 @@ def test_a_move_is_split_into_steps_of_at_most_half_the_radius():
     assert move_circle(2.5, 1.5, 0.0, 0.0, 0.3, SOLID, COLUMNS, ROWS) == (2.5, 1.5, False, False)
 
 
-@pytest.mark.parametrize("x, z, expected", [
-    (1.5, 1.5, False),  # a cell's middle, clear of every wall
-    (1.29, 1.5, True), (1.31, 1.5, False),  # the wall at column 0, head on
-    (4.8, 2.8, True), (4.75, 2.75, False),  # the corner (5, 3) of the middle cell: 0.283 and 0.354 away
-    (5.5, 2.71, True), (5.5, 4.29, True), (6.29, 3.5, True), (6.31, 3.5, False),
-    (4.79, 4.21, True), (4.77, 4.23, False),  # its bottom-left corner (5, 4): 0.297 and 0.325 away
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "x, z, expected",
+    [
+        (1.5, 1.5, False),  # a cell's middle, clear of every wall
+        (1.29, 1.5, True),
+        (1.31, 1.5, False),  # the wall at column 0, head on
+        (4.8, 2.8, True),
+        (4.75, 2.75, False),  # the corner (5, 3) of the middle cell: 0.283 and 0.354 away
+        (5.5, 2.71, True),
+        (5.5, 4.29, True),
+        (6.29, 3.5, True),
+        (6.31, 3.5, False),
+        (4.79, 4.21, True),
+        (4.77, 4.23, False),  # its bottom-left corner (5, 4): 0.297 and 0.325 away
+    ],
+)
 def test_overlap_is_measured_to_the_nearest_point_of_each_solid_cell(x, z, expected):
     assert overlaps_wall(x, z, 0.3, SOLID, COLUMNS, ROWS) is expected
 

@@ -1,11 +1,10 @@
 """Scene config validation: every error names the file, the place, the expectation and the finding."""
 
 import pytest
+from conftest import CONFIGS, make_config
 
 from dodgeshade.config import load_config, parse_config
 from dodgeshade.errors import ConfigError
-
-from conftest import CONFIGS, make_config
 
 OPEN_MAP = """
 #####
@@ -121,7 +120,7 @@ def test_enemy_spawn_inside_a_wall():
 
 
 def test_enemy_spawn_outside_the_map():
-    message = error_of(with_map('[[enemy]]\nspawn = [9, 9]\n'))
+    message = error_of(with_map("[[enemy]]\nspawn = [9, 9]\n"))
     assert "outside the map" in message
 
 
@@ -173,7 +172,7 @@ def test_limit_on_ticks():
 
 
 def test_limit_on_enemy_tables():
-    tables = '[[enemy]]\nspawn = [2, 2]\n' * 501
+    tables = "[[enemy]]\nspawn = [2, 2]\n" * 501
     message = error_of(with_map(tables))
     assert "at most 500 [[enemy]] tables" in message
 
@@ -189,8 +188,10 @@ def test_enemies_fill_e_cells_in_reading_order_with_defaults():
         '[enemies]\nbehaviour = "chase"\n[[enemy]]\nbehaviour = "patrol"\n',
     )
     assert [(e.cell, e.behaviour) for e in config.enemies] == [
-        ((1, 2), "patrol"), ((1, 4), "chase"), ((2, 4), "chase"),
-    ]  # fmt: skip
+        ((1, 2), "patrol"),
+        ((1, 4), "chase"),
+        ((2, 4), "chase"),
+    ]
     assert config.enemies[0].material == "enemy_patrol"
 
 
@@ -203,11 +204,14 @@ def test_config_hash_ignores_formatting_but_not_values():
 
 
 def test_map_cells_are_found_as_row_and_column():
-    config = make_config("""
+    config = make_config(
+        """
         ######
         #.E..#
         #..IP#
         ######
-        """, '[[enemy]]\nbehaviour = "patrol"\n')
+        """,
+        '[[enemy]]\nbehaviour = "patrol"\n',
+    )
     assert config.arena.player_start == (2, 4)
     assert config.arena.item_cells == ((2, 3),) and [e.cell for e in config.enemies] == [(1, 2)]

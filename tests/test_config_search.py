@@ -4,11 +4,11 @@ minimal configs it found, kept as named regression cases in tests/config_cases/.
 from pathlib import Path
 
 import pytest
+from config_search import BUDGET, PROFILES, SEARCH_SETTINGS, Budget, check_config
+from config_strategies import configs, to_toml
 from hypothesis import given, note, settings
 from hypothesis import strategies as st
 
-from config_search import BUDGET, PROFILES, SEARCH_SETTINGS, Budget, check_config
-from config_strategies import configs, to_toml
 from dodgeshade.sim.keys import TAP_C, TAP_F, TAP_P, TAP_SPACE, TOGGLE_KEYS
 
 CASES = Path(__file__).parent / "config_cases"
@@ -54,13 +54,13 @@ def case_header(text: str) -> tuple[dict[int, int], Budget, int]:
     taps, budget, samples = {}, PROFILES["default"], 1
     for line in text.splitlines():
         if line.startswith("# taps:"):
-            for item in line[len("# taps:"):].split():
+            for item in line[len("# taps:") :].split():
                 tick, keys = item.split("=")
                 taps[int(tick)] = sum(TOGGLE_KEYS[k] for k in keys.split("+"))
         elif line.startswith("# profile:"):
-            budget = PROFILES[line[len("# profile:"):].strip()]
+            budget = PROFILES[line[len("# profile:") :].strip()]
         elif line.startswith("# samples:"):
-            samples = int(line[len("# samples:"):])
+            samples = int(line[len("# samples:") :])
     return taps, budget, samples
 
 
@@ -73,11 +73,16 @@ def test_config_case(path):
     assert outcome.frames > 0 and outcome.compared > 0
 
 
-@pytest.mark.parametrize("key, value, found", [("camera.near", 1e-300, "at least 0.001"),
-                                               ("lights.point.star_size", 1e-300, "0 or at least 0.001"),
-                                               ("materials.wall.shininess", 0.0009, "0 or at least 0.001"),
-                                               ("lights.point.attenuation", [1e-300, 0.0, 0.0], "at least 1e-06"),
-                                               ("lights.party.hue_cycle_s", 5e-324, "at least 0.001")])
+@pytest.mark.parametrize(
+    "key, value, found",
+    [
+        ("camera.near", 1e-300, "at least 0.001"),
+        ("lights.point.star_size", 1e-300, "0 or at least 0.001"),
+        ("materials.wall.shininess", 0.0009, "0 or at least 0.001"),
+        ("lights.point.attenuation", [1e-300, 0.0, 0.0], "at least 1e-06"),
+        ("lights.party.hue_cycle_s", 5e-324, "at least 0.001"),
+    ],
+)
 def test_ranges_narrowed_by_the_search_are_refused_with_their_reason(key, value, found):
     from dodgeshade.config import parse_config
     from dodgeshade.errors import ConfigError

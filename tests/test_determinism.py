@@ -4,24 +4,38 @@ import os
 import subprocess
 import sys
 
+from conftest import CONFIGS, ROOT
+from test_state_codec import fields_of
+
 from dodgeshade.config import load_config
 from dodgeshade.inputs.autopilot import Autopilot
 from dodgeshade.sim.game import Game
 from dodgeshade.sim.rng import Pcg32
 from dodgeshade.sim.state import decode_state, encode_state, state_hash
 
-from conftest import CONFIGS, ROOT
-from test_state_codec import fields_of
-
 
 def hash_log_in_subprocess(tmp_path, name, *args, hashseed="0"):
     out = tmp_path / f"{name}.hashes"
     env = dict(os.environ, PYTHONHASHSEED=hashseed)
     subprocess.run(
-        [sys.executable, "-m", "dodgeshade", "simulate", str(CONFIGS / "default.toml"), "--ticks", "900",
-         "--hashes", str(out), *args],
-        cwd=ROOT, env=env, check=True, capture_output=True, timeout=120,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "dodgeshade",
+            "simulate",
+            str(CONFIGS / "default.toml"),
+            "--ticks",
+            "900",
+            "--hashes",
+            str(out),
+            *args,
+        ],
+        cwd=ROOT,
+        env=env,
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
     return out.read_text()
 
 
@@ -52,7 +66,14 @@ def test_recorded_autopilot_replays_every_hash(tmp_path):
 def test_pcg32_matches_the_reference_generator():
     # The first outputs of the PCG reference implementation's pcg32-demo (seed 42, stream 54).
     rng = Pcg32(42, 54)
-    assert [rng.next_u32() for _ in range(6)] == [0xA15C02B7, 0x7B47F409, 0xBA1D3330, 0x83D2F293, 0xBFA4784B, 0xCBED606E]
+    assert [rng.next_u32() for _ in range(6)] == [
+        0xA15C02B7,
+        0x7B47F409,
+        0xBA1D3330,
+        0x83D2F293,
+        0xBFA4784B,
+        0xCBED606E,
+    ]
 
 
 def test_state_encoding_round_trips_and_stepping_on_agrees():

@@ -169,19 +169,45 @@ def test_hypot_is_the_rounded_square_root_of_the_rounded_sum():
 # Exact outputs, made by this code and pinned: a change in any bit of them changes every replay.
 PINNED_TURNS = (0.1, 0.123456789, 0.3, 0.7, -0.2, 12345.678, 1e-9, 0.49999999999999994)
 PINNED = {
-    detmath.sin_turns: ("0x1.2cf2304755a5ep-1", "0x1.6682e33636dc0p-1", "0x1.e6f0e13445500p-1",
-                        "-0x1.e6f0e134454ffp-1", "-0x1.e6f0e13445500p-1", "-0x1.cc7ed85aa7580p-1",
-                        "0x1.afc6f70213be5p-28", "0x1.921fb54442d18p-52"),
-    detmath.cos_turns: ("0x1.9e3779b97f4a8p-1", "0x1.6d8832e5981ecp-1", "-0x1.3c6ef372fe94ep-2",
-                        "-0x1.3c6ef372fe954p-2", "0x1.3c6ef372fe94ep-2", "-0x1.bf9b468956943p-2",
-                        "0x1.0000000000000p+0", "-0x1.0000000000000p+0"),
-    detmath.tan_turns: ("0x1.73fd61d9df543p-1", "0x1.f62a8274bea11p-1", "-0x1.89f188bdcd7b1p+1",
-                        "0x1.89f188bdcd7a9p+1", "-0x1.89f188bdcd7b1p+1", "0x1.075f202e4fe82p+1",
-                        "0x1.afc6f70213be5p-28", "-0x1.921fb54442d18p-52"),
-}  # fmt: skip
-PINNED_EXP = {-1 / 15: "0x1.defac583c7dd4p-1", -1.0: "0x1.78b56362cef38p-2", 0.5: "0x1.a61298e1e069cp+0",
-              -20.0: "0x1.1b48655f37267p-29", 3.0: "0x1.415e5bf6fb106p+4",
-              -700.0: "0x1.14f2b0fb9307fp-1010"}  # fmt: skip
+    detmath.sin_turns: (
+        "0x1.2cf2304755a5ep-1",
+        "0x1.6682e33636dc0p-1",
+        "0x1.e6f0e13445500p-1",
+        "-0x1.e6f0e134454ffp-1",
+        "-0x1.e6f0e13445500p-1",
+        "-0x1.cc7ed85aa7580p-1",
+        "0x1.afc6f70213be5p-28",
+        "0x1.921fb54442d18p-52",
+    ),
+    detmath.cos_turns: (
+        "0x1.9e3779b97f4a8p-1",
+        "0x1.6d8832e5981ecp-1",
+        "-0x1.3c6ef372fe94ep-2",
+        "-0x1.3c6ef372fe954p-2",
+        "0x1.3c6ef372fe94ep-2",
+        "-0x1.bf9b468956943p-2",
+        "0x1.0000000000000p+0",
+        "-0x1.0000000000000p+0",
+    ),
+    detmath.tan_turns: (
+        "0x1.73fd61d9df543p-1",
+        "0x1.f62a8274bea11p-1",
+        "-0x1.89f188bdcd7b1p+1",
+        "0x1.89f188bdcd7a9p+1",
+        "-0x1.89f188bdcd7b1p+1",
+        "0x1.075f202e4fe82p+1",
+        "0x1.afc6f70213be5p-28",
+        "-0x1.921fb54442d18p-52",
+    ),
+}
+PINNED_EXP = {
+    -1 / 15: "0x1.defac583c7dd4p-1",
+    -1.0: "0x1.78b56362cef38p-2",
+    0.5: "0x1.a61298e1e069cp+0",
+    -20.0: "0x1.1b48655f37267p-29",
+    3.0: "0x1.415e5bf6fb106p+4",
+    -700.0: "0x1.14f2b0fb9307fp-1010",
+}
 SWEEP_DIGEST = "baf37e7a84b067206a9608ba5089ea3a"
 
 

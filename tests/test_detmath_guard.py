@@ -82,8 +82,16 @@ def guarded_files() -> list[Path]:
 
 def test_the_guard_covers_the_state_modules():
     names = {p.relative_to(ROOT).as_posix() for p in guarded_files()}
-    for module in ("sim/rules.py", "sim/collision.py", "sim/params.py", "sim/lights.py", "sim/camera.py",
-                   "inputs/autopilot.py", "inputs/sources.py", "frame/builder.py"):  # fmt: skip
+    for module in (
+        "sim/rules.py",
+        "sim/collision.py",
+        "sim/params.py",
+        "sim/lights.py",
+        "sim/camera.py",
+        "inputs/autopilot.py",
+        "inputs/sources.py",
+        "frame/builder.py",
+    ):
         assert f"dodgeshade/{module}" in names
 
 
@@ -139,6 +147,23 @@ def test_the_guard_passes_exact_maths():
 def test_the_allowed_set_is_real_and_holds_no_transcendental():
     for name in detmath.ALLOWED_MATH:
         assert hasattr(math, name), name
-    for name in ("sin", "cos", "tan", "exp", "expm1", "log", "log1p", "pow", "hypot", "dist", "atan2", "radians",
-                 "fsum", "prod", "sumprod", "cbrt", "exp2"):  # fmt: skip
+    for name in (
+        "sin",
+        "cos",
+        "tan",
+        "exp",
+        "expm1",
+        "log",
+        "log1p",
+        "pow",
+        "hypot",
+        "dist",
+        "atan2",
+        "radians",
+        "fsum",
+        "prod",
+        "sumprod",
+        "cbrt",
+        "exp2",
+    ):
         assert name not in detmath.ALLOWED_MATH

@@ -5,12 +5,12 @@ import json
 import re
 
 import pytest
-
 from conftest import run_cli
-from dodgeshade.diff.overrides import OVERRIDES_FILE
-from dodgeshade.testing import assert_frames_match
 from test_diff_gates import base_frame, save_png, shifted, with_sprite
 from test_diff_goldens import frame, render_folder
+
+from dodgeshade.diff.overrides import OVERRIDES_FILE
+from dodgeshade.testing import assert_frames_match
 
 
 def assert_clean_error(result, *fragments, code=2):
@@ -27,8 +27,10 @@ def run_pair(tmp_path):
     19,200 pixels: under the fraction, so that only the blob gate fails)."""
     a, b, c = (base_frame(120, 160, seed=s) for s in (1, 2, 3))
     goldens = render_folder(tmp_path / "goldens", {"frame_000000": a, "frame_000001": b, "frame_000002": c})
-    actual = render_folder(tmp_path / "out", {"frame_000000": a, "frame_000001": shifted(b, 1),
-                                              "frame_000002": with_sprite(c, 30, 20, 4, 40)})  # fmt: skip
+    actual = render_folder(
+        tmp_path / "out",
+        {"frame_000000": a, "frame_000001": shifted(b, 1), "frame_000002": with_sprite(c, 30, 20, 4, 40)},
+    )
     return goldens, actual
 
 
@@ -105,7 +107,9 @@ def test_the_report_is_self_contained_and_escapes_names(tmp_path):
     a = frame(1)
     goldens = render_folder(tmp_path / "goldens", {hostile: a})
     actual = render_folder(tmp_path / "out", {hostile: with_sprite(a, 10, 10, 5, 50)})
-    (actual / "manifest.json").write_text(json.dumps({"platform": "<b>egl</b>", "gl": {"renderer": "<script>x</script>"}}))
+    (actual / "manifest.json").write_text(
+        json.dumps({"platform": "<b>egl</b>", "gl": {"renderer": "<script>x</script>"}})
+    )
     result = run_cli("diff", goldens, actual, "--report", tmp_path / "report")
     assert result.returncode == 1, result.stderr
     page = (tmp_path / "report" / "index.html").read_text()
@@ -153,8 +157,12 @@ def test_the_diff_benchmark_runs_and_checks_its_cases():
 
     result = bench_diff(quick=True)
     names = [c["name"] for c in result["cases"]]
-    assert names == ["identical files", "identical pixels, other bytes", "differing: a wrong 4 x 4 sprite",
-                     "differing: +1 count everywhere"]  # fmt: skip
+    assert names == [
+        "identical files",
+        "identical pixels, other bytes",
+        "differing: a wrong 4 x 4 sprite",
+        "differing: +1 count everywhere",
+    ]
     assert all(len(c["samples_s"]) == result["repeats"] for c in result["cases"])
     table = diff_table(result)
     assert len(table) == 4 + len(names) and all(name in "\n".join(table) for name in names)

@@ -10,7 +10,7 @@ from PIL import Image
 from dodgeshade.diff import images
 from dodgeshade.diff.blobs import largest_blob
 from dodgeshade.diff.gates import Gates, compare, parse_fraction
-from dodgeshade.diff.metrics import ssim, ssim_map, luma
+from dodgeshade.diff.metrics import luma, ssim, ssim_map
 from dodgeshade.diff.run import compare_frame
 
 H, W = 480, 640
@@ -167,7 +167,9 @@ def test_ssim_near_the_changes_equals_the_full_computation(region):
 def test_ssim_falls_as_the_noise_grows():
     a = base_frame()
     rng = np.random.default_rng(5)
-    values = [compare(a, shifted(a, rng.integers(-s, s + 1, size=a.shape)), flip=False).metrics["ssim"] for s in (2, 8, 30)]
+    values = [
+        compare(a, shifted(a, rng.integers(-s, s + 1, size=a.shape)), flip=False).metrics["ssim"] for s in (2, 8, 30)
+    ]
     assert 1.0 > values[0] > values[1] > values[2]
 
 
@@ -181,7 +183,9 @@ def test_an_opaque_alpha_channel_changes_nothing_and_alpha_differences_count():
 
 
 def test_gate_values_are_checked():
-    assert parse_fraction("0.1%") == pytest.approx(0.001) and parse_fraction("0.002") == 0.002 and parse_fraction(0) == 0
+    assert (
+        parse_fraction("0.1%") == pytest.approx(0.001) and parse_fraction("0.002") == 0.002 and parse_fraction(0) == 0
+    )
     for bad in ("abc", "150%", -0.1, True, "nan"):
         with pytest.raises(ValueError):
             parse_fraction(bad)
@@ -227,9 +231,14 @@ def test_unreadable_pngs_are_user_errors(tmp_path):
         images.decode_png(tmp_path / "empty.png")
 
 
-@pytest.mark.parametrize("key, good, bad", [
-    ("threshold", (0, 255), (-1, 256)), ("hard_cap", (0, 255), (-1, 256)), ("blob_limit", (1, 2**31), (0, 2**31 + 1)),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "key, good, bad",
+    [
+        ("threshold", (0, 255), (-1, 256)),
+        ("hard_cap", (0, 255), (-1, 256)),
+        ("blob_limit", (1, 2**31), (0, 2**31 + 1)),
+    ],
+)
 def test_gate_ranges_include_both_ends(key, good, bad):
     from dodgeshade.diff.gates import check_gate_value
 
@@ -271,14 +280,29 @@ def test_an_identical_comparison_reports_zeros_everywhere():
 
     c = identical_comparison(4, 3, Gates(max_fraction=0.01, blob_limit=9, hard_cap=7))
     assert c.as_dict() == {
-        "identical": True, "passed": True, "size": [4, 3],
-        "gates": [{"gate": "fraction", "passed": True, "value": 0, "limit": 0.01, "why": "identical pixels"},
-                  {"gate": "blob", "passed": True, "value": 0, "limit": 9, "why": "identical pixels"},
-                  {"gate": "hard_cap", "passed": True, "value": 0, "limit": 7, "why": "identical pixels"}],
-        "metrics": {"max_error": 0, "mean_error": 0.0, "rmse": 0.0, "psnr_db": None, "ssim": 1.0, "flip": None,
-                    "changed_pixels": 0, "over_pixels": 0, "over_fraction": 0.0, "largest_blob_pixels": 0},
-        "largest_blob": None, "worst_pixel": None,
-    }  # fmt: skip
+        "identical": True,
+        "passed": True,
+        "size": [4, 3],
+        "gates": [
+            {"gate": "fraction", "passed": True, "value": 0, "limit": 0.01, "why": "identical pixels"},
+            {"gate": "blob", "passed": True, "value": 0, "limit": 9, "why": "identical pixels"},
+            {"gate": "hard_cap", "passed": True, "value": 0, "limit": 7, "why": "identical pixels"},
+        ],
+        "metrics": {
+            "max_error": 0,
+            "mean_error": 0.0,
+            "rmse": 0.0,
+            "psnr_db": None,
+            "ssim": 1.0,
+            "flip": None,
+            "changed_pixels": 0,
+            "over_pixels": 0,
+            "over_fraction": 0.0,
+            "largest_blob_pixels": 0,
+        },
+        "largest_blob": None,
+        "worst_pixel": None,
+    }
     assert c.failed == [] and c.badness() == (0, 0, 0, 0.0)
 
 
@@ -293,9 +317,13 @@ def test_a_failing_comparison_as_a_record():
     assert record["worst_pixel"] == [0, 0] and record["metrics"]["max_error"] == 100
     assert [g["gate"] for g in record["gates"]] == ["fraction", "blob", "hard_cap"]
     assert [(g["passed"], g["value"], g["limit"]) for g in record["gates"]] == [
-        (True, 17 / 600, 0.1), (False, 16, 16), (False, 100, 64)]
-    assert record["gates"][2]["why"] == ("the largest difference is 100 counts, at pixel (0, 0); "
-                                         "no pixel may differ by more than 64")
+        (True, 17 / 600, 0.1),
+        (False, 16, 16),
+        (False, 100, 64),
+    ]
+    assert record["gates"][2]["why"] == (
+        "the largest difference is 100 counts, at pixel (0, 0); no pixel may differ by more than 64"
+    )
     assert record["gates"][0]["why"] == "17 of 600 pixels (2.83%) differ by more than 3 counts; at most 10% may"
     assert c.badness() == (2, 17, 100, c.metrics["rmse"])
     assert c.blob.describe_box() == "x 10-13, y 5-8"
@@ -305,8 +333,10 @@ def test_gates_describe_themselves_and_replace_one_value():
     g = Gates().replace(threshold=5)
     assert (g.threshold, g.max_fraction, g.blob_limit, g.hard_cap) == (5, 0.001, 16, 64)
     assert g.as_dict() == {"threshold": 5, "max_fraction": 0.001, "blob_limit": 16, "hard_cap": 64}
-    assert g.describe() == ("over = a channel off by more than 5 counts; at most 0.1% over; "
-                            "blobs under 16 pixels; no pixel off by more than 64")
+    assert g.describe() == (
+        "over = a channel off by more than 5 counts; at most 0.1% over; "
+        "blobs under 16 pixels; no pixel off by more than 64"
+    )
     with pytest.raises(ValueError):
         Gates().replace(hard_cap=300)
 
@@ -326,8 +356,18 @@ def test_every_metric_is_reported():
     b[20, 30] = shifted(a[20:21, 30:31], 1)[0, 0]  # one more changed pixel, not over
     c = compare(a, b)
     m = c.metrics
-    assert set(m) == {"max_error", "mean_error", "rmse", "psnr_db", "ssim", "flip", "changed_pixels", "over_pixels",
-                      "over_fraction", "largest_blob_pixels"}  # fmt: skip
+    assert set(m) == {
+        "max_error",
+        "mean_error",
+        "rmse",
+        "psnr_db",
+        "ssim",
+        "flip",
+        "changed_pixels",
+        "over_pixels",
+        "over_fraction",
+        "largest_blob_pixels",
+    }
     assert m["changed_pixels"] == 17 and m["over_pixels"] == 16 and m["largest_blob_pixels"] == 16
     assert m["ssim"] < 1.0 and c.gates == Gates()
     # FLIP needs the optional flip_evaluator package; without it the metric is None, not a failure.

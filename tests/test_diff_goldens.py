@@ -3,13 +3,13 @@
 import json
 
 import pytest
+from test_diff_gates import base_frame, save_png, shifted, with_sprite
 
 from dodgeshade.diff.gates import Gates
 from dodgeshade.diff.goldens import apply_update, plan_update
 from dodgeshade.diff.overrides import OVERRIDES_FILE
 from dodgeshade.diff.run import diff_paths
 from dodgeshade.errors import UserError
-from test_diff_gates import base_frame, save_png, shifted, with_sprite
 
 SMALL = (60, 80)
 
@@ -23,8 +23,15 @@ def render_folder(root, frames: dict, manifest=True):
     for name, pixels in frames.items():
         save_png(root / "frames" / f"{name}.png", pixels)
     if manifest:
-        (root / "manifest.json").write_text(json.dumps({"platform": "osmesa", "gl": {"vendor": "Mesa", "renderer": "llvmpipe",
-                                                        "version": "4.5"}, "packages": {"pyrender": "1.0.1"}}))  # fmt: skip
+        (root / "manifest.json").write_text(
+            json.dumps(
+                {
+                    "platform": "osmesa",
+                    "gl": {"vendor": "Mesa", "renderer": "llvmpipe", "version": "4.5"},
+                    "packages": {"pyrender": "1.0.1"},
+                }
+            )
+        )
     return root
 
 
@@ -37,8 +44,12 @@ def test_frames_are_matched_by_name_and_missing_and_new_ones_fail(tmp_path):
     goldens = render_folder(tmp_path / "goldens", {"frame_000000": a, "frame_000002": b, "frame_000004": c})
     actual = render_folder(tmp_path / "out", {"frame_000000": a, "frame_000002": shifted(b, 1), "frame_000006": c})
     result = diff_paths(goldens, actual)
-    assert statuses(result) == {"frame_000000": "identical", "frame_000002": "within_tolerance",
-                                "frame_000004": "missing", "frame_000006": "new"}  # fmt: skip
+    assert statuses(result) == {
+        "frame_000000": "identical",
+        "frame_000002": "within_tolerance",
+        "frame_000004": "missing",
+        "frame_000006": "new",
+    }
     assert not result.ok
     text = "\n".join(result.lines())
     assert "frame_000004: MISSING" in text and "frame_000006: NEW" in text
@@ -121,8 +132,11 @@ def test_overrides_loosen_the_gates_of_one_test_with_a_reason(tmp_path):
     goldens = render_folder(tmp_path / "goldens", {"f1": a, "f2": a})
     actual = render_folder(tmp_path / "out", {"f1": sprite, "f2": sprite})
     assert statuses(diff_paths(goldens, actual)) == {"f1": "differ", "f2": "differ"}
-    write_overrides(goldens, '[gates]\nthreshold = 4\nreason = "dithering"\n\n'
-                             '[frame.f2]\nblob_limit = 26\nmax_fraction = "1%"\nreason = "sparks blend per driver"\n')  # fmt: skip
+    write_overrides(
+        goldens,
+        '[gates]\nthreshold = 4\nreason = "dithering"\n\n'
+        '[frame.f2]\nblob_limit = 26\nmax_fraction = "1%"\nreason = "sparks blend per driver"\n',
+    )
     result = diff_paths(goldens, actual)
     assert statuses(result) == {"f1": "differ", "f2": "within_tolerance"}
     f2 = result.frames[1]
@@ -145,15 +159,18 @@ def test_an_override_without_a_reason_is_refused(tmp_path):
         diff_paths(goldens, actual)
 
 
-@pytest.mark.parametrize("text, fragment", [
-    ('[gates]\ntreshold = 4\nreason = "x"\n', "'treshold' is not a gate"),
-    ('[gates]\nthreshold = 300\nreason = "x"\n', "from 0 to 255, found 300"),
-    ('[gates]\nmax_fraction = "lots"\nreason = "x"\n', "percentage"),
-    ('[frame."f.png"]\nhard_cap = 9\nreason = "x"\n', "without .png"),
-    ('[gate]\nhard_cap = 9\n', "found 'gate'"),
-    ('[gates]\nreason = "x"\n', "changes no gate"),
-    ("[gates\n", "not valid TOML"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ('[gates]\ntreshold = 4\nreason = "x"\n', "'treshold' is not a gate"),
+        ('[gates]\nthreshold = 300\nreason = "x"\n', "from 0 to 255, found 300"),
+        ('[gates]\nmax_fraction = "lots"\nreason = "x"\n', "percentage"),
+        ('[frame."f.png"]\nhard_cap = 9\nreason = "x"\n', "without .png"),
+        ("[gate]\nhard_cap = 9\n", "found 'gate'"),
+        ('[gates]\nreason = "x"\n', "changes no gate"),
+        ("[gates\n", "not valid TOML"),
+    ],
+)
 def test_bad_override_files_are_refused_with_the_place(tmp_path, text, fragment):
     goldens = render_folder(tmp_path / "goldens", {"f": frame(1)})
     write_overrides(goldens, text)
@@ -181,8 +198,9 @@ def test_an_override_for_no_frame_is_noted(tmp_path):
 def test_golden_update_copies_only_failing_and_new_frames_and_lists_unused_ones(tmp_path):
     a, b, c, d = frame(1), frame(2), frame(3), frame(4)
     goldens = render_folder(tmp_path / "goldens", {"same": a, "noisy": b, "wrong": c, "gone": d})
-    actual = render_folder(tmp_path / "out", {"same": a, "noisy": shifted(b, 1), "wrong": with_sprite(c, 5, 5, 6, 60),
-                                              "fresh": d})  # fmt: skip
+    actual = render_folder(
+        tmp_path / "out", {"same": a, "noisy": shifted(b, 1), "wrong": with_sprite(c, 5, 5, 6, 60), "fresh": d}
+    )
     before = {p.name: p.read_bytes() for p in (goldens / "frames").iterdir()}
     plan = plan_update(goldens, actual)
     assert [c.destination.name for c in plan.replaced] == ["wrong.png"]
@@ -190,11 +208,19 @@ def test_golden_update_copies_only_failing_and_new_frames_and_lists_unused_ones(
     assert [p.name for p in plan.unused] == ["gone.png"]
     apply_update(plan)
     after = {p.name: p.read_bytes() for p in (goldens / "frames").iterdir()}
-    assert after["same.png"] == before["same.png"] and after["noisy.png"] == before["noisy.png"]  # within tolerance: kept
+    assert (
+        after["same.png"] == before["same.png"] and after["noisy.png"] == before["noisy.png"]
+    )  # within tolerance: kept
     assert after["wrong.png"] == (actual / "frames" / "wrong.png").read_bytes()
     assert after["fresh.png"] == (actual / "frames" / "fresh.png").read_bytes()
     assert after["gone.png"] == before["gone.png"]  # listed, never deleted
-    assert diff_paths(goldens, actual).counts() == {"identical": 3, "within_tolerance": 1, "differ": 0, "missing": 1, "new": 0}
+    assert diff_paths(goldens, actual).counts() == {
+        "identical": 3,
+        "within_tolerance": 1,
+        "differ": 0,
+        "missing": 1,
+        "new": 0,
+    }
 
 
 def test_golden_update_as_an_alternate_and_for_a_new_size(tmp_path):

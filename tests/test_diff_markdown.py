@@ -5,6 +5,7 @@ summary.md. The markdown is rendered by markdown-it with raw HTML allowed (GitHu
 import html
 from html.parser import HTMLParser
 
+import markdown_it  # the test extra installs it
 import pytest
 from conftest import run_cli
 from test_diff_goldens import frame, render_folder
@@ -13,8 +14,6 @@ from dodgeshade.diff.markdown import escape, summary_markdown
 from dodgeshade.diff.run import shown
 from dodgeshade.golden_suite.outcome import CheckOutcome
 from dodgeshade.golden_suite.session_report import SessionSummary, render_html, session_markdown
-
-import markdown_it  # the test extra installs it
 
 HOSTILE = [
     "<img src=x onerror=alert(1)>",
@@ -136,6 +135,4 @@ def test_diff_markdown_into_a_missing_folder_is_a_clear_error(tmp_path):
     goldens = render_folder(tmp_path / "goldens", {"frame_000000": frame(1)})
     result = run_cli("diff", goldens, goldens, "--markdown", tmp_path / "no" / "such" / "summary.md")
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert result.stderr.startswith(
-        f"error: {tmp_path / 'no' / 'such' / 'summary.md'}: cannot be written: its folder"
-    )
+    assert result.stderr.startswith(f"error: {tmp_path / 'no' / 'such' / 'summary.md'}: cannot be written: its folder")

@@ -4,13 +4,13 @@ import shutil
 import subprocess
 
 import numpy as np
+from conftest import require_system
 from PIL import Image
+from test_diff_gates import shifted
+from test_diff_goldens import render_folder
 
 from dodgeshade.diff.report import write_report
 from dodgeshade.diff.run import diff_paths
-from conftest import require_system
-from test_diff_gates import shifted
-from test_diff_goldens import render_folder
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 MAGENTA = (255, 0, 255)
@@ -18,9 +18,21 @@ MAGENTA = (255, 0, 255)
 
 def screenshot(page, out, tmp_path):
     profile = tmp_path / f"profile-{out.stem}"
-    command = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-               "--disable-background-networking", "--disable-component-update", "--disable-sync",
-               f"--user-data-dir={profile}", f"--screenshot={out}", "--window-size=1280,1400", page.resolve().as_uri()]  # fmt: skip
+    command = [
+        CHROMIUM,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={profile}",
+        f"--screenshot={out}",
+        "--window-size=1280,1400",
+        page.resolve().as_uri(),
+    ]
     done = subprocess.run(command, capture_output=True, text=True, timeout=120)
     assert out.is_file(), f"chromium wrote no screenshot (exit {done.returncode}): {done.stderr[-2000:]}"
     return np.asarray(Image.open(out).convert("RGB"))

@@ -9,8 +9,8 @@ import sys
 import time
 
 import pytest
-
 from conftest import CONFIGS, ROOT, require_system, run_cli
+
 from dodgeshade.errors import UserError
 
 DEFAULT = CONFIGS / "default.toml"
@@ -43,8 +43,14 @@ def serial(tmp_path_factory):
 
 
 def start_render(out, *extra):
-    return subprocess.Popen([sys.executable, "-m", "dodgeshade", "render", str(DEFAULT), "--out", str(out), *RUN, *extra],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-m", "dodgeshade", "render", str(DEFAULT), "--out", str(out), *RUN, *extra],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
 
 
 def wait_for_frames(out, count, process, timeout=60):
@@ -73,7 +79,18 @@ def test_dask_local_cluster_gives_the_serial_output(serial, tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         for extra in ([], ["--collect"]):
             out = tmp_path / ("dask" + "".join(extra))
-            result = run_cli("render", DEFAULT, "--out", out, *RUN, "--workers", "2", "--scheduler", cluster.scheduler_address, *extra)
+            result = run_cli(
+                "render",
+                DEFAULT,
+                "--out",
+                out,
+                *RUN,
+                "--workers",
+                "2",
+                "--scheduler",
+                cluster.scheduler_address,
+                *extra,
+            )
             assert result.returncode == 0, result.stderr
             assert_same_run(serial, out)
 
@@ -143,7 +160,9 @@ def test_a_shard_that_simulates_differently_is_not_merged():
 def test_a_scheduler_that_does_not_answer_is_a_clear_error(tmp_path):
     out = tmp_path / "never"
     started = time.time()
-    result = run_cli("render", DEFAULT, "--out", out, *RUN, "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "2")
+    result = run_cli(
+        "render", DEFAULT, "--out", out, *RUN, "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "2"
+    )
     assert result.returncode == 2 and "did not answer within 2 s" in result.stderr
     assert time.time() - started < 20
     assert not out.exists()
@@ -174,10 +193,25 @@ def test_a_full_disk_is_a_clear_error_and_nothing_is_marked_complete(tmp_path):
 def test_checkpoints_round_trip_and_shards_can_start_from_them(serial, tmp_path):
     saved = tmp_path / "checkpoints"
     full, part = tmp_path / "full.hashes", tmp_path / "part.hashes"
-    assert run_cli("simulate", DEFAULT, "--ticks", "240", "--save-checkpoints", saved, "--checkpoint-interval", "60",
-                   "--hashes", full).returncode == 0  # fmt: skip
+    assert (
+        run_cli(
+            "simulate",
+            DEFAULT,
+            "--ticks",
+            "240",
+            "--save-checkpoints",
+            saved,
+            "--checkpoint-interval",
+            "60",
+            "--hashes",
+            full,
+        ).returncode
+        == 0
+    )
     assert sorted(p.name for p in saved.iterdir()) == [f"tick_{t:012d}.ckpt" for t in (60, 120, 180, 240)]
-    result = run_cli("simulate", DEFAULT, "--ticks", "240", "--from-checkpoint", saved / "tick_000000000120.ckpt", "--hashes", part)
+    result = run_cli(
+        "simulate", DEFAULT, "--ticks", "240", "--from-checkpoint", saved / "tick_000000000120.ckpt", "--hashes", part
+    )
     assert result.returncode == 0, result.stderr
     assert part.read_text().splitlines() == full.read_text().splitlines()[120:]
     out = tmp_path / "from-checkpoints"
@@ -195,7 +229,12 @@ def test_batch_renders_every_job(tmp_path):
     result = run_cli("batch", jobs, "--workers", "2")
     assert result.returncode == 0, result.stderr
     single = tmp_path / "single"
-    assert run_cli("render", DEFAULT, "--out", single, "--size", "64x48", "--frames", "0:6", "--shading", "flat").returncode == 0
+    assert (
+        run_cli(
+            "render", DEFAULT, "--out", single, "--size", "64x48", "--frames", "0:6", "--shading", "flat"
+        ).returncode
+        == 0
+    )
     assert frames_bytes(tmp_path / "default") == frames_bytes(single)
     assert len(frames_bytes(tmp_path / "tiny")) == 6
 

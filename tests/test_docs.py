@@ -4,18 +4,23 @@ option the README and docs/ name in code exists (checked against click's own par
 import re
 
 import pytest
+from conftest import ROOT
 
 from dodgeshade.doc_tables import TABLES, commands, current_block, option_names
-
-from conftest import ROOT
 
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 # Pages the README links to that are written alongside this one; each must exist once merged.
 PENDING_PAGES = {
-    "docs/layout.md", "docs/testing.md", "docs/reliability.md", "docs/determinism.md", "docs/pytest-plugin.md",
-    "docs/ci.md", "docs/watching.md", "docs/config-search.md",
-}  # fmt: skip
+    "docs/layout.md",
+    "docs/testing.md",
+    "docs/reliability.md",
+    "docs/determinism.md",
+    "docs/pytest-plugin.md",
+    "docs/ci.md",
+    "docs/watching.md",
+    "docs/config-search.md",
+}
 
 # Options of other programs the docs show: dask's worker, curl, and pytest's own.
 FOREIGN_OPTIONS = {"--nthreads", "--nworkers", "--no-dashboard", "--data-urlencode", "--durations", "--lf"}
@@ -42,6 +47,7 @@ def plugin_options() -> set[str]:
 
     pytest_plugin.pytest_addoption(Parser())
     return names
+
 
 COMMAND = re.compile(r"(?<![\w./-])dodgeshade\s+([a-z][a-z-]*)((?:\s+[^\s;&#]+)*)")
 OPTION = re.compile(r"(?<![\w-])(--?[a-zA-Z][\w-]*)")

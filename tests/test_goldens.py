@@ -4,7 +4,6 @@ against tests/golden/<case>/ by the golden_frames fixture with the default gates
 says where its diff report is; --dodgeshade-report=DIR writes the whole session's report."""
 
 import pytest
-
 from golden_cases import load_cases
 
 CASES = load_cases()
@@ -14,5 +13,12 @@ CASES = load_cases()
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_golden(name, platform, golden_frames):
     case = CASES[name]
-    golden_frames.check(name, case["config"], inputs=case["inputs"], frames=case["frames"], size=case["size"],
-                        shading=case.get("shading", "auto"), platform=platform)  # fmt: skip
+    golden_frames.check(
+        name,
+        case["config"],
+        inputs=case["inputs"],
+        frames=case["frames"],
+        size=case["size"],
+        shading=case.get("shading", "auto"),
+        platform=platform,
+    )

@@ -5,12 +5,11 @@ and camera, hash for hash (docs/determinism.md)."""
 from pathlib import Path
 
 import pytest
+from conftest import CONFIGS, ROOT
 
 from dodgeshade.inputs.script import read_script
 from dodgeshade.runs.hash_logs import LOG_EVERY, LOG_TICKS, format_log, make_log, parse_log, replay_log
 from dodgeshade.sim.keys import TOGGLE_KEYS
-
-from conftest import CONFIGS, ROOT
 
 HASHES = ROOT / "tests" / "golden" / "hashes"
 LOGS = sorted(HASHES.glob("*.hashlog"))

@@ -2,11 +2,10 @@
 
 import numpy as np
 import pytest
+from conftest import ROOT, make_config
 
 from dodgeshade.errors import AssetError
 from dodgeshade.frame.meshes import MeshData, frame_from_normal, load_obj, make_submesh, wall_mesh
-
-from conftest import ROOT, make_config
 
 UP = np.array([0.0, 1.0, 0.0])
 

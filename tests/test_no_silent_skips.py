@@ -5,7 +5,6 @@ import re
 from pathlib import Path
 
 import pytest
-
 from conftest import require_system
 
 TESTS = Path(__file__).resolve().parent

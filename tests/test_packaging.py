@@ -4,16 +4,15 @@ only, bundled configs by name, extras named when missing, one size range, --vers
 import json
 
 import pytest
+from conftest import CONFIGS, ROOT, run_cli
 
 from dodgeshade import __version__, package_data
 from dodgeshade.config import load_config
-from dodgeshade.config.keys import SCENE
-from dodgeshade.errors import UserError
 from dodgeshade.config.keys import MAX_FRAME_SIDE as MAX_SIDE
 from dodgeshade.config.keys import MIN_FRAME_SIDE as MIN_SIDE
+from dodgeshade.config.keys import SCENE
+from dodgeshade.errors import UserError
 from dodgeshade.runs.frame_range import parse_frames, parse_size
-
-from conftest import CONFIGS, ROOT, run_cli
 
 
 def test_bundled_configs_can_be_named_from_any_folder(tmp_path):
@@ -83,8 +82,9 @@ def test_a_command_that_needs_a_missing_extra_names_it(tmp_path):
     import sys
 
     def run(*args):
-        return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=tmp_path,
-                              timeout=120)  # fmt: skip
+        return subprocess.run(
+            [sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=tmp_path, timeout=120
+        )
 
     result = run("render", "tiny", "--out", str(tmp_path / "o"), "--frames", "0:1", "--scheduler", "tcp://127.0.0.1:1")
     assert result.returncode == 2 and "Traceback" not in result.stderr
@@ -106,16 +106,28 @@ def test_one_size_range_for_the_config_and_size():
 
 @pytest.mark.parametrize(
     "text, expected",
-    [("-3:", range(7, 10)), (":-8", range(0, 2)), ("-4:-1:2", range(6, 9, 2)), ("2:10", range(2, 10)),
-     (":", range(10))],
+    [
+        ("-3:", range(7, 10)),
+        (":-8", range(0, 2)),
+        ("-4:-1:2", range(6, 9, 2)),
+        ("2:10", range(2, 10)),
+        (":", range(10)),
+    ],
 )
 def test_frames_follow_slice_rules(text, expected):
     assert parse_frames(text, 10, "test") == expected
     assert list(expected) == list(range(10))[slice(*[int(p) if p else None for p in text.split(":")])]
 
 
-@pytest.mark.parametrize("text, fragment", [("0:11", "the run has 10 frames"), ("-11:", "ends go from -10 to 10"),
-                                            ("::-1", "step must be at least 1"), ("5:5", "is empty")])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ("0:11", "the run has 10 frames"),
+        ("-11:", "ends go from -10 to 10"),
+        ("::-1", "step must be at least 1"),
+        ("5:5", "is empty"),
+    ],
+)
 def test_frames_that_slice_rules_would_clip_or_reverse_are_refused(text, fragment):
     with pytest.raises(UserError, match=fragment):
         parse_frames(text, 10, "test")
@@ -136,7 +148,19 @@ def test_manifest_names_the_final_and_the_last_frames_state_hash(tmp_path):
 
 @pytest.mark.parametrize("samples", [2, 3])
 def test_sample_counts_the_platform_does_not_honour_are_refused(tmp_path, samples):
-    result = run_cli("render", "tiny", "--out", tmp_path / "o", "--frames", "0:1", "--size", "32x32",
-                     "--samples", samples, "--platform", "osmesa")  # fmt: skip
+    result = run_cli(
+        "render",
+        "tiny",
+        "--out",
+        tmp_path / "o",
+        "--frames",
+        "0:1",
+        "--size",
+        "32x32",
+        "--samples",
+        samples,
+        "--platform",
+        "osmesa",
+    )
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert f"--samples {samples}: this GL draws 4 samples" in result.stderr, result.stderr

@@ -3,6 +3,7 @@ on disk is valid after every flush (and nothing reaches it between flushes), and
 format ScriptWriter writes."""
 
 import pytest
+from conftest import CONFIGS
 
 from dodgeshade.config import load_config
 from dodgeshade.errors import UserError
@@ -11,10 +12,8 @@ from dodgeshade.inputs.sources import ScriptSource
 from dodgeshade.play.recorder import LiveRecorder
 from dodgeshade.play.session import PlaySession, status_lines
 from dodgeshade.runs.simulate import simulate
-from dodgeshade.sim.state import state_hash
 from dodgeshade.runs.verify import verify_script
-
-from conftest import CONFIGS
+from dodgeshade.sim.state import state_hash
 
 # tick -> key events (as the window reports them) before that tick is sampled
 PLAY = {
@@ -35,9 +34,16 @@ def tiny():
 
 
 def recorder(path, config, *, checkpoint_every=60, flush_every=30, source="play"):
-    return LiveRecorder(path, config_sha256=config.sha256, seed=config["game"]["seed"], checkpoint_every=checkpoint_every,
-                        flush_every=flush_every, config_path=config.path, source=source,
-                        config_json=config.canonical_json())  # fmt: skip
+    return LiveRecorder(
+        path,
+        config_sha256=config.sha256,
+        seed=config["game"]["seed"],
+        checkpoint_every=checkpoint_every,
+        flush_every=flush_every,
+        config_path=config.path,
+        source=source,
+        config_json=config.canonical_json(),
+    )
 
 
 def play(session, ticks, events=PLAY, fed=None, on_tick=None):

@@ -20,10 +20,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CONFIGS, ROOT, require_system, run_cli
 
 from dodgeshade.inputs.script import read_script
-
-from conftest import CONFIGS, ROOT, require_system, run_cli
 
 XVFB, XDOTOOL = shutil.which("Xvfb"), shutil.which("xdotool")
 SIZE = (160, 120)
@@ -36,8 +35,12 @@ def display():
     require_system(XDOTOOL is not None, "xdotool", "xdotool")
     read_end, write_end = os.pipe()
     # -displayfd: Xvfb picks a free display number and writes it to the pipe when it is ready.
-    proc = subprocess.Popen([XVFB, "-displayfd", str(write_end), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
-                            pass_fds=(write_end,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    proc = subprocess.Popen(
+        [XVFB, "-displayfd", str(write_end), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+        pass_fds=(write_end,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     os.close(write_end)
     number = b""
     deadline = time.monotonic() + 30
@@ -68,15 +71,37 @@ class Play:
         self.title = f"play: .*{name}[.]toml"
         width, height = size
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "dodgeshade", "play", str(self.config), "--record", str(self.record),
-             "--size", f"{width}x{height}", "--platform", "osmesa", "--json", *map(str, args)],
-            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            [
+                sys.executable,
+                "-m",
+                "dodgeshade",
+                "play",
+                str(self.config),
+                "--record",
+                str(self.record),
+                "--size",
+                f"{width}x{height}",
+                "--platform",
+                "osmesa",
+                "--json",
+                *map(str, args),
+            ],
+            cwd=ROOT,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
             env=dict(os.environ, DISPLAY=display, **(env or {})),
-        )  # fmt: skip
+        )
 
     def xdo(self, *args):
-        return subprocess.run([XDOTOOL, *args], env=dict(os.environ, DISPLAY=self.display), capture_output=True,
-                              text=True, timeout=TIMEOUT, check=True).stdout  # fmt: skip
+        return subprocess.run(
+            [XDOTOOL, *args],
+            env=dict(os.environ, DISPLAY=self.display),
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT,
+            check=True,
+        ).stdout
 
     def window(self) -> str:
         return self.xdo("search", "--sync", "--name", self.title).split()[0]
@@ -142,9 +167,16 @@ def send_wm_delete(display: str, window: str) -> None:
     x11.XFlush.argtypes = x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
 
     class ClientMessage(ctypes.Structure):
-        _fields_ = [("type", ctypes.c_int), ("serial", ctypes.c_ulong), ("send_event", ctypes.c_int),
-                    ("display", ctypes.c_void_p), ("window", ctypes.c_ulong), ("message_type", ctypes.c_ulong),
-                    ("format", ctypes.c_int), ("data", ctypes.c_long * 5)]  # fmt: skip
+        _fields_ = [
+            ("type", ctypes.c_int),
+            ("serial", ctypes.c_ulong),
+            ("send_event", ctypes.c_int),
+            ("display", ctypes.c_void_p),
+            ("window", ctypes.c_ulong),
+            ("message_type", ctypes.c_ulong),
+            ("format", ctypes.c_int),
+            ("data", ctypes.c_long * 5),
+        ]
 
     class XEvent(ctypes.Union):
         _fields_ = [("xclient", ClientMessage), ("pad", ctypes.c_long * 24)]
@@ -167,7 +199,9 @@ def events_of(script) -> list[str]:
 
     words = []
     for _, ev in sorted(script.events.items()):
-        words += [f"-{k}" for k in held_names(ev.release)] + [f"+{k}" for k in held_names(ev.press)] + tap_names(ev.taps)
+        words += (
+            [f"-{k}" for k in held_names(ev.release)] + [f"+{k}" for k in held_names(ev.press)] + tap_names(ev.taps)
+        )
     return words
 
 
@@ -175,9 +209,9 @@ def replay_final_frame(config_path, script) -> np.ndarray:
     """The final state of the script's replay, drawn the way `render` draws a frame."""
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
+    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.inputs.sources import ScriptSource
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.sim.game import Game
 
     config = load_config(config_path)
@@ -187,8 +221,14 @@ def replay_final_frame(config_path, script) -> np.ndarray:
         game.step(*source.keys(game.state))
     resources = load_resources(config)
     builder = FrameBuilder(config, resources, *SIZE)
-    renderer = GLRenderer(resources, *SIZE, samples=config.render.samples, platform="osmesa",
-                          methods=builder.methods(True), capacities=instance_capacities(config, resources))  # fmt: skip
+    renderer = GLRenderer(
+        resources,
+        *SIZE,
+        samples=config.render.samples,
+        platform="osmesa",
+        methods=builder.methods(True),
+        capacities=instance_capacities(config, resources),
+    )
     try:
         rgb, _, _ = renderer.render(builder.describe(game.state, 0))
         return rgb.copy()
@@ -234,8 +274,20 @@ def test_a_played_session_replays_to_what_the_window_showed(session, tmp_path):
     assert json.loads(replay.stdout)["state_hash"] == summary["state_hash"]
     out_dir = tmp_path / "render"
     stop = script.ticks // 2  # frames of ticks 0, 60, 120, ... (ticks_per_frame 2)
-    rendered = run_cli("render", play.config, "--inputs", play.record, "--out", out_dir, "--size", "160x120",
-                       "--platform", "osmesa", "--frames", f"0:{stop}:30")  # fmt: skip
+    rendered = run_cli(
+        "render",
+        play.config,
+        "--inputs",
+        play.record,
+        "--out",
+        out_dir,
+        "--size",
+        "160x120",
+        "--platform",
+        "osmesa",
+        "--frames",
+        f"0:{stop}:30",
+    )
     assert rendered.returncode == 0, rendered.stderr
     metrics = [json.loads(line) for line in (out_dir / "metrics.jsonl").read_text().splitlines()]
     assert len(metrics) >= 2
@@ -277,7 +329,9 @@ def test_closing_mid_run_leaves_a_complete_script(session, tmp_path, how):
     assert script.ticks == summary["ticks"] >= 30 and script.checkpoints[script.ticks] == summary["state_hash"]
     assert "+left" in events_of(script) and "c" not in events_of(script)
     # A destroyed window cannot be read back; the others show their last state to the end.
-    assert shot.exists() == (how != "window destroyed") and (summary["screenshot"] is None) == (how == "window destroyed")
+    assert shot.exists() == (how != "window destroyed") and (summary["screenshot"] is None) == (
+        how == "window destroyed"
+    )
     verify = run_cli("verify", play.record)
     assert verify.returncode == 0, verify.stderr
     assert not play.renderer_alive()
@@ -342,8 +396,14 @@ def test_without_a_display_play_fails_at_once(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     record = tmp_path / "never.inputs"
     started = time.monotonic()
-    result = subprocess.run([sys.executable, "-m", "dodgeshade", "play", CONFIGS / "tiny.toml", "--record", record],
-                            cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT, env=env)  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, "-m", "dodgeshade", "play", CONFIGS / "tiny.toml", "--record", record],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        env=env,
+    )
     assert result.returncode == 2
     message = result.stderr
     assert "DISPLAY is not set" in message and "needs a display" in message

@@ -1,13 +1,12 @@
 """Property-based tests on random input scripts (hypothesis)."""
 
+from conftest import make_config
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dodgeshade.sim.collision import overlaps_wall
-from dodgeshade.sim.state import decode_state, encode_state, state_hash
-
-from conftest import make_config
 from dodgeshade.sim.game import Game
+from dodgeshade.sim.state import decode_state, encode_state, state_hash
 
 # Corners, pillars and a diagonal gap: the awkward places for circle-vs-grid sliding.
 MAP = """

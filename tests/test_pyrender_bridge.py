@@ -4,12 +4,11 @@ If one of these fails after a pyrender upgrade, the bridge must be updated befor
 import subprocess
 import sys
 
+import gl_helpers as g
 import numpy as np
 import pytest
 
 from dodgeshade.render import pyrender_bridge as bridge
-
-import gl_helpers as g
 
 
 def test_pyrender_is_the_pinned_version():
@@ -37,10 +36,15 @@ def test_primitive_vertex_layout_is_the_one_our_shaders_declare(context):
     try:
         GL.glBindVertexArray(mesh.vao)
         expected = {
-            bridge.POSITION_LOC: 3, bridge.NORMAL_LOC: 3, bridge.TANGENT_LOC: 4, bridge.UV_LOC: 2,
+            bridge.POSITION_LOC: 3,
+            bridge.NORMAL_LOC: 3,
+            bridge.TANGENT_LOC: 4,
+            bridge.UV_LOC: 2,
             **{bridge.INSTANCE_MATRIX_LOC + i: 4 for i in range(4)},
-            bridge.INSTANCE_EXTRA_LOC: 3, bridge.INSTANCE_EXTRA_LOC + 3: 4, bridge.INSTANCE_EXTRA_LOC + 5: 4,
-        }  # fmt: skip
+            bridge.INSTANCE_EXTRA_LOC: 3,
+            bridge.INSTANCE_EXTRA_LOC + 3: 4,
+            bridge.INSTANCE_EXTRA_LOC + 5: 4,
+        }
         for loc, size in expected.items():
             assert attribute(loc, GL.GL_VERTEX_ATTRIB_ARRAY_ENABLED) == 1, loc
             assert attribute(loc, GL.GL_VERTEX_ATTRIB_ARRAY_SIZE) == size, loc

@@ -209,6 +209,7 @@ def test_the_platform_choices_are_the_renderers():
 
 def test_parallel_workers_report_in_one_session_report(project):
     import xdist  # noqa: F401  (the test extra installs it)
+
     project.makepyfile(
         test_intro="""
 import pytest

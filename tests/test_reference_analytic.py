@@ -43,7 +43,10 @@ def test_error_falls_with_the_triangle_count_and_flat_is_worst(gl_rows):
 
 def test_a_baked_normal_map_beats_interpolated_normals_on_a_coarse_torus(gl_rows):
     for columns in (12, 24):
-        assert gl_rows["torus", columns, "normalmap"].error.mean_error < 0.85 * gl_rows["torus", columns, "phong"].error.mean_error
+        assert (
+            gl_rows["torus", columns, "normalmap"].error.mean_error
+            < 0.85 * gl_rows["torus", columns, "phong"].error.mean_error
+        )
 
 
 def test_the_baked_map_is_a_correction_of_the_interpolated_normals():

@@ -3,9 +3,8 @@
 import json
 
 import numpy as np
-from PIL import Image
-
 from conftest import CONFIGS, run_cli
+from PIL import Image
 
 TINY = CONFIGS / "tiny.toml"
 FRAMES = ("--frames", "0:60:30", "--size", "96x72")
@@ -98,8 +97,19 @@ def test_bad_input_is_refused_with_a_message(tmp_path):
 
 
 def test_accuracy_quick_reports_every_section(tmp_path):
-    result = run_cli("accuracy", "--quick", "--out", tmp_path, "--frames", "0:30:30", "--size", "96x72",
-                     "--platform", "osmesa", timeout=300)  # fmt: skip
+    result = run_cli(
+        "accuracy",
+        "--quick",
+        "--out",
+        tmp_path,
+        "--frames",
+        "0:30:30",
+        "--size",
+        "96x72",
+        "--platform",
+        "osmesa",
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr
     text = (tmp_path / "accuracy.md").read_text()
     for heading in ("GL against the reference", "hard cases", "seed's formulas", "exact surfaces"):

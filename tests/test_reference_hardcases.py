@@ -8,15 +8,14 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from conftest import CONFIGS, run_cli
 
-from dodgeshade.config import load_config
-from dodgeshade.accuracy.study import GL
 from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare
 from dodgeshade.accuracy.hardcases import all_cases
+from dodgeshade.accuracy.study import GL
+from dodgeshade.config import load_config
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.sim.lights import LightParams, light_rig
-
-from conftest import CONFIGS, run_cli
 
 CASES = {case.name: case for case in all_cases()}
 
@@ -48,8 +47,15 @@ def test_hard_cases_draw_something():
         assert (ReferenceRenderer(resources).render(frame).visible[..., 0] >= 0).sum() >= 20, name
 
 
-@pytest.mark.parametrize("key, value", [("lights.point.color", "[1.0, nan, 1.0]"), ("lights.ambient", "[inf, 0, 0]"),
-                                        ("materials.wall.shininess", "-inf"), ("lights.point.attenuation", "[1.0, 0.35, nan]")])  # fmt: skip
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("lights.point.color", "[1.0, nan, 1.0]"),
+        ("lights.ambient", "[inf, 0, 0]"),
+        ("materials.wall.shininess", "-inf"),
+        ("lights.point.attenuation", "[1.0, 0.35, nan]"),
+    ],
+)
 @pytest.mark.parametrize("command", ["render", "reference"])
 def test_nan_and_infinity_in_a_config_are_refused_not_rendered(key, value, command, tmp_path):
     *tables, leaf = key.split(".")
@@ -76,11 +82,15 @@ def test_lights_keep_their_precision_after_ten_million_ticks():
     d = config["lights"]["directional"]
     az = 2 * math.pi * float(exact_turns(tick, d["rotation_deg_per_s"], lp.tick_rate))
     ce = math.cos(math.radians(d["elevation_deg"]))
-    assert rig.directional.direction == pytest.approx((ce * math.cos(az), math.sin(math.radians(d["elevation_deg"])), ce * math.sin(az)), abs=1e-9)
+    assert rig.directional.direction == pytest.approx(
+        (ce * math.cos(az), math.sin(math.radians(d["elevation_deg"])), ce * math.sin(az)), abs=1e-9
+    )
     orbit = 2 * math.pi * float(exact_turns(tick, config["lights"]["point"]["orbit_deg_per_s"], lp.tick_rate))
     p = config["lights"]["point"]
-    assert rig.points[0].position == pytest.approx((3.5 + p["orbit_radius"] * math.cos(orbit), p["orbit_height"],
-                                                    2.5 + p["orbit_radius"] * math.sin(orbit)), abs=1e-9)  # fmt: skip
+    assert rig.points[0].position == pytest.approx(
+        (3.5 + p["orbit_radius"] * math.cos(orbit), p["orbit_height"], 2.5 + p["orbit_radius"] * math.sin(orbit)),
+        abs=1e-9,
+    )
     # What float32 time would have done: the angle alone is 1e5 radians, with steps of 0.008.
     naive = float(np.float32(tick) * np.float32(p["orbit_deg_per_s"] / lp.tick_rate) * np.float32(math.pi / 180))
     assert abs(math.remainder(naive - orbit, 2 * math.pi)) > 1e-4

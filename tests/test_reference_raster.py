@@ -79,13 +79,17 @@ def test_coverage_culls_back_faces_and_empty_triangles_and_fans_clipped_ones():
     assert ids.tolist() == [1] and v[0].tolist() == [[512, 512], [2560, 512], [512, 2560]]
 
 
-@pytest.mark.parametrize("a, b, point, inside", [
-    ((0, 0), (8, 0), (4, 0), True),  # bottom edge (dx > 0, dy = 0): in
-    ((8, 8), (0, 8), (4, 8), False),  # top edge: out
-    ((0, 8), (0, 0), (0, 4), True),  # left edge (dy < 0): in
-    ((8, 0), (8, 8), (8, 4), False),  # right edge: out
-    ((0, 0), (8, 0), (4, 1), True), ((0, 0), (8, 0), (4, -1), False),  # strictly inside and outside
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "a, b, point, inside",
+    [
+        ((0, 0), (8, 0), (4, 0), True),  # bottom edge (dx > 0, dy = 0): in
+        ((8, 8), (0, 8), (4, 8), False),  # top edge: out
+        ((0, 8), (0, 0), (0, 4), True),  # left edge (dy < 0): in
+        ((8, 0), (8, 8), (8, 4), False),  # right edge: out
+        ((0, 0), (8, 0), (4, 1), True),
+        ((0, 0), (8, 0), (4, -1), False),  # strictly inside and outside
+    ],
+)
 def test_edge_function_and_the_top_left_rule(a, b, point, inside):
     assert bool(raster._edge_inside(*a, *b, *point)) is inside
 
@@ -128,7 +132,7 @@ def test_the_nearest_wins_and_a_24_bit_tie_goes_to_the_first_drawn():
     square = [(2, 2), (10, 2), (10, 10)], [(2, 2), (10, 10), (2, 10)]
     far = [clip_of(t, z=0.5) for t in square]
     near = [clip_of(t, z=-0.5) for t in square]
-    tie = [clip_of(t, z=0.5 + 2.0 ** -27) for t in square]  # nearer by less than a 24-bit step... but later
+    tie = [clip_of(t, z=0.5 + 2.0**-27) for t in square]  # nearer by less than a 24-bit step... but later
     clip = np.stack(far + near + tie)
     tris = raster.Triangles(clip, np.ones(6, bool))
     minv = raster.interpolation_matrices(clip, 16, 16)
@@ -186,8 +190,12 @@ def test_visible_is_the_nearest_covering_triangle_at_every_probe(rng):
     n = 24
     points = rng.uniform(-2, [width + 2, height + 2], (n, 3, 2))
     depth = rng.uniform(-0.9, 0.9, (n, 3))  # tilted planes that cross each other
-    clip = np.stack([np.concatenate([clip_of(p, width=width, height=height)[:, :2], depth[i][:, None],
-                                     np.ones((3, 1))], axis=1) for i, p in enumerate(points)])  # fmt: skip
+    clip = np.stack(
+        [
+            np.concatenate([clip_of(p, width=width, height=height)[:, :2], depth[i][:, None], np.ones((3, 1))], axis=1)
+            for i, p in enumerate(points)
+        ]
+    )
     tris = raster.Triangles(clip, np.ones(n, bool))
     minv = raster.interpolation_matrices(clip, width, height)
     seen = raster.visible(tris, minv, width, height)

@@ -5,24 +5,25 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
+from dodgeshade.accuracy import scenes as s
+from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare
+from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
 from dodgeshade.errors import UserError
 from dodgeshade.frame.description import DirectionalLight
 from dodgeshade.reference import raster
-from dodgeshade.accuracy import scenes as s
-from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
-from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare
 from dodgeshade.reference.render import ReferenceRenderer
-
-from conftest import ROOT
 
 # Frames 0, 40 and 80 of the golden script: the follow camera, then party mode (p at tick 150).
 SCENE = SceneSpec(str(ROOT / "configs/default.toml"), str(ROOT / "tests/golden/inputs/default.inputs"), "0:120:40")
 
 
 # The seed model on the game's own look; its equations meet every method in the hard cases.
-@pytest.mark.parametrize("shading, lighting", [("auto", "classic"), ("phong", "classic"), ("normalmap", "classic"),
-                                               ("flat", "classic"), ("auto", "seed")])  # fmt: skip
+@pytest.mark.parametrize(
+    "shading, lighting",
+    [("auto", "classic"), ("phong", "classic"), ("normalmap", "classic"), ("flat", "classic"), ("auto", "seed")],
+)
 def test_default_scene_meets_the_accuracy_target(shading, lighting):
     frames, resources, capacities = scene_frames(SCENE, shading, "exact", lighting)
     for samples in (1, 4):
@@ -49,7 +50,10 @@ def test_fast_texture_filter_is_within_a_few_counts_but_not_the_target():
     frames, resources, capacities = scene_frames(SCENE, "normalmap", "fast")
     gl = GL().renderer(resources, 160, 120, 1, "classic", capacities)
     try:
-        c = compare(gl.render(frames[0])[0].copy(), *(lambda r: (r.color, r.edges))(ReferenceRenderer(resources, 1).render(frames[0])))
+        c = compare(
+            gl.render(frames[0])[0].copy(),
+            *(lambda r: (r.color, r.edges))(ReferenceRenderer(resources, 1).render(frames[0])),
+        )
     finally:
         gl.delete()
     # Measured (Mesa 22.3.6): max 2 counts but 0.13% of pixels off by 2, mean 0.11; "exact"
@@ -68,10 +72,16 @@ def test_nan_and_infinity_in_a_frame_are_refused_by_both_renderers_before_drawin
     cases = {
         "model matrices": s.frame([s.draw("quad", "phong", bad_model)]),
         "projection": replace(good, projection=np.where(np.eye(4) > 0, np.inf, good.projection)),
-        "point light 1's position": s.frame([s.draw("quad", "phong")], points=(s.PointLight((np.inf, 0, 0), (1, 1, 1), (1, 0, 0)), s.OFF)),
-        "directional light's colour": s.frame([s.draw("quad", "phong")], directional=DirectionalLight((0, 0, 1), (np.nan, 0, 0))),
+        "point light 1's position": s.frame(
+            [s.draw("quad", "phong")], points=(s.PointLight((np.inf, 0, 0), (1, 1, 1), (1, 0, 0)), s.OFF)
+        ),
+        "directional light's colour": s.frame(
+            [s.draw("quad", "phong")], directional=DirectionalLight((0, 0, 1), (np.nan, 0, 0))
+        ),
         "singular": s.frame([s.draw("quad", "phong", np.diag([1.0, 0.0, 1.0, 1.0]))]),
-        "attenuation": s.frame([s.draw("quad", "phong")], points=(s.PointLight((0, 0, 0), (1, 1, 1), (0.0, 0.0, 1.0)), s.OFF)),
+        "attenuation": s.frame(
+            [s.draw("quad", "phong")], points=(s.PointLight((0, 0, 0), (1, 1, 1), (0.0, 0.0, 1.0)), s.OFF)
+        ),
     }
     gl = GL().renderer(res, good.width, good.height, 1)
     try:
@@ -92,12 +102,14 @@ def test_edges_through_pixel_centres_cover_each_centre_once():
     centres: the left and bottom edges' centres are in, the right and top ones out, and the
     diagonal's belong to exactly one triangle (the lower one, whose diagonal is a left edge).
     Checked on the rasteriser's fragments, before depth picks one winner per pixel."""
+
     def clip(x, y):
         return [x / 16 * 2 - 1, y / 16 * 2 - 1, 0.0, 1.0]
 
     corners = [clip(2.5, 2.5), clip(6.5, 2.5), clip(6.5, 6.5), clip(2.5, 6.5)]
-    tris = raster.Triangles(np.array([[corners[0], corners[1], corners[2]], [corners[0], corners[2], corners[3]]]),
-                            np.array([True, True]))  # fmt: skip
+    tris = raster.Triangles(
+        np.array([[corners[0], corners[1], corners[2]], [corners[0], corners[2], corners[3]]]), np.array([True, True])
+    )
     ids, v = raster.coverage_triangles(tris, 16, 16)
     t, px, py, p = raster.rasterise(ids, v, 16, 16, probes=((0.5, 0.5),))
     fragments = sorted(zip(px.tolist(), py.tolist(), t.tolist()))

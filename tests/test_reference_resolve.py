@@ -13,12 +13,25 @@ from dodgeshade.render import pyrender_bridge as bridge
 # harness below), chosen where np.round(mean), floor(mean + 0.5), rounding the mean of
 # k / 255 times 255, or the same float32 steps done in float64 answer differently.
 PINNED = (
-    (231, 179, 204, 60, 168), (33, 28, 18, 91, 42), (145, 13, 38, 22, 54), (126, 173, 74, 245, 154),
-    (94, 35, 234, 135, 125), (54, 208, 23, 61, 87), (234, 201, 158, 225, 205), (219, 48, 31, 160, 115),
-    (125, 13, 199, 177, 129), (134, 236, 221, 91, 171), (198, 83, 124, 13, 105), (169, 157, 182, 70, 145),
-    (72, 8, 85, 25, 48), (202, 229, 248, 231, 228), (41, 56, 26, 91, 54), (163, 157, 195, 75, 148),
-    (26, 223, 1, 144, 98), (167, 19, 105, 7, 74),
-)  # fmt: skip
+    (231, 179, 204, 60, 168),
+    (33, 28, 18, 91, 42),
+    (145, 13, 38, 22, 54),
+    (126, 173, 74, 245, 154),
+    (94, 35, 234, 135, 125),
+    (54, 208, 23, 61, 87),
+    (234, 201, 158, 225, 205),
+    (219, 48, 31, 160, 115),
+    (125, 13, 199, 177, 129),
+    (134, 236, 221, 91, 171),
+    (198, 83, 124, 13, 105),
+    (169, 157, 182, 70, 145),
+    (72, 8, 85, 25, 48),
+    (202, 229, 248, 231, 228),
+    (41, 56, 26, 91, 54),
+    (163, 157, 195, 75, 148),
+    (26, 223, 1, 144, 98),
+    (167, 19, 105, 7, 74),
+)
 
 
 def pinned_samples():
@@ -72,10 +85,14 @@ def gl_resolve():
         return fbo
 
     multi, single = framebuffer(4), framebuffer(1)
-    vs = ("#version 400 core\nvoid main() { vec2 p = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 4.0 - 1.0;"
-          " gl_Position = vec4(p, 0.0, 1.0); }")  # fmt: skip
-    fs = ("#version 400 core\nuniform usampler2D table; out vec4 o;\nvoid main() { ivec2 p = ivec2(gl_FragCoord.xy);\n"
-          "o = vec4(vec3(texelFetch(table, ivec2(4 * p.x + gl_SampleID, p.y), 0).rgb) / 255.0, 1.0); }")  # fmt: skip
+    vs = (
+        "#version 400 core\nvoid main() { vec2 p = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 4.0 - 1.0;"
+        " gl_Position = vec4(p, 0.0, 1.0); }"
+    )
+    fs = (
+        "#version 400 core\nuniform usampler2D table; out vec4 o;\nvoid main() { ivec2 p = ivec2(gl_FragCoord.xy);\n"
+        "o = vec4(vec3(texelFetch(table, ivec2(4 * p.x + gl_SampleID, p.y), 0).rgb) / 255.0, 1.0); }"
+    )
     program = GL.glCreateProgram()
     for kind, src in ((GL.GL_VERTEX_SHADER, vs), (GL.GL_FRAGMENT_SHADER, fs)):
         shader = GL.glCreateShader(kind)

@@ -6,12 +6,17 @@ import math
 import numpy as np
 import pytest
 
-from dodgeshade.frame.description import DirectionalLight, PointLight
 from dodgeshade.accuracy import scenes as s
+from dodgeshade.frame.description import DirectionalLight, PointLight
 from dodgeshade.reference import shading as sh
 
-LIGHTS = sh.EyeLights.of(s.frame([], directional=DirectionalLight(s.unit((0.2, 0.3, 1.0)), (0.8, 0.8, 0.8)),
-                                 points=(PointLight((0.0, 0.0, 0.0), (0.9, 0.9, 0.9), (1.0, 0.2, 0.1)), s.OFF)))  # fmt: skip
+LIGHTS = sh.EyeLights.of(
+    s.frame(
+        [],
+        directional=DirectionalLight(s.unit((0.2, 0.3, 1.0)), (0.8, 0.8, 0.8)),
+        points=(PointLight((0.0, 0.0, 0.0), (0.9, 0.9, 0.9), (1.0, 0.2, 0.1)), s.OFF),
+    )
+)
 KA, KD, KS = np.full(3, 0.2), np.full(3, 0.7), np.full(3, 0.5)
 
 
@@ -41,8 +46,14 @@ def test_a_light_in_the_tangent_plane_does_not_light_the_fragment():
     # Light 1 at the origin; fragments in the plane z = 0 around it, a float32 rounding off.
     P = np.array([[0.5, 0.0, 1e-7], [0.5, 0.0, -1e-7], [0.5, 0.0, 0.3]])
     N = np.tile([0.0, 0.0, 1.0], (3, 1))
-    dark = sh.EyeLights(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), LIGHTS.point_positions,
-                        LIGHTS.point_colors, LIGHTS.point_attenuations)  # fmt: skip
+    dark = sh.EyeLights(
+        np.zeros(3),
+        np.array([0.0, 0.0, 1.0]),
+        np.zeros(3),
+        LIGHTS.point_positions,
+        LIGHTS.point_colors,
+        LIGHTS.point_attenuations,
+    )
     color = sh.shade(P, N, KA, KD, KS, 1.0, dark)
     assert np.array_equal(color[0], color[1]) and (color[:2] == 0).all()  # no speck from the sign of the noise
     assert (color[2] == 0).all()  # the light is behind this one
@@ -69,6 +80,7 @@ def test_seed_rotation_turns_the_unperturbed_normal_to_n_mirrored_in_z(n, monkey
 def test_seed_rotation_swings_over_near_plus_z():
     """Near +Z the 0.001 takes over: the unperturbed normal goes from pointing into the
     surface (mirrored) to pointing out, over a few degrees."""
+
     def turned_z(nz):
         n = np.array([[math.sqrt(1 - nz * nz), 0.0, nz]])
         out = sh.seed_rotation(n)[0] @ [0.0, 0.0, 1.0]
@@ -87,14 +99,26 @@ def test_seed_rotation_at_plus_and_minus_z_is_the_identity():
 def test_seed_choices_one_at_a_time():
     P = np.array([[0.0, 0.0, -3.0]])
     N = np.array([[0.0, 0.0, 1.0]])
-    far = sh.EyeLights(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), np.array([[0.0, 0.0, 1e4], [0.0, 0.0, 0.0]]),
-                       np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))  # fmt: skip
+    far = sh.EyeLights(
+        np.zeros(3),
+        np.array([0.0, 0.0, 1.0]),
+        np.zeros(3),
+        np.array([[0.0, 0.0, 1e4], [0.0, 0.0, 0.0]]),
+        np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]),
+        np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]),
+    )
     ours = sh.shade(P, N, KA, KD, KS, 16.0, far)[0, 0]
     five_over_d = sh.shade(P, N, KA, KD, KS, 16.0, far, sh.Model(attenuation_5_over_d=True))[0, 0]
     assert ours == pytest.approx(min(1.0, 0.7 + 0.5))  # constant attenuation: the light still shows from 1e4
     assert five_over_d == pytest.approx((0.7 + 0.5) * 5.0 / (1e4 + 3.0), rel=1e-9)
-    behind = sh.EyeLights(np.zeros(3), s.unit((0.0, -0.3, -0.954)) * np.ones(3), np.ones(3), far.point_positions,
-                          np.zeros((2, 3)), far.point_attenuations)  # fmt: skip
+    behind = sh.EyeLights(
+        np.zeros(3),
+        s.unit((0.0, -0.3, -0.954)) * np.ones(3),
+        np.ones(3),
+        far.point_positions,
+        np.zeros((2, 3)),
+        far.point_attenuations,
+    )
     tilted = np.array([[0.0, math.sin(math.radians(60)), 0.5]])
     V_side = np.array([[0.0, 0.0, -1.0]])  # fragment straight ahead
     assert sh.shade(V_side * 3, tilted, KA, KD, KS, 1.0, behind)[0].max() == 0.0
@@ -141,14 +165,32 @@ def test_a_highlight_needs_the_light_in_front_and_r_dot_v_clamps_at_zero():
 def test_shade_adds_ambient_times_ka_and_clamps_to_one():
     P = np.array([[0.0, 0.0, -2.0]])
     N = np.array([[0.0, 0.0, 1.0]])
-    lights = sh.EyeLights(np.array([0.5, 0.25, 1.0]), np.array([0.0, 0.0, 1.0]), np.zeros(3),
-                          np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]), np.zeros((2, 3)), np.ones((2, 3)))  # fmt: skip
+    lights = sh.EyeLights(
+        np.array([0.5, 0.25, 1.0]),
+        np.array([0.0, 0.0, 1.0]),
+        np.zeros(3),
+        np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]),
+        np.zeros((2, 3)),
+        np.ones((2, 3)),
+    )
     assert np.allclose(sh.shade(P, N, np.array([0.5, 2.0, 0.5]), KD, KS, 8.0, lights), [0.25, 0.5, 0.5])
-    hot = sh.EyeLights(np.full(3, 10.0), lights.dir_direction, lights.dir_color, lights.point_positions,
-                       lights.point_colors, lights.point_attenuations)  # fmt: skip
+    hot = sh.EyeLights(
+        np.full(3, 10.0),
+        lights.dir_direction,
+        lights.dir_color,
+        lights.point_positions,
+        lights.point_colors,
+        lights.point_attenuations,
+    )
     assert (sh.shade(P, N, KA, KD, KS, 8.0, hot) == 1.0).all()
-    negative = sh.EyeLights(np.full(3, -1.0), lights.dir_direction, lights.dir_color, lights.point_positions,
-                            lights.point_colors, lights.point_attenuations)  # fmt: skip
+    negative = sh.EyeLights(
+        np.full(3, -1.0),
+        lights.dir_direction,
+        lights.dir_color,
+        lights.point_positions,
+        lights.point_colors,
+        lights.point_attenuations,
+    )
     assert (sh.shade(P, N, KA, KD, KS, 8.0, negative) == 0.0).all()
 
 
@@ -194,15 +236,25 @@ def test_safe_normalize_at_exactly_tiny():
     assert sh.safe_normalize(v, np.zeros(3))[1].tolist() == [0.0, 0.6, 0.8]
 
 
-@pytest.mark.parametrize("n", [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0), s.unit((0.3, -0.4, 0.5)), s.unit((0.2, 0.9, -0.1)),
-                               s.unit((-1.0, 1e-9, -1e-12))])  # fmt: skip
+@pytest.mark.parametrize(
+    "n",
+    [
+        (0.0, 0.0, 1.0),
+        (0.0, 0.0, -1.0),
+        s.unit((0.3, -0.4, 0.5)),
+        s.unit((0.2, 0.9, -0.1)),
+        s.unit((-1.0, 1e-9, -1e-12)),
+    ],
+)
 def test_the_tangent_from_a_normal_is_a_unit_vector_at_right_angles(n):
     t = sh.tangent_from_normal(np.array([n]))[0]
     assert np.linalg.norm(t) == pytest.approx(1.0) and abs(np.dot(t, n)) < 1e-12
     assert np.allclose(sh.tangent_from_normal(np.array([[0.0, 0.0, 1.0]]))[0], [1, 0, 0])
     assert np.allclose(sh.tangent_from_normal(np.array([[0.0, 0.0, -1.0]]))[0], [1, 0, 0])
     # Duff et al.'s branch on the sign of n_z, with n_z = 0 on the + side (as common.glsl has it).
-    assert np.allclose(sh.tangent_from_normal(np.array([[0.6, 0.0, 0.8], [1.0, 0.0, 0.0]])), [[0.8, 0, -0.6], [0, 0, -1]])
+    assert np.allclose(
+        sh.tangent_from_normal(np.array([[0.6, 0.0, 0.8], [1.0, 0.0, 0.0]])), [[0.8, 0, -0.6], [0, 0, -1]]
+    )
 
 
 def test_a_mapped_normal_turns_by_the_uv_frame_and_its_handedness():
@@ -233,8 +285,11 @@ def test_the_footprint_is_half_the_log2_of_the_larger_squared_derivative():
 
 def test_eye_lights_are_the_frames_lights_in_eye_space():
     view = np.array([[0.0, -1.0, 0.0, 1.0], [1.0, 0.0, 0.0, 2.0], [0.0, 0.0, 1.0, 3.0], [0.0, 0.0, 0.0, 1.0]])
-    frame = s.frame([], directional=DirectionalLight((1.0, 0.0, 0.0), (0.5, 0.5, 0.5)),
-                    points=(PointLight((1.0, 0.0, 0.0), (0.9, 0.8, 0.7), (1.0, 0.2, 0.1)), s.OFF))  # fmt: skip
+    frame = s.frame(
+        [],
+        directional=DirectionalLight((1.0, 0.0, 0.0), (0.5, 0.5, 0.5)),
+        points=(PointLight((1.0, 0.0, 0.0), (0.9, 0.8, 0.7), (1.0, 0.2, 0.1)), s.OFF),
+    )
     from dataclasses import replace
 
     lights = sh.EyeLights.of(replace(frame, view=view, ambient=(0.1, 0.2, 0.3)))
@@ -266,4 +321,4 @@ def test_point_lights_are_shaded_with_the_models_exponent():
     lights = sh.EyeLights(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), positions, colors, constant)
     ks = np.full(3, 0.5)
     seed = sh.shade(P, N, KA, np.zeros(3), ks, 8.0, lights, sh.Model(exponent_0_8=True))
-    assert np.allclose(seed, 0.5 * 2 ** -0.4)  # (1/sqrt(2))^0.8, not ^8
+    assert np.allclose(seed, 0.5 * 2**-0.4)  # (1/sqrt(2))^0.8, not ^8

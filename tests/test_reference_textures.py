@@ -5,10 +5,11 @@ with 8-bit ones)."""
 import numpy as np
 import pytest
 
+from dodgeshade.frame.textures import mip_chain, stored_levels, texel_values
 from dodgeshade.reference.textures import bilinear, sampler_levels, trilinear
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
-from dodgeshade.frame.textures import mip_chain, stored_levels, texel_values
+
 
 def box(level):
     return 0.25 * (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2])
@@ -54,9 +55,11 @@ def gl_sampler():
     GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, GL.GL_RGBA32F, 64, 64)
     GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_RENDERBUFFER, colour)
     vs = "#version 330 core\nvoid main() { vec2 p = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 4.0 - 1.0; gl_Position = vec4(p, 0.0, 1.0); }"
-    fs = ("#version 330 core\nuniform sampler2D t; uniform vec2 uv0; uniform vec2 duv; uniform float lod0; uniform float dlod;\n"
-          "out vec4 o; void main() { vec2 p = gl_FragCoord.xy - 0.5;\n"
-          "o = vec4(textureLod(t, uv0 + duv * p, lod0 + dlod * (p.x + 64.0 * p.y)).rgb, 1.0); }")  # fmt: skip
+    fs = (
+        "#version 330 core\nuniform sampler2D t; uniform vec2 uv0; uniform vec2 duv; uniform float lod0; uniform float dlod;\n"
+        "out vec4 o; void main() { vec2 p = gl_FragCoord.xy - 0.5;\n"
+        "o = vec4(textureLod(t, uv0 + duv * p, lod0 + dlod * (p.x + 64.0 * p.y)).rgb, 1.0); }"
+    )
 
     def compile_(kind, src):
         shader = GL.glCreateShader(kind)
@@ -88,7 +91,12 @@ def gl_sampler():
         GL.glReadPixels(0, 0, 64, 64, GL.GL_RGBA, GL.GL_FLOAT, out)
         delete_texture(texture)
         ys, xs = np.mgrid[0:64, 0:64]
-        uv = np.stack([uv0[0] + duv[0] * xs, uv0[1] + duv[1] * ys], -1).reshape(-1, 2).astype(np.float32).astype(np.float64)
+        uv = (
+            np.stack([uv0[0] + duv[0] * xs, uv0[1] + duv[1] * ys], -1)
+            .reshape(-1, 2)
+            .astype(np.float32)
+            .astype(np.float64)
+        )
         lod = (lod0 + dlod * (xs + 64.0 * ys)).reshape(-1).astype(np.float32).astype(np.float64)
         return out[..., :3].reshape(-1, 3).astype(np.float64), uv, lod
 
@@ -104,7 +112,9 @@ def test_upload_keeps_the_image_upright_and_uploads_the_whole_chain(gl_sampler):
     texture = upload_texture(image, "fast")
     try:
         bind_texture(texture, 0)
-        data = np.frombuffer(GL.glGetTexImage(GL.GL_TEXTURE_2D, 0, GL.GL_RGB, GL.GL_UNSIGNED_BYTE), np.uint8).reshape(4, 2, 3)
+        data = np.frombuffer(GL.glGetTexImage(GL.GL_TEXTURE_2D, 0, GL.GL_RGB, GL.GL_UNSIGNED_BYTE), np.uint8).reshape(
+            4, 2, 3
+        )
         assert (data[3] == (255, 0, 0)).all()  # GL row 3 (v = 1, top) holds the image's top row
         assert GL.glGetTexParameteriv(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER) == GL.GL_LINEAR_MIPMAP_LINEAR
         level1 = np.frombuffer(GL.glGetTexImage(GL.GL_TEXTURE_2D, 1, GL.GL_RGB, GL.GL_UNSIGNED_BYTE), np.uint8)

@@ -6,16 +6,15 @@ import tracemalloc
 
 import numpy as np
 import pytest
+from conftest import CONFIGS, ROOT, run_cli
 from PIL import Image
 
 from dodgeshade.config import load_config
 from dodgeshade.frame.builder import FrameBuilder
+from dodgeshade.frame.scene import instance_capacities, load_resources
 from dodgeshade.inputs.autopilot import Autopilot
 from dodgeshade.render.gl_renderer import GLRenderer
-from dodgeshade.frame.scene import instance_capacities, load_resources
 from dodgeshade.sim.game import Game
-
-from conftest import CONFIGS, ROOT, run_cli
 
 TINY = CONFIGS / "tiny.toml"
 
@@ -38,9 +37,13 @@ def pixels(path):
 def write_script(path, config_path, ticks, events):
     config = load_config(config_path)
     lines = [
-        "dodgeshade-inputs 1", f"config_sha256 {config.sha256}", f"seed {config['game']['seed']}",
-        f"ticks {ticks}", "checkpoint_every 0", "---",
-    ] + [f"{tick} {words}" for tick, words in events]  # fmt: skip
+        "dodgeshade-inputs 1",
+        f"config_sha256 {config.sha256}",
+        f"seed {config['game']['seed']}",
+        f"ticks {ticks}",
+        "checkpoint_every 0",
+        "---",
+    ] + [f"{tick} {words}" for tick, words in events]
     path.write_text("\n".join(lines) + "\n")
     return path
 
@@ -54,8 +57,20 @@ def test_render_writes_frames_metrics_and_a_complete_manifest(tmp_path):
     assert pixels(out / "frames" / names[0]).shape == (60, 80, 3)
     records = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
     assert [r["frame"] for r in records] == [0, 3, 6, 9] and [r["tick"] for r in records] == [0, 6, 12, 18]
-    for key in ("state_hash", "score", "lives", "shading", "party", "camera", "draw_calls", "triangles",
-                "sim_ms", "render_ms", "readback_ms", "encode_ms"):  # fmt: skip
+    for key in (
+        "state_hash",
+        "score",
+        "lives",
+        "shading",
+        "party",
+        "camera",
+        "draw_calls",
+        "triangles",
+        "sim_ms",
+        "render_ms",
+        "readback_ms",
+        "encode_ms",
+    ):
         assert key in records[0]
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is True and manifest["frames_written"] == 4
@@ -81,8 +96,9 @@ def test_osmesa_and_egl_render_the_same_frames(tmp_path):
     outs = {}
     for platform in ("osmesa", "egl"):
         outs[platform] = tmp_path / platform
-        result = run_cli("render", TINY, "--out", outs[platform], "--frames", "0:40:8", "--size", "96x72",
-                         "--platform", platform)
+        result = run_cli(
+            "render", TINY, "--out", outs[platform], "--frames", "0:40:8", "--size", "96x72", "--platform", platform
+        )
         assert result.returncode == 0, result.stderr
         assert json.loads((outs[platform] / "manifest.json").read_text())["platform"] == platform
     for name in same_frame_names(outs["osmesa"], outs["egl"], 5):
@@ -107,7 +123,10 @@ def test_party_mode_colours_the_light(tmp_path):
     means = {}
     for name, script in (("plain", plain), ("party", party)):
         out = tmp_path / name
-        assert run_cli("render", TINY, "--inputs", script, "--out", out, "--frames", "30:31", "--size", "96x72").returncode == 0
+        assert (
+            run_cli("render", TINY, "--inputs", script, "--out", out, "--frames", "30:31", "--size", "96x72").returncode
+            == 0
+        )
         means[name] = pixels(frames_of(out)[0]).reshape(-1, 3).mean(axis=0)
     ratio = lambda m: m / m.sum()  # noqa: E731
     assert np.abs(ratio(means["plain"]) - ratio(means["party"])).max() > 0.01
@@ -128,8 +147,15 @@ def test_program_count_is_constant_after_the_first_frame_and_memory_stays_flat(m
     for name in ("glCreateProgram", "glLinkProgram", "glCreateShader", "glCompileShader"):
         real = getattr(GL, name)
         monkeypatch.setattr(GL, name, lambda *a, _real=real, _name=name: builds.append(_name) or _real(*a))
-    renderer = GLRenderer(resources, 64, 48, samples=4, platform="osmesa", methods=builder.methods(True),
-                          capacities=instance_capacities(config, resources))  # fmt: skip
+    renderer = GLRenderer(
+        resources,
+        64,
+        48,
+        samples=4,
+        platform="osmesa",
+        methods=builder.methods(True),
+        capacities=instance_capacities(config, resources),
+    )
     at_start = len(builds)
     game = Game(config)
     pilot = Autopilot(game.params, game.seed)
@@ -216,7 +242,9 @@ def test_frame_range_past_the_run(tmp_path):
 
 
 def test_too_many_samples(tmp_path):
-    assert_bad_input(run_cli("render", TINY, "--out", tmp_path / "o", "--samples", "16", "--size", "32x32"), "--samples 16")
+    assert_bad_input(
+        run_cli("render", TINY, "--out", tmp_path / "o", "--samples", "16", "--size", "32x32"), "--samples 16"
+    )
 
 
 def test_non_empty_output_needs_force(tmp_path):
@@ -242,7 +270,9 @@ def test_platform_that_cannot_start_says_what_to_install(monkeypatch):
 def test_npy_output_holds_the_same_pixels_as_png(tmp_path):
     png, npy = tmp_path / "png", tmp_path / "npy"
     assert run_cli("render", TINY, "--out", png, "--frames", "3:5", "--size", "48x36").returncode == 0
-    assert run_cli("render", TINY, "--out", npy, "--frames", "3:5", "--size", "48x36", "--format", "npy").returncode == 0
+    assert (
+        run_cli("render", TINY, "--out", npy, "--frames", "3:5", "--size", "48x36", "--format", "npy").returncode == 0
+    )
     for index in (3, 4):
         array = np.load(npy / "frames" / f"frame_{index:06d}.npy")
         assert array.dtype == np.uint8 and (array == pixels(png / "frames" / f"frame_{index:06d}.png")).all()

@@ -2,12 +2,11 @@
 
 import math
 
+import gl_helpers as g
 import numpy as np
 import pytest
 
 from dodgeshade.frame.description import DirectionalLight, PointLight, normal_matrix
-
-import gl_helpers as g
 
 
 def interior_pixels(tri_window, width, height, margin=1.0):
@@ -166,8 +165,12 @@ def test_mirrored_object_is_still_drawn_and_lit_from_the_front():
     mirror = g.translate(0, 0, -4, scale=(-1.0, 1.0, 1.0))
     light = DirectionalLight((0.0, 0.0, 1.0), (1.0, 1.0, 1.0))
     mat = g.material(ambient=(0,) * 3, diffuse=(1.0, 1.0, 1.0))
-    plain = g.render(res, g.frame([g.draw("sphere", "phong", SPHERE_AT, mat)], 64, 64, ambient=(0,) * 3, directional=light))
-    mirrored = g.render(res, g.frame([g.draw("sphere", "phong", mirror, mat)], 64, 64, ambient=(0,) * 3, directional=light))
+    plain = g.render(
+        res, g.frame([g.draw("sphere", "phong", SPHERE_AT, mat)], 64, 64, ambient=(0,) * 3, directional=light)
+    )
+    mirrored = g.render(
+        res, g.frame([g.draw("sphere", "phong", mirror, mat)], 64, 64, ambient=(0,) * 3, directional=light)
+    )
     # A mirrored sphere is the same sphere: culling and lighting must not flip.
     assert np.abs(plain.astype(int) - mirrored[:, ::-1].astype(int)).max() <= 2
     assert mirrored[32, 32, 0] > 240

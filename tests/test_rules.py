@@ -4,13 +4,12 @@ import math
 
 import numpy as np
 import pytest
+from conftest import make_game
 
 from dodgeshade.sim.collision import overlaps_wall
 from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
 from dodgeshade.sim.lights import LightParams, light_rig
 from dodgeshade.sim.rules import DIAGONAL, move_direction, player_visible, speed_factor
-
-from conftest import make_game
 
 ROOM = """
 ##########
@@ -397,9 +396,12 @@ THREE = """
 
 
 def test_reset_starts_every_field_where_the_rules_say():
-    game = make_game(THREE, '[[enemy]]\nbehaviour = "patrol"\ndirection = "down"\n[[enemy]]\nbehaviour = "wander"\n'
-                            'turn_interval_s = 0.5\n[[enemy]]\nbehaviour = "chase"\n[items]\nmax_on_board = 2\n'
-                            '[camera]\nfollow_distance = 3.0\n[game]\nlives = 4\n')  # fmt: skip
+    game = make_game(
+        THREE,
+        '[[enemy]]\nbehaviour = "patrol"\ndirection = "down"\n[[enemy]]\nbehaviour = "wander"\n'
+        'turn_interval_s = 0.5\n[[enemy]]\nbehaviour = "chase"\n[items]\nmax_on_board = 2\n'
+        "[camera]\nfollow_distance = 3.0\n[game]\nlives = 4\n",
+    )
     s, p = game.state, game.params
     assert (s.tick, s.world_tick, s.party_ticks, s.held, s.score, s.invulnerable, s.lives) == (0, 0, 0, 0, 0, 0, 4)
     assert [s.game_over, s.paused, s.flat, s.party] == [False] * 4 and s.camera_mode == p.camera_mode
@@ -448,11 +450,20 @@ def test_party_ticks_count_only_party_time():
     assert s.party_ticks == 7 and s.tick == 16
 
 
-@pytest.mark.parametrize("held, direction", [
-    (0, (0.0, 0.0)), (UP, (0.0, -1.0)), (DOWN, (0.0, 1.0)), (LEFT, (-1.0, 0.0)), (RIGHT, (1.0, 0.0)),
-    (UP | DOWN, (0.0, 0.0)), (DOWN | RIGHT, (DIAGONAL, DIAGONAL)), (UP | LEFT, (-DIAGONAL, -DIAGONAL)),
-    (UP | DOWN | LEFT, (-1.0, 0.0)),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "held, direction",
+    [
+        (0, (0.0, 0.0)),
+        (UP, (0.0, -1.0)),
+        (DOWN, (0.0, 1.0)),
+        (LEFT, (-1.0, 0.0)),
+        (RIGHT, (1.0, 0.0)),
+        (UP | DOWN, (0.0, 0.0)),
+        (DOWN | RIGHT, (DIAGONAL, DIAGONAL)),
+        (UP | LEFT, (-DIAGONAL, -DIAGONAL)),
+        (UP | DOWN | LEFT, (-1.0, 0.0)),
+    ],
+)
 def test_held_keys_give_a_unit_direction(held, direction):
     assert move_direction(held) == direction
 
@@ -573,8 +584,9 @@ def test_the_player_is_hidden_on_the_last_tick_of_an_even_blink():
 
 def test_pickup_and_respawn_reach_is_strict():
     # Radii 0.25 + 0.25: the reach is 0.5, exact in binary, as are the positions below.
-    game = make_game(ITEMS, "[player]\nradius = 0.25\n[items]\nmax_on_board = 1\nradius = 0.25\n"
-                            "respawn_delay_s = 0.0\n")
+    game = make_game(
+        ITEMS, "[player]\nradius = 0.25\n[items]\nmax_on_board = 1\nradius = 0.25\nrespawn_delay_s = 0.0\n"
+    )
     s, p = game.state, game.params
     assert p.pickup_distance2 == 0.25
     s.items[0].cell = p.item_cells.index((1, 3))
@@ -649,8 +661,9 @@ PEN = """
 
 
 def test_a_wanderer_never_slides_along_a_wall_it_meets():
-    game = make_game(PEN, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 5.0\n'
-                               "[game]\ndifficulty_ramp = 0.0\n")  # fmt: skip
+    game = make_game(
+        PEN, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 5.0\n[game]\ndifficulty_ramp = 0.0\n'
+    )
     e = game.state.enemies[0]
     step = 5.0 / 60
     bumps = 0
@@ -666,8 +679,9 @@ def test_a_wanderer_never_slides_along_a_wall_it_meets():
 
 
 def test_wall_turn_headings_are_uniform_too():
-    game = make_game(PEN, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 20.0\n'
-                               "[game]\ndifficulty_ramp = 0.0\n")  # fmt: skip
+    game = make_game(
+        PEN, '[[enemy]]\nbehaviour = "wander"\nturn_interval_s = 100.0\nspeed = 20.0\n[game]\ndifficulty_ramp = 0.0\n'
+    )
     e = game.state.enemies[0]
     turns = []
     for _ in range(6000):

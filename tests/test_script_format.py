@@ -8,8 +8,15 @@ import pytest
 
 from dodgeshade.errors import ScriptError
 from dodgeshade.inputs.script import (
-    InputScript, ScriptWriter, TickEvents, checkpoint_line, event_line, header_text, parse_script, read_script,
-)  # fmt: skip
+    InputScript,
+    ScriptWriter,
+    TickEvents,
+    checkpoint_line,
+    event_line,
+    header_text,
+    parse_script,
+    read_script,
+)
 from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
 
 SHA = "ab" * 32
@@ -20,49 +27,86 @@ SEED_RANGE = "an integer from 0 to 9223372036854775807"
 HASH_FORM = "a checkpoint is 'TICK check HASH' with a state hash of 32 hex digits"
 
 
-@pytest.mark.parametrize("text, message", [
-    ("", "play.inputs: is empty; an input script starts with the line 'dodgeshade-inputs 1'."),
-    (H + "5 +up", "play.inputs, line 7: the last line has no newline at its end, so the file looks truncated "
-                  "(was the recording interrupted?); remove the partial line or record the script again."),
-    ("dodgeshade-inputs 1 x\n", "play.inputs, line 1: not a dodgeshade input script: the first line must be "
-                                "'dodgeshade-inputs 1', found 'dodgeshade-inputs 1 x'."),
-    ("dodgeshade-input 1\n", "play.inputs, line 1: not a dodgeshade input script: the first line must be "
-                             "'dodgeshade-inputs 1', found 'dodgeshade-input 1'."),
-    (H.replace("inputs 1", "inputs 2"),
-     "play.inputs, line 1: input-script format version '2' is not supported; this dodgeshade reads version 1."),
-    (H.replace("seed 3", "sed 3"), f"play.inputs, line 3: unknown header key 'sed'; the header keys are {KEYS}. "
-                                   'Did you mean "seed"?'),
-    (H.replace("seed 3", "zzz 3"), f"play.inputs, line 3: unknown header key 'zzz'; the header keys are {KEYS}."),
-    (H.replace("seed 3\n", "seed 3\nseed 4\n"),
-     "play.inputs, line 4: header key 'seed' is given twice (first on line 3)."),
-    (H.replace("---\n", ""), "play.inputs: has no '---' line ending the header."),
-    (H.replace("ticks 100\n", ""),
-     "play.inputs: the header has no 'ticks' line (it needs config_sha256, seed, ticks, checkpoint_every)."),
-    (H.replace(SHA, "AB" * 32),
-     f"play.inputs, line 2: config_sha256 must be 64 lowercase hex digits, found '{'AB' * 32}'."),
-    (H.replace("seed 3", "seed -1"), f"play.inputs, line 3: seed must be {SEED_RANGE}, found '-1'."),
-    (H.replace("seed 3", f"seed {2**63}"), f"play.inputs, line 3: seed must be {SEED_RANGE}, found '{2**63}'."),
-    (H.replace("ticks 100", "ticks 100000001"),
-     "play.inputs, line 4: ticks must be an integer from 0 to 100000000, found '100000001'."),
-    (H.replace("checkpoint_every 10", "checkpoint_every x"),
-     "play.inputs, line 5: checkpoint_every must be an integer from 0 to 100000000, found 'x'."),
-    (H + "x +up\n", "play.inputs, line 7: a line starts with its tick (an integer), found 'x'."),
-    (H + "5 +up\n\n# c\n3 -up\n",
-     "play.inputs, line 10: tick 3 comes after tick 5 (line 7); lines must be in tick order."),
-    (H + "5\n", "play.inputs, line 7: tick 5 has no event; expected key events (+down, +left, +right, +up, -down, "
-                "-left, -right, -up, c, f, p, space) or 'check HASH'."),
-    (H + "101 check " + "0" * 32 + "\n",
-     "play.inputs, line 7: checkpoint at tick 101 is past the script's length (ticks 100)."),
-    (H + "10 check " + "0" * 31 + "\n", f"play.inputs, line 7: {HASH_FORM}, found '{'0' * 31}'."),
-    (H + "10 check " + "0" * 32 + " x\n", f"play.inputs, line 7: {HASH_FORM}, found '{'0' * 32} x'."),
-    (H + "10 check " + "0" * 32 + "\n10 check " + "1" * 32 + "\n",
-     "play.inputs, line 8: tick 10 has a second checkpoint (the first is on line 7)."),
-    (H + "100 +up\n",
-     "play.inputs, line 7: an event at tick 100 is past the script's last step (ticks 100 covers 0 to 99)."),
-    (H + "1 +lef\n", f"play.inputs, line 7: unknown key event '+lef'; {EVENTS}. Did you mean \"+left\"?"),
-    (H + "1 qqq\n", f"play.inputs, line 7: unknown key event 'qqq'; {EVENTS}."),
-    (H + "1 +\n", f"play.inputs, line 7: unknown key event '+'; {EVENTS}."),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("", "play.inputs: is empty; an input script starts with the line 'dodgeshade-inputs 1'."),
+        (
+            H + "5 +up",
+            "play.inputs, line 7: the last line has no newline at its end, so the file looks truncated "
+            "(was the recording interrupted?); remove the partial line or record the script again.",
+        ),
+        (
+            "dodgeshade-inputs 1 x\n",
+            "play.inputs, line 1: not a dodgeshade input script: the first line must be "
+            "'dodgeshade-inputs 1', found 'dodgeshade-inputs 1 x'.",
+        ),
+        (
+            "dodgeshade-input 1\n",
+            "play.inputs, line 1: not a dodgeshade input script: the first line must be "
+            "'dodgeshade-inputs 1', found 'dodgeshade-input 1'.",
+        ),
+        (
+            H.replace("inputs 1", "inputs 2"),
+            "play.inputs, line 1: input-script format version '2' is not supported; this dodgeshade reads version 1.",
+        ),
+        (
+            H.replace("seed 3", "sed 3"),
+            f"play.inputs, line 3: unknown header key 'sed'; the header keys are {KEYS}. Did you mean \"seed\"?",
+        ),
+        (H.replace("seed 3", "zzz 3"), f"play.inputs, line 3: unknown header key 'zzz'; the header keys are {KEYS}."),
+        (
+            H.replace("seed 3\n", "seed 3\nseed 4\n"),
+            "play.inputs, line 4: header key 'seed' is given twice (first on line 3).",
+        ),
+        (H.replace("---\n", ""), "play.inputs: has no '---' line ending the header."),
+        (
+            H.replace("ticks 100\n", ""),
+            "play.inputs: the header has no 'ticks' line (it needs config_sha256, seed, ticks, checkpoint_every).",
+        ),
+        (
+            H.replace(SHA, "AB" * 32),
+            f"play.inputs, line 2: config_sha256 must be 64 lowercase hex digits, found '{'AB' * 32}'.",
+        ),
+        (H.replace("seed 3", "seed -1"), f"play.inputs, line 3: seed must be {SEED_RANGE}, found '-1'."),
+        (H.replace("seed 3", f"seed {2**63}"), f"play.inputs, line 3: seed must be {SEED_RANGE}, found '{2**63}'."),
+        (
+            H.replace("ticks 100", "ticks 100000001"),
+            "play.inputs, line 4: ticks must be an integer from 0 to 100000000, found '100000001'.",
+        ),
+        (
+            H.replace("checkpoint_every 10", "checkpoint_every x"),
+            "play.inputs, line 5: checkpoint_every must be an integer from 0 to 100000000, found 'x'.",
+        ),
+        (H + "x +up\n", "play.inputs, line 7: a line starts with its tick (an integer), found 'x'."),
+        (
+            H + "5 +up\n\n# c\n3 -up\n",
+            "play.inputs, line 10: tick 3 comes after tick 5 (line 7); lines must be in tick order.",
+        ),
+        (
+            H + "5\n",
+            "play.inputs, line 7: tick 5 has no event; expected key events (+down, +left, +right, +up, -down, "
+            "-left, -right, -up, c, f, p, space) or 'check HASH'.",
+        ),
+        (
+            H + "101 check " + "0" * 32 + "\n",
+            "play.inputs, line 7: checkpoint at tick 101 is past the script's length (ticks 100).",
+        ),
+        (H + "10 check " + "0" * 31 + "\n", f"play.inputs, line 7: {HASH_FORM}, found '{'0' * 31}'."),
+        (H + "10 check " + "0" * 32 + " x\n", f"play.inputs, line 7: {HASH_FORM}, found '{'0' * 32} x'."),
+        (
+            H + "10 check " + "0" * 32 + "\n10 check " + "1" * 32 + "\n",
+            "play.inputs, line 8: tick 10 has a second checkpoint (the first is on line 7).",
+        ),
+        (
+            H + "100 +up\n",
+            "play.inputs, line 7: an event at tick 100 is past the script's last step (ticks 100 covers 0 to 99).",
+        ),
+        (H + "1 +lef\n", f"play.inputs, line 7: unknown key event '+lef'; {EVENTS}. Did you mean \"+left\"?"),
+        (H + "1 qqq\n", f"play.inputs, line 7: unknown key event 'qqq'; {EVENTS}."),
+        (H + "1 +\n", f"play.inputs, line 7: unknown key event '+'; {EVENTS}."),
+    ],
+)
 def test_each_error_says_where_and_what(text, message):
     with pytest.raises(ScriptError) as caught:
         parse_script(text, "play.inputs")
@@ -76,7 +120,7 @@ def test_a_full_script_parses_into_its_header_events_and_checkpoints():
         'config_json {"game": {"seed": 1}}\n  ---  \n'
         "0 +up +right\n0 p\n\n   # an indented comment\n3 -up f c space\n3 +down -right +left -down\n"
         "3 check " + "0123456789abcdef" * 2 + "\n99999999 -left\n100000000 check " + "f" * 32 + "\n"
-    )  # fmt: skip
+    )
     s = parse_script(text, "x.inputs")
     assert (s.path, s.config_sha256, s.seed, s.ticks, s.checkpoint_every) == ("x.inputs", SHA, 2**63 - 1, 10**8, 0)
     assert (s.config_path, s.source) == ("configs/x.toml", "autopilot")
@@ -109,8 +153,9 @@ def test_a_checkpoint_may_sit_at_the_script_length_and_ticks_zero_has_no_events(
 
 def test_header_text_and_event_lines_are_what_the_parser_reads():
     head = header_text(config_sha256=SHA, seed=5, ticks=42, checkpoint_every=7, source="play")
-    assert head == (f"dodgeshade-inputs 1\nconfig_sha256 {SHA}\nseed 5\nticks 0000000042\ncheckpoint_every 7\n"
-                    "source play\n---\n")
+    assert head == (
+        f"dodgeshade-inputs 1\nconfig_sha256 {SHA}\nseed 5\nticks 0000000042\ncheckpoint_every 7\nsource play\n---\n"
+    )
     assert event_line(4, UP | LEFT, DOWN, TAP_SPACE | TAP_F) == "4 -down +up +left f space\n"
     assert event_line(4, 0, 0, 0) is None
     assert event_line(0, 0, 0, TAP_C) == "0 c\n"
@@ -161,13 +206,16 @@ def test_read_script_names_the_file_in_every_message(tmp_path):
     assert str(caught.value).startswith(f"{path}, line 7: unknown key event '+lefft'")
 
 
-@pytest.mark.parametrize("text, quoted", [
-    (H.replace("seed 3", "seed " + "9" * 80), "9" * 40),
-    (H + "x" * 80 + " +up\n", "x" * 40),
-    (H + "10 check " + "a" * 80 + "\n", "a" * 50),
-    (H.replace(SHA, "g" * 100), "g" * 70),
-    ("q" * 100 + " 1\n", "q" * 60),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, quoted",
+    [
+        (H.replace("seed 3", "seed " + "9" * 80), "9" * 40),
+        (H + "x" * 80 + " +up\n", "x" * 40),
+        (H + "10 check " + "a" * 80 + "\n", "a" * 50),
+        (H.replace(SHA, "g" * 100), "g" * 70),
+        ("q" * 100 + " 1\n", "q" * 60),
+    ],
+)
 def test_a_message_quotes_at_most_the_start_of_a_long_value(text, quoted):
     with pytest.raises(ScriptError) as caught:
         parse_script(text, "p")

@@ -1,14 +1,13 @@
 """Input scripts: the format's errors (with line numbers), replay, and verify."""
 
 import pytest
+from conftest import CONFIGS, run_cli
 
 from dodgeshade.config import load_config
 from dodgeshade.errors import ScriptError
 from dodgeshade.inputs.script import parse_script, read_script
 from dodgeshade.runs.simulate import simulate
 from dodgeshade.runs.verify import verify_script
-
-from conftest import CONFIGS, run_cli
 
 SHA = "ab" * 32
 HEADER = f"dodgeshade-inputs 1\nconfig_sha256 {SHA}\nseed 3\nticks 100\ncheckpoint_every 10\n---\n"

@@ -14,11 +14,29 @@ from dodgeshade.sim.state import Enemy, GameState, Item, decode_state, encode_st
 
 # The layout in dodgeshade/sim/state.py's docstring, field by field: (struct code, where).
 HEAD_LAYOUT = {
-    "magic": "4s", "version": "H", "tick": "Q", "world_tick": "Q", "party_ticks": "Q", "rng.state": "Q", "rng.inc": "Q",
-    "held": "B", "flags": "B", "camera_mode": "B", "px": "d", "pz": "d", "facing_x": "d", "facing_z": "d",
-    "lives": "i", "score": "i", "invulnerable": "i", "cam_x": "d", "cam_z": "d",
-    "enemy count": "I", "item count": "I", "respawn count": "I",
-}  # fmt: skip
+    "magic": "4s",
+    "version": "H",
+    "tick": "Q",
+    "world_tick": "Q",
+    "party_ticks": "Q",
+    "rng.state": "Q",
+    "rng.inc": "Q",
+    "held": "B",
+    "flags": "B",
+    "camera_mode": "B",
+    "px": "d",
+    "pz": "d",
+    "facing_x": "d",
+    "facing_z": "d",
+    "lives": "i",
+    "score": "i",
+    "invulnerable": "i",
+    "cam_x": "d",
+    "cam_z": "d",
+    "enemy count": "I",
+    "item count": "I",
+    "respawn count": "I",
+}
 ENEMY_LAYOUT = {"x": "d", "z": "d", "hx": "d", "hz": "d", "timer": "i"}
 ITEM_LAYOUT = {"cell": "I", "appeared": "Q"}
 RESPAWN_SIZE = 8
@@ -33,10 +51,26 @@ def size(layout):
 def busy_state() -> GameState:
     """A state in which every field differs from zero, False and its neighbours' values."""
     s = GameState(
-        tick=2**40 + 3, world_tick=2**33 + 5, party_ticks=77, rng=Pcg32.from_state(2**63 + 11, 2**61 + 13), held=0b1011,
-        game_over=True, paused=True, flat=True, party=True, camera_mode=2, px=1.25, pz=-2.5, facing_x=0.6,
-        facing_z=-0.8, lives=-7, score=123456, invulnerable=99, cam_x=3.75, cam_z=-4.125,
-    )  # fmt: skip
+        tick=2**40 + 3,
+        world_tick=2**33 + 5,
+        party_ticks=77,
+        rng=Pcg32.from_state(2**63 + 11, 2**61 + 13),
+        held=0b1011,
+        game_over=True,
+        paused=True,
+        flat=True,
+        party=True,
+        camera_mode=2,
+        px=1.25,
+        pz=-2.5,
+        facing_x=0.6,
+        facing_z=-0.8,
+        lives=-7,
+        score=123456,
+        invulnerable=99,
+        cam_x=3.75,
+        cam_z=-4.125,
+    )
     s.enemies = [Enemy(1.5, 2.5, 0.28, -0.96, -4), Enemy(6.25, 7.75, -1.0, 0.0, 31)]
     s.items = [Item(3, 2**35), Item(0, 9), Item(17, 10)]
     s.respawns = [2**34, 2**34 + 1]
@@ -83,7 +117,7 @@ def test_the_layout_is_the_documented_one_and_covers_every_field():
     placed = {n.split(".")[0] for n in HEAD_LAYOUT} | set(FLAG_FIELDS) | {"enemies", "items", "respawns"}
     assert {f.name for f in dataclasses.fields(GameState)} <= placed
     assert set(Enemy.__slots__) == set(ENEMY_LAYOUT) and set(Item.__slots__) == set(ITEM_LAYOUT)
-    body = data[size(HEAD_LAYOUT):]
+    body = data[size(HEAD_LAYOUT) :]
     assert struct.unpack_from("<" + "".join(ENEMY_LAYOUT.values()), body) == (1.5, 2.5, 0.28, -0.96, -4)
     assert struct.unpack_from("<" + "".join(ITEM_LAYOUT.values()), body, 2 * size(ENEMY_LAYOUT)) == (3, 2**35)
     assert struct.unpack_from("<Q", data, len(data) - 8) == (2**34 + 1,)
@@ -120,13 +154,16 @@ def test_the_hash_sees_every_field():
     assert len(state_hash(base)) == 32
 
 
-@pytest.mark.parametrize("damage, message", [
-    (lambda d: b"XSST" + d[4:], r"^not a dodgeshade game state \(bad magic\)$"),
-    (lambda d: d[:3], "^not a dodgeshade game state"),
-    (lambda d: d[:4] + struct.pack("<H", 2) + d[6:], "^game state version 2; this dodgeshade reads version 1$"),
-    (lambda d: d[:-1], r"^game state is 244 bytes, its counts say 245$"),
-    (lambda d: d + b"\0", r"^game state is 246 bytes, its counts say 245$"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (lambda d: b"XSST" + d[4:], r"^not a dodgeshade game state \(bad magic\)$"),
+        (lambda d: d[:3], "^not a dodgeshade game state"),
+        (lambda d: d[:4] + struct.pack("<H", 2) + d[6:], "^game state version 2; this dodgeshade reads version 1$"),
+        (lambda d: d[:-1], r"^game state is 244 bytes, its counts say 245$"),
+        (lambda d: d + b"\0", r"^game state is 246 bytes, its counts say 245$"),
+    ],
+)
 def test_a_damaged_encoding_is_refused(damage, message):
     with pytest.raises(ValueError, match=message):
         decode_state(damage(encode_state(busy_state())))
@@ -166,8 +203,15 @@ def played_state(tick: int) -> GameState:
 
 def checkpoint(tick=120, **changes):
     state = played_state(tick)
-    values = dict(tick=tick, config_sha256="ab" * 32, seed=7, source="script", inputs_sha256="cd" * 32,
-                  source_state={"line": 12, "held": ["up"]}, state=state)  # fmt: skip
+    values = dict(
+        tick=tick,
+        config_sha256="ab" * 32,
+        seed=7,
+        source="script",
+        inputs_sha256="cd" * 32,
+        source_state={"line": 12, "held": ["up"]},
+        state=state,
+    )
     values.update(changes)
     return ck.Checkpoint(**values)
 
@@ -181,10 +225,13 @@ def test_a_checkpoint_round_trips_through_its_file(tmp_path):
     assert data[:4] == b"DSCK" and struct.unpack_from("<HI", data, 4)[0] == 2
     length = struct.unpack_from("<I", data, 6)[0]
     # The header's keys are sorted, so its bytes depend on the values alone.
-    assert data[10 : 10 + length] == (
-        '{"config_sha256": "' + "ab" * 32 + '", "format": 2, "inputs_sha256": "' + "cd" * 32 + '", "seed": 7, '
-        '"source": "script", "source_state": {"held": ["up"], "line": 12}, "tick": 120}'
-    ).encode()
+    assert (
+        data[10 : 10 + length]
+        == (
+            '{"config_sha256": "' + "ab" * 32 + '", "format": 2, "inputs_sha256": "' + "cd" * 32 + '", "seed": 7, '
+            '"source": "script", "source_state": {"held": ["up"], "line": 12}, "tick": 120}'
+        ).encode()
+    )
     assert data[10 + length : -32] == encode_state(original.state)
     assert data[-32:] == hashlib.sha256(data[:-32]).digest()
     loaded = ck.load_checkpoint(path)
@@ -204,16 +251,22 @@ def signed(body: bytes) -> bytes:
     return body + hashlib.sha256(body).digest()
 
 
-@pytest.mark.parametrize("damage, message", [
-    (lambda d: b"", NOT_ONE),
-    (lambda d: d[:9], NOT_ONE),
-    (lambda d: b"DSCX" + d[4:], NOT_ONE),
-    (lambda d: d[:4] + struct.pack("<H", 9) + d[6:], "is a version 9 checkpoint; this dodgeshade reads version 2."),
-    (lambda d: d[:-3], DAMAGED + "its checksum does not match its contents (the file was changed or truncated)."),
-    (lambda d: signed(d[:-35]), DAMAGED + "its game state does not decode (game state is 178 bytes, its counts say 181)."),
-    (lambda d: signed(d[:10] + b"[" + d[11:-32]), DAMAGED + "its header is not JSON ("),
-    (lambda d: d[:6] + struct.pack("<I", 0), DAMAGED + "its header length 0 does not fit the file's 10 bytes."),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (lambda d: b"", NOT_ONE),
+        (lambda d: d[:9], NOT_ONE),
+        (lambda d: b"DSCX" + d[4:], NOT_ONE),
+        (lambda d: d[:4] + struct.pack("<H", 9) + d[6:], "is a version 9 checkpoint; this dodgeshade reads version 2."),
+        (lambda d: d[:-3], DAMAGED + "its checksum does not match its contents (the file was changed or truncated)."),
+        (
+            lambda d: signed(d[:-35]),
+            DAMAGED + "its game state does not decode (game state is 178 bytes, its counts say 181).",
+        ),
+        (lambda d: signed(d[:10] + b"[" + d[11:-32]), DAMAGED + "its header is not JSON ("),
+        (lambda d: d[:6] + struct.pack("<I", 0), DAMAGED + "its header length 0 does not fit the file's 10 bytes."),
+    ],
+)
 def test_a_damaged_checkpoint_is_a_user_error_naming_the_file(tmp_path, damage, message):
     path = tmp_path / "tick_000000000120.ckpt"
     ck.save_checkpoint(path, checkpoint())
@@ -227,7 +280,10 @@ def test_a_damaged_checkpoint_is_a_user_error_naming_the_file(tmp_path, damage, 
 def test_a_missing_checkpoint_is_a_user_error(tmp_path):
     with pytest.raises(UserError) as caught:
         ck.load_checkpoint(tmp_path / "none.ckpt")
-    assert str(caught.value) == f"{tmp_path / 'none.ckpt'}: no such file; give the path of a dodgeshade checkpoint (a .ckpt file)."
+    assert (
+        str(caught.value)
+        == f"{tmp_path / 'none.ckpt'}: no such file; give the path of a dodgeshade checkpoint (a .ckpt file)."
+    )
 
 
 def test_the_latest_checkpoint_is_the_highest_tick_of_this_run_not_after_the_limit(tmp_path):

@@ -14,11 +14,10 @@ from pathlib import Path
 import click
 import numpy as np
 import pytest
+from conftest import CONFIGS, ROOT, require_system, run_cli
 
 from dodgeshade.progress import Progress
 from dodgeshade.runs.output import LOCK_NAME
-
-from conftest import CONFIGS, ROOT, require_system, run_cli
 
 TINY = CONFIGS / "tiny.toml"
 
@@ -142,8 +141,10 @@ def test_bench_reports_its_sections_on_stderr_and_json_on_stdout():
 
 def test_batch_reports_job_i_of_n_and_its_json_lists_every_job(tmp_path):
     jobs = tmp_path / "jobs.toml"
-    jobs.write_text(f'[defaults]\nconfig = "{TINY}"\nsize = "64x48"\nframes = "0:3"\n'
-                    '[[job]]\nout = "a"\n[[job]]\nout = "b"\nshading = "flat"\n')  # fmt: skip
+    jobs.write_text(
+        f'[defaults]\nconfig = "{TINY}"\nsize = "64x48"\nframes = "0:3"\n'
+        '[[job]]\nout = "a"\n[[job]]\nout = "b"\nshading = "flat"\n'
+    )
     result = run_cli("batch", jobs, "--json")
     assert result.returncode == 0, result.stderr
     assert [line.split(":")[0] for line in result.stderr.splitlines()] == ["job 1 of 2", "job 2 of 2"]
@@ -173,8 +174,11 @@ def test_resume_of_a_complete_run_says_so_and_touches_nothing(tmp_path):
     args = ("render", TINY, "--out", out, "--frames", "0:5", "--size", "64x48", "--scene-data")
     assert run_cli(*args).returncode == 0
     # every file but the folder's lock, which any run, even one with nothing to do, takes to look
-    kept = lambda: {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(out.rglob("*"))  # noqa: E731
-                    if p.is_file() and p.name != LOCK_NAME}  # fmt: skip
+    kept = lambda: {
+        p: (p.stat().st_mtime_ns, p.read_bytes())
+        for p in sorted(out.rglob("*"))  # noqa: E731
+        if p.is_file() and p.name != LOCK_NAME
+    }
     before = kept()
     assert before and (out / LOCK_NAME).exists()
     result = run_cli(*args, "--resume")
@@ -190,6 +194,7 @@ def test_resume_of_a_complete_run_says_so_and_touches_nothing(tmp_path):
 
 def test_preview_is_an_mp4_a_browser_plays(tmp_path):
     import av  # the test extra installs the preview extra
+
     out = tmp_path / "o"
     result = run_cli("render", TINY, "--out", out, "--frames", "0:24", "--size", "81x61", "--preview")
     assert result.returncode == 0, result.stderr
@@ -223,10 +228,20 @@ def test_a_browser_plays_the_preview(tmp_path):
     result = run_cli("render", TINY, "--out", out, "--frames", "0:30", "--size", "96x72", "--preview")
     assert result.returncode == 0, result.stderr
     (out / "player.html").write_text(PLAYER_PAGE)
-    command = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
-               "--autoplay-policy=no-user-gesture-required", "--allow-file-access-from-files",
-               f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=5000", "--dump-dom",
-               (out / "player.html").as_uri()]  # fmt: skip
+    command = [
+        CHROMIUM,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--autoplay-policy=no-user-gesture-required",
+        "--allow-file-access-from-files",
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--virtual-time-budget=5000",
+        "--dump-dom",
+        (out / "player.html").as_uri(),
+    ]
     page = subprocess.run(command, capture_output=True, text=True, timeout=120).stdout
     status = re.search(r'<div id="out"[^>]*>([^<]*)</div>', page)
     assert status and status.group(1).strip() == "loaded 96x72" and 'data-played="yes"' in status.group(0), page
@@ -235,8 +250,13 @@ def test_a_browser_plays_the_preview(tmp_path):
 def test_preview_without_pyav_is_refused_before_anything_renders(tmp_path):
     hide_av = "import sys; sys.modules['av'] = None; from dodgeshade.cli import main; main()"
     out = tmp_path / "o"
-    done = subprocess.run([sys.executable, "-c", hide_av, "render", str(TINY), "--out", str(out), "--preview"],
-                          capture_output=True, text=True, cwd=ROOT, timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", hide_av, "render", str(TINY), "--out", str(out), "--preview"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "pip install 'dodgeshade[preview]'" in done.stderr and "--preview-gif" in done.stderr
     assert not out.exists()
@@ -266,7 +286,9 @@ def test_every_command_has_json():
 
     commands = dict(_leaf_commands(main))
     assert {"render", "batch", "validate", "bench", "reference", "accuracy", "golden update", "diff"} <= set(commands)
-    lacking = [name for name, command in commands.items() if "--json" not in {o for p in command.params for o in p.opts}]
+    lacking = [
+        name for name, command in commands.items() if "--json" not in {o for p in command.params for o in p.opts}
+    ]
     assert lacking == []
 
 
@@ -304,8 +326,22 @@ def test_scene_data_projects_the_player_and_enemies_onto_their_pixels(tmp_path):
     events = ["0 c +right", "40 -right +down", "90 -down +left", "150 -left +up"]
     script.write_text("\n".join(["dodgeshade-inputs 1", *header, "---", *events]) + "\n")
     out = tmp_path / "o"
-    result = run_cli("render", TINY, "--out", out, "--inputs", script, "--frames", "1:120:7", "--size", "160x120",
-                     "--samples", "1", "--depth", "--scene-data")  # fmt: skip
+    result = run_cli(
+        "render",
+        TINY,
+        "--out",
+        out,
+        "--inputs",
+        script,
+        "--frames",
+        "1:120:7",
+        "--size",
+        "160x120",
+        "--samples",
+        "1",
+        "--depth",
+        "--scene-data",
+    )
     assert result.returncode == 0, result.stderr
     cameras = [json.loads(line) for line in (out / "cameras.jsonl").read_text().splitlines()]
     assert [c["frame"] for c in cameras] == list(range(1, 120, 7))
@@ -363,11 +399,15 @@ ENTRY_POINT = str(Path(sys.executable).parent / "dodgeshade")  # completion keys
 
 
 def _complete(**env):
-    return subprocess.run([ENTRY_POINT], capture_output=True, text=True, cwd=ROOT, timeout=60, env={**os.environ, **env})
+    return subprocess.run(
+        [ENTRY_POINT], capture_output=True, text=True, cwd=ROOT, timeout=60, env={**os.environ, **env}
+    )
 
 
-@pytest.mark.parametrize("shell, marker", [("bash", "complete -o nosort -F"), ("zsh", "compdef"),
-                                           ("fish", "complete --no-files --command dodgeshade")])  # fmt: skip
+@pytest.mark.parametrize(
+    "shell, marker",
+    [("bash", "complete -o nosort -F"), ("zsh", "compdef"), ("fish", "complete --no-files --command dodgeshade")],
+)
 def test_completion_script_is_produced(shell, marker):
     done = _complete(_DODGESHADE_COMPLETE=f"{shell}_source")
     assert done.returncode == 0, done.stderr
@@ -377,6 +417,7 @@ def test_completion_script_is_produced(shell, marker):
 def test_completion_offers_the_commands_and_options():
     done = _complete(_DODGESHADE_COMPLETE="bash_complete", COMP_WORDS="dodgeshade ren", COMP_CWORD="1")
     assert "plain,render" in done.stdout.splitlines()
-    done = _complete(_DODGESHADE_COMPLETE="bash_complete", COMP_WORDS="dodgeshade render configs/tiny.toml --scene",
-                     COMP_CWORD="3")  # fmt: skip
+    done = _complete(
+        _DODGESHADE_COMPLETE="bash_complete", COMP_WORDS="dodgeshade render configs/tiny.toml --scene", COMP_CWORD="3"
+    )
     assert "plain,--scene-data" in done.stdout.splitlines()

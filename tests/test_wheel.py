@@ -17,14 +17,24 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
 from conftest import ROOT, run_cli
 
 pytestmark = pytest.mark.slow
 
 # What the wheel is built from: the working tree, less what does not go into it.
-NOT_BUILT_FROM = shutil.ignore_patterns(".venv", ".git", "out", "build", "dist", "tests", "docs", "*.egg-info",
-                                        "__pycache__", ".pytest_cache", ".hypothesis")  # fmt: skip
+NOT_BUILT_FROM = shutil.ignore_patterns(
+    ".venv",
+    ".git",
+    "out",
+    "build",
+    "dist",
+    "tests",
+    "docs",
+    "*.egg-info",
+    "__pycache__",
+    ".pytest_cache",
+    ".hypothesis",
+)
 RUN = ("--frames", "0:3", "--size", "160x120")
 
 
@@ -42,8 +52,14 @@ def clean_env(venv: Path | None = None) -> dict:
 
 
 def run_in(venv: Path, *args, cwd, timeout=300):
-    return subprocess.run([str(venv / "bin" / "dodgeshade"), *map(str, args)], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout, env=clean_env(venv))  # fmt: skip
+    return subprocess.run(
+        [str(venv / "bin" / "dodgeshade"), *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=clean_env(venv),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -77,8 +93,13 @@ def installed(wheel: Path, extras: str = "") -> Path:
         shutil.rmtree(stale, ignore_errors=True)
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300, env=clean_env())
     requirement = f"{wheel}[{extras}]" if extras else str(wheel)
-    result = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", requirement],
-                            capture_output=True, text=True, timeout=900, env=clean_env(venv))  # fmt: skip
+    result = subprocess.run(
+        [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", requirement],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        env=clean_env(venv),
+    )
     assert result.returncode == 0, result.stderr
     (venv / ".ready").write_text(wheel.name + "\n")
     return venv
@@ -125,16 +146,27 @@ def test_the_wheel_carries_shaders_assets_configs_and_the_license(wheel):
 
 def test_the_install_uses_its_own_files_not_the_checkouts(venv, elsewhere):
     code = "import dodgeshade, dodgeshade.package_data as p; print(dodgeshade.__file__); print(p.data_dir('shaders'))"
-    result = subprocess.run([str(venv / "bin" / "python"), "-c", code], cwd=elsewhere, capture_output=True, text=True,
-                            env=clean_env(venv), timeout=60)  # fmt: skip
+    result = subprocess.run(
+        [str(venv / "bin" / "python"), "-c", code],
+        cwd=elsewhere,
+        capture_output=True,
+        text=True,
+        env=clean_env(venv),
+        timeout=60,
+    )
     assert result.returncode == 0, result.stderr
     package, shaders = result.stdout.split()
     assert Path(package).is_relative_to(venv) and Path(shaders) == Path(package).parent / "_data" / "shaders"
 
 
 def test_the_base_install_leaves_the_extras_out(venv):
-    listed = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "list", "--format=json"], capture_output=True,
-                            text=True, env=clean_env(venv), timeout=60).stdout  # fmt: skip
+    listed = subprocess.run(
+        [str(venv / "bin" / "python"), "-m", "pip", "list", "--format=json"],
+        capture_output=True,
+        text=True,
+        env=clean_env(venv),
+        timeout=60,
+    ).stdout
     names = {p["name"].lower() for p in json.loads(listed)}
     assert {"pyrender-maintained", "pyopengl", "numpy", "scipy"} <= names
     assert not names & {"dask", "distributed", "matplotlib", "pytest"}, names
@@ -186,24 +218,50 @@ def test_a_command_that_needs_an_extra_names_it(venv, elsewhere):
 
 def test_dask_workers_from_the_install_in_their_own_folder_give_the_same_bytes(wheel, tmp_path, checkout_render):
     import distributed  # noqa: F401  (the client, this checkout's environment: the test extra has it)
+
     venv = installed(wheel, "dask")
     worker_folder = tmp_path / "worker"
     worker_folder.mkdir()
     address_file = tmp_path / "scheduler.json"
     env = clean_env(venv)
-    scheduler = subprocess.Popen([str(venv / "bin" / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
-                                  "--no-dashboard", "--scheduler-file", str(address_file)], cwd=tmp_path, env=env,
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    scheduler = subprocess.Popen(
+        [
+            str(venv / "bin" / "dask"),
+            "scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--scheduler-file",
+            str(address_file),
+        ],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     workers = None
     try:
         deadline = time.time() + 60
         while not address_file.is_file() and time.time() < deadline:
             time.sleep(0.2)
         address = json.loads(address_file.read_text())["address"]
-        worker_command = [str(venv / "bin" / "dask"), "worker", address, "--nworkers", "2", "--nthreads", "1",
-                          "--no-dashboard", "--local-directory", str(worker_folder)]  # fmt: skip
-        workers = subprocess.Popen(worker_command, cwd=worker_folder, env=env, stdout=subprocess.DEVNULL,
-                                   stderr=subprocess.DEVNULL)  # fmt: skip
+        worker_command = [
+            str(venv / "bin" / "dask"),
+            "worker",
+            address,
+            "--nworkers",
+            "2",
+            "--nthreads",
+            "1",
+            "--no-dashboard",
+            "--local-directory",
+            str(worker_folder),
+        ]
+        workers = subprocess.Popen(
+            worker_command, cwd=worker_folder, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
         _wait_for_workers(address, 2)
         out = tmp_path / "client" / "out"
         result = run_cli("render", "tiny", "--out", out, *RUN, "--scheduler", address, "--workers", "2", "--collect")
@@ -226,4 +284,3 @@ def _wait_for_workers(address: str, count: int, timeout: float = 90) -> None:
 
     with Client(address, timeout=30) as client:
         client.wait_for_workers(count, timeout=timeout)
-

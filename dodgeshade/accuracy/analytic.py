@@ -20,16 +20,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dodgeshade.frame.description import DirectionalLight, Frame, PointLight, normal_matrix
 from dodgeshade.accuracy import scenes as s
 from dodgeshade.accuracy.error_maps import Metrics, metrics
+from dodgeshade.frame.description import DirectionalLight, Frame, PointLight, normal_matrix
 from dodgeshade.reference.render import ReferenceRenderer, to_unorm8
 from dodgeshade.reference.shading import MODELS, EyeLights, safe_normalize, shade, tangent_from_normal
 
 WIDTH, HEIGHT = 160, 120
 MAP_SIZE = (256, 512)  # normal map rows x columns: u goes round, twice the length of v
-LEVELS = {"sphere": ((6, 3), (8, 4), (12, 6), (16, 8), (24, 12), (32, 16), (48, 24), (64, 32)),
-          "torus": ((8, 4), (12, 6), (16, 8), (24, 12), (32, 16), (48, 24), (64, 32))}  # fmt: skip
+LEVELS = {
+    "sphere": ((6, 3), (8, 4), (12, 6), (16, 8), (24, 12), (32, 16), (48, 24), (64, 32)),
+    "torus": ((8, 4), (12, 6), (16, 8), (24, 12), (32, 16), (48, 24), (64, 32)),
+}
 METHODS = ("flat", "phong", "normalmap")  # frame.methods.LIT_METHODS, in the order of the table's columns
 MATERIAL = s.material(ambient=0.15, diffuse=(0.75, 0.6, 0.45), specular=0.5, shininess=32.0)
 LIGHT = DirectionalLight(s.unit((0.4, 0.6, 0.8)), (0.7, 0.7, 0.7))
@@ -45,7 +47,9 @@ def model_matrix(surface: str) -> np.ndarray:
     """Sphere straight ahead; torus tipped 55 degrees towards the eye, so the hole shows."""
     m = s.translate(0.0, 0.0, -3.6)
     if surface == "torus":
-        m[:3, :3] = _rotation_x(math.radians(55.0)) @ np.array([[0.8, 0.3, 0.0], [-0.3, 0.8, 0.0], [0.0, 0.0, 1.0]]) / 0.8544
+        m[:3, :3] = (
+            _rotation_x(math.radians(55.0)) @ np.array([[0.8, 0.3, 0.0], [-0.3, 0.8, 0.0], [0.0, 0.0, 1.0]]) / 0.8544
+        )
     return m
 
 
@@ -59,7 +63,7 @@ class Hit:
 def _rays(frame: Frame):
     """Eye-space origins (0) and unit directions through every pixel centre, top row first."""
     inverse = np.linalg.inv(frame.projection)
-    ys, xs = np.mgrid[0:frame.height, 0:frame.width]
+    ys, xs = np.mgrid[0 : frame.height, 0 : frame.width]
     ndc_x = 2.0 * (xs + 0.5) / frame.width - 1.0
     ndc_y = 1.0 - 2.0 * (ys + 0.5) / frame.height
     far = np.stack([ndc_x, ndc_y, np.ones_like(ndc_x), np.ones_like(ndc_x)], axis=-1) @ inverse.T
@@ -120,8 +124,16 @@ def exact_image(surface: str, frame: Frame) -> tuple[np.ndarray, np.ndarray]:
     """The smooth surface shaded per pixel: (H, W, 3) uint8 (top row first) and its mask."""
     hit = ray_cast(surface, frame)
     m = MATERIAL
-    color = shade(hit.position, hit.normal, np.asarray(m.ambient), np.asarray(m.diffuse), np.asarray(m.specular),
-                  m.shininess, EyeLights.of(frame), MODELS[frame.lighting])  # fmt: skip
+    color = shade(
+        hit.position,
+        hit.normal,
+        np.asarray(m.ambient),
+        np.asarray(m.diffuse),
+        np.asarray(m.specular),
+        m.shininess,
+        EyeLights.of(frame),
+        MODELS[frame.lighting],
+    )
     image = np.tile(to_unorm8(np.asarray(frame.background)), (frame.height, frame.width, 1))
     image[hit.mask] = to_unorm8(color)
     return image, hit.mask
@@ -192,7 +204,9 @@ def _normal_along(surface: str, q: np.ndarray, n: np.ndarray) -> np.ndarray:
 
 
 def study_frame(surface: str, mesh_name: str, method: str, lighting: str = "classic") -> Frame:
-    d = s.draw(mesh_name, method, model_matrix(surface), MATERIAL, normal_map="baked" if method == "normalmap" else None)
+    d = s.draw(
+        mesh_name, method, model_matrix(surface), MATERIAL, normal_map="baked" if method == "normalmap" else None
+    )
     return s.frame([d], width=WIDTH, height=HEIGHT, directional=LIGHT, points=(POINT, s.OFF), lighting=lighting)
 
 
@@ -223,15 +237,28 @@ def study(render, surfaces=("sphere", "torus"), levels=None, methods=METHODS, te
                     covered = ReferenceRenderer(res, 1).render(frame).visible[..., 0] >= 0
                 image = render(frame, res)
                 both = covered & exact_mask
-                out.append(StudyRow(surface, columns, rows, mesh.triangle_count, method, metrics(image, exact, both),
-                                    int((covered ^ exact_mask).sum())))  # fmt: skip
+                out.append(
+                    StudyRow(
+                        surface,
+                        columns,
+                        rows,
+                        mesh.triangle_count,
+                        method,
+                        metrics(image, exact, both),
+                        int((covered ^ exact_mask).sum()),
+                    )
+                )
     return out
 
 
 def study_table(rows: list[StudyRow]) -> list[str]:
     """Markdown: mean, RMSE and max error per method, by surface and triangle count."""
-    lines = ["| surface | grid | triangles | " + " | ".join(f"{m} mean / RMSE / max" for m in METHODS) + " | pixels only one covers |",
-             "|---|---|---:|" + "---:|" * (len(METHODS) + 1)]  # fmt: skip
+    lines = [
+        "| surface | grid | triangles | "
+        + " | ".join(f"{m} mean / RMSE / max" for m in METHODS)
+        + " | pixels only one covers |",
+        "|---|---|---:|" + "---:|" * (len(METHODS) + 1),
+    ]
     keyed = {(r.surface, r.columns, r.rows, r.method): r for r in rows}
     seen = []
     for r in rows:
@@ -243,5 +270,9 @@ def study_table(rows: list[StudyRow]) -> list[str]:
         for m in METHODS:
             e = keyed.get(key + (m,))
             cells.append("-" if e is None else f"{e.error.mean_error:.2f} / {e.error.rmse:.2f} / {e.error.max_error}")
-        lines.append(f"| {r.surface} | {r.columns} x {r.rows} | {r.triangles} | " + " | ".join(cells) + f" | {r.coverage_only_one} |")
+        lines.append(
+            f"| {r.surface} | {r.columns} x {r.rows} | {r.triangles} | "
+            + " | ".join(cells)
+            + f" | {r.coverage_only_one} |"
+        )
     return lines

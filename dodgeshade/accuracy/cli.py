@@ -36,12 +36,24 @@ from dodgeshade.errors import EXIT_MISMATCH, UserError
 @mismatch_option
 @quiet_option
 @json_option
-def reference(config_path, out_dir, inputs_path, frames, size, shading, samples, exact, force, allow_config_mismatch, quiet,
-              as_json):  # fmt: skip
+def reference(
+    config_path,
+    out_dir,
+    inputs_path,
+    frames,
+    size,
+    shading,
+    samples,
+    exact,
+    force,
+    allow_config_mismatch,
+    quiet,
+    as_json,
+):
     """Render frames with the float64 reference renderer (the same frames render would draw)."""
+    from dodgeshade.accuracy.reference_run import ReferenceOptions, reference_run
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.accuracy.reference_run import ReferenceOptions, reference_run
     from dodgeshade.runs.verify import check_config_matches
 
     config = load_config(config_path)
@@ -49,8 +61,15 @@ def reference(config_path, out_dir, inputs_path, frames, size, shading, samples,
     if inputs_path:
         script = read_script(inputs_path)
         check_config_matches(script, config, allow_config_mismatch)
-    options = ReferenceOptions(out=out_dir, frames=frames, size=size, shading=shading,
-                               samples=int(samples) if samples else None, exact=exact, force=force)  # fmt: skip
+    options = ReferenceOptions(
+        out=out_dir,
+        frames=frames,
+        size=size,
+        shading=shading,
+        samples=int(samples) if samples else None,
+        exact=exact,
+        force=force,
+    )
     from dodgeshade.progress import reporter
 
     manifest = reference_run(config, options, script, reporter("reference", quiet))
@@ -58,14 +77,21 @@ def reference(config_path, out_dir, inputs_path, frames, size, shading, samples,
         echo_json({"out": out_dir, **{k: v for k, v in manifest.items() if k != "command"}})
         return
     width, height = manifest["size"]
-    click.echo(f"{out_dir}: {manifest['frames_written']} reference frames at {width}x{height}, {manifest['samples']} "
-               f"sample(s), {manifest['seconds_per_frame']} s per frame.")  # fmt: skip
+    click.echo(
+        f"{out_dir}: {manifest['frames_written']} reference frames at {width}x{height}, {manifest['samples']} "
+        f"sample(s), {manifest['seconds_per_frame']} s per frame."
+    )
 
 
 @click.command()
 @click.argument("gl_dir", metavar="GL_DIR", type=click.Path(file_okay=False))
 @click.argument("ref_dir", metavar="REF_DIR", type=click.Path(file_okay=False))
-@click.option("--maps", "maps_dir", type=click.Path(file_okay=False), help="Write a heat map per frame, error.json and error.md here.")
+@click.option(
+    "--maps",
+    "maps_dir",
+    type=click.Path(file_okay=False),
+    help="Write a heat map per frame, error.json and error.md here.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
 def error(gl_dir, ref_dir, maps_dir, as_json):
     """Compare GL frames with reference frames: errors of interior and silhouette pixels;
@@ -88,8 +114,11 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
         for note in result.notes:
             click.echo(f"note: {note}")
         verdict = "meet" if result.meets_target else "miss"
-        click.echo(f"the interior pixels {verdict} the accuracy target (max 2 counts, 99.9% within 1)"
-                   + (f"; heat maps in {maps_dir}" if maps_dir else "") + ".")  # fmt: skip
+        click.echo(
+            f"the interior pixels {verdict} the accuracy target (max 2 counts, 99.9% within 1)"
+            + (f"; heat maps in {maps_dir}" if maps_dir else "")
+            + "."
+        )
     if not result.meets_target:
         sys.exit(EXIT_MISMATCH)
 
@@ -114,9 +143,7 @@ def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, qui
 
         check_output_folder(out_dir, "--out")  # before minutes of measuring
     chosen = select_platform(platform_name)  # before anything imports OpenGL
-    from dodgeshade.accuracy.study import GL, SceneSpec, report
-
-    from dodgeshade.accuracy.study import PARTS
+    from dodgeshade.accuracy.study import GL, PARTS, SceneSpec, report
     from dodgeshade.package_data import bundled_config
     from dodgeshade.progress import Progress
 

@@ -8,12 +8,12 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from dodgeshade.accuracy.error_maps import Comparison, combine_comparisons, compare, error_map, heatmap, table
 from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.diff.folders import open_folder
 from dodgeshade.diff.images import decode_png
-from dodgeshade.render.encode import encode_png
 from dodgeshade.errors import UserError
-from dodgeshade.accuracy.error_maps import Comparison, combine_comparisons, compare, error_map, heatmap, table
+from dodgeshade.render.encode import encode_png
 
 # Manifest fields that must agree for the comparison to mean what it says.
 MATCHING = ("size", "samples", "shading", "config_sha256", "frames", "texture_filter")
@@ -30,8 +30,12 @@ class FolderComparison:
         return all(c.interior.meets_target for _, c in self.frames)
 
     def as_dict(self) -> dict:
-        return {"frames": {name: c.as_dict() for name, c in self.frames}, "total": self.total.as_dict(),
-                "meets_target": self.meets_target, "notes": self.notes}  # fmt: skip
+        return {
+            "frames": {name: c.as_dict() for name, c in self.frames},
+            "total": self.total.as_dict(),
+            "meets_target": self.meets_target,
+            "notes": self.notes,
+        }
 
     def markdown(self) -> list[str]:
         return table(self.frames + [("all frames", self.total)])
@@ -45,8 +49,10 @@ def _notes(gl_manifest: dict | None, ref_manifest: dict | None) -> list[str]:
         if key in gl_manifest and key in ref_manifest and gl_manifest[key] != ref_manifest[key]:
             notes.append(f"{key} differs: GL {gl_manifest[key]!r}, reference {ref_manifest[key]!r}")
     if "fast" in (gl_manifest.get("texture_filter"), ref_manifest.get("texture_filter")):
-        notes.append('render.texture_filter is "fast": llvmpipe filters 8-bit textures in fixed point, which the '
-                     'reference does not imitate; use "exact" for the accuracy target')  # fmt: skip
+        notes.append(
+            'render.texture_filter is "fast": llvmpipe filters 8-bit textures in fixed point, which the '
+            'reference does not imitate; use "exact" for the accuracy target'
+        )
     return notes
 
 
@@ -55,13 +61,19 @@ def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Pat
     ref = open_folder(Path(ref_dir), "reference")
     edges_dir = Path(ref_dir) / "edges"
     if not edges_dir.is_dir():
-        raise UserError("has no edges/ folder: it must be the output of `dodgeshade reference`, whose silhouette "
-                        "masks tell interior from silhouette pixels.", path=ref_dir)  # fmt: skip
+        raise UserError(
+            "has no edges/ folder: it must be the output of `dodgeshade reference`, whose silhouette "
+            "masks tell interior from silhouette pixels.",
+            path=ref_dir,
+        )
     names = [n for n in ref.pngs if n in gl.pngs]
     missing = [n for n in ref.pngs if n not in gl.pngs]
     if not names:
-        raise UserError(f"has none of the reference's frames ({', '.join(list(ref.pngs)[:3]) or 'none'}); "
-                        "render the same --frames into it.", path=gl_dir)  # fmt: skip
+        raise UserError(
+            f"has none of the reference's frames ({', '.join(list(ref.pngs)[:3]) or 'none'}); "
+            "render the same --frames into it.",
+            path=gl_dir,
+        )
     notes = _notes(gl.manifest, ref.manifest)
     if missing:
         notes.append(f"{len(missing)} reference frame(s) have no GL frame: {', '.join(missing[:5])}")
@@ -75,8 +87,11 @@ def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Pat
             raise UserError(f"has no silhouette mask for {name} (expected {edge_path.name}).", path=edges_dir)
         edges = decode_png(edge_path)[..., 0] > 127
         if a.shape != b.shape or edges.shape != a.shape[:2]:
-            raise UserError(f"{name}: GL frame is {a.shape[1]} x {a.shape[0]}, reference {b.shape[1]} x {b.shape[0]}; "
-                            "render both at the same --size.", path=gl.pngs[name])  # fmt: skip
+            raise UserError(
+                f"{name}: GL frame is {a.shape[1]} x {a.shape[0]}, reference {b.shape[1]} x {b.shape[0]}; "
+                "render both at the same --size.",
+                path=gl.pngs[name],
+            )
         rows.append((name, compare(a, b, edges)))
         if maps_dir is not None:
             write_bytes_atomic(Path(maps_dir) / f"{name}.png", encode_png(heatmap(error_map(a, b), edges)))

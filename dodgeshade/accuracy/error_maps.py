@@ -128,8 +128,10 @@ def table(rows: list[tuple[str, Comparison]], title: str = "frames") -> list[str
 
     def cells(m: Metrics) -> str:
         psnr = "inf" if m.psnr_db is None else f"{m.psnr_db:.1f}"
-        return (f"{m.pixels} | {m.max_error} | {m.mean_error:.4f} | {m.rmse:.3f} | {psnr} | {100 * m.over_0:.3f} | "
-                f"{100 * m.over_1:.3f} | {100 * m.over_2:.3f}")
+        return (
+            f"{m.pixels} | {m.max_error} | {m.mean_error:.4f} | {m.rmse:.3f} | {psnr} | {100 * m.over_0:.3f} | "
+            f"{100 * m.over_1:.3f} | {100 * m.over_2:.3f}"
+        )
 
     columns = "px | max | mean | RMSE | PSNR dB | % > 0 | % > 1 | % > 2"
     lines = [f"| {title} | interior {columns} | silhouette {columns} | target |", "|---|" + "---:|" * 16 + "---|"]

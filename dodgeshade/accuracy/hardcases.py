@@ -7,14 +7,14 @@ not finite. Every scene is small (64 x 48) and built from dodgeshade's own meshe
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Callable
 
 import numpy as np
 
+from dodgeshade.accuracy import scenes as s
 from dodgeshade.frame.description import DirectionalLight, Frame, PointLight
 from dodgeshade.frame.methods import LIT_METHODS
-from dodgeshade.accuracy import scenes as s
 from dodgeshade.frame.scene import SceneResources
 
 LIGHT = DirectionalLight(s.unit((0.3, 0.5, 1.0)), (0.7, 0.7, 0.7))
@@ -61,7 +61,11 @@ def _shading_normal(nz: float):
         n = _normal(nz)
         quad = s.quad("quad", (0.0, 0.0, -3.0), (0, 0, 1), size=1.6, normals=[n] * 4, spin=0.3)
         back = PointLight((0.5, 0.4, -4.5), (0.8, 0.8, 0.8), (1.0, 0.1, 0.1))
-        f = s.frame([s.draw("quad", "normalmap", None, s.material(), normal_map="bumps")], directional=LIGHT, points=(WARM, back))
+        f = s.frame(
+            [s.draw("quad", "normalmap", None, s.material(), normal_map="bumps")],
+            directional=LIGHT,
+            points=(WARM, back),
+        )
         return f, s.resources({"quad": quad}, MAPS, texture_filter)
 
     return build
@@ -71,7 +75,11 @@ def _map_value(rgb):
     def build(texture_filter):
         quad = s.quad("quad", (0.0, 0.0, -3.0), (0, 0, 1), size=1.6, spin=0.2)
         maps = {"constant": s.constant_map(rgb)}
-        f = s.frame([s.draw("quad", "normalmap", None, s.material(), normal_map="constant")], directional=LIGHT, points=(WARM, COOL))
+        f = s.frame(
+            [s.draw("quad", "normalmap", None, s.material(), normal_map="constant")],
+            directional=LIGHT,
+            points=(WARM, COOL),
+        )
         return f, s.resources({"quad": quad}, maps, texture_filter)
 
     return build
@@ -93,10 +101,20 @@ def _slivers(method):
 
     def build(texture_filter):
         f = s.frame([], directional=LIGHT, points=(WARM, COOL))
-        window = [(5.5, 10.5), (58.5, 10.5), (58.5, 10.5 + 1 / 64),  # sliver
-                  (8.3, 25.1), (20.3, 28.1), (32.3, 31.1),  # collinear
-                  (40.2, 5.3), (40.2, 5.3), (50.1, 15.7),  # repeated vertex
-                  (10.2, 35.3), (30.7, 36.1), (18.9, 45.2)]  # ordinary  # fmt: skip
+        window = [
+            (5.5, 10.5),
+            (58.5, 10.5),
+            (58.5, 10.5 + 1 / 64),  # sliver
+            (8.3, 25.1),
+            (20.3, 28.1),
+            (32.3, 31.1),  # collinear
+            (40.2, 5.3),
+            (40.2, 5.3),
+            (50.1, 15.7),  # repeated vertex
+            (10.2, 35.3),
+            (30.7, 36.1),
+            (18.9, 45.2),
+        ]  # ordinary
         p = [_pixel_point(f, x, y, -3.0) for x, y in window]
         normals = [s.unit((0.1 * i - 0.5, 0.2, 1.0)) for i in range(len(p))]
         uvs = [(x / 16, y / 16) for x, y in window]
@@ -172,7 +190,9 @@ def _eye_near(method):
         quad = s.quad("quad", (0.0, -2e-4, 0.0), (0, 1, 0), size=0.01, spin=0.3)
         eye_light = PointLight((0.0, 0.0, 0.0), (0.8, 0.8, 0.8), (1.0, 0.3, 0.2))
         d = s.draw("quad", method, None, s.material(), normal_map="bumps" if method == "normalmap" else None)
-        f = s.frame([d], target=(0.0, -1.0, 0.0), up=(0.0, 0.0, -1.0), near=1e-4, directional=LIGHT, points=(eye_light, s.OFF))
+        f = s.frame(
+            [d], target=(0.0, -1.0, 0.0), up=(0.0, 0.0, -1.0), near=1e-4, directional=LIGHT, points=(eye_light, s.OFF)
+        )
         return f, s.resources({"quad": quad}, MAPS, texture_filter)
 
     return build
@@ -184,7 +204,9 @@ def _grazing(light_direction, tilt_deg):
         quad = s.quad("quad", (0.0, 0.0, -3.0), n, size=1.6)
         mat = s.material(specular=0.8, shininess=4.0)
         light = DirectionalLight(tuple(light_direction), (0.9, 0.9, 0.9))
-        return s.frame([s.draw("quad", "phong", None, mat)], directional=light), s.resources({"quad": quad}, MAPS, texture_filter)
+        return s.frame([s.draw("quad", "phong", None, mat)], directional=light), s.resources(
+            {"quad": quad}, MAPS, texture_filter
+        )
 
     return build
 
@@ -217,7 +239,9 @@ def _colours(method):
         bright = DirectionalLight(LIGHT.direction, (1.5, 1.0001, -0.0001))
         sphere = s.uv_sphere("sphere", 16, 10)
         d = s.draw("sphere", method, s.translate(0.0, 0.0, -3.5), mat)
-        return s.frame([d], directional=bright, points=(WARM, COOL)), s.resources({"sphere": sphere}, MAPS, texture_filter)
+        return s.frame([d], directional=bright, points=(WARM, COOL)), s.resources(
+            {"sphere": sphere}, MAPS, texture_filter
+        )
 
     return build
 
@@ -228,7 +252,13 @@ def _far_world(method):
     def build(texture_filter):
         o = np.array([1e4, 0.0, 1e4])
         sphere = s.uv_sphere("sphere", 16, 10)
-        d = s.draw("sphere", method, s.translate(*(o + (0.0, 0.0, -3.5))), s.material(), normal_map="bumps" if method == "normalmap" else None)
+        d = s.draw(
+            "sphere",
+            method,
+            s.translate(*(o + (0.0, 0.0, -3.5))),
+            s.material(),
+            normal_map="bumps" if method == "normalmap" else None,
+        )
         warm = replace(WARM, position=tuple(o + WARM.position))
         f = s.frame([d], eye=tuple(o), target=tuple(o + (0.0, 0.0, -1.0)), directional=LIGHT, points=(warm, s.OFF))
         return f, s.resources({"sphere": sphere}, MAPS, texture_filter)
@@ -255,46 +285,137 @@ def _shininess(n):
 def all_cases() -> list[HardCase]:
     cases = []
     for nz in NEAR_Z:
-        cases.append(HardCase(f"normal-map frame, n_z = {nz:.10g}", "object normal at or near +-Z: tangents, Duff frame, seed's Rodrigues", _facing(nz)))
+        cases.append(
+            HardCase(
+                f"normal-map frame, n_z = {nz:.10g}",
+                "object normal at or near +-Z: tangents, Duff frame, seed's Rodrigues",
+                _facing(nz),
+            )
+        )
     for nz in (1.0, -1.0, -0.999, 0.0):
-        cases.append(HardCase(f"shading normal n_z = {nz:g}", "eye-space normal at +-Z: the shader's fallback frame", _shading_normal(nz)))
-    for name, rgb in (("(0,0,1)", (128, 128, 255)), ("(+1,0,0)", (255, 128, 128)), ("(-1,0,0)", (0, 128, 128)),
-                      ("(0,+1,0)", (128, 255, 128)), ("(0,-1,0)", (128, 0, 128)), ("128 everywhere", (128, 128, 128))):  # fmt: skip
-        cases.append(HardCase(f"tangent-space normal {name}", "texel values at the ends of the range, and 128 (not 0 in 8 bits)", _map_value(rgb)))
+        cases.append(
+            HardCase(
+                f"shading normal n_z = {nz:g}",
+                "eye-space normal at +-Z: the shader's fallback frame",
+                _shading_normal(nz),
+            )
+        )
+    for name, rgb in (
+        ("(0,0,1)", (128, 128, 255)),
+        ("(+1,0,0)", (255, 128, 128)),
+        ("(-1,0,0)", (0, 128, 128)),
+        ("(0,+1,0)", (128, 255, 128)),
+        ("(0,-1,0)", (128, 0, 128)),
+        ("128 everywhere", (128, 128, 128)),
+    ):
+        cases.append(
+            HardCase(
+                f"tangent-space normal {name}",
+                "texel values at the ends of the range, and 128 (not 0 in 8 bits)",
+                _map_value(rgb),
+            )
+        )
     cases += [
-        HardCase("collapsed UVs", "u and v on one line: no UV tangent, Duff fallback", _facing(0.6, uvs=[(0.2, 0.1), (0.6, 0.3), (0.6, 0.3), (0.2, 0.1)])),
-        HardCase("constant UVs", "one UV everywhere: zero derivatives, lod from TINY", _facing(0.6, uvs=[(0.3, 0.7)] * 4, color_map="checker")),
-        HardCase("mirrored UVs", "u running backwards: bitangent sign w = -1", _facing(0.6, uvs=[(1, 0), (0, 0), (0, 1), (1, 1)], color_map="checker")),
+        HardCase(
+            "collapsed UVs",
+            "u and v on one line: no UV tangent, Duff fallback",
+            _facing(0.6, uvs=[(0.2, 0.1), (0.6, 0.3), (0.6, 0.3), (0.2, 0.1)]),
+        ),
+        HardCase(
+            "constant UVs",
+            "one UV everywhere: zero derivatives, lod from TINY",
+            _facing(0.6, uvs=[(0.3, 0.7)] * 4, color_map="checker"),
+        ),
+        HardCase(
+            "mirrored UVs",
+            "u running backwards: bitangent sign w = -1",
+            _facing(0.6, uvs=[(1, 0), (0, 0), (0, 1), (1, 1)], color_map="checker"),
+        ),
     ]
     for method in LIT_METHODS:
-        cases.append(HardCase(f"slivers and zero-area triangles, {method}", "1e-3 pixel wide, collinear and repeated vertices", _slivers(method)))
+        cases.append(
+            HardCase(
+                f"slivers and zero-area triangles, {method}",
+                "1e-3 pixel wide, collinear and repeated vertices",
+                _slivers(method),
+            )
+        )
     for method, texture in (("phong", None), ("normalmap", "bumps"), ("flat", None)):
-        cases.append(HardCase(f"scale (1, 10, 0.1), {method}", "non-uniform scale: inverse-transpose normals", _sphere(_scaled((1.0, 10.0, 0.1)), method, texture=texture)))
-        cases.append(HardCase(f"shear, {method}", "shear: inverse-transpose normals", _sphere(_shear(), method, texture=texture)))
-        cases.append(HardCase(f"mirror (det < 0), {method}", "mirroring: clockwise front faces, bitangent flipped",
-                              _sphere(_scaled((-1.0, 1.0, 1.0)), method, texture=texture)))  # fmt: skip
+        cases.append(
+            HardCase(
+                f"scale (1, 10, 0.1), {method}",
+                "non-uniform scale: inverse-transpose normals",
+                _sphere(_scaled((1.0, 10.0, 0.1)), method, texture=texture),
+            )
+        )
+        cases.append(
+            HardCase(f"shear, {method}", "shear: inverse-transpose normals", _sphere(_shear(), method, texture=texture))
+        )
+        cases.append(
+            HardCase(
+                f"mirror (det < 0), {method}",
+                "mirroring: clockwise front faces, bitangent flipped",
+                _sphere(_scaled((-1.0, 1.0, 1.0)), method, texture=texture),
+            )
+        )
     cases += [
-        HardCase("point light at the fragment", "d = 0 on a pixel: attenuation finite, L = N; the rest in its plane", _light_at(0.0)),
+        HardCase(
+            "point light at the fragment",
+            "d = 0 on a pixel: attenuation finite, L = N; the rest in its plane",
+            _light_at(0.0),
+        ),
         HardCase("point light 1e-4 above the fragment", "d = 1e-4: steep falloff, N.L near 1", _light_at(1e-4)),
-        HardCase("point light 1e4 above the fragment", "d = 1e4, constant attenuation so that it shows", _light_at(1e4, (1.0, 0.0, 0.0), (2.0, 2.0, 2.0))),
+        HardCase(
+            "point light 1e4 above the fragment",
+            "d = 1e4, constant attenuation so that it shows",
+            _light_at(1e4, (1.0, 0.0, 0.0), (2.0, 2.0, 2.0)),
+        ),
         HardCase("point light 1e4 above, attenuated", "d = 1e4, att about 1e-9: nothing but ambient", _light_at(1e4)),
-        HardCase("eye in the surface, flat", "orthographic: V = normalize(0) and d = 0 at the provoking vertex", _eye_in_surface("flat")),
-        HardCase("eye in the surface, phong", "orthographic: V = normalize(0) and d = 0 on a pixel centre", _eye_in_surface("phong")),
+        HardCase(
+            "eye in the surface, flat",
+            "orthographic: V = normalize(0) and d = 0 at the provoking vertex",
+            _eye_in_surface("flat"),
+        ),
+        HardCase(
+            "eye in the surface, phong",
+            "orthographic: V = normalize(0) and d = 0 on a pixel centre",
+            _eye_in_surface("phong"),
+        ),
         HardCase("eye in the surface, normalmap", "the same, normal-mapped", _eye_in_surface("normalmap")),
-        HardCase("eye 2e-4 from the fragment, phong", "fragments 2e-4 from the eye, lit from the eye", _eye_near("phong")),
-        HardCase("eye 2e-4 from the fragment, normalmap", "the same, normal-mapped (huge uv derivatives)", _eye_near("normalmap")),
-        HardCase("N.L = 0 exactly", "light in the surface's plane: no light, no highlight", _grazing((1.0, 0.0, 0.0), 0.0)),
-        HardCase("N.L < 0 with R.V > 0", "light behind: no highlight (the seed shows one)", _grazing(s.unit((0.0, -0.3, -0.954)), 60.0)),
+        HardCase(
+            "eye 2e-4 from the fragment, phong", "fragments 2e-4 from the eye, lit from the eye", _eye_near("phong")
+        ),
+        HardCase(
+            "eye 2e-4 from the fragment, normalmap",
+            "the same, normal-mapped (huge uv derivatives)",
+            _eye_near("normalmap"),
+        ),
+        HardCase(
+            "N.L = 0 exactly", "light in the surface's plane: no light, no highlight", _grazing((1.0, 0.0, 0.0), 0.0)
+        ),
+        HardCase(
+            "N.L < 0 with R.V > 0",
+            "light behind: no highlight (the seed shows one)",
+            _grazing(s.unit((0.0, -0.3, -0.954)), 60.0),
+        ),
     ]
     for n in (0.0, 1.0, 128.0, 1000.0):
-        cases.append(HardCase(f"shininess {n:g}", "pow(0, 0) = 1, pow(x <= 0, n) = 0, narrow highlights", _shininess(n)))
+        cases.append(
+            HardCase(f"shininess {n:g}", "pow(0, 0) = 1, pow(x <= 0, n) = 0, narrow highlights", _shininess(n))
+        )
     cases += [
-        HardCase("normals cancel on an edge", "n and -n on one edge: normalize(0) at a pixel centre", _cancelling("edge")),
+        HardCase(
+            "normals cancel on an edge", "n and -n on one edge: normalize(0) at a pixel centre", _cancelling("edge")
+        ),
         HardCase("normals cancel inside", "three normals summing to 0 at a pixel centre", _cancelling("centroid")),
-        HardCase("colours above 1 and below 0, phong", "materials and lights out of [0, 1]: clamped once", _colours("phong")),
+        HardCase(
+            "colours above 1 and below 0, phong", "materials and lights out of [0, 1]: clamped once", _colours("phong")
+        ),
         HardCase("colours above 1 and below 0, flat", "the same, per vertex", _colours("flat")),
         HardCase("colours above 1 and below 0, unlit", "an unlit colour out of [0, 1]", _colours("unlit")),
-        HardCase("world coordinates around 1e4, phong", "model-view in float64: small eye-space numbers", _far_world("phong")),
+        HardCase(
+            "world coordinates around 1e4, phong", "model-view in float64: small eye-space numbers", _far_world("phong")
+        ),
         HardCase("world coordinates around 1e4, normalmap", "the same, normal-mapped", _far_world("normalmap")),
     ]
     return cases

@@ -47,14 +47,15 @@ def described_frames(config: SceneConfig, script: InputScript | None, frames: ra
         yield index, builder.describe(play.state, index)
 
 
-def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputScript | None = None, progress=None) -> dict:
+def reference_run(
+    config: SceneConfig, options: ReferenceOptions, script: InputScript | None = None, progress=None
+) -> dict:
     """Render the frames asked for with the reference renderer; returns the manifest.
     `progress(total)` makes the run's dodgeshade.progress.Progress (none: silent)."""
     from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.reference.render import ReferenceRenderer
     from dodgeshade.frame.scene import load_resources
-
     from dodgeshade.output_paths import check_apart
+    from dodgeshade.reference.render import ReferenceRenderer
 
     setup = run_setup(config, script, options.frames, options.size, options.samples)
     samples = setup.samples
@@ -63,17 +64,27 @@ def reference_run(config: SceneConfig, options: ReferenceOptions, script: InputS
     builder = FrameBuilder(config, resources, setup.width, setup.height, options.shading)
     check_apart({"CONFIG": config.path, "--inputs": script.path if script else None}, {}, {"--out": options.out})
     manifest = Manifest.new(
-        "reference", config, script, setup, renderer="reference", shading=options.shading, exact=options.exact,
-        lighting=config["lighting"]["model"], texture_filter=config.render.texture_filter, seconds_per_frame=None,
-    )  # fmt: skip
+        "reference",
+        config,
+        script,
+        setup,
+        renderer="reference",
+        shading=options.shading,
+        exact=options.exact,
+        lighting=config["lighting"]["model"],
+        texture_filter=config.render.texture_filter,
+        seconds_per_frame=None,
+    )
     folder = OutputFolder(options.out, "reference")
     with folder:
         try:
             return _render_locked(config, script, options, folder, manifest, renderer, builder, progress)
         except OSError as exc:
-            raise UserError(f"cannot write the run's files ({exc.strerror or exc}); the run is not complete and its "
-                            "manifest says so. Free some space (or fix the folder) and run it again.",
-                            path=options.out) from None  # fmt: skip
+            raise UserError(
+                f"cannot write the run's files ({exc.strerror or exc}); the run is not complete and its "
+                "manifest says so. Free some space (or fix the folder) and run it again.",
+                path=options.out,
+            ) from None
 
 
 def _render_locked(config, script, options, folder, manifest, renderer, builder, progress) -> dict:
@@ -89,8 +100,9 @@ def _render_locked(config, script, options, folder, manifest, renderer, builder,
     finally:
         if bar is not None:
             bar.close(failed=sys.exc_info()[0] is not None)
-    manifest.update(complete=True, ended=now(),
-                    seconds_per_frame=round((time.perf_counter() - began) / max(len(frames), 1), 3))  # fmt: skip
+    manifest.update(
+        complete=True, ended=now(), seconds_per_frame=round((time.perf_counter() - began) / max(len(frames), 1), 3)
+    )
     manifest.write(out)
     return manifest
 

@@ -124,13 +124,15 @@ def constant_map(rgb, size=8) -> np.ndarray:
 
 
 def checker_map(size=32, cells=4) -> np.ndarray:
-    i = (np.arange(size) * cells // size)
+    i = np.arange(size) * cells // size
     board = (i[:, None] + i[None, :]) % 2
     return np.where(board[..., None] == 1, np.array([220, 180, 90], np.uint8), np.array([60, 90, 160], np.uint8))
 
 
 def resources(meshes: dict, textures: dict | None = None, texture_filter: str = "exact") -> SceneResources:
-    return SceneResources(meshes=meshes, textures=textures or {}, materials={}, material_maps={}, texture_filter=texture_filter)
+    return SceneResources(
+        meshes=meshes, textures=textures or {}, materials={}, material_maps={}, texture_filter=texture_filter
+    )
 
 
 def draw(mesh_name: str, method: str, model=None, mat: Material | None = None, **kw) -> Draw:
@@ -138,16 +140,37 @@ def draw(mesh_name: str, method: str, model=None, mat: Material | None = None, *
     return Draw(mesh_name, method, model[None], (mat or material(),), **kw)
 
 
-def frame(draws, width=64, height=48, eye=(0.0, 0.0, 0.0), target=(0.0, 0.0, -1.0), up=(0.0, 1.0, 0.0),
-          fov_deg=40.0, near=0.1, far=100.0, ambient=(0.2, 0.2, 0.2), directional=None, points=(OFF, OFF),
-          lighting="classic") -> Frame:  # fmt: skip
+def frame(
+    draws,
+    width=64,
+    height=48,
+    eye=(0.0, 0.0, 0.0),
+    target=(0.0, 0.0, -1.0),
+    up=(0.0, 1.0, 0.0),
+    fov_deg=40.0,
+    near=0.1,
+    far=100.0,
+    ambient=(0.2, 0.2, 0.2),
+    directional=None,
+    points=(OFF, OFF),
+    lighting="classic",
+) -> Frame:
     directional = directional or DirectionalLight((0.0, 0.0, 1.0), DARK)
     return Frame(
-        index=0, tick=0, width=width, height=height, view=look_at(eye, target, up),
-        projection=perspective(math.radians(fov_deg), width / height, near, far), ambient=tuple(ambient),
-        directional=directional, points=tuple(points), wobble_phase=0.0, background=(0.05, 0.05, 0.08),
-        draws=tuple(draws), lighting=lighting,
-    )  # fmt: skip
+        index=0,
+        tick=0,
+        width=width,
+        height=height,
+        view=look_at(eye, target, up),
+        projection=perspective(math.radians(fov_deg), width / height, near, far),
+        ambient=tuple(ambient),
+        directional=directional,
+        points=tuple(points),
+        wobble_phase=0.0,
+        background=(0.05, 0.05, 0.08),
+        draws=tuple(draws),
+        lighting=lighting,
+    )
 
 
 def orthographic(left, right, bottom, top, near, far) -> np.ndarray:

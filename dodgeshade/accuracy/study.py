@@ -13,14 +13,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from dodgeshade.frame.description import program_key
-from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.accuracy import analytic
 from dodgeshade.accuracy.error_maps import Comparison, combine, combine_comparisons, compare, metrics, table
 from dodgeshade.accuracy.hardcases import all_cases
+from dodgeshade.frame.description import program_key
+from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.reference.shading import MODELS, SEED_CHOICES, Model
-
 
 
 class GL:
@@ -33,8 +32,15 @@ class GL:
         from dodgeshade.render.gl_renderer import GLRenderer
 
         methods = {program_key(m, lighting) for m in METHODS}
-        return GLRenderer(resources, width, height, samples=samples, platform=self.platform, methods=methods,
-                          capacities=capacities or {name: 1 for name in resources.meshes})  # fmt: skip
+        return GLRenderer(
+            resources,
+            width,
+            height,
+            samples=samples,
+            platform=self.platform,
+            methods=methods,
+            capacities=capacities or {name: 1 for name in resources.meshes},
+        )
 
     def image(self, frame, resources, samples=1) -> np.ndarray:
         renderer = self.renderer(resources, frame.width, frame.height, samples, frame.lighting)
@@ -54,13 +60,15 @@ class SceneSpec:
 
 def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: str = "classic"):
     """(frames, resources, capacities) of a config's run, with the filter and model given."""
+    from dodgeshade.accuracy.reference_run import described_frames, frame_range
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.inputs.script import read_script
-    from dodgeshade.accuracy.reference_run import described_frames, frame_range
     from dodgeshade.frame.scene import instance_capacities, load_resources
+    from dodgeshade.inputs.script import read_script
 
-    config = load_config(spec.config, overrides={"render": {"texture_filter": texture_filter}, "lighting": {"model": lighting}})
+    config = load_config(
+        spec.config, overrides={"render": {"texture_filter": texture_filter}, "lighting": {"model": lighting}}
+    )
     script = read_script(spec.inputs) if spec.inputs else None
     resources = load_resources(config)
     builder = FrameBuilder(config, resources, *spec.size, shading)
@@ -85,7 +93,12 @@ def scene_accuracy(gl: GL, spec: SceneSpec, texture_filters=("exact", "fast"), s
                         parts.append(compare(image, ref.color, ref.edges))
                 finally:
                     renderer.delete()
-                rows.append((f"{shading}, {samples} sample{'s' if samples > 1 else ''}, {texture_filter}", combine_comparisons(parts)))
+                rows.append(
+                    (
+                        f"{shading}, {samples} sample{'s' if samples > 1 else ''}, {texture_filter}",
+                        combine_comparisons(parts),
+                    )
+                )
     return rows
 
 
@@ -108,15 +121,25 @@ def hard_case_accuracy(gl: GL, lightings=("classic", "seed"), samples_list=(1, 4
             for samples in samples_list:
                 ref = ReferenceRenderer(resources, samples).render(f)
                 image = gl.image(f, resources, samples)
-                out.append(HardCaseResult(case.name, case.what, lighting, samples, compare(image, ref.color, ref.edges),
-                                          bool(np.isfinite(ref.exact).all())))  # fmt: skip
+                out.append(
+                    HardCaseResult(
+                        case.name,
+                        case.what,
+                        lighting,
+                        samples,
+                        compare(image, ref.color, ref.edges),
+                        bool(np.isfinite(ref.exact).all()),
+                    )
+                )
     return out
 
 
 def hard_case_table(results: list[HardCaseResult]) -> list[str]:
     """One row per case: the worst interior and silhouette figures over models and samples."""
-    lines = ["| case | what it exercises | interior max | % > 0 | % > 1 | silhouette max | % > 1 | finite | target |",
-             "|---|---|---:|---:|---:|---:|---:|---|---|"]  # fmt: skip
+    lines = [
+        "| case | what it exercises | interior max | % > 0 | % > 1 | silhouette max | % > 1 | finite | target |",
+        "|---|---|---:|---:|---:|---:|---:|---|---|",
+    ]
     by_case: dict[str, list[HardCaseResult]] = {}
     for r in results:
         by_case.setdefault(r.name, []).append(r)
@@ -125,8 +148,10 @@ def hard_case_table(results: list[HardCaseResult]) -> list[str]:
         silhouette = combine([r.comparison.silhouette for r in rs])
         finite = all(r.finite for r in rs)
         verdict = "met" if all(r.comparison.interior.meets_target for r in rs) else "missed"
-        lines.append(f"| {name} | {rs[0].what} | {interior.max_error} | {100 * interior.over_0:.2f} | {100 * interior.over_1:.3f} | {silhouette.max_error} | "
-                     f"{100 * silhouette.over_1:.3f} | {'yes' if finite else 'NO'} | {verdict} |")  # fmt: skip
+        lines.append(
+            f"| {name} | {rs[0].what} | {interior.max_error} | {100 * interior.over_0:.2f} | {100 * interior.over_1:.3f} | {silhouette.max_error} | "
+            f"{100 * silhouette.over_1:.3f} | {'yes' if finite else 'NO'} | {verdict} |"
+        )
     return lines
 
 
@@ -156,8 +181,11 @@ def seed_breakdown(scene: SceneSpec | None = None, cases=None) -> list[tuple[str
 
 def seed_table(rows) -> list[str]:
     labels = list(SEED_CHOICES) + ["seed preset"]
-    lines = ["| scene | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels),
-             "| (mean error in counts / % of pixels off by more than 2) |" + " |" * len(labels)]  # fmt: skip
+    lines = [
+        "| scene | " + " | ".join(labels) + " |",
+        "|---|" + "---:|" * len(labels),
+        "| (mean error in counts / % of pixels off by more than 2) |" + " |" * len(labels),
+    ]
     for name, by_choice in rows:
         cells = [f"{by_choice[c].mean_error:.1f} / {100 * by_choice[c].over_2:.0f}%" for c in labels]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
@@ -165,7 +193,9 @@ def seed_table(rows) -> list[str]:
 
 
 def analytic_accuracy(gl: GL, quick: bool = False):
-    levels = {"sphere": ((8, 4), (16, 8), (32, 16)), "torus": ((12, 6), (24, 12), (48, 24))} if quick else analytic.LEVELS
+    levels = (
+        {"sphere": ((8, 4), (16, 8), (32, 16)), "torus": ((12, 6), (24, 12), (48, 24))} if quick else analytic.LEVELS
+    )
     rows = []
     for surface in ("sphere", "torus"):
         rows += analytic.study(lambda frame, resources: gl.image(frame, resources, 1), (surface,), levels[surface])
@@ -192,19 +222,37 @@ def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print, progress=N
             progress.describe(PARTS[len(sections)] if len(sections) < len(PARTS) else "")
 
     scene_rows = scene_accuracy(gl, scene, texture_filters=("exact",) if quick else ("exact", "fast"))
-    section(f"{scene.config} at {scene.size[0]}x{scene.size[1]}, frames {scene.frames}: GL against the reference", table(scene_rows, "method"))
+    section(
+        f"{scene.config} at {scene.size[0]}x{scene.size[1]}, frames {scene.frames}: GL against the reference",
+        table(scene_rows, "method"),
+    )
     data["scene"] = {name: c.as_dict() for name, c in scene_rows}
     cases = all_cases()[::4] if quick else None
     hard = hard_case_accuracy(gl, cases=cases)
-    section("hard cases: GL against the reference (worst of both lighting models, 1 and 4 samples)", hard_case_table(hard))
-    data["hard_cases"] = [{"name": r.name, "lighting": r.lighting, "samples": r.samples, "finite": r.finite,
-                           **r.comparison.as_dict()} for r in hard]  # fmt: skip
+    section(
+        "hard cases: GL against the reference (worst of both lighting models, 1 and 4 samples)", hard_case_table(hard)
+    )
+    data["hard_cases"] = [
+        {"name": r.name, "lighting": r.lighting, "samples": r.samples, "finite": r.finite, **r.comparison.as_dict()}
+        for r in hard
+    ]
     seed = seed_breakdown(scene, cases)
-    section("the seed's formulas against ours, one choice at a time (reference, 1 sample, all pixels)", seed_table(seed))
+    section(
+        "the seed's formulas against ours, one choice at a time (reference, 1 sample, all pixels)", seed_table(seed)
+    )
     data["seed_vs_classic"] = {name: {c: m.as_dict() for c, m in by.items()} for name, by in seed}
     study = analytic_accuracy(gl, quick)
     section("tessellations against the exact surfaces (GL, 1 sample, pixels both cover)", analytic.study_table(study))
-    data["analytic"] = [{"surface": r.surface, "grid": [r.columns, r.rows], "triangles": r.triangles, "method": r.method,
-                         "only_one_covers": r.coverage_only_one, **r.error.as_dict()} for r in study]  # fmt: skip
+    data["analytic"] = [
+        {
+            "surface": r.surface,
+            "grid": [r.columns, r.rows],
+            "triangles": r.triangles,
+            "method": r.method,
+            "only_one_covers": r.coverage_only_one,
+            **r.error.as_dict(),
+        }
+        for r in study
+    ]
     data["markdown"] = "\n".join(sections)
     return data

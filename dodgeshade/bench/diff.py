@@ -61,10 +61,17 @@ def bench_diff(quick: bool) -> dict:
         }
         for name, data in files.items():
             (folder / name).write_bytes(data)
-        expect = {"same.png": "identical", "reencoded.png": "identical", "sprite.png": "differ", "plus_one.png": "within_tolerance"}
+        expect = {
+            "same.png": "identical",
+            "reencoded.png": "identical",
+            "sprite.png": "differ",
+            "plus_one.png": "within_tolerance",
+        }
         for name, status in expect.items():
             found = compare_frame("frame", [folder / "golden.png"], folder / name, gates).status
-            assert found == status, f"the benchmark's {name} case is {found}, not {status}; its timing would mean nothing"
+            assert found == status, (
+                f"the benchmark's {name} case is {found}, not {status}; its timing would mean nothing"
+            )
 
         def case(name):
             return lambda: compare_frame("frame", [folder / "golden.png"], folder / name, gates)
@@ -90,13 +97,16 @@ def diff_table(result: dict) -> list[str]:
     lines = [
         f"Diff, one {w} x {h} frame against its golden (read, decode, gates, metrics; PNG of "
         f"{result['png_bytes'] / 1024:,.0f} KiB), {result['repeats']} runs, interleaved"
-        + ("; FLIP installed and computed" if result["flip_installed"] else "") + ":",
+        + ("; FLIP installed and computed" if result["flip_installed"] else "")
+        + ":",
         "",
         "| case | ms per frame (median) | min - max | frames/s |",
         "|---|---:|---:|---:|",
     ]
     for case in result["cases"]:
         samples = case["samples_s"]
-        lines.append(f"| {case['name']} | {case['median_s'] * 1000:.2f} | {min(samples) * 1000:.2f} - "
-                     f"{max(samples) * 1000:.2f} | {case['rate_median']:,.0f} |")  # fmt: skip
+        lines.append(
+            f"| {case['name']} | {case['median_s'] * 1000:.2f} | {min(samples) * 1000:.2f} - "
+            f"{max(samples) * 1000:.2f} | {case['rate_median']:,.0f} |"
+        )
     return lines

@@ -40,7 +40,9 @@ class _Mesh:
         offset = 0
         for loc, size in ((0, 3), (1, 3), (2, 4), (3, 2)):
             GL.glEnableVertexAttribArray(loc)
-            GL.glVertexAttribPointer(loc, size, GL.GL_FLOAT, GL.GL_FALSE, 4 * FLOATS_PER_VERTEX, ctypes.c_void_p(4 * offset))
+            GL.glVertexAttribPointer(
+                loc, size, GL.GL_FLOAT, GL.GL_FALSE, 4 * FLOATS_PER_VERTEX, ctypes.c_void_p(4 * offset)
+            )
             offset += size
         GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, ebo)
         GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, index_data.nbytes, index_data, GL.GL_STATIC_DRAW)
@@ -50,7 +52,9 @@ class _Mesh:
         for i, (size, offset) in enumerate(layout):
             loc = bridge.INSTANCE_MATRIX_LOC + i
             GL.glEnableVertexAttribArray(loc)
-            GL.glVertexAttribPointer(loc, size, GL.GL_FLOAT, GL.GL_FALSE, 4 * FLOATS_PER_INSTANCE, ctypes.c_void_p(4 * offset))
+            GL.glVertexAttribPointer(
+                loc, size, GL.GL_FLOAT, GL.GL_FALSE, 4 * FLOATS_PER_INSTANCE, ctypes.c_void_p(4 * offset)
+            )
             GL.glVertexAttribDivisor(loc, 1)
         GL.glBindVertexArray(0)
         self.staging = np.empty((capacity, FLOATS_PER_INSTANCE), dtype=np.float32)
@@ -71,7 +75,9 @@ class RawGLRenderer:
             if "flat" in methods:
                 self.meshes[name, True] = _Mesh(data.flat(), capacity)
         # The very texels the renderer uploads (our mip chain, at the config's precision).
-        self.textures = {name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()}
+        self.textures = {
+            name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()
+        }
         self.means = {n: im.reshape(-1, 3).mean(axis=0) / 255.0 for n, im in resources.textures.items()}
         self.fbo, self.resolve_fbo = GL.glGenFramebuffers(2)
         buffers = GL.glGenRenderbuffers(4)
@@ -124,7 +130,10 @@ class RawGLRenderer:
             for draw in draws:
                 GL.glUniform1f(loc["u_wobble"], draw.wobble)
                 if method == "normalmap":
-                    for slot, unit, flag in ((draw.normal_map, 0, "u_has_normal_map"), (draw.color_map, 1, "u_has_color_map")):
+                    for slot, unit, flag in (
+                        (draw.normal_map, 0, "u_has_normal_map"),
+                        (draw.color_map, 1, "u_has_color_map"),
+                    ):
                         if slot:
                             GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
                             GL.glBindTexture(GL.GL_TEXTURE_2D, self.textures[slot])
@@ -146,7 +155,9 @@ class RawGLRenderer:
         if self.samples > 1:
             GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.fbo)
             GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self.resolve_fbo)
-            GL.glBlitFramebuffer(0, 0, self.width, self.height, 0, 0, self.width, self.height, GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
+            GL.glBlitFramebuffer(
+                0, 0, self.width, self.height, 0, 0, self.width, self.height, GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST
+            )
         GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.resolve_fbo)
         GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
         GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE, self.color)

@@ -58,13 +58,19 @@ def encoders() -> dict:
 def encode_table(results: dict) -> list[str]:
     import statistics
 
-    lines = ["Frame encoding alone (640x480 frames of the default scene, one thread, ms per frame):", "",
-             "| encoding | ms (median) | min - max |", "|---|---:|---:|"]  # fmt: skip
+    lines = [
+        "Frame encoding alone (640x480 frames of the default scene, one thread, ms per frame):",
+        "",
+        "| encoding | ms (median) | min - max |",
+        "|---|---:|---:|",
+    ]
     for platform, r in results.items():
         ms = r.get("ms_per_frame", {}).get("640x480", {})
         for name, values in ms.items():
             if name.startswith("encode "):
-                lines.append(f"| {name[7:]} | {statistics.median(values):.1f} | {min(values):.1f} - {max(values):.1f} |")
+                lines.append(
+                    f"| {name[7:]} | {statistics.median(values):.1f} | {min(values):.1f} - {max(values):.1f} |"
+                )
         if len(lines) > 4:
             break
     return lines
@@ -93,12 +99,12 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.bench.stock_pyrender import StockPyrenderScene
     from dodgeshade.config import load_config
+    from dodgeshade.frame.scene import instance_capacities, load_resources
+    from dodgeshade.package_data import bundled_config
     from dodgeshade.render.encode import FrameWriter, encode_png
     from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.render.run import package_versions
     from dodgeshade.runs.output import frame_name
-    from dodgeshade.package_data import bundled_config
-    from dodgeshade.frame.scene import instance_capacities, load_resources
 
     config = load_config(bundled_config("default"))
     resources = load_resources(config)
@@ -118,8 +124,12 @@ def measure(platform: str, quick: bool) -> dict:
     gl_info = None
     for size in SIZES if not quick else (STOCK_SIZE,):
         frames = {m: _frames(config, resources, m, count, size) for m in SHADINGS}
-        ours = GLRenderer(resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities)
-        raw = RawGLRenderer(resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities)
+        ours = GLRenderer(
+            resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities
+        )
+        raw = RawGLRenderer(
+            resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities
+        )
         gl_info = ours.gl_info
         stock = StockPyrenderScene(config, resources, frames["auto"][0], capacities) if size == STOCK_SIZE else None
         encoded = [ours.render(f)[0].copy() for f in frames["auto"]]
@@ -158,9 +168,17 @@ def measure(platform: str, quick: bool) -> dict:
     folder.cleanup()
     # Stock pyrender's speed depends on PyOpenGL's major version (3.1.x: its shader cache misses under OSMesa).
     versions = {name: package_versions()[name] for name in ("PyOpenGL", "pyrender-maintained", "numpy")}
-    return {"platform": platform, "gl": gl_info, "versions": versions, "samples": samples_per_pixel,
-            "frames_per_round": count,
-            "rounds": rounds, "cpus": os.cpu_count(), "ms_per_frame": results, "cpu_ms_per_frame": cpu_results}  # fmt: skip
+    return {
+        "platform": platform,
+        "gl": gl_info,
+        "versions": versions,
+        "samples": samples_per_pixel,
+        "frames_per_round": count,
+        "rounds": rounds,
+        "cpus": os.cpu_count(),
+        "ms_per_frame": results,
+        "cpu_ms_per_frame": cpu_results,
+    }
 
 
 def bench_render(quick: bool) -> dict:
@@ -173,8 +191,10 @@ def stock_versions(result: dict) -> str:
     """What a platform's figures were measured with: PyOpenGL, pyrender and numpy, and the GL driver."""
     v = result.get("versions") or {}
     gl = result.get("gl") or {}
-    return (f"PyOpenGL {v.get('PyOpenGL')}, pyrender-maintained {v.get('pyrender-maintained')}, "
-            f"numpy {v.get('numpy')}, {gl.get('renderer')} OpenGL {gl.get('version')}")  # fmt: skip
+    return (
+        f"PyOpenGL {v.get('PyOpenGL')}, pyrender-maintained {v.get('pyrender-maintained')}, "
+        f"numpy {v.get('numpy')}, {gl.get('renderer')} OpenGL {gl.get('version')}"
+    )
 
 
 def render_table(results: dict) -> list[str]:

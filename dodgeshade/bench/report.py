@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import json
 import platform
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from dodgeshade import __version__
@@ -56,15 +56,28 @@ def targets_table(result: dict) -> list[str]:
         med = {k: statistics.median(v) for k, v in ms.items()}
         methods = [k[7:] for k in med if k.startswith("render ")]
         worst_raw = max(med[f"render {m}"] / med[f"raw GL {m}"] for m in methods)
-        row(f"{gl_platform}: render within 1.5x of raw GL (640x480, worst method)", f"{worst_raw:.2f}x", worst_raw <= 1.5)
+        row(
+            f"{gl_platform}: render within 1.5x of raw GL (640x480, worst method)",
+            f"{worst_raw:.2f}x",
+            worst_raw <= 1.5,
+        )
         if "stock pyrender" in med:
             need = 5.0 if gl_platform == "osmesa" else 3.0
             least = min(med["stock pyrender"] / med[f"render {m}"] for m in methods)
             pyopengl = (r.get("versions") or {}).get("PyOpenGL")
-            row(f"{gl_platform}: at least {need:g}x faster than stock pyrender (least method; PyOpenGL {pyopengl})",
-                f"{least:.1f}x", least >= need)  # fmt: skip
-        e2e = min((1000 / med[f"end to end {m}"]) / (1000 / max(med[f"render {m}"], med["PNG encode"])) for m in methods)
-        row(f"{gl_platform}: end to end at least 0.8 of 1 / max(render, encode) (worst method)", f"{e2e:.2f}", e2e >= 0.8)
+            row(
+                f"{gl_platform}: at least {need:g}x faster than stock pyrender (least method; PyOpenGL {pyopengl})",
+                f"{least:.1f}x",
+                least >= need,
+            )
+        e2e = min(
+            (1000 / med[f"end to end {m}"]) / (1000 / max(med[f"render {m}"], med["PNG encode"])) for m in methods
+        )
+        row(
+            f"{gl_platform}: end to end at least 0.8 of 1 / max(render, encode) (worst method)",
+            f"{e2e:.2f}",
+            e2e >= 0.8,
+        )
         fps = min(1000 / med[f"end to end {m}"] for m in methods)
         row(f"{gl_platform}: at least 30 frames/s end to end (slowest method)", f"{fps:.1f}", fps >= 30)
     if "scaling" in result:
@@ -75,7 +88,11 @@ def targets_table(result: dict) -> list[str]:
         runs = [r for r in result["memory"]["runs"] if "peak_rss_mib" in r]
         if len(runs) == 2:
             growth = runs[1]["peak_rss_mib"] - runs[0]["peak_rss_mib"]
-            row(f"peak memory flat from {runs[0]['frames']} to {runs[1]['frames']} frames", f"{growth:+.0f} MiB", growth < 32)
+            row(
+                f"peak memory flat from {runs[0]['frames']} to {runs[1]['frames']} frames",
+                f"{growth:+.0f} MiB",
+                growth < 32,
+            )
     if "workers" in result:
         w = result["workers"]["rows"]
         base = next(r for r in w if r["one_core"])
@@ -96,13 +113,21 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo, quiet: bool =
     remain, unless `quiet`); echo the tables unless `echo` is None."""
     from dodgeshade.bench.timing import cases_announced_to
     from dodgeshade.progress import Progress
+
     if out_dir:
         from dodgeshade.output_paths import check_output_folder
 
         check_output_folder(out_dir, "--out")  # before minutes of measuring
     wanted = [name for name in SECTIONS if name in set(sections or SECTIONS)]
-    result = {"when": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": machine_description(), "quick": quick}
-    lines = [f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}", ""]
+    result = {
+        "when": datetime.now(UTC).isoformat(timespec="seconds"),
+        "machine": machine_description(),
+        "quick": quick,
+    }
+    lines = [
+        f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}",
+        "",
+    ]
     if out_dir and "tradeoff" in wanted:
         require_extra("matplotlib", "bench", "bench --out with the tradeoff section (its plot)")
     with Progress("bench", len(wanted), unit="sections", quiet=quiet, heartbeat=True) as progress:

@@ -43,15 +43,19 @@ def _time(renderers, frames, rounds):
 
 def _point(config, width, height, frame_count, rounds, platform):
     from dodgeshade.bench.raw_gl import RawGLRenderer
-    from dodgeshade.render.gl_renderer import GLRenderer
     from dodgeshade.frame.scene import instance_capacities, load_resources
+    from dodgeshade.render.gl_renderer import GLRenderer
 
     resources = load_resources(config)
     capacities = instance_capacities(config, resources)
     methods = {"phong", "normalmap", "unlit"}
     samples = config.render.samples
-    ours = GLRenderer(resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities)
-    raw = RawGLRenderer(resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities)
+    ours = GLRenderer(
+        resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
+    )
+    raw = RawGLRenderer(
+        resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
+    )
     frames = _frames(config, resources, width, height, frame_count)
     result = _time({"ours": lambda f: ours.render(f), "raw": lambda f: raw.render(f)}, frames, rounds)
     ours.delete()
@@ -75,19 +79,30 @@ def measure(quick: bool, platform: str = "osmesa") -> dict:
     frames, rounds = (4, 2) if quick else (10, 3)
     size = (320, 240) if quick else (640, 480)
     sweeps = {"enemies": [], "walls": [], "resolution": []}
-    for n in ((1, 50, 200) if quick else (1, 25, 50, 100, 200)):
+    for n in (1, 50, 200) if quick else (1, 25, 50, 100, 200):
         sweeps["enemies"].append({"x": n, **_point(enemies_scene(n), *size, frames, rounds, platform)})
-    for n in ((10, 500, 2000) if quick else (10, 250, 500, 1000, 2000)):
+    for n in (10, 500, 2000) if quick else (10, 250, 500, 1000, 2000):
         config, walls = walls_scene(n)
         sweeps["walls"].append({"x": walls, **_point(config, *size, frames, rounds, platform)})
     default = load_config(bundled_config("default"))
     for w, h in ((320, 240), (640, 480), (1280, 720)):
-        sweeps["resolution"].append({"x": w * h / 1e6, "size": f"{w}x{h}", **_point(default, w, h, frames, rounds, platform)})
+        sweeps["resolution"].append(
+            {"x": w * h / 1e6, "size": f"{w}x{h}", **_point(default, w, h, frames, rounds, platform)}
+        )
     fits = {}
     for name, points in sweeps.items():
         xs = [p["x"] for p in points]
-        fits[name] = {who: dict(zip(("slope_ms", "intercept_ms"), fit(xs, [p[who] for p in points]))) for who in ("ours", "raw")}
-    return {"platform": platform, "size": list(size), "frames": frames, "rounds": rounds, "sweeps": sweeps, "fits": fits}
+        fits[name] = {
+            who: dict(zip(("slope_ms", "intercept_ms"), fit(xs, [p[who] for p in points]))) for who in ("ours", "raw")
+        }
+    return {
+        "platform": platform,
+        "size": list(size),
+        "frames": frames,
+        "rounds": rounds,
+        "sweeps": sweeps,
+        "fits": fits,
+    }
 
 
 def bench_scaling(quick: bool) -> dict:
@@ -114,7 +129,9 @@ def scaling_table(result: dict) -> list[str]:
         shown = ", ".join(f"{p.get('size', p['x'])}: {p['ours']:.1f} / {p['raw']:.1f}" for p in points)
         o, r = f[name]["ours"], f[name]["raw"]
         ratio = o["slope_ms"] / r["slope_ms"] if r["slope_ms"] > 0 else float("nan")
-        lines.append(f"| {name} ({unit[name]}) | {shown} | {o['slope_ms']:.4f} | {r['slope_ms']:.4f} | {ratio:.2f} | {o['intercept_ms']:.1f} |")
+        lines.append(
+            f"| {name} ({unit[name]}) | {shown} | {o['slope_ms']:.4f} | {r['slope_ms']:.4f} | {ratio:.2f} | {o['intercept_ms']:.1f} |"
+        )
     return lines
 
 

@@ -69,5 +69,7 @@ def simulation_table(result: dict) -> list[str]:
         "|---|---:|---:|",
     ]
     for case in result["cases"]:
-        lines.append(f"| {case['name']} | {case['rate_median']:,.0f} | {case['rate_min']:,.0f} - {case['rate_max']:,.0f} |")
+        lines.append(
+            f"| {case['name']} | {case['rate_median']:,.0f} | {case['rate_min']:,.0f} - {case['rate_max']:,.0f} |"
+        )
     return lines

@@ -44,39 +44,57 @@ class StockPyrenderScene:
 
         def material(m, normal=None, color=None):
             return pyrender.MetallicRoughnessMaterial(
-                baseColorFactor=(*m.diffuse, 1.0), metallicFactor=0.0, roughnessFactor=0.6,
-                baseColorTexture=texture(color), normalTexture=texture(normal),
-            )  # fmt: skip
+                baseColorFactor=(*m.diffuse, 1.0),
+                metallicFactor=0.0,
+                roughnessFactor=0.6,
+                baseColorTexture=texture(color),
+                normalTexture=texture(normal),
+            )
 
         def textured(part):
-            mesh = trimesh.Trimesh(vertices=part.positions, faces=part.indices, vertex_normals=part.normals, process=False)
+            mesh = trimesh.Trimesh(
+                vertices=part.positions, faces=part.indices, vertex_normals=part.normals, process=False
+            )
             mesh.visual = trimesh.visual.TextureVisuals(uv=part.uvs)
             return mesh
 
         # One textured unit cube (its 5 visible faces, as the walls are built), one node per wall cell.
         cube = wall_mesh(SimpleNamespace(wall_cells=((0, 0),))).parts[0]
         wall_normal, wall_color = resources.material_maps["wall"]
-        cube_mesh = pyrender.Mesh.from_trimesh(textured(cube), material=material(resources.materials["wall"], wall_normal, wall_color))
+        cube_mesh = pyrender.Mesh.from_trimesh(
+            textured(cube), material=material(resources.materials["wall"], wall_normal, wall_color)
+        )
         for r, c in config.arena.wall_cells:
             pose = np.eye(4)
             pose[:3, 3] = (c, 0.0, r)
             self.scene.add(cube_mesh, pose=pose)
         floor_normal, floor_color = resources.material_maps["floor"]
         floor = textured(resources.meshes["floor"].parts[0])
-        self.scene.add(pyrender.Mesh.from_trimesh(floor, material=material(resources.materials["floor"], floor_normal, floor_color)))
+        self.scene.add(
+            pyrender.Mesh.from_trimesh(
+                floor, material=material(resources.materials["floor"], floor_normal, floor_color)
+            )
+        )
         self.nodes = {}  # mesh name -> its nodes, one per possible instance
         first_materials = {draw.mesh: draw.materials[0] for draw in first.draws}
         for name, data in resources.meshes.items():
             if name in ("walls", "floor"):
                 continue
-            parts = [trimesh.Trimesh(vertices=p.positions, faces=p.indices, vertex_normals=p.normals, process=False) for p in data.parts]
+            parts = [
+                trimesh.Trimesh(vertices=p.positions, faces=p.indices, vertex_normals=p.normals, process=False)
+                for p in data.parts
+            ]
             base = first_materials.get(name, resources.materials.get("player"))
             mesh = pyrender.Mesh.from_trimesh(parts, material=material(base))
             self.nodes[name] = [self.scene.add(mesh, pose=PARKED) for _ in range(capacities.get(name, 1))]
-        self.camera = self.scene.add(pyrender.PerspectiveCamera(yfov=self._fov(first), aspectRatio=first.width / first.height),
-                                     pose=_look_pose(first.view))  # fmt: skip
-        self.sun = self.scene.add(pyrender.DirectionalLight(color=np.ones(3), intensity=float(np.max(first.directional.color)) * 3),
-                                  pose=_light_pose(first.directional.direction))  # fmt: skip
+        self.camera = self.scene.add(
+            pyrender.PerspectiveCamera(yfov=self._fov(first), aspectRatio=first.width / first.height),
+            pose=_look_pose(first.view),
+        )
+        self.sun = self.scene.add(
+            pyrender.DirectionalLight(color=np.ones(3), intensity=float(np.max(first.directional.color)) * 3),
+            pose=_light_pose(first.directional.direction),
+        )
         self.lamps = []
         for p in first.points:
             pose = np.eye(4)

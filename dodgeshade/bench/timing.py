@@ -44,8 +44,15 @@ class Timing:
 
     def as_dict(self) -> dict:
         lo, hi = self.rate_range()
-        return {"name": self.name, "samples_s": self.samples, "units": self.unit_count,
-                "median_s": self.median, "rate_median": self.rate(), "rate_min": lo, "rate_max": hi}  # fmt: skip
+        return {
+            "name": self.name,
+            "samples_s": self.samples,
+            "units": self.unit_count,
+            "median_s": self.median,
+            "rate_median": self.rate(),
+            "rate_min": lo,
+            "rate_max": hi,
+        }
 
 
 def interleaved(cases: dict, repeats: int, unit_count: dict) -> dict[str, Timing]:

@@ -24,7 +24,11 @@ def measure(quick: bool) -> dict:
 
     gl = GL("osmesa")
     repeats = 5 if quick else 20
-    levels = {"sphere": ((8, 4), (16, 8), (32, 16), (64, 32)), "torus": ((12, 6), (24, 12), (48, 24))} if quick else analytic.LEVELS
+    levels = (
+        {"sphere": ((8, 4), (16, 8), (32, 16), (64, 32)), "torus": ((12, 6), (24, 12), (48, 24))}
+        if quick
+        else analytic.LEVELS
+    )
     points = []
     for samples in SAMPLES:
         timings = {}
@@ -46,13 +50,27 @@ def measure(quick: bool) -> dict:
         for surface in ("sphere", "torus"):
             for row in analytic.study(render, (surface,), levels[surface]):
                 mesh = (f"{surface}_{row.columns}x{row.rows}", row.method)
-                points.append({"surface": row.surface, "grid": [row.columns, row.rows], "triangles": row.triangles,
-                               "method": row.method, "samples": samples, "ms": timings[mesh],
-                               "mean_error": row.error.mean_error, "rmse": row.error.rmse, "max_error": row.error.max_error})  # fmt: skip
+                points.append(
+                    {
+                        "surface": row.surface,
+                        "grid": [row.columns, row.rows],
+                        "triangles": row.triangles,
+                        "method": row.method,
+                        "samples": samples,
+                        "ms": timings[mesh],
+                        "mean_error": row.error.mean_error,
+                        "rmse": row.error.rmse,
+                        "max_error": row.error.max_error,
+                    }
+                )
     spec = SceneSpec(str(bundled_config("default")), None, "0:120:40" if quick else "0:120:20")
     scene = scene_accuracy(gl, spec, texture_filters=("exact",), samples_list=SAMPLES)
-    return {"size": [analytic.WIDTH, analytic.HEIGHT], "repeats": repeats, "points": points,
-            "scene": {name: c.as_dict() for name, c in scene}}  # fmt: skip
+    return {
+        "size": [analytic.WIDTH, analytic.HEIGHT],
+        "repeats": repeats,
+        "points": points,
+        "scene": {name: c.as_dict() for name, c in scene},
+    }
 
 
 def pareto(points: list[dict]) -> list[dict]:
@@ -81,12 +99,21 @@ def plot(result: dict, path) -> None:
             for samples, marker in markers.items():
                 chosen = [p for p in points if p["method"] == method and p["samples"] == samples]
                 if chosen:
-                    ax.scatter([p["ms"] for p in chosen], [p["mean_error"] for p in chosen], c=colour, marker=marker,
-                               s=34, label=f"{method}, {samples} sample{'s' if samples > 1 else ''}", alpha=0.85)  # fmt: skip
+                    ax.scatter(
+                        [p["ms"] for p in chosen],
+                        [p["mean_error"] for p in chosen],
+                        c=colour,
+                        marker=marker,
+                        s=34,
+                        label=f"{method}, {samples} sample{'s' if samples > 1 else ''}",
+                        alpha=0.85,
+                    )
         front = pareto(points)
         ax.plot([p["ms"] for p in front], [p["mean_error"] for p in front], "k--", lw=1, label="Pareto front")
         for p in front:
-            ax.annotate(f"{p['triangles']}", (p["ms"], p["mean_error"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            ax.annotate(
+                f"{p['triangles']}", (p["ms"], p["mean_error"]), fontsize=7, xytext=(3, 3), textcoords="offset points"
+            )
         ax.set_xscale("log")
         ax.set_yscale("log")
         for axis in (ax.xaxis, ax.yaxis):
@@ -130,13 +157,22 @@ def tradeoff_table(result: dict) -> list[str]:
         points = [p for p in result["points"] if p["surface"] == surface]
         front = {id(p) for p in pareto(points)}
         for p in sorted(points, key=lambda p: (p["triangles"], p["method"], p["samples"])):
-            lines.append(f"| {surface} | {p['triangles']} | {p['method']} | {p['samples']} | {p['ms']:.2f} | "
-                         f"{p['mean_error']:.2f} | {p['max_error']} | {'yes' if id(p) in front else ''} |")  # fmt: skip
-    lines += ["", "Each method against the float64 reference on the default scene at 160x120 (interior pixels):", "",
-              "| method, samples | interior max | interior % within 1 | silhouette max |", "|---|---:|---:|---:|"]  # fmt: skip
+            lines.append(
+                f"| {surface} | {p['triangles']} | {p['method']} | {p['samples']} | {p['ms']:.2f} | "
+                f"{p['mean_error']:.2f} | {p['max_error']} | {'yes' if id(p) in front else ''} |"
+            )
+    lines += [
+        "",
+        "Each method against the float64 reference on the default scene at 160x120 (interior pixels):",
+        "",
+        "| method, samples | interior max | interior % within 1 | silhouette max |",
+        "|---|---:|---:|---:|",
+    ]
     for name, c in result["scene"].items():
         interior, edges = c["interior"], c["silhouette"]
-        lines.append(f"| {name} | {interior['max_error']} | {100 * (1 - interior['over_1']):.3f} | {edges['max_error']} |")
+        lines.append(
+            f"| {name} | {interior['max_error']} | {100 * (1 - interior['over_1']):.3f} | {edges['max_error']} |"
+        )
     return lines
 
 

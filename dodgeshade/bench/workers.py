@@ -13,19 +13,37 @@ import sys
 import tempfile
 import time
 
-from dodgeshade.render.workers import split
 from dodgeshade.package_data import bundled_config
+from dodgeshade.render.workers import split
 
 
 def _run(frames: str, workers: int, gl_threads: int, one_core: bool) -> dict:
     with tempfile.TemporaryDirectory(prefix="dodgeshade-workers-") as out:
-        args = [sys.executable, "-m", "dodgeshade", "render", str(bundled_config("default")), "--out", out, "--frames", frames,
-                "--workers", str(workers), "--gl-threads", str(gl_threads)]  # fmt: skip
+        args = [
+            sys.executable,
+            "-m",
+            "dodgeshade",
+            "render",
+            str(bundled_config("default")),
+            "--out",
+            out,
+            "--frames",
+            frames,
+            "--workers",
+            str(workers),
+            "--gl-threads",
+            str(gl_threads),
+        ]
         env = dict(os.environ, LP_NUM_THREADS=str(gl_threads))
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         started = time.perf_counter()
-        done = subprocess.run(args, env=env, capture_output=True, text=True,
-                              preexec_fn=(lambda: os.sched_setaffinity(0, {0})) if one_core else None)  # fmt: skip
+        done = subprocess.run(
+            args,
+            env=env,
+            capture_output=True,
+            text=True,
+            preexec_fn=(lambda: os.sched_setaffinity(0, {0})) if one_core else None,
+        )
         wall = time.perf_counter() - started
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if done.returncode != 0:
@@ -36,9 +54,17 @@ def _run(frames: str, workers: int, gl_threads: int, one_core: bool) -> dict:
     # The first frame of each shard pays for simulating from tick 0 to it.
     firsts = [shard[0] for shard in split([r["frame"] for r in records], workers)]
     by_frame = {r["frame"]: r for r in records}
-    return {"workers": workers, "gl_threads": gl_threads, "one_core": one_core, "frames": count, "wall_s": wall,
-            "fps": count / wall, "cpu_s": cpu, "busy": cpu / wall / (1 if one_core else os.cpu_count()),
-            "resimulation_ms": max(by_frame[f]["sim_ms"] for f in firsts)}  # fmt: skip
+    return {
+        "workers": workers,
+        "gl_threads": gl_threads,
+        "one_core": one_core,
+        "frames": count,
+        "wall_s": wall,
+        "fps": count / wall,
+        "cpu_s": cpu,
+        "busy": cpu / wall / (1 if one_core else os.cpu_count()),
+        "resimulation_ms": max(by_frame[f]["sim_ms"] for f in firsts),
+    }
 
 
 def bench_workers(quick: bool) -> dict:
@@ -70,11 +96,16 @@ def workers_table(result: dict) -> list[str]:
     ]
     for r in rows:
         cores = "1 (pinned)" if r["one_core"] else str(result["cpus"])
-        lines.append(f"| {r['workers']} | {r['gl_threads']} | {cores} | {r['fps']:.1f} ({r['fps_min']:.1f} - {r['fps_max']:.1f}) | "
-                     f"{r['busy']:.0%} | {r['resimulation_ms']:.0f} |")  # fmt: skip
-    lines += ["", f"Best 2-worker setting ({two['gl_threads']} llvmpipe thread(s) each): {two['fps']:.1f} frames/s, "
-              f"{two['fps'] / (2 * base['fps']):.2f} x twice the pinned single worker's {base['fps']:.1f}; "
-              f"both cores {two['busy']:.0%} busy."]  # fmt: skip
+        lines.append(
+            f"| {r['workers']} | {r['gl_threads']} | {cores} | {r['fps']:.1f} ({r['fps_min']:.1f} - {r['fps_max']:.1f}) | "
+            f"{r['busy']:.0%} | {r['resimulation_ms']:.0f} |"
+        )
+    lines += [
+        "",
+        f"Best 2-worker setting ({two['gl_threads']} llvmpipe thread(s) each): {two['fps']:.1f} frames/s, "
+        f"{two['fps'] / (2 * base['fps']):.2f} x twice the pinned single worker's {base['fps']:.1f}; "
+        f"both cores {two['busy']:.0%} busy.",
+    ]
     return lines
 
 

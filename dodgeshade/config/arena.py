@@ -61,11 +61,15 @@ def parse_arena(text: str, path: str) -> Arena:
             where="key arena.map",
         )
     if len(lines) > MAX_MAP_ROWS:
-        raise ConfigError(f"the map has {len(lines)} rows; at most {MAX_MAP_ROWS} are allowed.", path=path, where="key arena.map")
+        raise ConfigError(
+            f"the map has {len(lines)} rows; at most {MAX_MAP_ROWS} are allowed.", path=path, where="key arena.map"
+        )
     columns = max(len(line) for line in lines)
     if columns > MAX_MAP_COLUMNS:
         raise ConfigError(
-            f"the map is {columns} columns wide; at most {MAX_MAP_COLUMNS} are allowed.", path=path, where="key arena.map"
+            f"the map is {columns} columns wide; at most {MAX_MAP_COLUMNS} are allowed.",
+            path=path,
+            where="key arena.map",
         )
     cells = tuple(line.ljust(columns) for line in lines)
     for r, line in enumerate(cells):

@@ -49,7 +49,9 @@ GAME = Table(
         "ticks": Int(1800, 1, MAX_TICKS, "length of a run when no input script or --ticks says otherwise"),
         "lives": Int(3, 1, 99, "lives at the start"),
         "invulnerable_s": Float(2.0, 0.0, 60.0, "invulnerability after losing a life, seconds"),
-        "blink_s": Float(0.1, 0.0, 10.0, "the invulnerable player is drawn on alternate intervals this long", lo_open=True),
+        "blink_s": Float(
+            0.1, 0.0, 10.0, "the invulnerable player is drawn on alternate intervals this long", lo_open=True
+        ),
         "difficulty_ramp": Float(0.01, 0.0, 10.0, "enemy speed factor gained per second of game time"),
         "difficulty_max": Float(2.0, 1.0, 10.0, "the enemy speed factor never exceeds this"),
     }
@@ -275,4 +277,3 @@ SCENE = Table(
         "render": RENDER,
     }
 )
-

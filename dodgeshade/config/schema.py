@@ -209,7 +209,9 @@ class TableMap(Spec):
         if not isinstance(value, dict):
             raise self.fail(key, path, "a table of named tables", value)
         if len(value) > self.max_len:
-            raise ConfigError(f"at most {self.max_len} entries are allowed, found {len(value)}.", path=path, where=f"key {key}")
+            raise ConfigError(
+                f"at most {self.max_len} entries are allowed, found {len(value)}.", path=path, where=f"key {key}"
+            )
         out = self.default_value()
         for name, sub in value.items():
             base = dict(self.defaults.get(name, {}))
@@ -229,7 +231,7 @@ def unknown_key(name: str, known, full_key: str, path: str) -> ConfigError:
     close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
     hint = f' Did you mean "{close[0]}"?' if close else ""
     options = ", ".join(sorted(known))
-    return ConfigError(f"unknown key \"{name}\" (known keys here: {options}).{hint}", path=path, where=f"key {full_key}")
+    return ConfigError(f'unknown key "{name}" (known keys here: {options}).{hint}', path=path, where=f"key {full_key}")
 
 
 @dataclass
@@ -282,7 +284,9 @@ def _describe(spec: Spec) -> tuple[str, str]:
     if isinstance(spec, Choice):
         return f'"{spec.default}"', ", ".join(spec.options)
     if isinstance(spec, Vec):
-        return "[" + ", ".join(f"{v:g}" for v in spec.default) + "]", f"{len(spec.default)} numbers in [{spec.lo:g}, {spec.hi:g}]"
+        return "[" + ", ".join(
+            f"{v:g}" for v in spec.default
+        ) + "]", f"{len(spec.default)} numbers in [{spec.lo:g}, {spec.hi:g}]"
     if isinstance(spec, Cell):
         return "next E cell", "[row, column], from 1"
     if isinstance(spec, Str):

@@ -8,8 +8,14 @@ update`) and `dodgeshade.testing.assert_frames_match` are thin layers over these
 
 __all__ = ["Comparison", "DiffResult", "FrameVerdict", "Gates", "compare", "diff_paths"]
 
-_HOMES = {"Comparison": "gates", "Gates": "gates", "compare": "gates",
-          "DiffResult": "run", "FrameVerdict": "run", "diff_paths": "run"}  # fmt: skip
+_HOMES = {
+    "Comparison": "gates",
+    "Gates": "gates",
+    "compare": "gates",
+    "DiffResult": "run",
+    "FrameVerdict": "run",
+    "diff_paths": "run",
+}
 
 
 def __getattr__(name):

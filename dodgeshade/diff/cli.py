@@ -32,15 +32,35 @@ class Fraction(click.ParamType):
 
 def gate_options(command):
     options = [
-        click.option("--threshold", type=click.IntRange(0, 255), default=DEFAULTS["threshold"], show_default=True,
-                     help="Counts: a pixel is over when its largest channel difference exceeds this."),
-        click.option("--max-fraction", type=Fraction(), default=DEFAULTS["max_fraction"], show_default=True,
-                     help='Largest share of over pixels, as a fraction (0.001) or a percentage ("0.1%").'),
-        click.option("--blob-limit", type=click.IntRange(1), default=DEFAULTS["blob_limit"], show_default=True,
-                     help="A connected blob of this many over pixels fails (16: a 4 x 4 sprite)."),
-        click.option("--hard-cap", type=click.IntRange(0, 255), default=DEFAULTS["hard_cap"], show_default=True,
-                     help="No pixel may differ by more than this many counts."),
-    ]  # fmt: skip
+        click.option(
+            "--threshold",
+            type=click.IntRange(0, 255),
+            default=DEFAULTS["threshold"],
+            show_default=True,
+            help="Counts: a pixel is over when its largest channel difference exceeds this.",
+        ),
+        click.option(
+            "--max-fraction",
+            type=Fraction(),
+            default=DEFAULTS["max_fraction"],
+            show_default=True,
+            help='Largest share of over pixels, as a fraction (0.001) or a percentage ("0.1%").',
+        ),
+        click.option(
+            "--blob-limit",
+            type=click.IntRange(1),
+            default=DEFAULTS["blob_limit"],
+            show_default=True,
+            help="A connected blob of this many over pixels fails (16: a 4 x 4 sprite).",
+        ),
+        click.option(
+            "--hard-cap",
+            type=click.IntRange(0, 255),
+            default=DEFAULTS["hard_cap"],
+            show_default=True,
+            help="No pixel may differ by more than this many counts.",
+        ),
+    ]
     for option in reversed(options):
         command = option(command)
     return command
@@ -57,31 +77,52 @@ def _gates(threshold, max_fraction, blob_limit, hard_cap):
 @click.argument("actual", metavar="ACTUAL")
 @click.option("--report", "report_dir", type=click.Path(file_okay=False), help="Write index.html and report.json here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON (what report.json holds).")
-@click.option("--markdown", "markdown_path", type=click.Path(dir_okay=False),
-              help="Also write a short markdown summary here (for a pull-request comment or $GITHUB_STEP_SUMMARY).")
+@click.option(
+    "--markdown",
+    "markdown_path",
+    type=click.Path(dir_okay=False),
+    help="Also write a short markdown summary here (for a pull-request comment or $GITHUB_STEP_SUMMARY).",
+)
 @gate_options
-@click.option("--report-limit", type=click.IntRange(1), default=50, show_default=True,
-              help="Frames shown with pictures in the report; the rest are listed.")  # fmt: skip
+@click.option(
+    "--report-limit",
+    type=click.IntRange(1),
+    default=50,
+    show_default=True,
+    help="Frames shown with pictures in the report; the rest are listed.",
+)
 @click.option("-v", "--verbose", is_flag=True, help="List every frame, not only those that fail.")
 @quiet_option
-def diff(expected, actual, report_dir, as_json, markdown_path, threshold, max_fraction, blob_limit, hard_cap, report_limit, verbose,
-         quiet):
+def diff(
+    expected,
+    actual,
+    report_dir,
+    as_json,
+    markdown_path,
+    threshold,
+    max_fraction,
+    blob_limit,
+    hard_cap,
+    report_limit,
+    verbose,
+    quiet,
+):
     """Compare frames with approved goldens: two PNG files, or two render output folders
     (frames matched by name). Exit 0 if every frame matches a golden, 1 if any differs, is
     missing or is new, 2 on bad input. The gates are in docs/goldens.md; a dodgeshade-gates.toml
     next to the goldens overrides them per test, with a reason."""
     from dodgeshade.diff.run import diff_paths
-    from dodgeshade.progress import reporter
-
     from dodgeshade.output_paths import check_apart, check_output_file, check_output_folder
+    from dodgeshade.progress import reporter
 
     if report_dir:
         check_output_folder(report_dir, "--report")
     if markdown_path:
         check_output_file(markdown_path, "--markdown")  # before the diff, which can take minutes
     check_apart({"EXPECTED": expected, "ACTUAL": actual}, {"--markdown": markdown_path}, {"--report": report_dir})
-    result = diff_paths(expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap),
-                        progress=reporter("diff", quiet))  # fmt: skip
+    result = diff_paths(
+        expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap), progress=reporter("diff", quiet)
+    )
     if report_dir:
         from dodgeshade.diff.report import write_report
 
@@ -107,25 +148,35 @@ def golden():
 @click.argument("golden_dir", metavar="GOLDEN_DIR")
 @click.argument("actual_dir", metavar="ACTUAL_DIR")
 @gate_options
-@click.option("--add-alternate", is_flag=True,
-              help="Approve a differing frame as a new alternate (NAME.altN.png) instead of replacing its closest golden.")
+@click.option(
+    "--add-alternate",
+    is_flag=True,
+    help="Approve a differing frame as a new alternate (NAME.altN.png) instead of replacing its closest golden.",
+)
 @click.option("--dry-run", is_flag=True, help="Say what would be copied; write nothing.")
 @quiet_option
 @json_option
-def update(golden_dir, actual_dir, threshold, max_fraction, blob_limit, hard_cap, add_alternate, dry_run, quiet, as_json):
+def update(
+    golden_dir, actual_dir, threshold, max_fraction, blob_limit, hard_cap, add_alternate, dry_run, quiet, as_json
+):
     """Copy the frames of ACTUAL_DIR that differ from their goldens, or have none, into
     GOLDEN_DIR (which must exist), and list the goldens no frame uses any more. Frames that
     pass the gates are left alone."""
     from dodgeshade.diff.goldens import apply_update, plan_update
-    from dodgeshade.progress import reporter
     from dodgeshade.output_paths import check_apart, check_output_folder
+    from dodgeshade.progress import reporter
 
     check_apart({"ACTUAL_DIR": actual_dir}, {}, {"GOLDEN_DIR": golden_dir})
     if not dry_run:
         check_output_folder(golden_dir, "GOLDEN_DIR")
 
-    plan = plan_update(golden_dir, actual_dir, _gates(threshold, max_fraction, blob_limit, hard_cap), add_alternate=add_alternate,
-                       progress=reporter("golden update: comparing", quiet))  # fmt: skip
+    plan = plan_update(
+        golden_dir,
+        actual_dir,
+        _gates(threshold, max_fraction, blob_limit, hard_cap),
+        add_alternate=add_alternate,
+        progress=reporter("golden update: comparing", quiet),
+    )
     if not dry_run:
         apply_update(plan)
     if as_json:

@@ -55,4 +55,8 @@ def render_environment(manifest: dict | None, problem: str | None = None) -> dic
 
 def fingerprint(expected: tuple, actual: tuple) -> dict:
     """`expected` and `actual` are (manifest, problem) pairs from folders.read_manifest."""
-    return {"diffed_on": diffing_machine(), "expected": render_environment(*expected), "actual": render_environment(*actual)}
+    return {
+        "diffed_on": diffing_machine(),
+        "expected": render_environment(*expected),
+        "actual": render_environment(*actual),
+    }

@@ -80,14 +80,20 @@ def _list_pngs(folder: Path) -> dict[str, Path]:
         stem = name[:-4]
         twin = folded.get(stem.casefold())
         if twin is not None:
-            raise UserError(f"holds both {twin.name} and {name}, names that differ only in case; a frame is matched "
-                            "by name, so keep one of them.", path=folder)  # fmt: skip
+            raise UserError(
+                f"holds both {twin.name} and {name}, names that differ only in case; a frame is matched "
+                "by name, so keep one of them.",
+                path=folder,
+            )
         folded[stem.casefold()] = entry
         found[stem] = entry
     both = sorted(stem for stem in found if stem.casefold() in arrays)
     if both:
-        raise UserError(f"holds both {both[0]}.png and {both[0]}.npy; it is not clear which is the frame. Keep PNG "
-                        "frames and .npy arrays in separate folders.", path=folder)  # fmt: skip
+        raise UserError(
+            f"holds both {both[0]}.png and {both[0]}.npy; it is not clear which is the frame. Keep PNG "
+            "frames and .npy arrays in separate folders.",
+            path=folder,
+        )
     return dict(sorted(found.items(), key=lambda item: natural_key(item[0])))
 
 
@@ -130,8 +136,10 @@ def group_goldens(pngs: dict[str, Path]) -> dict[str, list[Path]]:
     for stem, path in pngs.items():
         frame, n = split_alternate(stem)
         groups.setdefault(frame, []).append((n, path))
-    return {frame: [p for _, p in sorted(v, key=lambda item: item[0])]
-            for frame, v in sorted(groups.items(), key=lambda item: natural_key(item[0]))}  # fmt: skip
+    return {
+        frame: [p for _, p in sorted(v, key=lambda item: item[0])]
+        for frame, v in sorted(groups.items(), key=lambda item: natural_key(item[0]))
+    }
 
 
 def alternates_of(png: Path) -> list[Path]:
@@ -140,6 +148,9 @@ def alternates_of(png: Path) -> list[Path]:
     if n:
         return [png]  # an alternate named on its own is compared on its own
     siblings = _list_pngs(png.parent) if png.parent.is_dir() else {}
-    alternates = sorted((split_alternate(stem)[1], path) for stem, path in siblings.items()
-                        if split_alternate(stem)[0] == frame and split_alternate(stem)[1])  # fmt: skip
+    alternates = sorted(
+        (split_alternate(stem)[1], path)
+        for stem, path in siblings.items()
+        if split_alternate(stem)[0] == frame and split_alternate(stem)[1]
+    )
     return [png] + [path for _, path in alternates]

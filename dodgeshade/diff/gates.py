@@ -26,17 +26,19 @@ GATE_KEYS = ("threshold", "max_fraction", "blob_limit", "hard_cap")
 def parse_fraction(value) -> float:
     """A fraction from a number (0.001) or a percentage string ("0.1%"); ValueError otherwise."""
     if isinstance(value, bool):
-        raise ValueError(f"expected a fraction such as 0.001 or a percentage such as \"0.1%\", found {value!r}")
+        raise ValueError(f'expected a fraction such as 0.001 or a percentage such as "0.1%", found {value!r}')
     if isinstance(value, str):
         text = value.strip()
         try:
             number = float(text[:-1]) / 100 if text.endswith("%") else float(text)
         except ValueError:
-            raise ValueError(f"expected a fraction such as 0.001 or a percentage such as \"0.1%\", found {value!r}") from None
+            raise ValueError(
+                f'expected a fraction such as 0.001 or a percentage such as "0.1%", found {value!r}'
+            ) from None
     elif isinstance(value, (int, float)):
         number = float(value)
     else:
-        raise ValueError(f"expected a fraction such as 0.001 or a percentage such as \"0.1%\", found {value!r}")
+        raise ValueError(f'expected a fraction such as 0.001 or a percentage such as "0.1%", found {value!r}')
     if not (0.0 <= number <= 1.0) or math.isnan(number):
         raise ValueError(f"expected a fraction from 0 to 1 (0% to 100%), found {value!r}")
     return number
@@ -133,7 +135,9 @@ class Comparison:
 def compare(expected: np.ndarray, actual: np.ndarray, gates: Gates = Gates(), *, flip: bool = True) -> Comparison:
     """Judge `actual` against `expected` (same size, uint8 RGB or RGBA)."""
     if expected.shape[:2] != actual.shape[:2]:
-        raise ValueError(f"sizes differ: {expected.shape[1]}x{expected.shape[0]} and {actual.shape[1]}x{actual.shape[0]}")
+        raise ValueError(
+            f"sizes differ: {expected.shape[1]}x{expected.shape[0]} and {actual.shape[1]}x{actual.shape[0]}"
+        )
     expected, actual = align_channels(expected, actual)
     height, width = expected.shape[:2]
     total = width * height
@@ -190,8 +194,20 @@ def compare(expected: np.ndarray, actual: np.ndarray, gates: Gates = Gates(), *,
 
 
 def identical_comparison(width: int, height: int, gates: Gates) -> Comparison:
-    values = {"max_error": 0, "mean_error": 0.0, "rmse": 0.0, "psnr_db": None, "ssim": 1.0, "flip": None,
-              "changed_pixels": 0, "over_pixels": 0, "over_fraction": 0.0, "largest_blob_pixels": 0}  # fmt: skip
-    results = tuple(GateResult(g, True, 0, getattr(gates, k), "identical pixels")
-                    for g, k in (("fraction", "max_fraction"), ("blob", "blob_limit"), ("hard_cap", "hard_cap")))  # fmt: skip
+    values = {
+        "max_error": 0,
+        "mean_error": 0.0,
+        "rmse": 0.0,
+        "psnr_db": None,
+        "ssim": 1.0,
+        "flip": None,
+        "changed_pixels": 0,
+        "over_pixels": 0,
+        "over_fraction": 0.0,
+        "largest_blob_pixels": 0,
+    }
+    results = tuple(
+        GateResult(g, True, 0, getattr(gates, k), "identical pixels")
+        for g, k in (("fraction", "max_fraction"), ("blob", "blob_limit"), ("hard_cap", "hard_cap"))
+    )
     return Comparison(width, height, True, gates, results, values, None, None)

@@ -36,31 +36,42 @@ class UpdatePlan:
 
     def as_dict(self, *, dry_run: bool) -> dict:
         """What was (or, with dry_run, would be) copied, as JSON."""
+
         def copy(c: Copy) -> dict:
             return {"name": c.verdict.name, "source": str(c.source), "destination": str(c.destination), "why": c.why}
 
         return {
-            "golden_dir": str(self.result.expected), "actual_dir": str(self.result.actual), "dry_run": dry_run,
-            "replaced": [copy(c) for c in self.replaced], "added": [copy(c) for c in self.added],
-            "kept": sum(1 for f in self.result.frames if f.ok), "unused": [str(p) for p in self.unused],
+            "golden_dir": str(self.result.expected),
+            "actual_dir": str(self.result.actual),
+            "dry_run": dry_run,
+            "replaced": [copy(c) for c in self.replaced],
+            "added": [copy(c) for c in self.added],
+            "kept": sum(1 for f in self.result.frames if f.ok),
+            "unused": [str(p) for p in self.unused],
             "gates": self.result.gates.as_dict(),
-        }  # fmt: skip
+        }
 
     def lines(self, *, dry_run: bool) -> list[str]:
         verb = {"replace": "would replace" if dry_run else "replaced", "add": "would add" if dry_run else "added"}
         out = [f"{verb['replace']} {shown(c.destination)} with {shown(c.source)} ({c.why})" for c in self.replaced]
         out += [f"{verb['add']} {shown(c.destination)} ({c.why})" for c in self.added]
         if self.unused:
-            out.append(f"{len(self.unused)} golden{'s' if len(self.unused) != 1 else ''} that no frame of "
-                       f"{shown(self.result.actual)} uses any more (delete them if they are obsolete):")  # fmt: skip
+            out.append(
+                f"{len(self.unused)} golden{'s' if len(self.unused) != 1 else ''} that no frame of "
+                f"{shown(self.result.actual)} uses any more (delete them if they are obsolete):"
+            )
             out += [f"  {shown(p)}" for p in self.unused]
         kept = sum(1 for f in self.result.frames if f.ok)
-        out.append(f"{len(self.replaced)} replaced, {len(self.added)} added, {kept} kept (identical or within tolerance), "
-                   f"{len(self.unused)} unused.{' Nothing was written (--dry-run).' if dry_run else ''}")  # fmt: skip
+        out.append(
+            f"{len(self.replaced)} replaced, {len(self.added)} added, {kept} kept (identical or within tolerance), "
+            f"{len(self.unused)} unused.{' Nothing was written (--dry-run).' if dry_run else ''}"
+        )
         return out
 
 
-def plan_update(golden_dir, actual_dir, gates: Gates = Gates(), *, add_alternate: bool = False, progress=None) -> UpdatePlan:
+def plan_update(
+    golden_dir, actual_dir, gates: Gates = Gates(), *, add_alternate: bool = False, progress=None
+) -> UpdatePlan:
     """What `golden update` would do; every frame it would copy has been decoded (no corrupt golden)."""
     golden_dir, actual_dir = Path(golden_dir), Path(actual_dir)
     if not golden_dir.is_dir():

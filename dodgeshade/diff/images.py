@@ -47,7 +47,9 @@ def decode_png(path: Path, data: bytes | None = None) -> np.ndarray:
         data = read_bytes(path)
     width, height = png_size(path, data)
     if width * height > MAX_PIXELS:
-        raise UserError(f"is {width} x {height} pixels; frames of more than {MAX_PIXELS:,} pixels are refused.", path=path)
+        raise UserError(
+            f"is {width} x {height} pixels; frames of more than {MAX_PIXELS:,} pixels are refused.", path=path
+        )
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # our own limit applies

@@ -82,7 +82,12 @@ def ssim(a: np.ndarray, b: np.ndarray, changed: np.ndarray | None = None) -> flo
     r = SSIM_RADIUS
     # Pixels within r of a change (the only ones below 1) need their whole window, r further out.
     inner = (max(rows[0] - r, 0), min(rows[-1] + r + 1, h), max(cols[0] - r, 0), min(cols[-1] + r + 1, w))
-    outer = (max(rows[0] - 2 * r, 0), min(rows[-1] + 2 * r + 1, h), max(cols[0] - 2 * r, 0), min(cols[-1] + 2 * r + 1, w))
+    outer = (
+        max(rows[0] - 2 * r, 0),
+        min(rows[-1] + 2 * r + 1, h),
+        max(cols[0] - 2 * r, 0),
+        min(cols[-1] + 2 * r + 1, w),
+    )
     crop = np.s_[outer[0] : outer[1], outer[2] : outer[3]]
     local = ssim_map(luma(a[crop]), luma(b[crop]))
     near = local[inner[0] - outer[0] : inner[1] - outer[0], inner[2] - outer[2] : inner[3] - outer[2]]

@@ -82,7 +82,9 @@ def parse_overrides(table: dict, path: Path) -> Overrides:
     unknown = [key for key in table if key not in ("gates", "frame")]
     if unknown:
         raise UserError(
-            f"expected only a [gates] table and [frame.NAME] tables, found {unknown[0]!r}.", path=path, where=f"key {unknown[0]}"
+            f"expected only a [gates] table and [frame.NAME] tables, found {unknown[0]!r}.",
+            path=path,
+            where=f"key {unknown[0]}",
         )
     folder = None
     if "gates" in table:
@@ -94,9 +96,7 @@ def parse_overrides(table: dict, path: Path) -> Overrides:
     for name, entry in frame_tables.items():
         section = f"[frame.{_toml_key(name)}]"
         if name.lower().endswith(".png"):
-            raise UserError(
-                f"name the frame without .png: [frame.{_toml_key(name[:-4])}].", path=path, where=section
-            )
+            raise UserError(f"name the frame without .png: [frame.{_toml_key(name[:-4])}].", path=path, where=section)
         frames[name] = _override(entry, section, path)
     return Overrides(path, folder, frames)
 
@@ -107,7 +107,9 @@ def _override(entry, section: str, path: Path) -> Override:
     reason = entry.get("reason")
     if reason is None:
         raise UserError(
-            'an override must carry a reason: add reason = "why this test needs looser gates".', path=path, where=section
+            'an override must carry a reason: add reason = "why this test needs looser gates".',
+            path=path,
+            where=section,
         )
     if not isinstance(reason, str) or not reason.strip():
         raise UserError(f"expected reason to be a sentence saying why, found {reason!r}.", path=path, where=section)
@@ -117,7 +119,9 @@ def _override(entry, section: str, path: Path) -> Override:
             continue
         if key not in GATE_KEYS:
             raise UserError(
-                f"{key!r} is not a gate; expected one of {', '.join(GATE_KEYS)} (and reason).", path=path, where=f"{section} {key}"
+                f"{key!r} is not a gate; expected one of {', '.join(GATE_KEYS)} (and reason).",
+                path=path,
+                where=f"{section} {key}",
             )
         try:
             changes[key] = check_gate_value(key, value)

@@ -15,9 +15,9 @@ from dodgeshade.diff.blobs import largest_blob
 from dodgeshade.diff.gates import percent
 from dodgeshade.diff.images import align_channels, decode_png, read_bytes
 from dodgeshade.diff.metrics import abs_difference, pixel_delta
-from dodgeshade.render.encode import encode_png
 from dodgeshade.diff.run import DiffResult, FrameVerdict, shown
 from dodgeshade.errors import UserError
+from dodgeshade.render.encode import encode_png
 
 HTML_NAME = "index.html"
 JSON_NAME = "report.json"
@@ -101,31 +101,53 @@ def _overrides_html(result: DiffResult) -> str:
     for override in [result.overrides.folder, *result.overrides.frames.values()]:
         if override is not None:
             changes = ", ".join(f"{k} = {v}" for k, v in override.changes.items())
-            rows.append(f"<tr><td><code>{e(override.section)}</code></td><td>{e(changes)}</td><td>{e(override.reason)}</td></tr>")
+            rows.append(
+                f"<tr><td><code>{e(override.section)}</code></td><td>{e(changes)}</td><td>{e(override.reason)}</td></tr>"
+            )
     if not rows:
         return ""
-    return (f"<p>Overrides from <code>{e(result.overrides.path)}</code>:</p><table><tr><th>section</th><th>gates</th>"
-            f"<th>reason</th></tr>{''.join(rows)}</table>")  # fmt: skip
+    return (
+        f"<p>Overrides from <code>{e(result.overrides.path)}</code>:</p><table><tr><th>section</th><th>gates</th>"
+        f"<th>reason</th></tr>{''.join(rows)}</table>"
+    )
 
 
 def _frame_html(index: int, frame: FrameVerdict, environment: dict) -> str:
-    head = (f'<section class="frame" id="frame-{index}"><h2>{e(frame.name)} '
-            f'<span class="status {frame.status}">{e(frame.status.replace("_", " "))}</span></h2>'
-            f"<p>{e(frame.message())}</p>")  # fmt: skip
+    head = (
+        f'<section class="frame" id="frame-{index}"><h2>{e(frame.name)} '
+        f'<span class="status {frame.status}">{e(frame.status.replace("_", " "))}</span></h2>'
+        f"<p>{e(frame.message())}</p>"
+    )
     body = []
     if frame.status == "new":
-        body.append('<div class="pictures">' + _figure(read_bytes(frame.actual), f"actual (no golden): {shown(frame.actual)}") + "</div>")
+        body.append(
+            '<div class="pictures">'
+            + _figure(read_bytes(frame.actual), f"actual (no golden): {shown(frame.actual)}")
+            + "</div>"
+        )
     elif frame.status == "missing":
-        body.append('<div class="pictures">' + _figure(read_bytes(frame.golden), f"golden (no actual frame): {shown(frame.golden)}") + "</div>")
+        body.append(
+            '<div class="pictures">'
+            + _figure(read_bytes(frame.golden), f"golden (no actual frame): {shown(frame.golden)}")
+            + "</div>"
+        )
     elif frame.comparison is None:  # goldens of another size (golden update's view)
-        body.append('<div class="pictures">' + _figure(read_bytes(frame.golden), f"expected: {shown(frame.golden)}")
-                    + _figure(read_bytes(frame.actual), f"actual: {shown(frame.actual)}") + "</div>")  # fmt: skip
+        body.append(
+            '<div class="pictures">'
+            + _figure(read_bytes(frame.golden), f"expected: {shown(frame.golden)}")
+            + _figure(read_bytes(frame.actual), f"actual: {shown(frame.actual)}")
+            + "</div>"
+        )
     else:
         body.append(_pictures(frame))
         body.append(_gates_table(frame))
         body.append(_metrics_table(frame))
     if frame.overrides:
-        body.append("<p>Overrides in force: " + "; ".join(f"<code>{e(o.section)}</code> ({e(o.reason)})" for o in frame.overrides) + "</p>")
+        body.append(
+            "<p>Overrides in force: "
+            + "; ".join(f"<code>{e(o.section)}</code> ({e(o.reason)})" for o in frame.overrides)
+            + "</p>"
+        )
     body.append(f"<p>Environment: {e(_fingerprint_line(environment))}</p>")
     return head + "".join(body) + "</section>"
 
@@ -194,8 +216,10 @@ def _fingerprint_line(environment: dict) -> str:
         return ", ".join(str(b) for b in bits if b) or "manifest without platform or GL"
 
     d = environment.get("diffed_on", {})
-    return (f"actual rendered with {side(environment.get('actual'))}; goldens with {side(environment.get('expected'))}; "
-            f"diffed on {d.get('system')}, Python {d.get('python')}")  # fmt: skip
+    return (
+        f"actual rendered with {side(environment.get('actual'))}; goldens with {side(environment.get('expected'))}; "
+        f"diffed on {d.get('system')}, Python {d.get('python')}"
+    )
 
 
 def _environment_html(environment: dict) -> str:
@@ -218,4 +242,3 @@ def _flatten(d: dict, prefix: str = ""):
             yield from _flatten(value, f"{prefix}{key}.")
         else:
             yield f"{prefix}{key}", value
-

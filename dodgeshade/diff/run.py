@@ -4,7 +4,6 @@ gates in force for it; the verdicts, their one-line wording and their JSON form.
 from __future__ import annotations
 
 import sys
-
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,23 +43,33 @@ class FrameVerdict:
     def message(self) -> str:
         """What `diff` says about this frame, in one line."""
         name = shown(self.name)
-        alt = f" (matched the alternate {shown(self.golden.name)})" if self.golden and self.goldens and self.golden != self.goldens[0] else ""
+        alt = (
+            f" (matched the alternate {shown(self.golden.name)})"
+            if self.golden and self.goldens and self.golden != self.goldens[0]
+            else ""
+        )
         if self.status == "identical":
             return f"{name}: identical{alt}"
         if self.status == "missing":
             return f"{name}: MISSING: {shown(self.note)} (its golden is {shown(self.goldens[0])})"
         if self.status == "new":
-            return (f"{name}: NEW: {shown(self.note)} for {shown(self.actual)}; if the frame is right, "
-                    "approve it with `dodgeshade golden update GOLDEN_DIR ACTUAL_DIR`")  # fmt: skip
+            return (
+                f"{name}: NEW: {shown(self.note)} for {shown(self.actual)}; if the frame is right, "
+                "approve it with `dodgeshade golden update GOLDEN_DIR ACTUAL_DIR`"
+            )
         if self.note:
             return f"{name}: DIFFERS: {self.note}"
         c = self.comparison
         m = c.metrics
-        figures = (f"max error {m['max_error']}, {percent(m['over_fraction'])} over {c.gates.threshold} counts, "
-                   f"largest blob {m['largest_blob_pixels']} px, RMSE {m['rmse']:.3g}, SSIM {m['ssim']:.4f}")  # fmt: skip
+        figures = (
+            f"max error {m['max_error']}, {percent(m['over_fraction'])} over {c.gates.threshold} counts, "
+            f"largest blob {m['largest_blob_pixels']} px, RMSE {m['rmse']:.3g}, SSIM {m['ssim']:.4f}"
+        )
         if self.status == "within_tolerance":
             return f"{name}: within tolerance{alt}: {figures}"
-        against = f" from {shown(self.golden.name)}" + (f" (closest of {len(self.goldens)} goldens)" if len(self.goldens) > 1 else "")
+        against = f" from {shown(self.golden.name)}" + (
+            f" (closest of {len(self.goldens)} goldens)" if len(self.goldens) > 1 else ""
+        )
         failed = "; ".join(f"{r.gate} gate failed: {r.why}" for r in c.failed)
         return f"{name}: DIFFERS{against}: {failed} ({figures})"
 
@@ -109,24 +118,34 @@ class DiffResult:
     def summary(self) -> str:
         c = self.counts()
         n = len(self.frames)
-        text = (f"{n} frame{'s' if n != 1 else ''}: {c['identical']} identical, {c['within_tolerance']} within tolerance, "
-                f"{c['differ']} differ, {c['missing']} missing, {c['new']} new.")  # fmt: skip
+        text = (
+            f"{n} frame{'s' if n != 1 else ''}: {c['identical']} identical, {c['within_tolerance']} within tolerance, "
+            f"{c['differ']} differ, {c['missing']} missing, {c['new']} new."
+        )
         return text + (" OK: every frame matches a golden." if self.ok else " FAILED: differences found.")
 
     def lines(self, verbose: bool = False) -> list[str]:
         """What `diff` prints (the report path is added by whoever wrote the report)."""
-        out = [f"diff {shown(self.expected)} (expected) with {shown(self.actual)} (actual); gates: {self.gates.describe()}"]
+        out = [
+            f"diff {shown(self.expected)} (expected) with {shown(self.actual)} (actual); gates: {self.gates.describe()}"
+        ]
         if self.overrides.path is not None:
             for override in [self.overrides.folder, *self.overrides.frames.values()]:
                 if override is not None:
                     changes = ", ".join(f"{k} = {v}" for k, v in override.changes.items())
-                    out.append(f"override {shown(override.section)} from {shown(self.overrides.path)}: {changes} "
-                               f"(reason: {shown(override.reason)})")  # fmt: skip
+                    out.append(
+                        f"override {shown(override.section)} from {shown(self.overrides.path)}: {changes} "
+                        f"(reason: {shown(override.reason)})"
+                    )
         for side, path in (("actual", self.actual), ("expected", self.expected)):
             if (self.environment.get(side) or {}).get("complete") is False:
-                out.append(f"note: the manifest of {shown(path)} says its render is not complete (it stopped early or is still running)")
+                out.append(
+                    f"note: the manifest of {shown(path)} says its render is not complete (it stopped early or is still running)"
+                )
         for name in self.unused_overrides():
-            out.append(f"note: {shown(self.overrides.path)} has an override for {shown(name)}, which is not a frame of this diff")
+            out.append(
+                f"note: {shown(self.overrides.path)} has an override for {shown(name)}, which is not a frame of this diff"
+            )
         for frame in self.frames:
             if verbose or frame.status not in PASSING:
                 out.append(frame.message())
@@ -153,8 +172,16 @@ class DiffResult:
         }
 
 
-def diff_paths(expected, actual, gates: Gates = Gates(), *, size_mismatch: str = "error", flip: bool = True,
-               allow_empty_goldens: bool = True, progress=None) -> DiffResult:  # fmt: skip
+def diff_paths(
+    expected,
+    actual,
+    gates: Gates = Gates(),
+    *,
+    size_mismatch: str = "error",
+    flip: bool = True,
+    allow_empty_goldens: bool = True,
+    progress=None,
+) -> DiffResult:
     """Compare EXPECTED with ACTUAL: two PNG files, or two folders (render output or plain PNGs).
 
     `size_mismatch="error"` refuses frames of another size than their goldens (a UserError);
@@ -167,8 +194,9 @@ def diff_paths(expected, actual, gates: Gates = Gates(), *, size_mismatch: str =
         if not path.exists():
             raise UserError(f"does not exist; the {role} side must be a PNG file or a render output folder.", path=path)
         if not path.is_file() and not path.is_dir():
-            raise UserError(f"is {special_kind(path)}; the {role} side must be a PNG file or a render output folder.",
-                            path=path)  # fmt: skip
+            raise UserError(
+                f"is {special_kind(path)}; the {role} side must be a PNG file or a render output folder.", path=path
+            )
     if expected.is_file() and actual.is_file():
         return _diff_files(expected, actual, gates, size_mismatch, flip, fingerprint)
     if expected.is_dir() and actual.is_dir():
@@ -201,20 +229,27 @@ def _diff_folders(expected, actual, gates, size_mismatch, flip, fingerprint, all
     goldens = folders.group_goldens(golden_folder.pngs)
     names = sorted(set(goldens) | set(actual_folder.pngs), key=folders.natural_key)
     if not names:
-        raise UserError(f"nothing to compare: neither {golden_folder.frames_dir} (expected) nor "
-                        f"{actual_folder.frames_dir} (actual) holds a frame PNG. A diff never passes on nothing; "
-                        "check the step that should have written the frames.")  # fmt: skip
+        raise UserError(
+            f"nothing to compare: neither {golden_folder.frames_dir} (expected) nor "
+            f"{actual_folder.frames_dir} (actual) holds a frame PNG. A diff never passes on nothing; "
+            "check the step that should have written the frames."
+        )
     verdicts = []
     bar = progress(len(names)) if progress else None
     try:
         for name in names:
-            verdicts.append(_folder_verdict(name, goldens, actual_folder, golden_folder, overrides, gates, size_mismatch, flip))
+            verdicts.append(
+                _folder_verdict(name, goldens, actual_folder, golden_folder, overrides, gates, size_mismatch, flip)
+            )
             if bar is not None:
                 bar.update(len(verdicts))
     finally:
         if bar is not None:
             bar.close(failed=sys.exc_info()[0] is not None)
-    env = fingerprint((golden_folder.manifest, golden_folder.manifest_problem), (actual_folder.manifest, actual_folder.manifest_problem))
+    env = fingerprint(
+        (golden_folder.manifest, golden_folder.manifest_problem),
+        (actual_folder.manifest, actual_folder.manifest_problem),
+    )
     return DiffResult(expected, actual, "folders", gates, verdicts, overrides, env, golden_folder, actual_folder)
 
 
@@ -223,19 +258,34 @@ def _folder_verdict(name, goldens, actual_folder, golden_folder, overrides, gate
     frame_gates, applied = overrides.for_frame(name, gates)
     actual_png = actual_folder.pngs.get(name)
     if actual_png is None:
-        verdict = FrameVerdict(name, "missing", goldens[name], None, goldens[name][0], frame_gates,
-                               note=f"no {name}.png in {actual_folder.frames_dir}")  # fmt: skip
+        verdict = FrameVerdict(
+            name,
+            "missing",
+            goldens[name],
+            None,
+            goldens[name][0],
+            frame_gates,
+            note=f"no {name}.png in {actual_folder.frames_dir}",
+        )
     elif name not in goldens:
-        verdict = FrameVerdict(name, "new", [], actual_png, None, frame_gates,
-                               note=f"no golden {name}.png in {golden_folder.frames_dir}")  # fmt: skip
+        verdict = FrameVerdict(
+            name, "new", [], actual_png, None, frame_gates, note=f"no golden {name}.png in {golden_folder.frames_dir}"
+        )
     else:
         verdict = compare_frame(name, goldens[name], actual_png, frame_gates, size_mismatch=size_mismatch, flip=flip)
     verdict.overrides = applied
     return verdict
 
 
-def compare_frame(name: str, goldens: list[Path], actual: Path, gates: Gates = Gates(), *,
-                  size_mismatch: str = "error", flip: bool = True) -> FrameVerdict:  # fmt: skip
+def compare_frame(
+    name: str,
+    goldens: list[Path],
+    actual: Path,
+    gates: Gates = Gates(),
+    *,
+    size_mismatch: str = "error",
+    flip: bool = True,
+) -> FrameVerdict:
     """One frame against its approved goldens: it passes if it matches any of them."""
     actual_bytes = read_bytes(actual)
     width, height = png_size(actual, actual_bytes)
@@ -253,12 +303,21 @@ def compare_frame(name: str, goldens: list[Path], actual: Path, gates: Gates = G
                 )
             continue
         if data == actual_bytes:  # equal bytes: equal pixels, nothing to decode
-            return FrameVerdict(name, "identical", goldens, actual, golden, gates, comparison=identical_comparison(width, height, gates))
+            return FrameVerdict(
+                name, "identical", goldens, actual, golden, gates, comparison=identical_comparison(width, height, gates)
+            )
         candidates.append((golden, data))
     if not candidates:
         sizes = ", ".join(sorted({"%d x %d" % png_size(g, read_bytes(g)) for g in goldens}))
-        return FrameVerdict(name, "differ", goldens, actual, goldens[0], gates,
-                            note=f"{width} x {height} pixels, its goldens are {sizes}")  # fmt: skip
+        return FrameVerdict(
+            name,
+            "differ",
+            goldens,
+            actual,
+            goldens[0],
+            gates,
+            note=f"{width} x {height} pixels, its goldens are {sizes}",
+        )
     actual_pixels = decode_png(actual, actual_bytes)
     best = None
     for golden, data in candidates:

@@ -52,8 +52,14 @@ def draw_box(image: np.ndarray, box: tuple[int, int, int, int], colour, margin: 
             image[rows, right] = colour
 
 
-def worst_region(delta: np.ndarray, over: np.ndarray, blob: Blob | None, worst: tuple[int, int] | None,
-                 size: int = 32, largest: int = 128) -> tuple[int, int, int, int]:  # fmt: skip
+def worst_region(
+    delta: np.ndarray,
+    over: np.ndarray,
+    blob: Blob | None,
+    worst: tuple[int, int] | None,
+    size: int = 32,
+    largest: int = 128,
+) -> tuple[int, int, int, int]:
     """A square (x0, y0, x1, y1 exclusive) around the largest blob when it fits in `largest`
     pixels, else around the largest over-threshold difference in the blob's box, else around
     the worst pixel."""

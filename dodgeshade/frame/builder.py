@@ -100,7 +100,12 @@ class FrameBuilder:
             model = translate_yaw_scale(s.px, 0.0, s.pz, s.facing_x, s.facing_z)[None]
             draws.append(Draw(self.player_mesh, actor, model, (self.player_material,)))
         for mesh, (indices, materials) in self.enemy_groups.items():
-            models = np.stack([translate_yaw_scale(s.enemies[i].x, 0.0, s.enemies[i].z, s.enemies[i].hx, s.enemies[i].hz) for i in indices])
+            models = np.stack(
+                [
+                    translate_yaw_scale(s.enemies[i].x, 0.0, s.enemies[i].z, s.enemies[i].hx, s.enemies[i].hz)
+                    for i in indices
+                ]
+            )
             draws.append(Draw(mesh, actor, models, tuple(materials)))
         if s.items:
             draws.append(self._items_draw(s))

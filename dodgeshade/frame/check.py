@@ -29,8 +29,10 @@ def _finite(value, what: str, frame) -> np.ndarray:
     if bad.any():
         where = tuple(int(i) for i in np.argwhere(bad)[0])
         found = array[where] if where else array
-        raise FrameError(f"frame {frame.index}: found {found} in {what}, at index {list(where)}; NaN and infinity "
-                         "cannot be drawn, every number of a frame must be finite.")  # fmt: skip
+        raise FrameError(
+            f"frame {frame.index}: found {found} in {what}, at index {list(where)}; NaN and infinity "
+            "cannot be drawn, every number of a frame must be finite."
+        )
     return array
 
 
@@ -44,9 +46,11 @@ def _invertible(matrices: np.ndarray, what: str, frame) -> None:
     bad = ~(size < MAX_CONDITION * det)
     if bad.any():
         k = int(np.argmax(bad))
-        raise FrameError(f"frame {frame.index}: {what.format(k=k + 1)} is singular or nearly (det of its upper 3x3 "
-                         f"{det[k]:.3g} against a size of {size[k] ** (1 / 3):.3g}); normals need an invertible "
-                         "transform, so scale every axis by a non-zero amount.")  # fmt: skip
+        raise FrameError(
+            f"frame {frame.index}: {what.format(k=k + 1)} is singular or nearly (det of its upper 3x3 "
+            f"{det[k]:.3g} against a size of {size[k] ** (1 / 3):.3g}); normals need an invertible "
+            "transform, so scale every axis by a non-zero amount."
+        )
 
 
 @lru_cache(maxsize=1024)
@@ -70,20 +74,29 @@ def check_frame(frame) -> None:
     view = _finite(frame.view, "the view matrix", frame)
     _finite(frame.projection, "the projection matrix", frame)
     _invertible(view, "the view matrix", frame)
-    scalars = [("the ambient light", frame.ambient), ("the background colour", frame.background),
-               ("the wobble phase", frame.wobble_phase), ("the directional light's direction", frame.directional.direction),
-               ("the directional light's colour", frame.directional.color)]  # fmt: skip
+    scalars = [
+        ("the ambient light", frame.ambient),
+        ("the background colour", frame.background),
+        ("the wobble phase", frame.wobble_phase),
+        ("the directional light's direction", frame.directional.direction),
+        ("the directional light's colour", frame.directional.color),
+    ]
     for i, light in enumerate(frame.points, start=1):
-        scalars += [(f"point light {i}'s position", light.position), (f"point light {i}'s colour", light.color),
-                    (f"point light {i}'s attenuation", light.attenuation)]  # fmt: skip
+        scalars += [
+            (f"point light {i}'s position", light.position),
+            (f"point light {i}'s colour", light.color),
+            (f"point light {i}'s attenuation", light.attenuation),
+        ]
     if not np.isfinite(np.hstack([np.ravel(v) for _, v in scalars]).astype(np.float64)).all():
         for what, value in scalars:  # name the first culprit
             _finite(value, what, frame)
     for i, light in enumerate(frame.points, start=1):
         kc, kl, kq = light.attenuation
         if not (kc > 0 and kl >= 0 and kq >= 0):
-            raise FrameError(f"frame {frame.index}: point light {i}'s attenuation (kc, kl, kq) = ({kc:g}, {kl:g}, {kq:g}); "
-                             "kc must be greater than 0 and kl, kq at least 0, so that it stays finite at every distance.")  # fmt: skip
+            raise FrameError(
+                f"frame {frame.index}: point light {i}'s attenuation (kc, kl, kq) = ({kc:g}, {kl:g}, {kq:g}); "
+                "kc must be greater than 0 and kl, kq at least 0, so that it stays finite at every distance."
+            )
     for d, draw in enumerate(frame.draws, start=1):
         name = f"draw {d} (mesh {draw.mesh!r})"
         if draw.method not in METHODS:
@@ -92,8 +105,10 @@ def check_frame(frame) -> None:
             )
         models = _finite(draw.models, f"the model matrices of {name}", frame)
         if models.ndim != 3 or models.shape[1:] != (4, 4) or len(draw.materials) != len(models):
-            raise FrameError(f"frame {frame.index}: {name} has model matrices of shape {models.shape} and "
-                             f"{len(draw.materials)} materials; expected (n, 4, 4) and n.")  # fmt: skip
+            raise FrameError(
+                f"frame {frame.index}: {name} has model matrices of shape {models.shape} and "
+                f"{len(draw.materials)} materials; expected (n, 4, 4) and n."
+            )
         _finite(draw.wobble, f"{name}'s wobble", frame)
         _invertible(view @ models, f"{name}, instance {{k}}: the model-view matrix", frame)
         for k, material in enumerate(draw.materials, start=1):

@@ -95,7 +95,9 @@ def split_program_key(key: str) -> tuple[str, str]:
 
 
 def draw_order(draws) -> list[Draw]:
-    return sorted(draws, key=lambda d: (PROGRAM_ORDER[d.method], d.mesh == "floor", d.normal_map or "", d.color_map or ""))
+    return sorted(
+        draws, key=lambda d: (PROGRAM_ORDER[d.method], d.mesh == "floor", d.normal_map or "", d.color_map or "")
+    )
 
 
 def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -129,12 +131,14 @@ def look_at(eye, target, up) -> np.ndarray:
     s = _unit(s)
     u = _cross(s, f)
     back = (-f[0], -f[1], -f[2])
-    return np.array([
-        [s[0], s[1], s[2], -_dot(s, eye)],
-        [u[0], u[1], u[2], -_dot(u, eye)],
-        [back[0], back[1], back[2], -_dot(back, eye)],
-        [0.0, 0.0, 0.0, 1.0],
-    ])  # fmt: skip
+    return np.array(
+        [
+            [s[0], s[1], s[2], -_dot(s, eye)],
+            [u[0], u[1], u[2], -_dot(u, eye)],
+            [back[0], back[1], back[2], -_dot(back, eye)],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 # Below this sine of the angle between the view and `up`, cross(f, up) has lost most of its

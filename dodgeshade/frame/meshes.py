@@ -103,8 +103,9 @@ def flat_variant(part: SubMesh) -> SubMesh:
     n_face = unit(n_face, fallback)
     normals = np.repeat(n_face, 3, axis=0)
     tangents = part.tangents[corners].copy()
-    tangents[:, :3] = unit(tangents[:, :3] - normals * np.sum(normals * tangents[:, :3], axis=1, keepdims=True),
-                           frame_from_normal(normals))  # fmt: skip
+    tangents[:, :3] = unit(
+        tangents[:, :3] - normals * np.sum(normals * tangents[:, :3], axis=1, keepdims=True), frame_from_normal(normals)
+    )
     return SubMesh(
         name=part.name,
         positions=part.positions[corners],
@@ -150,9 +151,12 @@ def check_obj_numbers(path: Path) -> None:
             as_float32 = values.astype(np.float32)
         if not np.all(np.isfinite(as_float32)):
             found = line.decode("utf-8", "replace").strip()[:60]
-            raise AssetError(f"has a {what} that is not a finite float32 number ({found!r}); every coordinate "
-                             "must be finite and within float32 range (about 3.4e38).", path=path,
-                             where=f"line {number}")  # fmt: skip
+            raise AssetError(
+                f"has a {what} that is not a finite float32 number ({found!r}); every coordinate "
+                "must be finite and within float32 range (about 3.4e38).",
+                path=path,
+                where=f"line {number}",
+            )
 
 
 def load_obj(path: Path, name: str) -> MeshData:
@@ -172,7 +176,9 @@ def load_obj(path: Path, name: str) -> MeshData:
             continue
         vertices = np.asarray(geometry.vertices, dtype=np.float64)
         if len(vertices) > MAX_MESH_VERTICES:
-            raise AssetError(f"has {len(vertices)} vertices in {part_name!r}; at most {MAX_MESH_VERTICES} are allowed.", path=path)
+            raise AssetError(
+                f"has {len(vertices)} vertices in {part_name!r}; at most {MAX_MESH_VERTICES} are allowed.", path=path
+            )
         if not np.all(np.isfinite(vertices)):
             raise AssetError(f"has vertices that are not finite numbers in {part_name!r}.", path=path)
         uv = getattr(geometry.visual, "uv", None)

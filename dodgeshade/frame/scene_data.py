@@ -26,11 +26,13 @@ GL_TO_CV = np.diag([1.0, -1.0, -1.0, 1.0])  # GL eye space (-z forward, y up) to
 def intrinsics(projection: np.ndarray, width: int, height: int) -> np.ndarray:
     """The OpenCV K of a GL perspective projection at width x height pixels."""
     p = projection
-    return np.array([
-        [p[0, 0] * width / 2.0, 0.0, width * (1.0 - p[0, 2]) / 2.0 - 0.5],
-        [0.0, p[1, 1] * height / 2.0, height * (1.0 + p[1, 2]) / 2.0 - 0.5],
-        [0.0, 0.0, 1.0],
-    ])  # fmt: skip
+    return np.array(
+        [
+            [p[0, 0] * width / 2.0, 0.0, width * (1.0 - p[0, 2]) / 2.0 - 0.5],
+            [0.0, p[1, 1] * height / 2.0, height * (1.0 + p[1, 2]) / 2.0 - 0.5],
+            [0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def clip_planes(projection: np.ndarray) -> tuple[float, float]:
@@ -54,8 +56,12 @@ def mesh_center(mesh) -> np.ndarray:
 
 def _actor(x: float, z: float, hx: float, hz: float, center: np.ndarray, visible: bool) -> dict:
     model = translate_yaw_scale(x, 0.0, z, hx, hz)
-    return {"position": [x, 0.0, z], "center": _list(model[:3, :3] @ center + model[:3, 3]), "heading": [hx, 0.0, hz],
-            "visible": visible}  # fmt: skip
+    return {
+        "position": [x, 0.0, z],
+        "center": _list(model[:3, :3] @ center + model[:3, 3]),
+        "heading": [hx, 0.0, hz],
+        "visible": visible,
+    }
 
 
 def _list(values) -> list:
@@ -66,23 +72,30 @@ def _rows(matrix: np.ndarray) -> list[list[float]]:
     return [_list(row) for row in matrix]
 
 
-def scene_record(frame: Frame, state, centers: dict[str, np.ndarray], player_drawn: bool, enemy_meshes: list[str],
-                 player_mesh: str) -> dict:  # fmt: skip
+def scene_record(
+    frame: Frame, state, centers: dict[str, np.ndarray], player_drawn: bool, enemy_meshes: list[str], player_mesh: str
+) -> dict:
     """The frame's camera, lights and actors (see the module's docstring)."""
     K = intrinsics(frame.projection, frame.width, frame.height)
     near, far = clip_planes(frame.projection)
     eye_gl = np.linalg.inv(frame.view)[:3, 3]
     return {
-        "width": frame.width, "height": frame.height,
-        "K": _rows(K), "world_to_camera": _rows(GL_TO_CV @ frame.view), "camera_position": _list(eye_gl),
-        "near": near, "far": far, "view_gl": _rows(frame.view), "projection_gl": _rows(frame.projection),
+        "width": frame.width,
+        "height": frame.height,
+        "K": _rows(K),
+        "world_to_camera": _rows(GL_TO_CV @ frame.view),
+        "camera_position": _list(eye_gl),
+        "near": near,
+        "far": far,
+        "view_gl": _rows(frame.view),
+        "projection_gl": _rows(frame.projection),
         "lights": {
             "directional": {"direction": _list(frame.directional.direction), "color": _list(frame.directional.color)},
             "points": [{"position": _list(p.position), "color": _list(p.color)} for p in frame.points],
         },
         "player": _actor(state.px, state.pz, state.facing_x, state.facing_z, centers[player_mesh], player_drawn),
         "enemies": [_actor(e.x, e.z, e.hx, e.hz, centers[mesh], True) for e, mesh in zip(state.enemies, enemy_meshes)],
-    }  # fmt: skip
+    }
 
 
 class SceneRecorder:

@@ -115,7 +115,9 @@ def stored_levels(image: np.ndarray, texture_filter: str) -> list[np.ndarray]:
     key = (hashlib.sha256(image.tobytes()).hexdigest(), image.shape, image.dtype.str, texture_filter)
     if key not in _STORED:
         dtype, scale = STORAGE[texture_filter]
-        levels = [_store(image[::-1], _unit, dtype, scale)] + [_store(level, _same, dtype, scale) for level in _levels(image)]
+        levels = [_store(image[::-1], _unit, dtype, scale)] + [
+            _store(level, _same, dtype, scale) for level in _levels(image)
+        ]
         for level in levels:
             level.setflags(write=False)
         if len(_STORED) >= 8:

@@ -46,8 +46,13 @@ class Autopilot:
 
     def snapshot(self) -> dict:
         """Everything the bot remembers (its distance fields are only a cache)."""
-        return {"rng": [self.rng.state, self.rng.inc], "wander_ticks": self.wander_ticks, "wander_keys": self.wander_keys,
-                "last": list(self._last), "still": self._still}  # fmt: skip
+        return {
+            "rng": [self.rng.state, self.rng.inc],
+            "wander_ticks": self.wander_ticks,
+            "wander_keys": self.wander_keys,
+            "last": list(self._last),
+            "still": self._still,
+        }
 
     def restore(self, snapshot: dict) -> None:
         self.rng = Pcg32.from_state(*snapshot["rng"])
@@ -110,8 +115,10 @@ class Autopilot:
         p = self.p
         ahead = LOOKAHEAD_TICKS
         step = p.player_step * ahead
-        futures = [(e.x + e.hx * ep.step * ahead, e.z + e.hz * ep.step * ahead, e.x, e.z)
-                   for e, ep in zip(s.enemies, p.enemies)]  # fmt: skip
+        futures = [
+            (e.x + e.hx * ep.step * ahead, e.z + e.hz * ep.step * ahead, e.x, e.z)
+            for e, ep in zip(s.enemies, p.enemies)
+        ]
         best_keys, best_score = 0, None
         for keys in CANDIDATES:
             dx, dz = move_direction(keys)

@@ -22,18 +22,18 @@ from __future__ import annotations
 
 import difflib
 import io
-from array import array
-from bisect import bisect_left
 import json
 import re
+from array import array
+from bisect import bisect_left
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from dodgeshade.atomic import AtomicTextFile
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import ScriptError
-from dodgeshade.userfiles import open_user_file
 from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
+from dodgeshade.userfiles import open_user_file
 
 MAGIC = "dodgeshade-inputs"
 FORMAT_VERSION = 1
@@ -168,10 +168,11 @@ def _complete_lines(lines, path: str):
     for number, line in enumerate(lines, start=1):
         if not line.endswith("\n"):
             raise _fail(
-                path, number,
+                path,
+                number,
                 "the last line has no newline at its end, so the file looks truncated (was the recording "
                 "interrupted?); remove the partial line or record the script again.",
-            )  # fmt: skip
+            )
         yield number, line[:-1]
 
 
@@ -183,10 +184,18 @@ def parse_lines(lines, path: str) -> InputScript:
         raise ScriptError(f"is empty; an input script starts with the line '{MAGIC} {FORMAT_VERSION}'.", path=path)
     first = first_line[1].split()
     if len(first) != 2 or first[0] != MAGIC:
-        raise _fail(path, 1, f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', "
-                             f"found {first_line[1][:60]!r}.")  # fmt: skip
+        raise _fail(
+            path,
+            1,
+            f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', "
+            f"found {first_line[1][:60]!r}.",
+        )
     if first[1] != str(FORMAT_VERSION):
-        raise _fail(path, 1, f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version {FORMAT_VERSION}.")
+        raise _fail(
+            path,
+            1,
+            f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version {FORMAT_VERSION}.",
+        )
     header: dict[str, tuple[str, int]] = {}
     body_start = None
     for number, line in numbered:
@@ -199,7 +208,9 @@ def parse_lines(lines, path: str) -> InputScript:
         if key not in REQUIRED + OPTIONAL:
             close = difflib.get_close_matches(key, REQUIRED + OPTIONAL, n=1)
             hint = f' Did you mean "{close[0]}"?' if close else ""
-            raise _fail(path, number, f"unknown header key {key!r}; the header keys are {', '.join(REQUIRED + OPTIONAL)}.{hint}")
+            raise _fail(
+                path, number, f"unknown header key {key!r}; the header keys are {', '.join(REQUIRED + OPTIONAL)}.{hint}"
+            )
         if key in header:
             raise _fail(path, number, f"header key {key!r} is given twice (first on line {header[key][1]}).")
         header[key] = (value.strip(), number)
@@ -215,10 +226,15 @@ def parse_lines(lines, path: str) -> InputScript:
     ticks = _header_int(path, header, "ticks", 0, MAX_TICKS)
     every = _header_int(path, header, "checkpoint_every", 0, MAX_TICKS)
     script = InputScript(
-        path=path, config_sha256=sha, seed=seed, ticks=ticks, checkpoint_every=every,
-        config_path=header.get("config_path", (None,))[0], source=header.get("source", (None,))[0],
+        path=path,
+        config_sha256=sha,
+        seed=seed,
+        ticks=ticks,
+        checkpoint_every=every,
+        config_path=header.get("config_path", (None,))[0],
+        source=header.get("source", (None,))[0],
         config_json=header.get("config_json", (None,))[0],
-    )  # fmt: skip
+    )
     _parse_body(script, numbered, body_start, path)
     return script
 
@@ -241,22 +257,44 @@ def _parse_body(script: InputScript, numbered, body_start: int, path: str) -> No
             raise _fail(path, number, f"a line starts with its tick (an integer), found {words[0][:40]!r}.")
         tick = int(words[0])
         if tick < last_tick:
-            raise _fail(path, number, f"tick {tick} comes after tick {last_tick} (line {last_line}); lines must be in tick order.")
+            raise _fail(
+                path,
+                number,
+                f"tick {tick} comes after tick {last_tick} (line {last_line}); lines must be in tick order.",
+            )
         if len(words) < 2:
-            raise _fail(path, number, f"tick {tick} has no event; expected key events ({', '.join(EVENT_WORDS)}) or 'check HASH'.")
+            raise _fail(
+                path,
+                number,
+                f"tick {tick} has no event; expected key events ({', '.join(EVENT_WORDS)}) or 'check HASH'.",
+            )
         if words[1] == "check":
             if tick > script.ticks:
-                raise _fail(path, number, f"checkpoint at tick {tick} is past the script's length (ticks {script.ticks}).")
+                raise _fail(
+                    path, number, f"checkpoint at tick {tick} is past the script's length (ticks {script.ticks})."
+                )
             if len(words) != 3 or not HASH_RE.match(words[2]):
                 found = " ".join(words[2:])[:50]
-                raise _fail(path, number, f"a checkpoint is 'TICK check HASH' with a state hash of 32 hex digits, found {found!r}.")
+                raise _fail(
+                    path,
+                    number,
+                    f"a checkpoint is 'TICK check HASH' with a state hash of 32 hex digits, found {found!r}.",
+                )
             if tick in script.checkpoints:
-                raise _fail(path, number, f"tick {tick} has a second checkpoint (the first is on line {script.checkpoint_lines[tick]}).")
+                raise _fail(
+                    path,
+                    number,
+                    f"tick {tick} has a second checkpoint (the first is on line {script.checkpoint_lines[tick]}).",
+                )
             script.checkpoints[tick] = words[2]
             script.checkpoint_lines[tick] = number
         else:
             if tick >= script.ticks:
-                raise _fail(path, number, f"an event at tick {tick} is past the script's last step (ticks {script.ticks} covers 0 to {script.ticks - 1}).")
+                raise _fail(
+                    path,
+                    number,
+                    f"an event at tick {tick} is past the script's last step (ticks {script.ticks} covers 0 to {script.ticks - 1}).",
+                )
             events = TickEvents(line=number)
             for word in words[1:]:
                 _add_event(events, word, path, number)
@@ -278,19 +316,33 @@ def _add_event(events: TickEvents, word: str, path: str, number: int) -> None:
     close = difflib.get_close_matches(word, EVENT_WORDS, n=1)
     hint = f' Did you mean "{close[0]}"?' if close else ""
     raise _fail(
-        path, number,
+        path,
+        number,
         f"unknown key event {word!r}; expected +KEY or -KEY for up, down, left, right, or a toggle f, p, c, space.{hint}",
-    )  # fmt: skip
+    )
 
 
 TICKS_DIGITS = 10  # the header's tick count is zero-padded, so a live recorder can rewrite it in place
 
 
-def header_text(*, config_sha256: str, seed: int, ticks: int, checkpoint_every: int, config_path: str | None = None,
-                source: str | None = None, config_json: str | None = None) -> str:  # fmt: skip
+def header_text(
+    *,
+    config_sha256: str,
+    seed: int,
+    ticks: int,
+    checkpoint_every: int,
+    config_path: str | None = None,
+    source: str | None = None,
+    config_json: str | None = None,
+) -> str:
     """The header of a script, through its "---" line."""
-    lines = [f"{MAGIC} {FORMAT_VERSION}", f"config_sha256 {config_sha256}", f"seed {seed}",
-             f"ticks {ticks:0{TICKS_DIGITS}d}", f"checkpoint_every {checkpoint_every}"]  # fmt: skip
+    lines = [
+        f"{MAGIC} {FORMAT_VERSION}",
+        f"config_sha256 {config_sha256}",
+        f"seed {seed}",
+        f"ticks {ticks:0{TICKS_DIGITS}d}",
+        f"checkpoint_every {checkpoint_every}",
+    ]
     for key, value in (("config_path", config_path), ("source", source), ("config_json", config_json)):
         if value is not None:
             lines.append(f"{key} {value}")

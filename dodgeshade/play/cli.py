@@ -17,17 +17,27 @@ SIGNAL_STOPS = {signal.SIGINT: "interrupt", signal.SIGTERM: "terminate"}
 
 @click.command()
 @click.argument("config_path", metavar="CONFIG")
-@click.option("--record", type=click.Path(dir_okay=False), help="Record what is played as an input script (written as it goes).")
+@click.option(
+    "--record", type=click.Path(dir_okay=False), help="Record what is played as an input script (written as it goes)."
+)
 @size_option("Width x height of the frame in pixels (default: render.width x render.height).")
 @shading_option
 @platform_option
 @click.option("--samples", type=click.IntRange(1, 16), help="Multisamples per pixel (default: render.samples).")
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Seed (default: game.seed).")
-@click.option("--checkpoint-every", default=60, show_default=True, type=click.IntRange(1), help="Checkpoint spacing of --record.")
-@click.option("--ticks", type=click.IntRange(1, MAX_TICKS), help="Stop after this many ticks (default: play until Esc).")
-@click.option("--screenshot", type=click.Path(dir_okay=False), help="On exit, save the window showing the final state, as PNG.")
+@click.option(
+    "--checkpoint-every", default=60, show_default=True, type=click.IntRange(1), help="Checkpoint spacing of --record."
+)
+@click.option(
+    "--ticks", type=click.IntRange(1, MAX_TICKS), help="Stop after this many ticks (default: play until Esc)."
+)
+@click.option(
+    "--screenshot", type=click.Path(dir_okay=False), help="On exit, save the window showing the final state, as PNG."
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def play(config_path, record, size, shading, platform_name, samples, seed, checkpoint_every, ticks, screenshot, as_json):
+def play(
+    config_path, record, size, shading, platform_name, samples, seed, checkpoint_every, ticks, screenshot, as_json
+):
     """Play the game in a window, in real time; with --record, write the inputs as a replayable script.
 
     Keys: arrows or WASD move, f flat shading, p party mode, c camera, space pause, Esc quit.
@@ -37,7 +47,7 @@ def play(config_path, record, size, shading, platform_name, samples, seed, check
     require_display()  # before anything is loaded, started or written
     from dodgeshade.config import load_config
     from dodgeshade.play.recorder import LiveRecorder
-    from dodgeshade.play.render_worker import RenderProcess, RendererGone
+    from dodgeshade.play.render_worker import RendererGone, RenderProcess
     from dodgeshade.play.session import PlaySession
     from dodgeshade.play.window import WINDOW_TITLE, PlayWindow, run_window
     from dodgeshade.render.framebuffer import check_size
@@ -57,10 +67,15 @@ def play(config_path, record, size, shading, platform_name, samples, seed, check
     recorder = None
     if record:
         recorder = LiveRecorder(
-            record, config_sha256=config.sha256, seed=config["game"]["seed"] if seed is None else seed,
-            checkpoint_every=checkpoint_every, flush_every=max(1, math.ceil(tick_rate / 2)),
-            config_path=config.path, source="play", config_json=config.canonical_json(),
-        )  # fmt: skip
+            record,
+            config_sha256=config.sha256,
+            seed=config["game"]["seed"] if seed is None else seed,
+            checkpoint_every=checkpoint_every,
+            flush_every=max(1, math.ceil(tick_rate / 2)),
+            config_path=config.path,
+            source="play",
+            config_json=config.canonical_json(),
+        )
     session = PlaySession(config, seed, recorder, max_ticks=ticks)
     renderer = window = None
     previous = {}
@@ -73,8 +88,15 @@ def play(config_path, record, size, shading, platform_name, samples, seed, check
 
         previous = {signum: signal.signal(signum, stop) for signum in SIGNAL_STOPS}
         try:
-            result = run_window(session, renderer, window, tick_rate=tick_rate, shading=shading,
-                                recording=recorder is not None, screenshot=screenshot)  # fmt: skip
+            result = run_window(
+                session,
+                renderer,
+                window,
+                tick_rate=tick_rate,
+                shading=shading,
+                recording=recorder is not None,
+                screenshot=screenshot,
+            )
         except RendererGone as exc:
             saved = f" The recording {record} is complete up to tick {session.state.tick}." if record else ""
             raise UserError(f"{exc}{saved}") from None
@@ -100,12 +122,24 @@ def _report(config, session, result, final_hash, record, screenshot, tick_rate, 
 
     s = session.state
     summary = {
-        "config": config.path, "seed": session.game.seed, "ticks": s.tick, "score": s.score, "lives": s.lives,
-        "game_over": s.game_over, "shading": "flat" if s.flat else "normal", "party": s.party,
-        "camera": CAMERA_NAMES[s.camera_mode], "state_hash": final_hash, "stop": result.stop,
-        "seconds": round(result.seconds, 3), "frames_shown": result.frames_shown, "ticks_dropped": result.ticks_dropped,
-        "platform": result.platform, "record": record, "screenshot": result.screenshot,
-    }  # fmt: skip
+        "config": config.path,
+        "seed": session.game.seed,
+        "ticks": s.tick,
+        "score": s.score,
+        "lives": s.lives,
+        "game_over": s.game_over,
+        "shading": "flat" if s.flat else "normal",
+        "party": s.party,
+        "camera": CAMERA_NAMES[s.camera_mode],
+        "state_hash": final_hash,
+        "stop": result.stop,
+        "seconds": round(result.seconds, 3),
+        "frames_shown": result.frames_shown,
+        "ticks_dropped": result.ticks_dropped,
+        "platform": result.platform,
+        "record": record,
+        "screenshot": result.screenshot,
+    }
     if as_json:
         click.echo(json.dumps(summary, indent=2))
         return
@@ -119,8 +153,10 @@ def _report(config, session, result, final_hash, record, screenshot, tick_rate, 
         f"camera {summary['camera']}.\nfinal state hash {final_hash}"
     )
     if record:
-        click.echo(f"recorded the inputs to {record} (replay: dodgeshade verify {record}; "
-                   f"dodgeshade render {config.path} --inputs {record} --out DIR)")  # fmt: skip
+        click.echo(
+            f"recorded the inputs to {record} (replay: dodgeshade verify {record}; "
+            f"dodgeshade render {config.path} --inputs {record} --out DIR)"
+        )
     if result.screenshot:
         click.echo(f"saved the window to {result.screenshot}")
     elif screenshot:

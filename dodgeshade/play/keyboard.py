@@ -21,12 +21,19 @@ from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
 
 # pyglet's key symbol names (pyglet.window.key.symbol_string) -> game key.
 BINDINGS = {
-    "UP": "up", "W": "up",
-    "DOWN": "down", "S": "down",
-    "LEFT": "left", "A": "left",
-    "RIGHT": "right", "D": "right",
-    "F": "f", "P": "p", "C": "c", "SPACE": "space",
-}  # fmt: skip
+    "UP": "up",
+    "W": "up",
+    "DOWN": "down",
+    "S": "down",
+    "LEFT": "left",
+    "A": "left",
+    "RIGHT": "right",
+    "D": "right",
+    "F": "f",
+    "P": "p",
+    "C": "c",
+    "SPACE": "space",
+}
 QUIT_KEYS = {"ESCAPE"}
 
 

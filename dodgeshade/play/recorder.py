@@ -25,16 +25,33 @@ from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import TICKS_DIGITS, checkpoint_line, event_line, header_text
 from dodgeshade.sim.state import GameState, state_hash
 
+
 class LiveRecorder:
-    def __init__(self, path: str | Path, *, config_sha256: str, seed: int, checkpoint_every: int, flush_every: int,
-                 config_path: str | None = None, source: str | None = "play", config_json: str | None = None):  # fmt: skip
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        config_sha256: str,
+        seed: int,
+        checkpoint_every: int,
+        flush_every: int,
+        config_path: str | None = None,
+        source: str | None = "play",
+        config_json: str | None = None,
+    ):
         if checkpoint_every < 1 or flush_every < 1:
             raise ValueError("checkpoint_every and flush_every must be at least 1")
         self.path = Path(path)
         self.checkpoint_every = checkpoint_every
         self.flush_every = flush_every
-        self._header = dict(config_sha256=config_sha256, seed=seed, checkpoint_every=checkpoint_every,
-                            config_path=config_path, source=source, config_json=config_json)  # fmt: skip
+        self._header = dict(
+            config_sha256=config_sha256,
+            seed=seed,
+            checkpoint_every=checkpoint_every,
+            config_path=config_path,
+            source=source,
+            config_json=config_json,
+        )
         # Byte offset of the tick count's digits (the header is ASCII up to there).
         self._ticks_offset = len(header_text(**self._header, ticks=0).split("\nticks ")[0]) + len("\nticks ")
         self._lines: list[str] = []

@@ -102,9 +102,9 @@ def _start(config_path, width, height, shading, platform_name, samples):
     chosen = select_platform(platform_name)  # before anything imports OpenGL
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.render.framebuffer import check_size
     from dodgeshade.frame.scene import instance_capacities, load_resources
+    from dodgeshade.render.framebuffer import check_size
+    from dodgeshade.render.gl_renderer import GLRenderer
 
     config = load_config(config_path)
     check_size(width, height, samples)
@@ -112,8 +112,15 @@ def _start(config_path, width, height, shading, platform_name, samples):
     builder = FrameBuilder(config, resources, width, height, shading)
     # The player may press f at any moment, so flat is compiled too (no program after the first frame).
     methods = builder.methods(flat_possible=True)
-    renderer = GLRenderer(resources, width, height, samples=samples, platform=chosen, methods=methods,
-                          capacities=instance_capacities(config, resources))  # fmt: skip
+    renderer = GLRenderer(
+        resources,
+        width,
+        height,
+        samples=samples,
+        platform=chosen,
+        methods=methods,
+        capacities=instance_capacities(config, resources),
+    )
     ready = {"platform": chosen, "gl": renderer.gl_info, "config_sha256": config.sha256, "programs": sorted(methods)}
     return renderer, builder, ready
 
@@ -136,15 +143,26 @@ class RenderProcess:
     """Starts the child and keeps at most one render request in flight: the window offers
     the latest state whenever the child is idle, so frames drop but never queue up."""
 
-    def __init__(self, config_path: str, width: int, height: int, shading: str, platform: str, samples: int,
-                 config_sha256: str):  # fmt: skip
+    def __init__(
+        self, config_path: str, width: int, height: int, shading: str, platform: str, samples: int, config_sha256: str
+    ):
         self.width, self.height = width, height
         self.config_path, self.config_sha256 = str(config_path), config_sha256
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "dodgeshade.play.render_worker", str(config_path), str(width), str(height), shading,
-             platform, str(samples)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "dodgeshade.play.render_worker",
+                str(config_path),
+                str(width),
+                str(height),
+                shading,
+                platform,
+                str(samples),
+            ],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+        )
         self.messages: queue.Queue = queue.Queue()
         self.ready: dict | None = None
         self.busy = False
@@ -167,8 +185,10 @@ class RenderProcess:
         if kind == b"R":
             ready = json.loads(payload)
             if ready["config_sha256"] != self.config_sha256:  # the file changed in between
-                raise RendererGone(f"{self.config_path} changed while the game started (the renderer read another "
-                                   "config); play it again.")  # fmt: skip
+                raise RendererGone(
+                    f"{self.config_path} changed while the game started (the renderer read another "
+                    "config); play it again."
+                )
             self.ready = ready
         elif kind == b"E":
             error = json.loads(payload)

@@ -13,8 +13,13 @@ from dodgeshade.sim.state import GameState, state_hash
 
 
 class PlaySession:
-    def __init__(self, config: SceneConfig, seed: int | None = None, recorder: LiveRecorder | None = None,
-                 max_ticks: int | None = None):  # fmt: skip
+    def __init__(
+        self,
+        config: SceneConfig,
+        seed: int | None = None,
+        recorder: LiveRecorder | None = None,
+        max_ticks: int | None = None,
+    ):
         self.game = Game(config, seed)
         self.keyboard = Keyboard()
         self.recorder = recorder

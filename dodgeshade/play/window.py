@@ -55,8 +55,14 @@ def connect_display():
     try:
         return module.get_display()
     except Exception as exc:  # pyglet's NoSuchDisplayException, or the X library failing to load
-        why = "no X server answers there" if type(exc).__name__ == "NoSuchDisplayException" else f"{type(exc).__name__}: {exc}"
-        raise UserError(f"cannot connect to the display {os.environ.get('DISPLAY')!r}: {why}. {HEADLESS_HINT}") from None
+        why = (
+            "no X server answers there"
+            if type(exc).__name__ == "NoSuchDisplayException"
+            else f"{type(exc).__name__}: {exc}"
+        )
+        raise UserError(
+            f"cannot connect to the display {os.environ.get('DISPLAY')!r}: {why}. {HEADLESS_HINT}"
+        ) from None
 
 
 @dataclass
@@ -114,9 +120,12 @@ class PlayWindow:
                 f"{HEADLESS_HINT}"
             ) from None
         self.window.push_handlers(
-            on_key_press=self._on_key_press, on_key_release=self._on_key_release,
-            on_close=self._on_close, on_deactivate=self._on_deactivate, on_draw=lambda: None,
-        )  # fmt: skip
+            on_key_press=self._on_key_press,
+            on_key_release=self._on_key_release,
+            on_close=self._on_close,
+            on_deactivate=self._on_deactivate,
+            on_draw=lambda: None,
+        )
         self._key = pyglet.window.key
         self._image = pyglet.image
         self.texture = pyglet.image.Texture.create(width, height, min_filter=gl.GL_NEAREST, mag_filter=gl.GL_NEAREST)
@@ -217,8 +226,16 @@ class PlayWindow:
             pass
 
 
-def run_window(session: PlaySession, renderer: RenderProcess, window: PlayWindow, *, tick_rate: int, shading: str,
-               recording: bool, screenshot: str | None = None) -> WindowResult:  # fmt: skip
+def run_window(
+    session: PlaySession,
+    renderer: RenderProcess,
+    window: PlayWindow,
+    *,
+    tick_rate: int,
+    shading: str,
+    recording: bool,
+    screenshot: str | None = None,
+) -> WindowResult:
     """Play until Esc, the window is closed, --ticks is reached or `window.stop` is set from
     outside (a signal). The caller finishes the session (the recording) whatever happens."""
     result = WindowResult()

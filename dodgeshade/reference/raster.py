@@ -77,7 +77,9 @@ def barycentrics(minv: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 # The clip planes in llvmpipe's order (Mesa's draw module, which clips against the viewport
 # itself: llvmpipe has no guard band): dp = plane . (x, y, z, w) >= 0 is inside.
-CLIP_PLANES = np.array([[-1, 0, 0, 1], [1, 0, 0, 1], [0, -1, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1], [0, 0, -1, 1]], dtype=np.float64)
+CLIP_PLANES = np.array(
+    [[-1, 0, 0, 1], [1, 0, 0, 1], [0, -1, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1], [0, 0, -1, 1]], dtype=np.float64
+)
 
 
 def _clip_polygon(vertices: np.ndarray, planes: list[int]) -> list[np.ndarray]:
@@ -167,7 +169,7 @@ def rasterise(ids: np.ndarray, v: np.ndarray, width: int, height: int, probes=PR
         bw, bh = int(key >> 20), int(key & ((1 << 20) - 1))
         step = max(1, CHUNK // (bw * bh * len(offsets)))
         for start in range(0, len(members), step):
-            m = members[start:start + step]
+            m = members[start : start + step]
             px = lo[m, 0, None, None] + np.arange(bw)[None, None, :]  # (T, 1, bw)
             py = lo[m, 1, None, None] + np.arange(bh)[None, :, None]  # (T, bh, 1)
             valid = (px <= hi[m, 0, None, None]) & (py <= hi[m, 1, None, None])  # (T, bh, bw)
@@ -177,8 +179,14 @@ def rasterise(ids: np.ndarray, v: np.ndarray, width: int, height: int, probes=PR
             for k in range(3):
                 a, b = v[m, k], v[m, (k + 1) % 3]
                 shape = (-1, 1, 1, 1)
-                covered &= _edge_inside(a[:, 0].reshape(shape), a[:, 1].reshape(shape),
-                                        b[:, 0].reshape(shape), b[:, 1].reshape(shape), sx, sy)  # fmt: skip
+                covered &= _edge_inside(
+                    a[:, 0].reshape(shape),
+                    a[:, 1].reshape(shape),
+                    b[:, 0].reshape(shape),
+                    b[:, 1].reshape(shape),
+                    sx,
+                    sy,
+                )
             t, j, i, p = np.nonzero(covered)
             out[0].append(ids[m][t])
             out[1].append(lo[m[t], 0] + i)

@@ -14,9 +14,9 @@ import numpy as np
 
 from dodgeshade.errors import UserError
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix
+from dodgeshade.frame.scene import SceneResources
 from dodgeshade.reference import raster, shading
 from dodgeshade.reference.textures import level_of_detail, sampler_levels, trilinear
-from dodgeshade.frame.scene import SceneResources
 
 SAMPLE_COUNTS = (1, 4)
 TAU = 6.283185307179586
@@ -77,8 +77,10 @@ class ReferenceRenderer:
 
     def __init__(self, resources: SceneResources, samples: int = 1, model: shading.Model | None = None):
         if samples not in SAMPLE_COUNTS:
-            raise UserError(f"{samples} samples per pixel: the reference renderer emulates 1 or 4 (llvmpipe's counts); "
-                            "pass --samples 1 or 4, or set render.samples to one of them.")  # fmt: skip
+            raise UserError(
+                f"{samples} samples per pixel: the reference renderer emulates 1 or 4 (llvmpipe's counts); "
+                "pass --samples 1 or 4, or set render.samples to one of them."
+            )
         self.resources = resources
         self.samples = samples
         self.model = model
@@ -95,8 +97,9 @@ class ReferenceRenderer:
         model = self.model or shading.MODELS[frame.lighting]
         lights = shading.EyeLights.of(frame)
         batches, clip, front = self._vertex_stage(frame, lights, model)
-        tris = raster.Triangles(np.concatenate(clip) if clip else np.zeros((0, 3, 4)),
-                                np.concatenate(front) if front else np.zeros(0, bool))  # fmt: skip
+        tris = raster.Triangles(
+            np.concatenate(clip) if clip else np.zeros((0, 3, 4)), np.concatenate(front) if front else np.zeros(0, bool)
+        )
         owner = np.repeat(np.arange(len(batches)), [len(b.tris) for b in batches]).astype(np.int64)
         local = np.concatenate([np.arange(len(b.tris)) for b in batches]) if batches else np.zeros(0, np.int64)
         minv = raster.interpolation_matrices(tris.clip, frame.width, frame.height)
@@ -109,8 +112,9 @@ class ReferenceRenderer:
         stored = to_unorm8(sample_exact)
         color = resolve(stored) if self.samples > 1 else stored[..., 0, :]
         edges = (seen != seen[..., :1]).any(axis=-1)
-        return ReferenceImage(color[::-1].copy(), sample_exact.mean(axis=-2)[::-1].copy(), edges[::-1].copy(),
-                              seen[::-1].copy())  # fmt: skip
+        return ReferenceImage(
+            color[::-1].copy(), sample_exact.mean(axis=-2)[::-1].copy(), edges[::-1].copy(), seen[::-1].copy()
+        )
 
     def _vertex_stage(self, frame: Frame, lights, model):
         """Per sub-mesh, instance and draw, in GL's drawing order (draws by program and
@@ -126,7 +130,9 @@ class ReferenceRenderer:
                 chosen = np.nonzero(sign == orientation)[0]
                 for part in mesh.parts:
                     for k in chosen:
-                        vertex = self._vertex_outputs(frame, lights, model, draw, part, mv[k], nm[k], sign[k], draw.materials[k])
+                        vertex = self._vertex_outputs(
+                            frame, lights, model, draw, part, mv[k], nm[k], sign[k], draw.materials[k]
+                        )
                         batches.append(Batch(draw.method, part.indices, vertex, draw.materials[k], draw, nm[k]))
                         clip.append(vertex["clip"][part.indices])
                         front.append(np.full(len(part.indices), orientation > 0))
@@ -147,8 +153,16 @@ class ReferenceRenderer:
             mean = self._color_mean(draw)
             V = shading.safe_normalize(-eye, shading.VIEW_FALLBACK)
             N = shading.safe_normalize(part.normals @ nm.T, V)
-            out["color"] = shading.shade(eye, N, np.asarray(material.ambient) * mean, np.asarray(material.diffuse) * mean,
-                                         np.asarray(material.specular), material.shininess, lights, model)  # fmt: skip
+            out["color"] = shading.shade(
+                eye,
+                N,
+                np.asarray(material.ambient) * mean,
+                np.asarray(material.diffuse) * mean,
+                np.asarray(material.specular),
+                material.shininess,
+                lights,
+                model,
+            )
         if draw.method == "unlit":
             out["color"] = np.tile(np.clip(np.asarray(material.diffuse, dtype=np.float64), 0.0, 1.0), (len(eye), 1))
         return out
@@ -171,8 +185,9 @@ class ReferenceRenderer:
         colors = np.zeros((len(unique), 3))
         for b in np.unique(owner[pair_tri]) if len(unique) else []:
             rows = np.nonzero(owner[pair_tri] == b)[0]
-            colors[rows] = self._shade_batch(lights, model, batches[b], local[pair_tri[rows]], minv[pair_tri[rows]],
-                                             x[rows], y[rows])  # fmt: skip
+            colors[rows] = self._shade_batch(
+                lights, model, batches[b], local[pair_tri[rows]], minv[pair_tri[rows]], x[rows], y[rows]
+            )
         return colors, pair_of
 
     def _shade_batch(self, lights, model, batch: Batch, tri, minv, x, y) -> np.ndarray:

@@ -126,7 +126,9 @@ def one_light(N, V, L, color, att, kd, ks, n, model: Model = MODELS["classic"]):
 def shade(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic"]) -> np.ndarray:
     """lighting.glsl shade(): ambient, the directional light and the two point lights, clamped."""
     V = safe_normalize(-P, VIEW_FALLBACK)
-    color = lights.ambient * ka + one_light(N, V, lights.dir_direction, lights.dir_color, np.ones(len(P)), kd, ks, n, model)
+    color = lights.ambient * ka + one_light(
+        N, V, lights.dir_direction, lights.dir_color, np.ones(len(P)), kd, ks, n, model
+    )
     eps = position_eps(P)
     for i in range(len(lights.point_positions)):
         L, d2 = point_direction(lights.point_positions[i], P, N, eps)

@@ -26,8 +26,17 @@ JOB_KEYS = {"config", "inputs", "out", "frames", "size", "shading", "samples", "
 MAX_JOBS_BYTES = 4 << 20
 MAX_JOBS = 10_000
 # The type every job key must have (TOML gives str, int, ...); bool is not an int here.
-JOB_TYPES = {"config": str, "inputs": str, "out": str, "frames": str, "size": str, "shading": str, "samples": int,
-             "png_level": int, "format": str}  # fmt: skip
+JOB_TYPES = {
+    "config": str,
+    "inputs": str,
+    "out": str,
+    "frames": str,
+    "size": str,
+    "shading": str,
+    "samples": int,
+    "png_level": int,
+    "format": str,
+}
 CHOICES = {"shading": ("auto", "phong", "normalmap", "flat"), "format": ("png", "npy")}
 RANGES = {"samples": (1, 16), "png_level": (0, 9)}
 
@@ -35,8 +44,11 @@ RANGES = {"samples": (1, 16), "png_level": (0, 9)}
 def _check_value(key: str, value, path: str, where: str) -> None:
     kind = JOB_TYPES[key]
     if not isinstance(value, kind) or isinstance(value, bool):
-        raise UserError(f"{key} must be {'a string' if kind is str else 'a whole number'}, found {describe(value)}.",
-                        path=path, where=where)  # fmt: skip
+        raise UserError(
+            f"{key} must be {'a string' if kind is str else 'a whole number'}, found {describe(value)}.",
+            path=path,
+            where=where,
+        )
     if key in CHOICES and value not in CHOICES[key]:
         raise UserError(f"{key} must be one of {', '.join(CHOICES[key])}, found {value!r}.", path=path, where=where)
     if key in RANGES and not RANGES[key][0] <= value <= RANGES[key][1]:
@@ -51,7 +63,9 @@ def load_jobs(path: str) -> list[dict]:
     spec = parse_toml(decode_text(raw, path, UserError), path, UserError)
     unknown = set(spec) - {"defaults", "job"}
     if unknown:
-        raise UserError(f"has the unknown table {sorted(unknown)[0]!r}; a jobs file holds [defaults] and [[job]] tables.", path=path)
+        raise UserError(
+            f"has the unknown table {sorted(unknown)[0]!r}; a jobs file holds [defaults] and [[job]] tables.", path=path
+        )
     defaults = spec.get("defaults", {})
     if not isinstance(defaults, dict):
         raise UserError(f"defaults must be a table, found {describe(defaults)}.", path=path)
@@ -68,8 +82,11 @@ def load_jobs(path: str) -> list[dict]:
             if key not in JOB_KEYS:
                 close = difflib.get_close_matches(key, sorted(JOB_KEYS), n=1)
                 hint = f' Did you mean "{close[0]}"?' if close else ""
-                raise UserError(f"unknown key {key!r} (known: {', '.join(sorted(JOB_KEYS))}).{hint}", path=path,
-                                where=f"job {number}")  # fmt: skip
+                raise UserError(
+                    f"unknown key {key!r} (known: {', '.join(sorted(JOB_KEYS))}).{hint}",
+                    path=path,
+                    where=f"job {number}",
+                )
             _check_value(key, value, path, f"job {number}, key {key}")
         for key in ("config", "out"):
             if key not in job:
@@ -102,18 +119,22 @@ def check_jobs_apart(path: str, jobs: list[dict]) -> None:
                 )
         for label, source in inputs:
             if out in source.parents or out == source:
-                raise UserError(f"job {number}'s out {jobs[i]['out']} holds {label} ({source}); a job's out folder "
-                                "must not hold any job's inputs.", path=path, where=f"job {number}")  # fmt: skip
+                raise UserError(
+                    f"job {number}'s out {jobs[i]['out']} holds {label} ({source}); a job's out folder "
+                    "must not hold any job's inputs.",
+                    path=path,
+                    where=f"job {number}",
+                )
 
 
 def run_batch(path: str, base_options, echo, quiet: bool = True) -> list:
     """Check every job, then render them one after another on the same executor; progress
     (unless `quiet`) shows "job i of n" and that job's frames."""
-    from dodgeshade.progress import reporter
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.runs.frame_range import parse_size
+    from dodgeshade.progress import reporter
     from dodgeshade.render.run import execute_run, executor_for, plan_run
+    from dodgeshade.runs.frame_range import parse_size
     from dodgeshade.runs.verify import check_config_matches
 
     jobs = load_jobs(path)
@@ -125,10 +146,15 @@ def run_batch(path: str, base_options, echo, quiet: bool = True) -> list:
         if script is not None:
             check_config_matches(script, config, False)
         options = replace(
-            base_options, out=job["out"], frames=job.get("frames"), size=parse_size(job["size"]) if "size" in job else None,
-            shading=job.get("shading", "auto"), samples=job.get("samples"), png_level=job.get("png_level", base_options.png_level),
+            base_options,
+            out=job["out"],
+            frames=job.get("frames"),
+            size=parse_size(job["size"]) if "size" in job else None,
+            shading=job.get("shading", "auto"),
+            samples=job.get("samples"),
+            png_level=job.get("png_level", base_options.png_level),
             image_format=job.get("format", base_options.image_format),
-        )  # fmt: skip
+        )
         plan = _planned(job, path, lambda: plan_run(config, options, script))
         planned.append((job, config, script, options, plan))
         _planned(job, path, lambda: _check_folder_ready(options))

@@ -15,12 +15,12 @@ from functools import lru_cache
 import numpy as np
 
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix, program_key, split_program_key
+from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.framebuffer import Framebuffer
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
 from dodgeshade.render.programs import ProgramCache
 from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
-from dodgeshade.frame.scene import SceneResources
 
 NORMAL_UNIT, COLOR_UNIT = 0, 1
 
@@ -62,8 +62,17 @@ def instance_data(view: np.ndarray, models: np.ndarray, materials: tuple) -> tup
 class GLRenderer:
     """Renders frames of one run: one context, one framebuffer and one upload of the assets."""
 
-    def __init__(self, resources: SceneResources, width: int, height: int, *, samples: int, platform: str,
-                 methods: set[str], capacities: dict[str, int]):  # fmt: skip
+    def __init__(
+        self,
+        resources: SceneResources,
+        width: int,
+        height: int,
+        *,
+        samples: int,
+        platform: str,
+        methods: set[str],
+        capacities: dict[str, int],
+    ):
         from OpenGL import GL
 
         self.width, self.height, self.samples = width, height, samples
@@ -94,8 +103,12 @@ class GLRenderer:
                 data = mesh.flat() if flat else mesh
                 self.meshes[name, flat] = [bridge.upload_submesh(part, capacity) for part in data.parts]
             self.triangles[name] = mesh.triangle_count
-        self.textures = {name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()}
-        self.texture_means = {name: image.reshape(-1, 3).mean(axis=0) / 255.0 for name, image in resources.textures.items()}
+        self.textures = {
+            name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()
+        }
+        self.texture_means = {
+            name: image.reshape(-1, 3).mean(axis=0) / 255.0 for name, image in resources.textures.items()
+        }
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)
         GL.glEnable(GL.GL_CULL_FACE)
@@ -189,7 +202,10 @@ class GLRenderer:
         if "u_wobble" in program.locations:
             program.set("u_wobble", float(draw.wobble))
         if draw.method == "normalmap":
-            for slot, unit, flag in ((draw.normal_map, NORMAL_UNIT, "u_has_normal_map"), (draw.color_map, COLOR_UNIT, "u_has_color_map")):
+            for slot, unit, flag in (
+                (draw.normal_map, NORMAL_UNIT, "u_has_normal_map"),
+                (draw.color_map, COLOR_UNIT, "u_has_color_map"),
+            ):
                 if slot is not None:
                     bind_texture(self.textures[slot], unit)
                 program.set(flag, 1 if slot is not None else 0)

@@ -92,7 +92,10 @@ class PreviewCollector:
         from PIL import Image, ImageDraw
 
         indices = sorted(self.thumbs)
-        picks = [indices[round(i * (len(indices) - 1) / max(1, SHEET_FRAMES - 1))] for i in range(min(SHEET_FRAMES, len(indices)))]
+        picks = [
+            indices[round(i * (len(indices) - 1) / max(1, SHEET_FRAMES - 1))]
+            for i in range(min(SHEET_FRAMES, len(indices)))
+        ]
         picks = sorted(set(picks))
         cols = min(4, len(picks))
         rows = math.ceil(len(picks) / cols)

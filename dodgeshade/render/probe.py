@@ -38,7 +38,10 @@ def probe_all(timeout: float = 60.0) -> dict[str, dict]:
     for platform in PLATFORMS:
         try:
             done = subprocess.run(
-                [sys.executable, "-m", "dodgeshade.render.probe", platform], capture_output=True, text=True, timeout=timeout
+                [sys.executable, "-m", "dodgeshade.render.probe", platform],
+                capture_output=True,
+                text=True,
+                timeout=timeout,
             )
             lines = done.stdout.strip().splitlines()
             results[platform] = json.loads(lines[-1]) if lines else {"ok": False, "error": done.stderr.strip()[-300:]}

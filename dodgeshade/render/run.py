@@ -25,8 +25,8 @@ from dodgeshade.render.framebuffer import check_size
 from dodgeshade.render.platform import select_platform
 from dodgeshade.render.shard import RenderJob, file_sha256
 from dodgeshade.render.workers import DaskExecutor, Executor, LocalWorkers, SerialExecutor, split
-from dodgeshade.runs.options import FrameOptions
 from dodgeshade.runs.manifest import now
+from dodgeshade.runs.options import FrameOptions
 from dodgeshade.sim.state import state_hash
 
 
@@ -79,17 +79,38 @@ class RenderSummary:
     def as_dict(self) -> dict:
         """The summary as JSON: the manifest's names where they mean the same."""
         m = self.manifest
-        keys = ("config", "config_sha256", "seed", "inputs", "source", "frames", "size", "samples", "shading", "format",
-                "platform", "complete", "frames_written", "final_state_hash", "started", "ended", "workers")
+        keys = (
+            "config",
+            "config_sha256",
+            "seed",
+            "inputs",
+            "source",
+            "frames",
+            "size",
+            "samples",
+            "shading",
+            "format",
+            "platform",
+            "complete",
+            "frames_written",
+            "final_state_hash",
+            "started",
+            "ended",
+            "workers",
+        )
         return {
-            "out": self.out, **{k: m.get(k) for k in keys}, "rendered": self.rendered,
-            "already_complete": self.already_complete, "seconds": round(self.seconds, 3),
+            "out": self.out,
+            **{k: m.get(k) for k in keys},
+            "rendered": self.rendered,
+            "already_complete": self.already_complete,
+            "seconds": round(self.seconds, 3),
             "finish_seconds": round(self.finish_seconds, 3),
             "frames_per_s": round(self.fps, 2) if self.rendered else None,
             "render_ms_median": self.render_ms_median if self.rendered else None,
             "encode_ms_median": self.encode_ms_median if self.rendered else None,
-            "programs": m.get("programs"), "written": self.written,
-        }  # fmt: skip
+            "programs": m.get("programs"),
+            "written": self.written,
+        }
 
 
 def package_versions() -> dict:
@@ -140,7 +161,6 @@ class RunPlan:
 def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | None) -> RunPlan:
     """Every check that needs no output: frame range, size, assets, inputs."""
     from dodgeshade.frame.scene import load_resources
-
     from dodgeshade.output_paths import check_apart
     from dodgeshade.runs.manifest import Manifest, run_setup
     from dodgeshade.runs.output import OutputFolder
@@ -157,8 +177,9 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     check_apart(inputs, {}, {"--out": options.out})
     OutputFolder(options.out).check()
     if options.resume and not (Path(options.out) / "manifest.json").is_file():
-        raise UserError("holds no manifest.json, so there is no run to resume; render without --resume.",
-                        path=options.out)  # fmt: skip
+        raise UserError(
+            "holds no manifest.json, so there is no run to resume; render without --resume.", path=options.out
+        )
     load_resources(config)  # every asset is checked here, before any output is touched
     if options.preview:
         from dodgeshade.render.preview import mp4_missing
@@ -170,27 +191,61 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         gl_threads = max(1, (os.cpu_count() or 1) // options.workers)  # local workers share this machine's cores
     inputs_sha = file_sha256(script.path) if script else None
     job = RenderJob(
-        out=str(Path(options.out).resolve()), config_path=str(Path(config.path).resolve()), config_sha256=config.sha256,
-        inputs_path=str(Path(script.path).resolve()) if script else None, inputs_sha256=inputs_sha, width=width,
-        height=height, samples=samples, shading=options.shading, platform=chosen, image_format=options.image_format,
-        png_level=options.png_level, depth=options.depth, config_overrides=config.overrides,
+        out=str(Path(options.out).resolve()),
+        config_path=str(Path(config.path).resolve()),
+        config_sha256=config.sha256,
+        inputs_path=str(Path(script.path).resolve()) if script else None,
+        inputs_sha256=inputs_sha,
+        width=width,
+        height=height,
+        samples=samples,
+        shading=options.shading,
+        platform=chosen,
+        image_format=options.image_format,
+        png_level=options.png_level,
+        depth=options.depth,
+        config_overrides=config.overrides,
         scene_data=options.scene_data,
-        checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None, gl_threads=gl_threads,
-    )  # fmt: skip
+        checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None,
+        gl_threads=gl_threads,
+    )
     manifest = Manifest.new(
-        "render", config, script, setup, config_file_sha256=config.file_sha256, inputs_sha256=inputs_sha,
-        source="script" if script else "autopilot", ticks_per_frame=tpf, ticks=ticks, shading=options.shading,
-        texture_filter=config.render.texture_filter, lighting=config["lighting"]["model"],
-        format=options.image_format, png_level=options.png_level, depth=options.depth, scene_data=options.scene_data,
-        preview=options.preview, preview_gif=options.preview_gif, platform=chosen, gl=None, programs=None,
-        packages=package_versions(), final_state_hash=None, last_frame_state_hash=None,
-        workers={"mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
-                 "count": options.workers, "scheduler": options.scheduler},
-    )  # fmt: skip
+        "render",
+        config,
+        script,
+        setup,
+        config_file_sha256=config.file_sha256,
+        inputs_sha256=inputs_sha,
+        source="script" if script else "autopilot",
+        ticks_per_frame=tpf,
+        ticks=ticks,
+        shading=options.shading,
+        texture_filter=config.render.texture_filter,
+        lighting=config["lighting"]["model"],
+        format=options.image_format,
+        png_level=options.png_level,
+        depth=options.depth,
+        scene_data=options.scene_data,
+        preview=options.preview,
+        preview_gif=options.preview_gif,
+        platform=chosen,
+        gl=None,
+        programs=None,
+        packages=package_versions(),
+        final_state_hash=None,
+        last_frame_state_hash=None,
+        workers={
+            "mode": "dask" if options.scheduler else ("local" if options.workers > 1 else "serial"),
+            "count": options.workers,
+            "scheduler": options.scheduler,
+        },
+    )
     return RunPlan(frames, job, manifest, game_values["tick_rate"], tpf, ticks)
 
 
-def render_run(config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None) -> RenderSummary:
+def render_run(
+    config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None
+) -> RenderSummary:
     """`progress(total, initial)` makes the run's dodgeshade.progress.Progress (none: silent)."""
     plan = plan_run(config, options, script)
     executor = executor_for(options)  # a scheduler that does not answer fails before any output is touched
@@ -220,8 +275,9 @@ def execute_run(
         out.close()
 
 
-def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, executor: Executor, out,
-                    progress) -> RenderSummary:  # fmt: skip
+def _execute_locked(
+    plan: RunPlan, config, script, options: RenderOptions, executor: Executor, out, progress
+) -> RenderSummary:
     from dodgeshade.runs.records import RecordLog, read_records
 
     frames, job, manifest = plan.frames, plan.job, plan.manifest
@@ -231,8 +287,18 @@ def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, execu
         finished = _finished_run(out, frames, done)
         if finished is not None:  # nothing to do, so nothing is written
             previous = finished_manifest(out)
-            return _summary(out, job, frames, finished, [], [], previous.get("final_state_hash"), 0.0, manifest=previous,
-                            already_complete=True)  # fmt: skip
+            return _summary(
+                out,
+                job,
+                frames,
+                finished,
+                [],
+                [],
+                previous.get("final_state_hash"),
+                0.0,
+                manifest=previous,
+                already_complete=True,
+            )
     with _writing(options.out):
         if not options.resume:
             done = out.start_new(manifest, options.force) or {}
@@ -271,8 +337,10 @@ def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, execu
     records = {**done, **read_records(job.out)}
     missing = [f for f in frames if f not in records]
     if missing:
-        raise UserError(f"{len(missing)} frames (the first {missing[0]}) were not rendered; run the same command with --resume.",
-                        path=options.out)  # fmt: skip
+        raise UserError(
+            f"{len(missing)} frames (the first {missing[0]}) were not rendered; run the same command with --resume.",
+            path=options.out,
+        )
     ordered = [records[f] for f in frames]
     written = []
     with _writing(options.out):
@@ -282,8 +350,13 @@ def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, execu
         if results:
             manifest["gl"] = results[0].gl
             manifest["programs"] = results[0].methods
-        manifest.update(complete=True, ended=now(), frames_written=len(ordered), final_state_hash=final_hash,
-                        last_frame_state_hash=ordered[-1]["state_hash"])  # fmt: skip
+        manifest.update(
+            complete=True,
+            ended=now(),
+            frames_written=len(ordered),
+            final_state_hash=final_hash,
+            last_frame_state_hash=ordered[-1]["state_hash"],
+        )
         if options.resume:
             manifest["resumed"] = True
         out.write_manifest(manifest)
@@ -292,16 +365,38 @@ def _execute_locked(plan: RunPlan, config, script, options: RenderOptions, execu
     return _summary(out, job, frames, ordered, fresh, results, final_hash, elapsed, finish, manifest, written=written)
 
 
-def _summary(out, job, frames, ordered, fresh, results, final_hash, seconds, finish=0.0, manifest=None, already_complete=False,
-             written=()) -> RenderSummary:  # fmt: skip
+def _summary(
+    out,
+    job,
+    frames,
+    ordered,
+    fresh,
+    results,
+    final_hash,
+    seconds,
+    finish=0.0,
+    manifest=None,
+    already_complete=False,
+    written=(),
+) -> RenderSummary:
     return RenderSummary(
-        out=str(out.path), frames=len(frames), rendered=len(fresh), platform=job.platform, size=(job.width, job.height),
-        seconds=seconds, render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
+        out=str(out.path),
+        frames=len(frames),
+        rendered=len(fresh),
+        platform=job.platform,
+        size=(job.width, job.height),
+        seconds=seconds,
+        render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
         encode_ms_median=statistics.median(r["encode_ms"] for r in fresh) if fresh else 0.0,
-        programs=results[0].programs if results else 0, final_state_hash=final_hash,
-        last_frame_state_hash=ordered[-1]["state_hash"], metrics=ordered,
-        finish_seconds=finish, already_complete=already_complete, manifest=manifest or {}, written=list(written),
-    )  # fmt: skip
+        programs=results[0].programs if results else 0,
+        final_state_hash=final_hash,
+        last_frame_state_hash=ordered[-1]["state_hash"],
+        metrics=ordered,
+        finish_seconds=finish,
+        already_complete=already_complete,
+        manifest=manifest or {},
+        written=list(written),
+    )
 
 
 def _finished_run(out, frames: range, done: dict[int, dict]) -> list[dict] | None:

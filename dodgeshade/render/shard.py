@@ -109,11 +109,11 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
     import time
 
     from dodgeshade.frame.builder import FrameBuilder, needs_flat
-    from dodgeshade.runs.playthrough import Playthrough
+    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.render.encode import FrameWriter
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.runs.output import write_depth_file, write_frame_file
+    from dodgeshade.runs.playthrough import Playthrough
     from dodgeshade.runs.records import RecordLog, frame_record
     from dodgeshade.sim.checkpoint import latest_checkpoint
     from dodgeshade.sim.state import state_hash
@@ -128,8 +128,15 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
         from dodgeshade.frame.scene_data import SceneRecorder
 
         scene = SceneRecorder(builder)
-    renderer = GLRenderer(resources, job.width, job.height, samples=job.samples, platform=job.platform, methods=methods,
-                          capacities=instance_capacities(config, resources))  # fmt: skip
+    renderer = GLRenderer(
+        resources,
+        job.width,
+        job.height,
+        samples=job.samples,
+        platform=job.platform,
+        methods=methods,
+        capacities=instance_capacities(config, resources),
+    )
     play = Playthrough(config, script, inputs_sha256=job.inputs_sha256)
     if job.checkpoints and frames:
         found = latest_checkpoint(job.checkpoints, frames[0] * tpf, config.sha256, play.game.seed, job.inputs_sha256)

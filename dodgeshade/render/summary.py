@@ -24,8 +24,10 @@ def with_wall_time(summary) -> dict:
 
 def render_lines(summary) -> list[str]:
     if summary.already_complete:
-        return [f"{summary.out}: already complete ({summary.frames} frames at {summary.size[0]}x{summary.size[1]}, "
-                f"final state hash {summary.final_state_hash}); nothing was rendered or written."]  # fmt: skip
+        return [
+            f"{summary.out}: already complete ({summary.frames} frames at {summary.size[0]}x{summary.size[1]}, "
+            f"final state hash {summary.final_state_hash}); nothing was rendered or written."
+        ]
     times = wall_times(summary.seconds, summary.finish_seconds)
     count = f"{summary.frames} frames"
     if summary.rendered != summary.frames:
@@ -37,8 +39,9 @@ def render_lines(summary) -> list[str]:
         f"(Python, imports, checks, output folder), rendering {summary.seconds:.1f} s ({summary.fps:.1f} frames/s, "
         f"GL start included; per frame render {summary.render_ms_median:.1f} ms, "
         f"writing {summary.encode_ms_median:.1f} ms, medians), finishing {summary.finish_seconds:.1f} s (metrics"
-        + (", preview" if _previewed(summary) else "") + ").",
-    ]  # fmt: skip
+        + (", preview" if _previewed(summary) else "")
+        + ").",
+    ]
     extra = [name for name in summary.written if name != "metrics.jsonl"]
     if extra:
         lines.append("also wrote " + ", ".join(extra) + ".")

@@ -23,8 +23,12 @@ def upload_texture(image: np.ndarray, texture_filter: str) -> int:
         height, width = level.shape[:2]
         GL.glTexImage2D(GL.GL_TEXTURE_2D, i, internal, width, height, 0, GL.GL_RGB, kind, np.ascontiguousarray(level))
     GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAX_LEVEL, len(levels) - 1)
-    for name, value in ((GL.GL_TEXTURE_MIN_FILTER, GL.GL_LINEAR_MIPMAP_LINEAR), (GL.GL_TEXTURE_MAG_FILTER, GL.GL_LINEAR),
-                        (GL.GL_TEXTURE_WRAP_S, GL.GL_REPEAT), (GL.GL_TEXTURE_WRAP_T, GL.GL_REPEAT)):  # fmt: skip
+    for name, value in (
+        (GL.GL_TEXTURE_MIN_FILTER, GL.GL_LINEAR_MIPMAP_LINEAR),
+        (GL.GL_TEXTURE_MAG_FILTER, GL.GL_LINEAR),
+        (GL.GL_TEXTURE_WRAP_S, GL.GL_REPEAT),
+        (GL.GL_TEXTURE_WRAP_T, GL.GL_REPEAT),
+    ):
         GL.glTexParameteri(GL.GL_TEXTURE_2D, name, value)
     GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
     return texture

@@ -96,8 +96,12 @@ class LocalWorkers:
         context = multiprocessing.get_context("spawn")
         while todo:
             failed = []
-            pool = ProcessPoolExecutor(max_workers=min(self.workers, len(todo)), mp_context=context,
-                                       initializer=exit_with_parent, initargs=(os.getpid(),))  # fmt: skip
+            pool = ProcessPoolExecutor(
+                max_workers=min(self.workers, len(todo)),
+                mp_context=context,
+                initializer=exit_with_parent,
+                initargs=(os.getpid(),),
+            )
             with pool:
                 futures = {pool.submit(render_shard, job, frames): (frames, attempt) for frames, attempt in todo}
                 for future in self._as_completed(futures, job, wanted, progress):
@@ -161,8 +165,10 @@ class DaskExecutor:
     ) -> list[ShardResult]:
         """Retries are the scheduler's; progress as each shard finishes."""
         job = with_input_bytes(job)  # a worker on another machine has no copy of the config or the script
-        futures = [self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
-                   for frames in shards]  # fmt: skip
+        futures = [
+            self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
+            for frames in shards
+        ]
         try:
             return self._gather(futures, progress)
         except UserError:

@@ -85,8 +85,9 @@ def look_hash(config: SceneConfig, lights: LightParams, camera: CameraParams, ga
     return hashlib.blake2b(data, digest_size=16).hexdigest()
 
 
-def run_log(config: SceneConfig, config_name: str, script: InputScript | None, source_name: str,
-            ticks: int, every: int) -> HashLog:  # fmt: skip
+def run_log(
+    config: SceneConfig, config_name: str, script: InputScript | None, source_name: str, ticks: int, every: int
+) -> HashLog:
     """Step a run and collect its log lines."""
     game = Game(config, script.seed if script is not None else None)
     source = ScriptSource(script) if script is not None else Autopilot(game.params, game.seed)
@@ -98,15 +99,34 @@ def run_log(config: SceneConfig, config_name: str, script: InputScript | None, s
         game.step(held, taps)
         if (tick + 1) % every == 0:
             lines.append(f"{state_hash(state)[:16]} {look_hash(config, lights, camera, game)[:8]}")
-    return HashLog(config_name, OVERRIDES, config.sha256, game.seed, source_name, ticks, every, state.world_tick,
-                   state_hash(state), lines)  # fmt: skip
+    return HashLog(
+        config_name,
+        OVERRIDES,
+        config.sha256,
+        game.seed,
+        source_name,
+        ticks,
+        every,
+        state.world_tick,
+        state_hash(state),
+        lines,
+    )
 
 
 def format_log(log: HashLog) -> str:
-    head = [MAGIC, f"config {log.config}", f"overrides {json.dumps(log.overrides, sort_keys=True)}",
-            f"config_sha256 {log.config_sha256}",
-            f"seed {log.seed}", f"source {log.source}", f"ticks {log.ticks}", f"every {log.every}",
-            f"world_ticks {log.world_ticks}", f"final {log.final}", "---"]  # fmt: skip
+    head = [
+        MAGIC,
+        f"config {log.config}",
+        f"overrides {json.dumps(log.overrides, sort_keys=True)}",
+        f"config_sha256 {log.config_sha256}",
+        f"seed {log.seed}",
+        f"source {log.source}",
+        f"ticks {log.ticks}",
+        f"every {log.every}",
+        f"world_ticks {log.world_ticks}",
+        f"final {log.final}",
+        "---",
+    ]
     return "\n".join(head + log.lines) + "\n"
 
 
@@ -116,10 +136,18 @@ def parse_log(text: str) -> HashLog:
     if lines[0] != MAGIC:
         raise ValueError(f"not a hash log (first line {lines[0][:40]!r})")
     fields = dict(line.split(" ", 1) for line in lines[1:])
-    return HashLog(fields["config"], json.loads(fields["overrides"]), fields["config_sha256"], int(fields["seed"]),
-                   fields["source"],
-                   int(fields["ticks"]), int(fields["every"]), int(fields["world_ticks"]), fields["final"],
-                   body.split("\n")[:-1])  # fmt: skip
+    return HashLog(
+        fields["config"],
+        json.loads(fields["overrides"]),
+        fields["config_sha256"],
+        int(fields["seed"]),
+        fields["source"],
+        int(fields["ticks"]),
+        int(fields["every"]),
+        int(fields["world_ticks"]),
+        fields["final"],
+        body.split("\n")[:-1],
+    )
 
 
 def replay_log(log_path: str | Path, root: str | Path) -> str | None:
@@ -166,8 +194,15 @@ def write_toggle_script(path: str | Path, config: SceneConfig, config_name: str,
                         events.setdefault(paused_until, [None, 0])[1] |= TAP_SPACE
             entry[1] |= tap
         tick += 20 + rng.below(161)
-    writer = ScriptWriter(path, config_sha256=config.sha256, seed=seed, ticks=ticks, checkpoint_every=0,
-                          config_path=config_name, source="script")  # fmt: skip
+    writer = ScriptWriter(
+        path,
+        config_sha256=config.sha256,
+        seed=seed,
+        ticks=ticks,
+        checkpoint_every=0,
+        config_path=config_name,
+        source="script",
+    )
     held = 0
     for tick in sorted(events):
         want, taps = events[tick]
@@ -177,8 +212,9 @@ def write_toggle_script(path: str | Path, config: SceneConfig, config_name: str,
     writer.close()
 
 
-def make_log(config_path: str | Path, root: str | Path, out_folder: str | Path, source: str,
-             ticks: int, every: int) -> HashLog:  # fmt: skip
+def make_log(
+    config_path: str | Path, root: str | Path, out_folder: str | Path, source: str, ticks: int, every: int
+) -> HashLog:
     """Write the log of one run (and, for a scripted run, its input script) into `out_folder`."""
     out_folder = Path(out_folder)
     config_name = Path(config_path).relative_to(root).as_posix()

@@ -11,12 +11,12 @@ from __future__ import annotations
 import json
 import sys
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from dodgeshade.atomic import write_text_atomic
-from dodgeshade.errors import UserError
 from dodgeshade.config.keys import MAX_FRAME_SIDE as MAX_SIDE
+from dodgeshade.errors import UserError
 from dodgeshade.runs.frame_range import frame_count, parse_frames
 
 MANIFEST = "manifest.json"
@@ -48,27 +48,39 @@ def run_setup(config, script, frames_text: str | None, size: tuple[int, int] | N
     source_text = f"{script.path}: {ticks} ticks" if script else f"game.ticks {ticks}"
     frames = parse_frames(frames_text, frame_count(ticks, tpf), f"{source_text} / ticks_per_frame {tpf}")
     width, height = size or config.render.size
-    return RunSetup(frames, width, height, samples or config.render.samples, script.seed if script else game["seed"],
-                    tpf, ticks)  # fmt: skip
+    return RunSetup(
+        frames, width, height, samples or config.render.samples, script.seed if script else game["seed"], tpf, ticks
+    )
 
 
 def now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return datetime.now(UTC).isoformat(timespec="seconds")
 
 
 class Manifest(dict):
     """The manifest's JSON object, with the readings `--force` and `--resume` rely on."""
 
     @classmethod
-    def new(cls, kind: str, config, script, setup: RunSetup, **fields) -> "Manifest":
+    def new(cls, kind: str, config, script, setup: RunSetup, **fields) -> Manifest:
         frames = setup.frames
-        return cls({
-            "kind": kind, "complete": False, "command": sys.argv, "config": config.path,
-            "config_sha256": config.sha256, "seed": setup.seed, "inputs": script.path if script else None,
-            "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
-            "size": [setup.width, setup.height], "samples": setup.samples, **fields,
-            "started": now(), "ended": None, "frames_written": 0,
-        })  # fmt: skip
+        return cls(
+            {
+                "kind": kind,
+                "complete": False,
+                "command": sys.argv,
+                "config": config.path,
+                "config_sha256": config.sha256,
+                "seed": setup.seed,
+                "inputs": script.path if script else None,
+                "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
+                "size": [setup.width, setup.height],
+                "samples": setup.samples,
+                **fields,
+                "started": now(),
+                "ended": None,
+                "frames_written": 0,
+            }
+        )
 
     @property
     def kind(self) -> str:
@@ -87,7 +99,7 @@ class Manifest(dict):
         write_text_atomic(Path(folder) / MANIFEST, json.dumps(self, indent=2) + "\n")
 
     @classmethod
-    def read(cls, folder: str | Path) -> "Manifest | None":
+    def read(cls, folder: str | Path) -> Manifest | None:
         """The folder's manifest, None if it has none; a UserError naming the file if it cannot
         be dodgeshade's (damaged, foreign, or out of range)."""
         path = Path(folder) / MANIFEST

@@ -38,8 +38,19 @@ from dodgeshade.runs.records import PARTIAL_DIR, clear_records, read_records
 
 LOCK_NAME = ".dodgeshade.lock"
 # Manifest fields that must match for --resume to continue a run (the rest describe the attempt).
-RESUME_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples", "shading", "format", "png_level",
-               "depth", "scene_data")  # fmt: skip
+RESUME_KEYS = (
+    "config_sha256",
+    "seed",
+    "inputs_sha256",
+    "frames",
+    "size",
+    "samples",
+    "shading",
+    "format",
+    "png_level",
+    "depth",
+    "scene_data",
+)
 SUBFOLDERS = ("frames", "depth", "edges", "exact", PARTIAL_DIR)
 
 
@@ -82,10 +93,12 @@ def owns(manifest: Manifest, name: str) -> bool:
         return False
     kind = match[2]
     if manifest.kind == "render":
-        return (folder == "frames" and kind == manifest.image_format) or (folder == "depth" and kind == "npy"
-                                                                          and bool(manifest.get("depth")))  # fmt: skip
-    return (folder in ("frames", "edges") and kind == "png") or (folder == "exact" and kind == "npy"
-                                                                 and bool(manifest.get("exact")))  # fmt: skip
+        return (folder == "frames" and kind == manifest.image_format) or (
+            folder == "depth" and kind == "npy" and bool(manifest.get("depth"))
+        )
+    return (folder in ("frames", "edges") and kind == "png") or (
+        folder == "exact" and kind == "npy" and bool(manifest.get("exact"))
+    )
 
 
 def present_names(folder: Path) -> list[str]:
@@ -191,7 +204,7 @@ class OutputFolder:
     def close(self) -> None:
         self.lock.release()
 
-    def __enter__(self) -> "OutputFolder":
+    def __enter__(self) -> OutputFolder:
         self.open()
         return self
 
@@ -210,18 +223,22 @@ class OutputFolder:
             )
         previous = Manifest.read(self.path) if existing else None  # refuses a manifest it cannot trust
         if previous is not None and previous.kind != self.kind:
-            raise UserError(f"holds a {previous.kind} run, not a {self.kind} run; --force replaces only a run of the "
-                            "same kind. Choose another folder.", path=self.path)  # fmt: skip
+            raise UserError(
+                f"holds a {previous.kind} run, not a {self.kind} run; --force replaces only a run of the "
+                "same kind. Choose another folder.",
+                path=self.path,
+            )
         present = present_names(self.path)
         ours = [name for name in present if previous is not None and owns(previous, name)]
         clashes = [name for name in present if owns(manifest, name) and name not in ours]
         if clashes:
             raise UserError(
-                f"holds {clashes[0]}" + (f" and {len(clashes) - 1} more files" if len(clashes) > 1 else "")
+                f"holds {clashes[0]}"
+                + (f" and {len(clashes) - 1} more files" if len(clashes) > 1 else "")
                 + " where this run would write, and no dodgeshade manifest names it; --force replaces only files a "
                 "previous dodgeshade run wrote. Move them away or choose another folder.",
                 path=self.path,
-            )  # fmt: skip
+            )
         temporary = [name for name in present if previous is not None and _partial_of(previous, name)]
         for name in ours + temporary:
             target = self.path / name
@@ -239,8 +256,9 @@ class OutputFolder:
         of the frames it finished (a record, and a frame file that decodes at the run's size)."""
         previous = Manifest.read(self.path)
         if previous is None:
-            raise UserError("holds no manifest.json, so there is no run to resume; render without --resume.",
-                            path=self.path)  # fmt: skip
+            raise UserError(
+                "holds no manifest.json, so there is no run to resume; render without --resume.", path=self.path
+            )
         different = [k for k in RESUME_KEYS if previous.get(k) != manifest.get(k)]
         if different or previous.kind != self.kind:
             k = different[0] if different else "kind"
@@ -264,9 +282,10 @@ class OutputFolder:
         wanted = set(manifest.frame_range)
         frames, image_format = self.path / "frames", self.image_format
         return {
-            i: r for i, r in done.items()
+            i: r
+            for i, r in done.items()
             if i in wanted and frame_decodes(frames / frame_name(i, image_format), image_format, width, height)
-        }  # fmt: skip
+        }
 
     def write_manifest(self, manifest: Manifest) -> None:
         manifest.write(self.path)
@@ -280,8 +299,11 @@ class OutputFolder:
         written = ["metrics.jsonl"]
         if scene_data:
             earlier = self._cameras()  # frames a resumed run did not render again
-            cameras = [{"frame": r["frame"], "tick": r["tick"], **r["scene"]} if "scene" in r else earlier[r["frame"]]
-                       for r in ordered if "scene" in r or r["frame"] in earlier]  # fmt: skip
+            cameras = [
+                {"frame": r["frame"], "tick": r["tick"], **r["scene"]} if "scene" in r else earlier[r["frame"]]
+                for r in ordered
+                if "scene" in r or r["frame"] in earlier
+            ]
             write_text_atomic(self.path / "cameras.jsonl", "".join(json.dumps(c) + "\n" for c in cameras))
             written.append("cameras.jsonl")
         clear_records(self.path)

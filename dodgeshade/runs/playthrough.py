@@ -12,8 +12,13 @@ from dodgeshade.sim.game import Game
 
 
 class Playthrough:
-    def __init__(self, config: SceneConfig, script: InputScript | None = None, seed: int | None = None,
-                 inputs_sha256: str | None = None):  # fmt: skip
+    def __init__(
+        self,
+        config: SceneConfig,
+        script: InputScript | None = None,
+        seed: int | None = None,
+        inputs_sha256: str | None = None,
+    ):
         self.config = config
         self.game = Game(config, script.seed if script is not None else seed)
         self.source = ScriptSource(script) if script is not None else Autopilot(self.game.params, self.game.seed)
@@ -32,11 +37,22 @@ class Playthrough:
             game.step(held, taps)
 
     def checkpoint(self) -> Checkpoint:
-        return Checkpoint(self.game.state.tick, self.config.sha256, self.game.seed, self.source.kind,
-                          self.inputs_sha256, self.source.snapshot(), self.game.state.copy())  # fmt: skip
+        return Checkpoint(
+            self.game.state.tick,
+            self.config.sha256,
+            self.game.seed,
+            self.source.kind,
+            self.inputs_sha256,
+            self.source.snapshot(),
+            self.game.state.copy(),
+        )
 
     def restore(self, checkpoint: Checkpoint) -> None:
-        if (checkpoint.config_sha256, checkpoint.seed, checkpoint.source) != (self.config.sha256, self.game.seed, self.source.kind):
+        if (checkpoint.config_sha256, checkpoint.seed, checkpoint.source) != (
+            self.config.sha256,
+            self.game.seed,
+            self.source.kind,
+        ):
             raise ValueError("the checkpoint belongs to another run")
         self.game.state = checkpoint.state.copy()
         self.source.restore(checkpoint.source_state)

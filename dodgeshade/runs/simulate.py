@@ -67,32 +67,56 @@ def simulate(
     if start is not None:
         if record is not None:
             raise UserError("--record needs the whole run: it cannot start from a checkpoint.")
-        pairs = (("config", config.sha256, start.config_sha256), ("inputs", inputs_sha, start.inputs_sha256),
-                 ("source", play.source.kind, start.source))  # fmt: skip
+        pairs = (
+            ("config", config.sha256, start.config_sha256),
+            ("inputs", inputs_sha, start.inputs_sha256),
+            ("source", play.source.kind, start.source),
+        )
         differ = [name for name, ours, theirs in pairs if ours != theirs]
         if differ:
-            raise UserError(f"the checkpoint belongs to another run (its {' and '.join(differ)} differ from this "
-                            "command's).", path=start_path)  # fmt: skip
+            raise UserError(
+                f"the checkpoint belongs to another run (its {' and '.join(differ)} differ from this command's).",
+                path=start_path,
+            )
         if start.tick > ticks:
-            raise UserError(f"the checkpoint is at tick {start.tick}, after the run's end at tick {ticks}.",
-                            path=start_path)  # fmt: skip
+            raise UserError(
+                f"the checkpoint is at tick {start.tick}, after the run's end at tick {ticks}.", path=start_path
+            )
         check_fits(start, config, start_path)
         seed = start.seed
         play = Playthrough(config, script, seed, inputs_sha)
         try:
             play.restore(start)
         except (KeyError, TypeError, ValueError, IndexError) as exc:
-            raise UserError(f"is damaged or not a dodgeshade checkpoint: its source state does not fit this run "
-                            f"({type(exc).__name__}: {exc}).", path=start_path) from None  # fmt: skip
+            raise UserError(
+                f"is damaged or not a dodgeshade checkpoint: its source state does not fit this run "
+                f"({type(exc).__name__}: {exc}).",
+                path=start_path,
+            ) from None
     game, source, source_name = play.game, play.source, play.source.kind
     start_tick = game.state.tick
     try:
-        return _run(config, game, source, source_name, start_tick, ticks, record, hashes, checkpoint_every,
-                    save_checkpoints, checkpoint_interval, play)  # fmt: skip
+        return _run(
+            config,
+            game,
+            source,
+            source_name,
+            start_tick,
+            ticks,
+            record,
+            hashes,
+            checkpoint_every,
+            save_checkpoints,
+            checkpoint_interval,
+            play,
+        )
     except OSError as exc:
         where = exc.filename or record or hashes or save_checkpoints
-        raise UserError(f"cannot be written ({exc.strerror or exc}); nothing was written in its place. Free some space "
-                        "(or fix the folder) and run the command again.", path=where) from None  # fmt: skip
+        raise UserError(
+            f"cannot be written ({exc.strerror or exc}); nothing was written in its place. Free some space "
+            "(or fix the folder) and run the command again.",
+            path=where,
+        ) from None
 
 
 def check_simulate_outputs(config, script, record, hashes, save_checkpoints, start_path) -> None:
@@ -105,12 +129,27 @@ def check_simulate_outputs(config, script, record, hashes, save_checkpoints, sta
         check_output_file(hashes, "--hashes")
     if save_checkpoints is not None:
         check_output_folder(save_checkpoints, "--save-checkpoints")
-    check_apart({"CONFIG": config.path, "--inputs": script.path if script else None, "--from-checkpoint": start_path},
-                {"--record": record, "--hashes": hashes}, {"--save-checkpoints": save_checkpoints})  # fmt: skip
+    check_apart(
+        {"CONFIG": config.path, "--inputs": script.path if script else None, "--from-checkpoint": start_path},
+        {"--record": record, "--hashes": hashes},
+        {"--save-checkpoints": save_checkpoints},
+    )
 
 
-def _run(config, game, source, source_name, start_tick, ticks, record, hashes, checkpoint_every, save_checkpoints,
-         checkpoint_interval, play) -> SimulationSummary:  # fmt: skip
+def _run(
+    config,
+    game,
+    source,
+    source_name,
+    start_tick,
+    ticks,
+    record,
+    hashes,
+    checkpoint_every,
+    save_checkpoints,
+    checkpoint_interval,
+    play,
+) -> SimulationSummary:
     if save_checkpoints is not None:
         Path(save_checkpoints).mkdir(parents=True, exist_ok=True)
     writer = None
@@ -118,9 +157,15 @@ def _run(config, game, source, source_name, start_tick, ticks, record, hashes, c
     if record is not None:
         try:
             writer = ScriptWriter(
-                record, config_sha256=config.sha256, seed=game.seed, ticks=ticks, checkpoint_every=checkpoint_every,
-                config_path=config.path, source=source_name, config_json=config.canonical_json(),
-            )  # fmt: skip
+                record,
+                config_sha256=config.sha256,
+                seed=game.seed,
+                ticks=ticks,
+                checkpoint_every=checkpoint_every,
+                config_path=config.path,
+                source=source_name,
+                config_json=config.canonical_json(),
+            )
         except BaseException:
             if hash_log:
                 hash_log.abandon()
@@ -164,10 +209,20 @@ def _run(config, game, source, source_name, start_tick, ticks, record, hashes, c
     if hash_log:
         hash_log.close()
     return SimulationSummary(
-        config=config.path, seed=game.seed, start_tick=start_tick, ticks=state.tick, score=state.score, lives=state.lives,
-        game_over=state.game_over, shading="flat" if state.flat else "normal", party=state.party,
-        camera=CAMERA_NAMES[state.camera_mode], state_hash=state_hash(state), source=source_name, seconds=elapsed,
-    )  # fmt: skip
+        config=config.path,
+        seed=game.seed,
+        start_tick=start_tick,
+        ticks=state.tick,
+        score=state.score,
+        lives=state.lives,
+        game_over=state.game_over,
+        shading="flat" if state.flat else "normal",
+        party=state.party,
+        camera=CAMERA_NAMES[state.camera_mode],
+        state_hash=state_hash(state),
+        source=source_name,
+        seconds=elapsed,
+    )
 
 
 def _open_hash_log(path) -> AtomicTextFile | None:

@@ -96,6 +96,8 @@ MIN_EYE_HEIGHT = 0.001
 
 def off_the_floor(height: float) -> float:
     return max(height, MIN_EYE_HEIGHT)
+
+
 EYE_AT_TARGET = 1e-6  # units: closer than this the eye has no direction to its target
 
 

@@ -53,10 +53,19 @@ def checkpoint_name(tick: int) -> str:
 
 
 def encode_checkpoint(checkpoint: Checkpoint) -> bytes:
-    header = json.dumps({
-        "format": VERSION, "tick": checkpoint.tick, "config_sha256": checkpoint.config_sha256, "seed": checkpoint.seed,
-        "source": checkpoint.source, "inputs_sha256": checkpoint.inputs_sha256, "source_state": checkpoint.source_state,
-    }, sort_keys=True, allow_nan=False).encode()  # fmt: skip
+    header = json.dumps(
+        {
+            "format": VERSION,
+            "tick": checkpoint.tick,
+            "config_sha256": checkpoint.config_sha256,
+            "seed": checkpoint.seed,
+            "source": checkpoint.source,
+            "inputs_sha256": checkpoint.inputs_sha256,
+            "source_state": checkpoint.source_state,
+        },
+        sort_keys=True,
+        allow_nan=False,
+    ).encode()
     body = _HEAD.pack(MAGIC, VERSION, len(header)) + header + encode_state(checkpoint.state)
     return body + hashlib.sha256(body).digest()
 
@@ -86,9 +95,11 @@ def decode_checkpoint(data: bytes, path: str) -> Checkpoint:
         raise UserError("is not a dodgeshade checkpoint (it does not start with DSCK).", path=path)
     _, version, length = _HEAD.unpack_from(data)
     if version == 1:
-        raise UserError("is a version 1 checkpoint, from before checkpoints carried a checksum; this dodgeshade reads "
-                        f"version {VERSION} only. Save the checkpoints again with `simulate --save-checkpoints`.",
-                        path=path)  # fmt: skip
+        raise UserError(
+            "is a version 1 checkpoint, from before checkpoints carried a checksum; this dodgeshade reads "
+            f"version {VERSION} only. Save the checkpoints again with `simulate --save-checkpoints`.",
+            path=path,
+        )
     if version != VERSION:
         raise UserError(f"is a version {version} checkpoint; this dodgeshade reads version {VERSION}.", path=path)
     if length > MAX_HEADER_BYTES or _HEAD.size + length + _DIGEST > len(data):
@@ -112,8 +123,15 @@ def decode_checkpoint(data: bytes, path: str) -> Checkpoint:
         problem = f"its header says tick {header['tick']}, its state is at tick {state.tick}"
     if problem:
         raise _damaged(path, problem)
-    return Checkpoint(header["tick"], header["config_sha256"], header["seed"], header["source"],
-                      header["inputs_sha256"], header["source_state"], state)  # fmt: skip
+    return Checkpoint(
+        header["tick"],
+        header["config_sha256"],
+        header["seed"],
+        header["source"],
+        header["inputs_sha256"],
+        header["source_state"],
+        state,
+    )
 
 
 def header_problem(header) -> str | None:
@@ -146,11 +164,18 @@ def header_problem(header) -> str | None:
 
 def state_problem(state: GameState) -> str | None:
     """What is out of range in a decoded game state, or None."""
-    floats = {"player x": state.px, "player z": state.pz, "facing x": state.facing_x, "facing z": state.facing_z,
-              "camera x": state.cam_x, "camera z": state.cam_z}  # fmt: skip
+    floats = {
+        "player x": state.px,
+        "player z": state.pz,
+        "facing x": state.facing_x,
+        "facing z": state.facing_z,
+        "camera x": state.cam_x,
+        "camera z": state.cam_z,
+    }
     for i, e in enumerate(state.enemies, start=1):
-        floats.update({f"enemy {i} x": e.x, f"enemy {i} z": e.z, f"enemy {i} heading x": e.hx,
-                       f"enemy {i} heading z": e.hz})  # fmt: skip
+        floats.update(
+            {f"enemy {i} x": e.x, f"enemy {i} z": e.z, f"enemy {i} heading x": e.hx, f"enemy {i} heading z": e.hz}
+        )
     for name, value in floats.items():
         if not math.isfinite(value):
             return f"its {name} is {value}, not a finite number"
@@ -193,6 +218,10 @@ def latest_checkpoint(folder: str | Path, before_tick: int, config_sha256: str, 
         if tick > before_tick or (best is not None and tick <= best.tick):
             continue
         checkpoint = load_checkpoint(path)
-        if (checkpoint.config_sha256, checkpoint.seed, checkpoint.inputs_sha256) == (config_sha256, seed, inputs_sha256):
+        if (checkpoint.config_sha256, checkpoint.seed, checkpoint.inputs_sha256) == (
+            config_sha256,
+            seed,
+            inputs_sha256,
+        ):
             best = checkpoint
     return best

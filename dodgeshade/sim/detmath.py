@@ -31,8 +31,9 @@ TAU = 6.283185307179586  # 2 pi rounded to a double (the same as math.tau)
 # fails on anything else. IEEE 754 requires + - * / and sqrt to be correctly rounded, and
 # CPython performs each Python-level operation as one such C operation.
 GUARDED = ("dodgeshade/sim", "dodgeshade/inputs", "dodgeshade/frame/builder.py")
-GUARDED_FUNCTIONS = {"dodgeshade/frame/description.py": ("look_at", "perspective", "translate_yaw_scale", "_unit",
-                                                         "_cross", "_dot")}  # fmt: skip
+GUARDED_FUNCTIONS = {
+    "dodgeshade/frame/description.py": ("look_at", "perspective", "translate_yaw_scale", "_unit", "_cross", "_dot")
+}
 ALLOWED_MATH = {
     "sqrt": "correctly rounded, by IEEE 754 and by every C library",
     "floor": "exact: the result is representable, so every library returns it",
@@ -72,15 +73,27 @@ NUMPY_CONTAINERS = ("array", "stack", "eye", "zeros", "ndarray", "float64")
 # the nearest double (tests/test_detmath.py recomputes them in 60-digit decimal arithmetic). The
 # first term left out is below 1e-19.
 SIN_COEFFICIENTS = (
-    1.5707963267948966, -0.6459640975062463, 0.07969262624616705, -0.004681754135318688,
-    0.00016044118478735983, -3.598843235212085e-06, 5.692172921967927e-08, -6.688035109811468e-10,
+    1.5707963267948966,
+    -0.6459640975062463,
+    0.07969262624616705,
+    -0.004681754135318688,
+    0.00016044118478735983,
+    -3.598843235212085e-06,
+    5.692172921967927e-08,
+    -6.688035109811468e-10,
     6.0669357311061955e-12,
-)  # fmt: skip
+)
 COS_COEFFICIENTS = (
-    1.0, -1.2337005501361697, 0.25366950790104803, -0.02086348076335296,
-    0.0009192602748394266, -2.5202042373060607e-05, 4.710874778818172e-07, -6.386603083791852e-09,
+    1.0,
+    -1.2337005501361697,
+    0.25366950790104803,
+    -0.02086348076335296,
+    0.0009192602748394266,
+    -2.5202042373060607e-05,
+    4.710874778818172e-07,
+    -6.386603083791852e-09,
     6.565963114979473e-11,
-)  # fmt: skip
+)
 
 # exp: x = k ln2 + r. LN2_HI keeps only the top 32 bits of ln 2, so k * LN2_HI is exact for
 # any k that exp can meet; LN2_LO is the rest of ln 2, rounded.
@@ -103,8 +116,9 @@ def _reduce(t: float) -> tuple[float, int]:
 def _sin_poly(r: float) -> float:
     z = r * r
     s = SIN_COEFFICIENTS
-    return r * (s[0] + z * (s[1] + z * (s[2] + z * (s[3] + z * (s[4] + z * (s[5] + z * (s[6] + z * (
-        s[7] + z * s[8]))))))))  # fmt: skip
+    return r * (
+        s[0] + z * (s[1] + z * (s[2] + z * (s[3] + z * (s[4] + z * (s[5] + z * (s[6] + z * (s[7] + z * s[8])))))))
+    )
 
 
 def _cos_poly(r: float) -> float:
@@ -177,8 +191,30 @@ def exp(x: float) -> float:
     k = round(x * INV_LN2)
     r = (x - k * LN2_HI) - k * LN2_LO  # x - k * LN2_HI is exact (Sterbenz), k * LN2_HI too
     e = EXP_COEFFICIENTS
-    p = 1.0 + r * (e[1] + r * (e[2] + r * (e[3] + r * (e[4] + r * (e[5] + r * (e[6] + r * (
-        e[7] + r * (e[8] + r * (e[9] + r * (e[10] + r * (e[11] + r * (e[12] + r * e[13]))))))))))))  # fmt: skip
+    p = 1.0 + r * (
+        e[1]
+        + r
+        * (
+            e[2]
+            + r
+            * (
+                e[3]
+                + r
+                * (
+                    e[4]
+                    + r
+                    * (
+                        e[5]
+                        + r
+                        * (
+                            e[6]
+                            + r * (e[7] + r * (e[8] + r * (e[9] + r * (e[10] + r * (e[11] + r * (e[12] + r * e[13]))))))
+                        )
+                    )
+                )
+            )
+        )
+    )
     return _scale(p, k)
 
 

@@ -38,10 +38,26 @@ def reset(p: SimParams, seed: int) -> GameState:
         else:
             enemies.append(Enemy(x, z, 0.0, 0.0, 0))  # heads for the player on its first tick
     state = GameState(
-        tick=0, world_tick=0, party_ticks=0, rng=rng, held=0, game_over=False, paused=False, flat=False,
-        party=False, camera_mode=p.camera_mode, px=px, pz=pz, facing_x=0.0, facing_z=-1.0,
-        lives=p.lives, score=0, invulnerable=0, cam_x=px, cam_z=pz + p.follow_distance,
-    )  # fmt: skip
+        tick=0,
+        world_tick=0,
+        party_ticks=0,
+        rng=rng,
+        held=0,
+        game_over=False,
+        paused=False,
+        flat=False,
+        party=False,
+        camera_mode=p.camera_mode,
+        px=px,
+        pz=pz,
+        facing_x=0.0,
+        facing_z=-1.0,
+        lives=p.lives,
+        score=0,
+        invulnerable=0,
+        cam_x=px,
+        cam_z=pz + p.follow_distance,
+    )
     state.enemies = enemies
     free = list(range(len(p.item_cells)))
     for _ in range(p.items_max):

@@ -91,11 +91,29 @@ class GameState:
 
 def encode_state(s: GameState) -> bytes:
     head = _HEAD.pack(
-        MAGIC, VERSION, s.tick, s.world_tick, s.party_ticks, s.rng.state, s.rng.inc,
-        s.held, s.flags(), s.camera_mode, s.px, s.pz, s.facing_x, s.facing_z,
-        s.lives, s.score, s.invulnerable, s.cam_x, s.cam_z,
-        len(s.enemies), len(s.items), len(s.respawns),
-    )  # fmt: skip
+        MAGIC,
+        VERSION,
+        s.tick,
+        s.world_tick,
+        s.party_ticks,
+        s.rng.state,
+        s.rng.inc,
+        s.held,
+        s.flags(),
+        s.camera_mode,
+        s.px,
+        s.pz,
+        s.facing_x,
+        s.facing_z,
+        s.lives,
+        s.score,
+        s.invulnerable,
+        s.cam_x,
+        s.cam_z,
+        len(s.enemies),
+        len(s.items),
+        len(s.respawns),
+    )
     values = []
     for e in s.enemies:
         values += (e.x, e.z, e.hx, e.hz, e.timer)
@@ -115,8 +133,30 @@ def decode_state(data: bytes) -> GameState:
     if len(data) < _HEAD.size or data[:4] != MAGIC:
         raise ValueError("not a dodgeshade game state (bad magic)")
     head = _HEAD.unpack_from(data, 0)
-    (_, version, tick, world_tick, party_ticks, rng_state, rng_inc, held, flags, camera_mode,
-     px, pz, fx, fz, lives, score, invulnerable, cam_x, cam_z, n_enemies, n_items, n_respawns) = head  # fmt: skip
+    (
+        _,
+        version,
+        tick,
+        world_tick,
+        party_ticks,
+        rng_state,
+        rng_inc,
+        held,
+        flags,
+        camera_mode,
+        px,
+        pz,
+        fx,
+        fz,
+        lives,
+        score,
+        invulnerable,
+        cam_x,
+        cam_z,
+        n_enemies,
+        n_items,
+        n_respawns,
+    ) = head
     if version != VERSION:
         raise ValueError(f"game state version {version}; this dodgeshade reads version {VERSION}")
     if flags & ~(GAME_OVER | PAUSED | FLAT | PARTY):
@@ -133,9 +173,26 @@ def decode_state(data: bytes) -> GameState:
     offset += n_items * 2
     respawns = list(body[offset : offset + n_respawns])
     return GameState(
-        tick=tick, world_tick=world_tick, party_ticks=party_ticks, rng=Pcg32.from_state(rng_state, rng_inc),
-        held=held, game_over=bool(flags & GAME_OVER), paused=bool(flags & PAUSED), flat=bool(flags & FLAT),
-        party=bool(flags & PARTY), camera_mode=camera_mode, px=px, pz=pz, facing_x=fx, facing_z=fz,
-        lives=lives, score=score, invulnerable=invulnerable, cam_x=cam_x, cam_z=cam_z,
-        enemies=enemies, items=items, respawns=respawns,
-    )  # fmt: skip
+        tick=tick,
+        world_tick=world_tick,
+        party_ticks=party_ticks,
+        rng=Pcg32.from_state(rng_state, rng_inc),
+        held=held,
+        game_over=bool(flags & GAME_OVER),
+        paused=bool(flags & PAUSED),
+        flat=bool(flags & FLAT),
+        party=bool(flags & PARTY),
+        camera_mode=camera_mode,
+        px=px,
+        pz=pz,
+        facing_x=fx,
+        facing_z=fz,
+        lives=lives,
+        score=score,
+        invulnerable=invulnerable,
+        cam_x=cam_x,
+        cam_z=cam_z,
+        enemies=enemies,
+        items=items,
+        respawns=respawns,
+    )

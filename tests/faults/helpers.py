@@ -10,7 +10,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "configs" / "tiny.toml"
 FAST = ("--frames", "0:3", "--size", "48x36")
@@ -18,14 +17,25 @@ FAST = ("--frames", "0:3", "--size", "48x36")
 
 def run_cli(*args, cwd=ROOT, timeout=180, env=None, stdin=None):
     return subprocess.run(
-        [sys.executable, "-m", "dodgeshade", *map(str, args)], cwd=cwd, capture_output=True, text=True,
-        timeout=timeout, env=dict(os.environ, **env) if env else None, stdin=stdin,
-    )  # fmt: skip
+        [sys.executable, "-m", "dodgeshade", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=dict(os.environ, **env) if env else None,
+        stdin=stdin,
+    )
 
 
 def start_cli(*args, cwd=ROOT, **kwargs) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "dodgeshade", *map(str, args)], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kwargs)  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-m", "dodgeshade", *map(str, args)],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kwargs,
+    )
 
 
 def assert_clean_error(result, *fragments, code=2):
@@ -48,8 +58,11 @@ def copy_config(folder: Path, extra: str = "", name: str = "scene.toml") -> Path
 
 def tree(folder: Path) -> dict[str, bytes]:
     """Every file under `folder` (relative name -> bytes), the lock file left out."""
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
-            if p.is_file() and p.name != ".dodgeshade.lock"}  # fmt: skip
+    return {
+        str(p.relative_to(folder)): p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and p.name != ".dodgeshade.lock"
+    }
 
 
 @contextlib.contextmanager

@@ -40,8 +40,10 @@ def test_reference_and_batch_into_a_locked_folder_are_refused(tmp_path):
     jobs = tmp_path / "jobs.toml"
     jobs.write_text(f'[[job]]\nconfig = "{TINY}"\nout = "{out}"\nframes = "0:2"\nsize = "48x36"\n')
     try:
-        assert_clean_error(run_cli("reference", TINY, "--out", out, "--frames", "0:1", "--size", "24x18", "--force"),
-                           "is being written by another")  # fmt: skip
+        assert_clean_error(
+            run_cli("reference", TINY, "--out", out, "--frames", "0:1", "--size", "24x18", "--force"),
+            "is being written by another",
+        )
         assert_clean_error(run_cli("batch", jobs, "--force"), "is being written by another")
     finally:
         os.close(fd)

@@ -33,8 +33,13 @@ def test_force_over_a_previous_render_keeps_every_file_it_did_not_write(tmp_path
 
 
 def test_force_refuses_a_manifest_dodgeshade_did_not_write(tmp_path):
-    for text in ('{"title": "my holiday"}', "not json at all", '{"config_sha256": "x", "frames": {"start": 0, '
-                 '"stop": 99999999999, "step": 1}, "size": [4, 4], "complete": true}', "[1, 2]"):  # fmt: skip
+    for text in (
+        '{"title": "my holiday"}',
+        "not json at all",
+        '{"config_sha256": "x", "frames": {"start": 0, '
+        '"stop": 99999999999, "step": 1}, "size": [4, 4], "complete": true}',
+        "[1, 2]",
+    ):
         out = tmp_path / "out"
         out.mkdir(exist_ok=True)
         (out / "manifest.json").write_text(text)

@@ -16,8 +16,12 @@ def test_simulate_outputs_onto_its_inputs_are_refused(tmp_path):
     script = tmp_path / "c" / "run.inputs"
     assert run_cli("simulate", config, "--ticks", "20", "--record", script).returncode == 0
     checkpoints = tmp_path / "ckpt"
-    assert run_cli("simulate", config, "--ticks", "20", "--save-checkpoints", checkpoints,
-                   "--checkpoint-interval", "10").returncode == 0  # fmt: skip
+    assert (
+        run_cli(
+            "simulate", config, "--ticks", "20", "--save-checkpoints", checkpoints, "--checkpoint-interval", "10"
+        ).returncode
+        == 0
+    )
     checkpoint = checkpoints / "tick_000000000010.ckpt"
     os.symlink(config, tmp_path / "link.toml")
     originals = {p: p.read_bytes() for p in (config, script, checkpoint)}
@@ -42,15 +46,20 @@ def test_render_and_reference_out_holding_an_input_is_refused(tmp_path):
     config = copy_config(tmp_path / "proj")
     result = run_cli("render", config, "--out", tmp_path / "proj", *FAST, "--force")
     assert_clean_error(result, "holds the input CONFIG")
-    assert_clean_error(run_cli("render", config, "--out", tmp_path / "proj" / ".." / "proj", *FAST, "--force"),
-                       "holds the input CONFIG")  # fmt: skip
-    assert_clean_error(run_cli("reference", config, "--out", tmp_path / "proj", "--frames", "0:1", "--force"),
-                       "holds the input CONFIG")  # fmt: skip
+    assert_clean_error(
+        run_cli("render", config, "--out", tmp_path / "proj" / ".." / "proj", *FAST, "--force"),
+        "holds the input CONFIG",
+    )
+    assert_clean_error(
+        run_cli("reference", config, "--out", tmp_path / "proj", "--frames", "0:1", "--force"), "holds the input CONFIG"
+    )
     script = tmp_path / "out" / "run.inputs"
     script.parent.mkdir()
     assert run_cli("simulate", config, "--ticks", "20", "--record", script).returncode == 0
-    assert_clean_error(run_cli("render", config, "--inputs", script, "--out", tmp_path / "out", "--frames", "0:2",
-                               "--force"), "holds the input --inputs")  # fmt: skip
+    assert_clean_error(
+        run_cli("render", config, "--inputs", script, "--out", tmp_path / "out", "--frames", "0:2", "--force"),
+        "holds the input --inputs",
+    )
     assert script.exists() and config.exists()
 
 
@@ -102,7 +111,7 @@ def test_diff_report_and_golden_update_never_write_into_their_inputs(tmp_path):
     _png(actual / "f.png", 9)
     before = tree(goldens)
     assert_clean_error(run_cli("diff", goldens, actual, "--report", goldens), "--report", "holds the input EXPECTED")
-    assert_clean_error(run_cli("diff", goldens, actual, "--report", actual / "." ), "holds the input ACTUAL")
+    assert_clean_error(run_cli("diff", goldens, actual, "--report", actual / "."), "holds the input ACTUAL")
     assert_clean_error(run_cli("golden", "update", goldens, goldens), "GOLDEN_DIR", "holds the input ACTUAL_DIR")
     assert_clean_error(run_cli("golden", "update", actual, goldens / ".." / "actual"), "holds the input ACTUAL_DIR")
     assert_clean_error(run_cli("error", goldens, actual, "--maps", actual), "--maps", "holds the input REF_DIR")

@@ -16,6 +16,7 @@ from PIL import Image
 
 from dodgeshade.sim.checkpoint import decode_checkpoint, encode_checkpoint
 from dodgeshade.sim.state import _HEAD as STATE_HEAD
+
 from .helpers import TINY, assert_clean_error, copy_config, run_cli, start_cli
 
 
@@ -23,8 +24,9 @@ from .helpers import TINY, assert_clean_error, copy_config, run_cli, start_cli
 def saved(tmp_path_factory):
     folder = tmp_path_factory.mktemp("ckpt")
     config = copy_config(folder / "c")
-    result = run_cli("simulate", config, "--ticks", "100", "--save-checkpoints", folder / "k",
-                     "--checkpoint-interval", "50")  # fmt: skip
+    result = run_cli(
+        "simulate", config, "--ticks", "100", "--save-checkpoints", folder / "k", "--checkpoint-interval", "50"
+    )
     assert result.returncode == 0, result.stderr
     return config, folder / "k" / "tick_000000000050.ckpt"
 
@@ -121,9 +123,13 @@ def test_a_huge_count_is_refused_before_any_allocation(saved, tmp_path):
     import subprocess
     import sys
 
-    result = subprocess.run([sys.executable, "-m", "dodgeshade", "simulate", str(config), "--ticks", "100",
-                             "--from-checkpoint", str(bad)], capture_output=True, text=True, timeout=60,
-                            preexec_fn=limit_memory)  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, "-m", "dodgeshade", "simulate", str(config), "--ticks", "100", "--from-checkpoint", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        preexec_fn=limit_memory,
+    )
     assert_clean_error(result, "its counts say")
 
 

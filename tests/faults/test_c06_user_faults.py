@@ -98,14 +98,14 @@ def test_deep_nesting_and_bad_bytes_in_every_text_input(tmp_path, recorded):
 def test_wrongly_typed_jobs_values(tmp_path):
     jobs = tmp_path / "jobs.toml"
     for line, fragment in [
-        ('frames = 3', "frames must be a string"),
-        ('size = [1, 2]', "size must be a string"),
+        ("frames = 3", "frames must be a string"),
+        ("size = [1, 2]", "size must be a string"),
         ('samples = "4"', "samples must be a whole number"),
-        ('samples = true', "samples must be a whole number"),
-        ('samples = 99', "samples must be from 1 to 16"),
-        ('png_level = 1.5', "png_level must be a whole number"),
+        ("samples = true", "samples must be a whole number"),
+        ("samples = 99", "samples must be from 1 to 16"),
+        ("png_level = 1.5", "png_level must be a whole number"),
         ('format = "jpg"', "format must be one of png, npy"),
-        ('shading = 3', "shading must be a string"),
+        ("shading = 3", "shading must be a string"),
         ('out = ""', "out is empty"),
     ]:
         out_line = "" if line.startswith("out") else f'out = "{tmp_path / "o"}"\n'
@@ -186,8 +186,16 @@ def test_nothing_is_created_when_an_argument_is_bad(tmp_path, recorded):
         ("render", config, "--out", tmp_path / "o", "--inputs", tmp_path / "none.inputs"),
         ("render", config, "--out", tmp_path / "o", "--frames", "0:1", "--resume"),
         ("reference", config, "--out", tmp_path / "o", "--frames", "5:1"),
-        ("simulate", config, "--ticks", "5", "--save-checkpoints", tmp_path / "o",
-         "--from-checkpoint", tmp_path / "no"),
+        (
+            "simulate",
+            config,
+            "--ticks",
+            "5",
+            "--save-checkpoints",
+            tmp_path / "o",
+            "--from-checkpoint",
+            tmp_path / "no",
+        ),
     ]:
         result = run_cli(*command)
         assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr

@@ -11,6 +11,7 @@ import numpy as np
 
 from dodgeshade.frame.textures import mip_chain, stored_levels
 from dodgeshade.inputs.script import read_script
+
 from .helpers import assert_clean_error, copy_config, run_cli
 
 

@@ -27,8 +27,9 @@ main()
 
 
 def run_buggy(*args):
-    return subprocess.run([sys.executable, "-c", BUGGY, *map(str, args)], cwd=ROOT, capture_output=True, text=True,
-                          timeout=60)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-c", BUGGY, *map(str, args)], cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
 
 
 def test_an_internal_error_exits_3_with_one_line_and_a_traceback_file():
@@ -51,10 +52,18 @@ def test_debug_prints_the_traceback_instead():
 def test_bad_input_is_2_on_every_command_never_1(tmp_path):
     missing = tmp_path / "missing"
     for command in [
-        ("validate", missing), ("simulate", missing), ("render", missing, "--out", tmp_path / "o"), ("verify", missing),
-        ("batch", missing), ("reference", missing, "--out", tmp_path / "o"), ("diff", missing, missing),
-        ("golden", "update", missing, missing), ("error", missing, missing), ("simulate", TINY, "--ticks", "0"),
-        ("render", TINY, "--out", tmp_path / "o", "--size", "nope"), ("bench", "--only", "nope"),
+        ("validate", missing),
+        ("simulate", missing),
+        ("render", missing, "--out", tmp_path / "o"),
+        ("verify", missing),
+        ("batch", missing),
+        ("reference", missing, "--out", tmp_path / "o"),
+        ("diff", missing, missing),
+        ("golden", "update", missing, missing),
+        ("error", missing, missing),
+        ("simulate", TINY, "--ticks", "0"),
+        ("render", TINY, "--out", tmp_path / "o", "--size", "nope"),
+        ("bench", "--only", "nope"),
     ]:
         result = run_cli(*command)
         assert result.returncode == 2, (command, result.returncode, result.stderr)
