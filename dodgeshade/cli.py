@@ -167,15 +167,11 @@ def simulate(
     as_json,
 ):
     """Run the game headless from an input script or the autopilot and print a summary."""
-    from dodgeshade.inputs.script import read_script
     from dodgeshade.runs.simulate import simulate as run
-    from dodgeshade.runs.verify import check_config_matches
+    from dodgeshade.runs.verify import load_run
 
-    config = _load_config(config_path)
-    script = None
-    if inputs_path:
-        script = read_script(inputs_path)
-        check_config_matches(script, config, allow_config_mismatch)
+    config, script = load_run(config_path, inputs_path, allow_config_mismatch)
+    if script is not None:
         if seed is not None and seed != script.seed:
             raise UserError(
                 f"--seed {seed} contradicts the script's seed {script.seed}; leave --seed out.", path=inputs_path
@@ -344,15 +340,10 @@ def render(
     as_json,
 ):
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
-    from dodgeshade.inputs.script import read_script
     from dodgeshade.render.run import RenderOptions, render_run
-    from dodgeshade.runs.verify import check_config_matches
+    from dodgeshade.runs.verify import load_run
 
-    config = _load_config(config_path)
-    script = None
-    if inputs_path:
-        script = read_script(inputs_path)
-        check_config_matches(script, config, allow_config_mismatch)
+    config, script = load_run(config_path, inputs_path, allow_config_mismatch)
     options = RenderOptions(
         out=out_dir,
         frames=frames,

@@ -52,15 +52,9 @@ def reference(
 ):
     """Render frames with the float64 reference renderer (the same frames render would draw)."""
     from dodgeshade.accuracy.reference_run import ReferenceOptions, reference_run
-    from dodgeshade.config import load_config
-    from dodgeshade.inputs.script import read_script
-    from dodgeshade.runs.verify import check_config_matches
+    from dodgeshade.runs.verify import load_run
 
-    config = load_config(config_path)
-    script = None
-    if inputs_path:
-        script = read_script(inputs_path)
-        check_config_matches(script, config, allow_config_mismatch)
+    config, script = load_run(config_path, inputs_path, allow_config_mismatch)
     options = ReferenceOptions(
         out=out_dir,
         frames=frames,

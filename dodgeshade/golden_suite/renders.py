@@ -135,16 +135,10 @@ def _sha256_of(path: Path, what: str) -> str:
 
 
 def _render_here(request: RenderRequest, out: Path) -> None:
-    from dodgeshade.config import load_config
-    from dodgeshade.inputs.script import read_script
     from dodgeshade.render import run
-    from dodgeshade.runs.verify import check_config_matches
+    from dodgeshade.runs.verify import load_run
 
-    config = load_config(request.config)
-    script = None
-    if request.inputs is not None:
-        script = read_script(request.inputs)
-        check_config_matches(script, config, False)
+    config, script = load_run(request.config, request.inputs)
     options = run.RenderOptions(
         out=str(out),
         frames=request.frames,

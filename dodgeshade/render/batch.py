@@ -130,21 +130,16 @@ def check_jobs_apart(path: str, jobs: list[dict]) -> None:
 def run_batch(path: str, base_options, echo, quiet: bool = True) -> list:
     """Check every job, then render them one after another on the same executor; progress
     (unless `quiet`) shows "job i of n" and that job's frames."""
-    from dodgeshade.config import load_config
-    from dodgeshade.inputs.script import read_script
     from dodgeshade.progress import reporter
     from dodgeshade.render.run import execute_run, executor_for, plan_run
     from dodgeshade.runs.frame_range import parse_size
-    from dodgeshade.runs.verify import check_config_matches
+    from dodgeshade.runs.verify import load_run
 
     jobs = load_jobs(path)
     check_jobs_apart(path, jobs)
     planned = []
     for job in jobs:
-        config = load_config(job["config"])
-        script = read_script(job["inputs"]) if "inputs" in job else None
-        if script is not None:
-            check_config_matches(script, config, False)
+        config, script = load_run(job["config"], job.get("inputs"))
         options = replace(
             base_options,
             out=job["out"],
