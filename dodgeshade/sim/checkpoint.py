@@ -32,7 +32,7 @@ _DIGEST = 32
 MAX_CHECKPOINT_BYTES = 64 << 20
 MAX_HEADER_BYTES = 1 << 20
 SOURCES = ("autopilot", "script")
-_SHA = re.compile(r"^[0-9a-f]{64}$")
+_SHA = re.compile(r"[0-9a-f]{64}")  # fullmatch: "$" would let a trailing newline through
 _CAMERA_MODES = 3  # follow, top, first (sim/params.py CAMERA_NAMES)
 _MAX_COUNT = 100_000  # no config has more enemies, items or pending respawns than this
 
@@ -146,14 +146,14 @@ def header_problem(header) -> str | None:
         return f"its header says format {header['format']!r}, its prefix version {VERSION}"
     if not _whole(header["tick"]) or header["tick"] < 0:
         return f"its tick {header['tick']!r} is not a whole number >= 0"
-    if not isinstance(header["config_sha256"], str) or not _SHA.match(header["config_sha256"]):
+    if not isinstance(header["config_sha256"], str) or not _SHA.fullmatch(header["config_sha256"]):
         return "its config_sha256 is not 64 hex digits"
     if not _whole(header["seed"]) or not 0 <= header["seed"] < 2**64:
         return f"its seed {header['seed']!r} is not a whole number in 0 .. 2^64-1"
     if header["source"] not in SOURCES:
         return f"its source {header['source']!r} is not one of {', '.join(SOURCES)}"
     inputs = header["inputs_sha256"]
-    if inputs is not None and (not isinstance(inputs, str) or not _SHA.match(inputs)):
+    if inputs is not None and (not isinstance(inputs, str) or not _SHA.fullmatch(inputs)):
         return "its inputs_sha256 is neither null nor 64 hex digits"
     if (inputs is None) != (header["source"] == "autopilot"):
         return f"its source {header['source']!r} does not agree with its inputs_sha256"
