@@ -3,6 +3,7 @@ round-trips, the byte layout is the documented one, and damaged files are clear 
 
 import dataclasses
 import hashlib
+import json
 import struct
 
 import pytest
@@ -310,3 +311,290 @@ def test_the_latest_checkpoint_whatever_the_names_padding_and_only_it_is_read(tm
     (tmp_path / "tick_060.ckpt").write_bytes(b"damaged, at a tick already found: never read")
     assert ck.latest_checkpoint(tmp_path, 100, **run).tick == 90
     assert ck.latest_checkpoint(tmp_path, 89, **run).tick == 60
+
+
+# --- Every check of version 2, in process (the CLI tests in tests/faults see the same checks
+# from outside, where mutation testing cannot).
+
+
+def good_header(**changes) -> dict:
+    header = dict(
+        format=2,
+        tick=120,
+        config_sha256="ab" * 32,
+        seed=7,
+        source="script",
+        inputs_sha256="cd" * 32,
+        source_state={"line": 12},
+    )
+    header.update(changes)
+    return header
+
+
+def refused(data: bytes) -> str:
+    """The message decode_checkpoint gives for `data`, without the file's name."""
+    with pytest.raises(UserError) as caught:
+        ck.decode_checkpoint(data, "x.ckpt")
+    text = str(caught.value)
+    assert text.startswith("x.ckpt: "), text
+    return text[len("x.ckpt: ") :]
+
+
+def with_header(header_bytes: bytes, state: bytes) -> bytes:
+    """A signed checkpoint body around the given header bytes and state encoding."""
+    return signed(struct.pack("<4sHI", b"DSCK", 2, len(header_bytes)) + header_bytes + state)
+
+
+def test_a_version_1_checkpoint_is_refused_with_the_reason():
+    data = ck.encode_checkpoint(checkpoint())
+    assert refused(data[:4] + struct.pack("<H", 1) + data[6:]) == (
+        "is a version 1 checkpoint, from before checkpoints carried a checksum; this dodgeshade reads "
+        "version 2 only. Save the checkpoints again with `simulate --save-checkpoints`."
+    )
+
+
+def test_the_shortest_prefix_is_read_and_one_byte_less_is_not_a_checkpoint():
+    prefix = b"DSCK" + struct.pack("<HI", 2, 0)
+    assert refused(prefix) == DAMAGED + "its header length 0 does not fit the file's 10 bytes."
+    assert refused(prefix[:-1]) == NOT_ONE
+
+
+def test_a_header_that_just_fits_is_read_and_one_byte_more_does_not_fit():
+    data = ck.encode_checkpoint(checkpoint())
+    body = data[:-32]
+    # Header length up to the digest: the state is then empty, and does not decode.
+    fits = body[:6] + struct.pack("<I", len(body) - 10) + body[10:]
+    assert refused(signed(fits)).startswith(DAMAGED + "its header is not JSON (")
+    over = body[:6] + struct.pack("<I", len(body) - 9) + body[10:]
+    assert refused(signed(over)) == (
+        DAMAGED + f"its header length {len(body) - 9} does not fit the file's {len(data)} bytes."
+    )
+
+
+def test_a_header_of_the_largest_length_is_read_and_one_byte_more_is_refused():
+    state = encode_state(played_state(0))
+    header = json.dumps(good_header(tick=0)).encode()
+    largest = header + b" " * (ck.MAX_HEADER_BYTES - len(header))  # JSON may end in spaces
+    loaded = ck.decode_checkpoint(with_header(largest, state), "x.ckpt")
+    assert loaded.tick == 0 and loaded.source_state == {"line": 12}
+    data = with_header(largest + b" ", state)
+    assert refused(data) == (
+        DAMAGED + f"its header length {ck.MAX_HEADER_BYTES + 1} does not fit the file's {len(data)} bytes."
+    )
+
+
+def test_a_header_that_is_not_utf8_or_not_json_names_the_parser_error():
+    state = encode_state(played_state(120))
+    assert refused(with_header(b'{"tick": 1', state)) == (
+        DAMAGED + "its header is not JSON (Expecting ',' delimiter: line 1 column 11 (char 10))."
+    )
+    assert refused(with_header(b"\xff{}", state)).startswith(
+        DAMAGED + "its header is not JSON ('utf-8' codec can't decode byte 0xff in position 0"
+    )
+
+
+@pytest.mark.parametrize(
+    "header, problem",
+    [
+        ([], "its header is not a JSON object"),
+        ({}, "its header lacks format, tick, config_sha256, seed, source, inputs_sha256, source_state"),
+        (
+            {k: v for k, v in good_header().items() if k not in ("seed", "source_state")},
+            "its header lacks seed, source_state",
+        ),
+        (good_header(format=1), "its header says format 1, its prefix version 2"),
+        (good_header(format="2"), "its header says format '2', its prefix version 2"),
+        (good_header(tick=-1), "its tick -1 is not a whole number >= 0"),
+        (good_header(tick=1.0), "its tick 1.0 is not a whole number >= 0"),
+        (good_header(tick=True), "its tick True is not a whole number >= 0"),
+        (good_header(tick="5"), "its tick '5' is not a whole number >= 0"),
+        (good_header(config_sha256=5), "its config_sha256 is not 64 hex digits"),
+        (good_header(config_sha256="ab" * 31 + "a"), "its config_sha256 is not 64 hex digits"),
+        (good_header(config_sha256="AB" * 32), "its config_sha256 is not 64 hex digits"),
+        (good_header(config_sha256="ab" * 32 + "\n"), "its config_sha256 is not 64 hex digits"),
+        (good_header(seed=-1), "its seed -1 is not a whole number in 0 .. 2^64-1"),
+        (good_header(seed=2**64), f"its seed {2**64} is not a whole number in 0 .. 2^64-1"),
+        (good_header(seed=False), "its seed False is not a whole number in 0 .. 2^64-1"),
+        (good_header(seed=7.0), "its seed 7.0 is not a whole number in 0 .. 2^64-1"),
+        (good_header(source="file"), "its source 'file' is not one of autopilot, script"),
+        (good_header(inputs_sha256=5), "its inputs_sha256 is neither null nor 64 hex digits"),
+        (good_header(inputs_sha256="cd" * 32 + "\n"), "its inputs_sha256 is neither null nor 64 hex digits"),
+        (good_header(inputs_sha256="c" * 63), "its inputs_sha256 is neither null nor 64 hex digits"),
+        (good_header(inputs_sha256=None), "its source 'script' does not agree with its inputs_sha256"),
+        (good_header(source="autopilot"), "its source 'autopilot' does not agree with its inputs_sha256"),
+        (good_header(source_state=[]), "its source_state is not a JSON object"),
+        (good_header(source_state=None), "its source_state is not a JSON object"),
+    ],
+)
+def test_each_header_problem_is_named(header, problem):
+    assert ck.header_problem(header) == problem
+    data = with_header(json.dumps(header).encode(), encode_state(played_state(120)))
+    assert refused(data) == DAMAGED + problem + "."
+
+
+@pytest.mark.parametrize(
+    "header",
+    [
+        good_header(),
+        good_header(tick=0, seed=0),
+        good_header(seed=2**64 - 1),
+        good_header(source="autopilot", inputs_sha256=None, source_state={}),
+    ],
+)
+def test_a_header_at_the_edges_of_its_ranges_is_accepted(header):
+    assert ck.header_problem(header) is None
+
+
+def test_a_loaded_checkpoint_carries_its_header_as_written():
+    header = good_header(tick=0, seed=2**64 - 1, source="autopilot", inputs_sha256=None, source_state={"a": [1]})
+    state = played_state(0)
+    loaded = ck.decode_checkpoint(with_header(json.dumps(header).encode(), encode_state(state)), "x.ckpt")
+    got = (loaded.tick, loaded.config_sha256, loaded.seed, loaded.source, loaded.inputs_sha256, loaded.source_state)
+    assert got == (0, "ab" * 32, 2**64 - 1, "autopilot", None, {"a": [1]})
+    assert fields_of(loaded.state) == fields_of(state)
+
+
+def test_a_header_whose_tick_is_not_its_states_is_refused():
+    data = with_header(json.dumps(good_header(tick=121)).encode(), encode_state(played_state(120)))
+    assert refused(data) == DAMAGED + "its header says tick 121, its state is at tick 120."
+
+
+def test_a_state_that_does_not_decode_names_the_reason():
+    data = with_header(json.dumps(good_header()).encode(), b"DSSX" + encode_state(played_state(120))[4:])
+    assert refused(data) == DAMAGED + "its game state does not decode (not a dodgeshade game state (bad magic))."
+
+
+FLOAT_FIELDS = {
+    "player x": "px",
+    "player z": "pz",
+    "facing x": "facing_x",
+    "facing z": "facing_z",
+    "camera x": "cam_x",
+    "camera z": "cam_z",
+}
+
+
+def two_enemy_state() -> GameState:
+    s = played_state(120)
+    s.enemies = [Enemy(1.5, 2.5, 0.6, 0.8, 3), Enemy(2.5, 3.5, -0.6, -0.8, 4)]
+    return s
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), float("-inf")])
+@pytest.mark.parametrize("name", [*FLOAT_FIELDS, "enemy 1 x", "enemy 1 z", "enemy 2 heading x", "enemy 2 heading z"])
+def test_each_float_that_is_not_finite_is_named(name, value):
+    s = two_enemy_state()
+    if name in FLOAT_FIELDS:
+        setattr(s, FLOAT_FIELDS[name], value)
+    else:
+        words = name.split()
+        slot = {"x": "x", "z": "z", ("heading", "x"): "hx", ("heading", "z"): "hz"}
+        key = words[2] if len(words) == 3 else (words[2], words[3])
+        setattr(s.enemies[int(words[1]) - 1], slot[key], value)
+    problem = f"its {name} is {value}, not a finite number"
+    assert ck.state_problem(s) == problem
+    data = with_header(json.dumps(good_header()).encode(), encode_state(s))
+    assert refused(data) == DAMAGED + problem + "."
+
+
+def changed_state(**changes) -> GameState:
+    s = played_state(120)
+    for name, value in changes.items():
+        if name == "rng_inc":
+            s.rng.inc = value
+        else:
+            setattr(s, name, value)
+    return s
+
+
+@pytest.mark.parametrize(
+    "changes, problem",
+    [
+        (dict(camera_mode=3), "its camera mode 3 is not one of 0 .. 2"),
+        (dict(camera_mode=255), "its camera mode 255 is not one of 0 .. 2"),
+        (dict(lives=-1), "its lives -1, score 0 or invulnerable ticks 0 are negative"),
+        (dict(score=-1), "its lives 3, score -1 or invulnerable ticks 0 are negative"),
+        (dict(invulnerable=-1), "its lives 3, score 0 or invulnerable ticks -1 are negative"),
+        (dict(world_tick=121), "its world tick 121 or party ticks 0 exceed its tick 120"),
+        (dict(party_ticks=121), "its world tick 120 or party ticks 121 exceed its tick 120"),
+        (dict(rng_inc=108), "its held keys or random-number state are out of range"),
+    ],
+)
+def test_each_state_problem_is_named(changes, problem):
+    s = changed_state(**changes)
+    assert ck.state_problem(s) == problem
+    data = with_header(json.dumps(good_header()).encode(), encode_state(s))
+    assert refused(data) == DAMAGED + problem + "."
+
+
+def test_held_keys_beyond_a_byte_are_a_state_problem():
+    # The encoding stores a byte, so only a state built in memory can hold more.
+    assert ck.state_problem(changed_state(held=0x100)) == "its held keys or random-number state are out of range"
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        dict(camera_mode=0),
+        dict(camera_mode=2),
+        dict(lives=0, score=0, invulnerable=0),
+        dict(world_tick=120, party_ticks=120),
+        dict(held=0xFF, rng_inc=1),
+    ],
+)
+def test_a_state_at_the_edges_of_its_ranges_is_accepted(changes):
+    s = changed_state(**changes)
+    assert ck.state_problem(s) is None
+    data = with_header(json.dumps(good_header()).encode(), encode_state(s))
+    assert fields_of(ck.decode_checkpoint(data, "x.ckpt").state) == fields_of(s)
+
+
+@pytest.mark.parametrize("name", ["enemies", "items", "respawns"])
+def test_a_count_at_its_limit_passes_and_one_more_is_refused(name):
+    make = {"enemies": lambda: Enemy(1.5, 1.5, 1.0, 0.0, 0), "items": lambda: Item(0, 0), "respawns": lambda: 0}[name]
+    s = played_state(120)
+    setattr(s, name, [make() for _ in range(ck._MAX_COUNT)])
+    assert ck.state_problem(s) is None
+    getattr(s, name).append(make())
+    assert ck.state_problem(s) == f"it has {ck._MAX_COUNT + 1} {name}"
+
+
+def test_a_checkpoint_fits_its_config_or_names_what_does_not():
+    from conftest import CONFIGS
+
+    from dodgeshade.config import load_config
+
+    config = load_config(CONFIGS / "tiny.toml")  # 1 enemy, at most 2 items on 2 item cells
+    good = checkpoint()
+    assert len(good.state.items) == 2
+    good.state.items[-1].cell = 1
+    ck.check_fits(good, config, "x.ckpt")
+
+    def refusal(change):
+        c = checkpoint()
+        change(c.state)
+        with pytest.raises(UserError) as caught:
+            ck.check_fits(c, config, "x.ckpt")
+        return str(caught.value)
+
+    assert refusal(lambda s: s.enemies.append(Enemy(1.5, 1.5, 1.0, 0.0, 0))) == (
+        "x.ckpt: " + DAMAGED + "it has 2 enemies, the config 1."
+    )
+    assert refusal(lambda s: s.enemies.clear()) == "x.ckpt: " + DAMAGED + "it has 0 enemies, the config 1."
+    assert refusal(lambda s: s.items.append(Item(0, 0))) == (
+        "x.ckpt: " + DAMAGED + "it has 3 items, the config allows 2."
+    )
+    assert refusal(lambda s: setattr(s.items[-1], "cell", 2)) == (
+        "x.ckpt: " + DAMAGED + "an item's spawn cell is outside the map's 2 item cells."
+    )
+    assert refusal(lambda s: setattr(s.items[0], "cell", -1)) == (
+        "x.ckpt: " + DAMAGED + "an item's spawn cell is outside the map's 2 item cells."
+    )
+
+
+def test_unknown_flag_bits_are_refused():
+    data = bytearray(encode_state(busy_state()))
+    flags_at = struct.calcsize("<4sH5QB")
+    data[flags_at] = 0x1F
+    with pytest.raises(ValueError, match=r"^game state flags 0x1f hold unknown bits$"):
+        decode_state(bytes(data))
