@@ -567,7 +567,7 @@ def test_a_checkpoint_fits_its_config_or_names_what_does_not():
     config = load_config(CONFIGS / "tiny.toml")  # 1 enemy, at most 2 items on 2 item cells
     good = checkpoint()
     assert len(good.state.items) == 2
-    good.state.items[-1].cell = 1
+    good.state.items[0].cell, good.state.items[-1].cell = 0, 1  # the first and the last cell
     ck.check_fits(good, config, "x.ckpt")
 
     def refusal(change):
@@ -598,3 +598,8 @@ def test_unknown_flag_bits_are_refused():
     data[flags_at] = 0x1F
     with pytest.raises(ValueError, match=r"^game state flags 0x1f hold unknown bits$"):
         decode_state(bytes(data))
+
+
+def test_a_header_that_is_not_strict_json_is_never_written():
+    with pytest.raises(ValueError, match="not JSON compliant"):
+        ck.encode_checkpoint(checkpoint(source_state={"x": float("nan")}))
