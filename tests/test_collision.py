@@ -167,3 +167,13 @@ def test_touching_a_scanned_cell_is_not_overlap():
     # r = 0.25 at x = 7.75: the column at x = 8 is scanned and exactly touched.
     assert overlaps_wall(7.75, 1.5, 0.25, SOLID, COLUMNS, ROWS) is False
     assert overlaps_wall(7.76, 1.5, 0.25, SOLID, COLUMNS, ROWS) is True
+
+
+def test_a_sweep_longer_than_the_grid_is_cut_at_its_edge_on_either_axis():
+    # Open grids (no border walls), so that only the cut decides what is looked at: along x
+    # the sweep must stop at the last column, not wrap into the next row's first cell; along
+    # z it must reach the last row, however few columns there are.
+    wide = bytes(1 if ch == "#" else 0 for ch in "...." + "#...")
+    assert move_axis(1.5, 0.5, 10.0, 0.3, True, wide, 4, 2) == (11.5, False)
+    tall = bytes(1 if ch == "#" else 0 for ch in ".." + ".." + ".." + "#.")
+    assert move_axis(0.5, 0.5, 10.0, 0.3, False, tall, 2, 4) == (3 - 0.3 - SKIN, True)
