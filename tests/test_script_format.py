@@ -2,9 +2,12 @@
 message, with its line, since the message is what a user acts on; what parses and how; and
 the writer's lines read back by the parser."""
 
+import io
 import re
 
 import pytest
+
+import dodgeshade.inputs.script as script_module
 
 from dodgeshade.errors import ScriptError
 from dodgeshade.inputs.script import (
@@ -233,3 +236,86 @@ def test_abandoning_a_script_whose_partial_file_is_gone_is_quiet(tmp_path):
     writer._file.partial.unlink()
     writer.abandon()
     assert list(tmp_path.iterdir()) == []
+
+
+def _table(text):
+    return parse_script(H + text, "p").events
+
+
+def test_the_event_table_reads_like_a_dict_of_tick_events():
+    events = _table("2 +up\n2 f\n5 check " + "0" * 32 + "\n7 -left\n")
+    two, seven = TickEvents(UP, 0, TAP_F, 7), TickEvents(0, LEFT, 0, 10)
+    assert (len(events), list(events), dict(events.items()), list(events.values())) == (
+        2,
+        [2, 7],
+        {2: two, 7: seven},
+        [two, seven],
+    )
+    got = (events[2], events.get(7), events.get(5), events.get(5, "none"), events.get(99))
+    assert got == (two, seven, None, "none", None)
+    assert (2 in events, 7 in events, 5 in events, 0 in events, 8 in events) == (True, True, False, False, False)
+    for missing in (0, 5, 8):
+        with pytest.raises(KeyError) as caught:
+            events[missing]
+        assert caught.value.args == (missing,)
+
+
+def test_event_tables_compare_like_dicts_of_their_events():
+    events = _table("2 +up\n7 -left\n")
+    assert events == _table("2 +up\n7 -left\n")
+    assert not events != _table("2 +up\n7 -left\n")
+    assert events != _table("2 +up\n8 -left\n")  # same events, another tick
+    assert events != _table("2 +up\n7 -right\n")  # same ticks, another event
+    assert events != _table("2 +up\n\n7 -left\n")  # the same events, first named on another line
+    assert events.__eq__({2: events[2], 7: events[7]}) is NotImplemented
+    assert events != {2: events[2], 7: events[7]}
+    with pytest.raises(TypeError):
+        hash(events)
+
+
+def test_a_tick_named_twice_merges_into_its_first_line():
+    events = _table("4 +up\n4 check " + "0" * 32 + "\n\n4 -down c\n4 +left\n6 p\n")
+    assert dict(events.items()) == {4: TickEvents(UP | LEFT, DOWN, TAP_C, 7), 6: TickEvents(0, 0, TAP_P, 12)}
+
+
+def test_a_lone_carriage_return_is_no_line_break_in_text_or_file(tmp_path):
+    text = H + "5 +up\r6 -up\n"
+    with pytest.raises(ScriptError) as caught:
+        parse_script(text, "play.inputs")
+    assert str(caught.value) == f"play.inputs, line 7: unknown key event '6'; {EVENTS}."
+    path = tmp_path / "cr.inputs"
+    path.write_bytes(text.encode())
+    with pytest.raises(ScriptError) as caught:
+        read_script(path)
+    assert str(caught.value) == f"{path}, line 7: unknown key event '6'; {EVENTS}."
+    crlf = parse_script(H.replace("\n", "\r\n") + "5 +up\r\n", "p")  # a \r before the \n is only white space
+    assert (crlf.seed, crlf.ticks, dict(crlf.events.items())) == (3, 100, {5: TickEvents(UP, 0, 0, 7)})
+
+
+HEAD_EE = H.replace("---\n", "source \u00e9t\u00e9\n---\n").encode()  # two 2-byte characters
+
+
+@pytest.mark.parametrize(
+    "data, byte, offset",
+    [
+        (b"\xff" + H.encode(), 0xFF, 0),  # the first byte of the file
+        (HEAD_EE + b"0 +up \x80\n", 0x80, len(H) + 13 + 6),  # offsets count bytes, not characters
+        (HEAD_EE + b"0 +up\n1 -up \xc3(\n", 0xC3, len(H) + 13 + 6 + 6),  # a 2-byte character cut short
+    ],
+)
+def test_a_bad_byte_is_reported_at_its_byte_offset_in_the_file(tmp_path, data, byte, offset):
+    path = tmp_path / "bad.inputs"
+    path.write_bytes(data)
+    with pytest.raises(ScriptError) as caught:
+        read_script(path)
+    assert str(caught.value) == f"{path}: is not UTF-8 text (bad byte 0x{byte:02x} at byte offset {offset})."
+
+
+def test_a_file_that_grows_past_the_limit_while_read_is_refused(monkeypatch):
+    monkeypatch.setattr(script_module, "MAX_SCRIPT_BYTES", 2 << 20)
+    lines = [b"x" * 1023 + b"\n"] * 2048  # exactly 2 MiB: allowed
+    assert sum(1 for _ in script_module._file_lines(io.BytesIO(b"".join(lines)), "big.inputs")) == 2048
+    grown = script_module._file_lines(io.BytesIO(b"".join(lines) + b"\n"), "big.inputs")
+    with pytest.raises(ScriptError) as caught:
+        list(grown)
+    assert str(caught.value) == "big.inputs: is larger than the 2 MiB allowed for an input script."
