@@ -31,7 +31,7 @@ def make_game(map_text: str, extra: str = "", seed: int = 1) -> Game:
     return Game(make_config(map_text, extra), seed)
 
 
-def run_cli(*args, cwd=ROOT, timeout=120, env=None):
+def run_cli(*args, cwd=ROOT, timeout=120, env=None, stdin=None):
     """Run the dodgeshade command line in a separate process (with extra environment `env`)."""
     return subprocess.run(
         [sys.executable, "-m", "dodgeshade", *map(str, args)],
@@ -40,6 +40,7 @@ def run_cli(*args, cwd=ROOT, timeout=120, env=None):
         text=True,
         timeout=timeout,
         env=dict(os.environ, **env) if env else None,
+        stdin=stdin,
     )
 
 

@@ -15,16 +15,11 @@ TINY = ROOT / "configs" / "tiny.toml"
 FAST = ("--frames", "0:3", "--size", "48x36")
 
 
-def run_cli(*args, cwd=ROOT, timeout=180, env=None, stdin=None):
-    return subprocess.run(
-        [sys.executable, "-m", "dodgeshade", *map(str, args)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=dict(os.environ, **env) if env else None,
-        stdin=stdin,
-    )
+def run_cli(*args, timeout=180, **kwargs):
+    """conftest's run_cli, with more time: fault cases fill disks and wait on locks."""
+    import conftest
+
+    return conftest.run_cli(*args, timeout=timeout, **kwargs)
 
 
 def start_cli(*args, cwd=ROOT, **kwargs) -> subprocess.Popen:
