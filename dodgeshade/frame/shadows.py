@@ -1,0 +1,45 @@
+"""Shadows in the frame description: what a renderer needs to shadow one frame (docs/shadows.md).
+
+Both renderers consume these very values: the GL renderer rasterises the maps, the float64
+reference either traces exact shadow rays or imitates the maps (same size, filter and bias).
+The matrices are float64, column vectors, OpenGL clip conventions, as in `description`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FILTERS = ("none", "pcf")
+CASTER_KINDS = ("walls", "player", "enemies", "items")
+
+
+@dataclass(frozen=True)
+class ShadowSettings:
+    """The `[shadows]` table, typed (config.shadows)."""
+
+    enabled: bool
+    map_size: int  # texels per side: the sun's map and each cube face
+    filter: str  # one of FILTERS
+    pcf_kernel: int  # odd: k x k taps (filter "pcf")
+    bias_constant: float  # world units, along the light ray
+    bias_slope: float  # texels, times tan(angle between normal and light)
+    casters: frozenset[str]  # a subset of CASTER_KINDS
+
+
+@dataclass(frozen=True, eq=False)
+class ShadowMap:
+    """One depth map: world -> light eye (`view`), light eye -> clip (`projection`)."""
+
+    view: np.ndarray  # (4, 4)
+    projection: np.ndarray  # (4, 4): orthographic for the sun, 90-degree perspective per cube face
+    size: int
+    texel_world: float  # sun: world size of one texel; cube face: per unit of distance along its axis
+
+
+@dataclass(frozen=True, eq=False)
+class FrameShadows:
+    settings: ShadowSettings
+    directional: ShadowMap | None  # None: the sun casts nothing this frame (black, or no caster in reach)
+    points: tuple[tuple[ShadowMap | None, ...] | None, ...]  # per point light: six faces (+x -x +y -y +z -z)
