@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
+from dodgeshade.frame.chunks import CHUNK_CELLS, Chunks, cell_groups, chunks_of
 from dodgeshade.userfiles import read_user_file
 
 MAX_MESH_VERTICES = 2_000_000
@@ -37,6 +38,7 @@ class MeshData:
     name: str
     parts: tuple[SubMesh, ...]
     _flat: MeshData | None = field(default=None, repr=False)
+    chunks: Chunks | None = None  # the map's meshes: triangle ranges of cells, for culling
 
     @property
     def triangle_count(self) -> int:
@@ -45,7 +47,8 @@ class MeshData:
     def flat(self) -> MeshData:
         """The flat-shading variant: one vertex per triangle corner, each carrying its face normal."""
         if self._flat is None:
-            self._flat = MeshData(self.name + "/flat", tuple(flat_variant(p) for p in self.parts))
+            # flat_variant keeps the triangle order, so the chunks' ranges hold for it too
+            self._flat = MeshData(self.name + "/flat", tuple(flat_variant(p) for p in self.parts), chunks=self.chunks)
         return self._flat
 
 
@@ -201,37 +204,46 @@ _CUBE_FACES = {
 _QUAD_UV = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
 
 
-def wall_mesh(arena) -> MeshData:
+def wall_mesh(arena, chunk_cells: int = CHUNK_CELLS) -> MeshData:
     """All wall cells as one mesh: each cell's top and its sides, less the sides that face
-    another wall (never visible). Vertex coordinates are world coordinates."""
-    positions, normals, uvs, indices = [], [], [], []
+    another wall (never visible). Vertex coordinates are world coordinates. Triangles come
+    chunk by chunk (dodgeshade.frame.chunks), each chunk's cells in map order."""
+    positions, normals, uvs, indices, counts = [], [], [], [], []
     is_wall = {(r, c) for r, c in arena.wall_cells}
-    for r, c in arena.wall_cells:
-        for (nx, ny, nz), corners in _CUBE_FACES.items():
-            if ny == 0 and (r + nz, c + nx) in is_wall:
-                continue
-            base = len(positions)
-            for (x, y, z), uv in zip(corners, _QUAD_UV):
-                positions.append((c + x, y, r + z))
-                normals.append((nx, ny, nz))
-                uvs.append(uv)
-            indices += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
-    return MeshData("walls", (make_submesh("walls", positions, normals, uvs, indices),))
+    for group in cell_groups(arena.wall_cells, chunk_cells):
+        start = len(indices)
+        for r, c in group:
+            for (nx, ny, nz), corners in _CUBE_FACES.items():
+                if ny == 0 and (r + nz, c + nx) in is_wall:
+                    continue
+                base = len(positions)
+                for (x, y, z), uv in zip(corners, _QUAD_UV):
+                    positions.append((c + x, y, r + z))
+                    normals.append((nx, ny, nz))
+                    uvs.append(uv)
+                indices += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+        counts.append(len(indices) - start)
+    part = make_submesh("walls", positions, normals, uvs, indices)
+    return MeshData("walls", (part,), chunks=chunks_of(part.positions, part.indices, counts, sway_height=1.0))
 
 
-def floor_mesh(arena, uv_scale: float) -> MeshData:
+def floor_mesh(arena, uv_scale: float, chunk_cells: int = CHUNK_CELLS) -> MeshData:
     """The floor plane at y = 0, as one quad per walkable cell (none under walls, so no floor
     fragment is shaded only to be hidden, and flat shading lights it cell by cell).
     u runs along +x, v along -z, so the texture is upright seen from above. Each quad's uvs
     are shifted by whole repeats towards 0 (the same texels, as the texture repeats): float32
     keeps about 1e-3 texel of precision at u = 20 on a 512-texel map, 1e-5 near 0."""
-    positions, uvs, indices = [], [], []
-    for r, c in arena.floor_cells:
-        base = len(positions)
-        shift = (np.floor(c * uv_scale), np.floor(-(r + 1) * uv_scale))
-        for x, z in ((c, r + 1), (c + 1, r + 1), (c + 1, r), (c, r)):
-            positions.append((float(x), 0.0, float(z)))
-            uvs.append((x * uv_scale - shift[0], -z * uv_scale - shift[1]))
-        indices += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    positions, uvs, indices, counts = [], [], [], []
+    for group in cell_groups(arena.floor_cells, chunk_cells):
+        start = len(indices)
+        for r, c in group:
+            base = len(positions)
+            shift = (np.floor(c * uv_scale), np.floor(-(r + 1) * uv_scale))
+            for x, z in ((c, r + 1), (c + 1, r + 1), (c + 1, r), (c, r)):
+                positions.append((float(x), 0.0, float(z)))
+                uvs.append((x * uv_scale - shift[0], -z * uv_scale - shift[1]))
+            indices += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+        counts.append(len(indices) - start)
     normals = [(0.0, 1.0, 0.0)] * len(positions)
-    return MeshData("floor", (make_submesh("floor", positions, normals, uvs, indices),))
+    part = make_submesh("floor", positions, normals, uvs, indices)
+    return MeshData("floor", (part,), chunks=chunks_of(part.positions, part.indices, counts))
