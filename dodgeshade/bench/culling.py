@@ -1,0 +1,236 @@
+"""Where a frame's fragments go, and what culling saves: on the default and crowded scenes in
+the follow, top and first-person cameras, per mesh group (walls, floor, actors),
+- samples that pass the depth test (GL_SAMPLES_PASSED occlusion queries around each draw
+  call), against the samples the image covers: the overdraw llvmpipe shades;
+- triangles submitted against triangles in view (some corner inside every clip plane's
+  half-space, computed on the CPU in float64) and facing the camera;
+- render ms of today's naive algorithm (the whole static meshes in map order) against the
+  chunked, culled, front-to-back one, interleaved, per method.
+Run as `python -m dodgeshade.bench.culling PLATFORM [--quick]` (JSON), or `--only culling`.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import sys
+import time
+
+import numpy as np
+
+SCENES = ("default", "crowded")
+CAMERAS = ("follow", "top", "first")
+SIZE = (640, 480)
+NAIVE_CHUNK = 1 << 30  # one chunk holding every cell: today's meshes, cells in map order
+
+
+def scene_frames(name: str, camera: str, count: int, shading: str = "auto", size=SIZE, chunk_cells: int | None = None):
+    """The config's resources and `count` frames of its autopilot game seen from `camera`."""
+    from dodgeshade.config import load_config
+    from dodgeshade.frame.builder import FrameBuilder
+    from dodgeshade.frame.meshes import floor_mesh, wall_mesh
+    from dodgeshade.frame.scene import load_resources
+    from dodgeshade.inputs.autopilot import Autopilot
+    from dodgeshade.package_data import bundled_config
+    from dodgeshade.sim.game import Game
+
+    config = load_config(bundled_config(name), {"camera": {"mode": camera}, "game": {"lives": 99}})
+    resources = load_resources(config)
+    if chunk_cells is not None:
+        resources.meshes["walls"] = wall_mesh(config.arena, chunk_cells)
+        resources.meshes["floor"] = floor_mesh(config.arena, config.render.floor_uv_scale, chunk_cells)
+    builder = FrameBuilder(config, resources, *size, shading)
+    game = Game(config)
+    pilot = Autopilot(game.params, game.seed)
+    frames = []
+    for index in range(count):
+        for _ in range(config["game"]["ticks_per_frame"] * 15):
+            game.step(*pilot.keys(game.state))
+        frames.append(builder.describe(game.state, index))
+    return config, resources, frames
+
+
+def group_of(mesh: str) -> str:
+    return mesh if mesh in ("walls", "floor") else "actors"
+
+
+def triangles_in_view(frame, resources) -> dict:
+    """Per group: triangles submitted by the naive path, those with a part possibly in the view
+    volume (no clip plane has all three corners outside), and of those the ones facing the eye."""
+    out = {}
+    for draw in frame.draws:
+        mesh = resources.meshes[draw.mesh]
+        g = out.setdefault(group_of(draw.mesh), {"submitted": 0, "in_view": 0, "facing": 0})
+        for model in draw.models:
+            mv = frame.view @ model
+            for part in mesh.parts:
+                eye = part.positions @ mv[:3, :3].T + mv[:3, 3]
+                clip = np.c_[eye, np.ones(len(eye))] @ frame.projection.T
+                corners = clip[part.indices]  # (F, 3, 4)
+                w = corners[..., 3]
+                outside = np.zeros(len(corners), bool)
+                for axis in range(3):
+                    for sign in (1.0, -1.0):
+                        outside |= np.all(sign * corners[..., axis] > w, axis=1)
+                tri = eye[part.indices]
+                normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+                facing = np.sum(normal * tri[:, 0], axis=1) < 0.0  # towards the eye at the origin
+                g["submitted"] += len(corners)
+                g["in_view"] += int(np.count_nonzero(~outside))
+                g["facing"] += int(np.count_nonzero(~outside & facing))
+    return out
+
+
+class SampleCounter:
+    """Wraps glDrawElementsInstanced with a GL_SAMPLES_PASSED query per call, attributed to the
+    mesh group of the bound vertex array; `frame(renderer, frame)` gives samples per group."""
+
+    def __init__(self, renderer):
+        self.renderer = renderer
+        self.vao_group = {gpu.vao: group_of(name) for (name, _), parts in renderer.meshes.items() for gpu in parts}
+
+    def frame(self, frame) -> tuple[dict, float]:
+        import OpenGL.GL as GL
+
+        original = GL.glDrawElementsInstanced
+        pending = []
+
+        def counted(*args):
+            query = int(np.asarray(GL.glGenQueries(1)).reshape(-1)[0])
+            vao = int(GL.glGetIntegerv(GL.GL_VERTEX_ARRAY_BINDING))
+            GL.glBeginQuery(GL.GL_SAMPLES_PASSED, query)
+            original(*args)
+            GL.glEndQuery(GL.GL_SAMPLES_PASSED)
+            pending.append((self.vao_group.get(vao, "other"), query))
+
+        GL.glDrawElementsInstanced = counted
+        try:
+            _, depth, _ = self.renderer.render(frame, depth=True)
+        finally:
+            GL.glDrawElementsInstanced = original
+        samples: dict[str, int] = {}
+        for group, query in pending:
+            samples[group] = samples.get(group, 0) + int(GL.glGetQueryObjectuiv(query, GL.GL_QUERY_RESULT))
+            GL.glDeleteQueries(1, [query])
+        covered = float(np.count_nonzero(depth < 1.0)) / depth.size
+        return samples, covered
+
+
+def _renderer(config, resources, platform, culling: bool):
+    from dodgeshade.frame.scene import instance_capacities
+    from dodgeshade.render.gl_renderer import GLRenderer
+
+    renderer = GLRenderer(
+        resources,
+        *SIZE,
+        samples=config.render.samples,
+        platform=platform,
+        methods={"phong", "normalmap", "unlit", "flat"},
+        capacities=instance_capacities(config, resources),
+    )
+    renderer.culling = culling
+    return renderer
+
+
+def measure(platform: str, quick: bool) -> dict:
+    from dodgeshade.render.platform import select_platform
+
+    select_platform(platform)
+    from dodgeshade.frame.methods import SHADINGS
+
+    count, rounds = (3, 2) if quick else (8, 5)
+    methods = ("auto",) if quick else SHADINGS
+    rows = []
+    for scene in SCENES:
+        for camera in CAMERAS:
+            row = {"scene": scene, "camera": camera, "ms": {}}
+            per_method = {}
+            for method in methods:
+                config, naive_res, naive_frames = scene_frames(scene, camera, count, method, chunk_cells=NAIVE_CHUNK)
+                _, res, frames = scene_frames(scene, camera, count, method)
+                per_method[method] = (naive_res, naive_frames, res, frames)
+            naive_res, naive_frames, res, frames = per_method["auto"]
+            naive = _renderer(config, naive_res, platform, culling=False)
+            culled = _renderer(config, res, platform, culling=True)
+            # Fragments and triangles: the game's look, every frame.
+            stats = {"naive": {}, "culled": {}}
+            for who, renderer, fs in (("naive", naive, naive_frames), ("culled", culled, frames)):
+                counter = SampleCounter(renderer)
+                for f in fs:
+                    samples, covered = counter.frame(f)
+                    s = stats[who]
+                    for g, n in samples.items():
+                        s.setdefault(g, []).append(n / (SIZE[0] * SIZE[1] * 4))
+                    s.setdefault("covered", []).append(covered)
+                    s.setdefault("triangles", []).append(renderer.render(f)[2].triangles)
+            view = [triangles_in_view(f, naive_res) for f in naive_frames]
+            row["samples_per_sample"] = {w: {g: statistics.mean(v) for g, v in s.items()} for w, s in stats.items()}
+            row["triangles"] = {
+                g: {k: statistics.mean(v[g][k] for v in view) for k in ("submitted", "in_view", "facing")}
+                for g in view[0]
+            }
+            naive.delete()
+            culled.delete()
+            # Time: each method, naive and culled, interleaved round by round.
+            cases = {}
+            for method, (nr, nf, r, f) in per_method.items():
+                cases[f"naive {method}"] = (_renderer(config, nr, platform, culling=False), nf)
+                cases[f"culled {method}"] = (_renderer(config, r, platform, culling=True), f)
+            for renderer, fs in cases.values():
+                renderer.render(fs[0])
+            samples_ms = {name: [] for name in cases}
+            for _ in range(rounds):
+                for name, (renderer, fs) in cases.items():
+                    started = time.perf_counter()
+                    for fr in fs:
+                        renderer.render(fr)
+                    samples_ms[name].append((time.perf_counter() - started) * 1e3 / len(fs))
+            for renderer, _ in cases.values():
+                renderer.delete()
+            row["ms"] = samples_ms
+            rows.append(row)
+    return {"platform": platform, "size": list(SIZE), "frames": count, "rounds": rounds, "rows": rows}
+
+
+def bench_culling(quick: bool) -> dict:
+    from dodgeshade.bench.timing import run_child
+
+    return {p: run_child("dodgeshade.bench.culling", p, *(["--quick"] if quick else [])) for p in ("osmesa", "egl")}
+
+
+def culling_table(result: dict) -> list[str]:
+    lines = [
+        "Overdraw and culling (640x480, 4 samples, the game's look): depth-passing samples per framebuffer sample,",
+        "walls + floor + actors = total, against the share of samples covered; triangles of walls and floor submitted,",
+        "in view, in view and facing; render ms of the naive path (whole meshes) against chunked + culled + nearest first.",
+        "",
+        "| platform | scene | camera | covered | naive: walls + floor + actors = total | culled: total | "
+        "static triangles submitted naive / culled / in view / facing | method | naive ms | culled ms | culled / naive |",
+        "|---|---|---|---:|---|---:|---|---|---:|---:|---:|",
+    ]
+    for platform, r in result.items():
+        if "error" in r:
+            lines.append(f"| {platform} | (failed: {r['error'][:80]}) |" + " |" * 10)
+            continue
+        for row in r["rows"]:
+            n, c = row["samples_per_sample"]["naive"], row["samples_per_sample"]["culled"]
+            groups = ("walls", "floor", "actors")
+            total_n = sum(n.get(g, 0.0) for g in groups)
+            total_c = sum(c.get(g, 0.0) for g in groups)
+            t = row["triangles"]
+            static = {k: sum(t[g][k] for g in ("walls", "floor") if g in t) for k in ("submitted", "in_view", "facing")}
+            culled_tris = c["triangles"] - sum(t[g]["submitted"] for g in t if g == "actors")
+            parts = " + ".join(f"{n.get(g, 0.0):.2f}" for g in groups)
+            for method in sorted({k.split(" ", 1)[1] for k in row["ms"]}):
+                naive_ms = statistics.median(row["ms"][f"naive {method}"])
+                culled_ms = statistics.median(row["ms"][f"culled {method}"])
+                lines.append(
+                    f"| {platform} | {row['scene']} | {row['camera']} | {n['covered']:.2f} | {parts} = {total_n:.2f} | "
+                    f"{total_c:.2f} | {static['submitted']:.0f} / {culled_tris:.0f} / {static['in_view']:.0f} / "
+                    f"{static['facing']:.0f} | {method} | {naive_ms:.1f} | {culled_ms:.1f} | {culled_ms / naive_ms:.2f} |"
+                )
+    return lines
+
+
+if __name__ == "__main__":
+    print(json.dumps(measure(sys.argv[1], "--quick" in sys.argv[2:])))
