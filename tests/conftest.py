@@ -68,6 +68,7 @@ GL_MODULES = {
     "test_reference_resolve",
     "test_render_run",
     "test_render_shading",
+    "test_render_culling",
     "test_watching",
 }
 GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}
@@ -107,6 +108,7 @@ SLOW_TESTS = {
     "test_determinism::test_recorded_autopilot_replays_every_hash",
     "test_diff_report::test_the_report_opens_in_chromium_and_shows_the_failing_frame",
     "test_pyrender_bridge::test_egl_platform_attributes_the_bridge_overrides",
+    "test_render_culling::test_culled_frames_are_the_naive_frames_byte_for_byte",
     "test_scripts::test_verify_command_exit_codes",
 }
 

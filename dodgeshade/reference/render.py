@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.errors import UserError
+from dodgeshade.frame.chunks import chunk_order, triangle_permutation
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.reference import raster, shading
@@ -118,7 +119,8 @@ class ReferenceRenderer:
 
     def _vertex_stage(self, frame: Frame, lights, model):
         """Per sub-mesh, instance and draw, in GL's drawing order (draws by program and
-        textures, instances not mirrored first, then by sub-mesh, instance, triangle)."""
+        textures, instances not mirrored first, then by sub-mesh, instance, triangle; a chunked
+        mesh's triangles chunk by chunk as the GL renderer draws them, then those it culls)."""
         batches, clip, front = [], [], []
         for draw in draw_order(frame.draws):
             mv = frame.view @ draw.models
@@ -126,16 +128,21 @@ class ReferenceRenderer:
             sign = np.where(np.linalg.det(mv[:, :3, :3]) < 0.0, -1.0, 1.0)
             mesh = self.resources.meshes[draw.mesh]
             mesh = mesh.flat() if draw.method == "flat" else mesh
+            order = None
+            if mesh.chunks is not None and len(mesh.parts) == 1:
+                drawn, culled = chunk_order(mesh.chunks, frame.view, frame.projection, draw.models, draw.wobble)
+                order = triangle_permutation(mesh.chunks, np.concatenate([drawn, culled]))
             for orientation in (1.0, -1.0):
                 chosen = np.nonzero(sign == orientation)[0]
                 for part in mesh.parts:
+                    tris = part.indices if order is None else part.indices[order]
                     for k in chosen:
                         vertex = self._vertex_outputs(
                             frame, lights, model, draw, part, mv[k], nm[k], sign[k], draw.materials[k]
                         )
-                        batches.append(Batch(draw.method, part.indices, vertex, draw.materials[k], draw, nm[k]))
-                        clip.append(vertex["clip"][part.indices])
-                        front.append(np.full(len(part.indices), orientation > 0))
+                        batches.append(Batch(draw.method, tris, vertex, draw.materials[k], draw, nm[k]))
+                        clip.append(vertex["clip"][tris])
+                        front.append(np.full(len(tris), orientation > 0))
         return batches, clip, front
 
     def _vertex_outputs(self, frame, lights, model, draw, part, mv, nm, sign, material) -> dict:

@@ -8,12 +8,14 @@ and textures; each is one instanced draw call per sub-mesh.
 
 from __future__ import annotations
 
+import ctypes
 import time
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
+from dodgeshade.frame.chunks import chunk_order, triangle_ranges
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix, program_key, split_program_key
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
@@ -103,6 +105,9 @@ class GLRenderer:
                 data = mesh.flat() if flat else mesh
                 self.meshes[name, flat] = [bridge.upload_submesh(part, capacity) for part in data.parts]
             self.triangles[name] = mesh.triangle_count
+        # chunked single-part meshes only: a range is of the one index buffer
+        self.chunks = {n: m.chunks for n, m in resources.meshes.items() if m.chunks is not None and len(m.parts) == 1}
+        self.culling = True  # the bench turns it off to measure what it saves
         self.textures = {
             name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()
         }
@@ -151,6 +156,7 @@ class GLRenderer:
             self._draw_uniforms(program, draw)
             matrices, extra, sign = instance_data(frame.view, draw.models, draw.materials)
             parts = self.meshes[draw.mesh, draw.method == "flat"]
+            ranges = self._visible_ranges(frame, draw)
             for orientation in (1.0, -1.0):
                 chosen = sign == orientation
                 count = int(chosen.sum())
@@ -167,9 +173,16 @@ class GLRenderer:
                     GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.extra_buffer)
                     GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, e.nbytes, e)
                     GL.glBindVertexArray(gpu.vao)
-                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, count)
-                    calls += 1
-                triangles += self.triangles[draw.mesh] * count
+                    if ranges is None:
+                        GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, count)
+                        calls += 1
+                        continue
+                    for first, n in ranges:  # 3 uint32 indices (12 bytes) per triangle
+                        offset = ctypes.c_void_p(12 * first)
+                        GL.glDrawElementsInstanced(GL.GL_TRIANGLES, 3 * n, GL.GL_UNSIGNED_INT, offset, count)
+                        calls += 1
+                shown = self.triangles[draw.mesh] if ranges is None else sum(n for _, n in ranges)
+                triangles += shown * count
         GL.glBindVertexArray(0)
         GL.glFrontFace(GL.GL_CCW)
         fb.resolve(depth)
@@ -179,6 +192,15 @@ class GLRenderer:
         done = time.perf_counter()
         stats = RenderStats(calls, triangles, (drawn - started) * 1e3, (done - drawn) * 1e3)
         return color, depth_image, stats
+
+    def _visible_ranges(self, frame: Frame, draw) -> list[tuple[int, int]] | None:
+        """For a chunked mesh (the walls, the floor): the triangle ranges of the chunks in view,
+        nearest first (dodgeshade.frame.chunks); None: draw the whole mesh."""
+        chunks = self.chunks.get(draw.mesh)
+        if chunks is None or not self.culling:
+            return None
+        drawn, _ = chunk_order(chunks, frame.view, frame.projection, draw.models, draw.wobble)
+        return triangle_ranges(chunks, drawn)
 
     def _frame_uniforms(self, frame: Frame) -> dict:
         view = frame.view

@@ -1,0 +1,64 @@
+"""Culling and chunk order change no pixel: the GL renderer drawing the map's meshes chunk by
+chunk, only those in view, nearest first, gives the very bytes of today's naive path (the
+whole meshes, cells in map order), on both bundled arenas, in all three cameras, and with the
+party-mode sway; and it submits fewer triangles where the camera sees part of the map."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from dodgeshade.bench.culling import NAIVE_CHUNK, scene_frames
+from dodgeshade.frame.scene import instance_capacities
+from dodgeshade.render.gl_renderer import GLRenderer
+
+SIZE = (320, 240)
+
+
+def renderer(config, resources, culling):
+    r = GLRenderer(
+        resources,
+        *SIZE,
+        samples=config.render.samples,
+        platform="osmesa",
+        methods={"phong", "normalmap", "unlit"},
+        capacities=instance_capacities(config, resources),
+    )
+    r.culling = culling
+    return r
+
+
+def swaying(frame, amplitude=0.3):
+    draws = tuple(dataclasses.replace(d, wobble=amplitude) if d.mesh == "walls" else d for d in frame.draws)
+    return dataclasses.replace(frame, draws=draws, wobble_phase=0.4)
+
+
+def check_culled_against_naive(scene, camera, count):
+    config, naive_res, naive_frames = scene_frames(scene, camera, count, size=SIZE, chunk_cells=NAIVE_CHUNK)
+    _, res, frames = scene_frames(scene, camera, count, size=SIZE)
+    naive, culled = renderer(config, naive_res, False), renderer(config, res, True)
+    try:
+        submitted = []
+        for a, b in zip(naive_frames + [swaying(naive_frames[0])], frames + [swaying(frames[0])]):
+            expected, _, naive_stats = naive.render(a)
+            expected = expected.copy()
+            got, _, stats = culled.render(b)
+            assert np.array_equal(got, expected)
+            submitted.append((stats.triangles, naive_stats.triangles))
+    finally:
+        naive.delete()
+        culled.delete()
+    if camera == "top":  # the whole arena is in view
+        assert all(c == n for c, n in submitted)
+    else:
+        assert all(c < n for c, n in submitted)
+
+
+def test_culled_frames_are_the_naive_frames_in_the_follow_camera():
+    check_culled_against_naive("default", "follow", 1)
+
+
+@pytest.mark.parametrize("scene", ["default", "crowded"])
+@pytest.mark.parametrize("camera", ["follow", "top", "first"])
+def test_culled_frames_are_the_naive_frames_byte_for_byte(scene, camera):
+    check_culled_against_naive(scene, camera, 3)
