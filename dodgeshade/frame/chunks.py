@@ -14,9 +14,11 @@ import numpy as np
 
 from dodgeshade.frame.culling import aabbs_in_frustum, clip_matrix, eye_distances, eye_position, frustum_planes
 
-# Cells per chunk side, chosen by `dodgeshade bench --only culling` (docs/speed.md): smaller
-# chunks cull closer to the view but each costs a draw call.
-CHUNK_CELLS = 4
+# Cells per chunk side (docs/speed.md, "Overdraw and culling"): 2 x 2 blocks put the walls
+# nearly front to back (1.02 depth-passing samples per covered sample, 1.05 - 1.09 naive) for
+# about 0.2 ms of CPU per frame; the renderer draws any set of chunks in one call.
+CHUNK_CELLS = 2
+IDENTITY = np.eye(4)
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,7 +70,7 @@ def chunks_of(positions: np.ndarray, indices: np.ndarray, triangle_counts, sway_
 
 def world_boxes(model: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Boxes in object space through an affine model matrix: the box around each transformed box."""
-    if np.array_equal(model, np.eye(4)):
+    if np.array_equal(model, IDENTITY):
         return lo, hi
     centre, half = (lo + hi) * 0.5, (hi - lo) * 0.5
     m = np.asarray(model, dtype=np.float64)
@@ -113,7 +115,8 @@ def triangle_ranges(chunks: Chunks, order) -> list[tuple[int, int]]:
 
 
 def triangle_permutation(chunks: Chunks, order) -> np.ndarray:
-    """The mesh's triangle indices in the order of `order`'s chunks."""
-    if len(order) == 0:
-        return np.zeros(0, dtype=np.int64)
-    return np.concatenate([np.arange(chunks.first[k], chunks.first[k] + chunks.count[k]) for k in order])
+    """The mesh's triangle indices in the order of `order`'s chunks (each chunk's in its own order)."""
+    order = np.asarray(order, dtype=np.int64)
+    lengths, starts = chunks.count[order], chunks.first[order]
+    before = np.cumsum(lengths) - lengths  # where each chunk starts in the result
+    return np.arange(int(lengths.sum()), dtype=np.int64) + np.repeat(starts - before, lengths)

@@ -44,16 +44,12 @@ def aabbs_in_frustum(planes: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.n
     of the frustum) is kept, which costs a draw, never a pixel."""
     lo = np.atleast_2d(np.asarray(lo, dtype=np.float64))
     hi = np.atleast_2d(np.asarray(hi, dtype=np.float64))
-    keep = np.ones(len(lo), dtype=bool)
-    for a, b, c, d in np.asarray(planes, dtype=np.float64):
-        # the box corner farthest along the plane's normal ("positive vertex")
-        x = hi[:, 0] if a >= 0.0 else lo[:, 0]
-        y = hi[:, 1] if b >= 0.0 else lo[:, 1]
-        z = hi[:, 2] if c >= 0.0 else lo[:, 2]
-        reach = a * x + b * y + c * z + d
-        scale = float(np.sqrt(a * a + b * b + c * c)) + abs(d)
-        keep &= reach >= -MARGIN * scale
-    return keep
+    p = np.asarray(planes, dtype=np.float64)[:, None, :]  # (6, 1, 4)
+    # each box's corner farthest along each plane's normal (its "positive vertex"): (6, N, 3)
+    corner = np.where(p[..., :3] >= 0.0, hi[None], lo[None])
+    reach = p[..., 0] * corner[..., 0] + p[..., 1] * corner[..., 1] + p[..., 2] * corner[..., 2] + p[..., 3]
+    scale = np.sqrt(p[..., 0] * p[..., 0] + p[..., 1] * p[..., 1] + p[..., 2] * p[..., 2]) + np.abs(p[..., 3])
+    return np.all(reach >= -MARGIN * scale, axis=0)
 
 
 def aabb_in_frustum(planes: np.ndarray, lo, hi) -> bool:

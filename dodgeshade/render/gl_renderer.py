@@ -8,14 +8,13 @@ and textures; each is one instanced draw call per sub-mesh.
 
 from __future__ import annotations
 
-import ctypes
 import time
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
-from dodgeshade.frame.chunks import chunk_order, triangle_ranges
+from dodgeshade.frame.chunks import chunk_order, triangle_permutation
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix, program_key, split_program_key
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
@@ -105,9 +104,21 @@ class GLRenderer:
                 data = mesh.flat() if flat else mesh
                 self.meshes[name, flat] = [bridge.upload_submesh(part, capacity) for part in data.parts]
             self.triangles[name] = mesh.triangle_count
-        # chunked single-part meshes only: a range is of the one index buffer
+        # chunked single-part meshes: their index buffer is rewritten with the chunks in view
         self.chunks = {n: m.chunks for n, m in resources.meshes.items() if m.chunks is not None and len(m.parts) == 1}
         self.culling = True  # the bench turns it off to measure what it saves
+        # their triangles' indices as uploaded, and what each index buffer holds now
+        self.index_data = {
+            key: np.ascontiguousarray(resources.meshes[key[0]].parts[0].indices, dtype=np.uint32)
+            for key in self.meshes
+            if key[0] in self.chunks and not key[1]
+        }
+        self.index_data |= {
+            (name, True): np.ascontiguousarray(resources.meshes[name].flat().parts[0].indices, dtype=np.uint32)
+            for name, flat in self.meshes
+            if flat and name in self.chunks
+        }
+        self.uploaded: dict[int, bytes] = {}
         self.textures = {
             name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()
         }
@@ -156,7 +167,7 @@ class GLRenderer:
             self._draw_uniforms(program, draw)
             matrices, extra, sign = instance_data(frame.view, draw.models, draw.materials)
             parts = self.meshes[draw.mesh, draw.method == "flat"]
-            ranges = self._visible_ranges(frame, draw)
+            shown = self._visible_triangles(frame, draw)
             for orientation in (1.0, -1.0):
                 chosen = sign == orientation
                 count = int(chosen.sum())
@@ -173,16 +184,10 @@ class GLRenderer:
                     GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.extra_buffer)
                     GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, e.nbytes, e)
                     GL.glBindVertexArray(gpu.vao)
-                    if ranges is None:
-                        GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, count)
-                        calls += 1
-                        continue
-                    for first, n in ranges:  # 3 uint32 indices (12 bytes) per triangle
-                        offset = ctypes.c_void_p(12 * first)
-                        GL.glDrawElementsInstanced(GL.GL_TRIANGLES, 3 * n, GL.GL_UNSIGNED_INT, offset, count)
-                        calls += 1
-                shown = self.triangles[draw.mesh] if ranges is None else sum(n for _, n in ranges)
-                triangles += shown * count
+                    index_count = gpu.index_count if shown is None else self._upload_order(gpu, draw, shown)
+                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, index_count, GL.GL_UNSIGNED_INT, None, count)
+                    calls += 1
+                triangles += (self.triangles[draw.mesh] if shown is None else len(shown)) * count
         GL.glBindVertexArray(0)
         GL.glFrontFace(GL.GL_CCW)
         fb.resolve(depth)
@@ -193,14 +198,29 @@ class GLRenderer:
         stats = RenderStats(calls, triangles, (drawn - started) * 1e3, (done - drawn) * 1e3)
         return color, depth_image, stats
 
-    def _visible_ranges(self, frame: Frame, draw) -> list[tuple[int, int]] | None:
-        """For a chunked mesh (the walls, the floor): the triangle ranges of the chunks in view,
-        nearest first (dodgeshade.frame.chunks); None: draw the whole mesh."""
+    def _visible_triangles(self, frame: Frame, draw) -> np.ndarray | None:
+        """For a chunked mesh (the walls, the floor): its triangles in the chunks in view,
+        nearest chunk first (dodgeshade.frame.chunks); None: draw the whole mesh as stored."""
         chunks = self.chunks.get(draw.mesh)
-        if chunks is None or not self.culling:
+        if chunks is None:
             return None
+        if not self.culling:
+            return triangle_permutation(chunks, range(len(chunks)))  # as stored: the naive order
         drawn, _ = chunk_order(chunks, frame.view, frame.projection, draw.models, draw.wobble)
-        return triangle_ranges(chunks, drawn)
+        return triangle_permutation(chunks, drawn)
+
+    def _upload_order(self, gpu, draw, shown: np.ndarray) -> int:
+        """Rewrite the bound vertex array's index buffer with `shown`'s triangles, in order
+        (one draw call whatever the order: on llvmpipe each call costs about a draw's setup),
+        unless it holds them already; returns the index count."""
+        from OpenGL import GL
+
+        data = self.index_data[draw.mesh, draw.method == "flat"][shown]
+        key = data.tobytes()
+        if self.uploaded.get(gpu.vao) != key:
+            GL.glBufferSubData(GL.GL_ELEMENT_ARRAY_BUFFER, 0, data.nbytes, data)
+            self.uploaded[gpu.vao] = key
+        return data.size
 
     def _frame_uniforms(self, frame: Frame) -> dict:
         view = frame.view
