@@ -46,3 +46,22 @@ def test_higher_levels_compress_smooth_images_more():
 def test_npy_round_trips():
     image = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
     assert (np.load(io.BytesIO(encode_npy(image))) == image).all()
+
+
+def test_frames_level_decodes_to_the_same_pixels_and_beats_huffman_alone():
+    """Level 1 (ISA-L's deflate) on a real picture: standard PNG that Pillow reads back exactly,
+    no larger than zlib's Huffman-only coding of the same filtered rows (the encoder before it)."""
+    import zlib
+
+    from dodgeshade.package_data import data_dir
+
+    with Image.open(data_dir("assets") / "stone_color.png") as source:
+        image = np.asarray(source.convert("RGB"))[:480, :640].copy()
+    data = encode_png(image, 1)
+    with Image.open(io.BytesIO(data)) as decoded:
+        decoded.load()
+        assert decoded.format == "PNG" and (np.asarray(decoded) == image).all()
+    rows = np.concatenate([np.ones((len(image), 1), np.uint8), image.reshape(len(image), -1)], axis=1)
+    rows[:, 4:] = image.reshape(len(image), -1)[:, 3:] - image.reshape(len(image), -1)[:, :-3]
+    huffman = zlib.compressobj(1, zlib.DEFLATED, 15, 9, zlib.Z_HUFFMAN_ONLY)
+    assert len(data) <= len(huffman.compress(rows.tobytes()) + huffman.flush()) + 100

@@ -13,6 +13,7 @@ from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
+from isal import isal_zlib
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUB_FILTER = 1
@@ -20,18 +21,19 @@ COLOUR_TYPES = {1: 0, 3: 2, 4: 6}  # channels -> PNG colour type: grey, truecolo
 
 
 def _chunk(kind: bytes, data: bytes) -> bytes:
-    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    crc = isal_zlib.crc32(data, isal_zlib.crc32(kind))  # zlib's CRC-32, 4x faster on a frame's IDAT
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc & 0xFFFFFFFF)
 
 
 def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
     """An 8-bit PNG of a uint8 (H, W, 3) RGB, (H, W, 4) RGBA or (H, W) grey array. Every row
     uses the Sub filter (the difference to the pixel on the left, computed with numpy at once),
-    then zlib at `level` (0: stored; 1: Huffman coding alone, as the Sub filter already turns
-    smooth runs into small repeated values, about a quarter faster than level 1's string
-    matching for 1-2% more bytes). Same pixels and zlib, same bytes. Over twice as fast as
-    Pillow's encoder at level 1, for a file a few percent larger. Frames pass --png-level; the
-    default, 3, is for pictures with long flat runs (error maps, masks, zooms), where string
-    matching makes files a quarter the size of Huffman coding alone."""
+    then deflate at `level`. Level 1, the frames' default, is ISA-L's fastest level (the `isal`
+    package: hashed string matching and Huffman coding in SIMD code): about 4x faster than
+    zlib's Huffman-only coding we used before, in files about 15% smaller (docs/speed.md). The
+    other levels are zlib's (0: stored; 3, the default, is for pictures with long flat runs:
+    error maps, masks, zooms, where string matching makes files a quarter the size). Same
+    pixels, level and library versions: same bytes."""
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
     height, width, channels = pixels.shape
@@ -42,9 +44,11 @@ def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
     rows[:, 0] = SUB_FILTER
     rows[:, 1 : 1 + channels] = flat[:, :channels]
     np.subtract(flat[:, channels:], flat[:, :-channels], out=rows[:, 1 + channels :])  # uint8 wraps, as PNG wants
-    strategy = zlib.Z_HUFFMAN_ONLY if level == 1 else zlib.Z_DEFAULT_STRATEGY
-    packer = zlib.compressobj(level, zlib.DEFLATED, 15, 9, strategy)
-    data = packer.compress(rows.data) + packer.flush()
+    if level == 1:
+        data = isal_zlib.compress(rows.data, 1)
+    else:
+        packer = zlib.compressobj(level, zlib.DEFLATED, 15, 9)
+        data = packer.compress(rows.data) + packer.flush()
     header = struct.pack(">IIBBBBB", width, height, 8, COLOUR_TYPES[channels], 0, 0, 0)  # 8-bit, no interlace
     return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
 

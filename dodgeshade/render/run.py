@@ -117,7 +117,7 @@ def package_versions() -> dict:
     from importlib.metadata import PackageNotFoundError, version
 
     out = {"python": host.python_version(), "dodgeshade": __version__}
-    for name in ("pyrender-maintained", "PyOpenGL", "numpy", "Pillow", "trimesh", "click", "scipy"):
+    for name in ("pyrender-maintained", "PyOpenGL", "numpy", "Pillow", "trimesh", "click", "scipy", "isal"):
         try:
             out[name] = version(name)
         except PackageNotFoundError:
