@@ -24,6 +24,19 @@ SIZE = (640, 480)
 NAIVE_CHUNK = 1 << 30  # one chunk holding every cell: today's meshes, cells in map order
 
 
+def naive_resources(config, resources):
+    """`resources` with today's naive static meshes: the walls and floor whole, cells in map
+    order (one chunk each), which the raw-GL bound draws in one call per mesh."""
+    import dataclasses
+
+    from dodgeshade.frame.meshes import floor_mesh, wall_mesh
+
+    meshes = dict(resources.meshes)
+    meshes["walls"] = wall_mesh(config.arena, NAIVE_CHUNK)
+    meshes["floor"] = floor_mesh(config.arena, config.render.floor_uv_scale, NAIVE_CHUNK)
+    return dataclasses.replace(resources, meshes=meshes)
+
+
 def scene_frames(name: str, camera: str, count: int, shading: str = "auto", size=SIZE, chunk_cells: int | None = None):
     """The config's resources and `count` frames of its autopilot game seen from `camera`."""
     from dodgeshade.config import load_config
@@ -136,7 +149,13 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.render.platform import select_platform
 
     select_platform(platform)
+    import dataclasses
+
+    import OpenGL.GL as GL
+
+    from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.frame.methods import SHADINGS
+    from dodgeshade.frame.scene import instance_capacities
 
     count, rounds = (3, 2) if quick else (8, 5)
     methods = ("auto",) if quick else SHADINGS
@@ -163,6 +182,12 @@ def measure(platform: str, quick: bool) -> dict:
                         s.setdefault(g, []).append(n / (SIZE[0] * SIZE[1] * 4))
                     s.setdefault("covered", []).append(covered)
                     s.setdefault("triangles", []).append(renderer.render(f)[2].triangles)
+                    if who == "naive":  # every rasterised sample: the depth test always passes
+                        renderer.context.make_current()
+                        GL.glDepthFunc(GL.GL_ALWAYS)
+                        everything, _ = counter.frame(f)
+                        GL.glDepthFunc(GL.GL_LESS)
+                        s.setdefault("rasterised", []).append(sum(everything.values()) / (SIZE[0] * SIZE[1] * 4))
             view = [triangles_in_view(f, naive_res) for f in naive_frames]
             row["samples_per_sample"] = {w: {g: statistics.mean(v) for g, v in s.items()} for w, s in stats.items()}
             row["triangles"] = {
@@ -171,11 +196,22 @@ def measure(platform: str, quick: bool) -> dict:
             }
             naive.delete()
             culled.delete()
-            # Time: each method, naive and culled, interleaved round by round.
+            # Time: each method, naive and culled, the raw-GL naive bound, and a frame with no
+            # draws (clear, resolve, readback), interleaved round by round.
             cases = {}
             for method, (nr, nf, r, f) in per_method.items():
                 cases[f"naive {method}"] = (_renderer(config, nr, platform, culling=False), nf)
                 cases[f"culled {method}"] = (_renderer(config, r, platform, culling=True), f)
+            raw = RawGLRenderer(
+                naive_res,
+                *SIZE,
+                samples=config.render.samples,
+                platform=platform,
+                methods={"phong", "normalmap", "unlit", "flat"},
+                capacities=instance_capacities(config, naive_res),
+            )
+            cases["raw GL naive auto"] = (raw, naive_frames)
+            cases["no draws"] = (cases["culled auto"][0], [dataclasses.replace(f, draws=()) for f in frames])
             for renderer, fs in cases.values():
                 renderer.render(fs[0])
             samples_ms = {name: [] for name in cases}
@@ -185,8 +221,9 @@ def measure(platform: str, quick: bool) -> dict:
                     for fr in fs:
                         renderer.render(fr)
                     samples_ms[name].append((time.perf_counter() - started) * 1e3 / len(fs))
-            for renderer, _ in cases.values():
-                renderer.delete()
+            for name, (renderer, _) in cases.items():
+                if name.startswith(("naive", "culled")):
+                    renderer.delete()
             row["ms"] = samples_ms
             rows.append(row)
     return {"platform": platform, "size": list(SIZE), "frames": count, "rounds": rounds, "rows": rows}
@@ -200,35 +237,53 @@ def bench_culling(quick: bool) -> dict:
 
 def culling_table(result: dict) -> list[str]:
     lines = [
-        "Overdraw and culling (640x480, 4 samples, the game's look): depth-passing samples per framebuffer sample,",
-        "walls + floor + actors = total, against the share of samples covered; triangles of walls and floor submitted,",
-        "in view, in view and facing; render ms of the naive path (whole meshes) against chunked + culled + nearest first.",
+        "Overdraw and culling (640x480, 4 samples): samples per covered sample that pass the depth test (walls,",
+        "floor, actors: total), naive (whole meshes, map order) and culled (chunks in view, nearest first), and that",
+        "are rasterised at all (naive, depth test off); wall and floor triangles submitted naive / culled, in view and",
+        "facing the camera (means over the frames); render ms of the game's look: naive, culled, the raw-GL naive",
+        "bound and a frame with no draws (clear, resolve, readback).",
         "",
-        "| platform | scene | camera | covered | naive: walls + floor + actors = total | culled: total | "
-        "static triangles submitted naive / culled / in view / facing | method | naive ms | culled ms | culled / naive |",
-        "|---|---|---|---:|---|---:|---|---|---:|---:|---:|",
+        "| platform | scene | camera | covered | passing naive: walls + floor + actors = total | passing culled "
+        "| rasterised naive | static triangles: naive / culled / in view / facing | naive ms | culled ms | raw GL ms "
+        "| no draws ms | culled / naive | culled / raw GL |",
+        "|---|---|---|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
     for platform, r in result.items():
         if "error" in r:
-            lines.append(f"| {platform} | (failed: {r['error'][:80]}) |" + " |" * 10)
+            lines.append(f"| {platform} | (failed: {r['error'][:80]}) |" + " |" * 12)
             continue
         for row in r["rows"]:
             n, c = row["samples_per_sample"]["naive"], row["samples_per_sample"]["culled"]
+            cov = n["covered"]
             groups = ("walls", "floor", "actors")
-            total_n = sum(n.get(g, 0.0) for g in groups)
-            total_c = sum(c.get(g, 0.0) for g in groups)
+            passing = " + ".join(f"{n.get(g, 0.0) / cov:.2f}" for g in groups)
+            total_n = sum(n.get(g, 0.0) for g in groups) / cov
+            total_c = sum(c.get(g, 0.0) for g in groups) / cov
             t = row["triangles"]
             static = {k: sum(t[g][k] for g in ("walls", "floor") if g in t) for k in ("submitted", "in_view", "facing")}
             culled_tris = c["triangles"] - sum(t[g]["submitted"] for g in t if g == "actors")
-            parts = " + ".join(f"{n.get(g, 0.0):.2f}" for g in groups)
-            for method in sorted({k.split(" ", 1)[1] for k in row["ms"]}):
-                naive_ms = statistics.median(row["ms"][f"naive {method}"])
-                culled_ms = statistics.median(row["ms"][f"culled {method}"])
-                lines.append(
-                    f"| {platform} | {row['scene']} | {row['camera']} | {n['covered']:.2f} | {parts} = {total_n:.2f} | "
-                    f"{total_c:.2f} | {static['submitted']:.0f} / {culled_tris:.0f} / {static['in_view']:.0f} / "
-                    f"{static['facing']:.0f} | {method} | {naive_ms:.1f} | {culled_ms:.1f} | {culled_ms / naive_ms:.2f} |"
-                )
+            med = {k: statistics.median(v) for k, v in row["ms"].items()}
+            naive_ms, culled_ms, raw_ms = med["naive auto"], med["culled auto"], med["raw GL naive auto"]
+            lines.append(
+                f"| {platform} | {row['scene']} | {row['camera']} | {cov:.2f} | {passing} = {total_n:.3f} | "
+                f"{total_c:.3f} | {n['rasterised'] / cov:.2f} | {static['submitted']:.0f} / {culled_tris:.0f} / "
+                f"{static['in_view']:.0f} / {static['facing']:.0f} | {naive_ms:.1f} | {culled_ms:.1f} | {raw_ms:.1f} "
+                f"| {med['no draws']:.1f} | {culled_ms / naive_ms:.2f} | {culled_ms / raw_ms:.2f} |"
+            )
+    methods = sorted(
+        {k.split(" ", 1)[1] for r in result.values() if "rows" in r for k in r["rows"][0]["ms"]}
+        - {"GL naive auto", "draws"}
+    )
+    if len(methods) > 1:
+        lines += ["", "Culled / naive render ms per method (the default scene):", ""]
+        lines += ["| platform | camera | " + " | ".join(methods) + " |", "|---|---|" + "---:|" * len(methods)]
+        for platform, r in result.items():
+            for row in r.get("rows", []):
+                if row["scene"] != "default":
+                    continue
+                med = {k: statistics.median(v) for k, v in row["ms"].items()}
+                cells = " | ".join(f"{med[f'culled {m}'] / med[f'naive {m}']:.2f}" for m in methods)
+                lines.append(f"| {platform} | {row['camera']} | {cells} |")
     return lines
 
 

@@ -14,6 +14,8 @@ import sys
 import tempfile
 import time
 
+import numpy as np
+
 from dodgeshade.frame.methods import METHODS, SHADINGS
 
 SIZES = ((320, 240), (640, 480), (1280, 720))
@@ -49,10 +51,31 @@ def encoders() -> dict:
         Image.fromarray(image).save(buffer, format="PNG", compress_level=level)
         return buffer.getvalue()
 
+    def huffman_only(image):
+        """The level-1 encoder before ISA-L: the same Sub-filtered rows, zlib's Huffman coding alone."""
+        import struct
+        import zlib
+
+        from dodgeshade.render.encode import PNG_SIGNATURE, _chunk
+
+        height, width, _ = image.shape
+        flat = image.reshape(height, width * 3)
+        rows = np.empty((height, width * 3 + 1), dtype=np.uint8)
+        rows[:, 0], rows[:, 1:4] = 1, flat[:, :3]
+        np.subtract(flat[:, 3:], flat[:, :-3], out=rows[:, 4:])
+        packer = zlib.compressobj(1, zlib.DEFLATED, 15, 9, zlib.Z_HUFFMAN_ONLY)
+        data = packer.compress(rows.data) + packer.flush()
+        header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+        return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
+
     out = {f"png level {level}": (lambda image, level=level: encode_png(image, level)) for level in (0, 1, 3, 6, 9)}
+    out[BEFORE_PNG] = huffman_only
     out["npy"] = encode_npy
     out["Pillow png level 1"] = pillow
     return out
+
+
+BEFORE_PNG = "png level 1 before (zlib, Huffman only)"
 
 
 def encode_table(results: dict) -> list[str]:
@@ -61,15 +84,20 @@ def encode_table(results: dict) -> list[str]:
     lines = [
         "Frame encoding alone (640x480 frames of the default scene, one thread, ms per frame):",
         "",
-        "| encoding | ms (median) | min - max |",
-        "|---|---:|---:|",
+        "| encoding | ms (median) | min - max | KiB per frame | size / before |",
+        "|---|---:|---:|---:|---:|",
     ]
     for platform, r in results.items():
         ms = r.get("ms_per_frame", {}).get("640x480", {})
+        sizes = r.get("encoded_bytes", {})
+        before = sizes.get(BEFORE_PNG)
         for name, values in ms.items():
             if name.startswith("encode "):
+                size = sizes.get(name[7:])
+                size_cells = f"{size / 1024:.0f} | {size / before:.2f}" if size and before else " | "
                 lines.append(
-                    f"| {name[7:]} | {statistics.median(values):.1f} | {min(values):.1f} - {max(values):.1f} |"
+                    f"| {name[7:]} | {statistics.median(values):.1f} | {min(values):.1f} - {max(values):.1f} | "
+                    f"{size_cells} |"
                 )
         if len(lines) > 4:
             break
@@ -96,6 +124,7 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.render.platform import select_platform
 
     select_platform(platform)
+    from dodgeshade.bench.culling import naive_resources
     from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.bench.stock_pyrender import StockPyrenderScene
     from dodgeshade.config import load_config
@@ -121,14 +150,21 @@ def measure(platform: str, quick: bool) -> dict:
             handle.write(png)
 
     results, cpu_results = {}, {}
+    encoded_bytes = {}
     gl_info = None
     for size in SIZES if not quick else (STOCK_SIZE,):
         frames = {m: _frames(config, resources, m, count, size) for m in SHADINGS}
         ours = GLRenderer(
             resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities
         )
+        # the yardstick: today's naive algorithm (whole static meshes, map order) in the fewest calls
         raw = RawGLRenderer(
-            resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities
+            naive_resources(config, resources),
+            *size,
+            samples=samples_per_pixel,
+            platform=platform,
+            methods=methods,
+            capacities=capacities,
         )
         gl_info = ours.gl_info
         stock = StockPyrenderScene(config, resources, frames["auto"][0], capacities) if size == STOCK_SIZE else None
@@ -158,6 +194,7 @@ def measure(platform: str, quick: bool) -> dict:
         if size == STOCK_SIZE:
             for name, encode in encoders().items():
                 cases[f"encode {name}"] = (lambda encode=encode: [encode(image) for image in encoded], count)
+                encoded_bytes[name] = sum(len(encode(image)) for image in encoded) / len(encoded)
         if stock is not None:
             cases["stock pyrender"] = (lambda: [stock.render(f) for f in frames["auto"][:stock_count]], stock_count)
         key = "x".join(map(str, size))
@@ -178,6 +215,7 @@ def measure(platform: str, quick: bool) -> dict:
         "cpus": os.cpu_count(),
         "ms_per_frame": results,
         "cpu_ms_per_frame": cpu_results,
+        "encoded_bytes": encoded_bytes,
     }
 
 
@@ -204,8 +242,9 @@ def render_table(results: dict) -> list[str]:
         "Render speed, default scene (ms per frame: median of rounds, min - max). End to end: render, PNG encoding at",
         "level 1 and writing, overlapped on writer threads; 'e2e / bound' is its frame rate against 1 / max(render, encode);",
         "'e2e / CPU bound' against what the CPUs allow: CPUs / (render CPU ms + encode CPU ms), llvmpipe's threads included.",
-        "Raw GL: the same geometry and shaders with the fewest calls. Stock pyrender: the same scene with pyrender's own",
-        "shaders and renderer, one node per object, at 640x480.",
+        "Raw GL: today's naive algorithm (every wall and floor triangle, in map order) with the same shaders in the",
+        "fewest calls, the yardstick. Stock pyrender: the same scene with pyrender's own shaders and renderer, one node",
+        "per object, at 640x480.",
         *[f"{platform}: {stock_versions(r)}." for platform, r in results.items() if "error" not in r],
         "",
         "| platform | size | method | render ms | raw GL ms | ours / raw | end to end ms | e2e frames/s | e2e / bound | e2e / CPU bound | stock ms | stock / ours |",

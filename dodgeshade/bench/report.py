@@ -33,6 +33,7 @@ SECTIONS = {
     "sim": ("sim", "bench_simulation", "simulation_table"),
     "diff": ("diff", "bench_diff", "diff_table"),
     "render": ("render", "bench_render", "render_table", "encode_table"),
+    "culling": ("culling", "bench_culling", "culling_table"),
     "scaling": ("scaling", "bench_scaling", "scaling_table"),
     "memory": ("memory", "bench_memory", "memory_table"),
     "workers": ("workers", "bench_workers", "workers_table"),
@@ -62,24 +63,46 @@ def targets_table(result: dict) -> list[str]:
             worst_raw <= 1.5,
         )
         if "stock pyrender" in med:
-            need = 5.0 if gl_platform == "osmesa" else 3.0
-            least = min(med["stock pyrender"] / med[f"render {m}"] for m in methods)
+            ratio = med["stock pyrender"] / med["render auto"]
             pyopengl = (r.get("versions") or {}).get("PyOpenGL")
             row(
-                f"{gl_platform}: at least {need:g}x faster than stock pyrender (least method; PyOpenGL {pyopengl})",
-                f"{least:.1f}x",
-                least >= need,
+                f"{gl_platform}: stock pyrender / ours at least 8x (auto; PyOpenGL {pyopengl})",
+                f"{ratio:.1f}x",
+                ratio >= 8,
             )
-        e2e = min(
-            (1000 / med[f"end to end {m}"]) / (1000 / max(med[f"render {m}"], med["PNG encode"])) for m in methods
-        )
+        ratio = med["render auto"] / med["raw GL auto"]
         row(
-            f"{gl_platform}: end to end at least 0.8 of 1 / max(render, encode) (worst method)",
-            f"{e2e:.2f}",
-            e2e >= 0.8,
+            f"{gl_platform}: auto render at most 0.7x the naive raw-GL bound (default scene, follow)",
+            f"{ratio:.2f}x",
+            ratio <= 0.7,
         )
-        fps = min(1000 / med[f"end to end {m}"] for m in methods)
-        row(f"{gl_platform}: at least 30 frames/s end to end (slowest method)", f"{fps:.1f}", fps >= 30)
+        png = med.get("encode png level 1")
+        if png is not None:
+            row(f"{gl_platform}: PNG level 1 at most 3 ms per 640x480 frame", f"{png:.1f} ms", png <= 3.0)
+            sizes = r.get("encoded_bytes") or {}
+            before = sizes.get("png level 1 before (zlib, Huffman only)")
+            if before:
+                grown = sizes["png level 1"] / before
+                row(f"{gl_platform}: PNG level 1 at most 1.5x the size before", f"{grown:.2f}x", grown <= 1.5)
+        cpu = {k: statistics.median(v) for k, v in r["cpu_ms_per_frame"]["640x480"].items()}
+        cpu_bound = 1000 * r["cpus"] / (cpu["render auto"] + cpu["PNG encode"])
+        e2e_fps = 1000 / med["end to end auto"]
+        row(
+            f"{gl_platform}: end to end at least 0.9 of the CPU bound (auto)",
+            f"{e2e_fps / cpu_bound:.2f}",
+            e2e_fps >= 0.9 * cpu_bound,
+        )
+        row(f"{gl_platform}: at least 50 frames/s end to end (auto)", f"{e2e_fps:.1f}", e2e_fps >= 50)
+    for gl_platform, r in result.get("culling", {}).items():
+        for c in r.get("rows", []):
+            if c["scene"] != "default":
+                continue
+            ratio = statistics.median(c["ms"]["culled auto"]) / statistics.median(c["ms"]["raw GL naive auto"])
+            row(
+                f"{gl_platform}: auto render at most 0.7x the naive raw-GL bound ({c['camera']} camera)",
+                f"{ratio:.2f}x",
+                ratio <= 0.7,
+            )
     if "scaling" in result:
         f = result["scaling"]["fits"]["enemies"]
         ratio = f["ours"]["slope_ms"] / f["raw"]["slope_ms"]

@@ -42,6 +42,7 @@ def _time(renderers, frames, rounds):
 
 
 def _point(config, width, height, frame_count, rounds, platform):
+    from dodgeshade.bench.culling import naive_resources
     from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.render.gl_renderer import GLRenderer
@@ -53,12 +54,22 @@ def _point(config, width, height, frame_count, rounds, platform):
     ours = GLRenderer(
         resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
     )
+    naive = naive_resources(config, resources)
     raw = RawGLRenderer(
-        resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
+        naive, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
     )
+    unculled = GLRenderer(
+        naive, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
+    )
+    unculled.culling = False  # today's naive path in our renderer
     frames = _frames(config, resources, width, height, frame_count)
-    result = _time({"ours": lambda f: ours.render(f), "raw": lambda f: raw.render(f)}, frames, rounds)
+    result = _time(
+        {"ours": ours.render, "ours, no culling": unculled.render, "raw": raw.render},
+        frames,
+        rounds,
+    )
     ours.delete()
+    unculled.delete()
     return result
 
 
@@ -78,12 +89,14 @@ def measure(quick: bool, platform: str = "osmesa") -> dict:
 
     frames, rounds = (4, 2) if quick else (10, 3)
     size = (320, 240) if quick else (640, 480)
-    sweeps = {"enemies": [], "walls": [], "resolution": []}
+    sweeps = {"enemies": [], "walls": [], "walls, follow camera": [], "resolution": []}
     for n in (1, 50, 200) if quick else (1, 25, 50, 100, 200):
         sweeps["enemies"].append({"x": n, **_point(enemies_scene(n), *size, frames, rounds, platform)})
     for n in (10, 500, 2000) if quick else (10, 250, 500, 1000, 2000):
         config, walls = walls_scene(n)
         sweeps["walls"].append({"x": walls, **_point(config, *size, frames, rounds, platform)})
+        config, walls = walls_scene(n, camera="follow")
+        sweeps["walls, follow camera"].append({"x": walls, **_point(config, *size, frames, rounds, platform)})
     default = load_config(bundled_config("default"))
     for w, h in ((320, 240), (640, 480), (1280, 720)):
         sweeps["resolution"].append(
@@ -93,7 +106,8 @@ def measure(quick: bool, platform: str = "osmesa") -> dict:
     for name, points in sweeps.items():
         xs = [p["x"] for p in points]
         fits[name] = {
-            who: dict(zip(("slope_ms", "intercept_ms"), fit(xs, [p[who] for p in points]))) for who in ("ours", "raw")
+            who: dict(zip(("slope_ms", "intercept_ms"), fit(xs, [p[who] for p in points])))
+            for who in ("ours", "ours, no culling", "raw")
         }
     return {
         "platform": platform,
@@ -117,20 +131,33 @@ def bench_scaling(quick: bool) -> dict:
 def scaling_table(result: dict) -> list[str]:
     f = result["fits"]
     size = "x".join(map(str, result["size"]))
-    unit = {"enemies": "per enemy", "walls": "per wall cell", "resolution": "per megapixel"}
+    unit = {
+        "enemies": "per enemy",
+        "walls": "per wall cell",
+        "walls, follow camera": "per wall cell",
+        "resolution": "per megapixel",
+    }
     lines = [
-        f"How cost grows ({result['platform']}, render ms per frame, ours against the raw-GL lower bound in the same",
-        f"process; enemies and walls at {size} from the top camera, every object in view; resolution on the default scene):",
+        f"How cost grows ({result['platform']}, render ms per frame: ours (culled), ours without culling",
+        f"(today's naive path) and the naive raw-GL bound, in the same process; enemies and walls at {size} from",
+        "the top camera, every object in view, and walls from the follow camera, which sees a part of the room;",
+        "resolution on the default scene):",
         "",
-        "| sweep | points (x: ours / raw ms) | ours ms " + "per unit | raw ms per unit | ours / raw | ours at 0 |",
-        "|---|---|---:|---:|---:|---:|",
+        "| sweep | points (x: ours / no culling / raw ms) | ours ms per unit | no culling | raw | ours / raw "
+        "| ours at 0 |",
+        "|---|---|---:|---:|---:|---:|---:|",
     ]
     for name, points in result["sweeps"].items():
-        shown = ", ".join(f"{p.get('size', p['x'])}: {p['ours']:.1f} / {p['raw']:.1f}" for p in points)
+        shown = ", ".join(
+            f"{p.get('size', p['x'])}: {p['ours']:.1f} / {p.get('ours, no culling', float('nan')):.1f} / {p['raw']:.1f}"
+            for p in points
+        )
         o, r = f[name]["ours"], f[name]["raw"]
+        n = f[name].get("ours, no culling", {"slope_ms": float("nan")})
         ratio = o["slope_ms"] / r["slope_ms"] if r["slope_ms"] > 0 else float("nan")
         lines.append(
-            f"| {name} ({unit[name]}) | {shown} | {o['slope_ms']:.4f} | {r['slope_ms']:.4f} | {ratio:.2f} | {o['intercept_ms']:.1f} |"
+            f"| {name} ({unit[name]}) | {shown} | {o['slope_ms']:.4f} | {n['slope_ms']:.4f} | {r['slope_ms']:.4f} "
+            f"| {ratio:.2f} | {o['intercept_ms']:.1f} |"
         )
     return lines
 

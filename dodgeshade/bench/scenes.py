@@ -35,8 +35,9 @@ def enemies_scene(count: int):
     return _config(["".join(row) for row in grid], '[camera]\nmode = "top"\n', f"enemies-{count}")
 
 
-def walls_scene(count: int):
-    """A square room whose border and inner pillars make `count` wall cells (about), no enemies."""
+def walls_scene(count: int, camera: str = "top"):
+    """A square room whose border and inner pillars make `count` wall cells (about), no enemies,
+    seen from `camera` (the follow camera sees a part of a large room)."""
     # Pillars on every other row and column hold about side^2 / 4 cells; the border 4 side.
     side = max(8, int(math.ceil(2 * math.sqrt(count))) + 2)
     grid = room(side, side)
@@ -47,4 +48,4 @@ def walls_scene(count: int):
                 break
             grid[r][c] = "#"
             walls += 1
-    return _config(["".join(row) for row in grid], '[camera]\nmode = "top"\n', f"walls-{count}"), walls
+    return _config(["".join(row) for row in grid], f'[camera]\nmode = "{camera}"\n', f"walls-{count}"), walls
