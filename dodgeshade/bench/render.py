@@ -56,7 +56,7 @@ def encoders() -> dict:
         import struct
         import zlib
 
-        from dodgeshade.render.encode import PNG_SIGNATURE, _chunk
+        from dodgeshade.render.encode import png_file
 
         height, width, _ = image.shape
         flat = image.reshape(height, width * 3)
@@ -66,7 +66,7 @@ def encoders() -> dict:
         packer = zlib.compressobj(1, zlib.DEFLATED, 15, 9, zlib.Z_HUFFMAN_ONLY)
         data = packer.compress(rows.data) + packer.flush()
         header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-        return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
+        return png_file(header, data)
 
     out = {f"png level {level}": (lambda image, level=level: encode_png(image, level)) for level in (0, 1, 3, 6, 9)}
     out[BEFORE_PNG] = huffman_only

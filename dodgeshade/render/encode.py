@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import struct
+import threading
 import time
 import zlib
 from collections import deque
@@ -18,11 +19,18 @@ from isal import isal_zlib
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUB_FILTER = 1
 COLOUR_TYPES = {1: 0, 3: 2, 4: 6}  # channels -> PNG colour type: grey, truecolour, truecolour with alpha
+_rows = threading.local()  # each writer thread's filtered-rows buffer, reused frame after frame
 
 
-def _chunk(kind: bytes, data: bytes) -> bytes:
+def _chunk(kind: bytes, data: bytes) -> list[bytes]:
+    """A PNG chunk's pieces, to be joined once (each + would copy a frame's IDAT again)."""
     crc = isal_zlib.crc32(data, isal_zlib.crc32(kind))  # zlib's CRC-32, 4x faster on a frame's IDAT
-    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc & 0xFFFFFFFF)
+    return [struct.pack(">I", len(data)), kind, data, struct.pack(">I", crc & 0xFFFFFFFF)]
+
+
+def png_file(header: bytes, idat: bytes) -> bytes:
+    """The PNG file of an IHDR payload and deflated, filtered rows."""
+    return b"".join([PNG_SIGNATURE, *_chunk(b"IHDR", header), *_chunk(b"IDAT", idat), *_chunk(b"IEND", b"")])
 
 
 def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
@@ -39,8 +47,12 @@ def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
     height, width, channels = pixels.shape
     if pixels.dtype != np.uint8 or channels not in COLOUR_TYPES:
         raise ValueError(f"encode_png takes uint8 grey, RGB or RGBA pixels, not {pixels.dtype} {pixels.shape}")
-    flat = np.ascontiguousarray(pixels).reshape(height, width * channels)
-    rows = np.empty((height, width * channels + 1), dtype=np.uint8)
+    # A frame comes as a bottom-up view of the readback buffer: its rows are contiguous, so this
+    # is a view, not a copy; and a fresh 1 MB buffer per frame cost as much as the deflate in page faults.
+    flat = pixels.reshape(height, width * channels)
+    rows = getattr(_rows, "buffer", None)
+    if rows is None or rows.shape != (height, width * channels + 1):
+        rows = _rows.buffer = np.empty((height, width * channels + 1), dtype=np.uint8)
     rows[:, 0] = SUB_FILTER
     rows[:, 1 : 1 + channels] = flat[:, :channels]
     np.subtract(flat[:, channels:], flat[:, :-channels], out=rows[:, 1 + channels :])  # uint8 wraps, as PNG wants
@@ -50,7 +62,7 @@ def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
         packer = zlib.compressobj(level, zlib.DEFLATED, 15, 9)
         data = packer.compress(rows.data) + packer.flush()
     header = struct.pack(">IIBBBBB", width, height, 8, COLOUR_TYPES[channels], 0, 0, 0)  # 8-bit, no interlace
-    return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
+    return png_file(header, data)
 
 
 def encode_npy(rgb: np.ndarray) -> bytes:
