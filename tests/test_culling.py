@@ -110,12 +110,21 @@ def test_the_sway_widens_wall_boxes_by_the_amplitude():
     assert floor.bounds(0.25)[0] is floor.lo  # the floor (y = 0) does not sway
 
 
-def test_the_order_draws_each_chunk_once_nearest_first():
+def test_the_order_draws_each_chunk_once_in_index_order():
     arena = make_config(MAP).arena
     chunks = wall_mesh(arena, 1).chunks
     drawn, culled = chunk_order(chunks, VIEW, PROJECTION, np.eye(4)[None])
     assert sorted(np.concatenate([drawn, culled])) == list(range(len(chunks)))
     assert len(drawn) and len(culled)
+    assert list(drawn) == sorted(drawn) and list(culled) == sorted(culled)
+
+
+def test_nearest_first_sorts_the_drawn_chunks_by_distance():
+    arena = make_config(MAP).arena
+    chunks = wall_mesh(arena, 1).chunks
+    in_order, _ = chunk_order(chunks, VIEW, PROJECTION, np.eye(4)[None])
+    drawn, _ = chunk_order(chunks, VIEW, PROJECTION, np.eye(4)[None], nearest_first=True)
+    assert sorted(drawn) == list(in_order) and list(drawn) != list(in_order)
     eye = np.array([2.0, 1.5, 6.0])
     gap = np.maximum(np.maximum(chunks.lo[drawn] - eye, eye - chunks.hi[drawn]), 0)
     assert np.all(np.diff((gap**2).sum(axis=1)) >= 0)

@@ -1,7 +1,8 @@
 """Culling and chunk order change no pixel: the GL renderer drawing the map's meshes chunk by
-chunk, only those in view, nearest first, gives the very bytes of today's naive path (the
-whole meshes, cells in map order), on both bundled arenas, in all three cameras, and with the
-party-mode sway; and it submits fewer triangles where the camera sees part of the map."""
+chunk, only those in view (in index order, and nearest first), gives the very bytes of today's
+naive path (the whole meshes, cells in map order), on both bundled arenas, in all three
+cameras, and with the party-mode sway; and it submits fewer triangles where the camera sees
+part of the map."""
 
 import dataclasses
 
@@ -15,7 +16,7 @@ from dodgeshade.render.gl_renderer import GLRenderer
 SIZE = (320, 240)
 
 
-def renderer(config, resources, culling):
+def renderer(config, resources, culling, nearest_first=False):
     r = GLRenderer(
         resources,
         *SIZE,
@@ -24,7 +25,7 @@ def renderer(config, resources, culling):
         methods={"phong", "normalmap", "unlit"},
         capacities=instance_capacities(config, resources),
     )
-    r.culling = culling
+    r.culling, r.nearest_first = culling, nearest_first
     return r
 
 
@@ -33,10 +34,10 @@ def swaying(frame, amplitude=0.3):
     return dataclasses.replace(frame, draws=draws, wobble_phase=0.4)
 
 
-def check_culled_against_naive(scene, camera, count):
+def check_culled_against_naive(scene, camera, count, nearest_first=False):
     config, naive_res, naive_frames = scene_frames(scene, camera, count, size=SIZE, chunk_cells=NAIVE_CHUNK)
     _, res, frames = scene_frames(scene, camera, count, size=SIZE)
-    naive, culled = renderer(config, naive_res, False), renderer(config, res, True)
+    naive, culled = renderer(config, naive_res, False), renderer(config, res, True, nearest_first)
     try:
         submitted = []
         for a, b in zip(naive_frames + [swaying(naive_frames[0])], frames + [swaying(frames[0])]):
@@ -60,5 +61,6 @@ def test_culled_frames_are_the_naive_frames_in_the_follow_camera():
 
 @pytest.mark.parametrize("scene", ["default", "crowded"])
 @pytest.mark.parametrize("camera", ["follow", "top", "first"])
-def test_culled_frames_are_the_naive_frames_byte_for_byte(scene, camera):
-    check_culled_against_naive(scene, camera, 3)
+@pytest.mark.parametrize("nearest_first", [False, True])
+def test_culled_frames_are_the_naive_frames_byte_for_byte(scene, camera, nearest_first):
+    check_culled_against_naive(scene, camera, 3, nearest_first)

@@ -171,9 +171,15 @@ def measure(platform: str, quick: bool) -> dict:
             naive_res, naive_frames, res, frames = per_method["auto"]
             naive = _renderer(config, naive_res, platform, culling=False)
             culled = _renderer(config, res, platform, culling=True)
+            nearest = _renderer(config, res, platform, culling=True)
+            nearest.nearest_first = True
             # Fragments and triangles: the game's look, every frame.
-            stats = {"naive": {}, "culled": {}}
-            for who, renderer, fs in (("naive", naive, naive_frames), ("culled", culled, frames)):
+            stats = {"naive": {}, "culled": {}, "nearest": {}}
+            for who, renderer, fs in (
+                ("naive", naive, naive_frames),
+                ("culled", culled, frames),
+                ("nearest", nearest, frames),
+            ):
                 counter = SampleCounter(renderer)
                 for f in fs:
                     samples, covered = counter.frame(f)
@@ -196,12 +202,15 @@ def measure(platform: str, quick: bool) -> dict:
             }
             naive.delete()
             culled.delete()
+            nearest.delete()
             # Time: each method, naive and culled, the raw-GL naive bound, and a frame with no
             # draws (clear, resolve, readback), interleaved round by round.
             cases = {}
             for method, (nr, nf, r, f) in per_method.items():
                 cases[f"naive {method}"] = (_renderer(config, nr, platform, culling=False), nf)
                 cases[f"culled {method}"] = (_renderer(config, r, platform, culling=True), f)
+            cases["nearest first auto"] = (_renderer(config, res, platform, culling=True), frames)
+            cases["nearest first auto"][0].nearest_first = True
             raw = RawGLRenderer(
                 naive_res,
                 *SIZE,
@@ -222,7 +231,7 @@ def measure(platform: str, quick: bool) -> dict:
                         renderer.render(fr)
                     samples_ms[name].append((time.perf_counter() - started) * 1e3 / len(fs))
             for name, (renderer, _) in cases.items():
-                if name.startswith(("naive", "culled")):
+                if name.startswith(("naive", "culled", "nearest")):
                     renderer.delete()
             row["ms"] = samples_ms
             rows.append(row)
@@ -238,19 +247,20 @@ def bench_culling(quick: bool) -> dict:
 def culling_table(result: dict) -> list[str]:
     lines = [
         "Overdraw and culling (640x480, 4 samples): samples per covered sample that pass the depth test (walls,",
-        "floor, actors: total), naive (whole meshes, map order) and culled (chunks in view, nearest first), and that",
-        "are rasterised at all (naive, depth test off); wall and floor triangles submitted naive / culled, in view and",
-        "facing the camera (means over the frames); render ms of the game's look: naive, culled, the raw-GL naive",
-        "bound and a frame with no draws (clear, resolve, readback).",
+        "floor, actors: total), naive (whole meshes, map order), culled (the chunks in view, in map order) and",
+        "culled nearest chunk first, and that are rasterised at all (naive, depth test off); wall and floor triangles",
+        "submitted naive / culled, in view and facing the camera (means over the frames); render ms of the game's",
+        "look: naive, culled, nearest first, the raw-GL naive bound and a frame with no draws (clear, resolve,",
+        "readback).",
         "",
         "| platform | scene | camera | covered | passing naive: walls + floor + actors = total | passing culled "
-        "| rasterised naive | static triangles: naive / culled / in view / facing | naive ms | culled ms | raw GL ms "
-        "| no draws ms | culled / naive | culled / raw GL |",
-        "|---|---|---|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|",
+        "| passing nearest first | rasterised naive | static triangles: naive / culled / in view / facing | naive ms "
+        "| culled ms | nearest first ms | raw GL ms | no draws ms | culled / naive | culled / raw GL |",
+        "|---|---|---|---:|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for platform, r in result.items():
         if "error" in r:
-            lines.append(f"| {platform} | (failed: {r['error'][:80]}) |" + " |" * 12)
+            lines.append(f"| {platform} | (failed: {r['error'][:80]}) |" + " |" * 14)
             continue
         for row in r["rows"]:
             n, c = row["samples_per_sample"]["naive"], row["samples_per_sample"]["culled"]
@@ -259,6 +269,8 @@ def culling_table(result: dict) -> list[str]:
             passing = " + ".join(f"{n.get(g, 0.0) / cov:.2f}" for g in groups)
             total_n = sum(n.get(g, 0.0) for g in groups) / cov
             total_c = sum(c.get(g, 0.0) for g in groups) / cov
+            near = row["samples_per_sample"]["nearest"]
+            total_near = sum(near.get(g, 0.0) for g in groups) / cov
             t = row["triangles"]
             static = {k: sum(t[g][k] for g in ("walls", "floor") if g in t) for k in ("submitted", "in_view", "facing")}
             culled_tris = c["triangles"] - sum(t[g]["submitted"] for g in t if g == "actors")
@@ -266,8 +278,9 @@ def culling_table(result: dict) -> list[str]:
             naive_ms, culled_ms, raw_ms = med["naive auto"], med["culled auto"], med["raw GL naive auto"]
             lines.append(
                 f"| {platform} | {row['scene']} | {row['camera']} | {cov:.2f} | {passing} = {total_n:.3f} | "
-                f"{total_c:.3f} | {n['rasterised'] / cov:.2f} | {static['submitted']:.0f} / {culled_tris:.0f} / "
-                f"{static['in_view']:.0f} / {static['facing']:.0f} | {naive_ms:.1f} | {culled_ms:.1f} | {raw_ms:.1f} "
+                f"{total_c:.3f} | {total_near:.3f} | {n['rasterised'] / cov:.2f} | {static['submitted']:.0f} / "
+                f"{culled_tris:.0f} / {static['in_view']:.0f} / {static['facing']:.0f} | {naive_ms:.1f} | "
+                f"{culled_ms:.1f} | {med['nearest first auto']:.1f} | {raw_ms:.1f} "
                 f"| {med['no draws']:.1f} | {culled_ms / naive_ms:.2f} | {culled_ms / raw_ms:.2f} |"
             )
     methods = sorted(

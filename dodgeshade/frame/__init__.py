@@ -9,5 +9,8 @@ In: a `GameState` and the run's `SceneConfig`. Out: a `Frame` (camera, lights, d
 - scene: `SceneResources`, what a run loads from disk once (meshes, textures, materials), and
   `instance_capacities`, the most instances of each mesh a frame draws
 - meshes: OBJ sub-meshes, tangents, flat variants, the wall and floor meshes from the map
+- chunks: those two meshes in chunks of cells with boxes, and the order both renderers draw
+  them in (the chunks in view nearest first, then the culled ones)
+- culling: the conservative float64 frustum test (`frustum_planes`, `aabb_in_frustum`)
 - textures: the mip chain both renderers sample
 """

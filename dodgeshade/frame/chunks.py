@@ -14,9 +14,9 @@ import numpy as np
 
 from dodgeshade.frame.culling import aabbs_in_frustum, clip_matrix, eye_distances, eye_position, frustum_planes
 
-# Cells per chunk side (docs/speed.md, "Overdraw and culling"): 2 x 2 blocks put the walls
-# nearly front to back (1.02 depth-passing samples per covered sample, 1.05 - 1.09 naive) for
-# about 0.2 ms of CPU per frame; the renderer draws any set of chunks in one call.
+# Cells per chunk side (docs/speed.md, "Overdraw and culling"): 2 x 2 blocks cull within a
+# cell or two of the view for about 0.2 ms of CPU a frame; the renderer draws any set of
+# chunks in one call, so small chunks cost no draw calls.
 CHUNK_CELLS = 2
 IDENTITY = np.eye(4)
 
@@ -83,9 +83,19 @@ def world_boxes(model: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.n
     return out_c - out_h, out_c + out_h
 
 
-def chunk_order(chunks: Chunks, view: np.ndarray, projection: np.ndarray, models: np.ndarray, wobble: float = 0.0):
-    """(drawn, culled): the chunks that may show for any of the draw's instances, nearest to
-    the eye first (ties by index), and the others in index order. The GL renderer draws
+def chunk_order(
+    chunks: Chunks,
+    view: np.ndarray,
+    projection: np.ndarray,
+    models: np.ndarray,
+    wobble: float = 0.0,
+    nearest_first: bool = False,
+):
+    """(drawn, culled): the chunks that may show for any of the draw's instances, in index
+    order (the map's order, by blocks) or, with `nearest_first`, nearest to the eye first (ties
+    by index); and the others in index order. Nearest first cuts the samples shaded twice
+    (1.02 per covered sample instead of 1.05 - 1.12) but was slower on llvmpipe, up to 1.2x in
+    the top camera (docs/speed.md), so the renderers use index order. The GL renderer draws
     `drawn`; the reference renderer draws `drawn` then `culled` (they cover no sample), so
     culling wrongly would show as a difference between the two, not hide in both."""
     planes = frustum_planes(clip_matrix(projection, view))
@@ -98,7 +108,7 @@ def chunk_order(chunks: Chunks, view: np.ndarray, projection: np.ndarray, models
         keep |= aabbs_in_frustum(planes, wlo, whi)
         distance = np.minimum(distance, eye_distances(eye, wlo, whi))
     index = np.arange(len(chunks))
-    drawn = index[keep][np.lexsort((index[keep], distance[keep]))]
+    drawn = index[keep][np.lexsort((index[keep], distance[keep]))] if nearest_first else index[keep]
     return drawn, index[~keep]
 
 

@@ -3,7 +3,8 @@
 Per frame it uploads only what changes: per-frame uniforms (projection, lights in eye
 space), and for each draw its instances' model-view and normal matrices (computed in
 float64 on the CPU) and materials, into buffers allocated once. Draws are sorted by program
-and textures; each is one instanced draw call per sub-mesh.
+and textures; each is one instanced draw call per sub-mesh. The walls and the floor draw only
+their chunks in view (dodgeshade.frame.chunks), in that one call.
 """
 
 from __future__ import annotations
@@ -107,6 +108,7 @@ class GLRenderer:
         # chunked single-part meshes: their index buffer is rewritten with the chunks in view
         self.chunks = {n: m.chunks for n, m in resources.meshes.items() if m.chunks is not None and len(m.parts) == 1}
         self.culling = True  # the bench turns it off to measure what it saves
+        self.nearest_first = False  # the bench turns it on; the reference draws in index order
         # their triangles' indices as uploaded, and what each index buffer holds now
         self.index_data = {
             key: np.ascontiguousarray(resources.meshes[key[0]].parts[0].indices, dtype=np.uint32)
@@ -199,14 +201,14 @@ class GLRenderer:
         return color, depth_image, stats
 
     def _visible_triangles(self, frame: Frame, draw) -> np.ndarray | None:
-        """For a chunked mesh (the walls, the floor): its triangles in the chunks in view,
-        nearest chunk first (dodgeshade.frame.chunks); None: draw the whole mesh as stored."""
+        """For a chunked mesh (the walls, the floor): its triangles in the chunks in view, in
+        the order of dodgeshade.frame.chunks.chunk_order; None: the mesh is not chunked."""
         chunks = self.chunks.get(draw.mesh)
         if chunks is None:
             return None
         if not self.culling:
             return triangle_permutation(chunks, range(len(chunks)))  # as stored: the naive order
-        drawn, _ = chunk_order(chunks, frame.view, frame.projection, draw.models, draw.wobble)
+        drawn, _ = chunk_order(chunks, frame.view, frame.projection, draw.models, draw.wobble, self.nearest_first)
         return triangle_permutation(chunks, drawn)
 
     def _upload_order(self, gpu, draw, shown: np.ndarray) -> int:
