@@ -284,8 +284,7 @@ def culling_table(result: dict) -> list[str]:
                 f"| {med['no draws']:.1f} | {culled_ms / naive_ms:.2f} | {culled_ms / raw_ms:.2f} |"
             )
     methods = sorted(
-        {k.split(" ", 1)[1] for r in result.values() if "rows" in r for k in r["rows"][0]["ms"]}
-        - {"GL naive auto", "draws"}
+        {k[6:] for r in result.values() if "rows" in r for k in r["rows"][0]["ms"] if k.startswith("naive ")}
     )
     if len(methods) > 1:
         lines += ["", "Culled / naive render ms per method (the default scene):", ""]
