@@ -1,6 +1,6 @@
 """Static meshes built from the map, split into chunks of cells: each chunk is a contiguous
 range of the mesh's triangles with an axis-aligned box around it, so that a renderer can
-draw only the chunks the camera can see (dodgeshade.frame.culling), nearest first.
+draw only the chunks the camera can see (dodgeshade.frame.culling).
 
 Both renderers take the drawing order from `chunk_order`, so the triangles that exact depth
 ties depend on come in the same order in both. Pure numpy, no GL.
@@ -14,7 +14,7 @@ import numpy as np
 
 from dodgeshade.frame.culling import aabbs_in_frustum, clip_matrix, eye_distances, eye_position, frustum_planes
 
-# Cells per chunk side (docs/speed.md, "Overdraw and culling"): 2 x 2 blocks cull within a
+# Cells per chunk side (docs/speed.md, "Issue 16"): 2 x 2 blocks cull within a
 # cell or two of the view for about 0.2 ms of CPU a frame; the renderer draws any set of
 # chunks in one call, so small chunks cost no draw calls.
 CHUNK_CELLS = 2
