@@ -202,3 +202,67 @@ def window_ray(frame_: Frame, px: float, py: float) -> tuple[np.ndarray, np.ndar
     near, far = near[:3] / near[3], far[:3] / far[3]
     direction = far - near
     return near, direction / np.linalg.norm(direction)
+
+
+# Shadow maps for hand-made frames (the game's frames get theirs from the frame builder):
+# the contract's maps (docs/shadows.md), fitted to a box the caller names.
+CUBE_FACES = (  # forward, up: OpenGL's cube-map faces +x -x +y -y +z -z
+    ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0)),
+    ((-1.0, 0.0, 0.0), (0.0, -1.0, 0.0)),
+    ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+    ((0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),
+    ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)),
+    ((0.0, 0.0, -1.0), (0.0, -1.0, 0.0)),
+)
+
+
+def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.002, bias_slope=2.0, casters=None):
+    from dodgeshade.frame.shadows import CASTER_KINDS, ShadowSettings
+
+    return ShadowSettings(
+        True, map_size, filter, pcf_kernel, bias_constant, bias_slope, frozenset(casters or CASTER_KINDS)
+    )
+
+
+def sun_shadow_map(direction, lo, hi, size):
+    """An orthographic map looking along -direction, square, covering the box [lo, hi]."""
+    from dodgeshade.frame.shadows import ShadowMap
+
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    centre, radius = (lo + hi) / 2.0, float(np.linalg.norm(hi - lo)) / 2.0
+    d = np.asarray(direction, dtype=np.float64)
+    up = (0.0, 1.0, 0.0) if abs(d[1]) < 0.9 else (0.0, 0.0, -1.0)
+    view = look_at(centre + 2.0 * radius * d, centre, up)
+    corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    eye = corners @ view.T
+    half = max(np.abs(eye[:, 0]).max(), np.abs(eye[:, 1]).max())
+    near, far = -eye[:, 2].max() - 0.01 * radius, -eye[:, 2].min() + 0.01 * radius
+    return ShadowMap(view, orthographic(-half, half, -half, half, near, far), size, 2.0 * half / size)
+
+
+def point_shadow_maps(position, size, near=0.05, far=50.0):
+    """The six 90-degree faces of a point light's cube (+x -x +y -y +z -z)."""
+    from dodgeshade.frame.shadows import ShadowMap
+
+    p = np.asarray(position, dtype=np.float64)
+    projection = perspective(math.pi / 2.0, 1.0, near, far)
+    return tuple(
+        ShadowMap(look_at(p, p + np.asarray(forward), up), projection, size, 2.0 / size) for forward, up in CUBE_FACES
+    )
+
+
+def with_shadows(frame_: Frame, lo, hi, settings=None, casters=None) -> Frame:
+    """The frame with every draw casting (or those whose mesh is in `casters`) and maps for
+    its directional light (fitted to [lo, hi]) and both point lights."""
+    from dataclasses import replace
+
+    from dodgeshade.frame.shadows import FrameShadows
+
+    settings = settings or shadow_settings()
+    draws = tuple(
+        replace(d, casts_shadow=casters is None or d.mesh in casters) if d.method != "unlit" else d
+        for d in frame_.draws
+    )
+    points = tuple(point_shadow_maps(p.position, settings.map_size) for p in frame_.points)
+    sun = sun_shadow_map(frame_.directional.direction, lo, hi, settings.map_size)
+    return replace(frame_, draws=draws, shadows=FrameShadows(settings, sun, points))

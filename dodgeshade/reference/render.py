@@ -16,6 +16,8 @@ from dodgeshade.errors import UserError
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.reference import raster, shading
+from dodgeshade.reference.shadows import MODES as SHADOW_MODES
+from dodgeshade.reference.shadows import Shadowing
 from dodgeshade.reference.textures import level_of_detail, sampler_levels, trilinear
 
 SAMPLE_COUNTS = (1, 4)
@@ -28,6 +30,8 @@ class ReferenceImage:
     exact: np.ndarray  # (H, W, 3) float64: the unquantised colour (mean of the samples)
     edges: np.ndarray  # (H, W) bool: silhouette pixels (docs/accuracy.md)
     visible: np.ndarray  # (H, W, 5) triangle ids seen at the probes (raster.PROBES), -1 none; top row first
+    shadow_edges: np.ndarray | None = None  # (H, W) bool: shadow-edge pixels (docs/accuracy.md); None: no shadows
+    lit: np.ndarray | None = None  # (H, W, 3) lit fractions of sun, point 0, point 1 (mean of the samples)
 
 
 @dataclass
@@ -40,6 +44,8 @@ class Batch:
     material: object
     draw: object
     normal_matrix: np.ndarray  # (3, 3)
+    instance: int = 0
+    part: int = 0
 
 
 def to_unorm8(x: np.ndarray) -> np.ndarray:
@@ -73,9 +79,20 @@ def wobbled(p: np.ndarray, wobble: float, phase: float) -> np.ndarray:
 class ReferenceRenderer:
     """Renders frames with the float64 reference; textures are prepared once per renderer.
     `model` overrides the frame's lighting model with any mix of the seed's formulas
-    (shading.Model), which GL does not compile: for studying them one at a time."""
+    (shading.Model), which GL does not compile: for studying them one at a time.
+    `shadows` says how a frame with `Frame.shadows` is shadowed (reference/shadows.py):
+    "imitate" (GL's maps, in float64: what GL should draw) or "exact" (shadow rays)."""
 
-    def __init__(self, resources: SceneResources, samples: int = 1, model: shading.Model | None = None):
+    def __init__(
+        self,
+        resources: SceneResources,
+        samples: int = 1,
+        model: shading.Model | None = None,
+        shadows: str = "imitate",
+    ):
+        if shadows not in SHADOW_MODES:
+            raise UserError(f"shadows {shadows!r}: the reference shadows frames 'exact' or 'imitate'.")
+        self.shadows = shadows
         if samples not in SAMPLE_COUNTS:
             raise UserError(
                 f"{samples} samples per pixel: the reference renderer emulates 1 or 4 (llvmpipe's counts); "
@@ -96,6 +113,8 @@ class ReferenceRenderer:
         frame.validate()
         model = self.model or shading.MODELS[frame.lighting]
         lights = shading.EyeLights.of(frame)
+        self._shadowing = Shadowing(frame, self.resources, self.shadows, wobbled) if frame.shadows else None
+        self._world = np.linalg.inv(frame.view)
         batches, clip, front = self._vertex_stage(frame, lights, model)
         tris = raster.Triangles(
             np.concatenate(clip) if clip else np.zeros((0, 3, 4)), np.concatenate(front) if front else np.zeros(0, bool)
@@ -105,15 +124,24 @@ class ReferenceRenderer:
         minv = raster.interpolation_matrices(tris.clip, frame.width, frame.height)
         seen = raster.visible(tris, minv, frame.width, frame.height)  # (H, W, 5), row 0 = GL y 0 (bottom)
         probes = seen[..., 1:] if self.samples == 4 else seen[..., :1]
-        colors, pair_of = self._fragment_stage(lights, model, batches, owner, local, minv, probes)
+        colors, pair_of, lit, unsure = self._fragment_stage(lights, model, batches, owner, local, minv, probes)
         background = np.asarray(frame.background, dtype=np.float64)
         colors = colors if len(colors) else np.zeros((1, 3))  # nothing drawn: every sample is background
         sample_exact = np.where((probes >= 0)[..., None], colors[np.maximum(pair_of, 0)], background)
         stored = to_unorm8(sample_exact)
         color = resolve(stored) if self.samples > 1 else stored[..., 0, :]
         edges = (seen != seen[..., :1]).any(axis=-1)
+        shadow_edges = pixel_lit = None
+        if self._shadowing is not None:
+            shadow_edges, pixel_lit = shadow_edge_pixels(probes, pair_of, lit, unsure)
+            shadow_edges, pixel_lit = shadow_edges[::-1].copy(), pixel_lit[::-1].copy()
         return ReferenceImage(
-            color[::-1].copy(), sample_exact.mean(axis=-2)[::-1].copy(), edges[::-1].copy(), seen[::-1].copy()
+            color[::-1].copy(),
+            sample_exact.mean(axis=-2)[::-1].copy(),
+            edges[::-1].copy(),
+            seen[::-1].copy(),
+            shadow_edges,
+            pixel_lit,
         )
 
     def _vertex_stage(self, frame: Frame, lights, model):
@@ -128,12 +156,14 @@ class ReferenceRenderer:
             mesh = mesh.flat() if draw.method == "flat" else mesh
             for orientation in (1.0, -1.0):
                 chosen = np.nonzero(sign == orientation)[0]
-                for part in mesh.parts:
+                for j, part in enumerate(mesh.parts):
                     for k in chosen:
                         vertex = self._vertex_outputs(
                             frame, lights, model, draw, part, mv[k], nm[k], sign[k], draw.materials[k]
                         )
-                        batches.append(Batch(draw.method, part.indices, vertex, draw.materials[k], draw, nm[k]))
+                        batches.append(
+                            Batch(draw.method, part.indices, vertex, draw.materials[k], draw, nm[k], int(k), j)
+                        )
                         clip.append(vertex["clip"][part.indices])
                         front.append(np.full(len(part.indices), orientation > 0))
         return batches, clip, front
@@ -153,7 +183,7 @@ class ReferenceRenderer:
             mean = self._color_mean(draw)
             V = shading.safe_normalize(-eye, shading.VIEW_FALLBACK)
             N = shading.safe_normalize(part.normals @ nm.T, V)
-            out["color"] = shading.shade(
+            base, terms = shading.shade_terms(
                 eye,
                 N,
                 np.asarray(material.ambient) * mean,
@@ -163,6 +193,10 @@ class ReferenceRenderer:
                 lights,
                 model,
             )
+            out["color"] = shading.combine_terms(base, terms)
+            if self._shadowing is not None:  # the lights' terms of the provoking vertex, shadowed per fragment
+                out["base"], out["terms"] = base, np.stack(terms, axis=1)
+                out["position"], out["normal"] = eye, part.normals @ nm.T
         if draw.method == "unlit":
             out["color"] = np.tile(np.clip(np.asarray(material.diffuse, dtype=np.float64), 0.0, 1.0), (len(eye), 1))
         return out
@@ -183,12 +217,14 @@ class ReferenceRenderer:
         pair_pixel, pair_tri = unique // max(len(owner), 1), unique % max(len(owner), 1)
         x, y = pair_pixel % width, pair_pixel // width
         colors = np.zeros((len(unique), 3))
+        lit = np.ones((len(unique), 3))
+        unsure = np.zeros(len(unique), bool)
         for b in np.unique(owner[pair_tri]) if len(unique) else []:
             rows = np.nonzero(owner[pair_tri] == b)[0]
-            colors[rows] = self._shade_batch(
+            colors[rows], lit[rows], unsure[rows] = self._shade_batch(
                 lights, model, batches[b], local[pair_tri[rows]], minv[pair_tri[rows]], x[rows], y[rows]
             )
-        return colors, pair_of
+        return colors, pair_of, lit, unsure
 
     def _shade_batch(self, lights, model, batch: Batch, tri, minv, x, y) -> np.ndarray:
         corners = batch.tris[tri]  # (n, 3) vertex indices
@@ -199,16 +235,22 @@ class ReferenceRenderer:
             values = batch.vertex[name][corners]  # (n, 3, k)
             return np.einsum("nj,njk->nk", b, values)
 
-        if batch.method in ("flat", "unlit"):
-            return batch.vertex["color"][corners[:, 2]]  # the provoking (last) vertex
+        no_shadow = np.ones((len(tri), 3)), np.zeros(len(tri), bool)
+        if batch.method == "unlit" or (batch.method == "flat" and self._shadowing is None):
+            return (batch.vertex["color"][corners[:, 2]], *no_shadow)  # the provoking (last) vertex
         m = batch.material
         P = at("position", x, y)
         V = shading.safe_normalize(-P, shading.VIEW_FALLBACK)
         N = shading.safe_normalize(at("normal", x, y), V)
+        lit, unsure = self._lit(batch, tri, P, N) if self._shadowing is not None else no_shadow
+        if batch.method == "flat":
+            provoking = corners[:, 2]
+            terms = batch.vertex["terms"][provoking]
+            return shading.combine_terms(batch.vertex["base"][provoking], list(terms.swapaxes(0, 1)), lit), lit, unsure
         ka, kd, ks = (np.asarray(c, dtype=np.float64) for c in (m.ambient, m.diffuse, m.specular))
         if batch.method == "phong":
             mean = self._color_mean(batch.draw)
-            return shading.shade(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model)
+            return shading.shade(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model, lit), lit, unsure
         # normalmap: derivatives of the uv across the pixel's 2x2 quad (its own row and column)
         qx, qy = x & ~1, y & ~1
         duv_dx = at("uv", qx + 1, y) - at("uv", qx, y)
@@ -229,4 +271,31 @@ class ReferenceRenderer:
         if draw.color_map:
             levels = self.levels(draw.color_map)
             albedo = trilinear(levels, uv, level_of_detail(footprint, levels[0].shape[1]))
-        return shading.shade(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model)
+        return shading.shade(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model, lit), lit, unsure
+
+    def _lit(self, batch: Batch, tri, P, N):
+        """Lit fractions at eye points P with unit eye normals N (before any normal map): the
+        receiver's own triangle is never its own caster."""
+        p = P @ self._world[:3, :3].T + self._world[:3, 3]
+        n = shading.safe_normalize(N @ self._world[:3, :3].T, N)
+        skip = self._shadowing.receiver_ids(batch.draw, batch.instance, batch.part, tri)
+        return self._shadowing.lit(p, n, skip)
+
+
+def shadow_edge_pixels(probes, pair_of, lit, unsure) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) shadow-edge pixels (y up) and (H, W, 3) lit fractions: a pixel is on a shadow
+    edge when one of its fragments is uncertain, or its lit fractions (the mean of its
+    samples', background lit) differ from a 4-neighbour's."""
+    hit = probes >= 0
+    index = np.maximum(pair_of, 0)
+    sample_lit = np.where(hit[..., None], lit[index] if len(lit) else 1.0, 1.0)
+    pixel_lit = sample_lit.mean(axis=-2)
+    edge = (hit & (unsure[index] if len(unsure) else False)).any(axis=-1)
+    differs = np.zeros(edge.shape, bool)
+    dy = (pixel_lit[1:] != pixel_lit[:-1]).any(axis=-1)
+    dx = (pixel_lit[:, 1:] != pixel_lit[:, :-1]).any(axis=-1)
+    differs[1:] |= dy
+    differs[:-1] |= dy
+    differs[:, 1:] |= dx
+    differs[:, :-1] |= dx
+    return edge | differs, pixel_lit

@@ -123,12 +123,17 @@ def one_light(N, V, L, color, att, kd, ks, n, model: Model = MODELS["classic"]):
     return diffuse + specular
 
 
-def shade(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic"]) -> np.ndarray:
-    """lighting.glsl shade(): ambient, the directional light and the two point lights, clamped."""
+def shade(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic"], lit=None) -> np.ndarray:
+    """lighting.glsl shade(): ambient, the directional light and the two point lights, clamped.
+    `lit` (N, 3): the lit fractions of the three lights (docs/shadows.md), None for no shadows."""
+    base, terms = shade_terms(P, N, ka, kd, ks, n, lights, model)
+    return combine_terms(base, terms, lit)
+
+
+def shade_terms(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic"]):
+    """The ambient term and each light's (diffuse + specular) term, unclamped."""
     V = safe_normalize(-P, VIEW_FALLBACK)
-    color = lights.ambient * ka + one_light(
-        N, V, lights.dir_direction, lights.dir_color, np.ones(len(P)), kd, ks, n, model
-    )
+    terms = [one_light(N, V, lights.dir_direction, lights.dir_color, np.ones(len(P)), kd, ks, n, model)]
     eps = position_eps(P)
     for i in range(len(lights.point_positions)):
         L, d2 = point_direction(lights.point_positions[i], P, N, eps)
@@ -140,7 +145,15 @@ def shade(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic
             # A light in the fragment's tangent plane (height N.L d within eps) does not light it.
             in_plane = (d2 > eps * eps) & (dot(N, L) * np.sqrt(d2) <= eps)
             att = np.where(in_plane, 0.0, att)
-        color = color + one_light(N, V, L, lights.point_colors[i], att, kd, ks, n, model)
+        terms.append(one_light(N, V, L, lights.point_colors[i], att, kd, ks, n, model))
+    return lights.ambient * ka, terms
+
+
+def combine_terms(base, terms, lit=None) -> np.ndarray:
+    """base + each light's term (times its lit fraction), in the shader's order, clamped."""
+    color = base
+    for i, term in enumerate(terms):
+        color = color + (term if lit is None else lit[..., i : i + 1] * term)
     return np.clip(color, 0.0, 1.0)
 
 

@@ -1,0 +1,346 @@
+"""Shadows in the float64 reference (docs/shadows.md, "Reference"): how much of each light
+reaches a surface point, in one of two modes.
+
+- `exact`: a shadow ray from the point to the light (to infinity along the sun's direction)
+  against every caster triangle, the party wobble applied as in the colour pass. Self-
+  intersection rule: the receiver's own triangle is skipped, and a hit counts only for
+  t in (EPS s, d - EPS s), s = max(1, |p|), d the light's distance (infinity for the sun), so
+  neither a neighbour at the receiver's edge nor a surface the light sits on shadows it.
+- `imitate`: the maps of `Frame.shadows` rasterised in float64 by the contract (least window
+  depth of both faces at texel centres, the rasteriser's snapping and top-left rule), then
+  the contract's lookup (bias, face pick, nearest taps, PCF): what GL should compute.
+
+Both return, per point and light (sun, point 0, point 1), the lit fraction in [0, 1], and
+per point whether a light's result is *uncertain*: an imitating tap compares within
+DEPTH_MARGIN of its stored depth, lies within TEXEL_MARGIN of a texel boundary whose other
+side compares differently, or the face pick is a near tie. Those points, and those whose lit
+fraction differs from a neighbour's, are the *shadow-edge* pixels of docs/accuracy.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dodgeshade.reference import raster
+
+MODES = ("exact", "imitate")
+EPS = 1e-9  # relative: the self-intersection margin of a shadow ray
+DEPTH_MARGIN = 2.0**-20  # window depth: GL's float32 lookup against its stored depth (float32 or 24 bits), a few ulps
+TEXEL_MARGIN = 1e-3  # texels: where float32 tap coordinates can fall in the next texel
+FACE_MARGIN = 1e-6  # relative: a cube-face pick this close to a tie may go either way in float32
+RAY_CHUNK = 256  # rays per prefiltered block
+PAIR_CHUNK = 1 << 21  # ray x triangle (or texel x triangle) tests per vectorised step
+TILE = 16  # texels per side of a block of map queries
+
+
+@dataclass
+class Casters:
+    """Every caster triangle of a frame in world space, and where each draw's start."""
+
+    tris: np.ndarray  # (T, 3, 3)
+    start: dict  # (id(draw), instance, part) -> index of its first triangle
+
+    @property
+    def lo(self) -> np.ndarray:
+        return self.tris.min(axis=1)
+
+    @property
+    def hi(self) -> np.ndarray:
+        return self.tris.max(axis=1)
+
+
+def casters(frame, resources, wobbled) -> Casters:
+    """The triangles of the draws that cast, each instance moved by its model (after the
+    wobble, exactly as the colour pass's vertex stage moves them)."""
+    tris, start, n = [], {}, 0
+    for draw in frame.draws:
+        if not draw.casts_shadow:
+            continue
+        mesh = resources.meshes[draw.mesh]
+        mesh = mesh.flat() if draw.method == "flat" else mesh
+        for k in range(draw.instances):
+            model = draw.models[k]
+            for j, part in enumerate(mesh.parts):
+                p = wobbled(part.positions, draw.wobble, frame.wobble_phase) @ model[:3, :3].T + model[:3, 3]
+                start[id(draw), k, j] = n
+                tris.append(p[part.indices])
+                n += len(part.indices)
+    return Casters(np.concatenate(tris) if tris else np.zeros((0, 3, 3)), start)
+
+
+def light_vectors(frame, p: np.ndarray, n: np.ndarray):
+    """Per light (sun, points): unit direction towards it (N, 3) and its distance (N,) (inf for
+    the sun). A point light at the receiver (within raster precision) lights it along n."""
+    out = [
+        (np.broadcast_to(np.asarray(frame.directional.direction, dtype=np.float64), p.shape), np.full(len(p), np.inf))
+    ]
+    for light in frame.points:
+        d = np.asarray(light.position, dtype=np.float64) - p
+        dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+        at = dist <= EPS * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->i", p, p)))
+        out.append((np.where(at[:, None], n, d / np.where(at, 1.0, dist)[:, None]), np.where(at, 0.0, dist)))
+    return out
+
+
+def _slab_exit(o, d, lo, hi):
+    """t at which rays o + t d leave the box [lo, hi], and whether they meet it at all."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / d
+        t1, t2 = (lo - o) * inv, (hi - o) * inv
+    t1, t2 = np.nan_to_num(t1, nan=-np.inf), np.nan_to_num(t2, nan=np.inf)
+    near = np.minimum(t1, t2).max(axis=1)
+    far = np.maximum(t1, t2).min(axis=1)
+    return far, far >= np.maximum(near, 0.0)
+
+
+def occluded(c: Casters, o: np.ndarray, d: np.ndarray, t_max: np.ndarray, skip: np.ndarray) -> np.ndarray:
+    """(N,) bool: whether rays o + t d, t in (EPS s, t_max - EPS s), hit a caster triangle
+    other than `skip` (-1: none), by Moller-Trumbore, each block of rays against the
+    triangles whose boxes meet the block's box."""
+    hit = np.zeros(len(o), bool)
+    if len(c.tris) == 0 or len(o) == 0:
+        return hit
+    tlo, thi = c.lo, c.hi
+    exit_t, meets = _slab_exit(o, d, tlo.min(axis=0), thi.max(axis=0))
+    scale = EPS * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->i", o, o)))
+    t_end = np.minimum(t_max - scale, exit_t)
+    live = np.nonzero(meets & (t_end > scale))[0]
+    v0 = c.tris[:, 0]
+    e1, e2 = c.tris[:, 1] - v0, c.tris[:, 2] - v0
+    for s in range(0, len(live), RAY_CHUNK):
+        r = live[s : s + RAY_CHUNK]
+        ends = o[r] + d[r] * t_end[r, None]
+        blo, bhi = np.minimum(o[r], ends).min(axis=0), np.maximum(o[r], ends).max(axis=0)
+        cand = np.nonzero(((thi >= blo) & (tlo <= bhi)).all(axis=1))[0]
+        step = max(1, PAIR_CHUNK // max(len(r), 1))
+        for cs in range(0, len(cand), step):
+            t_ids = cand[cs : cs + step]
+            hit[r] |= _any_hit(o[r], d[r], scale[r], t_end[r], skip[r], v0[t_ids], e1[t_ids], e2[t_ids], t_ids)
+    return hit
+
+
+def _any_hit(o, d, t_lo, t_hi, skip, v0, e1, e2, ids) -> np.ndarray:
+    pvec = np.cross(d[:, None, :], e2[None])  # (R, C, 3)
+    det = np.einsum("ck,rck->rc", e1, pvec)
+    ok = np.abs(det) > 1e-300
+    inv = 1.0 / np.where(ok, det, 1.0)
+    tvec = o[:, None, :] - v0[None]
+    u = np.einsum("rck,rck->rc", tvec, pvec) * inv
+    qvec = np.cross(tvec, e1[None])
+    v = np.einsum("rk,rck->rc", d, qvec) * inv
+    t = np.einsum("ck,rck->rc", e2, qvec) * inv
+    ok &= (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > t_lo[:, None]) & (t < t_hi[:, None])
+    ok &= ids[None, :] != skip[:, None]
+    return ok.any(axis=1)
+
+
+def exact_lit(frame, c: Casters, p, n, skip) -> np.ndarray:
+    """(N, 3) lit fractions (0 or 1) of the sun and the two point lights, by shadow rays."""
+    lit = np.ones((len(p), 1 + len(frame.points)))
+    for k, (direction, dist) in enumerate(light_vectors(frame, p, n)):
+        color = frame.directional.color if k == 0 else frame.points[k - 1].color
+        if not any(color):
+            continue  # a black light: nothing to shadow
+        lit[:, k] = np.where(occluded(c, p, np.ascontiguousarray(direction), dist, skip), 0.0, 1.0)
+    return lit
+
+
+class MapDepths:
+    """One shadow map, rasterised in float64 on demand: the least window depth of the
+    casters' triangles (both faces) covering a texel's centre, 1 where none does."""
+
+    def __init__(self, smap, c: Casters):
+        self.size = smap.size
+        m = smap.projection @ smap.view
+        world = np.concatenate([c.tris, np.ones(c.tris.shape[:2] + (1,))], axis=2)
+        clip = world @ m.T
+        # Both faces: each triangle once as counter-clockwise-front, once as clockwise-front.
+        self.tris = raster.Triangles(
+            np.concatenate([clip, clip]), np.r_[np.ones(len(clip), bool), np.zeros(len(clip), bool)]
+        )
+        self.ids, self.v = raster.coverage_triangles(self.tris, self.size, self.size)
+        self.minv = raster.interpolation_matrices(self.tris.clip, self.size, self.size)
+        self.lo, self.hi = self.v.min(axis=1), self.v.max(axis=1)  # (M, 2) in 1/256 texels
+        self._keys, self._values = np.zeros(0, np.int64), np.zeros(0)  # texels rasterised so far, sorted
+        # Triangles binned on a coarse grid of tiles (at most about 64 x 64 of them).
+        self.tile = max(TILE, -(-self.size // 64))
+        self.tiles = -(-self.size // self.tile)
+        t0 = np.clip(self.lo // (raster.SUBPIXEL * self.tile), 0, self.tiles - 1)
+        t1 = np.clip(self.hi // (raster.SUBPIXEL * self.tile), 0, self.tiles - 1)
+        nx, ny = t1[:, 0] - t0[:, 0] + 1, t1[:, 1] - t0[:, 1] + 1
+        tri = np.repeat(np.arange(len(self.ids)), nx * ny)
+        k = _ranks(nx * ny)
+        cell = (t0[tri, 1] + k // nx[tri]) * self.tiles + t0[tri, 0] + k % nx[tri]
+        order = np.argsort(cell, kind="stable")
+        self.binned = tri[order]
+        self.count = np.bincount(cell, minlength=self.tiles * self.tiles)
+        self.first = np.cumsum(self.count) - self.count
+
+    def at(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Depths at texels (i, j) (column, row from the bottom), already in [0, size)."""
+        key = j * self.size + i
+        unique, inverse = np.unique(key, return_inverse=True)
+        pos = np.searchsorted(self._keys, unique)
+        known = (
+            (pos < len(self._keys)) & (self._keys[np.minimum(pos, len(self._keys) - 1)] == unique)
+            if len(self._keys)
+            else np.zeros(len(unique), bool)
+        )
+        if not known.all():
+            missing = unique[~known]
+            keys = np.concatenate([self._keys, missing])
+            values = np.concatenate([self._values, self._query(missing % self.size, missing // self.size)])
+            order = np.argsort(keys, kind="stable")
+            self._keys, self._values = keys[order], values[order]
+            pos = np.searchsorted(self._keys, unique)
+        return self._values[pos][inverse]
+
+    def _query(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Each texel against the triangles binned in its tile, with the rasteriser's rules."""
+        out = np.ones(len(i))
+        cell = (j // self.tile) * self.tiles + i // self.tile
+        n = self.count[cell]
+        q = np.repeat(np.arange(len(i)), n)
+        t = self.binned[np.repeat(self.first[cell], n) + _ranks(n)]
+        for s in range(0, len(q), PAIR_CHUNK):
+            qq, tt = q[s : s + PAIR_CHUNK], t[s : s + PAIR_CHUNK]
+            sx = i[qq] * raster.SUBPIXEL + raster.SUBPIXEL // 2
+            sy = j[qq] * raster.SUBPIXEL + raster.SUBPIXEL // 2
+            v = self.v[tt]
+            covered = np.ones(len(qq), bool)
+            for k in range(3):
+                a, b = v[:, k], v[:, (k + 1) % 3]
+                covered &= raster._edge_inside(a[:, 0], a[:, 1], b[:, 0], b[:, 1], sx, sy)
+            qq, tt = qq[covered], tt[covered]
+            z = raster.window_depth(self.tris, self.minv, self.ids[tt], i[qq] + 0.5, j[qq] + 0.5)
+            np.minimum.at(out, qq, z)
+        return out
+
+
+def _ranks(counts: np.ndarray) -> np.ndarray:
+    """0, 1, ..., c - 1 for each count c, concatenated."""
+    total = int(counts.sum())
+    return np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
+class Imitation:
+    """The contract's lookup against MapDepths, for one frame."""
+
+    def __init__(self, frame, c: Casters):
+        self.frame, self.shadows = frame, frame.shadows
+        self.maps: dict[int, MapDepths] = {}
+        self.casters = c
+
+    def depths(self, smap) -> MapDepths:
+        if id(smap) not in self.maps:
+            self.maps[id(smap)] = MapDepths(smap, self.casters)
+        return self.maps[id(smap)]
+
+    def lit(self, p, n) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) lit fractions and (N,) uncertain flags."""
+        fs = self.shadows
+        lit = np.ones((len(p), 1 + len(self.frame.points)))
+        unsure = np.zeros(len(p), bool)
+        for k, (direction, _) in enumerate(light_vectors(self.frame, p, n)):
+            if not any(self.frame.directional.color if k == 0 else self.frame.points[k - 1].color):
+                continue  # a black light: nothing to shadow
+            if k == 0:
+                if fs.directional is None:
+                    continue
+                offset = self._offset(n, direction, np.full(len(p), fs.directional.texel_world))
+                q = p + offset[:, None] * direction
+                lit[:, k], u = self._lookup(fs.directional, q, np.arange(len(p)))
+                unsure |= u
+                continue
+            faces = fs.points[k - 1] if k - 1 < len(fs.points) else None
+            if faces is None:
+                continue
+            light = np.asarray(self.frame.points[k - 1].position, dtype=np.float64)
+            texel = faces[0].texel_world * np.abs(p - light).max(axis=1)
+            q = p + self._offset(n, direction, texel)[:, None] * direction
+            face, tie = major_face(q - light)
+            unsure |= tie
+            for f in range(6):
+                rows = np.nonzero(face == f)[0]
+                if len(rows) and faces[f] is not None:
+                    lit[rows, k], u = self._lookup(faces[f], q[rows], rows)
+                    unsure[rows] |= u
+        return lit, unsure
+
+    def _offset(self, n, l, texel):
+        s = self.shadows.settings
+        c = np.maximum(np.einsum("ij,ij->i", n, l), 0.0)
+        tan_t = np.sqrt(np.maximum(1.0 - c * c, 0.0)) / np.maximum(c, 1.0 / 16.0)
+        return s.bias_constant + s.bias_slope * texel * tan_t
+
+    def _lookup(self, smap, q, rows):
+        s = self.shadows.settings
+        clip = np.c_[q, np.ones(len(q))] @ (smap.projection @ smap.view).T
+        w = clip[:, 3]
+        ahead = w > 0.0  # a point at (or behind) a perspective map's eye is outside it: lit
+        w = np.where(ahead, w, 1.0)
+        uv = 0.5 * clip[:, :2] / w[:, None] + 0.5
+        z = 0.5 * clip[:, 2] / w + 0.5
+        inside = ahead & (uv >= 0.0).all(axis=1) & (uv <= 1.0).all(axis=1) & (z <= 1.0)
+        k = s.pcf_kernel if s.filter == "pcf" else 1
+        taps = np.arange(k) - (k - 1) / 2.0
+        depths = self.depths(smap)
+        size = smap.size
+        lit = np.ones(len(q))
+        unsure = np.zeros(len(q), bool)
+        idx = np.nonzero(inside)[0]
+        if len(idx) == 0:
+            return lit, unsure
+        base = uv[idx] * size
+        zi = z[idx]
+        total = np.zeros(len(idx))
+        for dx in taps:
+            for dy in taps:
+                t = base + (dx, dy)
+                cell = np.clip(np.floor(t), 0, size - 1).astype(np.int64)
+                stored = depths.at(cell[:, 0], cell[:, 1])
+                passed = zi <= stored
+                total += passed
+                unsure[idx] |= np.abs(zi - stored) < DEPTH_MARGIN
+                frac = t - np.floor(t)
+                for axis in (0, 1):
+                    for side, near in ((-1, frac[:, axis] < TEXEL_MARGIN), (1, frac[:, axis] > 1.0 - TEXEL_MARGIN)):
+                        if not near.any():
+                            continue
+                        other = cell[near].copy()
+                        other[:, axis] = np.clip(other[:, axis] + side, 0, size - 1)
+                        differs = (zi[near] <= depths.at(other[:, 0], other[:, 1])) != passed[near]
+                        unsure[idx[np.nonzero(near)[0][differs]]] = True
+        lit[idx] = total / (k * k)
+        return lit, unsure
+
+
+def major_face(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cube face (0..5: +x -x +y -y +z -z) of each direction's major axis, ties x before y
+    before z, and whether the pick is within FACE_MARGIN of a tie."""
+    a = np.abs(v)
+    axis = np.where((a[:, 0] >= a[:, 1]) & (a[:, 0] >= a[:, 2]), 0, np.where(a[:, 1] >= a[:, 2], 1, 2))
+    top = a[np.arange(len(v)), axis]
+    second = np.sort(a, axis=1)[:, 1]
+    negative = v[np.arange(len(v)), axis] < 0.0
+    return 2 * axis + negative, top - second <= FACE_MARGIN * top
+
+
+class Shadowing:
+    """A frame's shadows for the reference renderer: lit fractions of receiver points."""
+
+    def __init__(self, frame, resources, mode: str, wobbled):
+        self.frame, self.mode = frame, mode
+        self.casters = casters(frame, resources, wobbled)
+        self.imitation = Imitation(frame, self.casters) if mode == "imitate" else None
+
+    def receiver_ids(self, draw, instance: int, part: int, local: np.ndarray) -> np.ndarray:
+        start = self.casters.start.get((id(draw), instance, part))
+        return np.full(len(local), -1, np.int64) if start is None else start + local
+
+    def lit(self, p, n, skip) -> tuple[np.ndarray, np.ndarray]:
+        if self.mode == "exact":
+            return exact_lit(self.frame, self.casters, p, n, skip), np.zeros(len(p), bool)
+        return self.imitation.lit(p, n)
