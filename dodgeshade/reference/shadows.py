@@ -269,9 +269,9 @@ class Imitation:
                     unsure[rows] |= u
         return lit, unsure
 
-    def _offset(self, n, l, texel):
+    def _offset(self, n, towards, texel):
         s = self.shadows.settings
-        c = np.maximum(np.einsum("ij,ij->i", n, l), 0.0)
+        c = np.maximum(np.einsum("ij,ij->i", n, towards), 0.0)
         tan_t = np.sqrt(np.maximum(1.0 - c * c, 0.0)) / np.maximum(c, 1.0 / 16.0)
         return s.bias_constant + s.bias_slope * texel * tan_t
 
