@@ -38,6 +38,10 @@ LIGHTING_MODELS = ("classic", "seed")
 TEXTURE_FILTERS = ("fast", "exact")
 DEFAULT_TEXTURE_FILTER = "exact"
 
+# [shadows] (docs/shadows.md): the map filters, and the object kinds that may cast.
+SHADOW_FILTERS = ("none", "pcf")
+SHADOW_CASTER_KINDS = ("walls", "player", "enemies", "items")
+
 COLOUR = dict(lo=0.0, hi=4.0)
 MIN_KC = 1e-6  # the smallest constant term of a point light's attenuation
 

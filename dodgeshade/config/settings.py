@@ -1,5 +1,5 @@
-"""The [render] table as typed values, built once when a config loads (as `SimParams` is for the
-simulation), so that code reads `config.render.width` instead of looking keys up by string."""
+"""The [render] and [shadows] tables as typed values, built once when a config loads (as `SimParams`
+is for the simulation), so that code reads `config.render.width` instead of looking keys up by string."""
 
 from __future__ import annotations
 
@@ -33,3 +33,30 @@ class RenderSettings:
     @property
     def size(self) -> tuple[int, int]:
         return self.width, self.height
+
+
+@dataclass(frozen=True)
+class ShadowSettings:
+    """The `[shadows]` table, typed (config.shadows; docs/shadows.md). Defined here, below the
+    frame stage, so that the config may build it; dodgeshade.frame.shadows re-exports it."""
+
+    enabled: bool
+    map_size: int  # texels per side: the sun's map and each cube face
+    filter: str  # one of FILTERS
+    pcf_kernel: int  # odd: k x k taps (filter "pcf")
+    bias_constant: float  # world units, along the light ray
+    bias_slope: float  # texels, times tan(angle between normal and light)
+    casters: frozenset[str]  # a subset of CASTER_KINDS
+
+    @classmethod
+    def from_values(cls, shadows: dict[str, Any]) -> ShadowSettings:
+        """From a checked, resolved [shadows] table (every key present)."""
+        return cls(
+            enabled=shadows["enabled"],
+            map_size=shadows["map_size"],
+            filter=shadows["filter"],
+            pcf_kernel=shadows["pcf_kernel"],
+            bias_constant=shadows["bias_constant"],
+            bias_slope=shadows["bias_slope"],
+            casters=frozenset(shadows["casters"]),
+        )

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.frame.check import check_frame
+from dodgeshade.frame.shadows import FrameShadows
 from dodgeshade.sim import detmath
 
 # The order both renderers draw in: by program, then textures; walls before the floor they
@@ -42,6 +43,7 @@ class Draw:
     normal_map: str | None = None  # texture names, keys of the run's textures
     color_map: str | None = None
     wobble: float = 0.0  # party-mode wall displacement amplitude, world units
+    casts_shadow: bool = False  # drawn into the shadow maps (docs/shadows.md)
 
     @property
     def instances(self) -> int:
@@ -76,6 +78,7 @@ class Frame:
     background: Vec3
     draws: tuple[Draw, ...]
     lighting: str = "classic"  # one of dodgeshade.config.keys.LIGHTING_MODELS
+    shadows: FrameShadows | None = None  # None: no shadows (docs/shadows.md)
 
     def validate(self) -> None:
         """Refuse a frame that cannot be drawn: NaN or infinity anywhere, a singular

@@ -11,21 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FILTERS = ("none", "pcf")
-CASTER_KINDS = ("walls", "player", "enemies", "items")
+from dodgeshade.config.keys import SHADOW_CASTER_KINDS as CASTER_KINDS
+from dodgeshade.config.keys import SHADOW_FILTERS as FILTERS
+from dodgeshade.config.settings import ShadowSettings  # the config builds it, so it lives there
 
-
-@dataclass(frozen=True)
-class ShadowSettings:
-    """The `[shadows]` table, typed (config.shadows)."""
-
-    enabled: bool
-    map_size: int  # texels per side: the sun's map and each cube face
-    filter: str  # one of FILTERS
-    pcf_kernel: int  # odd: k x k taps (filter "pcf")
-    bias_constant: float  # world units, along the light ray
-    bias_slope: float  # texels, times tan(angle between normal and light)
-    casters: frozenset[str]  # a subset of CASTER_KINDS
+__all__ = ["CASTER_KINDS", "FILTERS", "FrameShadows", "ShadowMap", "ShadowSettings"]
 
 
 @dataclass(frozen=True, eq=False)
