@@ -7,8 +7,10 @@ keep a hostile config from exhausting the machine.
 from __future__ import annotations
 
 from dodgeshade.config.schema import (
+    Bool,
     Cell,
     Choice,
+    ChoiceList,
     Float,
     Int,
     Optional,
@@ -266,6 +268,31 @@ RENDER = Table(
     }
 )
 
+MAX_SHADOW_MAP_SIZE = 2048  # 13 maps of 2048^2 float depths are 218 MB
+
+SHADOWS = Table(
+    {
+        "enabled": Bool(False, "shadow maps for the directional light and both point lights (docs/shadows.md)"),
+        "map_size": Int(
+            1024,
+            1,
+            MAX_SHADOW_MAP_SIZE,
+            "texels per side of the sun's map and of each of a point light's six cube faces",
+        ),
+        "filter": Choice("pcf", SHADOW_FILTERS, "none: one nearest tap; pcf: the mean of pcf_kernel^2 nearest taps"),
+        "pcf_kernel": Int(3, 1, 9, "pcf: taps per side of the square kernel, one texel apart", odd=True),
+        "bias_constant": Float(0.02, 0.0, 1.0, "a receiver is looked up this far towards the light, world units"),
+        "bias_slope": Float(
+            1.5, 0.0, 16.0, "and this many texels more, times the tangent of the angle between its normal and the light"
+        ),
+        "casters": ChoiceList(
+            ("walls", "player", "enemies"),
+            SHADOW_CASTER_KINDS,
+            "the kinds that cast (walls: the walls and the floor); items only when named, the light stars never",
+        ),
+    }
+)
+
 SCENE = Table(
     {
         "game": GAME,
@@ -279,5 +306,6 @@ SCENE = Table(
         "camera": CAMERA,
         "materials": TableMap(MATERIAL, DEFAULT_MATERIALS),
         "render": RENDER,
+        "shadows": SHADOWS,
     }
 )

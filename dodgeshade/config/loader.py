@@ -11,7 +11,7 @@ from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
 from dodgeshade.config.keys import MAX_ENEMIES, MIN_KC, SCENE
-from dodgeshade.config.settings import RenderSettings
+from dodgeshade.config.settings import RenderSettings, ShadowSettings
 from dodgeshade.errors import ConfigError
 from dodgeshade.userfiles import decode_text, parse_toml, read_user_file
 
@@ -44,6 +44,7 @@ class SceneConfig:
     sha256: str  # of the canonical JSON of `values`: formatting and comments do not count
     file_sha256: str  # of the file's bytes
     render: RenderSettings  # the [render] table, typed
+    shadows: ShadowSettings  # the [shadows] table, typed
     overrides: dict | None = None  # values given on top of the file (a worker reloads the file with them)
 
     def __getitem__(self, section: str) -> Any:
@@ -98,6 +99,7 @@ def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneC
         sha256=sha,
         file_sha256=hashlib.sha256(raw).hexdigest(),
         render=RenderSettings.from_values(values["render"]),
+        shadows=ShadowSettings.from_values(values["shadows"]),
         overrides=copy.deepcopy(overrides) if overrides else None,
     )
 

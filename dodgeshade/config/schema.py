@@ -37,11 +37,14 @@ class Int(Spec):
     hi: int
     doc: str = ""
 
+    odd: bool = False  # True: only odd values (a kernel with a centre texel)
+
     def check(self, value, key, path):
+        expected = f"an {'odd ' if self.odd else ''}integer from {self.lo} to {self.hi}"
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(key, path, f"an integer from {self.lo} to {self.hi}", value)
-        if not self.lo <= value <= self.hi:
-            raise self.fail(key, path, f"an integer from {self.lo} to {self.hi}", value)
+            raise self.fail(key, path, expected, value)
+        if not self.lo <= value <= self.hi or (self.odd and value % 2 == 0):
+            raise self.fail(key, path, expected, value)
         return value
 
 
@@ -115,6 +118,34 @@ class Choice(Spec):
                 f"expected one of {options}, found {describe(value)}.{hint}", path=path, where=f"key {key}"
             )
         return value
+
+
+@dataclass
+class ChoiceList(Spec):
+    """A list of distinct names, each one of `options` (e.g. which object kinds cast shadows)."""
+
+    default: tuple[str, ...]
+    options: tuple[str, ...]
+    doc: str = ""
+
+    def check(self, value, key, path):
+        options = ", ".join(f'"{o}"' for o in self.options)
+        expected = f"a list of distinct names, each one of {options}"
+        if not isinstance(value, list):
+            raise self.fail(key, path, expected, value)
+        for item in value:
+            if not isinstance(item, str) or item not in self.options:
+                hint = ""
+                if isinstance(item, str):
+                    close = difflib.get_close_matches(item, self.options, n=1)
+                    hint = f' Did you mean "{close[0]}"?' if close else ""
+                raise ConfigError(
+                    f"expected {expected}, found {describe(item)} in the list.{hint}", path=path, where=f"key {key}"
+                )
+        if len(set(value)) != len(value):
+            twice = next(item for item in value if value.count(item) > 1)
+            raise ConfigError(f'expected {expected}, found "{twice}" twice.', path=path, where=f"key {key}")
+        return tuple(value)
 
 
 @dataclass
@@ -273,7 +304,7 @@ def _describe(spec: Spec) -> tuple[str, str]:
         _, allowed = _describe(spec.inner)
         return "(from [enemies])", allowed
     if isinstance(spec, Int):
-        return str(spec.default), f"{spec.lo} .. {spec.hi}"
+        return str(spec.default), f"{spec.lo} .. {spec.hi}" + (", odd" if spec.odd else "")
     if isinstance(spec, Float):
         left = "(" if spec.lo_open else "["
         if spec.min_positive:
@@ -283,6 +314,8 @@ def _describe(spec: Spec) -> tuple[str, str]:
         return str(spec.default).lower(), "true, false"
     if isinstance(spec, Choice):
         return f'"{spec.default}"', ", ".join(spec.options)
+    if isinstance(spec, ChoiceList):
+        return "[" + ", ".join(f'"{v}"' for v in spec.default) + "]", "a list of: " + ", ".join(spec.options)
     if isinstance(spec, Vec):
         return "[" + ", ".join(
             f"{v:g}" for v in spec.default
