@@ -9,6 +9,7 @@ import numpy as np
 
 from dodgeshade.config import SceneConfig
 from dodgeshade.frame.description import (
+    SHADOW_PROGRAM,
     DirectionalLight,
     Draw,
     Frame,
@@ -20,6 +21,7 @@ from dodgeshade.frame.description import (
     translate_yaw_scale,
 )
 from dodgeshade.frame.scene import SceneResources, mesh_key
+from dodgeshade.frame.shadows import FrameShadows, point_maps, sun_map, transform_box, union_box, visible_region
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.sim.camera import FIRST, CameraParams, camera_pose
 from dodgeshade.sim.detmath import sin_turns, sincos_turns
@@ -68,6 +70,10 @@ class FrameBuilder:
         self.player_mesh = mesh_key("player", config["player"]["mesh"])
         self.item_mesh = mesh_key("item", items["mesh"])
         self.star_mesh = mesh_key("star", config.render.star_mesh)
+        self.shadows = config.shadows
+        self.mesh_bounds = (
+            {name: mesh.bounds() for name, mesh in resources.meshes.items()} if self.shadows.enabled else {}
+        )
 
     def methods(self, flat_possible: bool) -> set[str]:
         """The programs a run can need (keys of dodgeshade.frame.description.program_key: the method, and
@@ -76,7 +82,8 @@ class FrameBuilder:
             methods = {self.shading, "unlit"}
         else:
             methods = {"phong", "normalmap", "unlit"} | ({"flat"} if flat_possible else set())
-        return {program_key(m, self.lighting) for m in methods}
+        shadows = self.shadows.enabled
+        return {program_key(m, self.lighting, shadows) for m in methods} | ({SHADOW_PROGRAM} if shadows else set())
 
     def _method(self, state: GameState, own: str) -> str:
         if self.shading != "auto":
@@ -85,7 +92,9 @@ class FrameBuilder:
 
     def _surface(self, mesh: str, material_name: str, method: str, wobble: float = 0.0) -> Draw:
         normal_map, color_map = self.resources.material_maps[material_name]
-        return Draw(mesh, method, IDENTITY, (self.resources.materials[material_name],), normal_map, color_map, wobble)
+        material = (self.resources.materials[material_name],)
+        casts = "walls" in self.shadows.casters
+        return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts_shadow=casts)
 
     def describe(self, state: GameState, index: int) -> Frame:
         s, sim = state, self.sim
@@ -98,7 +107,8 @@ class FrameBuilder:
         actor = self._method(s, "phong")
         if s.camera_mode != FIRST and player_visible(sim, s):
             model = translate_yaw_scale(s.px, 0.0, s.pz, s.facing_x, s.facing_z)[None]
-            draws.append(Draw(self.player_mesh, actor, model, (self.player_material,)))
+            casts = "player" in self.shadows.casters
+            draws.append(Draw(self.player_mesh, actor, model, (self.player_material,), casts_shadow=casts))
         for mesh, (indices, materials) in self.enemy_groups.items():
             models = np.stack(
                 [
@@ -106,7 +116,7 @@ class FrameBuilder:
                     for i in indices
                 ]
             )
-            draws.append(Draw(mesh, actor, models, tuple(materials)))
+            draws.append(Draw(mesh, actor, models, tuple(materials), casts_shadow="enemies" in self.shadows.casters))
         if s.items:
             draws.append(self._items_draw(s))
         stars = []
@@ -117,13 +127,14 @@ class FrameBuilder:
         if rig.star_size > 0:
             draws.append(Draw(self.star_mesh, "unlit", np.stack(stars), (self.star_material,) * len(stars)))
         view = look_at(pose.eye, pose.target, pose.up)
+        projection = perspective(pose.fov_y, self.aspect, pose.near, pose.far)
         return Frame(
             index=index,
             tick=s.tick,
             width=self.width,
             height=self.height,
             view=view,
-            projection=perspective(pose.fov_y, self.aspect, pose.near, pose.far),
+            projection=projection,
             ambient=rig.ambient,
             directional=DirectionalLight(rig.directional.direction, rig.directional.color),
             points=tuple(PointLight(p.position, p.color, p.attenuation) for p in rig.points),
@@ -131,7 +142,36 @@ class FrameBuilder:
             background=self.background,
             draws=tuple(draws),
             lighting=self.lighting,
+            shadows=self._shadows(draws, view, projection, rig) if self.shadows.enabled else None,
         )
+
+    def _shadows(self, draws: list[Draw], view, projection, rig) -> FrameShadows:
+        """The maps of this frame (docs/shadows.md, "Fitting the maps"): fitted to the part of the
+        arena in view (the camera's frustum clipped to the box around every lit draw); a black
+        light, or a frame with no caster, gets none."""
+        arena = casters = None
+        for draw in draws:
+            if draw.method == "unlit" and not draw.casts_shadow:
+                continue  # the stars, and items that do not cast: never shadowed, never casting
+            lo, hi = self.mesh_bounds[draw.mesh]
+            if draw.wobble > 0.0:  # the wobble sways a vertex by up to amplitude * its height in x and z
+                sway = draw.wobble * max(abs(lo[1]), abs(hi[1]))
+                lo, hi = (lo[0] - sway, lo[1], lo[2] - sway), (hi[0] + sway, hi[1], hi[2] + sway)
+            for model in draw.models:
+                box = transform_box(model, (lo, hi))
+                arena = union_box(arena, box)
+                if draw.casts_shadow:
+                    casters = union_box(casters, box)
+        size = self.shadows.map_size
+        if casters is None:
+            return FrameShadows(self.shadows, None, tuple(None for _ in rig.points))
+        region = visible_region(view, projection, arena)
+        sun = rig.directional
+        directional = sun_map(sun.direction, region, casters, size) if max(sun.color) > 0.0 else None
+        points = tuple(
+            point_maps(p.position, region, casters, size) if max(p.color) > 0.0 else None for p in rig.points
+        )
+        return FrameShadows(self.shadows, directional, points)
 
     def _items_draw(self, s: GameState) -> Draw:
         amplitude, bob_per_tick = self.item_bob
@@ -142,4 +182,5 @@ class FrameBuilder:
             spin_sin, spin_cos = sincos_turns(turn_fraction(age, self.item_spin))
             bob = amplitude * sin_turns(turn_fraction(age, bob_per_tick))
             models.append(translate_yaw_scale(x, ITEM_HEIGHT + bob, z, spin_sin, spin_cos))
-        return Draw(self.item_mesh, "unlit", np.stack(models), (self.item_material,) * len(models))
+        casts = "items" in self.shadows.casters
+        return Draw(self.item_mesh, "unlit", np.stack(models), (self.item_material,) * len(models), casts_shadow=casts)

@@ -86,15 +86,24 @@ class Frame:
         check_frame(self)
 
 
-def program_key(method: str, lighting: str) -> str:
+SHADOW_PROGRAM = "shadow"  # the depth-only program of the shadow passes (docs/shadows.md)
+SHADOWED = "+shadows"  # the suffix of a lit program compiled with its shadow lookup (#define SHADOWS)
+
+
+def program_key(method: str, lighting: str, shadows: bool = False) -> str:
     """The GL program that draws `method` under `lighting`: "phong", "phong:seed", ...
-    (unlit has no lighting, so it has one program)."""
-    return method if lighting == "classic" or method == "unlit" else f"{method}:{lighting}"
+    (unlit has no lighting, so it has one program); "phong+shadows" with shadow maps."""
+    key = method if lighting == "classic" or method == "unlit" else f"{method}:{lighting}"
+    return key + SHADOWED if shadows and method != "unlit" else key
 
 
 def split_program_key(key: str) -> tuple[str, str]:
-    method, _, lighting = key.partition(":")
+    method, _, lighting = key.removesuffix(SHADOWED).partition(":")
     return method, lighting or "classic"
+
+
+def program_shadowed(key: str) -> bool:
+    return key.endswith(SHADOWED)
 
 
 def draw_order(draws) -> list[Draw]:

@@ -42,6 +42,12 @@ class MeshData:
     def triangle_count(self) -> int:
         return sum(p.triangle_count for p in self.parts)
 
+    def bounds(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The object-space box around every vertex: (lowest corner, highest corner), Python floats."""
+        points = np.concatenate([p.positions for p in self.parts])
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        return (float(lo[0]), float(lo[1]), float(lo[2])), (float(hi[0]), float(hi[1]), float(hi[2]))
+
     def flat(self) -> MeshData:
         """The flat-shading variant: one vertex per triangle corner, each carrying its face normal."""
         if self._flat is None:
