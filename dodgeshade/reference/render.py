@@ -195,7 +195,7 @@ class ReferenceRenderer:
             )
             out["color"] = shading.combine_terms(base, terms)
             if self._shadowing is not None:  # the lights' terms of the provoking vertex, shadowed per fragment
-                out["base"], out["terms"] = base, np.stack(terms, axis=1)
+                out["base"], out["terms"] = np.broadcast_to(base, (len(eye), 3)), np.stack(terms, axis=1)
                 out["position"], out["normal"] = eye, part.normals @ nm.T
         if draw.method == "unlit":
             out["color"] = np.tile(np.clip(np.asarray(material.diffuse, dtype=np.float64), 0.0, 1.0), (len(eye), 1))

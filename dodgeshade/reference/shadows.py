@@ -105,13 +105,14 @@ def occluded(c: Casters, o: np.ndarray, d: np.ndarray, t_max: np.ndarray, skip: 
     tlo, thi = c.lo, c.hi
     exit_t, meets = _slab_exit(o, d, tlo.min(axis=0), thi.max(axis=0))
     scale = EPS * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->i", o, o)))
-    t_end = np.minimum(t_max - scale, exit_t)
+    t_end = t_max - scale
+    t_box = np.minimum(t_end, exit_t)  # the segment's end inside the casters' box (for the prefilter)
     live = np.nonzero(meets & (t_end > scale))[0]
     v0 = c.tris[:, 0]
     e1, e2 = c.tris[:, 1] - v0, c.tris[:, 2] - v0
     for s in range(0, len(live), RAY_CHUNK):
         r = live[s : s + RAY_CHUNK]
-        ends = o[r] + d[r] * t_end[r, None]
+        ends = o[r] + d[r] * t_box[r, None]
         blo, bhi = np.minimum(o[r], ends).min(axis=0), np.maximum(o[r], ends).max(axis=0)
         cand = np.nonzero(((thi >= blo) & (tlo <= bhi)).all(axis=1))[0]
         step = max(1, PAIR_CHUNK // max(len(r), 1))
@@ -255,10 +256,11 @@ class Imitation:
                 unsure |= u
                 continue
             faces = fs.points[k - 1] if k - 1 < len(fs.points) else None
-            if faces is None:
+            if faces is None or all(face is None for face in faces):
                 continue
             light = np.asarray(self.frame.points[k - 1].position, dtype=np.float64)
-            texel = faces[0].texel_world * np.abs(p - light).max(axis=1)
+            texel_world = next(face for face in faces if face is not None).texel_world  # the same for all six
+            texel = texel_world * np.abs(p - light).max(axis=1)
             q = p + self._offset(n, direction, texel)[:, None] * direction
             face, tie = major_face(q - light)
             unsure |= tie
