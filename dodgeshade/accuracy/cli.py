@@ -32,6 +32,15 @@ from dodgeshade.errors import EXIT_MISMATCH, UserError
 @shading_option
 @click.option("--samples", type=click.Choice(["1", "4"]), help="Samples per pixel, as GL's (default: render.samples).")
 @click.option("--exact", is_flag=True, help="Also write the unquantised colours, exact/frame_NNNNNN.npy (float32).")
+@click.option(
+    "--shadows",
+    "shadow_mode",
+    type=click.Choice(["imitate", "exact"]),
+    default="imitate",
+    show_default=True,
+    help="With [shadows] enabled: imitate GL's shadow maps in float64 (what GL should draw), or trace exact "
+    "shadow rays (the ground truth the maps are measured against; docs/shadows.md).",
+)
 @click.option("--force", is_flag=True, help="Replace a previous reference run in a non-empty --out folder.")
 @mismatch_option
 @quiet_option
@@ -45,6 +54,7 @@ def reference(
     shading,
     samples,
     exact,
+    shadow_mode,
     force,
     allow_config_mismatch,
     quiet,
@@ -62,6 +72,7 @@ def reference(
         shading=shading,
         samples=int(samples) if samples else None,
         exact=exact,
+        shadows=shadow_mode,
         force=force,
     )
     from dodgeshade.progress import reporter

@@ -29,6 +29,7 @@ from dodgeshade.runs.output import OutputFolder, frame_name
 @dataclass
 class ReferenceOptions(FrameOptions):
     exact: bool = False  # also write the unquantised colours
+    shadows: str = "imitate"  # with [shadows] enabled: "imitate" GL's maps or trace "exact" rays
 
 
 def frame_range(config: SceneConfig, script: InputScript | None, text: str | None) -> range:
@@ -60,7 +61,9 @@ def reference_run(
     setup = run_setup(config, script, options.frames, options.size, options.samples)
     samples = setup.samples
     resources = load_resources(config)
-    renderer = ReferenceRenderer(resources, samples)  # refuses sample counts it does not emulate
+    renderer = ReferenceRenderer(
+        resources, samples, shadows=options.shadows
+    )  # refuses sample counts it does not emulate
     builder = FrameBuilder(config, resources, setup.width, setup.height, options.shading)
     check_apart({"CONFIG": config.path, "--inputs": script.path if script else None}, {}, {"--out": options.out})
     manifest = Manifest.new(
@@ -73,6 +76,7 @@ def reference_run(
         exact=options.exact,
         lighting=config["lighting"]["model"],
         texture_filter=config.render.texture_filter,
+        shadows=options.shadows if config.shadows.enabled else None,
         seconds_per_frame=None,
     )
     folder = OutputFolder(options.out, "reference")

@@ -124,7 +124,7 @@ class ReferenceRenderer:
         minv = raster.interpolation_matrices(tris.clip, frame.width, frame.height)
         seen = raster.visible(tris, minv, frame.width, frame.height)  # (H, W, 5), row 0 = GL y 0 (bottom)
         probes = seen[..., 1:] if self.samples == 4 else seen[..., :1]
-        colors, pair_of, lit, unsure = self._fragment_stage(lights, model, batches, owner, local, minv, probes)
+        colors, pair_of, lit, unsure, weight = self._fragment_stage(lights, model, batches, owner, local, minv, probes)
         background = np.asarray(frame.background, dtype=np.float64)
         colors = colors if len(colors) else np.zeros((1, 3))  # nothing drawn: every sample is background
         sample_exact = np.where((probes >= 0)[..., None], colors[np.maximum(pair_of, 0)], background)
@@ -133,7 +133,7 @@ class ReferenceRenderer:
         edges = (seen != seen[..., :1]).any(axis=-1)
         shadow_edges = pixel_lit = None
         if self._shadowing is not None:
-            shadow_edges, pixel_lit = shadow_edge_pixels(probes, pair_of, lit, unsure)
+            shadow_edges, pixel_lit = shadow_edge_pixels(probes, pair_of, lit, unsure, weight)
             shadow_edges, pixel_lit = shadow_edges[::-1].copy(), pixel_lit[::-1].copy()
         return ReferenceImage(
             color[::-1].copy(),
@@ -218,13 +218,14 @@ class ReferenceRenderer:
         x, y = pair_pixel % width, pair_pixel // width
         colors = np.zeros((len(unique), 3))
         lit = np.ones((len(unique), 3))
-        unsure = np.zeros(len(unique), bool)
+        unsure = np.zeros((len(unique), 3), bool)
+        weight = np.zeros((len(unique), 3))
         for b in np.unique(owner[pair_tri]) if len(unique) else []:
             rows = np.nonzero(owner[pair_tri] == b)[0]
-            colors[rows], lit[rows], unsure[rows] = self._shade_batch(
+            colors[rows], lit[rows], unsure[rows], weight[rows] = self._shade_batch(
                 lights, model, batches[b], local[pair_tri[rows]], minv[pair_tri[rows]], x[rows], y[rows]
             )
-        return colors, pair_of, lit, unsure
+        return colors, pair_of, lit, unsure, weight
 
     def _shade_batch(self, lights, model, batch: Batch, tri, minv, x, y) -> np.ndarray:
         corners = batch.tris[tri]  # (n, 3) vertex indices
@@ -235,9 +236,9 @@ class ReferenceRenderer:
             values = batch.vertex[name][corners]  # (n, 3, k)
             return np.einsum("nj,njk->nk", b, values)
 
-        no_shadow = np.ones((len(tri), 3)), np.zeros(len(tri), bool)
+        no_shadow = np.ones((len(tri), 3)), np.zeros((len(tri), 3), bool)
         if batch.method == "unlit" or (batch.method == "flat" and self._shadowing is None):
-            return (batch.vertex["color"][corners[:, 2]], *no_shadow)  # the provoking (last) vertex
+            return (batch.vertex["color"][corners[:, 2]], *no_shadow, np.zeros((len(tri), 3)))  # the provoking vertex
         m = batch.material
         P = at("position", x, y)
         V = shading.safe_normalize(-P, shading.VIEW_FALLBACK)
@@ -246,11 +247,13 @@ class ReferenceRenderer:
         if batch.method == "flat":
             provoking = corners[:, 2]
             terms = batch.vertex["terms"][provoking]
-            return shading.combine_terms(batch.vertex["base"][provoking], list(terms.swapaxes(0, 1)), lit), lit, unsure
+            color = shading.combine_terms(batch.vertex["base"][provoking], list(terms.swapaxes(0, 1)), lit)
+            return color, lit, unsure, terms.max(axis=-1)
         ka, kd, ks = (np.asarray(c, dtype=np.float64) for c in (m.ambient, m.diffuse, m.specular))
         if batch.method == "phong":
             mean = self._color_mean(batch.draw)
-            return shading.shade(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model, lit), lit, unsure
+            base, terms = shading.shade_terms(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model)
+            return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1)
         # normalmap: derivatives of the uv across the pixel's 2x2 quad (its own row and column)
         qx, qy = x & ~1, y & ~1
         duv_dx = at("uv", qx + 1, y) - at("uv", qx, y)
@@ -271,7 +274,8 @@ class ReferenceRenderer:
         if draw.color_map:
             levels = self.levels(draw.color_map)
             albedo = trilinear(levels, uv, level_of_detail(footprint, levels[0].shape[1]))
-        return shading.shade(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model, lit), lit, unsure
+        base, terms = shading.shade_terms(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model)
+        return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1)
 
     def _lit(self, batch: Batch, tri, P, N):
         """Lit fractions at eye points P with unit eye normals N (before any normal map): the
@@ -282,20 +286,29 @@ class ReferenceRenderer:
         return self._shadowing.lit(p, n, skip)
 
 
-def shadow_edge_pixels(probes, pair_of, lit, unsure) -> tuple[np.ndarray, np.ndarray]:
-    """(H, W) shadow-edge pixels (y up) and (H, W, 3) lit fractions: a pixel is on a shadow
-    edge when one of its fragments is uncertain, or its lit fractions (the mean of its
-    samples', background lit) differ from a 4-neighbour's."""
+HALF_COUNT = 0.5 / 255.0  # a change of light below this cannot move an 8-bit value by more than one count
+
+
+def shadow_edge_pixels(probes, pair_of, lit, unsure, weight) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) shadow-edge pixels (y up) and (H, W, 3) lit fractions (the mean of the samples',
+    background lit). A pixel is on a shadow edge when a light that brings it at least half a
+    count (`weight`, the largest channel of its term) is uncertain at one of its fragments, or
+    when its lit fraction differs from a 4-neighbour's by enough to move either by half a count."""
     hit = probes >= 0
     index = np.maximum(pair_of, 0)
     sample_lit = np.where(hit[..., None], lit[index] if len(lit) else 1.0, 1.0)
-    pixel_lit = sample_lit.mean(axis=-2)
-    edge = (hit & (unsure[index] if len(unsure) else False)).any(axis=-1)
-    differs = np.zeros(edge.shape, bool)
-    dy = (pixel_lit[1:] != pixel_lit[:-1]).any(axis=-1)
-    dx = (pixel_lit[:, 1:] != pixel_lit[:, :-1]).any(axis=-1)
-    differs[1:] |= dy
-    differs[:-1] |= dy
-    differs[:, 1:] |= dx
-    differs[:, :-1] |= dx
-    return edge | differs, pixel_lit
+    sample_weight = np.where(hit[..., None], weight[index] if len(weight) else 0.0, 0.0)
+    pixel_lit, pixel_weight = sample_lit.mean(axis=-2), sample_weight.max(axis=-2)
+    strong = sample_weight >= HALF_COUNT
+    edge = (hit[..., None] & strong & (unsure[index] if len(unsure) else False)).any(axis=(-1, -2))
+
+    def differ(a, b, wa, wb):
+        return (np.abs(a - b) * np.maximum(wa, wb) >= HALF_COUNT).any(axis=-1)
+
+    dy = differ(pixel_lit[1:], pixel_lit[:-1], pixel_weight[1:], pixel_weight[:-1])
+    dx = differ(pixel_lit[:, 1:], pixel_lit[:, :-1], pixel_weight[:, 1:], pixel_weight[:, :-1])
+    edge[1:] |= dy
+    edge[:-1] |= dy
+    edge[:, 1:] |= dx
+    edge[:, :-1] |= dx
+    return edge, pixel_lit

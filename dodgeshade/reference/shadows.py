@@ -240,10 +240,10 @@ class Imitation:
         return self.maps[id(smap)]
 
     def lit(self, p, n) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) lit fractions and (N,) uncertain flags."""
+        """(N, 3) lit fractions and (N, 3) uncertain flags, per light."""
         fs = self.shadows
         lit = np.ones((len(p), 1 + len(self.frame.points)))
-        unsure = np.zeros(len(p), bool)
+        unsure = np.zeros(lit.shape, bool)
         for k, (direction, _) in enumerate(light_vectors(self.frame, p, n)):
             if not any(self.frame.directional.color if k == 0 else self.frame.points[k - 1].color):
                 continue  # a black light: nothing to shadow
@@ -252,8 +252,7 @@ class Imitation:
                     continue
                 offset = self._offset(n, direction, np.full(len(p), fs.directional.texel_world))
                 q = p + offset[:, None] * direction
-                lit[:, k], u = self._lookup(fs.directional, q, np.arange(len(p)))
-                unsure |= u
+                lit[:, k], unsure[:, k] = self._lookup(fs.directional, q, np.arange(len(p)))
                 continue
             faces = fs.points[k - 1] if k - 1 < len(fs.points) else None
             if faces is None or all(face is None for face in faces):
@@ -263,12 +262,12 @@ class Imitation:
             texel = texel_world * np.abs(p - light).max(axis=1)
             q = p + self._offset(n, direction, texel)[:, None] * direction
             face, tie = major_face(q - light)
-            unsure |= tie
+            unsure[:, k] |= tie
             for f in range(6):
                 rows = np.nonzero(face == f)[0]
                 if len(rows) and faces[f] is not None:
                     lit[rows, k], u = self._lookup(faces[f], q[rows], rows)
-                    unsure[rows] |= u
+                    unsure[rows, k] |= u
         return lit, unsure
 
     def _offset(self, n, towards, texel):
@@ -344,5 +343,6 @@ class Shadowing:
 
     def lit(self, p, n, skip) -> tuple[np.ndarray, np.ndarray]:
         if self.mode == "exact":
-            return exact_lit(self.frame, self.casters, p, n, skip), np.zeros(len(p), bool)
+            lit = exact_lit(self.frame, self.casters, p, n, skip)
+            return lit, np.zeros(lit.shape, bool)
         return self.imitation.lit(p, n)
