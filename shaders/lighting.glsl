@@ -18,6 +18,8 @@ uniform vec3 u_point_position[2];
 uniform vec3 u_point_color[2];
 uniform vec3 u_point_attenuation[2];  // kc, kl, kq
 
+#include "shadows.glsl"
+
 // x^n with 0^0 = 1 (GLSL leaves pow(0, 0) undefined; llvmpipe gives 0, numpy 1).
 float specular_power(float x, float n) {
     if (n == 0.0) return 1.0;
@@ -49,7 +51,7 @@ vec3 one_light(vec3 N, vec3 V, vec3 L, vec3 color, float att, vec3 kd, vec3 ks, 
 
 vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
-    vec3 color = u_ambient * ka + one_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks, n);
+    vec3 color = u_ambient * ka + one_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks, n) SUN_SHADOW;
     float eps = position_eps(P);
     for (int i = 0; i < 2; ++i) {
         float d2;
@@ -60,10 +62,28 @@ vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
         // highlight shows (lights at orbit_height 0 lie in the floor's plane).
         bool in_plane = d2 > eps * eps && dot(N, L) * sqrt(d2) <= eps;
         float att = in_plane ? 0.0 : 1.0 / (k.x + k.y * sqrt(d2) + k.z * d2);
-        color += one_light(N, V, L, u_point_color[i], att, kd, ks, n);
+        color += one_light(N, V, L, u_point_color[i], att, kd, ks, n) POINT_SHADOW(i);
     }
     return clamp(color, 0.0, 1.0);
 }
+
+#ifdef SHADOWS
+// Flat shading's terms, each light's apart: the vertex shades, each fragment shadows.
+void shade_terms(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n, out vec3 ambient, out vec3 sun, out vec3 points[2]) {
+    vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
+    ambient = u_ambient * ka;
+    sun = one_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks, n);
+    float eps = position_eps(P);
+    for (int i = 0; i < 2; ++i) {
+        float d2;
+        vec3 L = point_direction(i, P, N, eps, d2);
+        vec3 k = u_point_attenuation[i];
+        bool in_plane = d2 > eps * eps && dot(N, L) * sqrt(d2) <= eps;
+        float att = in_plane ? 0.0 : 1.0 / (k.x + k.y * sqrt(d2) + k.z * d2);
+        points[i] = one_light(N, V, L, u_point_color[i], att, kd, ks, n);
+    }
+}
+#endif
 
 #else
 
@@ -80,15 +100,30 @@ vec3 seed_light(vec3 N, vec3 V, vec3 L, vec3 color, float katt, vec3 kd, vec3 ks
 
 vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
-    vec3 color = u_ambient * ka + seed_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks);
+    vec3 color = u_ambient * ka + seed_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks) SUN_SHADOW;
     float eps = position_eps(P);
     for (int i = 0; i < 2; ++i) {
         float d2;
         vec3 L = point_direction(i, P, N, eps, d2);
         float katt = 5.0 / max(sqrt(d2), eps);  // the seed's 5/d, singular at d = 0: floored
-        color += seed_light(N, V, L, u_point_color[i], katt, kd, ks);
+        color += seed_light(N, V, L, u_point_color[i], katt, kd, ks) POINT_SHADOW(i);
     }
     return clamp(color, 0.0, 1.0);
 }
+
+#ifdef SHADOWS
+void shade_terms(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n, out vec3 ambient, out vec3 sun, out vec3 points[2]) {
+    vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
+    ambient = u_ambient * ka;
+    sun = seed_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks);
+    float eps = position_eps(P);
+    for (int i = 0; i < 2; ++i) {
+        float d2;
+        vec3 L = point_direction(i, P, N, eps, d2);
+        float katt = 5.0 / max(sqrt(d2), eps);
+        points[i] = seed_light(N, V, L, u_point_color[i], katt, kd, ks);
+    }
+}
+#endif
 
 #endif

@@ -74,6 +74,9 @@ vec3 mapped_normal(vec3 N, vec3 m) {
 void main() {
     vec3 V = safe_normalize(-v_position, vec3(0.0, 0.0, 1.0));
     vec3 N = safe_normalize(v_normal, V);
+#ifdef SHADOWS
+    g_shadow_normal = N;  // the bias and the lookup use the surface's own normal, not the map's
+#endif
     float footprint = footprint_log2();
     vec3 m = u_has_normal_map != 0 ? sample_map(u_normal_map, footprint) * 2.0 - 1.0 : vec3(0.0, 0.0, 1.0);
     vec3 Nm = mapped_normal(N, m);

@@ -17,6 +17,9 @@ void main() {
     vec3 V = safe_normalize(-v_position, vec3(0.0, 0.0, 1.0));
     // Interpolated normals can cancel (n and -n on one edge): then face the viewer.
     vec3 N = safe_normalize(v_normal, V);
+#ifdef SHADOWS
+    g_shadow_normal = N;
+#endif
     vec3 ka = v_ambient * u_color_mean, kd = v_diffuse_shininess.rgb * u_color_mean;
     frag_color = vec4(shade(v_position, N, ka, kd, v_specular, v_diffuse_shininess.a), 1.0);
 }

@@ -14,12 +14,20 @@ from functools import lru_cache
 
 import numpy as np
 
-from dodgeshade.frame.description import Frame, draw_order, normal_matrix, program_key, split_program_key
+from dodgeshade.frame.description import (
+    SHADOW_PROGRAM,
+    Frame,
+    draw_order,
+    normal_matrix,
+    program_key,
+    split_program_key,
+)
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.framebuffer import Framebuffer
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
 from dodgeshade.render.programs import ProgramCache
+from dodgeshade.render.shadow_pass import ShadowPass
 from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
 
 NORMAL_UNIT, COLOR_UNIT = 0, 1
@@ -109,6 +117,12 @@ class GLRenderer:
         self.texture_means = {
             name: image.reshape(-1, 3).mean(axis=0) / 255.0 for name, image in resources.textures.items()
         }
+        # Only a run that can shadow has the shadow program, and with it the pass (docs/shadows.md).
+        self.shadow_pass = None
+        if SHADOW_PROGRAM in methods:
+            bounds = {name: mesh.bounds() for name, mesh in resources.meshes.items()}
+            self.shadow_pass = ShadowPass(self.programs, self.meshes, self.triangles, bounds)
+        self.shadow_stats = None
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)
         GL.glEnable(GL.GL_CULL_FACE)
@@ -127,18 +141,25 @@ class GLRenderer:
         frame.validate()  # NaN, infinity or a singular transform is refused, not drawn
         started = time.perf_counter()
         self.context.make_current()  # another renderer in this process may have taken over
+        shadowed = frame.shadows is not None
+        if shadowed and self.shadow_pass is None:
+            raise RuntimeError("a frame with shadows, but the shadow program was not compiled before the first frame")
+        self.shadow_stats = self.shadow_pass.render(frame) if shadowed else None
         fb = self.framebuffer
         fb.bind()
         GL.glClearColor(*frame.background, 1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         per_frame = self._frame_uniforms(frame)
+        if shadowed:
+            per_frame.update(self.shadow_pass.uniforms(frame))
+            self.shadow_pass.bind_maps()
         # By program, then textures; walls before the floor they hide (the depth test then
         # rejects hidden floor fragments before they are shaded).
         draws = draw_order(frame.draws)
         calls = triangles = 0
         current = None
         for draw in draws:
-            key = program_key(draw.method, frame.lighting)
+            key = program_key(draw.method, frame.lighting, shadowed)
             program = self.programs.programs.get(key)
             if program is None:
                 raise RuntimeError(f"the {key} program was not compiled before the first frame")
@@ -172,6 +193,8 @@ class GLRenderer:
                 triangles += self.triangles[draw.mesh] * count
         GL.glBindVertexArray(0)
         GL.glFrontFace(GL.GL_CCW)
+        if self.shadow_stats is not None:
+            calls += self.shadow_stats.calls
         fb.resolve(depth)
         drawn = time.perf_counter()
         color = fb.read_color()
@@ -226,6 +249,8 @@ class GLRenderer:
                 bridge.delete_mesh(gpu)
         for texture in self.textures.values():
             delete_texture(texture)
+        if self.shadow_pass is not None:
+            self.shadow_pass.delete()
         self.programs.delete()
         self.framebuffer.delete()
         self.context.delete_context()

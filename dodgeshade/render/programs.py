@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
-from dodgeshade.frame.description import split_program_key
+from dodgeshade.frame.description import SHADOW_PROGRAM, program_shadowed, split_program_key
 from dodgeshade.package_data import data_dir
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -25,6 +25,7 @@ PROGRAM_FILES = {
     "normalmap": ("normalmap.vert", "normalmap.frag"),
     "flat": ("flat.vert", "flat_color.frag"),
     "unlit": ("unlit.vert", "flat_color.frag"),
+    SHADOW_PROGRAM: ("shadow.vert", "shadow.frag"),  # the depth-only shadow passes
 }
 
 
@@ -130,12 +131,18 @@ class Program:
         self.uploads += 1
         if isinstance(value, (bool, int, np.integer)) and not isinstance(value, float):
             GL.glUniform1i(loc, int(value))
+        elif isinstance(value, np.ndarray) and value.dtype.kind == "i":
+            GL.glUniform1iv(loc, value.size, np.ascontiguousarray(value, dtype=np.int32))
         elif isinstance(value, (float, np.floating)):
             GL.glUniform1f(loc, float(value))
         else:
             array = np.ascontiguousarray(value, dtype=np.float32)
             if array.shape == (4, 4):
                 GL.glUniformMatrix4fv(loc, 1, GL.GL_TRUE, array)
+            elif array.ndim == 3 and array.shape[1:] == (4, 4):
+                GL.glUniformMatrix4fv(loc, array.shape[0], GL.GL_TRUE, array)
+            elif array.shape == (3, 3):
+                GL.glUniformMatrix3fv(loc, 1, GL.GL_TRUE, array)
             elif array.shape == (3,):
                 GL.glUniform3fv(loc, 1, array)
             elif array.ndim == 2 and array.shape[1] == 3:
@@ -154,7 +161,7 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
 
     method, lighting = split_program_key(name)
     vert_name, frag_name = PROGRAM_FILES[method]
-    defines = LIGHTING_DEFINES[lighting]
+    defines = LIGHTING_DEFINES[lighting] + (("SHADOWS",) if program_shadowed(name) else ())
     vert, frag = assemble(vert_name, shader_dir, defines), assemble(frag_name, shader_dir, defines)
     shaders = [_compile(GL.GL_VERTEX_SHADER, vert), _compile(GL.GL_FRAGMENT_SHADER, frag)]
     handle = GL.glCreateProgram()

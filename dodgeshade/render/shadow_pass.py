@@ -1,0 +1,229 @@
+"""The shadow passes (docs/shadows.md): each frame's depth maps, drawn before the colour pass,
+and the uniforms with which the shadowed programs look them up.
+
+The sun's map is a 2D depth texture; the point lights' cube faces are the layers 6 i + f of one
+2D array texture (an ordinary 2D map per face, not a GL cube texture). Both are 32-bit float
+depths, read by texelFetch only (nearest, the taps counted in the shader), so no sampler
+filtering or depth comparison of the driver's takes part. A map is drawn with culling off (both
+faces cast), and only with the casters whose box reaches into its frustum; a face the builder
+left out (None) is neither drawn nor read.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dodgeshade.frame.description import SHADOW_PROGRAM, Frame
+from dodgeshade.frame.shadows import ShadowMap
+
+SUN_UNIT, POINT_UNIT = 2, 3  # texture units (0 and 1 hold the normal and colour maps)
+LAYERS = 12  # two point lights, six faces each
+
+
+@dataclass
+class ShadowStats:
+    maps: int = 0  # maps drawn this frame
+    calls: int = 0
+    triangles: int = 0
+    culled: int = 0  # caster draws left out of a map: their box misses its frustum
+
+
+def _depth_texture(target, size: int, layers: int = 0) -> int:
+    from OpenGL import GL
+
+    texture = GL.glGenTextures(1)
+    GL.glBindTexture(target, texture)
+    if layers:
+        GL.glTexImage3D(
+            target, 0, GL.GL_DEPTH_COMPONENT32F, size, size, layers, 0, GL.GL_DEPTH_COMPONENT, GL.GL_FLOAT, None
+        )
+    else:
+        GL.glTexImage2D(target, 0, GL.GL_DEPTH_COMPONENT32F, size, size, 0, GL.GL_DEPTH_COMPONENT, GL.GL_FLOAT, None)
+    for name in (GL.GL_TEXTURE_MIN_FILTER, GL.GL_TEXTURE_MAG_FILTER):
+        GL.glTexParameteri(target, name, GL.GL_NEAREST)
+    for name in (GL.GL_TEXTURE_WRAP_S, GL.GL_TEXTURE_WRAP_T):
+        GL.glTexParameteri(target, name, GL.GL_CLAMP_TO_EDGE)
+    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_MODE, GL.GL_NONE)
+    GL.glTexParameteri(target, GL.GL_TEXTURE_MAX_LEVEL, 0)
+    return texture
+
+
+def _depth_framebuffer(texture: int, layer: int | None) -> int:
+    from OpenGL import GL
+
+    fbo = GL.glGenFramebuffers(1)
+    GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+    if layer is None:
+        GL.glFramebufferTexture2D(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT, GL.GL_TEXTURE_2D, texture, 0)
+    else:
+        GL.glFramebufferTextureLayer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT, texture, 0, layer)
+    GL.glDrawBuffer(GL.GL_NONE)
+    GL.glReadBuffer(GL.GL_NONE)
+    status = GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER)
+    if status != GL.GL_FRAMEBUFFER_COMPLETE:
+        raise RuntimeError(f"the shadow map's framebuffer is incomplete (status 0x{int(status):x})")
+    return fbo
+
+
+def clip_matrix(m: ShadowMap) -> np.ndarray:
+    """World -> the map's clip space, float64."""
+    return m.projection @ m.view
+
+
+def outside_frustum(clip: np.ndarray, corners: np.ndarray) -> bool:
+    """Whether the box with these world corners (8, 4) lies wholly beyond one plane of the clip
+    volume of `clip` (a separating plane, so conservative: a box it keeps may still miss)."""
+    c = corners @ clip.T
+    x, y, z, w = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
+    return bool((x > w).all() or (x < -w).all() or (y > w).all() or (y < -w).all() or (z > w).all() or (z < -w).all())
+
+
+class ShadowPass:
+    """The depth textures and framebuffers of one renderer, made at the first shadowed frame
+    (and again only if a frame asks for another map size)."""
+
+    def __init__(self, programs, meshes: dict, triangles: dict[str, int], bounds: dict):
+        self.program = programs.programs[SHADOW_PROGRAM]
+        self.meshes, self.triangles, self.bounds = meshes, triangles, bounds
+        self.size = 0
+        self.sun_texture = self.point_texture = None
+        self.sun_fbo, self.point_fbos = None, []
+
+    def _allocate(self, size: int) -> None:
+        from OpenGL import GL
+
+        self.delete()
+        self.sun_texture = _depth_texture(GL.GL_TEXTURE_2D, size)
+        self.point_texture = _depth_texture(GL.GL_TEXTURE_2D_ARRAY, size, LAYERS)
+        self.sun_fbo = _depth_framebuffer(self.sun_texture, None)
+        self.point_fbos = [_depth_framebuffer(self.point_texture, layer) for layer in range(LAYERS)]
+        self.size = size
+
+    def _caster_boxes(self, frame: Frame) -> list[tuple[object, np.ndarray, np.ndarray]]:
+        """(draw, its world model matrices as the shader reads them, the world corners of the box
+        around all its instances) for each casting draw."""
+        out = []
+        for draw in frame.draws:
+            if not draw.casts_shadow:
+                continue
+            lo, hi = (np.array(v) for v in self.bounds[draw.mesh])
+            if draw.wobble > 0.0:  # the wobble sways a vertex by up to amplitude * its height in x and z
+                sway = draw.wobble * max(abs(lo[1]), abs(hi[1]))
+                lo, hi = lo - [sway, 0.0, sway], hi + [sway, 0.0, sway]
+            local = np.array(
+                [[(lo, hi)[k & 1][0], (lo, hi)[k >> 1 & 1][1], (lo, hi)[k >> 2 & 1][2], 1.0] for k in range(8)]
+            )
+            world = np.einsum("nij,kj->nki", draw.models, local).reshape(-1, 4)
+            wlo, whi = world.min(axis=0), world.max(axis=0)
+            box = np.array(
+                [[(wlo, whi)[k & 1][0], (wlo, whi)[k >> 1 & 1][1], (wlo, whi)[k >> 2 & 1][2], 1.0] for k in range(8)]
+            )
+            matrices = np.ascontiguousarray(draw.models.transpose(0, 2, 1), dtype=np.float32)
+            out.append((draw, matrices, box))
+        return out
+
+    def render(self, frame: Frame) -> ShadowStats:
+        """Draw this frame's maps (the colour pass's framebuffer and culling are restored by the caller)."""
+        from OpenGL import GL
+
+        shadows = frame.shadows
+        stats = ShadowStats()
+        maps = [(None, shadows.directional)] if shadows.directional is not None else []  # (layer, map)
+        for i, faces in enumerate(shadows.points):
+            maps += [(6 * i + f, face) for f, face in enumerate(faces or ()) if face is not None]
+        if not maps:
+            return stats
+        size = shadows.settings.map_size
+        if size != self.size:
+            self._allocate(size)
+        maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m) for layer, m in maps]
+        casters = self._caster_boxes(frame)
+        # Object -> world once per frame into each caster's instance buffer (the colour pass
+        # writes its own object -> eye there afterwards); every map then needs only its matrix.
+        for draw, matrices, _ in casters:
+            for gpu in self.meshes[draw.mesh, False]:
+                GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
+                GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, matrices.nbytes, matrices)
+        GL.glUseProgram(self.program.handle)
+        GL.glDisable(GL.GL_CULL_FACE)
+        GL.glViewport(0, 0, size, size)
+        if "u_wobble_phase" in self.program.locations:
+            self.program.set("u_wobble_phase", float(frame.wobble_phase))
+        for fbo, m in maps:
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+            GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
+            clip = clip_matrix(m)
+            self.program.set("u_light_matrix", clip)
+            stats.maps += 1
+            for draw, matrices, box in casters:
+                if outside_frustum(clip, box):
+                    stats.culled += 1
+                    continue
+                if "u_wobble" in self.program.locations:
+                    self.program.set("u_wobble", float(draw.wobble))
+                for gpu in self.meshes[draw.mesh, False]:
+                    GL.glBindVertexArray(gpu.vao)
+                    GL.glDrawElementsInstanced(
+                        GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, len(matrices)
+                    )
+                    stats.calls += 1
+                stats.triangles += self.triangles[draw.mesh] * len(matrices)
+        GL.glBindVertexArray(0)
+        GL.glEnable(GL.GL_CULL_FACE)
+        return stats
+
+    def uniforms(self, frame: Frame) -> dict:
+        """The shadowed programs' per-frame uniforms: each map's eye -> clip matrix (float64 here),
+        which faces exist, the texel sizes, the filter and the bias."""
+        shadows = frame.shadows
+        settings = shadows.settings
+        eye_to_world = np.linalg.inv(frame.view)
+        sun = shadows.directional
+        point_matrices = np.tile(np.eye(4), (LAYERS, 1, 1))
+        faces = np.zeros(2, dtype=np.int32)
+        for i, light in enumerate(shadows.points[:2]):
+            for f, face in enumerate(light or ()):
+                if face is not None:
+                    point_matrices[6 * i + f] = clip_matrix(face) @ eye_to_world
+                    faces[i] |= 1 << f
+        texel = next((face.texel_world for light in shadows.points for face in (light or ()) if face is not None), 0.0)
+        return {
+            "u_sun_matrix": clip_matrix(sun) @ eye_to_world if sun is not None else np.eye(4),
+            "u_sun_texel": float(sun.texel_world) if sun is not None else 0.0,
+            "u_sun_map": SUN_UNIT,
+            "u_point_matrix": point_matrices,
+            "u_point_faces": faces,
+            "u_point_texel": float(texel),
+            "u_point_maps": POINT_UNIT,
+            "u_eye_to_world": eye_to_world[:3, :3],
+            "u_map_size": int(settings.map_size),
+            "u_pcf_radius": (settings.pcf_kernel - 1) // 2 if settings.filter == "pcf" else 0,
+            "u_bias_constant": float(settings.bias_constant),
+            "u_bias_slope": float(settings.bias_slope),
+        }
+
+    def bind_maps(self) -> None:
+        from OpenGL import GL
+
+        if self.sun_texture is None:  # no map drawn yet: the lookups see no map (every texel lit)
+            self._allocate(1)
+        GL.glActiveTexture(GL.GL_TEXTURE0 + SUN_UNIT)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self.sun_texture)
+        GL.glActiveTexture(GL.GL_TEXTURE0 + POINT_UNIT)
+        GL.glBindTexture(GL.GL_TEXTURE_2D_ARRAY, self.point_texture)
+        GL.glActiveTexture(GL.GL_TEXTURE0)
+
+    def delete(self) -> None:
+        from OpenGL import GL
+
+        for fbo in [self.sun_fbo, *self.point_fbos]:
+            if fbo is not None:
+                GL.glDeleteFramebuffers(1, [fbo])
+        for texture in (self.sun_texture, self.point_texture):
+            if texture is not None:
+                GL.glDeleteTextures([texture])
+        self.sun_texture = self.point_texture = self.sun_fbo = None
+        self.point_fbos = []
+        self.size = 0

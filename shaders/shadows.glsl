@@ -1,0 +1,100 @@
+#ifndef SHADOWS_GLSL
+#define SHADOWS_GLSL
+// The shadow lookup (docs/shadows.md, "Lookup"), compiled only into programs built with
+// #define SHADOWS: without it, SUN_SHADOW and POINT_SHADOW(i) expand to nothing, so that the
+// unshadowed programs are token for token (and so bit for bit) what they were.
+#ifndef SHADOWS
+#define SUN_SHADOW
+#define POINT_SHADOW(i)
+#else
+#define SUN_SHADOW * sun_fraction(P, u_dir_direction)
+#define POINT_SHADOW(i) * point_fraction(i, P, L, u_point_position[i])
+
+// Positions and directions arrive in eye space; each map's matrix takes eye
+// space to its clip space (its projection @ view @ the camera's inverse view, float64 on the CPU).
+// Included by lighting.glsl after the light uniforms it reads.
+
+uniform mat4 u_sun_matrix;
+uniform float u_sun_texel;          // world size of a texel; 0: the sun has no map (lit)
+uniform sampler2D u_sun_map;        // depths, read with texelFetch (nearest, manual taps)
+uniform mat4 u_point_matrix[12];    // light i, face f (+x -x +y -y +z -z) at 6 i + f
+uniform int u_point_faces[2];       // bit f: face f has a map (0: the light has none, lit)
+uniform float u_point_texel;        // per unit of distance along a face's axis
+uniform sampler2DArray u_point_maps;  // layer 6 i + f
+uniform mat3 u_eye_to_world;        // the camera's rotation, inverted: eye -> world directions
+uniform int u_map_size;
+uniform int u_pcf_radius;           // (k - 1) / 2 for pcf with kernel k; 0 for filter none
+uniform float u_bias_constant;
+uniform float u_bias_slope;
+
+vec3 g_shadow_normal;  // the unit interpolated vertex normal, before any normal map (set by main)
+
+// tan of the angle between n and the light direction l, at most 15.97 (c floored at 1/16).
+float shadow_tan(vec3 l) {
+    float c = max(dot(g_shadow_normal, l), 0.0);
+    return sqrt(max(1.0 - c * c, 0.0)) / max(c, 1.0 / 16.0);
+}
+
+// The texel a tap at map coordinates `at` falls in, clamped to the map's edge.
+ivec2 tap_texel(vec2 at) {
+    return clamp(ivec2(floor(at)), ivec2(0), ivec2(u_map_size - 1));
+}
+
+float sun_taps(vec4 clip) {
+    vec3 ndc = clip.xyz / clip.w;
+    vec2 uv = 0.5 * ndc.xy + 0.5;
+    float z = 0.5 * ndc.z + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
+    vec2 at = uv * float(u_map_size);
+    float lit = 0.0;
+    for (int dy = -u_pcf_radius; dy <= u_pcf_radius; ++dy)
+        for (int dx = -u_pcf_radius; dx <= u_pcf_radius; ++dx)
+            lit += z <= texelFetch(u_sun_map, tap_texel(at + vec2(dx, dy)), 0).r ? 1.0 : 0.0;
+    float side = float(2 * u_pcf_radius + 1);
+    return lit / (side * side);
+}
+
+float point_taps(vec4 clip, int layer) {
+    vec3 ndc = clip.xyz / clip.w;
+    vec2 uv = 0.5 * ndc.xy + 0.5;
+    float z = 0.5 * ndc.z + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
+    vec2 at = uv * float(u_map_size);
+    float lit = 0.0;
+    for (int dy = -u_pcf_radius; dy <= u_pcf_radius; ++dy)
+        for (int dx = -u_pcf_radius; dx <= u_pcf_radius; ++dx)
+            lit += z <= texelFetch(u_point_maps, ivec3(tap_texel(at + vec2(dx, dy)), layer), 0).r ? 1.0 : 0.0;
+    float side = float(2 * u_pcf_radius + 1);
+    return lit / (side * side);
+}
+
+// The lit fraction of eye-space point P for the sun (L: unit, towards it).
+float sun_fraction(vec3 P, vec3 L) {
+    if (u_sun_texel == 0.0) return 1.0;
+    float offset = u_bias_constant + u_bias_slope * u_sun_texel * shadow_tan(L);
+    return sun_taps(u_sun_matrix * vec4(P + offset * L, 1.0));
+}
+
+// The face of the major axis of world direction d (ties: x before y before z).
+int cube_face(vec3 d) {
+    vec3 a = abs(d);
+    if (a.x >= a.y && a.x >= a.z) return d.x >= 0.0 ? 0 : 1;
+    if (a.y >= a.z) return d.y >= 0.0 ? 2 : 3;
+    return d.z >= 0.0 ? 4 : 5;
+}
+
+// The lit fraction of eye-space point P for point light i at eye-space `light` (L: unit, towards it).
+float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
+    if (u_point_faces[i] == 0) return 1.0;
+    vec3 a = abs(u_eye_to_world * (P - light));
+    float texel = u_point_texel * max(a.x, max(a.y, a.z));
+    float offset = u_bias_constant + u_bias_slope * texel * shadow_tan(L);
+    vec3 q = P + offset * L;
+    int face = cube_face(u_eye_to_world * (q - light));
+    if ((u_point_faces[i] & (1 << face)) == 0) return 1.0;
+    int layer = 6 * i + face;
+    return point_taps(u_point_matrix[layer] * vec4(q, 1.0), layer);
+}
+
+#endif
+#endif
