@@ -16,7 +16,7 @@ import numpy as np
 from dodgeshade.accuracy import analytic
 from dodgeshade.accuracy.error_maps import Comparison, combine, combine_comparisons, compare, metrics, table
 from dodgeshade.accuracy.hardcases import all_cases
-from dodgeshade.frame.description import program_key
+from dodgeshade.frame.description import SHADOW_PROGRAM, program_key
 from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.reference.shading import MODELS, SEED_CHOICES, Model
@@ -28,10 +28,12 @@ class GL:
     def __init__(self, platform: str = "osmesa"):
         self.platform = platform
 
-    def renderer(self, resources, width, height, samples, lighting="classic", capacities=None):
+    def renderer(self, resources, width, height, samples, lighting="classic", capacities=None, shadows=False):
         from dodgeshade.render.gl_renderer import GLRenderer
 
         methods = {program_key(m, lighting) for m in METHODS}
+        if shadows:  # the shadowed programs and the shadow pass too (docs/shadows.md)
+            methods |= {program_key(m, lighting, True) for m in METHODS} | {SHADOW_PROGRAM}
         return GLRenderer(
             resources,
             width,
@@ -43,7 +45,9 @@ class GL:
         )
 
     def image(self, frame, resources, samples=1) -> np.ndarray:
-        renderer = self.renderer(resources, frame.width, frame.height, samples, frame.lighting)
+        renderer = self.renderer(
+            resources, frame.width, frame.height, samples, frame.lighting, shadows=frame.shadows is not None
+        )
         try:
             return renderer.render(frame)[0].copy()
         finally:
