@@ -53,6 +53,7 @@ def configs():
 # name, so that test files carry no marker lines. The fast loop is `scripts/dev quick`:
 # pytest -m "not slow and not x11" (docs/testing.md).
 GL_MODULES = {
+    "test_shadow_hardcases",
     "test_camera",
     "test_config_search",
     "test_distributed",

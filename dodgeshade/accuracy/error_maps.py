@@ -81,6 +81,40 @@ def compare(gl: np.ndarray, reference: np.ndarray, edges: np.ndarray) -> Compari
     return Comparison(metrics(gl, reference, ~edges), metrics(gl, reference, edges), metrics(gl, reference))
 
 
+@dataclass(frozen=True)
+class ShadowComparison:
+    """With shadows, three classes (docs/accuracy.md): silhouette pixels first, then shadow-edge
+    pixels (reference.render.shadow_edge_pixels), the rest interior."""
+
+    interior: Metrics
+    shadow_edge: Metrics
+    silhouette: Metrics
+    all: Metrics
+
+    def as_dict(self) -> dict:
+        return {side: getattr(self, side).as_dict() for side in SHADOW_CLASSES + ("all",)}
+
+
+SHADOW_CLASSES = ("interior", "shadow_edge", "silhouette")
+
+
+def pixel_classes(edges: np.ndarray, shadow_edges: np.ndarray | None) -> dict[str, np.ndarray]:
+    """The three masks: silhouette, shadow-edge (not silhouette) and interior."""
+    shadow = np.zeros(edges.shape, bool) if shadow_edges is None else shadow_edges & ~edges
+    return {"interior": ~edges & ~shadow, "shadow_edge": shadow, "silhouette": edges}
+
+
+def compare_shadows(image: np.ndarray, reference: np.ndarray, edges, shadow_edges) -> ShadowComparison:
+    """`image` against `reference` by pixel class; the classes are the caller's (for GL against
+    the imitating reference, the imitation's; for maps against exact shadows, both's union)."""
+    masks = pixel_classes(edges, shadow_edges)
+    return ShadowComparison(*(metrics(image, reference, masks[c]) for c in SHADOW_CLASSES), metrics(image, reference))
+
+
+def combine_shadow_comparisons(parts: list[ShadowComparison]) -> ShadowComparison:
+    return ShadowComparison(*(combine([getattr(c, side) for c in parts]) for side in SHADOW_CLASSES + ("all",)))
+
+
 def combine_comparisons(parts: list[Comparison]) -> Comparison:
     """The comparisons of several frames together, side by side."""
     return Comparison(*(combine([getattr(c, side) for c in parts]) for side in ("interior", "silhouette", "all")))

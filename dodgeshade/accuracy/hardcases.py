@@ -419,3 +419,108 @@ def all_cases() -> list[HardCase]:
         HardCase("world coordinates around 1e4, normalmap", "the same, normal-mapped", _far_world("normalmap")),
     ]
     return cases
+
+
+# Shadows (docs/shadows.md): each case is a frame with Frame.shadows, drawn by GL and by the
+# reference imitating its maps (tests/test_shadow_hardcases.py); pixels are judged by class
+# (interior, shadow-edge, silhouette: error_maps.compare_shadows).
+ARENA = ((-1.5, 0.0, -1.5), (1.5, 1.2, 1.5))  # the box every case's maps are fitted to
+
+
+def _shadow_scene(draws, meshes, directional, points=(s.OFF, s.OFF), settings=None, eye=(0.0, 2.6, 2.4), **kw):
+    f = s.frame(draws, eye=eye, target=(0.0, 0.2, 0.0), directional=directional, points=points, **kw)
+    floor = s.quad("floor", (0.0, 0.0, 0.0), (0, 1, 0), size=3.0)
+    return s.with_shadows(f, *ARENA, settings), s.resources({"floor": floor} | meshes, MAPS)
+
+
+def _floor(method="phong"):
+    return s.draw("floor", method, None, s.material(), normal_map="bumps" if method == "normalmap" else None)
+
+
+def _shadow_case(kind: str, method: str = "phong", **settings):
+    """One shadow hard case by name (see shadow_cases)."""
+
+    def build(texture_filter):
+        chosen = s.shadow_settings(**settings) if settings else None
+        wall = s.box("wall", (-0.4, 0.0, -0.15), (0.4, 0.8, 0.15))
+        sun = DirectionalLight(s.unit((0.5, 1.0, 0.4)), (0.7, 0.7, 0.7))
+        lamp = PointLight((0.6, 1.0, 0.5), (0.8, 0.7, 0.5), (1.0, 0.3, 0.2))
+        wall_draw = s.draw("wall", method, None, s.material())
+        meshes = {"wall": wall}
+        if kind == "grazing":  # the sun 1.5 degrees above the floor: acne, if the bias is short
+            sun = DirectionalLight(s.unit((1.0, math.tan(math.radians(1.5)), 0.3)), (0.9, 0.9, 0.9))
+            frame, res = _shadow_scene([_floor(method), wall_draw], meshes, sun, settings=chosen)
+        elif kind == "horizontal":  # the sun exactly in the floor's plane: walls lit edge-on, floor unlit
+            sun = DirectionalLight(s.unit((1.0, 0.0, 0.3)), (0.9, 0.9, 0.9))
+            frame, res = _shadow_scene([_floor(method), wall_draw], meshes, sun, (lamp, s.OFF), chosen)
+        elif kind == "inside":  # a point light inside a closed wall cell: everything outside is dark
+            inside = PointLight((0.0, 0.4, 0.0), (0.9, 0.9, 0.9), (1.0, 0.1, 0.1))
+            frame, res = _shadow_scene([_floor(method), wall_draw], meshes, sun, (inside, lamp), chosen)
+        elif kind == "touching":  # a point light on a wall's face: half of space behind the wall
+            on_face = PointLight((0.0, 0.4, 0.15), (0.9, 0.9, 0.9), (1.0, 0.1, 0.1))
+            frame, res = _shadow_scene([_floor(method), wall_draw], meshes, sun, (on_face, s.OFF), chosen)
+        elif kind == "at fragment":  # a point light on the floor at a pixel centre's point, a wall beside
+            f0, _ = _shadow_scene([_floor(method)], {}, sun)
+            on_floor = np.array(_pixel_point(f0, 40.5, 14.5, 0.0, (0.0, 1.0, 0.0)))
+            light = PointLight(tuple(float(x) for x in on_floor), (0.9, 0.9, 0.9), (1.0, 0.2, 0.1))
+            frame, res = _shadow_scene([_floor(method), wall_draw], meshes, sun, (light, lamp), chosen)
+        elif kind == "contact":  # a caster standing on its receiver: the contact shadow must reach it
+            cube = s.box("cube", (-0.2, 0.0, -0.2), (0.2, 0.4, 0.2))
+            cube_draw = s.draw("cube", method, None, s.material())
+            frame, res = _shadow_scene([_floor(method), cube_draw], {"cube": cube}, sun, (lamp, s.OFF), chosen)
+        elif kind == "enemy":  # the game's enemy right under a point light
+            from dodgeshade.frame.meshes import load_obj
+            from dodgeshade.package_data import data_dir
+
+            enemy = load_obj(data_dir("assets") / "enemy.obj", "enemy")
+            overhead = PointLight((0.05, 1.1, 0.02), (0.9, 0.9, 0.9), (1.0, 0.2, 0.2))
+            d = s.draw("enemy", method, s.translate(0.0, 0.0, 0.0), s.material(diffuse=(0.2, 0.3, 0.8)))
+            frame, res = _shadow_scene([_floor(method), d], {"enemy": enemy}, sun, (overhead, s.OFF), chosen)
+        elif kind == "wobble":  # party mode: the wall's vertices sway, and its shadow with them
+            swaying = replace(wall_draw, wobble=0.35)
+            f, res = _shadow_scene([_floor(method), swaying], meshes, sun, (lamp, s.OFF), chosen)
+            frame = replace(f, wobble_phase=0.37)
+        else:
+            raise ValueError(kind)
+        return frame, replace(res, texture_filter=texture_filter)
+
+    return build
+
+
+def shadow_cases() -> list[HardCase]:
+    from dodgeshade.config.keys import MAX_SHADOW_MAP_SIZE
+
+    cases = [
+        HardCase("shadows: sun 1.5 degrees above the floor", "acne at grazing light", _shadow_case("grazing")),
+        HardCase(
+            "shadows: sun 1.5 degrees, filter none, no bias",
+            "acne at grazing light, unguarded (bias 0)",
+            _shadow_case("grazing", filter="none", bias_constant=0.0, bias_slope=0.0),
+        ),
+        HardCase("shadows: sun horizontal", "the directional light in the floor's plane", _shadow_case("horizontal")),
+        HardCase(
+            "shadows: point light inside a wall cell", "every face's casters a box around it", _shadow_case("inside")
+        ),
+        HardCase("shadows: point light touching a wall", "the light on a caster's face", _shadow_case("touching")),
+        HardCase("shadows: point light at a fragment", "d = 0 at a pixel centre, L = N", _shadow_case("at fragment")),
+        HardCase("shadows: caster touching its receiver", "contact shadow (peter-panning)", _shadow_case("contact")),
+        HardCase("shadows: enemy under a point light", "the enemy mesh, light straight above", _shadow_case("enemy")),
+        HardCase(
+            "shadows: across the party wobble", "the shadow pass sways as the colour pass", _shadow_case("wobble")
+        ),
+        HardCase("shadows: map_size 1", "one texel per map", _shadow_case("contact", map_size=1)),
+        HardCase(
+            f"shadows: map_size {MAX_SHADOW_MAP_SIZE}",
+            "the largest map allowed",
+            _shadow_case("contact", map_size=MAX_SHADOW_MAP_SIZE),
+        ),
+    ]
+    for method in ("normalmap", "flat"):
+        cases.append(
+            HardCase(
+                f"shadows: caster touching its receiver, {method}",
+                "the same, " + method,
+                _shadow_case("contact", method),
+            )
+        )
+    return cases

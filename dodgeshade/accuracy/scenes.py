@@ -204,19 +204,11 @@ def window_ray(frame_: Frame, px: float, py: float) -> tuple[np.ndarray, np.ndar
     return near, direction / np.linalg.norm(direction)
 
 
-# Shadow maps for hand-made frames (the game's frames get theirs from the frame builder):
-# the contract's maps (docs/shadows.md), fitted to a box the caller names.
-CUBE_FACES = (  # forward, up: OpenGL's cube-map faces +x -x +y -y +z -z
-    ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0)),
-    ((-1.0, 0.0, 0.0), (0.0, -1.0, 0.0)),
-    ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
-    ((0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),
-    ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)),
-    ((0.0, 0.0, -1.0), (0.0, -1.0, 0.0)),
-)
+# Shadow maps for hand-made frames, by the frame builder's own maths (frame/shadows.py), fitted
+# to a box the caller names (the game's frames fit theirs to the arena in view).
 
 
-def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.002, bias_slope=2.0, casters=None):
+def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.02, bias_slope=1.5, casters=None):
     from dodgeshade.frame.shadows import CASTER_KINDS, ShadowSettings
 
     return ShadowSettings(
@@ -224,45 +216,50 @@ def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.00
     )
 
 
-def sun_shadow_map(direction, lo, hi, size):
-    """An orthographic map looking along -direction, square, covering the box [lo, hi]."""
-    from dodgeshade.frame.shadows import ShadowMap
-
-    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
-    centre, radius = (lo + hi) / 2.0, float(np.linalg.norm(hi - lo)) / 2.0
-    d = np.asarray(direction, dtype=np.float64)
-    up = (0.0, 1.0, 0.0) if abs(d[1]) < 0.9 else (0.0, 0.0, -1.0)
-    view = look_at(centre + 2.0 * radius * d, centre, up)
-    corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    eye = corners @ view.T
-    half = max(np.abs(eye[:, 0]).max(), np.abs(eye[:, 1]).max())
-    near, far = -eye[:, 2].max() - 0.01 * radius, -eye[:, 2].min() + 0.01 * radius
-    return ShadowMap(view, orthographic(-half, half, -half, half, near, far), size, 2.0 * half / size)
-
-
-def point_shadow_maps(position, size, near=0.05, far=50.0):
-    """The six 90-degree faces of a point light's cube (+x -x +y -y +z -z)."""
-    from dodgeshade.frame.shadows import ShadowMap
-
-    p = np.asarray(position, dtype=np.float64)
-    projection = perspective(math.pi / 2.0, 1.0, near, far)
-    return tuple(
-        ShadowMap(look_at(p, p + np.asarray(forward), up), projection, size, 2.0 / size) for forward, up in CUBE_FACES
-    )
-
-
 def with_shadows(frame_: Frame, lo, hi, settings=None, casters=None) -> Frame:
-    """The frame with every draw casting (or those whose mesh is in `casters`) and maps for
-    its directional light (fitted to [lo, hi]) and both point lights."""
+    """The frame with every lit draw casting (or those whose mesh is in `casters`) and maps for
+    its lights that are not black: the sun's and each point light's cube, seeing the box [lo, hi]."""
     from dataclasses import replace
 
-    from dodgeshade.frame.shadows import FrameShadows
+    from dodgeshade.frame.shadows import FrameShadows, box_corners, point_maps, sun_map
 
     settings = settings or shadow_settings()
     draws = tuple(
         replace(d, casts_shadow=casters is None or d.mesh in casters) if d.method != "unlit" else d
         for d in frame_.draws
     )
-    points = tuple(point_shadow_maps(p.position, settings.map_size) for p in frame_.points)
-    sun = sun_shadow_map(frame_.directional.direction, lo, hi, settings.map_size)
-    return replace(frame_, draws=draws, shadows=FrameShadows(settings, sun, points))
+    box = (tuple(float(x) for x in lo), tuple(float(x) for x in hi))
+    region, size = box_corners(box), settings.map_size
+    sun = frame_.directional
+    directional = sun_map(tuple(sun.direction), region, box, size) if max(sun.color) > 0 else None
+    points = tuple(
+        point_maps(tuple(float(x) for x in p.position), region, box, size) if max(p.color) > 0 else None
+        for p in frame_.points
+    )
+    return replace(frame_, draws=draws, shadows=FrameShadows(settings, directional, points))
+
+
+def box(name: str, lo, hi) -> MeshData:
+    """An axis-aligned box, four vertices per face with its outward normal, counter-clockwise
+    seen from outside."""
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    positions, normals, uvs, indices = [], [], [], []
+    for axis in range(3):
+        for side in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[axis] = side
+            u_axis, v_axis = (axis + 1) % 3, (axis + 2) % 3
+            corners = []
+            for a, b in ((0, 0), (1, 0), (1, 1), (0, 1)):
+                p = np.where(n > 0, hi, lo).astype(np.float64)
+                p[u_axis] = (lo, hi)[a][u_axis]
+                p[v_axis] = (lo, hi)[b][v_axis]
+                corners.append(p)
+            first = len(positions)
+            positions += corners
+            normals += [n] * 4
+            uvs += [(0, 0), (1, 0), (1, 1), (0, 1)]
+            e = np.cross(corners[1] - corners[0], corners[2] - corners[0])
+            quad = [(0, 1, 2), (0, 2, 3)] if np.dot(e, n) > 0 else [(0, 2, 1), (0, 3, 2)]
+            indices += [tuple(first + i for i in t) for t in quad]
+    return mesh(name, positions, normals, uvs, indices)
