@@ -53,6 +53,7 @@ def configs():
 # name, so that test files carry no marker lines. The fast loop is `scripts/dev quick`:
 # pytest -m "not slow and not x11" (docs/testing.md).
 GL_MODULES = {
+    "test_shadow_accuracy",
     "test_shadow_hardcases",
     "test_camera",
     "test_config_search",
@@ -102,6 +103,7 @@ SLOW_MODULES = {
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 # "module::test" of slow tests in otherwise quick modules (child processes, a browser).
 SLOW_TESTS = {
+    "test_shadow_accuracy::test_gl_shadows_meet_the_target_against_the_imitating_reference",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",
     "test_determinism::test_a_different_seed_gives_a_different_log",

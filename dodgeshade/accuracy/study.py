@@ -62,8 +62,9 @@ class SceneSpec:
     size: tuple[int, int] = (160, 120)
 
 
-def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: str = "classic"):
-    """(frames, resources, capacities) of a config's run, with the filter and model given."""
+def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: str = "classic", overrides=None):
+    """(frames, resources, capacities) of a config's run, with the filter and model given
+    (and any other `overrides`, such as a [shadows] table)."""
     from dodgeshade.accuracy.reference_run import described_frames, frame_range
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
@@ -71,7 +72,8 @@ def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: s
     from dodgeshade.inputs.script import read_script
 
     config = load_config(
-        spec.config, overrides={"render": {"texture_filter": texture_filter}, "lighting": {"model": lighting}}
+        spec.config,
+        overrides={"render": {"texture_filter": texture_filter}, "lighting": {"model": lighting}} | (overrides or {}),
     )
     script = read_script(spec.inputs) if spec.inputs else None
     resources = load_resources(config)
