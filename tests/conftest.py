@@ -103,6 +103,7 @@ SLOW_MODULES = {
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 # "module::test" of slow tests in otherwise quick modules (child processes, a browser).
 SLOW_TESTS = {
+    "test_shadow_reference_cli::test_reference_shadows_in_both_modes_and_the_manifest_says_which",
     "test_shadow_accuracy::test_gl_shadows_meet_the_target_against_the_imitating_reference",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",

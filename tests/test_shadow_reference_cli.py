@@ -1,0 +1,76 @@
+"""`dodgeshade reference --shadows imitate|exact` end to end, and the shadow study's tables."""
+
+import json
+
+import numpy as np
+from conftest import CONFIGS, run_cli
+from PIL import Image
+
+from dodgeshade.accuracy import shadow_study
+
+FRAMES = ("--frames", "0:60:30", "--size", "64x48", "--samples", "1")
+
+
+def shadowed_config(tmp_path):
+    path = tmp_path / "tiny_shadows.toml"
+    path.write_text(
+        (CONFIGS / "tiny.toml").read_text() + '\n[render]\ntexture_filter = "exact"\n\n[shadows]\nenabled = true\n'
+    )
+    return path
+
+
+def test_reference_shadows_in_both_modes_and_the_manifest_says_which(tmp_path):
+    config = shadowed_config(tmp_path)
+    images = {}
+    for mode in ("imitate", "exact"):
+        out = tmp_path / mode
+        done = run_cli("reference", config, "--out", out, *FRAMES, "--shadows", mode)
+        assert done.returncode == 0, done.stderr
+        assert json.loads((out / "manifest.json").read_text())["shadows"] == mode
+        images[mode] = np.asarray(Image.open(out / "frames" / "frame_000030.png"))
+    unshadowed = tmp_path / "plain"
+    config.write_text(config.read_text().replace("enabled = true", "enabled = false"))
+    assert run_cli("reference", config, "--out", unshadowed, *FRAMES, "--shadows", "exact").returncode == 0
+    assert json.loads((unshadowed / "manifest.json").read_text())["shadows"] is None
+    plain = np.asarray(Image.open(unshadowed / "frames" / "frame_000030.png"))
+    # Shadows only take light away, and both modes find some to take.
+    for mode, image in images.items():
+        assert (image.astype(int) <= plain.astype(int) + 1).all(), mode
+        assert (image.astype(int) < plain.astype(int) - 2).any(), mode
+
+
+def test_an_unknown_shadow_mode_is_a_located_usage_error(tmp_path):
+    result = run_cli("reference", shadowed_config(tmp_path), "--out", tmp_path / "o", *FRAMES, "--shadows", "soft")
+    assert result.returncode == 2 and "--shadows" in result.stderr and "Traceback" not in result.stderr
+
+
+def point(ms, interior, edge, size=1024):
+    def m(mean):
+        return {"mean_error": mean, "max_error": 3, "over_1": 0.01}
+
+    setting = {"map_size": size, "filter": "pcf", "pcf_kernel": 3, "bias_constant": 0.02, "bias_slope": 1.5}
+    return {
+        "setting": setting,
+        "ms": ms,
+        "ms_without": 10.0,
+        "interior": m(interior),
+        "shadow_edge": m(edge),
+        "silhouette": m(0.1),
+    }
+
+
+def test_the_study_front_keeps_only_settings_nothing_beats():
+    points = [point(10, 0.5, 2.0), point(12, 0.6, 1.0), point(15, 0.2, 1.5), point(20, 0.3, 0.5)]
+    assert [p["ms"] for p in shadow_study.pareto(points, "interior")] == [10, 15]
+    assert [p["ms"] for p in shadow_study.pareto(points, "shadow_edge")] == [10, 12, 20]
+    result = {
+        "timing_size": [640, 480],
+        "samples": 4,
+        "repeats": 5,
+        "ms_without_shadows": 10.0,
+        "error_size": [160, 120],
+        "points": points,
+    }
+    rows = shadow_study.table(result)[4:]
+    assert len(rows) == 4 and rows[0].endswith("| ie |") and rows[1].endswith("| e |") and rows[2].endswith("| i |")
+    assert "1024, pcf 3, bias 0.02 + 1.5 texels" in rows[0]
