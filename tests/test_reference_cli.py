@@ -112,8 +112,9 @@ def test_accuracy_quick_reports_every_section(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     text = (tmp_path / "accuracy.md").read_text()
-    for heading in ("GL against the reference", "hard cases", "seed's formulas", "exact surfaces"):
+    for heading in ("GL against the reference", "hard cases", "shadows: GL", "seed's formulas", "exact surfaces"):
         assert heading in text
     data = json.loads((tmp_path / "accuracy.json").read_text())
     assert all(row["interior"]["meets_target"] for name, row in data["scene"].items() if name.endswith("exact"))
     assert all(r["finite"] and r["interior"]["meets_target"] for r in data["hard_cases"])
+    assert len(data["shadows"]) >= 4 and all(row["interior"]["meets_target"] for row in data["shadows"].values())

@@ -14,8 +14,18 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from dodgeshade.accuracy import analytic
-from dodgeshade.accuracy.error_maps import Comparison, combine, combine_comparisons, compare, metrics, table
-from dodgeshade.accuracy.hardcases import all_cases
+from dodgeshade.accuracy.error_maps import (
+    Comparison,
+    ShadowComparison,
+    combine,
+    combine_comparisons,
+    combine_shadow_comparisons,
+    compare,
+    compare_shadows,
+    metrics,
+    table,
+)
+from dodgeshade.accuracy.hardcases import all_cases, shadow_cases
 from dodgeshade.frame.description import SHADOW_PROGRAM, program_key
 from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.reference.render import ReferenceRenderer
@@ -208,7 +218,55 @@ def analytic_accuracy(gl: GL, quick: bool = False):
     return rows
 
 
-PARTS = ("the game scene", "hard cases", "the seed's formulas", "tessellations")
+def shadow_accuracy(gl: GL, scene: SceneSpec, quick: bool = False) -> list[tuple[str, ShadowComparison]]:
+    """GL's shadows against the reference imitating its maps (docs/shadows.md, "Accuracy"): the
+    scene with [shadows] enabled (its defaults) per shading and sample count, then every shadow
+    hard case; rows (label, comparison by pixel class)."""
+    rows = []
+    for shading in ("auto",) if quick else SHADINGS:
+        frames, resources, capacities = scene_frames(scene, shading, "exact", overrides={"shadows": {"enabled": True}})
+        for samples in (1,) if quick else (1, 4):
+            renderer = gl.renderer(resources, *scene.size, samples, "classic", capacities, shadows=True)
+            reference = ReferenceRenderer(resources, samples, shadows="imitate")
+            try:
+                parts = []
+                for frame in frames:
+                    ref = reference.render(frame)
+                    parts.append(
+                        compare_shadows(renderer.render(frame)[0].copy(), ref.color, ref.edges, ref.shadow_edges)
+                    )
+            finally:
+                renderer.delete()
+            rows.append(
+                (
+                    f"game scene, {shading}, {samples} sample{'s' if samples > 1 else ''}",
+                    combine_shadow_comparisons(parts),
+                )
+            )
+    for case in shadow_cases()[:: 3 if quick else 1]:
+        frame, resources = case.build("exact")
+        parts = []
+        for samples in (1, 4):
+            ref = ReferenceRenderer(resources, samples, shadows="imitate").render(frame)
+            parts.append(compare_shadows(gl.image(frame, resources, samples), ref.color, ref.edges, ref.shadow_edges))
+        rows.append((case.name, combine_shadow_comparisons(parts)))
+    return rows
+
+
+def shadow_table(rows) -> list[str]:
+    lines = [
+        "| frames | interior px | max | % > 1 | shadow-edge px | max | % > 1 | silhouette px | max | % > 1 | target |",
+        "|---|" + "---:|" * 9 + "---|",
+    ]
+    for name, c in rows:
+        cells = " | ".join(
+            f"{m.pixels} | {m.max_error} | {100 * m.over_1:.3f}" for m in (c.interior, c.shadow_edge, c.silhouette)
+        )
+        lines.append(f"| {name} | {cells} | {'met' if c.interior.meets_target else 'missed'} |")
+    return lines
+
+
+PARTS = ("the game scene", "hard cases", "shadows", "the seed's formulas", "tessellations")
 
 
 def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print, progress=None) -> dict:
@@ -242,6 +300,12 @@ def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print, progress=N
         {"name": r.name, "lighting": r.lighting, "samples": r.samples, "finite": r.finite, **r.comparison.as_dict()}
         for r in hard
     ]
+    shadows = shadow_accuracy(gl, scene, quick)
+    section(
+        "shadows: GL against the reference imitating its maps (interior, shadow-edge, silhouette pixels)",
+        shadow_table(shadows),
+    )
+    data["shadows"] = {name: c.as_dict() for name, c in shadows}
     seed = seed_breakdown(scene, cases)
     section(
         "the seed's formulas against ours, one choice at a time (reference, 1 sample, all pixels)", seed_table(seed)
