@@ -68,6 +68,7 @@ GL_MODULES = {
     "test_reference_resolve",
     "test_render_run",
     "test_render_shading",
+    "test_shadows_gl",
     "test_watching",
 }
 GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}

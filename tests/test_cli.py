@@ -17,7 +17,7 @@ def assert_clean_error(result, *fragments, code=2):
 def test_validate_accepts_the_bundled_configs():
     result = run_cli("validate", *sorted(CONFIGS.glob("*.toml")))
     assert result.returncode == 0
-    assert result.stdout.count(": valid.") == 3
+    assert result.stdout.count(": valid.") == len(list(CONFIGS.glob("*.toml")))
 
 
 def test_validate_reports_a_bad_config(tmp_path):

@@ -24,7 +24,7 @@ def with_map(extra: str, map_text: str = OPEN_MAP) -> str:
     return f"[arena]\nmap = '''{map_text}'''\n{extra}"
 
 
-@pytest.mark.parametrize("name", ["default", "tiny", "crowded"])
+@pytest.mark.parametrize("name", ["default", "tiny", "crowded", "shadows"])
 def test_bundled_configs_are_valid(name):
     config = load_config(CONFIGS / f"{name}.toml")
     rows = config["arena"]["map"].strip("\n").splitlines()

@@ -72,5 +72,5 @@ def test_a_log_made_with_another_config_is_refused(tmp_path):
 
 
 def test_the_logs_are_compact():
-    assert sum(p.stat().st_size for p in HASHES.iterdir()) < 400_000
+    assert sum(p.stat().st_size for p in HASHES.iterdir()) < 500_000  # about 105 KB per bundled config
     assert all(Path(p).suffix in (".hashlog", ".inputs") for p in HASHES.iterdir())

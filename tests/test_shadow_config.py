@@ -73,3 +73,11 @@ def test_the_star_markers_are_no_caster_kind():
 
 def test_no_casters_is_allowed():
     assert config_with("enabled = true\ncasters = []").shadows.casters == frozenset()
+
+
+def test_a_default_shadows_table_leaves_the_config_hash_alone():
+    """Configs, input scripts and hash logs from before the table keep their sha256."""
+    plain = parse_config(f"[arena]\nmap = '''{OPEN_MAP}'''\n".encode(), "s.toml")
+    assert config_with("enabled = false").sha256 == plain.sha256
+    assert config_with("enabled = true").sha256 != plain.sha256
+    assert config_with("map_size = 512").sha256 != plain.sha256

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
-from dodgeshade.config.keys import MAX_ENEMIES, MIN_KC, SCENE
+from dodgeshade.config.keys import MAX_ENEMIES, MIN_KC, SCENE, SHADOWS
 from dodgeshade.config.settings import RenderSettings, ShadowSettings
 from dodgeshade.errors import ConfigError
 from dodgeshade.userfiles import decode_text, parse_toml, read_user_file
@@ -80,6 +80,15 @@ def _merge(tree: dict, overrides: dict) -> None:
             tree[key] = value
 
 
+def hashed_values(values: dict) -> dict:
+    """The values the config's sha256 covers: all of them, except a [shadows] table left at its
+    defaults, so that configs from before the table (and the input scripts, checkpoints and hash
+    logs recorded against them) keep their hash."""
+    if canonical_json(values["shadows"]) == canonical_json(SHADOWS.default_value()):
+        return {key: value for key, value in values.items() if key != "shadows"}
+    return values
+
+
 def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneConfig:
     tree = parse_toml(decode_text(raw, path, ConfigError), path, ConfigError)
     if overrides:
@@ -90,7 +99,7 @@ def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneC
     _check_items(values, tree, arena, path)
     _check_materials(values, enemies, path)
     _check_lights(values, path)
-    sha = hashlib.sha256(canonical_json(values).encode()).hexdigest()
+    sha = hashlib.sha256(canonical_json(hashed_values(values)).encode()).hexdigest()
     return SceneConfig(
         path=path,
         values=values,

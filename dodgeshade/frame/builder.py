@@ -71,6 +71,7 @@ class FrameBuilder:
         self.item_mesh = mesh_key("item", items["mesh"])
         self.star_mesh = mesh_key("star", config.render.star_mesh)
         self.shadows = config.shadows
+        self.casters = config.shadows.casters if config.shadows.enabled else frozenset()  # what Draw.casts_shadow says
         self.mesh_bounds = (
             {name: mesh.bounds() for name, mesh in resources.meshes.items()} if self.shadows.enabled else {}
         )
@@ -93,7 +94,7 @@ class FrameBuilder:
     def _surface(self, mesh: str, material_name: str, method: str, wobble: float = 0.0) -> Draw:
         normal_map, color_map = self.resources.material_maps[material_name]
         material = (self.resources.materials[material_name],)
-        casts = "walls" in self.shadows.casters
+        casts = "walls" in self.casters
         return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts_shadow=casts)
 
     def describe(self, state: GameState, index: int) -> Frame:
@@ -107,7 +108,7 @@ class FrameBuilder:
         actor = self._method(s, "phong")
         if s.camera_mode != FIRST and player_visible(sim, s):
             model = translate_yaw_scale(s.px, 0.0, s.pz, s.facing_x, s.facing_z)[None]
-            casts = "player" in self.shadows.casters
+            casts = "player" in self.casters
             draws.append(Draw(self.player_mesh, actor, model, (self.player_material,), casts_shadow=casts))
         for mesh, (indices, materials) in self.enemy_groups.items():
             models = np.stack(
@@ -116,7 +117,7 @@ class FrameBuilder:
                     for i in indices
                 ]
             )
-            draws.append(Draw(mesh, actor, models, tuple(materials), casts_shadow="enemies" in self.shadows.casters))
+            draws.append(Draw(mesh, actor, models, tuple(materials), casts_shadow="enemies" in self.casters))
         if s.items:
             draws.append(self._items_draw(s))
         stars = []
@@ -182,5 +183,5 @@ class FrameBuilder:
             spin_sin, spin_cos = sincos_turns(turn_fraction(age, self.item_spin))
             bob = amplitude * sin_turns(turn_fraction(age, bob_per_tick))
             models.append(translate_yaw_scale(x, ITEM_HEIGHT + bob, z, spin_sin, spin_cos))
-        casts = "items" in self.shadows.casters
+        casts = "items" in self.casters
         return Draw(self.item_mesh, "unlit", np.stack(models), (self.item_material,) * len(models), casts_shadow=casts)

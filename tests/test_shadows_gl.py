@@ -1,0 +1,156 @@
+"""GL shadows (docs/shadows.md): the programs a run compiles with shadows off and on, shadowed
+frames of the game, and on small hand-made scenes: the shadow falls away from the light, and the
+party wobble of a caster moves its shadow."""
+
+import dataclasses
+
+import gl_helpers as g
+import numpy as np
+import pytest
+from conftest import CONFIGS
+
+from dodgeshade.config import load_config
+from dodgeshade.frame.builder import FrameBuilder
+from dodgeshade.frame.description import SHADOW_PROGRAM, DirectionalLight
+from dodgeshade.frame.scene import instance_capacities, load_resources
+from dodgeshade.frame.shadows import FrameShadows, ShadowSettings, sun_map, visible_region
+from dodgeshade.render.gl_renderer import GLRenderer
+from dodgeshade.sim.game import Game
+
+SIZE = (160, 120)
+SETTINGS = ShadowSettings(True, 256, "pcf", 3, 0.02, 1.5, frozenset({"walls", "player", "enemies"}))
+
+
+def game_renderer(enabled: bool, shading="auto", **shadows):
+    config = load_config(CONFIGS / "default.toml", overrides={"shadows": {"enabled": enabled, **shadows}})
+    resources = load_resources(config)
+    builder = FrameBuilder(config, resources, *SIZE, shading=shading)
+    renderer = GLRenderer(
+        resources,
+        *SIZE,
+        samples=4,
+        platform="osmesa",
+        methods=builder.methods(True),
+        capacities=instance_capacities(config, resources),
+    )
+    return config, builder, renderer
+
+
+def state_after(config, ticks: int):
+    game = Game(config)
+    for _ in range(ticks):
+        game.step(0)
+    return game.state
+
+
+def test_shadows_off_compile_no_shadow_program_and_run_no_pass():
+    config, builder, renderer = game_renderer(False)
+    try:
+        assert SHADOW_PROGRAM not in builder.methods(True) and renderer.shadow_pass is None
+        frame = builder.describe(state_after(config, 10), 0)
+        assert frame.shadows is None and not any(d.casts_shadow for d in frame.draws)
+        renderer.render(frame)
+        assert renderer.shadow_stats is None
+        assert renderer.program_count() == len(builder.methods(True)) == 4  # phong, normalmap, flat, unlit
+        assert not any("+shadows" in key for key in renderer.programs.programs)
+    finally:
+        renderer.delete()
+
+
+def test_shadows_on_compile_the_shadowed_programs_once_and_draw_the_maps():
+    config, builder, renderer = game_renderer(True, map_size=128)
+    try:
+        assert set(renderer.programs.programs) == {
+            "phong+shadows",
+            "normalmap+shadows",
+            "flat+shadows",
+            "unlit",
+            SHADOW_PROGRAM,
+        }
+        state = state_after(config, 10)
+        for index in range(3):
+            renderer.render(builder.describe(state, index))
+            assert renderer.program_count() == 5
+        stats = renderer.shadow_stats
+        # the sun's map and at most 6 faces per point light, less the faces that see nothing in view
+        assert 1 < stats.maps <= 13 and stats.calls > 0 and stats.triangles > 0
+    finally:
+        renderer.delete()
+
+
+@pytest.mark.parametrize("shading", ["phong", "normalmap", "flat"])
+def test_shadows_only_take_light_away_and_leave_some_of_it(shading):
+    """Against the same frame unshadowed: no pixel brighter (a count of rounding aside), some much
+    darker, most about the same; every lit method."""
+    images = []
+    for enabled in (False, True):
+        config, builder, renderer = game_renderer(enabled, shading, map_size=256)
+        try:
+            images.append(renderer.render(builder.describe(state_after(config, 100), 0))[0].astype(int))
+        finally:
+            renderer.delete()
+    off, on = images
+    assert np.isfinite(on).all() and on.max() > 60 and on.min() < 40
+    assert (on <= off + 1).all(), "a shadow added light"
+    darker = (on.sum(axis=2) < off.sum(axis=2) - 30).mean()
+    assert 0.01 < darker < 0.6, f"{darker:.1%} of the pixels are shadowed"
+
+
+def box_mesh(name="box"):
+    """A unit cube centred on the origin, outward normals, as six quads."""
+    from dodgeshade.frame.meshes import MeshData, make_submesh
+
+    positions, normals, indices = [], [], []
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u, v = np.roll(np.eye(3), 1, axis=0)[axis], np.roll(np.eye(3), 2, axis=0)[axis]
+            if np.dot(np.cross(u, v), n) < 0:  # counter-clockwise seen from outside
+                u, v = v, u
+            base = len(positions)
+            for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                positions.append(tuple(0.5 * (n + du * u + dv * v)))
+                normals.append(tuple(n))
+            indices += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    return MeshData(name, (make_submesh(name, positions, normals, None, indices),))
+
+
+SUN = DirectionalLight(tuple(np.array([0.6, 0.0, 0.8])), (0.9, 0.9, 0.9))  # from +x, in front
+
+
+def shadowed_scene(caster_at, wobble=0.0, phase=0.0, method="phong"):
+    """A receiver wall facing the camera at z = -6, a box caster in front of it, the sun from +x."""
+    res = g.resources({"wall": g.quad(6.0), "box": box_mesh()})
+    receiver = g.draw("wall", method, g.translate(0.0, 0.0, -6.0), g.material(diffuse=(0.8, 0.8, 0.8)))
+    caster = g.draw("box", method, g.translate(*caster_at), g.material(), casts_shadow=True, wobble=wobble)
+    f = g.frame([receiver, caster], 96, 96, ambient=(0.1, 0.1, 0.1), directional=SUN)
+    f = dataclasses.replace(f, wobble_phase=phase)
+    arena = ((-3.0, -3.0, -6.0), (3.6, 3.0, -3.5))
+    region = visible_region(f.view, f.projection, arena)
+    x, y, z = caster_at
+    caster_box = ((x - 1.0, y - 1.0, z - 1.0), (x + 1.0, y + 1.0, z + 1.0))
+    sun = sun_map(SUN.direction, region, caster_box, SETTINGS.map_size)
+    f = dataclasses.replace(f, shadows=FrameShadows(SETTINGS, sun, (None, None)))
+    return g.render(res, f, methods=(f"{method}+shadows", SHADOW_PROGRAM)).astype(int).sum(axis=2), f
+
+
+def test_a_casters_shadow_falls_on_the_side_away_from_the_light():
+    image, f = shadowed_scene((0.0, 0.0, -4.5))
+    # The box's centre, 1.5 in front of the receiver, shadows it 1.5 * 0.6 / 0.8 to the -x side.
+    shadow = g.project((-1.125, 0.0, -6.0), f)
+    mirror = g.project((1.125, 0.0, -6.0), f)
+    at = lambda p: image[int(p[1]), int(p[0])]  # noqa: E731
+    assert at(shadow) < 0.5 * at(mirror), (at(shadow), at(mirror))
+    # the light side of the box is in front of its shadow: the mirror point is lit by the sun
+    assert at(mirror) > 3 * 0.1 * 0.8 * 255
+
+
+def test_the_party_wobble_moves_the_shadow_of_a_caster_out_of_view():
+    # The box stands right of the view (invisible); only its shadow on the wall shows.
+    still = [shadowed_scene((2.6, 0.0, -4.5), 0.0, phase)[0] for phase in (0.0, 0.25)]
+    assert (still[0] == still[1]).all(), "without wobble the phase changes nothing"
+    swaying = [shadowed_scene((2.6, 0.0, -4.5), 0.3, phase)[0] for phase in (0.0, 0.25)]
+    assert (swaying[0] < still[0].max() * 0.6).any(), "the shadow is in view"
+    moved = np.abs(swaying[0] - swaying[1]) > 60
+    assert moved.sum() > 20, "the wobble did not move the shadow"
