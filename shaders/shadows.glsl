@@ -11,19 +11,20 @@
 #define POINT_SHADOW(i) * point_fraction(i, P, L, u_point_position[i])
 
 // Positions and directions arrive in eye space; each map's matrix takes eye
-// space to its clip space (its projection @ view @ the camera's inverse view, float64 on the CPU).
+// space to its clip space (its projection @ view @ the camera's inverse view, float64 on the CPU);
+// a cube face's, written out below.
 // Included by lighting.glsl after the light uniforms it reads.
 
 uniform mat4 u_sun_matrix;
 uniform float u_sun_texel;          // world size of a texel; 0: the sun has no map (lit)
 uniform sampler2D u_sun_map;        // depths, read with texelFetch (nearest, manual taps)
-uniform mat4 u_point_matrix[12];    // light i, face f (+x -x +y -y +z -z) at 6 i + f
-uniform int u_point_faces[2];       // bit f: face f has a map (0: the light has none, lit)
+uniform vec2 u_point_depth[2];      // light i's faces: z_clip = x z_eye + y, w_clip = -z_eye
+uniform int u_point_faces[2];       // bit f: face f (+x -x +y -y +z -z) has a map (0: none, lit)
 uniform float u_point_texel;        // per unit of distance along a face's axis
-uniform sampler2DArray u_point_maps;  // layer 6 i + f
+uniform sampler2DArray u_point_maps;  // light i's face f at layer 6 i + f
 uniform mat3 u_eye_to_world;        // the camera's rotation, inverted: eye -> world directions
 uniform int u_map_size;
-uniform int u_pcf_radius;           // (k - 1) / 2 for pcf with kernel k; 0 for filter none
+// PCF_RADIUS, defined with SHADOWS: (k - 1) / 2 for pcf with kernel k, 0 for filter none
 uniform float u_bias_constant;
 uniform float u_bias_slope;
 
@@ -35,9 +36,10 @@ float shadow_tan(vec3 l) {
     return sqrt(max(1.0 - c * c, 0.0)) / max(c, 1.0 / 16.0);
 }
 
-// The texel a tap at map coordinates `at` falls in, clamped to the map's edge.
-ivec2 tap_texel(vec2 at) {
-    return clamp(ivec2(floor(at)), ivec2(0), ivec2(u_map_size - 1));
+// The texel a tap at map coordinates at + (dx, dy) falls in, clamped to the map's edge: the
+// offsets are whole texels, so floor(at + d) = floor(at) + d.
+ivec2 tap_texel(ivec2 base, int dx, int dy) {
+    return clamp(base + ivec2(dx, dy), ivec2(0), ivec2(u_map_size - 1));
 }
 
 float sun_taps(vec4 clip) {
@@ -45,26 +47,26 @@ float sun_taps(vec4 clip) {
     vec2 uv = 0.5 * ndc.xy + 0.5;
     float z = 0.5 * ndc.z + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
-    vec2 at = uv * float(u_map_size);
+    ivec2 base = ivec2(floor(uv * float(u_map_size)));
     float lit = 0.0;
-    for (int dy = -u_pcf_radius; dy <= u_pcf_radius; ++dy)
-        for (int dx = -u_pcf_radius; dx <= u_pcf_radius; ++dx)
-            lit += z <= texelFetch(u_sun_map, tap_texel(at + vec2(dx, dy)), 0).r ? 1.0 : 0.0;
-    float side = float(2 * u_pcf_radius + 1);
+    for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
+        for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
+            lit += z <= texelFetch(u_sun_map, tap_texel(base, dx, dy), 0).r ? 1.0 : 0.0;
+    float side = float(2 * PCF_RADIUS + 1);
     return lit / (side * side);
 }
 
-float point_taps(vec4 clip, int layer) {
-    vec3 ndc = clip.xyz / clip.w;
-    vec2 uv = 0.5 * ndc.xy + 0.5;
-    float z = 0.5 * ndc.z + 0.5;
+// A cube face's taps: (x, y) in its eye space, m = the depth along its axis (> 0).
+float point_taps(vec2 xy, float m, int i, int layer) {
+    vec2 uv = 0.5 * xy / m + 0.5;
+    float z = 0.5 * (u_point_depth[i].y / m - u_point_depth[i].x) + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
-    vec2 at = uv * float(u_map_size);
+    ivec2 base = ivec2(floor(uv * float(u_map_size)));
     float lit = 0.0;
-    for (int dy = -u_pcf_radius; dy <= u_pcf_radius; ++dy)
-        for (int dx = -u_pcf_radius; dx <= u_pcf_radius; ++dx)
-            lit += z <= texelFetch(u_point_maps, ivec3(tap_texel(at + vec2(dx, dy)), layer), 0).r ? 1.0 : 0.0;
-    float side = float(2 * u_pcf_radius + 1);
+    for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
+        for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
+            lit += z <= texelFetch(u_point_maps, ivec3(tap_texel(base, dx, dy), layer), 0).r ? 1.0 : 0.0;
+    float side = float(2 * PCF_RADIUS + 1);
     return lit / (side * side);
 }
 
@@ -75,25 +77,35 @@ float sun_fraction(vec3 P, vec3 L) {
     return sun_taps(u_sun_matrix * vec4(P + offset * L, 1.0));
 }
 
-// The face of the major axis of world direction d (ties: x before y before z).
-int cube_face(vec3 d) {
-    vec3 a = abs(d);
-    if (a.x >= a.y && a.x >= a.z) return d.x >= 0.0 ? 0 : 1;
-    if (a.y >= a.z) return d.y >= 0.0 ? 2 : 3;
-    return d.z >= 0.0 ? 4 : 5;
-}
-
 // The lit fraction of eye-space point P for point light i at eye-space `light` (L: unit, towards it).
+// The face is that of the major axis of q - light in world space (ties: x before y before z);
+// its eye coordinates are those of its look-at (frame/shadows.py: CUBE_FACES), written out, so
+// that no matrix is picked per fragment.
 float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
     if (u_point_faces[i] == 0) return 1.0;
     vec3 a = abs(u_eye_to_world * (P - light));
     float texel = u_point_texel * max(a.x, max(a.y, a.z));
     float offset = u_bias_constant + u_bias_slope * texel * shadow_tan(L);
-    vec3 q = P + offset * L;
-    int face = cube_face(u_eye_to_world * (q - light));
+    vec3 d = u_eye_to_world * (P + offset * L - light);
+    vec3 b = abs(d);
+    int face;
+    vec2 xy;
+    float m;
+    if (b.x >= b.y && b.x >= b.z) {
+        face = d.x >= 0.0 ? 0 : 1;
+        xy = vec2(d.x >= 0.0 ? -d.z : d.z, -d.y);
+        m = b.x;
+    } else if (b.y >= b.z) {
+        face = d.y >= 0.0 ? 2 : 3;
+        xy = vec2(d.x, d.y >= 0.0 ? d.z : -d.z);
+        m = b.y;
+    } else {
+        face = d.z >= 0.0 ? 4 : 5;
+        xy = vec2(d.z >= 0.0 ? d.x : -d.x, -d.y);
+        m = b.z;
+    }
     if ((u_point_faces[i] & (1 << face)) == 0) return 1.0;
-    int layer = 6 * i + face;
-    return point_taps(u_point_matrix[layer] * vec4(q, 1.0), layer);
+    return point_taps(xy, m, i, 6 * i + face);
 }
 
 #endif

@@ -61,9 +61,9 @@ def test_shadows_on_compile_the_shadowed_programs_once_and_draw_the_maps():
     config, builder, renderer = game_renderer(True, map_size=128)
     try:
         assert set(renderer.programs.programs) == {
-            "phong+shadows",
-            "normalmap+shadows",
-            "flat+shadows",
+            "phong+shadows3",
+            "normalmap+shadows3",
+            "flat+shadows3",
             "unlit",
             SHADOW_PROGRAM,
         }
@@ -132,7 +132,7 @@ def shadowed_scene(caster_at, wobble=0.0, phase=0.0, method="phong"):
     caster_box = ((x - 1.0, y - 1.0, z - 1.0), (x + 1.0, y + 1.0, z + 1.0))
     sun = sun_map(SUN.direction, region, caster_box, SETTINGS.map_size)
     f = dataclasses.replace(f, shadows=FrameShadows(SETTINGS, sun, (None, None)))
-    return g.render(res, f, methods=(f"{method}+shadows", SHADOW_PROGRAM)).astype(int).sum(axis=2), f
+    return g.render(res, f, methods=(f"{method}+shadows3", SHADOW_PROGRAM)).astype(int).sum(axis=2), f
 
 
 def test_a_casters_shadow_falls_on_the_side_away_from_the_light():

@@ -18,6 +18,7 @@ from dodgeshade.frame.description import (
     look_at,
     perspective,
     program_key,
+    shadow_kernel,
     translate_yaw_scale,
 )
 from dodgeshade.frame.scene import SceneResources, mesh_key
@@ -83,27 +84,29 @@ class FrameBuilder:
             methods = {self.shading, "unlit"}
         else:
             methods = {"phong", "normalmap", "unlit"} | ({"flat"} if flat_possible else set())
-        shadows = self.shadows.enabled
-        return {program_key(m, self.lighting, shadows) for m in methods} | ({SHADOW_PROGRAM} if shadows else set())
+        kernel = shadow_kernel(self.shadows) if self.shadows.enabled else 0
+        return {program_key(m, self.lighting, kernel) for m in methods} | ({SHADOW_PROGRAM} if kernel else set())
 
     def _method(self, state: GameState, own: str) -> str:
         if self.shading != "auto":
             return self.shading
         return "flat" if state.flat else own
 
-    def _surface(self, mesh: str, material_name: str, method: str, wobble: float = 0.0) -> Draw:
+    def _surface(self, mesh: str, material_name: str, method: str, wobble: float = 0.0, casts: bool = True) -> Draw:
         normal_map, color_map = self.resources.material_maps[material_name]
         material = (self.resources.materials[material_name],)
-        casts = "walls" in self.casters
+        casts = casts and "walls" in self.casters
         return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts_shadow=casts)
 
     def describe(self, state: GameState, index: int) -> Frame:
         s, sim = state, self.sim
         rig = light_rig(self.lights, s.tick, s.party_ticks, s.party, s.px, s.pz)
         pose = camera_pose(self.camera, s, self.aspect)
+        # The floor (y = 0) can shadow only what a light below it lights: it casts only then.
+        floor_casts = any(p.position[1] < 0.0 for p in rig.points)
         draws = [
             self._surface("walls", "wall", self._method(s, "normalmap"), rig.wobble_amplitude),
-            self._surface("floor", "floor", self._method(s, "normalmap")),
+            self._surface("floor", "floor", self._method(s, "normalmap"), casts=floor_casts),
         ]
         actor = self._method(s, "phong")
         if s.camera_mode != FIRST and player_visible(sim, s):
@@ -151,6 +154,7 @@ class FrameBuilder:
         arena in view (the camera's frustum clipped to the box around every lit draw); a black
         light, or a frame with no caster, gets none."""
         arena = casters = None
+        boxes = []  # each casting instance's
         for draw in draws:
             if draw.method == "unlit" and not draw.casts_shadow:
                 continue  # the stars, and items that do not cast: never shadowed, never casting
@@ -163,15 +167,14 @@ class FrameBuilder:
                 arena = union_box(arena, box)
                 if draw.casts_shadow:
                     casters = union_box(casters, box)
+                    boxes.append(box)
         size = self.shadows.map_size
         if casters is None:
             return FrameShadows(self.shadows, None, tuple(None for _ in rig.points))
         region = visible_region(view, projection, arena)
         sun = rig.directional
         directional = sun_map(sun.direction, region, casters, size) if max(sun.color) > 0.0 else None
-        points = tuple(
-            point_maps(p.position, region, casters, size) if max(p.color) > 0.0 else None for p in rig.points
-        )
+        points = tuple(point_maps(p.position, region, boxes, size) if max(p.color) > 0.0 else None for p in rig.points)
         return FrameShadows(self.shadows, directional, points)
 
     def _items_draw(self, s: GameState) -> Draw:

@@ -87,23 +87,31 @@ class Frame:
 
 
 SHADOW_PROGRAM = "shadow"  # the depth-only program of the shadow passes (docs/shadows.md)
-SHADOWED = "+shadows"  # the suffix of a lit program compiled with its shadow lookup (#define SHADOWS)
+SHADOWED = "+shadows"  # "phong+shadows3": a lit program with its shadow lookup, a 3 x 3 kernel of taps
 
 
-def program_key(method: str, lighting: str, shadows: bool = False) -> str:
+def program_key(method: str, lighting: str, kernel: int = 0) -> str:
     """The GL program that draws `method` under `lighting`: "phong", "phong:seed", ...
-    (unlit has no lighting, so it has one program); "phong+shadows" with shadow maps."""
+    (unlit has no lighting, so it has one program); with shadow maps looked up by a kernel x
+    kernel taps (kernel > 0, 1 for filter none), "phong+shadows3" (compiled with #define SHADOWS)."""
     key = method if lighting == "classic" or method == "unlit" else f"{method}:{lighting}"
-    return key + SHADOWED if shadows and method != "unlit" else key
+    return f"{key}{SHADOWED}{kernel}" if kernel and method != "unlit" else key
 
 
 def split_program_key(key: str) -> tuple[str, str]:
-    method, _, lighting = key.removesuffix(SHADOWED).partition(":")
+    method, _, lighting = key.partition(SHADOWED)[0].partition(":")
     return method, lighting or "classic"
 
 
-def program_shadowed(key: str) -> bool:
-    return key.endswith(SHADOWED)
+def program_kernel(key: str) -> int:
+    """The shadow kernel of a program key (0: no shadows)."""
+    _, shadowed, kernel = key.partition(SHADOWED)
+    return int(kernel) if shadowed else 0
+
+
+def shadow_kernel(settings) -> int:
+    """The taps per side the lookup of these ShadowSettings takes."""
+    return settings.pcf_kernel if settings.filter == "pcf" else 1
 
 
 def draw_order(draws) -> list[Draw]:

@@ -20,6 +20,7 @@ from dodgeshade.frame.description import (
     draw_order,
     normal_matrix,
     program_key,
+    shadow_kernel,
     split_program_key,
 )
 from dodgeshade.frame.scene import SceneResources
@@ -150,6 +151,7 @@ class GLRenderer:
         GL.glClearColor(*frame.background, 1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         per_frame = self._frame_uniforms(frame)
+        kernel = shadow_kernel(frame.shadows.settings) if shadowed else 0
         if shadowed:
             per_frame.update(self.shadow_pass.uniforms(frame))
             self.shadow_pass.bind_maps()
@@ -159,7 +161,7 @@ class GLRenderer:
         calls = triangles = 0
         current = None
         for draw in draws:
-            key = program_key(draw.method, frame.lighting, shadowed)
+            key = program_key(draw.method, frame.lighting, kernel)
             program = self.programs.programs.get(key)
             if program is None:
                 raise RuntimeError(f"the {key} program was not compiled before the first frame")

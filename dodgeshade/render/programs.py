@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
-from dodgeshade.frame.description import SHADOW_PROGRAM, program_shadowed, split_program_key
+from dodgeshade.frame.description import SHADOW_PROGRAM, program_kernel, split_program_key
 from dodgeshade.package_data import data_dir
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -69,7 +69,7 @@ def assemble(name: str, shader_dir: Path | None = None, defines: tuple[str, ...]
             else:
                 out.append(line)
                 if i == 1 and line.startswith("#version"):
-                    out += [f"#define {d} 1" for d in (defines if not stack else ())]
+                    out += [f"#define {d}" if " " in d else f"#define {d} 1" for d in (defines if not stack else ())]
                     out.append(f"#line 2 {number}")
         return out
 
@@ -149,6 +149,8 @@ class Program:
                 GL.glUniform3fv(loc, array.shape[0], array)
             elif array.shape == (2,):
                 GL.glUniform2fv(loc, 1, array)
+            elif array.ndim == 2 and array.shape[1] == 2:
+                GL.glUniform2fv(loc, array.shape[0], array)
             elif array.shape == (4,):
                 GL.glUniform4fv(loc, 1, array)
             else:
@@ -161,7 +163,10 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
 
     method, lighting = split_program_key(name)
     vert_name, frag_name = PROGRAM_FILES[method]
-    defines = LIGHTING_DEFINES[lighting] + (("SHADOWS",) if program_shadowed(name) else ())
+    kernel = program_kernel(name)
+    # the kernel is a constant, so that the compiler unrolls the taps (a uniform loop costs llvmpipe dearly)
+    shadows = ("SHADOWS", f"PCF_RADIUS {(kernel - 1) // 2}") if kernel else ()
+    defines = LIGHTING_DEFINES[lighting] + shadows
     vert, frag = assemble(vert_name, shader_dir, defines), assemble(frag_name, shader_dir, defines)
     shaders = [_compile(GL.GL_VERTEX_SHADER, vert), _compile(GL.GL_FRAGMENT_SHADER, frag)]
     handle = GL.glCreateProgram()

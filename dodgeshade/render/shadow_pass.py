@@ -27,7 +27,7 @@ class ShadowStats:
     maps: int = 0  # maps drawn this frame
     calls: int = 0
     triangles: int = 0
-    culled: int = 0  # caster draws left out of a map: their box misses its frustum
+    culled: int = 0  # caster instances left out of a map: their box misses its frustum
 
 
 def _depth_texture(target, size: int, layers: int = 0) -> int:
@@ -101,9 +101,9 @@ class ShadowPass:
         self.point_fbos = [_depth_framebuffer(self.point_texture, layer) for layer in range(LAYERS)]
         self.size = size
 
-    def _caster_boxes(self, frame: Frame) -> list[tuple[object, np.ndarray, np.ndarray]]:
-        """(draw, its world model matrices as the shader reads them, the world corners of the box
-        around all its instances) for each casting draw."""
+    def _casters(self, frame: Frame) -> list[tuple[object, np.ndarray, np.ndarray]]:
+        """(draw, its world model matrices as the shader reads them, (n, 8, 4) the world corners of
+        each instance's box) for each casting draw."""
         out = []
         for draw in frame.draws:
             if not draw.casts_shadow:
@@ -115,13 +115,9 @@ class ShadowPass:
             local = np.array(
                 [[(lo, hi)[k & 1][0], (lo, hi)[k >> 1 & 1][1], (lo, hi)[k >> 2 & 1][2], 1.0] for k in range(8)]
             )
-            world = np.einsum("nij,kj->nki", draw.models, local).reshape(-1, 4)
-            wlo, whi = world.min(axis=0), world.max(axis=0)
-            box = np.array(
-                [[(wlo, whi)[k & 1][0], (wlo, whi)[k >> 1 & 1][1], (wlo, whi)[k >> 2 & 1][2], 1.0] for k in range(8)]
-            )
+            corners = np.einsum("nij,kj->nki", draw.models, local)
             matrices = np.ascontiguousarray(draw.models.transpose(0, 2, 1), dtype=np.float32)
-            out.append((draw, matrices, box))
+            out.append((draw, matrices, corners))
         return out
 
     def render(self, frame: Frame) -> ShadowStats:
@@ -139,37 +135,39 @@ class ShadowPass:
         if size != self.size:
             self._allocate(size)
         maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m) for layer, m in maps]
-        casters = self._caster_boxes(frame)
-        # Object -> world once per frame into each caster's instance buffer (the colour pass
-        # writes its own object -> eye there afterwards); every map then needs only its matrix.
-        for draw, matrices, _ in casters:
-            for gpu in self.meshes[draw.mesh, False]:
-                GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
-                GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, matrices.nbytes, matrices)
+        casters = self._casters(frame)
         GL.glUseProgram(self.program.handle)
         GL.glDisable(GL.GL_CULL_FACE)
         GL.glViewport(0, 0, size, size)
         if "u_wobble_phase" in self.program.locations:
             self.program.set("u_wobble_phase", float(frame.wobble_phase))
+        uploaded = {}  # draw index -> the instances its buffer holds now
         for fbo, m in maps:
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
             GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
             clip = clip_matrix(m)
             self.program.set("u_light_matrix", clip)
             stats.maps += 1
-            for draw, matrices, box in casters:
-                if outside_frustum(clip, box):
-                    stats.culled += 1
+            for index, (draw, matrices, corners) in enumerate(casters):
+                # Object -> world into the caster's instance buffer (the colour pass writes its own
+                # object -> eye there afterwards), only the instances whose box reaches the map.
+                keep = tuple(k for k in range(len(corners)) if not outside_frustum(clip, corners[k]))
+                stats.culled += len(corners) - len(keep)
+                if not keep:
                     continue
+                if uploaded.get(index) != keep:
+                    chosen = matrices if len(keep) == len(matrices) else np.ascontiguousarray(matrices[list(keep)])
+                    for gpu in self.meshes[draw.mesh, False]:
+                        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
+                        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, chosen.nbytes, chosen)
+                    uploaded[index] = keep
                 if "u_wobble" in self.program.locations:
                     self.program.set("u_wobble", float(draw.wobble))
                 for gpu in self.meshes[draw.mesh, False]:
                     GL.glBindVertexArray(gpu.vao)
-                    GL.glDrawElementsInstanced(
-                        GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, len(matrices)
-                    )
+                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, len(keep))
                     stats.calls += 1
-                stats.triangles += self.triangles[draw.mesh] * len(matrices)
+                stats.triangles += self.triangles[draw.mesh] * len(keep)
         GL.glBindVertexArray(0)
         GL.glEnable(GL.GL_CULL_FACE)
         return stats
@@ -181,25 +179,24 @@ class ShadowPass:
         settings = shadows.settings
         eye_to_world = np.linalg.inv(frame.view)
         sun = shadows.directional
-        point_matrices = np.tile(np.eye(4), (LAYERS, 1, 1))
+        depth = np.zeros((2, 2))
         faces = np.zeros(2, dtype=np.int32)
         for i, light in enumerate(shadows.points[:2]):
             for f, face in enumerate(light or ()):
                 if face is not None:
-                    point_matrices[6 * i + f] = clip_matrix(face) @ eye_to_world
+                    depth[i] = face.projection[2, 2], face.projection[2, 3]
                     faces[i] |= 1 << f
         texel = next((face.texel_world for light in shadows.points for face in (light or ()) if face is not None), 0.0)
         return {
             "u_sun_matrix": clip_matrix(sun) @ eye_to_world if sun is not None else np.eye(4),
             "u_sun_texel": float(sun.texel_world) if sun is not None else 0.0,
             "u_sun_map": SUN_UNIT,
-            "u_point_matrix": point_matrices,
+            "u_point_depth": depth,
             "u_point_faces": faces,
             "u_point_texel": float(texel),
             "u_point_maps": POINT_UNIT,
             "u_eye_to_world": eye_to_world[:3, :3],
             "u_map_size": int(settings.map_size),
-            "u_pcf_radius": (settings.pcf_kernel - 1) // 2 if settings.filter == "pcf" else 0,
             "u_bias_constant": float(settings.bias_constant),
             "u_bias_slope": float(settings.bias_slope),
         }
