@@ -28,7 +28,7 @@ def test_shadows_are_off_by_default_and_typed():
     s = config_with("").shadows
     assert isinstance(s, ShadowSettings)
     assert s.enabled is False
-    assert (s.map_size, s.filter, s.pcf_kernel) == (1024, "pcf", 3)
+    assert (s.map_size, s.filter, s.pcf_kernel) == (512, "pcf", 3)
     assert s.casters == frozenset({"walls", "player", "enemies"})  # items only when named
 
 

@@ -274,7 +274,7 @@ SHADOWS = Table(
     {
         "enabled": Bool(False, "shadow maps for the directional light and both point lights (docs/shadows.md)"),
         "map_size": Int(
-            1024,
+            512,
             1,
             MAX_SHADOW_MAP_SIZE,
             "texels per side of the sun's map and of each of a point light's six cube faces",
