@@ -80,4 +80,4 @@ def test_a_default_shadows_table_leaves_the_config_hash_alone():
     plain = parse_config(f"[arena]\nmap = '''{OPEN_MAP}'''\n".encode(), "s.toml")
     assert config_with("enabled = false").sha256 == plain.sha256
     assert config_with("enabled = true").sha256 != plain.sha256
-    assert config_with("map_size = 512").sha256 != plain.sha256
+    assert config_with("map_size = 256").sha256 != plain.sha256
