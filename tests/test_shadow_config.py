@@ -28,7 +28,7 @@ def test_shadows_are_off_by_default_and_typed():
     s = config_with("").shadows
     assert isinstance(s, ShadowSettings)
     assert s.enabled is False
-    assert (s.map_size, s.filter, s.pcf_kernel) == (1024, "pcf", 3)
+    assert (s.map_size, s.filter, s.pcf_kernel) == (512, "pcf", 3)
     assert s.casters == frozenset({"walls", "player", "enemies"})  # items only when named
 
 
@@ -73,3 +73,11 @@ def test_the_star_markers_are_no_caster_kind():
 
 def test_no_casters_is_allowed():
     assert config_with("enabled = true\ncasters = []").shadows.casters == frozenset()
+
+
+def test_a_default_shadows_table_leaves_the_config_hash_alone():
+    """Configs, input scripts and hash logs from before the table keep their sha256."""
+    plain = parse_config(f"[arena]\nmap = '''{OPEN_MAP}'''\n".encode(), "s.toml")
+    assert config_with("enabled = false").sha256 == plain.sha256
+    assert config_with("enabled = true").sha256 != plain.sha256
+    assert config_with("map_size = 256").sha256 != plain.sha256
