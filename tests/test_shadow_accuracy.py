@@ -18,7 +18,7 @@ SHADOWS = {"shadows": {"enabled": True}}
 def test_gl_shadows_meet_the_target_against_the_imitating_reference(shading, samples):
     frames, resources, capacities = scene_frames(SCENE, shading, "exact", overrides=SHADOWS)
     assert [f.index for f in frames] == [0, 80] and all(f.shadows is not None for f in frames)
-    gl = GL().renderer(resources, 160, 120, samples, "classic", capacities, shadows=True)
+    gl = GL().renderer(resources, 160, 120, samples, "classic", capacities, frames[0].shadows.settings)
     reference = ReferenceRenderer(resources, samples, shadows="imitate")
     try:
         for frame in frames:

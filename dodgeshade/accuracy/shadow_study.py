@@ -79,9 +79,10 @@ def measure(quick: bool, config_path: str | None = None, inputs: str | None = No
     base = _setting(1024, ("pcf", 3), (0.02, 1.5))
     frames, resources, capacities = scene_frames(small, "auto", "exact", overrides={"shadows": base})
     exact = [ReferenceRenderer(resources, 1, shadows="exact").render(f) for f in frames]
-    error_gl = gl.renderer(resources, *ERROR_SIZE, 1, "classic", capacities, shadows=True)
+    kernels = sorted({k for _, k in grid["filters"]})
+    error_gl = gl.renderer(resources, *ERROR_SIZE, 1, "classic", capacities, kernels)
     timing_frames, timing_resources, timing_capacities = scene_frames(large, "auto", "exact")
-    timing_gl = gl.renderer(timing_resources, *full, render.samples, "classic", timing_capacities, shadows=True)
+    timing_gl = gl.renderer(timing_resources, *full, render.samples, "classic", timing_capacities, kernels)
     plain = [replace(f, shadows=None) for f in timing_frames]
     points, baseline = [], []
     try:

@@ -26,7 +26,8 @@ from dodgeshade.accuracy.error_maps import (
     table,
 )
 from dodgeshade.accuracy.hardcases import all_cases, shadow_cases
-from dodgeshade.frame.description import SHADOW_PROGRAM, program_key
+from dodgeshade.frame.description import SHADOW_PROGRAM, program_key, shadow_kernel
+from dodgeshade.frame.shadows import ShadowSettings
 from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.reference.shading import MODELS, SEED_CHOICES, Model
@@ -38,12 +39,16 @@ class GL:
     def __init__(self, platform: str = "osmesa"):
         self.platform = platform
 
-    def renderer(self, resources, width, height, samples, lighting="classic", capacities=None, shadows=False):
+    def renderer(self, resources, width, height, samples, lighting="classic", capacities=None, shadows=()):
+        """`shadows`: the PCF kernels (1 for filter none) whose shadowed programs to compile too,
+        with the shadow pass (docs/shadows.md); or one frame's ShadowSettings."""
         from dodgeshade.render.gl_renderer import GLRenderer
 
+        if isinstance(shadows, ShadowSettings):
+            shadows = (shadow_kernel(shadows),)
         methods = {program_key(m, lighting) for m in METHODS}
-        if shadows:  # the shadowed programs and the shadow pass too (docs/shadows.md)
-            methods |= {program_key(m, lighting, True) for m in METHODS} | {SHADOW_PROGRAM}
+        if shadows:
+            methods |= {program_key(m, lighting, k) for m in METHODS for k in shadows} | {SHADOW_PROGRAM}
         return GLRenderer(
             resources,
             width,
@@ -56,7 +61,12 @@ class GL:
 
     def image(self, frame, resources, samples=1) -> np.ndarray:
         renderer = self.renderer(
-            resources, frame.width, frame.height, samples, frame.lighting, shadows=frame.shadows is not None
+            resources,
+            frame.width,
+            frame.height,
+            samples,
+            frame.lighting,
+            shadows=frame.shadows.settings if frame.shadows else (),
         )
         try:
             return renderer.render(frame)[0].copy()
@@ -226,7 +236,7 @@ def shadow_accuracy(gl: GL, scene: SceneSpec, quick: bool = False) -> list[tuple
     for shading in ("auto",) if quick else SHADINGS:
         frames, resources, capacities = scene_frames(scene, shading, "exact", overrides={"shadows": {"enabled": True}})
         for samples in (1,) if quick else (1, 4):
-            renderer = gl.renderer(resources, *scene.size, samples, "classic", capacities, shadows=True)
+            renderer = gl.renderer(resources, *scene.size, samples, "classic", capacities, frames[0].shadows.settings)
             reference = ReferenceRenderer(resources, samples, shadows="imitate")
             try:
                 parts = []
