@@ -31,7 +31,8 @@ DEPTH_MARGIN = 2.0**-20  # window depth: GL's float32 lookup against its stored 
 TEXEL_MARGIN = 1e-3  # texels: where float32 tap coordinates can fall in the next texel
 FACE_MARGIN = 1e-6  # relative: a cube-face pick this close to a tie may go either way in float32
 RAY_CHUNK = 256  # rays per prefiltered block
-PAIR_CHUNK = 1 << 21  # ray x triangle (or texel x triangle) tests per vectorised step
+RAY_PAIRS = 1 << 19  # ray x triangle tests per vectorised step (about 12 MB per (rays, triangles, 3) array)
+PAIR_CHUNK = 1 << 21  # texel x triangle tests per vectorised step
 TILE = 16  # texels per side of a block of map queries
 
 
@@ -115,7 +116,7 @@ def occluded(c: Casters, o: np.ndarray, d: np.ndarray, t_max: np.ndarray, skip: 
         ends = o[r] + d[r] * t_box[r, None]
         blo, bhi = np.minimum(o[r], ends).min(axis=0), np.maximum(o[r], ends).max(axis=0)
         cand = np.nonzero(((thi >= blo) & (tlo <= bhi)).all(axis=1))[0]
-        step = max(1, PAIR_CHUNK // max(len(r), 1))
+        step = max(1, RAY_PAIRS // max(len(r), 1))
         for cs in range(0, len(cand), step):
             t_ids = cand[cs : cs + step]
             hit[r] |= _any_hit(o[r], d[r], scale[r], t_end[r], skip[r], v0[t_ids], e1[t_ids], e2[t_ids], t_ids)
