@@ -29,8 +29,8 @@ def test_gl_shadows_meet_the_target_against_the_imitating_reference(shading, sam
             where = f"{shading}, frame {frame.index}, {samples} sample(s)"
             assert c.interior.pixels > 0.5 * 160 * 120, where
             assert c.interior.meets_target, (where, c.interior)
-            # Measured (Mesa 22.3.6): shadow-edge pixels at most 2 counts, 0.49% over 1 (normal-mapped
-            # frame 0, where a PCF tap's float32 comparison flips); silhouettes 0.07% over 1.
+            # Measured (Mesa 22.3.6): shadow-edge pixels at most 2 counts, 0.4% over 1 (normal-mapped
+            # frame 0, where a PCF tap's float32 comparison flips); silhouettes at most 1 count.
             assert c.shadow_edge.max_error <= 2 and c.shadow_edge.over_1 <= 0.01, (where, c.shadow_edge)
             assert 1.0 - c.silhouette.over_1 >= TARGET_WITHIN_1, (where, c.silhouette)
             assert np.isfinite(ref.exact).all()
