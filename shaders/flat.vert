@@ -13,6 +13,8 @@ flat out vec3 v_sun_term;
 flat out vec3 v_point_term[2];
 flat out vec3 v_face_normal;
 out vec3 v_position;
+out vec3 v_sun_clip;
+out vec3 v_light_d[2];
 #endif
 
 void main() {
@@ -27,6 +29,7 @@ void main() {
                 i_specular.rgb, i_ambient_shininess.a, v_color, v_sun_term, v_point_term);
     v_face_normal = N;
     v_position = p.xyz;
+    shadow_position(p.xyz, v_sun_clip, v_light_d);
 #endif
     gl_Position = u_projection * p;
 }

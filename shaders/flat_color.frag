@@ -9,6 +9,8 @@ flat in vec3 v_sun_term;
 flat in vec3 v_point_term[2];
 flat in vec3 v_face_normal;
 in vec3 v_position;
+in vec3 v_sun_clip;
+in vec3 v_light_d[2];
 #endif
 
 void main() {
@@ -17,6 +19,8 @@ void main() {
 #else
     vec3 P = v_position;
     g_shadow_normal = v_face_normal;
+    g_sun_clip = v_sun_clip;
+    g_light_d = v_light_d;
     vec3 color = v_color + v_sun_term * sun_fraction(P, u_dir_direction);
     float eps = position_eps(P);
     for (int i = 0; i < 2; ++i) {

@@ -13,6 +13,10 @@ flat in vec3 v_ambient;
 flat in vec4 v_diffuse_shininess;
 flat in vec3 v_specular;
 out vec4 frag_color;
+#ifdef SHADOWS
+in vec3 v_sun_clip;   // for the shadow lookup (shaders/shadows.glsl)
+in vec3 v_light_d[2];
+#endif
 
 uniform sampler2D u_normal_map;
 uniform sampler2D u_color_map;
@@ -76,6 +80,8 @@ void main() {
     vec3 N = safe_normalize(v_normal, V);
 #ifdef SHADOWS
     g_shadow_normal = N;  // the bias and the lookup use the surface's own normal, not the map's
+    g_sun_clip = v_sun_clip;
+    g_light_d = v_light_d;
 #endif
     float footprint = footprint_log2();
     vec3 m = u_has_normal_map != 0 ? sample_map(u_normal_map, footprint) * 2.0 - 1.0 : vec3(0.0, 0.0, 1.0);

@@ -1,5 +1,10 @@
 #version 330 core
 #include "vertex_inputs.glsl"
+#ifdef SHADOWS
+#include "lighting.glsl"
+out vec3 v_sun_clip;   // for the shadow lookup (shaders/shadows.glsl)
+out vec3 v_light_d[2];
+#endif
 
 out vec3 v_position;  // eye space
 out vec3 v_normal;
@@ -26,6 +31,9 @@ void main() {
 #ifdef SEED_LIGHTING
     v_object_normal = a_normal;
     v_normal_matrix = i_normal_matrix;
+#endif
+#ifdef SHADOWS
+    shadow_position(p.xyz, v_sun_clip, v_light_d);
 #endif
     gl_Position = u_projection * p;
 }

@@ -10,6 +10,10 @@ flat in vec3 v_ambient;
 flat in vec4 v_diffuse_shininess;
 flat in vec3 v_specular;
 out vec4 frag_color;
+#ifdef SHADOWS
+in vec3 v_sun_clip;   // for the shadow lookup (shaders/shadows.glsl)
+in vec3 v_light_d[2];
+#endif
 
 uniform vec3 u_color_mean;  // mean colour of the material's colour map (1 without one)
 
@@ -19,6 +23,8 @@ void main() {
     vec3 N = safe_normalize(v_normal, V);
 #ifdef SHADOWS
     g_shadow_normal = N;
+    g_sun_clip = v_sun_clip;
+    g_light_d = v_light_d;
 #endif
     vec3 ka = v_ambient * u_color_mean, kd = v_diffuse_shininess.rgb * u_color_mean;
     frag_color = vec4(shade(v_position, N, ka, kd, v_specular, v_diffuse_shininess.a), 1.0);

@@ -17,18 +17,31 @@
 
 uniform mat4 u_sun_matrix;
 uniform float u_sun_texel;          // world size of a texel; 0: the sun has no map (lit)
-uniform sampler2D u_sun_map;        // depths, read with texelFetch (nearest, manual taps)
+uniform sampler2DShadow u_sun_map;  // depths: nearest, compared z <= stored by the sampler, one tap per texel
 uniform vec2 u_point_depth[2];      // light i's faces: z_clip = x z_eye + y, w_clip = -z_eye
 uniform int u_point_faces[2];       // bit f: face f (+x -x +y -y +z -z) has a map (0: none, lit)
 uniform float u_point_texel;        // per unit of distance along a face's axis
-uniform sampler2DArray u_point_maps;  // light i's face f at layer 6 i + f
+uniform sampler2DArrayShadow u_point_maps;  // light i's face f at layer 6 i + f
 uniform mat3 u_eye_to_world;        // the camera's rotation, inverted: eye -> world directions
 uniform int u_map_size;
 // PCF_RADIUS, defined with SHADOWS: (k - 1) / 2 for pcf with kernel k, 0 for filter none
 uniform float u_bias_constant;
 uniform float u_bias_slope;
 
+uniform vec3 u_sun_step;            // the sun map's clip coordinates per world unit towards the sun
+
 vec3 g_shadow_normal;  // the unit interpolated vertex normal, before any normal map (set by main)
+// Set by main from the vertex shader's shadow_position(), interpolated: both are affine in the
+// position, so the rasteriser interpolates them exactly (to rounding), and no fragment pays for
+// the matrices.
+vec3 g_sun_clip;       // the position in the sun map's clip space (orthographic: w = 1)
+vec3 g_light_d[2];     // the position less point light i's, in world directions
+
+// What the vertex shader hands on for the lookup (eye-space position P).
+void shadow_position(vec3 P, out vec3 sun_clip, out vec3 light_d[2]) {
+    sun_clip = (u_sun_matrix * vec4(P, 1.0)).xyz;
+    for (int i = 0; i < 2; ++i) light_d[i] = u_eye_to_world * (P - u_point_position[i]);
+}
 
 // tan of the angle between n and the light direction l, at most 15.97 (c floored at 1/16).
 float shadow_tan(vec3 l) {
@@ -38,12 +51,11 @@ float shadow_tan(vec3 l) {
 
 // The texel a tap at map coordinates at + (dx, dy) falls in, clamped to the map's edge: the
 // offsets are whole texels, so floor(at + d) = floor(at) + d.
-ivec2 tap_texel(ivec2 base, int dx, int dy) {
-    return clamp(base + ivec2(dx, dy), ivec2(0), ivec2(u_map_size - 1));
+vec2 tap_centre(ivec2 base, int dx, int dy) {
+    return (vec2(base + ivec2(dx, dy)) + 0.5) / float(u_map_size);
 }
 
-float sun_taps(vec4 clip) {
-    vec3 ndc = clip.xyz / clip.w;
+float sun_taps(vec3 ndc) {
     vec2 uv = 0.5 * ndc.xy + 0.5;
     float z = 0.5 * ndc.z + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
@@ -51,7 +63,7 @@ float sun_taps(vec4 clip) {
     float lit = 0.0;
     for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
         for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
-            lit += z <= texelFetch(u_sun_map, tap_texel(base, dx, dy), 0).r ? 1.0 : 0.0;
+            lit += texture(u_sun_map, vec3(tap_centre(base, dx, dy), z));
     float side = float(2 * PCF_RADIUS + 1);
     return lit / (side * side);
 }
@@ -65,16 +77,17 @@ float point_taps(vec2 xy, float m, int i, int layer) {
     float lit = 0.0;
     for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
         for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
-            lit += z <= texelFetch(u_point_maps, ivec3(tap_texel(base, dx, dy), layer), 0).r ? 1.0 : 0.0;
+            lit += texture(u_point_maps, vec4(tap_centre(base, dx, dy), float(layer), z));
     float side = float(2 * PCF_RADIUS + 1);
     return lit / (side * side);
 }
 
-// The lit fraction of eye-space point P for the sun (L: unit, towards it).
+// The lit fraction of the fragment for the sun (L: unit, towards it; P: its eye-space position,
+// which g_sun_clip already carries).
 float sun_fraction(vec3 P, vec3 L) {
     if (u_sun_texel == 0.0) return 1.0;
     float offset = u_bias_constant + u_bias_slope * u_sun_texel * shadow_tan(L);
-    return sun_taps(u_sun_matrix * vec4(P + offset * L, 1.0));
+    return sun_taps(g_sun_clip + offset * u_sun_step);
 }
 
 // The lit fraction of eye-space point P for point light i at eye-space `light` (L: unit, towards it).
@@ -83,10 +96,10 @@ float sun_fraction(vec3 P, vec3 L) {
 // that no matrix is picked per fragment.
 float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
     if (u_point_faces[i] == 0) return 1.0;
-    vec3 a = abs(u_eye_to_world * (P - light));
+    vec3 a = abs(g_light_d[i]);
     float texel = u_point_texel * max(a.x, max(a.y, a.z));
     float offset = u_bias_constant + u_bias_slope * texel * shadow_tan(L);
-    vec3 d = u_eye_to_world * (P + offset * L - light);
+    vec3 d = g_light_d[i] + offset * (u_eye_to_world * L);
     vec3 b = abs(d);
     int face;
     vec2 xy;

@@ -99,6 +99,7 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.bench.stock_pyrender import StockPyrenderScene
     from dodgeshade.config import load_config
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.package_data import bundled_config
     from dodgeshade.render.encode import FrameWriter, encode_png
@@ -133,6 +134,18 @@ def measure(platform: str, quick: bool) -> dict:
         gl_info = ours.gl_info
         stock = StockPyrenderScene(config, resources, frames["auto"][0], capacities) if size == STOCK_SIZE else None
         encoded = [ours.render(f)[0].copy() for f in frames["auto"]]
+        shadowed = None
+        if size == STOCK_SIZE:  # the default scene with shadows (configs/shadows.toml) against without
+            shadow_config = load_config(bundled_config("shadows"))
+            shadow_frames = _frames(shadow_config, resources, "auto", count, size)
+            shadowed = GLRenderer(
+                resources,
+                *size,
+                samples=samples_per_pixel,
+                platform=platform,
+                methods=FrameBuilder(shadow_config, resources, *size).methods(True),
+                capacities=capacities,
+            )
 
         def render_only(method, renderer):
             for frame in frames[method]:
@@ -158,11 +171,15 @@ def measure(platform: str, quick: bool) -> dict:
         if size == STOCK_SIZE:
             for name, encode in encoders().items():
                 cases[f"encode {name}"] = (lambda encode=encode: [encode(image) for image in encoded], count)
+        if shadowed is not None:
+            cases["render auto shadows"] = (lambda: [shadowed.render(f) for f in shadow_frames], count)
         if stock is not None:
             cases["stock pyrender"] = (lambda: [stock.render(f) for f in frames["auto"][:stock_count]], stock_count)
         key = "x".join(map(str, size))
         results[key], cpu_results[key] = _interleave(cases, rounds)
         ours.delete()
+        if shadowed is not None:
+            shadowed.delete()
         if stock is not None:
             stock.delete()  # after ours: pyrender's EGL teardown terminates the display every context shares
     folder.cleanup()
@@ -231,6 +248,28 @@ def render_table(results: dict) -> list[str]:
                     f"{e2e:.1f} ({span[f'end to end {m}']}) | {1000 / e2e:.1f} | {(1000 / e2e) / bound:.2f} | "
                     f"{min(1.0, (1000 / e2e) / cpu_bound):.2f} | {stock_cells} |"
                 )
+    return lines
+
+
+def shadow_table(results: dict) -> list[str]:
+    """The frame-rate cost of shadows (configs/shadows.toml: the default scene with [shadows] on)."""
+    import statistics
+
+    lines = [
+        "Shadows, default scene at 640x480 (configs/shadows.toml against configs/default.toml, the game's own shading,",
+        "render ms per frame: median of rounds; target: frame rate with shadows at least 0.6x of without):",
+        "",
+        "| platform | without ms | with shadows ms | frame rate with / without | CPU ms without | CPU ms with |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for platform, r in results.items():
+        ms = r.get("ms_per_frame", {}).get("x".join(map(str, STOCK_SIZE)), {})
+        cpu = r.get("cpu_ms_per_frame", {}).get("x".join(map(str, STOCK_SIZE)), {})
+        if "render auto shadows" not in ms:
+            continue
+        off, on = statistics.median(ms["render auto"]), statistics.median(ms["render auto shadows"])
+        cpu_off, cpu_on = statistics.median(cpu["render auto"]), statistics.median(cpu["render auto shadows"])
+        lines.append(f"| {platform} | {off:.1f} | {on:.1f} | {off / on:.2f} | {cpu_off:.1f} | {cpu_on:.1f} |")
     return lines
 
 

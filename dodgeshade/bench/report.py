@@ -32,7 +32,7 @@ def machine_description() -> dict:
 SECTIONS = {
     "sim": ("sim", "bench_simulation", "simulation_table"),
     "diff": ("diff", "bench_diff", "diff_table"),
-    "render": ("render", "bench_render", "render_table", "encode_table"),
+    "render": ("render", "bench_render", "render_table", "shadow_table", "encode_table"),
     "scaling": ("scaling", "bench_scaling", "scaling_table"),
     "memory": ("memory", "bench_memory", "memory_table"),
     "workers": ("workers", "bench_workers", "workers_table"),

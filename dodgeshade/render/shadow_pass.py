@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.frame.description import SHADOW_PROGRAM, Frame
-from dodgeshade.frame.shadows import ShadowMap
+from dodgeshade.frame.shadows import ShadowMap, visible_region
 
 SUN_UNIT, POINT_UNIT = 2, 3  # texture units (0 and 1 hold the normal and colour maps)
 LAYERS = 12  # two point lights, six faces each
@@ -45,7 +45,8 @@ def _depth_texture(target, size: int, layers: int = 0) -> int:
         GL.glTexParameteri(target, name, GL.GL_NEAREST)
     for name in (GL.GL_TEXTURE_WRAP_S, GL.GL_TEXTURE_WRAP_T):
         GL.glTexParameteri(target, name, GL.GL_CLAMP_TO_EDGE)
-    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_MODE, GL.GL_NONE)
+    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_MODE, GL.GL_COMPARE_REF_TO_TEXTURE)
+    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_FUNC, GL.GL_LEQUAL)
     GL.glTexParameteri(target, GL.GL_TEXTURE_MAX_LEVEL, 0)
     return texture
 
@@ -65,6 +66,22 @@ def _depth_framebuffer(texture: int, layer: int | None) -> int:
     if status != GL.GL_FRAMEBUFFER_COMPLETE:
         raise RuntimeError(f"the shadow map's framebuffer is incomplete (status 0x{int(status):x})")
     return fbo
+
+
+def _reaches_view(m: ShadowMap, region: np.ndarray, light: np.ndarray | None):
+    """A test of an instance's box corners (8, 4): can it shadow a point of the region's hull? For
+    a point light, only from inside the box around the region and the light (every segment from a
+    point in view to the light lies in it); for the sun, only from no farther from the sun than the
+    region's farthest point. Conservative, as the frustum test."""
+    if len(region) == 0:
+        return lambda corners: False
+    if light is None:
+        towards = m.view[2, :3]  # the sun's view looks down -z: larger z is nearer the sun
+        deepest = float((region @ towards).min())
+        return lambda corners: float((corners[:, :3] @ towards).max()) >= deepest - 1e-6
+    lo = np.minimum(region.min(axis=0), light) - 1e-6
+    hi = np.maximum(region.max(axis=0), light) + 1e-6
+    return lambda corners: bool((corners[:, :3].max(axis=0) >= lo).all() and (corners[:, :3].min(axis=0) <= hi).all())
 
 
 def clip_matrix(m: ShadowMap) -> np.ndarray:
@@ -101,24 +118,24 @@ class ShadowPass:
         self.point_fbos = [_depth_framebuffer(self.point_texture, layer) for layer in range(LAYERS)]
         self.size = size
 
-    def _casters(self, frame: Frame) -> list[tuple[object, np.ndarray, np.ndarray]]:
-        """(draw, its world model matrices as the shader reads them, (n, 8, 4) the world corners of
-        each instance's box) for each casting draw."""
-        out = []
-        for draw in frame.draws:
-            if not draw.casts_shadow:
-                continue
-            lo, hi = (np.array(v) for v in self.bounds[draw.mesh])
-            if draw.wobble > 0.0:  # the wobble sways a vertex by up to amplitude * its height in x and z
-                sway = draw.wobble * max(abs(lo[1]), abs(hi[1]))
-                lo, hi = lo - [sway, 0.0, sway], hi + [sway, 0.0, sway]
-            local = np.array(
-                [[(lo, hi)[k & 1][0], (lo, hi)[k >> 1 & 1][1], (lo, hi)[k >> 2 & 1][2], 1.0] for k in range(8)]
-            )
-            corners = np.einsum("nij,kj->nki", draw.models, local)
-            matrices = np.ascontiguousarray(draw.models.transpose(0, 2, 1), dtype=np.float32)
-            out.append((draw, matrices, corners))
-        return out
+    def _corners(self, draw) -> np.ndarray:
+        """(n, 8, 4): the world corners of each instance's box (the mesh's box, the wobble's reach added)."""
+        lo, hi = (np.array(v) for v in self.bounds[draw.mesh])
+        if draw.wobble > 0.0:  # the wobble sways a vertex by up to amplitude * its height in x and z
+            sway = draw.wobble * max(abs(lo[1]), abs(hi[1]))
+            lo, hi = lo - [sway, 0.0, sway], hi + [sway, 0.0, sway]
+        local = np.array(
+            [[(lo, hi)[k & 1][0], (lo, hi)[k >> 1 & 1][1], (lo, hi)[k >> 2 & 1][2], 1.0] for k in range(8)]
+        )
+        return np.einsum("nij,kj->nki", draw.models, local)
+
+    def _reach(self, frame: Frame, boxes: list[np.ndarray]) -> np.ndarray:
+        """The vertices (m, 3) of the part of the arena in view, as the frame builder fits the maps
+        to it: the camera's frustum clipped to the box around every lit draw."""
+        points = np.concatenate([b.reshape(-1, 4)[:, :3] for b in boxes])
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        box = (tuple(float(v) for v in lo), tuple(float(v) for v in hi))
+        return np.array(visible_region(frame.view, frame.projection, box)).reshape(-1, 3)
 
     def render(self, frame: Frame) -> ShadowStats:
         """Draw this frame's maps (the colour pass's framebuffer and culling are restored by the caller)."""
@@ -126,32 +143,43 @@ class ShadowPass:
 
         shadows = frame.shadows
         stats = ShadowStats()
-        maps = [(None, shadows.directional)] if shadows.directional is not None else []  # (layer, map)
+        maps = [(None, shadows.directional, None)] if shadows.directional is not None else []  # (layer, map, light)
         for i, faces in enumerate(shadows.points):
-            maps += [(6 * i + f, face) for f, face in enumerate(faces or ()) if face is not None]
+            light = np.array(frame.points[i].position)
+            maps += [(6 * i + f, face, light) for f, face in enumerate(faces or ()) if face is not None]
         if not maps:
             return stats
         size = shadows.settings.map_size
         if size != self.size:
             self._allocate(size)
-        maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m) for layer, m in maps]
-        casters = self._casters(frame)
+        maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m, light) for layer, m, light in maps]
+        lit = [d for d in frame.draws if d.method != "unlit" or d.casts_shadow]
+        corners = {id(d): self._corners(d) for d in lit}
+        region = self._reach(frame, list(corners.values()))
+        casters = [
+            (d, np.ascontiguousarray(d.models.transpose(0, 2, 1), dtype=np.float32), corners[id(d)])
+            for d in lit
+            if d.casts_shadow
+        ]
         GL.glUseProgram(self.program.handle)
         GL.glDisable(GL.GL_CULL_FACE)
         GL.glViewport(0, 0, size, size)
         if "u_wobble_phase" in self.program.locations:
             self.program.set("u_wobble_phase", float(frame.wobble_phase))
         uploaded = {}  # draw index -> the instances its buffer holds now
-        for fbo, m in maps:
+        for fbo, m, light in maps:
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
             GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
             clip = clip_matrix(m)
             self.program.set("u_light_matrix", clip)
             stats.maps += 1
+            reaches = _reaches_view(m, region, light)
             for index, (draw, matrices, corners) in enumerate(casters):
                 # Object -> world into the caster's instance buffer (the colour pass writes its own
                 # object -> eye there afterwards), only the instances whose box reaches the map.
-                keep = tuple(k for k in range(len(corners)) if not outside_frustum(clip, corners[k]))
+                keep = tuple(
+                    k for k in range(len(corners)) if reaches(corners[k]) and not outside_frustum(clip, corners[k])
+                )
                 stats.culled += len(corners) - len(keep)
                 if not keep:
                     continue
@@ -187,8 +215,11 @@ class ShadowPass:
                     depth[i] = face.projection[2, 2], face.projection[2, 3]
                     faces[i] |= 1 << f
         texel = next((face.texel_world for light in shadows.points for face in (light or ()) if face is not None), 0.0)
+        sun_matrix = clip_matrix(sun) @ eye_to_world if sun is not None else np.eye(4)
+        towards = frame.view[:3, :3] @ np.asarray(frame.directional.direction)  # eye space
         return {
-            "u_sun_matrix": clip_matrix(sun) @ eye_to_world if sun is not None else np.eye(4),
+            "u_sun_matrix": sun_matrix,
+            "u_sun_step": sun_matrix[:3, :3] @ towards,
             "u_sun_texel": float(sun.texel_world) if sun is not None else 0.0,
             "u_sun_map": SUN_UNIT,
             "u_point_depth": depth,
