@@ -28,14 +28,14 @@ def test_shadows_are_off_by_default_and_typed():
     s = config_with("").shadows
     assert isinstance(s, ShadowSettings)
     assert s.enabled is False
-    assert (s.map_size, s.filter, s.pcf_kernel) == (512, "pcf", 3)
+    assert (s.map_size, s.filter, s.pcf_kernel) == (512, "none", 3)
     assert s.casters == frozenset({"walls", "player", "enemies"})  # items only when named
 
 
 def test_every_key_is_read():
-    text = 'enabled = true\nmap_size = 64\nfilter = "none"\npcf_kernel = 5\nbias_constant = 0.5\nbias_slope = 2\ncasters = ["items"]'
+    text = 'enabled = true\nmap_size = 64\nfilter = "pcf"\npcf_kernel = 5\nbias_constant = 0.5\nbias_slope = 2\ncasters = ["items"]'
     s = config_with(text).shadows
-    assert s == ShadowSettings(True, 64, "none", 5, 0.5, 2.0, frozenset({"items"}))
+    assert s == ShadowSettings(True, 64, "pcf", 5, 0.5, 2.0, frozenset({"items"}))
 
 
 @pytest.mark.parametrize(
@@ -48,6 +48,7 @@ def test_every_key_is_read():
         ("bias_constant = -0.1", "at least 0"),
         ("bias_slope = 17", "at most 16"),
         ('filter = "pcf3"', 'Did you mean "pcf"'),
+        ('filter = "nearest"', '"none", "pcf"'),
         ("enabled = 1", "true or false"),
     ],
 )

@@ -58,12 +58,12 @@ def test_shadows_off_compile_no_shadow_program_and_run_no_pass():
 
 
 def test_shadows_on_compile_the_shadowed_programs_once_and_draw_the_maps():
-    config, builder, renderer = game_renderer(True, map_size=128)
+    config, builder, renderer = game_renderer(True, map_size=128, filter="pcf", pcf_kernel=5)
     try:
-        assert set(renderer.programs.programs) == {
-            "phong+shadows3",
-            "normalmap+shadows3",
-            "flat+shadows3",
+        assert set(renderer.programs.programs) == {  # the kernel is compiled in: 5 x 5 taps
+            "phong+shadows5",
+            "normalmap+shadows5",
+            "flat+shadows5",
             "unlit",
             SHADOW_PROGRAM,
         }
@@ -78,13 +78,15 @@ def test_shadows_on_compile_the_shadowed_programs_once_and_draw_the_maps():
         renderer.delete()
 
 
-@pytest.mark.parametrize("shading", ["phong", "normalmap", "flat"])
-def test_shadows_only_take_light_away_and_leave_some_of_it(shading):
+@pytest.mark.parametrize(
+    "shading, filter", [("phong", "none"), ("normalmap", "none"), ("flat", "none"), ("phong", "pcf")]
+)
+def test_shadows_only_take_light_away_and_leave_some_of_it(shading, filter):
     """Against the same frame unshadowed: no pixel brighter (a count of rounding aside), some much
-    darker, most about the same; every lit method."""
+    darker, most about the same; every lit method, and the PCF kernel."""
     images = []
     for enabled in (False, True):
-        config, builder, renderer = game_renderer(enabled, shading, map_size=256)
+        config, builder, renderer = game_renderer(enabled, shading, map_size=256, filter=filter)
         try:
             images.append(renderer.render(builder.describe(state_after(config, 100), 0))[0].astype(int))
         finally:

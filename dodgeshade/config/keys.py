@@ -279,7 +279,12 @@ SHADOWS = Table(
             MAX_SHADOW_MAP_SIZE,
             "texels per side of the sun's map and of each of a point light's six cube faces",
         ),
-        "filter": Choice("pcf", SHADOW_FILTERS, "none: one nearest tap; pcf: the mean of pcf_kernel^2 nearest taps"),
+        "filter": Choice(
+            "none",
+            SHADOW_FILTERS,
+            "none: one nearest tap (hard edges); pcf: the mean of pcf_kernel^2 nearest taps (softer, and on llvmpipe "
+            "about 1.5x the frame time of none with kernel 3)",
+        ),
         "pcf_kernel": Int(3, 1, 9, "pcf: taps per side of the square kernel, one texel apart", odd=True),
         "bias_constant": Float(0.02, 0.0, 1.0, "a receiver is looked up this far towards the light, world units"),
         "bias_slope": Float(
