@@ -6,33 +6,51 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare_shadows
+from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare_shadows, metrics
 from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
 from dodgeshade.reference.render import ReferenceRenderer
 
 SCENE = SceneSpec(str(ROOT / "configs/default.toml"), str(ROOT / "tests/golden/inputs/default.inputs"), "0:120:80")
-SHADOWS = {"shadows": {"enabled": True}}
+# The config's defaults (filter none since the GL branch measured its frame rate), and PCF 3.
+SHADOWS = {"none": {"shadows": {"enabled": True}}, "pcf": {"shadows": {"enabled": True, "filter": "pcf"}}}
+# A shadow-edge pixel may see one tap compare the other way in GL's float32: the whole of a
+# light's term with no filter, 1/9 of it with PCF 3. Measured (Mesa 22.3.6): no filter, up to 5
+# counts on 10% of the shadow-edge pixels (all where the sun's term is weak: surfaces edge-on to
+# it, whose comparisons are near ties); PCF 3, up to 2 counts on 0.4%.
+SHADOW_EDGE = {"none": (6, 0.15), "pcf": (2, 0.01)}
 
 
-@pytest.mark.parametrize("shading, samples", [("auto", 1), ("auto", 4), ("phong", 4), ("normalmap", 1), ("flat", 4)])
-def test_gl_shadows_meet_the_target_against_the_imitating_reference(shading, samples):
-    frames, resources, capacities = scene_frames(SCENE, shading, "exact", overrides=SHADOWS)
+@pytest.mark.parametrize(
+    "shading, samples, filter",
+    [
+        ("auto", 1, "none"),
+        ("auto", 4, "none"),
+        ("phong", 4, "none"),
+        ("flat", 4, "none"),
+        ("auto", 1, "pcf"),
+        ("normalmap", 4, "pcf"),
+    ],
+)
+def test_gl_shadows_meet_the_target_against_the_imitating_reference(shading, samples, filter):
+    frames, resources, capacities = scene_frames(SCENE, shading, "exact", overrides=SHADOWS[filter])
     assert [f.index for f in frames] == [0, 80] and all(f.shadows is not None for f in frames)
+    assert frames[0].shadows.settings.filter == filter
     gl = GL().renderer(resources, 160, 120, samples, "classic", capacities, frames[0].shadows.settings)
     reference = ReferenceRenderer(resources, samples, shadows="imitate")
+    worst, share = SHADOW_EDGE[filter]
     try:
         for frame in frames:
             image = gl.render(frame)[0].copy()
             ref = reference.render(frame)
             assert (ref.lit < 1.0).any(axis=-1).mean() > 0.1, "a shadowed frame with hardly a shadow"
             c = compare_shadows(image, ref.color, ref.edges, ref.shadow_edges)
-            where = f"{shading}, frame {frame.index}, {samples} sample(s)"
+            where = f"{shading}, {filter}, frame {frame.index}, {samples} sample(s)"
             assert c.interior.pixels > 0.5 * 160 * 120, where
             assert c.interior.meets_target, (where, c.interior)
-            # Measured (Mesa 22.3.6): shadow-edge pixels at most 2 counts, 0.4% over 1 (normal-mapped
-            # frame 0, where a PCF tap's float32 comparison flips); silhouettes at most 1 count.
-            assert c.shadow_edge.max_error <= 2 and c.shadow_edge.over_1 <= 0.01, (where, c.shadow_edge)
-            assert 1.0 - c.silhouette.over_1 >= TARGET_WITHIN_1, (where, c.silhouette)
+            assert c.shadow_edge.max_error <= worst and c.shadow_edge.over_1 <= share, (where, c.shadow_edge)
+            # Silhouettes as without shadows, but for those that are shadow edges too (held as those).
+            plain = metrics(image, ref.color, ref.edges & ~ref.shadow_edges)
+            assert 1.0 - plain.over_1 >= TARGET_WITHIN_1 and c.silhouette.max_error <= worst, (where, c.silhouette)
             assert np.isfinite(ref.exact).all()
     finally:
         gl.delete()
