@@ -172,7 +172,7 @@ def measure(platform: str, quick: bool) -> dict:
             for name, encode in encoders().items():
                 cases[f"encode {name}"] = (lambda encode=encode: [encode(image) for image in encoded], count)
         if shadowed is not None:
-            cases["render auto shadows"] = (lambda: [shadowed.render(f) for f in shadow_frames], count)
+            cases["shadows render auto"] = (lambda: [shadowed.render(f) for f in shadow_frames], count)
         if stock is not None:
             cases["stock pyrender"] = (lambda: [stock.render(f) for f in frames["auto"][:stock_count]], stock_count)
         key = "x".join(map(str, size))
@@ -265,10 +265,10 @@ def shadow_table(results: dict) -> list[str]:
     for platform, r in results.items():
         ms = r.get("ms_per_frame", {}).get("x".join(map(str, STOCK_SIZE)), {})
         cpu = r.get("cpu_ms_per_frame", {}).get("x".join(map(str, STOCK_SIZE)), {})
-        if "render auto shadows" not in ms:
+        if "shadows render auto" not in ms:
             continue
-        off, on = statistics.median(ms["render auto"]), statistics.median(ms["render auto shadows"])
-        cpu_off, cpu_on = statistics.median(cpu["render auto"]), statistics.median(cpu["render auto shadows"])
+        off, on = statistics.median(ms["render auto"]), statistics.median(ms["shadows render auto"])
+        cpu_off, cpu_on = statistics.median(cpu["render auto"]), statistics.median(cpu["shadows render auto"])
         lines.append(f"| {platform} | {off:.1f} | {on:.1f} | {off / on:.2f} | {cpu_off:.1f} | {cpu_on:.1f} |")
     return lines
 

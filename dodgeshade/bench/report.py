@@ -61,6 +61,13 @@ def targets_table(result: dict) -> list[str]:
             f"{worst_raw:.2f}x",
             worst_raw <= 1.5,
         )
+        if "shadows render auto" in med:
+            ratio = med["render auto"] / med["shadows render auto"]
+            row(
+                f"{gl_platform}: frame rate with shadows at least 0.6x of without (default scene, 640x480)",
+                f"{ratio:.2f}x",
+                ratio >= 0.6,
+            )
         if "stock pyrender" in med:
             need = 5.0 if gl_platform == "osmesa" else 3.0
             least = min(med["stock pyrender"] / med[f"render {m}"] for m in methods)

@@ -2,11 +2,13 @@
 and the uniforms with which the shadowed programs look them up.
 
 The sun's map is a 2D depth texture; the point lights' cube faces are the layers 6 i + f of one
-2D array texture (an ordinary 2D map per face, not a GL cube texture). Both are 32-bit float
-depths, read by texelFetch only (nearest, the taps counted in the shader), so no sampler
-filtering or depth comparison of the driver's takes part. A map is drawn with culling off (both
-faces cast), and only with the casters whose box reaches into its frustum; a face the builder
-left out (None) is neither drawn nor read.
+2D array texture (an ordinary 2D map per face, not a GL cube texture). Both hold 32-bit float
+depths and are read one texel per tap, at texel centres (nearest) computed in the shader and
+clamped to the map, compared z <= stored by the sampler: no filtering of the driver's takes
+part. A map is drawn with culling off (both faces cast), and only with the caster instances
+that can reach it and what the camera sees; a face the builder left out (None) is neither
+drawn nor read. (One atlas texture for all 13 maps, tried to spare llvmpipe a flush per map,
+made the pass slower, not faster.)
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ class ShadowStats:
     maps: int = 0  # maps drawn this frame
     calls: int = 0
     triangles: int = 0
-    culled: int = 0  # caster instances left out of a map: their box misses its frustum
+    culled: int = 0  # caster instances left out of a map: they cannot reach it, or what is in view
 
 
 def _depth_texture(target, size: int, layers: int = 0) -> int:
@@ -68,33 +70,33 @@ def _depth_framebuffer(texture: int, layer: int | None) -> int:
     return fbo
 
 
-def _reaches_view(m: ShadowMap, region: np.ndarray, light: np.ndarray | None):
-    """A test of an instance's box corners (8, 4): can it shadow a point of the region's hull? For
-    a point light, only from inside the box around the region and the light (every segment from a
-    point in view to the light lies in it); for the sun, only from no farther from the sun than the
-    region's farthest point. Conservative, as the frustum test."""
-    if len(region) == 0:
-        return lambda corners: False
-    if light is None:
-        towards = m.view[2, :3]  # the sun's view looks down -z: larger z is nearer the sun
-        deepest = float((region @ towards).min())
-        return lambda corners: float((corners[:, :3] @ towards).max()) >= deepest - 1e-6
-    lo = np.minimum(region.min(axis=0), light) - 1e-6
-    hi = np.maximum(region.max(axis=0), light) + 1e-6
-    return lambda corners: bool((corners[:, :3].max(axis=0) >= lo).all() and (corners[:, :3].min(axis=0) <= hi).all())
-
-
 def clip_matrix(m: ShadowMap) -> np.ndarray:
     """World -> the map's clip space, float64."""
     return m.projection @ m.view
 
 
-def outside_frustum(clip: np.ndarray, corners: np.ndarray) -> bool:
-    """Whether the box with these world corners (8, 4) lies wholly beyond one plane of the clip
-    volume of `clip` (a separating plane, so conservative: a box it keeps may still miss)."""
+def in_frustum(clip: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """Per box (corners (n, 8, 4), world): false where the box lies wholly beyond one plane of the
+    clip volume of `clip` (a separating plane, so conservative: a box it keeps may still miss)."""
     c = corners @ clip.T
-    x, y, z, w = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
-    return bool((x > w).all() or (x < -w).all() or (y > w).all() or (y < -w).all() or (z > w).all() or (z < -w).all())
+    x, y, z, w = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+    outside = ((x > w).all(-1) | (x < -w).all(-1)) | ((y > w).all(-1) | (y < -w).all(-1))
+    outside |= (z > w).all(-1) | (z < -w).all(-1)
+    return ~outside
+
+
+def reaches_view(m: ShadowMap, region: np.ndarray, light: np.ndarray | None, corners: np.ndarray) -> np.ndarray:
+    """Per box (corners (n, 8, 4), world): can it shadow a point of the region's hull? For a point
+    light, only from inside the box around the region and the light (every segment from a point in
+    view to the light lies in it); for the sun, only from no farther from the sun than the region's
+    farthest point. Conservative, as in_frustum."""
+    points = corners[..., :3]
+    if light is None:
+        towards = m.view[2, :3]  # the sun's view looks down -z: larger z is nearer the sun
+        return (points @ towards).max(axis=-1) >= float((region @ towards).min()) - 1e-6
+    lo = np.minimum(region.min(axis=0), light) - 1e-6
+    hi = np.maximum(region.max(axis=0), light) + 1e-6
+    return (points.max(axis=-2) >= lo).all(axis=-1) & (points.min(axis=-2) <= hi).all(axis=-1)
 
 
 class ShadowPass:
@@ -156,6 +158,8 @@ class ShadowPass:
         lit = [d for d in frame.draws if d.method != "unlit" or d.casts_shadow]
         corners = {id(d): self._corners(d) for d in lit}
         region = self._reach(frame, list(corners.values()))
+        if len(region) == 0:
+            return stats  # nothing in view: no lookup reads a map
         casters = [
             (d, np.ascontiguousarray(d.models.transpose(0, 2, 1), dtype=np.float32), corners[id(d)])
             for d in lit
@@ -173,21 +177,19 @@ class ShadowPass:
             clip = clip_matrix(m)
             self.program.set("u_light_matrix", clip)
             stats.maps += 1
-            reaches = _reaches_view(m, region, light)
             for index, (draw, matrices, corners) in enumerate(casters):
                 # Object -> world into the caster's instance buffer (the colour pass writes its own
                 # object -> eye there afterwards), only the instances whose box reaches the map.
-                keep = tuple(
-                    k for k in range(len(corners)) if reaches(corners[k]) and not outside_frustum(clip, corners[k])
-                )
-                stats.culled += len(corners) - len(keep)
-                if not keep:
+                chosen = np.flatnonzero(in_frustum(clip, corners) & reaches_view(m, region, light, corners))
+                stats.culled += len(corners) - len(chosen)
+                if not len(chosen):
                     continue
+                keep = tuple(chosen.tolist())
                 if uploaded.get(index) != keep:
-                    chosen = matrices if len(keep) == len(matrices) else np.ascontiguousarray(matrices[list(keep)])
+                    data = matrices if len(keep) == len(matrices) else np.ascontiguousarray(matrices[chosen])
                     for gpu in self.meshes[draw.mesh, False]:
                         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
-                        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, chosen.nbytes, chosen)
+                        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
                     uploaded[index] = keep
                 if "u_wobble" in self.program.locations:
                     self.program.set("u_wobble", float(draw.wobble))
