@@ -288,7 +288,11 @@ SHADOWS = Table(
         "pcf_kernel": Int(3, 1, 9, "pcf: taps per side of the square kernel, one texel apart", odd=True),
         "bias_constant": Float(0.02, 0.0, 1.0, "a receiver is looked up this far towards the light, world units"),
         "bias_slope": Float(
-            1.5, 0.0, 16.0, "and this many texels more, times the tangent of the angle between its normal and the light"
+            3.0,
+            0.0,
+            16.0,
+            "and this many texels more, times the tangent of the angle between its normal and the light (with pcf, "
+            "a tap k texels off needs about k + 1/2 of them: less leaves acne; docs/shadows.md, Study)",
         ),
         "casters": ChoiceList(
             ("walls", "player", "enemies"),
