@@ -15,9 +15,9 @@ SCENE = SceneSpec(str(ROOT / "configs/default.toml"), str(ROOT / "tests/golden/i
 SHADOWS = {"none": {"shadows": {"enabled": True}}, "pcf": {"shadows": {"enabled": True, "filter": "pcf"}}}
 # A shadow-edge pixel may see one tap compare the other way in GL's float32: the whole of a
 # light's term with no filter, 1/9 of it with PCF 3. Measured (Mesa 22.3.6): no filter, up to 5
-# counts on 10% of the shadow-edge pixels (all where the sun's term is weak: surfaces edge-on to
-# it, whose comparisons are near ties); PCF 3, up to 2 counts on 0.4%.
-SHADOW_EDGE = {"none": (6, 0.15), "pcf": (2, 0.01)}
+# counts on 2.5% of the shadow-edge pixels (6% in frame 0), where the sun's term is weak
+# (surfaces nearly edge-on to it, whose comparisons are near ties); PCF 3, 2 counts on 0.13%.
+SHADOW_EDGE = {"none": (6, 0.08), "pcf": (2, 0.01)}
 
 
 @pytest.mark.parametrize(
