@@ -58,7 +58,7 @@ def acne(name: str) -> tuple[float, float]:
 
 def test_grazing_sun_acne_shows_without_bias_and_fades_below_two_counts_with_the_default():
     # Measured: no bias, 49% of the lit pixels self-shadowed, up to 46 counts; the default bias
-    # (0.02 + 1.5 texels x tan, tan capped at 16) still dims 58% of them, by at most 1.3 counts,
+    # (0.02 + 3 texels x tan, tan capped at 16) still dims 15% of them, by at most 1.3 counts,
     # since N.L is 0.03 there.
     share, worst = acne("shadows: sun 1.5 degrees, filter none, no bias")
     assert share > 0.3 and worst > 10.0

@@ -208,7 +208,7 @@ def window_ray(frame_: Frame, px: float, py: float) -> tuple[np.ndarray, np.ndar
 # to a box the caller names (the game's frames fit theirs to the arena in view).
 
 
-def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.02, bias_slope=1.5, casters=None):
+def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.02, bias_slope=3.0, casters=None):
     from dodgeshade.frame.shadows import CASTER_KINDS, ShadowSettings
 
     return ShadowSettings(
