@@ -13,7 +13,20 @@ import math
 from hypothesis import strategies as st
 
 from dodgeshade.config.keys import SCENE
-from dodgeshade.config.schema import Cell, Choice, Float, Int, Optional, Str, Table, TableList, TableMap, Vec
+from dodgeshade.config.schema import (
+    Bool,
+    Cell,
+    Choice,
+    ChoiceList,
+    Float,
+    Int,
+    Optional,
+    Str,
+    Table,
+    TableList,
+    TableMap,
+    Vec,
+)
 
 MESHES = ("player.obj", "enemy.obj", "item.obj", "star.obj")
 NORMAL_MAPS = ("", "brick_normal.png", "stone_normal.png")
@@ -48,7 +61,10 @@ def ints_of(spec: Int) -> st.SearchStrategy[int]:
     # Ranges that only guard the machine (ticks up to 10^8, sizes up to 8192) are drawn
     # mostly near their small end: a run is a few hundred ticks at 64 x 48 anyway.
     small = st.integers(spec.lo, min(spec.hi, spec.lo + 64))
-    return st.one_of(st.sampled_from(specials), small, st.integers(spec.lo, spec.hi))
+    drawn = st.one_of(st.sampled_from(specials), small, st.integers(spec.lo, spec.hi))
+    if spec.odd:  # an even value is refused: draw the odd one at or below it (lo is odd)
+        return drawn.map(lambda v: v if v % 2 else max(spec.lo, v - 1))
+    return drawn
 
 
 def vec_of(spec: Vec) -> st.SearchStrategy[list[float]]:
@@ -80,6 +96,10 @@ def value_of(spec, key: str, arena: st.SearchStrategy | None):
         return vec_of(spec)
     if isinstance(spec, Choice):
         return st.sampled_from(spec.options)
+    if isinstance(spec, Bool):
+        return st.booleans()
+    if isinstance(spec, ChoiceList):
+        return st.lists(st.sampled_from(spec.options), unique=True)
     if isinstance(spec, Str):
         if key == "arena.map":
             return arena
@@ -87,6 +107,8 @@ def value_of(spec, key: str, arena: st.SearchStrategy | None):
     if isinstance(spec, Cell):
         return st.lists(st.integers(1, MAX_COLUMNS), min_size=2, max_size=2)
     if isinstance(spec, Table):
+        if key in UNDRAWN:
+            return None
         return table_of(spec, key, arena)
     if isinstance(spec, TableList):
         return st.lists(table_of(spec.item, key, arena), max_size=3)
@@ -109,6 +131,9 @@ def table_of(spec: Table, key: str, arena) -> st.SearchStrategy[dict]:
 
 
 REQUIRED = {"": ("arena",), "arena": ("map",)}
+# Tables left at their defaults: [shadows] until the float64 reference shadows too (issue 18's
+# reference branch), since the search holds every drawn config to GL against the reference.
+UNDRAWN = {"shadows"}
 
 
 @st.composite
