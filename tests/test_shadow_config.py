@@ -33,7 +33,10 @@ def test_shadows_are_off_by_default_and_typed():
 
 
 def test_every_key_is_read():
-    text = 'enabled = true\nmap_size = 64\nfilter = "pcf"\npcf_kernel = 5\nbias_constant = 0.5\nbias_slope = 2\ncasters = ["items"]'
+    text = (
+        'enabled = true\nmap_size = 64\nfilter = "pcf"\npcf_kernel = 5\n'
+        'bias_constant = 0.5\nbias_slope = 2\ncasters = ["items"]'
+    )
     s = config_with(text).shadows
     assert s == ShadowSettings(True, 64, "pcf", 5, 0.5, 2.0, frozenset({"items"}))
 

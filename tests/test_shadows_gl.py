@@ -156,3 +156,12 @@ def test_the_party_wobble_moves_the_shadow_of_a_caster_out_of_view():
     assert (swaying[0] < still[0].max() * 0.6).any(), "the shadow is in view"
     moved = np.abs(swaying[0] - swaying[1]) > 60
     assert moved.sum() > 20, "the wobble did not move the shadow"
+
+
+def test_the_seed_lighting_model_and_every_kernel_compile_with_shadows():
+    keys = ("phong:seed+shadows1", "normalmap:seed+shadows3", "flat:seed+shadows5", "phong+shadows9", SHADOW_PROGRAM)
+    renderer = g.renderer(g.resources({"quad": g.quad()}), methods=keys)
+    try:
+        assert set(renderer.programs.programs) == set(keys) and renderer.shadow_pass is not None
+    finally:
+        renderer.delete()

@@ -131,9 +131,7 @@ class Program:
         self.uploads += 1
         if isinstance(value, (bool, int, np.integer)) and not isinstance(value, float):
             GL.glUniform1i(loc, int(value))
-        elif (
-            isinstance(value, np.ndarray) and value.dtype == np.int32
-        ):  # an int uniform array (numbers given as ints are floats)
+        elif isinstance(value, np.ndarray) and value.dtype == np.int32:  # int arrays of other widths are floats
             GL.glUniform1iv(loc, value.size, np.ascontiguousarray(value, dtype=np.int32))
         elif isinstance(value, (float, np.floating)):
             GL.glUniform1f(loc, float(value))
