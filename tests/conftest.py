@@ -53,6 +53,8 @@ def configs():
 # name, so that test files carry no marker lines. The fast loop is `scripts/dev quick`:
 # pytest -m "not slow and not x11" (docs/testing.md).
 GL_MODULES = {
+    "test_shadow_accuracy",
+    "test_shadow_hardcases",
     "test_camera",
     "test_config_search",
     "test_distributed",
@@ -69,6 +71,7 @@ GL_MODULES = {
     "test_render_run",
     "test_render_shading",
     "test_render_culling",
+    "test_shadows_gl",
     "test_watching",
 }
 GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}
@@ -102,6 +105,8 @@ SLOW_MODULES = {
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 # "module::test" of slow tests in otherwise quick modules (child processes, a browser).
 SLOW_TESTS = {
+    "test_shadow_reference_cli::test_reference_shadows_in_both_modes_and_the_manifest_says_which",
+    "test_shadow_accuracy::test_gl_shadows_meet_the_target_against_the_imitating_reference",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",
     "test_determinism::test_a_different_seed_gives_a_different_log",
@@ -109,6 +114,7 @@ SLOW_TESTS = {
     "test_diff_report::test_the_report_opens_in_chromium_and_shows_the_failing_frame",
     "test_pyrender_bridge::test_egl_platform_attributes_the_bridge_overrides",
     "test_render_culling::test_culled_frames_are_the_naive_frames_byte_for_byte",
+    "test_render_culling::test_culling_the_colour_pass_leaves_the_shadow_maps_whole",
     "test_scripts::test_verify_command_exit_codes",
 }
 

@@ -9,23 +9,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from dodgeshade.bench.culling import NAIVE_CHUNK, scene_frames
-from dodgeshade.frame.scene import instance_capacities
-from dodgeshade.render.gl_renderer import GLRenderer
+from dodgeshade.bench.culling import NAIVE_CHUNK, _renderer, scene_frames
 
 SIZE = (320, 240)
 
 
 def renderer(config, resources, culling, nearest_first=False):
-    r = GLRenderer(
-        resources,
-        *SIZE,
-        samples=config.render.samples,
-        platform="osmesa",
-        methods={"phong", "normalmap", "unlit"},
-        capacities=instance_capacities(config, resources),
-    )
-    r.culling, r.nearest_first = culling, nearest_first
+    r = _renderer(config, resources, "osmesa", culling, SIZE)
+    r.nearest_first = nearest_first
     return r
 
 
@@ -57,6 +48,11 @@ def check_culled_against_naive(scene, camera, count, nearest_first=False):
 
 def test_culled_frames_are_the_naive_frames_in_the_follow_camera():
     check_culled_against_naive("default", "follow", 1)
+
+
+def test_culling_the_colour_pass_leaves_the_shadow_maps_whole():
+    """The shadow maps draw every caster from the same index buffers the colour pass culls."""
+    check_culled_against_naive("shadows", "first", 4)
 
 
 @pytest.mark.parametrize("scene", ["default", "crowded"])

@@ -202,3 +202,64 @@ def window_ray(frame_: Frame, px: float, py: float) -> tuple[np.ndarray, np.ndar
     near, far = near[:3] / near[3], far[:3] / far[3]
     direction = far - near
     return near, direction / np.linalg.norm(direction)
+
+
+# Shadow maps for hand-made frames, by the frame builder's own maths (frame/shadows.py), fitted
+# to a box the caller names (the game's frames fit theirs to the arena in view).
+
+
+def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.02, bias_slope=3.0, casters=None):
+    from dodgeshade.frame.shadows import CASTER_KINDS, ShadowSettings
+
+    return ShadowSettings(
+        True, map_size, filter, pcf_kernel, bias_constant, bias_slope, frozenset(casters or CASTER_KINDS)
+    )
+
+
+def with_shadows(frame_: Frame, lo, hi, settings=None, casters=None) -> Frame:
+    """The frame with every lit draw casting (or those whose mesh is in `casters`) and maps for
+    its lights that are not black: the sun's and each point light's cube, seeing the box [lo, hi]."""
+    from dataclasses import replace
+
+    from dodgeshade.frame.shadows import FrameShadows, box_corners, point_maps, sun_map
+
+    settings = settings or shadow_settings()
+    draws = tuple(
+        replace(d, casts_shadow=casters is None or d.mesh in casters) if d.method != "unlit" else d
+        for d in frame_.draws
+    )
+    box = (tuple(float(x) for x in lo), tuple(float(x) for x in hi))
+    region, size = box_corners(box), settings.map_size
+    sun = frame_.directional
+    directional = sun_map(tuple(sun.direction), region, box, size) if max(sun.color) > 0 else None
+    points = tuple(
+        point_maps(tuple(float(x) for x in p.position), region, [box], size) if max(p.color) > 0 else None
+        for p in frame_.points
+    )
+    return replace(frame_, draws=draws, shadows=FrameShadows(settings, directional, points))
+
+
+def box(name: str, lo, hi) -> MeshData:
+    """An axis-aligned box, four vertices per face with its outward normal, counter-clockwise
+    seen from outside."""
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    positions, normals, uvs, indices = [], [], [], []
+    for axis in range(3):
+        for side in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[axis] = side
+            u_axis, v_axis = (axis + 1) % 3, (axis + 2) % 3
+            corners = []
+            for a, b in ((0, 0), (1, 0), (1, 1), (0, 1)):
+                p = np.where(n > 0, hi, lo).astype(np.float64)
+                p[u_axis] = (lo, hi)[a][u_axis]
+                p[v_axis] = (lo, hi)[b][v_axis]
+                corners.append(p)
+            first = len(positions)
+            positions += corners
+            normals += [n] * 4
+            uvs += [(0, 0), (1, 0), (1, 1), (0, 1)]
+            e = np.cross(corners[1] - corners[0], corners[2] - corners[0])
+            quad = [(0, 1, 2), (0, 2, 3)] if np.dot(e, n) > 0 else [(0, 2, 1), (0, 3, 2)]
+            indices += [tuple(first + i for i in t) for t in quad]
+    return mesh(name, positions, normals, uvs, indices)

@@ -129,16 +129,18 @@ class SampleCounter:
         return samples, covered
 
 
-def _renderer(config, resources, platform, culling: bool):
+def _renderer(config, resources, platform, culling: bool, size=SIZE):
+    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.frame.scene import instance_capacities
     from dodgeshade.render.gl_renderer import GLRenderer
 
     renderer = GLRenderer(
         resources,
-        *SIZE,
+        *size,
         samples=config.render.samples,
         platform=platform,
-        methods={"phong", "normalmap", "unlit", "flat"},
+        # every method, and the shadow program where the config casts shadows
+        methods={"phong", "normalmap", "unlit", "flat"} | FrameBuilder(config, resources, *size).methods(True),
         capacities=instance_capacities(config, resources),
     )
     renderer.culling = culling

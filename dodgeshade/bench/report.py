@@ -32,7 +32,7 @@ def machine_description() -> dict:
 SECTIONS = {
     "sim": ("sim", "bench_simulation", "simulation_table"),
     "diff": ("diff", "bench_diff", "diff_table"),
-    "render": ("render", "bench_render", "render_table", "encode_table"),
+    "render": ("render", "bench_render", "render_table", "shadow_table", "encode_table"),
     "culling": ("culling", "bench_culling", "culling_table"),
     "scaling": ("scaling", "bench_scaling", "scaling_table"),
     "memory": ("memory", "bench_memory", "memory_table"),
@@ -62,6 +62,13 @@ def targets_table(result: dict) -> list[str]:
             f"{worst_raw:.2f}x",
             worst_raw <= 1.5,
         )
+        if "shadows render auto" in med:
+            ratio = med["render auto"] / med["shadows render auto"]
+            row(
+                f"{gl_platform}: frame rate with shadows at least 0.6x of without (default scene, 640x480)",
+                f"{ratio:.2f}x",
+                ratio >= 0.6,
+            )
         if "stock pyrender" in med:
             ratio = med["stock pyrender"] / med["render auto"]
             pyopengl = (r.get("versions") or {}).get("PyOpenGL")

@@ -7,8 +7,10 @@ keep a hostile config from exhausting the machine.
 from __future__ import annotations
 
 from dodgeshade.config.schema import (
+    Bool,
     Cell,
     Choice,
+    ChoiceList,
     Float,
     Int,
     Optional,
@@ -37,6 +39,10 @@ LIGHTING_MODELS = ("classic", "seed")
 # How textures are stored on the GPU (dodgeshade.frame.textures); "exact" is the product default.
 TEXTURE_FILTERS = ("fast", "exact")
 DEFAULT_TEXTURE_FILTER = "exact"
+
+# [shadows] (docs/shadows.md): the map filters, and the object kinds that may cast.
+SHADOW_FILTERS = ("none", "pcf")
+SHADOW_CASTER_KINDS = ("walls", "player", "enemies", "items")
 
 COLOUR = dict(lo=0.0, hi=4.0)
 MIN_KC = 1e-6  # the smallest constant term of a point light's attenuation
@@ -262,6 +268,40 @@ RENDER = Table(
     }
 )
 
+MAX_SHADOW_MAP_SIZE = 2048  # 13 maps of 2048^2 float depths are 218 MB
+
+SHADOWS = Table(
+    {
+        "enabled": Bool(False, "shadow maps for the directional light and both point lights (docs/shadows.md)"),
+        "map_size": Int(
+            512,
+            1,
+            MAX_SHADOW_MAP_SIZE,
+            "texels per side of the sun's map and of each of a point light's six cube faces",
+        ),
+        "filter": Choice(
+            "none",
+            SHADOW_FILTERS,
+            "none: one nearest tap (hard edges); pcf: the mean of pcf_kernel^2 nearest taps (softer, and on llvmpipe "
+            "about 1.5x the frame time of none with kernel 3)",
+        ),
+        "pcf_kernel": Int(3, 1, 9, "pcf: taps per side of the square kernel, one texel apart", odd=True),
+        "bias_constant": Float(0.02, 0.0, 1.0, "a receiver is looked up this far towards the light, world units"),
+        "bias_slope": Float(
+            3.0,
+            0.0,
+            16.0,
+            "and this many texels more, times the tangent of the angle between its normal and the light (with pcf, "
+            "a tap k texels off needs about k + 1/2 of them: less leaves acne; docs/shadows.md, Study)",
+        ),
+        "casters": ChoiceList(
+            ("walls", "player", "enemies"),
+            SHADOW_CASTER_KINDS,
+            "the kinds that cast (walls: the walls and the floor); items only when named, the light stars never",
+        ),
+    }
+)
+
 SCENE = Table(
     {
         "game": GAME,
@@ -275,5 +315,6 @@ SCENE = Table(
         "camera": CAMERA,
         "materials": TableMap(MATERIAL, DEFAULT_MATERIALS),
         "render": RENDER,
+        "shadows": SHADOWS,
     }
 )

@@ -10,8 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
-from dodgeshade.config.keys import MAX_ENEMIES, MIN_KC, SCENE
-from dodgeshade.config.settings import RenderSettings
+from dodgeshade.config.keys import MAX_ENEMIES, MIN_KC, SCENE, SHADOWS
+from dodgeshade.config.settings import RenderSettings, ShadowSettings
 from dodgeshade.errors import ConfigError
 from dodgeshade.userfiles import decode_text, parse_toml, read_user_file
 
@@ -44,6 +44,7 @@ class SceneConfig:
     sha256: str  # of the canonical JSON of `values`: formatting and comments do not count
     file_sha256: str  # of the file's bytes
     render: RenderSettings  # the [render] table, typed
+    shadows: ShadowSettings  # the [shadows] table, typed
     overrides: dict | None = None  # values given on top of the file (a worker reloads the file with them)
 
     def __getitem__(self, section: str) -> Any:
@@ -79,6 +80,15 @@ def _merge(tree: dict, overrides: dict) -> None:
             tree[key] = value
 
 
+def hashed_values(values: dict) -> dict:
+    """The values the config's sha256 covers: all of them, except a [shadows] table left at its
+    defaults, so that configs from before the table (and the input scripts, checkpoints and hash
+    logs recorded against them) keep their hash."""
+    if canonical_json(values["shadows"]) == canonical_json(SHADOWS.default_value()):
+        return {key: value for key, value in values.items() if key != "shadows"}
+    return values
+
+
 def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneConfig:
     tree = parse_toml(decode_text(raw, path, ConfigError), path, ConfigError)
     if overrides:
@@ -89,7 +99,7 @@ def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneC
     _check_items(values, tree, arena, path)
     _check_materials(values, enemies, path)
     _check_lights(values, path)
-    sha = hashlib.sha256(canonical_json(values).encode()).hexdigest()
+    sha = hashlib.sha256(canonical_json(hashed_values(values)).encode()).hexdigest()
     return SceneConfig(
         path=path,
         values=values,
@@ -98,6 +108,7 @@ def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneC
         sha256=sha,
         file_sha256=hashlib.sha256(raw).hexdigest(),
         render=RenderSettings.from_values(values["render"]),
+        shadows=ShadowSettings.from_values(values["shadows"]),
         overrides=copy.deepcopy(overrides) if overrides else None,
     )
 

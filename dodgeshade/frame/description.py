@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.frame.check import check_frame
+from dodgeshade.frame.shadows import FrameShadows
 from dodgeshade.sim import detmath
 
 # The order both renderers draw in: by program, then textures; walls before the floor they
@@ -42,6 +43,7 @@ class Draw:
     normal_map: str | None = None  # texture names, keys of the run's textures
     color_map: str | None = None
     wobble: float = 0.0  # party-mode wall displacement amplitude, world units
+    casts_shadow: bool = False  # drawn into the shadow maps (docs/shadows.md)
 
     @property
     def instances(self) -> int:
@@ -76,6 +78,7 @@ class Frame:
     background: Vec3
     draws: tuple[Draw, ...]
     lighting: str = "classic"  # one of dodgeshade.config.keys.LIGHTING_MODELS
+    shadows: FrameShadows | None = None  # None: no shadows (docs/shadows.md)
 
     def validate(self) -> None:
         """Refuse a frame that cannot be drawn: NaN or infinity anywhere, a singular
@@ -83,15 +86,32 @@ class Frame:
         check_frame(self)
 
 
-def program_key(method: str, lighting: str) -> str:
+SHADOW_PROGRAM = "shadow"  # the depth-only program of the shadow passes (docs/shadows.md)
+SHADOWED = "+shadows"  # "phong+shadows3": a lit program with its shadow lookup, a 3 x 3 kernel of taps
+
+
+def program_key(method: str, lighting: str, kernel: int = 0) -> str:
     """The GL program that draws `method` under `lighting`: "phong", "phong:seed", ...
-    (unlit has no lighting, so it has one program)."""
-    return method if lighting == "classic" or method == "unlit" else f"{method}:{lighting}"
+    (unlit has no lighting, so it has one program); with shadow maps looked up by a kernel x
+    kernel taps (kernel > 0, 1 for filter none), "phong+shadows3" (compiled with #define SHADOWS)."""
+    key = method if lighting == "classic" or method == "unlit" else f"{method}:{lighting}"
+    return f"{key}{SHADOWED}{kernel}" if kernel and method != "unlit" else key
 
 
 def split_program_key(key: str) -> tuple[str, str]:
-    method, _, lighting = key.partition(":")
+    method, _, lighting = key.partition(SHADOWED)[0].partition(":")
     return method, lighting or "classic"
+
+
+def program_kernel(key: str) -> int:
+    """The shadow kernel of a program key (0: no shadows)."""
+    _, shadowed, kernel = key.partition(SHADOWED)
+    return int(kernel) if shadowed else 0
+
+
+def shadow_kernel(settings) -> int:
+    """The taps per side the lookup of these ShadowSettings takes."""
+    return settings.pcf_kernel if settings.filter == "pcf" else 1
 
 
 def draw_order(draws) -> list[Draw]:

@@ -17,6 +17,8 @@ from dodgeshade.frame.chunks import chunk_order, triangle_permutation
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.reference import raster, shading
+from dodgeshade.reference.shadows import MODES as SHADOW_MODES
+from dodgeshade.reference.shadows import Shadowing
 from dodgeshade.reference.textures import level_of_detail, sampler_levels, trilinear
 
 SAMPLE_COUNTS = (1, 4)
@@ -29,6 +31,8 @@ class ReferenceImage:
     exact: np.ndarray  # (H, W, 3) float64: the unquantised colour (mean of the samples)
     edges: np.ndarray  # (H, W) bool: silhouette pixels (docs/accuracy.md)
     visible: np.ndarray  # (H, W, 5) triangle ids seen at the probes (raster.PROBES), -1 none; top row first
+    shadow_edges: np.ndarray | None = None  # (H, W) bool: shadow-edge pixels (docs/accuracy.md); None: no shadows
+    lit: np.ndarray | None = None  # (H, W, 3) lit fractions of sun, point 0, point 1 (mean of the samples)
 
 
 @dataclass
@@ -41,6 +45,8 @@ class Batch:
     material: object
     draw: object
     normal_matrix: np.ndarray  # (3, 3)
+    instance: int = 0
+    part: int = 0
 
 
 def to_unorm8(x: np.ndarray) -> np.ndarray:
@@ -74,9 +80,20 @@ def wobbled(p: np.ndarray, wobble: float, phase: float) -> np.ndarray:
 class ReferenceRenderer:
     """Renders frames with the float64 reference; textures are prepared once per renderer.
     `model` overrides the frame's lighting model with any mix of the seed's formulas
-    (shading.Model), which GL does not compile: for studying them one at a time."""
+    (shading.Model), which GL does not compile: for studying them one at a time.
+    `shadows` says how a frame with `Frame.shadows` is shadowed (reference/shadows.py):
+    "imitate" (GL's maps, in float64: what GL should draw) or "exact" (shadow rays)."""
 
-    def __init__(self, resources: SceneResources, samples: int = 1, model: shading.Model | None = None):
+    def __init__(
+        self,
+        resources: SceneResources,
+        samples: int = 1,
+        model: shading.Model | None = None,
+        shadows: str = "imitate",
+    ):
+        if shadows not in SHADOW_MODES:
+            raise UserError(f"shadows {shadows!r}: the reference shadows frames 'exact' or 'imitate'.")
+        self.shadows = shadows
         if samples not in SAMPLE_COUNTS:
             raise UserError(
                 f"{samples} samples per pixel: the reference renderer emulates 1 or 4 (llvmpipe's counts); "
@@ -97,6 +114,8 @@ class ReferenceRenderer:
         frame.validate()
         model = self.model or shading.MODELS[frame.lighting]
         lights = shading.EyeLights.of(frame)
+        self._shadowing = Shadowing(frame, self.resources, self.shadows, wobbled) if frame.shadows else None
+        self._world = np.linalg.inv(frame.view)
         batches, clip, front = self._vertex_stage(frame, lights, model)
         tris = raster.Triangles(
             np.concatenate(clip) if clip else np.zeros((0, 3, 4)), np.concatenate(front) if front else np.zeros(0, bool)
@@ -106,15 +125,24 @@ class ReferenceRenderer:
         minv = raster.interpolation_matrices(tris.clip, frame.width, frame.height)
         seen = raster.visible(tris, minv, frame.width, frame.height)  # (H, W, 5), row 0 = GL y 0 (bottom)
         probes = seen[..., 1:] if self.samples == 4 else seen[..., :1]
-        colors, pair_of = self._fragment_stage(lights, model, batches, owner, local, minv, probes)
+        colors, pair_of, lit, unsure, weight = self._fragment_stage(lights, model, batches, owner, local, minv, probes)
         background = np.asarray(frame.background, dtype=np.float64)
         colors = colors if len(colors) else np.zeros((1, 3))  # nothing drawn: every sample is background
         sample_exact = np.where((probes >= 0)[..., None], colors[np.maximum(pair_of, 0)], background)
         stored = to_unorm8(sample_exact)
         color = resolve(stored) if self.samples > 1 else stored[..., 0, :]
         edges = (seen != seen[..., :1]).any(axis=-1)
+        shadow_edges = pixel_lit = None
+        if self._shadowing is not None:
+            shadow_edges, pixel_lit = shadow_edge_pixels(probes, pair_of, lit, unsure, weight)
+            shadow_edges, pixel_lit = shadow_edges[::-1].copy(), pixel_lit[::-1].copy()
         return ReferenceImage(
-            color[::-1].copy(), sample_exact.mean(axis=-2)[::-1].copy(), edges[::-1].copy(), seen[::-1].copy()
+            color[::-1].copy(),
+            sample_exact.mean(axis=-2)[::-1].copy(),
+            edges[::-1].copy(),
+            seen[::-1].copy(),
+            shadow_edges,
+            pixel_lit,
         )
 
     def _vertex_stage(self, frame: Frame, lights, model):
@@ -134,13 +162,13 @@ class ReferenceRenderer:
                 order = triangle_permutation(mesh.chunks, np.concatenate([drawn, culled]))
             for orientation in (1.0, -1.0):
                 chosen = np.nonzero(sign == orientation)[0]
-                for part in mesh.parts:
+                for j, part in enumerate(mesh.parts):
                     tris = part.indices if order is None else part.indices[order]
                     for k in chosen:
                         vertex = self._vertex_outputs(
                             frame, lights, model, draw, part, mv[k], nm[k], sign[k], draw.materials[k]
                         )
-                        batches.append(Batch(draw.method, tris, vertex, draw.materials[k], draw, nm[k]))
+                        batches.append(Batch(draw.method, tris, vertex, draw.materials[k], draw, nm[k], int(k), j))
                         clip.append(vertex["clip"][tris])
                         front.append(np.full(len(tris), orientation > 0))
         return batches, clip, front
@@ -160,7 +188,7 @@ class ReferenceRenderer:
             mean = self._color_mean(draw)
             V = shading.safe_normalize(-eye, shading.VIEW_FALLBACK)
             N = shading.safe_normalize(part.normals @ nm.T, V)
-            out["color"] = shading.shade(
+            base, terms = shading.shade_terms(
                 eye,
                 N,
                 np.asarray(material.ambient) * mean,
@@ -170,6 +198,10 @@ class ReferenceRenderer:
                 lights,
                 model,
             )
+            out["color"] = shading.combine_terms(base, terms)
+            if self._shadowing is not None:  # the lights' terms of the provoking vertex, shadowed per fragment
+                out["base"], out["terms"] = np.broadcast_to(base, (len(eye), 3)), np.stack(terms, axis=1)
+                out["position"], out["normal"] = eye, part.normals @ nm.T
         if draw.method == "unlit":
             out["color"] = np.tile(np.clip(np.asarray(material.diffuse, dtype=np.float64), 0.0, 1.0), (len(eye), 1))
         return out
@@ -190,12 +222,15 @@ class ReferenceRenderer:
         pair_pixel, pair_tri = unique // max(len(owner), 1), unique % max(len(owner), 1)
         x, y = pair_pixel % width, pair_pixel // width
         colors = np.zeros((len(unique), 3))
+        lit = np.ones((len(unique), 3))
+        unsure = np.zeros((len(unique), 3), bool)
+        weight = np.zeros((len(unique), 3))
         for b in np.unique(owner[pair_tri]) if len(unique) else []:
             rows = np.nonzero(owner[pair_tri] == b)[0]
-            colors[rows] = self._shade_batch(
+            colors[rows], lit[rows], unsure[rows], weight[rows] = self._shade_batch(
                 lights, model, batches[b], local[pair_tri[rows]], minv[pair_tri[rows]], x[rows], y[rows]
             )
-        return colors, pair_of
+        return colors, pair_of, lit, unsure, weight
 
     def _shade_batch(self, lights, model, batch: Batch, tri, minv, x, y) -> np.ndarray:
         corners = batch.tris[tri]  # (n, 3) vertex indices
@@ -206,16 +241,24 @@ class ReferenceRenderer:
             values = batch.vertex[name][corners]  # (n, 3, k)
             return np.einsum("nj,njk->nk", b, values)
 
-        if batch.method in ("flat", "unlit"):
-            return batch.vertex["color"][corners[:, 2]]  # the provoking (last) vertex
+        no_shadow = np.ones((len(tri), 3)), np.zeros((len(tri), 3), bool)
+        if batch.method == "unlit" or (batch.method == "flat" and self._shadowing is None):
+            return (batch.vertex["color"][corners[:, 2]], *no_shadow, np.zeros((len(tri), 3)))  # the provoking vertex
         m = batch.material
         P = at("position", x, y)
         V = shading.safe_normalize(-P, shading.VIEW_FALLBACK)
         N = shading.safe_normalize(at("normal", x, y), V)
+        lit, unsure = self._lit(batch, tri, P, N) if self._shadowing is not None else no_shadow
+        if batch.method == "flat":
+            provoking = corners[:, 2]
+            terms = batch.vertex["terms"][provoking]
+            color = shading.combine_terms(batch.vertex["base"][provoking], list(terms.swapaxes(0, 1)), lit)
+            return color, lit, unsure, terms.max(axis=-1)
         ka, kd, ks = (np.asarray(c, dtype=np.float64) for c in (m.ambient, m.diffuse, m.specular))
         if batch.method == "phong":
             mean = self._color_mean(batch.draw)
-            return shading.shade(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model)
+            base, terms = shading.shade_terms(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model)
+            return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1)
         # normalmap: derivatives of the uv across the pixel's 2x2 quad (its own row and column)
         qx, qy = x & ~1, y & ~1
         duv_dx = at("uv", qx + 1, y) - at("uv", qx, y)
@@ -236,4 +279,41 @@ class ReferenceRenderer:
         if draw.color_map:
             levels = self.levels(draw.color_map)
             albedo = trilinear(levels, uv, level_of_detail(footprint, levels[0].shape[1]))
-        return shading.shade(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model)
+        base, terms = shading.shade_terms(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model)
+        return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1)
+
+    def _lit(self, batch: Batch, tri, P, N):
+        """Lit fractions at eye points P with unit eye normals N (before any normal map): the
+        receiver's own triangle is never its own caster."""
+        p = P @ self._world[:3, :3].T + self._world[:3, 3]
+        n = shading.safe_normalize(N @ self._world[:3, :3].T, N)
+        skip = self._shadowing.receiver_ids(batch.draw, batch.instance, batch.part, tri)
+        return self._shadowing.lit(p, n, skip)
+
+
+HALF_COUNT = 0.5 / 255.0  # a change of light below this cannot move an 8-bit value by more than one count
+
+
+def shadow_edge_pixels(probes, pair_of, lit, unsure, weight) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) shadow-edge pixels (y up) and (H, W, 3) lit fractions (the mean of the samples',
+    background lit). A pixel is on a shadow edge when a light that brings it at least half a
+    count (`weight`, the largest channel of its term) is uncertain at one of its fragments, or
+    when its lit fraction differs from a 4-neighbour's by enough to move either by half a count."""
+    hit = probes >= 0
+    index = np.maximum(pair_of, 0)
+    sample_lit = np.where(hit[..., None], lit[index] if len(lit) else 1.0, 1.0)
+    sample_weight = np.where(hit[..., None], weight[index] if len(weight) else 0.0, 0.0)
+    pixel_lit, pixel_weight = sample_lit.mean(axis=-2), sample_weight.max(axis=-2)
+    strong = sample_weight >= HALF_COUNT
+    edge = (hit[..., None] & strong & (unsure[index] if len(unsure) else False)).any(axis=(-1, -2))
+
+    def differ(a, b, wa, wb):
+        return (np.abs(a - b) * np.maximum(wa, wb) >= HALF_COUNT).any(axis=-1)
+
+    dy = differ(pixel_lit[1:], pixel_lit[:-1], pixel_weight[1:], pixel_weight[:-1])
+    dx = differ(pixel_lit[:, 1:], pixel_lit[:, :-1], pixel_weight[:, 1:], pixel_weight[:, :-1])
+    edge[1:] |= dy
+    edge[:-1] |= dy
+    edge[:, 1:] |= dx
+    edge[:, :-1] |= dx
+    return edge, pixel_lit

@@ -9,6 +9,7 @@ their chunks in view (dodgeshade.frame.chunks), in that one call.
 
 from __future__ import annotations
 
+import ctypes
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -16,12 +17,21 @@ from functools import lru_cache
 import numpy as np
 
 from dodgeshade.frame.chunks import chunk_order, triangle_permutation
-from dodgeshade.frame.description import Frame, draw_order, normal_matrix, program_key, split_program_key
+from dodgeshade.frame.description import (
+    SHADOW_PROGRAM,
+    Frame,
+    draw_order,
+    normal_matrix,
+    program_key,
+    shadow_kernel,
+    split_program_key,
+)
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.framebuffer import Framebuffer
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
 from dodgeshade.render.programs import ProgramCache
+from dodgeshade.render.shadow_pass import ShadowPass
 from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
 
 NORMAL_UNIT, COLOR_UNIT = 0, 1
@@ -105,7 +115,7 @@ class GLRenderer:
                 data = mesh.flat() if flat else mesh
                 self.meshes[name, flat] = [bridge.upload_submesh(part, capacity) for part in data.parts]
             self.triangles[name] = mesh.triangle_count
-        # chunked single-part meshes: their index buffer is rewritten with the chunks in view
+        # chunked single-part meshes: their index buffer holds the whole mesh, then the chunks in view
         self.chunks = {n: m.chunks for n, m in resources.meshes.items() if m.chunks is not None and len(m.parts) == 1}
         self.culling = True  # the bench turns it off to measure what it saves
         self.nearest_first = False  # the bench turns it on; the reference draws in index order
@@ -121,12 +131,24 @@ class GLRenderer:
             if flat and name in self.chunks
         }
         self.uploaded: dict[int, bytes] = {}
+        for key, indices in self.index_data.items():  # room for the mesh, then for a culled order
+            for gpu in self.meshes[key]:
+                GL.glBindVertexArray(gpu.vao)
+                both = np.concatenate([indices, indices])
+                GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, both.nbytes, both, GL.GL_STATIC_DRAW)
+        GL.glBindVertexArray(0)
         self.textures = {
             name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()
         }
         self.texture_means = {
             name: image.reshape(-1, 3).mean(axis=0) / 255.0 for name, image in resources.textures.items()
         }
+        # Only a run that can shadow has the shadow program, and with it the pass (docs/shadows.md).
+        self.shadow_pass = None
+        if SHADOW_PROGRAM in methods:
+            bounds = {name: mesh.bounds() for name, mesh in resources.meshes.items()}
+            self.shadow_pass = ShadowPass(self.programs, self.meshes, self.triangles, bounds)
+        self.shadow_stats = None
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)
         GL.glEnable(GL.GL_CULL_FACE)
@@ -145,18 +167,26 @@ class GLRenderer:
         frame.validate()  # NaN, infinity or a singular transform is refused, not drawn
         started = time.perf_counter()
         self.context.make_current()  # another renderer in this process may have taken over
+        shadowed = frame.shadows is not None
+        if shadowed and self.shadow_pass is None:
+            raise RuntimeError("a frame with shadows, but the shadow program was not compiled before the first frame")
+        self.shadow_stats = self.shadow_pass.render(frame) if shadowed else None
         fb = self.framebuffer
         fb.bind()
         GL.glClearColor(*frame.background, 1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         per_frame = self._frame_uniforms(frame)
+        kernel = shadow_kernel(frame.shadows.settings) if shadowed else 0
+        if shadowed:
+            per_frame.update(self.shadow_pass.uniforms(frame))
+            self.shadow_pass.bind_maps()
         # By program, then textures; walls before the floor they hide (the depth test then
         # rejects hidden floor fragments before they are shaded).
         draws = draw_order(frame.draws)
         calls = triangles = 0
         current = None
         for draw in draws:
-            key = program_key(draw.method, frame.lighting)
+            key = program_key(draw.method, frame.lighting, kernel)
             program = self.programs.programs.get(key)
             if program is None:
                 raise RuntimeError(f"the {key} program was not compiled before the first frame")
@@ -186,12 +216,16 @@ class GLRenderer:
                     GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.extra_buffer)
                     GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, e.nbytes, e)
                     GL.glBindVertexArray(gpu.vao)
-                    index_count = gpu.index_count if shown is None else self._upload_order(gpu, draw, shown)
-                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, index_count, GL.GL_UNSIGNED_INT, None, count)
+                    index_count, offset = (
+                        (gpu.index_count, None) if shown is None else self._upload_order(gpu, draw, shown)
+                    )
+                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, index_count, GL.GL_UNSIGNED_INT, offset, count)
                     calls += 1
                 triangles += (self.triangles[draw.mesh] if shown is None else len(shown)) * count
         GL.glBindVertexArray(0)
         GL.glFrontFace(GL.GL_CCW)
+        if self.shadow_stats is not None:
+            calls += self.shadow_stats.calls
         fb.resolve(depth)
         drawn = time.perf_counter()
         color = fb.read_color()
@@ -211,18 +245,20 @@ class GLRenderer:
         drawn, _ = chunk_order(chunks, frame.view, frame.projection, draw.models, draw.wobble, self.nearest_first)
         return triangle_permutation(chunks, drawn)
 
-    def _upload_order(self, gpu, draw, shown: np.ndarray) -> int:
-        """Rewrite the bound vertex array's index buffer with `shown`'s triangles, in order
-        (one draw call whatever the order: on llvmpipe each call costs about a draw's setup),
-        unless it holds them already; returns the index count."""
+    def _upload_order(self, gpu, draw, shown: np.ndarray) -> tuple[int, ctypes.c_void_p]:
+        """Write `shown`'s triangles, in order, into the second half of the bound vertex array's
+        index buffer (one draw call whatever the order: on llvmpipe each call costs about a
+        draw's setup), unless it holds them already; the first half keeps the whole mesh for
+        other passes (the shadow maps). Returns the index count and the byte offset."""
         from OpenGL import GL
 
-        data = self.index_data[draw.mesh, draw.method == "flat"][shown]
+        full = self.index_data[draw.mesh, draw.method == "flat"]
+        data = full[shown]
         key = data.tobytes()
         if self.uploaded.get(gpu.vao) != key:
-            GL.glBufferSubData(GL.GL_ELEMENT_ARRAY_BUFFER, 0, data.nbytes, data)
+            GL.glBufferSubData(GL.GL_ELEMENT_ARRAY_BUFFER, full.nbytes, data.nbytes, data)
             self.uploaded[gpu.vao] = key
-        return data.size
+        return data.size, ctypes.c_void_p(full.nbytes)
 
     def _frame_uniforms(self, frame: Frame) -> dict:
         view = frame.view
@@ -270,6 +306,8 @@ class GLRenderer:
                 bridge.delete_mesh(gpu)
         for texture in self.textures.values():
             delete_texture(texture)
+        if self.shadow_pass is not None:
+            self.shadow_pass.delete()
         self.programs.delete()
         self.framebuffer.delete()
         self.context.delete_context()

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
-from dodgeshade.frame.description import split_program_key
+from dodgeshade.frame.description import SHADOW_PROGRAM, program_kernel, split_program_key
 from dodgeshade.package_data import data_dir
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -25,6 +25,7 @@ PROGRAM_FILES = {
     "normalmap": ("normalmap.vert", "normalmap.frag"),
     "flat": ("flat.vert", "flat_color.frag"),
     "unlit": ("unlit.vert", "flat_color.frag"),
+    SHADOW_PROGRAM: ("shadow.vert", "shadow.frag"),  # the depth-only shadow passes
 }
 
 
@@ -68,7 +69,7 @@ def assemble(name: str, shader_dir: Path | None = None, defines: tuple[str, ...]
             else:
                 out.append(line)
                 if i == 1 and line.startswith("#version"):
-                    out += [f"#define {d} 1" for d in (defines if not stack else ())]
+                    out += [f"#define {d}" if " " in d else f"#define {d} 1" for d in (defines if not stack else ())]
                     out.append(f"#line 2 {number}")
         return out
 
@@ -130,18 +131,26 @@ class Program:
         self.uploads += 1
         if isinstance(value, (bool, int, np.integer)) and not isinstance(value, float):
             GL.glUniform1i(loc, int(value))
+        elif isinstance(value, np.ndarray) and value.dtype == np.int32:  # int arrays of other widths are floats
+            GL.glUniform1iv(loc, value.size, np.ascontiguousarray(value, dtype=np.int32))
         elif isinstance(value, (float, np.floating)):
             GL.glUniform1f(loc, float(value))
         else:
             array = np.ascontiguousarray(value, dtype=np.float32)
             if array.shape == (4, 4):
                 GL.glUniformMatrix4fv(loc, 1, GL.GL_TRUE, array)
+            elif array.ndim == 3 and array.shape[1:] == (4, 4):
+                GL.glUniformMatrix4fv(loc, array.shape[0], GL.GL_TRUE, array)
+            elif array.shape == (3, 3):
+                GL.glUniformMatrix3fv(loc, 1, GL.GL_TRUE, array)
             elif array.shape == (3,):
                 GL.glUniform3fv(loc, 1, array)
             elif array.ndim == 2 and array.shape[1] == 3:
                 GL.glUniform3fv(loc, array.shape[0], array)
             elif array.shape == (2,):
                 GL.glUniform2fv(loc, 1, array)
+            elif array.ndim == 2 and array.shape[1] == 2:
+                GL.glUniform2fv(loc, array.shape[0], array)
             elif array.shape == (4,):
                 GL.glUniform4fv(loc, 1, array)
             else:
@@ -154,7 +163,10 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
 
     method, lighting = split_program_key(name)
     vert_name, frag_name = PROGRAM_FILES[method]
-    defines = LIGHTING_DEFINES[lighting]
+    kernel = program_kernel(name)
+    # the kernel is a constant, so that the compiler unrolls the taps (a uniform loop costs llvmpipe dearly)
+    shadows = ("SHADOWS", f"PCF_RADIUS {(kernel - 1) // 2}") if kernel else ()
+    defines = LIGHTING_DEFINES[lighting] + shadows
     vert, frag = assemble(vert_name, shader_dir, defines), assemble(frag_name, shader_dir, defines)
     shaders = [_compile(GL.GL_VERTEX_SHADER, vert), _compile(GL.GL_FRAGMENT_SHADER, frag)]
     handle = GL.glCreateProgram()

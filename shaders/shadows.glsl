@@ -1,0 +1,125 @@
+#ifndef SHADOWS_GLSL
+#define SHADOWS_GLSL
+// The shadow lookup (docs/shadows.md, "Lookup"), compiled only into programs built with
+// #define SHADOWS: without it, SUN_SHADOW and POINT_SHADOW(i) expand to nothing, so that the
+// unshadowed programs are token for token (and so bit for bit) what they were.
+#ifndef SHADOWS
+#define SUN_SHADOW
+#define POINT_SHADOW(i)
+#else
+#define SUN_SHADOW * sun_fraction(P, u_dir_direction)
+#define POINT_SHADOW(i) * point_fraction(i, P, L, u_point_position[i])
+
+// Positions and directions arrive in eye space; each map's matrix takes eye
+// space to its clip space (its projection @ view @ the camera's inverse view, float64 on the CPU);
+// a cube face's, written out below.
+// Included by lighting.glsl after the light uniforms it reads.
+
+uniform mat4 u_sun_matrix;
+uniform float u_sun_texel;          // world size of a texel; 0: the sun has no map (lit)
+uniform sampler2DShadow u_sun_map;  // depths: nearest, compared z <= stored by the sampler, one tap per texel
+uniform vec2 u_point_depth[2];      // light i's faces: z_clip = x z_eye + y, w_clip = -z_eye
+uniform int u_point_faces[2];       // bit f: face f (+x -x +y -y +z -z) has a map (0: none, lit)
+uniform float u_point_texel;        // per unit of distance along a face's axis
+uniform sampler2DArrayShadow u_point_maps;  // light i's face f at layer 6 i + f
+uniform mat3 u_eye_to_world;        // the camera's rotation, inverted: eye -> world directions
+uniform int u_map_size;
+// PCF_RADIUS, defined with SHADOWS: (k - 1) / 2 for pcf with kernel k, 0 for filter none
+uniform float u_bias_constant;
+uniform float u_bias_slope;
+
+uniform vec3 u_sun_step;            // the sun map's clip coordinates per world unit towards the sun
+
+vec3 g_shadow_normal;  // the unit interpolated vertex normal, before any normal map (set by main)
+// Set by main from the vertex shader's shadow_position(), interpolated: both are affine in the
+// position, so the rasteriser interpolates them exactly (to rounding), and no fragment pays for
+// the matrices.
+vec3 g_sun_clip;       // the position in the sun map's clip space (orthographic: w = 1)
+vec3 g_light_d[2];     // the position less point light i's, in world directions
+
+// What the vertex shader hands on for the lookup (eye-space position P).
+void shadow_position(vec3 P, out vec3 sun_clip, out vec3 light_d[2]) {
+    sun_clip = (u_sun_matrix * vec4(P, 1.0)).xyz;
+    for (int i = 0; i < 2; ++i) light_d[i] = u_eye_to_world * (P - u_point_position[i]);
+}
+
+// tan of the angle between n and the light direction l, at most 15.97 (c floored at 1/16).
+float shadow_tan(vec3 l) {
+    float c = max(dot(g_shadow_normal, l), 0.0);
+    return sqrt(max(1.0 - c * c, 0.0)) / max(c, 1.0 / 16.0);
+}
+
+// The texel a tap at map coordinates at + (dx, dy) falls in, clamped to the map's edge: the
+// offsets are whole texels, so floor(at + d) = floor(at) + d.
+vec2 tap_centre(ivec2 base, int dx, int dy) {
+    return (vec2(base + ivec2(dx, dy)) + 0.5) / float(u_map_size);
+}
+
+float sun_taps(vec3 ndc) {
+    vec2 uv = 0.5 * ndc.xy + 0.5;
+    float z = 0.5 * ndc.z + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
+    ivec2 base = ivec2(floor(uv * float(u_map_size)));
+    float lit = 0.0;
+    for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
+        for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
+            lit += texture(u_sun_map, vec3(tap_centre(base, dx, dy), z));
+    float side = float(2 * PCF_RADIUS + 1);
+    return lit / (side * side);
+}
+
+// A cube face's taps: (x, y) in its eye space, m = the depth along its axis (> 0).
+float point_taps(vec2 xy, float m, int i, int layer) {
+    vec2 uv = 0.5 * xy / m + 0.5;
+    float z = 0.5 * (u_point_depth[i].y / m - u_point_depth[i].x) + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
+    ivec2 base = ivec2(floor(uv * float(u_map_size)));
+    float lit = 0.0;
+    for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
+        for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
+            lit += texture(u_point_maps, vec4(tap_centre(base, dx, dy), float(layer), z));
+    float side = float(2 * PCF_RADIUS + 1);
+    return lit / (side * side);
+}
+
+// The lit fraction of the fragment for the sun (L: unit, towards it; P: its eye-space position,
+// which g_sun_clip already carries).
+float sun_fraction(vec3 P, vec3 L) {
+    if (u_sun_texel == 0.0) return 1.0;
+    float offset = u_bias_constant + u_bias_slope * u_sun_texel * shadow_tan(L);
+    return sun_taps(g_sun_clip + offset * u_sun_step);
+}
+
+// The lit fraction of eye-space point P for point light i at eye-space `light` (L: unit, towards it).
+// The face is that of the major axis of q - light in world space (ties: x before y before z);
+// its eye coordinates are those of its look-at (frame/shadows.py: CUBE_FACES), written out, so
+// that no matrix is picked per fragment.
+float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
+    if (u_point_faces[i] == 0) return 1.0;
+    vec3 a = abs(g_light_d[i]);
+    float texel = u_point_texel * max(a.x, max(a.y, a.z));
+    float offset = u_bias_constant + u_bias_slope * texel * shadow_tan(L);
+    vec3 d = g_light_d[i] + offset * (u_eye_to_world * L);
+    vec3 b = abs(d);
+    int face;
+    vec2 xy;
+    float m;
+    if (b.x >= b.y && b.x >= b.z) {
+        face = d.x >= 0.0 ? 0 : 1;
+        xy = vec2(d.x >= 0.0 ? -d.z : d.z, -d.y);
+        m = b.x;
+    } else if (b.y >= b.z) {
+        face = d.y >= 0.0 ? 2 : 3;
+        xy = vec2(d.x, d.y >= 0.0 ? d.z : -d.z);
+        m = b.y;
+    } else {
+        face = d.z >= 0.0 ? 4 : 5;
+        xy = vec2(d.z >= 0.0 ? d.x : -d.x, -d.y);
+        m = b.z;
+    }
+    if ((u_point_faces[i] & (1 << face)) == 0) return 1.0;
+    return point_taps(xy, m, i, 6 * i + face);
+}
+
+#endif
+#endif
