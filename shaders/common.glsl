@@ -14,6 +14,9 @@ const float TINY = 1e-12;
 // Eye-space positions carry float32 rounding of about 1e-7 |P| (more through the model-view
 // product): nearer than POSITION_EPS * max(1, |P|), two points count as one.
 const float POSITION_EPS = 4e-6;
+// Unit vectors carry float32 rounding of about 1e-7 (1e-6 from a filtered normal map): a
+// directional light with N.L within DIRECTION_EPS of 0 lies in the surface's tangent plane.
+const float DIRECTION_EPS = 4e-6;
 
 // v / |v|, or `fallback` where v has no direction (GLSL's normalize(0) is undefined).
 vec3 safe_normalize(vec3 v, vec3 fallback) {

@@ -4,7 +4,8 @@
 // two point lights. Two models, chosen at compile time (one program per model a run uses):
 //
 // classic (ours):
-//   I = I_a k_a + sum over lights with N.L > 0 of  C att (k_d N.L + k_s max(R.V, 0)^n),
+//   I = I_a k_a + sum over lights with N.L > 0 of  C att (k_d N.L + k_s max(R.V, 0)^n)
+//   (a light within rounding of the tangent plane counts as N.L = 0),
 //   R = 2 (N.L) N - L, att = 1 / (kc + kl d + kq d^2) (finite at d = 0: kc > 0), clamped to [0, 1].
 // seed (#define SEED_LIGHTING; the seed game's formulas, to compare against):
 //   I = I_a k_a + sum over lights of  clamp(C katt k_d max(N.L, 0), 0, 1)
@@ -49,7 +50,10 @@ vec3 one_light(vec3 N, vec3 V, vec3 L, vec3 color, float att, vec3 kd, vec3 ks, 
 
 vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
-    vec3 color = u_ambient * ka + one_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks, n);
+    // Nor does a sun in the tangent plane (one exactly in a wall's plane: rounding would decide
+    // whether its highlight shows).
+    float dir_att = dot(N, u_dir_direction) <= DIRECTION_EPS ? 0.0 : 1.0;
+    vec3 color = u_ambient * ka + one_light(N, V, u_dir_direction, u_dir_color, dir_att, kd, ks, n);
     float eps = position_eps(P);
     for (int i = 0; i < 2; ++i) {
         float d2;

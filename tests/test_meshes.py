@@ -91,6 +91,34 @@ def test_wall_mesh_leaves_out_faces_between_walls_and_keeps_uvs_upright():
     assert np.allclose(t[:, 3], 1.0)
 
 
+def top_areas(amplitude: float) -> np.ndarray:
+    """Signed xz areas of every wall top triangle of a 20 x 20 block of walls, over a cycle of
+    the party-mode sway (the reference's mirror of vertex_inputs.glsl), relative to unswayed."""
+    from dodgeshade.reference.render import wobbled
+
+    rows = ["#" * 20] * 9 + ["#" * 9 + "P" + "#" * 10] + ["#" * 20] * 10
+    mesh = wall_mesh(make_config("\n".join(rows)).arena).parts[0]
+    tops = mesh.indices[np.all(mesh.normals[mesh.indices[:, 0]] == UP, axis=1)]
+
+    def areas(p):
+        a, b, c = p[tops[:, 0]][:, [0, 2]], p[tops[:, 1]][:, [0, 2]], p[tops[:, 2]][:, [0, 2]]
+        u, v = b - a, c - a
+        return u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+
+    rest = areas(mesh.positions)
+    return np.stack([areas(wobbled(mesh.positions, amplitude, phase)) / rest for phase in np.linspace(0, 1, 64)])
+
+
+def test_the_largest_sway_the_schema_accepts_never_folds_a_wall_top():
+    """Above about 0.42 the sway turns wall-top triangles over: layers of the top's plane at the
+    same depth, which rounding picks between (the search's party_wobble case, 8 counts)."""
+    from dodgeshade.config.keys import SCENE
+
+    largest = SCENE.fields["lights"].fields["party"].fields["wobble_amplitude"].hi
+    assert top_areas(largest).min() > 0.02
+    assert top_areas(0.45).min() < 0  # the bound is where folding starts, not arbitrary
+
+
 def test_player_loads_as_several_sub_meshes():
     mesh = load_obj(ROOT / "assets" / "player.obj", "player")
     assert len(mesh.parts) >= 2

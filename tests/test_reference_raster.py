@@ -147,6 +147,29 @@ def test_the_nearest_wins_and_a_24_bit_tie_goes_to_the_first_drawn():
     assert raster.DEPTH_MAX == 2**24 - 1
 
 
+def test_the_cleared_depth_is_never_drawn_and_its_neighbourhood_is_uncertain():
+    """GL_LESS against the buffer cleared to 1.0 (2^24 - 1): a surface at that depth is not
+    drawn; one within FAR_BAND steps of it is drawn, but marked, since GL's float32 depth
+    rounds either way there (the search's far-cut case); a nearer surface in front clears the mark."""
+    square = [(2, 2), (10, 2), (10, 10)], [(2, 2), (10, 10), (2, 10)]
+
+    def at(steps_below, *nearer):
+        depth = (raster.DEPTH_MAX - steps_below) / raster.DEPTH_MAX
+        clip = np.stack(
+            [clip_of(t, z=2.0 * depth - 1.0) for t in square] + [clip_of(t, z=z) for z in nearer for t in square]
+        )
+        tris = raster.Triangles(clip, np.ones(len(clip), bool))
+        seen, at_far = raster.visibility(tris, raster.interpolation_matrices(clip, 16, 16), 16, 16)
+        assert np.array_equal(seen, raster.visible(tris, raster.interpolation_matrices(clip, 16, 16), 16, 16))
+        return set(seen[5, 5].tolist()), bool(at_far[5, 5].all()), bool(at_far[5, 5].any())
+
+    assert at(0) == ({-1}, True, True)
+    assert at(1)[0] <= {0, 1} and at(1)[1:] == (True, True)
+    assert at(raster.FAR_BAND - 1)[1] and not at(raster.FAR_BAND)[2] and not at(50)[2]
+    assert at(0, 0.5)[0] <= {2, 3} and not at(0, 0.5)[2]
+    assert not at(20)[2] and (at(20)[0] <= {0, 1})
+
+
 def test_window_depth_is_clamped_to_the_unit_range():
     tri = np.stack([clip_of([(2, 2), (10, 2), (2, 10)], z=z) for z in (2.0,)])
     minv = raster.interpolation_matrices(tri, 16, 16)

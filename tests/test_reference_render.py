@@ -116,3 +116,41 @@ def test_edges_through_pixel_centres_cover_each_centre_once():
     # x = 6.5 and y = 6.5 are left out; on the diagonal (x == y) only triangle 0 covers.
     assert fragments == [(x, y, 0 if x >= y else 1) for x in range(2, 6) for y in range(2, 6)]
     assert (p == 0).all()
+
+
+def test_a_wall_at_the_far_plane_differs_only_on_pixels_marked_as_its_outline():
+    """A wall facing the eye within 0.012 radians of the far plane (near 0.001): its depth spans
+    a few 24-bit steps either side of the cleared 1.0, where GL's float32 depth and clipping
+    round either way (the search's far-cut case). GL draws some samples there that the
+    reference does not and leaves out others; the reference marks every such pixel as a
+    silhouette pixel (raster.FAR_BAND), and agrees exactly everywhere else."""
+    import math
+
+    import gl_helpers as g
+
+    from dodgeshade.frame.description import perspective
+
+    res = g.resources({"quad": g.quad(size=4.0)})
+    differ = outline = 0
+    for samples in (1, 4):
+        gl = g.renderer(res, 64, 48, samples=samples, methods=("unlit",))
+        reference = ReferenceRenderer(res, samples)
+        try:
+            for k, far in enumerate(np.linspace(1.999, 2.001, 12)):
+                a = 0.004 * (1 + k % 3)
+                yaw = np.array(
+                    [[math.cos(a), 0, math.sin(a), 0], [0, 1, 0, 0], [-math.sin(a), 0, math.cos(a), 0], [0, 0, 0, 1]]
+                )
+                wall = g.draw("quad", "unlit", g.translate(0.0, 0.0, -2.0) @ yaw, g.material(diffuse=(1.0, 1.0, 1.0)))
+                frame = replace(
+                    g.frame([wall], width=64, height=48),
+                    projection=perspective(math.radians(40.0), 64 / 48, 0.001, float(far)),
+                )
+                image, ref = gl.render(frame)[0].copy(), reference.render(frame)
+                off = (image != ref.color).any(axis=2)
+                assert not (off & ~ref.edges).any(), (samples, far, np.argwhere(off & ~ref.edges))
+                assert (~ref.edges).sum() > 500  # most of the wall is interior
+                differ, outline = differ + off.sum(), outline + ref.edges.sum()
+        finally:
+            gl.delete()
+    assert differ > 100  # GL's rounding at the far plane is real: without the marks, interior errors

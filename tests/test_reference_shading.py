@@ -217,6 +217,25 @@ def test_a_light_just_off_the_tangent_plane_lights_and_one_in_it_does_not():
     assert np.allclose(color[1], 1e-3, rtol=1e-3)  # N.L = 1e-3: lit, however faintly
 
 
+def test_a_sun_in_the_tangent_plane_does_not_light_and_shows_no_highlight():
+    """The deep search's grazing case: a directional light exactly in a wall's plane, where
+    rounding of N.L (+-1e-17 here, +-1e-7 in float32) would decide whether the highlight of a
+    light 200 times the usual shows. Within DIRECTION_EPS of the plane it does not light at all;
+    the seed's model, whose highlight needs no N.L > 0, keeps it."""
+    N = np.array([[1.0, 0.0, 0.0]])
+    colors = []
+    for height in (1e-17, sh.DIRECTION_EPS, 2 * sh.DIRECTION_EPS):
+        L = np.array(s.unit((height, 0.6, -0.8)))
+        P = 3.0 * L[None]  # the eye at the origin looks back along R = -L: R.V = 1
+        lights = sh.EyeLights(np.zeros(3), L, np.full(3, 200.0), np.zeros((2, 3)), np.zeros((2, 3)), np.ones((2, 3)))
+        colors.append(sh.shade(P, N, KA, KD, KS, 16.0, lights)[0])
+        if height == 1e-17:
+            seed = sh.shade(P, N, KA, KD, KS, 16.0, lights, sh.Model(highlight_behind=True))[0]
+    assert (colors[0] == 0).all() and (colors[1] == 0).all()  # in the plane but for rounding, and at DIRECTION_EPS
+    assert (colors[2] == 1.0).all()  # just off it: the highlight, 200 x 0.5 x R.V^16, saturates
+    assert (seed == 1.0).all()
+
+
 def test_position_eps_is_relative_beyond_one_unit():
     eps = sh.position_eps(np.array([[0.0, 0.0, 0.5], [0.0, 3.0, 4.0]]))
     assert eps.tolist() == [sh.POSITION_EPS, 5 * sh.POSITION_EPS]

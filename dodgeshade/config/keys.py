@@ -160,7 +160,13 @@ PARTY = Table(
         "height_amplitude": Float(0.5, 0.0, 100.0),
         "motion_hz": Float(0.7, 0.0, 100.0, "frequency of the radius and height oscillation"),
         "orbit_speedup": Float(3.0, 0.0, 100.0, "the lights orbit this many times faster"),
-        "wobble_amplitude": Float(0.08, 0.0, 1.0, "largest displacement of wall vertices, units"),
+        "wobble_amplitude": Float(
+            0.08,
+            0.0,
+            0.4,
+            "largest displacement of wall vertices, units (the tops, at height 1; from about 0.42 the sway folds a "
+            "wall's top over onto itself, coplanar layers that depth rounding picks between)",
+        ),
         "wobble_hz": Float(1.0, 0.0, 100.0),
     }
 )

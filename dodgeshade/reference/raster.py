@@ -18,7 +18,11 @@
   (Olano and Greer 1997): c = M^-1 (x, y, 1) with M's columns (x_w w, y_w w, w) of the three
   vertices; the barycentrics are c / sum(c) and z_ndc = c . z_clip, everywhere on the plane
   (so helper pixels outside the triangle extrapolate, as in GL).
-- Depth: window z in [0, 1], quantised to 24 bits, GL_LESS: the first drawn wins a tie.
+- Depth: window z in [0, 1], quantised to 24 bits, GL_LESS: the first drawn wins a tie, and
+  a sample at the cleared value (1.0, stored as 2^24 - 1) is never drawn. GL's window z is
+  float32, whose spacing below 1 is one 24-bit step, so whether it draws a sample within
+  FAR_BAND steps of the clear is a matter of rounding: such a sample (the far plane's cut
+  through a surface) makes its pixel a silhouette pixel, like a triangle's edge.
 """
 
 from __future__ import annotations
@@ -30,7 +34,10 @@ import numpy as np
 SUBPIXEL = 256  # llvmpipe's fixed point: 8 bits below the pixel
 SAMPLES_4 = ((0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875))  # glGetMultisamplefv, y up
 PROBES = ((0.5, 0.5),) + SAMPLES_4  # probe 0: the pixel centre; probes 1-4: the 4x samples
-DEPTH_MAX = (1 << 24) - 1
+DEPTH_MAX = (1 << 24) - 1  # also the cleared depth buffer's value (1.0)
+# Steps below the clear within which GL draws a surface or not by float32 rounding: GL left out
+# samples 0, 1 and 2 steps below it, never 3 or more (docs/accuracy.md); twice that, for margin.
+FAR_BAND = 6
 CHUNK = 1 << 22  # probe evaluations per vectorised step
 
 
@@ -82,12 +89,12 @@ CLIP_PLANES = np.array(
 )
 
 
-def _clip_polygon(vertices: np.ndarray, planes: list[int]) -> list[np.ndarray]:
+def _clip_polygon(vertices: np.ndarray, planes: list[int], clip_planes: np.ndarray = CLIP_PLANES) -> list[np.ndarray]:
     """Sutherland-Hodgman in clip space, the way Mesa's draw module does it: planes in
     order, each new vertex interpolated from the end nearer the plane."""
     poly = list(vertices)
     for k in planes:
-        plane = CLIP_PLANES[k]
+        plane = clip_planes[k]
         out = []
         prev, dp_prev = poly[0], float(plane @ poly[0])
         for vert in poly[1:] + poly[:1]:
@@ -119,18 +126,20 @@ def _snap(clip: np.ndarray, width: int, height: int) -> np.ndarray:
     return np.round(np.stack([x, y], axis=-1) * SUBPIXEL).astype(np.int64)
 
 
-def coverage_triangles(tris: Triangles, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+def coverage_triangles(
+    tris: Triangles, width: int, height: int, clip_planes: np.ndarray = CLIP_PLANES
+) -> tuple[np.ndarray, np.ndarray]:
     """The triangles the rasteriser tests: (ids (M,), snapped CCW vertices (M, 3, 2) int64),
     front faces only, near/far-clipped ones as fans sharing their triangle's id."""
     clip = tris.clip
-    outside = np.einsum("tvc,pc->tvp", clip, CLIP_PLANES) < 0.0  # (N, 3, 6)
+    outside = np.einsum("tvc,pc->tvp", clip, clip_planes) < 0.0  # (N, 3, 6)
     masks = outside.any(axis=1)
     whole = ~masks.any(axis=1)
     gone = outside.all(axis=1).any(axis=1)
     ids = [np.nonzero(whole)[0]]
     snapped = [_snap(clip[whole], width, height)]
     for t in np.nonzero(~whole & ~gone)[0]:
-        poly = _clip_polygon(clip[t], [k for k in range(6) if masks[t, k]])
+        poly = _clip_polygon(clip[t], [k for k in range(6) if masks[t, k]], clip_planes)
         if poly:
             fan = np.array([[poly[i - 1], poly[i], poly[0]] for i in range(2, len(poly))])  # Mesa's emit_poly
             ids.append(np.full(len(fan), t))
@@ -205,8 +214,15 @@ def window_depth(tris: Triangles, minv: np.ndarray, ids, x, y) -> np.ndarray:
 
 
 def visible(tris: Triangles, minv: np.ndarray, width: int, height: int, probes=PROBES) -> np.ndarray:
-    """The triangle seen at every probe, (H, W, P) int64, -1 for none: the nearest by 24-bit
-    depth, the first drawn on a tie (GL_LESS)."""
+    """The triangle seen at every probe, (H, W, P) int64, -1 for none (visibility's first half)."""
+    return visibility(tris, minv, width, height, probes)[0]
+
+
+def visibility(tris: Triangles, minv: np.ndarray, width: int, height: int, probes=PROBES):
+    """(seen, at_far): the triangle seen at every probe, (H, W, P) int64, -1 for none: the
+    nearest by 24-bit depth, the first drawn on a tie (GL_LESS), none where the nearest is at
+    the cleared depth; and (H, W, P) bool, where the nearest surface lies within FAR_BAND
+    steps of the clear, on either side of the far plane, so that GL may draw it or not."""
     ids, v = coverage_triangles(tris, width, height)
     t, px, py, p = rasterise(ids, v, width, height, probes)
     offsets = np.array(probes)
@@ -214,9 +230,23 @@ def visible(tris: Triangles, minv: np.ndarray, width: int, height: int, probes=P
     zq = np.round(z * DEPTH_MAX).astype(np.int64)
     key = (py * width + px) * len(probes) + p
     order = np.lexsort((t, zq, key))
-    key, t = key[order], t[order]
+    key, t, zq = key[order], t[order], zq[order]
     first = np.ones(len(key), bool)
     first[1:] = key[1:] != key[:-1]
     seen = np.full(height * width * len(probes), -1, np.int64)
-    seen[key[first]] = t[first]
-    return seen.reshape(height, width, len(probes))
+    seen[key[first]] = np.where(zq[first] < DEPTH_MAX, t[first], -1)
+    # Where the far plane cuts a surface, GL's float32 clip may also put its cut up to FAR_BAND
+    # steps further out: those triangles, clipped that far beyond it, cover the samples GL may
+    # draw there (at the clear's depth, for the nearest-surface test below).
+    cut = (np.einsum("tvc,c->tv", tris.clip, CLIP_PLANES[5]) < 0.0).any(axis=1)
+    beyond = CLIP_PLANES.copy()
+    beyond[5, 3] += 2.0 * FAR_BAND / DEPTH_MAX  # window z = 0.5 z_ndc + 0.5
+    ids2, v2 = coverage_triangles(Triangles(tris.clip[cut], tris.front_ccw[cut]), width, height, beyond)
+    _, px2, py2, p2 = rasterise(ids2, v2, width, height, probes)
+    key = np.concatenate([key, (py2 * width + px2) * len(probes) + p2])
+    zq = np.concatenate([zq, np.full(len(px2), DEPTH_MAX)])
+    nearest = np.full(height * width * len(probes), DEPTH_MAX + 1, np.int64)
+    np.minimum.at(nearest, key, zq)
+    at_far = nearest.reshape(height, width, len(probes)) > DEPTH_MAX - FAR_BAND
+    at_far &= nearest.reshape(height, width, len(probes)) <= DEPTH_MAX
+    return seen.reshape(height, width, len(probes)), at_far

@@ -103,7 +103,7 @@ class ReferenceRenderer:
         owner = np.repeat(np.arange(len(batches)), [len(b.tris) for b in batches]).astype(np.int64)
         local = np.concatenate([np.arange(len(b.tris)) for b in batches]) if batches else np.zeros(0, np.int64)
         minv = raster.interpolation_matrices(tris.clip, frame.width, frame.height)
-        seen = raster.visible(tris, minv, frame.width, frame.height)  # (H, W, 5), row 0 = GL y 0 (bottom)
+        seen, at_far = raster.visibility(tris, minv, frame.width, frame.height)  # (H, W, 5), row 0 = GL y 0 (bottom)
         probes = seen[..., 1:] if self.samples == 4 else seen[..., :1]
         colors, pair_of = self._fragment_stage(lights, model, batches, owner, local, minv, probes)
         background = np.asarray(frame.background, dtype=np.float64)
@@ -111,7 +111,7 @@ class ReferenceRenderer:
         sample_exact = np.where((probes >= 0)[..., None], colors[np.maximum(pair_of, 0)], background)
         stored = to_unorm8(sample_exact)
         color = resolve(stored) if self.samples > 1 else stored[..., 0, :]
-        edges = (seen != seen[..., :1]).any(axis=-1)
+        edges = (seen != seen[..., :1]).any(axis=-1) | at_far.any(axis=-1)  # outlines, the far cut's too
         return ReferenceImage(
             color[::-1].copy(), sample_exact.mean(axis=-2)[::-1].copy(), edges[::-1].copy(), seen[::-1].copy()
         )

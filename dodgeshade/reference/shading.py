@@ -13,6 +13,7 @@ import numpy as np
 
 TINY = 1e-12  # squared length below which a vector has no direction (common.glsl)
 POSITION_EPS = 4e-6  # relative resolution of eye-space positions (common.glsl)
+DIRECTION_EPS = 4e-6  # N.L of a directional light within rounding of 0 (common.glsl)
 SEED_EXPONENT = 0.8  # the seed's shininess (lighting.glsl)
 SEED_FUDGE = 0.001  # the seed's 1 / (1 + z.n + 0.001)
 VIEW_FALLBACK = np.array([0.0, 0.0, 1.0])
@@ -126,9 +127,11 @@ def one_light(N, V, L, color, att, kd, ks, n, model: Model = MODELS["classic"]):
 def shade(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic"]) -> np.ndarray:
     """lighting.glsl shade(): ambient, the directional light and the two point lights, clamped."""
     V = safe_normalize(-P, VIEW_FALLBACK)
-    color = lights.ambient * ka + one_light(
-        N, V, lights.dir_direction, lights.dir_color, np.ones(len(P)), kd, ks, n, model
-    )
+    dir_att = np.ones(len(P))
+    if not model.highlight_behind:
+        # A directional light within rounding of the tangent plane does not light it (lighting.glsl).
+        dir_att = np.where(dot(N, lights.dir_direction) <= DIRECTION_EPS, 0.0, 1.0)
+    color = lights.ambient * ka + one_light(N, V, lights.dir_direction, lights.dir_color, dir_att, kd, ks, n, model)
     eps = position_eps(P)
     for i in range(len(lights.point_positions)):
         L, d2 = point_direction(lights.point_positions[i], P, N, eps)
