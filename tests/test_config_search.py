@@ -81,6 +81,7 @@ def test_config_case(path):
         ("materials.wall.shininess", 0.0009, "0 or at least 0.001"),
         ("lights.point.attenuation", [1e-300, 0.0, 0.0], "at least 1e-06"),
         ("lights.party.hue_cycle_s", 5e-324, "at least 0.001"),
+        ("lights.party.wobble_amplitude", 0.41, "at most 0.4"),
     ],
 )
 def test_ranges_narrowed_by_the_search_are_refused_with_their_reason(key, value, found):
