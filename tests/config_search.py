@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from hypothesis import HealthCheck, Phase, settings
 
-from dodgeshade.accuracy.error_maps import compare
+from dodgeshade.accuracy.error_maps import compare, compare_shadows
 from dodgeshade.accuracy.study import GL
 from dodgeshade.config import parse_config
 from dodgeshade.errors import ConfigError, UserError
@@ -97,7 +97,8 @@ def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, sam
     count = budget.ticks // tpf + 1
     picked = set(np.linspace(0, count - 1, budget.compared).round().astype(int).tolist())
     capacities = instance_capacities(config, resources)
-    gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities)
+    shadows = config.shadows if config.shadows.enabled else ()
+    gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities, shadows)
     reference = ReferenceRenderer(resources, samples)
     outcome = Outcome()
     try:
@@ -127,5 +128,8 @@ def check_pixels(gl, reference, frame, texture_filter: str, where: str) -> None:
     ref = reference.render(frame)
     assert np.isfinite(ref.exact).all(), f"{where}: the reference holds NaN or infinity"
     if texture_filter == "exact":
-        c = compare(image, ref.color, ref.edges)
+        if ref.shadow_edges is None:
+            c = compare(image, ref.color, ref.edges)
+        else:  # shadows on: against the imitating reference, shadow-edge pixels apart
+            c = compare_shadows(image, ref.color, ref.edges, ref.shadow_edges)
         assert c.interior.meets_target, f"{where}: GL against the reference, interior {c.interior}"

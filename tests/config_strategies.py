@@ -130,10 +130,12 @@ def table_of(spec: Table, key: str, arena) -> st.SearchStrategy[dict]:
     return st.fixed_dictionaries(required, optional=optional)
 
 
-REQUIRED = {"": ("arena",), "arena": ("map",)}
-# Tables left at their defaults: [shadows] until the float64 reference shadows too (issue 18's
-# reference branch), since the search holds every drawn config to GL against the reference.
-UNDRAWN = {"shadows"}
+# A drawn [shadows] table always says whether it is on: left to chance, a whole feature would be
+# switched on in a few configs in a hundred.
+REQUIRED = {"": ("arena",), "arena": ("map",), "shadows": ("enabled",)}
+# Tables left at their defaults (none: [shadows] is drawn too, held to GL against the
+# imitating reference).
+UNDRAWN: set[str] = set()
 
 
 @st.composite

@@ -171,6 +171,8 @@ class GLRenderer:
         if shadowed and self.shadow_pass is None:
             raise RuntimeError("a frame with shadows, but the shadow program was not compiled before the first frame")
         self.shadow_stats = self.shadow_pass.render(frame) if shadowed else None
+        if shadowed:  # before our framebuffer is bound: binding may first allocate the maps' own
+            self.shadow_pass.bind_maps()
         fb = self.framebuffer
         fb.bind()
         GL.glClearColor(*frame.background, 1.0)
@@ -179,7 +181,6 @@ class GLRenderer:
         kernel = shadow_kernel(frame.shadows.settings) if shadowed else 0
         if shadowed:
             per_frame.update(self.shadow_pass.uniforms(frame))
-            self.shadow_pass.bind_maps()
         # By program, then textures; walls before the floor they hide (the depth test then
         # rejects hidden floor fragments before they are shaded).
         draws = draw_order(frame.draws)
