@@ -23,7 +23,8 @@ uniform int u_point_faces[2];       // bit f: face f (+x -x +y -y +z -z) has a m
 uniform float u_point_texel;        // per unit of distance along a face's axis
 uniform sampler2DArrayShadow u_point_maps;  // light i's face f at layer 6 i + f
 uniform mat3 u_eye_to_world;        // the camera's rotation, inverted: eye -> world directions
-uniform int u_map_size;
+uniform int u_sun_size;             // texels per side of the sun's map
+uniform int u_point_size;           // and of a cube face
 // PCF_RADIUS, defined with SHADOWS: (k - 1) / 2 for pcf with kernel k, 0 for filter none
 uniform float u_bias_constant;
 uniform float u_bias_slope;
@@ -51,19 +52,19 @@ float shadow_tan(vec3 l) {
 
 // The texel a tap at map coordinates at + (dx, dy) falls in, clamped to the map's edge: the
 // offsets are whole texels, so floor(at + d) = floor(at) + d.
-vec2 tap_centre(ivec2 base, int dx, int dy) {
-    return (vec2(base + ivec2(dx, dy)) + 0.5) / float(u_map_size);
+vec2 tap_centre(ivec2 base, int dx, int dy, int size) {
+    return (vec2(base + ivec2(dx, dy)) + 0.5) / float(size);
 }
 
 float sun_taps(vec3 ndc) {
     vec2 uv = 0.5 * ndc.xy + 0.5;
     float z = 0.5 * ndc.z + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
-    ivec2 base = ivec2(floor(uv * float(u_map_size)));
+    ivec2 base = ivec2(floor(uv * float(u_sun_size)));
     float lit = 0.0;
     for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
         for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
-            lit += texture(u_sun_map, vec3(tap_centre(base, dx, dy), z));
+            lit += texture(u_sun_map, vec3(tap_centre(base, dx, dy, u_sun_size), z));
     float side = float(2 * PCF_RADIUS + 1);
     return lit / (side * side);
 }
@@ -73,11 +74,11 @@ float point_taps(vec2 xy, float m, int i, int layer) {
     vec2 uv = 0.5 * xy / m + 0.5;
     float z = 0.5 * (u_point_depth[i].y / m - u_point_depth[i].x) + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
-    ivec2 base = ivec2(floor(uv * float(u_map_size)));
+    ivec2 base = ivec2(floor(uv * float(u_point_size)));
     float lit = 0.0;
     for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
         for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
-            lit += texture(u_point_maps, vec4(tap_centre(base, dx, dy), float(layer), z));
+            lit += texture(u_point_maps, vec4(tap_centre(base, dx, dy, u_point_size), float(layer), z));
     float side = float(2 * PCF_RADIUS + 1);
     return lit / (side * side);
 }

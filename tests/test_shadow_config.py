@@ -28,17 +28,19 @@ def test_shadows_are_off_by_default_and_typed():
     s = config_with("").shadows
     assert isinstance(s, ShadowSettings)
     assert s.enabled is False
-    assert (s.map_size, s.filter, s.pcf_kernel) == (512, "none", 3)
+    assert (s.map_size, s.point_map_size, s.filter, s.pcf_kernel) == (512, 256, "none", 3)
+    assert s.face_size == 256
     assert s.casters == frozenset({"walls", "player", "enemies"})  # items only when named
 
 
 def test_every_key_is_read():
     text = (
         'enabled = true\nmap_size = 64\nfilter = "pcf"\npcf_kernel = 5\n'
-        'bias_constant = 0.5\nbias_slope = 2\ncasters = ["items"]'
+        'bias_constant = 0.5\nbias_slope = 2\ncasters = ["items"]\npoint_map_size = 32'
     )
     s = config_with(text).shadows
-    assert s == ShadowSettings(True, 64, "pcf", 5, 0.5, 2.0, frozenset({"items"}))
+    assert s == ShadowSettings(True, 64, "pcf", 5, 0.5, 2.0, frozenset({"items"}), 32)
+    assert s.face_size == 32
 
 
 @pytest.mark.parametrize(

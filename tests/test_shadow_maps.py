@@ -106,7 +106,9 @@ def test_a_face_that_sees_nothing_in_view_is_left_out():
 
 def test_the_builder_fills_the_frame_only_with_shadows_enabled():
     for enabled in (False, True):
-        config = load_config(CONFIGS / "default.toml", overrides={"shadows": {"enabled": enabled, "map_size": 128}})
+        config = load_config(
+            CONFIGS / "default.toml", overrides={"shadows": {"enabled": enabled, "map_size": 128, "point_map_size": 32}}
+        )
         builder = FrameBuilder(config, load_resources(config), 160, 120)
         game = Game(config)
         for _ in range(20):
@@ -117,6 +119,8 @@ def test_the_builder_fills_the_frame_only_with_shadows_enabled():
             continue
         s = frame.shadows
         assert s.settings == config.shadows and s.directional.size == 128
+        faces = [f for light in s.points for f in (light or ()) if f is not None]
+        assert faces and all(f.size == 32 and f.texel_world == 2.0 / 32 for f in faces)  # point_map_size
         assert len(s.points) == 2 and all(len(faces) == 6 for faces in s.points)
         casting = {d.mesh for d in frame.draws if d.casts_shadow}
         assert "walls" in casting and "floor" not in casting  # no light below the floor

@@ -233,7 +233,7 @@ def with_shadows(frame_: Frame, lo, hi, settings=None, casters=None) -> Frame:
     sun = frame_.directional
     directional = sun_map(tuple(sun.direction), region, box, size) if max(sun.color) > 0 else None
     points = tuple(
-        point_maps(tuple(float(x) for x in p.position), region, [box], size) if max(p.color) > 0 else None
+        point_maps(tuple(float(x) for x in p.position), region, [box], settings.face_size) if max(p.color) > 0 else None
         for p in frame_.points
     )
     return replace(frame_, draws=draws, shadows=FrameShadows(settings, directional, points))

@@ -277,7 +277,14 @@ SHADOWS = Table(
             512,
             1,
             MAX_SHADOW_MAP_SIZE,
-            "texels per side of the sun's map and of each of a point light's six cube faces",
+            "texels per side of the sun's map",
+        ),
+        "point_map_size": Int(
+            256,
+            1,
+            MAX_SHADOW_MAP_SIZE,
+            "texels per side of each of a point light's six cube faces (fewer than the sun's: 10 faces against one "
+            "map, and the lights are near what they shadow; docs/shadows.md, Cost)",
         ),
         "filter": Choice(
             "none",

@@ -41,12 +41,18 @@ class ShadowSettings:
     frame stage, so that the config may build it; dodgeshade.frame.shadows re-exports it."""
 
     enabled: bool
-    map_size: int  # texels per side: the sun's map and each cube face
+    map_size: int  # texels per side of the sun's map
     filter: str  # one of FILTERS
     pcf_kernel: int  # odd: k x k taps (filter "pcf")
     bias_constant: float  # world units, along the light ray
     bias_slope: float  # texels, times tan(angle between normal and light)
     casters: frozenset[str]  # a subset of CASTER_KINDS
+    point_map_size: int = 0  # texels per side of each cube face; 0: map_size (hand-made settings)
+
+    @property
+    def face_size(self) -> int:
+        """Texels per side of a point light's cube faces."""
+        return self.point_map_size or self.map_size
 
     @classmethod
     def from_values(cls, shadows: dict[str, Any]) -> ShadowSettings:
@@ -59,4 +65,5 @@ class ShadowSettings:
             bias_constant=shadows["bias_constant"],
             bias_slope=shadows["bias_slope"],
             casters=frozenset(shadows["casters"]),
+            point_map_size=shadows["point_map_size"],
         )

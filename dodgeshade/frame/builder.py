@@ -174,7 +174,10 @@ class FrameBuilder:
         region = visible_region(view, projection, arena)
         sun = rig.directional
         directional = sun_map(sun.direction, region, casters, size) if max(sun.color) > 0.0 else None
-        points = tuple(point_maps(p.position, region, boxes, size) if max(p.color) > 0.0 else None for p in rig.points)
+        points = tuple(
+            point_maps(p.position, region, boxes, self.shadows.face_size) if max(p.color) > 0.0 else None
+            for p in rig.points
+        )
         return FrameShadows(self.shadows, directional, points)
 
     def _items_draw(self, s: GameState) -> Draw:

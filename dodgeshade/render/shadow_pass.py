@@ -106,16 +106,16 @@ class ShadowPass:
     def __init__(self, programs, meshes: dict, triangles: dict[str, int], bounds: dict):
         self.program = programs.programs[SHADOW_PROGRAM]
         self.meshes, self.triangles, self.bounds = meshes, triangles, bounds
-        self.size = 0
+        self.size = (0, 0)  # the sun's map, a cube face
         self.sun_texture = self.point_texture = None
         self.sun_fbo, self.point_fbos = None, []
 
-    def _allocate(self, size: int) -> None:
+    def _allocate(self, size: tuple[int, int]) -> None:
         from OpenGL import GL
 
         self.delete()
-        self.sun_texture = _depth_texture(GL.GL_TEXTURE_2D, size)
-        self.point_texture = _depth_texture(GL.GL_TEXTURE_2D_ARRAY, size, LAYERS)
+        self.sun_texture = _depth_texture(GL.GL_TEXTURE_2D, size[0])
+        self.point_texture = _depth_texture(GL.GL_TEXTURE_2D_ARRAY, size[1], LAYERS)
         self.sun_fbo = _depth_framebuffer(self.sun_texture, None)
         self.point_fbos = [_depth_framebuffer(self.point_texture, layer) for layer in range(LAYERS)]
         self.size = size
@@ -151,7 +151,7 @@ class ShadowPass:
             maps += [(6 * i + f, face, light) for f, face in enumerate(faces or ()) if face is not None]
         if not maps:
             return stats
-        size = shadows.settings.map_size
+        size = (shadows.settings.map_size, shadows.settings.face_size)
         if size != self.size:
             self._allocate(size)
         maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m, light) for layer, m, light in maps]
@@ -167,12 +167,12 @@ class ShadowPass:
         ]
         GL.glUseProgram(self.program.handle)
         GL.glDisable(GL.GL_CULL_FACE)
-        GL.glViewport(0, 0, size, size)
         if "u_wobble_phase" in self.program.locations:
             self.program.set("u_wobble_phase", float(frame.wobble_phase))
         uploaded = {}  # draw index -> the instances its buffer holds now
         for fbo, m, light in maps:
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+            GL.glViewport(0, 0, m.size, m.size)
             GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
             clip = clip_matrix(m)
             self.program.set("u_light_matrix", clip)
@@ -229,7 +229,8 @@ class ShadowPass:
             "u_point_texel": float(texel),
             "u_point_maps": POINT_UNIT,
             "u_eye_to_world": eye_to_world[:3, :3],
-            "u_map_size": int(settings.map_size),
+            "u_sun_size": int(settings.map_size),
+            "u_point_size": int(settings.face_size),
             "u_bias_constant": float(settings.bias_constant),
             "u_bias_slope": float(settings.bias_slope),
         }
@@ -238,7 +239,7 @@ class ShadowPass:
         from OpenGL import GL
 
         if self.sun_texture is None:  # no map drawn yet: the lookups see no map (every texel lit)
-            self._allocate(1)
+            self._allocate((1, 1))
         GL.glActiveTexture(GL.GL_TEXTURE0 + SUN_UNIT)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self.sun_texture)
         GL.glActiveTexture(GL.GL_TEXTURE0 + POINT_UNIT)
@@ -256,4 +257,4 @@ class ShadowPass:
                 GL.glDeleteTextures([texture])
         self.sun_texture = self.point_texture = self.sun_fbo = None
         self.point_fbos = []
-        self.size = 0
+        self.size = (0, 0)
