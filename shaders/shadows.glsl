@@ -17,11 +17,11 @@
 
 uniform mat4 u_sun_matrix;
 uniform float u_sun_texel;          // world size of a texel; 0: the sun has no map (lit)
-uniform sampler2DShadow u_sun_map;  // depths: nearest, compared z <= stored by the sampler, one tap per texel
+uniform sampler2D u_sun_map;        // depths, read texel by texel (texelFetch) and compared z <= stored here
 uniform vec2 u_point_depth[2];      // light i's faces: z_clip = x z_eye + y, w_clip = -z_eye
 uniform int u_point_faces[2];       // bit f: face f (+x -x +y -y +z -z) has a map (0: none, lit)
 uniform float u_point_texel;        // per unit of distance along a face's axis
-uniform sampler2DArrayShadow u_point_maps;  // light i's face f at layer 6 i + f
+uniform sampler2DArray u_point_maps;  // light i's face f at layer 6 i + f
 uniform mat3 u_eye_to_world;        // the camera's rotation, inverted: eye -> world directions
 uniform int u_sun_size;             // texels per side of the sun's map
 uniform int u_point_size;           // and of a cube face
@@ -51,9 +51,10 @@ float shadow_tan(vec3 l) {
 }
 
 // The texel a tap at map coordinates at + (dx, dy) falls in, clamped to the map's edge: the
-// offsets are whole texels, so floor(at + d) = floor(at) + d.
-vec2 tap_centre(ivec2 base, int dx, int dy, int size) {
-    return (vec2(base + ivec2(dx, dy)) + 0.5) / float(size);
+// offsets are whole texels, so floor(at + d) = floor(at) + d. Fetched, not sampled: on llvmpipe
+// texelFetch skips the coordinate scaling, wrapping and comparing of a shadow sampler.
+ivec2 tap_texel(ivec2 base, int dx, int dy, int size) {
+    return clamp(base + ivec2(dx, dy), ivec2(0), ivec2(size - 1));
 }
 
 float sun_taps(vec3 ndc) {
@@ -64,7 +65,7 @@ float sun_taps(vec3 ndc) {
     float lit = 0.0;
     for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
         for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
-            lit += texture(u_sun_map, vec3(tap_centre(base, dx, dy, u_sun_size), z));
+            lit += float(z <= texelFetch(u_sun_map, tap_texel(base, dx, dy, u_sun_size), 0).r);
     float side = float(2 * PCF_RADIUS + 1);
     return lit / (side * side);
 }
@@ -78,7 +79,7 @@ float point_taps(vec2 xy, float m, int i, int layer) {
     float lit = 0.0;
     for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
         for (int dx = -PCF_RADIUS; dx <= PCF_RADIUS; ++dx)
-            lit += texture(u_point_maps, vec4(tap_centre(base, dx, dy, u_point_size), float(layer), z));
+            lit += float(z <= texelFetch(u_point_maps, ivec3(tap_texel(base, dx, dy, u_point_size), layer), 0).r);
     float side = float(2 * PCF_RADIUS + 1);
     return lit / (side * side);
 }

@@ -4,7 +4,7 @@ and the uniforms with which the shadowed programs look them up.
 The sun's map is a 2D depth texture; the point lights' cube faces are the layers 6 i + f of one
 2D array texture (an ordinary 2D map per face, not a GL cube texture). Both hold 32-bit float
 depths and are read one texel per tap, at texel centres (nearest) computed in the shader and
-clamped to the map, compared z <= stored by the sampler: no filtering of the driver's takes
+clamped to the map, fetched (texelFetch) and compared z <= stored in the shader: no filtering of the driver's takes
 part. A map is drawn with culling off (both faces cast), and only with the caster instances
 that can reach it and what the camera sees; a face the builder left out (None) is neither
 drawn nor read. (One atlas texture for all 13 maps, tried to spare llvmpipe a flush per map,
@@ -47,8 +47,7 @@ def _depth_texture(target, size: int, layers: int = 0) -> int:
         GL.glTexParameteri(target, name, GL.GL_NEAREST)
     for name in (GL.GL_TEXTURE_WRAP_S, GL.GL_TEXTURE_WRAP_T):
         GL.glTexParameteri(target, name, GL.GL_CLAMP_TO_EDGE)
-    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_MODE, GL.GL_COMPARE_REF_TO_TEXTURE)
-    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_FUNC, GL.GL_LEQUAL)
+    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_MODE, GL.GL_NONE)  # the shader fetches and compares
     GL.glTexParameteri(target, GL.GL_TEXTURE_MAX_LEVEL, 0)
     return texture
 
