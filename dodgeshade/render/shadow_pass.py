@@ -164,11 +164,17 @@ class ShadowPass:
             for d in lit
             if d.casts_shadow
         ]
+        # Every caster instance's box at once: one test per map, one reach per light (not per map
+        # and caster: numpy's per-call cost was a fifth of the pass).
+        boxes = np.concatenate([c for _, _, c in casters])
+        starts = np.cumsum([0] + [len(c) for _, _, c in casters])
+        reach = {}  # light key -> per instance: can it shadow what is in view from that light?
         GL.glUseProgram(self.program.handle)
         GL.glDisable(GL.GL_CULL_FACE)
         if "u_wobble_phase" in self.program.locations:
             self.program.set("u_wobble_phase", float(frame.wobble_phase))
         uploaded = {}  # draw index -> the instances its buffer holds now
+        wobble = None
         for fbo, m, light in maps:
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
             GL.glViewport(0, 0, m.size, m.size)
@@ -176,10 +182,14 @@ class ShadowPass:
             clip = clip_matrix(m)
             self.program.set("u_light_matrix", clip)
             stats.maps += 1
+            key = None if light is None else tuple(light)
+            if key not in reach:
+                reach[key] = reaches_view(m, region, light, boxes)
+            kept = in_frustum(clip, boxes) & reach[key]
             for index, (draw, matrices, corners) in enumerate(casters):
                 # Object -> world into the caster's instance buffer (the colour pass writes its own
                 # object -> eye there afterwards), only the instances whose box reaches the map.
-                chosen = np.flatnonzero(in_frustum(clip, corners) & reaches_view(m, region, light, corners))
+                chosen = np.flatnonzero(kept[starts[index] : starts[index + 1]])
                 stats.culled += len(corners) - len(chosen)
                 if not len(chosen):
                     continue
@@ -190,8 +200,9 @@ class ShadowPass:
                         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
                         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
                     uploaded[index] = keep
-                if "u_wobble" in self.program.locations:
-                    self.program.set("u_wobble", float(draw.wobble))
+                if "u_wobble" in self.program.locations and draw.wobble != wobble:
+                    wobble = draw.wobble
+                    self.program.set("u_wobble", float(wobble))
                 for gpu in self.meshes[draw.mesh, False]:
                     GL.glBindVertexArray(gpu.vao)
                     GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, len(keep))
