@@ -23,19 +23,25 @@ from pathlib import Path
 
 from dodgeshade.accuracy.error_maps import combine_shadow_comparisons, compare_shadows
 
-MAP_SIZES = (256, 512, 1024, 2048)
+MAP_SIZES = (256, 512, (512, 256), 1024, 2048)  # one size for every map, or (the sun's, a cube face's)
 FILTERS = (("none", 1), ("pcf", 3), ("pcf", 5))
 BIASES = ((0.005, 1.0), (0.02, 1.5), (0.02, 3.0))
-QUICK = {"map_sizes": (512, 1024), "filters": (("none", 1), ("pcf", 3)), "biases": ((0.02, 1.5), (0.02, 3.0))}
+QUICK = {
+    "map_sizes": (512, (512, 256), 1024),
+    "filters": (("none", 1), ("pcf", 3)),
+    "biases": ((0.02, 1.5), (0.02, 3.0)),
+}
 FRAMES = "0:120:40"  # the follow camera at 0 and 40, party mode (the wobble) at 80
 ERROR_SIZE = (160, 120)
 
 
 def _setting(map_size, filter_kernel, bias) -> dict:
     (filter_name, kernel), (constant, slope) = filter_kernel, bias
+    sun, faces = map_size if isinstance(map_size, tuple) else (map_size, map_size)
     return {
         "enabled": True,
-        "map_size": map_size,
+        "map_size": sun,
+        "point_map_size": faces,
         "filter": filter_name,
         "pcf_kernel": kernel,
         "bias_constant": constant,
@@ -45,7 +51,12 @@ def _setting(map_size, filter_kernel, bias) -> dict:
 
 def label(s: dict) -> str:
     f = "none" if s["filter"] == "none" else f"pcf {s['pcf_kernel']}"
-    return f"{s['map_size']}, {f}, bias {s['bias_constant']:g} + {s['bias_slope']:g} texels"
+    size = (
+        s["map_size"]
+        if s.get("point_map_size", s["map_size"]) == s["map_size"]
+        else f"{s['map_size']}/{s['point_map_size']}"
+    )
+    return f"{size}, {f}, bias {s['bias_constant']:g} + {s['bias_slope']:g} texels"
 
 
 def _time(renderer, frames, repeats) -> float:
