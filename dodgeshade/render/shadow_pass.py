@@ -4,7 +4,7 @@ and the uniforms with which the shadowed programs look them up.
 The sun's map is a 2D depth texture; the point lights' cube faces are the layers 6 i + f of one
 2D array texture (an ordinary 2D map per face, not a GL cube texture). Both hold 32-bit float
 depths and are read one texel per tap, at texel centres (nearest) computed in the shader and
-clamped to the map, compared z <= stored by the sampler: no filtering of the driver's takes
+clamped to the map, fetched (texelFetch) and compared z <= stored in the shader: no filtering of the driver's takes
 part. A map is drawn with culling off (both faces cast), and only with the caster instances
 that can reach it and what the camera sees; a face the builder left out (None) is neither
 drawn nor read. (One atlas texture for all 13 maps, tried to spare llvmpipe a flush per map,
@@ -47,8 +47,7 @@ def _depth_texture(target, size: int, layers: int = 0) -> int:
         GL.glTexParameteri(target, name, GL.GL_NEAREST)
     for name in (GL.GL_TEXTURE_WRAP_S, GL.GL_TEXTURE_WRAP_T):
         GL.glTexParameteri(target, name, GL.GL_CLAMP_TO_EDGE)
-    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_MODE, GL.GL_COMPARE_REF_TO_TEXTURE)
-    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_FUNC, GL.GL_LEQUAL)
+    GL.glTexParameteri(target, GL.GL_TEXTURE_COMPARE_MODE, GL.GL_NONE)  # the shader fetches and compares
     GL.glTexParameteri(target, GL.GL_TEXTURE_MAX_LEVEL, 0)
     return texture
 
@@ -106,16 +105,16 @@ class ShadowPass:
     def __init__(self, programs, meshes: dict, triangles: dict[str, int], bounds: dict):
         self.program = programs.programs[SHADOW_PROGRAM]
         self.meshes, self.triangles, self.bounds = meshes, triangles, bounds
-        self.size = 0
+        self.size = (0, 0)  # the sun's map, a cube face
         self.sun_texture = self.point_texture = None
         self.sun_fbo, self.point_fbos = None, []
 
-    def _allocate(self, size: int) -> None:
+    def _allocate(self, size: tuple[int, int]) -> None:
         from OpenGL import GL
 
         self.delete()
-        self.sun_texture = _depth_texture(GL.GL_TEXTURE_2D, size)
-        self.point_texture = _depth_texture(GL.GL_TEXTURE_2D_ARRAY, size, LAYERS)
+        self.sun_texture = _depth_texture(GL.GL_TEXTURE_2D, size[0])
+        self.point_texture = _depth_texture(GL.GL_TEXTURE_2D_ARRAY, size[1], LAYERS)
         self.sun_fbo = _depth_framebuffer(self.sun_texture, None)
         self.point_fbos = [_depth_framebuffer(self.point_texture, layer) for layer in range(LAYERS)]
         self.size = size
@@ -151,7 +150,7 @@ class ShadowPass:
             maps += [(6 * i + f, face, light) for f, face in enumerate(faces or ()) if face is not None]
         if not maps:
             return stats
-        size = shadows.settings.map_size
+        size = (shadows.settings.map_size, shadows.settings.face_size)
         if size != self.size:
             self._allocate(size)
         maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m, light) for layer, m, light in maps]
@@ -165,22 +164,32 @@ class ShadowPass:
             for d in lit
             if d.casts_shadow
         ]
+        # Every caster instance's box at once: one test per map, one reach per light (not per map
+        # and caster: numpy's per-call cost was a fifth of the pass).
+        boxes = np.concatenate([c for _, _, c in casters])
+        starts = np.cumsum([0] + [len(c) for _, _, c in casters])
+        reach = {}  # light key -> per instance: can it shadow what is in view from that light?
         GL.glUseProgram(self.program.handle)
         GL.glDisable(GL.GL_CULL_FACE)
-        GL.glViewport(0, 0, size, size)
         if "u_wobble_phase" in self.program.locations:
             self.program.set("u_wobble_phase", float(frame.wobble_phase))
         uploaded = {}  # draw index -> the instances its buffer holds now
+        wobble = None
         for fbo, m, light in maps:
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+            GL.glViewport(0, 0, m.size, m.size)
             GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
             clip = clip_matrix(m)
             self.program.set("u_light_matrix", clip)
             stats.maps += 1
+            key = None if light is None else tuple(light)
+            if key not in reach:
+                reach[key] = reaches_view(m, region, light, boxes)
+            kept = in_frustum(clip, boxes) & reach[key]
             for index, (draw, matrices, corners) in enumerate(casters):
                 # Object -> world into the caster's instance buffer (the colour pass writes its own
                 # object -> eye there afterwards), only the instances whose box reaches the map.
-                chosen = np.flatnonzero(in_frustum(clip, corners) & reaches_view(m, region, light, corners))
+                chosen = np.flatnonzero(kept[starts[index] : starts[index + 1]])
                 stats.culled += len(corners) - len(chosen)
                 if not len(chosen):
                     continue
@@ -191,8 +200,9 @@ class ShadowPass:
                         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
                         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
                     uploaded[index] = keep
-                if "u_wobble" in self.program.locations:
-                    self.program.set("u_wobble", float(draw.wobble))
+                if "u_wobble" in self.program.locations and draw.wobble != wobble:
+                    wobble = draw.wobble
+                    self.program.set("u_wobble", float(wobble))
                 for gpu in self.meshes[draw.mesh, False]:
                     GL.glBindVertexArray(gpu.vao)
                     GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, len(keep))
@@ -229,7 +239,8 @@ class ShadowPass:
             "u_point_texel": float(texel),
             "u_point_maps": POINT_UNIT,
             "u_eye_to_world": eye_to_world[:3, :3],
-            "u_map_size": int(settings.map_size),
+            "u_sun_size": int(settings.map_size),
+            "u_point_size": int(settings.face_size),
             "u_bias_constant": float(settings.bias_constant),
             "u_bias_slope": float(settings.bias_slope),
         }
@@ -238,7 +249,7 @@ class ShadowPass:
         from OpenGL import GL
 
         if self.sun_texture is None:  # no map drawn yet: the lookups see no map (every texel lit)
-            self._allocate(1)
+            self._allocate((1, 1))
         GL.glActiveTexture(GL.GL_TEXTURE0 + SUN_UNIT)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self.sun_texture)
         GL.glActiveTexture(GL.GL_TEXTURE0 + POINT_UNIT)
@@ -256,4 +267,4 @@ class ShadowPass:
                 GL.glDeleteTextures([texture])
         self.sun_texture = self.point_texture = self.sun_fbo = None
         self.point_fbos = []
-        self.size = 0
+        self.size = (0, 0)
