@@ -39,28 +39,18 @@ def naive_resources(config, resources):
 
 def scene_frames(name: str, camera: str, count: int, shading: str = "auto", size=SIZE, chunk_cells: int | None = None):
     """The config's resources and `count` frames of its autopilot game seen from `camera`."""
+    from dodgeshade.bench.scenes import autopilot_frames
     from dodgeshade.config import load_config
-    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.frame.meshes import floor_mesh, wall_mesh
     from dodgeshade.frame.scene import load_resources
-    from dodgeshade.inputs.autopilot import Autopilot
     from dodgeshade.package_data import bundled_config
-    from dodgeshade.sim.game import Game
 
     config = load_config(bundled_config(name), {"camera": {"mode": camera}, "game": {"lives": 99}})
     resources = load_resources(config)
     if chunk_cells is not None:
         resources.meshes["walls"] = wall_mesh(config.arena, chunk_cells)
         resources.meshes["floor"] = floor_mesh(config.arena, config.render.floor_uv_scale, chunk_cells)
-    builder = FrameBuilder(config, resources, *size, shading)
-    game = Game(config)
-    pilot = Autopilot(game.params, game.seed)
-    frames = []
-    for index in range(count):
-        for _ in range(config["game"]["ticks_per_frame"] * 15):
-            game.step(*pilot.keys(game.state))
-        frames.append(builder.describe(game.state, index))
-    return config, resources, frames
+    return config, resources, autopilot_frames(config, resources, shading, count, size, frames_apart=15)
 
 
 def group_of(mesh: str) -> str:

@@ -16,26 +16,11 @@ import time
 
 import numpy as np
 
+from dodgeshade.bench.scenes import autopilot_frames
 from dodgeshade.frame.methods import METHODS, SHADINGS
 
 SIZES = ((320, 240), (640, 480), (1280, 720))
 STOCK_SIZE = (640, 480)
-
-
-def _frames(config, resources, shading, count, size=STOCK_SIZE):
-    from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.inputs.autopilot import Autopilot
-    from dodgeshade.sim.game import Game
-
-    builder = FrameBuilder(config, resources, *size, shading)
-    game = Game(config)
-    pilot = Autopilot(game.params, game.seed)
-    frames = []
-    for index in range(count):
-        for _ in range(config["game"]["ticks_per_frame"] * 4):
-            game.step(*pilot.keys(game.state))
-        frames.append(builder.describe(game.state, index))
-    return frames
 
 
 def encoders() -> dict:
@@ -154,7 +139,7 @@ def measure(platform: str, quick: bool) -> dict:
     encoded_bytes = {}
     gl_info = None
     for size in SIZES if not quick else (STOCK_SIZE,):
-        frames = {m: _frames(config, resources, m, count, size) for m in SHADINGS}
+        frames = {m: autopilot_frames(config, resources, m, count, size) for m in SHADINGS}
         ours = GLRenderer(
             resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities
         )
@@ -173,7 +158,7 @@ def measure(platform: str, quick: bool) -> dict:
         shadowed = None
         if size == STOCK_SIZE:  # the default scene with shadows (configs/shadows.toml) against without
             shadow_config = load_config(bundled_config("shadows"))
-            shadow_frames = _frames(shadow_config, resources, "auto", count, size)
+            shadow_frames = autopilot_frames(shadow_config, resources, "auto", count, size)
             shadowed = GLRenderer(
                 resources,
                 *size,

@@ -49,3 +49,20 @@ def walls_scene(count: int, camera: str = "top"):
             grid[r][c] = "#"
             walls += 1
     return _config(["".join(row) for row in grid], f'[camera]\nmode = "{camera}"\n', f"walls-{count}"), walls
+
+
+def autopilot_frames(config, resources, shading, count, size, frames_apart=4):
+    """`count` frames of an autopilot game, `frames_apart` frames' worth of ticks between them."""
+    from dodgeshade.frame.builder import FrameBuilder
+    from dodgeshade.inputs.autopilot import Autopilot
+    from dodgeshade.sim.game import Game
+
+    builder = FrameBuilder(config, resources, *size, shading)
+    game = Game(config)
+    pilot = Autopilot(game.params, game.seed)
+    frames = []
+    for index in range(count):
+        for _ in range(config["game"]["ticks_per_frame"] * frames_apart):
+            game.step(*pilot.keys(game.state))
+        frames.append(builder.describe(game.state, index))
+    return frames
