@@ -31,7 +31,7 @@ from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.framebuffer import Framebuffer
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
 from dodgeshade.render.programs import ProgramCache
-from dodgeshade.render.shadow_pass import MAP_SLOTS, ShadowPass
+from dodgeshade.render.shadow_pass import ShadowPass
 from dodgeshade.render.textures import bind_texture, delete_texture, upload_texture
 
 NORMAL_UNIT, COLOR_UNIT = 0, 1
@@ -131,14 +131,10 @@ class GLRenderer:
             if flat and name in self.chunks
         }
         self.uploaded: dict[int, bytes] = {}
-        shadowed = SHADOW_PROGRAM in methods
-        for key, indices in self.index_data.items():
-            # room for the mesh, then for a culled order, then (casting meshes) one culled order
-            # per shadow map, so that no map's upload waits on another's draw
-            copies = 2 + (MAP_SLOTS if shadowed and not key[1] else 0)
+        for key, indices in self.index_data.items():  # room for the mesh, then for a culled order
             for gpu in self.meshes[key]:
                 GL.glBindVertexArray(gpu.vao)
-                both = np.concatenate([indices] * copies)
+                both = np.concatenate([indices, indices])
                 GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, both.nbytes, both, GL.GL_STATIC_DRAW)
         GL.glBindVertexArray(0)
         self.textures = {
@@ -151,8 +147,7 @@ class GLRenderer:
         self.shadow_pass = None
         if SHADOW_PROGRAM in methods:
             bounds = {name: mesh.bounds() for name, mesh in resources.meshes.items()}
-            chunked = {name: (self.chunks[name], self.index_data[name, False]) for name in self.chunks}
-            self.shadow_pass = ShadowPass(self.programs, self.meshes, self.triangles, bounds, chunked)
+            self.shadow_pass = ShadowPass(self.programs, self.meshes, self.triangles, bounds)
         self.shadow_stats = None
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)

@@ -13,18 +13,15 @@ made the pass slower, not faster.)
 
 from __future__ import annotations
 
-import ctypes
 from dataclasses import dataclass
 
 import numpy as np
 
-from dodgeshade.frame.chunks import triangle_permutation, world_boxes
 from dodgeshade.frame.description import SHADOW_PROGRAM, Frame
 from dodgeshade.frame.shadows import ShadowMap, visible_region
 
 SUN_UNIT, POINT_UNIT = 2, 3  # texture units (0 and 1 hold the normal and colour maps)
 LAYERS = 12  # two point lights, six faces each
-MAP_SLOTS = 1 + LAYERS  # a chunked caster's index buffer holds one culled order per map after its first two
 
 
 @dataclass
@@ -33,7 +30,6 @@ class ShadowStats:
     calls: int = 0
     triangles: int = 0
     culled: int = 0  # caster instances left out of a map: they cannot reach it, or what is in view
-    chunks_culled: int = 0  # chunks of the walls' kind left out of a map, the same way
 
 
 def _depth_texture(target, size: int, layers: int = 0) -> int:
@@ -106,12 +102,9 @@ class ShadowPass:
     """The depth textures and framebuffers of one renderer, made at the first shadowed frame
     (and again only if a frame asks for another map size)."""
 
-    def __init__(self, programs, meshes: dict, triangles: dict[str, int], bounds: dict, chunked: dict | None = None):
+    def __init__(self, programs, meshes: dict, triangles: dict[str, int], bounds: dict):
         self.program = programs.programs[SHADOW_PROGRAM]
         self.meshes, self.triangles, self.bounds = meshes, triangles, bounds
-        self.chunked = chunked or {}  # mesh name -> (Chunks, its triangles' indices as uploaded)
-        self.orders: dict[tuple[int, int], tuple] = {}  # (vao, map slot) -> (chunks, index count) it holds
-        self.chunk_boxes: dict[str, tuple] = {}  # mesh -> ((wobble, model), its chunks' world corners)
         self.size = (0, 0)  # the sun's map, a cube face
         self.sun_texture = self.point_texture = None
         self.sun_fbo, self.point_fbos = None, []
@@ -137,19 +130,6 @@ class ShadowPass:
         )
         return np.einsum("nij,kj->nki", draw.models, local)
 
-    def _chunk_corners(self, draw) -> np.ndarray:
-        """(K, 8, 4): the world corners of a one-instance chunked caster's chunk boxes (sway added)."""
-        key = (draw.wobble, draw.models.tobytes())
-        cached = self.chunk_boxes.get(draw.mesh)
-        if cached is None or cached[0] != key:
-            chunks = self.chunked[draw.mesh][0]
-            lo, hi = world_boxes(draw.models[0], *chunks.bounds(draw.wobble))
-            pick = np.array([[k & 1, k >> 1 & 1, k >> 2 & 1] for k in range(8)], dtype=bool)
-            points = np.where(pick[None], hi[:, None], lo[:, None])  # (K, 8, 3)
-            cached = (key, np.concatenate([points, np.ones(points.shape[:2] + (1,))], axis=-1))
-            self.chunk_boxes[draw.mesh] = cached
-        return cached[1]
-
     def _reach(self, frame: Frame, boxes: list[np.ndarray]) -> np.ndarray:
         """The vertices (m, 3) of the part of the arena in view, as the frame builder fits the maps
         to it: the camera's frustum clipped to the box around every lit draw."""
@@ -173,10 +153,7 @@ class ShadowPass:
         size = (shadows.settings.map_size, shadows.settings.face_size)
         if size != self.size:
             self._allocate(size)
-        maps = [
-            (self.sun_fbo if layer is None else self.point_fbos[layer], 0 if layer is None else 1 + layer, m, light)
-            for layer, m, light in maps
-        ]
+        maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m, light) for layer, m, light in maps]
         lit = [d for d in frame.draws if d.method != "unlit" or d.casts_shadow]
         corners = {id(d): self._corners(d) for d in lit}
         region = self._reach(frame, list(corners.values()))
@@ -189,16 +166,8 @@ class ShadowPass:
         ]
         # Every caster instance's box at once: one test per map, one reach per light (not per map
         # and caster: numpy's per-call cost was a fifth of the pass).
-        groups = [c for _, _, c in casters]
-        starts = np.cumsum([0] + [len(c) for c in groups])
-        # A one-instance chunked caster (the walls) is also culled by chunk, a map drawing only its
-        # chunks that can reach it: their boxes join the instances' in the same tests.
-        chunk_at = {}  # caster index -> where its chunks' boxes start
-        for index, (draw, _, _) in enumerate(casters):
-            if draw.mesh in self.chunked and len(draw.models) == 1:
-                chunk_at[index] = sum(len(g) for g in groups)
-                groups.append(self._chunk_corners(draw))
-        boxes = np.concatenate(groups)
+        boxes = np.concatenate([c for _, _, c in casters])
+        starts = np.cumsum([0] + [len(c) for _, _, c in casters])
         reach = {}  # light key -> per instance: can it shadow what is in view from that light?
         GL.glUseProgram(self.program.handle)
         GL.glDisable(GL.GL_CULL_FACE)
@@ -206,7 +175,7 @@ class ShadowPass:
             self.program.set("u_wobble_phase", float(frame.wobble_phase))
         uploaded = {}  # draw index -> the instances its buffer holds now
         wobble = None
-        for fbo, slot, m, light in maps:
+        for fbo, m, light in maps:
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
             GL.glViewport(0, 0, m.size, m.size)
             GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
@@ -224,15 +193,6 @@ class ShadowPass:
                 stats.culled += len(corners) - len(chosen)
                 if not len(chosen):
                     continue
-                shown = None  # the chunks to draw; None: the whole mesh
-                if index in chunk_at:
-                    chunks = self.chunked[draw.mesh][0]
-                    inside = np.flatnonzero(kept[chunk_at[index] : chunk_at[index] + len(chunks)])
-                    stats.chunks_culled += len(chunks) - len(inside)
-                    if not len(inside):
-                        continue
-                    if len(inside) < len(chunks):
-                        shown = inside
                 keep = tuple(chosen.tolist())
                 if uploaded.get(index) != keep:
                     data = matrices if len(keep) == len(matrices) else np.ascontiguousarray(matrices[chosen])
@@ -245,30 +205,12 @@ class ShadowPass:
                     self.program.set("u_wobble", float(wobble))
                 for gpu in self.meshes[draw.mesh, False]:
                     GL.glBindVertexArray(gpu.vao)
-                    count, offset = (gpu.index_count, None) if shown is None else self._order(gpu, draw, slot, shown)
-                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, offset, len(keep))
+                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, len(keep))
                     stats.calls += 1
-                    stats.triangles += count // 3 * len(keep)
+                stats.triangles += self.triangles[draw.mesh] * len(keep)
         GL.glBindVertexArray(0)
         GL.glEnable(GL.GL_CULL_FACE)
         return stats
-
-    def _order(self, gpu, draw, slot: int, shown: np.ndarray) -> tuple[int, ctypes.c_void_p]:
-        """Write the `shown` chunks' triangles into this map's region of the bound vertex array's
-        index buffer (after the whole mesh and the colour pass's order) unless it holds them
-        already; one region per map, so no upload waits for an earlier map's draw. Returns the
-        index count and the byte offset."""
-        from OpenGL import GL
-
-        chunks, full = self.chunked[draw.mesh]
-        key = shown.tobytes()
-        offset = full.nbytes * (2 + slot)
-        held = self.orders.get((gpu.vao, slot))
-        if held is None or held[0] != key:
-            data = full[triangle_permutation(chunks, shown)]
-            GL.glBufferSubData(GL.GL_ELEMENT_ARRAY_BUFFER, offset, data.nbytes, data)
-            held = self.orders[gpu.vao, slot] = (key, data.size)
-        return held[1], ctypes.c_void_p(offset)
 
     def uniforms(self, frame: Frame) -> dict:
         """The shadowed programs' per-frame uniforms: each map's eye -> clip matrix (float64 here),
