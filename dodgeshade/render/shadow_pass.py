@@ -76,8 +76,9 @@ def clip_matrix(m: ShadowMap) -> np.ndarray:
 
 def in_frustum(clip: np.ndarray, corners: np.ndarray) -> np.ndarray:
     """Per box (corners (n, 8, 4), world): false where the box lies wholly beyond one plane of the
-    clip volume of `clip` (a separating plane, so conservative: a box it keeps may still miss)."""
-    c = corners @ clip.T
+    clip volume of `clip` (a separating plane, so conservative: a box it keeps may still miss).
+    With clip (m, 4, 4), every map at once: (m, n)."""
+    c = corners @ np.swapaxes(clip, -1, -2)[..., None, :, :]
     x, y, z, w = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
     outside = ((x > w).all(-1) | (x < -w).all(-1)) | ((y > w).all(-1) | (y < -w).all(-1))
     outside |= (z > w).all(-1) | (z < -w).all(-1)
@@ -168,24 +169,28 @@ class ShadowPass:
         # and caster: numpy's per-call cost was a fifth of the pass).
         boxes = np.concatenate([c for _, _, c in casters])
         starts = np.cumsum([0] + [len(c) for _, _, c in casters])
+        # and every map's frustum test in one product (per map, numpy's per-call cost added up)
+        clips = np.stack([clip_matrix(m) for _, m, _ in maps])
         reach = {}  # light key -> per instance: can it shadow what is in view from that light?
+        rows = []
+        for _, m, light in maps:
+            key = None if light is None else tuple(light)
+            if key not in reach:
+                reach[key] = reaches_view(m, region, light, boxes)
+            rows.append(reach[key])
+        kept_all = in_frustum(clips, boxes) & np.stack(rows)
         GL.glUseProgram(self.program.handle)
         GL.glDisable(GL.GL_CULL_FACE)
         if "u_wobble_phase" in self.program.locations:
             self.program.set("u_wobble_phase", float(frame.wobble_phase))
         uploaded = {}  # draw index -> the instances its buffer holds now
         wobble = None
-        for fbo, m, light in maps:
+        for (fbo, m, _), clip, kept in zip(maps, clips, kept_all):
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
             GL.glViewport(0, 0, m.size, m.size)
             GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
-            clip = clip_matrix(m)
             self.program.set("u_light_matrix", clip)
             stats.maps += 1
-            key = None if light is None else tuple(light)
-            if key not in reach:
-                reach[key] = reaches_view(m, region, light, boxes)
-            kept = in_frustum(clip, boxes) & reach[key]
             for index, (draw, matrices, corners) in enumerate(casters):
                 # Object -> world into the caster's instance buffer (the colour pass writes its own
                 # object -> eye there afterwards), only the instances whose box reaches the map.
