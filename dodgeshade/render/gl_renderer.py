@@ -121,14 +121,11 @@ class GLRenderer:
         self.nearest_first = False  # the bench turns it on; the reference draws in index order
         # their triangles' indices as uploaded, and what each index buffer holds now
         self.index_data = {
-            key: np.ascontiguousarray(resources.meshes[key[0]].parts[0].indices, dtype=np.uint32)
-            for key in self.meshes
-            if key[0] in self.chunks and not key[1]
-        }
-        self.index_data |= {
-            (name, True): np.ascontiguousarray(resources.meshes[name].flat().parts[0].indices, dtype=np.uint32)
+            (name, flat): np.ascontiguousarray(
+                (resources.meshes[name].flat() if flat else resources.meshes[name]).parts[0].indices, dtype=np.uint32
+            )
             for name, flat in self.meshes
-            if flat and name in self.chunks
+            if name in self.chunks
         }
         self.uploaded: dict[int, bytes] = {}
         for key, indices in self.index_data.items():  # room for the mesh, then for a culled order
@@ -170,8 +167,9 @@ class GLRenderer:
         shadowed = frame.shadows is not None
         if shadowed and self.shadow_pass is None:
             raise RuntimeError("a frame with shadows, but the shadow program was not compiled before the first frame")
-        self.shadow_stats = self.shadow_pass.render(frame) if shadowed else None
-        if shadowed:  # before our framebuffer is bound: binding may first allocate the maps' own
+        self.shadow_stats = None
+        if shadowed:  # before our framebuffer is bound: drawing or binding may allocate the maps' own
+            self.shadow_stats = self.shadow_pass.render(frame)
             self.shadow_pass.bind_maps()
         fb = self.framebuffer
         fb.bind()
