@@ -124,6 +124,25 @@ def test_an_imitated_map_holds_the_least_depth_of_both_faces_at_texel_centres():
     assert far.sum() > 50 and (z[far] == 1.0).all()
 
 
+def test_an_imitated_map_takes_only_the_front_face_of_a_front_only_part():
+    # The squares above, each front-only: the one facing up (towards the sun) is kept, the one
+    # facing down is a back face to the map and is left out, so its ring of texels holds 1.
+    up = s.quad("up", (0, 1.0, 0), (0, 1, 0), size=1.0)
+    down = s.quad("down", (0, 0.5, 0), (0, -1, 0), size=2.0)
+    resources = s.resources({"up": up, "down": down})
+
+    def depths(front_only):
+        f = sun_frame([s.draw(name, "phong", shadow_front_only=front_only) for name in ("up", "down")], 64)
+        i, j = np.meshgrid(np.arange(64), np.arange(64))
+        return sh.MapDepths(f.shadows.directional, sh.casters(f, resources, wobbled)).at(i.ravel(), j.ravel())
+
+    z, z_both = depths((True,)), depths(())
+    only_down = (z_both < 1.0) & (z_both > z_both.min() + 1e-9) & (z == 1.0)
+    assert only_down.sum() > 50, "the back-facing square is still in the map"
+    kept = z < 1.0
+    assert kept.sum() > 50 and np.array_equal(z[kept], z_both[kept])  # the front-facing one, unchanged
+
+
 def test_map_queries_are_the_same_in_any_order_and_size_one_works():
     frame, resources = ball_scene(settings=s.shadow_settings(map_size=1))
     c = sh.casters(frame, resources, wobbled)

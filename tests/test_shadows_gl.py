@@ -165,3 +165,53 @@ def test_the_seed_lighting_model_and_every_kernel_compile_with_shadows():
         assert set(renderer.programs.programs) == set(keys) and renderer.shadow_pass is not None
     finally:
         renderer.delete()
+
+
+def test_front_faces_only_of_the_closed_casters_leave_the_default_frames_unchanged():
+    """The pass takes only the front faces of closed parts (and of the walls, no light being
+    below the floor): for a closed surface the nearest face along a line from the light is a
+    front face, so the frames are those of maps with both faces, to the byte."""
+    config, builder, renderer = game_renderer(True, filter="none")
+    try:
+        game = Game(config)
+        for ticks in (10, 90, 200):
+            while game.state.tick < ticks:
+                game.step(0)
+            frame = builder.describe(game.state, 0)
+            assert any(any(d.shadow_front_only) for d in frame.draws)
+            both = dataclasses.replace(
+                frame, draws=tuple(dataclasses.replace(d, shadow_front_only=()) for d in frame.draws)
+            )
+            assert np.array_equal(renderer.render(frame)[0], renderer.render(both)[0]), ticks
+            # the pass draws a caster's parts that share a rule in one call: the walls, the
+            # player (four parts) and the enemies (two closed parts and an open one), per map
+            stats = renderer.shadow_stats
+            assert stats.maps > 0 and stats.calls <= 4 * stats.maps
+    finally:
+        renderer.delete()
+
+
+def test_a_front_only_part_facing_away_from_the_light_casts_nothing():
+    """An open square between the sun and the wall, turned away from the sun: with both faces
+    it shadows the wall; front-only it is a back face to the map and casts nothing."""
+    res = g.resources({"wall": g.quad(6.0), "square": g.quad(1.5)})
+    receiver = g.draw("wall", "phong", g.translate(0.0, 0.0, -6.0), g.material(diffuse=(0.8, 0.8, 0.8)))
+    turned = np.diag([-1.0, 1.0, -1.0, 1.0])  # half a turn about y: it faces -z, away from the sun
+    turned[:3, 3] = (0.0, 0.0, -4.5)
+    images = {}
+    for front_only in ((), (True,), None):
+        draws = [receiver]
+        if front_only is not None:
+            draws.append(
+                g.draw("square", "phong", turned, g.material(), casts_shadow=True, shadow_front_only=front_only)
+            )
+        f = g.frame(draws, 96, 96, ambient=(0.1, 0.1, 0.1), directional=SUN)
+        region = visible_region(f.view, f.projection, ((-3.0, -3.0, -6.0), (3.6, 3.0, -3.5)))
+        sun = sun_map(SUN.direction, region, ((-1.0, -1.0, -5.0), (1.0, 1.0, -4.0)), SETTINGS.map_size)
+        f = dataclasses.replace(f, shadows=FrameShadows(SETTINGS, sun, (None, None)))
+        image = g.render(res, f, methods=("phong+shadows3", SHADOW_PROGRAM)).astype(int).sum(axis=2)
+        images[front_only] = image
+    shadow = g.project((-1.125, 0.0, -6.0), f)  # the same camera in all three
+    at = lambda image: image[int(shadow[1]), int(shadow[0])]  # noqa: E731
+    assert at(images[()]) < 0.5 * at(images[None]), "with both faces the square shadows the wall"
+    assert at(images[(True,)]) == at(images[None]), "front-only, turned away, it still casts"

@@ -21,8 +21,17 @@ from dodgeshade.frame.description import (
     shadow_kernel,
     translate_yaw_scale,
 )
+from dodgeshade.frame.meshes import CLOSED, OPEN_ON_FLOOR
 from dodgeshade.frame.scene import SceneResources, mesh_key
-from dodgeshade.frame.shadows import FrameShadows, point_maps, sun_map, transform_box, union_box, visible_region
+from dodgeshade.frame.shadows import (
+    FrameShadows,
+    determinant3,
+    point_maps,
+    sun_map,
+    transform_box,
+    union_box,
+    visible_region,
+)
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.sim.camera import FIRST, CameraParams, camera_pose
 from dodgeshade.sim.detmath import sin_turns, sincos_turns
@@ -92,11 +101,25 @@ class FrameBuilder:
             return self.shading
         return "flat" if state.flat else own
 
-    def _surface(self, mesh: str, material_name: str, method: str, wobble: float = 0.0, casts: bool = True) -> Draw:
+    def _surface(
+        self, mesh: str, material_name: str, method: str, floor_casts: bool, wobble: float = 0.0, casts: bool = True
+    ) -> Draw:
         normal_map, color_map = self.resources.material_maps[material_name]
         material = (self.resources.materials[material_name],)
         casts = casts and "walls" in self.casters
-        return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts_shadow=casts)
+        front = self._front_only(mesh, IDENTITY, floor_casts) if casts else ()
+        return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts, front)
+
+    def _front_only(self, mesh: str, models, floor_casts: bool) -> tuple[bool, ...]:
+        """Per part of a casting draw: may the maps take only its front faces (docs/shadows.md,
+        "Maps")? A closed part, when no instance's model mirrors it; a part open only on the floor
+        plane (the walls' foot) too, when every model keeps that plane and no light is below it."""
+        keeps_handedness = all(determinant3(m) > 0.0 for m in models)
+        keeps_floor = all(tuple(float(v) for v in m[1]) == (0.0, 1.0, 0.0, 0.0) for m in models)
+        return tuple(
+            keeps_handedness and (c == CLOSED or (c == OPEN_ON_FLOOR and keeps_floor and not floor_casts))
+            for c in self.resources.meshes[mesh].closures()
+        )
 
     def describe(self, state: GameState, index: int) -> Frame:
         s, sim = state, self.sim
@@ -105,14 +128,19 @@ class FrameBuilder:
         # The floor (y = 0) can shadow only what a light below it lights: it casts only then.
         floor_casts = any(p.position[1] < 0.0 for p in rig.points)
         draws = [
-            self._surface("walls", "wall", self._method(s, "normalmap"), rig.wobble_amplitude),
-            self._surface("floor", "floor", self._method(s, "normalmap"), casts=floor_casts),
+            self._surface("walls", "wall", self._method(s, "normalmap"), floor_casts, rig.wobble_amplitude),
+            self._surface("floor", "floor", self._method(s, "normalmap"), floor_casts, casts=floor_casts),
         ]
         actor = self._method(s, "phong")
         if s.camera_mode != FIRST and player_visible(sim, s):
             model = translate_yaw_scale(s.px, 0.0, s.pz, s.facing_x, s.facing_z)[None]
             casts = "player" in self.casters
-            draws.append(Draw(self.player_mesh, actor, model, (self.player_material,), casts_shadow=casts))
+            front = self._front_only(self.player_mesh, model, floor_casts) if casts else ()
+            draws.append(
+                Draw(
+                    self.player_mesh, actor, model, (self.player_material,), casts_shadow=casts, shadow_front_only=front
+                )
+            )
         for mesh, (indices, materials) in self.enemy_groups.items():
             models = np.stack(
                 [
@@ -120,9 +148,11 @@ class FrameBuilder:
                     for i in indices
                 ]
             )
-            draws.append(Draw(mesh, actor, models, tuple(materials), casts_shadow="enemies" in self.casters))
+            casts = "enemies" in self.casters
+            front = self._front_only(mesh, models, floor_casts) if casts else ()
+            draws.append(Draw(mesh, actor, models, tuple(materials), casts_shadow=casts, shadow_front_only=front))
         if s.items:
-            draws.append(self._items_draw(s))
+            draws.append(self._items_draw(s, floor_casts))
         stars = []
         spin_sin, spin_cos = sincos_turns(turn_fraction(s.tick, 0.25 / sim.tick_rate))
         for light in rig.points:
@@ -178,9 +208,9 @@ class FrameBuilder:
             point_maps(p.position, region, boxes, self.shadows.face_size) if max(p.color) > 0.0 else None
             for p in rig.points
         )
-        return FrameShadows(self.shadows, directional, points)
+        return FrameShadows(self.shadows, directional, points, tuple(region))
 
-    def _items_draw(self, s: GameState) -> Draw:
+    def _items_draw(self, s: GameState, floor_casts: bool) -> Draw:
         amplitude, bob_per_tick = self.item_bob
         models = []
         for it in s.items:
@@ -190,4 +220,6 @@ class FrameBuilder:
             bob = amplitude * sin_turns(turn_fraction(age, bob_per_tick))
             models.append(translate_yaw_scale(x, ITEM_HEIGHT + bob, z, spin_sin, spin_cos))
         casts = "items" in self.casters
-        return Draw(self.item_mesh, "unlit", np.stack(models), (self.item_material,) * len(models), casts_shadow=casts)
+        front = self._front_only(self.item_mesh, models, floor_casts) if casts else ()
+        materials = (self.item_material,) * len(models)
+        return Draw(self.item_mesh, "unlit", np.stack(models), materials, casts_shadow=casts, shadow_front_only=front)

@@ -44,6 +44,7 @@ class Draw:
     color_map: str | None = None
     wobble: float = 0.0  # party-mode wall displacement amplitude, world units
     casts_shadow: bool = False  # drawn into the shadow maps (docs/shadows.md)
+    shadow_front_only: tuple[bool, ...] = ()  # per mesh part: the maps take only its front faces (() : none)
 
     @property
     def instances(self) -> int:

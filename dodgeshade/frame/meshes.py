@@ -39,6 +39,7 @@ class MeshData:
     parts: tuple[SubMesh, ...]
     _flat: MeshData | None = field(default=None, repr=False)
     chunks: Chunks | None = None  # the map's meshes: triangle ranges of cells, for culling
+    _closures: tuple[str, ...] | None = field(default=None, repr=False)
 
     @property
     def triangle_count(self) -> int:
@@ -50,12 +51,62 @@ class MeshData:
         lo, hi = points.min(axis=0), points.max(axis=0)
         return (float(lo[0]), float(lo[1]), float(lo[2])), (float(hi[0]), float(hi[1]), float(hi[2]))
 
+    def closures(self) -> tuple[str, ...]:
+        """Per part, `part_closure` (cached: the shadow pass asks every frame)."""
+        if self._closures is None:
+            self._closures = tuple(part_closure(p) for p in self.parts)
+        return self._closures
+
     def flat(self) -> MeshData:
         """The flat-shading variant: one vertex per triangle corner, each carrying its face normal."""
         if self._flat is None:
             # flat_variant keeps the triangle order, so the chunks' ranges hold for it too
             self._flat = MeshData(self.name + "/flat", tuple(flat_variant(p) for p in self.parts), chunks=self.chunks)
         return self._flat
+
+
+CLOSED, OPEN_ON_FLOOR, OPEN = "closed", "open on the floor", "open"
+
+
+def part_closure(part: SubMesh) -> str:
+    """Whether a part's surface is closed, its vertices welded where their positions are equal
+    (exactly): CLOSED when every edge bounds exactly two of its triangles, wound opposite ways
+    (a closed, consistently wound surface: a line entering it crosses a front face first);
+    OPEN_ON_FLOOR when the only other edges lie in the plane y = 0 (the walls, open at their foot,
+    where the floor closes them); OPEN otherwise. The shadow pass draws only the front faces of
+    the closed ones (docs/shadows.md, "Maps")."""
+    if not len(part.indices):
+        return CLOSED
+    welded_positions, welded = np.unique(part.positions, axis=0, return_inverse=True)
+    corners = welded.reshape(-1)[part.indices]
+    n = len(welded_positions)
+    tails = corners.reshape(-1)
+    heads = corners[:, [1, 2, 0]].reshape(-1)
+    keys, counts = np.unique(tails * n + heads, return_counts=True)
+    reverse = heads * n + tails
+    at = np.minimum(np.searchsorted(keys, reverse), len(keys) - 1)
+    reverse_count = np.where(keys[at] == reverse, counts[at], 0)
+    own_count = counts[np.searchsorted(keys, tails * n + heads)]
+    matched = (own_count == 1) & (reverse_count == 1)
+    if matched.all():
+        return CLOSED
+    y = welded_positions[:, 1]
+    on_floor = (y[tails[~matched]] == 0.0) & (y[heads[~matched]] == 0.0)
+    return OPEN_ON_FLOOR if on_floor.all() else OPEN
+
+
+def merged(name: str, parts) -> SubMesh:
+    """The parts as one sub-mesh, triangles in part order (the shadow pass draws a caster's
+    parts that share a face rule in one call)."""
+    offsets = np.cumsum([0] + [len(p.positions) for p in parts])
+    return SubMesh(
+        name,
+        np.concatenate([p.positions for p in parts]),
+        np.concatenate([p.normals for p in parts]),
+        np.concatenate([p.uvs for p in parts]),
+        np.concatenate([p.tangents for p in parts]),
+        np.concatenate([p.indices + o for p, o in zip(parts, offsets)]),
+    )
 
 
 def unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:

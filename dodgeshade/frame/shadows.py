@@ -34,6 +34,25 @@ class FrameShadows:
     settings: ShadowSettings
     directional: ShadowMap | None  # None: the sun casts nothing this frame (black, or no caster in reach)
     points: tuple[tuple[ShadowMap | None, ...] | None, ...]  # per point light: six faces (+x -x +y -y +z -z)
+    # the vertices of the part of the arena in view that the maps were fitted to (visible_region);
+    # None where a frame was made by hand: the renderer computes it from the draws
+    region: tuple[Point, ...] | None = None
+
+
+def determinant3(m) -> float:
+    """The determinant of a matrix's upper 3 x 3, in Python floats (its sign: does it mirror?)."""
+    a = [[float(m[i][j]) for j in range(3)] for i in range(3)]
+    return (
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    )
+
+
+def front_is_ccw(m: ShadowMap) -> bool:
+    """Do a caster's front faces (counter-clockwise seen from outside) stay counter-clockwise in
+    the map's window? Yes unless its view mirrors (every map's projection is a standard one)."""
+    return determinant3(m.view) > 0.0
 
 
 # The frame builder's maths (docs/shadows.md, "Fitting the maps"): Python floats and + - * / sqrt

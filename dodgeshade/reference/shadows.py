@@ -7,7 +7,8 @@ reaches a surface point, in one of two modes.
   t in (EPS s, d - EPS s), s = max(1, |p|), d the light's distance (infinity for the sun), so
   neither a neighbour at the receiver's edge nor a surface the light sits on shadows it.
 - `imitate`: the maps of `Frame.shadows` rasterised in float64 by the contract (least window
-  depth of both faces at texel centres, the rasteriser's snapping and top-left rule), then
+  depth at texel centres, of both faces or of the front faces of closed parts as GL draws
+  them, the rasteriser's snapping and top-left rule), then
   the contract's lookup (bias, face pick, nearest taps, PCF): what GL should compute.
 
 Both return, per point and light (sun, point 0, point 1), the lit fraction in [0, 1], and
@@ -23,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dodgeshade.frame.shadows import front_is_ccw
 from dodgeshade.reference import raster
 
 MODES = ("exact", "imitate")
@@ -42,6 +44,7 @@ class Casters:
 
     tris: np.ndarray  # (T, 3, 3)
     start: dict  # (id(draw), instance, part) -> index of its first triangle
+    front_only: np.ndarray  # (T,) bool: the maps take only its front face (Draw.shadow_front_only)
 
     @property
     def lo(self) -> np.ndarray:
@@ -55,7 +58,7 @@ class Casters:
 def casters(frame, resources, wobbled) -> Casters:
     """The triangles of the draws that cast, each instance moved by its model (after the
     wobble, exactly as the colour pass's vertex stage moves them)."""
-    tris, start, n = [], {}, 0
+    tris, start, front, n = [], {}, [], 0
     for draw in frame.draws:
         if not draw.casts_shadow:
             continue
@@ -67,8 +70,12 @@ def casters(frame, resources, wobbled) -> Casters:
                 p = wobbled(part.positions, draw.wobble, frame.wobble_phase) @ model[:3, :3].T + model[:3, 3]
                 start[id(draw), k, j] = n
                 tris.append(p[part.indices])
+                front_only = j < len(draw.shadow_front_only) and draw.shadow_front_only[j]
+                front.append(np.full(len(part.indices), front_only))
                 n += len(part.indices)
-    return Casters(np.concatenate(tris) if tris else np.zeros((0, 3, 3)), start)
+    if not tris:
+        return Casters(np.zeros((0, 3, 3)), start, np.zeros(0, bool))
+    return Casters(np.concatenate(tris), start, np.concatenate(front))
 
 
 def light_vectors(frame, p: np.ndarray, n: np.ndarray):
@@ -151,16 +158,20 @@ def exact_lit(frame, c: Casters, p, n, skip) -> np.ndarray:
 
 class MapDepths:
     """One shadow map, rasterised in float64 on demand: the least window depth of the
-    casters' triangles (both faces) covering a texel's centre, 1 where none does."""
+    casters' triangles covering a texel's centre (both faces, or the front face only where the
+    caster's part is closed), 1 where none does."""
 
     def __init__(self, smap, c: Casters):
         self.size = smap.size
         m = smap.projection @ smap.view
         world = np.concatenate([c.tris, np.ones(c.tris.shape[:2] + (1,))], axis=2)
         clip = world @ m.T
-        # Both faces: each triangle once as counter-clockwise-front, once as clockwise-front.
+        # Each triangle once as front-facing by the map's winding; both faces: once more, the
+        # other way round.
+        ccw = front_is_ccw(smap)
+        both = ~c.front_only
         self.tris = raster.Triangles(
-            np.concatenate([clip, clip]), np.r_[np.ones(len(clip), bool), np.zeros(len(clip), bool)]
+            np.concatenate([clip, clip[both]]), np.r_[np.full(len(clip), ccw), np.full(int(both.sum()), not ccw)]
         )
         self.ids, self.v = raster.coverage_triangles(self.tris, self.size, self.size)
         self.minv = raster.interpolation_matrices(self.tris.clip, self.size, self.size)

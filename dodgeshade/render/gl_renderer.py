@@ -143,8 +143,8 @@ class GLRenderer:
         # Only a run that can shadow has the shadow program, and with it the pass (docs/shadows.md).
         self.shadow_pass = None
         if SHADOW_PROGRAM in methods:
-            bounds = {name: mesh.bounds() for name, mesh in resources.meshes.items()}
-            self.shadow_pass = ShadowPass(self.programs, self.meshes, self.triangles, bounds)
+            capacities = {name: self.meshes[name, False][0].capacity for name in resources.meshes}
+            self.shadow_pass = ShadowPass(self.programs, resources.meshes, capacities)
         self.shadow_stats = None
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)

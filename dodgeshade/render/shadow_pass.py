@@ -4,24 +4,29 @@ and the uniforms with which the shadowed programs look them up.
 The sun's map is a 2D depth texture; the point lights' cube faces are the layers 6 i + f of one
 2D array texture (an ordinary 2D map per face, not a GL cube texture). Both hold 32-bit float
 depths and are read one texel per tap, at texel centres (nearest) computed in the shader and
-clamped to the map, fetched (texelFetch) and compared z <= stored in the shader: no filtering of the driver's takes
-part. A map is drawn with culling off (both faces cast), and only with the caster instances
-that can reach it and what the camera sees; a face the builder left out (None) is neither
-drawn nor read. (One atlas texture for all 13 maps, tried to spare llvmpipe a flush per map,
-made the pass slower, not faster.)
+clamped to the map, fetched (texelFetch) and compared z <= stored in the shader: no filtering
+of the driver's takes part. A map takes both faces of a caster's open parts and only the front
+faces of its closed ones (Draw.shadow_front_only: along any line from the light a closed surface
+is entered by a front face, so the map is the same), and only the caster instances that can
+reach it and what the camera sees; a face the builder left out (None) is neither drawn nor
+read. The casters are drawn from meshes of the pass's own (CasterMesh). (One atlas texture for
+all 13 maps, tried to spare llvmpipe a flush per map, made the pass slower, not faster.)
 """
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 
 import numpy as np
 
 from dodgeshade.frame.description import SHADOW_PROGRAM, Frame
-from dodgeshade.frame.shadows import ShadowMap, visible_region
+from dodgeshade.frame.meshes import merged
+from dodgeshade.frame.shadows import ShadowMap, front_is_ccw, visible_region
 
 SUN_UNIT, POINT_UNIT = 2, 3  # texture units (0 and 1 hold the normal and colour maps)
 LAYERS = 12  # two point lights, six faces each
+MODEL_LOC, MATRIX_BYTES = 4, 64  # the instance matrix's attribute locations (4 - 7, a column each), its size
 
 
 @dataclass
@@ -99,13 +104,27 @@ def reaches_view(m: ShadowMap, region: np.ndarray, light: np.ndarray | None, cor
     return (points.max(axis=-2) >= lo).all(axis=-1) & (points.min(axis=-2) <= hi).all(axis=-1)
 
 
+@dataclass
+class CasterMesh:
+    """A caster's parts that share a face rule, merged, with the pass's own instance buffer:
+    one draw per map, and no wait for the colour pass's use of the other buffers."""
+
+    gpu: object  # pyrender_bridge.GpuMesh
+    front_only: bool
+    triangles: int
+    at: int = -1  # the instance (row of its buffer) its matrices' attributes start at now
+
+
 class ShadowPass:
     """The depth textures and framebuffers of one renderer, made at the first shadowed frame
-    (and again only if a frame asks for another map size)."""
+    (and again only if a frame asks for another map size), and the casters' merged meshes, made
+    at the first frame that draws each."""
 
-    def __init__(self, programs, meshes: dict, triangles: dict[str, int], bounds: dict):
+    def __init__(self, programs, meshes: dict, capacities: dict[str, int]):
         self.program = programs.programs[SHADOW_PROGRAM]
-        self.meshes, self.triangles, self.bounds = meshes, triangles, bounds
+        self.meshes, self.capacities = meshes, capacities  # MeshData by name; instances per colour draw
+        self.bounds = {name: mesh.bounds() for name, mesh in meshes.items()}
+        self.casters: dict[tuple, list[CasterMesh]] = {}  # (mesh, front-only flag per part) -> merged groups
         self.size = (0, 0)  # the sun's map, a cube face
         self.sun_texture = self.point_texture = None
         self.sun_fbo, self.point_fbos = None, []
@@ -113,12 +132,31 @@ class ShadowPass:
     def _allocate(self, size: tuple[int, int]) -> None:
         from OpenGL import GL
 
-        self.delete()
+        self._delete_maps()
         self.sun_texture = _depth_texture(GL.GL_TEXTURE_2D, size[0])
         self.point_texture = _depth_texture(GL.GL_TEXTURE_2D_ARRAY, size[1], LAYERS)
         self.sun_fbo = _depth_framebuffer(self.sun_texture, None)
         self.point_fbos = [_depth_framebuffer(self.point_texture, layer) for layer in range(LAYERS)]
         self.size = size
+
+    def _caster_meshes(self, draw) -> list[CasterMesh]:
+        """The draw's parts merged by face rule (a group per rule in use), uploaded once, with room
+        for every map's instances (each map's set at its own rows: no rewrite between maps)."""
+        from dodgeshade.render import pyrender_bridge as bridge
+
+        parts = self.meshes[draw.mesh].parts
+        flags = tuple(k < len(draw.shadow_front_only) and bool(draw.shadow_front_only[k]) for k in range(len(parts)))
+        key = (draw.mesh, flags)
+        if key not in self.casters:
+            capacity = (LAYERS + 1) * max(self.capacities.get(draw.mesh, 1), draw.instances)
+            groups = []
+            for front_only in (True, False):
+                chosen = [p for p, f in zip(parts, flags) if f == front_only]
+                if chosen:
+                    gpu = bridge.upload_submesh(merged(draw.mesh, chosen), capacity)
+                    groups.append(CasterMesh(gpu, front_only, sum(p.triangle_count for p in chosen)))
+            self.casters[key] = groups
+        return self.casters[key]
 
     def _corners(self, draw) -> np.ndarray:
         """(n, 8, 4): the world corners of each instance's box (the mesh's box, the wobble's reach added)."""
@@ -157,7 +195,10 @@ class ShadowPass:
         maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m, light) for layer, m, light in maps]
         lit = [d for d in frame.draws if d.method != "unlit" or d.casts_shadow]
         corners = {id(d): self._corners(d) for d in lit}
-        region = self._reach(frame, list(corners.values()))
+        if shadows.region is not None:
+            region = np.array(shadows.region, dtype=np.float64).reshape(-1, 3)
+        else:
+            region = self._reach(frame, list(corners.values()))
         if len(region) == 0:
             return stats  # nothing in view: no lookup reads a map
         casters = [
@@ -167,7 +208,7 @@ class ShadowPass:
         ]
         # Every caster instance's box at once: one test per map, one reach per light (not per map
         # and caster: numpy's per-call cost was a fifth of the pass).
-        boxes = np.concatenate([c for _, _, c in casters])
+        boxes = np.concatenate([c for _, _, c in casters]) if casters else np.zeros((0, 8, 4))  # none: maps cleared
         starts = np.cumsum([0] + [len(c) for _, _, c in casters])
         # and every map's frustum test in one product (per map, numpy's per-call cost added up)
         clips = np.stack([clip_matrix(m) for _, m, _ in maps])
@@ -180,41 +221,67 @@ class ShadowPass:
             rows.append(reach[key])
         kept_all = in_frustum(clips, boxes) & np.stack(rows)
         GL.glUseProgram(self.program.handle)
-        GL.glDisable(GL.GL_CULL_FACE)
+        GL.glCullFace(GL.GL_BACK)
+        culling = None  # GL_CULL_FACE as last set here
         if "u_wobble_phase" in self.program.locations:
             self.program.set("u_wobble_phase", float(frame.wobble_phase))
-        uploaded = {}  # draw index -> the instances its buffer holds now
+        # Each caster's instances for every map, at rows of its buffers, written before the first draw.
+        rows = []  # per caster: per map, (first row, count) or None
+        for index, (draw, matrices, corners) in enumerate(casters):
+            at, blocks, placed = 0, [], {}
+            per_map = []
+            for kept in kept_all:
+                chosen = np.flatnonzero(kept[starts[index] : starts[index + 1]])
+                stats.culled += len(corners) - len(chosen)
+                keep = tuple(chosen.tolist())
+                if not keep:
+                    per_map.append(None)
+                    continue
+                if keep not in placed:
+                    placed[keep] = at
+                    blocks.append(matrices[chosen])
+                    at += len(keep)
+                per_map.append((placed[keep], len(keep)))
+            rows.append(per_map)
+            if blocks:
+                data = np.ascontiguousarray(np.concatenate(blocks))
+                for mesh in self._caster_meshes(draw):
+                    GL.glBindBuffer(GL.GL_ARRAY_BUFFER, mesh.gpu.model_buffer)
+                    GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
         wobble = None
-        for (fbo, m, _), clip, kept in zip(maps, clips, kept_all):
+        for k, ((fbo, m, _), clip) in enumerate(zip(maps, clips)):
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
             GL.glViewport(0, 0, m.size, m.size)
             GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
             self.program.set("u_light_matrix", clip)
+            GL.glFrontFace(GL.GL_CCW if front_is_ccw(m) else GL.GL_CW)
             stats.maps += 1
-            for index, (draw, matrices, corners) in enumerate(casters):
-                # Object -> world into the caster's instance buffer (the colour pass writes its own
-                # object -> eye there afterwards), only the instances whose box reaches the map.
-                chosen = np.flatnonzero(kept[starts[index] : starts[index + 1]])
-                stats.culled += len(corners) - len(chosen)
-                if not len(chosen):
+            for index, (draw, _, _) in enumerate(casters):
+                if rows[index][k] is None:
                     continue
-                keep = tuple(chosen.tolist())
-                if uploaded.get(index) != keep:
-                    data = matrices if len(keep) == len(matrices) else np.ascontiguousarray(matrices[chosen])
-                    for gpu in self.meshes[draw.mesh, False]:
-                        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
-                        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
-                    uploaded[index] = keep
+                first, count = rows[index][k]
                 if "u_wobble" in self.program.locations and draw.wobble != wobble:
                     wobble = draw.wobble
                     self.program.set("u_wobble", float(wobble))
-                for gpu in self.meshes[draw.mesh, False]:
-                    GL.glBindVertexArray(gpu.vao)
-                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, gpu.index_count, GL.GL_UNSIGNED_INT, None, len(keep))
+                for mesh in self._caster_meshes(draw):
+                    if mesh.front_only != culling:
+                        (GL.glEnable if mesh.front_only else GL.glDisable)(GL.GL_CULL_FACE)
+                        culling = mesh.front_only
+                    GL.glBindVertexArray(mesh.gpu.vao)
+                    if mesh.at != first:  # the matrices' attributes (locations 4 - 7) start at that row
+                        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, mesh.gpu.model_buffer)
+                        for column in range(4):
+                            offset = ctypes.c_void_p(MATRIX_BYTES * first + 16 * column)
+                            GL.glVertexAttribPointer(
+                                MODEL_LOC + column, 4, GL.GL_FLOAT, GL.GL_FALSE, MATRIX_BYTES, offset
+                            )
+                        mesh.at = first
+                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, mesh.gpu.index_count, GL.GL_UNSIGNED_INT, None, count)
                     stats.calls += 1
-                stats.triangles += self.triangles[draw.mesh] * len(keep)
+                    stats.triangles += mesh.triangles * count
         GL.glBindVertexArray(0)
         GL.glEnable(GL.GL_CULL_FACE)
+        GL.glFrontFace(GL.GL_CCW)
         return stats
 
     def uniforms(self, frame: Frame) -> dict:
@@ -261,7 +328,7 @@ class ShadowPass:
         GL.glBindTexture(GL.GL_TEXTURE_2D_ARRAY, self.point_texture)
         GL.glActiveTexture(GL.GL_TEXTURE0)
 
-    def delete(self) -> None:
+    def _delete_maps(self) -> None:
         from OpenGL import GL
 
         for fbo in [self.sun_fbo, *self.point_fbos]:
@@ -273,3 +340,12 @@ class ShadowPass:
         self.sun_texture = self.point_texture = self.sun_fbo = None
         self.point_fbos = []
         self.size = (0, 0)
+
+    def delete(self) -> None:
+        from dodgeshade.render import pyrender_bridge as bridge
+
+        self._delete_maps()
+        for groups in self.casters.values():
+            for mesh in groups:
+                bridge.delete_mesh(mesh.gpu)
+        self.casters.clear()
