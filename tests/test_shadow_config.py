@@ -28,8 +28,8 @@ def test_shadows_are_off_by_default_and_typed():
     s = config_with("").shadows
     assert isinstance(s, ShadowSettings)
     assert s.enabled is False
-    assert (s.map_size, s.point_map_size, s.filter, s.pcf_kernel) == (512, 256, "none", 3)
-    assert s.face_size == 256
+    assert (s.map_size, s.point_map_size, s.filter, s.pcf_kernel) == (512, 128, "none", 3)
+    assert s.face_size == 128
     assert s.casters == frozenset({"walls", "player", "enemies"})  # items only when named
 
 

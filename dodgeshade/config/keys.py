@@ -286,7 +286,7 @@ SHADOWS = Table(
             "texels per side of the sun's map",
         ),
         "point_map_size": Int(
-            256,
+            128,
             1,
             MAX_SHADOW_MAP_SIZE,
             "texels per side of each of a point light's six cube faces (fewer than the sun's: 10 faces against one "
