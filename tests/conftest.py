@@ -119,6 +119,14 @@ SLOW_TESTS = {
 }
 
 
+# Run after the parallel phase, alone (scripts/dev test): timed against the wall clock, or
+# holding a machine-wide resource (the X display numbers the play window's tests pick).
+SERIAL_MODULES = X11_MODULES
+SERIAL_TESTS = {
+    "test_distributed::test_ctrl_c_stops_within_a_second_and_says_how_to_resume",
+}
+
+
 def markers_for(module: str, test: str, fixtures) -> set[str]:
     """The markers a test gets from its module's name, its own name and the fixtures it uses."""
     found = set()
@@ -128,6 +136,8 @@ def markers_for(module: str, test: str, fixtures) -> set[str]:
         found.add("x11")
     if module in SLOW_MODULES or f"{module}::{test}" in SLOW_TESTS or SLOW_FIXTURES & set(fixtures):
         found.add("slow")
+    if module in SERIAL_MODULES or f"{module}::{test}" in SERIAL_TESTS:
+        found.add("serial")
     return found
 
 
