@@ -31,6 +31,8 @@ def test_a_box_is_closed_and_loses_it_with_a_face_or_a_flipped_triangle():
     flipped = box.indices.copy()
     flipped[0] = flipped[0][::-1]
     assert part_closure(SubMesh("b", box.positions, box.normals, box.uvs, box.tangents, flipped)) == OPEN
+    inside_out = box.indices[:, ::-1]  # closed, but a line from outside enters it by a back face
+    assert part_closure(SubMesh("b", box.positions, box.normals, box.uvs, box.tangents, inside_out)) == OPEN
     doubled = np.concatenate([box.indices, box.indices[:1]])  # an edge shared by three triangles
     assert part_closure(SubMesh("b", box.positions, box.normals, box.uvs, box.tangents, doubled)) == OPEN
 

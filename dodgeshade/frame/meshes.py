@@ -70,11 +70,11 @@ CLOSED, OPEN_ON_FLOOR, OPEN = "closed", "open on the floor", "open"
 
 def part_closure(part: SubMesh) -> str:
     """Whether a part's surface is closed, its vertices welded where their positions are equal
-    (exactly): CLOSED when every edge bounds exactly two of its triangles, wound opposite ways
-    (a closed, consistently wound surface: a line entering it crosses a front face first);
-    OPEN_ON_FLOOR when the only other edges lie in the plane y = 0 (the walls, open at their foot,
-    where the floor closes them); OPEN otherwise. The shadow pass draws only the front faces of
-    the closed ones (docs/shadows.md, "Maps")."""
+    (exactly): CLOSED when every edge bounds exactly two of its triangles, wound opposite ways,
+    and it encloses a positive volume (wound outwards: a line entering it crosses a front face
+    first); OPEN_ON_FLOOR when the only other edges lie in the plane y = 0 (the walls, open at
+    their foot, where the floor closes them); OPEN otherwise. The shadow pass draws only the
+    front faces of the closed ones (docs/shadows.md, "Maps")."""
     if not len(part.indices):
         return CLOSED
     welded_positions, welded = np.unique(part.positions, axis=0, return_inverse=True)
@@ -89,7 +89,10 @@ def part_closure(part: SubMesh) -> str:
     own_count = counts[np.searchsorted(keys, tails * n + heads)]
     matched = (own_count == 1) & (reverse_count == 1)
     if matched.all():
-        return CLOSED
+        # wound outwards (counter-clockwise seen from outside): a positive enclosed volume; an
+        # inside-out surface is entered by a back face, so it is drawn whole, as an open one
+        p0, p1, p2 = (welded_positions[corners[:, k]] for k in range(3))
+        return CLOSED if float(np.einsum("ij,ij->", p0, np.cross(p1, p2))) > 0.0 else OPEN
     y = welded_positions[:, 1]
     on_floor = (y[tails[~matched]] == 0.0) & (y[heads[~matched]] == 0.0)
     return OPEN_ON_FLOOR if on_floor.all() else OPEN
