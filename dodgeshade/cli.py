@@ -202,7 +202,8 @@ def simulate(
     state = "game over" if summary.game_over else f"{summary.lives} lives left"
     rate = summary.ticks / summary.seconds if summary.seconds > 0 else float("inf")
     click.echo(
-        f"{summary.config}: {summary.ticks - summary.start_tick} ticks played by the {summary.source} (seed {summary.seed})"
+        f"{summary.config}: {summary.ticks - summary.start_tick} ticks played by the {summary.source} (seed "
+        f"{summary.seed})"
         + (f", from the checkpoint at tick {summary.start_tick}" if summary.start_tick else "")
         + ".\n"
         f"score {summary.score}, {state}; shading {summary.shading}, party {'on' if summary.party else 'off'}, "
@@ -440,7 +441,8 @@ def info(as_json):
         if result["ok"]:
             gl = result["gl"]
             click.echo(
-                f"{name}: starts. {gl['vendor']} / {gl['renderer']} / OpenGL {gl['version']}, max {gl['max_samples']} samples"
+                f"{name}: starts. {gl['vendor']} / {gl['renderer']} / OpenGL {gl['version']}, max "
+                f"{gl['max_samples']} samples"
             )
         else:
             click.echo(f"{name}: does not start. {result['error']}")

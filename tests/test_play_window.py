@@ -425,8 +425,10 @@ def test_the_window_process_never_imports_pyopengl():
     """PyOpenGL (the renderer's GL) and pyglet's GLX cannot share a process; only the
     renderer child may import it."""
     code = (
-        "import sys, dodgeshade.play.cli, dodgeshade.play.window, dodgeshade.play.session, dodgeshade.play.render_worker\n"
-        "import dodgeshade.play.recorder, dodgeshade.config, dodgeshade.runs.frame_range, dodgeshade.render.run, pyglet\n"
+        "import sys, dodgeshade.play.cli, dodgeshade.play.window, dodgeshade.play.session, "
+        "dodgeshade.play.render_worker\n"
+        "import dodgeshade.play.recorder, dodgeshade.config, dodgeshade.runs.frame_range, dodgeshade.render.run, "
+        "pyglet\n"
         "print(sorted(m for m in sys.modules if m.split('.')[0] in ('OpenGL', 'pyrender')))"
     )
     result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT)

@@ -68,7 +68,8 @@ def test_egl_platform_attributes_the_bridge_overrides():
         "from dodgeshade.render.platform import select_platform; select_platform('egl'); "
         "from pyrender.platforms import egl; p = egl.EGLPlatform(8, 8, device=egl.EGLDevice(None)); "
         "assert hasattr(p, '_egl_display') and hasattr(p, '_egl_context'); "
-        "from dodgeshade.render import pyrender_bridge as b; c = b.create_context('egl', 8, 8); c2 = b.create_context('egl', 8, 8); "
+        "from dodgeshade.render import pyrender_bridge as b; c = b.create_context('egl', 8, 8); c2 = "
+        "b.create_context('egl', 8, 8); "
         "c.delete_context(); c2.make_current(); print('ok')"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)

@@ -54,9 +54,13 @@ def gl_sampler():
     GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, colour)
     GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, GL.GL_RGBA32F, 64, 64)
     GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_RENDERBUFFER, colour)
-    vs = "#version 330 core\nvoid main() { vec2 p = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 4.0 - 1.0; gl_Position = vec4(p, 0.0, 1.0); }"
+    vs = (
+        "#version 330 core\nvoid main() { vec2 p = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 4.0 - 1.0; "
+        "gl_Position = vec4(p, 0.0, 1.0); }"
+    )
     fs = (
-        "#version 330 core\nuniform sampler2D t; uniform vec2 uv0; uniform vec2 duv; uniform float lod0; uniform float dlod;\n"
+        "#version 330 core\nuniform sampler2D t; uniform vec2 uv0; uniform vec2 duv; uniform float lod0; uniform "
+        "float dlod;\n"
         "out vec4 o; void main() { vec2 p = gl_FragCoord.xy - 0.5;\n"
         "o = vec4(textureLod(t, uv0 + duv * p, lod0 + dlod * (p.x + 64.0 * p.y)).rgb, 1.0); }"
     )

@@ -8,7 +8,6 @@ import re
 import pytest
 
 import dodgeshade.inputs.script as script_module
-
 from dodgeshade.errors import ScriptError
 from dodgeshade.inputs.script import (
     InputScript,

@@ -147,7 +147,7 @@ def test_the_hash_sees_every_field():
         if f.name not in ("rng", "enemies", "items", "respawns"):
             value = getattr(base, f.name)
             changes[f.name] = lambda s, n=f.name, v=value: setattr(s, n, (not v) if isinstance(v, bool) else v + 1)
-    for what, change in changes.items():
+    for change in changes.values():
         s = decode_state(encode_state(base))
         change(s)
         hashes.add(state_hash(s))

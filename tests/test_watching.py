@@ -173,12 +173,15 @@ def test_resume_of_a_complete_run_says_so_and_touches_nothing(tmp_path):
     out = tmp_path / "o"
     args = ("render", TINY, "--out", out, "--frames", "0:5", "--size", "64x48", "--scene-data")
     assert run_cli(*args).returncode == 0
+
     # every file but the folder's lock, which any run, even one with nothing to do, takes to look
-    kept = lambda: {
-        p: (p.stat().st_mtime_ns, p.read_bytes())
-        for p in sorted(out.rglob("*"))  # noqa: E731
-        if p.is_file() and p.name != LOCK_NAME
-    }
+    def kept():
+        return {
+            p: (p.stat().st_mtime_ns, p.read_bytes())
+            for p in sorted(out.rglob("*"))
+            if p.is_file() and p.name != LOCK_NAME
+        }
+
     before = kept()
     assert before and (out / LOCK_NAME).exists()
     result = run_cli(*args, "--resume")

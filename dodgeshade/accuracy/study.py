@@ -27,8 +27,8 @@ from dodgeshade.accuracy.error_maps import (
 )
 from dodgeshade.accuracy.hardcases import all_cases, shadow_cases
 from dodgeshade.frame.description import SHADOW_PROGRAM, program_key, shadow_kernel
-from dodgeshade.frame.shadows import ShadowSettings
 from dodgeshade.frame.methods import METHODS, SHADINGS
+from dodgeshade.frame.shadows import ShadowSettings
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.reference.shading import MODELS, SEED_CHOICES, Model
 
@@ -175,7 +175,8 @@ def hard_case_table(results: list[HardCaseResult]) -> list[str]:
         finite = all(r.finite for r in rs)
         verdict = "met" if all(r.comparison.interior.meets_target for r in rs) else "missed"
         lines.append(
-            f"| {name} | {rs[0].what} | {interior.max_error} | {100 * interior.over_0:.2f} | {100 * interior.over_1:.3f} | {silhouette.max_error} | "
+            f"| {name} | {rs[0].what} | {interior.max_error} | {100 * interior.over_0:.2f} | "
+            f"{100 * interior.over_1:.3f} | {silhouette.max_error} | "
             f"{100 * silhouette.over_1:.3f} | {'yes' if finite else 'NO'} | {verdict} |"
         )
     return lines

@@ -50,7 +50,8 @@ def memory_table(result: dict) -> list[str]:
     lines += [
         "",
         f"Frame-buffer memory estimate (the one that refuses absurd sizes): 640x480 at 4 samples "
-        f"{framebuffer_bytes(640, 480, 4) / 2**20:.1f} MiB, 1280x720 {framebuffer_bytes(1280, 720, 4) / 2**20:.1f} MiB; "
+        f"{framebuffer_bytes(640, 480, 4) / 2**20:.1f} MiB, 1280x720 {framebuffer_bytes(1280, 720, 4) / 2**20:.1f} "
+        f"MiB; "
         "a size needing more than 1 GiB is refused.",
     ]
     return lines

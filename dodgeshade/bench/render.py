@@ -72,7 +72,7 @@ def encode_table(results: dict) -> list[str]:
         "| encoding | ms (median) | min - max | KiB per frame | size / before |",
         "|---|---:|---:|---:|---:|",
     ]
-    for platform, r in results.items():
+    for _, r in results.items():
         ms = r.get("ms_per_frame", {}).get("640x480", {})
         sizes = r.get("encoded_bytes", {})
         before = sizes.get(BEFORE_PNG)
@@ -242,14 +242,18 @@ def render_table(results: dict) -> list[str]:
 
     lines = [
         "Render speed, default scene (ms per frame: median of rounds, min - max). End to end: render, PNG encoding at",
-        "level 1 and writing, overlapped on writer threads; 'e2e / bound' is its frame rate against 1 / max(render, encode);",
-        "'e2e / CPU bound' against what the CPUs allow: CPUs / (render CPU ms + encode CPU ms), llvmpipe's threads included.",
+        "level 1 and writing, overlapped on writer threads; 'e2e / bound' is its frame rate against 1 / max(render, "
+        "encode);",
+        "'e2e / CPU bound' against what the CPUs allow: CPUs / (render CPU ms + encode CPU ms), llvmpipe's threads "
+        "included.",
         "Raw GL: today's naive algorithm (every wall and floor triangle, in map order) with the same shaders in the",
-        "fewest calls, the yardstick. Stock pyrender: the same scene with pyrender's own shaders and renderer, one node",
+        "fewest calls, the yardstick. Stock pyrender: the same scene with pyrender's own shaders and renderer, one "
+        "node",
         "per object, at 640x480.",
         *[f"{platform}: {stock_versions(r)}." for platform, r in results.items() if "error" not in r],
         "",
-        "| platform | size | method | render ms | raw GL ms | ours / raw | end to end ms | e2e frames/s | e2e / bound | e2e / CPU bound | stock ms | stock / ours |",
+        "| platform | size | method | render ms | raw GL ms | ours / raw | end to end ms | e2e frames/s | e2e / "
+        "bound | e2e / CPU bound | stock ms | stock / ours |",
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for platform, r in results.items():
@@ -268,7 +272,8 @@ def render_table(results: dict) -> list[str]:
                 cpu_bound = 1000 * r["cpus"] / (cpu[f"render {m}"] + cpu["PNG encode"])
                 stock_cells = f"{stock:.0f} | {stock / render:.1f}x" if stock else "| "
                 lines.append(
-                    f"| {platform} | {size} | {m} | {render:.1f} ({span[f'render {m}']}) | {raw:.1f} | {render / raw:.2f} | "
+                    f"| {platform} | {size} | {m} | {render:.1f} ({span[f'render {m}']}) | "
+                    f"{raw:.1f} | {render / raw:.2f} | "
                     f"{e2e:.1f} ({span[f'end to end {m}']}) | {1000 / e2e:.1f} | {(1000 / e2e) / bound:.2f} | "
                     f"{min(1.0, (1000 / e2e) / cpu_bound):.2f} | {stock_cells} |"
                 )

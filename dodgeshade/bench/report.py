@@ -155,7 +155,8 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo, quiet: bool =
         "quick": quick,
     }
     lines = [
-        f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python {result['machine']['python']}",
+        f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python "
+        f"{result['machine']['python']}",
         "",
     ]
     if out_dir and "tradeoff" in wanted:

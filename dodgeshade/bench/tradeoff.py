@@ -147,7 +147,8 @@ def bench_tradeoff(quick: bool) -> dict:
 
 def tradeoff_table(result: dict) -> list[str]:
     lines = [
-        f"Speed against error: GL render ms per frame ({result['size'][0]}x{result['size'][1]}, median of {result['repeats']}) "
+        f"Speed against error: GL render ms per frame ({result['size'][0]}x{result['size'][1]}, median of "
+        f"{result['repeats']}) "
         "and mean / max error in 8-bit counts against the exact surface, per tessellation, method and sample count:",
         "",
         "| surface | triangles | method | samples | ms | mean error | max error | on the Pareto front |",

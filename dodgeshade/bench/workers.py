@@ -77,7 +77,7 @@ def bench_workers(quick: bool) -> dict:
             r = _run(frames, workers, threads, one_core)
             runs.setdefault((workers, threads, one_core), []).append(r)
     rows = []
-    for (workers, threads, one_core), rs in runs.items():
+    for rs in runs.values():
         best = sorted(rs, key=lambda r: r["fps"])[len(rs) // 2]  # the median run
         rows.append({**best, "fps_min": min(r["fps"] for r in rs), "fps_max": max(r["fps"] for r in rs)})
     return {"frames": frames, "repeats": repeats, "cpus": os.cpu_count(), "rows": rows}
@@ -97,7 +97,8 @@ def workers_table(result: dict) -> list[str]:
     for r in rows:
         cores = "1 (pinned)" if r["one_core"] else str(result["cpus"])
         lines.append(
-            f"| {r['workers']} | {r['gl_threads']} | {cores} | {r['fps']:.1f} ({r['fps_min']:.1f} - {r['fps_max']:.1f}) | "
+            f"| {r['workers']} | {r['gl_threads']} | {cores} | {r['fps']:.1f} ({r['fps_min']:.1f} - "
+            f"{r['fps_max']:.1f}) | "
             f"{r['busy']:.0%} | {r['resimulation_ms']:.0f} |"
         )
     lines += [

@@ -27,13 +27,15 @@ _ORDER = {"differ": 0, "new": 1, "missing": 2, "within_tolerance": 3, "identical
 _STYLE = """
 body { font: 14px/1.4 system-ui, sans-serif; margin: 16px; color: #111; background: #fafafa; }
 h1 { margin: 0 0 6px; font-size: 22px; } h1.fail { color: #b00020; } h1.ok { color: #1b7f3b; }
-h2 { font-size: 17px; margin: 18px 0 6px; } .frame { background: #fff; border: 1px solid #ccc; padding: 10px; margin: 12px 0; }
+h2 { font-size: 17px; margin: 18px 0 6px; }
+.frame { background: #fff; border: 1px solid #ccc; padding: 10px; margin: 12px 0; }
 .status { font-weight: bold; } .differ, .new, .missing { color: #b00020; } .within_tolerance { color: #8a5a00; }
 .pictures { display: flex; flex-wrap: wrap; gap: 10px; align-items: flex-start; }
 figure { margin: 0; } figcaption { font-size: 12px; color: #444; }
 img { max-width: 290px; height: auto; border: 1px solid #999; image-rendering: pixelated; display: block; }
 img.zoom { max-width: 260px; }
-table { border-collapse: collapse; margin: 6px 0; } td, th { border: 1px solid #ccc; padding: 2px 6px; text-align: left; vertical-align: top; }
+table { border-collapse: collapse; margin: 6px 0; }
+td, th { border: 1px solid #ccc; padding: 2px 6px; text-align: left; vertical-align: top; }
 .fail-gate { color: #b00020; } code { background: #eee; padding: 0 3px; }
 """
 
@@ -75,10 +77,12 @@ def render_html(result: DiffResult, *, limit: int = DEFAULT_LIMIT) -> str:
     parts = [
         "<!doctype html>",
         '<html lang="en"><head><meta charset="utf-8">',
-        "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; img-src data:; style-src 'unsafe-inline'\">",
+        '<meta http-equiv="Content-Security-Policy" content="default-src \'none\'; img-src data:; style-src '
+        "'unsafe-inline'\">",
         f"<title>dodgeshade diff: {e(verdict)}</title><style>{_STYLE}</style></head><body>",
         f'<h1 class="{"ok" if result.ok else "fail"}">{e(verdict)}</h1>',
-        f"<p>{e(result.summary())}<br>expected <code>{e(result.expected)}</code>, actual <code>{e(result.actual)}</code><br>"
+        f"<p>{e(result.summary())}<br>expected <code>{e(result.expected)}</code>, actual "
+        f"<code>{e(result.actual)}</code><br>"
         f"gates: {e(result.gates.describe())}</p>",
         _overrides_html(result),
     ]

@@ -140,11 +140,13 @@ class DiffResult:
         for side, path in (("actual", self.actual), ("expected", self.expected)):
             if (self.environment.get(side) or {}).get("complete") is False:
                 out.append(
-                    f"note: the manifest of {shown(path)} says its render is not complete (it stopped early or is still running)"
+                    f"note: the manifest of {shown(path)} says its render is not complete (it stopped early or is "
+                    f"still running)"
                 )
         for name in self.unused_overrides():
             out.append(
-                f"note: {shown(self.overrides.path)} has an override for {shown(name)}, which is not a frame of this diff"
+                f"note: {shown(self.overrides.path)} has an override for {shown(name)}, which is not a frame of "
+                f"this diff"
             )
         for frame in self.frames:
             if verbose or frame.status not in PASSING:
@@ -296,7 +298,8 @@ def compare_frame(
         if size != (width, height):
             if size_mismatch == "error":
                 raise UserError(
-                    f"is {width} x {height} pixels but its golden {golden} is {size[0]} x {size[1]}; frames are compared "
+                    f"is {width} x {height} pixels but its golden {golden} is {size[0]} x {size[1]}; frames are "
+                    f"compared "
                     "at the same size only (render at the golden's size, or approve the new size with "
                     "`dodgeshade golden update`).",
                     path=actual,
@@ -308,7 +311,7 @@ def compare_frame(
             )
         candidates.append((golden, data))
     if not candidates:
-        sizes = ", ".join(sorted({"%d x %d" % png_size(g, read_bytes(g)) for g in goldens}))
+        sizes = ", ".join(sorted({"{} x {}".format(*png_size(g, read_bytes(g))) for g in goldens}))
         return FrameVerdict(
             name,
             "differ",

@@ -58,7 +58,10 @@ def _material_problem(material) -> str | None:
     """What is wrong with a material, or None (materials repeat from frame to frame)."""
     values = np.array((*material.ambient, *material.diffuse, *material.specular, material.shininess), dtype=np.float64)
     if not np.isfinite(values).all():
-        return f"the material holds {values.tolist()}; NaN and infinity cannot be drawn, every number of a frame must be finite."
+        return (
+            f"the material holds {values.tolist()}; NaN and infinity cannot be drawn, "
+            "every number of a frame must be finite."
+        )
     if values[-1] < 0:
         return f"shininess {values[-1]:g}; it must be at least 0."
     return None

@@ -194,7 +194,8 @@ def parse_lines(lines, path: str) -> InputScript:
         raise _fail(
             path,
             1,
-            f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version {FORMAT_VERSION}.",
+            f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version "
+            f"{FORMAT_VERSION}.",
         )
     header: dict[str, tuple[str, int]] = {}
     body_start = None
@@ -293,7 +294,8 @@ def _parse_body(script: InputScript, numbered, body_start: int, path: str) -> No
                 raise _fail(
                     path,
                     number,
-                    f"an event at tick {tick} is past the script's last step (ticks {script.ticks} covers 0 to {script.ticks - 1}).",
+                    f"an event at tick {tick} is past the script's last step (ticks {script.ticks} covers 0 to "
+                    f"{script.ticks - 1}).",
                 )
             events = TickEvents(line=number)
             for word in words[1:]:
@@ -318,7 +320,8 @@ def _add_event(events: TickEvents, word: str, path: str, number: int) -> None:
     raise _fail(
         path,
         number,
-        f"unknown key event {word!r}; expected +KEY or -KEY for up, down, left, right, or a toggle f, p, c, space.{hint}",
+        f"unknown key event {word!r}; expected +KEY or -KEY for up, down, left, right, or a toggle f, p, c, "
+        f"space.{hint}",
     )
 
 

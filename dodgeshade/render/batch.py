@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 from dodgeshade.errors import UserError, describe
@@ -150,9 +151,9 @@ def run_batch(path: str, base_options, echo, quiet: bool = True) -> list:
             png_level=job.get("png_level", base_options.png_level),
             image_format=job.get("format", base_options.image_format),
         )
-        plan = _planned(job, path, lambda: plan_run(config, options, script))
+        plan = _planned(job, path, partial(plan_run, config, options, script))
         planned.append((job, config, script, options, plan))
-        _planned(job, path, lambda: _check_folder_ready(options))
+        _planned(job, path, partial(_check_folder_ready, options))
     executor = executor_for(base_options)
     summaries = []
     try:

@@ -17,7 +17,8 @@ PLATFORMS = ("osmesa", "egl")
 PLATFORM_CHOICES = ("auto",) + PLATFORMS
 
 INSTALL_HINTS = {
-    "osmesa": "install Debian's libosmesa6 (apt-get install libosmesa6; scripts/bootstrap.sh does this), or use --platform egl",
+    "osmesa": "install Debian's libosmesa6 (apt-get install libosmesa6; scripts/bootstrap.sh does this), or use "
+    "--platform egl",
     "egl": "install Mesa's EGL (apt-get install libegl1 libegl-mesa0), or use --platform osmesa",
 }
 LIBRARIES = {"osmesa": ("OSMesa", "libOSMesa.so.8"), "egl": ("EGL", "libEGL.so.1")}

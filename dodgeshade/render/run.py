@@ -324,7 +324,8 @@ def _execute_locked(
             manifest.update(ended=now(), frames_written=have, interrupted=True)
             out.write_manifest(manifest)
             raise Interrupted(
-                f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to render the rest.",
+                f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to "
+                f"render the rest.",
                 path=options.out,
             ) from None
         finally:

@@ -34,7 +34,8 @@ def render_lines(summary) -> list[str]:
         count = f"{summary.rendered} of {count}"
     lines = [
         f"{summary.out}: {count} at {summary.size[0]}x{summary.size[1]} on {summary.platform}; last frame's state "
-        f"hash {summary.last_frame_state_hash}, final state hash (after the run's last tick) {summary.final_state_hash}.",
+        f"hash {summary.last_frame_state_hash}, final state hash (after the run's last tick) "
+        f"{summary.final_state_hash}.",
         f"{times['wall_seconds']:.1f} s wall from {times['wall_from']}: start-up {times['startup_seconds']:.1f} s "
         f"(Python, imports, checks, output folder), rendering {summary.seconds:.1f} s ({summary.fps:.1f} frames/s, "
         f"GL start included; per frame render {summary.render_ms_median:.1f} ms, "

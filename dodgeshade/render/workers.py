@@ -113,7 +113,8 @@ class LocalWorkers:
                     except (BrokenProcessPool, OSError, RuntimeError) as exc:
                         if attempt >= MAX_ATTEMPTS:
                             raise UserError(
-                                f"frames {frames[0]} to {frames[-1]} failed {attempt} times (last: {type(exc).__name__}: "
+                                f"frames {frames[0]} to {frames[-1]} failed {attempt} times (last: "
+                                f"{type(exc).__name__}: "
                                 f"{exc}); the run is incomplete; run the same command with --resume to try again."
                             ) from None
                         failed.append((frames, attempt + 1))
@@ -156,7 +157,8 @@ class DaskExecutor:
         except (OSError, TimeoutError) as exc:
             raise UserError(
                 f"the Dask scheduler at {address} did not answer within {timeout:.0f} s ({type(exc).__name__}: {exc}); "
-                "check the address, or start one with `dask scheduler` and workers with `dask worker ADDRESS --nthreads 1`."
+                "check the address, or start one with `dask scheduler` and workers with `dask worker ADDRESS "
+                "--nthreads 1`."
             ) from None
         self.collect = collect
 

@@ -94,7 +94,10 @@ def check_config_matches(script: InputScript, config: SceneConfig, allow_mismatc
             path=script.path,
             where="header config_sha256",
         )
-    explanation = f"The config differs from the one the script was recorded against (sha256 {script.config_sha256} vs {config.sha256})."
+    explanation = (
+        "The config differs from the one the script was recorded against "
+        f"(sha256 {script.config_sha256} vs {config.sha256})."
+    )
     if changes:
         explanation += f" Values that differ: {'; '.join(changes)}."
     return [explanation]
