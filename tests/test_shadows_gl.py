@@ -215,3 +215,34 @@ def test_a_front_only_part_facing_away_from_the_light_casts_nothing():
     at = lambda image: image[int(shadow[1]), int(shadow[0])]  # noqa: E731
     assert at(images[()]) < 0.5 * at(images[None]), "with both faces the square shadows the wall"
     assert at(images[(True,)]) == at(images[None]), "front-only, turned away, it still casts"
+
+
+def test_each_maps_own_instances_give_the_frames_of_every_instance_in_every_map():
+    """The crowded arena, played by the autopilot: each map takes only the caster instances that
+    can reach it and what the camera sees, at rows of the casters' buffers of its own; the frames
+    are those of every map taking every instance (at one set of rows), to the byte. (Frame 22
+    is one where a map's rows read wrongly change pixels.)"""
+    from dodgeshade.bench.scenes import autopilot_frames
+
+    config = load_config(CONFIGS / "crowded.toml", overrides={"shadows": {"enabled": True}})
+    resources = load_resources(config)
+    size = (320, 240)
+    frames = autopilot_frames(config, resources, "auto", 24, size)[19:]
+    methods = FrameBuilder(config, resources, *size).methods(True)
+    capacities = instance_capacities(config, resources)
+    renderers = [
+        GLRenderer(resources, *size, samples=4, platform="osmesa", methods=methods, capacities=capacities)
+        for _ in range(2)
+    ]
+    renderers[1].shadow_pass.cull_instances = False
+    try:
+        culled = 0
+        for frame in frames:
+            own, every = (r.render(frame)[0] for r in renderers)
+            assert np.array_equal(own, every), frame.index
+            culled += renderers[0].shadow_stats.culled
+            assert renderers[1].shadow_stats.culled == 0
+        assert culled > 0, "no map left an instance out: the rows were never apart"
+    finally:
+        for r in renderers:
+            r.delete()

@@ -125,6 +125,7 @@ class ShadowPass:
         self.meshes, self.capacities = meshes, capacities  # MeshData by name; instances per colour draw
         self.bounds = {name: mesh.bounds() for name, mesh in meshes.items()}
         self.casters: dict[tuple, list[CasterMesh]] = {}  # (mesh, front-only flag per part) -> merged groups
+        self.cull_instances = True  # a test turns it off: every map then takes every caster instance
         self.size = (0, 0)  # the sun's map, a cube face
         self.sun_texture = self.point_texture = None
         self.sun_fbo, self.point_fbos = None, []
@@ -220,6 +221,8 @@ class ShadowPass:
                 reach[key] = reaches_view(m, region, light, boxes)
             rows.append(reach[key])
         kept_all = in_frustum(clips, boxes) & np.stack(rows)
+        if not self.cull_instances:
+            kept_all = np.ones_like(kept_all)
         GL.glUseProgram(self.program.handle)
         GL.glCullFace(GL.GL_BACK)
         culling = None  # GL_CULL_FACE as last set here
