@@ -50,6 +50,11 @@ class Draw:
     def instances(self) -> int:
         return len(self.models)
 
+    def front_only(self, part: int) -> bool:
+        """Do the shadow maps take only the front faces of mesh part `part`? (Parts past the
+        tuple's end, and every part of a draw that casts none, take both.)"""
+        return part < len(self.shadow_front_only) and bool(self.shadow_front_only[part])
+
 
 @dataclass(frozen=True)
 class DirectionalLight:

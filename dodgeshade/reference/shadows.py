@@ -70,8 +70,7 @@ def casters(frame, resources, wobbled) -> Casters:
                 p = wobbled(part.positions, draw.wobble, frame.wobble_phase) @ model[:3, :3].T + model[:3, 3]
                 start[id(draw), k, j] = n
                 tris.append(p[part.indices])
-                front_only = j < len(draw.shadow_front_only) and draw.shadow_front_only[j]
-                front.append(np.full(len(part.indices), front_only))
+                front.append(np.full(len(part.indices), draw.front_only(j)))
                 n += len(part.indices)
     if not tris:
         return Casters(np.zeros((0, 3, 3)), start, np.zeros(0, bool))

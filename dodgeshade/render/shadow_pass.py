@@ -146,7 +146,7 @@ class ShadowPass:
         from dodgeshade.render import pyrender_bridge as bridge
 
         parts = self.meshes[draw.mesh].parts
-        flags = tuple(k < len(draw.shadow_front_only) and bool(draw.shadow_front_only[k]) for k in range(len(parts)))
+        flags = tuple(draw.front_only(k) for k in range(len(parts)))
         key = (draw.mesh, flags)
         if key not in self.casters:
             capacity = (LAYERS + 1) * max(self.capacities.get(draw.mesh, 1), draw.instances)
