@@ -46,8 +46,8 @@ def test_simulate_missing_config():
 
 def test_bad_script_through_the_cli(tmp_path):
     script = tmp_path / "s.inputs"
-    script.write_text("dodgeshade-inputs 2\n")
-    assert_clean_error(run_cli("verify", script, "--config", CONFIGS / "tiny.toml"), "line 1", "version '2'")
+    script.write_text("dodgeshade-inputs 3\n")
+    assert_clean_error(run_cli("verify", script, "--config", CONFIGS / "tiny.toml"), "line 1", "version '3'")
 
 
 def test_argument_errors_exit_2():

@@ -22,7 +22,7 @@ from dodgeshade.inputs.script import (
 from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
 
 SHA = "ab" * 32
-H = f"dodgeshade-inputs 1\nconfig_sha256 {SHA}\nseed 3\nticks 100\ncheckpoint_every 10\n---\n"
+H = f"dodgeshade-inputs 2\nconfig_sha256 {SHA}\nseed 3\nticks 100\ncheckpoint_every 10\n---\n"
 KEYS = "config_sha256, seed, ticks, checkpoint_every, config_path, source, config_json"
 EVENTS = "expected +KEY or -KEY for up, down, left, right, or a toggle f, p, c, space"
 SEED_RANGE = "an integer from 0 to 9223372036854775807"
@@ -32,25 +32,26 @@ HASH_FORM = "a checkpoint is 'TICK check HASH' with a state hash of 32 hex digit
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("", "play.inputs: is empty; an input script starts with the line 'dodgeshade-inputs 1'."),
+        ("", "play.inputs: is empty; an input script starts with the line 'dodgeshade-inputs 2'."),
         (
             H + "5 +up",
             "play.inputs, line 7: the last line has no newline at its end, so the file looks truncated "
             "(was the recording interrupted?); remove the partial line or record the script again.",
         ),
         (
-            "dodgeshade-inputs 1 x\n",
+            "dodgeshade-inputs 2 x\n",
             "play.inputs, line 1: not a dodgeshade input script: the first line must be "
-            "'dodgeshade-inputs 1', found 'dodgeshade-inputs 1 x'.",
+            "'dodgeshade-inputs 2', found 'dodgeshade-inputs 2 x'.",
         ),
         (
             "dodgeshade-input 1\n",
             "play.inputs, line 1: not a dodgeshade input script: the first line must be "
-            "'dodgeshade-inputs 1', found 'dodgeshade-input 1'.",
+            "'dodgeshade-inputs 2', found 'dodgeshade-input 1'.",
         ),
         (
-            H.replace("inputs 1", "inputs 2"),
-            "play.inputs, line 1: input-script format version '2' is not supported; this dodgeshade reads version 1.",
+            H.replace("inputs 2", "inputs 3"),
+            "play.inputs, line 1: input-script format version '3' is not supported; this dodgeshade reads versions "
+            "1 and 2.",
         ),
         (
             H.replace("seed 3", "sed 3"),
@@ -117,7 +118,7 @@ def test_each_error_says_where_and_what(text, message):
 
 def test_a_full_script_parses_into_its_header_events_and_checkpoints():
     text = (
-        "dodgeshade-inputs 1\n# a comment in the header\n\nconfig_sha256 " + SHA + "\nseed 9223372036854775807\n"
+        "dodgeshade-inputs 2\n# a comment in the header\n\nconfig_sha256 " + SHA + "\nseed 9223372036854775807\n"
         "ticks 100000000\ncheckpoint_every 0\nconfig_path configs/x.toml\nsource autopilot\n"
         'config_json {"game": {"seed": 1}}\n  ---  \n'
         "0 +up +right\n0 p\n\n   # an indented comment\n3 -up f c space\n3 +down -right +left -down\n"
@@ -156,7 +157,7 @@ def test_a_checkpoint_may_sit_at_the_script_length_and_ticks_zero_has_no_events(
 def test_header_text_and_event_lines_are_what_the_parser_reads():
     head = header_text(config_sha256=SHA, seed=5, ticks=42, checkpoint_every=7, source="play")
     assert head == (
-        f"dodgeshade-inputs 1\nconfig_sha256 {SHA}\nseed 5\nticks 0000000042\ncheckpoint_every 7\nsource play\n---\n"
+        f"dodgeshade-inputs 2\nconfig_sha256 {SHA}\nseed 5\nticks 0000000042\ncheckpoint_every 7\nsource play\n---\n"
     )
     assert event_line(4, UP | LEFT, DOWN, TAP_SPACE | TAP_F) == "4 -down +up +left f space\n"
     assert event_line(4, 0, 0, 0) is None

@@ -34,6 +34,8 @@ HEAD_LAYOUT = {
     "invulnerable": "i",
     "cam_x": "d",
     "cam_z": "d",
+    "cam_y": "d",
+    "cam_slope": "d",
     "enemy count": "I",
     "item count": "I",
     "respawn count": "I",
@@ -71,6 +73,8 @@ def busy_state() -> GameState:
         invulnerable=99,
         cam_x=3.75,
         cam_z=-4.125,
+        cam_y=5.0625,
+        cam_slope=1.875,
     )
     s.enemies = [Enemy(1.5, 2.5, 0.28, -0.96, -4), Enemy(6.25, 7.75, -1.0, 0.0, 31)]
     s.items = [Item(3, 2**35), Item(0, 9), Item(17, 10)]
@@ -104,10 +108,10 @@ def test_every_field_of_the_state_round_trips():
 def test_the_layout_is_the_documented_one_and_covers_every_field():
     s = busy_state()
     data = encode_state(s)
-    assert size(HEAD_LAYOUT) == 121 and size(ENEMY_LAYOUT) == 36 and size(ITEM_LAYOUT) == 12
+    assert size(HEAD_LAYOUT) == 137 and size(ENEMY_LAYOUT) == 36 and size(ITEM_LAYOUT) == 12
     assert len(data) == size(HEAD_LAYOUT) + 2 * size(ENEMY_LAYOUT) + 3 * size(ITEM_LAYOUT) + 2 * RESPAWN_SIZE
     head = dict(zip(HEAD_LAYOUT, struct.unpack_from("<" + "".join(HEAD_LAYOUT.values()), data)))
-    assert head["magic"] == b"DSST" and head["version"] == 1
+    assert head["magic"] == b"DSST" and head["version"] == 2
     assert (head["rng.state"], head["rng.inc"]) == (s.rng.state, s.rng.inc)
     assert head["flags"] == 1 | 2 | 4 | 8
     assert (head["enemy count"], head["item count"], head["respawn count"]) == (2, 3, 2)
@@ -160,9 +164,10 @@ def test_the_hash_sees_every_field():
     [
         (lambda d: b"XSST" + d[4:], r"^not a dodgeshade game state \(bad magic\)$"),
         (lambda d: d[:3], "^not a dodgeshade game state"),
-        (lambda d: d[:4] + struct.pack("<H", 2) + d[6:], "^game state version 2; this dodgeshade reads version 1$"),
-        (lambda d: d[:-1], r"^game state is 244 bytes, its counts say 245$"),
-        (lambda d: d + b"\0", r"^game state is 246 bytes, its counts say 245$"),
+        (lambda d: d[:4] + struct.pack("<H", 3) + d[6:], "^game state version 3; this dodgeshade reads version 2$"),
+        (lambda d: d[:-1], r"^game state is 260 bytes, its counts say 261$"),
+        (lambda d: d + b"\0", r"^game state is 262 bytes, its counts say 261$"),
+        (lambda d: d[:100], r"^game state is 100 bytes, shorter than its 137-byte head$"),
     ],
 )
 def test_a_damaged_encoding_is_refused(damage, message):
@@ -262,7 +267,7 @@ def signed(body: bytes) -> bytes:
         (lambda d: d[:-3], DAMAGED + "its checksum does not match its contents (the file was changed or truncated)."),
         (
             lambda d: signed(d[:-35]),
-            DAMAGED + "its game state does not decode (game state is 178 bytes, its counts say 181).",
+            DAMAGED + "its game state does not decode (game state is 194 bytes, its counts say 197).",
         ),
         (lambda d: signed(d[:10] + b"[" + d[11:-32]), DAMAGED + "its header is not JSON ("),
         (lambda d: d[:6] + struct.pack("<I", 0), DAMAGED + "its header length 0 does not fit the file's 10 bytes."),
@@ -471,6 +476,8 @@ FLOAT_FIELDS = {
     "facing z": "facing_z",
     "camera x": "cam_x",
     "camera z": "cam_z",
+    "camera height": "cam_y",
+    "camera slope": "cam_slope",
 }
 
 

@@ -1,6 +1,6 @@
-"""The input-script format (version 1): a header, then per-tick key events and checkpoints.
+"""The input-script format (version 2): a header, then per-tick key events and checkpoints.
 
-    dodgeshade-inputs 1
+    dodgeshade-inputs 2
     config_sha256 <64 hex digits>      the canonical config hash the script was recorded against
     seed 7
     ticks 1800                         steps the script covers (ticks 0 .. 1799)
@@ -16,6 +16,11 @@
 
 Events at tick t apply to the step from state t to state t+1. Lines are in tick order;
 blank lines and lines starting with # are ignored; every line ends with a newline.
+
+Version 1 is the same text; its checkpoints hash version 1 game states (before the follow
+camera's height and slope were part of the state). Its keys still replay the same game, so
+every command that plays a script reads it; only `verify` refuses its checkpoints, naming the
+command that re-records them (dodgeshade.runs.verify).
 """
 
 from __future__ import annotations
@@ -36,7 +41,8 @@ from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
 from dodgeshade.userfiles import open_user_file
 
 MAGIC = "dodgeshade-inputs"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READ_VERSIONS = (1, 2)
 SEPARATOR = "---"
 HASH_RE = re.compile(r"^[0-9a-f]{32}$")
 SHA256_RE = re.compile(r"^[0-9a-f]{64}$")
@@ -120,6 +126,7 @@ class InputScript:
     config_path: str | None = None
     source: str | None = None
     config_json: str | None = None
+    format_version: int = FORMAT_VERSION  # 1: its checkpoints hash version 1 game states
     events: EventTable = field(default_factory=EventTable)
     checkpoints: dict[int, str] = field(default_factory=dict)
     checkpoint_lines: dict[int, int] = field(default_factory=dict)
@@ -190,12 +197,12 @@ def parse_lines(lines, path: str) -> InputScript:
             f"not a dodgeshade input script: the first line must be '{MAGIC} {FORMAT_VERSION}', "
             f"found {first_line[1][:60]!r}.",
         )
-    if first[1] != str(FORMAT_VERSION):
+    if first[1] not in [str(v) for v in READ_VERSIONS]:
         raise _fail(
             path,
             1,
-            f"input-script format version {first[1]!r} is not supported; this dodgeshade reads version "
-            f"{FORMAT_VERSION}.",
+            f"input-script format version {first[1]!r} is not supported; this dodgeshade reads versions "
+            f"{' and '.join(str(v) for v in READ_VERSIONS)}.",
         )
     header: dict[str, tuple[str, int]] = {}
     body_start = None
@@ -235,6 +242,7 @@ def parse_lines(lines, path: str) -> InputScript:
         config_path=header.get("config_path", (None,))[0],
         source=header.get("source", (None,))[0],
         config_json=header.get("config_json", (None,))[0],
+        format_version=int(first[1]),
     )
     _parse_body(script, numbered, body_start, path)
     return script

@@ -5,8 +5,9 @@ the first 8 of a hash of what the frames take from the state and the tick (the l
 camera pose, the view and projection matrices). A replay steps the same run and compares line
 by line; the first differing line names the tick where the run went another way.
 
-File format (text, one item a line):
-    dodgeshade-hash-log 1
+File format (text, one item a line; version 2 since the game state's version 2, whose follow
+camera's height and slope changed every state hash; a version 1 log is refused by name):
+    dodgeshade-hash-log 2
     config configs/default.toml        the bundled config, with these overrides (JSON):
     overrides {"game": {"invulnerable_s": 20.0, "lives": 99}}
     config_sha256 <64 hex>             of the config as run (overrides included)
@@ -41,7 +42,8 @@ from dodgeshade.sim.lights import LightParams, light_rig
 from dodgeshade.sim.rng import Pcg32
 from dodgeshade.sim.state import state_hash
 
-MAGIC = "dodgeshade-hash-log 1"
+MAGIC = "dodgeshade-hash-log 2"
+OLD_MAGIC = "dodgeshade-hash-log 1"
 # The game must not end within a log's 10^5 ticks, or its tail would exercise nothing but the
 # camera: each life lost buys 20 s = 1200 ticks of invulnerability, so 99 lives last at least
 # 118,800 ticks whoever plays.
@@ -133,6 +135,11 @@ def format_log(log: HashLog) -> str:
 def parse_log(text: str) -> HashLog:
     head, _, body = text.partition("\n---\n")
     lines = head.split("\n")
+    if lines[0] == OLD_MAGIC:
+        raise ValueError(
+            "a version 1 hash log: its state hashes are of version 1 game states (before the follow camera's height "
+            "and slope were part of the state); re-record it with scripts/make-hash-logs"
+        )
     if lines[0] != MAGIC:
         raise ValueError(f"not a hash log (first line {lines[0][:40]!r})")
     fields = dict(line.split(" ", 1) for line in lines[1:])
@@ -154,7 +161,10 @@ def replay_log(log_path: str | Path, root: str | Path) -> str | None:
     """Step the run a log describes; None if every line matches, else what differs first.
     `root` is the folder the log's config path is relative to."""
     log_path = Path(log_path)
-    log = parse_log(log_path.read_text(encoding="utf-8"))
+    try:
+        log = parse_log(log_path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        return str(exc)
     config = log_config(Path(root) / log.config, log.overrides)
     if config.sha256 != log.config_sha256:
         return f"{log.config} with {log.overrides} is not the config the log was made with (its sha256 differs)"

@@ -116,7 +116,23 @@ def load_run(config_path, inputs_path=None, allow_mismatch: bool = False) -> tup
     return config, script
 
 
+def check_state_version(script: InputScript) -> None:
+    """Refuse the checkpoints of a version 1 script: they hash game states of an older layout,
+    which no replay today can produce. Its keys still replay (render, simulate)."""
+    if script.format_version == 1 and script.checkpoints:
+        raise ScriptError(
+            "is an input script of format version 1, whose checkpoints hash version 1 game states (from a "
+            "dodgeshade before the follow camera's height and slope were part of the state), so they cannot be "
+            "checked. Its keys still replay: record new checkpoints with `dodgeshade simulate CONFIG --inputs "
+            f"{script.path} --record NEW.inputs --checkpoint-every {script.checkpoint_every or 60}`, then verify "
+            "NEW.inputs.",
+            path=script.path,
+            where="line 1",
+        )
+
+
 def verify_script(script: InputScript, config: SceneConfig, allow_config_mismatch: bool = False) -> VerifyReport:
+    check_state_version(script)
     explanations = check_config_matches(script, config, allow_config_mismatch)
     game = Game(config, script.seed)
     source = ScriptSource(script)

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 from dodgeshade.config import SceneConfig
 from dodgeshade.sim.detmath import TAU, tan_turns
+from dodgeshade.sim.follow import FOLLOW_TARGET_HEIGHT, FollowRule, off_the_floor
 from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.state import GameState
 
@@ -38,11 +39,13 @@ class CameraParams:
     top_margin: float
     arena_width: float
     arena_depth: float
-    follow_up: Vec3 = (0.0, 1.0, 0.0)  # the follow camera's up hint (follow_up_hint)
+    follow: FollowRule
+    follow_lag: float  # how far the follow camera's eye can lag its rest point (follow_up_hint)
 
     @classmethod
     def from_config(cls, config: SceneConfig) -> CameraParams:
         c = config["camera"]
+        p = SimParams.from_config(config)
         return cls(
             fov_turns=c["fov_deg"] / 360.0,
             near=c["near"],
@@ -52,7 +55,8 @@ class CameraParams:
             top_margin=c["top_margin"],
             arena_width=float(config.arena.columns),
             arena_depth=float(config.arena.rows),
-            follow_up=follow_up_hint(config),
+            follow=p.follow,
+            follow_lag=follow_lag(p),
         )
 
     @property
@@ -76,10 +80,12 @@ def camera_pose(cp: CameraParams, s: GameState, aspect: float) -> CameraPose:
         fx, fz = facing(s)
         target = (s.px + fx, eye[1] - 0.15, s.pz + fz)
         return CameraPose(eye, target, (0.0, 1.0, 0.0), cp.fov_y, cp.near, cp.far)
-    eye = (s.cam_x, off_the_floor(cp.follow_height), s.cam_z)
+    eye = (s.cam_x, off_the_floor(s.cam_y), s.cam_z)
     target = follow_target(eye, (s.px, FOLLOW_TARGET_HEIGHT, s.pz), s)
     near = resolving_near(cp.near, _distance(eye, target))
-    return CameraPose(eye, target, cp.follow_up, cp.fov_y, near, max(cp.far, 2.0 * near))
+    run, height = cp.follow.rest(s.cam_slope)
+    up = up_hint(run, height - FOLLOW_TARGET_HEIGHT, cp.follow_lag)
+    return CameraPose(eye, target, up, cp.fov_y, near, max(cp.far, 2.0 * near))
 
 
 # --- Cameras that never degenerate -------------------------------------------------------
@@ -87,16 +93,6 @@ def camera_pose(cp: CameraParams, s: GameState, aspect: float) -> CameraPose:
 # the view passes over it. Any rule for the image's up must leave the roll undefined for
 # some view direction (the hairy-ball theorem); the hints below put that direction where
 # the camera cannot look.
-
-FOLLOW_TARGET_HEIGHT = 0.35  # the follow camera looks at this point above the player
-# An eye in the floor's plane sees the floor edge-on: zero-area triangles, whose pixels are
-# a matter of rounding (GL in float32 drew some that the float64 reference did not).
-MIN_EYE_HEIGHT = 0.001
-
-
-def off_the_floor(height: float) -> float:
-    return max(height, MIN_EYE_HEIGHT)
-
 
 EYE_AT_TARGET = 1e-6  # units: closer than this the eye has no direction to its target
 
@@ -123,24 +119,36 @@ def _distance(a: Vec3, b: Vec3) -> float:
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
+def follow_lag(p: SimParams) -> float:
+    """Twice (for slides) the bound on how far the eye lags behind its rest point towards the
+    player: the rest point moves at most a player step plus the follow rule's fall step per
+    tick (tilting down moves it away), and the eye closes the alpha share of its gap, so it
+    lags by at most step (1 - alpha) / alpha."""
+    return 2.0 * (p.player_step + p.follow.fall_step) * (1.0 - p.camera_alpha) / p.camera_alpha
+
+
 def follow_up_hint(config: SceneConfig) -> Vec3:
-    """The follow camera's up hint, chosen so that no view it can take is parallel to it.
+    """The follow camera's up hint at its configured rest point (up_hint)."""
+    p = SimParams.from_config(config)
+    return up_hint(p.follow_distance, off_the_floor(p.follow_height) - FOLLOW_TARGET_HEIGHT, follow_lag(p))
+
+
+def up_hint(d: float, h: float, lag: float) -> Vec3:
+    """The follow camera's up hint for a rest point d behind and h above its target, chosen so
+    that no view it can take from near that rest point is parallel to it.
 
     At rest the camera looks from (0, h, d) above and behind its target; the image's up is
-    then r = (0, d, -h) / |(0, d, -h)| (h: height above the target), which is -z, the top
-    camera's up, when d = 0. Smoothing lets the eye lag behind its rest point by at most
-    L = step (1 - alpha) / alpha. While d - L >= 0.3 |h| the view stays over 16 degrees from
-    the vertical, and the world's up keeps the horizon level, as it always did. Where the
-    view can come near the vertical or pass over it, the hint is r: the image does not
-    flip over the vertical, and a view is parallel to r only 90 degrees from rest. Between
-    the two (0.1 |h| < d - L < 0.3 |h|) a smooth mix, whose parallel views lie behind the
-    target, where a camera that never passes over it cannot look.
+    then r = (0, d, -h) / |(0, d, -h)|, which is -z, the top camera's up, when d = 0. The eye
+    lags behind its rest point by at most `lag` (follow_lag). While d - lag >= 0.3 |h| the view
+    stays over 16 degrees from the vertical, and the world's up keeps the horizon level, as it
+    always did. Where the view can come near the vertical or pass over it, the hint is r: the
+    image does not flip over the vertical, and a view is parallel to r only 90 degrees from
+    rest. Between the two (0.1 |h| < d - lag < 0.3 |h|) a smooth mix, whose parallel views lie
+    behind the target, where a camera that never passes over it cannot look. The follow rule
+    tilts the rest point continuously, so the hint changes continuously with it.
     """
-    p = SimParams.from_config(config)
-    d, h = p.follow_distance, off_the_floor(p.follow_height) - FOLLOW_TARGET_HEIGHT
     if abs(h) < EYE_AT_TARGET:
         return (0.0, 1.0, 0.0)  # the views are horizontal
-    lag = 2.0 * p.player_step * (1.0 - p.camera_alpha) / p.camera_alpha  # twice the bound, for slides
     w = _smoothstep(0.1, 0.3, (d - lag) / abs(h))
     if w == 1.0:
         return (0.0, 1.0, 0.0)

@@ -8,7 +8,9 @@ then the game state in its canonical encoding (dodgeshade/sim/state.py), then th
 everything before it (32 bytes). Loading a checkpoint and stepping on gives the same state
 hashes as stepping from tick 0. A file whose checksum, header or state does not hold up is
 refused, naming what is wrong; nothing is allocated from its counts before they are checked.
-(Version 1 had no checksum; such files are refused with that reason.)
+(Version 1 had no checksum; such files are refused with that reason. A version 2 file holding
+a version 1 game state, from before the follow camera's height and slope were in the state, is
+refused with that reason too: the camera would start from somewhere the run never was.)
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from pathlib import Path
 
 from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.errors import UserError
+from dodgeshade.sim.state import MAGIC as STATE_MAGIC
+from dodgeshade.sim.state import VERSION as STATE_VERSION
 from dodgeshade.sim.state import GameState, decode_state, encode_state
 
 MAGIC = b"DSCK"
@@ -114,8 +118,16 @@ def decode_checkpoint(data: bytes, path: str) -> Checkpoint:
     problem = header_problem(header)
     if problem:
         raise _damaged(path, problem)
+    encoded = body[_HEAD.size + length :]
+    if encoded[:4] == STATE_MAGIC and encoded[4:6] == struct.pack("<H", 1):
+        raise UserError(
+            "holds a version 1 game state, from a dodgeshade before the follow camera's height and slope were part "
+            f"of the state; this dodgeshade reads version {STATE_VERSION}. Save the checkpoints again with "
+            "`simulate --save-checkpoints` (they continue a run, so none can be carried over).",
+            path=path,
+        )
     try:
-        state = decode_state(body[_HEAD.size + length :])
+        state = decode_state(encoded)
     except (ValueError, struct.error) as exc:
         raise _damaged(path, f"its game state does not decode ({exc})") from None
     problem = state_problem(state)
@@ -171,6 +183,8 @@ def state_problem(state: GameState) -> str | None:
         "facing z": state.facing_z,
         "camera x": state.cam_x,
         "camera z": state.cam_z,
+        "camera height": state.cam_y,
+        "camera slope": state.cam_slope,
     }
     for i, e in enumerate(state.enemies, start=1):
         floats.update(

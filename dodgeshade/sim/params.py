@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from dodgeshade.config import SceneConfig
 from dodgeshade.sim.detmath import exp
+from dodgeshade.sim.follow import FollowRule
 
 BEHAVIOUR_CODES = {"patrol": 0, "wander": 1, "chase": 2}
 DIRECTION_VECTORS = {"up": (0.0, -1.0), "down": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
@@ -53,6 +54,7 @@ class SimParams:
     camera_alpha: float  # follow smoothing per tick
     follow_distance: float
     follow_height: float
+    follow: FollowRule  # how the follow camera sees over the walls
 
     @classmethod
     def from_config(cls, config: SceneConfig) -> SimParams:
@@ -103,4 +105,5 @@ class SimParams:
             camera_alpha=alpha,
             follow_distance=camera["follow_distance"],
             follow_height=camera["follow_height"],
+            follow=FollowRule.from_camera(camera["follow_distance"], camera["follow_height"], rate, player["radius"]),
         )

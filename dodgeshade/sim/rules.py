@@ -4,7 +4,8 @@ Order within a tick (fixed, and part of what a state hash means):
   1. the toggles tapped this tick (f, p, c, space), in that order;
   2. unless paused or over: the player moves (x, then z), each enemy moves, enemy contact,
      item pickup, due respawns;
-  3. the follow camera moves towards its target; the tick counters advance.
+  3. the follow camera moves towards its rest point, tilting up where a wall would hide the
+     player (dodgeshade.sim.follow); the tick counters advance.
 All randomness is drawn from `state.rng`, in enemy order, then item order. Headings are
 drawn in turns and turned into vectors by dodgeshade.sim.detmath, never by the C library.
 """
@@ -15,6 +16,7 @@ import math
 
 from dodgeshade.sim.collision import move_circle
 from dodgeshade.sim.detmath import hypot, sincos_turns
+from dodgeshade.sim.follow import sight_slope, toward
 from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
 from dodgeshade.sim.params import SimParams
 from dodgeshade.sim.rng import Pcg32
@@ -27,6 +29,8 @@ DIAGONAL = 1.0 / math.sqrt(2.0)
 def reset(p: SimParams, seed: int) -> GameState:
     rng = Pcg32(seed)
     px, pz = p.player_start
+    slope = sight_slope(p.follow, p.solid, p.columns, p.rows, px, pz, px, pz + p.follow_distance)
+    run, height = p.follow.rest(slope)
     enemies = []
     for e in p.enemies:
         x, z = e.cell[1] + 0.5, e.cell[0] + 0.5
@@ -56,7 +60,9 @@ def reset(p: SimParams, seed: int) -> GameState:
         score=0,
         invulnerable=0,
         cam_x=px,
-        cam_z=pz + p.follow_distance,
+        cam_z=pz + run,
+        cam_y=height,
+        cam_slope=slope,
     )
     state.enemies = enemies
     free = list(range(len(p.item_cells)))
@@ -76,6 +82,7 @@ def step(p: SimParams, s: GameState, held: int, taps: int = 0) -> None:
             s.camera_mode = (s.camera_mode + 1) % 3
         if taps & TAP_SPACE and not s.game_over:
             s.paused = not s.paused
+    x0, z0 = s.px, s.pz
     if not (s.paused or s.game_over):
         s.world_tick += 1
         _move_player(p, s, held)
@@ -83,13 +90,22 @@ def step(p: SimParams, s: GameState, held: int, taps: int = 0) -> None:
         _contacts(p, s)
         _pickups(p, s)
         _respawns(p, s)
-    # The follow camera keeps converging even while the world is frozen.
-    a = p.camera_alpha
-    s.cam_x += a * (s.px - s.cam_x)
-    s.cam_z += a * (s.pz + p.follow_distance - s.cam_z)
+    _follow(p, s, s.px - x0, s.pz - z0)
     if s.party:
         s.party_ticks += 1
     s.tick += 1
+
+
+def _follow(p: SimParams, s: GameState, vx: float, vz: float) -> None:
+    """The follow camera keeps converging even while the world is frozen (in every camera mode,
+    so that switching back to it shows no jump)."""
+    need = sight_slope(p.follow, p.solid, p.columns, p.rows, s.px, s.pz, s.cam_x, s.cam_z, vx, vz)
+    s.cam_slope = toward(p.follow, s.cam_slope, need)
+    run, height = p.follow.rest(s.cam_slope)
+    a = p.camera_alpha
+    s.cam_x += a * (s.px - s.cam_x)
+    s.cam_z += a * (s.pz + run - s.cam_z)
+    s.cam_y += a * (height - s.cam_y)
 
 
 def move_direction(held: int) -> tuple[float, float]:

@@ -1,16 +1,19 @@
 """The whole game state, and its canonical byte encoding.
 
-The encoding (little-endian, fixed layout, version 1) is what the state hash digests and
+The encoding (little-endian, fixed layout, version 2) is what the state hash digests and
 what a checkpoint stores, so hashing and saving can never disagree:
 
     magic "DSST", u16 version
     u64 tick, u64 world_tick, u64 party_ticks, u64 rng.state, u64 rng.inc
     u8 held keys, u8 flags (1 game over, 2 paused, 4 flat shading, 8 party), u8 camera mode
     f64 player x, z, facing x, z;  i32 lives, score, invulnerable ticks left
-    f64 camera x, z;  u32 enemy count, item count, pending respawn count
+    f64 camera x, z, height, slope;  u32 enemy count, item count, pending respawn count
     per enemy:   f64 x, z, heading x, z; i32 timer
     per item:    u32 spawn cell index, u64 world tick it appeared
     per respawn: u64 world tick it is due
+
+Version 1 (before the follow camera's height and slope were part of the state) lacked the
+camera's height and slope; its states are refused by name (VERSION_1_REFUSAL).
 """
 
 from __future__ import annotations
@@ -22,8 +25,12 @@ from dataclasses import dataclass, field
 from dodgeshade.sim.rng import Pcg32
 
 MAGIC = b"DSST"
-VERSION = 1
-_HEAD = struct.Struct("<4sH5Q3B4d3i2d3I")
+VERSION = 2
+_HEAD = struct.Struct("<4sH5Q3B4d3i4d3I")
+VERSION_1_REFUSAL = (
+    "game state version 1, from a dodgeshade before the follow camera's height and slope were part of the "
+    f"state; this dodgeshade reads version {VERSION}"
+)
 _ENEMY = "4di"
 _ITEM = "IQ"
 _RESPAWN = "Q"
@@ -73,6 +80,8 @@ class GameState:
     invulnerable: int
     cam_x: float
     cam_z: float
+    cam_y: float  # the follow camera's eye height
+    cam_slope: float  # the slope its line of sight heads for (dodgeshade.sim.follow)
     enemies: list[Enemy] = field(default_factory=list)
     items: list[Item] = field(default_factory=list)
     respawns: list[int] = field(default_factory=list)
@@ -110,6 +119,8 @@ def encode_state(s: GameState) -> bytes:
         s.invulnerable,
         s.cam_x,
         s.cam_z,
+        s.cam_y,
+        s.cam_slope,
         len(s.enemies),
         len(s.items),
         len(s.respawns),
@@ -130,8 +141,15 @@ def state_hash(s: GameState) -> str:
 
 
 def decode_state(data: bytes) -> GameState:
-    if len(data) < _HEAD.size or data[:4] != MAGIC:
+    if len(data) < 6 or data[:4] != MAGIC:
         raise ValueError("not a dodgeshade game state (bad magic)")
+    version = struct.unpack_from("<H", data, 4)[0]
+    if version == 1:
+        raise ValueError(VERSION_1_REFUSAL)
+    if version != VERSION:
+        raise ValueError(f"game state version {version}; this dodgeshade reads version {VERSION}")
+    if len(data) < _HEAD.size:
+        raise ValueError(f"game state is {len(data)} bytes, shorter than its {_HEAD.size}-byte head")
     head = _HEAD.unpack_from(data, 0)
     (
         _,
@@ -153,12 +171,12 @@ def decode_state(data: bytes) -> GameState:
         invulnerable,
         cam_x,
         cam_z,
+        cam_y,
+        cam_slope,
         n_enemies,
         n_items,
         n_respawns,
     ) = head
-    if version != VERSION:
-        raise ValueError(f"game state version {version}; this dodgeshade reads version {VERSION}")
     if flags & ~(GAME_OVER | PAUSED | FLAT | PARTY):
         raise ValueError(f"game state flags 0x{flags:02x} hold unknown bits")
     # The counts are checked against the data's length before any format string or list is built.
@@ -192,6 +210,8 @@ def decode_state(data: bytes) -> GameState:
         invulnerable=invulnerable,
         cam_x=cam_x,
         cam_z=cam_z,
+        cam_y=cam_y,
+        cam_slope=cam_slope,
         enemies=enemies,
         items=items,
         respawns=respawns,

@@ -1,0 +1,200 @@
+"""The follow camera: where it heads each tick, and how it keeps the walls from hiding the player.
+
+The camera looks at the point FOLLOW_TARGET_HEIGHT above the player. Its rest point is on a
+circle about that point, in the vertical plane through it along z: at the configured
+`follow_distance` behind (+z) and `follow_height` above the floor, the configured slope k0 of
+the line of sight (rise over run), or tilted up the circle to a steeper slope k, at the same
+distance from the target (so the player keeps its size on screen):
+
+    run(k) = R0 / sqrt(1 + k^2),   height(k) = FOLLOW_TARGET_HEIGHT + k run(k),   run(k0) = D.
+
+Each tick (rules.step, after the world moved):
+  1. Walk the wall grid from the player towards the camera's eye (an exact DDA over the unit
+     cells, a line through a cell corner touching both cells beside it). A line of sight of
+     slope k passes over a wall cell it enters at horizontal distance d with CLEARANCE to spare
+     when k >= NEED_RISE / d. The slope the camera needs is the smallest k >= k0 that clears
+     every wall cell entered before its rest point (run(k) away), capped at MAX_SLOPE. The same
+     walk is made from where the player will be LOOKAHEAD_S from now at its present velocity
+     (stopped short of a wall in its way), and the larger need taken: the camera starts to tilt
+     before the player turns into a corridor, not after.
+  2. The slope the camera heads for (state.cam_slope) moves towards that need, its rest point
+     travelling along the circle at no more than RISE_SPEED units/s up and FALL_SPEED down:
+     no jump, and a slow descent, so that passing a gap in a wall does not bob the camera.
+  3. The eye (state.cam_x, cam_y, cam_z) closes the camera_alpha share of its gap to the rest
+     point, as the follow camera always did. The rest point moves continuously (the player
+     walks, the slope is rate-limited), so the eye's velocity never jumps.
+Where no wall stands in the way the slope stays k0, the rest point is (D, follow_height)
+exactly, and the camera moves bit for bit as it did before the rule.
+
+Everything here is + - * / and sqrt (tests/test_detmath_guard.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+FOLLOW_TARGET_HEIGHT = 0.35  # the follow camera looks at this point above the player
+WALL_TOP = 1.0  # walls are unit cubes on the floor
+CLEARANCE = 0.25  # the line of sight passes at least this far above a wall's top
+NEED_RISE = WALL_TOP + CLEARANCE - FOLLOW_TARGET_HEIGHT
+MAX_SLOPE = 3.0  # about 72 degrees below the horizontal: never near straight down
+RISE_SPEED = 8.0  # units/s: the rest point's largest speed along its circle, tilting up
+FALL_SPEED = 1.0  # units/s, tilting back down
+LOOKAHEAD_S = 0.4  # the player's position this far ahead (at its present velocity) is seen to as well
+# An eye in the floor's plane sees the floor edge-on: zero-area triangles, whose pixels are
+# a matter of rounding (GL in float32 drew some that the float64 reference did not).
+MIN_EYE_HEIGHT = 0.001
+
+
+def off_the_floor(height: float) -> float:
+    return max(height, MIN_EYE_HEIGHT)
+
+
+@dataclass(frozen=True)
+class FollowRule:
+    distance: float  # D: the configured run behind the player
+    height: float  # the configured eye height, off the floor
+    radius: float  # R0: the rest point's distance from the target
+    slope0: float  # k0: the configured slope (unused when `tilts` is False)
+    slope_max: float
+    reach: float  # wall cells entered farther than this need no more than k0
+    rise_step: float  # the rest point's largest move along its circle per tick, up
+    fall_step: float  # and down
+    lookahead_ticks: int
+    player_radius: float
+    tilts: bool  # False: a camera straight over its target (D = 0), which no wall can hide
+
+    @classmethod
+    def from_camera(cls, distance: float, height: float, tick_rate: int, player_radius: float) -> FollowRule:
+        height = off_the_floor(height)
+        rise = height - FOLLOW_TARGET_HEIGHT
+        radius = math.sqrt(distance * distance + rise * rise)
+        tilts = distance > 0.0
+        slope0 = rise / distance if tilts else 0.0
+        reach = radius if slope0 <= 0.0 else min(radius, NEED_RISE / slope0)
+        return cls(
+            distance=distance,
+            height=height,
+            radius=radius,
+            slope0=slope0,
+            slope_max=max(MAX_SLOPE, slope0),
+            reach=reach,
+            rise_step=RISE_SPEED / tick_rate,
+            fall_step=FALL_SPEED / tick_rate,
+            lookahead_ticks=int(round(LOOKAHEAD_S * tick_rate)),
+            player_radius=player_radius,
+            tilts=tilts,
+        )
+
+    def rest(self, slope: float) -> tuple[float, float]:
+        """(run behind the player, eye height) of the rest point for this slope."""
+        if not self.tilts or slope == self.slope0:
+            return self.distance, self.height
+        run = self.radius / math.sqrt(1.0 + slope * slope)
+        return run, FOLLOW_TARGET_HEIGHT + slope * run
+
+
+def wall_entries(
+    solid: bytes, columns: int, rows: int, x0: float, z0: float, ux: float, uz: float, reach: float
+) -> list[float]:
+    """The distances at which the ray from (x0, z0) along the unit vector (ux, uz) enters wall
+    cells (outside the grid counts as wall), nearest first, up to `reach`. A DDA over the unit
+    cells: each crossing's distance is computed afresh from the start (no running sums), and
+    where the ray passes exactly through a cell corner both cells beside it count."""
+
+    def wall(row: int, col: int) -> bool:
+        return not (0 <= row < rows and 0 <= col < columns) or bool(solid[row * columns + col])
+
+    col, row = math.floor(x0), math.floor(z0)
+    if wall(row, col):
+        return [0.0]
+    step_c = 1 if ux > 0.0 else -1
+    step_r = 1 if uz > 0.0 else -1
+    edge_c = col + 1 if ux > 0.0 else col  # the next vertical grid line the ray crosses
+    edge_r = row + 1 if uz > 0.0 else row
+    tx = (edge_c - x0) / ux if ux != 0.0 else math.inf
+    tz = (edge_r - z0) / uz if uz != 0.0 else math.inf
+    entries = []
+    while True:
+        t = min(tx, tz)
+        if t > reach:
+            return entries
+        if tx == tz:  # through a corner: the two cells beside it, then the one across
+            hit = wall(row, col + step_c) or wall(row + step_r, col)
+            col, row = col + step_c, row + step_r
+            hit = hit or wall(row, col)
+            edge_c, edge_r = edge_c + step_c, edge_r + step_r
+            tx, tz = (edge_c - x0) / ux, (edge_r - z0) / uz
+        elif tx < tz:
+            col += step_c
+            hit = wall(row, col)
+            edge_c += step_c
+            tx = (edge_c - x0) / ux
+        else:
+            row += step_r
+            hit = wall(row, col)
+            edge_r += step_r
+            tz = (edge_r - z0) / uz
+        if hit:
+            entries.append(t)
+
+
+def needed_slope(rule: FollowRule, entries: list[float]) -> float:
+    """The smallest slope >= k0 (capped) whose line of sight clears every wall cell it enters
+    before its rest point; `entries` nearest first."""
+    slope = rule.slope0
+    changed = True
+    while changed and slope < rule.slope_max:  # a pass suffices for k0 >= 0; k0 < 0 may need more
+        changed = False
+        for d in entries:
+            if d >= rule.rest(slope)[0]:
+                continue
+            need = rule.slope_max if d <= 0.0 else min(NEED_RISE / d, rule.slope_max)
+            if need > slope:
+                slope, changed = need, True
+    return slope
+
+
+def sight_slope(
+    rule: FollowRule,
+    solid: bytes,
+    columns: int,
+    rows: int,
+    px: float,
+    pz: float,
+    eye_x: float,
+    eye_z: float,
+    vx: float = 0.0,
+    vz: float = 0.0,
+) -> float:
+    """The slope the camera needs to see the player over the walls: along the line from the
+    player towards the eye (x, z), from where the player is and from where it will be after
+    lookahead_ticks at its velocity (vx, vz) per tick, stopped short of the walls in its way."""
+    if not rule.tilts:
+        return rule.slope0
+    ox, oz = eye_x - px, eye_z - pz
+    length = math.sqrt(ox * ox + oz * oz)
+    ux, uz = (ox / length, oz / length) if length > 0.0 else (0.0, 1.0)
+    need = needed_slope(rule, wall_entries(solid, columns, rows, px, pz, ux, uz, rule.reach))
+    speed = math.sqrt(vx * vx + vz * vz)
+    ahead = rule.lookahead_ticks * speed
+    if ahead > 0.0:
+        mx, mz = vx / speed, vz / speed
+        walls = wall_entries(solid, columns, rows, px, pz, mx, mz, ahead + rule.player_radius)
+        if walls:
+            ahead = max(0.0, min(ahead, walls[0] - rule.player_radius))
+        qx, qz = px + mx * ahead, pz + mz * ahead
+        need = max(need, needed_slope(rule, wall_entries(solid, columns, rows, qx, qz, ux, uz, rule.reach)))
+    return need
+
+
+def toward(rule: FollowRule, slope: float, need: float) -> float:
+    """The slope one tick nearer `need`: the rest point moves at most rise_step (fall_step)
+    along its circle, and a change dk of slope moves it R0 dk / (1 + k^2)."""
+    if need == slope:
+        return slope
+    scale = (1.0 + slope * slope) / rule.radius
+    if need > slope:
+        return min(need, slope + rule.rise_step * scale)
+    return max(need, slope - rule.fall_step * scale)
