@@ -116,6 +116,7 @@ SLOW_TESTS = {
     "test_render_culling::test_culled_frames_are_the_naive_frames_byte_for_byte",
     "test_render_culling::test_culling_the_colour_pass_leaves_the_shadow_maps_whole",
     "test_scripts::test_verify_command_exit_codes",
+    "test_setup::test_dev_run_times_the_render_from_its_own_start_not_the_bootstraps",
 }
 
 
