@@ -57,6 +57,7 @@ GL_MODULES = {
     "test_shadow_hardcases",
     "test_camera",
     "test_config_search",
+    "test_follow_visibility",
     "test_distributed",
     "test_executors",
     "test_goldens",
@@ -117,6 +118,7 @@ SLOW_TESTS = {
     "test_render_culling::test_culling_the_colour_pass_leaves_the_shadow_maps_whole",
     "test_scripts::test_verify_command_exit_codes",
     "test_setup::test_dev_run_times_the_render_from_its_own_start_not_the_bootstraps",
+    "test_follow_visibility::test_the_visibility_tool_measures_a_run_from_the_command_line",
 }
 
 

@@ -236,3 +236,19 @@ def test_the_quick_starts_recordings_are_ignored_by_git_and_the_goldens_are_not(
     names = ["take.inputs", "mine.inputs", "tests/golden/inputs/default.inputs", "tests/golden/hashes/x.inputs"]
     done = subprocess.run(["git", "check-ignore", *names], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.stdout.split() == ["take.inputs", "mine.inputs"], done.stderr
+
+
+def test_the_readmes_table_of_jobs_is_the_plans():
+    rows = {}
+    for line in (ROOT / "README.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 3 and cells[0].strip("`") in bp.JOBS:
+            rows[cells[0].strip("`")] = cells
+    assert set(rows) == set(bp.JOBS)
+    for job, (needs, extra) in bp.JOBS.items():
+        packages = {p for name in needs for p in bp.NEEDS[name].packages}
+        named = {word.strip("`,") for word in rows[job][1].split() if word.startswith("`")}
+        if "GL library" in rows[job][1]:
+            named |= set(bp.NEEDS["gl"].packages)
+        assert named == packages, (job, named)
+        assert f"`{extra}` extra" in rows[job][2], job

@@ -43,6 +43,7 @@ class VisibilityReport:
     width: int
     height: int
     frames: list[FrameVisibility] = field(default_factory=list)
+    gl: dict = field(default_factory=dict)  # vendor, renderer, version of the GL that drew them
 
     @property
     def seen(self) -> list[FrameVisibility]:
@@ -69,6 +70,8 @@ class VisibilityReport:
             "fraction_of_frames_in_view": len(hidden) / len(seen) if seen else 0.0,
             "median_hidden_share": shares[len(shares) // 2] if shares else None,
             "worst": [{"frame": f.index, "hidden": round(f.hidden, 4)} for f in worst],
+            "gl": self.gl,
+            "versions": versions(),
         }
 
     def message(self) -> str:
@@ -81,6 +84,15 @@ class VisibilityReport:
             f"not drawn in {s['not_drawn']} (blinking or first person), out of view in {s['out_of_view']}. "
             f"Most hidden: {worst or 'none'}."
         )
+
+
+def versions() -> dict:
+    import platform
+
+    import numpy
+    import OpenGL
+
+    return {"python": platform.python_version(), "numpy": numpy.__version__, "PyOpenGL": OpenGL.__version__}
 
 
 def hidden_share(full_depth: np.ndarray, player_depth: np.ndarray) -> tuple[int, float | None]:
@@ -145,7 +157,7 @@ def measure(
     frames = frame_range(config, script, frames_text)
     width, height = size or config.render.size
     view = PlayerView(config, width, height, platform, needs_flat(script))
-    report = VisibilityReport(config.path, script.path if script else None, width, height)
+    report = VisibilityReport(config.path, script.path if script else None, width, height, gl=view.renderer.gl_info)
     bar = progress(len(frames)) if progress else None
     try:
         for index, frame in described_frames(config, script, frames, view.builder):

@@ -10,10 +10,11 @@ distance from the target (so the player keeps its size on screen):
 
 Each tick (rules.step, after the world moved):
   1. Walk the wall grid from the player towards the camera's eye (an exact DDA over the unit
-     cells, a line through a cell corner touching both cells beside it). A line of sight of
-     slope k passes over a wall cell it enters at horizontal distance d with CLEARANCE to spare
-     when k >= NEED_RISE / d. The slope the camera needs is the smallest k >= k0 that clears
-     every wall cell entered before its rest point (run(k) away), capped at MAX_SLOPE. The same
+     cells, a line through a cell corner touching both cells beside it) to the first wall cell,
+     if one lies within the configured run D. A line of sight of slope k passes over a wall
+     cell it enters at horizontal distance d with CLEARANCE to spare when k >= NEED_RISE / d;
+     it rises from the target, so seeing over the nearest wall is seeing over all of them. The
+     slope the camera needs is max(k0, NEED_RISE / d), capped at MAX_SLOPE. The same
      walk is made from where the player will be LOOKAHEAD_S from now at its present velocity
      (stopped short of a wall in its way), and the larger need taken: the camera starts to tilt
      before the player turns into a corridor, not after.
@@ -56,9 +57,9 @@ class FollowRule:
     distance: float  # D: the configured run behind the player
     height: float  # the configured eye height, off the floor
     radius: float  # R0: the rest point's distance from the target
-    slope0: float  # k0: the configured slope (unused when `tilts` is False)
+    slope0: float  # k0: the configured slope (0 when `tilts` is False)
     slope_max: float
-    reach: float  # wall cells entered farther than this need no more than k0
+    reach: float  # a wall cell entered farther than this needs no more than k0
     rise_step: float  # the rest point's largest move along its circle per tick, up
     fall_step: float  # and down
     lookahead_ticks: int
@@ -72,7 +73,7 @@ class FollowRule:
         radius = math.sqrt(distance * distance + rise * rise)
         tilts = distance > 0.0
         slope0 = rise / distance if tilts else 0.0
-        reach = radius if slope0 <= 0.0 else min(radius, NEED_RISE / slope0)
+        reach = distance if slope0 <= 0.0 else min(distance, NEED_RISE / slope0)
         return cls(
             distance=distance,
             height=height,
@@ -95,65 +96,58 @@ class FollowRule:
         return run, FOLLOW_TARGET_HEIGHT + slope * run
 
 
-def wall_entries(
+def first_wall(
     solid: bytes, columns: int, rows: int, x0: float, z0: float, ux: float, uz: float, reach: float
-) -> list[float]:
-    """The distances at which the ray from (x0, z0) along the unit vector (ux, uz) enters wall
-    cells (outside the grid counts as wall), nearest first, up to `reach`. A DDA over the unit
-    cells: each crossing's distance is computed afresh from the start (no running sums), and
-    where the ray passes exactly through a cell corner both cells beside it count."""
+) -> float | None:
+    """The distance at which the ray from (x0, z0) along the unit vector (ux, uz) first enters a
+    wall cell (outside the grid counts as wall), or None if it enters none within `reach`. A
+    DDA over the unit cells: each crossing's distance is computed afresh from the start (no
+    running sums), and where the ray passes exactly through a cell corner, both cells beside
+    it count."""
 
     def wall(row: int, col: int) -> bool:
         return not (0 <= row < rows and 0 <= col < columns) or bool(solid[row * columns + col])
 
     col, row = math.floor(x0), math.floor(z0)
     if wall(row, col):
-        return [0.0]
+        return 0.0
     step_c = 1 if ux > 0.0 else -1
     step_r = 1 if uz > 0.0 else -1
     edge_c = col + 1 if ux > 0.0 else col  # the next vertical grid line the ray crosses
     edge_r = row + 1 if uz > 0.0 else row
     tx = (edge_c - x0) / ux if ux != 0.0 else math.inf
     tz = (edge_r - z0) / uz if uz != 0.0 else math.inf
-    entries = []
     while True:
         t = min(tx, tz)
         if t > reach:
-            return entries
+            return None
         if tx == tz:  # through a corner: the two cells beside it, then the one across
             hit = wall(row, col + step_c) or wall(row + step_r, col)
             col, row = col + step_c, row + step_r
-            hit = hit or wall(row, col)
             edge_c, edge_r = edge_c + step_c, edge_r + step_r
             tx, tz = (edge_c - x0) / ux, (edge_r - z0) / uz
         elif tx < tz:
             col += step_c
-            hit = wall(row, col)
+            hit = False
             edge_c += step_c
             tx = (edge_c - x0) / ux
         else:
             row += step_r
-            hit = wall(row, col)
+            hit = False
             edge_r += step_r
             tz = (edge_r - z0) / uz
-        if hit:
-            entries.append(t)
+        if hit or wall(row, col):
+            return t
 
 
-def needed_slope(rule: FollowRule, entries: list[float]) -> float:
-    """The smallest slope >= k0 (capped) whose line of sight clears every wall cell it enters
-    before its rest point; `entries` nearest first."""
-    slope = rule.slope0
-    changed = True
-    while changed and slope < rule.slope_max:  # a pass suffices for k0 >= 0; k0 < 0 may need more
-        changed = False
-        for d in entries:
-            if d >= rule.rest(slope)[0]:
-                continue
-            need = rule.slope_max if d <= 0.0 else min(NEED_RISE / d, rule.slope_max)
-            if need > slope:
-                slope, changed = need, True
-    return slope
+def needed_slope(rule: FollowRule, wall: float | None) -> float:
+    """The slope whose line of sight passes CLEARANCE over the first wall cell the configured
+    line of sight meets (`wall` away, None: none), at least k0 and at most the cap. A line of
+    sight rises from the target, so seeing over the nearest wall is seeing over them all."""
+    if wall is None or wall >= rule.distance:
+        return rule.slope0  # no wall before the configured rest point
+    need = rule.slope_max if wall <= 0.0 else min(NEED_RISE / wall, rule.slope_max)
+    return max(need, rule.slope0)
 
 
 def sight_slope(
@@ -176,16 +170,16 @@ def sight_slope(
     ox, oz = eye_x - px, eye_z - pz
     length = math.sqrt(ox * ox + oz * oz)
     ux, uz = (ox / length, oz / length) if length > 0.0 else (0.0, 1.0)
-    need = needed_slope(rule, wall_entries(solid, columns, rows, px, pz, ux, uz, rule.reach))
+    need = needed_slope(rule, first_wall(solid, columns, rows, px, pz, ux, uz, rule.reach))
     speed = math.sqrt(vx * vx + vz * vz)
     ahead = rule.lookahead_ticks * speed
     if ahead > 0.0:
         mx, mz = vx / speed, vz / speed
-        walls = wall_entries(solid, columns, rows, px, pz, mx, mz, ahead + rule.player_radius)
-        if walls:
-            ahead = max(0.0, min(ahead, walls[0] - rule.player_radius))
+        wall = first_wall(solid, columns, rows, px, pz, mx, mz, ahead + rule.player_radius)
+        if wall is not None:
+            ahead = max(0.0, min(ahead, wall - rule.player_radius))
         qx, qz = px + mx * ahead, pz + mz * ahead
-        need = max(need, needed_slope(rule, wall_entries(solid, columns, rows, qx, qz, ux, uz, rule.reach)))
+        need = max(need, needed_slope(rule, first_wall(solid, columns, rows, qx, qz, ux, uz, rule.reach)))
     return need
 
 
