@@ -338,3 +338,21 @@ def test_the_game_page_states_the_rules_numbers():
         f"a player step plus {follow.RISE_SPEED:g}/60 unit per tick",
     ):
         assert phrase in text, phrase
+
+
+def test_the_game_pages_visibility_figures_are_the_measurements():
+    import json
+
+    runs = json.loads((ROOT / "docs" / "measurements" / "player-visibility.json").read_text())["runs"]
+    text = (ROOT / "docs" / "game.md").read_text()
+    for run in runs:
+        s = run["summary"]
+        assert s["frames"] == 900 and s["size"] == "640x480"
+        cell = f"| {run['camera']} | {s['more_than_half_hidden']} ({100 * s['fraction_of_frames']:.1f}%) |"
+        assert cell in text, cell
+    before, after = (run["hidden_by_frame"] for run in runs)
+    text = " ".join(text.split())
+    mean = [100 * sum(h) / len(h) for h in (before, after)]
+    assert f"the player went from {mean[0]:.1f}% to {mean[1]:.1f}%" in text
+    assert f"frame 899, where only the head showed, from {100 * before[899]:.0f}% to {100 * after[899]:.0f}%" in text
+    assert sum(h > 0.5 for h in after) == runs[1]["summary"]["more_than_half_hidden"]
