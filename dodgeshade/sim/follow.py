@@ -96,6 +96,10 @@ class FollowRule:
         return run, FOLLOW_TARGET_HEIGHT + slope * run
 
 
+def is_wall(solid: bytes, columns: int, rows: int, row: int, col: int) -> bool:
+    return not (0 <= row < rows and 0 <= col < columns) or bool(solid[row * columns + col])
+
+
 def first_wall(
     solid: bytes, columns: int, rows: int, x0: float, z0: float, ux: float, uz: float, reach: float
 ) -> float | None:
@@ -104,12 +108,8 @@ def first_wall(
     DDA over the unit cells: each crossing's distance is computed afresh from the start (no
     running sums), and where the ray passes exactly through a cell corner, both cells beside
     it count."""
-
-    def wall(row: int, col: int) -> bool:
-        return not (0 <= row < rows and 0 <= col < columns) or bool(solid[row * columns + col])
-
     col, row = math.floor(x0), math.floor(z0)
-    if wall(row, col):
+    if is_wall(solid, columns, rows, row, col):
         return 0.0
     step_c = 1 if ux > 0.0 else -1
     step_r = 1 if uz > 0.0 else -1
@@ -118,26 +118,34 @@ def first_wall(
     tx = (edge_c - x0) / ux if ux != 0.0 else math.inf
     tz = (edge_r - z0) / uz if uz != 0.0 else math.inf
     while True:
-        t = min(tx, tz)
-        if t > reach:
-            return None
-        if tx == tz:  # through a corner: the two cells beside it, then the one across
-            hit = wall(row, col + step_c) or wall(row + step_r, col)
+        if tx < tz:
+            if tx > reach:
+                return None
+            col += step_c
+            if is_wall(solid, columns, rows, row, col):
+                return tx
+            edge_c += step_c
+            tx = (edge_c - x0) / ux
+        elif tz < tx:
+            if tz > reach:
+                return None
+            row += step_r
+            if is_wall(solid, columns, rows, row, col):
+                return tz
+            edge_r += step_r
+            tz = (edge_r - z0) / uz
+        else:  # through a corner: the two cells beside it, then the one across
+            if tx > reach:
+                return None
+            if (
+                is_wall(solid, columns, rows, row, col + step_c)
+                or is_wall(solid, columns, rows, row + step_r, col)
+                or is_wall(solid, columns, rows, row + step_r, col + step_c)
+            ):
+                return tx
             col, row = col + step_c, row + step_r
             edge_c, edge_r = edge_c + step_c, edge_r + step_r
             tx, tz = (edge_c - x0) / ux, (edge_r - z0) / uz
-        elif tx < tz:
-            col += step_c
-            hit = False
-            edge_c += step_c
-            tx = (edge_c - x0) / ux
-        else:
-            row += step_r
-            hit = False
-            edge_r += step_r
-            tz = (edge_r - z0) / uz
-        if hit or wall(row, col):
-            return t
 
 
 def needed_slope(rule: FollowRule, wall: float | None) -> float:
@@ -173,7 +181,7 @@ def sight_slope(
     need = needed_slope(rule, first_wall(solid, columns, rows, px, pz, ux, uz, rule.reach))
     speed = math.sqrt(vx * vx + vz * vz)
     ahead = rule.lookahead_ticks * speed
-    if ahead > 0.0:
+    if ahead > 0.0 and need < rule.slope_max:
         mx, mz = vx / speed, vz / speed
         wall = first_wall(solid, columns, rows, px, pz, mx, mz, ahead + rule.player_radius)
         if wall is not None:
