@@ -209,8 +209,15 @@ CAMERA = Table(
             "apart (it resolves about 6e-8 z^2 / near units at distance z)",
         ),
         "far": Float(200.0, 1.0, 1e6),
-        "follow_distance": Float(3.5, 0.0, 100.0, "behind the player (towards +z), units"),
-        "follow_height": Float(3.5, 0.0, 100.0, "above the floor, units (the eye stays at least 0.001 above it)"),
+        "follow_distance": Float(
+            3.5, 0.0, 100.0, "behind the player (towards +z), units; less while it tilts up over a wall (docs/game.md)"
+        ),
+        "follow_height": Float(
+            3.5,
+            0.0,
+            100.0,
+            "above the floor, units (the eye stays at least 0.001 above it); more while it tilts up over a wall",
+        ),
         "follow_smoothing_s": Float(0.25, 0.0, 60.0, "time constant of the follow camera; 0 snaps"),
         "eye_height": Float(0.55, 0.0, 10.0, "first-person eye height (at least 0.001 is used)"),
         "top_margin": Float(1.0, 0.0, 100.0, "top-down view: extra room around the arena, units"),
