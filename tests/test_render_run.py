@@ -118,18 +118,30 @@ def test_f_toggle_changes_the_method_at_the_scripted_tick_and_p_starts_the_party
 
 
 def test_party_mode_colours_the_light(tmp_path):
-    plain = write_script(tmp_path / "plain.inputs", TINY, 80, [(0, "+down")])
-    party = write_script(tmp_path / "party.inputs", TINY, 80, [(0, "+down p")])
-    means = {}
-    for name, script in (("plain", plain), ("party", party)):
+    """Party mode's lights change the colour of many pixels, far more than its other changes
+    (the wobbling walls, the swinging orbit) do alone: the same run with the party's
+    saturation at 0 is the control. (The frame's mean colour would not do: two lights half a
+    turn apart in hue may cancel in it.)"""
+    grey = tmp_path / "grey.toml"
+    grey.write_text(TINY.read_text() + "\n[lights.party]\nsaturation = 0.0\n")
+    runs = {
+        "plain": (TINY, [(0, "+down")]),
+        "party": (TINY, [(0, "+down p")]),
+        "grey party": (grey, [(0, "+down p")]),
+    }
+    frames = {}
+    for name, (config, events) in runs.items():
+        script = write_script(tmp_path / f"{name}.inputs", config, 80, events)
         out = tmp_path / name
-        assert (
-            run_cli("render", TINY, "--inputs", script, "--out", out, "--frames", "30:31", "--size", "96x72").returncode
-            == 0
-        )
-        means[name] = pixels(frames_of(out)[0]).reshape(-1, 3).mean(axis=0)
-    ratio = lambda m: m / m.sum()  # noqa: E731
-    assert np.abs(ratio(means["plain"]) - ratio(means["party"])).max() > 0.01
+        done = run_cli("render", config, "--inputs", script, "--out", out, "--frames", "30:31", "--size", "96x72")
+        assert done.returncode == 0, done.stderr
+        frames[name] = pixels(frames_of(out)[0]).astype(float)
+
+    def recoloured(name):  # the share of pixels whose chromaticity moved by more than 0.05
+        chroma = [f / (f.sum(axis=-1, keepdims=True) + 1.0) for f in (frames["plain"], frames[name])]
+        return float((np.abs(chroma[0] - chroma[1]).max(axis=-1) > 0.05).mean())
+
+    assert recoloured("party") > 0.2 and recoloured("party") > 2 * recoloured("grey party")
 
 
 def test_program_count_is_constant_after_the_first_frame_and_memory_stays_flat(monkeypatch):
