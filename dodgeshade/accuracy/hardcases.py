@@ -16,6 +16,7 @@ from dodgeshade.accuracy import scenes as s
 from dodgeshade.frame.description import DirectionalLight, Frame, PointLight
 from dodgeshade.frame.methods import LIT_METHODS
 from dodgeshade.frame.scene import SceneResources
+from dodgeshade.frame.shadows import POINT_NEAR as POINT_NEAR_DISTANCE
 
 LIGHT = DirectionalLight(s.unit((0.3, 0.5, 1.0)), (0.7, 0.7, 0.7))
 WARM = PointLight((0.8, 0.9, -1.6), (0.9, 0.8, 0.6), (1.0, 0.2, 0.1))
@@ -430,7 +431,8 @@ ARENA = ((-1.5, 0.0, -1.5), (1.5, 1.2, 1.5))  # the box every case's maps are fi
 def _shadow_scene(draws, meshes, directional, points=(s.OFF, s.OFF), settings=None, eye=(0.0, 2.6, 2.4), **kw):
     f = s.frame(draws, eye=eye, target=(0.0, 0.2, 0.0), directional=directional, points=points, **kw)
     floor = s.quad("floor", (0.0, 0.0, 0.0), (0, 1, 0), size=3.0)
-    return s.with_shadows(f, *ARENA, settings), s.resources({"floor": floor} | meshes, MAPS)
+    resources = s.resources({"floor": floor} | meshes, MAPS)
+    return s.with_shadows(f, *ARENA, settings, resources=resources), resources
 
 
 def _floor(method="phong"):
@@ -523,4 +525,103 @@ def shadow_cases() -> list[HardCase]:
                 _shadow_case("contact", method),
             )
         )
+    return cases
+
+
+# Lights inside, on and near closed casters (docs/shadows.md, "Maps"): a map of front faces only
+# would leak light through them; the face rule (frame.shadow_faces) keeps both faces there. Each
+# is judged against exact shadows (tests/test_shadow_hardcases.py), with maps fine enough (1024,
+# no filter) that what is left at shadow edges is within a pixel of them.
+LEAK_SETTINGS = {"map_size": 1024, "filter": "none"}
+CLOSED_MESHES = {  # bundled mesh -> its closed parts a light is put in, and on and near (the top one)
+    "player": ("body", "head"),
+    "enemy": ("body", "body"),
+    "item": ("item:item.obj", "item:item.obj"),
+    "star": ("star:star.obj", "star:star.obj"),
+}
+
+
+def _bundled(name: str):
+    from dodgeshade.frame.meshes import load_obj
+    from dodgeshade.package_data import data_dir
+
+    key = f"{name}:{name}.obj" if name in ("item", "star") else name
+    return load_obj(data_dir("assets") / f"{name}.obj", key)
+
+
+def _leak_case(mesh_name: str, where: str, offset: float = 0.0):
+    """A bundled mesh standing on the floor (raised by its own lowest point), lit by a point light
+    at `where` of one of its closed parts (CLOSED_MESHES): "inside" (the part's centre), "on"
+    (the top part's highest vertex) or "above" (`offset` above that vertex), with a second lamp
+    and the sun."""
+
+    def build(texture_filter):
+        mesh = _bundled(mesh_name)
+        name = CLOSED_MESHES[mesh_name][0 if where == "inside" else 1]
+        part = next(p for p in mesh.parts if p.name == name)
+        lift = -mesh.bounds()[0][1]
+        model = s.translate(0.0, lift, 0.0)
+        if where == "inside":
+            at = 0.5 * (part.positions.min(axis=0) + part.positions.max(axis=0))
+        else:
+            at = part.positions[np.argmax(part.positions[:, 1])] + np.array([0.0, offset, 0.0])
+        light = PointLight(tuple(float(x) for x in at + (0.0, lift, 0.0)), (0.9, 0.9, 0.9), (1.0, 0.2, 0.2))
+        lamp = PointLight((0.9, 1.2, 0.7), (0.5, 0.45, 0.4), (1.0, 0.3, 0.2))
+        sun = DirectionalLight(s.unit((0.5, 1.0, 0.4)), (0.5, 0.5, 0.5))
+        d = s.draw(mesh.name, "phong", model, s.material(diffuse=(0.3, 0.5, 0.8)))
+        settings = s.shadow_settings(**LEAK_SETTINGS)
+        frame, res = _shadow_scene([_floor(), d], {mesh.name: mesh}, sun, (light, lamp), settings, eye=(0.0, 1.6, 1.5))
+        return frame, replace(res, texture_filter=texture_filter)
+
+    return build
+
+
+def _game_with_lights_in_the_player(texture_filter):
+    """configs/shadows.toml with both point lights at the player's centre, 0.4 up: inside its
+    closed body part (y 0.12 - 0.46). A frame of the follow camera, built by the frame builder."""
+    from dodgeshade.accuracy.reference_run import described_frames, frame_range
+    from dodgeshade.config import load_config
+    from dodgeshade.frame.builder import FrameBuilder
+    from dodgeshade.frame.scene import load_resources
+    from dodgeshade.package_data import bundled_config
+
+    config = load_config(
+        bundled_config("shadows"),
+        overrides={
+            "lights": {"point": {"orbit_radius": 0.0, "orbit_height": 0.4}},
+            "render": {"texture_filter": texture_filter},
+        },
+    )
+    resources = load_resources(config)
+    builder = FrameBuilder(config, resources, 96, 72)
+    [(_, frame)] = described_frames(config, None, frame_range(config, None, "10:11"), builder)
+    return frame, resources
+
+
+def leak_cases() -> list[HardCase]:
+    cases = []
+    for name in CLOSED_MESHES:
+        cases += [
+            HardCase(
+                f"shadows: point light inside the {name}",
+                "both faces: every line starts inside",
+                _leak_case(name, "inside"),
+            ),
+            HardCase(f"shadows: point light on the {name}", "at a vertex of its closed part", _leak_case(name, "on")),
+        ]
+    for offset in (0.01, POINT_NEAR_DISTANCE, 0.03):
+        cases.append(
+            HardCase(
+                f"shadows: point light {offset:g} above the player",
+                "within the cube faces' near distance (0.02) or the rule's clearance (0.04)",
+                _leak_case("player", "above", offset),
+            )
+        )
+    cases.append(
+        HardCase(
+            "shadows: the game, both point lights inside the player",
+            "configs/shadows.toml, lights.point.orbit_radius 0, orbit_height 0.4",
+            _game_with_lights_in_the_player,
+        )
+    )
     return cases

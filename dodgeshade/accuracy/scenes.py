@@ -216,27 +216,54 @@ def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.02
     )
 
 
-def with_shadows(frame_: Frame, lo, hi, settings=None, casters=None) -> Frame:
+def with_shadows(frame_: Frame, lo, hi, settings=None, casters=None, resources: SceneResources | None = None) -> Frame:
     """The frame with every lit draw casting (or those whose mesh is in `casters`) and maps for
-    its lights that are not black: the sun's and each point light's cube, seeing the box [lo, hi]."""
+    its lights that are not black: the sun's and each point light's cube, seeing the box [lo, hi].
+    With `resources`, the frame builder's face and near rules (dodgeshade.frame.shadow_faces)
+    decide each part's faces and each light's near distance, as in a game frame; without, every
+    part is drawn with both faces and every light's maps start at POINT_NEAR."""
     from dataclasses import replace
 
-    from dodgeshade.frame.shadows import FrameShadows, box_corners, point_maps, sun_map
+    from dodgeshade.frame.shadow_faces import NEAR_CLOSE, lights_near
+    from dodgeshade.frame.shadows import POINT_NEAR, FrameShadows, box_corners, point_maps, sun_map
 
     settings = settings or shadow_settings()
     draws = tuple(
         replace(d, casts_shadow=casters is None or d.mesh in casters) if d.method != "unlit" else d
         for d in frame_.draws
     )
+    lights = [tuple(float(x) for x in p.position) for p in frame_.points]
+    close = (False,) * len(lights)
+    if resources is not None:
+        draws = _face_rule(frame_, draws, resources)
+        close = lights_near(draws, resources.meshes, lights)
     box = (tuple(float(x) for x in lo), tuple(float(x) for x in hi))
     region, size = box_corners(box), settings.map_size
     sun = frame_.directional
     directional = sun_map(tuple(sun.direction), region, box, size) if max(sun.color) > 0 else None
     points = tuple(
-        point_maps(tuple(float(x) for x in p.position), region, [box], settings.face_size) if max(p.color) > 0 else None
-        for p in frame_.points
+        point_maps(light, region, [box], settings.face_size, NEAR_CLOSE if near else POINT_NEAR)
+        if max(p.color) > 0
+        else None
+        for p, light, near in zip(frame_.points, lights, close)
     )
     return replace(frame_, draws=draws, shadows=FrameShadows(settings, directional, points))
+
+
+def _face_rule(frame_: Frame, draws, resources: SceneResources) -> tuple:
+    """The draws with each casting one's `shadow_front_only` decided by the frame builder's rule."""
+    from dataclasses import replace
+
+    from dodgeshade.frame.shadow_faces import front_only_parts
+
+    points = [tuple(float(x) for x in p.position) for p in frame_.points if max(p.color) > 0.0]
+    below = any(p[1] < 0.0 for p in points) or frame_.directional.direction[1] < 0.0
+    return tuple(
+        replace(d, shadow_front_only=front_only_parts(resources.meshes[d.mesh], d.models, d.wobble, points, below))
+        if d.casts_shadow
+        else d
+        for d in draws
+    )
 
 
 def box(name: str, lo, hi) -> MeshData:

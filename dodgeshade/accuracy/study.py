@@ -60,12 +60,16 @@ class GL:
         )
 
     def image(self, frame, resources, samples=1) -> np.ndarray:
+        capacities = {name: 1 for name in resources.meshes}
+        for draw in frame.draws:
+            capacities[draw.mesh] = max(capacities[draw.mesh], draw.instances)
         renderer = self.renderer(
             resources,
             frame.width,
             frame.height,
             samples,
             frame.lighting,
+            capacities,
             shadows=frame.shadows.settings if frame.shadows else (),
         )
         try:

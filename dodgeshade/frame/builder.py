@@ -21,11 +21,11 @@ from dodgeshade.frame.description import (
     shadow_kernel,
     translate_yaw_scale,
 )
-from dodgeshade.frame.meshes import CLOSED, OPEN_ON_FLOOR
 from dodgeshade.frame.scene import SceneResources, mesh_key
+from dodgeshade.frame.shadow_faces import NEAR_CLOSE, front_only_parts, lights_near
 from dodgeshade.frame.shadows import (
+    POINT_NEAR,
     FrameShadows,
-    determinant3,
     point_maps,
     sun_map,
     transform_box,
@@ -43,6 +43,7 @@ from dodgeshade.sim.state import GameState
 
 ITEM_HEIGHT = 0.35  # centre of an item above the floor
 IDENTITY = np.eye(4)[None]
+Lights = tuple[list, bool]  # the lit point lights' positions, and whether a light is below the floor
 
 
 def needs_flat(script: InputScript | None) -> bool:
@@ -102,24 +103,20 @@ class FrameBuilder:
         return "flat" if state.flat else own
 
     def _surface(
-        self, mesh: str, material_name: str, method: str, floor_casts: bool, wobble: float = 0.0, casts: bool = True
+        self, mesh: str, material_name: str, method: str, lights: Lights, wobble: float = 0.0, casts: bool = True
     ) -> Draw:
         normal_map, color_map = self.resources.material_maps[material_name]
         material = (self.resources.materials[material_name],)
         casts = casts and "walls" in self.casters
-        front = self._front_only(mesh, IDENTITY, floor_casts) if casts else ()
+        front = self._front_only(mesh, IDENTITY, lights, wobble) if casts else ()
         return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts, front)
 
-    def _front_only(self, mesh: str, models, floor_casts: bool) -> tuple[bool, ...]:
+    def _front_only(self, mesh: str, models, lights: Lights, wobble: float = 0.0) -> tuple[bool, ...]:
         """Per part of a casting draw: may the maps take only its front faces (docs/shadows.md,
-        "Maps")? A closed part, when no instance's model mirrors it; a part open only on the floor
-        plane (the walls' foot) too, when every model keeps that plane and no light is below it."""
-        keeps_handedness = all(determinant3(m) > 0.0 for m in models)
-        keeps_floor = all(tuple(float(v) for v in m[1]) == (0.0, 1.0, 0.0, 0.0) for m in models)
-        return tuple(
-            keeps_handedness and (c == CLOSED or (c == OPEN_ON_FLOOR and keeps_floor and not floor_casts))
-            for c in self.resources.meshes[mesh].closures()
-        )
+        "Maps"; frame.shadow_faces)? `lights`: the frame's lit point lights' positions and
+        whether a light is below the floor."""
+        points, below = lights
+        return front_only_parts(self.resources.meshes[mesh], models, wobble, points, below)
 
     def describe(self, state: GameState, index: int) -> Frame:
         s, sim = state, self.sim
@@ -127,15 +124,17 @@ class FrameBuilder:
         pose = camera_pose(self.camera, s, self.aspect)
         # The floor (y = 0) can shadow only what a light below it lights: it casts only then.
         floor_casts = any(p.position[1] < 0.0 for p in rig.points)
+        below = floor_casts or rig.directional.direction[1] < 0.0
+        lights = ([p.position for p in rig.points if max(p.color) > 0.0], below)  # for the face rule
         draws = [
-            self._surface("walls", "wall", self._method(s, "normalmap"), floor_casts, rig.wobble_amplitude),
-            self._surface("floor", "floor", self._method(s, "normalmap"), floor_casts, casts=floor_casts),
+            self._surface("walls", "wall", self._method(s, "normalmap"), lights, rig.wobble_amplitude),
+            self._surface("floor", "floor", self._method(s, "normalmap"), lights, casts=floor_casts),
         ]
         actor = self._method(s, "phong")
         if s.camera_mode != FIRST and player_visible(sim, s):
             model = translate_yaw_scale(s.px, 0.0, s.pz, s.facing_x, s.facing_z)[None]
             casts = "player" in self.casters
-            front = self._front_only(self.player_mesh, model, floor_casts) if casts else ()
+            front = self._front_only(self.player_mesh, model, lights) if casts else ()
             draws.append(
                 Draw(
                     self.player_mesh, actor, model, (self.player_material,), casts_shadow=casts, shadow_front_only=front
@@ -149,10 +148,10 @@ class FrameBuilder:
                 ]
             )
             casts = "enemies" in self.casters
-            front = self._front_only(mesh, models, floor_casts) if casts else ()
+            front = self._front_only(mesh, models, lights) if casts else ()
             draws.append(Draw(mesh, actor, models, tuple(materials), casts_shadow=casts, shadow_front_only=front))
         if s.items:
-            draws.append(self._items_draw(s, floor_casts))
+            draws.append(self._items_draw(s, lights))
         stars = []
         spin_sin, spin_cos = sincos_turns(turn_fraction(s.tick, 0.25 / sim.tick_rate))
         for light in rig.points:
@@ -204,13 +203,16 @@ class FrameBuilder:
         region = visible_region(view, projection, arena)
         sun = rig.directional
         directional = sun_map(sun.direction, region, casters, size) if max(sun.color) > 0.0 else None
+        close = lights_near(draws, self.resources.meshes, [p.position for p in rig.points])
         points = tuple(
-            point_maps(p.position, region, boxes, self.shadows.face_size) if max(p.color) > 0.0 else None
-            for p in rig.points
+            point_maps(p.position, region, boxes, self.shadows.face_size, NEAR_CLOSE if near else POINT_NEAR)
+            if max(p.color) > 0.0
+            else None
+            for p, near in zip(rig.points, close)
         )
         return FrameShadows(self.shadows, directional, points, tuple(region))
 
-    def _items_draw(self, s: GameState, floor_casts: bool) -> Draw:
+    def _items_draw(self, s: GameState, lights: Lights) -> Draw:
         amplitude, bob_per_tick = self.item_bob
         models = []
         for it in s.items:
@@ -220,6 +222,6 @@ class FrameBuilder:
             bob = amplitude * sin_turns(turn_fraction(age, bob_per_tick))
             models.append(translate_yaw_scale(x, ITEM_HEIGHT + bob, z, spin_sin, spin_cos))
         casts = "items" in self.casters
-        front = self._front_only(self.item_mesh, models, floor_casts) if casts else ()
+        front = self._front_only(self.item_mesh, models, lights) if casts else ()
         materials = (self.item_material,) * len(models)
         return Draw(self.item_mesh, "unlit", np.stack(models), materials, casts_shadow=casts, shadow_front_only=front)

@@ -40,6 +40,7 @@ class MeshData:
     _flat: MeshData | None = field(default=None, repr=False)
     chunks: Chunks | None = None  # the map's meshes: triangle ranges of cells, for culling
     _closures: tuple[str, ...] | None = field(default=None, repr=False)
+    _covers: dict = field(default_factory=dict, repr=False)
 
     @property
     def triangle_count(self) -> int:
@@ -57,12 +58,39 @@ class MeshData:
             self._closures = tuple(part_closure(p) for p in self.parts)
         return self._closures
 
+    def cover_boxes(self, wobble: float = 0.0) -> tuple[tuple[Box, ...], ...]:
+        """Per part, object-space boxes (lowest corner, highest corner) whose union holds the
+        part's surface and the solid it bounds, the party sway of amplitude `wobble` included
+        (the sway moves every vertex alike, so a cell's swayed solid stays in its widened box):
+        the chunks' boxes where the mesh has chunks (the walls: a light in a corridor is near
+        only the walls beside it), else the part's own box. Cached per amplitude."""
+        key = float(wobble)
+        if key not in self._covers:
+            if self.chunks is not None and len(self.parts) == 1:
+                chunked = (self.chunks,)
+            else:
+                chunked = tuple(
+                    chunks_of(p.positions, p.indices, [len(p.indices)], float(np.abs(p.positions[:, 1]).max()))
+                    if len(p.indices)
+                    else None
+                    for p in self.parts
+                )
+            self._covers[key] = tuple(() if c is None else _boxes(*c.bounds(wobble)) for c in chunked)
+        return self._covers[key]
+
     def flat(self) -> MeshData:
         """The flat-shading variant: one vertex per triangle corner, each carrying its face normal."""
         if self._flat is None:
             # flat_variant keeps the triangle order, so the chunks' ranges hold for it too
             self._flat = MeshData(self.name + "/flat", tuple(flat_variant(p) for p in self.parts), chunks=self.chunks)
         return self._flat
+
+
+Box = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+def _boxes(lo: np.ndarray, hi: np.ndarray) -> tuple[Box, ...]:
+    return tuple((tuple(a), tuple(b)) for a, b in zip(lo.tolist(), hi.tolist()))
 
 
 CLOSED, OPEN_ON_FLOOR, OPEN = "closed", "open on the floor", "open"

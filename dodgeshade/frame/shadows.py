@@ -289,14 +289,14 @@ def sun_map(direction: Point, region: list[Point], casters: Box, size: int) -> S
     return ShadowMap(view=view, projection=projection, size=size, texel_world=texel)
 
 
-def _face_holds(axis: Point, light: Point, points: list[Point], far: float) -> bool:
+def _face_holds(axis: Point, light: Point, points: list[Point], far: float, near: float = POINT_NEAR) -> bool:
     """Whether a cube face's frustum can hold a point of the hull of `points`: false only when all
     of them lie beyond one of its planes (a separating plane, so conservative)."""
     k = 0 if axis[0] != 0.0 else (1 if axis[1] != 0.0 else 2)
     sign = axis[k]
     ds = [_sub(p, light) for p in points]
     along = [sign * d[k] for d in ds]
-    if all(a < POINT_NEAR for a in along) or all(a > far for a in along):
+    if all(a < near for a in along) or all(a > far for a in along):
         return False
     for j in range(3):
         if j == k:
@@ -307,10 +307,13 @@ def _face_holds(axis: Point, light: Point, points: list[Point], far: float) -> b
     return True
 
 
-def point_maps(light: Point, region: list[Point], casters: list[Box], size: int) -> tuple[ShadowMap | None, ...] | None:
+def point_maps(
+    light: Point, region: list[Point], casters: list[Box], size: int, near: float = POINT_NEAR
+) -> tuple[ShadowMap | None, ...] | None:
     """The six cube faces of a point light: 90-degree perspectives from the light, near at
-    POINT_NEAR, far past the farthest caster corner and region vertex along the face's axis (its
-    depth), DEPTH_PAD beyond. A face is None when its frustum cannot see the region (nothing in
+    `near` (POINT_NEAR; frame.shadow_faces.NEAR_CLOSE for a light close to a caster), far past
+    the farthest caster corner and region vertex along the face's axis (its depth), DEPTH_PAD
+    beyond. A face is None when its frustum cannot see the region (nothing in
     view looks it up) or holds no caster's box (its map would be empty: everything it covers is
     lit); all six None gives None."""
     if not region or not casters:
@@ -319,12 +322,12 @@ def point_maps(light: Point, region: list[Point], casters: list[Box], size: int)
     for p in [c for box in casters for c in box_corners(box)] + region:
         d = _sub(p, light)
         reach = max(reach, abs(d[0]), abs(d[1]), abs(d[2]))
-    far = max(reach + DEPTH_PAD, 2.0 * POINT_NEAR)
-    projection = cube_projection(POINT_NEAR, far)
+    far = max(reach + DEPTH_PAD, 2.0 * near)
+    projection = cube_projection(near, far)
     faces = []
     for axis, up in CUBE_FACES:
-        seen = _face_holds(axis, light, region, far)
-        if not seen or not any(_face_holds(axis, light, box_corners(box), far) for box in casters):
+        seen = _face_holds(axis, light, region, far, near)
+        if not seen or not any(_face_holds(axis, light, box_corners(box), far, near) for box in casters):
             faces.append(None)
             continue
         faces.append(

@@ -30,7 +30,13 @@ TAU = 6.283185307179586  # 2 pi rounded to a double (the same as math.tau)
 # written once, with the reasons; tests/test_detmath_guard.py walks their syntax trees and
 # fails on anything else. IEEE 754 requires + - * / and sqrt to be correctly rounded, and
 # CPython performs each Python-level operation as one such C operation.
-GUARDED = ("dodgeshade/sim", "dodgeshade/inputs", "dodgeshade/frame/builder.py", "dodgeshade/frame/shadows.py")
+GUARDED = (
+    "dodgeshade/sim",
+    "dodgeshade/inputs",
+    "dodgeshade/frame/builder.py",
+    "dodgeshade/frame/shadows.py",
+    "dodgeshade/frame/shadow_faces.py",
+)
 GUARDED_FUNCTIONS = {
     "dodgeshade/frame/description.py": ("look_at", "perspective", "translate_yaw_scale", "_unit", "_cross", "_dot")
 }

@@ -1,0 +1,91 @@
+"""Which parts of a casting draw the shadow maps may take with their front faces only
+(docs/shadows.md, "Maps": `Draw.shadow_front_only`), decided per frame from the parts' closure,
+the draw's models and where the point lights are.
+
+Why front faces are enough, and when they are not: a map's texel holds the least depth along a
+line from the light, rasterised from the map's near plane on. Where that line starts outside the
+solid a closed part bounds, the first of the part's faces it meets is one it enters by, a front
+face, so front faces alone give the texel both faces would. The sun's map starts DEPTH_PAD before
+every caster's box (frame.shadows.sun_map), so its lines always start outside. A point light's
+lines start on its near planes: the surface of the cube of half-size POINT_NEAR around it. So a
+part keeps both faces in every frame where some point light's cube, widened to CLEARANCE, meets
+one of the part's cover boxes (frame.meshes.MeshData.cover_boxes: their union holds the part's
+solid): a light inside a caster, on it, or within the near distance of it.
+
+Both faces are not enough on their own there: what a line crosses before its light's near plane
+is clipped away, and a line that enters and leaves a caster that close to its light (grazing the
+surface a light sits on, through a flat cap of facets) loses it whole: a light on the player's
+head lit 18% of a scene that exact rays leave dark. So such a light's cube faces also start
+nearer, at NEAR_CLOSE (`lights_near`, read by frame.shadows.point_maps), which leaves only lines
+whose whole path through a caster is shorter than that.
+
+Python floats only (the frame description is the same bits on every IEEE machine;
+tests/test_detmath_guard.py).
+"""
+
+from __future__ import annotations
+
+from dodgeshade.frame.meshes import CLOSED, OPEN_ON_FLOOR, MeshData
+from dodgeshade.frame.shadows import POINT_NEAR, Box, Point, determinant3, transform_box
+
+# A point light's maps are clipped at POINT_NEAR along each face's axis: every line from it starts
+# on the cube of that half-size. Doubled, so that float32's rounding of the clip (about 1e-7 of
+# the coordinates) cannot let a part the test passed reach inside the cube.
+CLEARANCE = 2.0 * POINT_NEAR
+# The near distance of a light within CLEARANCE of a caster (a power of two, 1/1024). Float32
+# window depth then resolves about 6e-8 z^2 / NEAR_CLOSE world units at distance z from the light:
+# 2.5e-4 at 2 units, 0.025 at 20, the far side of the arena, where the attenuated light is dim.
+NEAR_CLOSE = 2.0**-10
+
+
+def _is_identity(m) -> bool:
+    return all(float(m[i][j]) == (1.0 if i == j else 0.0) for i in range(4) for j in range(4))
+
+
+def box_near_light(box: Box, light: Point, reach: float = CLEARANCE) -> bool:
+    """Does the cube of half-size `reach` around `light` meet `box`?"""
+    lo, hi = box
+    return all(lo[k] <= light[k] + reach and hi[k] >= light[k] - reach for k in range(3))
+
+
+def near_a_light(boxes: tuple[Box, ...], models, lights: list[Point]) -> bool:
+    """Does any light's widened cube meet any of the object-space `boxes` under any model?"""
+    if not lights or not boxes:
+        return False
+    for model in models:
+        world = boxes if _is_identity(model) else tuple(transform_box(model, b) for b in boxes)
+        for light in lights:
+            if any(box_near_light(b, light) for b in world):
+                return True
+    return False
+
+
+def lights_near(draws, meshes, point_lights: list[Point]) -> tuple[bool, ...]:
+    """Per light of `point_lights`: does its widened cube meet a cover box of a casting draw's
+    part? (Its cube faces then start at NEAR_CLOSE.)"""
+    near = [False] * len(point_lights)
+    for draw in draws:
+        if not draw.casts_shadow:
+            continue
+        for boxes in meshes[draw.mesh].cover_boxes(draw.wobble):
+            for k, light in enumerate(point_lights):
+                near[k] = near[k] or near_a_light(boxes, draw.models, [light])
+    return tuple(near)
+
+
+def front_only_parts(
+    mesh: MeshData, models, wobble: float, point_lights: list[Point], light_below_floor: bool
+) -> tuple[bool, ...]:
+    """Per part of a casting draw of `mesh` with `models` (object -> world) and party sway
+    `wobble`: may the maps take its front faces only? Yes for a closed part, and for one open
+    only on the floor plane (the walls' foot) while every model keeps that plane and no light is
+    below it (`light_below_floor`), provided no model mirrors it and no point light of the
+    frame's maps (`point_lights`: the positions of those that are not black) comes within
+    CLEARANCE of it. Otherwise both faces."""
+    keeps_handedness = all(determinant3(m) > 0.0 for m in models)
+    keeps_floor = all(tuple(float(v) for v in m[1]) == (0.0, 1.0, 0.0, 0.0) for m in models)
+    out = []
+    for closure, boxes in zip(mesh.closures(), mesh.cover_boxes(wobble)):
+        closed = closure == CLOSED or (closure == OPEN_ON_FLOOR and keeps_floor and not light_below_floor)
+        out.append(keeps_handedness and closed and not near_a_light(boxes, models, point_lights))
+    return tuple(out)
