@@ -2,10 +2,12 @@
 reaches a surface point, in one of two modes.
 
 - `exact`: a shadow ray from the point to the light (to infinity along the sun's direction)
-  against every caster triangle, the party wobble applied as in the colour pass. Self-
-  intersection rule: the receiver's own triangle is skipped, and a hit counts only for
-  t in (EPS s, d - EPS s), s = max(1, |p|), d the light's distance (infinity for the sun), so
-  neither a neighbour at the receiver's edge nor a surface the light sits on shadows it.
+  against the caster triangles (reference.rays: the candidates from a grid per light, each
+  decided in float64 as the brute force would), the party wobble applied as in the colour
+  pass. Self-intersection rule: the receiver's own triangle is skipped, and a hit counts only
+  for t in (EPS s, d - EPS s), s = max(1, |p|), d the light's distance (infinity for the sun),
+  so neither a neighbour at the receiver's edge nor a surface the light sits on shadows it; a
+  triangle the ray runs along (within rays.KAPPA of its plane) does not either.
 - `imitate`: the maps of `Frame.shadows` rasterised in float64 by the contract (least window
   depth at texel centres, of both faces or of the front faces of closed parts as GL draws
   them, the rasteriser's snapping and top-left rule), then
@@ -26,14 +28,13 @@ import numpy as np
 
 from dodgeshade.frame.shadows import front_is_ccw
 from dodgeshade.reference import raster
+from dodgeshade.reference.rays import RayScene
 
 MODES = ("exact", "imitate")
 EPS = 1e-9  # relative: the self-intersection margin of a shadow ray
 DEPTH_MARGIN = 2.0**-20  # window depth: GL's float32 lookup against its stored depth (float32 or 24 bits), a few ulps
 TEXEL_MARGIN = 1e-3  # texels: where float32 tap coordinates can fall in the next texel
 FACE_MARGIN = 1e-6  # relative: a cube-face pick this close to a tie may go either way in float32
-RAY_CHUNK = 256  # rays per prefiltered block
-RAY_PAIRS = 1 << 19  # ray x triangle tests per vectorised step (about 12 MB per (rays, triangles, 3) array)
 PAIR_CHUNK = 1 << 21  # texel x triangle tests per vectorised step
 TILE = 16  # texels per side of a block of map queries
 
@@ -45,6 +46,15 @@ class Casters:
     tris: np.ndarray  # (T, 3, 3)
     start: dict  # (id(draw), instance, part) -> index of its first triangle
     front_only: np.ndarray  # (T,) bool: the maps take only its front face (Draw.shadow_front_only)
+    region: tuple | None = None  # FrameShadows.region: every receiver lies in its hull
+    _scene: RayScene | None = None
+
+    @property
+    def scene(self) -> RayScene:
+        """The triangles for shadow rays (made on the first exact query)."""
+        if self._scene is None:
+            self._scene = RayScene(self.tris, self.region or None)
+        return self._scene
 
     @property
     def lo(self) -> np.ndarray:
@@ -72,9 +82,10 @@ def casters(frame, resources, wobbled) -> Casters:
                 tris.append(p[part.indices])
                 front.append(np.full(len(part.indices), draw.front_only(j)))
                 n += len(part.indices)
+    region = frame.shadows.region if frame.shadows is not None else None
     if not tris:
-        return Casters(np.zeros((0, 3, 3)), start, np.zeros(0, bool))
-    return Casters(np.concatenate(tris), start, np.concatenate(front))
+        return Casters(np.zeros((0, 3, 3)), start, np.zeros(0, bool), region)
+    return Casters(np.concatenate(tris), start, np.concatenate(front), region)
 
 
 def light_vectors(frame, p: np.ndarray, n: np.ndarray):
@@ -91,67 +102,20 @@ def light_vectors(frame, p: np.ndarray, n: np.ndarray):
     return out
 
 
-def _slab_exit(o, d, lo, hi):
-    """t at which rays o + t d leave the box [lo, hi], and whether they meet it at all."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / d
-        t1, t2 = (lo - o) * inv, (hi - o) * inv
-    t1, t2 = np.nan_to_num(t1, nan=-np.inf), np.nan_to_num(t2, nan=np.inf)
-    near = np.minimum(t1, t2).max(axis=1)
-    far = np.maximum(t1, t2).min(axis=1)
-    return far, far >= np.maximum(near, 0.0)
-
-
-def occluded(c: Casters, o: np.ndarray, d: np.ndarray, t_max: np.ndarray, skip: np.ndarray) -> np.ndarray:
-    """(N,) bool: whether rays o + t d, t in (EPS s, t_max - EPS s), hit a caster triangle
-    other than `skip` (-1: none), by Moller-Trumbore, each block of rays against the
-    triangles whose boxes meet the block's box."""
-    hit = np.zeros(len(o), bool)
-    if len(c.tris) == 0 or len(o) == 0:
-        return hit
-    tlo, thi = c.lo, c.hi
-    exit_t, meets = _slab_exit(o, d, tlo.min(axis=0), thi.max(axis=0))
-    scale = EPS * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->i", o, o)))
-    t_end = t_max - scale
-    t_box = np.minimum(t_end, exit_t)  # the segment's end inside the casters' box (for the prefilter)
-    live = np.nonzero(meets & (t_end > scale))[0]
-    v0 = c.tris[:, 0]
-    e1, e2 = c.tris[:, 1] - v0, c.tris[:, 2] - v0
-    for s in range(0, len(live), RAY_CHUNK):
-        r = live[s : s + RAY_CHUNK]
-        ends = o[r] + d[r] * t_box[r, None]
-        blo, bhi = np.minimum(o[r], ends).min(axis=0), np.maximum(o[r], ends).max(axis=0)
-        cand = np.nonzero(((thi >= blo) & (tlo <= bhi)).all(axis=1))[0]
-        step = max(1, RAY_PAIRS // max(len(r), 1))
-        for cs in range(0, len(cand), step):
-            t_ids = cand[cs : cs + step]
-            hit[r] |= _any_hit(o[r], d[r], scale[r], t_end[r], skip[r], v0[t_ids], e1[t_ids], e2[t_ids], t_ids)
-    return hit
-
-
-def _any_hit(o, d, t_lo, t_hi, skip, v0, e1, e2, ids) -> np.ndarray:
-    pvec = np.cross(d[:, None, :], e2[None])  # (R, C, 3)
-    det = np.einsum("ck,rck->rc", e1, pvec)
-    ok = np.abs(det) > 1e-300
-    inv = 1.0 / np.where(ok, det, 1.0)
-    tvec = o[:, None, :] - v0[None]
-    u = np.einsum("rck,rck->rc", tvec, pvec) * inv
-    qvec = np.cross(tvec, e1[None])
-    v = np.einsum("rk,rck->rc", d, qvec) * inv
-    t = np.einsum("ck,rck->rc", e2, qvec) * inv
-    ok &= (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > t_lo[:, None]) & (t < t_hi[:, None])
-    ok &= ids[None, :] != skip[:, None]
-    return ok.any(axis=1)
-
-
 def exact_lit(frame, c: Casters, p, n, skip) -> np.ndarray:
-    """(N, 3) lit fractions (0 or 1) of the sun and the two point lights, by shadow rays."""
+    """(N, 3) lit fractions (0 or 1) of the sun and the two point lights, by shadow rays
+    (reference.rays: every ray's candidate triangles from its light's grid, each pair decided
+    by Moller-Trumbore in float64, so the answer is the brute force's)."""
     lit = np.ones((len(p), 1 + len(frame.points)))
+    scale = EPS * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->i", p, p)))
     for k, (direction, dist) in enumerate(light_vectors(frame, p, n)):
         color = frame.directional.color if k == 0 else frame.points[k - 1].color
         if not any(color):
             continue  # a black light: nothing to shadow
-        lit[:, k] = np.where(occluded(c, p, np.ascontiguousarray(direction), dist, skip), 0.0, 1.0)
+        d = np.ascontiguousarray(direction)
+        where = {"along": frame.directional.direction} if k == 0 else {"towards": frame.points[k - 1].position}
+        blocked = c.scene.occluded(p, d, scale, dist - scale, skip, **where)
+        lit[:, k] = np.where(blocked, 0.0, 1.0)
     return lit
 
 
