@@ -89,6 +89,7 @@ class Bins:
 
     def __init__(self, box_lo: np.ndarray, box_hi: np.ndarray, ids: np.ndarray, lo: np.ndarray, hi: np.ndarray):
         self.lo, self.hi = lo, hi
+        self.boxes = dict(zip(ids.tolist(), zip(box_lo.tolist(), box_hi.tolist())))  # for the tests' checks
         extent = float(np.max(hi - lo))
         typical = float(np.median(np.max(box_hi - box_lo, axis=1))) if len(ids) else extent
         self.size = int(min(MAX_CELLS, max(1, math.ceil(extent / max(typical, 1e-300)))))
@@ -153,8 +154,11 @@ class SunGrid:
         # triangles are its candidates (more than it needs, never fewer)
         self.bins = Bins(lo, hi, ids, lo.min(axis=0), hi.max(axis=0))
 
+    def coordinates(self, origins: np.ndarray) -> np.ndarray:
+        return origins @ self.basis.T
+
     def pairs(self, origins: np.ndarray):
-        ray, tri = self.bins.pairs(origins @ self.basis.T)
+        ray, tri = self.bins.pairs(self.coordinates(origins))
         keep = self.ahead[tri] > (origins @ self.direction)[ray]
         return ray[keep], tri[keep]
 
