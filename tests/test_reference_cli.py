@@ -118,3 +118,41 @@ def test_accuracy_quick_reports_every_section(tmp_path):
     assert all(row["interior"]["meets_target"] for name, row in data["scene"].items() if name.endswith("exact"))
     assert all(r["finite"] and r["interior"]["meets_target"] for r in data["hard_cases"])
     assert len(data["shadows"]) >= 4 and all(row["interior"]["meets_target"] for row in data["shadows"].values())
+
+
+def test_error_judges_a_shadowed_runs_shadow_edge_pixels_apart(tmp_path):
+    """With [shadows], `reference` writes shadow_edges/ and `error` reports those pixels as their
+    own class: a flip there is shown but does not fail the run, the same wrong count on an
+    interior pixel does; and a reference that imitates GL's maps is noted as no oracle."""
+    config = tmp_path / "tiny_shadows.toml"
+    config.write_text(TINY.read_text() + '\n[render]\ntexture_filter = "exact"\n[shadows]\nenabled = true\n')
+    ref = tmp_path / "ref"
+    done = run_cli("reference", config, "--out", ref, "--frames", "0:1", "--size", "64x48", "--shadows", "exact")
+    assert done.returncode == 0, done.stderr
+    mask = np.asarray(Image.open(ref / "shadow_edges" / "frame_000000.png")) > 127
+    edges = np.asarray(Image.open(ref / "edges" / "frame_000000.png")) > 127
+    on_edge = mask & ~edges
+    assert on_edge.sum() >= 10, "the frame must have shadow edges"
+    frame = np.asarray(Image.open(ref / "frames" / "frame_000000.png")).copy()
+
+    def judged(where):
+        gl = tmp_path / f"gl_{where}"
+        (gl / "frames").mkdir(parents=True)
+        pixels = frame.copy()
+        spot = on_edge if where == "edge" else ~mask & ~edges
+        ys, xs = np.nonzero(spot)
+        pixels[ys[:5], xs[:5]] = np.minimum(pixels[ys[:5], xs[:5]].astype(int) + 40, 255)
+        Image.fromarray(pixels).save(gl / "frames" / "frame_000000.png")
+        return run_cli("error", gl, ref, "--json"), run_cli("error", gl, ref)
+
+    flipped, text = judged("edge")
+    report = json.loads(flipped.stdout)["total"]
+    assert flipped.returncode == 0 and report["shadow_edge"]["max_error"] == 40 and report["interior"]["max_error"] == 0
+    assert "shadow-edge pixels, judged apart:" in text.stdout and "max 40" in text.stdout
+    assert "| frames | interior px |" in text.stdout and "shadow-edge px" in text.stdout
+    wrong, _ = judged("interior")
+    assert wrong.returncode == 1 and json.loads(wrong.stdout)["total"]["interior"]["max_error"] == 40
+    imitated = tmp_path / "imitated"
+    assert run_cli("reference", config, "--out", imitated, "--frames", "0:1", "--size", "64x48").returncode == 0
+    notes = json.loads(run_cli("error", ref, imitated, "--json").stdout)["notes"]
+    assert any("imitates GL's shadow maps" in n for n in notes)

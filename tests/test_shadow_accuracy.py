@@ -1,12 +1,14 @@
-"""GL's shadows on the game itself against the float64 reference imitating its maps
-(docs/accuracy.md, "Shadows"): the default scene with [shadows] enabled at 160 x 120, frames 0
-(the follow camera) and 80 (party mode: the wobble in the shadow pass), each method."""
+"""GL's shadows on the game itself (docs/accuracy.md, "Shadows"): the default scene with
+[shadows] enabled at 160 x 120, frames 0 (the follow camera) and 80 (party mode: the wobble in
+the shadow pass). Against exact shadow rays, the judge: away from shadow edges the frames are
+the exact ones. Against the reference imitating the maps (the tool that finds which GL step
+differs), each method within the target."""
 
 import numpy as np
 import pytest
 from conftest import ROOT
 
-from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare_shadows, metrics
+from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, beyond, compare_shadows, error_map, metrics
 from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
 from dodgeshade.reference.render import ReferenceRenderer
 
@@ -52,5 +54,31 @@ def test_gl_shadows_meet_the_target_against_the_imitating_reference(shading, sam
             plain = metrics(image, ref.color, ref.edges & ~ref.shadow_edges)
             assert 1.0 - plain.over_1 >= TARGET_WITHIN_1 and c.silhouette.max_error <= worst, (where, c.silhouette)
             assert np.isfinite(ref.exact).all()
+    finally:
+        gl.delete()
+
+
+@pytest.mark.parametrize("samples, filter", [(1, "none"), (4, "pcf")])
+def test_gl_shadows_are_the_exact_ones_away_from_shadow_edges(samples, filter):
+    """Against exact shadows the maps' texels move a shadow's edge by up to a pixel or two, so
+    pixels near an exact shadow edge or silhouette may flip; beyond 2 pixels of every one, GL
+    is within 3 counts and over 1 count on at most 0.05% of them. Measured (Mesa 22.3.6): 4
+    pixels of 9,000 - 14,000 over 1 count, at most 3 counts, in frame 0 with no filter; none in
+    frame 80. (The interior class against exact, 1 pixel from the edges: max 5 - 16 counts on
+    0.01 - 0.55% of its pixels; docs/shadows.md, "Accuracy".) A leak (light where exact rays
+    find a caster) is far from every edge, and fails this."""
+    frames, resources, capacities = scene_frames(SCENE, "auto", "exact", overrides=SHADOWS[filter])
+    gl = GL().renderer(resources, 160, 120, samples, "classic", capacities, frames[0].shadows.settings)
+    exact = ReferenceRenderer(resources, samples, shadows="exact")
+    try:
+        for frame in frames:
+            image = gl.render(frame)[0].copy()
+            ref = exact.render(frame)
+            assert (ref.lit < 1.0).any(axis=-1).mean() > 0.1, "a shadowed frame with hardly a shadow"
+            away = beyond(ref.edges | ref.shadow_edges, 2)
+            errors = error_map(image, ref.color)[away]
+            where = f"{filter}, frame {frame.index}, {samples} sample(s)"
+            assert away.sum() > 0.4 * 160 * 120, where
+            assert errors.max() <= 3 and (errors > 1).mean() <= 0.0005, (where, errors.max(), (errors > 1).sum())
     finally:
         gl.delete()

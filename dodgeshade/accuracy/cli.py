@@ -99,8 +99,9 @@ def reference(
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
 def error(gl_dir, ref_dir, maps_dir, as_json):
-    """Compare GL frames with reference frames: errors of interior and silhouette pixels;
-    exit 1 when a frame misses the accuracy target on its interior pixels."""
+    """Compare GL frames with reference frames: errors of interior and silhouette pixels (and,
+    with shadows, shadow-edge pixels apart); exit 1 when a frame misses the accuracy target on
+    its interior pixels."""
     from dodgeshade.accuracy.compare import compare_folders
 
     if maps_dir:
@@ -124,6 +125,13 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
             + (f"; heat maps in {maps_dir}" if maps_dir else "")
             + "."
         )
+        edge = getattr(result.total, "shadow_edge", None)
+        if edge is not None:
+            share = 100 * edge.pixels / max(result.total.all.pixels, 1)
+            click.echo(
+                f"shadow-edge pixels, judged apart: {edge.pixels} ({share:.2f}% of all), max {edge.max_error}, "
+                f"mean {edge.mean_error:.3f} counts, {100 * edge.over_1:.2f}% over 1 count."
+            )
     if not result.meets_target:
         sys.exit(EXIT_MISMATCH)
 

@@ -1,6 +1,12 @@
 """`dodgeshade error GL_DIR REF_DIR`: a GL render folder against a reference folder, frame by
 frame, interior and silhouette pixels apart (the silhouette masks come from the reference
-run's edges/), with heat maps on request."""
+run's edges/), and with shadows the shadow-edge pixels apart too (its shadow_edges/: where a
+light that matters changes or is uncertain, docs/accuracy.md), with heat maps on request.
+
+Only interior pixels decide the verdict: a shadow-edge pixel may flip between lit and shadowed
+with no fault in either renderer's arithmetic, so its figures are reported beside the others,
+never folded into the interior's (which would fail a run for edge flips) nor left out (which
+would pass it with its edges unseen)."""
 
 from __future__ import annotations
 
@@ -8,7 +14,17 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade.accuracy.error_maps import Comparison, combine_comparisons, compare, error_map, heatmap, table
+from dodgeshade.accuracy.error_maps import (
+    Comparison,
+    ShadowComparison,
+    combine_comparisons,
+    combine_shadow_comparisons,
+    compare,
+    compare_shadows,
+    error_map,
+    heatmap,
+    table,
+)
 from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.diff.folders import open_folder
 from dodgeshade.diff.images import decode_png
@@ -21,8 +37,8 @@ MATCHING = ("size", "samples", "shading", "config_sha256", "frames", "texture_fi
 
 @dataclass
 class FolderComparison:
-    frames: list[tuple[str, Comparison]]
-    total: Comparison
+    frames: list[tuple[str, Comparison | ShadowComparison]]
+    total: Comparison | ShadowComparison
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -53,6 +69,11 @@ def _notes(gl_manifest: dict | None, ref_manifest: dict | None) -> list[str]:
             'render.texture_filter is "fast": llvmpipe filters 8-bit textures in fixed point, which the '
             'reference does not imitate; use "exact" for the accuracy target'
         )
+    if ref_manifest.get("shadows") == "imitate":
+        notes.append(
+            "the reference imitates GL's shadow maps (--shadows imitate): it finds which GL step differs but "
+            "shares the maps' assumptions; judge the shadows against `dodgeshade reference --shadows exact`"
+        )
     return notes
 
 
@@ -79,25 +100,38 @@ def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Pat
         notes.append(f"{len(missing)} reference frame(s) have no GL frame: {', '.join(missing[:5])}")
     if maps_dir is not None:
         Path(maps_dir).mkdir(parents=True, exist_ok=True)
+    shadow_dir = Path(ref_dir) / "shadow_edges"
+    shadowed = shadow_dir.is_dir()
     rows = []
     for name in names:
         a, b = decode_png(gl.pngs[name])[..., :3], decode_png(ref.pngs[name])[..., :3]
-        edge_path = edges_dir / f"{name}.png"
-        if not edge_path.is_file():
-            raise UserError(f"has no silhouette mask for {name} (expected {edge_path.name}).", path=edges_dir)
-        edges = decode_png(edge_path)[..., 0] > 127
+        edges = _mask(edges_dir, name, "silhouette")
         if a.shape != b.shape or edges.shape != a.shape[:2]:
             raise UserError(
                 f"{name}: GL frame is {a.shape[1]} x {a.shape[0]}, reference {b.shape[1]} x {b.shape[0]}; "
                 "render both at the same --size.",
                 path=gl.pngs[name],
             )
-        rows.append((name, compare(a, b, edges)))
+        if shadowed:
+            shadow_edges = _mask(shadow_dir, name, "shadow-edge")
+            if shadow_edges.shape != edges.shape:
+                raise UserError(f"{name}: its shadow-edge mask is not the frame's size.", path=shadow_dir)
+            rows.append((name, compare_shadows(a, b, edges, shadow_edges)))
+        else:
+            rows.append((name, compare(a, b, edges)))
         if maps_dir is not None:
             write_bytes_atomic(Path(maps_dir) / f"{name}.png", encode_png(heatmap(error_map(a, b), edges)))
-    total = combine_comparisons([c for _, c in rows])
+    combined = combine_shadow_comparisons if shadowed else combine_comparisons
+    total = combined([c for _, c in rows])
     result = FolderComparison(rows, total, notes)
     if maps_dir is not None:
         write_text_atomic(Path(maps_dir) / "error.json", json.dumps(result.as_dict(), indent=2) + "\n")
         write_text_atomic(Path(maps_dir) / "error.md", "\n".join(result.markdown()) + "\n")
     return result
+
+
+def _mask(folder: Path, name: str, what: str):
+    path = folder / f"{name}.png"
+    if not path.is_file():
+        raise UserError(f"has no {what} mask for {name} (expected {path.name}).", path=folder)
+    return decode_png(path)[..., 0] > 127

@@ -104,6 +104,19 @@ def pixel_classes(edges: np.ndarray, shadow_edges: np.ndarray | None) -> dict[st
     return {"interior": ~edges & ~shadow, "shadow_edge": shadow, "silhouette": edges}
 
 
+def beyond(mask: np.ndarray, reach: int) -> np.ndarray:
+    """The pixels more than `reach` 4-neighbour steps from every pixel of `mask`."""
+    near = mask.copy()
+    for _ in range(reach):
+        grown = near.copy()
+        grown[1:] |= near[:-1]
+        grown[:-1] |= near[1:]
+        grown[:, 1:] |= near[:, :-1]
+        grown[:, :-1] |= near[:, 1:]
+        near = grown
+    return ~near
+
+
 def compare_shadows(image: np.ndarray, reference: np.ndarray, edges, shadow_edges) -> ShadowComparison:
     """`image` against `reference` by pixel class; the classes are the caller's (for GL against
     the imitating reference, the imitation's; for maps against exact shadows, both's union)."""
@@ -156,9 +169,9 @@ def heatmap(errors: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
-def table(rows: list[tuple[str, Comparison]], title: str = "frames") -> list[str]:
-    """Markdown rows: interior and silhouette metrics side by side, and the target's verdict
-    (on interior pixels)."""
+def table(rows: list[tuple[str, Comparison | ShadowComparison]], title: str = "frames") -> list[str]:
+    """Markdown rows: interior, shadow-edge (where the rows have them) and silhouette metrics
+    side by side, and the target's verdict (on interior pixels)."""
 
     def cells(m: Metrics) -> str:
         psnr = "inf" if m.psnr_db is None else f"{m.psnr_db:.1f}"
@@ -167,9 +180,12 @@ def table(rows: list[tuple[str, Comparison]], title: str = "frames") -> list[str
             f"{100 * m.over_1:.3f} | {100 * m.over_2:.3f}"
         )
 
+    shadowed = any(isinstance(c, ShadowComparison) for _, c in rows)
+    sides = SHADOW_CLASSES if shadowed else ("interior", "silhouette")
     columns = "px | max | mean | RMSE | PSNR dB | % > 0 | % > 1 | % > 2"
-    lines = [f"| {title} | interior {columns} | silhouette {columns} | target |", "|---|" + "---:|" * 16 + "---|"]
+    heads = " | ".join(f"{side.replace('_', '-')} {columns}" for side in sides)
+    lines = [f"| {title} | {heads} | target |", "|---|" + "---:|" * (8 * len(sides)) + "---|"]
     for name, c in rows:
         verdict = "met" if c.interior.meets_target else "missed"
-        lines.append(f"| {name} | {cells(c.interior)} | {cells(c.silhouette)} | {verdict} |")
+        lines.append(f"| {name} | {' | '.join(cells(getattr(c, side)) for side in sides)} | {verdict} |")
     return lines

@@ -3,6 +3,7 @@ the float64 reference renderer.
 
     DIR/frames/frame_000123.png   the reference frame (8-bit RGB, as GL would store it)
     DIR/edges/frame_000123.png    its silhouette pixels (white; docs/accuracy.md)
+    DIR/shadow_edges/frame_000123.png  with [shadows] enabled: its shadow-edge pixels (white)
     DIR/exact/frame_000123.npy    with --exact: the unquantised colour, float32 (H, W, 3)
     DIR/manifest.json             the run (config, frames, size, samples, lighting, texture filter)
 """
@@ -94,7 +95,8 @@ def reference_run(
 def _render_locked(config, script, options, folder, manifest, renderer, builder, progress) -> dict:
     out, frames = folder.path, manifest.frame_range
     folder.start_new(manifest, options.force)
-    for sub in ("frames", "edges") + (("exact",) if options.exact else ()):
+    shadowed = ("shadow_edges",) if config.shadows.enabled else ()
+    for sub in ("frames", "edges") + shadowed + (("exact",) if options.exact else ()):
         (out / sub).mkdir(exist_ok=True)
     manifest.write(out)
     began = time.perf_counter()
@@ -116,6 +118,9 @@ def _render_frames(config, script, frames, builder, renderer, options, out, mani
         image = renderer.render(frame)
         write_bytes_atomic(out / "frames" / frame_name(index), encode_png(image.color))
         write_bytes_atomic(out / "edges" / frame_name(index), encode_png(image.edges.astype(np.uint8) * 255))
+        if image.shadow_edges is not None:
+            mask = encode_png(image.shadow_edges.astype(np.uint8) * 255)
+            write_bytes_atomic(out / "shadow_edges" / frame_name(index), mask)
         if options.exact:
             buffer = io.BytesIO()
             np.save(buffer, image.exact.astype(np.float32))

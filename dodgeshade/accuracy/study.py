@@ -17,6 +17,7 @@ from dodgeshade.accuracy import analytic
 from dodgeshade.accuracy.error_maps import (
     Comparison,
     ShadowComparison,
+    beyond,
     combine,
     combine_comparisons,
     combine_shadow_comparisons,
@@ -265,6 +266,42 @@ def shadow_accuracy(gl: GL, scene: SceneSpec, quick: bool = False) -> list[tuple
             ref = ReferenceRenderer(resources, samples, shadows="imitate").render(frame)
             parts.append(compare_shadows(gl.image(frame, resources, samples), ref.color, ref.edges, ref.shadow_edges))
         rows.append((case.name, combine_shadow_comparisons(parts)))
+    return rows
+
+
+AWAY = 2  # pixels: how far from every exact shadow edge and silhouette a pixel is "away from edges"
+
+
+def against_exact(image, exact) -> dict:
+    """GL's `image` against the exact reference image `exact` (a ReferenceImage traced with
+    shadows="exact"): the three pixel classes (error_maps.compare_shadows) and, apart, the
+    pixels more than AWAY pixels from every exact shadow edge and silhouette, where no shadow
+    map's texels can excuse a difference."""
+    c = compare_shadows(image, exact.color, exact.edges, exact.shadow_edges)
+    away = beyond(exact.edges | exact.shadow_edges, AWAY)
+    return {"classes": c, "away": metrics(image, exact.color, away)}
+
+
+def shadow_case_judgement(gl: GL, cases, samples=(1, 4)) -> list[dict]:
+    """Each shadow hard case against exact shadows (and, as the tool that finds which GL step
+    differs, against the reference imitating GL's maps), per sample count."""
+    rows = []
+    for case in cases:
+        frame, resources = case.build("exact")
+        for n in samples:
+            image = gl.image(frame, resources, n)
+            exact = ReferenceRenderer(resources, n, shadows="exact").render(frame)
+            imitated = ReferenceRenderer(resources, n, shadows="imitate").render(frame)
+            judged = against_exact(image, exact)
+            rows.append(
+                {
+                    "name": case.name,
+                    "samples": n,
+                    "exact": judged["classes"].as_dict(),
+                    "away": judged["away"].as_dict(),
+                    "imitate": compare_shadows(image, imitated.color, imitated.edges, imitated.shadow_edges).as_dict(),
+                }
+            )
     return rows
 
 

@@ -42,8 +42,9 @@ def _is_identity(m) -> bool:
     return all(float(m[i][j]) == (1.0 if i == j else 0.0) for i in range(4) for j in range(4))
 
 
-def box_near_light(box: Box, light: Point, reach: float = CLEARANCE) -> bool:
-    """Does the cube of half-size `reach` around `light` meet `box`?"""
+def box_near_light(box: Box, light: Point, reach: float | None = None) -> bool:
+    """Does the cube of half-size `reach` (CLEARANCE) around `light` meet `box`?"""
+    reach = CLEARANCE if reach is None else reach
     lo, hi = box
     return all(lo[k] <= light[k] + reach and hi[k] >= light[k] - reach for k in range(3))
 
