@@ -1,7 +1,10 @@
 """What every config the schema accepts must do (docs/config-search.md): validate or be
 refused with a located error; run a few hundred ticks with the autopilot and some toggles,
 every frame valid; GL and the float64 reference agree at 64 x 48 on the interior target,
-with nothing NaN or infinite.
+with nothing NaN or infinite. A shadowed config is drawn twice: with its own [shadows] against
+the reference imitating its maps (which finds the GL step that differs), and with fine maps
+(JUDGED_SHADOWS) against exact shadow rays, the judge: away from exact shadow edges GL's frame is
+the exact one, wherever the drawn lights and casters are (a light inside a wall or the player).
 
 Hypothesis profiles (DODGESHADE_SEARCH): "default" (about a minute, the ordinary test run)
 and "deep" (an hour, more ticks, both sample counts, more frames compared);
@@ -11,13 +14,13 @@ DODGESHADE_SEARCH_EXAMPLES=N changes a profile's number of examples.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from hypothesis import HealthCheck, Phase, settings
 
 from dodgeshade.accuracy.error_maps import compare, compare_shadows
-from dodgeshade.accuracy.study import GL
+from dodgeshade.accuracy.study import GL, against_exact
 from dodgeshade.config import parse_config
 from dodgeshade.errors import ConfigError, UserError
 from dodgeshade.frame.builder import FrameBuilder
@@ -27,6 +30,12 @@ from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.sim.game import Game
 
 WIDTH, HEIGHT = 64, 48
+# The [shadows] settings a shadowed config's frames are judged against exact rays with: maps
+# whose texels are far smaller than a pixel at 64 x 48 and no filter, so that what differs away
+# from the exact edges is a leak, not the drawn settings' own blur, acne or map size. The
+# drawn settings are held to the imitating reference.
+JUDGED_SHADOWS = {"map_size": 1024, "point_map_size": 1024, "filter": "none", "bias_constant": 0.02, "bias_slope": 3.0}
+AWAY_MAX = 2  # counts: GL against exact, more than 2 pixels from every exact shadow edge and silhouette
 
 
 @dataclass(frozen=True)
@@ -100,6 +109,13 @@ def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, sam
     shadows = config.shadows if config.shadows.enabled else ()
     gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities, shadows)
     reference = ReferenceRenderer(resources, samples)
+    judged = None  # with shadows: (builder, GL, exact reference) of the frames with JUDGED_SHADOWS
+    if config.shadows.enabled:
+        fine = replace(config.shadows, **JUDGED_SHADOWS)
+        fine_builder = FrameBuilder(config, resources, WIDTH, HEIGHT)
+        fine_builder.shadows = fine
+        fine_gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities, fine)
+        judged = fine_builder, fine_gl, ReferenceRenderer(resources, samples, shadows="exact")
     outcome = Outcome()
     try:
         for index in range(count):
@@ -112,10 +128,24 @@ def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, sam
             if index in picked:
                 where = f"frame {index} (tick {game.tick})"
                 check_pixels(gl, reference, frame, config["render"]["texture_filter"], where)
+                if judged is not None and config["render"]["texture_filter"] == "exact":
+                    check_exact_shadows(judged, game.state, index, where)
                 outcome.compared += 1
     finally:
         gl.delete()
+        if judged is not None:
+            judged[1].delete()
     return outcome
+
+
+def check_exact_shadows(judged, state, index: int, where: str) -> None:
+    """The frame with JUDGED_SHADOWS' maps, GL against exact shadow rays: away from every exact
+    shadow edge and silhouette (more than study.AWAY pixels), at most AWAY_MAX counts off."""
+    builder, gl, exact = judged
+    frame = builder.describe(state, index)
+    ref = exact.render(frame)
+    away = against_exact(gl.render(frame)[0].copy(), ref)["away"]
+    assert away.max_error <= AWAY_MAX, f"{where}: GL against exact shadows, away from their edges {away}"
 
 
 def check_pixels(gl, reference, frame, texture_filter: str, where: str) -> None:

@@ -117,7 +117,11 @@ def test_accuracy_quick_reports_every_section(tmp_path):
     data = json.loads((tmp_path / "accuracy.json").read_text())
     assert all(row["interior"]["meets_target"] for name, row in data["scene"].items() if name.endswith("exact"))
     assert all(r["finite"] and r["interior"]["meets_target"] for r in data["hard_cases"])
-    assert len(data["shadows"]) >= 4 and all(row["interior"]["meets_target"] for row in data["shadows"].values())
+    assert len(data["shadows"]) >= 4 and all(
+        row["imitate"]["interior"]["meets_target"] for row in data["shadows"].values()
+    )
+    # against exact rays: away from their edges, within a count or two (the no-bias case shows acne)
+    assert all(row["away"]["max_error"] <= 3 for name, row in data["shadows"].items() if "no bias" not in name)
 
 
 def test_error_judges_a_shadowed_runs_shadow_edge_pixels_apart(tmp_path):

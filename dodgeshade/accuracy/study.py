@@ -16,7 +16,6 @@ import numpy as np
 from dodgeshade.accuracy import analytic
 from dodgeshade.accuracy.error_maps import (
     Comparison,
-    ShadowComparison,
     beyond,
     combine,
     combine_comparisons,
@@ -26,7 +25,7 @@ from dodgeshade.accuracy.error_maps import (
     metrics,
     table,
 )
-from dodgeshade.accuracy.hardcases import all_cases, shadow_cases
+from dodgeshade.accuracy.hardcases import all_cases, leak_cases, shadow_cases
 from dodgeshade.frame.description import SHADOW_PROGRAM, program_key, shadow_kernel
 from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.frame.shadows import ShadowSettings
@@ -234,38 +233,57 @@ def analytic_accuracy(gl: GL, quick: bool = False):
     return rows
 
 
-def shadow_accuracy(gl: GL, scene: SceneSpec, quick: bool = False) -> list[tuple[str, ShadowComparison]]:
-    """GL's shadows against the reference imitating its maps (docs/shadows.md, "Accuracy"): the
-    scene with [shadows] enabled (its defaults) per shading and sample count, then every shadow
-    hard case; rows (label, comparison by pixel class)."""
+def shadow_accuracy(gl: GL, scene: SceneSpec, quick: bool = False) -> list[tuple[str, dict]]:
+    """GL's shadows (docs/shadows.md, "Accuracy") against exact shadow rays, the judge (the
+    three pixel classes, and the pixels away from every exact edge), and against the reference
+    imitating its maps, the tool that finds which GL step differs: the scene with [shadows]
+    enabled (its defaults) per shading and sample count, then every shadow hard case; rows
+    (label, {"exact", "away", "imitate"}) summed over frames and sample counts."""
     rows = []
+
+    def judged(images_and_frames, resources, samples):
+        exact_ref = ReferenceRenderer(resources, samples, shadows="exact")
+        imitating = ReferenceRenderer(resources, samples, shadows="imitate")
+        exact, away, imitate = [], [], []
+        for image, frame in images_and_frames:
+            ex, im = exact_ref.render(frame), imitating.render(frame)
+            j = against_exact(image, ex)
+            exact.append(j["classes"])
+            away.append(j["away"])
+            imitate.append(compare_shadows(image, im.color, im.edges, im.shadow_edges))
+        return exact, away, imitate
+
     for shading in ("auto",) if quick else SHADINGS:
         frames, resources, capacities = scene_frames(scene, shading, "exact", overrides={"shadows": {"enabled": True}})
         for samples in (1,) if quick else (1, 4):
             renderer = gl.renderer(resources, *scene.size, samples, "classic", capacities, frames[0].shadows.settings)
-            reference = ReferenceRenderer(resources, samples, shadows="imitate")
             try:
-                parts = []
-                for frame in frames:
-                    ref = reference.render(frame)
-                    parts.append(
-                        compare_shadows(renderer.render(frame)[0].copy(), ref.color, ref.edges, ref.shadow_edges)
-                    )
+                images = [(renderer.render(f)[0].copy(), f) for f in frames]
             finally:
                 renderer.delete()
+            exact, away, imitate = judged(images, resources, samples)
             rows.append(
                 (
                     f"game scene, {shading}, {samples} sample{'s' if samples > 1 else ''}",
-                    combine_shadow_comparisons(parts),
+                    {
+                        "exact": combine_shadow_comparisons(exact),
+                        "away": combine(away),
+                        "imitate": combine_shadow_comparisons(imitate),
+                    },
                 )
             )
-    for case in shadow_cases()[:: 3 if quick else 1]:
+    for case in (shadow_cases() + leak_cases())[:: 3 if quick else 1]:
         frame, resources = case.build("exact")
-        parts = []
+        exact, away, imitate = [], [], []
         for samples in (1, 4):
-            ref = ReferenceRenderer(resources, samples, shadows="imitate").render(frame)
-            parts.append(compare_shadows(gl.image(frame, resources, samples), ref.color, ref.edges, ref.shadow_edges))
-        rows.append((case.name, combine_shadow_comparisons(parts)))
+            e, a, i = judged([(gl.image(frame, resources, samples), frame)], resources, samples)
+            exact, away, imitate = exact + e, away + a, imitate + i
+        row = {
+            "exact": combine_shadow_comparisons(exact),
+            "away": combine(away),
+            "imitate": combine_shadow_comparisons(imitate),
+        }
+        rows.append((case.name, row))
     return rows
 
 
@@ -306,15 +324,20 @@ def shadow_case_judgement(gl: GL, cases, samples=(1, 4)) -> list[dict]:
 
 
 def shadow_table(rows) -> list[str]:
+    """Against exact: interior and shadow-edge pixels, and those away from every exact edge
+    (max, % over 1 count); against the imitation: interior and its target verdict."""
     lines = [
-        "| frames | interior px | max | % > 1 | shadow-edge px | max | % > 1 | silhouette px | max | % > 1 | target |",
-        "|---|" + "---:|" * 9 + "---|",
+        "| frames | exact: interior px | max | % > 1 | shadow-edge px | max | mean | % > 1 | away px | max | % > 1 "
+        "| imitate: interior max | % > 1 | target |",
+        "|---|" + "---:|" * 13 + "---|",
     ]
-    for name, c in rows:
-        cells = " | ".join(
-            f"{m.pixels} | {m.max_error} | {100 * m.over_1:.3f}" for m in (c.interior, c.shadow_edge, c.silhouette)
+    for name, r in rows:
+        i, e, a, m = r["exact"].interior, r["exact"].shadow_edge, r["away"], r["imitate"].interior
+        lines.append(
+            f"| {name} | {i.pixels} | {i.max_error} | {100 * i.over_1:.3f} | {e.pixels} | {e.max_error} | "
+            f"{e.mean_error:.3f} | {100 * e.over_1:.2f} | {a.pixels} | {a.max_error} | {100 * a.over_1:.3f} | "
+            f"{m.max_error} | {100 * m.over_1:.3f} | {'met' if m.meets_target else 'missed'} |"
         )
-        lines.append(f"| {name} | {cells} | {'met' if c.interior.meets_target else 'missed'} |")
     return lines
 
 
@@ -354,10 +377,14 @@ def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print, progress=N
     ]
     shadows = shadow_accuracy(gl, scene, quick)
     section(
-        "shadows: GL against the reference imitating its maps (interior, shadow-edge, silhouette pixels)",
+        "shadows: GL against exact shadow rays (pixel classes, and pixels more than 2 from every exact edge) "
+        "and against the reference imitating its maps",
         shadow_table(shadows),
     )
-    data["shadows"] = {name: c.as_dict() for name, c in shadows}
+    data["shadows"] = {
+        name: {"exact": r["exact"].as_dict(), "away": r["away"].as_dict(), "imitate": r["imitate"].as_dict()}
+        for name, r in shadows
+    }
     seed = seed_breakdown(scene, cases)
     section(
         "the seed's formulas against ours, one choice at a time (reference, 1 sample, all pixels)", seed_table(seed)
