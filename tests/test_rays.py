@@ -118,7 +118,7 @@ def test_the_pad_covers_rays_through_a_triangles_edges():
         c = rays.Triangles(tri)
         sun_bins = rays.SunGrid(c, sun, reach).bins
         q = rays.SunGrid(c, sun, reach).coordinates(o_sun[along])
-        lo, hi = (np.array(x) for x in sun_bins.boxes[0])
+        lo, hi = sun_bins.box(0)
         missed = int((~((q >= lo) & (q <= hi)).all(axis=1)).sum())
         grid = rays.PointGrid(c, light, reach)
         v = o[towards] - light
@@ -127,7 +127,7 @@ def test_the_pad_covers_rays_through_a_triangles_edges():
         for f, (ax, sign) in enumerate(rays.FACES):
             rows = (axis == ax) & (np.sign(v[np.arange(len(v)), ax]) == sign)
             if rows.any():
-                lo, hi = (np.array(x) for x in grid.face(f).boxes[0])
+                lo, hi = grid.face(f).box(0)
                 q = rays.face_coordinates(v[rows], ax, sign)
                 missed += int((~((q >= lo) & (q <= hi)).all(axis=1)).sum())
         return missed

@@ -89,7 +89,7 @@ class Bins:
 
     def __init__(self, box_lo: np.ndarray, box_hi: np.ndarray, ids: np.ndarray, lo: np.ndarray, hi: np.ndarray):
         self.lo, self.hi = lo, hi
-        self.boxes = dict(zip(ids.tolist(), zip(box_lo.tolist(), box_hi.tolist())))  # for the tests' checks
+        self.ids, self.box_lo, self.box_hi = ids, box_lo, box_hi
         extent = float(np.max(hi - lo))
         typical = float(np.median(np.max(box_hi - box_lo, axis=1))) if len(ids) else extent
         self.size = int(min(MAX_CELLS, max(1, math.ceil(extent / max(typical, 1e-300)))))
@@ -108,6 +108,11 @@ class Bins:
         self.tri = ids[owner[order]]
         self.count = np.bincount(cell, minlength=self.size * self.size)
         self.first = np.cumsum(self.count) - self.count
+
+    def box(self, tri: int) -> tuple[np.ndarray, np.ndarray]:
+        """The padded box triangle `tri` was binned by."""
+        k = int(np.searchsorted(self.ids, tri))
+        return self.box_lo[k], self.box_hi[k]
 
     def _cells(self, q: np.ndarray) -> np.ndarray:
         return np.clip(np.floor((q - self.lo) * self.scale), 0, self.size - 1).astype(np.int64)
@@ -272,4 +277,5 @@ class RayScene:
         else:
             grid = self._grid(SunGrid, tuple(float(x) for x in along), o)
         point, tri = grid.pairs(o)
-        return _decide(self.triangles, o, d, t_lo, t_hi, skip, point, tri)
+        other = tri != skip[point]  # a ray's own triangle, often its most common candidate
+        return _decide(self.triangles, o, d, t_lo, t_hi, skip, point[other], tri[other])
