@@ -107,6 +107,10 @@ SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 SLOW_TESTS = {
     "test_shadow_reference_cli::test_reference_shadows_in_both_modes_and_the_manifest_says_which",
     "test_shadow_accuracy::test_gl_shadows_meet_the_target_against_the_imitating_reference",
+    "test_shadow_accuracy::test_gl_shadows_are_the_exact_ones_away_from_shadow_edges",
+    "test_shadow_hardcases::test_the_leak_cases_pass_on_egl",
+    "test_shadow_hardcases::test_front_faces_only_leak_where_the_rule_keeps_both",
+    "test_rays::test_the_grids_give_the_brute_forces_answer",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",
     "test_determinism::test_a_different_seed_gives_a_different_log",

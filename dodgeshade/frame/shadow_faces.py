@@ -35,7 +35,7 @@ CLEARANCE = 2.0 * POINT_NEAR
 # The near distance of a light within CLEARANCE of a caster (a power of two, 1/1024). Float32
 # window depth then resolves about 6e-8 z^2 / NEAR_CLOSE world units at distance z from the light:
 # 2.5e-4 at 2 units, 0.025 at 20, the far side of the arena, where the attenuated light is dim.
-NEAR_CLOSE = 2.0**-10
+NEAR_CLOSE = 1.0 / 1024.0
 
 
 def _is_identity(m) -> bool:
