@@ -258,3 +258,17 @@ def test_missing_maps_leave_their_light_unshadowed():
 def test_an_unknown_shadow_mode_is_refused():
     with pytest.raises(UserError, match="exact"):
         ReferenceRenderer(s.resources({}), shadows="soft")
+
+
+def test_an_exact_ray_along_its_receivers_surface_is_marked_uncertain():
+    """The sun exactly in a receiver's tangent plane: the ray runs along the surface, and the
+    rounding of the receiver's position decides what it meets, so exact rays mark it uncertain
+    (a shadow-edge pixel where the light matters); a degree off the plane they do not."""
+    frame, _ = ball_scene()
+    wall_normal = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    p = np.array([[0.0, 0.5, 1.0], [0.3, 0.2, 1.0]])
+    along = replace(frame, directional=DirectionalLight(s.unit((0.6, 0.8, 0.0)), (0.8, 0.8, 0.8)))
+    off = replace(frame, directional=DirectionalLight(s.unit((0.6, 0.8, 0.02)), (0.8, 0.8, 0.8)))
+    assert sh.along_surface(along, p, wall_normal)[:, 0].all()
+    assert not sh.along_surface(off, p, wall_normal)[:, 0].any()
+    assert not sh.along_surface(along, p, wall_normal)[:, 1:].any()  # the lamp is off the plane

@@ -16,7 +16,8 @@ reaches a surface point, in one of two modes.
 Both return, per point and light (sun, point 0, point 1), the lit fraction in [0, 1], and
 per point whether a light's result is *uncertain*: an imitating tap compares within
 DEPTH_MARGIN of its stored depth, lies within TEXEL_MARGIN of a texel boundary whose other
-side compares differently, or the face pick is a near tie. Those points, and those whose lit
+side compares differently, or the face pick is a near tie; an exact ray runs within
+TANGENT_MARGIN of its receiver's tangent plane. Those points, and those whose lit
 fraction differs from a neighbour's, are the *shadow-edge* pixels of docs/accuracy.md.
 """
 
@@ -35,6 +36,7 @@ EPS = 1e-9  # relative: the self-intersection margin of a shadow ray
 DEPTH_MARGIN = 2.0**-20  # window depth: GL's float32 lookup against its stored depth (float32 or 24 bits), a few ulps
 TEXEL_MARGIN = 1e-3  # texels: where float32 tap coordinates can fall in the next texel
 FACE_MARGIN = 1e-6  # relative: a cube-face pick this close to a tie may go either way in float32
+TANGENT_MARGIN = 1e-9  # |n.l|: an exact ray this close to its receiver's tangent plane runs along its surface
 PAIR_CHUNK = 1 << 21  # texel x triangle tests per vectorised step
 TILE = 16  # texels per side of a block of map queries
 
@@ -117,6 +119,15 @@ def exact_lit(frame, c: Casters, p, n, skip) -> np.ndarray:
         blocked = c.scene.occluded(p, d, scale, dist - scale, skip, **where)
         lit[:, k] = np.where(blocked, 0.0, 1.0)
     return lit
+
+
+def along_surface(frame, p, n) -> np.ndarray:
+    """(N, 3): is each light's exact ray uncertain, running within TANGENT_MARGIN of its
+    receiver's tangent plane? Then it runs along the receiver's own surface, and the rounding of
+    the receiver's position decides what it meets (the sun in a wall's plane, which a normal
+    map still lights)."""
+    directions = [d for d, _ in light_vectors(frame, p, n)]
+    return np.stack([np.abs(np.einsum("ij,ij->i", n, d)) <= TANGENT_MARGIN for d in directions], axis=1)
 
 
 class MapDepths:
@@ -318,6 +329,5 @@ class Shadowing:
 
     def lit(self, p, n, skip) -> tuple[np.ndarray, np.ndarray]:
         if self.mode == "exact":
-            lit = exact_lit(self.frame, self.casters, p, n, skip)
-            return lit, np.zeros(lit.shape, bool)
+            return exact_lit(self.frame, self.casters, p, n, skip), along_surface(self.frame, p, n)
         return self.imitation.lit(p, n)
