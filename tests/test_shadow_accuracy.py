@@ -62,11 +62,12 @@ def test_gl_shadows_meet_the_target_against_the_imitating_reference(shading, sam
 def test_gl_shadows_are_the_exact_ones_away_from_shadow_edges(samples, filter):
     """Against exact shadows the maps' texels move a shadow's edge by up to a pixel or two, so
     pixels near an exact shadow edge or silhouette may flip; beyond 2 pixels of every one, GL
-    is within 3 counts and over 1 count on at most 0.05% of them. Measured (Mesa 22.3.6): 4
-    pixels of 9,000 - 14,000 over 1 count, at most 3 counts, in frame 0 with no filter; none in
-    frame 80. (The interior class against exact, 1 pixel from the edges: max 5 - 16 counts on
-    0.01 - 0.55% of its pixels; docs/shadows.md, "Accuracy".) A leak (light where exact rays
-    find a caster) is far from every edge, and fails this."""
+    is within 3 counts and over 1 count on at most 0.05% of them. Measured (Mesa 22.3.6): at most
+    1 count on 9,000 - 14,000 such pixels a frame (before exact rays along their receiver's
+    surface were marked uncertain, 4 pixels at up to 3 counts in frame 0). (The interior class
+    against exact: max 1 in frame 0, 10 - 16 counts on 0.01 - 0.55% of its pixels in the party
+    frame 80; docs/shadows.md, "Accuracy".) A leak (light where exact rays find a caster) is far
+    from every edge, and fails this."""
     frames, resources, capacities = scene_frames(SCENE, "auto", "exact", overrides=SHADOWS[filter])
     gl = GL().renderer(resources, 160, 120, samples, "classic", capacities, frames[0].shadows.settings)
     exact = ReferenceRenderer(resources, samples, shadows="exact")

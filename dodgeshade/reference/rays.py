@@ -7,13 +7,13 @@ A query has two steps, kept apart so that the answer never depends on the speed-
   `PointGrid` serve rays that share a direction (to the sun) or an end point (a point light):
   the triangles are projected along the rays onto a plane (the sun's) or onto the six faces of a
   cube around the light, binned on a grid, and a ray's candidates are the triangles binned in the
-  cell its origin projects to. Each triangle's box is padded by `MAX_MISS`, the farthest a pair
+  cell its origin projects to. Each triangle's box is padded by `max_miss`, the farthest a pair
   that `hits` accepts can be from the exact line (below), so no triangle a ray hits is left out.
 - **the decision**, `hits`: Moller-Trumbore in float64 for each (ray, triangle) pair, a hit
   counting for t in (t_lo, t_hi) and never on the ray's own triangle. A ray within KAPPA
   (relative) of parallel to a triangle's plane does not hit it: the triangle is seen edge-on and
-  hides nothing, and that bound is what makes MAX_MISS finite (for |det| >= KAPPA |e1| |e2|
-  the barycentrics' rounding moves the hit by at most 6 eps |o - v0| / KAPPA).
+  hides nothing, and that bound is what makes `max_miss` finite (for |det| >= KAPPA |e1| |e2|
+  the barycentrics' rounding moves the hit by at most about 20 eps |o - v0| / KAPPA).
 
 So the answer is the brute force's (every ray against every triangle with `hits`), pair by
 pair; the grids only spare the pairs that cannot hit. A query for rays of no shared end point
