@@ -7,7 +7,7 @@ from conftest import CONFIGS
 
 from dodgeshade.accuracy import scenes as s
 from dodgeshade.config import load_config
-from dodgeshade.frame.builder import FrameBuilder
+from dodgeshade.frame.builder import FaceRule, FrameBuilder
 from dodgeshade.frame.meshes import CLOSED, OPEN, OPEN_ON_FLOOR, SubMesh, part_closure
 from dodgeshade.frame.scene import load_resources
 from dodgeshade.frame.shadow_faces import CLEARANCE, NEAR_CLOSE, front_only_parts
@@ -77,7 +77,7 @@ def test_the_builder_takes_front_faces_of_closed_parts_and_of_the_walls_while_no
 def test_a_mirroring_model_keeps_both_faces():
     builder, _ = frame_with()
     mirror = np.diag([-1.0, 1.0, 1.0, 1.0])
-    no_lights = ([], False)
+    no_lights = FaceRule([], set(), False)
     assert builder._front_only("player:player.obj", mirror[None], no_lights) == (False,) * 4
     raised = np.eye(4)
     raised[1, 3] = 0.5  # the walls' open foot off the floor plane

@@ -5,6 +5,8 @@ Every number computed here from a state uses IEEE operations and dodgeshade.sim.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from dodgeshade.config import SceneConfig
@@ -22,7 +24,7 @@ from dodgeshade.frame.description import (
     translate_yaw_scale,
 )
 from dodgeshade.frame.scene import SceneResources, mesh_key
-from dodgeshade.frame.shadow_faces import NEAR_CLOSE, front_only_parts, lights_near
+from dodgeshade.frame.shadow_faces import NEAR_CLOSE, front_only_parts, near_lights
 from dodgeshade.frame.shadows import (
     POINT_NEAR,
     FrameShadows,
@@ -43,7 +45,18 @@ from dodgeshade.sim.state import GameState
 
 ITEM_HEIGHT = 0.35  # centre of an item above the floor
 IDENTITY = np.eye(4)[None]
-Lights = tuple[list, bool]  # the lit point lights' positions, and whether a light is below the floor
+
+
+@dataclass
+class FaceRule:
+    """A frame's point lights as the face rule reads them (frame.shadow_faces): positions, which
+    are lit, whether a light is below the floor; and, filled in as the casting draws are made,
+    the lights near a casting part (their cube faces start at NEAR_CLOSE)."""
+
+    points: list
+    lit: set[int]
+    below: bool
+    near: set[int] = field(default_factory=set)
 
 
 def needs_flat(script: InputScript | None) -> bool:
@@ -103,7 +116,7 @@ class FrameBuilder:
         return "flat" if state.flat else own
 
     def _surface(
-        self, mesh: str, material_name: str, method: str, lights: Lights, wobble: float = 0.0, casts: bool = True
+        self, mesh: str, material_name: str, method: str, lights: FaceRule, wobble: float = 0.0, casts: bool = True
     ) -> Draw:
         normal_map, color_map = self.resources.material_maps[material_name]
         material = (self.resources.materials[material_name],)
@@ -111,12 +124,15 @@ class FrameBuilder:
         front = self._front_only(mesh, IDENTITY, lights, wobble) if casts else ()
         return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts, front)
 
-    def _front_only(self, mesh: str, models, lights: Lights, wobble: float = 0.0) -> tuple[bool, ...]:
+    def _front_only(self, mesh: str, models, lights: FaceRule, wobble: float = 0.0) -> tuple[bool, ...]:
         """Per part of a casting draw: may the maps take only its front faces (docs/shadows.md,
-        "Maps"; frame.shadow_faces)? `lights`: the frame's lit point lights' positions and
-        whether a light is below the floor."""
-        points, below = lights
-        return front_only_parts(self.resources.meshes[mesh], models, wobble, points, below)
+        "Maps"; frame.shadow_faces)? Records, in `lights`, the lights near the draw's parts."""
+        data = self.resources.meshes[mesh]
+        near = near_lights(data, models, wobble, lights.points)
+        for part in near:
+            lights.near |= part
+        lit_near = tuple(frozenset(k for k in part if k in lights.lit) for part in near)
+        return front_only_parts(data, models, wobble, [], lights.below, lit_near)
 
     def describe(self, state: GameState, index: int) -> Frame:
         s, sim = state, self.sim
@@ -125,7 +141,8 @@ class FrameBuilder:
         # The floor (y = 0) can shadow only what a light below it lights: it casts only then.
         floor_casts = any(p.position[1] < 0.0 for p in rig.points)
         below = floor_casts or rig.directional.direction[1] < 0.0
-        lights = ([p.position for p in rig.points if max(p.color) > 0.0], below)  # for the face rule
+        lit = {k for k, p in enumerate(rig.points) if max(p.color) > 0.0}
+        lights = FaceRule([p.position for p in rig.points], lit, below)
         draws = [
             self._surface("walls", "wall", self._method(s, "normalmap"), lights, rig.wobble_amplitude),
             self._surface("floor", "floor", self._method(s, "normalmap"), lights, casts=floor_casts),
@@ -175,10 +192,10 @@ class FrameBuilder:
             background=self.background,
             draws=tuple(draws),
             lighting=self.lighting,
-            shadows=self._shadows(draws, view, projection, rig) if self.shadows.enabled else None,
+            shadows=self._shadows(draws, view, projection, rig, lights.near) if self.shadows.enabled else None,
         )
 
-    def _shadows(self, draws: list[Draw], view, projection, rig) -> FrameShadows:
+    def _shadows(self, draws: list[Draw], view, projection, rig, near: set[int]) -> FrameShadows:
         """The maps of this frame (docs/shadows.md, "Fitting the maps"): fitted to the part of the
         arena in view (the camera's frustum clipped to the box around every lit draw); a black
         light, or a frame with no caster, gets none."""
@@ -203,16 +220,15 @@ class FrameBuilder:
         region = visible_region(view, projection, arena)
         sun = rig.directional
         directional = sun_map(sun.direction, region, casters, size) if max(sun.color) > 0.0 else None
-        close = lights_near(draws, self.resources.meshes, [p.position for p in rig.points])
         points = tuple(
-            point_maps(p.position, region, boxes, self.shadows.face_size, NEAR_CLOSE if near else POINT_NEAR)
+            point_maps(p.position, region, boxes, self.shadows.face_size, NEAR_CLOSE if k in near else POINT_NEAR)
             if max(p.color) > 0.0
             else None
-            for p, near in zip(rig.points, close)
+            for k, p in enumerate(rig.points)
         )
         return FrameShadows(self.shadows, directional, points, tuple(region))
 
-    def _items_draw(self, s: GameState, lights: Lights) -> Draw:
+    def _items_draw(self, s: GameState, lights: FaceRule) -> Draw:
         amplitude, bob_per_tick = self.item_bob
         models = []
         for it in s.items:

@@ -78,6 +78,21 @@ class MeshData:
             self._covers[key] = tuple(() if c is None else _boxes(*c.bounds(wobble)) for c in chunked)
         return self._covers[key]
 
+    def cover_box(self, wobble: float = 0.0) -> Box | None:
+        """The box around all of `cover_boxes(wobble)` (None for a mesh of no triangle), cached."""
+        key = ("whole", float(wobble))
+        if key not in self._covers:
+            every = [b for boxes in self.cover_boxes(wobble) for b in boxes]
+            self._covers[key] = (
+                (
+                    tuple(min(b[0][k] for b in every) for k in range(3)),
+                    tuple(max(b[1][k] for b in every) for k in range(3)),
+                )
+                if every
+                else None
+            )
+        return self._covers[key]
+
     def flat(self) -> MeshData:
         """The flat-shading variant: one vertex per triangle corner, each carrying its face normal."""
         if self._flat is None:

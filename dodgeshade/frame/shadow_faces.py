@@ -49,44 +49,58 @@ def box_near_light(box: Box, light: Point, reach: float | None = None) -> bool:
     return all(lo[k] <= light[k] + reach and hi[k] >= light[k] - reach for k in range(3))
 
 
-def near_a_light(boxes: tuple[Box, ...], models, lights: list[Point]) -> bool:
-    """Does any light's widened cube meet any of the object-space `boxes` under any model?"""
-    if not lights or not boxes:
-        return False
+def near_lights(mesh: MeshData, models, wobble: float, lights: list[Point]) -> tuple[frozenset[int], ...]:
+    """Per part of a draw of `mesh` with `models` and party sway `wobble`: the indices of the
+    `lights` whose widened cube meets one of the part's cover boxes under some model. Each
+    model's boxes are moved once, whatever the number of lights."""
+    covers, whole = mesh.cover_boxes(wobble), mesh.cover_box(wobble)
+    found: list[set[int]] = [set() for _ in covers]
+    if not lights or whole is None:
+        return tuple(frozenset(f) for f in found)
     for model in models:
-        world = boxes if _is_identity(model) else tuple(transform_box(model, b) for b in boxes)
-        for light in lights:
-            if any(box_near_light(b, light) for b in world):
-                return True
-    return False
+        identity = _is_identity(model)
+        # first the whole mesh's box: most instances are far from every light
+        near = [
+            k
+            for k, light in enumerate(lights)
+            if box_near_light(whole if identity else transform_box(model, whole), light)
+        ]
+        if not near:
+            continue
+        for part, boxes in enumerate(covers):
+            world = boxes if identity else tuple(transform_box(model, b) for b in boxes)
+            for k in near:
+                if k not in found[part] and any(box_near_light(b, lights[k]) for b in world):
+                    found[part].add(k)
+    return tuple(frozenset(f) for f in found)
 
 
 def lights_near(draws, meshes, point_lights: list[Point]) -> tuple[bool, ...]:
     """Per light of `point_lights`: does its widened cube meet a cover box of a casting draw's
     part? (Its cube faces then start at NEAR_CLOSE.)"""
-    near = [False] * len(point_lights)
+    found: set[int] = set()
     for draw in draws:
-        if not draw.casts_shadow:
-            continue
-        for boxes in meshes[draw.mesh].cover_boxes(draw.wobble):
-            for k, light in enumerate(point_lights):
-                near[k] = near[k] or near_a_light(boxes, draw.models, [light])
-    return tuple(near)
+        if draw.casts_shadow:
+            for part in near_lights(meshes[draw.mesh], draw.models, draw.wobble, point_lights):
+                found |= part
+    return tuple(k in found for k in range(len(point_lights)))
 
 
 def front_only_parts(
-    mesh: MeshData, models, wobble: float, point_lights: list[Point], light_below_floor: bool
+    mesh: MeshData, models, wobble: float, point_lights: list[Point], light_below_floor: bool, near=None
 ) -> tuple[bool, ...]:
     """Per part of a casting draw of `mesh` with `models` (object -> world) and party sway
     `wobble`: may the maps take its front faces only? Yes for a closed part, and for one open
     only on the floor plane (the walls' foot) while every model keeps that plane and no light is
     below it (`light_below_floor`), provided no model mirrors it and no point light of the
     frame's maps (`point_lights`: the positions of those that are not black) comes within
-    CLEARANCE of it. Otherwise both faces."""
+    CLEARANCE of it (`near`: near_lights of those lights, if the caller has it). Otherwise both
+    faces."""
     keeps_handedness = all(determinant3(m) > 0.0 for m in models)
     keeps_floor = all(tuple(float(v) for v in m[1]) == (0.0, 1.0, 0.0, 0.0) for m in models)
+    near = near_lights(mesh, models, wobble, point_lights) if near is None else near
     out = []
-    for closure, boxes in zip(mesh.closures(), mesh.cover_boxes(wobble)):
+    for closure, lights in zip(mesh.closures(), near):
         closed = closure == CLOSED or (closure == OPEN_ON_FLOOR and keeps_floor and not light_below_floor)
-        out.append(keeps_handedness and closed and not near_a_light(boxes, models, point_lights))
+        out.append(keeps_handedness and closed and not lights)
     return tuple(out)
