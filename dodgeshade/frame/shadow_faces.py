@@ -16,7 +16,7 @@ Both faces are not enough on their own there: what a line crosses before its lig
 is clipped away, and a line that enters and leaves a caster that close to its light (grazing the
 surface a light sits on, through a flat cap of facets) loses it whole: a light on the player's
 head lit 18% of a scene that exact rays leave dark. So such a light's cube faces also start
-nearer, at NEAR_CLOSE (`lights_near`, read by frame.shadows.point_maps), which leaves only lines
+nearer, at NEAR_CLOSE (`near_lights`; the frame builder hands it to frame.shadows.point_maps), which leaves only lines
 whose whole path through a caster is shorter than that.
 
 Python floats only (the frame description is the same bits on every IEEE machine;
