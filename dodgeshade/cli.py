@@ -341,7 +341,7 @@ def render(
     as_json,
 ):
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
-    from dodgeshade.render.run import RenderOptions, render_run
+    from dodgeshade.runs.render import RenderOptions, render_run
     from dodgeshade.runs.verify import load_run
 
     config, script = load_run(config_path, inputs_path, allow_config_mismatch)
@@ -370,7 +370,7 @@ def render(
     if force and resume:
         raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
     from dodgeshade.progress import reporter
-    from dodgeshade.render.summary import render_lines, with_wall_time
+    from dodgeshade.runs.summary import render_lines, with_wall_time
 
     summary = render_run(config, options, script, progress=reporter("render", quiet))
     if as_json:
@@ -389,8 +389,8 @@ def render(
 @json_option
 def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_name, force, resume, quiet, as_json):
     """Render many (config, inputs, output) jobs on the same workers."""
-    from dodgeshade.render.batch import run_batch
-    from dodgeshade.render.run import RenderOptions
+    from dodgeshade.runs.batch import run_batch
+    from dodgeshade.runs.render import RenderOptions
 
     if force and resume:
         raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
@@ -404,7 +404,7 @@ def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_na
         scheduler_timeout=scheduler_timeout,
         collect=collect,
     )
-    from dodgeshade.render.summary import wall_times
+    from dodgeshade.runs.summary import wall_times
 
     summaries = run_batch(jobs_path, options, (lambda line: None) if as_json else click.echo, quiet)
     rendering = sum(s.seconds for s in summaries)

@@ -24,8 +24,8 @@ def assert_frames_match(expected, actual, *, report_dir=None, report_limit: int 
     defaults, alternates and override file as `dodgeshade diff`. On a mismatch the report is
     written to `report_dir` (default: a new temporary folder). Returns the DiffResult."""
     from dodgeshade.diff.gates import GATE_KEYS, Gates
+    from dodgeshade.diff.paths import diff_paths
     from dodgeshade.diff.report import write_report
-    from dodgeshade.diff.run import diff_paths
 
     unknown = sorted(set(gates) - set(GATE_KEYS))
     if unknown:

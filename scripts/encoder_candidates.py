@@ -18,8 +18,8 @@ from PIL import Image
 from dodgeshade.bench.render import BEFORE_PNG, _frames, encoders
 from dodgeshade.config import load_config
 from dodgeshade.frame.scene import instance_capacities, load_resources
+from dodgeshade.image_files import PNG_SIGNATURE, encode_png
 from dodgeshade.package_data import bundled_config
-from dodgeshade.render.encode import PNG_SIGNATURE, encode_png
 from dodgeshade.render.platform import select_platform
 
 

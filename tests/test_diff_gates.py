@@ -11,7 +11,7 @@ from dodgeshade.diff import images
 from dodgeshade.diff.blobs import largest_blob
 from dodgeshade.diff.gates import Gates, compare, parse_fraction
 from dodgeshade.diff.metrics import luma, ssim, ssim_map
-from dodgeshade.diff.run import compare_frame
+from dodgeshade.diff.paths import compare_frame
 
 H, W = 480, 640
 
@@ -68,7 +68,7 @@ def test_identical_files_pass_without_being_decoded(tmp_path, monkeypatch):
     def no_decoding(*args, **kwargs):
         raise AssertionError("identical files were decoded")
 
-    monkeypatch.setattr("dodgeshade.diff.run.decode_png", no_decoding)
+    monkeypatch.setattr("dodgeshade.diff.paths.decode_png", no_decoding)
     verdict = compare_frame("f", [golden], actual)
     assert verdict.status == "identical" and verdict.ok
 

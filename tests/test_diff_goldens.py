@@ -8,7 +8,7 @@ from test_diff_gates import base_frame, save_png, shifted, with_sprite
 from dodgeshade.diff.gates import Gates
 from dodgeshade.diff.goldens import apply_update, plan_update
 from dodgeshade.diff.overrides import OVERRIDES_FILE
-from dodgeshade.diff.run import diff_paths
+from dodgeshade.diff.paths import diff_paths
 from dodgeshade.errors import UserError
 
 SMALL = (60, 80)

@@ -11,7 +11,7 @@ from conftest import run_cli
 from test_diff_goldens import frame, render_folder
 
 from dodgeshade.diff.markdown import escape, summary_markdown
-from dodgeshade.diff.run import shown
+from dodgeshade.diff.paths import shown
 from dodgeshade.golden_suite.outcome import CheckOutcome
 from dodgeshade.golden_suite.session_report import SessionSummary, render_html, session_markdown
 

@@ -9,8 +9,8 @@ from PIL import Image
 from test_diff_gates import shifted
 from test_diff_goldens import render_folder
 
+from dodgeshade.diff.paths import diff_paths
 from dodgeshade.diff.report import write_report
-from dodgeshade.diff.run import diff_paths
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 MAGENTA = (255, 0, 255)

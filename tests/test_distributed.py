@@ -145,8 +145,8 @@ def test_a_worker_killed_mid_run_is_replaced_and_the_run_completes(serial, tmp_p
 def test_a_shard_that_simulates_differently_is_not_merged():
     from dodgeshade.config import load_config
     from dodgeshade.errors import UserError
-    from dodgeshade.render.run import _check_shard_hashes, serial_hashes
-    from dodgeshade.render.shard import ShardResult
+    from dodgeshade.runs.render import _check_shard_hashes, serial_hashes
+    from dodgeshade.runs.shard import ShardResult
 
     config = load_config(DEFAULT)
     good = ShardResult([10, 11], serial_hashes(config, None, None, [20])[20], [], {}, 0)
@@ -250,7 +250,7 @@ def test_a_config_loaded_with_overrides_renders_with_them(tmp_path):
     """The shards reload the config file; what they render must be the overridden run, the
     same as a file that says seed = 9 and ticks = 20, and not the file's own seed."""
     from dodgeshade.config import load_config
-    from dodgeshade.render.run import RenderOptions, render_run
+    from dodgeshade.runs.render import RenderOptions, render_run
 
     config = load_config(CONFIGS / "tiny.toml", overrides={"game": {"ticks": 20, "seed": 9}})
     summary = render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24), workers=2))
@@ -275,8 +275,8 @@ def test_a_job_for_another_machine_needs_neither_the_config_nor_the_script_file(
 
     from dodgeshade.config import load_config
     from dodgeshade.inputs.script import read_script
-    from dodgeshade.render.run import RenderOptions, plan_run
-    from dodgeshade.render.shard import load_job_inputs, with_input_bytes
+    from dodgeshade.runs.render import RenderOptions, plan_run
+    from dodgeshade.runs.shard import load_job_inputs, with_input_bytes
 
     config_path, script_path = tmp_path / "scene.toml", tmp_path / "take.inputs"
     shutil.copy(CONFIGS / "tiny.toml", config_path)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from dodgeshade.render.encode import encode_npy, encode_png
+from dodgeshade.image_files import encode_png, npy_bytes
 
 
 @pytest.mark.parametrize("level", [0, 1, 2, 6, 9])
@@ -45,7 +45,7 @@ def test_higher_levels_compress_smooth_images_more():
 
 def test_npy_round_trips():
     image = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
-    assert (np.load(io.BytesIO(encode_npy(image))) == image).all()
+    assert (np.load(io.BytesIO(npy_bytes(image))) == image).all()
 
 
 def test_frames_level_decodes_to_the_same_pixels_and_beats_huffman_alone():

@@ -4,8 +4,8 @@ frames of the run's range."""
 from conftest import CONFIGS
 
 from dodgeshade.config import load_config
-from dodgeshade.render.run import RenderOptions, executor_for, render_run
-from dodgeshade.render.workers import Executor, LocalWorkers, SerialExecutor
+from dodgeshade.runs.render import RenderOptions, executor_for, render_run
+from dodgeshade.runs.workers import Executor, LocalWorkers, SerialExecutor
 
 TINY = CONFIGS / "tiny.toml"
 

@@ -102,7 +102,7 @@ def _path_within(graph: dict[str, set[str]], group: set[str]) -> list[str]:
 
 
 def stage_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
-    """The module graph folded onto stages: dodgeshade.render.run -> "render", dodgeshade.cli -> "cli"."""
+    """The module graph folded onto stages: dodgeshade.runs.render -> "runs", dodgeshade.cli -> "cli"."""
 
     def stage(module: str) -> str:
         parts = module.split(".")

@@ -427,7 +427,7 @@ def test_the_window_process_never_imports_pyopengl():
     code = (
         "import sys, dodgeshade.play.cli, dodgeshade.play.window, dodgeshade.play.session, "
         "dodgeshade.play.render_worker\n"
-        "import dodgeshade.play.recorder, dodgeshade.config, dodgeshade.runs.frame_range, dodgeshade.render.run, "
+        "import dodgeshade.play.recorder, dodgeshade.config, dodgeshade.runs.frame_range, dodgeshade.runs.render, "
         "pyglet\n"
         "print(sorted(m for m in sys.modules if m.split('.')[0] in ('OpenGL', 'pyrender')))"
     )

@@ -123,7 +123,7 @@ def test_prune_lists_unused_goldens_and_removes_them_only_with_update_on_a_whole
 
 def test_two_checks_of_one_render_render_once(project):
     project.makeconftest("""
-from dodgeshade.render import run
+from dodgeshade.runs import render as run
 
 real = run.render_run
 

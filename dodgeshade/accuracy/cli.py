@@ -61,7 +61,7 @@ def reference(
     as_json,
 ):
     """Render frames with the float64 reference renderer (the same frames render would draw)."""
-    from dodgeshade.accuracy.reference_run import ReferenceOptions, reference_run
+    from dodgeshade.runs.reference import ReferenceOptions, reference_run
     from dodgeshade.runs.verify import load_run
 
     config, script = load_run(config_path, inputs_path, allow_config_mismatch)

@@ -13,7 +13,7 @@ from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.diff.folders import open_folder
 from dodgeshade.diff.images import decode_png
 from dodgeshade.errors import UserError
-from dodgeshade.render.encode import encode_png
+from dodgeshade.image_files import encode_png
 
 # Manifest fields that must agree for the comparison to mean what it says.
 MATCHING = ("size", "samples", "shading", "config_sha256", "frames", "texture_filter")

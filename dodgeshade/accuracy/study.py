@@ -85,11 +85,11 @@ class SceneSpec:
 def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: str = "classic", overrides=None):
     """(frames, resources, capacities) of a config's run, with the filter and model given
     (and any other `overrides`, such as a [shadows] table)."""
-    from dodgeshade.accuracy.reference_run import described_frames, frame_range
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.inputs.script import read_script
+    from dodgeshade.runs.reference import described_frames, frame_range
 
     config = load_config(
         spec.config,

@@ -42,7 +42,7 @@ def _png(pixels: np.ndarray, level: int) -> bytes:
 def bench_diff(quick: bool) -> dict:
     from dodgeshade.diff.gates import Gates
     from dodgeshade.diff.metrics import flip_available
-    from dodgeshade.diff.run import compare_frame
+    from dodgeshade.diff.paths import compare_frame
 
     repeats = 15 if quick else 101
     golden = synthetic_frame()

@@ -13,7 +13,7 @@ import tempfile
 def measure(frames: int) -> dict:
     from dodgeshade.config import load_config
     from dodgeshade.package_data import bundled_config
-    from dodgeshade.render.run import RenderOptions, render_run
+    from dodgeshade.runs.render import RenderOptions, render_run
 
     config = load_config(bundled_config("default"), overrides={"game": {"ticks": 2 * frames, "lives": 99}})
     with tempfile.TemporaryDirectory(prefix="dodgeshade-memory-") as out:

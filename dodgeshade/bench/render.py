@@ -29,7 +29,7 @@ def encoders() -> dict:
 
     from PIL import Image
 
-    from dodgeshade.render.encode import encode_npy, encode_png
+    from dodgeshade.image_files import encode_png, npy_bytes
 
     def pillow(image, level=1):
         buffer = io.BytesIO()
@@ -41,7 +41,7 @@ def encoders() -> dict:
         import struct
         import zlib
 
-        from dodgeshade.render.encode import png_file
+        from dodgeshade.image_files import png_file
 
         height, width, _ = image.shape
         flat = image.reshape(height, width * 3)
@@ -55,7 +55,7 @@ def encoders() -> dict:
 
     out = {f"png level {level}": (lambda image, level=level: encode_png(image, level)) for level in (0, 1, 3, 6, 9)}
     out[BEFORE_PNG] = huffman_only
-    out["npy"] = encode_npy
+    out["npy"] = npy_bytes
     out["Pillow png level 1"] = pillow
     return out
 
@@ -115,11 +115,12 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.frame.scene import instance_capacities, load_resources
+    from dodgeshade.image_files import encode_png
     from dodgeshade.package_data import bundled_config
-    from dodgeshade.render.encode import FrameWriter, encode_png
     from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.render.run import package_versions
+    from dodgeshade.runs.frame_writer import FrameWriter
     from dodgeshade.runs.output import frame_name
+    from dodgeshade.versions import package_versions
 
     config = load_config(bundled_config("default"))
     resources = load_resources(config)

@@ -16,7 +16,7 @@ from dodgeshade.extras import require_extra
 def machine_description() -> dict:
     import os
 
-    from dodgeshade.render.run import package_versions
+    from dodgeshade.versions import package_versions
 
     return {
         "python": platform.python_version(),

@@ -14,7 +14,7 @@ import tempfile
 import time
 
 from dodgeshade.package_data import bundled_config
-from dodgeshade.render.workers import split
+from dodgeshade.runs.workers import split
 
 
 def _run(frames: str, workers: int, gl_threads: int, one_core: bool) -> dict:

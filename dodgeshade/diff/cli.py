@@ -111,7 +111,7 @@ def diff(
     (frames matched by name). Exit 0 if every frame matches a golden, 1 if any differs, is
     missing or is new, 2 on bad input. The gates are in docs/goldens.md; a dodgeshade-gates.toml
     next to the goldens overrides them per test, with a reason."""
-    from dodgeshade.diff.run import diff_paths
+    from dodgeshade.diff.paths import diff_paths
     from dodgeshade.output_paths import check_apart, check_output_file, check_output_folder
     from dodgeshade.progress import reporter
 

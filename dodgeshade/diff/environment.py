@@ -4,9 +4,9 @@ the machine that diffed them. A golden made on another GL stack explains many di
 from __future__ import annotations
 
 import platform
-from importlib import metadata
 
 from dodgeshade import __version__
+from dodgeshade.versions import package_version
 
 _MAX_TEXT = 200
 _MAX_PACKAGES = 64
@@ -17,15 +17,8 @@ def _text(value) -> str:
     return text if len(text) <= _MAX_TEXT else text[: _MAX_TEXT - 3] + "..."
 
 
-def _version(distribution: str) -> str | None:
-    try:
-        return metadata.version(distribution)
-    except metadata.PackageNotFoundError:
-        return None
-
-
 def diffing_machine() -> dict:
-    packages = {name: _version(name) for name in ("numpy", "Pillow", "scipy", "click", "flip-evaluator")}
+    packages = {name: package_version(name) for name in ("numpy", "Pillow", "scipy", "click", "flip-evaluator")}
     return {
         "system": platform.platform(),
         "python": platform.python_version(),

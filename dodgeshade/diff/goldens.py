@@ -11,7 +11,7 @@ from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.diff.folders import split_alternate
 from dodgeshade.diff.gates import Gates
 from dodgeshade.diff.images import decode_png, read_bytes
-from dodgeshade.diff.run import DiffResult, FrameVerdict, diff_paths, shown
+from dodgeshade.diff.paths import DiffResult, FrameVerdict, diff_paths, shown
 from dodgeshade.errors import UserError
 
 

@@ -12,7 +12,7 @@ import html
 import re
 
 from dodgeshade.diff.gates import percent
-from dodgeshade.diff.run import PASSING, DiffResult, FrameVerdict, shown
+from dodgeshade.diff.paths import PASSING, DiffResult, FrameVerdict, shown
 
 DEFAULT_ROWS = 20  # failing rows listed; GitHub caps a step summary at 1 MiB and a comment at 64 KiB
 MAX_CELL = 300  # characters of one cell; a longer message is cut

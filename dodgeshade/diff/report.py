@@ -15,9 +15,9 @@ from dodgeshade.diff.blobs import largest_blob
 from dodgeshade.diff.gates import percent
 from dodgeshade.diff.images import align_channels, decode_png, read_bytes
 from dodgeshade.diff.metrics import abs_difference, pixel_delta
-from dodgeshade.diff.run import DiffResult, FrameVerdict, shown
+from dodgeshade.diff.paths import DiffResult, FrameVerdict, shown
 from dodgeshade.errors import UserError
-from dodgeshade.render.encode import encode_png
+from dodgeshade.image_files import encode_png
 
 HTML_NAME = "index.html"
 JSON_NAME = "report.json"

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dodgeshade.diff.folders import FRAMES, group_goldens, open_folder
-from dodgeshade.diff.run import shown
+from dodgeshade.diff.paths import shown
 
 
 @dataclass

@@ -135,7 +135,7 @@ def _sha256_of(path: Path, what: str) -> str:
 
 
 def _render_here(request: RenderRequest, out: Path) -> None:
-    from dodgeshade.render import run
+    from dodgeshade.runs import render as run
     from dodgeshade.runs.verify import load_run
 
     config, script = load_run(request.config, request.inputs)

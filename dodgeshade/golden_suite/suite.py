@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dodgeshade.diff.markdown import frame_brief
-from dodgeshade.diff.run import PASSING, shown
+from dodgeshade.diff.paths import PASSING, shown
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite import thumbnails
 from dodgeshade.golden_suite.outcome import APPROVED, ERROR, FAILED, PASSED, CheckOutcome
@@ -153,8 +153,8 @@ class GoldenSuite:
         return self._diff(test, case, golden_dir, render, gates, base)
 
     def _diff(self, test, case, golden_dir, render, gates, base) -> CheckOutcome:
+        from dodgeshade.diff.paths import diff_paths
         from dodgeshade.diff.report import write_report
-        from dodgeshade.diff.run import diff_paths
 
         result = diff_paths(golden_dir, render.out, gates, size_mismatch="differ")
         counts = result.counts()

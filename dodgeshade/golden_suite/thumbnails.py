@@ -7,7 +7,7 @@ import base64
 import io
 from pathlib import Path
 
-from dodgeshade.diff.run import FrameVerdict, shown
+from dodgeshade.diff.paths import FrameVerdict, shown
 
 MAX_SIZE = (160, 120)
 MAX_FRAMES = 2  # failing frames shown per check

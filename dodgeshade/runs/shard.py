@@ -110,8 +110,8 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
 
     from dodgeshade.frame.builder import FrameBuilder, needs_flat
     from dodgeshade.frame.scene import instance_capacities, load_resources
-    from dodgeshade.render.encode import FrameWriter
     from dodgeshade.render.gl_renderer import GLRenderer
+    from dodgeshade.runs.frame_writer import FrameWriter
     from dodgeshade.runs.output import write_depth_file, write_frame_file
     from dodgeshade.runs.playthrough import Playthrough
     from dodgeshade.runs.records import RecordLog, frame_record

@@ -8,7 +8,6 @@ manifest. A run killed at any point leaves only complete frames and a manifest t
 from __future__ import annotations
 
 import os
-import platform as host
 import statistics
 import sys
 import time
@@ -17,17 +16,17 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade import __version__
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.render.framebuffer import check_size
 from dodgeshade.render.platform import select_platform
-from dodgeshade.render.shard import RenderJob, file_sha256
-from dodgeshade.render.workers import DaskExecutor, Executor, LocalWorkers, SerialExecutor, split
 from dodgeshade.runs.manifest import now
 from dodgeshade.runs.options import FrameOptions
+from dodgeshade.runs.shard import RenderJob, file_sha256
+from dodgeshade.runs.workers import DaskExecutor, Executor, LocalWorkers, SerialExecutor, split
 from dodgeshade.sim.state import state_hash
+from dodgeshade.versions import package_versions
 
 
 class Interrupted(UserError):
@@ -113,18 +112,6 @@ class RenderSummary:
         }
 
 
-def package_versions() -> dict:
-    from importlib.metadata import PackageNotFoundError, version
-
-    out = {"python": host.python_version(), "dodgeshade": __version__}
-    for name in ("pyrender-maintained", "PyOpenGL", "numpy", "Pillow", "trimesh", "click", "scipy", "isal"):
-        try:
-            out[name] = version(name)
-        except PackageNotFoundError:
-            out[name] = None
-    return out
-
-
 def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256, ticks: list[int]) -> dict[int, str]:
     """The state hash at each of `ticks`, from one serial simulation from tick 0."""
     from dodgeshade.runs.playthrough import Playthrough
@@ -182,7 +169,7 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
         )
     load_resources(config)  # every asset is checked here, before any output is touched
     if options.preview:
-        from dodgeshade.render.preview import mp4_missing
+        from dodgeshade.runs.preview import mp4_missing
 
         if why := mp4_missing():
             raise UserError(why + " Or leave --preview out (--preview-gif needs only Pillow).")
@@ -461,8 +448,8 @@ def _write_collected(out, job, results, record_log) -> None:
 def _write_preview(out, frames, fps: float, options: RenderOptions) -> list[str]:
     """The contact sheet and MP4 (--preview) and the GIF (--preview-gif); returns their names."""
     from dodgeshade.atomic import write_bytes_atomic
-    from dodgeshade.render.preview import PreviewCollector, read_frame, write_mp4
     from dodgeshade.runs.output import frame_name
+    from dodgeshade.runs.preview import PreviewCollector, read_frame, write_mp4
 
     preview = PreviewCollector(frames, fps)
 

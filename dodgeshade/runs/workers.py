@@ -17,8 +17,8 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol, runtime_checkable
 
 from dodgeshade.errors import UserError
-from dodgeshade.render.orphans import exit_with_parent
-from dodgeshade.render.shard import RenderJob, ShardResult, render_shard, with_input_bytes
+from dodgeshade.runs.orphans import exit_with_parent
+from dodgeshade.runs.shard import RenderJob, ShardResult, render_shard, with_input_bytes
 
 MAX_ATTEMPTS = 3
 

@@ -19,8 +19,8 @@ import numpy as np
 from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
+from dodgeshade.image_files import encode_png
 from dodgeshade.inputs.script import InputScript
-from dodgeshade.render.encode import encode_png
 from dodgeshade.runs.manifest import Manifest, now, run_setup
 from dodgeshade.runs.options import FrameOptions
 from dodgeshade.runs.output import OutputFolder, frame_name

@@ -132,8 +132,8 @@ def run_batch(path: str, base_options, echo, quiet: bool = True) -> list:
     """Check every job, then render them one after another on the same executor; progress
     (unless `quiet`) shows "job i of n" and that job's frames."""
     from dodgeshade.progress import reporter
-    from dodgeshade.render.run import execute_run, executor_for, plan_run
     from dodgeshade.runs.frame_range import parse_size
+    from dodgeshade.runs.render import execute_run, executor_for, plan_run
     from dodgeshade.runs.verify import load_run
 
     jobs = load_jobs(path)

@@ -1,17 +1,13 @@
-"""PNG encoding, overlapped with rendering: zlib releases the GIL, so a small pool of writer
-threads encodes and writes frame k while frame k+1 renders. The queue is bounded, so a slow
-disk slows rendering down instead of filling memory. `encode_png` is the project's one PNG
-encoder: frames, reference frames, error maps and report pictures all go through it."""
+"""The frame file formats and their encoders: PNG (`encode_png`, the project's one PNG
+encoder: frames, reference frames, error maps and report pictures all go through it) and raw
+.npy arrays (`npy_bytes`). `FORMATS` names the formats a run's frames may be written in."""
 
 from __future__ import annotations
 
 import io
 import struct
 import threading
-import time
 import zlib
-from collections import deque
-from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 from isal import isal_zlib
@@ -65,56 +61,19 @@ def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
     return png_file(header, data)
 
 
-def encode_npy(rgb: np.ndarray) -> bytes:
-    """The raw (H, W, 3) uint8 array as a .npy file: no compression, for speed."""
+def npy_bytes(array: np.ndarray) -> bytes:
+    """`array` as a .npy file (C order): frames in the npy format (no compression, for speed),
+    depth maps, a reference run's unquantised colours."""
     buffer = io.BytesIO()
-    np.save(buffer, np.ascontiguousarray(rgb))
+    np.save(buffer, np.ascontiguousarray(array))
     return buffer.getvalue()
 
 
-FORMATS = ("png", "npy")
+FORMATS = ("png", "npy")  # the formats a run's frames may be written in (`--format`)
 
 
 def encoder(image_format: str, level: int):
     """The function turning a frame into file bytes for `image_format`."""
     if image_format == "npy":
-        return encode_npy
+        return npy_bytes
     return lambda rgb: encode_png(rgb, level)
-
-
-class FrameWriter:
-    """Encodes and writes frames on `threads` threads; `done` is called in frame order."""
-
-    def __init__(self, write, done, level: int = 1, threads: int = 2, max_pending: int = 4, image_format: str = "png"):
-        self.write, self.done = write, done
-        self.encode = encoder(image_format, level)
-        self.pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="png")
-        self.pending: deque[tuple[Future, object]] = deque()
-        self.max_pending = max_pending
-
-    def _job(self, index: int, rgb: np.ndarray) -> float:
-        started = time.perf_counter()
-        self.write(index, self.encode(rgb))
-        return (time.perf_counter() - started) * 1e3
-
-    def submit(self, index: int, rgb: np.ndarray, context) -> None:
-        self.pending.append((self.pool.submit(self._job, index, rgb), context))
-        while len(self.pending) > self.max_pending or (self.pending and self.pending[0][0].done()):
-            self._complete_one()
-
-    def _complete_one(self) -> None:
-        future, context = self.pending.popleft()
-        self.done(context, future.result())
-
-    def close(self) -> None:
-        try:
-            while self.pending:
-                self._complete_one()
-        finally:
-            self.pool.shutdown(wait=True)
-
-    def abandon(self) -> None:
-        for future, _ in self.pending:
-            future.cancel()
-        self.pool.shutdown(wait=True)
-        self.pending.clear()
