@@ -10,19 +10,7 @@ import click
 
 from dodgeshade import __version__
 from dodgeshade.bench.report import SECTIONS as BENCH_SECTIONS
-from dodgeshade.cli_options import (
-    echo_json,
-    frames_option,
-    inputs_option,
-    json_option,
-    mismatch_option,
-    out_option,
-    platform_option,
-    quiet_option,
-    shading_option,
-    size_option,
-    workers_options,
-)
+from dodgeshade.cli_options import echo_json, inputs_option, json_option, mismatch_option, quiet_option, spec_options
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_MISMATCH, UserError
 
@@ -167,8 +155,8 @@ def simulate(
     as_json,
 ):
     """Run the game headless from an input script or the autopilot and print a summary."""
-    from dodgeshade.runs.simulate import simulate as run
-    from dodgeshade.runs.verify import load_run
+    from dodgeshade.runs.playthrough import load_run
+    from dodgeshade.runs.simulation import simulate as run
 
     config, script = load_run(config_path, inputs_path, allow_config_mismatch)
     if script is not None:
@@ -279,100 +267,18 @@ def _recorded_config_path(script) -> str:
 
 @main.command()
 @click.argument("config_path", metavar="CONFIG")
-@out_option("Output folder (frames/, metrics.jsonl, manifest.json).")
-@inputs_option
-@frames_option("Which frames (frame k is tick k * ticks_per_frame; default: all).")
-@size_option("Width x height in pixels (default: render.width x render.height).")
-@shading_option
-@platform_option
-@click.option(
-    "--samples",
-    type=click.IntRange(1, 16),
-    help="Multisamples per pixel (default: render.samples; 1 turns anti-aliasing off).",
-)
-@click.option("--depth", is_flag=True, help="Also read depth back, into depth/frame_NNNNNN.npy.")
-@click.option("--png-level", default=1, show_default=True, type=click.IntRange(0, 9), help="PNG compression level.")
-@click.option(
-    "--format",
-    "image_format",
-    default="png",
-    show_default=True,
-    type=click.Choice(["png", "npy"]),
-    help="Frame files: PNG, or raw .npy arrays (no compression, fastest).",
-)
-@click.option("--force", is_flag=True, help="Replace a previous render in a non-empty --out folder.")
-@click.option("--preview", is_flag=True, help="Also write preview.mp4 (H.264, every frame) and contact_sheet.png.")
-@click.option("--preview-gif", is_flag=True, help="Also write preview.gif (thumbnails) and contact_sheet.png.")
-@click.option("--scene-data", is_flag=True, help="Also write cameras.jsonl: K, pose, clip planes, lights, actors.")
-@mismatch_option
-@click.option("--resume", is_flag=True, help="Finish an interrupted render in --out: render only the frames it lacks.")
-@workers_options
-@click.option(
-    "--checkpoints", type=click.Path(file_okay=False), help="Start shards from the latest checkpoint in this folder."
-)
-@click.option("--gl-threads", type=click.IntRange(1, 64), help="llvmpipe threads per worker (LP_NUM_THREADS).")
+@spec_options("render")
 @quiet_option
 @json_option
-def render(
-    config_path,
-    out_dir,
-    inputs_path,
-    frames,
-    size,
-    shading,
-    platform_name,
-    samples,
-    depth,
-    png_level,
-    image_format,
-    force,
-    preview,
-    preview_gif,
-    scene_data,
-    allow_config_mismatch,
-    resume,
-    workers,
-    scheduler,
-    scheduler_timeout,
-    collect,
-    checkpoints,
-    gl_threads,
-    quiet,
-    as_json,
-):
+def render(config_path, quiet, as_json, **values):
     """Simulate a run and render its frames to PNG, with per-frame metrics and a manifest."""
-    from dodgeshade.runs.render import RenderOptions, render_run
-    from dodgeshade.runs.verify import load_run
-
-    config, script = load_run(config_path, inputs_path, allow_config_mismatch)
-    options = RenderOptions(
-        out=out_dir,
-        frames=frames,
-        size=size,
-        shading=shading,
-        platform=platform_name,
-        samples=samples,
-        depth=depth,
-        force=force,
-        preview=preview,
-        preview_gif=preview_gif,
-        scene_data=scene_data,
-        png_level=png_level,
-        image_format=image_format,
-        resume=resume,
-        workers=workers,
-        scheduler=scheduler,
-        scheduler_timeout=scheduler_timeout,
-        collect=collect,
-        checkpoints=checkpoints,
-        gl_threads=gl_threads,
-    )
-    if force and resume:
-        raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
     from dodgeshade.progress import reporter
+    from dodgeshade.runs.render import render_run
+    from dodgeshade.runs.spec import from_command
     from dodgeshade.runs.summary import render_lines, with_wall_time
 
-    summary = render_run(config, options, script, progress=reporter("render", quiet))
+    spec, options = from_command(config_path, values)
+    summary = render_run(spec, options, reporter("render", quiet))
     if as_json:
         echo_json(with_wall_time(summary))
     else:
@@ -381,32 +287,18 @@ def render(
 
 @main.command()
 @click.argument("jobs_path", metavar="JOBS.toml")
-@workers_options
-@platform_option
-@click.option("--force", is_flag=True, help="Replace previous renders in the jobs' output folders.")
-@click.option("--resume", is_flag=True, help="Finish interrupted renders: render only the frames they lack.")
+@spec_options("batch")
 @quiet_option
 @json_option
-def batch(jobs_path, workers, scheduler, scheduler_timeout, collect, platform_name, force, resume, quiet, as_json):
+def batch(jobs_path, quiet, as_json, **values):
     """Render many (config, inputs, output) jobs on the same workers."""
     from dodgeshade.runs.batch import run_batch
-    from dodgeshade.runs.render import RenderOptions
-
-    if force and resume:
-        raise UserError("--force and --resume contradict each other: --force starts over, --resume finishes a run.")
-    options = RenderOptions(
-        out="",
-        platform=platform_name,
-        force=force,
-        resume=resume,
-        workers=workers,
-        scheduler=scheduler,
-        scheduler_timeout=scheduler_timeout,
-        collect=collect,
-    )
+    from dodgeshade.runs.spec import RunOptions, split_values
     from dodgeshade.runs.summary import wall_times
 
-    summaries = run_batch(jobs_path, options, (lambda line: None) if as_json else click.echo, quiet)
+    spec_values, run_values, _ = split_values(values)
+    options = RunOptions(out="", **run_values)  # every job names its own out
+    summaries = run_batch(jobs_path, spec_values, options, (lambda line: None) if as_json else click.echo, quiet)
     rendering = sum(s.seconds for s in summaries)
     times = wall_times(rendering, sum(s.finish_seconds for s in summaries))
     rendered = sum(s.rendered for s in summaries)

@@ -1,6 +1,9 @@
 """The frame file formats and their encoders: PNG (`encode_png`, the project's one PNG
 encoder: frames, reference frames, error maps and report pictures all go through it) and raw
-.npy arrays (`npy_bytes`). `FORMATS` names the formats a run's frames may be written in."""
+.npy arrays (`npy_bytes`). `FORMATS` names the formats a run's frames may be written in.
+
+numpy and ISA-L are imported when something is encoded, not with the module: the command line
+reads FORMATS without paying for them."""
 
 from __future__ import annotations
 
@@ -8,9 +11,10 @@ import io
 import struct
 import threading
 import zlib
+from typing import TYPE_CHECKING
 
-import numpy as np
-from isal import isal_zlib
+if TYPE_CHECKING:
+    import numpy as np
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUB_FILTER = 1
@@ -20,6 +24,8 @@ _rows = threading.local()  # each writer thread's filtered-rows buffer, reused f
 
 def _chunk(kind: bytes, data: bytes) -> list[bytes]:
     """A PNG chunk's pieces, to be joined once (each + would copy a frame's IDAT again)."""
+    from isal import isal_zlib
+
     crc = isal_zlib.crc32(data, isal_zlib.crc32(kind))  # zlib's CRC-32, 4x faster on a frame's IDAT
     return [struct.pack(">I", len(data)), kind, data, struct.pack(">I", crc & 0xFFFFFFFF)]
 
@@ -38,6 +44,9 @@ def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
     other levels are zlib's (0: stored; 3, the default, is for pictures with long flat runs:
     error maps, masks, zooms, where string matching makes files a quarter the size). Same
     pixels, level and library versions: same bytes."""
+    import numpy as np
+    from isal import isal_zlib
+
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
     height, width, channels = pixels.shape
@@ -64,6 +73,8 @@ def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
 def npy_bytes(array: np.ndarray) -> bytes:
     """`array` as a .npy file (C order): frames in the npy format (no compression, for speed),
     depth maps, a reference run's unquantised colours."""
+    import numpy as np
+
     buffer = io.BytesIO()
     np.save(buffer, np.ascontiguousarray(array))
     return buffer.getvalue()

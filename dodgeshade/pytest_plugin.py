@@ -61,34 +61,19 @@ class GoldenFrames:
     def __init__(self, state: _State, test: str, tmp_path_factory):
         self._state, self._test, self._tmp = state, test, tmp_path_factory
 
-    def check(
-        self,
-        case,
-        config,
-        *,
-        inputs=None,
-        frames="0:10",
-        size=(160, 120),
-        shading="auto",
-        samples=None,
-        platform=None,
-        **gates,
-    ):
+    def check(self, case, config, *, inputs=None, frames="0:10", size=(160, 120), platform=None, **settings):
         """Render `config` (with the input script `inputs`, or the autopilot) and diff the frames
         against <goldens>/<case>/ under the gates (threshold, max_fraction, blob_limit, hard_cap).
-        Fails the test with what `dodgeshade diff` says and where the report is."""
+        Any other keyword is a render option a jobs file's [[job]] may set (shading, samples,
+        ...: docs/pytest-plugin.md). Fails the test with what `dodgeshade diff` says and where
+        the report is."""
+        from dodgeshade.diff.gates import GATE_KEYS
+
+        gates = {k: v for k, v in settings.items() if k in GATE_KEYS}
+        options = {k: v for k, v in settings.items() if k not in GATE_KEYS}
         suite = self._state.suite(self._tmp)
         outcome = suite.check(
-            self._test,
-            case,
-            config,
-            inputs=inputs,
-            frames=frames,
-            size=size,
-            shading=shading,
-            samples=samples,
-            platform=platform,
-            gates=gates,
+            self._test, case, config, inputs=inputs, frames=frames, size=size, platform=platform, gates=gates, **options
         )
         if not outcome.ok:
             page = self._state.report_root() / "index.html"

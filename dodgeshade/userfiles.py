@@ -116,3 +116,11 @@ def parse_toml(text: str, path: str, error: type[UserError]) -> dict:
         raise error(f"is not valid TOML: {exc}.", path=path) from None
     except RecursionError:
         raise error(f"nests too deeply to parse; at most {MAX_TOML_DEPTH} levels are allowed.", path=path) from None
+
+
+def file_sha256(path) -> str:
+    """The sha256 of a file's bytes (an input script's identity in manifests and checkpoints)."""
+    import hashlib
+
+    with open(path, "rb") as handle:
+        return hashlib.file_digest(handle, "sha256").hexdigest()

@@ -17,7 +17,7 @@ from PIL import Image
 
 from dodgeshade.bench.render import BEFORE_PNG, _frames, encoders
 from dodgeshade.config import load_config
-from dodgeshade.frame.scene import instance_capacities, load_resources
+from dodgeshade.frame.scene import load_resources
 from dodgeshade.image_files import PNG_SIGNATURE, encode_png
 from dodgeshade.package_data import bundled_config
 from dodgeshade.render.platform import select_platform
@@ -78,20 +78,14 @@ def candidates() -> dict:
 
 def main():
     select_platform("osmesa")
-    from dodgeshade.render.gl_renderer import GLRenderer
+    from dodgeshade.render.pipeline import open_pipeline
 
     config = load_config(bundled_config("default"))
     resources = load_resources(config)
     frames = _frames(config, resources, "auto", 8)
-    renderer = GLRenderer(
-        resources,
-        640,
-        480,
-        samples=4,
-        platform="osmesa",
-        methods={"phong", "normalmap", "unlit"},
-        capacities=instance_capacities(config, resources),
-    )
+    renderer = open_pipeline(
+        config, (640, 480), platform="osmesa", samples=4, resources=resources, flat_possible=False
+    ).renderer
     images = [renderer.render(f)[0].copy() for f in frames]
     cases = candidates()
     ms = {name: [] for name in cases}

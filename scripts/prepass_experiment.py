@@ -62,8 +62,9 @@ def main():
         for camera in CAMERAS:
             for method in methods:
                 config, resources, frames = scene_frames(scene, camera, 4, method)
-                renderer = _renderer(config, resources, platform, True)
-                renderer.culling = False  # every static triangle, as the pre-pass draws them
+                renderer = _renderer(
+                    config, resources, platform, False
+                )  # every static triangle, as the pre-pass draws them
                 state["renderer"] = renderer
 
                 def run(on, frames=frames, renderer=renderer):

@@ -68,6 +68,7 @@ GL_MODULES = {
     "test_reference_hardcases",
     "test_reference_render",
     "test_reference_resolve",
+    "test_readme",
     "test_render_run",
     "test_render_shading",
     "test_render_culling",
@@ -100,6 +101,7 @@ SLOW_MODULES = {
     "test_reference_cli",
     "test_reference_hardcases",
     "test_reference_render",
+    "test_readme",
     "test_render_run",
 }
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator

@@ -143,17 +143,17 @@ def test_a_worker_killed_mid_run_is_replaced_and_the_run_completes(serial, tmp_p
 
 
 def test_a_shard_that_simulates_differently_is_not_merged():
-    from dodgeshade.config import load_config
     from dodgeshade.errors import UserError
-    from dodgeshade.runs.render import _check_shard_hashes, serial_hashes
+    from dodgeshade.runs.render import check_shard_hashes, serial_hashes
     from dodgeshade.runs.shard import ShardResult
+    from dodgeshade.runs.spec import RenderSpec
 
-    config = load_config(DEFAULT)
-    good = ShardResult([10, 11], serial_hashes(config, None, None, [20])[20], [], {}, 0)
-    _check_shard_hashes(config, None, None, 2, [good])  # the serial simulation's own hash passes
+    spec = RenderSpec.load(DEFAULT)
+    good = ShardResult([10, 11], serial_hashes(spec, [20])[20], [], {}, 0)
+    check_shard_hashes(spec, [good])  # the serial simulation's own hash passes
     bad = ShardResult([60, 61], "0" * 32, [], {}, 0)
     with pytest.raises(UserError) as info:
-        _check_shard_hashes(config, None, None, 2, [good, bad])
+        check_shard_hashes(spec, [good, bad])
     assert "frame 60" in str(info.value) and "not merged" in str(info.value)
 
 
@@ -243,17 +243,20 @@ def test_a_bad_jobs_file_names_the_job(tmp_path):
     jobs = tmp_path / "jobs.toml"
     jobs.write_text('[[job]]\nconfig = "x.toml"\nout = "o"\nshadng = "flat"\n')
     result = run_cli("batch", jobs)
-    assert result.returncode == 2 and "job 1" in result.stderr and 'Did you mean "shading"?' in result.stderr
+    assert (
+        result.returncode == 2 and "key job[1].shadng" in result.stderr and 'Did you mean "shading"?' in result.stderr
+    )
 
 
 def test_a_config_loaded_with_overrides_renders_with_them(tmp_path):
     """The shards reload the config file; what they render must be the overridden run, the
     same as a file that says seed = 9 and ticks = 20, and not the file's own seed."""
     from dodgeshade.config import load_config
-    from dodgeshade.runs.render import RenderOptions, render_run
+    from dodgeshade.runs.render import render_run
+    from dodgeshade.runs.spec import RenderSpec, RunOptions
 
     config = load_config(CONFIGS / "tiny.toml", overrides={"game": {"ticks": 20, "seed": 9}})
-    summary = render_run(config, RenderOptions(out=str(tmp_path / "o"), size=(32, 24), workers=2))
+    summary = render_run(RenderSpec.load(config, size=(32, 24)), RunOptions(out=str(tmp_path / "o"), workers=2))
     assert summary.frames == 10
     assert json.loads((tmp_path / "o" / "manifest.json").read_text())["seed"] == 9
     text = (CONFIGS / "tiny.toml").read_text()
@@ -271,21 +274,22 @@ def test_a_config_loaded_with_overrides_renders_with_them(tmp_path):
 
 
 def test_a_job_for_another_machine_needs_neither_the_config_nor_the_script_file(tmp_path):
+    import pickle
     from dataclasses import replace
 
-    from dodgeshade.config import load_config
-    from dodgeshade.inputs.script import read_script
-    from dodgeshade.runs.render import RenderOptions, plan_run
-    from dodgeshade.runs.shard import load_job_inputs, with_input_bytes
+    from dodgeshade.runs.render import plan_run
+    from dodgeshade.runs.spec import RenderSpec, RunOptions
 
     config_path, script_path = tmp_path / "scene.toml", tmp_path / "take.inputs"
     shutil.copy(CONFIGS / "tiny.toml", config_path)
     shutil.copy(ROOT / "tests" / "golden" / "inputs" / "tiny.inputs", script_path)
-    config, script = load_config(config_path), read_script(script_path)
-    job = with_input_bytes(plan_run(config, RenderOptions(out=str(tmp_path / "o")), script).job)
+    spec = RenderSpec.load(config_path, script_path)
+    job = plan_run(spec, RunOptions(out=str(tmp_path / "o"))).job.for_remote()
     config_path.unlink()
     script_path.unlink()  # as on a worker that has no copy of either
-    loaded, replayed = load_job_inputs(job)
-    assert loaded.sha256 == config.sha256 and replayed.events == script.events
+    remote = pickle.loads(pickle.dumps(job)).spec  # what a worker gets: paths, sha256s and bytes, nothing loaded
+    assert "scene" not in remote.__dict__ and "script" not in remote.__dict__
+    assert remote.scene.sha256 == spec.scene.sha256 and remote.script.events == spec.script.events
+    edited = replace(remote.inputs, data=remote.inputs.data + b"# edited\n")
     with pytest.raises(UserError, match="changed since the run started"):
-        load_job_inputs(replace(job, inputs_bytes=job.inputs_bytes + b"# edited\n"))
+        pickle.loads(pickle.dumps(remote.but(inputs=edited))).script  # noqa: B018

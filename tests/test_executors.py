@@ -3,8 +3,8 @@ frames of the run's range."""
 
 from conftest import CONFIGS
 
-from dodgeshade.config import load_config
-from dodgeshade.runs.render import RenderOptions, executor_for, render_run
+from dodgeshade.runs.render import executor_for, render_run
+from dodgeshade.runs.spec import RenderSpec, RunOptions
 from dodgeshade.runs.workers import Executor, LocalWorkers, SerialExecutor
 
 TINY = CONFIGS / "tiny.toml"
@@ -28,8 +28,8 @@ class Recorded:
 
 
 def test_the_options_pick_the_executor_and_every_one_has_the_interface():
-    serial = executor_for(RenderOptions(out="x"))
-    local = executor_for(RenderOptions(out="x", workers=3))
+    serial = executor_for(RunOptions(out="x"))
+    local = executor_for(RunOptions(out="x", workers=3))
     assert isinstance(serial, SerialExecutor) and isinstance(local, LocalWorkers) and local.workers == 3
     for executor in (serial, local):
         assert isinstance(executor, Executor)
@@ -37,21 +37,19 @@ def test_the_options_pick_the_executor_and_every_one_has_the_interface():
 
 
 def test_a_serial_run_reports_every_frame_and_a_resumed_one_counts_the_frames_already_done(tmp_path):
-    config = load_config(TINY)
+    spec = RenderSpec.load(TINY, size=(32, 24), frames="0:4")
     bar = Recorded()
-    options = RenderOptions(out=str(tmp_path / "o"), size=(32, 24), frames="0:4")
-    render_run(config, options, progress=bar)
+    render_run(spec, RunOptions(out=str(tmp_path / "o")), bar)
     assert bar.started == (4, 0) and bar.counts == [1, 2, 3, 4, 4] and bar.closed
     (tmp_path / "o" / "frames" / "frame_000003.png").unlink()
     bar = Recorded()
-    options = RenderOptions(out=str(tmp_path / "o"), size=(32, 24), frames="0:4", resume=True)
-    summary = render_run(config, options, progress=bar)
+    summary = render_run(spec, RunOptions(out=str(tmp_path / "o"), resume=True), bar)
     assert summary.rendered == 1 and bar.started == (4, 3) and bar.counts == [4, 4] and bar.closed
 
 
 def test_local_workers_report_counts_that_only_grow_and_end_at_the_total(tmp_path):
     bar = Recorded()
-    options = RenderOptions(out=str(tmp_path / "o"), size=(32, 24), frames="0:4", workers=2)
-    render_run(load_config(TINY), options, progress=bar)
+    spec = RenderSpec.load(TINY, size=(32, 24), frames="0:4")
+    render_run(spec, RunOptions(out=str(tmp_path / "o"), workers=2), bar)
     assert bar.started == (4, 0) and bar.closed
     assert bar.counts == sorted(bar.counts) and bar.counts[-1] == 4 and all(0 <= n <= 4 for n in bar.counts)

@@ -7,9 +7,9 @@ import pytest
 
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite.prune import find_unused, remove_unused
-from dodgeshade.golden_suite.renders import RenderRequest
 from dodgeshade.golden_suite.session_report import prepare_folder
 from dodgeshade.golden_suite.suite import GoldenSuite, SuiteSettings
+from dodgeshade.runs.spec import RenderSpec
 
 
 def touch(path: Path, data: bytes = b"png") -> Path:
@@ -79,19 +79,22 @@ def test_nested_and_punctuated_case_names_are_folders(tmp_path):
     assert suite.golden_dir("menu/title <b>|x") == tmp_path / "golden" / "menu" / "title <b>|x"
 
 
-def test_the_render_key_follows_the_bytes_and_every_setting(tmp_path):
-    config = touch(tmp_path / "a.toml", b"[game]\n")
-    request = RenderRequest(config, None, "0:2", (48, 36), "auto", None, "osmesa")
-    key = request.key()
-    assert RenderRequest(config, None, "0:2", (48, 36), "auto", None, "osmesa").key() == key
-    for other in (
-        RenderRequest(config, None, "0:3", (48, 36), "auto", None, "osmesa"),
-        RenderRequest(config, None, "0:2", (48, 37), "auto", None, "osmesa"),
-        RenderRequest(config, None, "0:2", (48, 36), "flat", None, "osmesa"),
-        RenderRequest(config, None, "0:2", (48, 36), "auto", 1, "osmesa"),
-        RenderRequest(config, None, "0:2", (48, 36), "auto", None, "egl"),
-        RenderRequest(config, touch(tmp_path / "x.inputs"), "0:2", (48, 36), "auto", None, "osmesa"),
-    ):
-        assert other.key() != key
-    config.write_bytes(b"[game]\nseed = 4\n")
-    assert request.key() != key  # an edited config is a new render
+def test_the_render_key_follows_the_config_and_every_setting(tmp_path, configs):
+    config = tmp_path / "a.toml"
+    config.write_bytes((configs / "tiny.toml").read_bytes())
+    base = dict(frames="0:2", size=(48, 36), platform="osmesa")
+    key = RenderSpec.load(config, **base).key()
+    assert RenderSpec.load(config, **base).key() == key
+    script = tmp_path / "x.inputs"
+    script.write_bytes((configs.parent / "tests" / "golden" / "inputs" / "tiny.inputs").read_bytes())
+    others = [
+        RenderSpec.load(config, **{**base, "frames": "0:3"}),
+        RenderSpec.load(config, **{**base, "size": (48, 40)}),
+        RenderSpec.load(config, **base, shading="flat"),
+        RenderSpec.load(config, **base, samples=1),
+        RenderSpec.load(config, **{**base, "platform": "egl"}),
+        RenderSpec.load(config, script, allow_config_mismatch=True, **base),
+    ]
+    assert len({other.key() for other in others} | {key}) == len(others) + 1
+    config.write_text(config.read_text().replace("seed = 3", "seed = 4"))
+    assert RenderSpec.load(config, **base).key() != key  # an edited config is a new render

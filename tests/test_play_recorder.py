@@ -11,7 +11,7 @@ from dodgeshade.inputs.script import parse_script, read_script
 from dodgeshade.inputs.sources import ScriptSource
 from dodgeshade.play.recorder import LiveRecorder
 from dodgeshade.play.session import PlaySession, status_lines
-from dodgeshade.runs.simulate import simulate
+from dodgeshade.runs.simulation import simulate
 from dodgeshade.runs.verify import verify_script
 from dodgeshade.sim.state import state_hash
 

@@ -208,10 +208,8 @@ def events_of(script) -> list[str]:
 def replay_final_frame(config_path, script) -> np.ndarray:
     """The final state of the script's replay, drawn the way `render` draws a frame."""
     from dodgeshade.config import load_config
-    from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.inputs.sources import ScriptSource
-    from dodgeshade.render.gl_renderer import GLRenderer
+    from dodgeshade.render.pipeline import open_pipeline
     from dodgeshade.sim.game import Game
 
     config = load_config(config_path)
@@ -219,21 +217,12 @@ def replay_final_frame(config_path, script) -> np.ndarray:
     source = ScriptSource(script)
     while game.state.tick < script.ticks:
         game.step(*source.keys(game.state))
-    resources = load_resources(config)
-    builder = FrameBuilder(config, resources, *SIZE)
-    renderer = GLRenderer(
-        resources,
-        *SIZE,
-        samples=config.render.samples,
-        platform="osmesa",
-        methods=builder.methods(True),
-        capacities=instance_capacities(config, resources),
-    )
+    pipeline = open_pipeline(config, SIZE, platform="osmesa")
     try:
-        rgb, _, _ = renderer.render(builder.describe(game.state, 0))
+        _, rgb, _, _ = pipeline.render(game.state, 0)
         return rgb.copy()
     finally:
-        renderer.delete()
+        pipeline.delete()
 
 
 def test_a_played_session_replays_to_what_the_window_showed(session, tmp_path):

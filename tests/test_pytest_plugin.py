@@ -175,7 +175,7 @@ def test_escaping_case(golden_frames):
     result.assert_outcomes(failed=3)
     text = output(result)
     assert f"{project.path / 'scenes' / 'nothing.toml'}: no such file" in text
-    assert "unknown gate 'treshold'" in text
+    assert "unknown keyword 'treshold'" in text and 'Did you mean "threshold"?' in text
     assert "must be a relative folder name" in text
     assert "Traceback" not in text and "def test_" not in text  # pytrace off: the message only
     assert not (project.path / "tests" / "outside").exists() and not (project.path / "tests" / "golden").exists()

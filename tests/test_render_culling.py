@@ -15,9 +15,7 @@ SIZE = (320, 240)
 
 
 def renderer(config, resources, culling, nearest_first=False):
-    r = _renderer(config, resources, "osmesa", culling, SIZE)
-    r.nearest_first = nearest_first
-    return r
+    return _renderer(config, resources, "osmesa", culling, SIZE, nearest_first)
 
 
 def swaying(frame, amplitude=0.3):

@@ -10,10 +10,8 @@ from conftest import CONFIGS, ROOT, run_cli
 from PIL import Image
 
 from dodgeshade.config import load_config
-from dodgeshade.frame.builder import FrameBuilder
-from dodgeshade.frame.scene import instance_capacities, load_resources
 from dodgeshade.inputs.autopilot import Autopilot
-from dodgeshade.render.gl_renderer import GLRenderer
+from dodgeshade.render.pipeline import open_pipeline
 from dodgeshade.sim.game import Game
 
 TINY = CONFIGS / "tiny.toml"
@@ -141,21 +139,12 @@ def test_program_count_is_constant_after_the_first_frame_and_memory_stays_flat(m
     from OpenGL import GL
 
     config = load_config(TINY)
-    resources = load_resources(config)
-    builder = FrameBuilder(config, resources, 64, 48)
     builds = []
     for name in ("glCreateProgram", "glLinkProgram", "glCreateShader", "glCompileShader"):
         real = getattr(GL, name)
         monkeypatch.setattr(GL, name, lambda *a, _real=real, _name=name: builds.append(_name) or _real(*a))
-    renderer = GLRenderer(
-        resources,
-        64,
-        48,
-        samples=4,
-        platform="osmesa",
-        methods=builder.methods(True),
-        capacities=instance_capacities(config, resources),
-    )
+    pipeline = open_pipeline(config, (64, 48), platform="osmesa", samples=4)
+    builder, renderer = pipeline.builder, pipeline.renderer
     at_start = len(builds)
     game = Game(config)
     pilot = Autopilot(game.params, game.seed)

@@ -6,7 +6,7 @@ from conftest import CONFIGS, run_cli
 from dodgeshade.config import load_config
 from dodgeshade.errors import ScriptError
 from dodgeshade.inputs.script import parse_script, read_script
-from dodgeshade.runs.simulate import simulate
+from dodgeshade.runs.simulation import simulate
 from dodgeshade.runs.verify import verify_script
 
 SHA = "ab" * 32

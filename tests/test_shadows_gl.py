@@ -10,11 +10,10 @@ import pytest
 from conftest import CONFIGS
 
 from dodgeshade.config import load_config
-from dodgeshade.frame.builder import FrameBuilder
 from dodgeshade.frame.description import SHADOW_PROGRAM, DirectionalLight
-from dodgeshade.frame.scene import instance_capacities, load_resources
+from dodgeshade.frame.scene import load_resources
 from dodgeshade.frame.shadows import FrameShadows, ShadowSettings, sun_map, visible_region
-from dodgeshade.render.gl_renderer import GLRenderer
+from dodgeshade.render.pipeline import open_pipeline
 from dodgeshade.sim.game import Game
 
 SIZE = (160, 120)
@@ -23,17 +22,8 @@ SETTINGS = ShadowSettings(True, 256, "pcf", 3, 0.02, 1.5, frozenset({"walls", "p
 
 def game_renderer(enabled: bool, shading="auto", **shadows):
     config = load_config(CONFIGS / "default.toml", overrides={"shadows": {"enabled": enabled, **shadows}})
-    resources = load_resources(config)
-    builder = FrameBuilder(config, resources, *SIZE, shading=shading)
-    renderer = GLRenderer(
-        resources,
-        *SIZE,
-        samples=4,
-        platform="osmesa",
-        methods=builder.methods(True),
-        capacities=instance_capacities(config, resources),
-    )
-    return config, builder, renderer
+    pipeline = open_pipeline(config, SIZE, platform="osmesa", samples=4, shading=shading)
+    return config, pipeline.builder, pipeline.renderer
 
 
 def state_after(config, ticks: int):
@@ -228,13 +218,10 @@ def test_each_maps_own_instances_give_the_frames_of_every_instance_in_every_map(
     resources = load_resources(config)
     size = (320, 240)
     frames = autopilot_frames(config, resources, "auto", 24, size)[19:]
-    methods = FrameBuilder(config, resources, *size).methods(True)
-    capacities = instance_capacities(config, resources)
     renderers = [
-        GLRenderer(resources, *size, samples=4, platform="osmesa", methods=methods, capacities=capacities)
-        for _ in range(2)
+        open_pipeline(config, size, platform="osmesa", samples=4, resources=resources).renderer,
+        open_pipeline(config, size, platform="osmesa", samples=4, resources=resources, cull_instances=False).renderer,
     ]
-    renderers[1].shadow_pass.cull_instances = False
     try:
         culled = 0
         for frame in frames:

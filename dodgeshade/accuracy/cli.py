@@ -13,77 +13,34 @@ from dodgeshade.cli_options import (
     frames_option,
     inputs_option,
     json_option,
-    mismatch_option,
     out_option,
     platform_option,
     quiet_option,
-    shading_option,
     size_option,
+    spec_options,
 )
 from dodgeshade.errors import EXIT_MISMATCH, UserError
 
 
 @click.command()
 @click.argument("config_path", metavar="CONFIG")
-@out_option("Output folder (frames/, edges/, manifest.json).")
-@inputs_option
-@frames_option("Which frames, as for render (default: all; the reference is slow).")
-@size_option("Width x height in pixels (default: render.width x render.height; 160x120 is a good size).")
-@shading_option
-@click.option("--samples", type=click.Choice(["1", "4"]), help="Samples per pixel, as GL's (default: render.samples).")
-@click.option("--exact", is_flag=True, help="Also write the unquantised colours, exact/frame_NNNNNN.npy (float32).")
-@click.option(
-    "--shadows",
-    "shadow_mode",
-    type=click.Choice(["imitate", "exact"]),
-    default="imitate",
-    show_default=True,
-    help="With [shadows] enabled: imitate GL's shadow maps in float64 (what GL should draw), or trace exact "
-    "shadow rays (the ground truth the maps are measured against; docs/shadows.md).",
-)
-@click.option("--force", is_flag=True, help="Replace a previous reference run in a non-empty --out folder.")
-@mismatch_option
+@spec_options("reference")
 @quiet_option
 @json_option
-def reference(
-    config_path,
-    out_dir,
-    inputs_path,
-    frames,
-    size,
-    shading,
-    samples,
-    exact,
-    shadow_mode,
-    force,
-    allow_config_mismatch,
-    quiet,
-    as_json,
-):
+def reference(config_path, quiet, as_json, **values):
     """Render frames with the float64 reference renderer (the same frames render would draw)."""
-    from dodgeshade.runs.reference import ReferenceOptions, reference_run
-    from dodgeshade.runs.verify import load_run
-
-    config, script = load_run(config_path, inputs_path, allow_config_mismatch)
-    options = ReferenceOptions(
-        out=out_dir,
-        frames=frames,
-        size=size,
-        shading=shading,
-        samples=int(samples) if samples else None,
-        exact=exact,
-        shadows=shadow_mode,
-        force=force,
-    )
     from dodgeshade.progress import reporter
+    from dodgeshade.runs.reference import reference_run
+    from dodgeshade.runs.spec import from_command
 
-    manifest = reference_run(config, options, script, reporter("reference", quiet))
+    spec, options = from_command(config_path, values)
+    manifest = reference_run(spec, options, reporter("reference", quiet))
     if as_json:
-        echo_json({"out": out_dir, **{k: v for k, v in manifest.items() if k != "command"}})
+        echo_json({"out": options.out, **{k: v for k, v in manifest.items() if k != "command"}})
         return
     width, height = manifest["size"]
     click.echo(
-        f"{out_dir}: {manifest['frames_written']} reference frames at {width}x{height}, {manifest['samples']} "
+        f"{options.out}: {manifest['frames_written']} reference frames at {width}x{height}, {manifest['samples']} "
         f"sample(s), {manifest['seconds_per_frame']} s per frame."
     )
 

@@ -119,22 +119,22 @@ class SampleCounter:
         return samples, covered
 
 
-def _renderer(config, resources, platform, culling: bool, size=SIZE):
-    from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.frame.scene import instance_capacities
-    from dodgeshade.render.gl_renderer import GLRenderer
+def _renderer(config, resources, platform, culling: bool, size=SIZE, nearest_first: bool = False):
+    """Our renderer of `config` on `resources` (the chunked or the naive meshes) with every
+    method, and the shadow program where the config casts shadows."""
+    from dodgeshade.render.pipeline import open_pipeline
 
-    renderer = GLRenderer(
-        resources,
-        *size,
-        samples=config.render.samples,
+    every = frozenset({"phong", "normalmap", "unlit", "flat"})
+    pipeline = open_pipeline(
+        config,
+        size,
         platform=platform,
-        # every method, and the shadow program where the config casts shadows
-        methods={"phong", "normalmap", "unlit", "flat"} | FrameBuilder(config, resources, *size).methods(True),
-        capacities=instance_capacities(config, resources),
+        resources=resources,
+        extra_methods=every,
+        culling=culling,
+        nearest_first=nearest_first,
     )
-    renderer.culling = culling
-    return renderer
+    return pipeline.renderer
 
 
 def measure(platform: str, quick: bool) -> dict:
@@ -163,8 +163,7 @@ def measure(platform: str, quick: bool) -> dict:
             naive_res, naive_frames, res, frames = per_method["auto"]
             naive = _renderer(config, naive_res, platform, culling=False)
             culled = _renderer(config, res, platform, culling=True)
-            nearest = _renderer(config, res, platform, culling=True)
-            nearest.nearest_first = True
+            nearest = _renderer(config, res, platform, culling=True, nearest_first=True)
             # Fragments and triangles: the game's look, every frame.
             stats = {"naive": {}, "culled": {}, "nearest": {}}
             for who, renderer, fs in (
@@ -201,8 +200,7 @@ def measure(platform: str, quick: bool) -> dict:
             for method, (nr, nf, r, f) in per_method.items():
                 cases[f"naive {method}"] = (_renderer(config, nr, platform, culling=False), nf)
                 cases[f"culled {method}"] = (_renderer(config, r, platform, culling=True), f)
-            cases["nearest first auto"] = (_renderer(config, res, platform, culling=True), frames)
-            cases["nearest first auto"][0].nearest_first = True
+            cases["nearest first auto"] = (_renderer(config, res, platform, culling=True, nearest_first=True), frames)
             raw = RawGLRenderer(
                 naive_res,
                 *SIZE,

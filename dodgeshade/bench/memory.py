@@ -13,11 +13,12 @@ import tempfile
 def measure(frames: int) -> dict:
     from dodgeshade.config import load_config
     from dodgeshade.package_data import bundled_config
-    from dodgeshade.runs.render import RenderOptions, render_run
+    from dodgeshade.runs.render import render_run
+    from dodgeshade.runs.spec import RenderSpec, RunOptions
 
     config = load_config(bundled_config("default"), overrides={"game": {"ticks": 2 * frames, "lives": 99}})
     with tempfile.TemporaryDirectory(prefix="dodgeshade-memory-") as out:
-        summary = render_run(config, RenderOptions(out=out, force=True))
+        summary = render_run(RenderSpec.load(config), RunOptions(out=out, force=True))
     return {"frames": summary.frames, "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 

@@ -113,11 +113,10 @@ def measure(platform: str, quick: bool) -> dict:
     from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.bench.stock_pyrender import StockPyrenderScene
     from dodgeshade.config import load_config
-    from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.image_files import encode_png
     from dodgeshade.package_data import bundled_config
-    from dodgeshade.render.gl_renderer import GLRenderer
+    from dodgeshade.render.pipeline import open_pipeline
     from dodgeshade.runs.frame_writer import FrameWriter
     from dodgeshade.runs.output import frame_name
     from dodgeshade.versions import package_versions
@@ -129,7 +128,7 @@ def measure(platform: str, quick: bool) -> dict:
     stock_count = 2 if (quick or platform == "osmesa") else 5
     capacities = instance_capacities(config, resources)
     samples_per_pixel = config.render.samples
-    methods = set(METHODS)
+    methods = frozenset(METHODS)
     folder = tempfile.TemporaryDirectory(prefix="dodgeshade-bench-")
 
     def write(index, png):
@@ -141,9 +140,7 @@ def measure(platform: str, quick: bool) -> dict:
     gl_info = None
     for size in SIZES if not quick else (STOCK_SIZE,):
         frames = {m: autopilot_frames(config, resources, m, count, size) for m in SHADINGS}
-        ours = GLRenderer(
-            resources, *size, samples=samples_per_pixel, platform=platform, methods=methods, capacities=capacities
-        )
+        ours = open_pipeline(config, size, platform=platform, resources=resources, extra_methods=methods).renderer
         # the yardstick: today's naive algorithm (whole static meshes, map order) in the fewest calls
         raw = RawGLRenderer(
             naive_resources(config, resources),
@@ -160,14 +157,7 @@ def measure(platform: str, quick: bool) -> dict:
         if size == STOCK_SIZE:  # the default scene with shadows (configs/shadows.toml) against without
             shadow_config = load_config(bundled_config("shadows"))
             shadow_frames = autopilot_frames(shadow_config, resources, "auto", count, size)
-            shadowed = GLRenderer(
-                resources,
-                *size,
-                samples=samples_per_pixel,
-                platform=platform,
-                methods=FrameBuilder(shadow_config, resources, *size).methods(True),
-                capacities=capacities,
-            )
+            shadowed = open_pipeline(shadow_config, size, platform=platform, resources=resources).renderer
 
         def render_only(method, renderer):
             for frame in frames[method]:

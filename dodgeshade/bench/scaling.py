@@ -45,23 +45,21 @@ def _point(config, width, height, frame_count, rounds, platform):
     from dodgeshade.bench.culling import naive_resources
     from dodgeshade.bench.raw_gl import RawGLRenderer
     from dodgeshade.frame.scene import instance_capacities, load_resources
-    from dodgeshade.render.gl_renderer import GLRenderer
+    from dodgeshade.render.pipeline import open_pipeline
 
     resources = load_resources(config)
     capacities = instance_capacities(config, resources)
     methods = {"phong", "normalmap", "unlit"}
     samples = config.render.samples
-    ours = GLRenderer(
-        resources, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
-    )
+    ours = open_pipeline(config, (width, height), platform=platform, resources=resources, flat_possible=False).renderer
     naive = naive_resources(config, resources)
     raw = RawGLRenderer(
         naive, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
     )
-    unculled = GLRenderer(
-        naive, width, height, samples=samples, platform=platform, methods=methods, capacities=capacities
-    )
-    unculled.culling = False  # today's naive path in our renderer
+    # today's naive path in our renderer: the whole meshes, no culling
+    unculled = open_pipeline(
+        config, (width, height), platform=platform, resources=naive, flat_possible=False, culling=False
+    ).renderer
     frames = _frames(config, resources, width, height, frame_count)
     result = _time(
         {"ours": ours.render, "ours, no culling": unculled.render, "raw": raw.render},

@@ -91,10 +91,13 @@ class Str(Spec):
     default: str
     doc: str = ""
     max_len: int = 1 << 20
+    min_len: int = 0  # 1: an empty string is refused (a path, a name)
 
     def check(self, value, key, path):
         if not isinstance(value, str):
             raise self.fail(key, path, "a string", value)
+        if len(value) < self.min_len:
+            raise self.fail(key, path, "a string that is not empty", value)
         if len(value) > self.max_len:
             raise self.fail(key, path, f"a string of at most {self.max_len} characters", f"{len(value)} characters")
         return value
@@ -179,16 +182,21 @@ class Table(Spec):
 
     fields: dict[str, Spec]
     doc: str = ""
+    required: tuple[str, ...] = ()  # keys that have no default: the table must give them
 
     def default_value(self):
         return {name: spec.default_value() for name, spec in self.fields.items()}
 
-    def check(self, value, key, path, required: tuple[str, ...] = ()):
+    def check(self, value, key, path):
         if not isinstance(value, dict):
             raise self.fail(key, path, "a table", value)
         for name in value:
             if name not in self.fields:
                 raise unknown_key(name, self.fields, join_key(key, name), path)
+        for name in self.required:
+            if name not in value:
+                needed = " and ".join(f'"{n}"' for n in self.required)
+                raise ConfigError(f'"{name}" is missing; this table needs {needed}.', path=path, where=f"key {key}")
         out = {}
         for name, spec in self.fields.items():
             sub = join_key(key, name)

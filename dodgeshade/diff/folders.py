@@ -9,10 +9,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dodgeshade.errors import UserError
+from dodgeshade.runs.manifest import MANIFEST, MAX_MANIFEST_BYTES
 
 FRAMES = "frames"
-MANIFEST = "manifest.json"
-MAX_MANIFEST_BYTES = 4 * 1024 * 1024
 # frame_000010.alt1.png is an approved alternate of frame_000010.png.
 _ALTERNATE = re.compile(r"^(?P<frame>.+)\.alt(?P<n>[0-9]+)$")
 

@@ -10,15 +10,14 @@ import numpy as np
 from dodgeshade.config import SceneConfig
 from dodgeshade.frame.description import (
     SHADOW_PROGRAM,
-    DirectionalLight,
     Draw,
     Frame,
     Material,
-    PointLight,
     look_at,
     perspective,
     program_key,
     shadow_kernel,
+    swayed_box,
     translate_yaw_scale,
 )
 from dodgeshade.frame.meshes import CLOSED, OPEN_ON_FLOOR
@@ -170,8 +169,8 @@ class FrameBuilder:
             view=view,
             projection=projection,
             ambient=rig.ambient,
-            directional=DirectionalLight(rig.directional.direction, rig.directional.color),
-            points=tuple(PointLight(p.position, p.color, p.attenuation) for p in rig.points),
+            directional=rig.directional,
+            points=rig.points,
             wobble_phase=rig.wobble_phase,
             background=self.background,
             draws=tuple(draws),
@@ -188,10 +187,7 @@ class FrameBuilder:
         for draw in draws:
             if draw.method == "unlit" and not draw.casts_shadow:
                 continue  # the stars, and items that do not cast: never shadowed, never casting
-            lo, hi = self.mesh_bounds[draw.mesh]
-            if draw.wobble > 0.0:  # the wobble sways a vertex by up to amplitude * its height in x and z
-                sway = draw.wobble * max(abs(lo[1]), abs(hi[1]))
-                lo, hi = (lo[0] - sway, lo[1], lo[2] - sway), (hi[0] + sway, hi[1], hi[2] + sway)
+            lo, hi = swayed_box(*self.mesh_bounds[draw.mesh], draw.wobble)
             for model in draw.models:
                 box = transform_box(model, (lo, hi))
                 arena = union_box(arena, box)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.frame.culling import aabbs_in_frustum, clip_matrix, eye_distances, eye_position, frustum_planes
+from dodgeshade.frame.description import swayed_box
 
 # Cells per chunk side (docs/speed.md, "Issue 16"): 2 x 2 blocks cull within a
 # cell or two of the view for about 0.2 ms of CPU a frame; the renderer draws any set of
@@ -41,11 +42,7 @@ class Chunks:
     def bounds(self, wobble: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """The boxes widened by the party-mode sway (vertex_inputs.glsl: x and z move by at most
         |wobble| * y), so that a swaying chunk is never culled while a part of it shows."""
-        reach = abs(float(wobble)) * self.sway_height
-        if reach == 0.0:
-            return self.lo, self.hi
-        widen = np.array([reach, 0.0, reach])
-        return self.lo - widen, self.hi + widen
+        return swayed_box(self.lo, self.hi, wobble, self.sway_height)
 
 
 def cell_groups(cells, size: int = CHUNK_CELLS) -> list[list[tuple[int, int]]]:

@@ -18,6 +18,7 @@ import numpy as np
 from dodgeshade.frame.check import check_frame
 from dodgeshade.frame.shadows import FrameShadows
 from dodgeshade.sim import detmath
+from dodgeshade.sim.lights import DirectionalLight, PointLight  # a frame's lights are the rig's, world space
 
 # The order both renderers draw in: by program, then textures; walls before the floor they
 # hide. Only exact depth ties depend on it (GL_LESS keeps the first drawn).
@@ -56,19 +57,6 @@ class Draw:
         return part < len(self.shadow_front_only) and bool(self.shadow_front_only[part])
 
 
-@dataclass(frozen=True)
-class DirectionalLight:
-    direction: Vec3  # unit, world space, from the surface towards the light
-    color: Vec3
-
-
-@dataclass(frozen=True)
-class PointLight:
-    position: Vec3  # world space
-    color: Vec3
-    attenuation: Vec3  # kc, kl, kq: 1 / (kc + kl d + kq d^2)
-
-
 @dataclass(frozen=True, eq=False)
 class Frame:
     index: int
@@ -94,6 +82,23 @@ class Frame:
 
 SHADOW_PROGRAM = "shadow"  # the depth-only program of the shadow passes (docs/shadows.md)
 SHADOWED = "+shadows"  # "phong+shadows3": a lit program with its shadow lookup, a 3 x 3 kernel of taps
+
+
+def swayed_box(lo, hi, wobble: float, height: float | None = None):
+    """A box (lo, hi) widened by the party-mode sway: x and z of a vertex at height y move by at
+    most |wobble| * |y| (vertex_inputs.glsl), so what sways up to `height` (default: the box's
+    own highest |y|) reaches |wobble| * height further in x and z. `lo`, `hi`: 3-tuples, or
+    numpy arrays of boxes (..., 3); the same kind comes back. The frame builder's map fitting,
+    the shadow pass's caster boxes and the chunks' culling boxes all widen here."""
+    if height is None:
+        height = max(abs(lo[1]), abs(hi[1]))
+    reach = abs(float(wobble)) * height
+    if reach == 0.0:
+        return lo, hi
+    if isinstance(lo, np.ndarray):
+        widen = np.array([reach, 0.0, reach])
+        return lo - widen, hi + widen
+    return (lo[0] - reach, lo[1], lo[2] - reach), (hi[0] + reach, hi[1], hi[2] + reach)
 
 
 def program_key(method: str, lighting: str, kernel: int = 0) -> str:

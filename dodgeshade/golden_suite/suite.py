@@ -13,10 +13,9 @@ from dodgeshade.diff.paths import PASSING, shown
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite import thumbnails
 from dodgeshade.golden_suite.outcome import APPROVED, ERROR, FAILED, PASSED, CheckOutcome
-from dodgeshade.golden_suite.renders import RenderCache, RenderRequest, resolve_platform
+from dodgeshade.golden_suite.renders import RenderCache, resolve_platform
 
 UPDATE_HINT = "run with --dodgeshade-update to create them"
-SHADINGS = ("auto", "phong", "normalmap", "flat")
 
 
 @dataclass
@@ -44,16 +43,17 @@ class GoldenSuite:
         inputs=None,
         frames: str = "0:10",
         size=(160, 120),
-        shading: str = "auto",
-        samples: int | None = None,
         platform: str | None = None,
         gates: dict | None = None,
+        **settings,
     ) -> CheckOutcome:
+        """`settings`: any other option a jobs file's [[job]] may set (shading, samples, ...;
+        dodgeshade.runs.spec), checked as a jobs file's would be."""
         golden_dir = None
         try:
             golden_dir = self.golden_dir(case)
-            request, gate_values = self._request(config, inputs, frames, size, shading, samples, platform, gates or {})
-            outcome = self._run(test, case, golden_dir, request, gate_values)
+            spec, gate_values = self._spec(config, inputs, frames, size, platform, gates or {}, settings)
+            outcome = self._run(test, case, golden_dir, spec, gate_values)
         except UserError as exc:
             outcome = CheckOutcome(
                 case,
@@ -81,36 +81,39 @@ class GoldenSuite:
             )
         return self.settings.goldens / case
 
-    def _request(self, config, inputs, frames, size, shading, samples, platform, gates):
-        from dodgeshade.diff.gates import GATE_KEYS, Gates
+    def _spec(self, config, inputs, frames, size, platform, gates, settings):
+        """The check's render spec and gates; every keyword is a gate or an option a [[job]] may set."""
+        import difflib
 
-        unknown = sorted(set(gates) - set(GATE_KEYS))
-        if unknown:
-            raise UserError(
-                f"golden_frames.check() got the unknown gate {unknown[0]!r}; the gates are {', '.join(GATE_KEYS)}."
-            )
+        from dodgeshade.diff.gates import GATE_KEYS, Gates
+        from dodgeshade.runs.spec import RenderSpec, job_options
+
+        options = sorted(set(job_options()) - {"out", "inputs", "frames", "size"})
+        for name in [*gates, *settings]:
+            if name not in (*GATE_KEYS, *options):
+                close = difflib.get_close_matches(name, [*GATE_KEYS, *options], n=1)
+                raise UserError(
+                    f"golden_frames.check() got the unknown keyword {name!r}; the gates are {', '.join(GATE_KEYS)}, "
+                    f"the render options {', '.join(options)}." + (f' Did you mean "{close[0]}"?' if close else "")
+                )
         try:
             gate_values = Gates(**gates)
         except ValueError as exc:
             raise UserError(f"a gate of golden_frames.check() is out of range: {exc}.") from None
-        if not isinstance(frames, str):
-            raise UserError(f'frames must be a string START:STOP[:STEP] such as "0:10"; found {frames!r}.')
-        if shading not in SHADINGS:
-            raise UserError(f"shading must be one of {', '.join(SHADINGS)}; found {shading!r}.")
-        if samples is not None and (
-            isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= 16
-        ):
-            raise UserError(f"samples must be a whole number from 1 to 16 (or None: the config's); found {samples!r}.")
-        request = RenderRequest(
-            config=self._path(config, "config"),
-            inputs=None if inputs is None else self._path(inputs, "inputs"),
+        if settings.get("format", "png") != "png":
+            raise UserError(
+                f"golden frames are PNG files; golden_frames.check() cannot diff format={settings['format']!r}."
+            )
+        spec = RenderSpec.load(
+            self._path(config, "config"),
+            None if inputs is None else self._path(inputs, "inputs"),
+            source="golden_frames.check()",
             frames=frames,
-            size=_size(size),
-            shading=shading,
-            samples=samples,
+            size=size,
             platform=resolve_platform(platform or self.settings.platform),
+            **settings,
         )
-        return request, gate_values
+        return spec, gate_values
 
     def _path(self, value, what: str) -> Path:
         if not isinstance(value, (str, Path)):
@@ -118,9 +121,9 @@ class GoldenSuite:
         path = Path(value)
         return (path if path.is_absolute() else self.settings.rootdir / path).resolve()
 
-    def _run(self, test, case, golden_dir: Path, request: RenderRequest, gates) -> CheckOutcome:
-        render = self.cache.get(request)
-        base = {"golden_dir": str(golden_dir), "platform": request.platform, "render_key": render.key}
+    def _run(self, test, case, golden_dir: Path, spec, gates) -> CheckOutcome:
+        render = self.cache.get(spec)
+        base = {"golden_dir": str(golden_dir), "platform": spec.platform, "render_key": render.key}
         name = shown(case)
         if render.error is not None:
             status = ERROR if isinstance(render.error, UserError) else FAILED
@@ -213,20 +216,6 @@ def _has_goldens(folder: Path) -> bool:
     from dodgeshade.diff.folders import open_folder
 
     return bool(open_folder(folder, "golden", allow_empty=True).pngs)
-
-
-def _size(size) -> tuple[int, int]:
-    if isinstance(size, str):
-        from dodgeshade.runs.frame_range import parse_size
-
-        return parse_size(size)
-    if (
-        isinstance(size, (tuple, list))
-        and len(size) == 2
-        and all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in size)
-    ):
-        return int(size[0]), int(size[1])
-    raise UserError(f'size must be (WIDTH, HEIGHT) in pixels or "WIDTHxHEIGHT"; found {size!r}.')
 
 
 def _safe(case: str) -> str:

@@ -7,9 +7,9 @@ pulls the other's context away (the first swap after an OSMesa frame crashes in
 glXSwapBuffers, checked with Mesa 22.3); with EGL, libglvnd refuses to make the EGL context
 current on a thread that has a GLX one (EGL_BAD_ACCESS). So the window process never imports
 PyOpenGL and keeps the game, the clock, the keyboard and the recording; this process runs
-exactly what `render` runs (`select_platform`, `load_resources`, `FrameBuilder`,
-`GLRenderer` with the same programs and capacities) on states sent to it, and sends the
-pixels back. A crash of the GL driver here ends the window with the recording intact.
+exactly what `render` runs (`select_platform`, then dodgeshade.render.pipeline's builder and
+renderer with the same programs and capacities) on states sent to it, and sends the pixels
+back. A crash of the GL driver here ends the window with the recording intact.
 
 Protocol, over the child's stdin and stdout (binary; the child's fd 1 is pointed at stderr so
 that nothing printed can corrupt it), every message a kind byte, a u32 length and a payload:
@@ -73,7 +73,7 @@ def main(argv: list[str]) -> int:
     from dodgeshade.errors import UserError
 
     try:
-        renderer, builder, ready = _start(config_path, int(width), int(height), shading, platform_name, int(samples))
+        pipeline, ready = _start(config_path, int(width), int(height), shading, platform_name, int(samples))
     except UserError as exc:
         write_message(out, b"E", json.dumps({"message": str(exc), "exit_code": exc.exit_code}).encode())
         return exc.exit_code
@@ -87,12 +87,12 @@ def main(argv: list[str]) -> int:
             if message is None or message[0] == b"Q":
                 break
             state = decode_state(message[1])
-            rgb, _, _ = renderer.render(builder.describe(state, state.tick))
+            _, rgb, _, _ = pipeline.render(state, state.tick)
             write_message(out, b"F", _TICK.pack(state.tick) + rgb.tobytes())
     except BrokenPipeError:
         pass  # the window went away
     finally:
-        renderer.delete()
+        pipeline.delete()
     return 0
 
 
@@ -101,28 +101,21 @@ def _start(config_path, width, height, shading, platform_name, samples):
 
     chosen = select_platform(platform_name)  # before anything imports OpenGL
     from dodgeshade.config import load_config
-    from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.render.framebuffer import check_size
-    from dodgeshade.render.gl_renderer import GLRenderer
+    from dodgeshade.render.pipeline import open_pipeline
 
     config = load_config(config_path)
     check_size(width, height, samples)
-    resources = load_resources(config)
-    builder = FrameBuilder(config, resources, width, height, shading)
     # The player may press f at any moment, so flat is compiled too (no program after the first frame).
-    methods = builder.methods(flat_possible=True)
-    renderer = GLRenderer(
-        resources,
-        width,
-        height,
-        samples=samples,
-        platform=chosen,
-        methods=methods,
-        capacities=instance_capacities(config, resources),
-    )
-    ready = {"platform": chosen, "gl": renderer.gl_info, "config_sha256": config.sha256, "programs": sorted(methods)}
-    return renderer, builder, ready
+    pipeline = open_pipeline(config, (width, height), platform=chosen, samples=samples, shading=shading)
+    renderer = pipeline.renderer
+    ready = {
+        "platform": chosen,
+        "gl": renderer.gl_info,
+        "config_sha256": config.sha256,
+        "programs": sorted(renderer.methods),
+    }
+    return pipeline, ready
 
 
 # ---- the window's side -----------------------------------------------------------------

@@ -84,7 +84,13 @@ class GLRenderer:
         platform: str,
         methods: set[str],
         capacities: dict[str, int],
+        culling: bool = True,
+        nearest_first: bool = False,
+        cull_instances: bool = True,
     ):
+        """`culling`, `nearest_first` (the chunks in view only, nearest first: the bench
+        measures both; the reference draws in index order) and `cull_instances` (the shadow
+        maps take only the caster instances that can shadow the view; a test turns it off)."""
         from OpenGL import GL
 
         self.width, self.height, self.samples = width, height, samples
@@ -117,8 +123,7 @@ class GLRenderer:
             self.triangles[name] = mesh.triangle_count
         # chunked single-part meshes: their index buffer holds the whole mesh, then the chunks in view
         self.chunks = {n: m.chunks for n, m in resources.meshes.items() if m.chunks is not None and len(m.parts) == 1}
-        self.culling = True  # the bench turns it off to measure what it saves
-        self.nearest_first = False  # the bench turns it on; the reference draws in index order
+        self.culling, self.nearest_first = culling, nearest_first
         # their triangles' indices as uploaded, and what each index buffer holds now
         self.index_data = {
             (name, flat): np.ascontiguousarray(
@@ -144,7 +149,7 @@ class GLRenderer:
         self.shadow_pass = None
         if SHADOW_PROGRAM in methods:
             capacities = {name: self.meshes[name, False][0].capacity for name in resources.meshes}
-            self.shadow_pass = ShadowPass(self.programs, resources.meshes, capacities)
+            self.shadow_pass = ShadowPass(self.programs, resources.meshes, capacities, cull_instances)
         self.shadow_stats = None
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dodgeshade.frame.description import SHADOW_PROGRAM, Frame
+from dodgeshade.frame.description import SHADOW_PROGRAM, Frame, swayed_box
 from dodgeshade.frame.meshes import merged
 from dodgeshade.frame.shadows import ShadowMap, front_is_ccw, visible_region
 
@@ -120,12 +120,12 @@ class ShadowPass:
     (and again only if a frame asks for another map size), and the casters' merged meshes, made
     at the first frame that draws each."""
 
-    def __init__(self, programs, meshes: dict, capacities: dict[str, int]):
+    def __init__(self, programs, meshes: dict, capacities: dict[str, int], cull_instances: bool = True):
         self.program = programs.programs[SHADOW_PROGRAM]
         self.meshes, self.capacities = meshes, capacities  # MeshData by name; instances per colour draw
         self.bounds = {name: mesh.bounds() for name, mesh in meshes.items()}
         self.casters: dict[tuple, list[CasterMesh]] = {}  # (mesh, front-only flag per part) -> merged groups
-        self.cull_instances = True  # a test turns it off: every map then takes every caster instance
+        self.cull_instances = cull_instances  # off (a test): every map takes every caster instance
         self.size = (0, 0)  # the sun's map, a cube face
         self.sun_texture = self.point_texture = None
         self.sun_fbo, self.point_fbos = None, []
@@ -161,10 +161,7 @@ class ShadowPass:
 
     def _corners(self, draw) -> np.ndarray:
         """(n, 8, 4): the world corners of each instance's box (the mesh's box, the wobble's reach added)."""
-        lo, hi = (np.array(v) for v in self.bounds[draw.mesh])
-        if draw.wobble > 0.0:  # the wobble sways a vertex by up to amplitude * its height in x and z
-            sway = draw.wobble * max(abs(lo[1]), abs(hi[1]))
-            lo, hi = lo - [sway, 0.0, sway], hi + [sway, 0.0, sway]
+        lo, hi = swayed_box(*(np.array(v) for v in self.bounds[draw.mesh]), draw.wobble)
         local = np.array(
             [[(lo, hi)[k & 1][0], (lo, hi)[k >> 1 & 1][1], (lo, hi)[k >> 2 & 1][2], 1.0] for k in range(8)]
         )

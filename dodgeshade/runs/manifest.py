@@ -17,11 +17,11 @@ from pathlib import Path
 from dodgeshade.atomic import write_text_atomic
 from dodgeshade.config.keys import MAX_FRAME_SIDE as MAX_SIDE
 from dodgeshade.errors import UserError
+from dodgeshade.image_files import FORMATS
 from dodgeshade.runs.frame_range import frame_count, parse_frames
 
 MANIFEST = "manifest.json"
 KINDS = ("render", "reference")
-IMAGE_FORMATS = ("png", "npy")
 MAX_MANIFEST_BYTES = 4 << 20
 MAX_FRAMES = 100_000_000  # game.ticks is at most this, at one tick per frame
 
@@ -61,8 +61,11 @@ class Manifest(dict):
     """The manifest's JSON object, with the readings `--force` and `--resume` rely on."""
 
     @classmethod
-    def new(cls, kind: str, config, script, setup: RunSetup, **fields) -> Manifest:
-        frames = setup.frames
+    def new(cls, kind: str, spec, setup: RunSetup, **fields) -> Manifest:
+        """The manifest of a `kind` run of `spec` (a dodgeshade.runs.spec.RenderSpec) over
+        `setup`: the run's setup (what the config, the script and --frames make of it), what
+        the spec records for that kind (its options' `manifest`), then the run's own `fields`."""
+        config, script, frames = spec.scene, spec.script, setup.frames
         return cls(
             {
                 "kind": kind,
@@ -75,6 +78,14 @@ class Manifest(dict):
                 "frames": {"start": frames.start, "stop": frames.stop, "step": frames.step, "count": len(frames)},
                 "size": [setup.width, setup.height],
                 "samples": setup.samples,
+                "config_file_sha256": config.file_sha256,
+                "inputs_sha256": spec.inputs.sha256 if spec.inputs else None,
+                "source": "script" if script else "autopilot",
+                "ticks_per_frame": setup.ticks_per_frame,
+                "ticks": setup.ticks,
+                "texture_filter": config.render.texture_filter,
+                "lighting": config["lighting"]["model"],
+                **spec.manifest_fields(kind),
                 **fields,
                 "started": now(),
                 "ended": None,
@@ -141,8 +152,8 @@ def manifest_problem(data) -> str | None:
     size = data.get("size")
     if not (isinstance(size, list) and len(size) == 2 and all(_whole(v) and 1 <= v <= MAX_SIDE for v in size)):
         return f"its size {size!r} is not [width, height] of 1 to {MAX_SIDE} pixels"
-    if data.get("format", "png") not in IMAGE_FORMATS:
-        return f"its format {data.get('format')!r} is not one of {', '.join(IMAGE_FORMATS)}"
+    if data.get("format", "png") not in FORMATS:
+        return f"its format {data.get('format')!r} is not one of {', '.join(FORMATS)}"
     if not isinstance(data.get("complete"), bool):
         return "its complete field is not true or false"
     return None

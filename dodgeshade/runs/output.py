@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import errno
 import fcntl
-import io
 import json
 import os
 import re
@@ -32,26 +31,18 @@ import numpy as np
 
 from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.errors import UserError
+from dodgeshade.image_files import npy_bytes
 from dodgeshade.output_paths import check_output_folder
 from dodgeshade.runs.manifest import MANIFEST, Manifest
-from dodgeshade.runs.records import PARTIAL_DIR, clear_records, read_records
+from dodgeshade.runs.records import PARTIAL_DIR, clear_records, read_frame_lines, read_records
+from dodgeshade.runs.spec import RESUME_KEYS  # the manifest fields --resume must find unchanged
 
 LOCK_NAME = ".dodgeshade.lock"
-# Manifest fields that must match for --resume to continue a run (the rest describe the attempt).
-RESUME_KEYS = (
-    "config_sha256",
-    "seed",
-    "inputs_sha256",
-    "frames",
-    "size",
-    "samples",
-    "shading",
-    "format",
-    "png_level",
-    "depth",
-    "scene_data",
-)
 SUBFOLDERS = ("frames", "depth", "edges", "exact", PARTIAL_DIR)
+
+
+def no_run_to_resume(folder) -> UserError:
+    return UserError("holds no manifest.json, so there is no run to resume; render without --resume.", path=folder)
 
 
 def frame_name(index: int, image_format: str = "png") -> str:
@@ -65,9 +56,7 @@ def write_frame_file(out: str | Path, index: int, image_format: str, data: bytes
 def write_depth_file(out: str | Path, index: int, depth: np.ndarray) -> None:
     folder = Path(out) / "depth"
     folder.mkdir(exist_ok=True)
-    buffer = io.BytesIO()
-    np.save(buffer, depth)
-    write_bytes_atomic(folder / frame_name(index, "npy"), buffer.getvalue())
+    write_bytes_atomic(folder / frame_name(index, "npy"), npy_bytes(depth))
 
 
 _FRAME_FILE = re.compile(r"^frame_([0-9]{6,})\.(png|npy)$")
@@ -256,9 +245,7 @@ class OutputFolder:
         of the frames it finished (a record, and a frame file that decodes at the run's size)."""
         previous = Manifest.read(self.path)
         if previous is None:
-            raise UserError(
-                "holds no manifest.json, so there is no run to resume; render without --resume.", path=self.path
-            )
+            raise no_run_to_resume(self.path)
         different = [k for k in RESUME_KEYS if previous.get(k) != manifest.get(k)]
         if different or previous.kind != self.kind:
             k = different[0] if different else "kind"
@@ -271,13 +258,7 @@ class OutputFolder:
         done = read_records(self.path)
         metrics = self.path / "metrics.jsonl"
         if previous.get("complete") and metrics.is_file():
-            for line in metrics.read_text(encoding="utf-8", errors="replace").splitlines():
-                try:
-                    record = json.loads(line)
-                except ValueError:
-                    continue  # a damaged line: its frame is rendered again
-                if isinstance(record, dict) and isinstance(record.get("frame"), int):
-                    done[record["frame"]] = record
+            done.update(read_frame_lines(metrics))  # a damaged line: its frame is rendered again
         width, height = manifest["size"]
         wanted = set(manifest.frame_range)
         frames, image_format = self.path / "frames", self.image_format
@@ -310,16 +291,4 @@ class OutputFolder:
         return written
 
     def _cameras(self) -> dict[int, dict]:
-        try:
-            lines = (self.path / "cameras.jsonl").read_text().splitlines()
-        except (OSError, UnicodeDecodeError):
-            return {}
-        cameras = {}
-        for line in lines:
-            try:
-                camera = json.loads(line)
-            except ValueError:
-                continue  # a damaged line: that frame's camera is rendered again on the next resume
-            if isinstance(camera, dict) and isinstance(camera.get("frame"), int):
-                cameras[camera["frame"]] = camera
-        return cameras
+        return read_frame_lines(self.path / "cameras.jsonl")  # a damaged line: rendered again on the next resume

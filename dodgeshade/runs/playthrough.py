@@ -1,5 +1,6 @@
 """A playthrough: a game and the source of its keys, stepped together from tick 0 or from a
-checkpoint. Renders, shards and checkpoints all advance the game through this one path."""
+checkpoint. Renders, shards and checkpoints all advance the game through this one path, and
+every run starts from `load_run` (a config, and the script recorded against it)."""
 
 from __future__ import annotations
 
@@ -56,3 +57,18 @@ class Playthrough:
             raise ValueError("the checkpoint belongs to another run")
         self.game.state = checkpoint.state.copy()
         self.source.restore(checkpoint.source_state)
+
+
+def load_run(config, inputs=None, allow_mismatch: bool = False) -> tuple[SceneConfig, InputScript | None]:
+    """A run's config (a path, a bundled config's name, or a loaded SceneConfig) and, if named,
+    its input script (a path or a loaded InputScript), which must have been recorded against
+    that config (unless `allow_mismatch`): what every command that plays a run starts from."""
+    from dodgeshade.config import load_config
+    from dodgeshade.inputs.script import read_script
+    from dodgeshade.runs.verify import check_config_matches
+
+    config = config if isinstance(config, SceneConfig) else load_config(config)
+    script = inputs if isinstance(inputs, InputScript) or inputs is None else read_script(inputs)
+    if script is not None:
+        check_config_matches(script, config, allow_mismatch)
+    return config, script

@@ -55,6 +55,25 @@ class RecordLog:
         self.file.close()
 
 
+def read_frame_lines(path: str | Path) -> dict[int, dict]:
+    """The JSON objects of a file of lines (metrics.jsonl, cameras.jsonl, a shard's log) by their
+    "frame"; a damaged line (the one a killed writer did not finish) is left out, so its frame
+    counts as not done. A file that cannot be read holds none."""
+    try:
+        text = Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return {}
+    lines: dict[int, dict] = {}
+    for line in text.split("\n"):
+        try:
+            record = json.loads(line)
+        except ValueError:
+            continue
+        if isinstance(record, dict) and isinstance(record.get("frame"), int):
+            lines[record["frame"]] = record
+    return lines
+
+
 def read_records(out: str | Path) -> dict[int, dict]:
     """Every complete record left by the shards of this run (and of interrupted earlier runs)."""
     records: dict[int, dict] = {}
@@ -62,15 +81,8 @@ def read_records(out: str | Path) -> dict[int, dict]:
     if not folder.is_dir():
         return records
     for path in sorted(folder.glob("*.jsonl")):
-        if not RECORD_NAME.match(path.name) or not path.is_file():
-            continue
-        for line in path.read_text(encoding="utf-8", errors="replace").split("\n"):
-            try:
-                record = json.loads(line)
-            except ValueError:
-                continue  # the line a killed writer did not finish
-            if isinstance(record, dict) and isinstance(record.get("frame"), int):
-                records[record["frame"]] = record
+        if RECORD_NAME.match(path.name) and path.is_file():
+            records.update(read_frame_lines(path))
     return records
 
 

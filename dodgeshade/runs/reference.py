@@ -9,27 +9,19 @@ the float64 reference renderer.
 
 from __future__ import annotations
 
-import io
 import sys
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
-from dodgeshade.image_files import encode_png
+from dodgeshade.image_files import encode_png, npy_bytes
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.runs.manifest import Manifest, now, run_setup
-from dodgeshade.runs.options import FrameOptions
 from dodgeshade.runs.output import OutputFolder, frame_name
-
-
-@dataclass
-class ReferenceOptions(FrameOptions):
-    exact: bool = False  # also write the unquantised colours
-    shadows: str = "imitate"  # with [shadows] enabled: "imitate" GL's maps or trace "exact" rays
+from dodgeshade.runs.spec import RenderSpec, RunOptions
 
 
 def frame_range(config: SceneConfig, script: InputScript | None, text: str | None) -> range:
@@ -48,41 +40,25 @@ def described_frames(config: SceneConfig, script: InputScript | None, frames: ra
         yield index, builder.describe(play.state, index)
 
 
-def reference_run(
-    config: SceneConfig, options: ReferenceOptions, script: InputScript | None = None, progress=None
-) -> dict:
-    """Render the frames asked for with the reference renderer; returns the manifest.
-    `progress(total)` makes the run's dodgeshade.progress.Progress (none: silent)."""
+def reference_run(spec: RenderSpec, options: RunOptions, make_progress=None) -> dict:
+    """Render the frames of `spec` with the reference renderer into `options.out`; returns the
+    manifest. `make_progress(total)` makes the run's dodgeshade.progress.Progress (none: silent)."""
     from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.frame.scene import load_resources
     from dodgeshade.output_paths import check_apart
     from dodgeshade.reference.render import ReferenceRenderer
 
-    setup = run_setup(config, script, options.frames, options.size, options.samples)
-    samples = setup.samples
-    resources = load_resources(config)
-    renderer = ReferenceRenderer(
-        resources, samples, shadows=options.shadows
-    )  # refuses sample counts it does not emulate
-    builder = FrameBuilder(config, resources, setup.width, setup.height, options.shading)
+    config, script = spec.scene, spec.script
+    setup = run_setup(config, script, spec.frames, spec.size, spec.samples)
+    resources = spec.resources
+    renderer = ReferenceRenderer(resources, setup.samples, shadows=spec.shadows)  # refuses samples it does not emulate
+    builder = FrameBuilder(config, resources, setup.width, setup.height, spec.shading)
     check_apart({"CONFIG": config.path, "--inputs": script.path if script else None}, {}, {"--out": options.out})
-    manifest = Manifest.new(
-        "reference",
-        config,
-        script,
-        setup,
-        renderer="reference",
-        shading=options.shading,
-        exact=options.exact,
-        lighting=config["lighting"]["model"],
-        texture_filter=config.render.texture_filter,
-        shadows=options.shadows if config.shadows.enabled else None,
-        seconds_per_frame=None,
-    )
+    resolved = spec.but(size=(setup.width, setup.height), samples=setup.samples)
+    manifest = Manifest.new("reference", resolved, setup, renderer="reference", seconds_per_frame=None)
     folder = OutputFolder(options.out, "reference")
     with folder:
         try:
-            return _render_locked(config, script, options, folder, manifest, renderer, builder, progress)
+            return _render_locked(spec, options, folder, manifest, renderer, builder, make_progress)
         except OSError as exc:
             raise UserError(
                 f"cannot write the run's files ({exc.strerror or exc}); the run is not complete and its "
@@ -91,16 +67,24 @@ def reference_run(
             ) from None
 
 
-def _render_locked(config, script, options, folder, manifest, renderer, builder, progress) -> dict:
+def _render_locked(spec, options, folder, manifest, renderer, builder, make_progress) -> dict:
     out, frames = folder.path, manifest.frame_range
     folder.start_new(manifest, options.force)
-    for sub in ("frames", "edges") + (("exact",) if options.exact else ()):
+    for sub in ("frames", "edges") + (("exact",) if spec.exact else ()):
         (out / sub).mkdir(exist_ok=True)
     manifest.write(out)
     began = time.perf_counter()
-    bar = progress(len(frames)) if progress else None
+    bar = make_progress(len(frames)) if make_progress else None
     try:
-        _render_frames(config, script, frames, builder, renderer, options, out, manifest, bar)
+        for done, (index, frame) in enumerate(described_frames(spec.scene, spec.script, frames, builder), start=1):
+            image = renderer.render(frame)
+            write_bytes_atomic(out / "frames" / frame_name(index), encode_png(image.color))
+            write_bytes_atomic(out / "edges" / frame_name(index), encode_png(image.edges.astype(np.uint8) * 255))
+            if spec.exact:
+                write_bytes_atomic(out / "exact" / frame_name(index, "npy"), npy_bytes(image.exact.astype(np.float32)))
+            manifest["frames_written"] = done
+            if bar is not None:
+                bar.update(done)
     finally:
         if bar is not None:
             bar.close(failed=sys.exc_info()[0] is not None)
@@ -109,17 +93,3 @@ def _render_locked(config, script, options, folder, manifest, renderer, builder,
     )
     manifest.write(out)
     return manifest
-
-
-def _render_frames(config, script, frames, builder, renderer, options, out, manifest, bar) -> None:
-    for done, (index, frame) in enumerate(described_frames(config, script, frames, builder), start=1):
-        image = renderer.render(frame)
-        write_bytes_atomic(out / "frames" / frame_name(index), encode_png(image.color))
-        write_bytes_atomic(out / "edges" / frame_name(index), encode_png(image.edges.astype(np.uint8) * 255))
-        if options.exact:
-            buffer = io.BytesIO()
-            np.save(buffer, image.exact.astype(np.float32))
-            write_bytes_atomic(out / "exact" / frame_name(index, "npy"), buffer.getvalue())
-        manifest["frames_written"] = done
-        if bar is not None:
-            bar.update(done)

@@ -1,122 +1,48 @@
-"""`dodgeshade render`: the coordinator. It checks the job, prepares the output folder (new,
+"""`dodgeshade render`: the coordinator. It checks the run, prepares the output folder (new,
 replaced, or resumed), splits the frames still to do into contiguous shards, runs them (here,
 on local worker processes or on a Dask cluster), checks each shard's state hash at its first
 frame against the serial simulation, merges the metrics in frame order and writes the
 manifest. A run killed at any point leaves only complete frames and a manifest that says
-`"complete": false`; `--resume` renders only what is missing."""
+`"complete": false`; `--resume` renders only what is missing.
+
+A serial run loads its config, script and assets once and simulates once: its one shard runs
+in this process on the spec's loaded objects and simulates on to the run's last tick."""
 
 from __future__ import annotations
 
 import os
-import statistics
 import sys
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
-from dodgeshade.inputs.script import InputScript
 from dodgeshade.render.framebuffer import check_size
 from dodgeshade.render.platform import select_platform
-from dodgeshade.runs.manifest import now
-from dodgeshade.runs.options import FrameOptions
-from dodgeshade.runs.shard import RenderJob, file_sha256
+from dodgeshade.runs.manifest import MANIFEST, Manifest, RunSetup, now, run_setup
+from dodgeshade.runs.output import OutputFolder, no_run_to_resume
+from dodgeshade.runs.records import read_records
+from dodgeshade.runs.shard import RenderJob, ShardResult
+from dodgeshade.runs.spec import RenderSpec, RunOptions
+from dodgeshade.runs.summary import RenderSummary
 from dodgeshade.runs.workers import DaskExecutor, Executor, LocalWorkers, SerialExecutor, split
 from dodgeshade.sim.state import state_hash
 from dodgeshade.versions import package_versions
+
+MakeProgress = Callable[[int, int], object]  # (total, initial) -> a dodgeshade.progress.Progress
 
 
 class Interrupted(UserError):
     exit_code = 130  # as for SIGINT
 
 
-@dataclass
-class RenderOptions(FrameOptions):
-    platform: str = "auto"
-    depth: bool = False
-    force: bool = False
-    preview: bool = False  # contact sheet and MP4
-    preview_gif: bool = False
-    scene_data: bool = False  # cameras.jsonl: camera, lights, actors per frame
-    png_level: int = 1
-    image_format: str = "png"
-    resume: bool = False
-    workers: int = 1
-    scheduler: str | None = None
-    scheduler_timeout: float = 10.0
-    collect: bool = False
-    checkpoints: str | None = None
-    gl_threads: int | None = None
-
-
-@dataclass
-class RenderSummary:
-    out: str
-    frames: int  # frames in the run's range
-    rendered: int  # frames rendered by this command (fewer when resuming)
-    platform: str
-    size: tuple[int, int]
-    seconds: float
-    render_ms_median: float
-    encode_ms_median: float
-    programs: int
-    final_state_hash: str  # after the run's last tick, as simulate and verify print it
-    last_frame_state_hash: str  # at the last rendered frame's tick
-    metrics: list[dict] = field(default_factory=list, repr=False)
-    finish_seconds: float = 0.0  # metrics merge, preview, manifest: after the last frame
-    already_complete: bool = False  # --resume of a finished run: nothing was done
-    manifest: dict = field(default_factory=dict, repr=False)
-    written: list[str] = field(default_factory=list)  # files besides the frames, e.g. preview.mp4
-
-    @property
-    def fps(self) -> float:
-        return self.rendered / self.seconds if self.seconds > 0 else float("inf")
-
-    def as_dict(self) -> dict:
-        """The summary as JSON: the manifest's names where they mean the same."""
-        m = self.manifest
-        keys = (
-            "config",
-            "config_sha256",
-            "seed",
-            "inputs",
-            "source",
-            "frames",
-            "size",
-            "samples",
-            "shading",
-            "format",
-            "platform",
-            "complete",
-            "frames_written",
-            "final_state_hash",
-            "started",
-            "ended",
-            "workers",
-        )
-        return {
-            "out": self.out,
-            **{k: m.get(k) for k in keys},
-            "rendered": self.rendered,
-            "already_complete": self.already_complete,
-            "seconds": round(self.seconds, 3),
-            "finish_seconds": round(self.finish_seconds, 3),
-            "frames_per_s": round(self.fps, 2) if self.rendered else None,
-            "render_ms_median": self.render_ms_median if self.rendered else None,
-            "encode_ms_median": self.encode_ms_median if self.rendered else None,
-            "programs": m.get("programs"),
-            "written": self.written,
-        }
-
-
-def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256, ticks: list[int]) -> dict[int, str]:
+def serial_hashes(spec: RenderSpec, ticks: list[int]) -> dict[int, str]:
     """The state hash at each of `ticks`, from one serial simulation from tick 0."""
     from dodgeshade.runs.playthrough import Playthrough
 
-    play = Playthrough(config, script, inputs_sha256=inputs_sha256)
+    play = Playthrough(spec.scene, spec.script)
     out = {}
     for tick in sorted(set(ticks)):
         play.advance_to(tick)
@@ -124,7 +50,7 @@ def serial_hashes(config: SceneConfig, script: InputScript | None, inputs_sha256
     return out
 
 
-def executor_for(options: RenderOptions) -> Executor:
+def executor_for(options: RunOptions) -> Executor:
     """Where the options say shards run: a Dask cluster, local worker processes, or here."""
     if options.scheduler:
         return DaskExecutor(options.scheduler, options.collect, options.scheduler_timeout)
@@ -135,40 +61,40 @@ def executor_for(options: RenderOptions) -> Executor:
 
 @dataclass
 class RunPlan:
-    """A checked render job: which frames, with what, for whom."""
+    """A checked render: what (the spec, resolved), where and how, for which frames."""
 
-    frames: range
     job: RenderJob
-    manifest: dict
-    tick_rate: int
-    ticks_per_frame: int
-    ticks: int  # the run's length: the final state is the one after this many ticks
+    options: RunOptions
+    setup: RunSetup
+    manifest: Manifest
+
+    @property
+    def spec(self) -> RenderSpec:
+        return self.job.spec
+
+    @property
+    def frames(self) -> range:
+        return self.setup.frames
 
 
-def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | None) -> RunPlan:
-    """Every check that needs no output: frame range, size, assets, inputs."""
-    from dodgeshade.frame.scene import load_resources
+def plan_run(spec: RenderSpec, options: RunOptions) -> RunPlan:
+    """Every check that needs no output: frame range, size, assets, inputs, folders."""
     from dodgeshade.output_paths import check_apart
-    from dodgeshade.runs.manifest import Manifest, run_setup
-    from dodgeshade.runs.output import OutputFolder
 
-    chosen = select_platform(options.platform)  # before anything imports OpenGL
-    game_values = config["game"]
-    setup = run_setup(config, script, options.frames, options.size, options.samples)
-    frames, width, height, samples, tpf = setup.frames, setup.width, setup.height, setup.samples, setup.ticks_per_frame
-    ticks = setup.ticks
-    check_size(width, height, samples)
-    if options.collect and not options.scheduler:
-        raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
-    inputs = {"CONFIG": config.path, "--inputs": script.path if script else None, "--checkpoints": options.checkpoints}
-    check_apart(inputs, {}, {"--out": options.out})
+    chosen = select_platform(spec.platform)  # before anything imports OpenGL
+    setup = run_setup(spec.scene, spec.script, spec.frames, spec.size, spec.samples)
+    check_size(setup.width, setup.height, setup.samples)
+    script = spec.script.path if spec.script else None
+    check_apart(
+        {"CONFIG": spec.scene.path, "--inputs": script, "--checkpoints": options.checkpoints},
+        {},
+        {"--out": options.out},
+    )
     OutputFolder(options.out).check()
-    if options.resume and not (Path(options.out) / "manifest.json").is_file():
-        raise UserError(
-            "holds no manifest.json, so there is no run to resume; render without --resume.", path=options.out
-        )
-    load_resources(config)  # every asset is checked here, before any output is touched
-    if options.preview:
+    if options.resume and not (Path(options.out) / MANIFEST).is_file():
+        raise no_run_to_resume(options.out)
+    spec.resources  # noqa: B018 (every asset is checked here, before any output is touched)
+    if spec.preview:
         from dodgeshade.runs.preview import mp4_missing
 
         if why := mp4_missing():
@@ -176,46 +102,17 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
     gl_threads = options.gl_threads
     if gl_threads is None and options.workers > 1 and not options.scheduler:
         gl_threads = max(1, (os.cpu_count() or 1) // options.workers)  # local workers share this machine's cores
-    inputs_sha = file_sha256(script.path) if script else None
+    resolved = spec.but(size=(setup.width, setup.height), samples=setup.samples, platform=chosen)
     job = RenderJob(
+        resolved,
         out=str(Path(options.out).resolve()),
-        config_path=str(Path(config.path).resolve()),
-        config_sha256=config.sha256,
-        inputs_path=str(Path(script.path).resolve()) if script else None,
-        inputs_sha256=inputs_sha,
-        width=width,
-        height=height,
-        samples=samples,
-        shading=options.shading,
-        platform=chosen,
-        image_format=options.image_format,
-        png_level=options.png_level,
-        depth=options.depth,
-        config_overrides=config.overrides,
-        scene_data=options.scene_data,
         checkpoints=str(Path(options.checkpoints).resolve()) if options.checkpoints else None,
         gl_threads=gl_threads,
     )
     manifest = Manifest.new(
         "render",
-        config,
-        script,
+        resolved,
         setup,
-        config_file_sha256=config.file_sha256,
-        inputs_sha256=inputs_sha,
-        source="script" if script else "autopilot",
-        ticks_per_frame=tpf,
-        ticks=ticks,
-        shading=options.shading,
-        texture_filter=config.render.texture_filter,
-        lighting=config["lighting"]["model"],
-        format=options.image_format,
-        png_level=options.png_level,
-        depth=options.depth,
-        scene_data=options.scene_data,
-        preview=options.preview,
-        preview_gif=options.preview_gif,
-        platform=chosen,
         gl=None,
         programs=None,
         packages=package_versions(),
@@ -227,114 +124,132 @@ def plan_run(config: SceneConfig, options: RenderOptions, script: InputScript | 
             "scheduler": options.scheduler,
         },
     )
-    return RunPlan(frames, job, manifest, game_values["tick_rate"], tpf, ticks)
+    return RunPlan(job, options, setup, manifest)
 
 
-def render_run(
-    config: SceneConfig, options: RenderOptions, script: InputScript | None = None, progress=None
-) -> RenderSummary:
-    """`progress(total, initial)` makes the run's dodgeshade.progress.Progress (none: silent)."""
-    plan = plan_run(config, options, script)
+def render_run(spec: RenderSpec, options: RunOptions, make_progress: MakeProgress | None = None) -> RenderSummary:
+    """Render `spec` into `options.out`. `make_progress(total, initial)` makes the run's
+    dodgeshade.progress.Progress (none: silent)."""
+    plan = plan_run(spec, options)
     executor = executor_for(options)  # a scheduler that does not answer fails before any output is touched
     try:
-        return execute_run(plan, config, script, options, executor, progress)
+        return execute_run(plan, executor, make_progress)
     finally:
         executor.close()
 
 
-def execute_run(
-    plan: RunPlan,
-    config,
-    script,
-    options: RenderOptions,
-    executor: Executor,
-    progress: Callable[[int, int], object] | None = None,
-) -> RenderSummary:
-    """Render `plan` on `executor`, holding the output folder's lock throughout. `progress(total,
-    initial)` makes the bar that counts the frames of the run's range (dodgeshade.progress)."""
-    from dodgeshade.runs.output import OutputFolder
+def execute_run(plan: RunPlan, executor: Executor, make_progress: MakeProgress | None = None) -> RenderSummary:
+    """Render `plan` on `executor`, holding the output folder's lock throughout."""
+    with OutputFolder(plan.options.out, "render", plan.spec.format) as out:  # no other run writes it meanwhile
+        done = _prepare(plan, out)
+        finished = _finished_run(plan, out, done)
+        if finished is not None:
+            return finished
+        todo = [f for f in plan.frames if f not in done]
+        began = time.perf_counter()
+        results = _render(plan, executor, out, todo, done, make_progress) if todo else []
+        seconds = time.perf_counter() - began
+        final_hash = _final_hash(plan, results, executor.in_process)
+        records = {**done, **read_records(plan.job.out)}
+        ordered = _in_order(plan, records)
+        written = _finish(plan, out, ordered, results, final_hash)
+        return RenderSummary.of(
+            out=out.path,
+            spec=plan.spec,
+            frames=plan.frames,
+            ordered=ordered,
+            fresh=[records[f] for f in todo],
+            results=results,
+            final_hash=final_hash,
+            seconds=seconds,
+            finish_seconds=time.perf_counter() - began - seconds,
+            manifest=plan.manifest,
+            written=written,
+        )
 
-    out = OutputFolder(options.out, "render", options.image_format)
-    out.open()  # the folder's lock: no other run writes it until this one ends
-    try:
-        return _execute_locked(plan, config, script, options, executor, out, progress)
-    finally:
-        out.close()
+
+def _prepare(plan: RunPlan, out: OutputFolder) -> dict[int, dict]:
+    """The folder made ready (new, replaced, or resumed) with the run's manifest in it; returns
+    the records of the frames an earlier attempt finished."""
+    with _writing(plan.options.out):
+        if plan.options.resume:
+            return out.resume(plan.manifest)
+        out.start_new(plan.manifest, plan.options.force)
+        out.write_manifest(plan.manifest)
+        return {}
 
 
-def _execute_locked(
-    plan: RunPlan, config, script, options: RenderOptions, executor: Executor, out, progress
-) -> RenderSummary:
-    from dodgeshade.runs.records import RecordLog, read_records
-
-    frames, job, manifest = plan.frames, plan.job, plan.manifest
-    if options.resume:
-        with _writing(options.out):
-            done = out.resume(manifest)
-        finished = _finished_run(out, frames, done)
-        if finished is not None:  # nothing to do, so nothing is written
-            previous = finished_manifest(out)
-            return _summary(
-                out,
-                job,
-                frames,
-                finished,
-                [],
-                [],
-                previous.get("final_state_hash"),
-                0.0,
+def _finished_run(plan: RunPlan, out: OutputFolder, done: dict[int, dict]) -> RenderSummary | None:
+    """The summary of a run that --resume finds complete (every frame, merged metrics): nothing
+    is rendered or written. None: there is work to do (the manifest is rewritten for it)."""
+    if plan.options.resume:
+        previous = Manifest.read(out.path) or {}
+        frames = plan.frames
+        if previous.get("complete") and all(f in done for f in frames) and (out.path / "metrics.jsonl").is_file():
+            ordered = [done[f] for f in frames]
+            return RenderSummary.of(
+                out=out.path,
+                spec=plan.spec,
+                frames=frames,
+                ordered=ordered,
+                final_hash=previous.get("final_state_hash"),
                 manifest=previous,
                 already_complete=True,
             )
-    with _writing(options.out):
-        if not options.resume:
-            done = out.start_new(manifest, options.force) or {}
-        out.write_manifest(manifest)
-    todo = [f for f in frames if f not in done]
-    began = time.perf_counter()
-    results = []
-    if todo:
-        bar = progress(len(frames), len(done)) if progress else None
-        shards = split(todo, 1 if executor.name == "serial" else max(options.workers, 1))
+        with _writing(plan.options.out):
+            out.write_manifest(plan.manifest)
+    return None
 
-        def remaining(shard_frames):
-            finished = read_records(job.out)
-            return [f for f in shard_frames if f not in finished]
 
-        try:
-            counted = (lambda n: bar.update(len(done) + n)) if bar is not None else None
-            results = executor.run(job, shards, remaining, counted)
-            if bar is not None:
-                bar.update(len(frames))
-        except KeyboardInterrupt:
-            have = len(set(done) | set(read_records(job.out)))
-            manifest.update(ended=now(), frames_written=have, interrupted=True)
-            out.write_manifest(manifest)
-            raise Interrupted(
-                f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to "
-                f"render the rest.",
-                path=options.out,
-            ) from None
-        finally:
-            if bar is not None:
-                bar.close(failed=sys.exc_info()[0] is not None)
-        if options.collect:
-            _write_collected(out, job, results, RecordLog)
-    elapsed = time.perf_counter() - began
-    final_hash = _check_shard_hashes(config, script, job.inputs_sha256, plan.ticks_per_frame, results, plan.ticks)
-    records = {**done, **read_records(job.out)}
-    missing = [f for f in frames if f not in records]
+def _render(plan: RunPlan, executor: Executor, out, todo: list[int], done: dict, make_progress) -> list[ShardResult]:
+    """The frames still to do, in shards on `executor`; Ctrl-C leaves a manifest that says how far it got."""
+    job, frames = plan.job, plan.frames
+    bar = make_progress(len(frames), len(done)) if make_progress else None
+    shards = split(todo, 1 if executor.name == "serial" else max(plan.options.workers, 1))
+
+    def remaining(shard_frames):
+        finished = read_records(job.out)
+        return [f for f in shard_frames if f not in finished]
+
+    try:
+        counted = (lambda n: bar.update(len(done) + n)) if bar is not None else None
+        results = executor.run(job, shards, remaining, counted, final_tick=plan.setup.ticks)
+        if bar is not None:
+            bar.update(len(frames))
+    except KeyboardInterrupt:
+        have = len(set(done) | set(read_records(job.out)))
+        plan.manifest.update(ended=now(), frames_written=have, interrupted=True)
+        out.write_manifest(plan.manifest)
+        raise Interrupted(
+            f"interrupted with {have} of {len(frames)} frames done; run the same command with --resume to "
+            f"render the rest.",
+            path=plan.options.out,
+        ) from None
+    finally:
+        if bar is not None:
+            bar.close(failed=sys.exc_info()[0] is not None)
+    if plan.options.collect:
+        _write_collected(out, job, results)
+    return results
+
+
+def _in_order(plan: RunPlan, records: dict[int, dict]) -> list[dict]:
+    missing = [f for f in plan.frames if f not in records]
     if missing:
         raise UserError(
             f"{len(missing)} frames (the first {missing[0]}) were not rendered; run the same command with --resume.",
-            path=options.out,
+            path=plan.options.out,
         )
-    ordered = [records[f] for f in frames]
-    written = []
-    with _writing(options.out):
-        written += out.finish(ordered, scene_data=options.scene_data)
-        if options.preview or options.preview_gif:
-            written += _write_preview(out, frames, plan.tick_rate / plan.ticks_per_frame, options)
+    return [records[f] for f in plan.frames]
+
+
+def _finish(plan: RunPlan, out: OutputFolder, ordered: list[dict], results: list[ShardResult], final_hash) -> list:
+    """The merged metrics, the previews and the complete manifest; returns the files written."""
+    manifest = plan.manifest
+    with _writing(plan.options.out):
+        written = out.finish(ordered, scene_data=plan.spec.scene_data)
+        if plan.spec.preview or plan.spec.preview_gif:
+            written += _write_preview(out, plan)
         if results:
             manifest["gl"] = results[0].gl
             manifest["programs"] = results[0].methods
@@ -345,60 +260,10 @@ def _execute_locked(
             final_state_hash=final_hash,
             last_frame_state_hash=ordered[-1]["state_hash"],
         )
-        if options.resume:
+        if plan.options.resume:
             manifest["resumed"] = True
         out.write_manifest(manifest)
-    finish = time.perf_counter() - began - elapsed
-    fresh = [records[f] for f in todo]
-    return _summary(out, job, frames, ordered, fresh, results, final_hash, elapsed, finish, manifest, written=written)
-
-
-def _summary(
-    out,
-    job,
-    frames,
-    ordered,
-    fresh,
-    results,
-    final_hash,
-    seconds,
-    finish=0.0,
-    manifest=None,
-    already_complete=False,
-    written=(),
-) -> RenderSummary:
-    return RenderSummary(
-        out=str(out.path),
-        frames=len(frames),
-        rendered=len(fresh),
-        platform=job.platform,
-        size=(job.width, job.height),
-        seconds=seconds,
-        render_ms_median=statistics.median(r["render_ms"] for r in fresh) if fresh else 0.0,
-        encode_ms_median=statistics.median(r["encode_ms"] for r in fresh) if fresh else 0.0,
-        programs=results[0].programs if results else 0,
-        final_state_hash=final_hash,
-        last_frame_state_hash=ordered[-1]["state_hash"],
-        metrics=ordered,
-        finish_seconds=finish,
-        already_complete=already_complete,
-        manifest=manifest or {},
-        written=list(written),
-    )
-
-
-def _finished_run(out, frames: range, done: dict[int, dict]) -> list[dict] | None:
-    """The records of a run that --resume finds complete (every frame, merged metrics), else None."""
-    previous = finished_manifest(out)
-    if previous.get("complete") and all(f in done for f in frames) and (out.path / "metrics.jsonl").is_file():
-        return [done[f] for f in frames]
-    return None
-
-
-def finished_manifest(out) -> dict:
-    from dodgeshade.runs.manifest import Manifest
-
-    return Manifest.read(out.path) or {}
+    return written
 
 
 @contextmanager
@@ -414,14 +279,25 @@ def _writing(out: str):
         ) from None
 
 
-def _check_shard_hashes(config, script, inputs_sha, tpf, results, final_tick: int | None = None) -> str | None:
+def _final_hash(plan: RunPlan, results: list[ShardResult], in_process: bool) -> str | None:
+    """The state hash after the run's last tick, every shard's first state checked on the way
+    against the serial simulation. That simulation runs only for what no shard simulated in
+    this process from tick 0 (a serial run's one shard is it, and reports the final hash)."""
+    trusted = in_process and all(r.from_start for r in results)
+    checked = [] if trusted else [r for r in results if r.frames and r.first_state_hash]
+    reported = next((r.final_state_hash for r in results if r.final_state_hash is not None), None) if trusted else None
+    return check_shard_hashes(plan.spec, checked, None if reported else plan.setup.ticks) or reported
+
+
+def check_shard_hashes(spec: RenderSpec, results: list[ShardResult], final_tick: int | None = None) -> str | None:
     """Every shard's state at its first frame must be the serial simulation's. Returns the state
     hash after `final_tick` (the run's last), from the same serial simulation."""
-    starts = [(r.frames[0], r.first_state_hash) for r in results if r.frames and r.first_state_hash]
+    tpf = spec.scene["game"]["ticks_per_frame"]
+    starts = [(r.frames[0], r.first_state_hash) for r in results]
     ticks = [frame * tpf for frame, _ in starts] + ([final_tick] if final_tick is not None else [])
     if not ticks:
         return None
-    expected = serial_hashes(config, script, inputs_sha, ticks)
+    expected = serial_hashes(spec, ticks)
     for frame, found in starts:
         if expected[frame * tpf] != found:
             raise UserError(
@@ -432,25 +308,28 @@ def _check_shard_hashes(config, script, inputs_sha, tpf, results, final_tick: in
     return expected.get(final_tick)
 
 
-def _write_collected(out, job, results, record_log) -> None:
+def _write_collected(out: OutputFolder, job: RenderJob, results: list[ShardResult]) -> None:
     from dodgeshade.runs.output import write_frame_file
+    from dodgeshade.runs.records import RecordLog
 
-    log = record_log(out.path)
+    log = RecordLog(out.path)
     try:
         for result in results:
             for record in result.records:
-                write_frame_file(out.path, record["frame"], job.image_format, result.files[record["frame"]])
+                write_frame_file(out.path, record["frame"], job.spec.format, result.files[record["frame"]])
                 log.append(record)
     finally:
         log.close()
 
 
-def _write_preview(out, frames, fps: float, options: RenderOptions) -> list[str]:
+def _write_preview(out: OutputFolder, plan: RunPlan) -> list[str]:
     """The contact sheet and MP4 (--preview) and the GIF (--preview-gif); returns their names."""
     from dodgeshade.atomic import write_bytes_atomic
     from dodgeshade.runs.output import frame_name
     from dodgeshade.runs.preview import PreviewCollector, read_frame, write_mp4
 
+    frames, spec = plan.frames, plan.spec
+    fps = plan.spec.scene["game"]["tick_rate"] / plan.setup.ticks_per_frame
     preview = PreviewCollector(frames, fps)
 
     def images(every_frame: bool):
@@ -462,7 +341,7 @@ def _write_preview(out, frames, fps: float, options: RenderOptions) -> list[str]
                 yield rgb
 
     written = []
-    if options.preview:
+    if spec.preview:
         write_mp4(out.path / "preview.mp4", images(True), fps)
         written.append("preview.mp4")
     else:
@@ -470,7 +349,7 @@ def _write_preview(out, frames, fps: float, options: RenderOptions) -> list[str]
             pass
     write_bytes_atomic(out.path / "contact_sheet.png", preview.contact_sheet())
     written.append("contact_sheet.png")
-    if options.preview_gif:
+    if spec.preview_gif:
         write_bytes_atomic(out.path / "preview.gif", preview.gif())
         written.append("preview.gif")
     return written

@@ -1,51 +1,41 @@
 """Rendering some frames of a run, in whatever process: the serial render, a local worker
-process or a Dask worker. A shard reloads the config and the input script itself (and checks
-that they are the ones the run was started with), re-simulates from tick 0 or from the latest
-checkpoint before its first frame, creates its own GL context, and renders its frames."""
+process or a Dask worker. A shard takes its job's config and input script as the spec holds
+them (loaded in this process, or read again and checked against their sha256s in a worker),
+simulates from tick 0 or from the latest checkpoint before its first frame, creates its own
+GL context, and renders its frames. Asked to, it simulates on to the run's last tick and
+reports the state hash there, so that a serial run simulates once."""
 
 from __future__ import annotations
 
-import hashlib
 import os
+import time
+from contextlib import ExitStack
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from dodgeshade.errors import UserError
+from dodgeshade.frame.builder import needs_flat
+from dodgeshade.runs.frame_writer import FrameWriter
+from dodgeshade.runs.output import write_depth_file, write_frame_file
+from dodgeshade.runs.playthrough import Playthrough
+from dodgeshade.runs.records import RecordLog, frame_record
+from dodgeshade.runs.spec import RenderSpec
+from dodgeshade.sim.checkpoint import latest_checkpoint
+from dodgeshade.sim.state import state_hash
 
 
 @dataclass(frozen=True)
 class RenderJob:
-    """Everything a worker needs to render frames of one run (picklable, paths not objects)."""
+    """Everything a worker needs to render frames of one run (picklable): the spec, resolved
+    (its size, samples and platform chosen), and the paths it writes and reads."""
 
-    out: str
-    config_path: str
-    config_sha256: str
-    inputs_path: str | None
-    inputs_sha256: str | None
-    width: int
-    height: int
-    samples: int
-    shading: str
-    platform: str
-    image_format: str
-    png_level: int
-    depth: bool
-    config_overrides: dict | None = None
-    checkpoints: str | None = None
+    spec: RenderSpec
+    out: str  # the output folder, absolute
+    checkpoints: str | None = None  # a folder of checkpoints to start shards from
     gl_threads: int | None = None  # LP_NUM_THREADS for llvmpipe in worker processes
-    scene_data: bool = False  # each record also carries the frame's "scene" (dodgeshade/frame/scene_data.py)
-    # The files' bytes, for workers that cannot read the paths (another machine); None: read the paths.
-    config_bytes: bytes | None = field(default=None, repr=False)
-    inputs_bytes: bytes | None = field(default=None, repr=False)
 
-
-def with_input_bytes(job: RenderJob) -> RenderJob:
-    """`job` carrying its config's and input script's bytes, so a worker needs neither file."""
-    from dataclasses import replace
-
-    config = Path(job.config_path).read_bytes()
-    inputs = Path(job.inputs_path).read_bytes() if job.inputs_path is not None else None
-    return replace(job, config_bytes=config, inputs_bytes=inputs)
+    def for_remote(self) -> RenderJob:
+        """The job carrying its config's and input script's bytes, for a worker on another machine."""
+        return RenderJob(self.spec.with_bytes(), self.out, self.checkpoints, self.gl_threads)
 
 
 @dataclass
@@ -57,37 +47,8 @@ class ShardResult:
     programs: int  # GL programs compiled (constant after the first frame)
     methods: list[str] = field(default_factory=list)  # the shading methods they are
     files: dict[int, bytes] = field(default_factory=dict)  # with collect: the frame files, for the client to write
-
-
-def file_sha256(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-def load_job_inputs(job: RenderJob):
-    """The config and input script of `job`, refusing files that changed since the run began."""
-    from dodgeshade.config import load_config, parse_config
-    from dodgeshade.inputs.script import parse_script, read_script
-
-    if job.config_bytes is not None:
-        config = parse_config(job.config_bytes, job.config_path, job.config_overrides)
-    else:
-        config = load_config(job.config_path, overrides=job.config_overrides)
-    if config.sha256 != job.config_sha256:
-        raise UserError(
-            f"changed since the run started (config sha256 {config.sha256}, the run's {job.config_sha256}); "
-            "a shard must render the same scene.",
-            path=job.config_path,
-        )
-    script = None
-    if job.inputs_path is not None and job.inputs_bytes is not None:
-        if hashlib.sha256(job.inputs_bytes).hexdigest() != job.inputs_sha256:
-            raise UserError("changed since the run started; a shard must replay the same inputs.", path=job.inputs_path)
-        script = parse_script(job.inputs_bytes.decode("utf-8"), job.inputs_path)
-    elif job.inputs_path is not None:
-        if file_sha256(job.inputs_path) != job.inputs_sha256:
-            raise UserError("changed since the run started; a shard must replay the same inputs.", path=job.inputs_path)
-        script = read_script(job.inputs_path)
-    return config, script
+    from_start: bool = False  # simulated from tick 0 in the coordinator's own process (no checkpoint)
+    final_state_hash: str | None = None  # asked for: the state hash after the run's last tick
 
 
 def output_error(job: RenderJob, exc: OSError) -> UserError:
@@ -98,97 +59,110 @@ def output_error(job: RenderJob, exc: OSError) -> UserError:
     )
 
 
-def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progress=None) -> ShardResult:
+class ShardOutput:
+    """Where a shard's frames go: files written into the job's folder, each record logged once
+    its frame is in place; or (`collect`) the files kept in the result for the client."""
+
+    def __init__(self, job: RenderJob, result: ShardResult, collect: bool, frames_done=None):
+        self.job, self.result, self.collect, self.frames_done = job, result, collect, frames_done
+        self.log = None if collect else RecordLog(job.out)
+
+    def write(self, index: int, data: bytes) -> None:
+        if self.collect:
+            self.result.files[index] = data
+            return
+        try:
+            write_frame_file(self.job.out, index, self.job.spec.format, data)
+        except OSError as exc:  # a full disk, a folder gone: no retry can help
+            raise output_error(self.job, exc) from None
+
+    def done(self, record: dict, encode_ms: float) -> None:
+        record["encode_ms"] = round(encode_ms, 3)
+        self.result.records.append(record)
+        if self.log is not None:
+            try:
+                self.log.append(record)
+            except OSError as exc:
+                raise output_error(self.job, exc) from None
+        if self.frames_done:
+            self.frames_done(len(self.result.records))
+
+    def close(self) -> None:
+        if self.log is not None:
+            self.log.close()
+
+
+def _playthrough(job: RenderJob, frames: list[int]) -> tuple[Playthrough, bool]:
+    """The run's playthrough, restored from the latest checkpoint before the first frame when
+    the job names a folder of them; and whether it starts at tick 0."""
+    spec = job.spec
+    config = spec.scene
+    play = Playthrough(config, spec.script, inputs_sha256=spec.inputs.sha256 if spec.inputs else None)
+    if job.checkpoints and frames:
+        tick = frames[0] * config["game"]["ticks_per_frame"]
+        found = latest_checkpoint(job.checkpoints, tick, config.sha256, play.game.seed, play.inputs_sha256)
+        if found is not None:
+            play.restore(found)
+            return play, False
+    return play, True
+
+
+def render_shard(
+    job: RenderJob, frames: list[int], collect: bool = False, frames_done=None, final_tick: int | None = None
+) -> ShardResult:
     """Render `frames` (ascending) of `job`. Frame files are written into job.out (or, with
-    `collect`, returned); each record is logged once its frame file is in place."""
+    `collect`, returned); each record is logged once its frame file is in place. With
+    `final_tick`, the simulation goes on to that tick and its state hash is reported."""
     if job.gl_threads:
         os.environ["LP_NUM_THREADS"] = str(job.gl_threads)
     from dodgeshade.render.platform import select_platform
 
-    select_platform(job.platform)
-    import time
+    spec = job.spec
+    select_platform(spec.platform)
+    from dodgeshade.frame.scene_data import SceneRecorder
+    from dodgeshade.render.pipeline import open_pipeline
 
-    from dodgeshade.frame.builder import FrameBuilder, needs_flat
-    from dodgeshade.frame.scene import instance_capacities, load_resources
-    from dodgeshade.render.gl_renderer import GLRenderer
-    from dodgeshade.runs.frame_writer import FrameWriter
-    from dodgeshade.runs.output import write_depth_file, write_frame_file
-    from dodgeshade.runs.playthrough import Playthrough
-    from dodgeshade.runs.records import RecordLog, frame_record
-    from dodgeshade.sim.checkpoint import latest_checkpoint
-    from dodgeshade.sim.state import state_hash
-
-    config, script = load_job_inputs(job)
-    tpf = config["game"]["ticks_per_frame"]
-    resources = load_resources(config)
-    builder = FrameBuilder(config, resources, job.width, job.height, job.shading)
-    methods = builder.methods(needs_flat(script))
-    scene = None
-    if job.scene_data:
-        from dodgeshade.frame.scene_data import SceneRecorder
-
-        scene = SceneRecorder(builder)
-    renderer = GLRenderer(
-        resources,
-        job.width,
-        job.height,
-        samples=job.samples,
-        platform=job.platform,
-        methods=methods,
-        capacities=instance_capacities(config, resources),
+    tpf = spec.scene["game"]["ticks_per_frame"]
+    pipeline = open_pipeline(
+        spec.scene,
+        spec.size,
+        platform=spec.platform,
+        samples=spec.samples,
+        shading=spec.shading,
+        flat_possible=needs_flat(spec.script),
+        resources=spec.resources,
     )
-    play = Playthrough(config, script, inputs_sha256=job.inputs_sha256)
-    if job.checkpoints and frames:
-        found = latest_checkpoint(job.checkpoints, frames[0] * tpf, config.sha256, play.game.seed, job.inputs_sha256)
-        if found is not None:
-            play.restore(found)
-    result = ShardResult(list(frames), None, [], renderer.gl_info, 0, sorted(methods))
-    log = None if collect else RecordLog(job.out)
-
-    def write(index: int, data: bytes) -> None:
-        if collect:
-            result.files[index] = data
-            return
+    play, from_start = _playthrough(job, frames)
+    renderer = pipeline.renderer
+    methods = sorted(renderer.methods)
+    result = ShardResult(list(frames), None, [], renderer.gl_info, 0, methods, from_start=from_start)
+    scene = SceneRecorder(pipeline.builder) if spec.scene_data else None
+    with ExitStack() as stack:
+        stack.callback(pipeline.delete)
+        stack.callback(lambda: setattr(result, "programs", renderer.program_count()))
+        output = ShardOutput(job, result, collect, frames_done)
+        stack.callback(output.close)
+        writer = FrameWriter(output.write, output.done, spec.png_level, image_format=spec.format)
         try:
-            write_frame_file(job.out, index, job.image_format, data)
-        except OSError as exc:  # a full disk, a folder gone: no retry can help
-            raise output_error(job, exc) from None
-
-    def done(record: dict, encode_ms: float) -> None:
-        record["encode_ms"] = round(encode_ms, 3)
-        result.records.append(record)
-        if log is not None:
-            try:
-                log.append(record)
-            except OSError as exc:
-                raise output_error(job, exc) from None
-        if progress:
-            progress(len(result.records))
-
-    writer = FrameWriter(write, done, job.png_level, image_format=job.image_format)
-    try:
-        for frame_index in frames:
-            started = time.perf_counter()
-            play.advance_to(frame_index * tpf)
-            sim_ms = (time.perf_counter() - started) * 1e3
-            state = play.state
-            if result.first_state_hash is None:
-                result.first_state_hash = state_hash(state)
-            frame = builder.describe(state, frame_index)
-            color, depth, stats = renderer.render(frame, depth=job.depth)
-            if depth is not None:
-                write_depth_file(job.out, frame_index, depth)
-            record = frame_record(frame_index, state, job.shading, stats, sim_ms)
-            if scene is not None:
-                record["scene"] = scene.record(frame, state)
-            writer.submit(frame_index, color.copy(), record)
-        writer.close()
-    except BaseException:
-        writer.abandon()
-        raise
-    finally:
-        if log is not None:
-            log.close()
-        result.programs = renderer.program_count()
-        renderer.delete()
+            for index in frames:
+                started = time.perf_counter()
+                play.advance_to(index * tpf)
+                sim_ms = (time.perf_counter() - started) * 1e3
+                state = play.state
+                if result.first_state_hash is None:
+                    result.first_state_hash = state_hash(state)
+                frame, color, depth, stats = pipeline.render(state, index, depth=spec.depth)
+                if depth is not None:
+                    write_depth_file(job.out, index, depth)
+                record = frame_record(index, state, spec.shading, stats, sim_ms)
+                if scene is not None:
+                    record["scene"] = scene.record(frame, state)
+                writer.submit(index, color.copy(), record)
+            writer.close()
+        except BaseException:
+            writer.abandon()  # what is queued is dropped: only whole frames with their records stay
+            raise
+    if final_tick is not None:
+        play.advance_to(final_tick)
+        result.final_state_hash = state_hash(play.state)
     return result

@@ -103,19 +103,6 @@ def check_config_matches(script: InputScript, config: SceneConfig, allow_mismatc
     return [explanation]
 
 
-def load_run(config_path, inputs_path=None, allow_mismatch: bool = False) -> tuple[SceneConfig, InputScript | None]:
-    """A run's config and, if named, its input script, which must have been recorded against
-    that config (unless `allow_mismatch`): what render, reference, simulate and batch start from."""
-    from dodgeshade.config import load_config
-    from dodgeshade.inputs.script import read_script
-
-    config = load_config(config_path)
-    script = read_script(inputs_path) if inputs_path else None
-    if script is not None:
-        check_config_matches(script, config, allow_mismatch)
-    return config, script
-
-
 def verify_script(script: InputScript, config: SceneConfig, allow_config_mismatch: bool = False) -> VerifyReport:
     explanations = check_config_matches(script, config, allow_config_mismatch)
     game = Game(config, script.seed)

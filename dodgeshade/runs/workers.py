@@ -1,6 +1,6 @@
 """Where shards run: in this process, in local worker processes, or on a Dask cluster. Each
-is an `Executor`: `run` renders a job's shards and returns their results, calling `progress`
-with the number of frames finished so far; `close` lets go of what it holds.
+is an `Executor`: `run` renders a job's shards and returns their results, calling
+`frames_done` with the number of frames finished so far; `close` lets go of what it holds.
 
 Local workers are spawned processes (one GL context each, created in the worker). A worker
 that dies (a crash, a kill, a lost machine) fails only its shard's unfinished frames, which
@@ -18,28 +18,34 @@ from typing import Protocol, runtime_checkable
 
 from dodgeshade.errors import UserError
 from dodgeshade.runs.orphans import exit_with_parent
-from dodgeshade.runs.shard import RenderJob, ShardResult, render_shard, with_input_bytes
+from dodgeshade.runs.shard import RenderJob, ShardResult, render_shard
 
 MAX_ATTEMPTS = 3
 
-Progress = Callable[[int], None]  # frames of this run finished so far
+FramesDone = Callable[[int], None]  # called with the frames of this run finished so far
 Remaining = Callable[[list[int]], list[int]]  # which of a shard's frames are still not on disk
 
 
 @runtime_checkable
 class Executor(Protocol):
     name: str  # "serial", "local" or "dask", as the manifest's workers.mode says
+    in_process: bool  # shards run in the coordinator's process (their simulation is the serial one)
 
     def run(
-        self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
+        self,
+        job: RenderJob,
+        shards: list[list[int]],
+        remaining: Remaining,
+        frames_done: FramesDone | None = None,
+        final_tick: int | None = None,
     ) -> list[ShardResult]: ...
 
     def close(self) -> None: ...
 
 
-def _report(progress: Progress | None, count: int) -> None:
-    if progress is not None:
-        progress(count)
+def _report(frames_done: FramesDone | None, count: int) -> None:
+    if frames_done is not None:
+        frames_done(count)
 
 
 def split(frames: list[int], parts: int) -> list[list[int]]:
@@ -55,21 +61,30 @@ def split(frames: list[int], parts: int) -> list[list[int]]:
 
 
 class SerialExecutor:
-    """Every shard in this process, one after another; progress after every frame."""
+    """Every shard in this process, one after another; progress after every frame. The job's
+    spec keeps what this process loaded, so the shards load nothing again; the last shard
+    simulates on to `final_tick` and reports the state hash there."""
 
     name = "serial"
+    in_process = True
 
     def run(
-        self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
+        self,
+        job: RenderJob,
+        shards: list[list[int]],
+        remaining: Remaining,
+        frames_done: FramesDone | None = None,
+        final_tick: int | None = None,
     ) -> list[ShardResult]:
         results = []
         done_before = 0
-        for frames in shards:
+        for number, frames in enumerate(shards, start=1):
 
             def counted(count: int, base: int = done_before) -> None:
-                _report(progress, base + count)
+                _report(frames_done, base + count)
 
-            results.append(render_shard(job, frames, progress=counted))
+            last = number == len(shards)
+            results.append(render_shard(job, frames, frames_done=counted, final_tick=final_tick if last else None))
             done_before += len(frames)
         return results
 
@@ -81,12 +96,18 @@ class LocalWorkers:
     """Shards on local worker processes; progress about once a second, from the records on disk."""
 
     name = "local"
+    in_process = False
 
     def __init__(self, workers: int):
         self.workers = workers
 
     def run(
-        self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
+        self,
+        job: RenderJob,
+        shards: list[list[int]],
+        remaining: Remaining,
+        frames_done: FramesDone | None = None,
+        final_tick: int | None = None,
     ) -> list[ShardResult]:
         """Run the shards on `workers` processes; retry what a dead worker left undone.
         `remaining(frames)` says which of a shard's frames are still not on disk."""
@@ -104,7 +125,7 @@ class LocalWorkers:
             )
             with pool:
                 futures = {pool.submit(render_shard, job, frames): (frames, attempt) for frames, attempt in todo}
-                for future in self._as_completed(futures, job, wanted, progress):
+                for future in self._as_completed(futures, job, wanted, frames_done):
                     frames, attempt = futures[future]
                     try:
                         results.append(future.result())
@@ -119,14 +140,14 @@ class LocalWorkers:
                             ) from None
                         failed.append((frames, attempt + 1))
             todo = [(left, attempt) for frames, attempt in failed if (left := remaining(frames))]
-        _report(progress, len(wanted))
+        _report(frames_done, len(wanted))
         return results
 
     def close(self) -> None:
         pass  # each run's pool is shut down when the run ends
 
     @staticmethod
-    def _as_completed(futures, job: RenderJob, frames: set[int], progress: Progress | None):
+    def _as_completed(futures, job: RenderJob, frames: set[int], frames_done: FramesDone | None):
         """The futures as they finish; meanwhile, about once a second, progress counts this run's
         frames whose records are on disk (workers log a record as each frame is in place)."""
         from dodgeshade.runs.records import read_records
@@ -134,8 +155,8 @@ class LocalWorkers:
         pending = set(futures)
         while pending:
             finished, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
-            if progress is not None:
-                progress(len(frames & set(read_records(job.out))))
+            if frames_done is not None:
+                frames_done(len(frames & set(read_records(job.out))))
             yield from finished
 
 
@@ -145,6 +166,7 @@ class DaskExecutor:
     folder at the same path."""
 
     name = "dask"
+    in_process = False
 
     def __init__(self, address: str, collect: bool, timeout: float = 10.0):
         from dodgeshade.extras import require_extra
@@ -163,16 +185,21 @@ class DaskExecutor:
         self.collect = collect
 
     def run(
-        self, job: RenderJob, shards: list[list[int]], remaining: Remaining, progress: Progress | None = None
+        self,
+        job: RenderJob,
+        shards: list[list[int]],
+        remaining: Remaining,
+        frames_done: FramesDone | None = None,
+        final_tick: int | None = None,
     ) -> list[ShardResult]:
         """Retries are the scheduler's; progress as each shard finishes."""
-        job = with_input_bytes(job)  # a worker on another machine has no copy of the config or the script
+        job = job.for_remote()  # a worker on another machine has no copy of the config or the script
         futures = [
             self.client.submit(render_shard, job, frames, self.collect, retries=MAX_ATTEMPTS - 1, pure=False)
             for frames in shards
         ]
         try:
-            return self._gather(futures, progress)
+            return self._gather(futures, frames_done)
         except UserError:
             raise
         except Exception as exc:  # a task that failed on every retry, whatever raised it there
@@ -181,14 +208,14 @@ class DaskExecutor:
                 "the run is incomplete; run the same command with --resume to try again."
             ) from None
 
-    def _gather(self, futures, progress: Progress | None) -> list[ShardResult]:
+    def _gather(self, futures, frames_done: FramesDone | None) -> list[ShardResult]:
         """The shards' results in submission order; progress counts the frames of those finished."""
         from distributed import as_completed
 
         finished = {}
         for future in as_completed(futures):
             finished[future.key] = future.result()
-            _report(progress, sum(len(r.records) for r in finished.values()))
+            _report(frames_done, sum(len(r.records) for r in finished.values()))
         return [finished[f.key] for f in futures]
 
     def close(self) -> None:

@@ -96,21 +96,27 @@ def test_deep_nesting_and_bad_bytes_in_every_text_input(tmp_path, recorded):
 
 
 def test_wrongly_typed_jobs_values(tmp_path):
+    """A [[job]] is checked by the render spec's own schema (dodgeshade.runs.spec), so a bad
+    value is located and worded as a config's would be."""
     jobs = tmp_path / "jobs.toml"
     for line, fragment in [
-        ("frames = 3", "frames must be a string"),
-        ("size = [1, 2]", "size must be a string"),
-        ('samples = "4"', "samples must be a whole number"),
-        ("samples = true", "samples must be a whole number"),
-        ("samples = 99", "samples must be from 1 to 16"),
-        ("png_level = 1.5", "png_level must be a whole number"),
-        ('format = "jpg"', "format must be one of png, npy"),
-        ("shading = 3", "shading must be a string"),
-        ('out = ""', "out is empty"),
+        ("frames = 3", "key job[1].frames: expected a string"),
+        ("size = [1, 2]", 'key job[1].size: expected "WIDTHxHEIGHT" (such as "160x120"), each side from 16'),
+        ("size = 7", 'key job[1].size: expected "WIDTHxHEIGHT"'),
+        ('samples = "4"', "key job[1].samples: expected an integer from 1 to 16"),
+        ("samples = true", "key job[1].samples: expected an integer from 1 to 16"),
+        ("samples = 99", "key job[1].samples: expected an integer from 1 to 16, found 99"),
+        ("png_level = 1.5", "key job[1].png_level: expected an integer from 0 to 9"),
+        ('format = "jpg"', 'key job[1].format: expected one of "png", "npy"'),
+        ("shading = 3", 'key job[1].shading: expected one of "auto"'),
+        ("depth = 1", "key job[1].depth: expected true or false"),
+        ('out = ""', "key job[1].out: expected a string that is not empty"),
     ]:
         out_line = "" if line.startswith("out") else f'out = "{tmp_path / "o"}"\n'
         jobs.write_text(f'[[job]]\nconfig = "{TINY}"\n{out_line}{line}\n')
-        assert_clean_error(run_cli("batch", jobs), "job 1", fragment)
+        assert_clean_error(run_cli("batch", jobs), fragment)
+    jobs.write_text(f'[[job]]\nconfig = "{TINY}"\n')
+    assert_clean_error(run_cli("batch", jobs), 'key job[1]: "out" is missing')
     jobs.write_text("job = 3\n")
     assert_clean_error(run_cli("batch", jobs), "holds no [[job]] tables")
     jobs.write_text('defaults = 3\n[[job]]\nconfig = "x"\nout = "y"\n')

@@ -16,7 +16,7 @@ from .helpers import ROOT, TINY, run_cli, start_cli
 # A bug planted in a child process only: the command's library function raises.
 BUGGY = """
 import sys
-import dodgeshade.runs.simulate as simulate
+import dodgeshade.runs.simulation as simulate
 def broken(*args, **kwargs):
     raise ZeroDivisionError("planted bug")
 simulate.simulate = broken

@@ -3,7 +3,6 @@ what was played as a script and writing the per-tick state-hash log."""
 
 from __future__ import annotations
 
-import hashlib
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -16,6 +15,7 @@ from dodgeshade.runs.playthrough import Playthrough
 from dodgeshade.sim.checkpoint import Checkpoint, check_fits, checkpoint_name, save_checkpoint
 from dodgeshade.sim.params import CAMERA_NAMES
 from dodgeshade.sim.state import state_hash
+from dodgeshade.userfiles import file_sha256
 
 DEFAULT_CHECKPOINT_EVERY = 60
 
@@ -62,7 +62,7 @@ def simulate(
                 path=script.path,
             )
     check_simulate_outputs(config, script, record, hashes, save_checkpoints, start_path)
-    inputs_sha = hashlib.sha256(Path(script.path).read_bytes()).hexdigest() if script is not None else None
+    inputs_sha = file_sha256(script.path) if script is not None else None
     play = Playthrough(config, script, seed, inputs_sha)
     if start is not None:
         if record is not None:
