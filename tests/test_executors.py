@@ -53,3 +53,34 @@ def test_local_workers_report_counts_that_only_grow_and_end_at_the_total(tmp_pat
     render_run(spec, RunOptions(out=str(tmp_path / "o"), workers=2), bar)
     assert bar.started == (4, 0) and bar.closed
     assert bar.counts == sorted(bar.counts) and bar.counts[-1] == 4 and all(0 <= n <= 4 for n in bar.counts)
+
+
+def test_a_serial_run_loads_its_config_and_assets_once_and_simulates_once(tmp_path, monkeypatch):
+    """The serial executor's one shard renders with what the coordinator loaded and simulates on
+    to the run's last tick for the final hash: every tick is stepped once, nothing is loaded twice.
+    With local workers the coordinator still checks their first states by its own simulation."""
+    import dodgeshade.config as config_package
+    import dodgeshade.config.loader as loader
+    import dodgeshade.frame.scene as scene
+    from dodgeshade.sim.game import Game
+
+    counts = {"load_config": 0, "load_resources": 0, "steps": 0}
+
+    def counted(name, real):
+        def call(*args, **kwargs):
+            counts[name] += 1
+            return real(*args, **kwargs)
+
+        return call
+
+    load_config = counted("load_config", loader.load_config)
+    monkeypatch.setattr(loader, "load_config", load_config)
+    monkeypatch.setattr(config_package, "load_config", load_config)
+    monkeypatch.setattr(scene, "load_resources", counted("load_resources", scene.load_resources))
+    monkeypatch.setattr(Game, "step", counted("steps", Game.step))
+    spec = RenderSpec.load(TINY, size=(32, 24), frames="0:4")
+    summary = render_run(spec, RunOptions(out=str(tmp_path / "o")))
+    ticks = spec.scene["game"]["ticks"]  # the autopilot's run is game.ticks long
+    assert counts == {"load_config": 1, "load_resources": 1, "steps": ticks}
+    assert summary.final_state_hash == render_run(spec, RunOptions(out=str(tmp_path / "w"), workers=2)).final_state_hash
+    assert counts["steps"] == 2 * ticks  # the workers' run: the coordinator's check simulated the run once more
