@@ -1,6 +1,7 @@
 """The tables the docs carry that are generated from the code: the command table (from click's
-own commands and parameters) and the config key table (from config/keys.py). Each sits in a
-docs file between `<!-- NAME:start -->` and `<!-- NAME:end -->`; a test keeps them current.
+own commands and parameters), the config key table (from config/keys.py), and the map of the
+stages with their import graph (dodgeshade.layout). Each sits in a docs file between
+`<!-- NAME:start -->` and `<!-- NAME:end -->`; a test keeps them current.
 
 `python -m dodgeshade.doc_tables` rewrites them in place; `--check` only says which are stale.
 """
@@ -66,10 +67,24 @@ def key_table_rows() -> list[str]:
     return key_table(SCENE)
 
 
+def stage_rows() -> list[str]:
+    from dodgeshade.layout import stage_table
+
+    return stage_table()
+
+
+def stage_graph_lines() -> list[str]:
+    from dodgeshade.layout import graph_lines
+
+    return graph_lines()
+
+
 # marker name -> (docs file, generator)
 TABLES = {
     "commands": ("README.md", command_table),
     "keys": ("docs/config.md", key_table_rows),
+    "stages": ("docs/layout.md", stage_rows),
+    "graph": ("docs/layout.md", stage_graph_lines),
 }
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from collections.abc import Callable
 
 PLAIN_EVERY = 5.0  # seconds between plain lines
 BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
@@ -150,16 +151,12 @@ class Progress:
         self.close(failed=kind is not None)
 
 
-class Silent(Progress):
-    """A Progress that shows nothing (for library callers that pass none)."""
-
-    def __init__(self, label: str = "", total: int = 0, **_):
-        super().__init__(label, total, quiet=True)
+MakeProgress = Callable[..., "Progress"]  # (total, initial=0) -> a Progress: what reporter() returns
 
 
-def reporter(label: str, quiet: bool = False, unit: str = "frames", **options):
-    """A `make(total, initial=0)` for library functions that make their own Progress once they
-    know how much there is to do."""
+def reporter(label: str, quiet: bool = False, unit: str = "frames", **options) -> MakeProgress:
+    """A `make_progress(total, initial=0)` for library functions that make their own Progress
+    once they know how much there is to do (their `make_progress` parameter)."""
 
     def make(total: int, initial: int = 0) -> Progress:
         return Progress(label, total, unit=unit, quiet=quiet, initial=initial, **options)

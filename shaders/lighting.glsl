@@ -40,6 +40,9 @@ vec3 point_direction(int i, vec3 P, vec3 N, float eps, out float d2) {
     return d2 <= eps * eps ? N : d * inversesqrt(d2);
 }
 
+// Each model gives the sun's term and point light i's (its direction L comes back, for the
+// shadow lookup); shade and shade_terms below sum them, once for both models.
+
 #ifndef SEED_LIGHTING
 
 vec3 one_light(vec3 N, vec3 V, vec3 L, vec3 color, float att, vec3 kd, vec3 ks, float n) {
@@ -50,45 +53,24 @@ vec3 one_light(vec3 N, vec3 V, vec3 L, vec3 color, float att, vec3 kd, vec3 ks, 
     return color * att * (kd * ndl + ks * specular_power(rdv, n));
 }
 
-vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
-    vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
+vec3 sun_light(vec3 N, vec3 V, vec3 kd, vec3 ks, float n) {
     // Nor does a sun in the tangent plane (one exactly in a wall's plane: rounding would decide
     // whether its highlight shows).
     float dir_att = dot(N, u_dir_direction) <= DIRECTION_EPS ? 0.0 : 1.0;
-    vec3 color = u_ambient * ka + one_light(N, V, u_dir_direction, u_dir_color, dir_att, kd, ks, n) SUN_SHADOW;
-    float eps = position_eps(P);
-    for (int i = 0; i < 2; ++i) {
-        float d2;
-        vec3 L = point_direction(i, P, N, eps, d2);
-        vec3 k = u_point_attenuation[i];
-        // A light in the fragment's tangent plane (its height N.L d within rounding of 0) does
-        // not light it: float32 noise would otherwise decide, pixel by pixel, whether a
-        // highlight shows (lights at orbit_height 0 lie in the floor's plane).
-        bool in_plane = d2 > eps * eps && dot(N, L) * sqrt(d2) <= eps;
-        float att = in_plane ? 0.0 : 1.0 / (k.x + k.y * sqrt(d2) + k.z * d2);
-        color += one_light(N, V, L, u_point_color[i], att, kd, ks, n) POINT_SHADOW(i);
-    }
-    return clamp(color, 0.0, 1.0);
+    return one_light(N, V, u_dir_direction, u_dir_color, dir_att, kd, ks, n);
 }
 
-#ifdef SHADOWS
-// Flat shading's terms, each light's apart: the vertex shades, each fragment shadows.
-void shade_terms(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n, out vec3 ambient, out vec3 sun, out vec3 points[2]) {
-    vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
-    ambient = u_ambient * ka;
-    float dir_att = dot(N, u_dir_direction) <= DIRECTION_EPS ? 0.0 : 1.0;
-    sun = one_light(N, V, u_dir_direction, u_dir_color, dir_att, kd, ks, n);
-    float eps = position_eps(P);
-    for (int i = 0; i < 2; ++i) {
-        float d2;
-        vec3 L = point_direction(i, P, N, eps, d2);
-        vec3 k = u_point_attenuation[i];
-        bool in_plane = d2 > eps * eps && dot(N, L) * sqrt(d2) <= eps;
-        float att = in_plane ? 0.0 : 1.0 / (k.x + k.y * sqrt(d2) + k.z * d2);
-        points[i] = one_light(N, V, L, u_point_color[i], att, kd, ks, n);
-    }
+vec3 point_light(int i, vec3 P, vec3 N, vec3 V, float eps, vec3 kd, vec3 ks, float n, out vec3 L) {
+    float d2;
+    L = point_direction(i, P, N, eps, d2);
+    vec3 k = u_point_attenuation[i];
+    // A light in the fragment's tangent plane (its height N.L d within rounding of 0) does
+    // not light it: float32 noise would otherwise decide, pixel by pixel, whether a
+    // highlight shows (lights at orbit_height 0 lie in the floor's plane).
+    bool in_plane = d2 > eps * eps && dot(N, L) * sqrt(d2) <= eps;
+    float att = in_plane ? 0.0 : 1.0 / (k.x + k.y * sqrt(d2) + k.z * d2);
+    return one_light(N, V, L, u_point_color[i], att, kd, ks, n);
 }
-#endif
 
 #else
 
@@ -103,32 +85,40 @@ vec3 seed_light(vec3 N, vec3 V, vec3 L, vec3 color, float katt, vec3 kd, vec3 ks
     return diffuse + specular;
 }
 
+vec3 sun_light(vec3 N, vec3 V, vec3 kd, vec3 ks, float n) {
+    return seed_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks);
+}
+
+vec3 point_light(int i, vec3 P, vec3 N, vec3 V, float eps, vec3 kd, vec3 ks, float n, out vec3 L) {
+    float d2;
+    L = point_direction(i, P, N, eps, d2);
+    float katt = 5.0 / max(sqrt(d2), eps);  // the seed's 5/d, singular at d = 0: floored
+    return seed_light(N, V, L, u_point_color[i], katt, kd, ks);
+}
+
+#endif
+
 vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
-    vec3 color = u_ambient * ka + seed_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks) SUN_SHADOW;
+    vec3 color = u_ambient * ka + sun_light(N, V, kd, ks, n) SUN_SHADOW;
     float eps = position_eps(P);
     for (int i = 0; i < 2; ++i) {
-        float d2;
-        vec3 L = point_direction(i, P, N, eps, d2);
-        float katt = 5.0 / max(sqrt(d2), eps);  // the seed's 5/d, singular at d = 0: floored
-        color += seed_light(N, V, L, u_point_color[i], katt, kd, ks) POINT_SHADOW(i);
+        vec3 L;
+        color += point_light(i, P, N, V, eps, kd, ks, n, L) POINT_SHADOW(i);
     }
     return clamp(color, 0.0, 1.0);
 }
 
 #ifdef SHADOWS
+// Flat shading's terms, each light's apart: the vertex shades, each fragment shadows.
 void shade_terms(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n, out vec3 ambient, out vec3 sun, out vec3 points[2]) {
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
     ambient = u_ambient * ka;
-    sun = seed_light(N, V, u_dir_direction, u_dir_color, 1.0, kd, ks);
+    sun = sun_light(N, V, kd, ks, n);
     float eps = position_eps(P);
     for (int i = 0; i < 2; ++i) {
-        float d2;
-        vec3 L = point_direction(i, P, N, eps, d2);
-        float katt = 5.0 / max(sqrt(d2), eps);
-        points[i] = seed_light(N, V, L, u_point_color[i], katt, kd, ks);
+        vec3 L;
+        points[i] = point_light(i, P, N, V, eps, kd, ks, n, L);
     }
 }
-#endif
-
 #endif

@@ -2,7 +2,8 @@
 #define SHADOWS_GLSL
 // The shadow lookup (docs/shadows.md, "Lookup"), compiled only into programs built with
 // #define SHADOWS: without it, SUN_SHADOW and POINT_SHADOW(i) expand to nothing, so that the
-// unshadowed programs are token for token (and so bit for bit) what they were.
+// unshadowed programs hold no lookup at all (and draw bit for bit what they drew before
+// shadows). lighting.glsl's shade() and shade_terms() put the hooks after each light's term.
 #ifndef SHADOWS
 #define SUN_SHADOW
 #define POINT_SHADOW(i)

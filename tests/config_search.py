@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from hypothesis import HealthCheck, Phase, settings
 
-from dodgeshade.accuracy.error_maps import compare, compare_shadows
+from dodgeshade.accuracy.error_maps import compare_errors, compare_shadows
 from dodgeshade.accuracy.study import GL
 from dodgeshade.config import parse_config
 from dodgeshade.errors import ConfigError, UserError
@@ -129,7 +129,7 @@ def check_pixels(gl, reference, frame, texture_filter: str, where: str) -> None:
     assert np.isfinite(ref.exact).all(), f"{where}: the reference holds NaN or infinity"
     if texture_filter == "exact":
         if ref.shadow_edges is None:
-            c = compare(image, ref.color, ref.edges)
+            c = compare_errors(image, ref.color, ref.edges)
         else:  # shadows on: against the imitating reference, shadow-edge pixels apart
             c = compare_shadows(image, ref.color, ref.edges, ref.shadow_edges)
         assert c.interior.meets_target, f"{where}: GL against the reference, interior {c.interior}"

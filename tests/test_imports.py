@@ -1,127 +1,41 @@
-"""The package's import graph has no cycles, between modules nor between stages (the top-level
-modules and sub-packages of dodgeshade: docs/layout.md's layering rule, each stage imports only
-the stages below it). The graph is read with ast from the source, imports inside functions
-included, so that a lazy import cannot hide a circle."""
+"""The package's import graph has no cycles, and every stage imports only the stages below it
+(docs/layout.md's layering rule, the order of dodgeshade.layout.LEVELS). The graph is read with
+ast from the source, imports inside functions included, so that a lazy import cannot hide a
+circle. Every folder's docstring says what comes in, what goes out and its modules."""
 
-import ast
-from pathlib import Path
+import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-PACKAGE = ROOT / "dodgeshade"
-
-
-def module_names(package: Path) -> dict[str, Path]:
-    """Dotted module name -> file, for every .py file of `package` (a package is its __init__)."""
-    names = {}
-    for path in sorted(package.rglob("*.py")):
-        parts = path.relative_to(package.parent).with_suffix("").parts
-        if parts[-1] == "__init__":
-            parts = parts[:-1]
-        names[".".join(parts)] = path
-    return names
+from dodgeshade.layout import (
+    ORDER,
+    PACKAGE,
+    cycles,
+    folder_modules,
+    import_graph,
+    is_folder,
+    stage_doc,
+    stage_graph,
+    upward_imports,
+)
 
 
-def _absolute(node: ast.ImportFrom, module: str, is_package: bool) -> str:
-    if node.level == 0:
-        return node.module or ""
-    base = module.split(".") if is_package else module.split(".")[:-1]
-    base = base[: len(base) - (node.level - 1)]
-    return ".".join(base + ([node.module] if node.module else []))
-
-
-def import_graph(package: Path) -> dict[str, set[str]]:
-    """Module -> the package's modules it imports (`from a import b` counts as a.b when b is a module)."""
-    modules = module_names(package)
-    graph: dict[str, set[str]] = {name: set() for name in modules}
-    for name, path in modules.items():
-        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
-        for node in ast.walk(tree):
-            targets = []
-            if isinstance(node, ast.Import):
-                targets = [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = _absolute(node, name, path.name == "__init__.py")
-                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base for a in node.names]
-            for target in targets:
-                if target in modules and target != name:
-                    graph[name].add(target)
-    return graph
-
-
-def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
-    """One cycle (as a path that returns to its start) per strongly connected group of modules."""
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    stack: list[str] = []
-    on_stack: set[str] = set()
-    groups: list[set[str]] = []
-
-    def visit(v: str) -> None:  # Tarjan's algorithm
-        index[v] = low[v] = len(index)
-        stack.append(v)
-        on_stack.add(v)
-        for w in sorted(graph[v]):
-            if w not in index:
-                visit(w)
-                low[v] = min(low[v], low[w])
-            elif w in on_stack:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            group = set()
-            while True:
-                w = stack.pop()
-                on_stack.discard(w)
-                group.add(w)
-                if w == v:
-                    break
-            if len(group) > 1:
-                groups.append(group)
-
-    for v in sorted(graph):
-        if v not in index:
-            visit(v)
-    return [_path_within(graph, group) for group in groups]
-
-
-def _path_within(graph: dict[str, set[str]], group: set[str]) -> list[str]:
-    """A shortest cycle through the group's first module, staying inside the group."""
-    start = min(group)
-    paths = {start: [start]}
-    frontier = [start]
-    while frontier:
-        following = []
-        for v in frontier:
-            for w in sorted(graph[v] & group):
-                if w == start:
-                    return paths[v] + [start]
-                if w not in paths:
-                    paths[w] = paths[v] + [w]
-                    following.append(w)
-        frontier = following
-    raise AssertionError(f"{sorted(group)} is not a cycle")
-
-
-def stage_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
-    """The module graph folded onto stages: dodgeshade.runs.render -> "runs", dodgeshade.cli -> "cli"."""
-
-    def stage(module: str) -> str:
-        parts = module.split(".")
-        return parts[1] if len(parts) > 1 else parts[0]
-
-    stages: dict[str, set[str]] = {stage(m): set() for m in graph}
-    for module, targets in graph.items():
-        stages[stage(module)] |= {stage(t) for t in targets} - {stage(module)}
-    return stages
-
-
-def test_the_stages_import_one_way():
-    found = cycles(stage_graph(import_graph(PACKAGE)))
-    assert not found, "stages importing each other: " + "; ".join(" -> ".join(c) for c in found)
+def test_every_stage_imports_only_stages_below_it():
+    found = upward_imports(stage_graph(import_graph(PACKAGE)))
+    assert not found, "imports that go up (or stages not placed): " + "; ".join(found)
 
 
 def test_the_package_has_no_import_cycles():
     found = cycles(import_graph(PACKAGE))
     assert not found, "import cycles: " + "; ".join(" -> ".join(c) for c in found)
+
+
+@pytest.mark.parametrize("stage", [s for s in ORDER if is_folder(s)])
+def test_every_stage_says_what_comes_in_what_goes_out_and_its_modules(stage):
+    doc = stage_doc(stage)
+    assert doc["in"] and doc["out"], f"dodgeshade/{stage}/__init__.py: its docstring needs In: and Out: parts"
+    listed, present = set(doc["modules"]), set(folder_modules(stage))
+    assert listed == present, (
+        f"dodgeshade/{stage}/__init__.py's Modules: lacks {sorted(present - listed)}, names {sorted(listed - present)}"
+    )
 
 
 def test_the_graph_holds_lazy_relative_and_from_imports(tmp_path):
@@ -159,3 +73,27 @@ def test_a_graph_without_cycles_has_none_and_two_circles_are_both_named():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []
     found = cycles({"a": {"b"}, "b": {"a"}, "c": {"d"}, "d": {"e"}, "e": {"c"}})
     assert sorted(found) == [["a", "b", "a"], ["c", "d", "e", "c"]]
+
+
+def test_an_import_of_a_stage_above_or_beside_is_named_and_so_is_a_stage_not_placed():
+    stages = {"errors": set(), "sim": {"errors"}, "render": {"sim", "runs"}, "runs": {"render"}, "new": set()}
+    assert upward_imports(stages, ["errors", "sim", "render", "runs"]) == [
+        "new: not placed in dodgeshade.layout.LEVELS",
+        "render -> runs",
+    ]
+    assert upward_imports({"a": {"a2"}, "a2": set()}, ["a2", "a"]) == []
+
+
+def test_a_stage_docstring_is_read_into_in_out_and_modules(tmp_path):
+    (tmp_path / "stage").mkdir()
+    (tmp_path / "stage" / "__init__.py").write_text(
+        '"""A stage.\n\nIn: a thing,\nwrapped.\nOut: another.\n\n'
+        'Modules:\n- one: the first,\n  wrapped\n- two: the second\n"""\n'
+    )
+    doc = stage_doc("stage", tmp_path)
+    assert doc == {
+        "summary": "A stage.",
+        "in": "a thing, wrapped.",
+        "out": "another.",
+        "modules": {"one": "the first, wrapped", "two": "the second"},
+    }

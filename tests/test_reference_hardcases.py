@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import CONFIGS, run_cli
 
-from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare
+from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare_errors
 from dodgeshade.accuracy.hardcases import all_cases
 from dodgeshade.accuracy.study import GL
 from dodgeshade.config import load_config
@@ -34,7 +34,7 @@ def test_hard_case(name, gl):
             ref = ReferenceRenderer(resources, samples).render(f)
             assert np.isfinite(ref.exact).all(), "a colour that is not finite reached a pixel"
             image = gl.image(f, resources, samples)
-            c = compare(image, ref.color, ref.edges)
+            c = compare_errors(image, ref.color, ref.edges)
             where = f"{name}, {lighting}, {samples} sample(s)"
             assert c.interior.meets_target, (where, c.interior)
             assert c.silhouette.pixels == 0 or 1.0 - c.silhouette.over_1 >= TARGET_WITHIN_1, (where, c.silhouette)
@@ -115,4 +115,4 @@ def test_a_frame_at_ten_million_ticks_in_party_mode_meets_the_target(gl):
     finally:
         renderer.delete()
     ref = ReferenceRenderer(resources, 1).render(frame)
-    assert compare(image, ref.color, ref.edges).interior.meets_target
+    assert compare_errors(image, ref.color, ref.edges).interior.meets_target

@@ -8,7 +8,7 @@ import pytest
 from conftest import ROOT
 
 from dodgeshade.accuracy import scenes as s
-from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare
+from dodgeshade.accuracy.error_maps import TARGET_WITHIN_1, compare_errors
 from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
 from dodgeshade.errors import UserError
 from dodgeshade.frame.description import DirectionalLight
@@ -33,7 +33,7 @@ def test_default_scene_meets_the_accuracy_target(shading, lighting):
             for frame in frames:
                 image = gl.render(frame)[0].copy()
                 ref = reference.render(frame)
-                c = compare(image, ref.color, ref.edges)
+                c = compare_errors(image, ref.color, ref.edges)
                 where = f"{shading}, {lighting}, frame {frame.index}, {samples} sample(s)"
                 assert c.interior.pixels > 0.8 * 160 * 120, where
                 assert c.interior.meets_target, (where, c.interior)
@@ -50,7 +50,7 @@ def test_fast_texture_filter_is_within_a_few_counts_but_not_the_target():
     frames, resources, capacities = scene_frames(SCENE, "normalmap", "fast")
     gl = GL().renderer(resources, 160, 120, 1, "classic", capacities)
     try:
-        c = compare(
+        c = compare_errors(
             gl.render(frames[0])[0].copy(),
             *(lambda r: (r.color, r.edges))(ReferenceRenderer(resources, 1).render(frames[0])),
         )

@@ -1,13 +1,16 @@
 """The accuracy lab: how far the GL frames are from the float64 reference and from exact
 surfaces (docs/accuracy.md).
 
-In: rendered folders, frames from both renderers. Out: error maps, metrics, tables.
+In: frames of both renderers (drawn here, or render and reference folders), exact surfaces.
+Out: error maps, metrics, tables; the `reference`, `error` and `accuracy` commands.
 
-- error_maps: error maps and metrics, interior and silhouette pixels apart
+Modules:
+- error_maps: error maps and metrics, interior and silhouette (and shadow-edge) pixels apart
 - compare: the `error` command's folder comparison
-- reference_run: the `reference` command (reference frames and edge masks into a folder)
 - study: the `accuracy` command (every figure of docs/accuracy.md in one run)
+- shadow_study: the choice of the shadow maps' sizes, filter and bias
 - analytic: a sphere and a torus ray-cast exactly, against their tessellations
-- hardcases, scenes: the numerically hard scenes both renderers are held to, and builders
+- hardcases: the numerically hard scenes both renderers are held to
+- scenes: the builders of those scenes (meshes, lights, frames)
 - cli: the `reference`, `error` and `accuracy` commands
 """

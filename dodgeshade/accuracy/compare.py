@@ -8,7 +8,14 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade.accuracy.error_maps import Comparison, combine_comparisons, compare, error_map, heatmap, table
+from dodgeshade.accuracy.error_maps import (
+    ErrorComparison,
+    combine_comparisons,
+    compare_errors,
+    error_map,
+    heatmap,
+    table,
+)
 from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.diff.folders import open_folder
 from dodgeshade.diff.images import decode_png
@@ -21,8 +28,8 @@ MATCHING = ("size", "samples", "shading", "config_sha256", "frames", "texture_fi
 
 @dataclass
 class FolderComparison:
-    frames: list[tuple[str, Comparison]]
-    total: Comparison
+    frames: list[tuple[str, ErrorComparison]]
+    total: ErrorComparison
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -92,7 +99,7 @@ def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Pat
                 "render both at the same --size.",
                 path=gl.pngs[name],
             )
-        rows.append((name, compare(a, b, edges)))
+        rows.append((name, compare_errors(a, b, edges)))
         if maps_dir is not None:
             write_bytes_atomic(Path(maps_dir) / f"{name}.png", encode_png(heatmap(error_map(a, b), edges)))
     total = combine_comparisons([c for _, c in rows])

@@ -68,7 +68,7 @@ def metrics(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> Met
 
 
 @dataclass(frozen=True)
-class Comparison:
+class ErrorComparison:
     interior: Metrics
     silhouette: Metrics
     all: Metrics
@@ -77,8 +77,8 @@ class Comparison:
         return {"interior": self.interior.as_dict(), "silhouette": self.silhouette.as_dict(), "all": self.all.as_dict()}
 
 
-def compare(gl: np.ndarray, reference: np.ndarray, edges: np.ndarray) -> Comparison:
-    return Comparison(metrics(gl, reference, ~edges), metrics(gl, reference, edges), metrics(gl, reference))
+def compare_errors(gl: np.ndarray, reference: np.ndarray, edges: np.ndarray) -> ErrorComparison:
+    return ErrorComparison(metrics(gl, reference, ~edges), metrics(gl, reference, edges), metrics(gl, reference))
 
 
 @dataclass(frozen=True)
@@ -115,9 +115,9 @@ def combine_shadow_comparisons(parts: list[ShadowComparison]) -> ShadowCompariso
     return ShadowComparison(*(combine([getattr(c, side) for c in parts]) for side in SHADOW_CLASSES + ("all",)))
 
 
-def combine_comparisons(parts: list[Comparison]) -> Comparison:
+def combine_comparisons(parts: list[ErrorComparison]) -> ErrorComparison:
     """The comparisons of several frames together, side by side."""
-    return Comparison(*(combine([getattr(c, side) for c in parts]) for side in ("interior", "silhouette", "all")))
+    return ErrorComparison(*(combine([getattr(c, side) for c in parts]) for side in ("interior", "silhouette", "all")))
 
 
 def combine(parts: list[Metrics]) -> Metrics:
@@ -156,7 +156,7 @@ def heatmap(errors: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
-def table(rows: list[tuple[str, Comparison]], title: str = "frames") -> list[str]:
+def table(rows: list[tuple[str, ErrorComparison]], title: str = "frames") -> list[str]:
     """Markdown rows: interior and silhouette metrics side by side, and the target's verdict
     (on interior pixels)."""
 

@@ -15,12 +15,12 @@ import numpy as np
 
 from dodgeshade.accuracy import analytic
 from dodgeshade.accuracy.error_maps import (
-    Comparison,
+    ErrorComparison,
     ShadowComparison,
     combine,
     combine_comparisons,
     combine_shadow_comparisons,
-    compare,
+    compare_errors,
     compare_shadows,
     metrics,
     table,
@@ -103,7 +103,7 @@ def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: s
 
 
 def scene_accuracy(gl: GL, spec: SceneSpec, texture_filters=("exact", "fast"), samples_list=(1, 4), lighting="classic"):
-    """Rows (label, Comparison over all frames) for every shading, sample count and filter."""
+    """Rows (label, ErrorComparison over all frames) for every shading, sample count and filter."""
     rows = []
     for texture_filter in texture_filters:
         for shading in SHADINGS:
@@ -116,7 +116,7 @@ def scene_accuracy(gl: GL, spec: SceneSpec, texture_filters=("exact", "fast"), s
                     for frame in frames:
                         image = renderer.render(frame)[0].copy()
                         ref = reference.render(frame)
-                        parts.append(compare(image, ref.color, ref.edges))
+                        parts.append(compare_errors(image, ref.color, ref.edges))
                 finally:
                     renderer.delete()
                 rows.append(
@@ -134,7 +134,7 @@ class HardCaseResult:
     what: str
     lighting: str
     samples: int
-    comparison: Comparison
+    comparison: ErrorComparison
     finite: bool  # no NaN or infinity anywhere in the reference's colours
 
 
@@ -153,7 +153,7 @@ def hard_case_accuracy(gl: GL, lightings=("classic", "seed"), samples_list=(1, 4
                         case.what,
                         lighting,
                         samples,
-                        compare(image, ref.color, ref.edges),
+                        compare_errors(image, ref.color, ref.edges),
                         bool(np.isfinite(ref.exact).all()),
                     )
                 )

@@ -1,8 +1,12 @@
 """The frame stage: from game state to a frame description both renderers draw.
 
-In: a `GameState` and the run's `SceneConfig`. Out: a `Frame` (camera, lights, draws).
+In: a `GameState` and the run's `SceneConfig`.
+Out: a `Frame` (camera, lights, draws, shadow maps), the `SceneResources` a run loads once,
+and how many instances of each mesh a frame can draw.
 
-- description: the `Frame` and its parts (draws, materials, lights), matrices and draw order
+Modules:
+- description: the `Frame` and its parts (draws, materials, lights), matrices and draw order;
+  `swayed_box`, a box widened by the party-mode sway
 - methods: the names of the shading methods and of what --shading may force
 - check: refuses frames that cannot be drawn (NaN, singular transforms)
 - builder: `FrameBuilder`, game state to frame (knows the game's look, not GL); `needs_flat`
@@ -12,5 +16,7 @@ In: a `GameState` and the run's `SceneConfig`. Out: a `Frame` (camera, lights, d
 - chunks: those two meshes in chunks of cells with boxes, and the order both renderers draw
   them in (the chunks in view nearest first, then the culled ones)
 - culling: the conservative float64 frustum test (`frustum_planes`, `aabb_in_frustum`)
+- shadows: the shadow maps' fitting to the part of the arena in view
+- scene_data: a frame's camera (OpenCV-style K and pose), lights and actors, for cameras.jsonl
 - textures: the mip chain both renderers sample
 """

@@ -1,15 +1,11 @@
-"""Input sources: each gives, once per tick, the held-key mask and the toggles tapped."""
+"""An input script as a source of keys: once per tick, the held-key mask and the toggles
+tapped (the autopilot, dodgeshade.inputs.autopilot, is the other source; both have `kind`,
+`keys(state)`, `snapshot()` and `restore(snapshot)`)."""
 
 from __future__ import annotations
 
-from typing import Protocol
-
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.sim.state import GameState
-
-
-class InputSource(Protocol):
-    def keys(self, state: GameState) -> tuple[int, int]: ...
 
 
 class ScriptSource:
@@ -33,10 +29,3 @@ class ScriptSource:
             return self.held, 0
         self.held = (self.held & ~events.release) | events.press
         return self.held, events.taps
-
-
-class IdleSource:
-    """Holds nothing and taps nothing."""
-
-    def keys(self, state: GameState) -> tuple[int, int]:
-        return 0, 0

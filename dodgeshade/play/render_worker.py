@@ -122,7 +122,7 @@ def _start(config_path, width, height, shading, platform_name, samples):
 
 
 @dataclass
-class Frame:
+class RenderedFrame:
     tick: int
     rgb: bytes  # (height, width, 3), top row first
     tag: object  # what the window attached to the request (its status line)
@@ -171,7 +171,7 @@ class RenderProcess:
             if message is None:
                 return
 
-    def _handle(self, message) -> Frame | None:
+    def _handle(self, message) -> RenderedFrame | None:
         if message is None:
             raise RendererGone(self._ended())
         kind, payload = message
@@ -189,7 +189,7 @@ class RenderProcess:
         elif kind == b"F":
             self.busy = False
             (tick,) = _TICK.unpack_from(payload)
-            return Frame(tick, payload[_TICK.size :], self._tag)
+            return RenderedFrame(tick, payload[_TICK.size :], self._tag)
         return None
 
     def _ended(self) -> str:
@@ -198,7 +198,7 @@ class RenderProcess:
             return f"the renderer process was killed by signal {-code}."
         return f"the renderer process ended with exit status {code}; its messages are above."
 
-    def poll(self, timeout: float = 0.0) -> Frame | None:
+    def poll(self, timeout: float = 0.0) -> RenderedFrame | None:
         """The newest frame that arrived (waiting up to `timeout` for one), or None."""
         latest = None
         try:

@@ -1,10 +1,16 @@
 """The float64 reference renderer: the same `Frame` as the GL renderer, the same methods and
 equations, evaluated in numpy to be read and trusted (docs/accuracy.md).
 
+In: a `Frame` and the run's `SceneResources`.
+Out: a float64 image, its 8-bit colours as GL would store them, and its silhouette (and
+shadow-edge) masks.
+
+Modules:
 - raster: clipping, coverage (snapping, top-left rule, samples), interpolation, depth
 - shading: one function per equation of shaders/lighting.glsl and the fragment shaders
 - textures: trilinear sampling of the stored mip levels (dodgeshade.frame.textures)
-- render: a Frame to an image, with its edge (silhouette) mask
+- shadows: exact shadow rays, or an imitation of GL's shadow maps
+- render: `ReferenceRenderer`, a Frame to an image with its masks
 
 The accuracy lab that measures GL against it lives in dodgeshade.accuracy.
 """

@@ -1,3 +1,18 @@
-"""Offscreen GL rendering: platform choice, the pyrender bridge, our programs, the renderer,
-and the `render` command's run (run.py coordinates; shard.py renders frames in any process;
-workers.py holds the executors; records, output and encode write the files)."""
+"""Offscreen GL rendering, and nothing else: the platform, the pyrender bridge, our programs
+and framebuffer, the shadow passes and the renderer; the run machinery that drives it is
+dodgeshade.runs.
+
+In: a `Frame` and its `SceneResources` (or, through `pipeline`, a config).
+Out: 8-bit RGB frames (and depth), with draw statistics.
+
+Modules:
+- platform: choosing OSMesa or EGL before PyOpenGL is imported
+- probe: which platforms start here, each in a child process
+- pyrender_bridge: the one module that touches pyrender's private API
+- programs: our GLSL programs, compiled once, uniforms cached
+- framebuffer: our own multisampled framebuffer and its readback; `check_size`
+- textures: the mip chain uploaded level by level
+- shadow_pass: each frame's shadow maps and the uniforms that look them up
+- gl_renderer: `GLRenderer`, a Frame drawn in named stages (upload, choose, draw, read back)
+- pipeline: `open_pipeline`, the one assembly of config -> frame builder -> renderer
+"""

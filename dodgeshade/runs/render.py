@@ -13,12 +13,12 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from dodgeshade.errors import UserError
+from dodgeshade.progress import MakeProgress
 from dodgeshade.render.framebuffer import check_size
 from dodgeshade.render.platform import select_platform
 from dodgeshade.runs.manifest import MANIFEST, Manifest, RunSetup, now, run_setup
@@ -30,8 +30,6 @@ from dodgeshade.runs.summary import RenderSummary
 from dodgeshade.runs.workers import DaskExecutor, Executor, LocalWorkers, SerialExecutor, split
 from dodgeshade.sim.state import state_hash
 from dodgeshade.versions import package_versions
-
-MakeProgress = Callable[[int, int], object]  # (total, initial) -> a dodgeshade.progress.Progress
 
 
 class Interrupted(UserError):
