@@ -90,40 +90,65 @@ class GLRenderer:
     ):
         """`culling`, `nearest_first` (the chunks in view only, nearest first: the bench
         measures both; the reference draws in index order) and `cull_instances` (the shadow
-        maps take only the caster instances that can shadow the view; a test turns it off)."""
-        from OpenGL import GL
-
+        maps take only the caster instances that can shadow the view; a test turns it off).
+        Set up in stages: the context, the programs, the meshes, the textures, the shadow
+        pass, the fixed GL state."""
         self.width, self.height, self.samples = width, height, samples
         self.platform = platform
+        self.culling, self.nearest_first = culling, nearest_first
+        self._start_context()
+        self.framebuffer = Framebuffer(width, height, samples)
+        self._compile(methods)
+        self._upload_meshes(resources, capacities)
+        self._upload_textures(resources)
+        # Only a run that can shadow has the shadow program, and with it the pass (docs/shadows.md).
+        self.shadow_pass = None
+        if SHADOW_PROGRAM in methods:
+            room = {name: self.meshes[name, False][0].capacity for name in resources.meshes}
+            self.shadow_pass = ShadowPass(self.programs, resources.meshes, room, cull_instances)
+        self.shadow_stats = None
+        self._fixed_state()
+
+    def _start_context(self) -> None:
+        from OpenGL import GL
+
         try:
-            self.context = bridge.create_context(platform, width, height)
+            self.context = bridge.create_context(self.platform, self.width, self.height)
         except Exception as exc:  # each platform fails in its own way (ctypes, EGL, assertions)
             raise PlatformError(
-                f"the {platform} platform did not start a GL context ({type(exc).__name__}: {exc}); "
-                f"{INSTALL_HINTS[platform]}."
+                f"the {self.platform} platform did not start a GL context ({type(exc).__name__}: {exc}); "
+                f"{INSTALL_HINTS[self.platform]}."
             ) from None
         self.gl_info = {
             "vendor": GL.glGetString(GL.GL_VENDOR).decode(),
             "renderer": GL.glGetString(GL.GL_RENDERER).decode(),
             "version": GL.glGetString(GL.GL_VERSION).decode(),
         }
-        self.framebuffer = Framebuffer(width, height, samples)
+
+    def _compile(self, methods: set[str]) -> None:
+        """Every program the run can need, now: none is compiled after the first frame."""
         self.programs = ProgramCache()
         for method in sorted(methods):
             self.programs.get(method)
         self.methods = set(methods)
+
+    def _upload_meshes(self, resources: SceneResources, capacities: dict[str, int]) -> None:
+        """Each mesh (and its flat variant when flat shading can be asked for) once, with
+        instance buffers for the most instances a frame draws; a chunked mesh's index buffer has
+        room for the whole mesh, then for the chunks in view."""
+        from OpenGL import GL
+
         self.meshes = {}  # (mesh name, flat?) -> list of GpuMesh
         self.triangles = {}
+        flat_too = any(split_program_key(m)[0] == "flat" for m in self.methods)
         for name, mesh in resources.meshes.items():
             capacity = capacities.get(name, 1)
-            variants = [False] + ([True] if any(split_program_key(m)[0] == "flat" for m in methods) else [])
-            for flat in variants:
+            for flat in [False] + ([True] if flat_too else []):
                 data = mesh.flat() if flat else mesh
                 self.meshes[name, flat] = [bridge.upload_submesh(part, capacity) for part in data.parts]
             self.triangles[name] = mesh.triangle_count
         # chunked single-part meshes: their index buffer holds the whole mesh, then the chunks in view
         self.chunks = {n: m.chunks for n, m in resources.meshes.items() if m.chunks is not None and len(m.parts) == 1}
-        self.culling, self.nearest_first = culling, nearest_first
         # their triangles' indices as uploaded, and what each index buffer holds now
         self.index_data = {
             (name, flat): np.ascontiguousarray(
@@ -139,93 +164,56 @@ class GLRenderer:
                 both = np.concatenate([indices, indices])
                 GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, both.nbytes, both, GL.GL_STATIC_DRAW)
         GL.glBindVertexArray(0)
+
+    def _upload_textures(self, resources: SceneResources) -> None:
         self.textures = {
             name: upload_texture(image, resources.texture_filter) for name, image in resources.textures.items()
         }
         self.texture_means = {
             name: image.reshape(-1, 3).mean(axis=0) / 255.0 for name, image in resources.textures.items()
         }
-        # Only a run that can shadow has the shadow program, and with it the pass (docs/shadows.md).
-        self.shadow_pass = None
-        if SHADOW_PROGRAM in methods:
-            capacities = {name: self.meshes[name, False][0].capacity for name in resources.meshes}
-            self.shadow_pass = ShadowPass(self.programs, resources.meshes, capacities, cull_instances)
-        self.shadow_stats = None
+
+    def _fixed_state(self) -> None:
+        from OpenGL import GL
+
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)
         GL.glEnable(GL.GL_CULL_FACE)
         GL.glCullFace(GL.GL_BACK)
         GL.glDisable(GL.GL_BLEND)
-        if samples > 1:
+        if self.samples > 1:
             GL.glEnable(GL.GL_MULTISAMPLE)
         error = GL.glGetError()
         if error != GL.GL_NO_ERROR:
             raise RuntimeError(f"GL error 0x{int(error):x} while setting up the renderer")
 
     def render(self, frame: Frame, depth: bool = False):
-        """Draw `frame`; returns (colour (H, W, 3) uint8 top row first, depth or None, RenderStats)."""
+        """Draw `frame`; returns (colour (H, W, 3) uint8 top row first, depth or None, RenderStats).
+        In stages: the shadow maps, the frame's uniforms, then each draw (its program chosen, its
+        instances uploaded, drawn), then the resolve and the readback."""
         from OpenGL import GL
 
         frame.validate()  # NaN, infinity or a singular transform is refused, not drawn
         started = time.perf_counter()
         self.context.make_current()  # another renderer in this process may have taken over
-        shadowed = frame.shadows is not None
-        if shadowed and self.shadow_pass is None:
-            raise RuntimeError("a frame with shadows, but the shadow program was not compiled before the first frame")
-        self.shadow_stats = None
-        if shadowed:  # before our framebuffer is bound: drawing or binding may allocate the maps' own
-            self.shadow_stats = self.shadow_pass.render(frame)
-            self.shadow_pass.bind_maps()
+        self._shadow_maps(frame)
         fb = self.framebuffer
         fb.bind()
         GL.glClearColor(*frame.background, 1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         per_frame = self._frame_uniforms(frame)
-        kernel = shadow_kernel(frame.shadows.settings) if shadowed else 0
-        if shadowed:
+        kernel = 0
+        if frame.shadows is not None:
+            kernel = shadow_kernel(frame.shadows.settings)
             per_frame.update(self.shadow_pass.uniforms(frame))
         # By program, then textures; walls before the floor they hide (the depth test then
         # rejects hidden floor fragments before they are shaded).
-        draws = draw_order(frame.draws)
         calls = triangles = 0
         current = None
-        for draw in draws:
-            key = program_key(draw.method, frame.lighting, kernel)
-            program = self.programs.programs.get(key)
-            if program is None:
-                raise RuntimeError(f"the {key} program was not compiled before the first frame")
-            if program is not current:
-                GL.glUseProgram(program.handle)
-                for name, value in per_frame.items():
-                    if name in program.locations:
-                        program.set(name, value)
-                current = program
-            self._draw_uniforms(program, draw)
-            matrices, extra, sign = instance_data(frame.view, draw.models, draw.materials)
-            parts = self.meshes[draw.mesh, draw.method == "flat"]
-            shown = self._visible_triangles(frame, draw)
-            for orientation in (1.0, -1.0):
-                chosen = sign == orientation
-                count = int(chosen.sum())
-                if count == 0:
-                    continue
-                # Mirroring transforms flip the winding: their front faces are clockwise.
-                GL.glFrontFace(GL.GL_CCW if orientation > 0 else GL.GL_CW)
-                m, e = (matrices, extra) if count == len(sign) else (matrices[chosen], extra[chosen])
-                for gpu in parts:
-                    if count > gpu.capacity:
-                        raise RuntimeError(f"{draw.mesh}: {count} instances but room for {gpu.capacity}")
-                    GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
-                    GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, m.nbytes, m)
-                    GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.extra_buffer)
-                    GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, e.nbytes, e)
-                    GL.glBindVertexArray(gpu.vao)
-                    index_count, offset = (
-                        (gpu.index_count, None) if shown is None else self._upload_order(gpu, draw, shown)
-                    )
-                    GL.glDrawElementsInstanced(GL.GL_TRIANGLES, index_count, GL.GL_UNSIGNED_INT, offset, count)
-                    calls += 1
-                triangles += (self.triangles[draw.mesh] if shown is None else len(shown)) * count
+        for draw in draw_order(frame.draws):
+            current = self._choose(draw, frame, kernel, current, per_frame)
+            draw_calls, draw_triangles = self._draw(draw, frame, current)
+            calls, triangles = calls + draw_calls, triangles + draw_triangles
         GL.glBindVertexArray(0)
         GL.glFrontFace(GL.GL_CCW)
         if self.shadow_stats is not None:
@@ -235,8 +223,65 @@ class GLRenderer:
         color = fb.read_color()
         depth_image = fb.read_depth() if depth else None
         done = time.perf_counter()
-        stats = RenderStats(calls, triangles, (drawn - started) * 1e3, (done - drawn) * 1e3)
-        return color, depth_image, stats
+        return color, depth_image, RenderStats(calls, triangles, (drawn - started) * 1e3, (done - drawn) * 1e3)
+
+    def _shadow_maps(self, frame: Frame) -> None:
+        """The frame's shadow maps drawn and bound, before our framebuffer is bound (drawing or
+        binding may allocate the maps' own)."""
+        self.shadow_stats = None
+        if frame.shadows is None:
+            return
+        if self.shadow_pass is None:
+            raise RuntimeError("a frame with shadows, but the shadow program was not compiled before the first frame")
+        self.shadow_stats = self.shadow_pass.render(frame)
+        self.shadow_pass.bind_maps()
+
+    def _choose(self, draw, frame: Frame, kernel: int, current, per_frame: dict):
+        """The draw's program, made current with the frame's uniforms when it changes; then the
+        draw's own uniforms."""
+        from OpenGL import GL
+
+        key = program_key(draw.method, frame.lighting, kernel)
+        program = self.programs.programs.get(key)
+        if program is None:
+            raise RuntimeError(f"the {key} program was not compiled before the first frame")
+        if program is not current:
+            GL.glUseProgram(program.handle)
+            for name, value in per_frame.items():
+                if name in program.locations:
+                    program.set(name, value)
+        self._draw_uniforms(program, draw)
+        return program
+
+    def _draw(self, draw, frame: Frame, program) -> tuple[int, int]:
+        """The draw's instances uploaded and drawn, mirrored ones apart (their front faces are
+        clockwise); returns (draw calls, triangles)."""
+        from OpenGL import GL
+
+        matrices, extra, sign = instance_data(frame.view, draw.models, draw.materials)
+        parts = self.meshes[draw.mesh, draw.method == "flat"]
+        shown = self._visible_triangles(frame, draw)
+        calls = triangles = 0
+        for orientation in (1.0, -1.0):
+            chosen = sign == orientation
+            count = int(chosen.sum())
+            if count == 0:
+                continue
+            GL.glFrontFace(GL.GL_CCW if orientation > 0 else GL.GL_CW)
+            m, e = (matrices, extra) if count == len(sign) else (matrices[chosen], extra[chosen])
+            for gpu in parts:
+                if count > gpu.capacity:
+                    raise RuntimeError(f"{draw.mesh}: {count} instances but room for {gpu.capacity}")
+                GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.model_buffer)
+                GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, m.nbytes, m)
+                GL.glBindBuffer(GL.GL_ARRAY_BUFFER, gpu.extra_buffer)
+                GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, e.nbytes, e)
+                GL.glBindVertexArray(gpu.vao)
+                index_count, offset = (gpu.index_count, None) if shown is None else self._upload_order(gpu, draw, shown)
+                GL.glDrawElementsInstanced(GL.GL_TRIANGLES, index_count, GL.GL_UNSIGNED_INT, offset, count)
+                calls += 1
+            triangles += (self.triangles[draw.mesh] if shown is None else len(shown)) * count
+        return calls, triangles
 
     def _visible_triangles(self, frame: Frame, draw) -> np.ndarray | None:
         """For a chunked mesh (the walls, the floor): its triangles in the chunks in view, in

@@ -176,25 +176,17 @@ class ShadowPass:
         return np.array(visible_region(frame.view, frame.projection, box)).reshape(-1, 3)
 
     def render(self, frame: Frame) -> ShadowStats:
-        """Draw this frame's maps (the colour pass's framebuffer and culling are restored by the caller)."""
-        from OpenGL import GL
-
-        shadows = frame.shadows
+        """Draw this frame's maps (the colour pass's framebuffer and culling are restored by the
+        caller), in stages: the maps to draw, the caster instances each keeps, those instances
+        placed in the casters' buffers, the maps drawn."""
         stats = ShadowStats()
-        maps = [(None, shadows.directional, None)] if shadows.directional is not None else []  # (layer, map, light)
-        for i, faces in enumerate(shadows.points):
-            light = np.array(frame.points[i].position)
-            maps += [(6 * i + f, face, light) for f, face in enumerate(faces or ()) if face is not None]
+        maps = self._maps(frame)
         if not maps:
             return stats
-        size = (shadows.settings.map_size, shadows.settings.face_size)
-        if size != self.size:
-            self._allocate(size)
-        maps = [(self.sun_fbo if layer is None else self.point_fbos[layer], m, light) for layer, m, light in maps]
         lit = [d for d in frame.draws if d.method != "unlit" or d.casts_shadow]
         corners = {id(d): self._corners(d) for d in lit}
-        if shadows.region is not None:
-            region = np.array(shadows.region, dtype=np.float64).reshape(-1, 3)
+        if frame.shadows.region is not None:
+            region = np.array(frame.shadows.region, dtype=np.float64).reshape(-1, 3)
         else:
             region = self._reach(frame, list(corners.values()))
         if len(region) == 0:
@@ -204,12 +196,33 @@ class ShadowPass:
             for d in lit
             if d.casts_shadow
         ]
+        clips = np.stack([clip_matrix(m) for _, m, _ in maps])
+        kept = self._kept(maps, clips, region, casters)
+        rows = self._place(casters, kept, stats)
+        self._draw_maps(frame, maps, clips, casters, rows, stats)
+        return stats
+
+    def _maps(self, frame: Frame) -> list[tuple[int, ShadowMap, np.ndarray | None]]:
+        """(framebuffer, map, light position or None for the sun) of every map this frame draws,
+        the depth textures (re)allocated at the frame's sizes."""
+        shadows = frame.shadows
+        maps = [(None, shadows.directional, None)] if shadows.directional is not None else []  # (layer, map, light)
+        for i, faces in enumerate(shadows.points):
+            light = np.array(frame.points[i].position)
+            maps += [(6 * i + f, face, light) for f, face in enumerate(faces or ()) if face is not None]
+        if not maps:
+            return []
+        size = (shadows.settings.map_size, shadows.settings.face_size)
+        if size != self.size:
+            self._allocate(size)
+        return [(self.sun_fbo if layer is None else self.point_fbos[layer], m, light) for layer, m, light in maps]
+
+    def _kept(self, maps, clips: np.ndarray, region: np.ndarray, casters) -> np.ndarray:
+        """(maps, instances): which caster instances each map takes, those that can shadow what
+        is in view from its light and lie in its frustum."""
         # Every caster instance's box at once: one test per map, one reach per light (not per map
         # and caster: numpy's per-call cost was a fifth of the pass).
         boxes = np.concatenate([c for _, _, c in casters]) if casters else np.zeros((0, 8, 4))  # none: maps cleared
-        starts = np.cumsum([0] + [len(c) for _, _, c in casters])
-        # and every map's frustum test in one product (per map, numpy's per-call cost added up)
-        clips = np.stack([clip_matrix(m) for _, m, _ in maps])
         reach = {}  # light key -> per instance: can it shadow what is in view from that light?
         rows = []
         for _, m, light in maps:
@@ -217,16 +230,16 @@ class ShadowPass:
             if key not in reach:
                 reach[key] = reaches_view(m, region, light, boxes)
             rows.append(reach[key])
-        kept_all = in_frustum(clips, boxes) & np.stack(rows)
-        if not self.cull_instances:
-            kept_all = np.ones_like(kept_all)
-        GL.glUseProgram(self.program.handle)
-        GL.glCullFace(GL.GL_BACK)
-        culling = None  # GL_CULL_FACE as last set here
-        if "u_wobble_phase" in self.program.locations:
-            self.program.set("u_wobble_phase", float(frame.wobble_phase))
-        # Each caster's instances for every map, at rows of its buffers, written before the first draw.
-        rows = []  # per caster: per map, (first row, count) or None
+        kept = in_frustum(clips, boxes) & np.stack(rows)  # and every map's frustum test in one product
+        return kept if self.cull_instances else np.ones_like(kept)
+
+    def _place(self, casters, kept_all: np.ndarray, stats: ShadowStats) -> list[list[tuple[int, int] | None]]:
+        """Each caster's instances for every map, at rows of its buffers, written before the first
+        draw; returns per caster, per map, (first row, count) or None."""
+        from OpenGL import GL
+
+        starts = np.cumsum([0] + [len(c) for _, _, c in casters])
+        rows = []
         for index, (draw, matrices, corners) in enumerate(casters):
             at, blocks, placed = 0, [], {}
             per_map = []
@@ -248,6 +261,18 @@ class ShadowPass:
                 for mesh in self._caster_meshes(draw):
                     GL.glBindBuffer(GL.GL_ARRAY_BUFFER, mesh.gpu.model_buffer)
                     GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
+        return rows
+
+    def _draw_maps(self, frame: Frame, maps, clips: np.ndarray, casters, rows, stats: ShadowStats) -> None:
+        """Each map cleared and drawn: its casters' instances from their rows, the face rule of
+        each merged part (front faces only, or both)."""
+        from OpenGL import GL
+
+        GL.glUseProgram(self.program.handle)
+        GL.glCullFace(GL.GL_BACK)
+        culling = None  # GL_CULL_FACE as last set here
+        if "u_wobble_phase" in self.program.locations:
+            self.program.set("u_wobble_phase", float(frame.wobble_phase))
         wobble = None
         for k, ((fbo, m, _), clip) in enumerate(zip(maps, clips)):
             GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
@@ -282,7 +307,6 @@ class ShadowPass:
         GL.glBindVertexArray(0)
         GL.glEnable(GL.GL_CULL_FACE)
         GL.glFrontFace(GL.GL_CCW)
-        return stats
 
     def uniforms(self, frame: Frame) -> dict:
         """The shadowed programs' per-frame uniforms: each map's eye -> clip matrix (float64 here),

@@ -10,6 +10,7 @@ from dodgeshade.inputs.script import InputScript
 from dodgeshade.inputs.sources import ScriptSource
 from dodgeshade.sim.checkpoint import Checkpoint
 from dodgeshade.sim.game import Game
+from dodgeshade.sim.state import state_hash
 
 
 class Playthrough:
@@ -36,6 +37,24 @@ class Playthrough:
         while state.tick < tick:
             held, taps = source.keys(state)
             game.step(held, taps)
+
+    def run(self, tick: int, observers=()) -> None:
+        """Step to `tick`, telling each observer (dodgeshade.runs.simulation: the recorder, the
+        hash log, the checkpointer; Gymnasium's wrappers are the model) of the state it starts
+        from and of every step: the keys applied at a tick and the state after it, with its
+        hash when an observer asks for hashes."""
+        state, game, source = self.game.state, self.game, self.source
+        hashing = any(o.needs_hash for o in observers)
+        digest = state_hash(state) if hashing else None
+        for observer in observers:
+            observer.start(state, digest)
+        while state.tick < tick:
+            at = state.tick
+            held, taps = source.keys(state)
+            game.step(held, taps)
+            digest = state_hash(state) if hashing else None
+            for observer in observers:
+                observer.step(at, held, taps, state, digest)
 
     def checkpoint(self) -> Checkpoint:
         return Checkpoint(

@@ -4,6 +4,7 @@ what was played as a script and writing the per-tick state-hash log."""
 from __future__ import annotations
 
 import time
+from contextlib import ExitStack
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -54,6 +55,9 @@ def simulate(
     start: Checkpoint | None = None,
     start_path: str | None = None,
 ) -> SimulationSummary:
+    """Play `config` for `ticks` ticks (from `start`, a checkpoint, when given), recording what
+    was played as a script (`record`), the state hash of every tick (`hashes`) and checkpoints
+    every `checkpoint_interval` ticks (`save_checkpoints`): each an observer of the playthrough."""
     if script is not None:
         seed = script.seed
         if ticks > script.ticks:
@@ -67,49 +71,20 @@ def simulate(
     if start is not None:
         if record is not None:
             raise UserError("--record needs the whole run: it cannot start from a checkpoint.")
-        pairs = (
-            ("config", config.sha256, start.config_sha256),
-            ("inputs", inputs_sha, start.inputs_sha256),
-            ("source", play.source.kind, start.source),
-        )
-        differ = [name for name, ours, theirs in pairs if ours != theirs]
-        if differ:
-            raise UserError(
-                f"the checkpoint belongs to another run (its {' and '.join(differ)} differ from this command's).",
-                path=start_path,
-            )
-        if start.tick > ticks:
-            raise UserError(
-                f"the checkpoint is at tick {start.tick}, after the run's end at tick {ticks}.", path=start_path
-            )
-        check_fits(start, config, start_path)
-        seed = start.seed
-        play = Playthrough(config, script, seed, inputs_sha)
-        try:
-            play.restore(start)
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
-            raise UserError(
-                f"is damaged or not a dodgeshade checkpoint: its source state does not fit this run "
-                f"({type(exc).__name__}: {exc}).",
-                path=start_path,
-            ) from None
-    game, source, source_name = play.game, play.source, play.source.kind
-    start_tick = game.state.tick
+        play = _restored(play, script, start, start_path, ticks)
+    start_tick = play.game.state.tick
     try:
-        return _run(
-            config,
-            game,
-            source,
-            source_name,
-            start_tick,
-            ticks,
-            record,
-            hashes,
-            checkpoint_every,
-            save_checkpoints,
-            checkpoint_interval,
-            play,
-        )
+        with ExitStack() as stack:  # every observer closes when the run ends, or abandons its file when it fails
+            observers = []
+            if hashes is not None:
+                observers.append(stack.enter_context(HashLog(hashes)))
+            if record is not None:
+                observers.append(stack.enter_context(Recorder(record, config, play, ticks, checkpoint_every)))
+            if save_checkpoints is not None:
+                observers.append(Checkpointer(save_checkpoints, checkpoint_interval, play))
+            started = time.perf_counter()
+            play.run(ticks, observers)
+            elapsed = time.perf_counter() - started
     except OSError as exc:
         where = exc.filename or record or hashes or save_checkpoints
         raise UserError(
@@ -117,6 +92,55 @@ def simulate(
             "(or fix the folder) and run the command again.",
             path=where,
         ) from None
+    state = play.game.state
+    return SimulationSummary(
+        config=config.path,
+        seed=play.game.seed,
+        start_tick=start_tick,
+        ticks=state.tick,
+        score=state.score,
+        lives=state.lives,
+        game_over=state.game_over,
+        shading="flat" if state.flat else "normal",
+        party=state.party,
+        camera=CAMERA_NAMES[state.camera_mode],
+        state_hash=state_hash(state),
+        source=play.source.kind,
+        seconds=elapsed,
+    )
+
+
+def _restored(play: Playthrough, script, start: Checkpoint, start_path: str | None, ticks: int) -> Playthrough:
+    """The playthrough continued from checkpoint `start`, which must belong to this run."""
+    config = play.config
+    pairs = (
+        ("config", config.sha256, start.config_sha256),
+        ("inputs", play.inputs_sha256, start.inputs_sha256),
+        ("source", play.source.kind, start.source),
+    )
+    differ = [name for name, ours, theirs in pairs if ours != theirs]
+    if differ:
+        raise UserError(
+            f"the checkpoint belongs to another run (its {' and '.join(differ)} differ from this command's).",
+            path=start_path,
+        )
+    if start.tick > ticks:
+        raise UserError(
+            f"the checkpoint is at tick {start.tick}, after the run's end at tick {ticks}.", path=start_path
+        )
+    check_fits(start, config, start_path)
+    restored = Playthrough(
+        config, play.source.script if play.source.kind == "script" else None, start.seed, play.inputs_sha256
+    )
+    try:
+        restored.restore(start)
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise UserError(
+            f"is damaged or not a dodgeshade checkpoint: its source state does not fit this run "
+            f"({type(exc).__name__}: {exc}).",
+            path=start_path,
+        ) from None
+    return restored
 
 
 def check_simulate_outputs(config, script, record, hashes, save_checkpoints, start_path) -> None:
@@ -136,94 +160,96 @@ def check_simulate_outputs(config, script, record, hashes, save_checkpoints, sta
     )
 
 
-def _run(
-    config,
-    game,
-    source,
-    source_name,
-    start_tick,
-    ticks,
-    record,
-    hashes,
-    checkpoint_every,
-    save_checkpoints,
-    checkpoint_interval,
-    play,
-) -> SimulationSummary:
-    if save_checkpoints is not None:
-        Path(save_checkpoints).mkdir(parents=True, exist_ok=True)
-    writer = None
-    hash_log = _open_hash_log(hashes)
-    if record is not None:
-        try:
-            writer = ScriptWriter(
-                record,
-                config_sha256=config.sha256,
-                seed=game.seed,
-                ticks=ticks,
-                checkpoint_every=checkpoint_every,
-                config_path=config.path,
-                source=source_name,
-                config_json=config.canonical_json(),
-            )
-        except BaseException:
-            if hash_log:
-                hash_log.abandon()
-            raise
-    started = time.perf_counter()
-    try:
-        state = game.state
-        if hash_log:
-            hash_log.write(f"{state.tick} {state_hash(state)}\n")
-        if writer and checkpoint_every:
-            writer.checkpoint(0, state_hash(state))
-        held_before = 0
-        for tick in range(state.tick, ticks):
-            held, taps = source.keys(state)
-            if writer:
-                writer.events(tick, held & ~held_before, held_before & ~held, taps)
-            held_before = held
-            game.step(held, taps)
-            if hash_log or writer:
-                digest = state_hash(state)
-                if hash_log:
-                    hash_log.write(f"{tick + 1} {digest}\n")
-                if writer and checkpoint_every and ((tick + 1) % checkpoint_every == 0 or tick + 1 == ticks):
-                    writer.checkpoint(tick + 1, digest)
-            if save_checkpoints is not None and checkpoint_interval and (tick + 1) % checkpoint_interval == 0:
-                save_checkpoint(Path(save_checkpoints) / checkpoint_name(tick + 1), play.checkpoint())
-    except BaseException:
-        if writer:
-            writer.abandon()
-        if hash_log:
-            hash_log.abandon()
-        raise
-    elapsed = time.perf_counter() - started
-    try:
-        if writer:
-            writer.close()
-    except BaseException:
-        if hash_log:
-            hash_log.abandon()
-        raise
-    if hash_log:
-        hash_log.close()
-    return SimulationSummary(
-        config=config.path,
-        seed=game.seed,
-        start_tick=start_tick,
-        ticks=state.tick,
-        score=state.score,
-        lives=state.lives,
-        game_over=state.game_over,
-        shading="flat" if state.flat else "normal",
-        party=state.party,
-        camera=CAMERA_NAMES[state.camera_mode],
-        state_hash=state_hash(state),
-        source=source_name,
-        seconds=elapsed,
-    )
+class Observer:
+    """Told of a playthrough's steps (Playthrough.run); as a context manager, it closes when
+    the run ends and abandons what it was writing when the run fails, so that no file is left
+    half-written under its name."""
+
+    needs_hash = False  # wants each step's state hash
+
+    def start(self, state, digest: str | None) -> None:
+        """The state the run starts from."""
+
+    def step(self, tick: int, held: int, taps: int, state, digest: str | None) -> None:
+        """`held` and `taps` were applied at `tick`; `state` is the state after it."""
+
+    def close(self) -> None:
+        pass
+
+    def abandon(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, value, traceback) -> None:
+        (self.abandon if kind is not None else self.close)()
 
 
-def _open_hash_log(path) -> AtomicTextFile | None:
-    return None if path is None else AtomicTextFile(path)
+class HashLog(Observer):
+    """--hashes: the state hash of every tick, as 'TICK HASH' lines."""
+
+    needs_hash = True
+
+    def __init__(self, path):
+        self.file = AtomicTextFile(path)
+
+    def start(self, state, digest):
+        self.file.write(f"{state.tick} {digest}\n")
+
+    def step(self, tick, held, taps, state, digest):
+        self.file.write(f"{tick + 1} {digest}\n")
+
+    def close(self):
+        self.file.close()
+
+    def abandon(self):
+        self.file.abandon()
+
+
+class Recorder(Observer):
+    """--record: what was played, as an input script, with a checkpoint every `every` ticks and
+    at the run's end."""
+
+    def __init__(self, path, config: SceneConfig, play: Playthrough, ticks: int, every: int):
+        self.ticks, self.every = ticks, every
+        self.needs_hash = bool(every)
+        self.held_before = 0
+        self.writer = ScriptWriter(
+            path,
+            config_sha256=config.sha256,
+            seed=play.game.seed,
+            ticks=ticks,
+            checkpoint_every=every,
+            config_path=config.path,
+            source=play.source.kind,
+            config_json=config.canonical_json(),
+        )
+
+    def start(self, state, digest):
+        if self.every:
+            self.writer.checkpoint(0, digest)
+
+    def step(self, tick, held, taps, state, digest):
+        self.writer.events(tick, held & ~self.held_before, self.held_before & ~held, taps)
+        self.held_before = held
+        if self.every and ((tick + 1) % self.every == 0 or tick + 1 == self.ticks):
+            self.writer.checkpoint(tick + 1, digest)
+
+    def close(self):
+        self.writer.close()
+
+    def abandon(self):
+        self.writer.abandon()
+
+
+class Checkpointer(Observer):
+    """--save-checkpoints: the whole state every `interval` ticks, one file each."""
+
+    def __init__(self, folder, interval: int, play: Playthrough):
+        self.folder, self.interval, self.play = Path(folder), interval, play
+        self.folder.mkdir(parents=True, exist_ok=True)
+
+    def step(self, tick, held, taps, state, digest):
+        if self.interval and (tick + 1) % self.interval == 0:
+            save_checkpoint(self.folder / checkpoint_name(tick + 1), self.play.checkpoint())
