@@ -97,3 +97,14 @@ def test_a_stage_docstring_is_read_into_in_out_and_modules(tmp_path):
         "out": "another.",
         "modules": {"one": "the first, wrapped", "two": "the second"},
     }
+
+
+@pytest.mark.parametrize("package", ["dodgeshade.diff", "dodgeshade.runs"])
+def test_every_name_a_package_offers_lazily_is_there(package):
+    import importlib
+
+    module = importlib.import_module(package)
+    for name in module.__all__:
+        assert getattr(module, name) is not None, f"{package}.{name}"
+    with pytest.raises(AttributeError):
+        module.no_such_name  # noqa: B018

@@ -25,22 +25,18 @@ diff`, `dodgeshade golden update`) and `dodgeshade.testing.assert_frames_match` 
 layers over them.
 """
 
+from dodgeshade.lazy import lazy_exports
+
 __all__ = ["Comparison", "DiffResult", "FrameVerdict", "Gates", "compare", "diff_paths"]
 
 _HOMES = {
     "Comparison": "gates",
     "Gates": "gates",
     "compare": "gates",
-    "DiffResult": "run",
-    "FrameVerdict": "run",
-    "diff_paths": "run",
+    "DiffResult": "paths",
+    "FrameVerdict": "paths",
+    "diff_paths": "paths",
 }
 
 
-def __getattr__(name):
-    # Imported on first use: `dodgeshade --help` loads dodgeshade.diff.cli, which must not pull in numpy and scipy.
-    if name in _HOMES:
-        import importlib
-
-        return getattr(importlib.import_module(f"dodgeshade.diff.{_HOMES[name]}"), name)
-    raise AttributeError(f"module 'dodgeshade.diff' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _HOMES)

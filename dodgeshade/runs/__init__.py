@@ -33,6 +33,8 @@ RunOptions, render_run, reference_run, simulate, verify_script, load_run` (impor
 use, so that importing one module of this stage never pulls in the GL renderer).
 """
 
+from dodgeshade.lazy import lazy_exports
+
 __all__ = ["RenderSpec", "RunOptions", "load_run", "reference_run", "render_run", "simulate", "verify_script"]
 
 _HOMES = {
@@ -46,9 +48,4 @@ _HOMES = {
 }
 
 
-def __getattr__(name):
-    if name in _HOMES:
-        import importlib
-
-        return getattr(importlib.import_module(f"dodgeshade.runs.{_HOMES[name]}"), name)
-    raise AttributeError(f"module 'dodgeshade.runs' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _HOMES)
