@@ -99,9 +99,6 @@ def _shadow_mode(value: str, spec: RenderSpec) -> str | None:
     return value if spec.scene.shadows.enabled else None  # the mode means nothing without shadows
 
 
-PATHS_HELP = "Replay this input script (default: the autopilot)."
-
-
 @dataclass(frozen=True)
 class RenderSpec:
     """What a run renders. Make one with `RenderSpec.load`; `scene`, `script` and `resources`
@@ -111,7 +108,11 @@ class RenderSpec:
     config: RunFile
     overrides: dict | None = field(default=None, hash=False)  # config values given on top of the file
     inputs: RunFile | None = option(
-        Optional(Str("", min_len=1)), PATHS_HELP, (RENDER, REFERENCE), job=True, path="file"
+        Optional(Str("", min_len=1)),
+        "Replay this input script (default: the autopilot).",
+        (RENDER, REFERENCE),
+        job=True,
+        path="file",
     )
     frames: str | None = option(
         Optional(Str("", min_len=1)),
@@ -302,7 +303,10 @@ class RenderSpec:
         return hashlib.sha256(json.dumps(described, sort_keys=True, default=list).encode()).hexdigest()
 
     def cli_args(self, command: str = RENDER) -> list[str]:
-        """`command CONFIG --flag value ...`: this spec on the command line (a child process)."""
+        """`command CONFIG --flag value ...`: this spec on the command line (a child process).
+        Config overrides have no flag: such a spec cannot be said so."""
+        if self.overrides:
+            raise ValueError("a spec with config overrides has no command line")
         args = [command, self.config.path]
         for name, opt in options_of(RenderSpec):
             value = getattr(self, name)
