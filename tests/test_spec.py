@@ -106,3 +106,24 @@ def test_a_pickled_spec_carries_no_loaded_objects_and_loads_them_again():
     copy = pickle.loads(pickle.dumps(spec))
     assert not {"scene", "script", "resources"} & set(copy.__dict__)
     assert copy == spec and copy.scene.sha256 == spec.scene.sha256
+
+
+def test_an_option_the_renderer_takes_reaches_its_constructor_by_name():
+    """A field marked renderer=True needs no code between the spec and GLRenderer: the shard's
+    open_pipeline call passes spec.renderer_options() on (here GLRenderer, which has no such
+    parameter, refuses it by name before any GL starts)."""
+    from dataclasses import dataclass
+
+    from dodgeshade.render.pipeline import open_pipeline
+    from dodgeshade.runs.spec import RENDER, option
+
+    @dataclass(frozen=True)
+    class WithMirrors(RenderSpec):
+        mirrors: int = option(Int(0, 0, 4), "Mirror bounces.", (RENDER,), job=True, renderer=True)
+
+    spec = WithMirrors.load(TINY, size=(32, 24), mirrors=2)
+    assert spec.renderer_options() == {"mirrors": 2} and RenderSpec.load(TINY).renderer_options() == {}
+    with pytest.raises(ConfigError, match="key mirrors: expected an integer from 0 to 4"):
+        WithMirrors.load(TINY, mirrors=9)
+    with pytest.raises(TypeError, match="mirrors"):
+        open_pipeline(spec.scene, spec.size, platform="osmesa", resources=spec.resources, **spec.renderer_options())

@@ -44,13 +44,15 @@ def open_pipeline(
     culling: bool = True,
     nearest_first: bool = False,
     cull_instances: bool = True,
+    **renderer_options,
 ) -> Pipeline:
     """The builder and renderer of `config`'s frames at `size` (samples: the config's when
     None). `flat_possible`: the game may switch to flat shading (the f key), so that program is
     compiled too; `resources`: already loaded (default: loaded here); `extra_methods`: programs
     to compile besides the run's own (the bench draws every method); `culling`,
     `nearest_first` and `cull_instances`: switches the bench and the tests turn
-    (dodgeshade.render.gl_renderer.GLRenderer)."""
+    (dodgeshade.render.gl_renderer.GLRenderer); `renderer_options`: the render spec's options
+    the renderer takes (dodgeshade.runs.spec, `renderer=True`), passed on by name."""
     resources = resources if resources is not None else load_resources(config)
     builder = FrameBuilder(config, resources, *size, shading)
     renderer = GLRenderer(
@@ -63,5 +65,6 @@ def open_pipeline(
         culling=culling,
         nearest_first=nearest_first,
         cull_instances=cull_instances,
+        **renderer_options,
     )
     return Pipeline(builder, renderer)

@@ -131,6 +131,7 @@ def render_shard(
         shading=spec.shading,
         flat_possible=needs_flat(spec.script),
         resources=spec.resources,
+        **spec.renderer_options(),
     )
     play, from_start = _playthrough(job, frames)
     renderer = pipeline.renderer

@@ -49,6 +49,7 @@ class Option:
     job: bool = False  # a [[job]] of a jobs file, golden_frames.check() and a Python caller may set it
     manifest: bool = False  # the manifest records it under its name
     resume: bool = False  # --resume continues a run only if it is unchanged
+    renderer: bool = False  # the GL renderer takes it, by its name (a shard passes it through open_pipeline)
     flag: str = ""  # default: --name-with-dashes
     metavar: str | None = None
     path: str | None = None  # "file" or "folder": a path the command line checks is not the other kind
@@ -226,7 +227,7 @@ class RenderSpec:
             config=RunFile(str(Path(scene.path).resolve()), scene.sha256),
             overrides=scene.overrides,
             inputs=RunFile(str(Path(script.path).resolve()), file_sha256(script.path)) if script else None,
-            **check_values(values, source or "RenderSpec.load()"),
+            **check_values(values, source or "RenderSpec.load()", cls),
         )
         spec.__dict__.update(scene=scene, script=script)  # what was loaded, kept (cached_property's slots)
         return spec
@@ -320,11 +321,16 @@ class RenderSpec:
                 args += [flag_of(name, opt), shown]
         return args
 
+    def renderer_options(self) -> dict:
+        """The options the GL renderer takes (`renderer=True`), by name: a shard hands them to
+        dodgeshade.render.pipeline.open_pipeline, which passes them on to GLRenderer."""
+        return {name: getattr(self, name) for name, opt in options_of(type(self)) if opt.renderer}
+
     def manifest_fields(self, kind: str) -> dict:
         """What a `kind` run's manifest records of this spec: the options its command offers
         that the manifest records (dodgeshade.runs.manifest)."""
         out = {}
-        for name, opt in options_of(RenderSpec):
+        for name, opt in options_of(type(self)):
             if opt.manifest and kind in opt.commands:
                 value = getattr(self, name)
                 out[name] = opt.recorded(value, self) if opt.recorded else value
@@ -429,12 +435,12 @@ def job_options() -> dict[str, Option]:
     return {name: opt for name, opt in options_of(RenderSpec) + options_of(RunOptions) if opt.job}
 
 
-def check_values(values: dict, source: str) -> dict:
+def check_values(values: dict, source: str, spec_class: type | None = None) -> dict:
     """`values` checked by their options' Specs (a None is "left out": the default). The keys are
     field names; an unknown one is refused with a did-you-mean, as in a config."""
     from dodgeshade.config.schema import unknown_key
 
-    known = {name: opt for name, opt in options_of(RenderSpec) if name not in ("inputs",)}
+    known = {name: opt for name, opt in options_of(spec_class or RenderSpec) if name not in ("inputs",)}
     out = {}
     for name, value in values.items():
         if name not in known:
