@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dodgeshade.frame.check import check_frame
-from dodgeshade.frame.shadows import FrameShadows
+from dodgeshade.frame.shadows import FrameShadows, view_matrix
 from dodgeshade.sim import detmath
 from dodgeshade.sim.lights import DirectionalLight, PointLight  # a frame's lights are the rig's, world space
 
@@ -160,16 +160,7 @@ def look_at(eye, target, up) -> np.ndarray:
     if not math.sqrt(_dot(s, s)) > PARALLEL * math.sqrt(_dot(up, up)):
         s = _cross(f, _fallback_up(f))
     s = _unit(s)
-    u = _cross(s, f)
-    back = (-f[0], -f[1], -f[2])
-    return np.array(
-        [
-            [s[0], s[1], s[2], -_dot(s, eye)],
-            [u[0], u[1], u[2], -_dot(u, eye)],
-            [back[0], back[1], back[2], -_dot(back, eye)],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+    return view_matrix(s, _cross(s, f), (-f[0], -f[1], -f[2]), eye)
 
 
 # Below this sine of the angle between the view and `up`, cross(f, up) has lost most of its

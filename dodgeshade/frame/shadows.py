@@ -209,26 +209,30 @@ def visible_region(view, projection, box: Box) -> list[Point]:
     return points
 
 
+def view_matrix(side: Point, up: Point, back: Point, eye: Point) -> np.ndarray:
+    """World -> the eye at `eye` whose x, y and z axes are the unit `side`, `up` and `back`: the
+    rows of the camera's view (description.look_at) and of every light's (here, so that
+    frame.description, which imports this module, can share them)."""
+    return np.array(
+        [
+            [side[0], side[1], side[2], -_dot3(side, eye)],
+            [up[0], up[1], up[2], -_dot3(up, eye)],
+            [back[0], back[1], back[2], -_dot3(back, eye)],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
 def light_view(eye: Point, forward: Point, up: Point) -> np.ndarray:
     """World -> a light's eye, looking along the unit `forward` with `up` as its image's up (or,
-    for a sun straight overhead, -z); description.look_at's rows, here to keep frame.description
-    free to import this module."""
+    for a sun straight overhead, -z)."""
     s = _cross3(forward, up)
     length = math.sqrt(_dot3(s, s))
     if not length > 1e-6:
         s = _cross3(forward, (0.0, 0.0, -1.0))
         length = math.sqrt(_dot3(s, s))
     s = (s[0] / length, s[1] / length, s[2] / length)
-    u = _cross3(s, forward)
-    back = (-forward[0], -forward[1], -forward[2])
-    return np.array(
-        [
-            [s[0], s[1], s[2], -_dot3(s, eye)],
-            [u[0], u[1], u[2], -_dot3(u, eye)],
-            [back[0], back[1], back[2], -_dot3(back, eye)],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+    return view_matrix(s, _cross3(s, forward), (-forward[0], -forward[1], -forward[2]), eye)
 
 
 def ortho(left: float, right: float, bottom: float, top: float, near: float, far: float) -> np.ndarray:
