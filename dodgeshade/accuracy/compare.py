@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dodgeshade.accuracy.error_maps import (
-    Comparison,
+    ErrorComparison,
     ShadowComparison,
     combine_comparisons,
     combine_shadow_comparisons,
-    compare,
+    compare_errors,
     compare_shadows,
     error_map,
     heatmap,
@@ -29,7 +29,7 @@ from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.diff.folders import open_folder
 from dodgeshade.diff.images import decode_png
 from dodgeshade.errors import UserError
-from dodgeshade.render.encode import encode_png
+from dodgeshade.image_files import encode_png
 
 # Manifest fields that must agree for the comparison to mean what it says.
 MATCHING = ("size", "samples", "shading", "config_sha256", "frames", "texture_filter")
@@ -37,8 +37,8 @@ MATCHING = ("size", "samples", "shading", "config_sha256", "frames", "texture_fi
 
 @dataclass
 class FolderComparison:
-    frames: list[tuple[str, Comparison | ShadowComparison]]
-    total: Comparison | ShadowComparison
+    frames: list[tuple[str, ErrorComparison | ShadowComparison]]
+    total: ErrorComparison | ShadowComparison
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -118,7 +118,7 @@ def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Pat
                 raise UserError(f"{name}: its shadow-edge mask is not the frame's size.", path=shadow_dir)
             rows.append((name, compare_shadows(a, b, edges, shadow_edges)))
         else:
-            rows.append((name, compare(a, b, edges)))
+            rows.append((name, compare_errors(a, b, edges)))
         if maps_dir is not None:
             write_bytes_atomic(Path(maps_dir) / f"{name}.png", encode_png(heatmap(error_map(a, b), edges)))
     combined = combine_shadow_comparisons if shadowed else combine_comparisons

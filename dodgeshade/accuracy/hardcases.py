@@ -579,11 +579,11 @@ def _leak_case(mesh_name: str, where: str, offset: float = 0.0):
 def _game_with_lights_in_the_player(texture_filter):
     """configs/shadows.toml with both point lights at the player's centre, 0.4 up: inside its
     closed body part (y 0.12 - 0.46). A frame of the follow camera, built by the frame builder."""
-    from dodgeshade.accuracy.reference_run import described_frames, frame_range
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.frame.scene import load_resources
     from dodgeshade.package_data import bundled_config
+    from dodgeshade.runs.reference import described_frames, frame_range
 
     config = load_config(
         bundled_config("shadows"),

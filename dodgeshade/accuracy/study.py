@@ -15,12 +15,12 @@ import numpy as np
 
 from dodgeshade.accuracy import analytic
 from dodgeshade.accuracy.error_maps import (
-    Comparison,
+    ErrorComparison,
     beyond,
     combine,
     combine_comparisons,
     combine_shadow_comparisons,
-    compare,
+    compare_errors,
     compare_shadows,
     metrics,
     table,
@@ -89,11 +89,11 @@ class SceneSpec:
 def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: str = "classic", overrides=None):
     """(frames, resources, capacities) of a config's run, with the filter and model given
     (and any other `overrides`, such as a [shadows] table)."""
-    from dodgeshade.accuracy.reference_run import described_frames, frame_range
     from dodgeshade.config import load_config
     from dodgeshade.frame.builder import FrameBuilder
     from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.inputs.script import read_script
+    from dodgeshade.runs.reference import described_frames, frame_range
 
     config = load_config(
         spec.config,
@@ -107,7 +107,7 @@ def scene_frames(spec: SceneSpec, shading: str, texture_filter: str, lighting: s
 
 
 def scene_accuracy(gl: GL, spec: SceneSpec, texture_filters=("exact", "fast"), samples_list=(1, 4), lighting="classic"):
-    """Rows (label, Comparison over all frames) for every shading, sample count and filter."""
+    """Rows (label, ErrorComparison over all frames) for every shading, sample count and filter."""
     rows = []
     for texture_filter in texture_filters:
         for shading in SHADINGS:
@@ -120,7 +120,7 @@ def scene_accuracy(gl: GL, spec: SceneSpec, texture_filters=("exact", "fast"), s
                     for frame in frames:
                         image = renderer.render(frame)[0].copy()
                         ref = reference.render(frame)
-                        parts.append(compare(image, ref.color, ref.edges))
+                        parts.append(compare_errors(image, ref.color, ref.edges))
                 finally:
                     renderer.delete()
                 rows.append(
@@ -138,7 +138,7 @@ class HardCaseResult:
     what: str
     lighting: str
     samples: int
-    comparison: Comparison
+    comparison: ErrorComparison
     finite: bool  # no NaN or infinity anywhere in the reference's colours
 
 
@@ -157,7 +157,7 @@ def hard_case_accuracy(gl: GL, lightings=("classic", "seed"), samples_list=(1, 4
                         case.what,
                         lighting,
                         samples,
-                        compare(image, ref.color, ref.edges),
+                        compare_errors(image, ref.color, ref.edges),
                         bool(np.isfinite(ref.exact).all()),
                     )
                 )

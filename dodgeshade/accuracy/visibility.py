@@ -111,25 +111,17 @@ class PlayerView:
     player something hides. One GL renderer, one sample per pixel, for the frames that follow."""
 
     def __init__(self, config, width: int, height: int, platform: str = "osmesa", flat_possible: bool = False):
-        from dodgeshade.frame.builder import FrameBuilder
-        from dodgeshade.frame.description import program_key, split_program_key
-        from dodgeshade.frame.scene import instance_capacities, load_resources
-        from dodgeshade.render.gl_renderer import GLRenderer
+        from dodgeshade.frame.description import program_key
+        from dodgeshade.frame.methods import METHODS
+        from dodgeshade.render.pipeline import open_pipeline
 
-        resources = load_resources(config)
-        self.builder = FrameBuilder(config, resources, width, height)
-        methods = self.builder.methods(flat_possible)
-        # the player alone is drawn without shadows, which do not move its depth
-        methods |= {program_key(split_program_key(key)[0], config["lighting"]["model"]) for key in methods}
-        self.renderer = GLRenderer(
-            resources,
-            width,
-            height,
-            samples=1,
-            platform=platform,
-            methods=methods,
-            capacities=instance_capacities(config, resources),
+        # the player alone is drawn without shadows (which do not move its depth): every method's
+        # unshadowed program besides the run's own
+        unshadowed = frozenset(program_key(method, config["lighting"]["model"]) for method in METHODS)
+        pipeline = open_pipeline(
+            config, (width, height), platform=platform, samples=1, flat_possible=flat_possible, extra_methods=unshadowed
         )
+        self.builder, self.renderer = pipeline.builder, pipeline.renderer
 
     def frame(self, frame) -> tuple[bool, int, float | None]:
         """(whether the frame draws the player, its pixel count, the share hidden or None)."""
@@ -151,8 +143,8 @@ def measure(
     config, script=None, frames_text: str | None = None, size=None, platform: str = "osmesa", progress=None
 ) -> VisibilityReport:
     """The player's hidden share in every frame asked for (as `render` would draw them)."""
-    from dodgeshade.accuracy.reference_run import described_frames, frame_range
     from dodgeshade.frame.builder import needs_flat
+    from dodgeshade.runs.reference import described_frames, frame_range
 
     frames = frame_range(config, script, frames_text)
     width, height = size or config.render.size
@@ -192,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
         from dodgeshade.progress import Progress
         from dodgeshade.render.platform import select_platform
         from dodgeshade.runs.frame_range import parse_size
-        from dodgeshade.runs.verify import load_run
+        from dodgeshade.runs.playthrough import load_run
 
         config, script = load_run(args.config, args.inputs)
         size = parse_size(args.size) if args.size else None
