@@ -13,15 +13,21 @@
 
 // Positions and directions arrive in eye space; each map's matrix takes eye
 // space to its clip space (its projection @ view @ the camera's inverse view, float64 on the CPU);
-// a cube face's, written out below.
+// a cube face's, written out below. The walls' shadows, where the frame has their grid, are
+// walked through it in world space (wall_grid.glsl) and multiply the maps' lit fraction.
 // Included by lighting.glsl after the light uniforms it reads.
+#include "wall_grid.glsl"
 
 uniform mat4 u_sun_matrix;
 uniform float u_sun_texel;          // world size of a texel; 0: the sun has no map (lit)
 uniform sampler2D u_sun_map;        // depths, read texel by texel (texelFetch) and compared z <= stored here
 uniform vec2 u_point_depth[2];      // light i's faces: z_clip = x z_eye + y, w_clip = -z_eye
 uniform int u_point_faces[2];       // bit f: face f (+x -x +y -y +z -z) has a map (0: none, lit)
-uniform float u_point_texel;        // per unit of distance along a face's axis
+uniform vec4 u_point_window[12];    // face 6 i + f's window: uv = xy / m * (x, z) + (y, w)
+uniform float u_point_texel[2];     // light i's coarsest face texel, per unit of distance along its axis
+uniform vec3 u_point_world[2];      // the lights' positions, world space
+uniform vec3 u_sun_world;           // unit, towards the sun, world space
+uniform vec3 u_eye_world;           // the camera's position, world space
 uniform sampler2DArray u_point_maps;  // light i's face f at layer 6 i + f
 uniform mat3 u_eye_to_world;        // the camera's rotation, inverted: eye -> world directions
 uniform int u_sun_size;             // texels per side of the sun's map
@@ -73,7 +79,8 @@ float sun_taps(vec3 ndc) {
 
 // A cube face's taps: (x, y) in its eye space, m = the depth along its axis (> 0).
 float point_taps(vec2 xy, float m, int i, int layer) {
-    vec2 uv = 0.5 * xy / m + 0.5;
+    vec4 window = u_point_window[layer];
+    vec2 uv = xy / m * window.xz + window.yw;
     float z = 0.5 * (u_point_depth[i].y / m - u_point_depth[i].x) + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
     ivec2 base = ivec2(floor(uv * float(u_point_size)));
@@ -85,22 +92,41 @@ float point_taps(vec2 xy, float m, int i, int layer) {
     return lit / (side * side);
 }
 
-// The lit fraction of the fragment for the sun (L: unit, towards it; P: its eye-space position,
-// which g_sun_clip already carries).
-float sun_fraction(vec3 P, vec3 L) {
+// The fragment's world position, for the walls' walk.
+vec3 world_point(vec3 P) {
+    return u_eye_to_world * P + u_eye_world;
+}
+
+// The walls' lit fraction along the unit world direction d (up to t_end) from eye-space P: their
+// grid walked where the program has it (WALL_GRID), else 1 (the walls, if they cast, are in the maps).
+float walls_fraction(vec3 P, vec3 d, float t_end) {
+#ifdef WALL_GRID
+    return wall_fraction(world_point(P), u_eye_to_world * g_shadow_normal, d, t_end);
+#else
+    return 1.0;
+#endif
+}
+
+float sun_map_fraction(vec3 L) {
     if (u_sun_texel == 0.0) return 1.0;
     float offset = u_bias_constant + u_bias_slope * u_sun_texel * shadow_tan(L);
     return sun_taps(g_sun_clip + offset * u_sun_step);
 }
 
-// The lit fraction of eye-space point P for point light i at eye-space `light` (L: unit, towards it).
-// The face is that of the major axis of q - light in world space (ties: x before y before z);
-// its eye coordinates are those of its look-at (frame/shadows.py: CUBE_FACES), written out, so
-// that no matrix is picked per fragment.
-float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
+// The lit fraction of the fragment for the sun (L: unit, towards it; P: its eye-space position,
+// which g_sun_clip already carries): its map's, times the walls'.
+float sun_fraction(vec3 P, vec3 L) {
+    return sun_map_fraction(L) * walls_fraction(P, u_sun_world, 1e30);
+}
+
+// Point light i's map at eye-space point P (L: unit, towards it). The face is that of the major
+// axis of q - light in world space (ties: x before y before z); its eye coordinates are those of
+// its look-at (frame/shadows.py: CUBE_FACES), written out, so that no matrix is picked per
+// fragment, and its window (fitted to the casters) is the face's uniform.
+float point_map_fraction(int i, vec3 L) {
     if (u_point_faces[i] == 0) return 1.0;
     vec3 a = abs(g_light_d[i]);
-    float texel = u_point_texel * max(a.x, max(a.y, a.z));
+    float texel = u_point_texel[i] * max(a.x, max(a.y, a.z));
     float offset = u_bias_constant + u_bias_slope * texel * shadow_tan(L);
     vec3 d = g_light_d[i] + offset * (u_eye_to_world * L);
     vec3 b = abs(d);
@@ -122,6 +148,19 @@ float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
     }
     if ((u_point_faces[i] & (1 << face)) == 0) return 1.0;
     return point_taps(xy, m, i, 6 * i + face);
+}
+
+// The lit fraction of eye-space point P for point light i at eye-space `light` (L: unit, towards
+// it): its map's, times the walls'.
+float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
+#ifdef WALL_GRID
+    vec3 to = u_point_world[i] - world_point(P);
+    float d = length(to);
+    float walls = d > 0.0 ? walls_fraction(P, to / d, d) : 1.0;
+#else
+    float walls = 1.0;
+#endif
+    return point_map_fraction(i, L) * walls;
 }
 
 #endif

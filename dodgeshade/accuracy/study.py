@@ -26,7 +26,7 @@ from dodgeshade.accuracy.error_maps import (
     table,
 )
 from dodgeshade.accuracy.hardcases import all_cases, leak_cases, shadow_cases
-from dodgeshade.frame.description import SHADOW_PROGRAM, program_key, shadow_kernel
+from dodgeshade.frame.description import SHADOW_PROGRAM, WALL_MODES, program_key, shadow_kernel
 from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.frame.shadows import ShadowSettings
 from dodgeshade.reference.render import ReferenceRenderer
@@ -48,7 +48,8 @@ class GL:
             shadows = (shadow_kernel(shadows),)
         methods = {program_key(m, lighting) for m in METHODS}
         if shadows:
-            methods |= {program_key(m, lighting, k) for m in METHODS for k in shadows} | {SHADOW_PROGRAM}
+            methods |= {program_key(m, lighting, k, w) for m in METHODS for k in shadows for w in ("", *WALL_MODES)}
+            methods |= {SHADOW_PROGRAM}
         return GLRenderer(
             resources,
             width,

@@ -43,6 +43,7 @@ DEFAULT_TEXTURE_FILTER = "exact"
 # [shadows] (docs/shadows.md): the map filters, and the object kinds that may cast.
 SHADOW_FILTERS = ("none", "pcf")
 SHADOW_CASTER_KINDS = ("walls", "player", "enemies", "items")
+WALL_SHADOWS = ("grid", "maps")
 
 COLOUR = dict(lo=0.0, hi=4.0)
 MIN_KC = 1e-6  # the smallest constant term of a point light's attenuation
@@ -318,6 +319,12 @@ SHADOWS = Table(
             ("walls", "player", "enemies"),
             SHADOW_CASTER_KINDS,
             "the kinds that cast (walls: the walls and the floor); items only when named, the light stars never",
+        ),
+        "wall_shadows": Choice(
+            "grid",
+            WALL_SHADOWS,
+            "grid: each shadow ray walked through the arena's wall cells (exact hard edges, no map: the maps hold "
+            "the actors alone); maps: the walls drawn into the shadow maps like every other caster",
         ),
     }
 )

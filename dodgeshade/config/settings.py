@@ -48,6 +48,7 @@ class ShadowSettings:
     bias_slope: float  # texels, times tan(angle between normal and light)
     casters: frozenset[str]  # a subset of CASTER_KINDS
     point_map_size: int = 0  # texels per side of each cube face; 0: map_size (hand-made settings)
+    wall_shadows: str = "grid"  # one of WALL_SHADOWS: the walls' shadows walked through their grid, or in the maps
 
     @property
     def face_size(self) -> int:
@@ -66,4 +67,5 @@ class ShadowSettings:
             bias_slope=shadows["bias_slope"],
             casters=frozenset(shadows["casters"]),
             point_map_size=shadows["point_map_size"],
+            wall_shadows=shadows["wall_shadows"],
         )

@@ -33,6 +33,7 @@ from dodgeshade.frame.shadows import (
     union_box,
     visible_region,
 )
+from dodgeshade.frame.wall_grid import WallGrid, arena_grid
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.sim.camera import FIRST, CameraParams, camera_pose
 from dodgeshade.sim.detmath import sin_turns, sincos_turns
@@ -98,6 +99,9 @@ class FrameBuilder:
         self.mesh_bounds = (
             {name: mesh.bounds() for name, mesh in resources.meshes.items()} if self.shadows.enabled else {}
         )
+        # the walls' shadows walked through their grid of cells instead of drawn into the maps
+        by_grid = "walls" in self.casters and self.shadows.wall_shadows == "grid"
+        self.wall_grid = arena_grid(config.arena) if by_grid else None
 
     def methods(self, flat_possible: bool) -> set[str]:
         """The programs a run can need (keys of dodgeshade.frame.description.program_key: the method, and
@@ -107,7 +111,9 @@ class FrameBuilder:
         else:
             methods = {"phong", "normalmap", "unlit"} | ({"flat"} if flat_possible else set())
         kernel = shadow_kernel(self.shadows) if self.shadows.enabled else 0
-        return {program_key(m, self.lighting, kernel) for m in methods} | ({SHADOW_PROGRAM} if kernel else set())
+        walls = ("",) if self.wall_grid is None else ("grid", "sway") if self.lights.wobble_amplitude > 0.0 else ("grid",)
+        keys = {program_key(m, self.lighting, kernel, w) for m in methods for w in walls}
+        return keys | ({SHADOW_PROGRAM} if kernel else set())
 
     def _method(self, state: GameState, own: str) -> str:
         if self.shading != "auto":
@@ -120,7 +126,8 @@ class FrameBuilder:
         normal_map, color_map = self.resources.material_maps[material_name]
         material = (self.resources.materials[material_name],)
         casts = casts and "walls" in self.casters
-        front = self._front_only(mesh, IDENTITY, lights, wobble) if casts else ()
+        in_maps = casts and not (self.wall_grid is not None and mesh == self.wall_grid.mesh)
+        front = self._front_only(mesh, IDENTITY, lights, wobble) if in_maps else ()
         return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts, front)
 
     def _front_only(self, mesh: str, models, lights: FaceRule, wobble: float = 0.0) -> tuple[bool, ...]:
@@ -195,34 +202,37 @@ class FrameBuilder:
         )
 
     def _shadows(self, draws: list[Draw], view, projection, rig, near: set[int]) -> FrameShadows:
-        """The maps of this frame (docs/shadows.md, "Fitting the maps"): fitted to the part of the
-        arena in view (the camera's frustum clipped to the box around every lit draw); a black
-        light, or a frame with no caster, gets none."""
-        arena = casters = None
-        boxes = []  # each casting instance's
+        """The maps of this frame (docs/shadows.md, "Fitting the maps"): fitted to where their
+        casters can hide something in the part of the arena in view (the camera's frustum
+        clipped to the box around every lit draw); a black light, or a frame with no caster in
+        the maps, gets none. The walls, with the grid, cast through it and not the maps."""
+        grid = None
+        if self.wall_grid is not None:
+            grid = WallGrid(self.wall_grid.mesh, self.wall_grid.cells, rig.wobble_amplitude)
+        arena = None
+        boxes = []  # each instance's in the maps
         for draw in draws:
             if draw.method == "unlit" and not draw.casts_shadow:
                 continue  # the stars, and items that do not cast: never shadowed, never casting
             lo, hi = swayed_box(*self.mesh_bounds[draw.mesh], draw.wobble)
+            mapped = draw.casts_shadow and (grid is None or draw.mesh != grid.mesh)
             for model in draw.models:
                 box = transform_box(model, (lo, hi))
                 arena = union_box(arena, box)
-                if draw.casts_shadow:
-                    casters = union_box(casters, box)
+                if mapped:
                     boxes.append(box)
-        size = self.shadows.map_size
-        if casters is None:
-            return FrameShadows(self.shadows, None, tuple(None for _ in rig.points))
+        if not boxes:
+            return FrameShadows(self.shadows, None, tuple(None for _ in rig.points), walls=grid)
         region = visible_region(view, projection, arena)
         sun = rig.directional
-        directional = sun_map(sun.direction, region, casters, size) if max(sun.color) > 0.0 else None
+        directional = sun_map(sun.direction, region, boxes, self.shadows.map_size) if max(sun.color) > 0.0 else None
         points = tuple(
             point_maps(p.position, region, boxes, self.shadows.face_size, NEAR_CLOSE if k in near else POINT_NEAR)
             if max(p.color) > 0.0
             else None
             for k, p in enumerate(rig.points)
         )
-        return FrameShadows(self.shadows, directional, points, tuple(region))
+        return FrameShadows(self.shadows, directional, points, tuple(region), grid)
 
     def _items_draw(self, s: GameState, lights: FaceRule) -> Draw:
         amplitude, bob_per_tick = self.item_bob

@@ -101,12 +101,19 @@ def swayed_box(lo, hi, wobble: float, height: float | None = None):
     return (lo[0] - reach, lo[1], lo[2] - reach), (hi[0] + reach, hi[1], hi[2] + reach)
 
 
-def program_key(method: str, lighting: str, kernel: int = 0) -> str:
+WALL_MODES = ("grid", "sway")  # how a shadowed program walks the walls' grid: cell boxes, or swayed triangles
+
+
+def program_key(method: str, lighting: str, kernel: int = 0, walls: str = "") -> str:
     """The GL program that draws `method` under `lighting`: "phong", "phong:seed", ...
     (unlit has no lighting, so it has one program); with shadow maps looked up by a kernel x
-    kernel taps (kernel > 0, 1 for filter none), "phong+shadows3" (compiled with #define SHADOWS)."""
+    kernel taps (kernel > 0, 1 for filter none), "phong+shadows3" (compiled with #define SHADOWS);
+    and with the walls' grid walked too (`walls`, one of WALL_MODES: frame.wall_grid),
+    "phong+shadows3+grid" or "phong+shadows3+sway" (#define WALL_GRID, and WALL_SWAY)."""
     key = method if lighting == "classic" or method == "unlit" else f"{method}:{lighting}"
-    return f"{key}{SHADOWED}{kernel}" if kernel and method != "unlit" else key
+    if not kernel or method == "unlit":
+        return key
+    return f"{key}{SHADOWED}{kernel}" + (f"+{walls}" if walls else "")
 
 
 def split_program_key(key: str) -> tuple[str, str]:
@@ -116,8 +123,21 @@ def split_program_key(key: str) -> tuple[str, str]:
 
 def program_kernel(key: str) -> int:
     """The shadow kernel of a program key (0: no shadows)."""
-    _, shadowed, kernel = key.partition(SHADOWED)
-    return int(kernel) if shadowed else 0
+    _, shadowed, rest = key.partition(SHADOWED)
+    return int(rest.partition("+")[0]) if shadowed else 0
+
+
+def program_walls(key: str) -> str:
+    """The wall mode of a program key ("": no grid walk)."""
+    return key.partition(SHADOWED)[2].partition("+")[2]
+
+
+def wall_mode(shadows) -> str:
+    """The wall mode a frame's FrameShadows asks of the shadowed programs: "" without a grid,
+    "grid" while the walls stand still, "sway" while they sway."""
+    if shadows is None or shadows.walls is None:
+        return ""
+    return "sway" if shadows.walls.wobble != 0.0 else "grid"
 
 
 def shadow_kernel(settings) -> int:

@@ -15,6 +15,7 @@ import numpy as np
 from dodgeshade.config.keys import SHADOW_CASTER_KINDS as CASTER_KINDS
 from dodgeshade.config.keys import SHADOW_FILTERS as FILTERS
 from dodgeshade.config.settings import ShadowSettings  # the config builds it, so it lives there
+from dodgeshade.frame.wall_grid import WallGrid
 
 __all__ = ["CASTER_KINDS", "FILTERS", "FrameShadows", "ShadowMap", "ShadowSettings"]
 
@@ -37,6 +38,13 @@ class FrameShadows:
     # the vertices of the part of the arena in view that the maps were fitted to (visible_region);
     # None where a frame was made by hand: the renderer computes it from the draws
     region: tuple[Point, ...] | None = None
+    # the walls as a grid of cells, whose shadows are walked through it instead of drawn into the
+    # maps (frame.wall_grid); None: every caster is in the maps
+    walls: WallGrid | None = None
+
+    def in_maps(self, draw) -> bool:
+        """Is `draw` drawn into the maps? Every caster but the one the wall grid stands for."""
+        return draw.casts_shadow and (self.walls is None or draw.mesh != self.walls.mesh)
 
 
 def determinant3(m) -> float:
@@ -248,17 +256,6 @@ def ortho(left: float, right: float, bottom: float, top: float, near: float, far
     return p
 
 
-def cube_projection(near: float, far: float) -> np.ndarray:
-    """A 90-degree square perspective, written out (tan(45 degrees) = 1 exactly)."""
-    p = np.zeros((4, 4))
-    p[0, 0] = 1.0
-    p[1, 1] = 1.0
-    p[2, 2] = (far + near) / (near - far)
-    p[2, 3] = 2.0 * far * near / (near - far)
-    p[3, 2] = -1.0
-    return p
-
-
 def texel_ladder(needed: float) -> float:
     """The least power of two at least `needed` (> 0): the sun's texel size moves in octaves, so
     that it stays put, and its snapped map with it, while the view changes a little."""
@@ -270,18 +267,51 @@ def texel_ladder(needed: float) -> float:
     return t
 
 
-def sun_map(direction: Point, region: list[Point], casters: Box, size: int) -> ShadowMap | None:
-    """The sun's orthographic map: its view looks along -direction; its square covers the light-space
-    x, y bounds of `region` (the part of the arena in view), snapped to whole texels; its depth
-    range covers every caster (`casters`: their box) and the region, DEPTH_PAD beyond."""
-    if not region:
+def _rect_union(a, b):
+    if a is None:
+        return b
+    return min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3])
+
+
+def _rect_meet(a, b):
+    """The intersection of two rectangles (x0, y0, x1, y1), or None where they do not meet."""
+    r = max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3])
+    return r if r[0] <= r[2] and r[1] <= r[3] else None
+
+
+def footprint(region_rect, caster_rects):
+    """The rectangle around the parts of the casters' rectangles that meet the region's: where,
+    seen from a light, a caster can hide something in view (None: nowhere)."""
+    out = None
+    for rect in caster_rects:
+        met = _rect_meet(region_rect, rect)
+        if met is not None:
+            out = _rect_union(out, met)
+    return out
+
+
+def sun_map(direction: Point, region: list[Point], casters: list[Box], size: int) -> ShadowMap | None:
+    """The sun's orthographic map: its view looks along -direction; its square covers, in the
+    light's x and y, where a caster's box can hide a point of `region` (the part of the arena in
+    view): the rectangle around the casters' rectangles clipped to the region's, snapped to whole
+    texels; its depth range covers every caster and the region, DEPTH_PAD beyond. None when no
+    caster can hide anything in view."""
+    if not region or not casters:
         return None
     view = light_view((0.0, 0.0, 0.0), (-direction[0], -direction[1], -direction[2]), (0.0, 1.0, 0.0))
     rows = [(float(view[i][0]), float(view[i][1]), float(view[i][2])) for i in range(3)]
-    xs = [_dot3(rows[0], p) for p in region]
-    ys = [_dot3(rows[1], p) for p in region]
-    zs = [_dot3(rows[2], p) for p in region + box_corners(casters)]
-    x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
+
+    def rect(points):
+        xs = [_dot3(rows[0], p) for p in points]
+        ys = [_dot3(rows[1], p) for p in points]
+        return min(xs), min(ys), max(xs), max(ys)
+
+    corners = [box_corners(box) for box in casters]
+    fit = footprint(rect(region), [rect(c) for c in corners])
+    if fit is None:
+        return None
+    zs = [_dot3(rows[2], p) for p in region + [p for c in corners for p in c]]
+    x0, y0, x1, y1 = fit
     extent = max(x1 - x0, y1 - y0, 1e-6)
     if size == 1:
         texel, left, bottom = extent, x0, y0
@@ -291,6 +321,20 @@ def sun_map(direction: Point, region: list[Point], casters: Box, size: int) -> S
     near, far = -max(zs) - DEPTH_PAD, -min(zs) + DEPTH_PAD
     projection = ortho(left, left + size * texel, bottom, bottom + size * texel, near, far)
     return ShadowMap(view=view, projection=projection, size=size, texel_world=texel)
+
+
+def frustum(left: float, right: float, bottom: float, top: float, near: float, far: float) -> np.ndarray:
+    """OpenGL's glFrustum with the window [left, right] x [bottom, top] given at unit distance
+    (so the same window at every near distance): eye -> clip, the eye looking down -z."""
+    p = np.zeros((4, 4))
+    p[0, 0] = 2.0 / (right - left)
+    p[1, 1] = 2.0 / (top - bottom)
+    p[0, 2] = (right + left) / (right - left)
+    p[1, 2] = (top + bottom) / (top - bottom)
+    p[2, 2] = (far + near) / (near - far)
+    p[2, 3] = 2.0 * far * near / (near - far)
+    p[3, 2] = -1.0
+    return p
 
 
 def _face_holds(axis: Point, light: Point, points: list[Point], far: float, near: float = POINT_NEAR) -> bool:
@@ -311,15 +355,56 @@ def _face_holds(axis: Point, light: Point, points: list[Point], far: float, near
     return True
 
 
+def _face_rect(light: Point, rows, points: list[Point], near: float):
+    """The rectangle (x0, y0, x1, y1) around the part of the hull of `points` in front of a cube
+    face's near plane, projected onto the face at unit distance (its view's `rows`), clipped to
+    the face's 90 degrees; None where none of it is in front. That part is the hull of the points
+    in front and of where each segment between one in front and one behind crosses the plane."""
+    eye = []
+    for p in points:
+        d = _sub(p, light)
+        eye.append((_dot3(rows[0], d), _dot3(rows[1], d), -_dot3(rows[2], d)))
+    ahead = [e for e in eye if e[2] >= near]
+    if not ahead:
+        return None
+    cut = []
+    for b in eye:
+        if b[2] < near:
+            for a in ahead:
+                t = (a[2] - near) / (a[2] - b[2])
+                cut.append((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), near))
+    xs = [e[0] / e[2] for e in ahead + cut]
+    ys = [e[1] / e[2] for e in ahead + cut]
+    rect = max(min(xs), -1.0), max(min(ys), -1.0), min(max(xs), 1.0), min(max(ys), 1.0)
+    return rect if rect[0] <= rect[2] and rect[1] <= rect[3] else None
+
+
+def face_window(fit, size: int) -> tuple[tuple[float, float, float, float], float]:
+    """A face's window (left, bottom, right, top at unit distance) of `size` texels a side around
+    the rectangle `fit`, and its texel (per unit of distance): the least power-of-two fraction of
+    the whole face's texel that holds it, the corner snapped down to whole texels; the whole face
+    where that is no finer."""
+    whole = 2.0 / size
+    x0, y0, x1, y1 = fit
+    if size > 1:
+        texel = texel_ladder(max(x1 - x0, y1 - y0, 1e-9) / (size - 1))
+        if texel < whole:
+            left, bottom = math.floor(x0 / texel) * texel, math.floor(y0 / texel) * texel
+            return (left, bottom, left + size * texel, bottom + size * texel), texel
+    return (-1.0, -1.0, 1.0, 1.0), whole
+
+
 def point_maps(
     light: Point, region: list[Point], casters: list[Box], size: int, near: float = POINT_NEAR
 ) -> tuple[ShadowMap | None, ...] | None:
-    """The six cube faces of a point light: 90-degree perspectives from the light, near at
-    `near` (POINT_NEAR; frame.shadow_faces.NEAR_CLOSE for a light close to a caster), far past
-    the farthest caster corner and region vertex along the face's axis (its depth), DEPTH_PAD
-    beyond. A face is None when its frustum cannot see the region (nothing in
-    view looks it up) or holds no caster's box (its map would be empty: everything it covers is
-    lit); all six None gives None."""
+    """The six cube faces of a point light: perspectives from the light along the six axes,
+    near at `near` (POINT_NEAR; frame.shadow_faces.NEAR_CLOSE for a light close to a caster),
+    far past the farthest caster corner and region vertex along the face's axis (its depth),
+    DEPTH_PAD beyond. Each face's window is fitted, as the sun's map is, to where a caster's
+    box can hide a point of the region seen through that face (`face_window`: at most the
+    face's 90 degrees). A face is None when its frustum cannot see the region (nothing in view
+    looks it up) or no caster can hide anything it sees (its map would be empty: everything it
+    covers is lit); all six None gives None."""
     if not region or not casters:
         return None
     reach = 0.0
@@ -327,14 +412,22 @@ def point_maps(
         d = _sub(p, light)
         reach = max(reach, abs(d[0]), abs(d[1]), abs(d[2]))
     far = max(reach + DEPTH_PAD, 2.0 * near)
-    projection = cube_projection(near, far)
     faces = []
     for axis, up in CUBE_FACES:
-        seen = _face_holds(axis, light, region, far, near)
-        if not seen or not any(_face_holds(axis, light, box_corners(box), far, near) for box in casters):
+        kept = [box_corners(box) for box in casters]
+        kept = [c for c in kept if _face_holds(axis, light, c, far, near)]
+        if not kept or not _face_holds(axis, light, region, far, near):
             faces.append(None)
             continue
-        faces.append(
-            ShadowMap(view=light_view(light, axis, up), projection=projection, size=size, texel_world=2.0 / size)
-        )
+        view = light_view(light, axis, up)
+        rows = [(float(view[i][0]), float(view[i][1]), float(view[i][2])) for i in range(3)]
+        seen = _face_rect(light, rows, region, near)
+        rects = [r for r in (_face_rect(light, rows, c, near) for c in kept) if r is not None]
+        fit = footprint(seen, rects) if seen is not None else None
+        if fit is None:
+            faces.append(None)
+            continue
+        (left, bottom, right, top), texel = face_window(fit, size)
+        projection = frustum(left, right, bottom, top, near, far)
+        faces.append(ShadowMap(view=view, projection=projection, size=size, texel_world=texel))
     return tuple(faces) if any(f is not None for f in faces) else None

@@ -30,6 +30,7 @@ import numpy as np
 from dodgeshade.frame.shadows import front_is_ccw
 from dodgeshade.reference import raster
 from dodgeshade.reference.rays import RayScene
+from dodgeshade.reference.wall_grid import wall_lit
 
 MODES = ("exact", "imitate")
 EPS = 1e-9  # relative: the self-intersection margin of a shadow ray
@@ -67,12 +68,13 @@ class Casters:
         return self.tris.max(axis=1)
 
 
-def casters(frame, resources, wobbled) -> Casters:
-    """The triangles of the draws that cast, each instance moved by its model (after the
-    wobble, exactly as the colour pass's vertex stage moves them)."""
+def casters(frame, resources, wobbled, in_maps: bool = False) -> Casters:
+    """The triangles of the draws that cast (with `in_maps`, of those the maps take: not the
+    walls a grid casts), each instance moved by its model (after the wobble, exactly as the
+    colour pass's vertex stage moves them)."""
     tris, start, front, n = [], {}, [], 0
     for draw in frame.draws:
-        if not draw.casts_shadow:
+        if not (frame.shadows.in_maps(draw) if in_maps else draw.casts_shadow):
             continue
         mesh = resources.meshes[draw.mesh]
         mesh = mesh.flat() if draw.method == "flat" else mesh
@@ -226,25 +228,30 @@ class Imitation:
         return self.maps[id(smap)]
 
     def lit(self, p, n) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) lit fractions and (N, 3) uncertain flags, per light."""
+        """(N, 3) lit fractions and (N, 3) uncertain flags, per light: the maps', times the
+        walls' grid walk's where the frame has one (reference.wall_grid)."""
         fs = self.shadows
         lit = np.ones((len(p), 1 + len(self.frame.points)))
         unsure = np.zeros(lit.shape, bool)
-        for k, (direction, _) in enumerate(light_vectors(self.frame, p, n)):
+        for k, (direction, dist) in enumerate(light_vectors(self.frame, p, n)):
             if not any(self.frame.directional.color if k == 0 else self.frame.points[k - 1].color):
                 continue  # a black light: nothing to shadow
+            if fs.walls is not None:
+                lit[:, k], unsure[:, k] = wall_lit(fs.walls, self.frame.wobble_phase, p, n, direction, dist)
             if k == 0:
                 if fs.directional is None:
                     continue
                 offset = self._offset(n, direction, np.full(len(p), fs.directional.texel_world))
                 q = p + offset[:, None] * direction
-                lit[:, k], unsure[:, k] = self._lookup(fs.directional, q, np.arange(len(p)))
+                mapped, u = self._lookup(fs.directional, q, np.arange(len(p)))
+                lit[:, k] *= mapped
+                unsure[:, k] |= u
                 continue
             faces = fs.points[k - 1] if k - 1 < len(fs.points) else None
             if faces is None or all(face is None for face in faces):
                 continue
             light = np.asarray(self.frame.points[k - 1].position, dtype=np.float64)
-            texel_world = next(face for face in faces if face is not None).texel_world  # the same for all six
+            texel_world = max(face.texel_world for face in faces if face is not None)  # the coarsest face's
             texel = texel_world * np.abs(p - light).max(axis=1)
             q = p + self._offset(n, direction, texel)[:, None] * direction
             face, tie = major_face(q - light)
@@ -252,7 +259,8 @@ class Imitation:
             for f in range(6):
                 rows = np.nonzero(face == f)[0]
                 if len(rows) and faces[f] is not None:
-                    lit[rows, k], u = self._lookup(faces[f], q[rows], rows)
+                    mapped, u = self._lookup(faces[f], q[rows], rows)
+                    lit[rows, k] *= mapped
                     unsure[rows, k] |= u
         return lit, unsure
 
@@ -321,7 +329,8 @@ class Shadowing:
     def __init__(self, frame, resources, mode: str, wobbled):
         self.frame, self.mode = frame, mode
         self.casters = casters(frame, resources, wobbled)
-        self.imitation = Imitation(frame, self.casters) if mode == "imitate" else None
+        mapped = casters(frame, resources, wobbled, in_maps=True) if mode == "imitate" else None
+        self.imitation = Imitation(frame, mapped) if mode == "imitate" else None
 
     def receiver_ids(self, draw, instance: int, part: int, local: np.ndarray) -> np.ndarray:
         start = self.casters.start.get((id(draw), instance, part))

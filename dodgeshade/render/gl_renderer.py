@@ -25,6 +25,7 @@ from dodgeshade.frame.description import (
     program_key,
     shadow_kernel,
     split_program_key,
+    wall_mode,
 )
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
@@ -202,7 +203,7 @@ class GLRenderer:
         GL.glClearColor(*frame.background, 1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         per_frame = self._frame_uniforms(frame)
-        kernel = 0
+        kernel, walls = 0, wall_mode(frame.shadows)
         if frame.shadows is not None:
             kernel = shadow_kernel(frame.shadows.settings)
             per_frame.update(self.shadow_pass.uniforms(frame))
@@ -211,7 +212,7 @@ class GLRenderer:
         calls = triangles = 0
         current = None
         for draw in draw_order(frame.draws):
-            current = self._choose(draw, frame, kernel, current, per_frame)
+            current = self._choose(draw, frame, (kernel, walls), current, per_frame)
             draw_calls, draw_triangles = self._draw(draw, frame, current)
             calls, triangles = calls + draw_calls, triangles + draw_triangles
         GL.glBindVertexArray(0)
@@ -234,14 +235,14 @@ class GLRenderer:
         if self.shadow_pass is None:
             raise RuntimeError("a frame with shadows, but the shadow program was not compiled before the first frame")
         self.shadow_stats = self.shadow_pass.render(frame)
-        self.shadow_pass.bind_maps()
+        self.shadow_pass.bind_maps(frame)
 
-    def _choose(self, draw, frame: Frame, kernel: int, current, per_frame: dict):
-        """The draw's program, made current with the frame's uniforms when it changes; then the
-        draw's own uniforms."""
+    def _choose(self, draw, frame: Frame, shadowed: tuple[int, str], current, per_frame: dict):
+        """The draw's program (`shadowed`: the frame's shadow kernel and wall mode), made current
+        with the frame's uniforms when it changes; then the draw's own uniforms."""
         from OpenGL import GL
 
-        key = program_key(draw.method, frame.lighting, kernel)
+        key = program_key(draw.method, frame.lighting, *shadowed)
         program = self.programs.programs.get(key)
         if program is None:
             raise RuntimeError(f"the {key} program was not compiled before the first frame")

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
-from dodgeshade.frame.description import SHADOW_PROGRAM, program_kernel, split_program_key
+from dodgeshade.frame.description import SHADOW_PROGRAM, program_kernel, program_walls, split_program_key
 from dodgeshade.package_data import data_dir
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -32,6 +32,9 @@ PROGRAM_FILES = {
 # Compile-time variants of the lighting model: the seed's formulas are a second set of
 # functions in lighting.glsl and normalmap.frag behind this #define (docs/accuracy.md).
 LIGHTING_DEFINES = {"classic": (), "seed": ("SEED_LIGHTING",)}
+# The walls' grid walk (shaders/wall_grid.glsl), compiled in only where a run walks it: llvmpipe
+# runs the code of a branch not taken by any fragment too, so the swayed walk is a program of its own.
+WALL_DEFINES = {"": (), "grid": ("WALL_GRID",), "sway": ("WALL_GRID", "WALL_SWAY")}
 
 
 class ShaderError(AssetError):
@@ -111,6 +114,7 @@ class Program:
     name: str
     handle: int
     locations: dict[str, int]
+    types: dict[str, int] = field(default_factory=dict)  # GL type of each uniform (GL_INT_VEC2, ...)
     _last: dict[str, object] = field(default_factory=dict)
     uploads: int = 0  # uniform uploads done (skipped ones not counted)
 
@@ -132,12 +136,18 @@ class Program:
         if isinstance(value, (bool, int, np.integer)) and not isinstance(value, float):
             GL.glUniform1i(loc, int(value))
         elif isinstance(value, np.ndarray) and value.dtype == np.int32:  # int arrays of other widths are floats
-            GL.glUniform1iv(loc, value.size, np.ascontiguousarray(value, dtype=np.int32))
+            ints = np.ascontiguousarray(value, dtype=np.int32)
+            if self.types.get(name) == GL.GL_INT_VEC2:
+                GL.glUniform2iv(loc, ints.size // 2, ints)
+            else:
+                GL.glUniform1iv(loc, ints.size, ints)
         elif isinstance(value, (float, np.floating)):
             GL.glUniform1f(loc, float(value))
         else:
             array = np.ascontiguousarray(value, dtype=np.float32)
-            if array.shape == (4, 4):
+            if self.types.get(name) == GL.GL_FLOAT:  # a float array (a float is the branch above)
+                GL.glUniform1fv(loc, array.size, array)
+            elif array.shape == (4, 4):
                 GL.glUniformMatrix4fv(loc, 1, GL.GL_TRUE, array)
             elif array.ndim == 3 and array.shape[1:] == (4, 4):
                 GL.glUniformMatrix4fv(loc, array.shape[0], GL.GL_TRUE, array)
@@ -153,6 +163,8 @@ class Program:
                 GL.glUniform2fv(loc, array.shape[0], array)
             elif array.shape == (4,):
                 GL.glUniform4fv(loc, 1, array)
+            elif array.ndim == 2 and array.shape[1] == 4:
+                GL.glUniform4fv(loc, array.shape[0], array)
             else:
                 raise ValueError(f"uniform {name!r}: unsupported shape {array.shape}")
 
@@ -166,7 +178,7 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
     kernel = program_kernel(name)
     # the kernel is a constant, so that the compiler unrolls the taps (a uniform loop costs llvmpipe dearly)
     shadows = ("SHADOWS", f"PCF_RADIUS {(kernel - 1) // 2}") if kernel else ()
-    defines = LIGHTING_DEFINES[lighting] + shadows
+    defines = LIGHTING_DEFINES[lighting] + shadows + WALL_DEFINES[program_walls(name)]
     vert, frag = assemble(vert_name, shader_dir, defines), assemble(frag_name, shader_dir, defines)
     shaders = [_compile(GL.GL_VERTEX_SHADER, vert), _compile(GL.GL_FRAGMENT_SHADER, frag)]
     handle = GL.glCreateProgram()
@@ -180,14 +192,15 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
         log = GL.glGetProgramInfoLog(handle)
         log = log.decode(errors="replace") if isinstance(log, bytes) else str(log)
         raise ShaderError(f"program {name!r} does not link: {log.strip()}", path=vert.files[0])
-    locations = {}
+    locations, types = {}, {}
     count = GL.glGetProgramiv(handle, GL.GL_ACTIVE_UNIFORMS)
     for i in range(count):
-        uniform_name, size, _ = GL.glGetActiveUniform(handle, i)
+        uniform_name, size, kind = GL.glGetActiveUniform(handle, i)
         uniform_name = uniform_name.decode() if isinstance(uniform_name, bytes) else uniform_name
         base = uniform_name[:-3] if uniform_name.endswith("[0]") else uniform_name
         locations[base] = GL.glGetUniformLocation(handle, uniform_name)
-    return Program(name, handle, locations)
+        types[base] = int(kind)
+    return Program(name, handle, locations, types)
 
 
 class ProgramCache:

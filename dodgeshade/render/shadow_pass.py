@@ -23,6 +23,7 @@ import numpy as np
 from dodgeshade.frame.description import SHADOW_PROGRAM, Frame, swayed_box
 from dodgeshade.frame.meshes import merged
 from dodgeshade.frame.shadows import ShadowMap, front_is_ccw, visible_region
+from dodgeshade.render.wall_grid import WallGridTexture, wall_uniforms
 
 SUN_UNIT, POINT_UNIT = 2, 3  # texture units (0 and 1 hold the normal and colour maps)
 LAYERS = 12  # two point lights, six faces each
@@ -129,6 +130,7 @@ class ShadowPass:
         self.size = (0, 0)  # the sun's map, a cube face
         self.sun_texture = self.point_texture = None
         self.sun_fbo, self.point_fbos = None, []
+        self.walls = WallGridTexture()  # the walls' cells, for the lookups' walk (render.wall_grid)
 
     def _allocate(self, size: tuple[int, int]) -> None:
         from OpenGL import GL
@@ -194,7 +196,7 @@ class ShadowPass:
         casters = [
             (d, np.ascontiguousarray(d.models.transpose(0, 2, 1), dtype=np.float32), corners[id(d)])
             for d in lit
-            if d.casts_shadow
+            if frame.shadows.in_maps(d)
         ]
         clips = np.stack([clip_matrix(m) for _, m, _ in maps])
         kept = self._kept(maps, clips, region, casters)
@@ -310,19 +312,24 @@ class ShadowPass:
 
     def uniforms(self, frame: Frame) -> dict:
         """The shadowed programs' per-frame uniforms: each map's eye -> clip matrix (float64 here),
-        which faces exist, the texel sizes, the filter and the bias."""
+        which faces exist and their windows, the texel sizes, the filter and the bias; and the
+        walls' grid (render.wall_grid) with the world positions its walk starts from."""
         shadows = frame.shadows
         settings = shadows.settings
         eye_to_world = np.linalg.inv(frame.view)
         sun = shadows.directional
         depth = np.zeros((2, 2))
         faces = np.zeros(2, dtype=np.int32)
+        window = np.full((12, 4), 0.5)  # uv = xy / m * (x, z) + (y, w): the whole face, 0.5 and 0.5
+        texel = np.zeros(2)  # per light, its coarsest face's (the bias does not depend on the face picked)
         for i, light in enumerate(shadows.points[:2]):
             for f, face in enumerate(light or ()):
                 if face is not None:
-                    depth[i] = face.projection[2, 2], face.projection[2, 3]
+                    p = face.projection
+                    depth[i] = p[2, 2], p[2, 3]
                     faces[i] |= 1 << f
-        texel = next((face.texel_world for light in shadows.points for face in (light or ()) if face is not None), 0.0)
+                    window[6 * i + f] = 0.5 * p[0, 0], 0.5 - 0.5 * p[0, 2], 0.5 * p[1, 1], 0.5 - 0.5 * p[1, 2]
+                    texel[i] = max(texel[i], face.texel_world)
         sun_matrix = clip_matrix(sun) @ eye_to_world if sun is not None else np.eye(4)
         towards = frame.view[:3, :3] @ np.asarray(frame.directional.direction)  # eye space
         return {
@@ -332,18 +339,24 @@ class ShadowPass:
             "u_sun_map": SUN_UNIT,
             "u_point_depth": depth,
             "u_point_faces": faces,
-            "u_point_texel": float(texel),
+            "u_point_window": window,
+            "u_point_texel": texel,
             "u_point_maps": POINT_UNIT,
             "u_eye_to_world": eye_to_world[:3, :3],
+            "u_eye_world": eye_to_world[:3, 3],
+            "u_sun_world": np.asarray(frame.directional.direction, dtype=np.float64),
+            "u_point_world": np.array([p.position for p in frame.points[:2]], dtype=np.float64).reshape(-1, 3),
             "u_sun_size": int(settings.map_size),
             "u_point_size": int(settings.face_size),
             "u_bias_constant": float(settings.bias_constant),
             "u_bias_slope": float(settings.bias_slope),
+            **wall_uniforms(shadows.walls),
         }
 
-    def bind_maps(self) -> None:
+    def bind_maps(self, frame: Frame) -> None:
         from OpenGL import GL
 
+        self.walls.bind(frame.shadows.walls)
         if self.sun_texture is None:  # no map drawn yet: the lookups see no map (every texel lit)
             self._allocate((1, 1))
         GL.glActiveTexture(GL.GL_TEXTURE0 + SUN_UNIT)
@@ -369,6 +382,7 @@ class ShadowPass:
         from dodgeshade.render import pyrender_bridge as bridge
 
         self._delete_maps()
+        self.walls.delete()
         for groups in self.casters.values():
             for mesh in groups:
                 bridge.delete_mesh(mesh.gpu)
