@@ -58,10 +58,18 @@ ivec2 tap_texel(ivec2 base, int dx, int dy, int size) {
     return clamp(base + ivec2(dx, dy), ivec2(0), ivec2(size - 1));
 }
 
+// Beyond the map by more than half a texel, or beyond its far plane: lit. Within half a texel
+// of its edge, the edge texel: the map covers every point in view, and float32 rounding must
+// not move a point on its edge out of it.
+bool outside_map(vec2 uv, float z, int size) {
+    float margin = 0.5 / float(size);
+    return any(lessThan(uv, vec2(-margin))) || any(greaterThan(uv, vec2(1.0 + margin))) || z > 1.0;
+}
+
 float sun_taps(vec3 ndc) {
     vec2 uv = 0.5 * ndc.xy + 0.5;
     float z = 0.5 * ndc.z + 0.5;
-    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
+    if (outside_map(uv, z, u_sun_size)) return 1.0;
     ivec2 base = ivec2(floor(uv * float(u_sun_size)));
     float lit = 0.0;
     for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)
@@ -75,7 +83,7 @@ float sun_taps(vec3 ndc) {
 float point_taps(vec2 xy, float m, int i, int layer) {
     vec2 uv = 0.5 * xy / m + 0.5;
     float z = 0.5 * (u_point_depth[i].y / m - u_point_depth[i].x) + 0.5;
-    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0) return 1.0;
+    if (outside_map(uv, z, u_point_size)) return 1.0;
     ivec2 base = ivec2(floor(uv * float(u_point_size)));
     float lit = 0.0;
     for (int dy = -PCF_RADIUS; dy <= PCF_RADIUS; ++dy)

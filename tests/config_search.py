@@ -51,10 +51,13 @@ PROFILES = {
     "default": Budget(ticks=240, compared=2, samples=(1,)),
     "deep": Budget(ticks=600, compared=4, samples=(1, 4)),
 }
+# The default profile draws the same configs every run (derandomize): the ordinary suite, and
+# CI with it, never fails on a config it has not drawn before; the deep profile draws new ones.
 settings.register_profile(
     "config-default",
     max_examples=100,
     deadline=None,
+    derandomize=True,
     phases=PHASES,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )

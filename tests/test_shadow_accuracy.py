@@ -65,7 +65,7 @@ def test_gl_shadows_are_the_exact_ones_away_from_shadow_edges(samples, filter):
     is within 3 counts and over 1 count on at most 0.05% of them. Measured (Mesa 22.3.6): at most
     1 count on 9,000 - 14,000 such pixels a frame (before exact rays along their receiver's
     surface were marked uncertain, 4 pixels at up to 3 counts in frame 0). (The interior class
-    against exact: max 1 in frame 0, 10 - 16 counts on 0.01 - 0.55% of its pixels in the party
+    against exact, with the texel band: max 1, but 3 counts on 0.015% with pcf in the party
     frame 80; docs/shadows.md, "Accuracy".) A leak (light where exact rays find a caster) is far
     from every edge, and fails this."""
     frames, resources, capacities = scene_frames(SCENE, "auto", "exact", overrides=SHADOWS[filter])

@@ -23,6 +23,7 @@ fraction differs from a neighbour's, are the *shadow-edge* pixels of docs/accura
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +38,7 @@ DEPTH_MARGIN = 2.0**-20  # window depth: GL's float32 lookup against its stored 
 TEXEL_MARGIN = 1e-3  # texels: where float32 tap coordinates can fall in the next texel
 FACE_MARGIN = 1e-6  # relative: a cube-face pick this close to a tie may go either way in float32
 TANGENT_MARGIN = 1e-9  # |n.l|: an exact ray this close to its receiver's tangent plane runs along its surface
+TEXEL_REACH = 1.0  # texels: how far across its light an exact answer must hold for a map to be held to it
 PAIR_CHUNK = 1 << 21  # texel x triangle tests per vectorised step
 TILE = 16  # texels per side of a block of map queries
 
@@ -104,21 +106,69 @@ def light_vectors(frame, p: np.ndarray, n: np.ndarray):
     return out
 
 
-def exact_lit(frame, c: Casters, p, n, skip) -> np.ndarray:
+def exact_lit(frame, c: Casters, p, n, skip, only: int | None = None):
     """(N, 3) lit fractions (0 or 1) of the sun and the two point lights, by shadow rays
     (reference.rays: every ray's candidate triangles from its light's grid, each pair decided
-    by Moller-Trumbore in float64, so the answer is the brute force's)."""
+    by Moller-Trumbore in float64, so the answer is the brute force's); with `only`, that
+    light's column (N,) alone."""
     lit = np.ones((len(p), 1 + len(frame.points)))
     scale = EPS * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->i", p, p)))
     for k, (direction, dist) in enumerate(light_vectors(frame, p, n)):
         color = frame.directional.color if k == 0 else frame.points[k - 1].color
-        if not any(color):
+        if not any(color) or (only is not None and k != only):
             continue  # a black light: nothing to shadow
         d = np.ascontiguousarray(direction)
         where = {"along": frame.directional.direction} if k == 0 else {"towards": frame.points[k - 1].position}
         blocked = c.scene.occluded(p, d, scale, dist - scale, skip, **where)
         lit[:, k] = np.where(blocked, 0.0, 1.0)
-    return lit
+    return lit if only is None else lit[:, only]
+
+
+def texel_step(frame, p: np.ndarray) -> list[np.ndarray | None]:
+    """Per light (sun, points): the world size (N,) of a texel of the frame's map at each point,
+    or None where the light has no map: the sun's is one size, a cube face's grows with the
+    distance along its axis."""
+    shadows = frame.shadows
+    sun = shadows.directional
+    steps = [None if sun is None else np.full(len(p), float(sun.texel_world))]
+    for light, faces in zip(frame.points, shadows.points):
+        drawn = [f for f in faces or () if f is not None]
+        if not drawn:
+            steps.append(None)
+            continue
+        d = np.abs(p - np.asarray(light.position, dtype=np.float64))
+        steps.append(float(drawn[0].texel_world) * d.max(axis=1))
+    return steps
+
+
+def within_a_texel(frame, c: Casters, p, n, skip, lit) -> np.ndarray:
+    """(N, 3): does a light's exact answer change within TEXEL_REACH texels of its map across
+    the light (and, with PCF, at the kernel's radius more too)? The point is moved that far
+    along either axis orthogonal to its ray, then along
+    the ray back onto its tangent plane (at most 16 times as far, the bias's grazing cap), so
+    that it stays on its surface, not inside its caster. Where the answer changes, no map of
+    the frame's texels can resolve it: the map's own shadow edge, which exact rays draw as a
+    line, may fall anywhere in that band. Measured in the map, not on the screen, so that a
+    texel seen across many pixels (a narrow field of view, a grazing light) counts as one."""
+    out = np.zeros(lit.shape, bool)
+    steps = texel_step(frame, p)
+    settings = frame.shadows.settings
+    pcf_radius = (settings.pcf_kernel - 1) / 2.0 if settings.filter == "pcf" else 0.0  # the taps' reach
+    for k, (direction, _) in enumerate(light_vectors(frame, p, n)):
+        if steps[k] is None:
+            continue
+        a = np.cross(direction, np.where(np.abs(direction[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]]))
+        a /= np.linalg.norm(a, axis=1, keepdims=True)
+        b = np.cross(direction, a)
+        facing = np.einsum("ij,ij->i", n, direction)
+        for texels, offset in itertools.product(sorted({TEXEL_REACH, TEXEL_REACH + pcf_radius}), (a, -a, b, -b)):
+            reach = texels * steps[k]
+            across = reach[:, None] * offset
+            back = np.einsum("ij,ij->i", across, n) / np.where(np.abs(facing) > 1e-12, facing, 1.0)
+            back = np.clip(np.where(np.abs(facing) > 1e-12, back, 0.0), -16.0 * reach, 16.0 * reach)
+            moved = exact_lit(frame, c, p + across - back[:, None] * direction, n, skip, only=k)
+            out[:, k] |= moved != lit[:, k]
+    return out
 
 
 def along_surface(frame, p, n) -> np.ndarray:
@@ -270,7 +320,8 @@ class Imitation:
         w = np.where(ahead, w, 1.0)
         uv = 0.5 * clip[:, :2] / w[:, None] + 0.5
         z = 0.5 * clip[:, 2] / w + 0.5
-        inside = ahead & (uv >= 0.0).all(axis=1) & (uv <= 1.0).all(axis=1) & (z <= 1.0)
+        margin = 0.5 / smap.size  # half a texel beyond the edge reads the edge texel (docs/shadows.md)
+        inside = ahead & (uv >= -margin).all(axis=1) & (uv <= 1.0 + margin).all(axis=1) & (z <= 1.0)
         k = s.pcf_kernel if s.filter == "pcf" else 1
         taps = np.arange(k) - (k - 1) / 2.0
         depths = self.depths(smap)
@@ -329,5 +380,7 @@ class Shadowing:
 
     def lit(self, p, n, skip) -> tuple[np.ndarray, np.ndarray]:
         if self.mode == "exact":
-            return exact_lit(self.frame, self.casters, p, n, skip), along_surface(self.frame, p, n)
+            lit = exact_lit(self.frame, self.casters, p, n, skip)
+            unsure = along_surface(self.frame, p, n) | within_a_texel(self.frame, self.casters, p, n, skip, lit)
+            return lit, unsure
         return self.imitation.lit(p, n)
