@@ -27,6 +27,10 @@ uniform mat3 u_eye_to_world;        // the camera's rotation, inverted: eye -> w
 uniform int u_sun_size;             // texels per side of the sun's map
 uniform int u_point_size;           // and of a cube face
 // PCF_RADIUS, defined with SHADOWS: (k - 1) / 2 for pcf with kernel k, 0 for filter none
+// A casting fragment whose normal faces away from a light by more than this (|n.l|) is behind
+// its own surface; nearer edge-on (the sun in a wall's plane) its map decides.
+#define FACING_AWAY 1e-5
+uniform int u_self_shadow;          // 1: the draw casts, so a fragment facing away from a light is behind its own surface
 uniform float u_bias_constant;
 uniform float u_bias_slope;
 
@@ -97,6 +101,7 @@ float point_taps(vec2 xy, float m, int i, int layer) {
 // which g_sun_clip already carries).
 float sun_fraction(vec3 P, vec3 L) {
     if (u_sun_texel == 0.0) return 1.0;
+    if (u_self_shadow != 0 && dot(g_shadow_normal, L) < -FACING_AWAY) return 0.0;  // behind its own surface
     float offset = u_bias_constant + u_bias_slope * u_sun_texel * shadow_tan(L);
     return sun_taps(g_sun_clip + offset * u_sun_step);
 }
@@ -107,6 +112,7 @@ float sun_fraction(vec3 P, vec3 L) {
 // that no matrix is picked per fragment.
 float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
     if (u_point_faces[i] == 0) return 1.0;
+    if (u_self_shadow != 0 && dot(g_shadow_normal, L) < -FACING_AWAY) return 0.0;  // behind its own surface
     vec3 a = abs(g_light_d[i]);
     float texel = u_point_texel * max(a.x, max(a.y, a.z));
     float offset = u_bias_constant + u_bias_slope * texel * shadow_tan(L);

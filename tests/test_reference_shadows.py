@@ -160,7 +160,7 @@ def test_pcf_averages_k_squared_taps(kernel):
     settings = s.shadow_settings(map_size=128, filter="pcf" if kernel > 1 else "none", pcf_kernel=kernel)
     frame, resources = ball_scene(settings=settings)
     p, n = floor_points(81)
-    lit, _ = sh.Imitation(frame, sh.casters(frame, resources, wobbled)).lit(p, n)
+    lit, _ = sh.Imitation(frame, sh.casters(frame, resources, wobbled)).lit(p, n, np.zeros(len(p), bool))
     steps = lit[:, :2] * kernel * kernel
     assert np.allclose(steps, np.round(steps), rtol=0, atol=1e-9)
     partial = (lit[:, 0] > 0) & (lit[:, 0] < 1)
@@ -239,7 +239,7 @@ def test_a_point_at_the_light_is_lit_not_nan():
     )
     resources = s.resources({"floor": s.quad("floor", (0, 0, 0), (0, 1, 0), size=4.0)})
     p, n = np.zeros((1, 3)), np.array([[0.0, 1.0, 0.0]])
-    lit, _ = sh.Imitation(f, sh.casters(f, resources, wobbled)).lit(p, n)
+    lit, _ = sh.Imitation(f, sh.casters(f, resources, wobbled)).lit(p, n, np.zeros(len(p), bool))
     exact = sh.exact_lit(f, sh.casters(f, resources, wobbled), p, n, np.array([-1]))
     assert lit[0, 1] == 1.0 and exact[0, 1] == 1.0
 
@@ -269,6 +269,6 @@ def test_an_exact_ray_along_its_receivers_surface_is_marked_uncertain():
     p = np.array([[0.0, 0.5, 1.0], [0.3, 0.2, 1.0]])
     along = replace(frame, directional=DirectionalLight(s.unit((0.6, 0.8, 0.0)), (0.8, 0.8, 0.8)))
     off = replace(frame, directional=DirectionalLight(s.unit((0.6, 0.8, 0.02)), (0.8, 0.8, 0.8)))
-    assert sh.along_surface(along, p, wall_normal)[:, 0].all()
-    assert not sh.along_surface(off, p, wall_normal)[:, 0].any()
-    assert not sh.along_surface(along, p, wall_normal)[:, 1:].any()  # the lamp is off the plane
+    assert sh.along_surface(along, p, wall_normal, np.zeros(len(p), bool))[:, 0].all()
+    assert not sh.along_surface(off, p, wall_normal, np.zeros(len(p), bool))[:, 0].any()
+    assert not sh.along_surface(along, p, wall_normal, np.zeros(len(p), bool))[:, 1:].any()  # the lamp is off the plane

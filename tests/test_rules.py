@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from conftest import make_game
 
+from dodgeshade.frame.shadow_faces import NEAR_CLOSE
 from dodgeshade.sim.collision import overlaps_wall
 from dodgeshade.sim.keys import DOWN, LEFT, RIGHT, TAP_C, TAP_F, TAP_P, TAP_SPACE, UP
-from dodgeshade.sim.lights import LightParams, light_rig
+from dodgeshade.sim.lights import FLOOR_GAP, LightParams, light_rig
 from dodgeshade.sim.rules import DIAGONAL, move_direction, player_visible, speed_factor
 
 ROOM = """
@@ -694,3 +695,16 @@ def test_wall_turn_headings_are_uniform_too():
     assert abs(hx.mean()) < 0.06 and abs(hz.mean()) < 0.06
     quadrants = np.bincount((hx > 0) * 2 + (hz > 0), minlength=4) / len(hx)
     assert (abs(quadrants - 0.25) < 0.04).all(), quadrants
+
+
+@pytest.mark.parametrize(
+    "height, expected", [(-1e-6, -FLOOR_GAP), (-FLOOR_GAP / 2, -FLOOR_GAP), (0.0, 0.0), (-0.5, -0.5)]
+)
+def test_a_point_light_below_the_floor_keeps_the_floor_beyond_its_maps_near_plane(height, expected):
+    """Nearer than FLOOR_GAP below the floor, a light is put at that depth: the floor would lie
+    before its cube faces' near plane (NEAR_CLOSE) and be clipped from its maps, lighting
+    everything above it (tests/config_cases/lights_under_the_floor_through_a_wide_lens.toml)."""
+    assert FLOOR_GAP >= 2.0 * NEAR_CLOSE
+    game = make_game(CORRIDOR, f"[lights.point]\norbit_height = {height!r}\n")
+    rig = light_rig(LightParams.from_config(game.config), 0, 0, False, 1.5, 1.5)
+    assert [p.position[1] for p in rig.points] == [expected, expected]

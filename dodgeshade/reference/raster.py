@@ -139,7 +139,7 @@ def coverage_triangles(
     ids = [np.nonzero(whole)[0]]
     snapped = [_snap(clip[whole], width, height)]
     for t in np.nonzero(~whole & ~gone)[0]:
-        poly = _clip_polygon(clip[t], [k for k in range(6) if masks[t, k]], clip_planes)
+        poly = _clip_polygon(clip[t], [k for k in range(len(clip_planes)) if masks[t, k]], clip_planes)
         if poly:
             fan = np.array([[poly[i - 1], poly[i], poly[0]] for i in range(2, len(poly))])  # Mesa's emit_poly
             ids.append(np.full(len(fan), t))

@@ -37,6 +37,8 @@ EPS = 1e-9  # relative: the self-intersection margin of a shadow ray
 DEPTH_MARGIN = 2.0**-20  # window depth: GL's float32 lookup against its stored depth (float32 or 24 bits), a few ulps
 TEXEL_MARGIN = 1e-3  # texels: where float32 tap coordinates can fall in the next texel
 FACE_MARGIN = 1e-6  # relative: a cube-face pick this close to a tie may go either way in float32
+FACING_AWAY = 1e-5  # n.l below minus this: a caster's receiver faces away from the light, behind its own surface
+FACING_MARGIN = 1e-6  # n.l: float32 may put a receiver this close to -FACING_AWAY on either side
 TANGENT_MARGIN = 1e-9  # |n.l|: an exact ray this close to its receiver's tangent plane runs along its surface
 TEXEL_REACH = 1.0  # texels: how far across its light an exact answer must hold for a map to be held to it
 PAIR_CHUNK = 1 << 21  # texel x triangle tests per vectorised step
@@ -120,7 +122,10 @@ def exact_lit(frame, c: Casters, p, n, skip, only: int | None = None):
         d = np.ascontiguousarray(direction)
         where = {"along": frame.directional.direction} if k == 0 else {"towards": frame.points[k - 1].position}
         blocked = c.scene.occluded(p, d, scale, dist - scale, skip, **where)
-        lit[:, k] = np.where(blocked, 0.0, 1.0)
+        away = (np.einsum("ij,ij->i", n, d) < -FACING_AWAY) & (
+            skip >= 0
+        )  # a caster facing away: behind its own surface
+        lit[:, k] = np.where(blocked | away, 0.0, 1.0)
     return lit if only is None else lit[:, only]
 
 
@@ -171,13 +176,22 @@ def within_a_texel(frame, c: Casters, p, n, skip, lit) -> np.ndarray:
     return out
 
 
-def along_surface(frame, p, n) -> np.ndarray:
+def facing_uncertain(facing: np.ndarray, casts: np.ndarray) -> np.ndarray:
+    """Where float32 may decide either way whether a caster's receiver faces away from a light."""
+    return (np.abs(facing + FACING_AWAY) <= FACING_MARGIN) & casts
+
+
+def along_surface(frame, p, n, casts) -> np.ndarray:
     """(N, 3): is each light's exact ray uncertain, running within TANGENT_MARGIN of its
     receiver's tangent plane? Then it runs along the receiver's own surface, and the rounding of
     the receiver's position decides what it meets (the sun in a wall's plane, which a normal
-    map still lights)."""
-    directions = [d for d, _ in light_vectors(frame, p, n)]
-    return np.stack([np.abs(np.einsum("ij,ij->i", n, d)) <= TANGENT_MARGIN for d in directions], axis=1)
+    map still lights). And for a caster's receiver (`casts`), is it within float32's reach of
+    FACING_AWAY, where GL may or may not put it behind its own surface?"""
+    out = []
+    for d, _ in light_vectors(frame, p, n):
+        facing = np.einsum("ij,ij->i", n, d)
+        out.append((np.abs(facing) <= TANGENT_MARGIN) | facing_uncertain(facing, casts))
+    return np.stack(out, axis=1)
 
 
 class MapDepths:
@@ -275,8 +289,9 @@ class Imitation:
             self.maps[id(smap)] = MapDepths(smap, self.casters)
         return self.maps[id(smap)]
 
-    def lit(self, p, n) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) lit fractions and (N, 3) uncertain flags, per light."""
+    def lit(self, p, n, casts) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) lit fractions and (N, 3) uncertain flags, per light; `casts`: (N,) bool, is
+        the receiver a caster (then facing away from a light, it is behind its own surface)."""
         fs = self.shadows
         lit = np.ones((len(p), 1 + len(self.frame.points)))
         unsure = np.zeros(lit.shape, bool)
@@ -289,6 +304,7 @@ class Imitation:
                 offset = self._offset(n, direction, np.full(len(p), fs.directional.texel_world))
                 q = p + offset[:, None] * direction
                 lit[:, k], unsure[:, k] = self._lookup(fs.directional, q, np.arange(len(p)))
+                self._facing_away(n, direction, casts, lit[:, k], unsure[:, k])
                 continue
             faces = fs.points[k - 1] if k - 1 < len(fs.points) else None
             if faces is None or all(face is None for face in faces):
@@ -304,7 +320,17 @@ class Imitation:
                 if len(rows) and faces[f] is not None:
                     lit[rows, k], u = self._lookup(faces[f], q[rows], rows)
                     unsure[rows, k] |= u
+            self._facing_away(n, direction, casts, lit[:, k], unsure[:, k])
         return lit, unsure
+
+    @staticmethod
+    def _facing_away(n, towards, casts, lit, unsure) -> None:
+        """A caster's receiver whose normal faces away from the light is behind its own surface
+        (lit 0, in place), whatever its map says: the bias would move its lookup out through
+        it. Within FACING_MARGIN of the tangent plane float32 may decide either way: uncertain."""
+        facing = np.einsum("ij,ij->i", n, towards)
+        lit[(facing < -FACING_AWAY) & casts] = 0.0
+        unsure |= facing_uncertain(facing, casts)
 
     def _offset(self, n, towards, texel):
         s = self.shadows.settings
@@ -381,6 +407,8 @@ class Shadowing:
     def lit(self, p, n, skip) -> tuple[np.ndarray, np.ndarray]:
         if self.mode == "exact":
             lit = exact_lit(self.frame, self.casters, p, n, skip)
-            unsure = along_surface(self.frame, p, n) | within_a_texel(self.frame, self.casters, p, n, skip, lit)
+            unsure = along_surface(self.frame, p, n, skip >= 0) | within_a_texel(
+                self.frame, self.casters, p, n, skip, lit
+            )
             return lit, unsure
-        return self.imitation.lit(p, n)
+        return self.imitation.lit(p, n, skip >= 0)

@@ -330,6 +330,8 @@ class GLRenderer:
     def _draw_uniforms(self, program, draw) -> None:
         if "u_wobble" in program.locations:
             program.set("u_wobble", float(draw.wobble))
+        if "u_self_shadow" in program.locations:
+            program.set("u_self_shadow", 1 if draw.casts_shadow else 0)
         if draw.method == "normalmap":
             for slot, unit, flag in (
                 (draw.normal_map, NORMAL_UNIT, "u_has_normal_map"),

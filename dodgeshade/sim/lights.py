@@ -108,6 +108,12 @@ def hsv_to_rgb(h: float, s: float, v: float) -> Vec3:
     return ((v, t, p), (q, v, p), (p, v, t), (p, q, v), (t, p, v), (v, p, q))[sector % 6]
 
 
+# A point light below the floor stays at least this far below it: nearer, the floor would lie
+# before its shadow maps' near plane (frame/shadow_faces.NEAR_CLOSE, 1/1024; tested to be at most
+# half this), clipped away, and light everything above it (docs/shadows.md, "Which draws cast").
+FLOOR_GAP = 1.0 / 512.0
+
+
 def light_rig(lp: LightParams, tick: int, party_ticks: int, party: bool, px: float, pz: float) -> LightRig:
     sa, ca = sincos_turns(turn_fraction(tick, lp.dir_deg_per_tick / 360.0))
     se, ce = sincos_turns(lp.dir_elevation_turns)
@@ -133,6 +139,8 @@ def light_rig(lp: LightParams, tick: int, party_ticks: int, party: bool, px: flo
         )
         wobble_phase = turn_fraction(party_ticks, lp.wobble_per_tick)
         wobble_amplitude = lp.wobble_amplitude
+    if -FLOOR_GAP < height < 0.0:
+        height = -FLOOR_GAP
     points = []
     for k in (0, 1):
         so, co = sincos_turns((orbit + 0.5 * k) % 1.0)
