@@ -119,12 +119,11 @@ SLOW_TESTS = {
 }
 
 
-# Run after the parallel phase, alone (scripts/dev test): timed against the wall clock, or
-# holding a machine-wide resource (the X display numbers the play window's tests pick).
+# Run after the parallel phase, alone (scripts/dev test): sessions that play in real time (the
+# play window's). Nothing in them asserts a time; run beside the parallel phase they would only
+# share its CPUs with their renderers. No test is timed against the wall clock (docs/testing.md).
 SERIAL_MODULES = X11_MODULES
-SERIAL_TESTS = {
-    "test_distributed::test_ctrl_c_stops_within_a_second_and_says_how_to_resume",
-}
+SERIAL_TESTS: set[str] = set()
 
 
 def markers_for(module: str, test: str, fixtures) -> set[str]:

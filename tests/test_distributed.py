@@ -6,12 +6,13 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from conftest import CONFIGS, ROOT, require_system, run_cli
+from processes import HANG, kill_group, stop_env, wait_stopped
 
 from dodgeshade.errors import UserError
+from dodgeshade.render.encode import MAX_PENDING
 
 DEFAULT = CONFIGS / "default.toml"
 RUN = ("--frames", "0:120", "--size", "160x120")
@@ -42,7 +43,7 @@ def serial(tmp_path_factory):
     return out
 
 
-def start_render(out, *extra):
+def start_render(out, *extra, env=None):
     return subprocess.Popen(
         [sys.executable, "-m", "dodgeshade", "render", str(DEFAULT), "--out", str(out), *RUN, *extra],
         cwd=ROOT,
@@ -50,19 +51,13 @@ def start_render(out, *extra):
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        env=env,
     )
 
 
-def wait_for_frames(out, count, process, timeout=60):
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        frames = out / "frames"
-        if frames.is_dir() and len([p for p in frames.iterdir() if not p.name.startswith(".")]) >= count:
-            return
-        if process.poll() is not None:
-            pytest.fail(f"the render ended before {count} frames: {process.stderr.read()}")
-        time.sleep(0.05)
-    pytest.fail(f"no {count} frames within {timeout} s")
+def frame_files(out) -> list:
+    """The frames in place (not the writers' temporary files)."""
+    return sorted(p for p in (out / "frames").iterdir() if not p.name.startswith("."))
 
 
 def test_two_local_workers_give_the_serial_output(serial, tmp_path):
@@ -97,15 +92,16 @@ def test_dask_local_cluster_gives_the_serial_output(serial, tmp_path):
 
 def test_sigkill_leaves_complete_frames_and_resume_finishes_identically(serial, tmp_path):
     out = tmp_path / "killed"
-    process = start_render(out)
-    wait_for_frames(out, 15, process)
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
+    process = start_render(out, env=stop_env("frame:15"))
+    try:
+        wait_stopped(process)  # mid-run for certain: frames 0 to 15 are in place
+    finally:
+        kill_group(process)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is False
     assert not (out / "metrics.jsonl").exists()
-    visible = [p for p in (out / "frames").iterdir() if not p.name.startswith(".")]
-    assert 15 <= len(visible) < 120
+    visible = frame_files(out)
+    assert 16 <= len(visible) < 120
     for path in visible:  # every frame there is whole
         assert path.read_bytes() == frames_bytes(serial)[path.name]
     result = run_cli("render", DEFAULT, "--out", out, *RUN, "--resume")
@@ -114,30 +110,46 @@ def test_sigkill_leaves_complete_frames_and_resume_finishes_identically(serial, 
     assert_same_run(serial, out)
 
 
-def test_ctrl_c_stops_within_a_second_and_says_how_to_resume(serial, tmp_path):
+def test_ctrl_c_stops_after_the_frames_in_flight_and_says_how_to_resume(serial, tmp_path):
+    """Ctrl-C at a known frame: the render stops itself after frame 10's record (a stop point),
+    the signal is sent while it is stopped, then it goes on. What it writes after the signal is
+    only what was already handed to the frame writer (at most MAX_PENDING frames, none past
+    frame 10 + MAX_PENDING); nothing new is rendered. How fast it stops is the bench's
+    figure (`dodgeshade bench --only interrupt`), not a test's."""
     out = tmp_path / "interrupted"
-    process = start_render(out)
-    wait_for_frames(out, 10, process)
-    sent = time.time()
-    os.killpg(process.pid, signal.SIGINT)
-    _, stderr = process.communicate(timeout=30)
-    assert time.time() - sent < 1.5
-    assert process.returncode == 130
+    process = start_render(out, env=stop_env("frame:10"))
+    try:
+        wait_stopped(process)
+        before = frame_files(out)
+        os.killpg(process.pid, signal.SIGINT)
+        os.killpg(process.pid, signal.SIGCONT)
+        _, stderr = process.communicate(timeout=HANG)
+    finally:
+        kill_group(process)
+    assert process.returncode == 130, stderr
     assert "--resume" in stderr and "Traceback" not in stderr
-    assert json.loads((out / "manifest.json").read_text())["complete"] is False
+    after = frame_files(out)
+    assert set(before) <= set(after) and len(after) - len(before) <= MAX_PENDING, (before, after)
+    assert max(int(p.stem.split("_")[1]) for p in after) <= 10 + MAX_PENDING
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is False and manifest["interrupted"] is True
+    assert 11 <= manifest["frames_written"] <= len(after)  # the frames with records: 0 to 10 at least
+    assert f"interrupted with {manifest['frames_written']} of 120 frames done" in stderr
     assert run_cli("render", DEFAULT, "--out", out, *RUN, "--resume").returncode == 0
     assert_same_run(serial, out)
 
 
 def test_a_worker_killed_mid_run_is_replaced_and_the_run_completes(serial, tmp_path):
+    """The worker that renders frame 8 stops itself after it (a stop point) and is killed
+    there, with frames of its shard still to render: the run must replace it."""
     out = tmp_path / "lost-worker"
-    process = start_render(out, "--workers", "2")
-    wait_for_frames(out, 8, process)
-    children = subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split()
-    workers = [pid for pid in children if "spawn_main" in open(f"/proc/{pid}/cmdline").read()]
-    assert workers, "no worker process found"
-    os.kill(int(workers[0]), signal.SIGKILL)
-    _, stderr = process.communicate(timeout=180)
+    process = start_render(out, "--workers", "2", env=stop_env("frame:8"))
+    try:
+        worker = wait_stopped(process, among_children=True)
+        os.kill(worker, signal.SIGKILL)
+        _, stderr = process.communicate(timeout=HANG)
+    finally:
+        kill_group(process)
     assert process.returncode == 0, stderr
     assert_same_run(serial, out)
 
@@ -158,13 +170,12 @@ def test_a_shard_that_simulates_differently_is_not_merged():
 
 
 def test_a_scheduler_that_does_not_answer_is_a_clear_error(tmp_path):
+    """The option's own timeout is what the error quotes (the default is 10 s)."""
     out = tmp_path / "never"
-    started = time.time()
     result = run_cli(
         "render", DEFAULT, "--out", out, *RUN, "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "2"
     )
     assert result.returncode == 2 and "did not answer within 2 s" in result.stderr
-    assert time.time() - started < 20
     assert not out.exists()
 
 

@@ -20,6 +20,7 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUB_FILTER = 1
 COLOUR_TYPES = {1: 0, 3: 2, 4: 6}  # channels -> PNG colour type: grey, truecolour, truecolour with alpha
 _rows = threading.local()  # each writer thread's filtered-rows buffer, reused frame after frame
+MAX_PENDING = 4  # frames handed to the writer and not yet done: all a Ctrl-C lets finish
 
 
 def _chunk(kind: bytes, data: bytes) -> list[bytes]:
@@ -85,7 +86,9 @@ def encoder(image_format: str, level: int):
 class FrameWriter:
     """Encodes and writes frames on `threads` threads; `done` is called in frame order."""
 
-    def __init__(self, write, done, level: int = 1, threads: int = 2, max_pending: int = 4, image_format: str = "png"):
+    def __init__(
+        self, write, done, level: int = 1, threads: int = 2, max_pending: int = MAX_PENDING, image_format: str = "png"
+    ):
         self.write, self.done = write, done
         self.encode = encoder(image_format, level)
         self.pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="png")

@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from dodgeshade import test_hooks
 from dodgeshade.errors import UserError
 
 
@@ -162,6 +163,7 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
                 log.append(record)
             except OSError as exc:
                 raise output_error(job, exc) from None
+            test_hooks.stop_at(f"frame:{record['frame']}")
         if progress:
             progress(len(result.records))
 

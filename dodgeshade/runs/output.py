@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dodgeshade import test_hooks
 from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.errors import UserError
 from dodgeshade.output_paths import check_output_folder
@@ -146,6 +147,7 @@ class FolderLock:
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         self.fd = fd
+        test_hooks.stop_at("lock")
 
     def release(self) -> None:
         if self.fd is not None:

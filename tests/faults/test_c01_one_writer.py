@@ -7,18 +7,21 @@ import fcntl
 import json
 import os
 import signal
-import time
 
 import pytest
 from PIL import Image
+from processes import HANG, kill_group, stop_env, wait_stopped
 
 from .helpers import FAST, TINY, assert_clean_error, run_cli, start_cli
 
 
 def hold_lock(folder):
+    """The folder's lock, held by this process. Shared, on purpose: a run that takes it
+    exclusively is refused by any holder, but a run that took it shared would be let in here,
+    so these tests also catch a writer's lock weakened to a shared one."""
     folder.mkdir(parents=True, exist_ok=True)
     fd = os.open(folder / ".dodgeshade.lock", os.O_RDWR | os.O_CREAT)
-    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
     return fd
 
 
@@ -49,35 +52,58 @@ def test_reference_and_batch_into_a_locked_folder_are_refused(tmp_path):
         os.close(fd)
 
 
-def test_two_renders_started_at_once_one_wins_and_its_folder_is_consistent(tmp_path):
+def test_a_render_started_while_another_holds_the_folder_is_refused_and_the_first_completes(tmp_path):
+    """The overlap forced: the first render stops itself the moment it holds the lock (a stop
+    point), the second starts then, and must be refused; the first, continued, completes."""
     out = tmp_path / "out"
-    a = start_cli("render", TINY, "--out", out, "--frames", "0:12", "--size", "64x48", "--force")
-    b = start_cli("render", TINY, "--out", out, "--frames", "0:12", "--size", "80x48", "--force")
-    results = [(p.wait(timeout=300), p.stderr.read()) for p in (a, b)]
-    codes = sorted(code for code, _ in results)
-    # Either one was refused while the other wrote, or (started too far apart to overlap) both ran in turn.
-    assert codes in ([0, 2], [0, 0]), results
-    for code, err in results:
-        if code == 2:
-            assert "is being written by another dodgeshade run" in err and "Traceback" not in err
+    first = start_cli(
+        "render",
+        TINY,
+        "--out",
+        out,
+        "--frames",
+        "0:12",
+        "--size",
+        "64x48",
+        env=stop_env("lock"),
+        start_new_session=True,
+    )
+    try:
+        wait_stopped(first)
+        second = run_cli("render", TINY, "--out", out, "--frames", "0:12", "--size", "80x48", "--force")
+        assert_clean_error(second, "is being written by another dodgeshade run", f"process {first.pid}")
+        os.kill(first.pid, signal.SIGCONT)
+        _, err = first.communicate(timeout=HANG)
+        assert first.returncode == 0, err
+    finally:
+        kill_group(first)
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["complete"] is True
-    width, height = manifest["size"]
+    assert manifest["complete"] is True and manifest["size"] == [64, 48]
     frames = sorted((out / "frames").iterdir())
-    assert len(frames) == 12
-    assert {Image.open(f).size for f in frames} == {(width, height)}  # every frame is the manifest's size
+    assert len(frames) == 12 and {Image.open(f).size for f in frames} == {(64, 48)}
 
 
 def test_a_lock_left_by_a_killed_run_is_taken_over(tmp_path):
     out = tmp_path / "out"
-    first = start_cli("render", TINY, "--out", out, "--frames", "0:120", "--size", "64x48")
-    deadline = time.monotonic() + 120
-    while not any((out / "frames").glob("frame_*.png")):
-        assert time.monotonic() < deadline and first.poll() is None, "the first render ended before it could be killed"
-        time.sleep(0.2)
-    first.send_signal(signal.SIGKILL)
-    first.wait()
+    first = start_cli(
+        "render",
+        TINY,
+        "--out",
+        out,
+        "--frames",
+        "0:120",
+        "--size",
+        "64x48",
+        env=stop_env("frame:2"),
+        start_new_session=True,
+    )
+    try:
+        wait_stopped(first)  # frames 0 to 2 are in place, 117 to go
+    finally:
+        kill_group(first)  # kill -9, stopped as it is: no chance to clean up
     assert (out / ".dodgeshade.lock").exists()  # the file stays; its flock died with the process
+    assert json.loads((out / "manifest.json").read_text())["complete"] is False
     result = run_cli("render", TINY, "--out", out, "--frames", "0:120", "--size", "64x48", "--resume", timeout=600)
     assert result.returncode == 0, result.stderr
+    assert "117 of 120 frames" in result.stdout  # the three recorded before the kill are kept
     assert json.loads((out / "manifest.json").read_text())["complete"] is True

@@ -14,6 +14,7 @@ import time
 import pytest
 from PIL import Image
 
+from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.sim.checkpoint import decode_checkpoint, encode_checkpoint
 from dodgeshade.sim.state import _HEAD as STATE_HEAD
 
@@ -139,9 +140,9 @@ def test_special_files_as_checkpoints_are_refused(saved, tmp_path):
 
     fifo = tmp_path / "pipe.ckpt"
     os.mkfifo(fifo)
-    assert_clean_error(resume_from(config, fifo, timeout=20), "named pipe")
-    assert_clean_error(resume_from(config, "/dev/zero", timeout=20), "is a device")
-    folder = resume_from(config, tmp_path, timeout=20)  # click's own check of the option
+    assert_clean_error(resume_from(config, fifo), "named pipe")
+    assert_clean_error(resume_from(config, "/dev/zero"), "is a device")
+    folder = resume_from(config, tmp_path)  # click's own check of the option
     assert folder.returncode == 2 and "is a directory" in folder.stderr and "Traceback" not in folder.stderr
 
 
@@ -185,8 +186,15 @@ def test_resume_over_damaged_records_and_manifest_is_clean(tmp_path):
 def test_a_killed_recording_leaves_no_file_under_its_name(tmp_path):
     config = copy_config(tmp_path / "c", "")
     record = tmp_path / "run.inputs"
-    process = start_cli("simulate", config, "--ticks", "2000000", "--record", record)
-    time.sleep(4)
-    process.send_signal(signal.SIGKILL)
-    process.wait()
-    assert not record.exists()  # only its temporary .run.inputs.partial, never a torn script
+    partial = tmp_path / ".run.inputs.partial"
+    # The most ticks a run may have: the recording is certainly under way when it is killed.
+    process = start_cli("simulate", config, "--ticks", str(MAX_TICKS), "--record", record)
+    try:
+        deadline = time.monotonic() + 120
+        while not (partial.exists() and partial.stat().st_size > 4096):  # lines are being written
+            assert process.poll() is None and time.monotonic() < deadline, process.stderr.read()
+            time.sleep(0.05)
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    assert partial.exists() and not record.exists()  # only its temporary file, never a torn script

@@ -50,7 +50,7 @@ def test_fifos_devices_and_oversize_files_as_any_input(tmp_path, recorded):
         handle.truncate(300 << 20)  # sparse: larger than every cap, costs no disk
     for bad, fragment in ((fifo, "named pipe"), ("/dev/zero", "is a device"), (big, "larger than")):
         for command in input_commands(tmp_path, config, script, bad):
-            result = run_cli(*command, timeout=30)
+            result = run_cli(*command)
             assert_clean_error(result, fragment)
     assert not any((tmp_path / name).exists() for name in ("o1", "o2", "o3"))
 
@@ -64,13 +64,13 @@ def test_a_gates_file_and_a_png_that_are_special_files(tmp_path):
     Image.new("RGB", (4, 4)).save(goldens / "f.png")
     Image.new("RGB", (4, 4)).save(actual / "f.png")
     os.mkfifo(goldens / "dodgeshade-gates.toml")
-    assert_clean_error(run_cli("diff", goldens, actual, timeout=30), "named pipe")
+    assert_clean_error(run_cli("diff", goldens, actual), "named pipe")
     os.unlink(goldens / "dodgeshade-gates.toml")
     (goldens / "dodgeshade-gates.toml").write_text("[gates]\n" + "x = " + "[" * 200 + "]" * 200 + "\n")
     assert_clean_error(run_cli("diff", goldens, actual), "nests tables or arrays")
     os.unlink(goldens / "dodgeshade-gates.toml")
     os.mkfifo(tmp_path / "x.png")
-    assert_clean_error(run_cli("diff", tmp_path / "x.png", actual / "f.png", timeout=30), "named pipe")
+    assert_clean_error(run_cli("diff", tmp_path / "x.png", actual / "f.png"), "named pipe")
 
 
 def test_deep_nesting_and_bad_bytes_in_every_text_input(tmp_path, recorded):

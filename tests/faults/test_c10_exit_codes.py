@@ -8,8 +8,9 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
+
+from processes import HANG, stop_env, wait_stopped
 
 from .helpers import ROOT, TINY, run_cli, start_cli
 
@@ -72,12 +73,16 @@ def test_bad_input_is_2_on_every_command_never_1(tmp_path):
 
 def test_an_interrupted_render_exits_130_and_says_so_in_its_manifest(tmp_path):
     out = tmp_path / "out"
-    process = start_cli("render", TINY, "--out", out, "--size", "64x48")
-    deadline = time.monotonic() + 120
-    while not any((out / "frames").glob("frame_*.png")) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    process.send_signal(signal.SIGINT)
-    assert process.wait(timeout=60) == 130
+    process = start_cli("render", TINY, "--out", out, "--size", "64x48", env=stop_env("frame:2"))
+    try:
+        wait_stopped(process)  # mid-run for certain: frame 2 is in place, 117 to go
+        process.send_signal(signal.SIGINT)  # waits, pending, until the run goes on
+        process.send_signal(signal.SIGCONT)
+        assert process.wait(timeout=HANG) == 130
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
     assert "Traceback" not in process.stderr.read()
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is False and manifest.get("interrupted") is True
