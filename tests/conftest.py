@@ -7,8 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 from dodgeshade.render.platform import select_platform
+
+# No wall clock in property tests either: Hypothesis's default 200 ms deadline per example and
+# its too_slow health check fail a test when a loaded machine is slow, not when the code is wrong.
+settings.register_profile("dodgeshade", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("dodgeshade")
 
 # GL tests in this process render on OSMesa (PyOpenGL fixes its platform once per process);
 # EGL is exercised in child processes.
@@ -87,6 +93,7 @@ SLOW_MODULES = {
     "test_c08_orphans",
     "test_c09_assets",
     "test_c10_exit_codes",
+    "test_dev_script",
     "test_watching",
     "test_wheel",
     "test_config_search",

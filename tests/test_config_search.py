@@ -28,13 +28,14 @@ def test_every_config_the_schema_accepts_renders_and_meets_the_target(tree, taps
 
 
 def test_the_strategy_draws_both_valid_and_refused_configs():
-    """A search that only ever drew refused configs would check nothing."""
+    """A search that only ever drew refused configs would check nothing. Derandomized: a count
+    of draws must not depend on the luck of one run."""
     from dodgeshade.config import parse_config
     from dodgeshade.errors import UserError
 
     outcomes = []
 
-    @settings(max_examples=60, database=None)
+    @settings(max_examples=60, database=None, derandomize=True)
     @given(configs())
     def draw(tree):
         try:

@@ -65,3 +65,46 @@ def test_frames_level_decodes_to_the_same_pixels_and_beats_huffman_alone():
     rows[:, 4:] = image.reshape(len(image), -1)[:, 3:] - image.reshape(len(image), -1)[:, :-3]
     huffman = zlib.compressobj(1, zlib.DEFLATED, 15, 9, zlib.Z_HUFFMAN_ONLY)
     assert len(data) <= len(huffman.compress(rows.tobytes()) + huffman.flush()) + 100
+
+
+@pytest.mark.parametrize("level", [1, 6])
+def test_two_writer_threads_encoding_at_once_each_write_their_own_frame(monkeypatch, level):
+    """The overlap forced: each writer thread waits at deflate (a barrier) until the other has
+    filtered its rows too, so two frames are in the encoder at once every time. With one rows
+    buffer shared between the threads, both files would hold the frame filtered last."""
+    import threading
+
+    import dodgeshade.render.encode as encode
+
+    barrier = threading.Barrier(2, timeout=60)
+    real_isal, real_zlib = encode.isal_zlib.compress, encode.zlib.compressobj
+
+    def isal_after_both(data, *args):
+        barrier.wait()
+        return real_isal(data, *args)
+
+    class ZlibAfterBoth:
+        def __init__(self, *args):
+            self.packer = real_zlib(*args)
+
+        def compress(self, data):
+            barrier.wait()
+            return self.packer.compress(data)
+
+        def flush(self):
+            return self.packer.flush()
+
+    rng = np.random.default_rng(11)
+    frames = [rng.integers(0, 256, size=(48, 64, 3), dtype=np.uint8) for _ in range(2)]
+    encode.encode_png(frames[0], level)  # a buffer of this size exists before the threads start
+    monkeypatch.setattr(encode.isal_zlib, "compress", isal_after_both)
+    monkeypatch.setattr(encode.zlib, "compressobj", ZlibAfterBoth)
+    written, done = {}, []
+    writer = encode.FrameWriter(written.__setitem__, lambda context, ms: done.append(context), level, threads=2)
+    for index, frame in enumerate(frames):
+        writer.submit(index, frame, index)
+    writer.close()
+    assert done == [0, 1]
+    for index, frame in enumerate(frames):
+        with Image.open(io.BytesIO(written[index])) as decoded:
+            assert (np.asarray(decoded) == frame).all(), f"frame {index} holds another frame's rows"

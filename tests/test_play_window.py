@@ -6,16 +6,17 @@ closing the window, Ctrl-C or a kill mid-run leave a valid script; without a dis
 fails at once, saying that render works headless.
 """
 
+import contextlib
 import ctypes
 import ctypes.util
 import json
 import os
-import select
 import shutil
 import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -23,40 +24,21 @@ import pytest
 from conftest import CONFIGS, ROOT, require_system, run_cli
 
 from dodgeshade.inputs.script import read_script
+from dodgeshade.play.pacing import PacingLog, early_ticks, ticks_in_flight
+from dodgeshade.play.virtual_display import virtual_display, xvfb_path
+from dodgeshade.test_hooks import RENDER_DELAY
 
-XVFB, XDOTOOL = shutil.which("Xvfb"), shutil.which("xdotool")
+XDOTOOL = shutil.which("xdotool")
 SIZE = (160, 120)
 TIMEOUT = 60  # generous: a loaded CI machine starts the renderer slowly
 
 
 @pytest.fixture(scope="module")
 def display():
-    require_system(XVFB is not None, "Xvfb", "xvfb")
+    require_system(xvfb_path() is not None, "Xvfb", "xvfb")
     require_system(XDOTOOL is not None, "xdotool", "xdotool")
-    read_end, write_end = os.pipe()
-    # -displayfd: Xvfb picks a free display number and writes it to the pipe when it is ready.
-    proc = subprocess.Popen(
-        [XVFB, "-displayfd", str(write_end), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
-        pass_fds=(write_end,),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    os.close(write_end)
-    number = b""
-    deadline = time.monotonic() + 30
-    while not number.endswith(b"\n") and time.monotonic() < deadline:
-        if select.select([read_end], [], [], 0.5)[0]:
-            chunk = os.read(read_end, 16)
-            if not chunk:
-                break
-            number += chunk
-    os.close(read_end)
-    if not number.strip().isdigit():
-        proc.kill()
-        pytest.fail(f"Xvfb did not start (it said {number!r}, exit status {proc.poll()})")
-    yield f":{number.decode().strip()}"
-    proc.terminate()
-    proc.wait(10)
+    with virtual_display() as name:  # Xvfb picks its own free number: no collision with another
+        yield name
 
 
 class Play:
@@ -108,15 +90,24 @@ class Play:
 
     def wait_ticks(self, ticks) -> int:
         """Wait until the recording on disk covers `ticks` (the game is running)."""
+        return self._wait(lambda script: script.ticks >= ticks, f"tick {ticks}").ticks
+
+    def wait_events(self, *words):
+        """Wait until the recording on disk holds each event word (as many times as named):
+        the session has stepped a tick with that key, however long the machine took."""
+        wanted = Counter(words)
+        self._wait(lambda script: not wanted - Counter(events_of(script)), f"the events {words}")
+
+    def _wait(self, reached, what):
         deadline = time.monotonic() + TIMEOUT
         while time.monotonic() < deadline:
             assert self.proc.poll() is None, self.proc.communicate()
             if self.record.exists():
-                covered = read_script(self.record).ticks  # valid whenever we look
-                if covered >= ticks:
-                    return covered
+                script = read_script(self.record)  # valid whenever we look
+                if reached(script):
+                    return script
             time.sleep(0.05)
-        pytest.fail(f"the recording did not reach tick {ticks}")
+        pytest.fail(f"the recording did not reach {what}")
 
     def finish(self):
         out, err = self.proc.communicate(timeout=TIMEOUT)
@@ -244,17 +235,20 @@ def test_a_played_session_replays_to_what_the_window_showed(session, tmp_path):
     window = play.window()
     play.wait_ticks(30)
     play.xdo("windowfocus", "--sync", window)
+    # Each key waits for the recording to show it was played: a loaded machine only makes it later.
     play.xdo("keydown", "Right")
-    time.sleep(0.4)
+    play.wait_events("+right")
     play.xdo("keyup", "Right")
+    play.wait_events("-right")
     for key in ("f", "p", "c", "space"):
         play.xdo("key", key)
-        time.sleep(0.1)
+        play.wait_events(key)
     play.xdo("key", "space")  # unpause
+    play.wait_events("space", "space")
     play.xdo("keydown", "s")
-    time.sleep(0.3)
+    play.wait_events("+down")
     play.xdo("keyup", "s")
-    time.sleep(0.2)
+    play.wait_events("-down")
     play.xdo("key", "Escape")
     code, out, err = play.finish()
     assert code == 0, err
@@ -308,7 +302,7 @@ def test_closing_mid_run_leaves_a_complete_script(session, tmp_path, how):
     play.wait_ticks(30)
     play.xdo("windowfocus", "--sync", window)
     play.xdo("keydown", "Left")  # still held when the window goes
-    time.sleep(0.2)
+    play.wait_events("+left")  # the game has stepped a tick with it
     if how == "close button":
         send_wm_delete(play.display, window)
     elif how == "window destroyed":
@@ -341,14 +335,14 @@ def test_a_killed_session_leaves_a_valid_script_of_all_but_the_last_half_second(
     play = session("killed")
     play.window()
     seen = play.wait_ticks(30)
-    time.sleep(1.0)  # two more flushes at 60 ticks/s, unless the machine stalls badly
+    seen = play.wait_ticks(seen + 30)  # a later flush: the file has been rewritten under the game
     play.proc.kill()  # no chance to clean up
     play.finish()
     script = read_script(play.record)  # whole lines only, a consistent header
-    assert script.ticks >= seen + 30 and script.checkpoints[script.ticks]
+    assert script.ticks >= seen and script.checkpoints[script.ticks]
     verify = run_cli("verify", play.record)
     assert verify.returncode == 0, verify.stderr
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + TIMEOUT
     while play.renderer_alive() and time.monotonic() < deadline:  # its input closed with the window's process
         time.sleep(0.1)
     assert not play.renderer_alive()
@@ -367,15 +361,25 @@ def test_a_crashed_renderer_ends_play_with_the_recording_intact(session):
     assert run_cli("verify", play.record).returncode == 0
 
 
-def test_real_time_whatever_the_frame_rate(session):
-    """A frame size the renderer cannot draw 60 times a second: frames drop, ticks do not."""
-    play = session("slow", "--ticks", 90, size=(1280, 960))
+def test_real_time_whatever_the_frame_rate(session, tmp_path):
+    """A renderer slower than the game (a test hook makes it wait 0.2 s before each frame, on
+    any machine): frames drop, ticks do not. Judged by the session's own pacing record: no
+    tick before its time, ticks stepped while frames were being drawn, and shown frames at
+    least 10 ticks apart (0.2 s is 12 ticks at 60 a second)."""
+    record = tmp_path / "pacing.json"
+    play = session("slow", "--ticks", 90, "--pacing", record, env={RENDER_DELAY: "0.2"})
     code, out, err = play.finish()
     assert code == 0, err
     summary = json.loads(out)
     assert summary["stop"] == "ticks" and summary["ticks"] == 90
-    assert summary["seconds"] >= 1.49  # 90 ticks at 60 per second: never faster than real time
-    assert 1 <= summary["frames_shown"] < 60
+    pacing = PacingLog.from_json(record.read_text())
+    assert pacing.tick_rate == 60 and len(pacing.ticks) == 90 and pacing.dropped == summary["ticks_dropped"]
+    assert early_ticks(pacing) == []  # never faster than real time
+    assert ticks_in_flight(pacing) > 0  # the game went on while the renderer drew
+    shown = [tick for tick, _, _ in pacing.frames]
+    assert len(shown) == summary["frames_shown"] - 1 >= 1  # the first frame comes before the clock starts
+    # After the first (asked for as tick 1 fell due), frames dropped, not queued.
+    assert all(b - a >= 10 for a, b in zip(shown[1:], shown[2:])), shown
     script = read_script(play.record)
     assert script.ticks == 90 and script.checkpoints[90] == summary["state_hash"]
     assert run_cli("verify", play.record).returncode == 0
@@ -393,29 +397,60 @@ def test_a_renderer_that_cannot_start_is_reported(session, tmp_path):
 
 
 def test_without_a_display_play_fails_at_once(tmp_path):
+    """At once: before the config is read (it does not even exist here, and the error is about
+    the display), before pyglet or GL is imported, before the recording is created."""
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     record = tmp_path / "never.inputs"
-    started = time.monotonic()
+    code = (
+        "import json, sys\n"
+        "from dodgeshade.cli import main\n"
+        "try:\n"
+        "    main(sys.argv[1:])\n"
+        "except SystemExit as stop:\n"
+        "    print(json.dumps([stop.code, sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('pyglet', 'OpenGL', 'pyrender'))]))\n"
+    )
     result = subprocess.run(
-        [sys.executable, "-m", "dodgeshade", "play", CONFIGS / "tiny.toml", "--record", record],
+        [sys.executable, "-c", code, "play", tmp_path / "missing.toml", "--record", record],
         cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=TIMEOUT,
         env=env,
     )
-    assert result.returncode == 2
+    assert json.loads(result.stdout) == [2, []], result.stderr
     message = result.stderr
     assert "DISPLAY is not set" in message and "needs a display" in message
     assert "dodgeshade render" in message and "headless" in message and "Traceback" not in message
-    assert time.monotonic() - started < 10  # nothing was loaded or started first
     assert not record.exists()
 
 
+@contextlib.contextmanager
+def reserved_display_number():
+    """A display number no X server can take while the test runs: its lock file
+    (/tmp/.X<n>-lock, naming this live process) is ours, and X servers, Xvfb -displayfd
+    included, pass over a number whose lock names a live process."""
+    for number in range(977, 1100):
+        lock = Path(f"/tmp/.X{number}-lock")
+        try:
+            fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o444)
+        except FileExistsError:
+            continue
+        try:
+            os.write(fd, f"{os.getpid():10d}\n".encode())
+            os.close(fd)
+            if not Path(f"/tmp/.X11-unix/X{number}").exists():  # no server left over from before locks
+                yield number
+                return
+        finally:
+            lock.unlink()
+    pytest.fail("no display number from 977 to 1099 could be reserved")
+
+
 def test_an_unreachable_display_is_the_same_clear_error(tmp_path):
-    number = next(n for n in range(977, 1100) if not Path(f"/tmp/.X11-unix/X{n}").exists())
     record = tmp_path / "never.inputs"
-    result = run_cli("play", CONFIGS / "tiny.toml", "--record", record, env={"DISPLAY": f":{number}"})
+    with reserved_display_number() as number:
+        result = run_cli("play", CONFIGS / "tiny.toml", "--record", record, env={"DISPLAY": f":{number}"})
     assert result.returncode == 2
     assert f"cannot connect to the display ':{number}'" in result.stderr and "headless" in result.stderr
     assert not record.exists()

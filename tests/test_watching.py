@@ -125,8 +125,9 @@ def test_bench_cases_are_announced_while_they_run():
 def test_render_outside_a_terminal_reports_progress_on_stderr_and_results_on_stdout(tmp_path):
     result = run_cli("render", TINY, "--out", tmp_path / "o", "--frames", "0:6", "--size", "64x48")
     assert result.returncode == 0, result.stderr
-    assert result.stderr.splitlines()[-1].startswith("render: 6/6 frames (100%), ")
-    assert "frames/s" in result.stderr and "render:" not in result.stdout
+    # The rate reads "N frames/s", or "N s per frame" when a loaded machine makes frames slow.
+    assert re.match(r"render: 6/6 frames \(100%\), [0-9.]+ (frames/s|s per frame), ", result.stderr.splitlines()[-1])
+    assert "render:" not in result.stdout
     assert result.stdout.startswith(f"{tmp_path / 'o'}: 6 frames at 64x48")
     quiet = run_cli("render", TINY, "--out", tmp_path / "q", "--frames", "0:6", "--size", "64x48", "--quiet")
     assert quiet.returncode == 0 and quiet.stderr == ""
@@ -157,16 +158,24 @@ def test_batch_reports_job_i_of_n_and_its_json_lists_every_job(tmp_path):
 
 
 def test_render_summary_counts_the_start_up_in_the_wall_time(tmp_path):
-    began = time.perf_counter()
-    result = run_cli("render", TINY, "--out", tmp_path / "o", "--frames", "0:4", "--size", "64x48", "--json")
-    outside = time.perf_counter() - began
+    """The process waits 1 s before it even imports dodgeshade: a wall time counted from the
+    process's start holds that second in its start-up, whatever the machine's load (which only
+    adds to it). Counted from dodgeshade's import, it would not."""
+    code = "import sys, time\ntime.sleep(1.0)\nfrom dodgeshade.cli import main\nmain(sys.argv[1:])\n"
+    args = ("render", TINY, "--out", tmp_path / "o", "--frames", "0:4", "--size", "64x48", "--json")
+    began = time.monotonic()
+    result = subprocess.run(
+        [sys.executable, "-c", code, *map(str, args)], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
+    outside = time.monotonic() - began
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["wall_from"] == "process start"
     parts = summary["startup_seconds"] + summary["seconds"] + summary["finish_seconds"]
     assert summary["wall_seconds"] == pytest.approx(parts, abs=0.05)
-    # Python's own start and the imports are in it: more than the run's own timing, less than what the test saw.
-    assert summary["startup_seconds"] > 0.1 and summary["seconds"] < summary["wall_seconds"] <= outside
+    tick = 0.02  # /proc gives a process's start and the uptime in 10 ms steps
+    assert summary["startup_seconds"] >= 1.0 - tick
+    assert summary["wall_seconds"] <= outside + tick  # never more than the test itself saw
 
 
 def test_resume_of_a_complete_run_says_so_and_touches_nothing(tmp_path):

@@ -243,10 +243,7 @@ def test_dask_workers_from_the_install_in_their_own_folder_give_the_same_bytes(w
     )
     workers = None
     try:
-        deadline = time.time() + 60
-        while not address_file.is_file() and time.time() < deadline:
-            time.sleep(0.2)
-        address = json.loads(address_file.read_text())["address"]
+        address = _scheduler_address(address_file, scheduler)
         worker_command = [
             str(venv / "bin" / "dask"),
             "worker",
@@ -279,8 +276,21 @@ def test_dask_workers_from_the_install_in_their_own_folder_give_the_same_bytes(w
                     process.kill()
 
 
-def _wait_for_workers(address: str, count: int, timeout: float = 90) -> None:
+def _scheduler_address(address_file: Path, scheduler: subprocess.Popen) -> str:
+    """The address the scheduler wrote, once the file is there and whole (it is written in
+    place, so it may be seen half-written)."""
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        assert scheduler.poll() is None, "the scheduler exited"
+        try:
+            return json.loads(address_file.read_text())["address"]
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.2)
+    pytest.fail("the scheduler wrote no address within 120 s")
+
+
+def _wait_for_workers(address: str, count: int, timeout: float = 120) -> None:
     from distributed import Client
 
-    with Client(address, timeout=30) as client:
+    with Client(address, timeout=120) as client:
         client.wait_for_workers(count, timeout=timeout)

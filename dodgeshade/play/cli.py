@@ -34,9 +34,25 @@ SIGNAL_STOPS = {signal.SIGINT: "interrupt", signal.SIGTERM: "terminate"}
 @click.option(
     "--screenshot", type=click.Path(dir_okay=False), help="On exit, save the window showing the final state, as PNG."
 )
+@click.option(
+    "--pacing",
+    type=click.Path(dir_okay=False),
+    help="On exit, write when each tick fell due and was stepped and each frame was shown (JSON).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def play(
-    config_path, record, size, shading, platform_name, samples, seed, checkpoint_every, ticks, screenshot, as_json
+    config_path,
+    record,
+    size,
+    shading,
+    platform_name,
+    samples,
+    seed,
+    checkpoint_every,
+    ticks,
+    screenshot,
+    pacing,
+    as_json,
 ):
     """Play the game in a window, in real time; with --record, write the inputs as a replayable script.
 
@@ -46,6 +62,7 @@ def play(
 
     require_display()  # before anything is loaded, started or written
     from dodgeshade.config import load_config
+    from dodgeshade.play.pacing import PacingLog
     from dodgeshade.play.recorder import LiveRecorder
     from dodgeshade.play.render_worker import RendererGone, RenderProcess
     from dodgeshade.play.session import PlaySession
@@ -55,10 +72,10 @@ def play(
     config = load_config(config_path)
     from dodgeshade.output_paths import check_apart, check_output_file
 
-    for option, path in (("--record", record), ("--screenshot", screenshot)):
+    for option, path in (("--record", record), ("--screenshot", screenshot), ("--pacing", pacing)):
         if path:
             check_output_file(path, option)
-    check_apart({"CONFIG": config.path}, {"--record": record, "--screenshot": screenshot})
+    check_apart({"CONFIG": config.path}, {"--record": record, "--screenshot": screenshot, "--pacing": pacing})
     width, height = size or config.render.size
     samples = samples or config.render.samples
     check_size(width, height, samples)
@@ -77,6 +94,7 @@ def play(
             config_json=config.canonical_json(),
         )
     session = PlaySession(config, seed, recorder, max_ticks=ticks)
+    pacing_log = PacingLog(tick_rate) if pacing else None
     renderer = window = None
     previous = {}
     try:
@@ -96,6 +114,7 @@ def play(
                 shading=shading,
                 recording=recorder is not None,
                 screenshot=screenshot,
+                pacing=pacing_log,
             )
         except RendererGone as exc:
             saved = f" The recording {record} is complete up to tick {session.state.tick}." if record else ""
@@ -110,6 +129,13 @@ def play(
                 window.close()
             if renderer is not None:
                 renderer.close()
+    if pacing_log is not None:
+        from dodgeshade.atomic import write_text_atomic
+
+        try:
+            write_text_atomic(pacing, pacing_log.as_json() + "\n")
+        except OSError as exc:
+            raise UserError(f"cannot write the pacing record: {exc.strerror or exc}.", path=pacing) from None
     _report(config, session, result, final_hash, record, screenshot, tick_rate, as_json)
     if result.stop == "interrupt":
         raise KeyboardInterrupt

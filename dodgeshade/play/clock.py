@@ -24,6 +24,7 @@ class FixedStepClock:
         self.origin_ns: int | None = None
         self.ticks = 0  # ticks handed out since the origin
         self.dropped = 0  # ticks skipped because of stalls (never simulated)
+        self.due_log: list[int] | None = None  # a list to get the instant each tick handed out fell due
 
     def start(self, now_ns: int) -> None:
         self.origin_ns = now_ns
@@ -38,12 +39,18 @@ class FixedStepClock:
             return 0
         if owed > self.max_catch_up:
             self.dropped += owed - self.max_catch_up
+            self._log_due(self.max_catch_up)
             # Restart the count so that the last tick handed out is due exactly now-ish.
             self.origin_ns = now_ns
             self.ticks = 0
             return self.max_catch_up
+        self._log_due(owed)
         self.ticks += owed
         return owed
+
+    def _log_due(self, count: int) -> None:
+        if self.due_log is not None:
+            self.due_log += [self.origin_ns + -(-(self.ticks + k) * NS // self.tick_rate) for k in range(1, count + 1)]
 
     def next_due_ns(self) -> int:
         """When the next tick falls due (for sleeping until then)."""

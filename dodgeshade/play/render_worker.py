@@ -28,6 +28,7 @@ import struct
 import subprocess
 import sys
 import threading
+import time
 from dataclasses import dataclass
 
 _HEAD = struct.Struct("<cI")
@@ -79,7 +80,9 @@ def main(argv: list[str]) -> int:
         return exc.exit_code
     write_message(out, b"R", json.dumps(ready).encode())
     from dodgeshade.sim.state import decode_state
+    from dodgeshade.test_hooks import render_delay_s
 
+    delay = render_delay_s()
     stdin = sys.stdin.buffer
     try:
         while True:
@@ -88,6 +91,8 @@ def main(argv: list[str]) -> int:
                 break
             state = decode_state(message[1])
             rgb, _, _ = renderer.render(builder.describe(state, state.tick))
+            if delay:
+                time.sleep(delay)
             write_message(out, b"F", _TICK.pack(state.tick) + rgb.tobytes())
     except BrokenPipeError:
         pass  # the window went away

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from dodgeshade.errors import UserError
 from dodgeshade.play.clock import FixedStepClock
 from dodgeshade.play.keyboard import QUIT_KEYS
+from dodgeshade.play.pacing import PacingLog
 from dodgeshade.play.render_worker import RenderProcess
 from dodgeshade.play.session import PlaySession, status_lines
 from dodgeshade.sim.state import encode_state
@@ -235,9 +236,11 @@ def run_window(
     shading: str,
     recording: bool,
     screenshot: str | None = None,
+    pacing: PacingLog | None = None,
 ) -> WindowResult:
     """Play until Esc, the window is closed, --ticks is reached or `window.stop` is set from
-    outside (a signal). The caller finishes the session (the recording) whatever happens."""
+    outside (a signal). The caller finishes the session (the recording) whatever happens.
+    `pacing` gets the times of every tick and frame after the clock's start."""
     result = WindowResult()
 
     def status(state):
@@ -266,20 +269,26 @@ def run_window(
     clock = FixedStepClock(tick_rate)
     started = time.monotonic_ns()
     clock.start(started)
-    submitted = session.state.tick
+    if pacing is not None:
+        clock.due_log = []
+    submitted, asked = session.state.tick, 0
     while True:
         window.dispatch_events()
         if window.stop:
             result.stop = window.stop
             break
-        due = clock.due(time.monotonic_ns())
+        now = time.monotonic_ns()
+        due = clock.due(now)
         if due:
-            session.advance(due)
+            stepped = session.advance(due)  # fewer than due at --ticks
+            if pacing is not None:
+                pacing.ticks += [(t - started, now - started) for t in clock.due_log[-due:][:stepped]]
         if session.done:
             result.stop = "ticks"
             break
         state = session.state
         if not renderer.busy and state.tick != submitted:
+            asked = time.monotonic_ns()
             renderer.submit(encode_state(state), status(state))
             submitted = state.tick
         wait = min(MAX_WAIT_S, max(0.0, (clock.next_due_ns() - time.monotonic_ns()) / 1e9))
@@ -287,8 +296,12 @@ def run_window(
         if frame is not None:
             window.show(frame.rgb, frame.tag)
             result.frames_shown += 1
+            if pacing is not None:
+                pacing.frames.append((frame.tick, asked - started, time.monotonic_ns() - started))
     result.seconds = (time.monotonic_ns() - started) / 1e9
     result.ticks_dropped = clock.dropped
+    if pacing is not None:
+        pacing.dropped = clock.dropped
     if screenshot and not window.destroyed:
         _final_frame(session, renderer, window, status, screenshot)
         result.frames_shown += 1
