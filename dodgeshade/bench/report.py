@@ -38,6 +38,8 @@ SECTIONS = {
     "memory": ("memory", "bench_memory", "memory_table"),
     "workers": ("workers", "bench_workers", "workers_table"),
     "tradeoff": ("tradeoff", "bench_tradeoff", "tradeoff_table"),
+    "interrupt": ("interrupt", "bench_interrupt", "interrupt_table"),
+    "play": ("play", "bench_play", "play_table"),
 }
 
 

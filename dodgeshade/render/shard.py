@@ -12,6 +12,7 @@ from pathlib import Path
 
 from dodgeshade import test_hooks
 from dodgeshade.errors import UserError
+from dodgeshade.interrupts import InterruptGuard
 
 
 @dataclass(frozen=True)
@@ -168,8 +169,10 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
             progress(len(result.records))
 
     writer = FrameWriter(write, done, job.png_level, image_format=job.image_format)
+    interrupts = InterruptGuard().start()  # a Ctrl-C that a GL callback swallowed still stops the loop
     try:
         for frame_index in frames:
+            interrupts.check()
             started = time.perf_counter()
             play.advance_to(frame_index * tpf)
             sim_ms = (time.perf_counter() - started) * 1e3
@@ -184,11 +187,13 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
             if scene is not None:
                 record["scene"] = scene.record(frame, state)
             writer.submit(frame_index, color.copy(), record)
+        interrupts.check()
         writer.close()
     except BaseException:
         writer.abandon()
         raise
     finally:
+        interrupts.stop()
         if log is not None:
             log.close()
         result.programs = renderer.program_count()

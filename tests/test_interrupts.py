@@ -1,0 +1,98 @@
+"""A Ctrl-C that lands inside a ctypes callback (PyOpenGL 4's GL debug callback, called by Mesa
+during GL calls) is not lost (dodgeshade/interrupts.py). The signal is sent from inside a
+callback that libc's qsort calls, so it lands there every time. Each case runs in a child
+process: a stray KeyboardInterrupt would otherwise end pytest itself."""
+
+import json
+import subprocess
+import sys
+
+from conftest import CONFIGS, ROOT
+
+# interrupt_inside_a_callback(): SIGINT sent to this process from inside a ctypes callback, so
+# that Python raises KeyboardInterrupt there, where ctypes prints it and drops it.
+SWALLOW = """
+import ctypes, os, signal
+COMPARE = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int))
+
+def interrupt_inside_a_callback():
+    sent = []
+    def compare(a, b):
+        if not sent:
+            sent.append(True)
+            os.kill(os.getpid(), signal.SIGINT)
+        return a[0] - b[0]
+    values = (ctypes.c_int * 8)(*range(8, 0, -1))
+    ctypes.CDLL(None).qsort(values, 8, ctypes.sizeof(ctypes.c_int), COMPARE(compare))
+"""
+
+
+def run_child(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", SWALLOW + code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+
+def test_without_the_guard_a_ctrl_c_in_a_callback_is_lost_and_with_it_check_raises():
+    code = """
+import json, signal, sys
+from dodgeshade.interrupts import InterruptGuard
+
+seen = {}
+try:
+    interrupt_inside_a_callback()
+    seen["bare"] = "lost"
+except KeyboardInterrupt:
+    seen["bare"] = "raised"
+guard = InterruptGuard().start()
+try:
+    interrupt_inside_a_callback()
+    guard.check()
+    seen["guarded"] = "lost"
+except KeyboardInterrupt:
+    seen["guarded"] = "raised"
+guard.stop()
+seen["restored"] = signal.getsignal(signal.SIGINT) is signal.default_int_handler and sys.unraisablehook is sys.__unraisablehook__
+print(json.dumps(seen))
+"""
+    done = run_child(code)
+    assert done.returncode == 0, done.stderr
+    # The premise: Python itself drops it. With the guard it is raised again, and not printed.
+    assert json.loads(done.stdout) == {"bare": "lost", "guarded": "raised", "restored": True}
+    assert done.stderr.count("Exception ignored on calling ctypes callback function") == 1  # the bare one only
+
+
+def test_a_render_stops_after_the_frame_in_which_a_callback_swallowed_ctrl_c():
+    """render_shard (what `render` and every worker run) with the interrupt swallowed while
+    frame 3 renders: it raises KeyboardInterrupt before frame 4, instead of rendering all 12."""
+    code = f"""
+import json
+from dodgeshade.render.platform import select_platform
+select_platform("osmesa")
+from dodgeshade.config import load_config
+from dodgeshade.render.gl_renderer import GLRenderer
+from dodgeshade.render.run import RenderOptions, plan_run
+from dodgeshade.render.shard import render_shard
+
+drawn = []
+draw = GLRenderer.render
+
+def render(self, frame, **kwargs):
+    out = draw(self, frame, **kwargs)
+    drawn.append(frame.index)
+    if frame.index == 3:
+        interrupt_inside_a_callback()
+    return out
+
+GLRenderer.render = render
+config = load_config({str(CONFIGS / "tiny.toml")!r})
+job = plan_run(config, RenderOptions(out="unused", size=(32, 24)), None).job
+try:
+    render_shard(job, list(range(12)), collect=True)
+    outcome = "completed"
+except KeyboardInterrupt:
+    outcome = "interrupted"
+print(json.dumps([outcome, drawn]))
+"""
+    done = run_child(code)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout) == ["interrupted", [0, 1, 2, 3]]
+    assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr
