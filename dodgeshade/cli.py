@@ -53,6 +53,9 @@ class Group(click.Group):
         return super().get_command(ctx, name)
 
     def invoke(self, ctx):
+        from dodgeshade.interrupts import InterruptGuard
+
+        interrupts = InterruptGuard().start()
         try:
             return super().invoke(ctx)
         except UserError as exc:
@@ -63,11 +66,16 @@ class Group(click.Group):
             ctx.exit(EXIT_INTERRUPTED)
         except (click.exceptions.Exit, click.exceptions.ClickException, click.exceptions.Abort, SystemExit):
             raise
-        except Exception as exc:  # a bug: one line, the traceback kept for the report
-            from dodgeshade.internal_error import report_internal_error
+        except Exception as exc:
+            if interrupts.interrupted:  # a Ctrl-C that ctypes turned into another exception (interrupts.py)
+                click.echo("interrupted.", err=True)
+                ctx.exit(EXIT_INTERRUPTED)
+            from dodgeshade.internal_error import report_internal_error  # a bug: one line, the traceback kept
 
             click.echo(report_internal_error(exc, debug=bool(ctx.meta.get("debug"))), err=True)
             ctx.exit(EXIT_INTERNAL)
+        finally:
+            interrupts.stop()
 
 
 @click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})

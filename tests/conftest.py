@@ -118,11 +118,13 @@ SLOW_TESTS = {
     "test_determinism::test_two_processes_give_identical_hash_logs",
     "test_determinism::test_a_different_seed_gives_a_different_log",
     "test_determinism::test_recorded_autopilot_replays_every_hash",
+    "test_bench_sections::test_the_interrupt_section_interrupts_every_round_cleanly",
     "test_diff_report::test_the_report_opens_in_chromium_and_shows_the_failing_frame",
     "test_pyrender_bridge::test_egl_platform_attributes_the_bridge_overrides",
     "test_render_culling::test_culled_frames_are_the_naive_frames_byte_for_byte",
     "test_render_culling::test_culling_the_colour_pass_leaves_the_shadow_maps_whole",
     "test_scripts::test_verify_command_exit_codes",
+    "test_interrupts::test_a_render_stops_at_the_frame_in_which_ctypes_hid_ctrl_c",
 }
 
 

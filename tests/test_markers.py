@@ -33,9 +33,11 @@ def test_every_fixture_the_markers_name_is_defined_in_the_tests():
     assert named <= defined, sorted(named - defined)
 
 
-def test_markers_follow_module_fixture_and_name():
+def test_markers_follow_module_fixture_and_name(monkeypatch):
     assert conftest.markers_for("test_play_window", "test_x", ()) == {"gl", "x11", "slow", "serial"}
-    ctrl_c = "test_ctrl_c_stops_within_a_second_and_says_how_to_resume"
+    ctrl_c = "test_ctrl_c_stops_after_the_frames_in_flight_and_says_how_to_resume"
+    assert conftest.markers_for("test_distributed", ctrl_c, ()) == {"gl", "slow"}  # no longer timed: in parallel
+    monkeypatch.setattr(conftest, "SERIAL_TESTS", {f"test_distributed::{ctrl_c}"})
     assert conftest.markers_for("test_distributed", ctrl_c, ()) == {"gl", "slow", "serial"}
     assert conftest.markers_for("test_config", "test_x", ()) == set()
     assert conftest.markers_for("test_config", "test_x", ("tmp_path", "gl")) == {"gl"}

@@ -59,3 +59,16 @@ def test_unstarted_clock_refuses():
         FixedStepClock(60).due(0)
     with pytest.raises(ValueError):
         FixedStepClock(0)
+
+
+def test_the_due_log_holds_the_instant_each_tick_handed_out_fell_due():
+    clock = FixedStepClock(60, max_catch_up=3)
+    clock.due_log = []
+    clock.start(0)
+    step = -(-NS // 60)  # the first instant tick 1 is owed
+    assert clock.due(2 * step) == 2
+    assert clock.due_log == [step, -(-2 * NS // 60)]
+    # A stall: 10 ticks owed, 3 handed out, each logged at its instant in the old schedule.
+    assert clock.due(12 * step) == 3
+    assert clock.due_log[2:] == [-(-k * NS // 60) for k in (3, 4, 5)]
+    assert clock.dropped == 7

@@ -469,3 +469,20 @@ def test_the_window_process_never_imports_pyopengl():
     result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "[]"
+
+
+def test_the_bench_play_section_reports_pacing_from_the_sessions_records(display, monkeypatch):
+    """`bench --only play` on this display (one short session of one size): every figure is
+    there and no tick was early; how late or how smooth is the bench's to say, not a test's."""
+    import dodgeshade.bench.play as bench_play
+
+    monkeypatch.setenv("DISPLAY", display)
+    monkeypatch.setattr(bench_play, "SIZES", ("160x120",))
+    monkeypatch.setattr(bench_play, "SESSIONS", {True: (1, 60)})
+    result = bench_play.bench_play(True)
+    case = result["cases"]["160x120"]
+    assert result["sessions"] == 1 and result["ticks"] == 60
+    assert case["early_ticks"] == 0 and case["platform"] in ("osmesa", "egl")
+    for key in ("tick_late_ms_median", "tick_late_ms_p90", "frame_interval_ms_median", "frames_per_s"):
+        assert set(case[key]) == {"median", "min", "max"}, key
+    assert any(row.startswith("| 160x120 |") for row in bench_play.play_table(result))

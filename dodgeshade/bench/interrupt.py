@@ -27,6 +27,7 @@ CASES = {  # name -> extra render arguments
     "2 workers, 640x480": ("--size", "640x480", "--workers", "2"),
 }
 FRAMES_BEFORE = 10  # frames in place before the signal is sent
+ROUNDS = {True: 3, False: 7}  # --quick or not
 HANG_S = 600.0
 
 
@@ -84,7 +85,7 @@ def interrupt_once(extra: tuple[str, ...]) -> dict:
 
 
 def bench_interrupt(quick: bool) -> dict:
-    rounds = 3 if quick else 7
+    rounds = ROUNDS[quick]
     runs: dict[str, list[dict]] = {name: [] for name in CASES}
     for round_ in range(rounds):  # interleaved, so that the machine's noise hits every case alike
         for name, extra in CASES.items():

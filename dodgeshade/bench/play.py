@@ -22,6 +22,7 @@ from dodgeshade.play.pacing import PacingLog, early_ticks, pacing_figures
 from dodgeshade.play.virtual_display import virtual_display, xvfb_path
 
 SIZES = ("640x480", "1280x960")
+SESSIONS = {True: (3, 300), False: (5, 600)}  # --quick or not: sessions per size, ticks per session
 HANG_S = 600
 
 
@@ -69,7 +70,7 @@ def play_once(display: str, size: str, ticks: int) -> dict:
 
 
 def bench_play(quick: bool) -> dict:
-    sessions, ticks = (3, 300) if quick else (5, 600)
+    sessions, ticks = SESSIONS[quick]
     with a_display() as display:
         if display is None:
             return {"error": "needs an X display (DISPLAY) or Xvfb (Debian: apt-get install xvfb)"}

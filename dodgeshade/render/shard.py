@@ -191,6 +191,7 @@ def render_shard(job: RenderJob, frames: list[int], collect: bool = False, progr
         writer.close()
     except BaseException:
         writer.abandon()
+        interrupts.check()  # whatever ctypes made of the KeyboardInterrupt, it was one
         raise
     finally:
         interrupts.stop()
