@@ -25,6 +25,13 @@ def hold_lock(folder):
     return fd
 
 
+def start_stopping(out, frames, point):
+    """A render of tiny.toml at 64x48 that stops itself at `point` (dodgeshade/test_hooks.py)."""
+    return start_cli(
+        "render", TINY, "--out", out, "--frames", frames, "--size", "64x48", env=stop_env(point), start_new_session=True
+    )
+
+
 @pytest.mark.parametrize("force", [False, True])
 def test_render_into_a_folder_another_process_writes_is_refused(tmp_path, force):
     out = tmp_path / "out"
@@ -56,18 +63,7 @@ def test_a_render_started_while_another_holds_the_folder_is_refused_and_the_firs
     """The overlap forced: the first render stops itself the moment it holds the lock (a stop
     point), the second starts then, and must be refused; the first, continued, completes."""
     out = tmp_path / "out"
-    first = start_cli(
-        "render",
-        TINY,
-        "--out",
-        out,
-        "--frames",
-        "0:12",
-        "--size",
-        "64x48",
-        env=stop_env("lock"),
-        start_new_session=True,
-    )
+    first = start_stopping(out, "0:12", "lock")
     try:
         wait_stopped(first)
         second = run_cli("render", TINY, "--out", out, "--frames", "0:12", "--size", "80x48", "--force")
@@ -85,18 +81,7 @@ def test_a_render_started_while_another_holds_the_folder_is_refused_and_the_firs
 
 def test_a_lock_left_by_a_killed_run_is_taken_over(tmp_path):
     out = tmp_path / "out"
-    first = start_cli(
-        "render",
-        TINY,
-        "--out",
-        out,
-        "--frames",
-        "0:120",
-        "--size",
-        "64x48",
-        env=stop_env("frame:2"),
-        start_new_session=True,
-    )
+    first = start_stopping(out, "0:120", "frame:2")
     try:
         wait_stopped(first)  # frames 0 to 2 are in place, 117 to go
     finally:
