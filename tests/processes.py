@@ -16,6 +16,13 @@ from dodgeshade.test_hooks import STOP_AT
 HANG = 120  # seconds: only a hang ends a wait this long
 
 
+def default_sigint() -> None:
+    """Popen's preexec_fn for a child that a test will Ctrl-C: SIGINT's default action, as in
+    a process started from a terminal. A suite started in the background (`cmd &` in a
+    script) hands its children SIGINT ignored, and Python then never raises KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def stop_env(*points: str) -> dict[str, str]:
     return {**os.environ, STOP_AT: ",".join(points)}
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT
-from processes import HANG, alive, wait_gone
+from processes import HANG, alive, default_sigint, wait_gone
 
 # The suite the script runs here: one test that hands the load's pids to this test, then waits
 # until it is told to finish.
@@ -50,6 +50,7 @@ def start(tmp_path, *load, env=None):
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        preexec_fn=default_sigint,  # a shell started with SIGINT ignored cannot trap it
     )
 
 

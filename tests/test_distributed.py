@@ -9,7 +9,7 @@ import sys
 
 import pytest
 from conftest import CONFIGS, ROOT, require_system, run_cli
-from processes import HANG, kill_group, stop_env, wait_stopped
+from processes import HANG, default_sigint, kill_group, stop_env, wait_stopped
 
 from dodgeshade.errors import UserError
 from dodgeshade.render.encode import MAX_PENDING
@@ -52,6 +52,7 @@ def start_render(out, *extra, env=None):
         text=True,
         start_new_session=True,
         env=env,
+        preexec_fn=default_sigint,
     )
 
 

@@ -9,6 +9,7 @@ import sys
 
 import pytest
 from conftest import CONFIGS, ROOT
+from processes import default_sigint
 
 # SIGINT sent to this process where Python raises the KeyboardInterrupt inside ctypes:
 # interrupt_inside_a_callback(), in a callback that libc's qsort calls (ctypes prints the
@@ -42,7 +43,14 @@ def interrupt_inside_a_conversion():
 
 
 def run_child(code: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", SWALLOW + code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-c", SWALLOW + code],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=default_sigint,
+    )
 
 
 def test_without_the_guard_a_ctrl_c_in_a_callback_is_lost_and_with_it_check_raises():

@@ -54,6 +54,8 @@ def interrupt_once(extra: tuple[str, ...]) -> dict:
             stderr=subprocess.PIPE,
             text=True,
             start_new_session=True,
+            # SIGINT's default action, as from a terminal, even if the bench runs with it ignored
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         )
         try:
             deadline = time.monotonic() + HANG_S

@@ -23,12 +23,15 @@ def run_cli(*args, timeout=180, **kwargs):
 
 
 def start_cli(*args, cwd=ROOT, **kwargs) -> subprocess.Popen:
+    from processes import default_sigint
+
     return subprocess.Popen(
         [sys.executable, "-m", "dodgeshade", *map(str, args)],
         cwd=cwd,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=default_sigint,
         **kwargs,
     )
 
