@@ -5,7 +5,7 @@ arrives, and two such places are inside ctypes, which PyOpenGL calls GL through:
 
 - a callback: PyOpenGL 4 checks GL errors through a debug callback that Mesa calls during GL
   calls; an exception raised there is printed ("Exception ignored on calling ctypes callback
-  function") and dropped, the signal is gone, and a render went on to its last frame (2 of 19
+  function") and dropped, the signal is gone, and a render went on to its last frame (2 of 11
   interrupted 2-worker renders in `bench --only interrupt` wrote 440 more frames);
 - an argument's conversion (a numpy array's pointer): ctypes turns the exception into
   `ctypes.ArgumentError("argument 4: KeyboardInterrupt")`, which ended a render as an

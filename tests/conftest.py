@@ -1,4 +1,5 @@
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -48,6 +49,22 @@ def run_cli(*args, cwd=ROOT, timeout=120, env=None, stdin=None):
         env=dict(os.environ, **env) if env else None,
         stdin=stdin,
     )
+
+
+# A plain progress line on stderr (dodgeshade/progress.py), e.g. "render: 1/120 frames (1%), ...":
+# one comes every 5 s of a long command, so a run that fails late on a loaded machine shows some.
+PROGRESS_LINE = re.compile(r"^[\w ]+: \d+/\d+ .*\(\d+%\), ")
+
+
+def assert_clean_error(result, *fragments, code=2):
+    """Exit `code`, one paragraph starting "error: " after any progress lines, no traceback,
+    naming every fragment."""
+    assert result.returncode == code, (result.returncode, result.stdout[-2000:], result.stderr[-2000:])
+    assert "Traceback" not in result.stderr, result.stderr
+    message = [line for line in result.stderr.strip().splitlines() if not PROGRESS_LINE.match(line)]
+    assert len(message) == 1 and message[0].startswith("error: "), result.stderr
+    for fragment in fragments:
+        assert fragment in message[0], (fragment, result.stderr)
 
 
 @pytest.fixture

@@ -2,16 +2,7 @@
 
 import json
 
-from conftest import CONFIGS, run_cli
-
-
-def assert_clean_error(result, *fragments, code=2):
-    assert result.returncode == code, (result.stdout, result.stderr)
-    assert "Traceback" not in result.stderr
-    assert result.stderr.startswith("error: ")
-    assert len(result.stderr.strip().splitlines()) == 1  # one paragraph
-    for fragment in fragments:
-        assert fragment in result.stderr
+from conftest import CONFIGS, assert_clean_error, run_cli
 
 
 def test_validate_accepts_the_bundled_configs():

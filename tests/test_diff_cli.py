@@ -5,20 +5,12 @@ import json
 import re
 
 import pytest
-from conftest import run_cli
+from conftest import assert_clean_error, run_cli
 from test_diff_gates import base_frame, save_png, shifted, with_sprite
 from test_diff_goldens import frame, render_folder
 
 from dodgeshade.diff.overrides import OVERRIDES_FILE
 from dodgeshade.testing import assert_frames_match
-
-
-def assert_clean_error(result, *fragments, code=2):
-    assert result.returncode == code, (result.stdout, result.stderr)
-    assert "Traceback" not in result.stderr and result.stderr.startswith("error: ")
-    assert len(result.stderr.strip().splitlines()) == 1  # one paragraph
-    for fragment in fragments:
-        assert fragment in result.stderr, result.stderr
 
 
 @pytest.fixture

@@ -148,7 +148,11 @@ def test_batch_reports_job_i_of_n_and_its_json_lists_every_job(tmp_path):
     )
     result = run_cli("batch", jobs, "--json")
     assert result.returncode == 0, result.stderr
-    assert [line.split(":")[0] for line in result.stderr.splitlines()] == ["job 1 of 2", "job 2 of 2"]
+    # Each job's closing line, in order; a loaded machine may add earlier lines (one every 5 s).
+    lines = result.stderr.splitlines()
+    assert list(dict.fromkeys(line.split(":")[0] for line in lines)) == ["job 1 of 2", "job 2 of 2"]
+    closing = [line for line in lines if "3/3 frames (100%)" in line]
+    assert [line.split(":")[0] for line in closing] == ["job 1 of 2", "job 2 of 2"]
     summary = json.loads(result.stdout)
     assert [j["out"] for j in summary["jobs"]] == [str(tmp_path / "a"), str(tmp_path / "b")]
     assert summary["rendered"] == 6 and [j["shading"] for j in summary["jobs"]] == ["auto", "flat"]

@@ -37,13 +37,11 @@ def start_cli(*args, cwd=ROOT, **kwargs) -> subprocess.Popen:
 
 
 def assert_clean_error(result, *fragments, code=2):
-    """Exit `code`, one paragraph starting "error: ", no traceback, naming every fragment."""
-    assert result.returncode == code, (result.returncode, result.stdout[-2000:], result.stderr[-2000:])
-    assert "Traceback" not in result.stderr, result.stderr
-    assert result.stderr.startswith("error: "), result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
-    for fragment in fragments:
-        assert fragment in result.stderr, (fragment, result.stderr)
+    """conftest's: exit `code`, one paragraph starting "error: " (after any progress lines),
+    no traceback, naming every fragment."""
+    import conftest
+
+    conftest.assert_clean_error(result, *fragments, code=code)
 
 
 def copy_config(folder: Path, extra: str = "", name: str = "scene.toml") -> Path:
