@@ -7,7 +7,7 @@ DODGESHADE_TEST_STOP_AT=POINT[,POINT...]
     a render mid-run, sends Ctrl-C at a known frame. The test continues it with SIGCONT (or
     kills it). The points:
       lock       the output folder's lock was just taken (runs/output.py)
-      frame:N    frame N's record was just logged: its file is in place (render/shard.py)
+      frame:N    frame N's record was just logged: its file is in place (runs/shard.py)
 
 DODGESHADE_TEST_RENDER_DELAY_S=SECONDS
     The play window's renderer child waits this long before sending each frame back, so that

@@ -80,6 +80,7 @@ GL_MODULES = {
     "test_shadow_hardcases",
     "test_camera",
     "test_config_search",
+    "test_follow_visibility",
     "test_distributed",
     "test_executors",
     "test_goldens",
@@ -91,6 +92,7 @@ GL_MODULES = {
     "test_reference_hardcases",
     "test_reference_render",
     "test_reference_resolve",
+    "test_readme",
     "test_render_run",
     "test_render_shading",
     "test_render_culling",
@@ -124,6 +126,7 @@ SLOW_MODULES = {
     "test_reference_cli",
     "test_reference_hardcases",
     "test_reference_render",
+    "test_readme",
     "test_render_run",
 }
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
@@ -131,6 +134,10 @@ SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 SLOW_TESTS = {
     "test_shadow_reference_cli::test_reference_shadows_in_both_modes_and_the_manifest_says_which",
     "test_shadow_accuracy::test_gl_shadows_meet_the_target_against_the_imitating_reference",
+    "test_shadow_accuracy::test_gl_shadows_are_the_exact_ones_away_from_shadow_edges",
+    "test_shadow_hardcases::test_the_leak_cases_pass_on_egl",
+    "test_shadow_hardcases::test_front_faces_only_leak_where_the_rule_keeps_both",
+    "test_rays::test_the_grids_give_the_brute_forces_answer",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",
     "test_determinism::test_a_different_seed_gives_a_different_log",
@@ -142,6 +149,8 @@ SLOW_TESTS = {
     "test_render_culling::test_culling_the_colour_pass_leaves_the_shadow_maps_whole",
     "test_scripts::test_verify_command_exit_codes",
     "test_interrupts::test_a_render_stops_at_the_frame_in_which_ctypes_hid_ctrl_c",
+    "test_setup::test_dev_run_times_the_render_from_its_own_start_not_the_bootstraps",
+    "test_follow_visibility::test_the_visibility_tool_measures_a_run_from_the_command_line",
 }
 
 

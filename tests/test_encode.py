@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from dodgeshade.render.encode import encode_npy, encode_png
+from dodgeshade.image_files import encode_png, npy_bytes
 
 
 @pytest.mark.parametrize("level", [0, 1, 2, 6, 9])
@@ -45,7 +45,7 @@ def test_higher_levels_compress_smooth_images_more():
 
 def test_npy_round_trips():
     image = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
-    assert (np.load(io.BytesIO(encode_npy(image))) == image).all()
+    assert (np.load(io.BytesIO(npy_bytes(image))) == image).all()
 
 
 def test_frames_level_decodes_to_the_same_pixels_and_beats_huffman_alone():
@@ -74,10 +74,13 @@ def test_two_writer_threads_encoding_at_once_each_write_their_own_frame(monkeypa
     buffer shared between the threads, both files would hold the frame filtered last."""
     import threading
 
-    import dodgeshade.render.encode as encode
+    from isal import isal_zlib
+
+    import dodgeshade.image_files as encode
+    from dodgeshade.runs.frame_writer import FrameWriter
 
     barrier = threading.Barrier(2, timeout=60)
-    real_isal, real_zlib = encode.isal_zlib.compress, encode.zlib.compressobj
+    real_isal, real_zlib = isal_zlib.compress, encode.zlib.compressobj
 
     def isal_after_both(data, *args):
         barrier.wait()
@@ -97,10 +100,10 @@ def test_two_writer_threads_encoding_at_once_each_write_their_own_frame(monkeypa
     rng = np.random.default_rng(11)
     frames = [rng.integers(0, 256, size=(48, 64, 3), dtype=np.uint8) for _ in range(2)]
     encode.encode_png(frames[0], level)  # a buffer of this size exists before the threads start
-    monkeypatch.setattr(encode.isal_zlib, "compress", isal_after_both)
+    monkeypatch.setattr(isal_zlib, "compress", isal_after_both)
     monkeypatch.setattr(encode.zlib, "compressobj", ZlibAfterBoth)
     written, done = {}, []
-    writer = encode.FrameWriter(written.__setitem__, lambda context, ms: done.append(context), level, threads=2)
+    writer = FrameWriter(written.__setitem__, lambda context, ms: done.append(context), level, threads=2)
     for index, frame in enumerate(frames):
         writer.submit(index, frame, index)
     writer.close()

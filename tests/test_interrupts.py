@@ -105,10 +105,10 @@ def test_a_render_stops_at_the_frame_in_which_ctypes_hid_ctrl_c(where):
 import json
 from dodgeshade.render.platform import select_platform
 select_platform("osmesa")
-from dodgeshade.config import load_config
 from dodgeshade.render.gl_renderer import GLRenderer
-from dodgeshade.render.run import RenderOptions, plan_run
-from dodgeshade.render.shard import render_shard
+from dodgeshade.runs.render import plan_run
+from dodgeshade.runs.shard import render_shard
+from dodgeshade.runs.spec import RenderSpec, RunOptions
 
 drawn = []
 draw = GLRenderer.render
@@ -121,8 +121,8 @@ def render(self, frame, **kwargs):
     return out
 
 GLRenderer.render = render
-config = load_config({str(CONFIGS / "tiny.toml")!r})
-job = plan_run(config, RenderOptions(out="unused", size=(32, 24)), None).job
+spec = RenderSpec.load({str(CONFIGS / "tiny.toml")!r}, size=(32, 24), platform="osmesa")
+job = plan_run(spec, RunOptions(out="unused")).job
 try:
     render_shard(job, list(range(12)), collect=True)
     outcome = "completed"
@@ -142,7 +142,7 @@ def test_any_command_interrupted_inside_ctypes_exits_130_and_not_as_a_bug():
     error (exit 3)."""
     code = f"""
 import sys
-import dodgeshade.runs.simulate as simulate
+import dodgeshade.runs.simulation as simulate
 
 def interrupted(*args, **kwargs):
     interrupt_inside_a_conversion()

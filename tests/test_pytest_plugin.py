@@ -123,7 +123,7 @@ def test_prune_lists_unused_goldens_and_removes_them_only_with_update_on_a_whole
 
 def test_two_checks_of_one_render_render_once(project):
     project.makeconftest("""
-from dodgeshade.render import run
+from dodgeshade.runs import render as run
 
 real = run.render_run
 
@@ -175,7 +175,7 @@ def test_escaping_case(golden_frames):
     result.assert_outcomes(failed=3)
     text = output(result)
     assert f"{project.path / 'scenes' / 'nothing.toml'}: no such file" in text
-    assert "unknown gate 'treshold'" in text
+    assert "unknown keyword 'treshold'" in text and 'Did you mean "threshold"?' in text
     assert "must be a relative folder name" in text
     assert "Traceback" not in text and "def test_" not in text  # pytrace off: the message only
     assert not (project.path / "tests" / "outside").exists() and not (project.path / "tests" / "golden").exists()

@@ -5,27 +5,28 @@ Every number computed here from a state uses IEEE operations and dodgeshade.sim.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from dodgeshade.config import SceneConfig
 from dodgeshade.frame.description import (
     SHADOW_PROGRAM,
-    DirectionalLight,
     Draw,
     Frame,
     Material,
-    PointLight,
     look_at,
     perspective,
     program_key,
     shadow_kernel,
+    swayed_box,
     translate_yaw_scale,
 )
-from dodgeshade.frame.meshes import CLOSED, OPEN_ON_FLOOR
 from dodgeshade.frame.scene import SceneResources, mesh_key
+from dodgeshade.frame.shadow_faces import NEAR_CLOSE, front_only_parts, near_lights
 from dodgeshade.frame.shadows import (
+    POINT_NEAR,
     FrameShadows,
-    determinant3,
     point_maps,
     sun_map,
     transform_box,
@@ -43,6 +44,18 @@ from dodgeshade.sim.state import GameState
 
 ITEM_HEIGHT = 0.35  # centre of an item above the floor
 IDENTITY = np.eye(4)[None]
+
+
+@dataclass
+class FaceRule:
+    """A frame's point lights as the face rule reads them (frame.shadow_faces): positions, which
+    are lit, whether a light is below the floor; and, filled in as the casting draws are made,
+    the lights near a casting part (their cube faces start at NEAR_CLOSE)."""
+
+    points: list
+    lit: set[int]
+    below: bool
+    near: set[int] = field(default_factory=set)
 
 
 def needs_flat(script: InputScript | None) -> bool:
@@ -102,24 +115,23 @@ class FrameBuilder:
         return "flat" if state.flat else own
 
     def _surface(
-        self, mesh: str, material_name: str, method: str, floor_casts: bool, wobble: float = 0.0, casts: bool = True
+        self, mesh: str, material_name: str, method: str, lights: FaceRule, wobble: float = 0.0, casts: bool = True
     ) -> Draw:
         normal_map, color_map = self.resources.material_maps[material_name]
         material = (self.resources.materials[material_name],)
         casts = casts and "walls" in self.casters
-        front = self._front_only(mesh, IDENTITY, floor_casts) if casts else ()
+        front = self._front_only(mesh, IDENTITY, lights, wobble) if casts else ()
         return Draw(mesh, method, IDENTITY, material, normal_map, color_map, wobble, casts, front)
 
-    def _front_only(self, mesh: str, models, floor_casts: bool) -> tuple[bool, ...]:
+    def _front_only(self, mesh: str, models, lights: FaceRule, wobble: float = 0.0) -> tuple[bool, ...]:
         """Per part of a casting draw: may the maps take only its front faces (docs/shadows.md,
-        "Maps")? A closed part, when no instance's model mirrors it; a part open only on the floor
-        plane (the walls' foot) too, when every model keeps that plane and no light is below it."""
-        keeps_handedness = all(determinant3(m) > 0.0 for m in models)
-        keeps_floor = all(tuple(float(v) for v in m[1]) == (0.0, 1.0, 0.0, 0.0) for m in models)
-        return tuple(
-            keeps_handedness and (c == CLOSED or (c == OPEN_ON_FLOOR and keeps_floor and not floor_casts))
-            for c in self.resources.meshes[mesh].closures()
-        )
+        "Maps"; frame.shadow_faces)? Records, in `lights`, the lights near the draw's parts."""
+        data = self.resources.meshes[mesh]
+        near = near_lights(data, models, wobble, lights.points)
+        for part in near:
+            lights.near |= part
+        lit_near = tuple(frozenset(k for k in part if k in lights.lit) for part in near)
+        return front_only_parts(data, models, wobble, [], lights.below, lit_near)
 
     def describe(self, state: GameState, index: int) -> Frame:
         s, sim = state, self.sim
@@ -127,15 +139,18 @@ class FrameBuilder:
         pose = camera_pose(self.camera, s, self.aspect)
         # The floor (y = 0) can shadow only what a light below it lights: it casts only then.
         floor_casts = any(p.position[1] < 0.0 for p in rig.points)
+        below = floor_casts or rig.directional.direction[1] < 0.0
+        lit = {k for k, p in enumerate(rig.points) if max(p.color) > 0.0}
+        lights = FaceRule([p.position for p in rig.points], lit, below)
         draws = [
-            self._surface("walls", "wall", self._method(s, "normalmap"), floor_casts, rig.wobble_amplitude),
-            self._surface("floor", "floor", self._method(s, "normalmap"), floor_casts, casts=floor_casts),
+            self._surface("walls", "wall", self._method(s, "normalmap"), lights, rig.wobble_amplitude),
+            self._surface("floor", "floor", self._method(s, "normalmap"), lights, casts=floor_casts),
         ]
         actor = self._method(s, "phong")
         if s.camera_mode != FIRST and player_visible(sim, s):
             model = translate_yaw_scale(s.px, 0.0, s.pz, s.facing_x, s.facing_z)[None]
             casts = "player" in self.casters
-            front = self._front_only(self.player_mesh, model, floor_casts) if casts else ()
+            front = self._front_only(self.player_mesh, model, lights) if casts else ()
             draws.append(
                 Draw(
                     self.player_mesh, actor, model, (self.player_material,), casts_shadow=casts, shadow_front_only=front
@@ -149,10 +164,10 @@ class FrameBuilder:
                 ]
             )
             casts = "enemies" in self.casters
-            front = self._front_only(mesh, models, floor_casts) if casts else ()
+            front = self._front_only(mesh, models, lights) if casts else ()
             draws.append(Draw(mesh, actor, models, tuple(materials), casts_shadow=casts, shadow_front_only=front))
         if s.items:
-            draws.append(self._items_draw(s, floor_casts))
+            draws.append(self._items_draw(s, lights))
         stars = []
         spin_sin, spin_cos = sincos_turns(turn_fraction(s.tick, 0.25 / sim.tick_rate))
         for light in rig.points:
@@ -170,16 +185,16 @@ class FrameBuilder:
             view=view,
             projection=projection,
             ambient=rig.ambient,
-            directional=DirectionalLight(rig.directional.direction, rig.directional.color),
-            points=tuple(PointLight(p.position, p.color, p.attenuation) for p in rig.points),
+            directional=rig.directional,
+            points=rig.points,
             wobble_phase=rig.wobble_phase,
             background=self.background,
             draws=tuple(draws),
             lighting=self.lighting,
-            shadows=self._shadows(draws, view, projection, rig) if self.shadows.enabled else None,
+            shadows=self._shadows(draws, view, projection, rig, lights.near) if self.shadows.enabled else None,
         )
 
-    def _shadows(self, draws: list[Draw], view, projection, rig) -> FrameShadows:
+    def _shadows(self, draws: list[Draw], view, projection, rig, near: set[int]) -> FrameShadows:
         """The maps of this frame (docs/shadows.md, "Fitting the maps"): fitted to the part of the
         arena in view (the camera's frustum clipped to the box around every lit draw); a black
         light, or a frame with no caster, gets none."""
@@ -188,10 +203,7 @@ class FrameBuilder:
         for draw in draws:
             if draw.method == "unlit" and not draw.casts_shadow:
                 continue  # the stars, and items that do not cast: never shadowed, never casting
-            lo, hi = self.mesh_bounds[draw.mesh]
-            if draw.wobble > 0.0:  # the wobble sways a vertex by up to amplitude * its height in x and z
-                sway = draw.wobble * max(abs(lo[1]), abs(hi[1]))
-                lo, hi = (lo[0] - sway, lo[1], lo[2] - sway), (hi[0] + sway, hi[1], hi[2] + sway)
+            lo, hi = swayed_box(*self.mesh_bounds[draw.mesh], draw.wobble)
             for model in draw.models:
                 box = transform_box(model, (lo, hi))
                 arena = union_box(arena, box)
@@ -205,12 +217,14 @@ class FrameBuilder:
         sun = rig.directional
         directional = sun_map(sun.direction, region, casters, size) if max(sun.color) > 0.0 else None
         points = tuple(
-            point_maps(p.position, region, boxes, self.shadows.face_size) if max(p.color) > 0.0 else None
-            for p in rig.points
+            point_maps(p.position, region, boxes, self.shadows.face_size, NEAR_CLOSE if k in near else POINT_NEAR)
+            if max(p.color) > 0.0
+            else None
+            for k, p in enumerate(rig.points)
         )
         return FrameShadows(self.shadows, directional, points, tuple(region))
 
-    def _items_draw(self, s: GameState, floor_casts: bool) -> Draw:
+    def _items_draw(self, s: GameState, lights: FaceRule) -> Draw:
         amplitude, bob_per_tick = self.item_bob
         models = []
         for it in s.items:
@@ -220,6 +234,6 @@ class FrameBuilder:
             bob = amplitude * sin_turns(turn_fraction(age, bob_per_tick))
             models.append(translate_yaw_scale(x, ITEM_HEIGHT + bob, z, spin_sin, spin_cos))
         casts = "items" in self.casters
-        front = self._front_only(self.item_mesh, models, floor_casts) if casts else ()
+        front = self._front_only(self.item_mesh, models, lights) if casts else ()
         materials = (self.item_material,) * len(models)
         return Draw(self.item_mesh, "unlit", np.stack(models), materials, casts_shadow=casts, shadow_front_only=front)

@@ -1,5 +1,6 @@
 """A playthrough: a game and the source of its keys, stepped together from tick 0 or from a
-checkpoint. Renders, shards and checkpoints all advance the game through this one path."""
+checkpoint. Renders, shards and checkpoints all advance the game through this one path, and
+every run starts from `load_run` (a config, and the script recorded against it)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from dodgeshade.inputs.script import InputScript
 from dodgeshade.inputs.sources import ScriptSource
 from dodgeshade.sim.checkpoint import Checkpoint
 from dodgeshade.sim.game import Game
+from dodgeshade.sim.state import state_hash
 
 
 class Playthrough:
@@ -36,6 +38,24 @@ class Playthrough:
             held, taps = source.keys(state)
             game.step(held, taps)
 
+    def run(self, tick: int, observers=()) -> None:
+        """Step to `tick`, telling each observer (dodgeshade.runs.simulation: the recorder, the
+        hash log, the checkpointer; Gymnasium's wrappers are the model) of the state it starts
+        from and of every step: the keys applied at a tick and the state after it, with its
+        hash when an observer asks for hashes."""
+        state, game, source = self.game.state, self.game, self.source
+        hashing = any(o.needs_hash for o in observers)
+        digest = state_hash(state) if hashing else None
+        for observer in observers:
+            observer.start(state, digest)
+        while state.tick < tick:
+            at = state.tick
+            held, taps = source.keys(state)
+            game.step(held, taps)
+            digest = state_hash(state) if hashing else None
+            for observer in observers:
+                observer.step(at, held, taps, state, digest)
+
     def checkpoint(self) -> Checkpoint:
         return Checkpoint(
             self.game.state.tick,
@@ -56,3 +76,18 @@ class Playthrough:
             raise ValueError("the checkpoint belongs to another run")
         self.game.state = checkpoint.state.copy()
         self.source.restore(checkpoint.source_state)
+
+
+def load_run(config, inputs=None, allow_mismatch: bool = False) -> tuple[SceneConfig, InputScript | None]:
+    """A run's config (a path, a bundled config's name, or a loaded SceneConfig) and, if named,
+    its input script (a path or a loaded InputScript), which must have been recorded against
+    that config (unless `allow_mismatch`): what every command that plays a run starts from."""
+    from dodgeshade.config import load_config
+    from dodgeshade.inputs.script import read_script
+    from dodgeshade.runs.verify import check_config_matches
+
+    config = config if isinstance(config, SceneConfig) else load_config(config)
+    script = inputs if isinstance(inputs, InputScript) or inputs is None else read_script(inputs)
+    if script is not None:
+        check_config_matches(script, config, allow_mismatch)
+    return config, script

@@ -1,30 +1,31 @@
-"""PNG encoding, overlapped with rendering: zlib releases the GIL, so a small pool of writer
-threads encodes and writes frame k while frame k+1 renders. The queue is bounded, so a slow
-disk slows rendering down instead of filling memory. `encode_png` is the project's one PNG
-encoder: frames, reference frames, error maps and report pictures all go through it."""
+"""The frame file formats and their encoders: PNG (`encode_png`, the project's one PNG
+encoder: frames, reference frames, error maps and report pictures all go through it) and raw
+.npy arrays (`npy_bytes`). `FORMATS` names the formats a run's frames may be written in.
+
+numpy and ISA-L are imported when something is encoded, not with the module: the command line
+reads FORMATS without paying for them."""
 
 from __future__ import annotations
 
 import io
 import struct
 import threading
-import time
 import zlib
-from collections import deque
-from concurrent.futures import Future, ThreadPoolExecutor
+from typing import TYPE_CHECKING
 
-import numpy as np
-from isal import isal_zlib
+if TYPE_CHECKING:
+    import numpy as np
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUB_FILTER = 1
 COLOUR_TYPES = {1: 0, 3: 2, 4: 6}  # channels -> PNG colour type: grey, truecolour, truecolour with alpha
 _rows = threading.local()  # each writer thread's filtered-rows buffer, reused frame after frame
-MAX_PENDING = 4  # frames handed to the writer and not yet done: all a Ctrl-C lets finish
 
 
 def _chunk(kind: bytes, data: bytes) -> list[bytes]:
     """A PNG chunk's pieces, to be joined once (each + would copy a frame's IDAT again)."""
+    from isal import isal_zlib
+
     crc = isal_zlib.crc32(data, isal_zlib.crc32(kind))  # zlib's CRC-32, 4x faster on a frame's IDAT
     return [struct.pack(">I", len(data)), kind, data, struct.pack(">I", crc & 0xFFFFFFFF)]
 
@@ -43,6 +44,9 @@ def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
     other levels are zlib's (0: stored; 3, the default, is for pictures with long flat runs:
     error maps, masks, zooms, where string matching makes files a quarter the size). Same
     pixels, level and library versions: same bytes."""
+    import numpy as np
+    from isal import isal_zlib
+
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
     height, width, channels = pixels.shape
@@ -66,58 +70,21 @@ def encode_png(pixels: np.ndarray, level: int = 3) -> bytes:
     return png_file(header, data)
 
 
-def encode_npy(rgb: np.ndarray) -> bytes:
-    """The raw (H, W, 3) uint8 array as a .npy file: no compression, for speed."""
+def npy_bytes(array: np.ndarray) -> bytes:
+    """`array` as a .npy file (C order): frames in the npy format (no compression, for speed),
+    depth maps, a reference run's unquantised colours."""
+    import numpy as np
+
     buffer = io.BytesIO()
-    np.save(buffer, np.ascontiguousarray(rgb))
+    np.save(buffer, np.ascontiguousarray(array))
     return buffer.getvalue()
 
 
-FORMATS = ("png", "npy")
+FORMATS = ("png", "npy")  # the formats a run's frames may be written in (`--format`)
 
 
 def encoder(image_format: str, level: int):
     """The function turning a frame into file bytes for `image_format`."""
     if image_format == "npy":
-        return encode_npy
+        return npy_bytes
     return lambda rgb: encode_png(rgb, level)
-
-
-class FrameWriter:
-    """Encodes and writes frames on `threads` threads; `done` is called in frame order."""
-
-    def __init__(
-        self, write, done, level: int = 1, threads: int = 2, max_pending: int = MAX_PENDING, image_format: str = "png"
-    ):
-        self.write, self.done = write, done
-        self.encode = encoder(image_format, level)
-        self.pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="png")
-        self.pending: deque[tuple[Future, object]] = deque()
-        self.max_pending = max_pending
-
-    def _job(self, index: int, rgb: np.ndarray) -> float:
-        started = time.perf_counter()
-        self.write(index, self.encode(rgb))
-        return (time.perf_counter() - started) * 1e3
-
-    def submit(self, index: int, rgb: np.ndarray, context) -> None:
-        self.pending.append((self.pool.submit(self._job, index, rgb), context))
-        while len(self.pending) > self.max_pending or (self.pending and self.pending[0][0].done()):
-            self._complete_one()
-
-    def _complete_one(self) -> None:
-        future, context = self.pending.popleft()
-        self.done(context, future.result())
-
-    def close(self) -> None:
-        try:
-            while self.pending:
-                self._complete_one()
-        finally:
-            self.pool.shutdown(wait=True)
-
-    def abandon(self) -> None:
-        for future, _ in self.pending:
-            future.cancel()
-        self.pool.shutdown(wait=True)
-        self.pending.clear()
