@@ -271,7 +271,7 @@ def test_dask_workers_from_the_install_in_their_own_folder_give_the_same_bytes(w
             if process is not None:
                 process.terminate()
                 try:
-                    process.wait(timeout=20)
+                    process.wait(timeout=60)
                 except subprocess.TimeoutExpired:
                     process.kill()
 
