@@ -12,11 +12,15 @@ import numpy as np
 
 from dodgeshade.image_files import encoder
 
+MAX_PENDING = 4  # frames handed to the writer and not yet done: all a Ctrl-C lets finish
+
 
 class FrameWriter:
     """Encodes and writes frames on `threads` threads; `done` is called in frame order."""
 
-    def __init__(self, write, done, level: int = 1, threads: int = 2, max_pending: int = 4, image_format: str = "png"):
+    def __init__(
+        self, write, done, level: int = 1, threads: int = 2, max_pending: int = MAX_PENDING, image_format: str = "png"
+    ):
         self.write, self.done = write, done
         self.encode = encoder(image_format, level)
         self.pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="png")

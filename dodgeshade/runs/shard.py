@@ -12,8 +12,10 @@ import time
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 
+from dodgeshade import test_hooks
 from dodgeshade.errors import UserError
 from dodgeshade.frame.builder import needs_flat
+from dodgeshade.interrupts import InterruptGuard
 from dodgeshade.runs.frame_writer import FrameWriter
 from dodgeshade.runs.output import write_depth_file, write_frame_file
 from dodgeshade.runs.playthrough import Playthrough
@@ -84,6 +86,7 @@ class ShardOutput:
                 self.log.append(record)
             except OSError as exc:
                 raise output_error(self.job, exc) from None
+            test_hooks.stop_at(f"frame:{record['frame']}")
         if self.frames_done:
             self.frames_done(len(self.result.records))
 
@@ -144,8 +147,11 @@ def render_shard(
         output = ShardOutput(job, result, collect, frames_done)
         stack.callback(output.close)
         writer = FrameWriter(output.write, output.done, spec.png_level, image_format=spec.format)
+        interrupts = InterruptGuard().start()  # a Ctrl-C that a GL callback swallowed still stops the loop
+        stack.callback(interrupts.stop)
         try:
             for index in frames:
+                interrupts.check()
                 started = time.perf_counter()
                 play.advance_to(index * tpf)
                 sim_ms = (time.perf_counter() - started) * 1e3
@@ -159,9 +165,11 @@ def render_shard(
                 if scene is not None:
                     record["scene"] = scene.record(frame, state)
                 writer.submit(index, color.copy(), record)
+            interrupts.check()
             writer.close()
         except BaseException:
             writer.abandon()  # what is queued is dropped: only whole frames with their records stay
+            interrupts.check()  # whatever ctypes made of the KeyboardInterrupt, it was one
             raise
     if final_tick is not None:
         play.advance_to(final_tick)
