@@ -6,6 +6,7 @@ The venvs are cached under DODGESHADE_TEST_CACHE (default ~/.cache/dodgeshade-te
 the hash of the wheel's contents, so a rerun on unchanged code only builds the wheel (seconds).
 pip fetches from the index the bootstrap uses (and its own cache); nothing else is downloaded."""
 
+import fcntl
 import hashlib
 import json
 import os
@@ -36,6 +37,9 @@ NOT_BUILT_FROM = shutil.ignore_patterns(
     ".hypothesis",
 )
 RUN = ("--frames", "0:3", "--size", "160x120")
+
+
+STALE_S = 24 * 3600  # a cached venv of other wheel contents is removed once this old
 
 
 def cache_dir() -> Path:
@@ -84,13 +88,26 @@ def contents_hash(wheel: Path) -> str:
 
 
 def installed(wheel: Path, extras: str = "") -> Path:
-    """A venv with `wheel` (and `extras`) installed, made once per wheel contents."""
+    """A venv with `wheel` (and `extras`) installed, made once per wheel contents. Suites of
+    other checkouts may share the cache at the same time: one makes or prunes a kind's venvs at
+    a time (a lock file), and a venv of other contents is removed only when a day old, so that
+    none is removed under a suite that is using it."""
     kind = extras or "base"
-    venv = cache_dir() / f"venv-{kind}-{contents_hash(wheel)}"
-    if (venv / ".ready").is_file():
-        return venv
-    for stale in cache_dir().glob(f"venv-{kind}-*"):
-        shutil.rmtree(stale, ignore_errors=True)
+    cache = cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
+    venv = cache / f"venv-{kind}-{contents_hash(wheel)}"
+    with open(cache / f"venv-{kind}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if (venv / ".ready").is_file():
+            return venv
+        for stale in cache.glob(f"venv-{kind}-*"):
+            if stale != venv and time.time() - stale.stat().st_mtime > STALE_S:
+                shutil.rmtree(stale, ignore_errors=True)
+        shutil.rmtree(venv, ignore_errors=True)  # one left half made
+        return _make_venv(venv, wheel, extras)
+
+
+def _make_venv(venv: Path, wheel: Path, extras: str) -> Path:
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300, env=clean_env())
     requirement = f"{wheel}[{extras}]" if extras else str(wheel)
     result = subprocess.run(
