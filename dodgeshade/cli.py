@@ -17,7 +17,7 @@ from dodgeshade.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_MISMATCH, Us
 # Commands that live in their own modules, imported only when used (keeps start-up fast).
 LAZY_COMMANDS = {
     "diff": "dodgeshade.diff.cli:diff",
-    "golden": "dodgeshade.diff.cli:golden",
+    "golden": "dodgeshade.golden_suite.approve_cli:golden",  # diff.cli's group, with `approve` added
     "play": "dodgeshade.play.cli:play",
     "reference": "dodgeshade.accuracy.cli:reference",
     "error": "dodgeshade.accuracy.cli:error",

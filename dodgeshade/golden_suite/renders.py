@@ -2,7 +2,8 @@
 the config's and the input script's sha256s and every option), so several checks of one
 render cost one render. A render runs in this process through `render_run` when the process
 can use its platform; PyOpenGL fixes the platform once per process, so a render on the other
-one runs in a child `dodgeshade render` (the spec's own command line)."""
+one runs in a child `dodgeshade render` (the spec's own command line). A render's identity is
+its platform and GL driver (from its manifest): whose frames a golden is."""
 
 from __future__ import annotations
 
@@ -32,6 +33,42 @@ class Render:
     frames: list[str] = field(default_factory=list)  # frame names (file stems) it holds
     error: Exception | None = None  # the UserError or RenderFailed it stopped with
     in_process: bool = True
+    driver: str | None = None  # the GL renderer string its manifest records
+    from_results: object | None = None  # results.CheckResult, when the frames come from a results folder
+
+    @property
+    def identity(self) -> Identity:
+        return Identity(self.spec.platform, self.driver)
+
+
+@dataclass(frozen=True)
+class Identity:
+    """Who rendered a frame: the GL platform and the driver. Two identities are the same
+    renderer when the platform and the driver's name (its words before any parenthesis, so
+    "llvmpipe (LLVM 15.0.6, 256 bits)" is "llvmpipe") agree."""
+
+    platform: str | None
+    driver: str | None = None
+
+    @property
+    def short(self) -> tuple[str | None, str | None]:
+        return self.platform, None if self.driver is None else self.driver.split(" (")[0].strip()
+
+    def same(self, other: Identity) -> bool:
+        return self.short == other.short
+
+    def __str__(self) -> str:
+        if self.platform is None:
+            return "an unrecorded platform"
+        return self.platform + (f" with {self.driver}" if self.driver else "")
+
+    def as_dict(self) -> dict:
+        return {"platform": self.platform, "driver": self.driver}
+
+    @classmethod
+    def from_dict(cls, data: dict | None) -> Identity:
+        data = data or {}
+        return cls(data.get("platform"), data.get("driver"))
 
 
 def process_platform() -> str | None:
@@ -49,11 +86,24 @@ def resolve_platform(requested: str) -> str:
     return requested
 
 
-class RenderCache:
-    """Every render of a session by key; `new_folder()` gives a fresh empty folder for each."""
+def render_into(spec: RenderSpec, out: Path) -> None:
+    """Render `spec` into the new folder `out`: in this process when it can use the spec's
+    platform, else in a child process."""
+    if process_platform() in (None, spec.platform):
+        from dodgeshade.runs.render import render_run
 
-    def __init__(self, new_folder: Callable[[], Path]):
+        render_run(spec, RunOptions(out=str(out)))
+    else:
+        _render_in_child(spec, out)
+
+
+class RenderCache:
+    """Every render of a session by key; `new_folder()` gives a fresh empty folder for each,
+    `render(spec, out)` fills it (`render_into`; tests give a stand-in)."""
+
+    def __init__(self, new_folder: Callable[[], Path], render: Callable[[RenderSpec, Path], None] | None = None):
         self.new_folder = new_folder
+        self.render = render or render_into
         self.renders: dict[str, Render] = {}
 
     @property
@@ -68,20 +118,24 @@ class RenderCache:
 
     def _render(self, key: str, spec: RenderSpec) -> Render:
         out = self.new_folder() / "out"
-        in_process = process_platform() in (None, spec.platform)
-        render = Render(key, spec, out, in_process=in_process)
+        render = Render(key, spec, out, in_process=process_platform() in (None, spec.platform))
         try:
-            if in_process:
-                from dodgeshade.runs.render import render_run
-
-                render_run(spec, RunOptions(out=str(out)))
-            else:
-                _render_in_child(spec, out)
+            self.render(spec, out)
         except (UserError, RenderFailed) as exc:
             render.error = exc
             return render
         render.frames = sorted(p.name[:-4] for p in (out / "frames").glob("*.png"))
+        render.driver = _driver(out)
         return render
+
+
+def _driver(out: Path) -> str | None:
+    from dodgeshade.diff.folders import read_manifest
+    from dodgeshade.runs.manifest import MANIFEST
+
+    manifest, _ = read_manifest(out / MANIFEST)
+    gl = (manifest or {}).get("gl")
+    return gl.get("renderer") if isinstance(gl, dict) and isinstance(gl.get("renderer"), str) else None
 
 
 def _render_in_child(spec: RenderSpec, out: Path) -> None:

@@ -6,15 +6,13 @@ short markdown of dodgeshade.diff.markdown)."""
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade.atomic import write_text_atomic
 from dodgeshade.diff.markdown import summary_markdown
 from dodgeshade.diff.report import e
-from dodgeshade.errors import UserError
 from dodgeshade.golden_suite.outcome import APPROVED, ERROR, FAILED, PASSED, VERDICTS, CheckOutcome
+from dodgeshade.golden_suite.owned import OwnedFolder
 
 # Nothing is fetched and nothing runs: images are data: URIs, styles inline.
 _CSP = (
@@ -40,15 +38,16 @@ img { border: 1px solid #999; image-rendering: pixelated; display: block; } code
 class SessionSummary:
     outcomes: list[CheckOutcome]
     renders: int
-    goldens: str
+    goldens: list[str]  # the goldens roots of the session's checks
     update: bool
-    unused: list[str] = field(default_factory=list)  # lines from the prune, if asked
+    unused: list[str] = field(default_factory=list)  # one line per unused golden folder or frame
     unused_removed: bool = False
-    prune_note: str | None = None  # why unused goldens were not removed
+    prune_note: str | None = None  # why unused goldens were not looked for, or not removed
+    problems: list[str] = field(default_factory=list)  # what fails the session beyond its checks (strict, conflicts)
 
     @property
     def ok(self) -> bool:
-        return all(o.ok for o in self.outcomes)
+        return all(o.ok for o in self.outcomes) and not self.problems
 
     def counts(self) -> dict:
         counts = dict.fromkeys(VERDICTS, 0)
@@ -78,37 +77,13 @@ class SessionSummary:
             "unused_goldens": self.unused,
             "unused_removed": self.unused_removed,
             "prune_note": self.prune_note,
+            "problems": self.problems,
             "cases": [o.as_dict(thumbnails=False) for o in _ordered(self.outcomes)],
         }
 
 
 def _ordered(outcomes: list[CheckOutcome]) -> list[CheckOutcome]:
     return sorted(outcomes, key=lambda o: VERDICTS.index(o.status))
-
-
-def prepare_folder(folder: Path) -> None:
-    """A new or empty folder, or the report of an earlier session (whose cases/ is cleared);
-    a folder holding anything else is refused, so that no file of the user's is replaced."""
-    import shutil
-
-    if folder.exists() and not folder.is_dir():
-        raise UserError("is not a folder; --dodgeshade-report needs a folder for the session report.", path=folder)
-    if folder.is_dir():
-        names = set(os.listdir(folder))
-        ours = {HTML_NAME, JSON_NAME, MARKDOWN_NAME, CASES}
-        if names and (JSON_NAME not in names or names - ours - {f".{n}.partial" for n in ours}):
-            shown_names = ", ".join(sorted(names)[:5])
-            raise UserError(
-                f"is not empty and holds no earlier dodgeshade report (it holds {shown_names}); give "
-                "--dodgeshade-report a new or empty folder.",
-                path=folder,
-            )
-        if (folder / CASES).is_dir():
-            shutil.rmtree(folder / CASES)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"cannot be created as the report folder ({exc.strerror or exc}).", path=folder) from None
 
 
 def session_markdown(summary: SessionSummary, page: Path | None) -> str:
@@ -119,10 +94,11 @@ def session_markdown(summary: SessionSummary, page: Path | None) -> str:
         notes.append(
             f"{approved} check{'s' if approved != 1 else ''} approved new goldens (--dodgeshade-update); commit them."
         )
+    notes += summary.problems
     if summary.unused:
         notes.append(
             f"{len(summary.unused)} unused golden entr{'ies' if len(summary.unused) != 1 else 'y'} "
-            f"({'removed' if summary.unused_removed else 'listed by --dodgeshade-prune'})."
+            f"({'removed' if summary.unused_removed else 'listed in the report'})."
         )
     if page is not None:
         notes.append(f"report: {page}")
@@ -136,15 +112,12 @@ def session_markdown(summary: SessionSummary, page: Path | None) -> str:
     )
 
 
-def write_session_report(folder: Path, summary: SessionSummary) -> Path:
-    page = folder / HTML_NAME
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(folder / JSON_NAME, json.dumps(summary.as_dict(), indent=2) + "\n")
-        write_text_atomic(folder / MARKDOWN_NAME, session_markdown(summary, page))
-        write_text_atomic(page, render_html(summary, folder))
-    except OSError as exc:
-        raise UserError(f"the session report cannot be written ({exc.strerror or exc}).", path=folder) from None
+def write_session_report(folder: OwnedFolder, summary: SessionSummary) -> Path:
+    """The session's files, each recorded as dodgeshade's (owned.py)."""
+    page = folder.path / HTML_NAME
+    folder.write(JSON_NAME, (json.dumps(summary.as_dict(), indent=2) + "\n").encode())
+    folder.write(MARKDOWN_NAME, session_markdown(summary, page).encode())
+    folder.write(HTML_NAME, render_html(summary, folder.path).encode())
     return page
 
 
@@ -156,13 +129,16 @@ def render_html(summary: SessionSummary, folder: Path) -> str:
         _CSP,
         f"<title>dodgeshade golden frames: {e(verdict)}</title><style>{_STYLE}</style></head><body>",
         f'<h1 class="{"ok" if summary.ok else "fail"}">{e(verdict)}</h1>',
-        f"<p>{e(summary.counts_line())}<br>goldens: <code>{e(summary.goldens)}</code>"
+        f"<p>{e(summary.counts_line())}<br>goldens: "
+        + ", ".join(f"<code>{e(g)}</code>" for g in summary.goldens)
         + (" (updated with --dodgeshade-update)" if summary.update else "")
         + "</p>",
         "<table><tr><th>case</th><th>test</th><th>platform</th><th>verdict</th><th>details</th></tr>",
     ]
     parts += [_row(o, folder) for o in _ordered(summary.outcomes)]
     parts.append("</table>")
+    if summary.problems:
+        parts.append("<h2>Problems</h2><ul>" + "".join(f"<li>{e(line)}</li>" for line in summary.problems) + "</ul>")
     if summary.unused:
         parts.append(f"<h2>Unused goldens{' (removed)' if summary.unused_removed else ''}</h2>")
         if summary.prune_note:
