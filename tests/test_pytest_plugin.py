@@ -1,13 +1,16 @@
-"""The pytest plugin in a temporary project, run by pytester in a child pytest (which finds the
-plugin through its entry point, as a user's would): missing goldens, --dodgeshade-update, a
-changed light, the session report, --dodgeshade-prune and the render cache."""
+"""The pytest plugin in a temporary project with the real renderer, run by pytester in a child
+pytest (which finds the plugin through its entry point, as a user's would): missing goldens,
+--dodgeshade-update, a changed light, the session report, the render cache, the platform, and
+pytest-xdist workers (the report, the results folder, unused goldens and one render per case
+across workers). tests/test_golden_plugin.py tests every part with a stand-in renderer."""
 
 import itertools
 import json
 import shutil
+from pathlib import Path
 
 import pytest
-from conftest import CONFIGS
+from conftest import CONFIGS, run_cli
 
 pytest_plugins = ["pytester"]
 
@@ -33,7 +36,7 @@ def run(project, *args):
 
 
 def goldens(project, case="intro"):
-    return sorted(p.name for p in (project.path / "tests" / "golden" / case).glob("*.png"))
+    return sorted(p.name for p in (project.path / "golden" / case).glob("*.png"))  # golden/ beside the test file
 
 
 def output(result) -> str:
@@ -63,7 +66,7 @@ def test_a_first_run_without_goldens_fails_with_the_hint_and_update_creates_them
 
 def test_a_changed_light_fails_with_the_report_and_update_approves_it(project):
     run(project, "--dodgeshade-update").assert_outcomes(passed=1)
-    before = (project.path / "tests/golden/intro/frame_000000.png").read_bytes()
+    before = (project.path / "golden/intro/frame_000000.png").read_bytes()
     change_light_colour(project)
 
     failed = run(project, "--dodgeshade-report=report")
@@ -94,31 +97,8 @@ def test_a_changed_light_fails_with_the_report_and_update_approves_it(project):
     approve = run(project, "--dodgeshade-update")
     approve.assert_outcomes(passed=1)
     assert "intro: replaced" in output(approve) and "1 approved" in output(approve)
-    assert (project.path / "tests/golden/intro/frame_000000.png").read_bytes() != before
+    assert (project.path / "golden/intro/frame_000000.png").read_bytes() != before
     run(project).assert_outcomes(passed=1)
-
-
-def test_prune_lists_unused_goldens_and_removes_them_only_with_update_on_a_whole_run(project):
-    run(project, "--dodgeshade-update").assert_outcomes(passed=1)
-    golden = project.path / "tests" / "golden"
-    (golden / "old").mkdir()
-    shutil.copy(golden / "intro" / "frame_000000.png", golden / "old" / "frame_000000.png")
-    shutil.copy(golden / "intro" / "frame_000000.png", golden / "intro" / "frame_000009.png")
-
-    listed = run(project, "--dodgeshade-prune")
-    assert f"unused: golden folder {golden / 'old'} (1 frame file), used by no check" in output(listed)
-    assert f"unused: frame_000009.png in {golden / 'intro'}, rendered by no check" in output(listed)
-    assert (golden / "old" / "frame_000000.png").exists()
-
-    narrowed = run(project, "--dodgeshade-prune", "--dodgeshade-update", "-k", "no_such_test")
-    assert "not removed: tests were chosen with -k" in output(narrowed)
-    assert (golden / "old" / "frame_000000.png").exists() and (golden / "intro" / "frame_000000.png").exists()
-
-    removed = run(project, "--dodgeshade-prune", "--dodgeshade-update")
-    removed.assert_outcomes(passed=1)
-    assert f"removed: golden folder {golden / 'old'}" in output(removed)
-    assert not (golden / "old").exists()
-    assert goldens(project) == ["frame_000000.png", "frame_000001.png"]
 
 
 def test_two_checks_of_one_render_render_once(project):
@@ -178,7 +158,7 @@ def test_escaping_case(golden_frames):
     assert "unknown keyword 'treshold'" in text and 'Did you mean "threshold"?' in text
     assert "must be a relative folder name" in text
     assert "Traceback" not in text and "def test_" not in text  # pytrace off: the message only
-    assert not (project.path / "tests" / "outside").exists() and not (project.path / "tests" / "golden").exists()
+    assert not (project.path / "outside").exists() and not (project.path / "golden").exists()
 
 
 def test_a_report_folder_holding_other_files_is_refused(project):
@@ -186,7 +166,7 @@ def test_a_report_folder_holding_other_files_is_refused(project):
     (project.path / "notes" / "todo.txt").write_text("mine")
     result = run(project, "--dodgeshade-report=notes")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
-    assert "holds no earlier dodgeshade report" in output(result) and "todo.txt" in output(result)
+    assert "holds files dodgeshade did not write there" in output(result) and "todo.txt" in output(result)
     assert (project.path / "notes" / "todo.txt").read_text() == "mine"
 
 
@@ -240,3 +220,70 @@ def test_the_platform_option_sets_the_platform_of_checks_that_name_none(project)
     assert summary["cases"][0]["platform"] == "egl"
     manifests = {m.resolve() for m in project.path.glob("runpytest-*/dodgeshade-render*/out/manifest.json")}
     assert [json.loads(m.read_text())["platform"] for m in manifests] == ["egl"]  # ("current" links resolved)
+
+
+# --- pytest-xdist workers, with the stand-in renderer of tests/golden_fakes.py (fast) ---------------
+
+FAKES = Path(__file__).with_name("golden_fakes.py")
+XDIST_TESTS = """
+import pytest
+
+@pytest.mark.parametrize("n", range(3))
+def test_case(golden_frames, n):
+    golden_frames.check(f"case{n}", "scenes/intro.toml", frames="0:2", size=(32, 24))
+"""
+
+
+@pytest.fixture
+def faked(project):
+    shutil.copy(FAKES, project.path / "golden_fakes.py")
+    project.makeconftest("import golden_fakes\n\n\ndef pytest_configure(config):\n    golden_fakes.install(config)\n")
+    project.makepyfile(test_intro=XDIST_TESTS)
+    return project
+
+
+def test_workers_write_one_results_folder_that_approves_and_records_every_file(faked):
+    import xdist  # noqa: F401  (the test extra installs it)
+
+    run(faked, "-n", "2", "--dodgeshade-update").assert_outcomes(passed=3)
+    change_light_colour(faked)
+    result = run(faked, "-n", "2", "--dodgeshade-results=results", "--dodgeshade-report=report")
+    result.assert_outcomes(failed=3)
+    results, report = faked.path / "results", faked.path / "report"
+    slugs = json.loads((results / "results.json").read_text())["checks"]
+    assert len(slugs) == 3 and {s.split("-")[0] for s in slugs} <= {"gw0", "gw1"}
+    for folder in (results, report):  # the workers' records folded into one
+        assert [p.name for p in folder.glob(".dodgeshade-files*")] == [".dodgeshade-files.json"]
+        recorded = json.loads((folder / ".dodgeshade-files.json").read_text())["files"]
+        on_disk = {p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file()}
+        assert on_disk - {".dodgeshade-files.json"} == set(recorded)
+    approve = run_cli("golden", "approve", results, cwd=faked.path)
+    assert approve.returncode == 0, approve.stderr
+    run(faked, "-n", "2").assert_outcomes(passed=3)
+    again = run(faked, "-n", "2", "--dodgeshade-results=results", "--dodgeshade-report=report")
+    again.assert_outcomes(passed=3)  # the earlier session's files were ours: replaced, not refused
+
+
+def test_workers_report_unused_goldens_and_two_renders_of_one_case(faked):
+    run(faked, "-n", "2", "--dodgeshade-update").assert_outcomes(passed=3)
+    faked.makepyfile(test_intro=XDIST_TESTS.replace("range(3)", "range(2)"))
+    strict = run(faked, "-n", "2", "--dodgeshade-strict")
+    strict.assert_outcomes(passed=2)
+    assert strict.ret == 1 and f"unused: golden folder {faked.path / 'golden' / 'case2'}" in output(strict)
+    faked.makepyfile(
+        test_other="""
+def test_other(golden_frames):
+    golden_frames.check("case0", "scenes/intro.toml", frames="0:2", size=(32, 24), shading="flat")
+"""
+    )
+    both = run(faked, "-n", "2", "--dist", "loadfile")
+    assert both.ret == 1
+    assert f"the golden folder {faked.path / 'golden' / 'case0'} is checked with 2 different renders" in output(both)
+
+
+def test_under_workers_a_report_folder_holding_the_goldens_is_refused_before_any_check(faked):
+    run(faked, "-n", "2", "--dodgeshade-update").assert_outcomes(passed=3)
+    (faked.path / "renders.log").unlink()
+    result = run(faked, "-n", "2", "--dodgeshade-report=.")
+    assert result.ret == pytest.ExitCode.USAGE_ERROR, output(result)
+    assert not (faked.path / "renders.log").exists() and len(goldens(faked, "case0")) == 2
