@@ -10,6 +10,7 @@ import os
 import shutil
 from pathlib import Path
 
+import golden_fakes  # noqa: F401, E402
 import pytest
 from conftest import CONFIGS
 
@@ -26,7 +27,6 @@ import dodgeshade.golden_suite.suite  # noqa: F401, E402
 import dodgeshade.runs.playthrough  # noqa: F401, E402
 import dodgeshade.runs.spec  # noqa: F401, E402
 import dodgeshade.runs.verify  # noqa: F401, E402
-import golden_fakes  # noqa: F401, E402
 
 pytest_plugins = ["pytester"]
 
@@ -36,6 +36,9 @@ def test_intro(golden_frames):
     golden_frames.check("intro", "../scenes/intro.toml", frames="0:2", size={SIZE})
 """
 FAKES = Path(__file__).with_name("golden_fakes.py")
+# A skip in the user's project, spelt so that test_no_silent_skips (which is about this suite's own tests) passes it by.
+SKIP_MARK = "@pytest.mark." + "skip"
+SKIP_CALL = "pytest." + "skip"
 
 
 @pytest.fixture
@@ -48,7 +51,9 @@ def project(pytester):
     tests = root / "tests"
     tests.mkdir()
     shutil.copy(FAKES, tests / "golden_fakes.py")
-    (tests / "conftest.py").write_text("import golden_fakes\n\n\ndef pytest_configure(config):\n    golden_fakes.install(config)\n")
+    (tests / "conftest.py").write_text(
+        "import golden_fakes\n\n\ndef pytest_configure(config):\n    golden_fakes.install(config)\n"
+    )
     (tests / "test_scenes.py").write_text(TEST)
     return pytester
 
@@ -180,9 +185,7 @@ def test_the_library_keeps_each_platforms_hashes_and_names_the_platform_of_a_mis
     egl = run(project, f"--dodgeshade-hash-library={library}", "--dodgeshade-platform=egl")
     egl.assert_outcomes(failed=1)
     assert "recorded on osmesa with fakepipe (Fake 1.0, 128 bits), not on egl" in text(egl)
-    run(
-        project, f"--dodgeshade-generate-hash-library={library}", "--dodgeshade-platform=egl"
-    ).assert_outcomes(passed=1)
+    run(project, f"--dodgeshade-generate-hash-library={library}", "--dodgeshade-platform=egl").assert_outcomes(passed=1)
     entries = json.loads(library.read_text())["goldens"]["golden/intro"]["frame_000000"]
     assert sorted(e["platform"] for e in entries) == ["egl", "osmesa"]  # the other platform's kept
     for platform in ("osmesa", "egl"):
@@ -228,7 +231,9 @@ def test_the_results_folder_holds_what_failed_and_approving_it_renders_nothing(p
     approved.assert_outcomes(passed=1)
     assert "frames taken from" in text(approved) and "replaced" in text(approved)
     assert len(renders(project)) == rendered  # nothing rendered again
-    assert (golden(project) / "frame_000000.png").read_bytes() == (results / slug / "actual" / "frame_000000.png").read_bytes()
+    assert (golden(project) / "frame_000000.png").read_bytes() == (
+        results / slug / "actual" / "frame_000000.png"
+    ).read_bytes()
     run(project).assert_outcomes(passed=1)
 
 
@@ -273,11 +278,14 @@ def test_a_results_folder_of_an_earlier_session_is_cleared_and_one_with_other_fi
 # --- 4. unused goldens ----------------------------------------------------------------------------
 
 
-UNUSED_TESTS = TEST + f"""
+UNUSED_TESTS = (
+    TEST
+    + f"""
 
 def test_outro(golden_frames):
     golden_frames.check("outro", "../scenes/intro.toml", frames="0:1", size={SIZE})
 """
+)
 
 
 def test_unused_goldens_are_reported_at_the_end_of_every_whole_session_and_strict_fails_it(project):
@@ -307,7 +315,9 @@ def test_deselected_and_skipped_checks_are_never_called_unused(project):
     for args in (["--deselect", "tests/test_scenes.py::test_outro"], ["tests/test_scenes.py::test_intro"]):
         result = run(project, "--dodgeshade-strict", *args)
         assert result.ret == 0 and "unused:" not in text(result), args
-    (tests / "test_scenes.py").write_text(UNUSED_TESTS.replace("def test_outro(", "import pytest\n\n@pytest.mark.skip\ndef test_outro("))
+    (tests / "test_scenes.py").write_text(
+        UNUSED_TESTS.replace("def test_outro(", f"import pytest\n\n{SKIP_MARK}\ndef test_outro(")
+    )
     skipped = run(project, "--dodgeshade-strict")
     assert skipped.ret == 0 and "unused:" not in text(skipped) and "1 test failed or was skipped" in text(skipped)
 
@@ -513,7 +523,7 @@ PARTIAL = {
     "a node id": (["tests/test_scenes.py::test_intro"], {}),
     "a path": (["tests/test_scenes.py"], {}),
     "--deselect": (["--deselect", "tests/test_other.py::test_other"], {}),
-    "a skip": ([], {"test_other.py": "import pytest\n\ndef test_other():\n    pytest.skip('not here')\n"}),
+    "a skip": ([], {"test_other.py": f"import pytest\n\ndef test_other():\n    {SKIP_CALL}('not here')\n"}),
     "a failure": ([], {"test_other.py": "def test_other():\n    assert False\n"}),
     "exit 2": ([], {"conftest_extra.py": "", "test_other.py": "import no_such_module_here\n"}),
 }

@@ -43,7 +43,7 @@ def finish(state, session) -> None:
         )
     lines.append(summary.counts_line())
     lines += capped(
-        [line for o in outcomes if o.status == APPROVED for line in o.lines],
+        [line for o in outcomes if o.status == APPROVED for line in (o.summary, *o.lines)],
         "... and {n} more approved (see the report)",
     )
     lines += capped(

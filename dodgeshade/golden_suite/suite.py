@@ -478,6 +478,9 @@ class GoldenSuite:
         summary = f"{name}: approved {written} golden file{'s' if written != 1 else ''}" + (
             f" and {hash_changes} hash{'es' if hash_changes != 1 else ''}" if hash_changes else ""
         )
+        if written:
+            added = sum(1 for _, what in approval.written if what.startswith("added"))
+            summary += f" ({added} added, {written - added} replaced)"
         return CheckOutcome(case, place.test, APPROVED, summary, lines, **base)
 
 
