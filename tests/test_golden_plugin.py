@@ -308,6 +308,15 @@ def test_unused_goldens_are_reported_at_the_end_of_every_whole_session_and_stric
     assert (golden(project, "outro") / "frame_000000.png").exists()
 
 
+DESELECTING_HOOK = """
+
+def pytest_collection_modifyitems(config, items):
+    outro = [item for item in items if item.name == "test_outro"]
+    items[:] = [item for item in items if item not in outro]
+    config.hook.pytest_deselected(items=outro)
+"""
+
+
 def test_deselected_and_skipped_checks_are_never_called_unused(project):
     tests = project.path / "tests"
     (tests / "test_scenes.py").write_text(UNUSED_TESTS)
@@ -315,6 +324,12 @@ def test_deselected_and_skipped_checks_are_never_called_unused(project):
     for args in (["--deselect", "tests/test_scenes.py::test_outro"], ["tests/test_scenes.py::test_intro"]):
         result = run(project, "--dodgeshade-strict", *args)
         assert result.ret == 0 and "unused:" not in text(result), args
+    conftest = tests / "conftest.py"
+    plain = conftest.read_text()
+    conftest.write_text(plain + DESELECTING_HOOK)  # a plugin of the user's deselects, no option says so
+    by_hook = run(project, "--dodgeshade-strict")
+    assert by_hook.ret == 0 and "unused:" not in text(by_hook) and "1 test was deselected" in text(by_hook)
+    conftest.write_text(plain)
     (tests / "test_scenes.py").write_text(
         UNUSED_TESTS.replace("def test_outro(", f"import pytest\n\n{SKIP_MARK}\ndef test_outro(")
     )
