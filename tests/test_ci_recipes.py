@@ -7,7 +7,11 @@ import pytest
 import yaml
 from conftest import ROOT
 
-RECIPES = {"github": ROOT / "docs" / "ci" / "github-actions.yml", "gitlab": ROOT / "docs" / "ci" / "gitlab-ci.yml"}
+RECIPES = {
+    "github": ROOT / "docs" / "ci" / "github-actions.yml",
+    "gitlab": ROOT / "docs" / "ci" / "gitlab-ci.yml",
+    "hashes": ROOT / "docs" / "ci" / "github-actions-hash-library.yml",
+}
 
 
 def plugin_options() -> set[str]:
@@ -34,7 +38,7 @@ def plugin_options() -> set[str]:
 def test_the_page_shows_the_files_as_they_are():
     page = (ROOT / "docs" / "ci.md").read_text()
     blocks = re.findall(r"```yaml\n(.*?)```", page, re.DOTALL)
-    assert blocks == [RECIPES["github"].read_text(), RECIPES["gitlab"].read_text()]
+    assert blocks == [RECIPES[name].read_text() for name in ("github", "gitlab", "hashes")]
 
 
 @pytest.mark.parametrize("name", sorted(RECIPES))
@@ -45,3 +49,29 @@ def test_a_recipe_runs_pytest_with_the_report_and_posts_its_summary(name):
     assert used and used <= plugin_options()
     assert "--dodgeshade-report=golden-report" in text and "golden-report/summary.md" in text
     assert "libosmesa6" in text and ".venv" in text
+
+
+@pytest.mark.parametrize("name", sorted(RECIPES))
+def test_a_recipe_keeps_the_results_folder_of_failing_checks_to_approve(name):
+    recipe = yaml.safe_load(RECIPES[name].read_text())
+    text = RECIPES[name].read_text()
+    assert "--dodgeshade-results=golden-results" in text and "dodgeshade golden approve golden-results" in text
+    if name == "gitlab":
+        uploaded = recipe["golden-frames"]["artifacts"]["paths"]
+    else:
+        (job,) = recipe["jobs"].values()
+        uploaded = [
+            path
+            for step in job["steps"]
+            if step.get("uses", "").startswith("actions/upload-artifact")
+            for path in step["with"]["path"].split()
+        ]
+    assert "golden-results/" in uploaded
+
+
+def test_the_hash_library_recipe_checks_against_the_library_it_approves_into():
+    text = RECIPES["hashes"].read_text()
+    assert "--dodgeshade-hash-library=tests/golden-hashes.json" in text
+    assert "dodgeshade golden approve golden-results --hash-library tests/golden-hashes.json" in text
+    page = (ROOT / "docs" / "ci.md").read_text()
+    assert '{"format": "dodgeshade-hash-library 1", "goldens": {}}' in page  # the empty library it starts from

@@ -23,7 +23,10 @@ PENDING_PAGES = {
 }
 
 # Options of other programs the docs show: dask's worker, curl, and pytest's own.
-FOREIGN_OPTIONS = {"--nthreads", "--nworkers", "--no-dashboard", "--data-urlencode", "--durations", "--lf"}
+FOREIGN_OPTIONS = {
+    *("--nthreads", "--nworkers", "--no-dashboard", "--data-urlencode", "--durations", "--lf"),
+    *("--deselect", "--ignore", "--stepwise", "--collect-only"),
+}
 
 
 def plugin_options() -> set[str]:

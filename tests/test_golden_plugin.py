@@ -194,6 +194,36 @@ def test_the_library_keeps_each_platforms_hashes_and_names_the_platform_of_a_mis
         )
 
 
+def test_an_empty_hash_library_is_filled_by_approving_the_results_of_its_first_session(project):
+    """The start docs/ci.md gives the hash-library recipe: an empty library committed, the first
+    CI session failing, its results folder approved into the library."""
+    from click.testing import CliRunner
+
+    from dodgeshade.cli import main
+    from dodgeshade.golden_suite.hashes import FORMAT
+
+    library = project.path / "tests" / "golden-hashes.json"
+    library.write_text(json.dumps({"format": FORMAT, "goldens": {}}))
+    first = run(project, f"--dodgeshade-hash-library={library}", "--dodgeshade-results=golden-results")
+    first.assert_outcomes(failed=1)
+    assert "frame_000000: no hash in the library for golden/intro" in text(first)
+    approved = CliRunner().invoke(
+        main,
+        [
+            "golden",
+            "approve",
+            str(project.path / "golden-results"),
+            "--root",
+            str(project.path),
+            "--hash-library",
+            str(library),
+        ],
+    )
+    assert approved.exit_code == 0 and "intro: recorded 2 frame hashes in" in approved.output, approved.output
+    run(project, f"--dodgeshade-hash-library={library}").assert_outcomes(passed=1)
+    assert not golden(project).exists()  # no PNGs anywhere: the library is the golden
+
+
 def test_a_file_that_is_not_a_hash_library_is_never_replaced(project):
     mine = project.path / "tests" / "data.json"
     mine.write_text('{"mine": true}\n')

@@ -36,7 +36,7 @@ jobs:
           .venv/bin/python -m pip install -e '.[test]'
 
       - name: Golden frames
-        run: .venv/bin/python -m pytest --dodgeshade-report=golden-report --junitxml=junit.xml
+        run: .venv/bin/python -m pytest --dodgeshade-report=golden-report --dodgeshade-results=golden-results --junitxml=junit.xml
 
       - name: Summary
         if: always()
@@ -51,6 +51,16 @@ jobs:
           path: |
             golden-report/
             junit.xml
+          if-no-files-found: ignore
+
+      # The failing checks' frames, goldens and differences; approve them where the goldens are committed:
+      # gh run download RUN_ID -n golden-results -D golden-results && dodgeshade golden approve golden-results
+      - name: Upload the results to approve
+        if: failure()
+        uses: actions/upload-artifact@v4
+        with:
+          name: golden-results
+          path: golden-results/
           if-no-files-found: ignore
 
       - name: Comment on the pull request

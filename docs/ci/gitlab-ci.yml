@@ -23,7 +23,7 @@ golden-frames:
     - test -x .venv/bin/python || python -m venv .venv
     - .venv/bin/python -m pip install -e '.[test]'
   script:
-    - .venv/bin/python -m pytest --dodgeshade-report=golden-report --junitxml=junit.xml
+    - .venv/bin/python -m pytest --dodgeshade-report=golden-report --dodgeshade-results=golden-results --junitxml=junit.xml
   after_script:
     # The summary in the job log, and as a merge-request note when a token with the api scope
     # is set as the masked CI/CD variable GOLDEN_REPORT_TOKEN.
@@ -41,5 +41,7 @@ golden-frames:
     expose_as: golden report
     paths:
       - golden-report/
+      # the failing checks' frames, to approve: dodgeshade golden approve golden-results
+      - golden-results/
     reports:
       junit: junit.xml
