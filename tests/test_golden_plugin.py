@@ -347,6 +347,19 @@ def pytest_collection_modifyitems(config, items):
 """
 
 
+def test_goldens_are_reported_unused_when_every_check_is_gone(project):
+    run(project, "--dodgeshade-update").assert_outcomes(passed=1)
+    (project.path / "tests" / "test_scenes.py").write_text("def test_plain():\n    pass\n")
+    plain = run(project)
+    assert plain.ret == 0 and f"unused: golden folder {golden(project)} (2 frame files), used by no check" in text(
+        plain
+    )
+    assert run(project, "--dodgeshade-strict").ret == pytest.ExitCode.TESTS_FAILED
+    (project.path / "tests" / "golden").rename(project.path / "tests" / "kept")
+    quiet = run(project)  # no checks and no goldens: the plugin says nothing
+    assert quiet.ret == 0 and "dodgeshade golden frames" not in text(quiet)
+
+
 def test_deselected_and_skipped_checks_are_never_called_unused(project):
     tests = project.path / "tests"
     (tests / "test_scenes.py").write_text(UNUSED_TESTS)

@@ -23,12 +23,12 @@ def finish(state, session) -> None:
 
     outcomes = state.outcomes()
     asked = state.report_given or state.prune or state.strict or state.paths["results"] or state.paths["generate"]
-    if not outcomes and not asked:
-        return
     roots = sorted({*state.roots(), *(Path(o.golden_root) for o in outcomes if o.golden_root)})
+    why = narrowed(facts_of(session.config, session, state))
+    if not outcomes and not asked and not (why is None and _any_recorded(roots)):
+        return  # a session with no golden checks and no goldens left over says nothing
     summary = SessionSummary(outcomes, state.renders(), [str(r) for r in roots], state.update)
     summary.problems += conflicts(outcomes)
-    why = narrowed(facts_of(session.config, session, state))
     lines = []
     try:
         unused = _unused(state, summary, roots, why)
@@ -84,6 +84,14 @@ def finish(state, session) -> None:
     state.final_lines = lines
     if summary.problems and session.exitstatus == 0:
         session.exitstatus = 1
+
+
+def _any_recorded(roots: list[Path]) -> bool:
+    """Whether any golden folder dodgeshade recorded lies under the roots (then a session whose
+    checks were all deleted still reports them unused)."""
+    from dodgeshade.golden_suite.prune import recorded_folders
+
+    return any(recorded_folders(root) for root in roots)
 
 
 def capped(lines: list[str], more: str, keep: int = TERMINAL_LINES) -> list[str]:
