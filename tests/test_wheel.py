@@ -1,6 +1,7 @@
 """The built wheel, installed (not editable) into a fresh venv outside the checkout, renders,
 diffs and verifies from another folder exactly as the checkout does; Dask workers started from
-such an install, in a folder of their own, render the same bytes with --collect.
+such an install, in a folder of their own, render the same bytes with --collect; its pytest
+plugin checks a project's golden frames from any folder with no ini file.
 
 The venvs are cached under DODGESHADE_TEST_CACHE (default ~/.cache/dodgeshade-tests), keyed by
 the hash of the wheel's contents, so a rerun on unchanged code only builds the wheel (seconds).
@@ -83,9 +84,9 @@ def contents_hash(wheel: Path) -> str:
         return hashlib.sha256("\n".join(lines).encode()).hexdigest()[:16]
 
 
-def installed(wheel: Path, extras: str = "") -> Path:
-    """A venv with `wheel` (and `extras`) installed, made once per wheel contents."""
-    kind = extras or "base"
+def installed(wheel: Path, extras: str = "", packages: tuple[str, ...] = ()) -> Path:
+    """A venv with `wheel` (and `extras`, and other `packages`) installed, made once per wheel contents."""
+    kind = "-".join([extras or "base", *packages])
     venv = cache_dir() / f"venv-{kind}-{contents_hash(wheel)}"
     if (venv / ".ready").is_file():
         return venv
@@ -94,7 +95,7 @@ def installed(wheel: Path, extras: str = "") -> Path:
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300, env=clean_env())
     requirement = f"{wheel}[{extras}]" if extras else str(wheel)
     result = subprocess.run(
-        [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", requirement],
+        [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", requirement, *packages],
         capture_output=True,
         text=True,
         timeout=900,
@@ -284,3 +285,35 @@ def _wait_for_workers(address: str, count: int, timeout: float = 90) -> None:
 
     with Client(address, timeout=30) as client:
         client.wait_for_workers(count, timeout=timeout)
+
+
+def test_the_installed_plugin_checks_a_project_without_an_ini_file_from_any_folder(wheel, tmp_path):
+    """A user's project outside the checkout: scenes/, tests/test_scenes.py, no ini file; the
+    goldens go beside the test file and the config is found from it, wherever pytest starts."""
+    venv = installed(wheel, packages=("pytest",))
+    project = tmp_path / "project"
+    (project / "scenes").mkdir(parents=True)
+    shutil.copy(ROOT / "configs" / "tiny.toml", project / "scenes" / "intro.toml")
+    tests = project / "tests"
+    tests.mkdir()
+    (tests / "test_scenes.py").write_text(
+        "def test_intro(golden_frames):\n"
+        '    golden_frames.check("intro", "../scenes/intro.toml", frames="0:2", size=(48, 36))\n'
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+
+    def pytest_in(cwd, *args):
+        command = [str(venv / "bin" / "python"), "-m", "pytest", "-p", "no:cacheprovider", *map(str, args)]
+        return subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=300, env=clean_env(venv))
+
+    update = pytest_in(tests, "--dodgeshade-update")  # inside tests/: the rootdir is tests/
+    assert update.returncode == 0, update.stdout + update.stderr
+    assert sorted(p.name for p in (tests / "golden" / "intro").glob("*.png")) == [
+        "frame_000000.png",
+        "frame_000001.png",
+    ]
+    for cwd, args in [(elsewhere, [tests / "test_scenes.py"]), (project, ["tests"]), (tests, ["test_scenes.py"])]:
+        result = pytest_in(cwd, *args)
+        assert result.returncode == 0 and "1 golden check: 1 passed" in result.stdout, (cwd, result.stdout)
+    assert not (elsewhere / "golden").exists() and not (project / "golden").exists()
