@@ -572,31 +572,45 @@ def test_prune_keeps_a_golden_changed_since_it_was_recorded_and_never_follows_a_
     assert pngs(outside / "linked") == ["frame_000000.png", "frame_000001.png"]
 
 
+# how a session is partial or failed -> (its arguments, the test files it adds, the reason it gives)
 PARTIAL = {
-    "a collection error": (["tests"], {"test_broken.py": "def broken(:\n"}),
-    "--collect-only": (["--collect-only"], {}),
-    "--ignore": (["--ignore=tests/test_other.py"], {}),
-    "-k": (["-k", "intro"], {}),
-    "-m": (["-m", "not slow"], {}),
-    "a node id": (["tests/test_scenes.py::test_intro"], {}),
-    "a path": (["tests/test_scenes.py"], {}),
-    "--deselect": (["--deselect", "tests/test_other.py::test_other"], {}),
-    "a skip": ([], {"test_other.py": f"import pytest\n\ndef test_other():\n    {SKIP_CALL}('not here')\n"}),
-    "a failure": ([], {"test_other.py": "def test_other():\n    assert False\n"}),
-    "exit 2": ([], {"conftest_extra.py": "", "test_other.py": "import no_such_module_here\n"}),
+    "a collection error": (["tests"], {"test_broken.py": "def broken(:\n"}, "1 error during collection"),
+    "--collect-only": (["--collect-only"], {}, "only collected tests (--collect-only)"),
+    "--ignore": (["--ignore=tests/test_other.py"], {}, "left out with --ignore tests/test_other.py"),
+    "-k": (["-k", "intro"], {}, "tests were chosen with -k"),
+    "-m": (["-m", "not slow"], {}, "tests were chosen with -m"),
+    "a node id": (["tests/test_scenes.py::test_intro"], {}, "started on tests/test_scenes.py::test_intro"),
+    "a path": (["tests/test_scenes.py"], {}, "started on tests/test_scenes.py, not on the whole suite"),
+    "--deselect": (["--deselect", "tests/test_other.py::test_other"], {}, "left out with --deselect"),
+    "a skip": (
+        [],
+        {"test_other.py": f"import pytest\n\ndef test_other():\n    {SKIP_CALL}('not here')\n"},
+        "1 test failed or was skipped",
+    ),
+    "a failure": ([], {"test_other.py": "def test_other():\n    assert False\n"}, "1 test failed or was skipped"),
+    "an import error": ([], {"test_other.py": "import no_such_module_here\n"}, "1 error during collection"),
+    # the session stopped before any check ran: every golden would look unused
+    "pytest.exit": (
+        [],
+        {"test_other.py": "import pytest\n\ndef test_other():\n    pytest.exit('stop', returncode=3)\n"},
+        "ended with exit status 3",
+    ),
 }
 
 
 @pytest.mark.parametrize("how", sorted(PARTIAL))
 def test_prune_never_deletes_on_a_partial_or_failed_session(project, how):
     stale = _with_unused(project)
-    args, files = PARTIAL[how]
+    args, files, reason = PARTIAL[how]
     (project.path / "tests" / "test_other.py").write_text("def test_other():\n    pass\n")
     for name, body in files.items():
         (project.path / "tests" / name).write_text(body)
-    result = run(project, "--dodgeshade-prune", "--dodgeshade-update", *args)
-    assert stale.exists(), how
-    assert "unused goldens not looked for" in text(result) or result.ret != 0, how
+    result = run(project, "--dodgeshade-prune", "--dodgeshade-update", "--dodgeshade-report=report", *args)
+    assert stale.exists() and (golden(project) / "frame_000000.png").exists(), how
+    # pytest prints no terminal summary after pytest.exit; the report says it all the same
+    note = json.loads((project.path / "report" / "summary.json").read_text())["prune_note"]
+    assert note.startswith("unused goldens not looked for") and reason in note, (how, note)
+    assert note in text(result) or how == "pytest.exit"
 
 
 def test_prune_needs_update_to_delete(project):
