@@ -224,6 +224,19 @@ def test_an_empty_hash_library_is_filled_by_approving_the_results_of_its_first_s
     assert not golden(project).exists()  # no PNGs anywhere: the library is the golden
 
 
+def test_generating_drops_the_entries_of_deleted_checks_only_on_a_whole_session(project):
+    library = project.path / "tests" / "hashes.json"
+    tests = project.path / "tests"
+    (tests / "test_scenes.py").write_text(UNUSED_TESTS)
+    run(project, f"--dodgeshade-generate-hash-library={library}").assert_outcomes(passed=2)
+    assert sorted(json.loads(library.read_text())["goldens"]) == ["golden/intro", "golden/outro"]
+    run(project, f"--dodgeshade-generate-hash-library={library}", "-k", "intro").assert_outcomes(passed=1)
+    assert sorted(json.loads(library.read_text())["goldens"]) == ["golden/intro", "golden/outro"]  # kept: deselected
+    (tests / "test_scenes.py").write_text(TEST)
+    run(project, f"--dodgeshade-generate-hash-library={library}").assert_outcomes(passed=1)
+    assert sorted(json.loads(library.read_text())["goldens"]) == ["golden/intro"]
+
+
 def test_a_file_that_is_not_a_hash_library_is_never_replaced(project):
     mine = project.path / "tests" / "data.json"
     mine.write_text('{"mine": true}\n')
