@@ -294,6 +294,11 @@ def test_dodgeshade_golden_approve_takes_a_results_folder_from_another_machine(p
     runner = CliRunner()
     dry = runner.invoke(main, ["golden", "approve", str(downloaded), "--root", str(project.path), "--dry-run"])
     assert dry.exit_code == 0 and "would approve 2 frames" in dry.output
+    as_json = runner.invoke(
+        main, ["golden", "approve", str(downloaded), "--root", str(project.path), "--dry-run", "--json"]
+    )
+    said = json.loads(as_json.output)
+    assert said["ok"] is True and said["dry_run"] is True and "would approve 2 frames" in said["lines"][0]
     assert (golden(project) / "frame_000000.png").read_bytes() == before
     wrong = runner.invoke(main, ["golden", "approve", str(downloaded), "--root", str(tmp_path)])
     assert wrong.exit_code == 2 and "holds no tests/test_scenes.py" in wrong.output
@@ -453,7 +458,8 @@ def test_failure_output_is_capped_and_the_report_bounded(project):
     change_light(project)
     result = run(project, "--dodgeshade-report=report")
     result.assert_outcomes(failed=1)
-    said = text(result)
+    # under CI=true pytest's -ra summary repeats each failure's whole text: the cap is on that text
+    said = text(result).split("short test summary info")[0]
     assert said.count(": DIFFERS") == 3 and "... and 117 more failing frames: every frame is in" in said
     assert len(said) < 6000
     report = project.path / "report"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import click
 
+from dodgeshade.cli_options import echo_json, json_option
 from dodgeshade.diff.cli import golden
 from dodgeshade.errors import EXIT_MISMATCH, UserError
 
@@ -71,12 +72,16 @@ def approve_command(
     "refusing it.",
 )
 @click.option("--dry-run", is_flag=True, help="Say what would be approved; write nothing.")
-def approve(results_dir, root, hash_library, add_alternate, dry_run):
+@json_option
+def approve(results_dir, root, hash_library, add_alternate, dry_run, as_json):
     """Approve the failing checks of a results folder (pytest --dodgeshade-results=RESULTS_DIR, for
     instance an artifact downloaded from CI) without rendering again: their frames go into their
     golden folders with the rules of `golden update`, and with --hash-library their hashes into
     the library. Exit 1 if a frame was refused (it differs from another platform's golden)."""
     lines, ok = approve_command(Path(results_dir), Path(root), hash_library, add_alternate, dry_run)
-    click.echo("\n".join(lines))
+    if as_json:
+        echo_json({"results": str(results_dir), "ok": ok, "dry_run": dry_run, "lines": lines})
+    else:
+        click.echo("\n".join(lines))
     if not ok:
         sys.exit(EXIT_MISMATCH)
