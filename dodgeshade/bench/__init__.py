@@ -17,4 +17,6 @@ Modules:
 - workers: throughput with local workers
 - diff: diff speed
 - tradeoff: speed against error (the speed_vs_error plot)
+- interrupt: Ctrl-C latency, and the frames written after the signal
+- play: the play window's frame pacing, from its own pacing records
 """
