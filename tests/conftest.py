@@ -1,4 +1,5 @@
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -7,8 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 from dodgeshade.render.platform import select_platform
+
+# No wall clock in property tests either: Hypothesis's default 200 ms deadline per example and
+# its too_slow health check fail a test when a loaded machine is slow, not when the code is wrong.
+settings.register_profile("dodgeshade", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("dodgeshade")
 
 # GL tests in this process render on OSMesa (PyOpenGL fixes its platform once per process);
 # EGL is exercised in child processes.
@@ -42,6 +49,22 @@ def run_cli(*args, cwd=ROOT, timeout=120, env=None, stdin=None):
         env=dict(os.environ, **env) if env else None,
         stdin=stdin,
     )
+
+
+# A plain progress line on stderr (dodgeshade/progress.py), e.g. "render: 1/120 frames (1%), ...":
+# one comes every 5 s of a long command, so a run that fails late on a loaded machine shows some.
+PROGRESS_LINE = re.compile(r"^[\w ]+: \d+/\d+ .*\(\d+%\), ")
+
+
+def assert_clean_error(result, *fragments, code=2):
+    """Exit `code`, one paragraph starting "error: " after any progress lines, no traceback,
+    naming every fragment."""
+    assert result.returncode == code, (result.returncode, result.stdout[-2000:], result.stderr[-2000:])
+    assert "Traceback" not in result.stderr, result.stderr
+    message = [line for line in result.stderr.strip().splitlines() if not PROGRESS_LINE.match(line)]
+    assert len(message) == 1 and message[0].startswith("error: "), result.stderr
+    for fragment in fragments:
+        assert fragment in message[0], (fragment, result.stderr)
 
 
 @pytest.fixture
@@ -89,6 +112,7 @@ SLOW_MODULES = {
     "test_c08_orphans",
     "test_c09_assets",
     "test_c10_exit_codes",
+    "test_dev_script",
     "test_watching",
     "test_wheel",
     "test_config_search",
@@ -118,22 +142,23 @@ SLOW_TESTS = {
     "test_determinism::test_two_processes_give_identical_hash_logs",
     "test_determinism::test_a_different_seed_gives_a_different_log",
     "test_determinism::test_recorded_autopilot_replays_every_hash",
+    "test_bench_sections::test_the_interrupt_section_interrupts_every_round_cleanly",
     "test_diff_report::test_the_report_opens_in_chromium_and_shows_the_failing_frame",
     "test_pyrender_bridge::test_egl_platform_attributes_the_bridge_overrides",
     "test_render_culling::test_culled_frames_are_the_naive_frames_byte_for_byte",
     "test_render_culling::test_culling_the_colour_pass_leaves_the_shadow_maps_whole",
     "test_scripts::test_verify_command_exit_codes",
+    "test_interrupts::test_a_render_stops_at_the_frame_in_which_ctypes_hid_ctrl_c",
     "test_setup::test_dev_run_times_the_render_from_its_own_start_not_the_bootstraps",
     "test_follow_visibility::test_the_visibility_tool_measures_a_run_from_the_command_line",
 }
 
 
-# Run after the parallel phase, alone (scripts/dev test): timed against the wall clock, or
-# holding a machine-wide resource (the X display numbers the play window's tests pick).
+# Run after the parallel phase, alone (scripts/dev test): sessions that play in real time (the
+# play window's). Nothing in them asserts a time; run beside the parallel phase they would only
+# share its CPUs with their renderers. No test is timed against the wall clock (docs/testing.md).
 SERIAL_MODULES = X11_MODULES
-SERIAL_TESTS = {
-    "test_distributed::test_ctrl_c_stops_within_a_second_and_says_how_to_resume",
-}
+SERIAL_TESTS: set[str] = set()
 
 
 def markers_for(module: str, test: str, fixtures) -> set[str]:
