@@ -3,6 +3,7 @@ closure of a part, and the frame builder's per-frame rule (frame.shadow_faces), 
 near a caster that keep both faces and start their cube faces at NEAR_CLOSE."""
 
 import numpy as np
+import pytest
 from conftest import CONFIGS
 
 from dodgeshade.accuracy import scenes as s
@@ -49,8 +50,9 @@ def test_the_bundled_casters_closures():
     assert meshes["item:item.obj"].closures() == (CLOSED,)
 
 
-def frame_with(**lights):
-    config = load_config(CONFIGS / "shadows.toml", overrides={"lights": lights} if lights else None)
+def frame_with(wall_shadows="grid", **lights):
+    overrides = {"shadows": {"wall_shadows": wall_shadows}} | ({"lights": lights} if lights else {})
+    config = load_config(CONFIGS / "shadows.toml", overrides=overrides)
     builder = FrameBuilder(config, load_resources(config), 160, 120)
     game = Game(config)
     for _ in range(30):
@@ -58,17 +60,20 @@ def frame_with(**lights):
     return builder, {d.mesh: d for d in builder.describe(game.state, 0).draws}
 
 
-def test_the_builder_takes_front_faces_of_closed_parts_and_of_the_walls_while_no_light_is_below():
-    builder, draws = frame_with()
-    assert draws["walls"].shadow_front_only == (True,)
+@pytest.mark.parametrize("wall_shadows", ["grid", "maps"])
+def test_the_builder_takes_front_faces_of_closed_parts_and_of_the_walls_while_no_light_is_below(wall_shadows):
+    # with the grid the walls cast through it, not the maps: the maps take no faces of them
+    walls = (True,) if wall_shadows == "maps" else ()
+    builder, draws = frame_with(wall_shadows)
+    assert draws["walls"].casts_shadow and draws["walls"].shadow_front_only == walls
     assert draws["player:player.obj"].shadow_front_only == (True,) * 4
     assert draws["enemy:enemy.obj"].shadow_front_only == (True, False, True)
     assert not draws["floor"].casts_shadow and draws["floor"].shadow_front_only == ()
     assert draws["star:star.obj"].shadow_front_only == ()  # casts nothing
     # a light below the floor: the floor casts (both faces), and so must the walls, open at their foot
-    builder, draws = frame_with(point={"orbit_height": -0.5})
+    builder, draws = frame_with(wall_shadows, point={"orbit_height": -0.5})
     assert draws["floor"].casts_shadow and draws["floor"].shadow_front_only == (False,)
-    assert draws["walls"].shadow_front_only == (False,)
+    assert draws["walls"].shadow_front_only == ((False,) if wall_shadows == "maps" else ())
     assert (
         draws["player:player.obj"].shadow_front_only == (True,) * 4
     )  # closed: a line from below enters by a front face too

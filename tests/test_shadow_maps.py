@@ -48,7 +48,7 @@ def test_the_sun_map_covers_the_region_on_whole_texels_and_every_caster_in_depth
     projection = perspective(np.radians(60.0), 4 / 3, 0.05, 200.0)
     region = visible_region(view, projection, BOX)
     direction = tuple(np.array([0.3, 0.8, 0.5]) / np.linalg.norm([0.3, 0.8, 0.5]))
-    m = sun_map(direction, region, BOX, size)
+    m = sun_map(direction, region, [BOX], size)
     for p in region:
         x, y, z = clip_of(m, p)
         assert -1 <= x <= 1 and -1 <= y <= 1 and -1 <= z <= 1
@@ -120,8 +120,10 @@ def test_the_builder_fills_the_frame_only_with_shadows_enabled():
         s = frame.shadows
         assert s.settings == config.shadows and s.directional.size == 128
         faces = [f for light in s.points for f in (light or ()) if f is not None]
-        assert faces and all(f.size == 32 and f.texel_world == 2.0 / 32 for f in faces)  # point_map_size
+        # point_map_size texels a side, each face's window fitted: a power-of-two fraction of the whole face's texel
+        assert faces and all(f.size == 32 and texel_ladder(f.texel_world) == f.texel_world <= 2.0 / 32 for f in faces)
         assert len(s.points) == 2 and all(len(faces) == 6 for faces in s.points)
         casting = {d.mesh for d in frame.draws if d.casts_shadow}
         assert "walls" in casting and "floor" not in casting  # no light below the floor
+        assert s.walls is not None and not any(s.in_maps(d) for d in frame.draws if d.mesh == "walls")  # the grid
         assert not any(d.casts_shadow for d in frame.draws if d.method == "unlit")  # items, stars

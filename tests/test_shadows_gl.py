@@ -50,17 +50,14 @@ def test_shadows_off_compile_no_shadow_program_and_run_no_pass():
 def test_shadows_on_compile_the_shadowed_programs_once_and_draw_the_maps():
     config, builder, renderer = game_renderer(True, map_size=128, filter="pcf", pcf_kernel=5)
     try:
-        assert set(renderer.programs.programs) == {  # the kernel is compiled in: 5 x 5 taps
-            "phong+shadows5",
-            "normalmap+shadows5",
-            "flat+shadows5",
-            "unlit",
-            SHADOW_PROGRAM,
-        }
+        # the kernel is compiled in (5 x 5 taps), and the walls' grid walk: still ("grid") and, as the
+        # default config has party mode, swaying ("sway")
+        lit = {f"{m}+shadows5+{walls}" for m in ("phong", "normalmap", "flat") for walls in ("grid", "sway")}
+        assert set(renderer.programs.programs) == lit | {"unlit", SHADOW_PROGRAM}
         state = state_after(config, 10)
         for index in range(3):
             renderer.render(builder.describe(state, index))
-            assert renderer.program_count() == 5
+            assert renderer.program_count() == 8
         stats = renderer.shadow_stats
         # the sun's map and at most 6 faces per point light, less the faces that see nothing in view
         assert 1 < stats.maps <= 13 and stats.calls > 0 and stats.triangles > 0
@@ -122,7 +119,7 @@ def shadowed_scene(caster_at, wobble=0.0, phase=0.0, method="phong"):
     region = visible_region(f.view, f.projection, arena)
     x, y, z = caster_at
     caster_box = ((x - 1.0, y - 1.0, z - 1.0), (x + 1.0, y + 1.0, z + 1.0))
-    sun = sun_map(SUN.direction, region, caster_box, SETTINGS.map_size)
+    sun = sun_map(SUN.direction, region, [caster_box], SETTINGS.map_size)
     f = dataclasses.replace(f, shadows=FrameShadows(SETTINGS, sun, (None, None)))
     return g.render(res, f, methods=(f"{method}+shadows3", SHADOW_PROGRAM)).astype(int).sum(axis=2), f
 
@@ -197,7 +194,7 @@ def test_a_front_only_part_facing_away_from_the_light_casts_nothing():
             )
         f = g.frame(draws, 96, 96, ambient=(0.1, 0.1, 0.1), directional=SUN)
         region = visible_region(f.view, f.projection, ((-3.0, -3.0, -6.0), (3.6, 3.0, -3.5)))
-        sun = sun_map(SUN.direction, region, ((-1.0, -1.0, -5.0), (1.0, 1.0, -4.0)), SETTINGS.map_size)
+        sun = sun_map(SUN.direction, region, [((-1.0, -1.0, -5.0), (1.0, 1.0, -4.0))], SETTINGS.map_size)
         f = dataclasses.replace(f, shadows=FrameShadows(SETTINGS, sun, (None, None)))
         image = g.render(res, f, methods=("phong+shadows3", SHADOW_PROGRAM)).astype(int).sum(axis=2)
         images[front_only] = image

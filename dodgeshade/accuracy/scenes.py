@@ -216,9 +216,13 @@ def shadow_settings(map_size=256, filter="pcf", pcf_kernel=3, bias_constant=0.02
     )
 
 
-def with_shadows(frame_: Frame, lo, hi, settings=None, casters=None, resources: SceneResources | None = None) -> Frame:
+def with_shadows(
+    frame_: Frame, lo, hi, settings=None, casters=None, resources: SceneResources | None = None, fitted: bool = False
+) -> Frame:
     """The frame with every lit draw casting (or those whose mesh is in `casters`) and maps for
-    its lights that are not black: the sun's and each point light's cube, seeing the box [lo, hi].
+    its lights that are not black: the sun's and each point light's cube, seeing the box [lo, hi]
+    (with `fitted` and `resources`, fitted to the casting instances' boxes within it, as the frame
+    builder fits them; else to the whole box).
     With `resources`, the frame builder's face and near rules (dodgeshade.frame.shadow_faces)
     decide each part's faces and each light's near distance, as in a game frame; without, every
     part is drawn with both faces and every light's maps start at POINT_NEAR."""
@@ -239,15 +243,29 @@ def with_shadows(frame_: Frame, lo, hi, settings=None, casters=None, resources: 
         close = lights_near(draws, resources.meshes, lights)
     box = (tuple(float(x) for x in lo), tuple(float(x) for x in hi))
     region, size = box_corners(box), settings.map_size
+    boxes = _caster_boxes(draws, resources) if fitted and resources is not None else [box]
     sun = frame_.directional
-    directional = sun_map(tuple(sun.direction), region, box, size) if max(sun.color) > 0 else None
+    directional = sun_map(tuple(sun.direction), region, boxes, size) if max(sun.color) > 0 else None
     points = tuple(
-        point_maps(light, region, [box], settings.face_size, NEAR_CLOSE if near else POINT_NEAR)
+        point_maps(light, region, boxes, settings.face_size, NEAR_CLOSE if near else POINT_NEAR)
         if max(p.color) > 0
         else None
         for p, light, near in zip(frame_.points, lights, close)
     )
     return replace(frame_, draws=draws, shadows=FrameShadows(settings, directional, points))
+
+
+def _caster_boxes(draws, resources: SceneResources) -> list:
+    """Each casting instance's box, as the frame builder takes them for its maps."""
+    from dodgeshade.frame.description import swayed_box
+    from dodgeshade.frame.shadows import transform_box
+
+    boxes = []
+    for d in draws:
+        if d.casts_shadow:
+            lo, hi = swayed_box(*resources.meshes[d.mesh].bounds(), d.wobble)
+            boxes += [transform_box(model, (lo, hi)) for model in d.models]
+    return boxes
 
 
 def _face_rule(frame_: Frame, draws, resources: SceneResources) -> tuple:

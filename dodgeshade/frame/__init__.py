@@ -18,6 +18,7 @@ Modules:
 - culling: the conservative float64 frustum test (`frustum_planes`, `aabb_in_frustum`)
 - shadows: the shadow maps' fitting to the part of the arena in view
 - shadow_faces: which caster parts a shadow map may draw front faces only of, and the near distance
+- wall_grid: the arena's walls as a grid of unit cells, whose shadows the lookups walk instead of a map
 - scene_data: a frame's camera (OpenCV-style K and pose), lights and actors, for cameras.jsonl
 - textures: the mip chain both renderers sample
 """

@@ -111,7 +111,9 @@ class FrameBuilder:
         else:
             methods = {"phong", "normalmap", "unlit"} | ({"flat"} if flat_possible else set())
         kernel = shadow_kernel(self.shadows) if self.shadows.enabled else 0
-        walls = ("",) if self.wall_grid is None else ("grid", "sway") if self.lights.wobble_amplitude > 0.0 else ("grid",)
+        walls = (
+            ("",) if self.wall_grid is None else ("grid", "sway") if self.lights.wobble_amplitude > 0.0 else ("grid",)
+        )
         keys = {program_key(m, self.lighting, kernel, w) for m in methods for w in walls}
         return keys | ({SHADOW_PROGRAM} if kernel else set())
 

@@ -13,6 +13,7 @@ Modules:
 - framebuffer: our own multisampled framebuffer and its readback; `check_size`
 - textures: the mip chain uploaded level by level
 - shadow_pass: each frame's shadow maps and the uniforms that look them up
+- wall_grid: the walls' grid as an integer texture, and the walk's uniforms
 - gl_renderer: `GLRenderer`, a Frame drawn in named stages (upload, choose, draw, read back)
 - pipeline: `open_pipeline`, the one assembly of config -> frame builder -> renderer
 """
