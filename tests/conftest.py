@@ -97,6 +97,7 @@ GL_MODULES = {
     "test_render_shading",
     "test_render_culling",
     "test_shadows_gl",
+    "test_wall_grid",
     "test_watching",
 }
 GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}
@@ -138,6 +139,7 @@ SLOW_TESTS = {
     "test_shadow_hardcases::test_the_leak_cases_pass_on_egl",
     "test_shadow_hardcases::test_front_faces_only_leak_where_the_rule_keeps_both",
     "test_rays::test_the_grids_give_the_brute_forces_answer",
+    "test_wall_grid::test_grid_shadows_meet_the_edge_target_against_exact_and_the_maps_do_not",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",
     "test_determinism::test_a_different_seed_gives_a_different_log",

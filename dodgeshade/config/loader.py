@@ -80,13 +80,20 @@ def _merge(tree: dict, overrides: dict) -> None:
             tree[key] = value
 
 
+# [shadows] keys added after configs with the table were recorded: left out of the hash while at
+# their defaults, so those configs (and what was recorded against them) keep their hash.
+LATER_SHADOW_KEYS = ("wall_shadows",)
+
+
 def hashed_values(values: dict) -> dict:
     """The values the config's sha256 covers: all of them, except a [shadows] table left at its
     defaults, so that configs from before the table (and the input scripts, checkpoints and hash
-    logs recorded against them) keep their hash."""
-    if canonical_json(values["shadows"]) == canonical_json(SHADOWS.default_value()):
+    logs recorded against them) keep their hash, and LATER_SHADOW_KEYS at their defaults."""
+    defaults = SHADOWS.default_value()
+    if canonical_json(values["shadows"]) == canonical_json(defaults):
         return {key: value for key, value in values.items() if key != "shadows"}
-    return values
+    shadows = {k: v for k, v in values["shadows"].items() if not (k in LATER_SHADOW_KEYS and v == defaults[k])}
+    return values | {"shadows": shadows}
 
 
 def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneConfig:
