@@ -59,11 +59,8 @@ def point(ms, interior, edge, size=1024):
     }
 
 
-def test_the_study_front_keeps_only_settings_nothing_beats():
-    points = [point(10, 0.5, 2.0), point(12, 0.6, 1.0), point(15, 0.2, 1.5), point(20, 0.3, 0.5)]
-    assert [p["ms"] for p in shadow_study.pareto(points, "interior")] == [10, 15]
-    assert [p["ms"] for p in shadow_study.pareto(points, "shadow_edge")] == [10, 12, 20]
-    result = {
+def study_result(points):
+    return {
         "timing_size": [640, 480],
         "samples": 4,
         "repeats": 5,
@@ -71,6 +68,27 @@ def test_the_study_front_keeps_only_settings_nothing_beats():
         "error_size": [160, 120],
         "points": points,
     }
-    rows = shadow_study.table(result)[4:]
+
+
+def test_the_study_front_keeps_only_settings_nothing_beats():
+    points = [point(10, 0.5, 2.0), point(12, 0.6, 1.0), point(15, 0.2, 1.5), point(20, 0.3, 0.5)]
+    assert [p["ms"] for p in shadow_study.pareto(points, "interior")] == [10, 15]
+    assert [p["ms"] for p in shadow_study.pareto(points, "shadow_edge")] == [10, 12, 20]
+    rows = shadow_study.table(study_result(points))[4:]
     assert len(rows) == 4 and rows[0].endswith("| ie |") and rows[1].endswith("| e |") and rows[2].endswith("| i |")
     assert "1024, pcf 3, bias 0.02 + 1.5 texels" in rows[0]
+
+
+def test_the_study_table_shows_the_near_edge_error_and_its_front():
+    def near(mean, over):
+        return {"pixels": 100, "mean_error": mean, "max_error": 9, "over_1": over}
+
+    points = [point(10, 0.5, 2.0), point(12, 0.6, 1.0)]
+    points[0]["near_640"] = near(0.5, 0.02)
+    points[1]["near_640"] = near(0.2, 0.005)
+    points[1]["near_160"] = near(0.1, 0.001)
+    assert [p["ms"] for p in shadow_study.pareto(points, "near_640")] == [10, 12]
+    rows = shadow_study.table(study_result(points))[4:]
+    assert "| - | 0.500 / 2.00 |" in rows[0]  # no 160 figure; 640 misses the target
+    assert "| 0.100 / 0.10 (met) | 0.200 / 0.50 (met) |" in rows[1] and rows[1].endswith("en |")
+    assert shadow_study.meets_target(near(0.3, 0.01)) and not shadow_study.meets_target(near(0.31, 0.0))

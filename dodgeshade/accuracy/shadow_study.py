@@ -223,7 +223,7 @@ def measure(quick: bool, config_path: str | None = None, inputs: str | None = No
             ms = _time(timing_gl, timed, repeats)
             c = combine_shadow_comparisons(parts)
             points.append({"setting": setting, "ms": ms, "ms_without": baseline[-1], **c.as_dict(), **near})
-        sphere = sphere_study(error_gl, grid)
+        sphere = sphere_study(gl, grid)
     finally:
         for renderer in {id(r): r for r in (error_gl, timing_gl, *near_gl.values())}.values():
             renderer.delete()

@@ -21,6 +21,8 @@ from dodgeshade.frame.methods import METHODS, SHADINGS
 
 SIZES = ((320, 240), (640, 480), (1280, 720))
 STOCK_SIZE = (640, 480)
+SHADOW_TARGET = 0.7  # frame rate with shadows / without (issue 28)
+WALLS_IN_MAPS = "shadows render auto, walls in maps"
 
 
 def encoders() -> dict:
@@ -158,6 +160,10 @@ def measure(platform: str, quick: bool) -> dict:
             shadow_config = load_config(bundled_config("shadows"))
             shadow_frames = autopilot_frames(shadow_config, resources, "auto", count, size)
             shadowed = open_pipeline(shadow_config, size, platform=platform, resources=resources).renderer
+            # the same with the walls drawn into the maps (wall_shadows = "maps"), for the grid's cost
+            mapped_config = load_config(bundled_config("shadows"), overrides={"shadows": {"wall_shadows": "maps"}})
+            mapped_frames = autopilot_frames(mapped_config, resources, "auto", count, size)
+            mapped = open_pipeline(mapped_config, size, platform=platform, resources=resources).renderer
 
         def render_only(method, renderer):
             for frame in frames[method]:
@@ -186,6 +192,7 @@ def measure(platform: str, quick: bool) -> dict:
                 encoded_bytes[name] = sum(len(encode(image)) for image in encoded) / len(encoded)
         if shadowed is not None:
             cases["shadows render auto"] = (lambda: [shadowed.render(f) for f in shadow_frames], count)
+            cases[WALLS_IN_MAPS] = (lambda: [mapped.render(f) for f in mapped_frames], count)
         if stock is not None:
             cases["stock pyrender"] = (lambda: [stock.render(f) for f in frames["auto"][:stock_count]], stock_count)
         key = "x".join(map(str, size))
@@ -193,6 +200,7 @@ def measure(platform: str, quick: bool) -> dict:
         ours.delete()
         if shadowed is not None:
             shadowed.delete()
+            mapped.delete()
         if stock is not None:
             stock.delete()  # after ours: pyrender's EGL teardown terminates the display every context shares
     folder.cleanup()
@@ -272,15 +280,18 @@ def render_table(results: dict) -> list[str]:
 
 
 def shadow_table(results: dict) -> list[str]:
-    """The frame-rate cost of shadows (configs/shadows.toml: the default scene with [shadows] on)."""
+    """The frame-rate cost of shadows (configs/shadows.toml: the default scene with [shadows] on;
+    its walls' shadows walked through their grid, and, for comparison, drawn into the maps)."""
     import statistics
 
     lines = [
         "Shadows, default scene at 640x480 (configs/shadows.toml against configs/default.toml, the game's own shading,",
-        "render ms per frame: median of rounds; target: frame rate with shadows at least 0.6x of without):",
+        f"render ms per frame: median of rounds; target: frame rate with shadows at least {SHADOW_TARGET}x of "
+        'without; walls in maps: the same with wall_shadows = "maps"):',
         "",
-        "| platform | without ms | with shadows ms | frame rate with / without | CPU ms without | CPU ms with |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| platform | without ms | with shadows ms | frame rate with / without | CPU ms without | CPU ms with "
+        "| walls in maps ms | its frame rate / without |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for platform, r in results.items():
         ms = r.get("ms_per_frame", {}).get("x".join(map(str, STOCK_SIZE)), {})
@@ -289,7 +300,12 @@ def shadow_table(results: dict) -> list[str]:
             continue
         off, on = statistics.median(ms["render auto"]), statistics.median(ms["shadows render auto"])
         cpu_off, cpu_on = statistics.median(cpu["render auto"]), statistics.median(cpu["shadows render auto"])
-        lines.append(f"| {platform} | {off:.1f} | {on:.1f} | {off / on:.2f} | {cpu_off:.1f} | {cpu_on:.1f} |")
+        mapped = f"{statistics.median(ms[WALLS_IN_MAPS]):.1f}" if WALLS_IN_MAPS in ms else "-"
+        mapped_ratio = f"{off / statistics.median(ms[WALLS_IN_MAPS]):.2f}" if WALLS_IN_MAPS in ms else "-"
+        lines.append(
+            f"| {platform} | {off:.1f} | {on:.1f} | {off / on:.2f} | {cpu_off:.1f} | {cpu_on:.1f} "
+            f"| {mapped} | {mapped_ratio} |"
+        )
     return lines
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from dodgeshade import __version__
 from dodgeshade.atomic import write_text_atomic
+from dodgeshade.bench.render import SHADOW_TARGET
 from dodgeshade.extras import require_extra
 
 
@@ -67,9 +68,9 @@ def targets_table(result: dict) -> list[str]:
         if "shadows render auto" in med:
             ratio = med["render auto"] / med["shadows render auto"]
             row(
-                f"{gl_platform}: frame rate with shadows at least 0.6x of without (default scene, 640x480)",
+                f"{gl_platform}: frame rate with shadows at least {SHADOW_TARGET}x of without (default scene, 640x480)",
                 f"{ratio:.2f}x",
-                ratio >= 0.6,
+                ratio >= SHADOW_TARGET,
             )
         if "stock pyrender" in med:
             ratio = med["stock pyrender"] / med["render auto"]
