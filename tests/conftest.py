@@ -130,7 +130,8 @@ SLOW_MODULES = {
     "test_render_run",
 }
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
-# "module::test" of slow tests in otherwise quick modules (child processes, a browser).
+# "module::test" of slow tests in otherwise quick modules (child processes, a browser), or
+# "module::test[id]" for one parameter of a test whose other parameters stay in the fast loop.
 SLOW_TESTS = {
     "test_shadow_reference_cli::test_reference_shadows_in_both_modes_and_the_manifest_says_which",
     "test_shadow_accuracy::test_gl_shadows_meet_the_target_against_the_imitating_reference",
@@ -151,6 +152,28 @@ SLOW_TESTS = {
     "test_interrupts::test_a_render_stops_at_the_frame_in_which_ctypes_hid_ctrl_c",
     "test_setup::test_dev_run_times_the_render_from_its_own_start_not_the_bootstraps",
     "test_follow_visibility::test_the_visibility_tool_measures_a_run_from_the_command_line",
+    "test_packaging::test_manifest_names_the_final_and_the_last_frames_state_hash",
+    "test_packaging::test_sample_counts_the_platform_does_not_honour_are_refused[3]",
+    "test_follow_camera::test_a_version_1_checkpoint_is_refused_by_name[render]",
+    "test_shadow_hardcases::test_every_shadow_case_has_a_shadow_except_the_one_texel_map",
+    "test_shadow_hardcases::test_shadow_hard_case[shadows: enemy under a point light]",
+    "test_shadow_hardcases::test_shadow_hard_case[shadows: map_size 2048]",
+    "test_shadow_hardcases::test_shadow_hard_case[shadows: point light at a fragment]",
+    # The fast loop keeps one leak case of each kind: inside, on, and within NEAR_CLOSE of a caster.
+    *(
+        f"test_shadow_hardcases::test_a_light_inside_on_or_near_a_closed_caster_leaks_nothing[shadows: {case}]"
+        for case in (
+            "the game, both point lights inside the player",
+            "point light inside the player",
+            "point light inside the enemy",
+            "point light inside the star",
+            "point light on the player",
+            "point light on the enemy",
+            "point light on the star",
+            "point light 0.02 above the player",
+            "point light 0.03 above the player",
+        )
+    ),
 }
 
 
@@ -161,14 +184,16 @@ SERIAL_MODULES = X11_MODULES
 SERIAL_TESTS: set[str] = set()
 
 
-def markers_for(module: str, test: str, fixtures) -> set[str]:
-    """The markers a test gets from its module's name, its own name and the fixtures it uses."""
+def markers_for(module: str, test: str, fixtures, name: str = "") -> set[str]:
+    """The markers a test gets from its module's name, its own name (`test`, and `name` with its
+    parameter id) and the fixtures it uses."""
     found = set()
     if module in GL_MODULES or GL_FIXTURES & set(fixtures):
         found.add("gl")
     if module in X11_MODULES:
         found.add("x11")
-    if module in SLOW_MODULES or f"{module}::{test}" in SLOW_TESTS or SLOW_FIXTURES & set(fixtures):
+    named_slow = {f"{module}::{test}", f"{module}::{name}"} & SLOW_TESTS
+    if module in SLOW_MODULES or named_slow or SLOW_FIXTURES & set(fixtures):
         found.add("slow")
     if module in SERIAL_MODULES or f"{module}::{test}" in SERIAL_TESTS:
         found.add("serial")
@@ -178,7 +203,8 @@ def markers_for(module: str, test: str, fixtures) -> set[str]:
 def pytest_collection_modifyitems(config, items):
     for item in items:
         module = item.module.__name__.rpartition(".")[2] if item.module else ""
-        for name in sorted(markers_for(module, item.originalname, getattr(item, "fixturenames", ()))):
+        fixtures = getattr(item, "fixturenames", ())
+        for name in sorted(markers_for(module, item.originalname, fixtures, item.name)):
             item.add_marker(name)
 
 

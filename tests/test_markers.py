@@ -2,6 +2,7 @@
 module cannot fall silently into the fast loop."""
 
 import ast
+import importlib
 from pathlib import Path
 
 import conftest
@@ -19,8 +20,28 @@ def test_every_module_the_markers_name_exists():
 def test_every_test_the_markers_name_exists():
     for entry in conftest.SLOW_TESTS | conftest.SERIAL_TESTS:
         module, _, test = entry.partition("::")
+        test = test.partition("[")[0]
         tree = ast.parse(next(TESTS.rglob(f"{module}.py")).read_text())
         assert test in {node.name for node in tree.body if isinstance(node, ast.FunctionDef)}, entry
+
+
+def parameter_ids(module: str, test: str) -> set[str]:
+    """The ids pytest gives a test's parameters, for parameters that are strings or numbers
+    (pytest's id for those is the value itself)."""
+    function = getattr(importlib.import_module(module), test)
+    marks = [m for m in getattr(function, "pytestmark", []) if m.name == "parametrize"]
+    return {str(value) for mark in marks for value in mark.args[1]}
+
+
+def test_every_parameter_the_markers_name_exists():
+    """A slow parameter named by id ("module::test[id]") that no longer exists would leave
+    its test's renamed parameter in the fast loop."""
+    named = [e for e in conftest.SLOW_TESTS | conftest.SERIAL_TESTS if e.endswith("]")]
+    assert named, "the tables name no parameter: this test checks nothing"
+    for entry in named:
+        module, _, rest = entry.partition("::")
+        test, _, id_ = rest[:-1].partition("[")
+        assert id_ in parameter_ids(module, test), entry
 
 
 def test_every_fixture_the_markers_name_is_defined_in_the_tests():
@@ -43,3 +64,7 @@ def test_markers_follow_module_fixture_and_name(monkeypatch):
     assert conftest.markers_for("test_config", "test_x", ("tmp_path", "gl")) == {"gl"}
     assert conftest.markers_for("test_assets", "test_x", ("generated",)) == {"slow"}
     assert conftest.markers_for("test_scripts", "test_verify_command_exit_codes", ()) == {"slow"}
+    hard_case = "test_shadow_hard_case"
+    assert conftest.markers_for("test_shadow_hardcases", hard_case, (), f"{hard_case}[shadows: map_size 1]") == {"gl"}
+    slow_one = f"{hard_case}[shadows: map_size 2048]"
+    assert conftest.markers_for("test_shadow_hardcases", hard_case, (), slow_one) == {"gl", "slow"}
