@@ -111,9 +111,10 @@ def validate(configs, as_json):
             continue
         enemies = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
         click.echo(
-            f"{path}: valid. Arena {arena.columns} x {arena.rows} cells ({len(arena.wall_cells)} walls), "
-            f"{len(config.enemies)} enemies ({enemies}), up to {config['items']['max_on_board']} items on "
-            f"{len(arena.item_cells)} spawn cells; config sha256 {config.sha256}."
+            f"{path}: valid. Arena {arena.columns} x {arena.rows} cells ({counted(len(arena.wall_cells), 'wall')}), "
+            f"{counted(len(config.enemies), 'enemy', 'enemies')} ({enemies}), up to "
+            f"{counted(config['items']['max_on_board'], 'item')} on {counted(len(arena.item_cells), 'spawn cell')}; "
+            f"config sha256 {config.sha256}."
         )
     if as_json:
         echo_json({"valid": True, "configs": results})
@@ -195,20 +196,49 @@ def simulate(
     if as_json:
         click.echo(json.dumps(summary.as_dict(), indent=2))
         return
-    state = "game over" if summary.game_over else f"{summary.lives} lives left"
-    rate = summary.ticks / summary.seconds if summary.seconds > 0 else float("inf")
-    click.echo(
-        f"{summary.config}: {summary.ticks - summary.start_tick} ticks played by the {summary.source} (seed "
-        f"{summary.seed})"
-        + (f", from the checkpoint at tick {summary.start_tick}" if summary.start_tick else "")
-        + ".\n"
-        f"score {summary.score}, {state}; shading {summary.shading}, party {'on' if summary.party else 'off'}, "
-        f"camera {summary.camera}.\nfinal state hash {summary.state_hash}\n({rate:,.0f} ticks/s)"
-    )
+    click.echo(simulation_text(summary, record, hashes, checkpoint_interval if save_checkpoints else None))
+
+
+def counted(count: int, noun: str, plural: str | None = None) -> str:
+    """'1 enemy', '4 enemies', '1,200 ticks'."""
+    return f"{count:,} {noun if count == 1 else plural or noun + 's'}"
+
+
+def simulation_text(summary, record: str | None, hashes: str | None, checkpoint_interval: int | None) -> str:
+    """What `simulate` prints after a run: the ticks played and their rate (none when nothing
+    was left to play), the final state, and each file written (--record, --hashes, and
+    `checkpoint_interval` when --save-checkpoints was given)."""
+    played = summary.ticks - summary.start_tick
+    source = f"by the {summary.source} (seed {summary.seed}"
+    source += f", from the checkpoint at tick {summary.start_tick:,})" if summary.start_tick else ")"
+    if played:
+        rate = played / summary.seconds if summary.seconds > 0 else float("inf")
+        lines = [f"{summary.config}: {counted(played, 'tick')} played {source}, {rate:,.0f} ticks/s."]
+    else:
+        lines = [
+            f"{summary.config}: nothing played: the checkpoint at tick {summary.start_tick:,} is the run's end "
+            f"(--ticks {summary.ticks:,})."
+        ]
+    state = "game over" if summary.game_over else f"{counted(summary.lives, 'life', 'lives')} left"
+    party = "on" if summary.party else "off"
+    lines.append(f"score {summary.score}, {state}; shading {summary.shading}, party {party}, camera {summary.camera}.")
+    lines.append(f"final state hash {summary.state_hash}")
     if record:
-        click.echo(f"recorded the inputs to {record}")
+        lines.append(f"recorded the inputs to {record}")
     if hashes:
-        click.echo(f"wrote {summary.ticks - summary.start_tick + 1} state hashes to {hashes}")
+        lines.append(f"wrote {counted(played + 1, 'state hash', 'state hashes')} to {hashes}")
+    if checkpoint_interval is not None:
+        saved = summary.checkpoints_saved
+        if saved:
+            first, last = Path(saved[0]), Path(saved[-1])
+            names = first.name if len(saved) == 1 else f"{first.name} ... {last.name}"
+            lines.append(f"saved {counted(len(saved), 'checkpoint')} to {first.parent} ({names})")
+        else:
+            lines.append(
+                f"saved no checkpoint: none of the {counted(played, 'tick')} played ends a multiple of "
+                f"--checkpoint-interval {checkpoint_interval:,}"
+            )
+    return "\n".join(lines)
 
 
 @main.command()
@@ -331,8 +361,11 @@ def batch(jobs_path, quiet, as_json, **values):
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def info(as_json):
     """Which GL platforms start here, with their GL vendor, renderer and version."""
+    from dodgeshade.render.platform import PLATFORMS
     from dodgeshade.render.probe import probe_all
 
+    if not as_json:
+        click.echo(f"starting {' and '.join(PLATFORMS)}, each in a child process of its own ...", err=True)
     results = probe_all()
     if as_json:
         click.echo(json.dumps(results, indent=2))

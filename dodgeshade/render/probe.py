@@ -34,18 +34,26 @@ def probe(platform: str) -> dict:
 
 
 def probe_all(timeout: float = 60.0) -> dict[str, dict]:
+    """Every platform probed in a child process of its own, all at once: the answer takes as
+    long as the slowest probe, not the sum."""
+    children = {
+        platform: subprocess.Popen(
+            [sys.executable, "-m", "dodgeshade.render.probe", platform],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for platform in PLATFORMS
+    }
     results = {}
-    for platform in PLATFORMS:
+    for platform, child in children.items():
         try:
-            done = subprocess.run(
-                [sys.executable, "-m", "dodgeshade.render.probe", platform],
-                capture_output=True,
-                text=True,
-                timeout=timeout,
-            )
-            lines = done.stdout.strip().splitlines()
-            results[platform] = json.loads(lines[-1]) if lines else {"ok": False, "error": done.stderr.strip()[-300:]}
+            out, err = child.communicate(timeout=timeout)
+            lines = out.strip().splitlines()
+            results[platform] = json.loads(lines[-1]) if lines else {"ok": False, "error": err.strip()[-300:]}
         except subprocess.TimeoutExpired:
+            child.kill()
+            child.communicate()
             results[platform] = {"ok": False, "error": f"no answer within {timeout:.0f} s"}
     return results
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 from contextlib import ExitStack
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from dodgeshade.atomic import AtomicTextFile
@@ -36,6 +36,7 @@ class SimulationSummary:
     state_hash: str
     source: str
     seconds: float
+    checkpoints_saved: list[str] = field(default_factory=list)  # paths, in tick order
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -80,8 +81,10 @@ def simulate(
                 observers.append(stack.enter_context(HashLog(hashes)))
             if record is not None:
                 observers.append(stack.enter_context(Recorder(record, config, play, ticks, checkpoint_every)))
+            checkpointer = None
             if save_checkpoints is not None:
-                observers.append(Checkpointer(save_checkpoints, checkpoint_interval, play))
+                checkpointer = Checkpointer(save_checkpoints, checkpoint_interval, play)
+                observers.append(checkpointer)
             started = time.perf_counter()
             play.run(ticks, observers)
             elapsed = time.perf_counter() - started
@@ -107,6 +110,7 @@ def simulate(
         state_hash=state_hash(state),
         source=play.source.kind,
         seconds=elapsed,
+        checkpoints_saved=[str(path) for path in checkpointer.saved] if checkpointer else [],
     )
 
 
@@ -249,7 +253,10 @@ class Checkpointer(Observer):
     def __init__(self, folder, interval: int, play: Playthrough):
         self.folder, self.interval, self.play = Path(folder), interval, play
         self.folder.mkdir(parents=True, exist_ok=True)
+        self.saved: list[Path] = []
 
     def step(self, tick, held, taps, state, digest):
         if self.interval and (tick + 1) % self.interval == 0:
-            save_checkpoint(self.folder / checkpoint_name(tick + 1), self.play.checkpoint())
+            path = self.folder / checkpoint_name(tick + 1)
+            save_checkpoint(path, self.play.checkpoint())
+            self.saved.append(path)

@@ -1,0 +1,111 @@
+"""What the quick commands say about what they did: counts with their right noun, a tick rate
+only over ticks played, each checkpoint saved named, and `info` saying what it waits for."""
+
+import subprocess
+from dataclasses import replace
+
+import pytest
+from click.testing import CliRunner
+from conftest import CONFIGS
+
+from dodgeshade import cli
+from dodgeshade.render import probe
+from dodgeshade.runs.simulation import SimulationSummary
+
+SUMMARY = SimulationSummary(
+    config="c.toml",
+    seed=1,
+    start_tick=0,
+    ticks=300,
+    score=4,
+    lives=1,
+    game_over=False,
+    shading="normal",
+    party=False,
+    camera="follow",
+    state_hash="0" * 32,
+    source="autopilot",
+    seconds=0.5,
+)
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli.main, [str(a) for a in args], catch_exceptions=False)
+
+
+@pytest.mark.parametrize(
+    ("count", "said"), [(0, "0 enemies"), (1, "1 enemy"), (2, "2 enemies"), (1200, "1,200 enemies")]
+)
+def test_a_count_takes_the_noun_its_number_needs(count, said):
+    assert cli.counted(count, "enemy", "enemies") == said
+
+
+def test_validate_says_one_enemy_not_one_enemies():
+    result = invoke("validate", CONFIGS / "tiny.toml")
+    assert result.exit_code == 0, result.output
+    assert "1 enemy (1 patrol)" in result.stdout and "enemies" not in result.stdout
+
+
+def test_the_rate_counts_only_the_ticks_played():
+    from_checkpoint = replace(SUMMARY, start_tick=200)
+    first = cli.simulation_text(from_checkpoint, None, None, None).splitlines()[0]
+    assert "100 ticks played" in first and "from the checkpoint at tick 200" in first and "200 ticks/s" in first
+    assert "1 life left" in cli.simulation_text(SUMMARY, None, None, None)
+
+
+def test_a_checkpoint_at_the_runs_end_plays_nothing_and_gives_no_rate():
+    text = cli.simulation_text(replace(SUMMARY, start_tick=300), None, "h.log", None)
+    assert "nothing played: the checkpoint at tick 300 is the run's end (--ticks 300)" in text
+    assert "ticks/s" not in text and "wrote 1 state hash to h.log" in text
+
+
+def test_saved_checkpoints_are_named_and_none_saved_says_why(tmp_path):
+    saved = tmp_path / "ck"
+    result = invoke(
+        "simulate", CONFIGS / "tiny.toml", "--ticks", "250", "--save-checkpoints", saved, "--checkpoint-interval", "100"
+    )
+    assert result.exit_code == 0, result.output
+    files = sorted(p.name for p in saved.iterdir())
+    assert files == ["tick_000000000100.ckpt", "tick_000000000200.ckpt"]
+    assert f"saved 2 checkpoints to {saved} ({files[0]} ... {files[1]})" in result.stdout
+    result = invoke("simulate", CONFIGS / "tiny.toml", "--ticks", "50", "--save-checkpoints", tmp_path / "none")
+    assert (
+        "saved no checkpoint: none of the 50 ticks played ends a multiple of --checkpoint-interval 3,600"
+        in result.stdout
+    )
+
+
+def test_info_says_what_it_waits_for_before_it_waits(monkeypatch):
+    said_first = []
+
+    def probes(*args, **kwargs):
+        said_first.append(True)
+        return {"osmesa": {"ok": True, "gl": {"vendor": "V", "renderer": "R", "version": "4.5", "max_samples": 4}}}
+
+    monkeypatch.setattr(probe, "probe_all", probes)
+    result = invoke("info")
+    assert result.exit_code == 0 and said_first
+    assert "each in a child process of its own" in result.stderr and "osmesa: starts. V / R" in result.stdout
+    assert invoke("info", "--json").stderr == ""  # JSON for a pipe: nothing else
+
+
+def test_every_platform_is_probed_at_once(monkeypatch):
+    """All children start before the first is waited for: `info` takes the slowest probe's
+    time, not the sum."""
+    events = []
+
+    class Child:
+        def __init__(self, argv, **kwargs):
+            self.platform = argv[-1]
+            events.append(("start", self.platform))
+
+        def communicate(self, timeout=None):
+            events.append(("wait", self.platform))
+            return '{"ok": true, "gl": {}}\n', ""
+
+    monkeypatch.setattr(subprocess, "Popen", Child)
+    results = probe.probe_all()
+    assert set(results) == set(probe.PLATFORMS) and all(r["ok"] for r in results.values())
+    starts = [i for i, (what, _) in enumerate(events) if what == "start"]
+    waits = [i for i, (what, _) in enumerate(events) if what == "wait"]
+    assert len(starts) == len(probe.PLATFORMS) >= 2 and max(starts) < min(waits)
