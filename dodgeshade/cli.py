@@ -12,7 +12,8 @@ from dodgeshade import __version__
 from dodgeshade.bench.report import SECTIONS as BENCH_SECTIONS
 from dodgeshade.cli_options import echo_json, inputs_option, json_option, mismatch_option, quiet_option, spec_options
 from dodgeshade.config.keys import MAX_TICKS
-from dodgeshade.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_MISMATCH, UserError
+from dodgeshade.errors import EXIT_INTERRUPTED, EXIT_MISMATCH, UserError, plural
+from dodgeshade.failures import Failure
 
 # Commands that live in their own modules, imported only when used (keeps start-up fast).
 LAZY_COMMANDS = {
@@ -26,8 +27,11 @@ LAZY_COMMANDS = {
 
 
 class Group(click.Group):
-    """Prints a `UserError` as one paragraph, without a traceback, and exits with its code.
-    Commands named in LAZY_COMMANDS are imported on first use."""
+    """Every command's failures in one shape: a UserError, a usage error of click's, an
+    interrupt or a bug is one paragraph on stderr ("error: ...", "internal error ..."), its
+    exit status (2 bad input or usage, 130 interrupted, 3 a bug) and, with --json, one object
+    on stdout (`{"error": ..., "exit": ..., "kind": ...}`; dodgeshade.failures). Commands
+    named in LAZY_COMMANDS are imported on first use."""
 
     def list_commands(self, ctx):
         return sorted(set(super().list_commands(ctx)) | set(LAZY_COMMANDS))
@@ -43,19 +47,31 @@ class Group(click.Group):
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
-        except UserError as exc:
-            click.echo(f"error: {exc}", err=True)
-            ctx.exit(exc.exit_code)
-        except KeyboardInterrupt:
-            click.echo("interrupted.", err=True)
-            ctx.exit(EXIT_INTERRUPTED)
-        except (click.exceptions.Exit, click.exceptions.ClickException, click.exceptions.Abort, SystemExit):
+        except (Failure, click.exceptions.Exit, click.exceptions.ClickException, click.exceptions.Abort, SystemExit):
             raise
+        except UserError as exc:
+            raise Failure.of_user_error(exc) from None
+        except KeyboardInterrupt:
+            raise Failure("interrupted.", EXIT_INTERRUPTED, "interrupted") from None
+        except MemoryError as exc:  # a limit of this machine, not a bug: said as such (exit 2)
+            raise Failure.out_of_memory(exc) from None
         except Exception as exc:  # a bug: one line, the traceback kept for the report
-            from dodgeshade.internal_error import report_internal_error
+            raise Failure.internal(exc, debug=bool(ctx.meta.get("debug"))) from None
 
-            click.echo(report_internal_error(exc, debug=bool(ctx.meta.get("debug"))), err=True)
-            ctx.exit(EXIT_INTERNAL)
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        argv = list(sys.argv[1:] if args is None else args)
+        try:
+            code = super().main(argv, prog_name, complete_var, standalone_mode=False, **extra)
+        except Failure as failure:
+            code = failure.report(argv)
+        except click.exceptions.Abort:
+            code = Failure("interrupted.", EXIT_INTERRUPTED, "interrupted").report(argv)
+        except click.ClickException as exc:
+            code = Failure.of_usage_error(exc).report(argv)
+        code = code if isinstance(code, int) else 0
+        if not standalone_mode:
+            return code
+        sys.exit(code)
 
 
 @click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -75,8 +91,9 @@ def _load_config(path):
 
 @main.command()
 @click.argument("configs", nargs=-1, required=True, metavar="CONFIG...")
+@quiet_option
 @json_option
-def validate(configs, as_json):
+def validate(configs, quiet, as_json):
     """Check scene configs, and the assets they name, without running them."""
     from dodgeshade.frame.scene import load_resources
 
@@ -102,10 +119,11 @@ def validate(configs, as_json):
             )
             continue
         enemies = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
+        items = config["items"]["max_on_board"]
         click.echo(
-            f"{path}: valid. Arena {arena.columns} x {arena.rows} cells ({len(arena.wall_cells)} walls), "
-            f"{len(config.enemies)} enemies ({enemies}), up to {config['items']['max_on_board']} items on "
-            f"{len(arena.item_cells)} spawn cells; config sha256 {config.sha256}."
+            f"{path}: valid. Arena {arena.columns} x {arena.rows} cells ({plural(len(arena.wall_cells), 'wall')}), "
+            f"{plural(len(config.enemies), 'enemy')} ({enemies}), up to {plural(items, 'item')} on "
+            f"{plural(len(arena.item_cells), 'spawn cell')}; config sha256 {config.sha256}."
         )
     if as_json:
         echo_json({"valid": True, "configs": results})
@@ -139,7 +157,8 @@ def validate(configs, as_json):
     help="Ticks between saved checkpoints.",
 )
 @click.option("--from-checkpoint", type=click.Path(dir_okay=False), help="Continue the run from this checkpoint file.")
-@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@quiet_option
+@json_option
 def simulate(
     config_path,
     ticks,
@@ -152,6 +171,7 @@ def simulate(
     save_checkpoints,
     checkpoint_interval,
     from_checkpoint,
+    quiet,
     as_json,
 ):
     """Run the game headless from an input script or the autopilot and print a summary."""
@@ -185,22 +205,47 @@ def simulate(
         start_path=from_checkpoint,
     )
     if as_json:
-        click.echo(json.dumps(summary.as_dict(), indent=2))
+        echo_json(summary.as_dict())
         return
-    state = "game over" if summary.game_over else f"{summary.lives} lives left"
-    rate = summary.ticks / summary.seconds if summary.seconds > 0 else float("inf")
-    click.echo(
-        f"{summary.config}: {summary.ticks - summary.start_tick} ticks played by the {summary.source} (seed "
-        f"{summary.seed})"
-        + (f", from the checkpoint at tick {summary.start_tick}" if summary.start_tick else "")
-        + ".\n"
+    click.echo("\n".join(simulate_lines(summary, record, hashes)))
+
+
+def simulate_lines(summary, record, hashes) -> list[str]:
+    """What `simulate` says it did: the run, where it ended, and each file it wrote."""
+    state = "game over" if summary.game_over else f"{plural(summary.lives, 'life', 'lives')} left"
+    start = f", from the checkpoint at tick {summary.start_tick}" if summary.start_tick else ""
+    if summary.played:
+        played = f"{plural(summary.played, 'tick')} played by the {summary.source} (seed {summary.seed}){start}."
+    else:
+        played = (
+            f"nothing to play: the checkpoint is at tick {summary.start_tick}, the run's last; the state there, "
+            f"from the {summary.source} (seed {summary.seed}):"
+        )
+    lines = [
+        f"{summary.config}: {played}",
         f"score {summary.score}, {state}; shading {summary.shading}, party {'on' if summary.party else 'off'}, "
-        f"camera {summary.camera}.\nfinal state hash {summary.state_hash}\n({rate:,.0f} ticks/s)"
-    )
+        f"camera {summary.camera}.",
+        f"final state hash {summary.state_hash}",
+    ]
+    if summary.played:
+        rate = summary.played / summary.seconds if summary.seconds > 0 else float("inf")
+        lines.append(f"({rate:,.0f} ticks/s)")
     if record:
-        click.echo(f"recorded the inputs to {record}")
+        lines.append(f"recorded the inputs to {record}")
     if hashes:
-        click.echo(f"wrote {summary.ticks - summary.start_tick + 1} state hashes to {hashes}")
+        lines.append(f"wrote {plural(summary.played + 1, 'state hash', 'state hashes')} to {hashes}")
+    if summary.checkpoint_folder is not None:
+        saved = summary.checkpoints
+        if saved:
+            every = f", every {saved[1] - saved[0]}" if len(saved) > 1 else ""
+            span = f"tick {saved[0]}" if len(saved) == 1 else f"ticks {saved[0]} to {saved[-1]}{every}"
+            lines.append(f"saved {plural(len(saved), 'checkpoint')} to {summary.checkpoint_folder} ({span})")
+        else:
+            lines.append(
+                f"saved no checkpoint to {summary.checkpoint_folder}: no tick of this run is a multiple of "
+                "--checkpoint-interval"
+            )
+    return lines
 
 
 @main.command()
@@ -211,8 +256,9 @@ def simulate(
 @click.option(
     "--allow-config-mismatch", is_flag=True, help="Replay even if the config is not the one recorded against."
 )
-@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
-def verify(script_path, config_path, allow_config_mismatch, as_json):
+@quiet_option
+@json_option
+def verify(script_path, config_path, allow_config_mismatch, quiet, as_json):
     """Replay an input script; exit 0 if every checkpoint matches, 1 at the first that does not."""
     from dodgeshade.inputs.script import read_script
     from dodgeshade.runs.verify import verify_script
@@ -320,14 +366,19 @@ def batch(jobs_path, quiet, as_json, **values):
 
 
 @main.command()
-@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-def info(as_json):
+@quiet_option
+@json_option
+def info(quiet, as_json):
     """Which GL platforms start here, with their GL vendor, renderer and version."""
     from dodgeshade.render.probe import probe_all
 
-    results = probe_all()
+    def starting(platform):
+        if not quiet:
+            click.echo(f"info: starting {platform} in a child process (a few seconds)...", err=True)
+
+    results = probe_all(on_start=starting)
     if as_json:
-        click.echo(json.dumps(results, indent=2))
+        echo_json(results)
         return
     for name, result in results.items():
         if result["ok"]:

@@ -52,3 +52,12 @@ def describe(value: object) -> str:
     if len(text) > 60:
         text = text[:57] + "..."
     return f"{text} ({type(value).__name__})"
+
+
+def plural(count: int, word: str, many: str | None = None) -> str:
+    """ "1 enemy", "2 enemies", "0 walls": a count and its noun, agreeing."""
+    if count == 1:
+        return f"{count} {word}"
+    if many is None:
+        many = word[:-1] + "ies" if word.endswith("y") and word[-2:-1] not in "aeiou" else word + "s"
+    return f"{count} {many}"

@@ -20,8 +20,19 @@ PACKAGE = Path(__file__).resolve().parent
 # Bottom to top, a row per table line: a stage may import only the stages before it (in an
 # earlier row, or earlier in its own). A stage is a folder of dodgeshade/ or a top-level module.
 LEVELS: tuple[tuple[str, ...], ...] = (
-    ("dodgeshade", "errors", "atomic", "walltime", "internal_error", "progress", "versions", "extras", "lazy"),
-    ("userfiles", "output_paths", "package_data", "image_files"),
+    (
+        "dodgeshade",
+        "errors",
+        "memory",
+        "walltime",
+        "internal_error",
+        "failures",
+        "progress",
+        "versions",
+        "extras",
+        "lazy",
+    ),
+    ("userfiles", "outputs", "package_data", "image_files"),
     ("config",),
     ("sim",),
     ("inputs",),

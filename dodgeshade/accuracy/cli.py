@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import click
 
@@ -54,18 +53,19 @@ def reference(config_path, quiet, as_json, **values):
     type=click.Path(file_okay=False),
     help="Write a heat map per frame, error.json and error.md here.",
 )
-@click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
-def error(gl_dir, ref_dir, maps_dir, as_json):
+@quiet_option
+@json_option
+def error(gl_dir, ref_dir, maps_dir, quiet, as_json):
     """Compare GL frames with reference frames: errors of interior and silhouette pixels (and,
     with shadows, shadow-edge pixels apart); exit 1 when a frame misses the accuracy target on
     its interior pixels."""
     from dodgeshade.accuracy.compare import compare_folders
 
     if maps_dir:
-        from dodgeshade.output_paths import check_apart, check_output_folder
+        from dodgeshade.outputs import Outputs, OwnedFolder
 
-        check_output_folder(maps_dir, "--maps")
-        check_apart({"GL_DIR": gl_dir, "REF_DIR": ref_dir}, {}, {"--maps": maps_dir})
+        maps = OwnedFolder(maps_dir, "error --maps", label="--maps")  # compare_folders names its files
+        Outputs({"GL_DIR": gl_dir, "REF_DIR": ref_dir}).owned("--maps", maps).check()
     try:
         result = compare_folders(gl_dir, ref_dir, maps_dir)
     except OSError as exc:  # the maps folder filled or vanished while being written
@@ -76,9 +76,16 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
         click.echo("\n".join(result.markdown()))
         for note in result.notes:
             click.echo(f"note: {note}")
+        if result.missing:
+            click.echo(
+                f"{len(result.missing)} reference frame(s) have no GL frame ({', '.join(result.missing[:5])}"
+                f"{', ...' if len(result.missing) > 5 else ''}); a comparison with frames missing fails. Render the "
+                f"same --frames into {gl_dir}."
+            )
         verdict = "meet" if result.meets_target else "miss"
         click.echo(
             f"the interior pixels {verdict} the accuracy target (max 2 counts, 99.9% within 1)"
+            + (" (frames are missing)" if result.missing else "")
             + (f"; heat maps in {maps_dir}" if maps_dir else "")
             + "."
         )
@@ -105,27 +112,28 @@ def error(gl_dir, ref_dir, maps_dir, as_json):
 @json_option
 def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, quick, quiet, as_json):
     """Measure the GL renderer against the reference and the exact surfaces (docs/accuracy.md)."""
-    from dodgeshade.atomic import write_text_atomic
+    from dodgeshade.package_data import bundled_config
     from dodgeshade.render.platform import select_platform
 
-    if out_dir:
-        from dodgeshade.output_paths import check_output_folder
+    config_path = config_path or str(bundled_config("default"))
+    out = None
+    if out_dir:  # checked before minutes of measuring
+        from dodgeshade.config import load_config
+        from dodgeshade.frame.scene import asset_paths
+        from dodgeshade.outputs import Outputs, OwnedFolder
 
-        check_output_folder(out_dir, "--out")  # before minutes of measuring
+        config = load_config(config_path)
+        out = OwnedFolder(out_dir, "accuracy --out", ("accuracy.md", "accuracy.json"), label="--out")
+        inputs = {"--config": config.path, "--inputs": inputs_path, **asset_paths(config)}
+        Outputs(inputs).owned("--out", out).check()
     chosen = select_platform(platform_name)  # before anything imports OpenGL
     from dodgeshade.accuracy.study import GL, PARTS, SceneSpec, report
-    from dodgeshade.package_data import bundled_config
     from dodgeshade.progress import Progress
 
-    spec = SceneSpec(config_path or str(bundled_config("default")), inputs_path, frames, size)
+    spec = SceneSpec(config_path, inputs_path, frames, size)
     with Progress("accuracy", len(PARTS), unit="parts", quiet=quiet, heartbeat=True) as progress:
         data = report(GL(chosen), spec, quick, echo=None if as_json else click.echo, progress=progress)
-    if out_dir:
-        try:
-            Path(out_dir).mkdir(parents=True, exist_ok=True)
-            write_text_atomic(Path(out_dir) / "accuracy.md", data["markdown"])
-            write_text_atomic(Path(out_dir) / "accuracy.json", json.dumps(data, indent=2) + "\n")
-        except OSError as exc:
-            raise UserError(f"cannot be written ({exc.strerror or exc}).", path=out_dir) from None
+    if out is not None:
+        out.write_all({"accuracy.md": data["markdown"], "accuracy.json": json.dumps(data, indent=2) + "\n"})
     if as_json:
         echo_json(data)

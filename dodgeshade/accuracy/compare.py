@@ -25,13 +25,14 @@ from dodgeshade.accuracy.error_maps import (
     heatmap,
     table,
 )
-from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.diff.folders import open_folder
 from dodgeshade.diff.images import decode_png
 from dodgeshade.errors import UserError
 from dodgeshade.image_files import encode_png
+from dodgeshade.outputs.owned import OwnedFolder
 
 # Manifest fields that must agree for the comparison to mean what it says.
+JSON_NAME, MARKDOWN_NAME = "error.json", "error.md"  # beside a heat map per frame, in --maps
 MATCHING = ("size", "samples", "shading", "config_sha256", "frames", "texture_filter")
 
 
@@ -40,16 +41,18 @@ class FolderComparison:
     frames: list[tuple[str, ErrorComparison | ShadowComparison]]
     total: ErrorComparison | ShadowComparison
     notes: list[str] = field(default_factory=list)
+    missing: list[str] = field(default_factory=list)  # reference frames with no GL frame: the run fails
 
     @property
     def meets_target(self) -> bool:
-        return all(c.interior.meets_target for _, c in self.frames)
+        return not self.missing and all(c.interior.meets_target for _, c in self.frames)
 
     def as_dict(self) -> dict:
         return {
             "frames": {name: c.as_dict() for name, c in self.frames},
             "total": self.total.as_dict(),
             "meets_target": self.meets_target,
+            "missing": self.missing,
             "notes": self.notes,
         }
 
@@ -96,10 +99,11 @@ def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Pat
             path=gl_dir,
         )
     notes = _notes(gl.manifest, ref.manifest)
-    if missing:
-        notes.append(f"{len(missing)} reference frame(s) have no GL frame: {', '.join(missing[:5])}")
+    maps = None
     if maps_dir is not None:
-        Path(maps_dir).mkdir(parents=True, exist_ok=True)
+        maps = OwnedFolder(maps_dir, "error --maps", [f"{n}.png" for n in names] + [JSON_NAME, MARKDOWN_NAME], "--maps")
+        maps.check()  # before the first map is drawn
+        maps.open()
     shadow_dir = Path(ref_dir) / "shadow_edges"
     shadowed = shadow_dir.is_dir()
     rows = []
@@ -119,14 +123,15 @@ def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Pat
             rows.append((name, compare_shadows(a, b, edges, shadow_edges)))
         else:
             rows.append((name, compare_errors(a, b, edges)))
-        if maps_dir is not None:
-            write_bytes_atomic(Path(maps_dir) / f"{name}.png", encode_png(heatmap(error_map(a, b), edges)))
+        if maps is not None:
+            maps.write(f"{name}.png", encode_png(heatmap(error_map(a, b), edges)))
     combined = combine_shadow_comparisons if shadowed else combine_comparisons
     total = combined([c for _, c in rows])
-    result = FolderComparison(rows, total, notes)
-    if maps_dir is not None:
-        write_text_atomic(Path(maps_dir) / "error.json", json.dumps(result.as_dict(), indent=2) + "\n")
-        write_text_atomic(Path(maps_dir) / "error.md", "\n".join(result.markdown()) + "\n")
+    result = FolderComparison(rows, total, notes, missing)
+    if maps is not None:
+        maps.write(JSON_NAME, json.dumps(result.as_dict(), indent=2) + "\n")
+        maps.write(MARKDOWN_NAME, "\n".join(result.markdown()) + "\n")
+        maps.finish()
     return result
 
 

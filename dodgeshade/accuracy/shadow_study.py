@@ -165,7 +165,7 @@ def main(argv: list[str]) -> None:
     inputs = argv[argv.index("--inputs") + 1] if "--inputs" in argv else None
     result = measure(quick, inputs=inputs)
     if "--out" in argv:
-        from dodgeshade.atomic import write_text_atomic
+        from dodgeshade.outputs.atomic import write_text_atomic
 
         out = Path(argv[argv.index("--out") + 1])
         out.mkdir(parents=True, exist_ok=True)

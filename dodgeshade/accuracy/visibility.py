@@ -201,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.out:
-        from dodgeshade.atomic import write_text_atomic
+        from dodgeshade.outputs.atomic import write_text_atomic
 
         write_text_atomic(args.out, "".join(json.dumps(asdict(f)) + "\n" for f in report.frames))
     print(json.dumps(report.summary()) if args.json else report.message())

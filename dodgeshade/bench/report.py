@@ -6,10 +6,8 @@ import importlib
 import json
 import platform
 from datetime import UTC, datetime
-from pathlib import Path
 
 from dodgeshade import __version__
-from dodgeshade.atomic import write_text_atomic
 from dodgeshade.extras import require_extra
 
 
@@ -144,10 +142,14 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo, quiet: bool =
     from dodgeshade.bench.timing import cases_announced_to
     from dodgeshade.progress import Progress
 
+    wanted = [name for name in SECTIONS if name in set(sections or SECTIONS)]
+    out = None
     if out_dir:
-        from dodgeshade.output_paths import check_output_folder
+        from dodgeshade.outputs import Outputs, OwnedFolder
 
-        check_output_folder(out_dir, "--out")  # before minutes of measuring
+        names = ("bench.json", "bench.md") + (("speed_vs_error.png",) if "tradeoff" in wanted else ())
+        out = OwnedFolder(out_dir, "bench --out", names, label="--out")
+        Outputs({}).owned("--out", out).check()  # before minutes of measuring
     wanted = [name for name in SECTIONS if name in set(sections or SECTIONS)]
     result = {
         "when": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -176,18 +178,11 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo, quiet: bool =
     text = "\n".join(lines) + "\n"
     if echo is not None:
         echo(text)
-    if out_dir:
-        out = Path(out_dir)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-            write_text_atomic(out / "bench.json", json.dumps(result, indent=2) + "\n")
-            write_text_atomic(out / "bench.md", text)
-            if "tradeoff" in result:
-                from dodgeshade.bench.tradeoff import plot
+    if out is not None:
+        files = {"bench.json": json.dumps(result, indent=2) + "\n", "bench.md": text}
+        if "tradeoff" in result:
+            from dodgeshade.bench.tradeoff import plot
 
-                plot(result["tradeoff"], out / "speed_vs_error.png")
-        except OSError as exc:
-            from dodgeshade.errors import UserError
-
-            raise UserError(f"cannot be written ({exc.strerror or exc}).", path=out) from None
+            files["speed_vs_error.png"] = plot(result["tradeoff"])
+        out.write_all(files)
     return result

@@ -83,7 +83,8 @@ def pareto(points: list[dict]) -> list[dict]:
     return front
 
 
-def plot(result: dict, path) -> None:
+def plot(result: dict) -> bytes:
+    """The speed-against-error figure, as PNG bytes."""
     import matplotlib
 
     matplotlib.use("Agg")  # files only, no display
@@ -128,12 +129,10 @@ def plot(result: dict, path) -> None:
     figure.tight_layout()
     import io
 
-    from dodgeshade.atomic import write_bytes_atomic
-
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=110)
     plt.close(figure)
-    write_bytes_atomic(path, buffer.getvalue())
+    return buffer.getvalue()
 
 
 def bench_tradeoff(quick: bool) -> dict:

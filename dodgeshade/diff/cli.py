@@ -111,15 +111,15 @@ def diff(
     (frames matched by name). Exit 0 if every frame matches a golden, 1 if any differs, is
     missing or is new, 2 on bad input. The gates are in docs/goldens.md; a dodgeshade-gates.toml
     next to the goldens overrides them per test, with a reason."""
+    from dodgeshade.diff.markdown import MARKDOWN_FILE
     from dodgeshade.diff.paths import diff_paths
-    from dodgeshade.output_paths import check_apart, check_output_file, check_output_folder
+    from dodgeshade.diff.report import report_folder
+    from dodgeshade.outputs import Outputs
     from dodgeshade.progress import reporter
 
-    if report_dir:
-        check_output_folder(report_dir, "--report")
-    if markdown_path:
-        check_output_file(markdown_path, "--markdown")  # before the diff, which can take minutes
-    check_apart({"EXPECTED": expected, "ACTUAL": actual}, {"--markdown": markdown_path}, {"--report": report_dir})
+    outputs = Outputs({"EXPECTED": expected, "ACTUAL": actual})  # before the diff, which can take minutes
+    outputs.file("--markdown", markdown_path, MARKDOWN_FILE)
+    outputs.owned("--report", report_folder(report_dir) if report_dir else None).check()
     result = diff_paths(
         expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap), progress=reporter("diff", quiet)
     )
@@ -163,7 +163,7 @@ def update(
     GOLDEN_DIR (which must exist), and list the goldens no frame uses any more. Frames that
     pass the gates are left alone."""
     from dodgeshade.diff.goldens import apply_update, plan_update
-    from dodgeshade.output_paths import check_apart, check_output_folder
+    from dodgeshade.outputs.policy import check_apart, check_output_folder
     from dodgeshade.progress import reporter
 
     check_apart({"ACTUAL_DIR": actual_dir}, {}, {"GOLDEN_DIR": golden_dir})

@@ -4,15 +4,17 @@ never does (a missing golden is a failure there)."""
 
 from __future__ import annotations
 
+import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.diff.folders import split_alternate
 from dodgeshade.diff.gates import Gates
 from dodgeshade.diff.images import decode_png, read_bytes
 from dodgeshade.diff.paths import DiffResult, FrameVerdict, diff_paths, shown
 from dodgeshade.errors import UserError
+from dodgeshade.outputs.atomic import write_bytes_atomic
 
 
 @dataclass
@@ -107,6 +109,15 @@ def plan_update(
 
 
 def apply_update(plan: UpdatePlan) -> None:
+    """Copy the plan's frames, once every destination is known to be nothing yet or a golden
+    (a regular file, not a link or a folder of the same name)."""
+    for copy in plan.copies:
+        if os.path.lexists(copy.destination) and not stat.S_ISREG(os.lstat(copy.destination).st_mode):
+            raise UserError(
+                "is not a golden image file (a link, folder or other special file has its name); nothing was "
+                "copied. Move it away and run the update again.",
+                path=copy.destination,
+            )
     for copy in plan.copies:
         try:
             write_bytes_atomic(copy.destination, read_bytes(copy.source))

@@ -13,7 +13,13 @@ import re
 
 from dodgeshade.diff.gates import percent
 from dodgeshade.diff.paths import PASSING, DiffResult, FrameVerdict, shown
+from dodgeshade.outputs.policy import FileKind
 
+# An earlier summary (its verdict line), which --markdown may replace; any other file is refused.
+MARKDOWN_FILE = FileKind(
+    "a dodgeshade markdown summary",
+    lambda head: head.startswith("### ✅ ".encode()) or head.startswith("### ❌ ".encode()),
+)
 DEFAULT_ROWS = 20  # failing rows listed; GitHub caps a step summary at 1 MiB and a comment at 64 KiB
 MAX_CELL = 300  # characters of one cell; a longer message is cut
 # Backslashed anywhere; & < > " ' become entities instead (a backslash before an entity would show it).
@@ -101,10 +107,14 @@ def diff_markdown(result: DiffResult, *, limit: int = DEFAULT_ROWS) -> str:
 
 
 def write_markdown(path, text: str) -> None:
-    """Write a summary file atomically, or say clearly why it cannot be written."""
-    from dodgeshade.atomic import write_text_atomic
+    """Write a summary file atomically (over nothing, an empty file or an earlier summary), or
+    say clearly why it cannot be written."""
     from dodgeshade.errors import UserError
+    from dodgeshade.outputs.atomic import write_text_atomic
+    from dodgeshade.outputs.policy import replace_problem
 
+    if problem := replace_problem(path, MARKDOWN_FILE):
+        raise UserError(f"{problem}; a summary replaces only an earlier summary (or an empty file).", path=path)
     try:
         write_text_atomic(path, text)
     except OSError as exc:

@@ -9,15 +9,14 @@ import html
 import json
 from pathlib import Path
 
-from dodgeshade.atomic import write_text_atomic
 from dodgeshade.diff import visuals
 from dodgeshade.diff.blobs import largest_blob
 from dodgeshade.diff.gates import percent
 from dodgeshade.diff.images import align_channels, decode_png, read_bytes
 from dodgeshade.diff.metrics import abs_difference, pixel_delta
 from dodgeshade.diff.paths import DiffResult, FrameVerdict, shown
-from dodgeshade.errors import UserError
 from dodgeshade.image_files import encode_png
+from dodgeshade.outputs.owned import OwnedFolder
 
 HTML_NAME = "index.html"
 JSON_NAME = "report.json"
@@ -54,21 +53,25 @@ def _figure(png: bytes, caption: str, cls: str = "") -> str:
     return f"<figure>{_img(png, caption, cls)}<figcaption>{e(caption)}</figcaption></figure>"
 
 
+def report_folder(out_dir) -> OwnedFolder:
+    """The report's folder as the output policy sees it: only a report writes there
+    (dodgeshade.outputs.owned), so a user's index.html is never replaced."""
+    return OwnedFolder(out_dir, "diff --report", (HTML_NAME, JSON_NAME), label="--report")
+
+
+def report_files(result: DiffResult, *, limit: int = DEFAULT_LIMIT) -> dict[str, str]:
+    """The report's files, by name: report.json and index.html."""
+    return {JSON_NAME: json.dumps(result.as_dict(), indent=2) + "\n", HTML_NAME: render_html(result, limit=limit)}
+
+
 def write_report(result: DiffResult, out_dir, *, limit: int = DEFAULT_LIMIT) -> Path:
-    """Write index.html and report.json into `out_dir` (created if needed); returns the page's path."""
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"cannot be created as the report folder ({exc.strerror or exc}).", path=out) from None
-    page = out / HTML_NAME
-    result.report = page
-    try:
-        write_text_atomic(out / JSON_NAME, json.dumps(result.as_dict(), indent=2) + "\n")
-        write_text_atomic(page, render_html(result, limit=limit))
-    except OSError as exc:
-        raise UserError(f"the report cannot be written ({exc.strerror or exc}).", path=out) from None
-    return page
+    """Write index.html and report.json into `out_dir` (created if needed; a folder holding other
+    files than an earlier report's is refused); returns the page's path."""
+    folder = report_folder(out_dir)
+    folder.check()
+    result.report = folder.path / HTML_NAME
+    folder.write_all(report_files(result, limit=limit))
+    return result.report
 
 
 def render_html(result: DiffResult, *, limit: int = DEFAULT_LIMIT) -> str:

@@ -7,6 +7,7 @@ handedness in w, triangle indices), so that every GPU program sees one vertex la
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -240,9 +241,10 @@ MAX_OBJ_BYTES = 64 << 20
 _NUMBER_LINES = {"v": "vertex position", "vt": "texture coordinate", "vn": "normal"}
 
 
-def check_obj_numbers(path: Path) -> None:
+def check_obj_numbers(path: Path) -> bytes:
     """Every v, vt and vn line's numbers are finite in float32 (what the GPU gets): a value like
-    1e39 overflows to inf, a NaN texture coordinate samples garbage. Refused with the line."""
+    1e39 overflows to inf, a NaN texture coordinate samples garbage. Refused with the line.
+    Returns the file's bytes."""
     raw = read_user_file(str(path), MAX_OBJ_BYTES, AssetError, "an OBJ mesh")
     for number, line in enumerate(raw.split(b"\n"), start=1):
         fields = line.split()
@@ -263,16 +265,29 @@ def check_obj_numbers(path: Path) -> None:
                 path=path,
                 where=f"line {number}",
             )
+    return raw
+
+
+def obj_text(raw: bytes) -> bytes:
+    """An OBJ file's bytes as UTF-8 for trimesh. OBJ is ASCII but for comments and names, which
+    some exporters write in Latin-1; trimesh would guess their encoding with charset_normalizer,
+    an optional package, so bytes that are not UTF-8 are read as Latin-1 here instead."""
+    try:
+        raw.decode("utf-8")
+        return raw
+    except UnicodeDecodeError:
+        return raw.decode("latin-1").encode("utf-8")
 
 
 def load_obj(path: Path, name: str) -> MeshData:
     """Load an OBJ file; every object in it becomes its own sub-mesh (its own GPU primitive)."""
     import trimesh
 
-    check_obj_numbers(path)
+    text = obj_text(check_obj_numbers(path))
     try:
         # process=False keeps the file's normals; the default vertex splitting keeps UV seams.
-        loaded = trimesh.load(str(path), file_type="obj", process=False, split_objects=True)
+        resolver = trimesh.resolvers.FilePathResolver(str(path))
+        loaded = trimesh.load(io.BytesIO(text), file_type="obj", process=False, split_objects=True, resolver=resolver)
     except Exception as exc:  # trimesh raises many kinds of errors for a broken file
         raise AssetError(f"cannot be read as an OBJ mesh ({type(exc).__name__}: {exc}).", path=path) from None
     geometries = list(loaded.geometry.items()) if isinstance(loaded, trimesh.Scene) else [(name, loaded)]

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
@@ -14,6 +15,7 @@ from dodgeshade.errors import AssetError
 from dodgeshade.frame.description import Material
 from dodgeshade.frame.meshes import MeshData, floor_mesh, load_obj, wall_mesh
 from dodgeshade.package_data import data_dir
+from dodgeshade.userfiles import special_kind
 
 MAX_TEXTURE_SIDE = 4096
 
@@ -32,16 +34,67 @@ def find_asset(name: str, config: SceneConfig, key: str) -> Path:
     """An asset named in a config: next to the config first, then among the packaged assets.
     A name is a file name or a relative path downwards from the config's folder."""
     check_asset_name(name, config, key)
-    candidates = [config.base_dir / name, data_dir("assets") / name]
+    candidates = asset_candidates(name, config)
     for candidate in candidates:
         if candidate.is_file():
             return candidate
+        if os.path.lexists(candidate):
+            what = special_kind(candidate) if candidate.exists() else "a symbolic link that leads to no file"
+            raise AssetError(
+                f"names the asset {name!r}, and {candidate} is {what}; an asset must be a regular file.",
+                path=config.path,
+                where=f"key {key}",
+            )
     looked = " and ".join(str(c.parent) for c in candidates)
     raise AssetError(
         f"names the asset {name!r}, which is in neither {looked}; fix the name or put the file next to the config.",
         path=config.path,
         where=f"key {key}",
     )
+
+
+def asset_candidates(name: str, config: SceneConfig) -> list[Path]:
+    """Where an asset named `name` is looked for, in order: next to the config, then among the
+    packaged assets."""
+    return [config.base_dir / name, data_dir("assets") / name]
+
+
+def asset_names(config: SceneConfig):
+    """(key, kind, name) of every asset the config uses, in load order: kind "mesh" (player,
+    enemy, item, star) or "texture"; each (kind, name) once."""
+    render, seen = config.render, set()
+
+    def once(key, kind, name):
+        if (kind, name) not in seen:
+            seen.add((kind, name))
+            yield key, kind, name
+
+    yield from once("player.mesh", "player", config["player"]["mesh"])
+    for e in config.enemies:
+        yield from once(f"enemy[{e.index}].mesh", "enemy", e.mesh)
+    if config["items"]["max_on_board"] > 0:
+        yield from once("items.mesh", "item", config["items"]["mesh"])
+    yield from once("render.star_mesh", "star", render.star_mesh)
+    used = {"wall", "floor", config["player"]["material"]} | {e.material for e in config.enemies}
+    for material, values in config["materials"].items():
+        for slot in ("normal_map", "color_map"):
+            if values[slot] and material in used:
+                yield from once(f"materials.{material}.{slot}", "texture", values[slot])
+
+
+def asset_paths(config: SceneConfig) -> dict[str, Path]:
+    """Every file the config's assets are read from, or would be ("asset KEY" -> path): what an
+    output must never replace or create (dodgeshade.outputs). The path next to the config is
+    named even when the packaged asset is used, since a file written there would take its place."""
+    out = {}
+    for key, _, name in asset_names(config):
+        try:
+            check_asset_name(name, config, key)
+        except AssetError:
+            continue  # reading the assets refuses it; no path of it can be written
+        for i, candidate in enumerate(asset_candidates(name, config)):
+            out[f"asset {key}" + ("" if i == 0 else " (packaged)")] = candidate
+    return out
 
 
 def check_asset_name(name: str, config: SceneConfig, key: str) -> None:
@@ -97,38 +150,23 @@ def mesh_key(kind: str, file_name: str) -> str:
 def load_resources(config: SceneConfig) -> SceneResources:
     """Load every asset the config references, each once."""
     meshes: dict[str, MeshData] = {}
+    textures: dict[str, np.ndarray] = {}
     render = config.render
-
-    def mesh(kind: str, name: str, key: str) -> str:
-        k = mesh_key(kind, name)
-        if k not in meshes:
-            meshes[k] = load_obj(find_asset(name, config, key), k)
-        return k
-
-    mesh("player", config["player"]["mesh"], "player.mesh")
-    for e in config.enemies:
-        mesh("enemy", e.mesh, f"enemy[{e.index}].mesh")
-    if config["items"]["max_on_board"] > 0:
-        mesh("item", config["items"]["mesh"], "items.mesh")
-    mesh("star", render.star_mesh, "render.star_mesh")
+    for key, kind, name in asset_names(config):
+        path = find_asset(name, config, key)
+        if kind == "texture":
+            if name not in textures:
+                textures[name] = load_texture(path, render.texture_filter)
+        else:
+            meshes[mesh_key(kind, name)] = load_obj(path, mesh_key(kind, name))
     meshes["walls"] = wall_mesh(config.arena)
     meshes["floor"] = floor_mesh(config.arena, render.floor_uv_scale)
 
     used = {"wall", "floor", config["player"]["material"]} | {e.material for e in config.enemies}
-    textures: dict[str, np.ndarray] = {}
-    material_maps = {}
-    for name, values in config["materials"].items():
-        maps = []
-        for slot in ("normal_map", "color_map"):
-            file_name = values[slot]
-            if not file_name or name not in used:
-                maps.append(None)
-                continue
-            if file_name not in textures:
-                where = f"materials.{name}.{slot}"
-                textures[file_name] = load_texture(find_asset(file_name, config, where), render.texture_filter)
-            maps.append(file_name)
-        material_maps[name] = (maps[0], maps[1])
+    material_maps = {
+        name: tuple(values[slot] if values[slot] and name in used else None for slot in ("normal_map", "color_map"))
+        for name, values in config["materials"].items()
+    }
     materials = {name: _material(values) for name, values in config["materials"].items()}
     return SceneResources(meshes, textures, materials, material_maps, render.texture_filter)
 

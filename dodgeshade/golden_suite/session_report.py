@@ -10,11 +10,11 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade.atomic import write_text_atomic
 from dodgeshade.diff.markdown import summary_markdown
 from dodgeshade.diff.report import e
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite.outcome import APPROVED, ERROR, FAILED, PASSED, VERDICTS, CheckOutcome
+from dodgeshade.outputs.atomic import write_text_atomic
 
 # Nothing is fetched and nothing runs: images are data: URIs, styles inline.
 _CSP = (

@@ -34,13 +34,16 @@ from bisect import bisect_left
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade.atomic import AtomicTextFile
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import ScriptError
+from dodgeshade.outputs.atomic import AtomicTextFile
+from dodgeshade.outputs.policy import FileKind
 from dodgeshade.sim.keys import HELD_KEYS, TOGGLE_KEYS
 from dodgeshade.userfiles import open_user_file
 
 MAGIC = "dodgeshade-inputs"
+# An earlier script, which --record may replace (dodgeshade.outputs.policy); anything else is refused.
+SCRIPT_FILE = FileKind("a dodgeshade input script", lambda head: head.startswith(MAGIC.encode() + b" "))
 FORMAT_VERSION = 2
 READ_VERSIONS = (1, 2)
 SEPARATOR = "---"

@@ -8,7 +8,7 @@ import signal
 
 import click
 
-from dodgeshade.cli_options import platform_option, shading_option, size_option
+from dodgeshade.cli_options import json_option, platform_option, quiet_option, shading_option, size_option
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import UserError
 
@@ -34,9 +34,21 @@ SIGNAL_STOPS = {signal.SIGINT: "interrupt", signal.SIGTERM: "terminate"}
 @click.option(
     "--screenshot", type=click.Path(dir_okay=False), help="On exit, save the window showing the final state, as PNG."
 )
-@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@quiet_option
+@json_option
 def play(
-    config_path, record, size, shading, platform_name, samples, seed, checkpoint_every, ticks, screenshot, as_json
+    config_path,
+    record,
+    size,
+    shading,
+    platform_name,
+    samples,
+    seed,
+    checkpoint_every,
+    ticks,
+    screenshot,
+    quiet,
+    as_json,
 ):
     """Play the game in a window, in real time; with --record, write the inputs as a replayable script.
 
@@ -53,12 +65,13 @@ def play(
     from dodgeshade.render.framebuffer import check_size
 
     config = load_config(config_path)
-    from dodgeshade.output_paths import check_apart, check_output_file
+    from dodgeshade.frame.scene import asset_paths
+    from dodgeshade.inputs.script import SCRIPT_FILE
+    from dodgeshade.outputs import Outputs
+    from dodgeshade.play.window import SCREENSHOT_FILE
 
-    for option, path in (("--record", record), ("--screenshot", screenshot)):
-        if path:
-            check_output_file(path, option)
-    check_apart({"CONFIG": config.path}, {"--record": record, "--screenshot": screenshot})
+    outputs = Outputs({"CONFIG": config.path, **asset_paths(config)})
+    outputs.file("--record", record, SCRIPT_FILE).file("--screenshot", screenshot, SCREENSHOT_FILE).check()
     width, height = size or config.render.size
     samples = samples or config.render.samples
     check_size(width, height, samples)

@@ -20,9 +20,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from dodgeshade.atomic import partial_name
 from dodgeshade.errors import UserError
 from dodgeshade.inputs.script import TICKS_DIGITS, checkpoint_line, event_line, header_text
+from dodgeshade.outputs.atomic import partial_name
 from dodgeshade.sim.state import GameState, state_hash
 
 

@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass
 
 from dodgeshade.errors import UserError
+from dodgeshade.outputs.policy import FileKind
 from dodgeshade.play.clock import FixedStepClock
 from dodgeshade.play.keyboard import QUIT_KEYS
 from dodgeshade.play.render_worker import RenderProcess
@@ -33,6 +34,13 @@ HEADLESS_HINT = (
     "frames from a recorded script."
 )
 MAX_WAIT_S = 0.005  # longest sleep between looks at the window's events
+
+# A PNG text chunk every screenshot carries: --screenshot replaces only such a PNG.
+SCREENSHOT_TEXT = ("Software", "dodgeshade play")
+SCREENSHOT_FILE = FileKind(
+    "a dodgeshade play screenshot",
+    lambda head: head.startswith(b"\x89PNG") and b"tEXt%s\0%s" % tuple(t.encode() for t in SCREENSHOT_TEXT) in head,
+)
 
 
 def require_display() -> None:
@@ -214,8 +222,18 @@ class PlayWindow:
         gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
         gl.glReadPixels(0, 0, width, height, gl.GL_RGB, gl.GL_UNSIGNED_BYTE, buffer)
         image = np.frombuffer(buffer, dtype=np.uint8).reshape(height, width, 3)[::-1]
+        from io import BytesIO
+
+        from PIL.PngImagePlugin import PngInfo
+
+        from dodgeshade.outputs.atomic import write_bytes_atomic
+
+        info = PngInfo()
+        info.add_text(*SCREENSHOT_TEXT)  # what lets a later --screenshot recognise it as its own
+        png = BytesIO()
+        Image.fromarray(image).save(png, format="PNG", pnginfo=info)
         try:
-            Image.fromarray(image).save(path)
+            write_bytes_atomic(path, png.getvalue())
         except OSError as exc:
             raise UserError(f"cannot write the screenshot: {exc.strerror or exc}.", path=path) from None
 

@@ -122,3 +122,27 @@ class Framebuffer:
         if self.samples > 1:
             buffers += [self.draw_color, self.draw_depth]
         GL.glDeleteRenderbuffers(len(buffers), buffers)
+
+
+# What a rendering process holds beside its framebuffer, fitted to peak RSS measured on
+# llvmpipe (which keeps framebuffers and maps in host memory) from 1024 x 1024 to 8192 x 8192,
+# 1 and 4 samples, with and without 2048-texel shadow maps (docs/reliability.md, Limits):
+PROCESS_BYTES = 320 << 20  # Python, the libraries, the meshes and the GL context
+HOST_BYTES_PER_PIXEL = 15  # the colour copy handed to the frame writer and the PNG encoder's rows
+MAP_BYTES_PER_TEXEL = 4  # a shadow map's 32-bit depth
+# Address space a GL process maps beyond what it touches (llvmpipe's threads' stacks, the
+# libraries): peak VmSize less peak RSS was 0.9 GiB at every size measured.
+GL_MAPPED_BYTES = 1 << 30
+
+
+def render_bytes(width: int, height: int, samples: int, map_texels: int = 0, texture_bytes: int = 0) -> int:
+    """The memory one process rendering frames of this size needs at its peak: framebuffer,
+    host buffers, shadow maps and textures (a copy here, one in GL with its mipmaps)."""
+    host = width * height * HOST_BYTES_PER_PIXEL
+    return (
+        PROCESS_BYTES
+        + framebuffer_bytes(width, height, samples)
+        + host
+        + MAP_BYTES_PER_TEXEL * map_texels
+        + 3 * texture_bytes
+    )

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from functools import cache
 
 from dodgeshade.render.platform import PLATFORMS
 
@@ -33,9 +34,29 @@ def probe(platform: str) -> dict:
         return {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
 
 
-def probe_all(timeout: float = 60.0) -> dict[str, dict]:
+@cache
+def check_samples(platform: str, samples: int) -> None:
+    """Refuse (a UserError, exit 2) a sample count this process's GL does not honour, found
+    on a 16 x 16 framebuffer of a context started and dropped here: a run asks this before it
+    creates or changes its output folder, not when its first shard starts."""
+    from dodgeshade.render import pyrender_bridge as bridge
+    from dodgeshade.render.framebuffer import Framebuffer
+    from dodgeshade.render.platform import select_platform
+
+    select_platform(platform)
+    context = bridge.create_context(platform, 16, 16)
+    try:
+        Framebuffer(16, 16, samples).delete()
+    finally:
+        context.delete_context()
+
+
+def probe_all(timeout: float = 60.0, on_start=None) -> dict[str, dict]:
+    """Each platform probed in a child process of its own; `on_start(platform)` is told first."""
     results = {}
     for platform in PLATFORMS:
+        if on_start is not None:
+            on_start(platform)
         try:
             done = subprocess.run(
                 [sys.executable, "-m", "dodgeshade.render.probe", platform],

@@ -18,7 +18,6 @@ from functools import partial
 from pathlib import Path
 
 from dodgeshade.errors import UserError, describe
-from dodgeshade.runs.output import LOCK_NAME
 from dodgeshade.runs.spec import JOB_SCHEMA
 from dodgeshade.userfiles import decode_text, parse_toml, read_user_file
 
@@ -53,15 +52,20 @@ def load_jobs(path: str) -> list[dict]:
     return checked
 
 
-def check_jobs_apart(path: str, jobs: list[dict]) -> None:
+def check_jobs_apart(path: str, jobs: list[dict], assets: dict[int, dict] | None = None) -> None:
     """No two jobs share an out (or nest one in another), and no job's out holds an input of
-    any job, or the jobs file: each job writes only into its own folder."""
-    from dodgeshade.output_paths import resolved
+    any job (its config, script, or an asset its config names: `assets`, job number -> label ->
+    path), or the jobs file: each job writes only into its own folder."""
+    from dodgeshade.outputs.policy import resolved
 
     outs = [(job["number"], resolved(job["out"])) for job in jobs]
     inputs = [("the jobs file", resolved(path))]
     for job in jobs:
         inputs += [(f"job {job['number']}'s {key}", resolved(job[key])) for key in ("config", "inputs") if job[key]]
+        inputs += [
+            (f"job {job['number']}'s {label}", resolved(p))
+            for label, p in (assets or {}).get(job["number"], {}).items()
+        ]
     for i, (number, out) in enumerate(outs):
         for other, other_out in outs[i + 1 :]:
             if out == other_out or out in other_out.parents or other_out in out.parents:
@@ -86,20 +90,23 @@ def run_batch(path: str, base_spec: dict, base_options, echo, quiet: bool = True
     (unless `quiet`) shows "job i of n" and that job's frames. `base_spec`: the spec's values
     the command line gives every job (the platform); `base_options`: the run options (every
     job's, but for its out)."""
+    from dodgeshade.frame.scene import asset_paths
     from dodgeshade.progress import reporter
     from dodgeshade.runs.render import execute_run, executor_for, plan_run
     from dodgeshade.runs.spec import RenderSpec
 
     jobs = load_jobs(path)
     check_jobs_apart(path, jobs)
-    planned = []
+    specs = []
     for job in jobs:
         values = {k: v for k, v in job.items() if k not in ("number", "config", "inputs", "out")}
-        spec = _planned(job, path, partial(RenderSpec.load, job["config"], job["inputs"], **values, **base_spec))
+        specs.append(_planned(job, path, partial(RenderSpec.load, job["config"], job["inputs"], **values, **base_spec)))
+    check_jobs_apart(path, jobs, {job["number"]: asset_paths(spec.scene) for job, spec in zip(jobs, specs)})
+    planned = []
+    for job, spec in zip(jobs, specs):
         options = replace(base_options, out=job["out"])
-        plan = _planned(job, path, partial(plan_run, spec, options))
+        plan = _planned(job, path, partial(plan_run, spec, options))  # its folder inspected too
         planned.append((job, plan))
-        _planned(job, path, partial(_check_folder_ready, options))
     executor = executor_for(base_options)
     summaries = []
     try:
@@ -122,18 +129,3 @@ def _planned(job: dict, path: str, check):
         return check()
     except UserError as exc:
         raise UserError(f"job {job['number']} of {path}: {exc}") from None
-
-
-def _check_folder_ready(options) -> None:
-    """What the job's render would refuse once started (a non-empty out without --force or
-    --resume, a manifest that cannot be resumed), found before any job renders."""
-    from dodgeshade.runs.manifest import Manifest
-
-    out = Path(options.out)
-    if not out.is_dir():
-        return
-    entries = [p for p in out.iterdir() if p.name != LOCK_NAME]
-    if entries and not options.force and not options.resume:
-        raise UserError("is not empty; pass --force to replace previous renders or --resume to finish them.", path=out)
-    if entries and (options.force or options.resume):
-        Manifest.read(out)  # a manifest that is not dodgeshade's is refused now, not after other jobs rendered

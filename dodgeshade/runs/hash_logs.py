@@ -29,12 +29,12 @@ import struct
 from dataclasses import dataclass
 from pathlib import Path
 
-from dodgeshade.atomic import write_text_atomic
 from dodgeshade.config import SceneConfig, load_config
 from dodgeshade.frame.description import look_at, perspective
 from dodgeshade.inputs.autopilot import Autopilot
 from dodgeshade.inputs.script import InputScript, ScriptWriter, read_script
 from dodgeshade.inputs.sources import ScriptSource
+from dodgeshade.outputs.atomic import write_text_atomic
 from dodgeshade.sim.camera import CameraParams, camera_pose
 from dodgeshade.sim.game import Game
 from dodgeshade.sim.keys import TAP_C, TAP_F, TAP_P, TAP_SPACE

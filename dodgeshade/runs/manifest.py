@@ -14,10 +14,10 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from dodgeshade.atomic import write_text_atomic
 from dodgeshade.config.keys import MAX_FRAME_SIDE as MAX_SIDE
 from dodgeshade.errors import UserError
 from dodgeshade.image_files import FORMATS
+from dodgeshade.outputs.atomic import write_text_atomic
 from dodgeshade.runs.frame_range import frame_count, parse_frames
 
 MANIFEST = "manifest.json"

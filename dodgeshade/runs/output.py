@@ -12,10 +12,13 @@
 One writer per folder: a run holds an exclusive flock on the lock file while it writes, so a
 second run is refused; a killed run's lock dies with its process and is taken over.
 A new run needs an empty folder. With `--force` it removes only the files the previous
-manifest names in dodgeshade's naming scheme; a user's files survive, and a folder whose
-manifest is not dodgeshade's, or which holds a file where the new run would write one, is
-refused rather than guessed at. `--resume` counts a frame as done only if its record exists
-and its file decodes at the run's size.
+manifest names in dodgeshade's naming scheme (regular files, reached without a symbolic link:
+dodgeshade.outputs.policy.remove_owned); a user's files survive, and a folder whose manifest
+is not dodgeshade's, which holds a file (or a link, a folder) where the new run would write,
+or whose frames/ is a link or a file, is refused before anything is removed. `--resume`
+counts a frame as done only if its record is whole and its file decodes at the run's size,
+and refuses a folder where the resumed run would write over a file the first attempt did not
+write (a user's preview.mp4 when only the resumed run asks for --preview).
 """
 
 from __future__ import annotations
@@ -25,20 +28,28 @@ import fcntl
 import json
 import os
 import re
+import stat
 from pathlib import Path
 
 import numpy as np
 
-from dodgeshade.atomic import write_bytes_atomic, write_text_atomic
 from dodgeshade.errors import UserError
 from dodgeshade.image_files import npy_bytes
-from dodgeshade.output_paths import check_output_folder
+from dodgeshade.outputs.atomic import partial_base, write_bytes_atomic, write_text_atomic
+from dodgeshade.outputs.policy import check_output_folder, remove_owned
 from dodgeshade.runs.manifest import MANIFEST, Manifest
-from dodgeshade.runs.records import PARTIAL_DIR, clear_records, read_frame_lines, read_records
+from dodgeshade.runs.records import (
+    PARTIAL_DIR,
+    camera_line_whole,
+    clear_records,
+    read_frame_lines,
+    read_records,
+    record_problem,
+)
 from dodgeshade.runs.spec import RESUME_KEYS  # the manifest fields --resume must find unchanged
 
 LOCK_NAME = ".dodgeshade.lock"
-SUBFOLDERS = ("frames", "depth", "edges", "exact", PARTIAL_DIR)
+SUBFOLDERS = ("frames", "depth", "edges", "shadow_edges", "exact", PARTIAL_DIR)
 
 
 def no_run_to_resume(folder) -> UserError:
@@ -62,21 +73,34 @@ def write_depth_file(out: str | Path, index: int, depth: np.ndarray) -> None:
 _FRAME_FILE = re.compile(r"^frame_([0-9]{6,})\.(png|npy)$")
 
 
+def top_names(manifest: Manifest) -> set[str]:
+    """The files a run with this manifest writes directly in OUT."""
+    top = {MANIFEST}
+    if manifest.kind == "render":
+        top.add("metrics.jsonl")
+        if manifest.get("scene_data"):
+            top.add("cameras.jsonl")
+        if manifest.get("preview"):
+            top |= {"contact_sheet.png", "preview.mp4"}
+        if manifest.get("preview_gif"):
+            top |= {"contact_sheet.png", "preview.gif"}
+    return top
+
+
+def subfolders(manifest: Manifest) -> list[str]:
+    """The folders of OUT a run with this manifest writes into."""
+    if manifest.kind == "render":
+        return ["frames", PARTIAL_DIR] + (["depth"] if manifest.get("depth") else [])
+    shadowed = ["shadow_edges"] if manifest.get("shadows") else []
+    return ["frames", "edges"] + shadowed + (["exact"] if manifest.get("exact") else [])
+
+
 def owns(manifest: Manifest, name: str) -> bool:
     """Whether a run with this manifest writes OUT/`name` (a relative, /-separated name), in
     dodgeshade's naming: decided from the name, so a run of millions of frames costs nothing."""
     folder, _, file = name.rpartition("/")
     if not folder:
-        top = {MANIFEST}
-        if manifest.kind == "render":
-            top.add("metrics.jsonl")
-            if manifest.get("scene_data"):
-                top.add("cameras.jsonl")
-            if manifest.get("preview"):
-                top |= {"contact_sheet.png", "preview.mp4"}
-            if manifest.get("preview_gif"):
-                top |= {"contact_sheet.png", "preview.gif"}
-        return name in top
+        return name in top_names(manifest)
     match = _FRAME_FILE.match(file)
     if not match or int(match[1]) not in manifest.frame_range or file != frame_name(int(match[1]), match[2]):
         return False
@@ -85,9 +109,22 @@ def owns(manifest: Manifest, name: str) -> bool:
         return (folder == "frames" and kind == manifest.image_format) or (
             folder == "depth" and kind == "npy" and bool(manifest.get("depth"))
         )
-    return (folder in ("frames", "edges") and kind == "png") or (
+    return (folder in ("frames", "edges", "shadow_edges") and kind == "png") or (
         folder == "exact" and kind == "npy" and bool(manifest.get("exact"))
     )
+
+
+def _regular(path: Path) -> bool:
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
+
+
+def _what(path: Path) -> str:
+    if path.is_symlink():
+        return f"a symbolic link (to {os.readlink(path)})"
+    return "a folder" if path.is_dir() else "not a regular file"
 
 
 def present_names(folder: Path) -> list[str]:
@@ -105,10 +142,8 @@ def present_names(folder: Path) -> list[str]:
 
 def _partial_of(manifest: Manifest, name: str) -> bool:
     """A temporary file (.NAME.partial) of a file the run owns, left by a killed writer."""
-    folder, _, file = name.rpartition("/")
-    if not (file.startswith(".") and file.endswith(".partial")):
-        return False
-    return owns(manifest, f"{folder}/{file[1:-8]}" if folder else file[1:-8])
+    base = partial_base(name)
+    return base is not None and owns(manifest, base)
 
 
 class FolderLock:
@@ -200,39 +235,88 @@ class OutputFolder:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def start_new(self, manifest: Manifest, force: bool) -> None:
-        """An empty folder, or (with force) one whose previous run's own files are removed."""
+    def inspect(self, manifest: Manifest, force: bool = False, resume: bool = False) -> list[str]:
+        """Every check of the folder that removes nothing: what a new run (with `force`: one
+        replacing a previous run) or a resumed one would find there. Returns the names a
+        forced run removes; raises a UserError when the run must not touch the folder."""
+        if not self.path.is_dir():
+            if resume:
+                raise no_run_to_resume(self.path)
+            return []
         existing = _entries(self.path)
-        if existing and not force:
+        if resume:
+            previous = Manifest.read(self.path)
+            if previous is None:
+                raise no_run_to_resume(self.path)
+            self._same_run(previous, manifest)
+        elif existing and not force:
             shown = ", ".join(existing[:5]) + (", ..." if len(existing) > 5 else "")
             raise UserError(
                 f"is not empty (it holds {shown}); choose an empty folder, pass --force to replace a previous "
                 "run there (only dodgeshade's own files are removed), or --resume to finish an interrupted one.",
                 path=self.path,
             )
-        previous = Manifest.read(self.path) if existing else None  # refuses a manifest it cannot trust
-        if previous is not None and previous.kind != self.kind:
-            raise UserError(
-                f"holds a {previous.kind} run, not a {self.kind} run; --force replaces only a run of the "
-                "same kind. Choose another folder.",
-                path=self.path,
-            )
+        else:
+            previous = Manifest.read(self.path) if existing else None  # refuses a manifest it cannot trust
+            if previous is not None and previous.kind != self.kind:
+                raise UserError(
+                    f"holds a {previous.kind} run, not a {self.kind} run; --force replaces only a run of the "
+                    "same kind. Choose another folder.",
+                    path=self.path,
+                )
+        self._check_layout(manifest)
         present = present_names(self.path)
-        ours = [name for name in present if previous is not None and owns(previous, name)]
+        ours = [n for n in present if previous is not None and owns(previous, n) and _regular(self.path / n)]
         clashes = [name for name in present if owns(manifest, name) and name not in ours]
         if clashes:
+            which = "the run being resumed did not write it" if resume else "no dodgeshade manifest names it"
             raise UserError(
                 f"holds {clashes[0]}"
                 + (f" and {len(clashes) - 1} more files" if len(clashes) > 1 else "")
-                + " where this run would write, and no dodgeshade manifest names it; --force replaces only files a "
-                "previous dodgeshade run wrote. Move them away or choose another folder.",
+                + f" where this run would write, and {which}; dodgeshade replaces only files a previous "
+                "dodgeshade run wrote. Move them away or choose another folder.",
                 path=self.path,
             )
+        if resume:
+            return []
         temporary = [name for name in present if previous is not None and _partial_of(previous, name)]
-        for name in ours + temporary:
-            target = self.path / name
-            if target.is_file() or target.is_symlink():
-                target.unlink()
+        return ours + temporary
+
+    def _same_run(self, previous: Manifest, manifest: Manifest) -> None:
+        different = [k for k in RESUME_KEYS if previous.get(k) != manifest.get(k)]
+        if different or previous.kind != self.kind:
+            k = different[0] if different else "kind"
+            raise UserError(
+                f"holds a different run ({k} was {previous.get(k)!r}, this command's is {manifest.get(k)!r}); "
+                "resume with the same command, or render into another folder.",
+                path=self.manifest_path,
+            )
+
+    def _check_layout(self, manifest: Manifest) -> None:
+        """Every folder the run writes into is a folder of OUT's own (not a link to elsewhere,
+        not a file), and every file it writes in OUT is nothing yet or a regular file."""
+        for sub in subfolders(manifest):
+            folder = self.path / sub
+            if os.path.lexists(folder) and (folder.is_symlink() or not folder.is_dir()):
+                raise UserError(
+                    f"holds {sub}, which is {_what(folder)}; a run writes its {sub} only into a folder of its own "
+                    "there. Move it away or choose another folder.",
+                    path=self.path,
+                )
+        for name in sorted(top_names(manifest)):
+            path = self.path / name
+            if os.path.lexists(path) and not _regular(path):
+                raise UserError(
+                    f"holds {name}, which is {_what(path)}, where this run writes a file of that name. Move it "
+                    "away or choose another folder.",
+                    path=self.path,
+                )
+
+    def start_new(self, manifest: Manifest, force: bool) -> None:
+        """An empty folder, or (with force) one whose previous run's own files are removed:
+        everything is checked (`inspect`) before the first file goes."""
+        for name in self.inspect(manifest, force):
+            remove_owned(self.path / name, self.path)
         clear_records(self.path)
         for sub in SUBFOLDERS:
             folder = self.path / sub
@@ -242,23 +326,20 @@ class OutputFolder:
 
     def resume(self, manifest: Manifest) -> dict[int, dict]:
         """Check that the folder holds an earlier attempt at this very run; return the records
-        of the frames it finished (a record, and a frame file that decodes at the run's size)."""
+        of the frames it finished: a whole record (dodgeshade.runs.records.record_problem), a
+        frame file that decodes at the run's size and, with --scene-data, a whole camera line."""
+        self.inspect(manifest, resume=True)
         previous = Manifest.read(self.path)
-        if previous is None:
-            raise no_run_to_resume(self.path)
-        different = [k for k in RESUME_KEYS if previous.get(k) != manifest.get(k)]
-        if different or previous.kind != self.kind:
-            k = different[0] if different else "kind"
-            raise UserError(
-                f"holds a different run ({k} was {previous.get(k)!r}, this command's is {manifest.get(k)!r}); "
-                "resume with the same command, or render into another folder.",
-                path=self.manifest_path,
-            )
         (self.path / "frames").mkdir(exist_ok=True)
         done = read_records(self.path)
         metrics = self.path / "metrics.jsonl"
         if previous.get("complete") and metrics.is_file():
             done.update(read_frame_lines(metrics))  # a damaged line: its frame is rendered again
+        tpf = manifest["ticks_per_frame"]
+        done = {i: r for i, r in done.items() if record_problem(r, tpf) is None}
+        if manifest.get("scene_data"):
+            cameras = self._cameras()
+            done = {i: r for i, r in done.items() if "scene" in r or camera_line_whole(cameras.get(i), r)}
         width, height = manifest["size"]
         wanted = set(manifest.frame_range)
         frames, image_format = self.path / "frames", self.image_format

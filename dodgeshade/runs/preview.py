@@ -23,11 +23,20 @@ MP4_PRESET = "veryfast"  # measured against "medium" in docs/watching.md
 
 
 def mp4_missing() -> str | None:
-    """Why --preview cannot write an MP4 here (PyAV is not installed), or None."""
+    """Why --preview cannot write an MP4 here, or None: PyAV imports (not only is installed:
+    a broken install is found before the first frame, not after the last) and has H.264."""
     import importlib.util
 
+    hint = "pip install 'dodgeshade[preview]'"
     if importlib.util.find_spec("av") is None:
-        return "--preview writes an H.264 MP4 through PyAV, which is not installed; pip install 'dodgeshade[preview]'."
+        return f"--preview writes an H.264 MP4 through PyAV, which is not installed; {hint}."
+    try:
+        import av
+
+        av.codec.Codec("libx264", "w")
+    except Exception as exc:  # any failure to import or to find the encoder: the install is broken
+        why = f"{type(exc).__name__}: {exc}"
+        return f"--preview writes an H.264 MP4 through PyAV, which cannot be used here ({why}); {hint}."
     return None
 
 
@@ -46,7 +55,7 @@ def write_mp4(path: Path, images, fps: float) -> None:
     odd width or height loses its last column or row."""
     import av
 
-    from dodgeshade.atomic import partial_name
+    from dodgeshade.outputs.atomic import partial_name
 
     partial = partial_name(path)
     try:

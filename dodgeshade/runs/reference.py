@@ -15,11 +15,11 @@ import time
 
 import numpy as np
 
-from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
 from dodgeshade.image_files import encode_png, npy_bytes
 from dodgeshade.inputs.script import InputScript
+from dodgeshade.outputs.atomic import write_bytes_atomic
 from dodgeshade.runs.manifest import Manifest, now, run_setup
 from dodgeshade.runs.output import OutputFolder, frame_name
 from dodgeshade.runs.spec import RenderSpec, RunOptions
@@ -41,22 +41,52 @@ def described_frames(config: SceneConfig, script: InputScript | None, frames: ra
         yield index, builder.describe(play.state, index)
 
 
+# The reference's peak memory, fitted to peak RSS measured at 640 x 480 and 1280 x 960 (the
+# shadows config: 1 and 4 samples, imitated and exact shadows; docs/reliability.md, Limits):
+# it holds every sample's and every shaded fragment's float64 values of a frame at once.
+PROCESS_BYTES = 200 << 20
+BYTES_PER_PIXEL = 560  # one sample, no shadows or imitated ones
+BYTES_PER_EXTRA_SAMPLE = 60
+EXACT_SHADOW_BYTES_PER_PIXEL = 170
+
+
+def reference_bytes(width: int, height: int, samples: int, shadows: str | None) -> int:
+    """The memory the reference needs to draw one frame of this size."""
+    per_pixel = BYTES_PER_PIXEL + BYTES_PER_EXTRA_SAMPLE * (samples - 1)
+    per_pixel += EXACT_SHADOW_BYTES_PER_PIXEL if shadows == "exact" else 0
+    return PROCESS_BYTES + width * height * per_pixel
+
+
+def check_memory(width: int, height: int, samples: int, shadows: str | None) -> None:
+    """Refuse, before anything is written, a frame the reference cannot hold in memory here."""
+    from dodgeshade.memory import check_fits
+
+    what = f"a reference frame of {width}x{height} with {samples} samples" + (
+        f" and {shadows} shadows" if shadows else ""
+    )
+    check_fits(reference_bytes(width, height, samples, shadows), what, "Use a smaller --size (160x120 is a good size).")
+
+
 def reference_run(spec: RenderSpec, options: RunOptions, make_progress=None) -> dict:
     """Render the frames of `spec` with the reference renderer into `options.out`; returns the
     manifest. `make_progress(total)` makes the run's dodgeshade.progress.Progress (none: silent)."""
     from dodgeshade.frame.builder import FrameBuilder
-    from dodgeshade.output_paths import check_apart
+    from dodgeshade.frame.scene import asset_paths
+    from dodgeshade.outputs import Outputs
     from dodgeshade.reference.render import ReferenceRenderer
 
     config, script = spec.scene, spec.script
     setup = run_setup(config, script, spec.frames, spec.size, spec.samples)
     resources = spec.resources
     renderer = ReferenceRenderer(resources, setup.samples, shadows=spec.shadows)  # refuses samples it does not emulate
+    check_memory(setup.width, setup.height, setup.samples, spec.shadows if config.shadows.enabled else None)
     builder = FrameBuilder(config, resources, setup.width, setup.height, spec.shading)
-    check_apart({"CONFIG": config.path, "--inputs": script.path if script else None}, {}, {"--out": options.out})
+    inputs = {"CONFIG": config.path, "--inputs": script.path if script else None, **asset_paths(config)}
+    Outputs(inputs).folder("--out", options.out).check()
     resolved = spec.but(size=(setup.width, setup.height), samples=setup.samples)
     manifest = Manifest.new("reference", resolved, setup, renderer="reference", seconds_per_frame=None)
     folder = OutputFolder(options.out, "reference")
+    folder.inspect(manifest, options.force)  # before the folder is created or changed (again under its lock)
     with folder:
         try:
             return _render_locked(spec, options, folder, manifest, renderer, builder, make_progress)

@@ -22,7 +22,7 @@ from dodgeshade.progress import MakeProgress
 from dodgeshade.render.framebuffer import check_size
 from dodgeshade.render.platform import select_platform
 from dodgeshade.runs.manifest import MANIFEST, Manifest, RunSetup, now, run_setup
-from dodgeshade.runs.output import OutputFolder, no_run_to_resume
+from dodgeshade.runs.output import OutputFolder, no_run_to_resume, top_names
 from dodgeshade.runs.records import read_records
 from dodgeshade.runs.shard import RenderJob, ShardResult
 from dodgeshade.runs.spec import RenderSpec, RunOptions
@@ -36,6 +36,20 @@ class Interrupted(UserError):
     exit_code = 130  # as for SIGINT
 
 
+def serial_fields(spec: RenderSpec, frames: list[int], ticks_per_frame: int) -> dict[int, dict]:
+    """What each of `frames`' records must say of the game (dodgeshade.runs.records.state_fields),
+    from one serial simulation from tick 0."""
+    from dodgeshade.runs.playthrough import Playthrough
+    from dodgeshade.runs.records import state_fields
+
+    play = Playthrough(spec.scene, spec.script)
+    out = {}
+    for frame in sorted(frames):
+        play.advance_to(frame * ticks_per_frame)
+        out[frame] = state_fields(frame, play.state, spec.shading)
+    return out
+
+
 def serial_hashes(spec: RenderSpec, ticks: list[int]) -> dict[int, str]:
     """The state hash at each of `ticks`, from one serial simulation from tick 0."""
     from dodgeshade.runs.playthrough import Playthrough
@@ -46,6 +60,25 @@ def serial_hashes(spec: RenderSpec, ticks: list[int]) -> dict[int, str]:
         play.advance_to(tick)
         out[tick] = state_hash(play.state)
     return out
+
+
+def check_memory(spec: RenderSpec, setup: RunSetup, options: RunOptions) -> None:
+    """Refuse a run whose rendering processes would need more memory than this machine (or the
+    process's limits) leaves: its size, samples, shadow maps and textures, times the local
+    workers (a Dask worker's memory is its own machine's)."""
+    from dodgeshade.memory import check_fits
+    from dodgeshade.render.framebuffer import GL_MAPPED_BYTES, render_bytes
+
+    shadows = spec.scene.shadows
+    texels = shadows.map_size**2 + 2 * 6 * shadows.face_size**2 if shadows.enabled else 0  # the sun, two cubes
+    textures = sum(t.nbytes for t in spec.resources.textures.values())
+    need = render_bytes(setup.width, setup.height, setup.samples, texels, textures)
+    local = options.workers if options.workers > 1 and not options.scheduler else 1
+    what = f"--size {setup.width}x{setup.height} with {setup.samples} samples"
+    what += f" and shadow maps of {shadows.map_size} and {shadows.face_size} texels" if shadows.enabled else ""
+    what += f" on {local} workers" if local > 1 else ""
+    hint = "Use a smaller --size, fewer --samples or --workers, or smaller shadow maps."
+    check_fits(need * local, what, hint, mapped=0 if local > 1 else GL_MAPPED_BYTES)
 
 
 def executor_for(options: RunOptions) -> Executor:
@@ -77,21 +110,19 @@ class RunPlan:
 
 def plan_run(spec: RenderSpec, options: RunOptions) -> RunPlan:
     """Every check that needs no output: frame range, size, assets, inputs, folders."""
-    from dodgeshade.output_paths import check_apart
+    from dodgeshade.frame.scene import asset_paths
+    from dodgeshade.outputs import Outputs
 
     chosen = select_platform(spec.platform)  # before anything imports OpenGL
     setup = run_setup(spec.scene, spec.script, spec.frames, spec.size, spec.samples)
     check_size(setup.width, setup.height, setup.samples)
     script = spec.script.path if spec.script else None
-    check_apart(
-        {"CONFIG": spec.scene.path, "--inputs": script, "--checkpoints": options.checkpoints},
-        {},
-        {"--out": options.out},
-    )
-    OutputFolder(options.out).check()
+    inputs = {"CONFIG": spec.scene.path, "--inputs": script, "--checkpoints": options.checkpoints}
+    Outputs({**inputs, **asset_paths(spec.scene)}).folder("--out", options.out).check()
     if options.resume and not (Path(options.out) / MANIFEST).is_file():
         raise no_run_to_resume(options.out)
     spec.resources  # noqa: B018 (every asset is checked here, before any output is touched)
+    check_memory(spec, setup, options)
     if spec.preview:
         from dodgeshade.runs.preview import mp4_missing
 
@@ -122,6 +153,12 @@ def plan_run(spec: RenderSpec, options: RunOptions) -> RunPlan:
             "scheduler": options.scheduler,
         },
     )
+    # What the folder holds, checked before it is created, locked or changed (and again under the lock).
+    OutputFolder(options.out, "render", spec.format).inspect(manifest, options.force, options.resume)
+    if setup.samples > 1 and not options.scheduler:  # a Dask worker's GL is its own: it checks there
+        from dodgeshade.render.probe import check_samples
+
+        check_samples(chosen, setup.samples)
     return RunPlan(job, options, setup, manifest)
 
 
@@ -139,7 +176,7 @@ def render_run(spec: RenderSpec, options: RunOptions, make_progress: MakeProgres
 def execute_run(plan: RunPlan, executor: Executor, make_progress: MakeProgress | None = None) -> RenderSummary:
     """Render `plan` on `executor`, holding the output folder's lock throughout."""
     with OutputFolder(plan.options.out, "render", plan.spec.format) as out:  # no other run writes it meanwhile
-        done = _prepare(plan, out)
+        done = _verified(plan, _prepare(plan, out))
         finished = _finished_run(plan, out, done)
         if finished is not None:
             return finished
@@ -177,13 +214,46 @@ def _prepare(plan: RunPlan, out: OutputFolder) -> dict[int, dict]:
         return {}
 
 
+def _verified(plan: RunPlan, done: dict[int, dict]) -> dict[int, dict]:
+    """The records of an earlier attempt that this run's own simulation agrees with, state by
+    state (tick, state hash, score, lives, camera, ...): a frame whose record says otherwise
+    was not drawn from this run's state, and is rendered again."""
+    if not done:
+        return done
+    expected = serial_fields(plan.spec, list(done), plan.setup.ticks_per_frame)
+    return {f: r for f, r in done.items() if all(r.get(k) == v for k, v in expected[f].items())}
+
+
+def _whole_files(plan: RunPlan, out: OutputFolder, done: dict[int, dict]) -> bool:
+    """Whether metrics.jsonl (and cameras.jsonl with --scene-data) hold exactly the run's
+    lines, in frame order, and the previews asked for are there: nothing to rewrite."""
+    import json
+
+    frames = plan.frames
+    expected = {"metrics.jsonl": "".join(json.dumps(done[f]) + "\n" for f in frames)}
+    if plan.spec.scene_data:
+        cameras = out._cameras()
+        if not all(f in cameras for f in frames):
+            return False
+        expected["cameras.jsonl"] = "".join(json.dumps(cameras[f]) + "\n" for f in frames)
+    for name, text in expected.items():
+        try:
+            if (out.path / name).read_text(encoding="utf-8") != text:
+                return False
+        except (OSError, UnicodeDecodeError):
+            return False
+    previews = {"contact_sheet.png", "preview.mp4", "preview.gif"} & top_names(plan.manifest)
+    return all((out.path / name).is_file() and (out.path / name).stat().st_size > 0 for name in previews)
+
+
 def _finished_run(plan: RunPlan, out: OutputFolder, done: dict[int, dict]) -> RenderSummary | None:
-    """The summary of a run that --resume finds complete (every frame, merged metrics): nothing
-    is rendered or written. None: there is work to do (the manifest is rewritten for it)."""
+    """The summary of a run that --resume finds complete (every frame, whole metrics and, as
+    asked for, cameras and previews): nothing is rendered or written. None: there is work to do
+    (the manifest is rewritten for it)."""
     if plan.options.resume:
         previous = Manifest.read(out.path) or {}
         frames = plan.frames
-        if previous.get("complete") and all(f in done for f in frames) and (out.path / "metrics.jsonl").is_file():
+        if previous.get("complete") and all(f in done for f in frames) and _whole_files(plan, out, done):
             ordered = [done[f] for f in frames]
             return RenderSummary.of(
                 out=out.path,
@@ -322,7 +392,7 @@ def _write_collected(out: OutputFolder, job: RenderJob, results: list[ShardResul
 
 def _write_preview(out: OutputFolder, plan: RunPlan) -> list[str]:
     """The contact sheet and MP4 (--preview) and the GIF (--preview-gif); returns their names."""
-    from dodgeshade.atomic import write_bytes_atomic
+    from dodgeshade.outputs.atomic import write_bytes_atomic
     from dodgeshade.runs.output import frame_name
     from dodgeshade.runs.preview import PreviewCollector, read_frame, write_mp4
 

@@ -3,15 +3,17 @@ what was played as a script and writing the per-tick state-hash log."""
 
 from __future__ import annotations
 
+import re
 import time
 from contextlib import ExitStack
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from dodgeshade.atomic import AtomicTextFile
 from dodgeshade.config import SceneConfig
 from dodgeshade.errors import UserError
-from dodgeshade.inputs.script import InputScript, ScriptWriter
+from dodgeshade.inputs.script import SCRIPT_FILE, InputScript, ScriptWriter
+from dodgeshade.outputs.atomic import AtomicTextFile
+from dodgeshade.outputs.policy import FileKind, Outputs
 from dodgeshade.runs.playthrough import Playthrough
 from dodgeshade.sim.checkpoint import Checkpoint, check_fits, checkpoint_name, save_checkpoint
 from dodgeshade.sim.params import CAMERA_NAMES
@@ -36,6 +38,13 @@ class SimulationSummary:
     state_hash: str
     source: str
     seconds: float
+    checkpoints: list[int] = field(default_factory=list)  # ticks of the checkpoints saved (--save-checkpoints)
+    checkpoint_folder: str | None = None
+
+    @property
+    def played(self) -> int:
+        """Ticks this run stepped (from its checkpoint, if it started from one)."""
+        return self.ticks - self.start_tick
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -73,6 +82,9 @@ def simulate(
             raise UserError("--record needs the whole run: it cannot start from a checkpoint.")
         play = _restored(play, script, start, start_path, ticks)
     start_tick = play.game.state.tick
+    if save_checkpoints is not None:
+        check_checkpoint_folder(save_checkpoints, play, range(start_tick + 1, ticks + 1), checkpoint_interval)
+    checkpointer = None
     try:
         with ExitStack() as stack:  # every observer closes when the run ends, or abandons its file when it fails
             observers = []
@@ -81,7 +93,8 @@ def simulate(
             if record is not None:
                 observers.append(stack.enter_context(Recorder(record, config, play, ticks, checkpoint_every)))
             if save_checkpoints is not None:
-                observers.append(Checkpointer(save_checkpoints, checkpoint_interval, play))
+                checkpointer = Checkpointer(save_checkpoints, checkpoint_interval, play)
+                observers.append(checkpointer)
             started = time.perf_counter()
             play.run(ticks, observers)
             elapsed = time.perf_counter() - started
@@ -107,6 +120,8 @@ def simulate(
         state_hash=state_hash(state),
         source=play.source.kind,
         seconds=elapsed,
+        checkpoints=checkpointer.saved if checkpointer is not None else [],
+        checkpoint_folder=str(save_checkpoints) if save_checkpoints is not None else None,
     )
 
 
@@ -143,21 +158,49 @@ def _restored(play: Playthrough, script, start: Checkpoint, start_path: str | No
     return restored
 
 
-def check_simulate_outputs(config, script, record, hashes, save_checkpoints, start_path) -> None:
-    """Every output option of `simulate` checked before anything is written."""
-    from dodgeshade.output_paths import check_apart, check_output_file, check_output_folder
+HASH_LOG = FileKind("a dodgeshade hash log", lambda head: re.match(rb"[0-9]+ [0-9a-f]{32}\n", head) is not None)
 
-    if record is not None:
-        check_output_file(record, "--record")
-    if hashes is not None:
-        check_output_file(hashes, "--hashes")
-    if save_checkpoints is not None:
-        check_output_folder(save_checkpoints, "--save-checkpoints")
-    check_apart(
-        {"CONFIG": config.path, "--inputs": script.path if script else None, "--from-checkpoint": start_path},
-        {"--record": record, "--hashes": hashes},
-        {"--save-checkpoints": save_checkpoints},
-    )
+
+def check_simulate_outputs(config, script, record, hashes, save_checkpoints, start_path) -> None:
+    """Every output option of `simulate` checked before anything is written: against the
+    config, the script, the checkpoint and every asset the config names, and against files
+    that are not earlier outputs of the same kind (dodgeshade.outputs.policy)."""
+    from dodgeshade.frame.scene import asset_paths
+
+    inputs = {"CONFIG": config.path, "--inputs": script.path if script else None, "--from-checkpoint": start_path}
+    outputs = Outputs({**inputs, **asset_paths(config)})
+    outputs.file("--record", record, SCRIPT_FILE).file("--hashes", hashes, HASH_LOG)
+    outputs.folder("--save-checkpoints", save_checkpoints).check()
+
+
+def check_checkpoint_folder(folder, play: Playthrough, ticks: range, interval: int) -> None:
+    """The checkpoints already in `folder` that this run would write over must be this run's own
+    (the same config, seed and inputs: then they hold the very same state)."""
+    from dodgeshade.sim.checkpoint import CHECKPOINT_FILE, load_checkpoint
+
+    folder = Path(folder)
+    if not folder.is_dir():
+        return
+    for entry in sorted(folder.iterdir()):
+        match = CHECKPOINT_FILE.fullmatch(entry.name)
+        if not match or int(match[1]) not in ticks or int(match[1]) % interval:
+            continue
+        try:
+            found = load_checkpoint(entry)
+        except UserError as exc:
+            raise UserError(
+                f"holds {entry.name}, where this run would save a checkpoint, and it is not one dodgeshade can "
+                f"read ({exc.detail}); --save-checkpoints replaces only checkpoints of the same run. Move it away "
+                "or choose another folder.",
+                path=folder,
+            ) from None
+        ours = (play.config.sha256, play.game.seed, play.inputs_sha256, play.source.kind)
+        if (found.config_sha256, found.seed, found.inputs_sha256, found.source) != ours:
+            raise UserError(
+                f"holds {entry.name}, a checkpoint of another run (another config, seed or inputs) at a tick this run "
+                "would save; --save-checkpoints replaces only checkpoints of the same run. Choose another folder.",
+                path=folder,
+            )
 
 
 class Observer:
@@ -249,7 +292,9 @@ class Checkpointer(Observer):
     def __init__(self, folder, interval: int, play: Playthrough):
         self.folder, self.interval, self.play = Path(folder), interval, play
         self.folder.mkdir(parents=True, exist_ok=True)
+        self.saved: list[int] = []
 
     def step(self, tick, held, taps, state, digest):
         if self.interval and (tick + 1) % self.interval == 0:
             save_checkpoint(self.folder / checkpoint_name(tick + 1), self.play.checkpoint())
+            self.saved.append(tick + 1)

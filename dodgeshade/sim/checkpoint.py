@@ -23,8 +23,8 @@ import struct
 from dataclasses import dataclass
 from pathlib import Path
 
-from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.errors import UserError
+from dodgeshade.outputs.atomic import write_bytes_atomic
 from dodgeshade.sim.state import MAGIC as STATE_MAGIC
 from dodgeshade.sim.state import VERSION as STATE_VERSION
 from dodgeshade.sim.state import GameState, decode_state, encode_state
@@ -50,6 +50,9 @@ class Checkpoint:
     inputs_sha256: str | None
     source_state: dict
     state: GameState
+
+
+CHECKPOINT_FILE = re.compile(r"tick_([0-9]{12,})\.ckpt")  # fullmatch: what checkpoint_name writes
 
 
 def checkpoint_name(tick: int) -> str:

@@ -13,6 +13,15 @@ def partial_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.partial")
 
 
+def partial_base(name: str) -> str | None:
+    """The name a temporary file (`.NAME.partial`, a relative /-separated name) stands for, or
+    None if `name` is not one: a killed writer leaves such files, and they are its own."""
+    folder, _, file = name.rpartition("/")
+    if not (file.startswith(".") and file.endswith(".partial")) or len(file) <= len("..partial"):
+        return None
+    return f"{folder}/{file[1:-8]}" if folder else file[1:-8]
+
+
 def sync_folder(folder: str | Path) -> None:
     """Make a rename in `folder` durable (where the system allows opening a folder)."""
     try:
