@@ -18,7 +18,7 @@ from dodgeshade.failures import Failure
 # Commands that live in their own modules, imported only when used (keeps start-up fast).
 LAZY_COMMANDS = {
     "diff": "dodgeshade.diff.cli:diff",
-    "golden": "dodgeshade.diff.cli:golden",
+    "golden": "dodgeshade.golden_suite.approve_cli:golden",  # diff.cli's group, with `approve` added
     "play": "dodgeshade.play.cli:play",
     "reference": "dodgeshade.accuracy.cli:reference",
     "error": "dodgeshade.accuracy.cli:error",
@@ -45,6 +45,9 @@ class Group(click.Group):
         return super().get_command(ctx, name)
 
     def invoke(self, ctx):
+        from dodgeshade.interrupts import InterruptGuard
+
+        interrupts = InterruptGuard().start()
         try:
             return super().invoke(ctx)
         except (Failure, click.exceptions.Exit, click.exceptions.ClickException, click.exceptions.Abort, SystemExit):
@@ -55,8 +58,12 @@ class Group(click.Group):
             raise Failure("interrupted.", EXIT_INTERRUPTED, "interrupted") from None
         except MemoryError as exc:  # a limit of this machine, not a bug: said as such (exit 2)
             raise Failure.out_of_memory(exc) from None
-        except Exception as exc:  # a bug: one line, the traceback kept for the report
-            raise Failure.internal(exc, debug=bool(ctx.meta.get("debug"))) from None
+        except Exception as exc:
+            if interrupts.interrupted:  # a Ctrl-C that ctypes turned into another exception (interrupts.py)
+                raise Failure("interrupted.", EXIT_INTERRUPTED, "interrupted") from None
+            raise Failure.internal(exc, debug=bool(ctx.meta.get("debug"))) from None  # a bug: the traceback kept
+        finally:
+            interrupts.stop()
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         argv = list(sys.argv[1:] if args is None else args)

@@ -31,6 +31,8 @@ LEVELS: tuple[tuple[str, ...], ...] = (
         "versions",
         "extras",
         "lazy",
+        "interrupts",
+        "test_hooks",
     ),
     ("userfiles", "outputs", "package_data", "image_files"),
     ("config",),

@@ -1,11 +1,13 @@
 """The built wheel, installed (not editable) into a fresh venv outside the checkout, renders,
 diffs and verifies from another folder exactly as the checkout does; Dask workers started from
-such an install, in a folder of their own, render the same bytes with --collect.
+such an install, in a folder of their own, render the same bytes with --collect; its pytest
+plugin checks a project's golden frames from any folder with no ini file.
 
 The venvs are cached under DODGESHADE_TEST_CACHE (default ~/.cache/dodgeshade-tests), keyed by
 the hash of the wheel's contents, so a rerun on unchanged code only builds the wheel (seconds).
 pip fetches from the index the bootstrap uses (and its own cache); nothing else is downloaded."""
 
+import fcntl
 import hashlib
 import json
 import os
@@ -36,6 +38,9 @@ NOT_BUILT_FROM = shutil.ignore_patterns(
     ".hypothesis",
 )
 RUN = ("--frames", "0:3", "--size", "160x120")
+
+
+STALE_S = 24 * 3600  # a cached venv of other wheel contents is removed once this old
 
 
 def cache_dir() -> Path:
@@ -83,18 +88,31 @@ def contents_hash(wheel: Path) -> str:
         return hashlib.sha256("\n".join(lines).encode()).hexdigest()[:16]
 
 
-def installed(wheel: Path, extras: str = "") -> Path:
-    """A venv with `wheel` (and `extras`) installed, made once per wheel contents."""
-    kind = extras or "base"
-    venv = cache_dir() / f"venv-{kind}-{contents_hash(wheel)}"
-    if (venv / ".ready").is_file():
-        return venv
-    for stale in cache_dir().glob(f"venv-{kind}-*"):
-        shutil.rmtree(stale, ignore_errors=True)
+def installed(wheel: Path, extras: str = "", packages: tuple[str, ...] = ()) -> Path:
+    """A venv with `wheel` (and `extras`, and other `packages`) installed, made once per wheel
+    contents. Suites of other checkouts may share the cache at the same time: one makes or
+    prunes a kind's venvs at a time (a lock file), and a venv of other contents is removed only
+    when a day old, so that none is removed under a suite that is using it."""
+    kind = "-".join([extras or "base", *packages])
+    cache = cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
+    venv = cache / f"venv-{kind}-{contents_hash(wheel)}"
+    with open(cache / f"venv-{kind}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if (venv / ".ready").is_file():
+            return venv
+        for stale in cache.glob(f"venv-{kind}-*"):
+            if stale != venv and time.time() - stale.stat().st_mtime > STALE_S:
+                shutil.rmtree(stale, ignore_errors=True)
+        shutil.rmtree(venv, ignore_errors=True)  # one left half made
+        return _make_venv(venv, wheel, extras, packages)
+
+
+def _make_venv(venv: Path, wheel: Path, extras: str, packages: tuple[str, ...]) -> Path:
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300, env=clean_env())
     requirement = f"{wheel}[{extras}]" if extras else str(wheel)
     result = subprocess.run(
-        [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", requirement],
+        [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", requirement, *packages],
         capture_output=True,
         text=True,
         timeout=900,
@@ -243,10 +261,7 @@ def test_dask_workers_from_the_install_in_their_own_folder_give_the_same_bytes(w
     )
     workers = None
     try:
-        deadline = time.time() + 60
-        while not address_file.is_file() and time.time() < deadline:
-            time.sleep(0.2)
-        address = json.loads(address_file.read_text())["address"]
+        address = _scheduler_address(address_file, scheduler)
         worker_command = [
             str(venv / "bin" / "dask"),
             "worker",
@@ -274,13 +289,58 @@ def test_dask_workers_from_the_install_in_their_own_folder_give_the_same_bytes(w
             if process is not None:
                 process.terminate()
                 try:
-                    process.wait(timeout=20)
+                    process.wait(timeout=60)
                 except subprocess.TimeoutExpired:
                     process.kill()
 
 
-def _wait_for_workers(address: str, count: int, timeout: float = 90) -> None:
+def _scheduler_address(address_file: Path, scheduler: subprocess.Popen) -> str:
+    """The address the scheduler wrote, once the file is there and whole (it is written in
+    place, so it may be seen half-written)."""
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        assert scheduler.poll() is None, "the scheduler exited"
+        try:
+            return json.loads(address_file.read_text())["address"]
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.2)
+    pytest.fail("the scheduler wrote no address within 120 s")
+
+
+def _wait_for_workers(address: str, count: int, timeout: float = 120) -> None:
     from distributed import Client
 
-    with Client(address, timeout=30) as client:
+    with Client(address, timeout=120) as client:
         client.wait_for_workers(count, timeout=timeout)
+
+
+def test_the_installed_plugin_checks_a_project_without_an_ini_file_from_any_folder(wheel, tmp_path):
+    """A user's project outside the checkout: scenes/, tests/test_scenes.py, no ini file; the
+    goldens go beside the test file and the config is found from it, wherever pytest starts."""
+    venv = installed(wheel, packages=("pytest",))
+    project = tmp_path / "project"
+    (project / "scenes").mkdir(parents=True)
+    shutil.copy(ROOT / "configs" / "tiny.toml", project / "scenes" / "intro.toml")
+    tests = project / "tests"
+    tests.mkdir()
+    (tests / "test_scenes.py").write_text(
+        "def test_intro(golden_frames):\n"
+        '    golden_frames.check("intro", "../scenes/intro.toml", frames="0:2", size=(48, 36))\n'
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+
+    def pytest_in(cwd, *args):
+        command = [str(venv / "bin" / "python"), "-m", "pytest", "-p", "no:cacheprovider", *map(str, args)]
+        return subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=300, env=clean_env(venv))
+
+    update = pytest_in(tests, "--dodgeshade-update")  # inside tests/: the rootdir is tests/
+    assert update.returncode == 0, update.stdout + update.stderr
+    assert sorted(p.name for p in (tests / "golden" / "intro").glob("*.png")) == [
+        "frame_000000.png",
+        "frame_000001.png",
+    ]
+    for cwd, args in [(elsewhere, [tests / "test_scenes.py"]), (project, ["tests"]), (tests, ["test_scenes.py"])]:
+        result = pytest_in(cwd, *args)
+        assert result.returncode == 0 and "1 golden check: 1 passed" in result.stdout, (cwd, result.stdout)
+    assert not (elsewhere / "golden").exists() and not (project / "golden").exists()

@@ -11,8 +11,10 @@ Modules:
 - session: one tick: sample, record, step
 - window: the pyglet window and its loop
 - render_worker: the renderer in a child process (see its docstring for why), `RenderedFrame`
+- pacing: the pacing record (`play --pacing`): ticks due and stepped, frames asked for and shown
+- virtual_display: an Xvfb display for playing without a desktop (the bench, the tests)
 - cli: the `play` command
 
-The parts that hold logic are pure and testable without a window: clock, keyboard, recorder
-and session.
+The parts that hold logic are pure and testable without a window: clock, keyboard, recorder,
+session and pacing.
 """

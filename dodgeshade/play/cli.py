@@ -34,6 +34,11 @@ SIGNAL_STOPS = {signal.SIGINT: "interrupt", signal.SIGTERM: "terminate"}
 @click.option(
     "--screenshot", type=click.Path(dir_okay=False), help="On exit, save the window showing the final state, as PNG."
 )
+@click.option(
+    "--pacing",
+    type=click.Path(dir_okay=False),
+    help="On exit, write when each tick fell due and was stepped and each frame was shown (JSON).",
+)
 @quiet_option
 @json_option
 def play(
@@ -47,6 +52,7 @@ def play(
     checkpoint_every,
     ticks,
     screenshot,
+    pacing,
     quiet,
     as_json,
 ):
@@ -58,6 +64,7 @@ def play(
 
     require_display()  # before anything is loaded, started or written
     from dodgeshade.config import load_config
+    from dodgeshade.play.pacing import PacingLog
     from dodgeshade.play.recorder import LiveRecorder
     from dodgeshade.play.render_worker import RendererGone, RenderProcess
     from dodgeshade.play.session import PlaySession
@@ -68,10 +75,12 @@ def play(
     from dodgeshade.frame.scene import asset_paths
     from dodgeshade.inputs.script import SCRIPT_FILE
     from dodgeshade.outputs import Outputs
+    from dodgeshade.play.pacing import PACING_FILE
     from dodgeshade.play.window import SCREENSHOT_FILE
 
     outputs = Outputs({"CONFIG": config.path, **asset_paths(config)})
-    outputs.file("--record", record, SCRIPT_FILE).file("--screenshot", screenshot, SCREENSHOT_FILE).check()
+    outputs.file("--record", record, SCRIPT_FILE).file("--screenshot", screenshot, SCREENSHOT_FILE)
+    outputs.file("--pacing", pacing, PACING_FILE).check()
     width, height = size or config.render.size
     samples = samples or config.render.samples
     check_size(width, height, samples)
@@ -90,6 +99,7 @@ def play(
             config_json=config.canonical_json(),
         )
     session = PlaySession(config, seed, recorder, max_ticks=ticks)
+    pacing_log = PacingLog(tick_rate) if pacing else None
     renderer = window = None
     previous = {}
     try:
@@ -109,6 +119,7 @@ def play(
                 shading=shading,
                 recording=recorder is not None,
                 screenshot=screenshot,
+                pacing=pacing_log,
             )
         except RendererGone as exc:
             saved = f" The recording {record} is complete up to tick {session.state.tick}." if record else ""
@@ -123,6 +134,13 @@ def play(
                 window.close()
             if renderer is not None:
                 renderer.close()
+    if pacing_log is not None:
+        from dodgeshade.outputs.atomic import write_text_atomic
+
+        try:
+            write_text_atomic(pacing, pacing_log.as_json() + "\n")
+        except OSError as exc:
+            raise UserError(f"cannot write the pacing record: {exc.strerror or exc}.", path=pacing) from None
     _report(config, session, result, final_hash, record, screenshot, tick_rate, as_json)
     if result.stop == "interrupt":
         raise KeyboardInterrupt

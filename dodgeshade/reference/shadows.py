@@ -23,6 +23,7 @@ fraction differs from a neighbour's, are the *shadow-edge* pixels of docs/accura
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,7 +37,10 @@ EPS = 1e-9  # relative: the self-intersection margin of a shadow ray
 DEPTH_MARGIN = 2.0**-20  # window depth: GL's float32 lookup against its stored depth (float32 or 24 bits), a few ulps
 TEXEL_MARGIN = 1e-3  # texels: where float32 tap coordinates can fall in the next texel
 FACE_MARGIN = 1e-6  # relative: a cube-face pick this close to a tie may go either way in float32
+FACING_AWAY = 1e-5  # n.l below minus this: a caster's receiver faces away from the light, behind its own surface
+FACING_MARGIN = 1e-6  # n.l: float32 may put a receiver this close to -FACING_AWAY on either side
 TANGENT_MARGIN = 1e-9  # |n.l|: an exact ray this close to its receiver's tangent plane runs along its surface
+TEXEL_REACH = 1.0  # texels: how far across its light an exact answer must hold for a map to be held to it
 PAIR_CHUNK = 1 << 21  # texel x triangle tests per vectorised step
 TILE = 16  # texels per side of a block of map queries
 
@@ -104,30 +108,90 @@ def light_vectors(frame, p: np.ndarray, n: np.ndarray):
     return out
 
 
-def exact_lit(frame, c: Casters, p, n, skip) -> np.ndarray:
+def exact_lit(frame, c: Casters, p, n, skip, only: int | None = None):
     """(N, 3) lit fractions (0 or 1) of the sun and the two point lights, by shadow rays
     (reference.rays: every ray's candidate triangles from its light's grid, each pair decided
-    by Moller-Trumbore in float64, so the answer is the brute force's)."""
+    by Moller-Trumbore in float64, so the answer is the brute force's); with `only`, that
+    light's column (N,) alone."""
     lit = np.ones((len(p), 1 + len(frame.points)))
     scale = EPS * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->i", p, p)))
     for k, (direction, dist) in enumerate(light_vectors(frame, p, n)):
         color = frame.directional.color if k == 0 else frame.points[k - 1].color
-        if not any(color):
+        if not any(color) or (only is not None and k != only):
             continue  # a black light: nothing to shadow
         d = np.ascontiguousarray(direction)
         where = {"along": frame.directional.direction} if k == 0 else {"towards": frame.points[k - 1].position}
         blocked = c.scene.occluded(p, d, scale, dist - scale, skip, **where)
-        lit[:, k] = np.where(blocked, 0.0, 1.0)
-    return lit
+        away = (np.einsum("ij,ij->i", n, d) < -FACING_AWAY) & (
+            skip >= 0
+        )  # a caster facing away: behind its own surface
+        lit[:, k] = np.where(blocked | away, 0.0, 1.0)
+    return lit if only is None else lit[:, only]
 
 
-def along_surface(frame, p, n) -> np.ndarray:
+def texel_step(frame, p: np.ndarray) -> list[np.ndarray | None]:
+    """Per light (sun, points): the world size (N,) of a texel of the frame's map at each point,
+    or None where the light has no map: the sun's is one size, a cube face's grows with the
+    distance along its axis."""
+    shadows = frame.shadows
+    sun = shadows.directional
+    steps = [None if sun is None else np.full(len(p), float(sun.texel_world))]
+    for light, faces in zip(frame.points, shadows.points):
+        drawn = [f for f in faces or () if f is not None]
+        if not drawn:
+            steps.append(None)
+            continue
+        d = np.abs(p - np.asarray(light.position, dtype=np.float64))
+        steps.append(float(drawn[0].texel_world) * d.max(axis=1))
+    return steps
+
+
+def within_a_texel(frame, c: Casters, p, n, skip, lit) -> np.ndarray:
+    """(N, 3): does a light's exact answer change within TEXEL_REACH texels of its map across
+    the light (and, with PCF, at the kernel's radius more too)? The point is moved that far
+    along either axis orthogonal to its ray, then along
+    the ray back onto its tangent plane (at most 16 times as far, the bias's grazing cap), so
+    that it stays on its surface, not inside its caster. Where the answer changes, no map of
+    the frame's texels can resolve it: the map's own shadow edge, which exact rays draw as a
+    line, may fall anywhere in that band. Measured in the map, not on the screen, so that a
+    texel seen across many pixels (a narrow field of view, a grazing light) counts as one."""
+    out = np.zeros(lit.shape, bool)
+    steps = texel_step(frame, p)
+    settings = frame.shadows.settings
+    pcf_radius = (settings.pcf_kernel - 1) / 2.0 if settings.filter == "pcf" else 0.0  # the taps' reach
+    for k, (direction, _) in enumerate(light_vectors(frame, p, n)):
+        if steps[k] is None:
+            continue
+        a = np.cross(direction, np.where(np.abs(direction[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]]))
+        a /= np.linalg.norm(a, axis=1, keepdims=True)
+        b = np.cross(direction, a)
+        facing = np.einsum("ij,ij->i", n, direction)
+        for texels, offset in itertools.product(sorted({TEXEL_REACH, TEXEL_REACH + pcf_radius}), (a, -a, b, -b)):
+            reach = texels * steps[k]
+            across = reach[:, None] * offset
+            back = np.einsum("ij,ij->i", across, n) / np.where(np.abs(facing) > 1e-12, facing, 1.0)
+            back = np.clip(np.where(np.abs(facing) > 1e-12, back, 0.0), -16.0 * reach, 16.0 * reach)
+            moved = exact_lit(frame, c, p + across - back[:, None] * direction, n, skip, only=k)
+            out[:, k] |= moved != lit[:, k]
+    return out
+
+
+def facing_uncertain(facing: np.ndarray, casts: np.ndarray) -> np.ndarray:
+    """Where float32 may decide either way whether a caster's receiver faces away from a light."""
+    return (np.abs(facing + FACING_AWAY) <= FACING_MARGIN) & casts
+
+
+def along_surface(frame, p, n, casts) -> np.ndarray:
     """(N, 3): is each light's exact ray uncertain, running within TANGENT_MARGIN of its
     receiver's tangent plane? Then it runs along the receiver's own surface, and the rounding of
     the receiver's position decides what it meets (the sun in a wall's plane, which a normal
-    map still lights)."""
-    directions = [d for d, _ in light_vectors(frame, p, n)]
-    return np.stack([np.abs(np.einsum("ij,ij->i", n, d)) <= TANGENT_MARGIN for d in directions], axis=1)
+    map still lights). And for a caster's receiver (`casts`), is it within float32's reach of
+    FACING_AWAY, where GL may or may not put it behind its own surface?"""
+    out = []
+    for d, _ in light_vectors(frame, p, n):
+        facing = np.einsum("ij,ij->i", n, d)
+        out.append((np.abs(facing) <= TANGENT_MARGIN) | facing_uncertain(facing, casts))
+    return np.stack(out, axis=1)
 
 
 class MapDepths:
@@ -225,8 +289,9 @@ class Imitation:
             self.maps[id(smap)] = MapDepths(smap, self.casters)
         return self.maps[id(smap)]
 
-    def lit(self, p, n) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) lit fractions and (N, 3) uncertain flags, per light."""
+    def lit(self, p, n, casts) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) lit fractions and (N, 3) uncertain flags, per light; `casts`: (N,) bool, is
+        the receiver a caster (then facing away from a light, it is behind its own surface)."""
         fs = self.shadows
         lit = np.ones((len(p), 1 + len(self.frame.points)))
         unsure = np.zeros(lit.shape, bool)
@@ -239,6 +304,7 @@ class Imitation:
                 offset = self._offset(n, direction, np.full(len(p), fs.directional.texel_world))
                 q = p + offset[:, None] * direction
                 lit[:, k], unsure[:, k] = self._lookup(fs.directional, q, np.arange(len(p)))
+                self._facing_away(n, direction, casts, lit[:, k], unsure[:, k])
                 continue
             faces = fs.points[k - 1] if k - 1 < len(fs.points) else None
             if faces is None or all(face is None for face in faces):
@@ -254,7 +320,17 @@ class Imitation:
                 if len(rows) and faces[f] is not None:
                     lit[rows, k], u = self._lookup(faces[f], q[rows], rows)
                     unsure[rows, k] |= u
+            self._facing_away(n, direction, casts, lit[:, k], unsure[:, k])
         return lit, unsure
+
+    @staticmethod
+    def _facing_away(n, towards, casts, lit, unsure) -> None:
+        """A caster's receiver whose normal faces away from the light is behind its own surface
+        (lit 0, in place), whatever its map says: the bias would move its lookup out through
+        it. Within FACING_MARGIN of the tangent plane float32 may decide either way: uncertain."""
+        facing = np.einsum("ij,ij->i", n, towards)
+        lit[(facing < -FACING_AWAY) & casts] = 0.0
+        unsure |= facing_uncertain(facing, casts)
 
     def _offset(self, n, towards, texel):
         s = self.shadows.settings
@@ -270,7 +346,8 @@ class Imitation:
         w = np.where(ahead, w, 1.0)
         uv = 0.5 * clip[:, :2] / w[:, None] + 0.5
         z = 0.5 * clip[:, 2] / w + 0.5
-        inside = ahead & (uv >= 0.0).all(axis=1) & (uv <= 1.0).all(axis=1) & (z <= 1.0)
+        margin = 0.5 / smap.size  # half a texel beyond the edge reads the edge texel (docs/shadows.md)
+        inside = ahead & (uv >= -margin).all(axis=1) & (uv <= 1.0 + margin).all(axis=1) & (z <= 1.0)
         k = s.pcf_kernel if s.filter == "pcf" else 1
         taps = np.arange(k) - (k - 1) / 2.0
         depths = self.depths(smap)
@@ -329,5 +406,9 @@ class Shadowing:
 
     def lit(self, p, n, skip) -> tuple[np.ndarray, np.ndarray]:
         if self.mode == "exact":
-            return exact_lit(self.frame, self.casters, p, n, skip), along_surface(self.frame, p, n)
-        return self.imitation.lit(p, n)
+            lit = exact_lit(self.frame, self.casters, p, n, skip)
+            unsure = along_surface(self.frame, p, n, skip >= 0) | within_a_texel(
+                self.frame, self.casters, p, n, skip, lit
+            )
+            return lit, unsure
+        return self.imitation.lit(p, n, skip >= 0)
