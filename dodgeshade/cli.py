@@ -61,6 +61,9 @@ class Group(click.Group):
         except Exception as exc:
             if interrupts.interrupted:  # a Ctrl-C that ctypes turned into another exception (interrupts.py)
                 raise Failure("interrupted.", EXIT_INTERRUPTED, "interrupted") from None
+            path_failure = Failure.of_path_error(exc) if isinstance(exc, OSError) else None
+            if path_failure is not None:  # a name too long, a link loop: the user's path, wherever it was met
+                raise path_failure from None
             raise Failure.internal(exc, debug=bool(ctx.meta.get("debug"))) from None  # a bug: the traceback kept
         finally:
             interrupts.stop()
@@ -148,7 +151,11 @@ def validate(configs, quiet, as_json):
     "--hashes", type=click.Path(dir_okay=False), help="Write the state hash of every tick ('TICK HASH' lines)."
 )
 @click.option(
-    "--checkpoint-every", default=60, show_default=True, type=click.IntRange(1), help="Checkpoint spacing of --record."
+    "--checkpoint-every",
+    default=60,
+    show_default=True,
+    type=click.IntRange(1, MAX_TICKS),
+    help="Checkpoint spacing of --record.",
 )
 @mismatch_option
 @click.option(
@@ -160,7 +167,7 @@ def validate(configs, quiet, as_json):
     "--checkpoint-interval",
     default=3600,
     show_default=True,
-    type=click.IntRange(1),
+    type=click.IntRange(1, MAX_TICKS),
     help="Ticks between saved checkpoints.",
 )
 @click.option("--from-checkpoint", type=click.Path(dir_okay=False), help="Continue the run from this checkpoint file.")

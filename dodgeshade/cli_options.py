@@ -45,6 +45,16 @@ class SizeType(click.ParamType):
 SIZE = SizeType()
 
 
+class FiniteFloatRange(click.FloatRange):
+    """click's FloatRange, without NaN and infinity (which compare as in range, or as no bound)."""
+
+    def convert(self, value, param, ctx):
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return number
+
+
 def click_type(opt: Option):
     """The click type of an option's check: the same range, choice or form on the command line."""
     check = opt.check.inner if isinstance(opt.check, Optional) else opt.check
@@ -55,7 +65,7 @@ def click_type(opt: Option):
     if isinstance(check, Int):
         return click.IntRange(check.lo, check.hi)
     if isinstance(check, Float):
-        return click.FloatRange(check.lo, None if math.isinf(check.hi) else check.hi)
+        return FiniteFloatRange(check.lo, None if math.isinf(check.hi) else check.hi)
     if isinstance(check, Choice):
         return click.Choice(check.options)
     return None

@@ -11,10 +11,17 @@ asset, path or value dodgeshade refuses), "memory" (more than this machine allow
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 import sys
 
 from dodgeshade.errors import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, UserError
+
+PATH_ERRORS = {
+    errno.ENAMETOOLONG: "the path is longer than this file system allows (a name part or the whole)",
+    errno.ELOOP: "the path runs into a loop of symbolic links",
+}
 
 
 class Failure(Exception):
@@ -47,6 +54,25 @@ class Failure(Exception):
         command = ctx.command_path if ctx is not None else "dodgeshade"
         return cls(
             f"{command}: {message}; see `{command} --help`.", EXIT_BAD_INPUT, "usage", "error: ", command=command
+        )
+
+    @classmethod
+    def of_path_error(cls, exc: OSError) -> Failure | None:
+        """An OSError that only a path the user gave can cause (a name too long, a loop of
+        symbolic links), wherever the system met it: a bad input, said as one. None: another."""
+        reason = PATH_ERRORS.get(exc.errno)
+        if reason is None:
+            return None
+        name = os.fsdecode(exc.filename) if exc.filename is not None else None
+        shown = name if name is None or len(name) <= 120 else f"{name[:60]}...{name[-40:]} ({len(name)} characters)"
+        where = f"{shown}: " if shown else ""
+        return cls(
+            f"{where}{reason}; give a path that names a file or folder.",
+            EXIT_BAD_INPUT,
+            "input",
+            "error: ",
+            path=shown,
+            where=None,
         )
 
     @classmethod

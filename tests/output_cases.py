@@ -113,7 +113,7 @@ def invoke(*args, env: dict | None = None) -> Result:
 
     from dodgeshade.cli import main
 
-    result = CliRunner().invoke(main, [str(a) for a in args], env=env, catch_exceptions=False)
+    result = CliRunner().invoke(main, [str(a) for a in args], env=env, catch_exceptions=False, prog_name="dodgeshade")
     return Result(result.exit_code, result.stdout, result.stderr)
 
 

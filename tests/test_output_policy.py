@@ -99,13 +99,12 @@ def test_a_file_output_over_an_input_or_a_users_file_is_refused_and_nothing_chan
     _check(ws, command, FILE_OUTPUTS[command](ws, path), path, monkeypatch)
 
 
-@pytest.mark.parametrize("case", FOLDER_CASES)
-@pytest.mark.parametrize("command", FOLDER_OUTPUTS)
+@pytest.mark.parametrize(
+    ("command", "case"), [(c, k) for c in FOLDER_OUTPUTS for k in FOLDER_CASES if (c, k) not in ALLOWED]
+)
 def test_a_folder_output_over_inputs_or_a_users_files_is_refused_and_nothing_changes(
     command, case, tmp_path, monkeypatch
 ):
-    if (command, case) in ALLOWED:
-        pytest.skip("allowed by design: see ALLOWED")  # noqa: the pair is tested below
     ws = make_workspace(tmp_path / "ws")
     path = FOLDER_CASES[case](ws, command)
     _check(ws, command, FOLDER_OUTPUTS[command](ws, path), path, monkeypatch)

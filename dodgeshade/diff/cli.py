@@ -11,6 +11,8 @@ import click
 from dodgeshade.cli_options import echo_json, json_option, quiet_option
 from dodgeshade.errors import EXIT_MISMATCH
 
+MAX_REPORT_LIMIT = 100_000  # frames with pictures in one page; more would make a page no browser opens
+
 # The defaults of dodgeshade.diff.gates.Gates, repeated so that --help does not import numpy;
 # a test checks that they agree.
 DEFAULTS = {"threshold": 3, "max_fraction": 0.001, "blob_limit": 16, "hard_cap": 64}
@@ -48,7 +50,7 @@ def gate_options(command):
         ),
         click.option(
             "--blob-limit",
-            type=click.IntRange(1),
+            type=click.IntRange(1, 2**31),  # the gate's own range (diff.gates)
             default=DEFAULTS["blob_limit"],
             show_default=True,
             help="A connected blob of this many over pixels fails (16: a 4 x 4 sprite).",
@@ -86,7 +88,7 @@ def _gates(threshold, max_fraction, blob_limit, hard_cap):
 @gate_options
 @click.option(
     "--report-limit",
-    type=click.IntRange(1),
+    type=click.IntRange(1, MAX_REPORT_LIMIT),
     default=50,
     show_default=True,
     help="Frames shown with pictures in the report; the rest are listed.",

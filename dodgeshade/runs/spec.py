@@ -21,6 +21,7 @@ Imports nothing heavy (no numpy, no GL): the command line builds its options fro
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
@@ -398,6 +399,12 @@ class RunOptions:
             raise UserError(FORCE_AND_RESUME)
         if self.collect and not self.scheduler:
             raise UserError("--collect only makes sense with --scheduler (local workers write into --out themselves).")
+        if self.scheduler is not None and not scheduler_address_ok(self.scheduler):
+            shown = self.scheduler if len(self.scheduler) <= 80 else self.scheduler[:60] + "..."
+            raise UserError(
+                f"--scheduler {shown!r} is not a scheduler's address; give it as tcp://HOST:PORT (or tls://, ws://, "
+                "wss://, ucx://), as `dask scheduler` prints it."
+            )
 
 
 FORCE_AND_RESUME = "--force and --resume contradict each other: --force starts over, --resume finishes a run."
@@ -460,6 +467,15 @@ JOB_SCHEMA = TableList(
     ),
     max_len=10_000,
 )
+
+
+_SCHEDULER = re.compile(r"(?:(?:tcp|tls|ucx|ws|wss)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):([0-9]{1,5})")
+
+
+def scheduler_address_ok(address: str) -> bool:
+    """A dask.distributed address with its port (what its client would refuse with a ValueError)."""
+    match = _SCHEDULER.fullmatch(address) if len(address) <= 1000 else None
+    return match is not None and 0 < int(match[2]) < 65536
 
 
 def split_values(values: dict) -> tuple[dict, dict, dict]:
