@@ -61,7 +61,7 @@ def is_config_name(text: str) -> bool:
 def resolve_config_path(text: str) -> str:
     """A config argument as the commands take it: a file path, or, when no such file exists and
     the text has no folder separator and no .toml suffix, the name of a bundled config."""
-    if os.path.exists(text) or not is_config_name(text):
+    if os.path.lexists(text) or not is_config_name(text):  # a dangling link is the user's file, not a name
         return text
     path = bundled_config(text)
     if path.is_file():
