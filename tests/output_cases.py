@@ -65,6 +65,7 @@ def make_workspace(root: Path) -> Workspace:
     root.mkdir(parents=True, exist_ok=True)
     shutil.copy(ROOT / "configs" / "tiny.toml", ws.config)
     shutil.copy(ROOT / "assets" / "player.obj", ws.asset)
+    shutil.copy(ROOT / "assets" / "brick_color.png", root / "brick_color.png")  # the walls' texture, the user's copy
     ws.notes.write_text("my notes, not dodgeshade's\n")
     ws.user.mkdir()
     (ws.user / "keep.txt").write_text("a user's file\n")

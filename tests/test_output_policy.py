@@ -54,6 +54,7 @@ FILE_CASES = {
     "the config or a golden": lambda ws, c: _input_file(ws, c),
     "an asset the config names": lambda ws, c: ws.asset,
     "an asset through sub/../": lambda ws, c: ws.root / "sub" / ".." / "player.obj",
+    "a texture the config names": lambda ws, c: ws.root / "brick_color.png",
     "a symbolic link to a user's file": lambda ws, c: ws.root / "linkfile",
     "a user's file": lambda ws, c: ws.notes,
     "a folder of user files": lambda ws, c: ws.user,
@@ -119,3 +120,21 @@ def test_checkpoints_go_beside_a_users_files_and_leave_them_alone(case, tmp_path
     assert result.code == 0, result.stderr
     assert {n: (ws.user / n).read_bytes() for n in before} == before
     assert sorted(set(os.listdir(ws.user)) - set(before)) == ["tick_000000000030.ckpt", "tick_000000000060.ckpt"]
+
+
+@pytest.mark.parametrize(
+    ("command", "inside"),
+    [("diff --report", lambda ws: ws.golden / "frames"), ("error --maps", lambda ws: ws.ref / "frames" / "maps")],
+)
+def test_a_report_inside_an_input_folder_is_refused(command, inside, tmp_path, monkeypatch):
+    """`diff --report G/frames` would hide a golden from the next diff; `error --maps REF/frames/x`
+    would put heat maps among the reference frames."""
+    ws = make_workspace(tmp_path / "ws")
+    path = inside(ws)
+    _check(ws, command, FOLDER_OUTPUTS[command](ws, path), path, monkeypatch)
+
+
+def test_validate_reads_a_dangling_link_named_like_a_bundled_config_as_the_users_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "default").symlink_to(tmp_path / "nowhere")
+    assert_refused(invoke("validate", "default"), names=("default",))
