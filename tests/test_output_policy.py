@@ -138,3 +138,45 @@ def test_validate_reads_a_dangling_link_named_like_a_bundled_config_as_the_users
     monkeypatch.chdir(tmp_path)
     (tmp_path / "default").symlink_to(tmp_path / "nowhere")
     assert_refused(invoke("validate", "default"), names=("default",))
+
+
+# Cases only one rule refuses (the others would let them through), so that each rule is proven alone.
+def test_an_output_onto_its_own_input_of_the_same_kind_is_refused(tmp_path):
+    """`--record` onto the very script `--inputs` reads: an earlier script, so only the rule that
+    an output is never an input refuses it."""
+    ws = make_workspace(tmp_path / "ws")
+    script = ws.root / "take.inputs"
+    assert invoke("simulate", ws.config, "--ticks", "30", "--record", script).code == 0
+    before = snapshot(ws.root)
+    result = invoke("simulate", ws.config, "--inputs", script, "--record", ws.root / "sub" / ".." / "take.inputs")
+    assert_refused(result, "never replaces an input", names=("take.inputs",))
+    assert snapshot(ws.root) == before
+
+
+@pytest.mark.parametrize("command", ["simulate --record", "simulate --hashes", "play --record"])
+def test_an_output_where_an_asset_would_be_found_first_is_refused(command, tmp_path, monkeypatch):
+    """enemy.obj is not next to the config (the packaged one is used): a file written there
+    would take the asset's place in the next run."""
+    ws = make_workspace(tmp_path / "ws")
+    path = ws.root / "enemy.obj"
+    _check(ws, command, FILE_OUTPUTS[command](ws, path), path, monkeypatch)
+
+
+@pytest.mark.parametrize("command", ["render --out", "reference --out"])
+def test_a_run_folder_where_an_asset_would_be_found_first_is_refused(command, tmp_path, monkeypatch):
+    ws = make_workspace(tmp_path / "ws")
+    path = ws.root / "enemy.obj"
+    _check(ws, command, FOLDER_OUTPUTS[command](ws, path), path, monkeypatch)
+
+
+def test_a_link_to_an_earlier_output_of_the_same_kind_is_not_replaced(tmp_path):
+    """The link is the user's (to a script of theirs elsewhere): --record replaces only a
+    regular file, never the link."""
+    ws = make_workspace(tmp_path / "ws")
+    theirs = tmp_path / "theirs.inputs"
+    assert invoke("simulate", ws.config, "--ticks", "30", "--record", theirs).code == 0
+    (ws.root / "take.inputs").symlink_to(theirs)
+    before, kept = snapshot(ws.root), theirs.read_bytes()
+    result = invoke("simulate", ws.config, "--ticks", "60", "--record", ws.root / "take.inputs")
+    assert_refused(result, "symbolic link", names=("take.inputs",))
+    assert snapshot(ws.root) == before and theirs.read_bytes() == kept

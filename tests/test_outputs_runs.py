@@ -83,16 +83,20 @@ def test_force_over_cameras_jsonl_a_folder_is_refused_before_anything_is_removed
     (out / "cameras.jsonl").unlink()
     (out / "cameras.jsonl").mkdir()
     before = snapshot(out)
-    assert_refused(render(config, out, "--force", "--scene-data"), "cameras.jsonl", names=(str(out),))
+    assert_refused(
+        render(config, out, "--force", "--scene-data"), "cameras.jsonl, which is a folder", names=(str(out),)
+    )
     assert snapshot(out) == before
 
 
 def test_force_removes_a_killed_writers_partial_files(config, tmp_path):
     out = rendered(config, tmp_path / "out")
-    (out / "frames" / ".frame_000001.png.partial").write_bytes(b"half a frame")
+    (out / "frames" / ".frame_000002.png.partial").write_bytes(b"half a frame")  # not one the new run writes
     (out / ".metrics.jsonl.partial").write_bytes(b"half a line")
-    rendered(config, out, "--force")
-    assert not list(out.rglob("*.partial"))
+    (out / "frames" / ".mine.png.partial").write_bytes(b"the user's")  # no file of the run's: kept
+    result = invoke("render", config, "--frames", "0:2", "--size", "48x36", "--quiet", "--force", "--out", out)
+    assert result.code == 0, result.stderr
+    assert [p.name for p in out.rglob("*.partial")] == [".mine.png.partial"]
 
 
 def test_resume_renders_again_the_frame_of_a_damaged_metrics_line(config, tmp_path):
@@ -105,6 +109,16 @@ def test_resume_renders_again_the_frame_of_a_damaged_metrics_line(config, tmp_pa
     summary = json.loads(result.stdout)
     assert not summary["already_complete"] and summary["rendered"] == 1
     assert [r["frame"] for r in lines(out / "metrics.jsonl")] == [0, 1, 2]
+
+
+def test_resume_rewrites_a_metrics_file_that_is_not_exactly_the_runs_lines(config, tmp_path):
+    """Every frame done and whole, but metrics.jsonl holds a line twice: not "already complete"."""
+    out = rendered(config, tmp_path / "out")
+    text = (out / "metrics.jsonl").read_text()
+    (out / "metrics.jsonl").write_text(text + text.splitlines(keepends=True)[0])
+    result = render(config, out, "--resume", "--json")
+    assert result.code == 0 and not json.loads(result.stdout)["already_complete"], result.stdout
+    assert (out / "metrics.jsonl").read_text() == text
 
 
 def test_resume_renders_again_frames_whose_camera_lines_are_lost(config, tmp_path):
