@@ -94,6 +94,7 @@ GL_MODULES = {
     "test_reference_resolve",
     "test_readme",
     "test_render_run",
+    "test_outputs_runs",
     "test_render_shading",
     "test_render_culling",
     "test_shadows_gl",
