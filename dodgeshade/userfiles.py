@@ -13,9 +13,12 @@ from dodgeshade.errors import UserError
 MAX_TOML_DEPTH = 32
 
 
-def _kind(mode: int) -> str:
+def mode_kind(mode: int) -> str:
+    """What a file of this (l)stat mode is, when it is not a regular file."""
     if stat.S_ISDIR(mode):
         return "a folder"
+    if stat.S_ISLNK(mode):
+        return "a symbolic link"
     if stat.S_ISFIFO(mode):
         return "a named pipe (FIFO)"
     if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
@@ -27,7 +30,7 @@ def _kind(mode: int) -> str:
 
 def special_kind(path) -> str:
     """What a path that is not a regular file is ("a named pipe (FIFO)", "a device", ...)."""
-    return _kind(os.stat(path).st_mode)
+    return mode_kind(os.stat(path).st_mode)
 
 
 def open_user_file(path: str, limit: int, error: type[UserError], what: str):
@@ -44,7 +47,7 @@ def open_user_file(path: str, limit: int, error: type[UserError], what: str):
     info = os.fstat(fd)
     if not stat.S_ISREG(info.st_mode):
         os.close(fd)
-        raise error(f"is {_kind(info.st_mode)}; give the path of {what} (a regular file).", path=path)
+        raise error(f"is {mode_kind(info.st_mode)}; give the path of {what} (a regular file).", path=path)
     if info.st_size > limit:
         os.close(fd)
         raise error(f"is {info.st_size} bytes, larger than the {_size(limit)} allowed for {what}.", path=path)

@@ -68,13 +68,12 @@ FOLDER_CASES = {
     "a symbolic link to a user's folder": lambda ws, c: ws.root / "linkdir",
     "a folder of user files": lambda ws, c: ws.user,
 }
-# A checkpoint folder takes the run's checkpoint_*.ckpt beside a user's files (they are named by
-# tick; a file of that name that is not this run's is refused): these two are not faults there.
-ALLOWED = {
-    ("simulate --save-checkpoints", "a folder of user files"),
-    ("simulate --save-checkpoints", "an input folder"),
-    ("simulate --save-checkpoints", "a symbolic link to a user's folder"),
-}
+# A checkpoint folder takes the run's tick_N.ckpt beside a user's files (named by tick; a file of
+# that name that is not this run's is refused), and `render --force` writes its own files beside
+# a user's (it removes only what a previous manifest names): not faults there, tested below.
+# (For these two commands "an input folder" is the goldens, which they do not read.)
+BESIDE = ("a folder of user files", "an input folder", "a symbolic link to a user's folder")
+ALLOWED = {(command, case) for command in ("simulate --save-checkpoints", "render --force --out") for case in BESIDE}
 
 
 def _names(ws, path) -> tuple[str, ...]:
@@ -109,6 +108,22 @@ def test_a_folder_output_over_inputs_or_a_users_files_is_refused_and_nothing_cha
     ws = make_workspace(tmp_path / "ws")
     path = FOLDER_CASES[case](ws, command)
     _check(ws, command, FOLDER_OUTPUTS[command](ws, path), path, monkeypatch)
+
+
+@pytest.mark.parametrize("case", ["a folder of user files", "a symbolic link to a user's folder"])
+def test_force_renders_beside_a_users_files_and_leaves_them_alone(case, tmp_path):
+    ws = make_workspace(tmp_path / "ws")
+    folder = FOLDER_CASES[case](ws, "render")
+    before = {n: (ws.user / n).read_bytes() for n in os.listdir(ws.user)}
+    result = invoke(*FOLDER_OUTPUTS["render --force --out"](ws, folder), "--quiet")
+    assert result.code == 0, result.stderr
+    assert {n: (ws.user / n).read_bytes() for n in before} == before
+    assert sorted(set(os.listdir(ws.user)) - set(before)) == [
+        ".dodgeshade.lock",
+        "frames",
+        "manifest.json",
+        "metrics.jsonl",
+    ]
 
 
 @pytest.mark.parametrize("case", ["a folder of user files", "a symbolic link to a user's folder"])

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dodgeshade.errors import UserError
+from dodgeshade.userfiles import mode_kind
 
 HEAD_BYTES = 4096  # what a FileKind's recogniser is shown of an existing file
 
@@ -81,7 +82,8 @@ def check_output_folder(path: str | Path, what: str) -> None:
         raise UserError(f"exists and is not a folder; {what} must be a folder.", path=path)
     base = _nearest_existing(path)
     if not base.is_dir():
-        raise UserError(f"cannot be created: {base} is not a folder ({what}).", path=path)
+        what_it_is = "a file, not a folder" if base.is_file() else "not a folder"
+        raise UserError(f"cannot be created: {base} is {what_it_is} ({what}).", path=path)
     _check_writable(base, f"{base} {{reason}}; choose a folder you can write to ({what})", what, path)
 
 
@@ -153,15 +155,6 @@ def check_apart(
                     f"{out_label} {given[out_label]} is the same file as {in_label} {given[in_label]}; "
                     "an output never replaces an input. Write it somewhere else."
                 )
-    for in_label, source in ins.items():
-        if not source.is_dir():
-            continue
-        for label, path in {**outs, **dirs}.items():
-            if _inside(path, source):
-                raise UserError(
-                    f"{label} {given[label]} is inside {in_label} {given[in_label]}, a folder this command reads; "
-                    "an output never goes among its inputs. Write it somewhere else."
-                )
     labels = list(outs)
     for i, a in enumerate(labels):
         for b in labels[i + 1 :]:
@@ -181,20 +174,15 @@ def check_apart(
                     f"{dir_label} {given[dir_label]} and {other_label} {given[other_label]} overlap; "
                     "give each its own folder."
                 )
-
-
-def _kind_of(mode: int) -> str:
-    if stat.S_ISDIR(mode):
-        return "a folder"
-    if stat.S_ISLNK(mode):
-        return "a symbolic link"
-    if stat.S_ISFIFO(mode):
-        return "a named pipe (FIFO)"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "not a regular file"
+    for in_label, source in ins.items():
+        if not source.is_dir():
+            continue
+        for label, path in {**outs, **dirs}.items():
+            if _inside(path, source):
+                raise UserError(
+                    f"{label} {given[label]} is inside {in_label} {given[in_label]}, a folder this command reads; "
+                    "an output never goes among its inputs. Write it somewhere else."
+                )
 
 
 def replace_problem(path: str | Path, kind: FileKind) -> str | None:
@@ -207,7 +195,7 @@ def replace_problem(path: str | Path, kind: FileKind) -> str | None:
     except OSError as exc:
         return f"cannot be inspected ({exc.strerror})"
     if not stat.S_ISREG(info.st_mode):
-        return f"is {_kind_of(info.st_mode)}, not {kind.name} dodgeshade wrote"
+        return f"is {mode_kind(info.st_mode)}, not {kind.name} dodgeshade wrote"
     if info.st_size == 0:
         return None
     try:
@@ -255,7 +243,7 @@ def may_delete(path: str | Path, root: str | Path) -> str | None:
     except FileNotFoundError:
         return f"{path} does not exist"
     if not stat.S_ISREG(mode):
-        return f"{path} is {_kind_of(mode)}"
+        return f"{path} is {mode_kind(mode)}"
     return None
 
 

@@ -122,12 +122,6 @@ def _regular(path: Path) -> bool:
         return False
 
 
-def _empty_folder(path: Path) -> bool:
-    """A folder of OUT's own (not a link) with nothing in it: what a run killed before its
-    manifest was written leaves."""
-    return path.is_dir() and not path.is_symlink() and not any(path.iterdir())
-
-
 def _what(path: Path) -> str:
     if path.is_symlink():
         return f"a symbolic link (to {os.readlink(path)})"
@@ -266,14 +260,6 @@ class OutputFolder:
             )
         else:
             previous = Manifest.read(self.path) if existing else None  # refuses a manifest it cannot trust
-            foreign = [n for n in existing if not (n in SUBFOLDERS and _empty_folder(self.path / n))]
-            if previous is None and foreign:  # --force replaces a run; here is none, only a user's files
-                shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
-                raise UserError(
-                    f"holds no dodgeshade run to replace (no {MANIFEST}), only files of yours ({shown}); --force "
-                    "replaces only a previous run's files. Choose an empty folder.",
-                    path=self.path,
-                )
             if previous is not None and previous.kind != self.kind:
                 raise UserError(
                     f"holds a {previous.kind} run, not a {self.kind} run; --force replaces only a run of the "
