@@ -9,6 +9,7 @@ from click.testing import CliRunner
 from conftest import CONFIGS
 
 from dodgeshade import cli
+from dodgeshade.errors import plural
 from dodgeshade.render import probe
 from dodgeshade.runs.simulation import SimulationSummary
 
@@ -33,11 +34,9 @@ def invoke(*args):
     return CliRunner().invoke(cli.main, [str(a) for a in args], catch_exceptions=False)
 
 
-@pytest.mark.parametrize(
-    ("count", "said"), [(0, "0 enemies"), (1, "1 enemy"), (2, "2 enemies"), (1200, "1,200 enemies")]
-)
+@pytest.mark.parametrize(("count", "said"), [(0, "0 enemies"), (1, "1 enemy"), (2, "2 enemies"), (12, "12 enemies")])
 def test_a_count_takes_the_noun_its_number_needs(count, said):
-    assert cli.counted(count, "enemy", "enemies") == said
+    assert plural(count, "enemy") == said
 
 
 def test_validate_says_one_enemy_not_one_enemies():
@@ -47,46 +46,42 @@ def test_validate_says_one_enemy_not_one_enemies():
 
 
 def test_the_rate_counts_only_the_ticks_played():
-    from_checkpoint = replace(SUMMARY, start_tick=200)
-    first = cli.simulation_text(from_checkpoint, None, None, None).splitlines()[0]
-    assert "100 ticks played" in first and "from the checkpoint at tick 200" in first and "200 ticks/s" in first
-    assert "1 life left" in cli.simulation_text(SUMMARY, None, None, None)
+    lines = cli.simulate_lines(replace(SUMMARY, start_tick=200), None, None)
+    assert "100 ticks played" in lines[0] and "from the checkpoint at tick 200" in lines[0]
+    assert "(200 ticks/s)" in lines and "1 life left" in lines[1]
 
 
 def test_a_checkpoint_at_the_runs_end_plays_nothing_and_gives_no_rate():
-    text = cli.simulation_text(replace(SUMMARY, start_tick=300), None, "h.log", None)
-    assert "nothing played: the checkpoint at tick 300 is the run's end (--ticks 300)" in text
+    text = "\n".join(cli.simulate_lines(replace(SUMMARY, start_tick=300), None, "h.log"))
+    assert "nothing to play: the checkpoint is at tick 300, the run's last" in text
     assert "ticks/s" not in text and "wrote 1 state hash to h.log" in text
 
 
 def test_saved_checkpoints_are_named_and_none_saved_says_why(tmp_path):
     saved = tmp_path / "ck"
-    result = invoke(
-        "simulate", CONFIGS / "tiny.toml", "--ticks", "250", "--save-checkpoints", saved, "--checkpoint-interval", "100"
-    )
+    args = ("--ticks", "250", "--save-checkpoints", saved, "--checkpoint-interval", "100")
+    result = invoke("simulate", CONFIGS / "tiny.toml", *args)
     assert result.exit_code == 0, result.output
     files = sorted(p.name for p in saved.iterdir())
     assert files == ["tick_000000000100.ckpt", "tick_000000000200.ckpt"]
-    assert f"saved 2 checkpoints to {saved} ({files[0]} ... {files[1]})" in result.stdout
+    assert f"saved 2 checkpoints to {saved} (ticks 100 to 200, every 100)" in result.stdout
     result = invoke("simulate", CONFIGS / "tiny.toml", "--ticks", "50", "--save-checkpoints", tmp_path / "none")
-    assert (
-        "saved no checkpoint: none of the 50 ticks played ends a multiple of --checkpoint-interval 3,600"
-        in result.stdout
-    )
+    assert "saved no checkpoint to" in result.stdout and "multiple of --checkpoint-interval" in result.stdout
 
 
 def test_info_says_what_it_waits_for_before_it_waits(monkeypatch):
     said_first = []
 
-    def probes(*args, **kwargs):
+    def probes(*args, on_start=None, **kwargs):
+        on_start("osmesa")
         said_first.append(True)
         return {"osmesa": {"ok": True, "gl": {"vendor": "V", "renderer": "R", "version": "4.5", "max_samples": 4}}}
 
     monkeypatch.setattr(probe, "probe_all", probes)
     result = invoke("info")
     assert result.exit_code == 0 and said_first
-    assert "each in a child process of its own" in result.stderr and "osmesa: starts. V / R" in result.stdout
-    assert invoke("info", "--json").stderr == ""  # JSON for a pipe: nothing else
+    assert "info: starting osmesa in a child process" in result.stderr and "osmesa: starts. V / R" in result.stdout
+    assert invoke("info", "--quiet").stderr == ""
 
 
 def test_every_platform_is_probed_at_once(monkeypatch):

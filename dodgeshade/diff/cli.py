@@ -11,6 +11,8 @@ import click
 from dodgeshade.cli_options import echo_json, json_option, quiet_option
 from dodgeshade.errors import EXIT_MISMATCH
 
+MAX_REPORT_LIMIT = 100_000  # frames with pictures in one page; more would make a page no browser opens
+
 # The defaults of dodgeshade.diff.gates.Gates, repeated so that --help does not import numpy;
 # a test checks that they agree.
 DEFAULTS = {"threshold": 3, "max_fraction": 0.001, "blob_limit": 16, "hard_cap": 64}
@@ -48,7 +50,7 @@ def gate_options(command):
         ),
         click.option(
             "--blob-limit",
-            type=click.IntRange(1),
+            type=click.IntRange(1, 2**31),  # the gate's own range (diff.gates)
             default=DEFAULTS["blob_limit"],
             show_default=True,
             help="A connected blob of this many over pixels fails (16: a 4 x 4 sprite).",
@@ -86,7 +88,7 @@ def _gates(threshold, max_fraction, blob_limit, hard_cap):
 @gate_options
 @click.option(
     "--report-limit",
-    type=click.IntRange(1),
+    type=click.IntRange(1, MAX_REPORT_LIMIT),
     default=50,
     show_default=True,
     help="Frames shown with pictures in the report; the rest are listed.",
@@ -111,15 +113,15 @@ def diff(
     (frames matched by name). Exit 0 if every frame matches a golden, 1 if any differs, is
     missing or is new, 2 on bad input. The gates are in docs/goldens.md; a dodgeshade-gates.toml
     next to the goldens overrides them per test, with a reason."""
+    from dodgeshade.diff.markdown import MARKDOWN_FILE
     from dodgeshade.diff.paths import diff_paths
-    from dodgeshade.output_paths import check_apart, check_output_file, check_output_folder
+    from dodgeshade.diff.report import report_folder
+    from dodgeshade.outputs import Outputs
     from dodgeshade.progress import reporter
 
-    if report_dir:
-        check_output_folder(report_dir, "--report")
-    if markdown_path:
-        check_output_file(markdown_path, "--markdown")  # before the diff, which can take minutes
-    check_apart({"EXPECTED": expected, "ACTUAL": actual}, {"--markdown": markdown_path}, {"--report": report_dir})
+    outputs = Outputs({"EXPECTED": expected, "ACTUAL": actual})  # before the diff, which can take minutes
+    outputs.file("--markdown", markdown_path, MARKDOWN_FILE)
+    outputs.owned("--report", report_folder(report_dir) if report_dir else None).check()
     result = diff_paths(
         expected, actual, _gates(threshold, max_fraction, blob_limit, hard_cap), progress=reporter("diff", quiet)
     )
@@ -163,7 +165,7 @@ def update(
     GOLDEN_DIR (which must exist), and list the goldens no frame uses any more. Frames that
     pass the gates are left alone."""
     from dodgeshade.diff.goldens import apply_update, plan_update
-    from dodgeshade.output_paths import check_apart, check_output_folder
+    from dodgeshade.outputs.policy import check_apart, check_output_folder
     from dodgeshade.progress import reporter
 
     check_apart({"ACTUAL_DIR": actual_dir}, {}, {"GOLDEN_DIR": golden_dir})

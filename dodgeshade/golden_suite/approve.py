@@ -86,9 +86,9 @@ def approve_frames(
     add_alternate: bool = False,
 ) -> Approval:
     """Approve the frames of `actual_dir` into `golden_dir` (created if needed) and record them."""
-    from dodgeshade.atomic import write_bytes_atomic
     from dodgeshade.diff.goldens import plan_update
     from dodgeshade.diff.images import read_bytes
+    from dodgeshade.outputs.atomic import write_bytes_atomic
 
     try:
         golden_dir.mkdir(parents=True, exist_ok=True)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from dodgeshade.cli_options import echo_json, json_option
+from dodgeshade.cli_options import echo_json, json_option, quiet_option
 from dodgeshade.diff.cli import golden
 from dodgeshade.errors import EXIT_MISMATCH, UserError
 
@@ -72,8 +72,9 @@ def approve_command(
     "refusing it.",
 )
 @click.option("--dry-run", is_flag=True, help="Say what would be approved; write nothing.")
+@quiet_option
 @json_option
-def approve(results_dir, root, hash_library, add_alternate, dry_run, as_json):
+def approve(results_dir, root, hash_library, add_alternate, dry_run, quiet, as_json):
     """Approve the failing checks of a results folder (pytest --dodgeshade-results=RESULTS_DIR, for
     instance an artifact downloaded from CI) without rendering again: their frames go into their
     golden folders with the rules of `golden update`, and with --hash-library their hashes into

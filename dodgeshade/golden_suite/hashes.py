@@ -143,7 +143,7 @@ class HashLibrary:
         return {"format": FORMAT, "goldens": goldens}
 
     def write(self) -> None:
-        from dodgeshade.atomic import write_text_atomic
+        from dodgeshade.outputs.atomic import write_text_atomic
 
         try:
             write_text_atomic(self.path, json.dumps(self.as_dict(), indent=2) + "\n")

@@ -14,9 +14,9 @@ import os
 import stat
 from pathlib import Path
 
-from dodgeshade.atomic import write_bytes_atomic
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite.records import bytes_sha256, file_bytes_sha256
+from dodgeshade.outputs.atomic import write_bytes_atomic
 
 RECORD = ".dodgeshade-files.json"
 FORMAT = "dodgeshade-files 1"
@@ -136,14 +136,6 @@ class OwnedFolder:
         self.files[name] = bytes_sha256(data)
         self.save()
         return path
-
-    def adopt(self, names: list[str]) -> None:
-        """Record files this process wrote by other means (a diff report's own writer)."""
-        for name in names:
-            sha = file_bytes_sha256(self.path / name)
-            if sha is not None:
-                self.files[name] = sha
-        self.save()
 
     def save(self) -> None:
         data = {"format": FORMAT, "files": dict(sorted(self.files.items()))}

@@ -17,9 +17,9 @@ import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dodgeshade.atomic import write_text_atomic
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite.renders import Identity
+from dodgeshade.outputs.atomic import write_text_atomic
 
 RECORD_NAME = "dodgeshade-goldens.json"
 FORMAT = "dodgeshade-goldens 1"

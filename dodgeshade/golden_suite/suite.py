@@ -332,7 +332,7 @@ class GoldenSuite:
 
     def _diff(self, place, case, golden_dir, render, gates, base, notes, hash_check) -> CheckOutcome:
         from dodgeshade.diff.paths import diff_paths
-        from dodgeshade.diff.report import write_report
+        from dodgeshade.diff.report import HTML_NAME, report_files
 
         result = diff_paths(golden_dir, render.out, gates, size_mismatch="differ")
         counts = result.counts()
@@ -352,8 +352,10 @@ class GoldenSuite:
         slug = self._slug(case)
         folder = self.settings.report
         case_dir = f"cases/{slug}"
-        page = write_report(result, folder.path / case_dir, limit=self.settings.report_frames)
-        folder.adopt([f"{case_dir}/index.html", f"{case_dir}/report.json"])
+        # The plugin's own folder records the case's files (golden_suite.owned): no record of the diff's inside it.
+        result.report = page = folder.path / case_dir / HTML_NAME
+        for name, text in report_files(result, limit=self.settings.report_frames).items():
+            folder.write(f"{case_dir}/{name}", text.encode("utf-8"))
         failing = [f for f in result.frames if f.status not in PASSING]
         lines = notes + capped(result.lines(), [f.message() for f in failing], TERMINAL_FRAMES, page)
         if counts["new"] or counts["differ"]:

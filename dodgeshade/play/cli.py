@@ -8,7 +8,7 @@ import signal
 
 import click
 
-from dodgeshade.cli_options import platform_option, shading_option, size_option
+from dodgeshade.cli_options import json_option, platform_option, quiet_option, shading_option, size_option
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import UserError
 
@@ -39,7 +39,8 @@ SIGNAL_STOPS = {signal.SIGINT: "interrupt", signal.SIGTERM: "terminate"}
     type=click.Path(dir_okay=False),
     help="On exit, write when each tick fell due and was stepped and each frame was shown (JSON).",
 )
-@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@quiet_option
+@json_option
 def play(
     config_path,
     record,
@@ -52,6 +53,7 @@ def play(
     ticks,
     screenshot,
     pacing,
+    quiet,
     as_json,
 ):
     """Play the game in a window, in real time; with --record, write the inputs as a replayable script.
@@ -70,12 +72,15 @@ def play(
     from dodgeshade.render.framebuffer import check_size
 
     config = load_config(config_path)
-    from dodgeshade.output_paths import check_apart, check_output_file
+    from dodgeshade.frame.scene import asset_paths
+    from dodgeshade.inputs.script import SCRIPT_FILE
+    from dodgeshade.outputs import Outputs
+    from dodgeshade.play.pacing import PACING_FILE
+    from dodgeshade.play.window import SCREENSHOT_FILE
 
-    for option, path in (("--record", record), ("--screenshot", screenshot), ("--pacing", pacing)):
-        if path:
-            check_output_file(path, option)
-    check_apart({"CONFIG": config.path}, {"--record": record, "--screenshot": screenshot, "--pacing": pacing})
+    outputs = Outputs({"CONFIG": config.path, **asset_paths(config)})
+    outputs.file("--record", record, SCRIPT_FILE).file("--screenshot", screenshot, SCREENSHOT_FILE)
+    outputs.file("--pacing", pacing, PACING_FILE).check()
     width, height = size or config.render.size
     samples = samples or config.render.samples
     check_size(width, height, samples)
@@ -130,7 +135,7 @@ def play(
             if renderer is not None:
                 renderer.close()
     if pacing_log is not None:
-        from dodgeshade.atomic import write_text_atomic
+        from dodgeshade.outputs.atomic import write_text_atomic
 
         try:
             write_text_atomic(pacing, pacing_log.as_json() + "\n")

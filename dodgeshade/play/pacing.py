@@ -10,7 +10,11 @@ import json
 import statistics
 from dataclasses import dataclass, field
 
+from dodgeshade.outputs import FileKind
 from dodgeshade.play.clock import NS
+
+# --pacing replaces only an earlier pacing record (as_json's first key).
+PACING_FILE = FileKind("a dodgeshade pacing record", lambda head: head.startswith(b'{"tick_rate": '))
 
 
 @dataclass

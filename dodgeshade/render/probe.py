@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from functools import cache
 
 from dodgeshade.render.platform import PLATFORMS
 
@@ -33,18 +34,36 @@ def probe(platform: str) -> dict:
         return {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
 
 
-def probe_all(timeout: float = 60.0) -> dict[str, dict]:
-    """Every platform probed in a child process of its own, all at once: the answer takes as
-    long as the slowest probe, not the sum."""
-    children = {
-        platform: subprocess.Popen(
+@cache
+def check_samples(platform: str, samples: int) -> None:
+    """Refuse (a UserError, exit 2) a sample count this process's GL does not honour, found
+    on a 16 x 16 framebuffer of a context started and dropped here: a run asks this before it
+    creates or changes its output folder, not when its first shard starts."""
+    from dodgeshade.render import pyrender_bridge as bridge
+    from dodgeshade.render.framebuffer import Framebuffer
+    from dodgeshade.render.platform import select_platform
+
+    select_platform(platform)
+    context = bridge.create_context(platform, 16, 16)
+    try:
+        Framebuffer(16, 16, samples).delete()
+    finally:
+        context.delete_context()
+
+
+def probe_all(timeout: float = 60.0, on_start=None) -> dict[str, dict]:
+    """Each platform probed in a child process of its own, all at once (the answer takes the
+    slowest probe's time, not the sum); `on_start(platform)` is told as each starts."""
+    children = {}
+    for platform in PLATFORMS:
+        if on_start is not None:
+            on_start(platform)
+        children[platform] = subprocess.Popen(
             [sys.executable, "-m", "dodgeshade.render.probe", platform],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
         )
-        for platform in PLATFORMS
-    }
     results = {}
     for platform, child in children.items():
         try:
