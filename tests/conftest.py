@@ -92,7 +92,7 @@ GL_MODULES = {
     "test_reference_hardcases",
     "test_reference_render",
     "test_reference_resolve",
-    "test_readme",
+    "test_docs_run",
     "test_render_run",
     "test_render_shading",
     "test_render_culling",
@@ -126,12 +126,12 @@ SLOW_MODULES = {
     "test_reference_cli",
     "test_reference_hardcases",
     "test_reference_render",
-    "test_readme",
     "test_render_run",
 }
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 # "module::test" of slow tests in otherwise quick modules (child processes, a browser).
 SLOW_TESTS = {
+    "test_docs_run::test_every_block_of_a_page_runs",
     "test_shadow_reference_cli::test_reference_shadows_in_both_modes_and_the_manifest_says_which",
     "test_shadow_accuracy::test_gl_shadows_meet_the_target_against_the_imitating_reference",
     "test_shadow_accuracy::test_gl_shadows_are_the_exact_ones_away_from_shadow_edges",
