@@ -207,7 +207,9 @@ class Page:
         prelude = "set -e -o pipefail\ntrap 'echo \"docs-test: this command failed: $BASH_COMMAND\" >&2' ERR\n"
         return self.execute(block, ["bash", "-c", prelude + script], check, cwd)
 
-    def execute(self, block: Block, argv: list[str], check: bool, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    def execute(
+        self, block: Block, argv: list[str], check: bool, cwd: Path | None = None
+    ) -> subprocess.CompletedProcess:
         (self.workdir / "home").mkdir(exist_ok=True)
         done = subprocess.run(
             argv,
@@ -242,7 +244,9 @@ class Page:
         if exit_line:
             status = int(exit_line.group(1))
             shown = shown[: exit_line.start()]
-        got = times_as_any("".join(line for line in self.last.stdout.splitlines(True) if not line.startswith("docs-test:")))
+        got = times_as_any(
+            "".join(line for line in self.last.stdout.splitlines(True) if not line.startswith("docs-test:"))
+        )
         shown = times_as_any(shown)
         checker = doctest.OutputChecker()
         flags = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
@@ -254,7 +258,9 @@ class Page:
         self.last = None
         self.ran.append(block.line)
         if problems:
-            raise AssertionError(f"{self.where(block.line)}: the output differs from the page's:\n" + "\n".join(problems))
+            raise AssertionError(
+                f"{self.where(block.line)}: the output differs from the page's:\n" + "\n".join(problems)
+            )
 
 
 def make_workdir(path: Path) -> Path:

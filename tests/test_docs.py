@@ -125,3 +125,27 @@ def test_the_checker_catches_a_wrong_option_and_a_wrong_command():
 
 def test_the_readme_stays_short():
     assert len((ROOT / "README.md").read_text().splitlines()) <= 300
+
+
+def test_the_docs_name_every_bundled_config():
+    """The README and docs/config.md list the bundled configs by name: all of them, no others."""
+    bundled = {path.stem for path in (ROOT / "configs").glob("*.toml")}
+    readme = (ROOT / "README.md").read_text()
+    listed = re.search(r"the name of a bundled config \(([^;)]*)", readme).group(1)
+    assert set(re.findall(r"`(\w+)`", listed)) == bundled
+    config_page = (ROOT / "docs" / "config.md").read_text()
+    count_word = re.search(r"TOML file\. (\w+) ship with dodgeshade", config_page).group(1)
+    words = {3: "Three", 4: "Four", 5: "Five", 6: "Six"}
+    assert count_word == words.get(len(bundled)), (count_word, sorted(bundled))
+    intro = config_page.split("ship with dodgeshade", 1)[1].split("A CONFIG argument", 1)[0]
+    assert {name for name in bundled if f"`{name}`" in intro} == bundled
+
+
+def test_the_readmes_install_size_is_the_measured_one():
+    """The README quotes docs/measurements/install.json, which the README's install block checks
+    in the venv it makes (tests/measure_install.py --check)."""
+    import json
+
+    base = json.loads((ROOT / "docs" / "measurements" / "install.json").read_text())["base"]
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert f"base install is {base['packages']} packages besides dodgeshade and {base['site_packages_mb']} MB" in readme
