@@ -36,7 +36,10 @@ def main(argv: list[str]) -> int:
     found = measure()
     if args.write:
         record = {
-            "command": "pip install dist/dodgeshade-0.1.0-py3-none-any.whl into a fresh venv; python tests/measure_install.py --write",
+            "command": (
+                "pip install dist/dodgeshade-0.1.0-py3-none-any.whl into a fresh venv; "
+                "python tests/measure_install.py --write"
+            ),
             "when": datetime.date.today().isoformat(),
             "machine": {"system": platform.system(), "machine": platform.machine(), "cpus": os.cpu_count()},
             "python": platform.python_version(),
