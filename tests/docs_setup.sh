@@ -3,7 +3,7 @@
 #   project          ../project: scenes/intro.toml and the README's golden_frames check
 #   goldens          the project with its goldens approved
 #   failing-results  CI's golden-results artifact, made here: a golden changed, the run failed
-#   hash-results     the first run against an empty hash library, failed, with its results
+#   hash-results     the first run against an empty hash library (no PNG goldens), failed, with its results
 set -euo pipefail
 quiet_pytest() { python -m pytest -q -p no:cacheprovider "$@" >/dev/null; }
 project() {
@@ -32,6 +32,7 @@ PY
 }
 hash_results() {
     project
+    rm -rf ../project/tests/golden ../project/golden-results  # hashes only, no PNG goldens
     echo '{"format": "dodgeshade-hash-library 1", "goldens": {}}' > ../project/tests/golden-hashes.json
     (cd ../project && ! quiet_pytest --dodgeshade-hash-library=tests/golden-hashes.json --dodgeshade-results=golden-results tests)
 }
