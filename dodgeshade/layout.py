@@ -264,7 +264,7 @@ def graph_lines(package: Path = PACKAGE) -> list[str]:
     stages = stage_graph(import_graph(package))
     place = {stage: i for i, stage in enumerate(ORDER)}
     width = max(len(s) for s in ORDER)
-    lines = ["```"]
+    lines = ["```text"]
     for stage in ORDER:
         targets = sorted(stages.get(stage, ()), key=lambda t: -place.get(t, -1))
         lines.append(f"{stage:<{width}}  -> {', '.join(targets) if targets else '(nothing of the package)'}")

@@ -149,3 +149,15 @@ def test_the_readmes_install_size_is_the_measured_one():
     base = json.loads((ROOT / "docs" / "measurements" / "install.json").read_text())["base"]
     readme = " ".join((ROOT / "README.md").read_text().split())
     assert f"base install is {base['packages']} packages besides dodgeshade and {base['site_packages_mb']} MB" in readme
+
+
+def test_the_speed_page_says_its_figures_are_examples_and_where_the_run_is_recorded():
+    """docs/speed.md's figures are not regenerated: the page says so, and the run most of its
+    tables quote is kept whole with its command, machine and versions."""
+    page = (ROOT / "docs" / "speed.md").read_text()
+    assert "**Every figure on this page is an example**" in page
+    record = ROOT / "docs" / "measurements" / "bench-2026-12-14.md"
+    assert f"`{record.relative_to(ROOT).as_posix()}`" in page
+    header = record.read_text().split("\n\n", 2)[2]
+    for field in ("- command: `dodgeshade bench", "- machine:", "- versions:"):
+        assert field in header

@@ -43,7 +43,7 @@ def test_few_blocks_are_illustrative_only_and_each_says_why():
 def _skip_reasons(text: str) -> list[str]:
     import re
 
-    return re.findall(r"<!--\s*skip:\s*next\s*(.*?)\s*-->", text)
+    return re.findall(r"(?m)^\s*<!--\s*skip:\s*next\s*(.*?)\s*-->", text)
 
 
 def test_every_page_with_shell_or_python_is_run():
@@ -54,3 +54,17 @@ def test_every_page_with_shell_or_python_is_run():
         languages = set(re.findall(r"(?m)^```(\w+)", page.read_text()))
         assert not languages & {"bash", "shell", "console", "py", "python3", "pycon"}, (page.name, languages)
     assert ROOT / "README.md" in WITH_BLOCKS
+
+
+def test_every_code_block_is_fenced_with_its_language():
+    """An indented block cannot say what it is, so it would never run: every block is fenced,
+    and says its language (text for output, layouts and equations)."""
+    from markdown_it import MarkdownIt
+
+    parser = MarkdownIt("commonmark")
+    problems = []
+    for page in PAGES:
+        for token in parser.parse(page.read_text()):
+            if token.type == "code_block" or (token.type == "fence" and not token.info.strip()):
+                problems.append(f"{page.relative_to(ROOT)}:{token.map[0] + 1}")
+    assert not problems, problems
