@@ -1,4 +1,4 @@
-"""What every config the schema accepts must do (docs/config-search.md): validate or be
+"""What every config the schema accepts must do (docs/accuracy.md, "Every config the schema accepts"): validate or be
 refused with a located error; run a few hundred ticks with the autopilot and some toggles,
 every frame valid; GL and the float64 reference agree at 64 x 48 on the interior target,
 with nothing NaN or infinite. A shadowed config is drawn twice: with its own [shadows] against
@@ -156,7 +156,7 @@ def check_pixels(gl, reference, frame, texture_filter: str, where: str) -> None:
     runs use) GL meets the interior target. The fast filter is held to no bound: llvmpipe
     filters its 8-bit texels in 8-bit fixed point, and under a light a million times the
     usual (attenuation = [1e-6, 1e-6, 1e-6]) the normal map's error of a count moves the
-    terminator by whole pixels (docs/config-search.md)."""
+    terminator by whole pixels (docs/accuracy.md, "Every config the schema accepts")."""
     image = gl.render(frame)[0].copy()
     ref = reference.render(frame)
     assert np.isfinite(ref.exact).all(), f"{where}: the reference holds NaN or infinity"

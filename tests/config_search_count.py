@@ -1,6 +1,7 @@
-"""The config search as a count (docs/config-search.md): draw configs from the same strategy as
-tests/test_config_search.py for a stretch of wall time, run each through the same checks, and
-go on past a failure, so that a run says how many configs it tried, loaded, refused and failed.
+"""The config search as a count (docs/accuracy.md, "Every config the schema accepts"): draw
+configs from the same strategy as tests/test_config_search.py for a stretch of wall time, run
+each through the same checks, and go on past a failure, so that a run says how many configs it
+tried, loaded, refused and failed.
 Failing configs are written to DIR/failures/ (with their toggles and sample count), one JSON line
 per config to DIR/log.jsonl; nothing is shrunk (pytest's search does that).
 

@@ -1,4 +1,4 @@
-"""Property-based search over the whole config schema (docs/config-search.md), and the
+"""Property-based search over the whole config schema (docs/accuracy.md, "Every config the schema accepts"), and the
 minimal configs it found, kept as named regression cases in tests/config_cases/."""
 
 from pathlib import Path

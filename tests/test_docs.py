@@ -19,7 +19,6 @@ PENDING_PAGES = {
     "docs/pytest-plugin.md",
     "docs/ci.md",
     "docs/watching.md",
-    "docs/config-search.md",
 }
 
 # Options of other programs the docs show: dask's worker, curl, and pytest's own.
