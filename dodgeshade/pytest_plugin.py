@@ -116,7 +116,7 @@ class GoldenFrames:
         against the case's goldens (golden/<case>/ beside the test file) under the gates
         (threshold, max_fraction, blob_limit, hard_cap). Relative paths are taken from the test
         file's folder. Any other keyword is a render option a jobs file's [[job]] may set
-        (shading, samples, ...: docs/pytest-plugin.md). Fails the test with what `dodgeshade
+        (shading, samples, ...: docs/goldens.md). Fails the test with what `dodgeshade
         diff` says (the first failing frames, a count of the rest) and where the report is."""
         from dodgeshade.diff.gates import GATE_KEYS
 

@@ -1,4 +1,4 @@
-"""The CI recipes of docs/ci.md: the YAML shown is the YAML in docs/ci/, it parses, and it uses
+"""The CI recipes of docs/goldens.md ("In CI"): the page links each file of docs/ci/, it parses, and it uses
 only options the pytest plugin has and the files its report writes."""
 
 import re
@@ -35,10 +35,11 @@ def plugin_options() -> set[str]:
     return recorder.names
 
 
-def test_the_page_shows_the_files_as_they_are():
-    page = (ROOT / "docs" / "ci.md").read_text()
-    blocks = re.findall(r"```yaml\n(.*?)```", page, re.DOTALL)
-    assert blocks == [RECIPES[name].read_text() for name in ("github", "gitlab", "hashes")]
+def test_the_page_links_every_recipe_file_and_shows_no_copy_of_one():
+    page = (ROOT / "docs" / "goldens.md").read_text()
+    linked = set(re.findall(r"\]\((ci/[\w.-]+\.yml)\)", page))
+    assert linked == {path.relative_to(ROOT / "docs").as_posix() for path in RECIPES.values()}
+    assert "```yaml" not in page  # one copy of each recipe: the file
 
 
 @pytest.mark.parametrize("name", sorted(RECIPES))
@@ -73,5 +74,5 @@ def test_the_hash_library_recipe_checks_against_the_library_it_approves_into():
     text = RECIPES["hashes"].read_text()
     assert "--dodgeshade-hash-library=tests/golden-hashes.json" in text
     assert "dodgeshade golden approve golden-results --hash-library tests/golden-hashes.json" in text
-    page = (ROOT / "docs" / "ci.md").read_text()
+    page = (ROOT / "docs" / "goldens.md").read_text()
     assert '{"format": "dodgeshade-hash-library 1", "goldens": {}}' in page  # the empty library it starts from

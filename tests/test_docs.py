@@ -16,8 +16,6 @@ PENDING_PAGES = {
     "docs/testing.md",
     "docs/reliability.md",
     "docs/determinism.md",
-    "docs/pytest-plugin.md",
-    "docs/ci.md",
     "docs/watching.md",
 }
 

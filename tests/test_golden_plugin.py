@@ -195,7 +195,7 @@ def test_the_library_keeps_each_platforms_hashes_and_names_the_platform_of_a_mis
 
 
 def test_an_empty_hash_library_is_filled_by_approving_the_results_of_its_first_session(project):
-    """The start docs/ci.md gives the hash-library recipe: an empty library committed, the first
+    """The start docs/goldens.md ("In CI") gives the hash-library recipe: an empty library committed, the first
     CI session failing, its results folder approved into the library."""
     from click.testing import CliRunner
 
