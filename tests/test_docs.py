@@ -158,3 +158,26 @@ def test_the_speed_page_says_its_figures_are_examples_and_where_the_run_is_recor
     header = record.read_text().split("\n\n", 2)[2]
     for field in ("- command: `dodgeshade bench", "- machine:", "- versions:"):
         assert field in header
+
+
+EXAMPLE_FIGURES = "**Figures on this page are examples**"
+# Pages whose measured figures all come from a file a test checks, or that carry none.
+FIGURES_EXEMPT = {
+    "README.md": "its one measured figure, the install size, is docs/measurements/install.json's (tested above)",
+    "game.md": "its visibility counts are docs/measurements/player-visibility.json's (tests/test_follow_camera.py)",
+    "layout.md": "generated from the source",
+    "shadows.md": "being rewritten on its own branch (shadows-gl2), which marks its figures",
+}
+
+
+@pytest.mark.parametrize("page", DOCS, ids=lambda p: p.name)
+def test_a_page_that_quotes_measurements_says_they_are_examples(page):
+    """Part of 'figures with their source': a page with measured figures (a median, a spread,
+    "measured") either says on it that they are examples, or takes them from a checked file."""
+    text = page.read_text()
+    measures = re.search(
+        r"(?i)\bmedians?\b|min - max|\bmeasured\b", re.sub(r"(?s)<!-- commands:start.*?commands:end -->", "", text)
+    )
+    if page.name in FIGURES_EXEMPT or not measures:
+        return
+    assert EXAMPLE_FIGURES in text or "**Every figure on this page is an example**" in text, page.name
