@@ -181,3 +181,22 @@ def test_a_page_that_quotes_measurements_says_they_are_examples(page):
     if page.name in FIGURES_EXEMPT or not measures:
         return
     assert EXAMPLE_FIGURES in text or "**Every figure on this page is an example**" in text, page.name
+
+
+def test_the_frame_sizes_goldens_md_quotes_are_the_measured_ones():
+    import json
+
+    kib = json.loads((ROOT / "docs" / "measurements" / "frame-sizes.json").read_text())["kib"]
+    page = " ".join((ROOT / "docs" / "goldens.md").read_text().split())
+    assert f"PNGs of {kib['min']} - {kib['max']} KiB at `--png-level 1`, {kib['mean']} KiB on average" in page
+
+
+def test_testing_md_counts_the_markers_pyproject_registers():
+    import tomllib
+
+    markers = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]["markers"]
+    words = {3: "Three", 4: "Four", 5: "Five", 6: "Six"}
+    page = (ROOT / "docs" / "testing.md").read_text()
+    assert f"{words[len(markers)]} pytest markers, registered in `pyproject.toml`" in page
+    for marker in markers:
+        assert f"| `{marker.split(':')[0]}` |" in page
