@@ -16,10 +16,7 @@ PENDING_PAGES = {
     "docs/testing.md",
     "docs/reliability.md",
     "docs/determinism.md",
-    "docs/pytest-plugin.md",
-    "docs/ci.md",
     "docs/watching.md",
-    "docs/config-search.md",
 }
 
 # Options of other programs the docs show: dask's worker, curl, and pytest's own.
@@ -125,3 +122,81 @@ def test_the_checker_catches_a_wrong_option_and_a_wrong_command():
 
 def test_the_readme_stays_short():
     assert len((ROOT / "README.md").read_text().splitlines()) <= 300
+
+
+def test_the_docs_name_every_bundled_config():
+    """The README and docs/config.md list the bundled configs by name: all of them, no others."""
+    bundled = {path.stem for path in (ROOT / "configs").glob("*.toml")}
+    readme = (ROOT / "README.md").read_text()
+    listed = re.search(r"the name of a bundled config \(([^;)]*)", readme).group(1)
+    assert set(re.findall(r"`(\w+)`", listed)) == bundled
+    config_page = (ROOT / "docs" / "config.md").read_text()
+    count_word = re.search(r"TOML file\. (\w+) ship with dodgeshade", config_page).group(1)
+    words = {3: "Three", 4: "Four", 5: "Five", 6: "Six"}
+    assert count_word == words.get(len(bundled)), (count_word, sorted(bundled))
+    intro = config_page.split("ship with dodgeshade", 1)[1].split("A CONFIG argument", 1)[0]
+    assert {name for name in bundled if f"`{name}`" in intro} == bundled
+
+
+def test_the_readmes_install_size_is_the_measured_one():
+    """The README quotes docs/measurements/install.json, which the README's install block checks
+    in the venv it makes (tests/measure_install.py --check)."""
+    import json
+
+    base = json.loads((ROOT / "docs" / "measurements" / "install.json").read_text())["base"]
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert f"base install is {base['packages']} packages besides dodgeshade and {base['site_packages_mb']} MB" in readme
+
+
+def test_the_speed_page_says_its_figures_are_examples_and_where_the_run_is_recorded():
+    """docs/speed.md's figures are not regenerated: the page says so, and the run most of its
+    tables quote is kept whole with its command, machine and versions."""
+    page = (ROOT / "docs" / "speed.md").read_text()
+    assert "**Every figure on this page is an example**" in page
+    record = ROOT / "docs" / "measurements" / "bench-2026-12-14.md"
+    assert f"`{record.relative_to(ROOT).as_posix()}`" in page
+    header = record.read_text().split("\n\n", 2)[2]
+    for field in ("- command: `dodgeshade bench", "- machine:", "- versions:"):
+        assert field in header
+
+
+EXAMPLE_FIGURES = "**Figures on this page are examples**"
+# Pages whose measured figures all come from a file a test checks, or that carry none.
+FIGURES_EXEMPT = {
+    "README.md": "its one measured figure, the install size, is docs/measurements/install.json's (tested above)",
+    "game.md": "its visibility counts are docs/measurements/player-visibility.json's (tests/test_follow_camera.py)",
+    "layout.md": "generated from the source",
+    "shadows.md": "being rewritten on its own branch (shadows-gl2), which marks its figures",
+}
+
+
+@pytest.mark.parametrize("page", DOCS, ids=lambda p: p.name)
+def test_a_page_that_quotes_measurements_says_they_are_examples(page):
+    """Part of 'figures with their source': a page with measured figures (a median, a spread,
+    "measured") either says on it that they are examples, or takes them from a checked file."""
+    text = page.read_text()
+    measures = re.search(
+        r"(?i)\bmedians?\b|min - max|\bmeasured\b", re.sub(r"(?s)<!-- commands:start.*?commands:end -->", "", text)
+    )
+    if page.name in FIGURES_EXEMPT or not measures:
+        return
+    assert EXAMPLE_FIGURES in text or "**Every figure on this page is an example**" in text, page.name
+
+
+def test_the_frame_sizes_goldens_md_quotes_are_the_measured_ones():
+    import json
+
+    kib = json.loads((ROOT / "docs" / "measurements" / "frame-sizes.json").read_text())["kib"]
+    page = " ".join((ROOT / "docs" / "goldens.md").read_text().split())
+    assert f"PNGs of {kib['min']} - {kib['max']} KiB at `--png-level 1`, {kib['mean']} KiB on average" in page
+
+
+def test_testing_md_counts_the_markers_pyproject_registers():
+    import tomllib
+
+    markers = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]["markers"]
+    words = {3: "Three", 4: "Four", 5: "Five", 6: "Six"}
+    page = (ROOT / "docs" / "testing.md").read_text()
+    assert f"{words[len(markers)]} pytest markers, registered in `pyproject.toml`" in page
+    for marker in markers:
+        assert f"| `{marker.split(':')[0]}` |" in page
