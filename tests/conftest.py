@@ -129,6 +129,7 @@ SLOW_MODULES = {
     "test_reference_hardcases",
     "test_reference_render",
     "test_render_run",
+    "test_outputs_runs",  # renders; the output policy's fast cases are test_output_policy's table
 }
 SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 # "module::test" of slow tests in otherwise quick modules (child processes, a browser), or
@@ -162,6 +163,12 @@ SLOW_TESTS = {
     "test_shadow_hardcases::test_shadow_hard_case[shadows: enemy under a point light]",
     "test_shadow_hardcases::test_shadow_hard_case[shadows: map_size 2048]",
     "test_shadow_hardcases::test_shadow_hard_case[shadows: point light at a fragment]",
+    "test_shadow_hardcases::test_shadow_hard_case[shadows: point light touching a wall]",
+    "test_shadow_hardcases::test_shadow_hard_case[shadows: caster touching its receiver, flat]",
+    "test_shadow_hardcases::test_shadow_hard_case[shadows: caster touching its receiver, normalmap]",
+    # The two pages whose quick blocks take longest (5 - 8 s each): whole suite only.
+    "test_docs_run::test_the_quick_blocks_of_a_page_run[accuracy.md]",
+    "test_docs_run::test_the_quick_blocks_of_a_page_run[goldens.md]",
     # The fast loop keeps one leak case of each kind: inside, on, and within NEAR_CLOSE of a caster.
     *(
         f"test_shadow_hardcases::test_a_light_inside_on_or_near_a_closed_caster_leaks_nothing[shadows: {case}]"

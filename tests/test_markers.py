@@ -26,11 +26,11 @@ def test_every_test_the_markers_name_exists():
 
 
 def parameter_ids(module: str, test: str) -> set[str]:
-    """The ids pytest gives a test's parameters, for parameters that are strings or numbers
-    (pytest's id for those is the value itself)."""
+    """The ids pytest gives a test's parameters: its `ids` function's, or for strings and
+    numbers the value itself."""
     function = getattr(importlib.import_module(module), test)
     marks = [m for m in getattr(function, "pytestmark", []) if m.name == "parametrize"]
-    return {str(value) for mark in marks for value in mark.args[1]}
+    return {str(m.kwargs["ids"](v) if callable(m.kwargs.get("ids")) else v) for m in marks for v in m.args[1]}
 
 
 def test_every_parameter_the_markers_name_exists():
