@@ -164,3 +164,14 @@ def test_sample_counts_the_platform_does_not_honour_are_refused(tmp_path, sample
     )
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert f"--samples {samples}: this GL draws 4 samples" in result.stderr, result.stderr
+
+
+def test_the_wheel_lists_every_package_of_the_source_tree():
+    """pyproject names the packages one by one: a new subpackage left out of the list is
+    missing from the wheel, and an installed dodgeshade fails on its import (the wheel's own
+    tests are slow; this one runs in the fast loop)."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "dodgeshade").rglob("__init__.py")}
+    assert found - listed == set(), f"not in pyproject's [tool.setuptools] packages: {sorted(found - listed)}"
