@@ -13,7 +13,7 @@ from dodgeshade.bench.report import SECTIONS as BENCH_SECTIONS
 from dodgeshade.cli_options import echo_json, inputs_option, json_option, mismatch_option, quiet_option, spec_options
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import EXIT_INTERRUPTED, EXIT_MISMATCH, UserError, plural
-from dodgeshade.failures import Failure
+from dodgeshade.failures import Failure, begin_command
 
 # Commands that live in their own modules, imported only when used (keeps start-up fast).
 LAZY_COMMANDS = {
@@ -70,6 +70,7 @@ class Group(click.Group):
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         argv = list(sys.argv[1:] if args is None else args)
+        begin_command()
         try:
             code = super().main(argv, prog_name, complete_var, standalone_mode=False, **extra)
         except Failure as failure:

@@ -138,4 +138,7 @@ def echo_json(data) -> None:
     """A command's result as one JSON object on stdout."""
     import json
 
+    from dodgeshade.failures import answered_in_json
+
     click.echo(json.dumps(data, indent=2))
+    answered_in_json()

@@ -24,6 +24,21 @@ PATH_ERRORS = {
 }
 
 
+# Whether this command has already printed its answer as JSON (play's summary, then Ctrl-C's
+# exit 130): its failure then adds no second object, so stdout stays one JSON document.
+_answered = False
+
+
+def begin_command() -> None:
+    global _answered
+    _answered = False
+
+
+def answered_in_json() -> None:
+    global _answered
+    _answered = True
+
+
 class Failure(Exception):
     """A command's failure, worded and classed (see the module's docstring)."""
 
@@ -101,7 +116,7 @@ class Failure(Exception):
     def report(self, argv: list[str]) -> int:
         """Say it (stderr; with --json also stdout) and return the exit status."""
         print(self.prefix + self.text, file=sys.stderr, flush=True)
-        if wants_json(argv):
+        if wants_json(argv) and not _answered:
             print(json.dumps(self.object(argv), indent=2), flush=True)
         return self.exit_code
 

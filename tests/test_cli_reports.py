@@ -104,3 +104,25 @@ def test_every_platform_is_probed_at_once(monkeypatch):
     starts = [i for i, (what, _) in enumerate(events) if what == "start"]
     waits = [i for i, (what, _) in enumerate(events) if what == "wait"]
     assert len(starts) == len(probe.PLATFORMS) >= 2 and max(starts) < min(waits)
+
+
+def test_a_command_that_answered_in_json_adds_no_second_object_when_it_then_fails(capsys):
+    """play prints its summary and then exits 130 for a Ctrl-C: stdout must stay one JSON
+    document (the summary, which says it was interrupted); a failure before any answer still
+    prints its own object."""
+    import json
+
+    from dodgeshade import failures
+    from dodgeshade.cli_options import echo_json
+
+    argv = ["play", "tiny", "--json"]
+    failures.begin_command()
+    assert failures.Failure("interrupted.", 130, "interrupted").report(argv) == 130
+    assert json.loads(capsys.readouterr().out)["exit"] == 130
+    echo_json({"stop": "interrupt"})
+    assert failures.Failure("interrupted.", 130, "interrupted").report(argv) == 130
+    captured = capsys.readouterr()
+    assert json.loads(captured.out) == {"stop": "interrupt"} and "interrupted." in captured.err
+    failures.begin_command()  # the next command in this process starts unanswered
+    failures.Failure("interrupted.", 130, "interrupted").report(argv)
+    assert json.loads(capsys.readouterr().out)["kind"] == "interrupted"

@@ -71,7 +71,7 @@ def error(gl_dir, ref_dir, maps_dir, quiet, as_json):
     except OSError as exc:  # the maps folder filled or vanished while being written
         raise UserError(f"cannot be written ({exc.strerror or exc}).", path=maps_dir) from None
     if as_json:
-        click.echo(json.dumps(result.as_dict(), indent=2))
+        echo_json(result.as_dict())
     else:
         click.echo("\n".join(result.markdown()))
         for note in result.notes:

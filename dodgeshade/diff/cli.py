@@ -134,7 +134,7 @@ def diff(
 
         write_markdown(markdown_path, diff_markdown(result))
     if as_json:
-        click.echo(json.dumps(result.as_dict(), indent=2))
+        echo_json(result.as_dict())
     else:
         click.echo("\n".join(result.lines(verbose=verbose)), err=not result.ok)
     if not result.ok:

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import math
 import signal
 
 import click
 
-from dodgeshade.cli_options import json_option, platform_option, quiet_option, shading_option, size_option
+from dodgeshade.cli_options import echo_json, json_option, platform_option, quiet_option, shading_option, size_option
 from dodgeshade.config.keys import MAX_TICKS
 from dodgeshade.errors import UserError
 
@@ -172,7 +171,7 @@ def _report(config, session, result, final_hash, record, screenshot, tick_rate, 
         "screenshot": result.screenshot,
     }
     if as_json:
-        click.echo(json.dumps(summary, indent=2))
+        echo_json(summary)
         return
     state = "game over" if s.game_over else f"{s.lives} lives left"
     fps = result.frames_shown / result.seconds if result.seconds > 0 else 0.0
