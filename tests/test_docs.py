@@ -166,7 +166,6 @@ FIGURES_EXEMPT = {
     "README.md": "its one measured figure, the install size, is docs/measurements/install.json's (tested above)",
     "game.md": "its visibility counts are docs/measurements/player-visibility.json's (tests/test_follow_camera.py)",
     "layout.md": "generated from the source",
-    "shadows.md": "being rewritten on its own branch (shadows-gl2), which marks its figures",
 }
 
 
