@@ -15,7 +15,7 @@ import numpy as np
 from dodgeshade.frame.culling import aabbs_in_frustum, clip_matrix, eye_distances, eye_position, frustum_planes
 from dodgeshade.frame.description import swayed_box
 
-# Cells per chunk side (docs/speed.md, "Issue 16"): 2 x 2 blocks cull within a
+# Cells per chunk side (docs/speed.md, "Culling and PNG encoding"): 2 x 2 blocks cull within a
 # cell or two of the view for about 0.2 ms of CPU a frame; the renderer draws any set of
 # chunks in one call, so small chunks cost no draw calls.
 CHUNK_CELLS = 2
