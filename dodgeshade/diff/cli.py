@@ -3,7 +3,6 @@ Only click is imported here, so that `dodgeshade --help` stays fast."""
 
 from __future__ import annotations
 
-import json
 import sys
 
 import click
