@@ -199,3 +199,35 @@ def test_testing_md_counts_the_markers_pyproject_registers():
     assert f"{words[len(markers)]} pytest markers, registered in `pyproject.toml`" in page
     for marker in markers:
         assert f"| `{marker.split(':')[0]}` |" in page
+
+
+def shown_default(spec) -> str:
+    """A key's default as docs/shadows.md's Settings table writes it (TOML's spelling)."""
+    value = spec.default_value()
+    if isinstance(value, bool):
+        return f"`{str(value).lower()}`"
+    if isinstance(value, str):
+        return f'`"{value}"`'
+    if isinstance(value, tuple):
+        return "`[" + ", ".join(f'"{v}"' for v in value) + "]`"
+    return str(value)
+
+
+def test_the_shadow_settings_table_is_the_schemas():
+    """Every [shadows] key is a row of shadows.md's Settings table, with the schema's default
+    and, for numbers, its range: a changed default or bound fails here."""
+    from dodgeshade.config.keys import SHADOWS
+
+    text = (ROOT / "docs" / "shadows.md").read_text()
+    section = text.split("## Settings", 1)[1].split("\n## ", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and cells[0].startswith("`"):
+            rows[cells[0].strip("`")] = cells
+    assert set(rows) == set(SHADOWS.fields), sorted(set(rows) ^ set(SHADOWS.fields))
+    for key, spec in SHADOWS.fields.items():
+        _, default, bounds, _ = rows[key]
+        assert default == shown_default(spec), (key, default)
+        if hasattr(spec, "lo"):
+            assert re.fullmatch(rf"(odd, )?{spec.lo:g} - {spec.hi:g}", bounds), (key, bounds)
