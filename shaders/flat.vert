@@ -31,5 +31,6 @@ void main() {
     v_position = p.xyz;
     shadow_position(p.xyz, v_sun_clip, v_light_d);
 #endif
+    CLIP_TO_FLOOR(p);
     gl_Position = u_projection * p;
 }

@@ -4,6 +4,9 @@
 // from the UV layout. A colour map, if any, multiplies k_a and k_d.
 #include "common.glsl"
 #include "lighting.glsl"
+#ifdef MIRROR
+#include "mirror.glsl"
+#endif
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -88,5 +91,8 @@ void main() {
     vec3 Nm = mapped_normal(N, m);
     vec3 albedo = u_has_color_map != 0 ? sample_map(u_color_map, footprint) : vec3(1.0);
     vec3 color = shade(v_position, Nm, v_ambient * albedo, v_diffuse_shininess.rgb * albedo, v_specular, v_diffuse_shininess.a);
+#ifdef MIRROR
+    color = mirrored_floor(v_position, Nm, color);
+#endif
     frag_color = vec4(color, 1.0);
 }

@@ -3,6 +3,9 @@
 // A colour map, if any, contributes its mean colour (Phong reads no textures).
 #include "common.glsl"
 #include "lighting.glsl"
+#ifdef MIRROR
+#include "mirror.glsl"
+#endif
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -27,5 +30,9 @@ void main() {
     g_light_d = v_light_d;
 #endif
     vec3 ka = v_ambient * u_color_mean, kd = v_diffuse_shininess.rgb * u_color_mean;
-    frag_color = vec4(shade(v_position, N, ka, kd, v_specular, v_diffuse_shininess.a), 1.0);
+    vec3 color = shade(v_position, N, ka, kd, v_specular, v_diffuse_shininess.a);
+#ifdef MIRROR
+    color = mirrored_floor(v_position, N, color);
+#endif
+    frag_color = vec4(color, 1.0);
 }

@@ -22,5 +22,6 @@ void main() {
 #ifdef SHADOWS
     shadow_position(p.xyz, v_sun_clip, v_light_d);
 #endif
+    CLIP_TO_FLOOR(p);
     gl_Position = u_projection * p;
 }

@@ -14,6 +14,14 @@ uniform mat4 u_projection;
 uniform float u_wobble;  // party-mode displacement amplitude (0: none)
 #include "sway.glsl"
 
+#ifdef CLIP_PLANE
+// The floor's mirror pass (docs/reflections.md) keeps only what lies above the floor's plane.
+uniform vec4 u_clip_plane;  // eye space: n.p + d >= 0 above the floor
+#define CLIP_TO_FLOOR(p) gl_ClipDistance[0] = dot(u_clip_plane.xyz, (p).xyz) + u_clip_plane.w
+#else
+#define CLIP_TO_FLOOR(p)
+#endif
+
 // Party-mode wobble of this draw's vertices (sway.glsl).
 vec3 wobbled(vec3 p) {
     return swayed(p, u_wobble);

@@ -240,8 +240,34 @@ MATERIAL = Table(
         ),
         "normal_map": Str("", 'normal-map PNG (glTF convention, +Z out of the surface); "" for none'),
         "color_map": Str("", 'colour PNG multiplying k_a and k_d; "" for none'),
+        "reflectivity": Float(
+            0.0,
+            0.0,
+            1.0,
+            "Fresnel F0: the share of light reflected head-on, more towards grazing angles (Schlick), all of it at "
+            "90 degrees; 0: none. Drawn on the floor (a planar mirror) only; the walls cannot reflect; on the "
+            "player, enemies and items not drawn yet (docs/reflections.md)",
+        ),
+        "transparency": Float(
+            0.0,
+            0.0,
+            1.0,
+            "the share of light let through, refracted (0: opaque); not drawn yet (docs/reflections.md); the walls "
+            "and the floor must stay opaque",
+        ),
+        "ior": Float(
+            1.5,
+            1.0,
+            3.0,
+            "index of refraction of a transparent material (1: light passes unbent, glass 1.5); not drawn yet "
+            "(docs/reflections.md)",
+        ),
     }
 )
+
+# Material keys added after configs were first hashed: at their defaults they stay out of the
+# config's sha256 (config/loader.py: hashed_values), so older configs keep theirs.
+LATER_MATERIAL_KEYS = ("reflectivity", "transparency", "ior")
 
 
 def _material(rgb, specular=0.5, shininess=32.0, ambient_scale=0.35, normal_map="", color_map=""):

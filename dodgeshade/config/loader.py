@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from dodgeshade.config.arena import Arena, parse_arena, where
-from dodgeshade.config.keys import MAX_ENEMIES, MIN_KC, SCENE, SHADOWS
+from dodgeshade.config.keys import LATER_MATERIAL_KEYS, MATERIAL, MAX_ENEMIES, MIN_KC, SCENE, SHADOWS
 from dodgeshade.config.settings import RenderSettings, ShadowSettings
 from dodgeshade.errors import ConfigError
 from dodgeshade.userfiles import decode_text, parse_toml, read_user_file
@@ -88,7 +88,14 @@ LATER_SHADOW_KEYS = ("wall_shadows",)
 def hashed_values(values: dict) -> dict:
     """The values the config's sha256 covers: all of them, except a [shadows] table left at its
     defaults, so that configs from before the table (and the input scripts, checkpoints and hash
-    logs recorded against them) keep their hash, and LATER_SHADOW_KEYS at their defaults."""
+    logs recorded against them) keep their hash, and LATER_SHADOW_KEYS and each material's
+    LATER_MATERIAL_KEYS at their defaults."""
+    later = {key: MATERIAL.fields[key].default_value() for key in LATER_MATERIAL_KEYS}
+    materials = {
+        name: {k: v for k, v in table.items() if not (k in later and v == later[k])}
+        for name, table in values["materials"].items()
+    }
+    values = values | {"materials": materials}
     defaults = SHADOWS.default_value()
     if canonical_json(values["shadows"]) == canonical_json(defaults):
         return {key: value for key, value in values.items() if key != "shadows"}
@@ -105,6 +112,7 @@ def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneC
     enemies = _resolve_enemies(values, arena, path)
     _check_items(values, tree, arena, path)
     _check_materials(values, enemies, path)
+    _check_surfaces(values, path)
     _check_lights(values, path)
     sha = hashlib.sha256(canonical_json(hashed_values(values)).encode()).hexdigest()
     return SceneConfig(
@@ -211,6 +219,20 @@ def _check_items(values, tree, arena: Arena, path):
             path=path,
             where="key items.max_on_board",
         )
+
+
+def _check_surfaces(values, path):
+    """The walls neither reflect nor let light through (their faces have no one mirror plane),
+    the floor may reflect but is opaque (docs/reflections.md)."""
+    materials = values["materials"]
+    for name, key, what in (
+        ("wall", "reflectivity", "the walls cannot reflect (only the floor, a plane, is a mirror)"),
+        ("wall", "transparency", "the walls are opaque"),
+        ("floor", "transparency", "the floor is opaque (it may reflect: set its reflectivity)"),
+    ):
+        value = materials[name][key]
+        if value != 0.0:
+            raise ConfigError(f"is {value:g}, but {what}; set it to 0.", path=path, where=f"key materials.{name}.{key}")
 
 
 def _check_materials(values, enemies, path):

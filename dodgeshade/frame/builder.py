@@ -10,7 +10,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dodgeshade.config import SceneConfig
+from dodgeshade.frame.chunks import chunk_order
 from dodgeshade.frame.description import (
+    CLIPPED,
+    MIRROR,
     SHADOW_PROGRAM,
     Draw,
     Frame,
@@ -21,7 +24,9 @@ from dodgeshade.frame.description import (
     shadow_kernel,
     swayed_box,
     translate_yaw_scale,
+    with_feature,
 )
+from dodgeshade.frame.mirror import FrameMirror, mirror_view
 from dodgeshade.frame.scene import SceneResources, mesh_key
 from dodgeshade.frame.shadow_faces import NEAR_CLOSE, front_only_parts, near_lights
 from dodgeshade.frame.shadows import (
@@ -45,6 +50,7 @@ from dodgeshade.sim.state import GameState
 
 ITEM_HEIGHT = 0.35  # centre of an item above the floor
 IDENTITY = np.eye(4)[None]
+MIRROR_METHODS = ("normalmap", "phong")  # a floor drawn so reflects; flat and unlit floors do not
 
 
 @dataclass
@@ -99,6 +105,10 @@ class FrameBuilder:
         self.mesh_bounds = (
             {name: mesh.bounds() for name, mesh in resources.meshes.items()} if self.shadows.enabled else {}
         )
+        # The floor's planar mirror (docs/reflections.md): only where its material reflects, and
+        # not when every lit method is forced to one that does not.
+        floor_f0 = m["floor"].reflectivity
+        self.mirror_f0 = floor_f0 if floor_f0 > 0.0 and shading in ("auto", *MIRROR_METHODS) else 0.0
         # the walls' shadows walked through their grid of cells instead of drawn into the maps
         by_grid = "walls" in self.casters and self.shadows.wall_shadows == "grid"
         self.wall_grid = arena_grid(config.arena) if by_grid else None
@@ -115,6 +125,10 @@ class FrameBuilder:
             ("",) if self.wall_grid is None else ("grid", "sway") if self.lights.wobble_amplitude > 0.0 else ("grid",)
         )
         keys = {program_key(m, self.lighting, kernel, w) for m in methods for w in walls}
+        if self.mirror_f0 > 0.0:  # the mirror's pass draws every method but flat, and the floor samples it
+            floor = "normalmap" if self.shading == "auto" else self.shading
+            keys |= {with_feature(k, CLIPPED) for k in keys if not k.startswith("flat")}
+            keys |= {with_feature(program_key(floor, self.lighting, kernel, w), MIRROR) for w in walls}
         return keys | ({SHADOW_PROGRAM} if kernel else set())
 
     def _method(self, state: GameState, own: str) -> str:
@@ -186,6 +200,7 @@ class FrameBuilder:
             draws.append(Draw(self.star_mesh, "unlit", np.stack(stars), (self.star_material,) * len(stars)))
         view = look_at(pose.eye, pose.target, pose.up)
         projection = perspective(pose.fov_y, self.aspect, pose.near, pose.far)
+        mirror = self._mirror(draws[1], view, projection)
         return Frame(
             index=index,
             tick=s.tick,
@@ -200,10 +215,21 @@ class FrameBuilder:
             background=self.background,
             draws=tuple(draws),
             lighting=self.lighting,
-            shadows=self._shadows(draws, view, projection, rig, lights.near) if self.shadows.enabled else None,
+            shadows=self._shadows(draws, view, projection, rig, lights.near, mirror) if self.shadows.enabled else None,
+            mirror=mirror,
         )
 
-    def _shadows(self, draws: list[Draw], view, projection, rig, near: set[int]) -> FrameShadows:
+    def _mirror(self, floor: Draw, view, projection) -> FrameMirror | None:
+        """The floor's mirror, when the floor reflects, is drawn by a method that reflects, and a
+        chunk of it is in the camera's frustum."""
+        if self.mirror_f0 == 0.0 or floor.method not in MIRROR_METHODS:
+            return None
+        chunks = self.resources.meshes[floor.mesh].chunks
+        if chunks is not None and not len(chunk_order(chunks, view, projection, floor.models)[0]):
+            return None
+        return FrameMirror(1, mirror_view(view), self.mirror_f0)
+
+    def _shadows(self, draws: list[Draw], view, projection, rig, near: set[int], mirror=None) -> FrameShadows:
         """The maps of this frame (docs/shadows.md, "Fitting the maps"): fitted to where their
         casters can hide something in the part of the arena in view (the camera's frustum
         clipped to the box around every lit draw); a black light, or a frame with no caster in
@@ -226,6 +252,8 @@ class FrameBuilder:
         if not boxes:
             return FrameShadows(self.shadows, None, tuple(None for _ in rig.points), walls=grid)
         region = visible_region(view, projection, arena)
+        if mirror is not None:  # what the mirror shows is shadowed too
+            region = region + visible_region(mirror.view, projection, arena)
         sun = rig.directional
         directional = sun_map(sun.direction, region, boxes, self.shadows.map_size) if max(sun.color) > 0.0 else None
         points = tuple(

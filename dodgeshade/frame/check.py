@@ -64,6 +64,8 @@ def _material_problem(material) -> str | None:
         )
     if values[-1] < 0:
         return f"shininess {values[-1]:g}; it must be at least 0."
+    if not 0.0 <= material.reflectivity <= 1.0:  # NaN fails too
+        return f"reflectivity {material.reflectivity}; it must lie in [0, 1]."
     return None
 
 

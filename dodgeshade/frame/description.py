@@ -11,11 +11,12 @@ bits on every IEEE-754 machine; numpy only holds them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from dodgeshade.frame.check import check_frame
+from dodgeshade.frame.mirror import FrameMirror
 from dodgeshade.frame.shadows import FrameShadows, view_matrix
 from dodgeshade.sim import detmath
 from dodgeshade.sim.lights import DirectionalLight, PointLight  # a frame's lights are the rig's, world space
@@ -33,6 +34,9 @@ class Material:
     diffuse: Vec3  # k_d (the constant colour of an unlit draw)
     specular: Vec3  # k_s O_s
     shininess: float  # n
+    reflectivity: float = 0.0  # Fresnel F0 (Schlick); drawn on the floor only (docs/reflections.md)
+    transparency: float = 0.0  # not drawn yet (docs/reflections.md)
+    ior: float = 1.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,11 +77,18 @@ class Frame:
     draws: tuple[Draw, ...]
     lighting: str = "classic"  # one of dodgeshade.config.keys.LIGHTING_MODELS
     shadows: FrameShadows | None = None  # None: no shadows (docs/shadows.md)
+    mirror: FrameMirror | None = None  # None: no reflecting floor in view (docs/reflections.md)
 
     def validate(self) -> None:
         """Refuse a frame that cannot be drawn: NaN or infinity anywhere, a singular
         transform, an attenuation that is not finite at d = 0."""
         check_frame(self)
+
+    def reflected(self) -> Frame:
+        """What the floor's mirror shows: this frame seen from the camera mirrored in y = 0,
+        without the floor (docs/reflections.md)."""
+        draws = tuple(d for k, d in enumerate(self.draws) if k != self.mirror.floor)
+        return replace(self, view=self.mirror.view, draws=draws, mirror=None)
 
 
 SHADOW_PROGRAM = "shadow"  # the depth-only program of the shadow passes (docs/shadows.md)
@@ -116,20 +127,36 @@ def program_key(method: str, lighting: str, kernel: int = 0, walls: str = "") ->
     return f"{key}{SHADOWED}{kernel}" + (f"+{walls}" if walls else "")
 
 
+# What a program does besides shading (docs/reflections.md), after a "/": CLIPPED draws into
+# the floor's mirror (what lies below the floor clipped away), MIRROR is the floor that samples it.
+CLIPPED, MIRROR = "clip", "mirror"
+FEATURES = (CLIPPED, MIRROR)
+
+
+def with_feature(key: str, feature: str) -> str:
+    """A program key with one of FEATURES: "phong+shadows1+grid/clip", "normalmap/mirror"."""
+    return f"{key}/{feature}"
+
+
+def program_feature(key: str) -> str:
+    """The feature of a program key ("": none)."""
+    return key.partition("/")[2]
+
+
 def split_program_key(key: str) -> tuple[str, str]:
-    method, _, lighting = key.partition(SHADOWED)[0].partition(":")
+    method, _, lighting = key.partition("/")[0].partition(SHADOWED)[0].partition(":")
     return method, lighting or "classic"
 
 
 def program_kernel(key: str) -> int:
     """The shadow kernel of a program key (0: no shadows)."""
-    _, shadowed, rest = key.partition(SHADOWED)
+    _, shadowed, rest = key.partition("/")[0].partition(SHADOWED)
     return int(rest.partition("+")[0]) if shadowed else 0
 
 
 def program_walls(key: str) -> str:
     """The wall mode of a program key ("": no grid walk)."""
-    return key.partition(SHADOWED)[2].partition("+")[2]
+    return key.partition("/")[0].partition(SHADOWED)[2].partition("+")[2]
 
 
 def wall_mode(shadows) -> str:

@@ -140,7 +140,15 @@ def load_texture(path: Path, texture_filter: str = "exact") -> np.ndarray:
 
 
 def _material(values: dict) -> Material:
-    return Material(values["ambient"], values["diffuse"], values["specular"], values["shininess"])
+    return Material(
+        values["ambient"],
+        values["diffuse"],
+        values["specular"],
+        values["shininess"],
+        values["reflectivity"],
+        values["transparency"],
+        values["ior"],
+    )
 
 
 def mesh_key(kind: str, file_name: str) -> str:

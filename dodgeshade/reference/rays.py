@@ -63,9 +63,10 @@ def max_miss(reach: float) -> float:
     return 64.0 * ULP * reach / KAPPA
 
 
-def hits(c: Triangles, o, d, tri, t_lo, t_hi, skip) -> np.ndarray:
-    """(P,) bool: does ray pair k (origin o[k], unit direction d[k]) hit triangle tri[k] at
-    t in (t_lo[k], t_hi[k]), tri[k] not being skip[k]? Moller-Trumbore, written out per component."""
+def intersect(c: Triangles, o, d, tri):
+    """Moller-Trumbore, written out per component, for ray pairs k (origin o[k], unit direction
+    d[k]) and triangles tri[k]: (inside, t, u, v), `inside` where the line meets the triangle
+    (not edge-on, barycentrics u, v >= 0 with u + v <= 1) at parameter t."""
     v0, e1, e2 = c.v0[tri], c.e1[tri], c.e2[tri]
     px = d[:, 1] * e2[:, 2] - d[:, 2] * e2[:, 1]
     py = d[:, 2] * e2[:, 0] - d[:, 0] * e2[:, 2]
@@ -80,7 +81,39 @@ def hits(c: Triangles, o, d, tri, t_lo, t_hi, skip) -> np.ndarray:
     qz = tx * e1[:, 1] - ty * e1[:, 0]
     v = (d[:, 0] * qx + d[:, 1] * qy + d[:, 2] * qz) * inv
     t = (e2[:, 0] * qx + e2[:, 1] * qy + e2[:, 2] * qz) * inv
-    return ok & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > t_lo) & (t < t_hi) & (tri != skip)
+    return ok & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0), t, u, v
+
+
+def hits(c: Triangles, o, d, tri, t_lo, t_hi, skip) -> np.ndarray:
+    """(P,) bool: does ray pair k (origin o[k], unit direction d[k]) hit triangle tri[k] at
+    t in (t_lo[k], t_hi[k]), tri[k] not being skip[k]? (`intersect`.)"""
+    inside, t, _, _ = intersect(c, o, d, tri)
+    return inside & (t > t_lo) & (t < t_hi) & (tri != skip)
+
+
+def nearest(c: Triangles, o, d, t_lo) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The first triangle each ray o + t d (unit d) meets at t > t_lo: (triangle or -1, t or
+    inf, barycentrics (N, 3) of its corners), every ray against every triangle (`intersect`),
+    ties to the lower triangle index. For rays of no shared end point (reflections)."""
+    best_t = np.full(len(o), np.inf)
+    best = np.full(len(o), -1, np.int64)
+    bary = np.zeros((len(o), 3))
+    if len(c) == 0 or len(o) == 0:
+        return best, best_t, bary
+    step = max(1, PAIR_STEP // len(c))
+    tri_all = np.arange(len(c))
+    for s in range(0, len(o), step):
+        rays = np.arange(s, min(s + step, len(o)))
+        r, tri = np.repeat(rays, len(c)), np.tile(tri_all, len(rays))
+        inside, t, u, v = intersect(c, o[r], d[r], tri)
+        t = np.where(inside & (t > t_lo[r]), t, np.inf).reshape(len(rays), len(c))
+        k = np.argmin(t, axis=1)  # the first of equal t: the lower index
+        found = np.isfinite(t[np.arange(len(rays)), k])
+        rows = rays[found]
+        best[rows], best_t[rows] = k[found], t[np.arange(len(rays)), k][found]
+        pick = (np.arange(len(rays)) * len(c) + k)[found]
+        bary[rows] = np.stack([1.0 - u[pick] - v[pick], u[pick], v[pick]], axis=1)
+    return best, best_t, bary
 
 
 class Bins:

@@ -17,6 +17,7 @@ from dodgeshade.frame.chunks import chunk_order, triangle_permutation
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.reference import raster, shading
+from dodgeshade.reference.mirror import MirrorRays
 from dodgeshade.reference.shadows import MODES as SHADOW_MODES
 from dodgeshade.reference.shadows import Shadowing
 from dodgeshade.reference.textures import level_of_detail, sampler_levels, trilinear
@@ -33,6 +34,8 @@ class ReferenceImage:
     visible: np.ndarray  # (H, W, 5) triangle ids seen at the probes (raster.PROBES), -1 none; top row first
     shadow_edges: np.ndarray | None = None  # (H, W) bool: shadow-edge pixels (docs/accuracy.md); None: no shadows
     lit: np.ndarray | None = None  # (H, W, 3) lit fractions of sun, point 0, point 1 (mean of the samples)
+    mirror: np.ndarray | None = None  # (H, W) bool: pixels of the reflecting floor; None: no mirror
+    mirror_edges: np.ndarray | None = None  # (H, W) bool: those whose reflected rays meet different things
 
 
 @dataclass
@@ -117,6 +120,7 @@ class ReferenceRenderer:
         self._shadowing = Shadowing(frame, self.resources, self.shadows, wobbled) if frame.shadows else None
         self._world = np.linalg.inv(frame.view)
         batches, clip, front = self._vertex_stage(frame, lights, model)
+        self._mirror = MirrorRays(frame, batches) if frame.mirror is not None else None
         tris = raster.Triangles(
             np.concatenate(clip) if clip else np.zeros((0, 3, 4)), np.concatenate(front) if front else np.zeros(0, bool)
         )
@@ -136,6 +140,9 @@ class ReferenceRenderer:
         if self._shadowing is not None:
             shadow_edges, pixel_lit = shadow_edge_pixels(probes, pair_of, lit, unsure, weight)
             shadow_edges, pixel_lit = shadow_edges[::-1].copy(), pixel_lit[::-1].copy()
+        mirror = mirror_edges = None
+        if self._mirror is not None:
+            mirror, mirror_edges = (m[::-1].copy() for m in self._mirror.masks(frame.height, frame.width))
         return ReferenceImage(
             color[::-1].copy(),
             sample_exact.mean(axis=-2)[::-1].copy(),
@@ -143,6 +150,8 @@ class ReferenceRenderer:
             seen[::-1].copy(),
             shadow_edges,
             pixel_lit,
+            mirror,
+            mirror_edges,
         )
 
     def _vertex_stage(self, frame: Frame, lights, model):
@@ -176,7 +185,7 @@ class ReferenceRenderer:
     def _vertex_outputs(self, frame, lights, model, draw, part, mv, nm, sign, material) -> dict:
         p = wobbled(part.positions, draw.wobble, frame.wobble_phase)
         eye = p @ mv[:3, :3].T + mv[:3, 3]
-        out = {"clip": np.c_[eye, np.ones(len(eye))] @ frame.projection.T}
+        out = {"clip": np.c_[eye, np.ones(len(eye))] @ frame.projection.T, "eye": eye}
         if draw.method in ("phong", "normalmap"):
             out["position"], out["normal"] = eye, part.normals @ nm.T
         if draw.method == "normalmap":
@@ -241,46 +250,58 @@ class ReferenceRenderer:
             values = batch.vertex[name][corners]  # (n, 3, k)
             return np.einsum("nj,njk->nk", b, values)
 
+        def footprint():
+            """The uv's footprint across the pixel's 2x2 quad (its own row and column)."""
+            qx, qy = x & ~1, y & ~1
+            return shading.footprint_log2(at("uv", qx + 1, y) - at("uv", qx, y), at("uv", x, qy + 1) - at("uv", x, qy))
+
+        result = self._shade_at(lights, model, batch, tri, lambda name: at(name, x, y), footprint)
+        if self._mirror is not None and batch.draw is self._mirror.floor:
+            color, P, Nm = result[0], at("position", x, y), result[-1]
+            return (self._mirror.mix(self, lights, model, P, Nm, color, x, y), *result[1:-1])
+        return result[:-1]
+
+    def _shade_at(self, lights, model, batch: Batch, tri, at, footprint, V=None):
+        """(colour, lit, unsure, weight, shading normal) of batch triangles `tri` where `at(name)`
+        interpolates their vertex outputs; `footprint()` their uv's (normal maps); `V`: the unit
+        directions to the viewer (default: towards the eye)."""
+        corners = batch.tris[tri]
         no_shadow = np.ones((len(tri), 3)), np.zeros((len(tri), 3), bool)
         if batch.method == "unlit" or (batch.method == "flat" and self._shadowing is None):
-            return (batch.vertex["color"][corners[:, 2]], *no_shadow, np.zeros((len(tri), 3)))  # the provoking vertex
+            return (batch.vertex["color"][corners[:, 2]], *no_shadow, np.zeros((len(tri), 3)), None)
         m = batch.material
-        P = at("position", x, y)
-        V = shading.safe_normalize(-P, shading.VIEW_FALLBACK)
-        N = shading.safe_normalize(at("normal", x, y), V)
+        P = at("position")
+        V = shading.safe_normalize(-P, shading.VIEW_FALLBACK) if V is None else V
+        N = shading.safe_normalize(at("normal"), V)
         lit, unsure = self._lit(batch, tri, P, N) if self._shadowing is not None else no_shadow
         if batch.method == "flat":
             provoking = corners[:, 2]
             terms = batch.vertex["terms"][provoking]
             color = shading.combine_terms(batch.vertex["base"][provoking], list(terms.swapaxes(0, 1)), lit)
-            return color, lit, unsure, terms.max(axis=-1)
+            return color, lit, unsure, terms.max(axis=-1), N
         ka, kd, ks = (np.asarray(c, dtype=np.float64) for c in (m.ambient, m.diffuse, m.specular))
         if batch.method == "phong":
             mean = self._color_mean(batch.draw)
-            base, terms = shading.shade_terms(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model)
-            return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1)
-        # normalmap: derivatives of the uv across the pixel's 2x2 quad (its own row and column)
-        qx, qy = x & ~1, y & ~1
-        duv_dx = at("uv", qx + 1, y) - at("uv", qx, y)
-        duv_dy = at("uv", x, qy + 1) - at("uv", x, qy)
-        footprint = shading.footprint_log2(duv_dx, duv_dy)
-        uv = at("uv", x, y)
+            base, terms = shading.shade_terms(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model, V)
+            return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1), N
+        uv = at("uv")
         draw = batch.draw
+        lod = footprint() if draw.normal_map or draw.color_map else None
         if draw.normal_map:
             levels = self.levels(draw.normal_map)
-            sampled = trilinear(levels, uv, level_of_detail(footprint, levels[0].shape[1])) * 2.0 - 1.0
+            sampled = trilinear(levels, uv, level_of_detail(lod, levels[0].shape[1])) * 2.0 - 1.0
         else:
             sampled = np.tile([0.0, 0.0, 1.0], (len(uv), 1))
         if model.rodrigues:
-            Nm = shading.mapped_normal_seed(N, at("object_normal", x, y), batch.normal_matrix, sampled)
+            Nm = shading.mapped_normal_seed(N, at("object_normal"), batch.normal_matrix, sampled)
         else:
-            Nm = shading.mapped_normal_classic(N, at("tangent", x, y), at("sign", x, y)[:, 0], sampled)
+            Nm = shading.mapped_normal_classic(N, at("tangent"), at("sign")[:, 0], sampled)
         albedo = np.ones((len(uv), 3))
         if draw.color_map:
             levels = self.levels(draw.color_map)
-            albedo = trilinear(levels, uv, level_of_detail(footprint, levels[0].shape[1]))
-        base, terms = shading.shade_terms(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model)
-        return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1)
+            albedo = trilinear(levels, uv, level_of_detail(lod, levels[0].shape[1]))
+        base, terms = shading.shade_terms(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model, V)
+        return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1), Nm
 
     def _lit(self, batch: Batch, tri, P, N):
         """Lit fractions at eye points P with unit eye normals N (before any normal map): the

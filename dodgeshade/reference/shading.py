@@ -131,9 +131,11 @@ def shade(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic
     return combine_terms(base, terms, lit)
 
 
-def shade_terms(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic"]):
-    """The ambient term and each light's (diffuse + specular) term, unclamped."""
-    V = safe_normalize(-P, VIEW_FALLBACK)
+def shade_terms(P, N, ka, kd, ks, n, lights: EyeLights, model: Model = MODELS["classic"], V=None):
+    """The ambient term and each light's (diffuse + specular) term, unclamped; `V`: unit
+    directions to the viewer (default: towards the eye, as every GL program; a reflected ray's
+    hit is seen along the ray)."""
+    V = safe_normalize(-P, VIEW_FALLBACK) if V is None else V
     dir_att = np.ones(len(P))
     if not model.highlight_behind:
         # A directional light within rounding of the tangent plane does not light it (lighting.glsl).

@@ -18,6 +18,8 @@ import numpy as np
 
 from dodgeshade.frame.chunks import chunk_order, triangle_permutation
 from dodgeshade.frame.description import (
+    CLIPPED,
+    MIRROR,
     SHADOW_PROGRAM,
     Frame,
     draw_order,
@@ -26,10 +28,12 @@ from dodgeshade.frame.description import (
     shadow_kernel,
     split_program_key,
     wall_mode,
+    with_feature,
 )
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.framebuffer import Framebuffer
+from dodgeshade.render.mirror_pass import MirrorTarget, floor_uniforms, pass_uniforms
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
 from dodgeshade.render.programs import ProgramCache
 from dodgeshade.render.shadow_pass import ShadowPass
@@ -108,6 +112,9 @@ class GLRenderer:
             room = {name: self.meshes[name, False][0].capacity for name in resources.meshes}
             self.shadow_pass = ShadowPass(self.programs, resources.meshes, room, cull_instances)
         self.shadow_stats = None
+        # Only a run whose floor reflects has the mirror's programs, and with them its target.
+        mirrored = any(key.endswith("/" + MIRROR) for key in methods)
+        self.mirror = MirrorTarget(width, height) if mirrored else None
         self._fixed_state()
 
     def _start_context(self) -> None:
@@ -198,25 +205,16 @@ class GLRenderer:
         started = time.perf_counter()
         self.context.make_current()  # another renderer in this process may have taken over
         self._shadow_maps(frame)
+        calls = triangles = 0
+        if frame.mirror is not None:
+            calls, triangles = self._mirror_pass(frame)
         fb = self.framebuffer
         fb.bind()
         GL.glClearColor(*frame.background, 1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
-        per_frame = self._frame_uniforms(frame)
-        kernel, walls = 0, wall_mode(frame.shadows)
-        if frame.shadows is not None:
-            kernel = shadow_kernel(frame.shadows.settings)
-            per_frame.update(self.shadow_pass.uniforms(frame))
-        # By program, then textures; walls before the floor they hide (the depth test then
-        # rejects hidden floor fragments before they are shaded).
-        calls = triangles = 0
-        current = None
-        for draw in draw_order(frame.draws):
-            current = self._choose(draw, frame, (kernel, walls), current, per_frame)
-            draw_calls, draw_triangles = self._draw(draw, frame, current)
-            calls, triangles = calls + draw_calls, triangles + draw_triangles
-        GL.glBindVertexArray(0)
-        GL.glFrontFace(GL.GL_CCW)
+        floor = frame.draws[frame.mirror.floor] if frame.mirror is not None else None
+        more_calls, more_triangles = self._draw_all(frame, "", floor)
+        calls, triangles = calls + more_calls, triangles + more_triangles
         if self.shadow_stats is not None:
             calls += self.shadow_stats.calls
         fb.resolve(depth)
@@ -225,6 +223,42 @@ class GLRenderer:
         depth_image = fb.read_depth() if depth else None
         done = time.perf_counter()
         return color, depth_image, RenderStats(calls, triangles, (drawn - started) * 1e3, (done - drawn) * 1e3)
+
+    def _draw_all(self, frame: Frame, feature: str, floor=None) -> tuple[int, int]:
+        """Every draw of `frame` with the programs of `feature` ("" or CLIPPED), `floor` (the
+        reflecting floor) with the mirror's; returns (draw calls, triangles)."""
+        from OpenGL import GL
+
+        per_frame = self._frame_uniforms(frame)
+        kernel, walls = 0, wall_mode(frame.shadows)
+        if frame.shadows is not None:
+            kernel = shadow_kernel(frame.shadows.settings)
+            per_frame.update(self.shadow_pass.uniforms(frame))
+        if feature == CLIPPED:
+            per_frame.update(pass_uniforms(frame))
+        # By program, then textures; walls before the floor they hide (the depth test then
+        # rejects hidden floor fragments before they are shaded).
+        calls = triangles = 0
+        current = None
+        for draw in draw_order(frame.draws):
+            own = MIRROR if draw is floor else feature
+            current = self._choose(draw, frame, (kernel, walls), current, per_frame, own)
+            draw_calls, draw_triangles = self._draw(draw, frame, current)
+            calls, triangles = calls + draw_calls, triangles + draw_triangles
+        GL.glBindVertexArray(0)
+        GL.glFrontFace(GL.GL_CCW)
+        return calls, triangles
+
+    def _mirror_pass(self, frame: Frame) -> tuple[int, int]:
+        """What the floor's mirror shows (frame.reflected()), drawn into its texture, which is
+        then bound for the floor (docs/reflections.md)."""
+        if self.mirror is None:
+            raise RuntimeError("a frame with a mirror, but the mirror's programs were not compiled before the first frame")
+        reflected = frame.reflected()
+        self.mirror.begin(reflected)
+        counts = self._draw_all(reflected, CLIPPED)
+        self.mirror.end()
+        return counts
 
     def _shadow_maps(self, frame: Frame) -> None:
         """The frame's shadow maps drawn and bound, before our framebuffer is bound (drawing or
@@ -237,12 +271,14 @@ class GLRenderer:
         self.shadow_stats = self.shadow_pass.render(frame)
         self.shadow_pass.bind_maps(frame)
 
-    def _choose(self, draw, frame: Frame, shadowed: tuple[int, str], current, per_frame: dict):
-        """The draw's program (`shadowed`: the frame's shadow kernel and wall mode), made current
-        with the frame's uniforms when it changes; then the draw's own uniforms."""
+    def _choose(self, draw, frame: Frame, shadowed: tuple[int, str], current, per_frame: dict, feature: str = ""):
+        """The draw's program (`shadowed`: the frame's shadow kernel and wall mode; `feature`: one
+        of description.FEATURES or ""), made current with the frame's uniforms when it changes;
+        then the draw's own uniforms."""
         from OpenGL import GL
 
         key = program_key(draw.method, frame.lighting, *shadowed)
+        key = with_feature(key, feature) if feature else key
         program = self.programs.programs.get(key)
         if program is None:
             raise RuntimeError(f"the {key} program was not compiled before the first frame")
@@ -252,6 +288,9 @@ class GLRenderer:
                 if name in program.locations:
                     program.set(name, value)
         self._draw_uniforms(program, draw)
+        if feature == MIRROR:
+            for name, value in floor_uniforms(frame).items():
+                program.set(name, value)
         return program
 
     def _draw(self, draw, frame: Frame, program) -> tuple[int, int]:
@@ -360,6 +399,8 @@ class GLRenderer:
             delete_texture(texture)
         if self.shadow_pass is not None:
             self.shadow_pass.delete()
+        if self.mirror is not None:
+            self.mirror.delete()
         self.programs.delete()
         self.framebuffer.delete()
         self.context.delete_context()

@@ -12,7 +12,15 @@ from pathlib import Path
 import numpy as np
 
 from dodgeshade.errors import AssetError
-from dodgeshade.frame.description import SHADOW_PROGRAM, program_kernel, program_walls, split_program_key
+from dodgeshade.frame.description import (
+    CLIPPED,
+    MIRROR,
+    SHADOW_PROGRAM,
+    program_feature,
+    program_kernel,
+    program_walls,
+    split_program_key,
+)
 from dodgeshade.package_data import data_dir
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -35,6 +43,8 @@ LIGHTING_DEFINES = {"classic": (), "seed": ("SEED_LIGHTING",)}
 # The walls' grid walk (shaders/wall_grid.glsl), compiled in only where a run walks it: llvmpipe
 # runs the code of a branch not taken by any fragment too, so the swayed walk is a program of its own.
 WALL_DEFINES = {"": (), "grid": ("WALL_GRID",), "sway": ("WALL_GRID", "WALL_SWAY")}
+# The floor's mirror (docs/reflections.md): its pass clips what lies below the floor, the floor samples it.
+FEATURE_DEFINES = {"": (), CLIPPED: ("CLIP_PLANE",), MIRROR: ("MIRROR",)}
 
 
 class ShaderError(AssetError):
@@ -179,6 +189,7 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
     # the kernel is a constant, so that the compiler unrolls the taps (a uniform loop costs llvmpipe dearly)
     shadows = ("SHADOWS", f"PCF_RADIUS {(kernel - 1) // 2}") if kernel else ()
     defines = LIGHTING_DEFINES[lighting] + shadows + WALL_DEFINES[program_walls(name)]
+    defines += FEATURE_DEFINES[program_feature(name)]
     vert, frag = assemble(vert_name, shader_dir, defines), assemble(frag_name, shader_dir, defines)
     shaders = [_compile(GL.GL_VERTEX_SHADER, vert), _compile(GL.GL_FRAGMENT_SHADER, frag)]
     handle = GL.glCreateProgram()
