@@ -142,6 +142,8 @@ SLOW_TESTS = {
     "test_shadow_hardcases::test_the_leak_cases_pass_on_egl",
     "test_shadow_hardcases::test_front_faces_only_leak_where_the_rule_keeps_both",
     "test_rays::test_the_grids_give_the_brute_forces_answer",
+    "test_reflections::test_a_smooth_mirror_is_the_exact_one_and_shows_the_scene_upside_down[shadows]",
+    "test_reflections::test_the_polished_floor_is_within_two_counts_of_exact_rays[shadows]",
     "test_wall_grid::test_grid_shadows_meet_the_edge_target_against_exact_and_the_maps_do_not",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",

@@ -91,28 +91,64 @@ def hits(c: Triangles, o, d, tri, t_lo, t_hi, skip) -> np.ndarray:
     return inside & (t > t_lo) & (t < t_hi) & (tri != skip)
 
 
+CLUSTER = 32  # triangles per box of `nearest`'s candidates (consecutive ones: meshes are built cell by cell)
+
+
+def cluster_pairs(c: Triangles, o, d, t_lo) -> tuple[np.ndarray, np.ndarray]:
+    """(ray, triangle) candidate pairs for rays o + t d, t > t_lo: the triangles of every box of
+    CLUSTER consecutive triangles, padded by `max_miss`, whose slab test the ray passes (so no
+    pair `intersect` accepts is left out)."""
+    n = len(c)
+    starts = np.arange(0, n, CLUSTER)
+    pad = max_miss(c.reach(o)) + 1e-12
+    lo = np.minimum.reduceat(c.lo, starts, axis=0) - pad
+    hi = np.maximum.reduceat(c.hi, starts, axis=0) + pad
+    rays, boxes = [], []
+    step = max(1, PAIR_STEP // len(starts))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for s in range(0, len(o), step):
+            oo, dd = o[s : s + step, None, :], d[s : s + step, None, :]
+            t1, t2 = (lo[None] - oo) / dd, (hi[None] - oo) / dd
+            parallel = dd == 0.0  # such an axis: inside the slab or never
+            inside = (oo >= lo[None]) & (oo <= hi[None])
+            near = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)).max(axis=2)
+            far = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)).min(axis=2)
+            r, b = np.nonzero(far >= np.maximum(near, t_lo[s : s + step, None]))
+            rays.append(r + s)
+            boxes.append(b)
+    r, b = np.concatenate(rays), np.concatenate(boxes)
+    size = np.minimum(starts[b] + CLUSTER, n) - starts[b]
+    ray = np.repeat(r, size)
+    k = np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
+    return ray, np.repeat(starts[b], size) + k
+
+
 def nearest(c: Triangles, o, d, t_lo) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The first triangle each ray o + t d (unit d) meets at t > t_lo: (triangle or -1, t or
-    inf, barycentrics (N, 3) of its corners), every ray against every triangle (`intersect`),
-    ties to the lower triangle index. For rays of no shared end point (reflections)."""
+    inf, barycentrics (N, 3) of its corners), decided by `intersect` for every candidate pair of
+    `cluster_pairs`, the lower triangle index on a tie: the brute force's answer. For rays of
+    no shared end point (reflections)."""
     best_t = np.full(len(o), np.inf)
     best = np.full(len(o), -1, np.int64)
     bary = np.zeros((len(o), 3))
     if len(c) == 0 or len(o) == 0:
         return best, best_t, bary
-    step = max(1, PAIR_STEP // len(c))
-    tri_all = np.arange(len(c))
-    for s in range(0, len(o), step):
-        rays = np.arange(s, min(s + step, len(o)))
-        r, tri = np.repeat(rays, len(c)), np.tile(tri_all, len(rays))
-        inside, t, u, v = intersect(c, o[r], d[r], tri)
-        t = np.where(inside & (t > t_lo[r]), t, np.inf).reshape(len(rays), len(c))
-        k = np.argmin(t, axis=1)  # the first of equal t: the lower index
-        found = np.isfinite(t[np.arange(len(rays)), k])
-        rows = rays[found]
-        best[rows], best_t[rows] = k[found], t[np.arange(len(rays)), k][found]
-        pick = (np.arange(len(rays)) * len(c) + k)[found]
-        bary[rows] = np.stack([1.0 - u[pick] - v[pick], u[pick], v[pick]], axis=1)
+    ray, tri = cluster_pairs(c, o, d, t_lo)
+    for s in range(0, len(ray), PAIR_STEP):
+        r, k = ray[s : s + PAIR_STEP], tri[s : s + PAIR_STEP]
+        inside, t, u, v = intersect(c, o[r], d[r], k)
+        ok = inside & (t > t_lo[r])
+        r, k, t, u, v = r[ok], k[ok], t[ok], u[ok], v[ok]
+        # per ray, the least (t, triangle) of this step, then kept if better than the best so far
+        order = np.lexsort((k, t, r))
+        first = np.ones(len(order), bool)
+        first[1:] = r[order][1:] != r[order][:-1]
+        pick = order[first]
+        rr = r[pick]
+        better = (t[pick] < best_t[rr]) | ((t[pick] == best_t[rr]) & (k[pick] < best[rr]))
+        pick, rr = pick[better], rr[better]
+        best[rr], best_t[rr] = k[pick], t[pick]
+        bary[rr] = np.stack([1.0 - u[pick] - v[pick], u[pick], v[pick]], axis=1)
     return best, best_t, bary
 
 
