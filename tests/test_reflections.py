@@ -232,3 +232,16 @@ def test_the_polished_floor_is_within_two_counts_of_exact_rays(shadows):
         assert error[certain].mean() <= MIRROR_MEAN, (frame.index, error[certain].mean())
         assert error[mirror].mean() <= MIRROR_MEAN, (frame.index, error[mirror].mean())  # uncertain ones too, here
         assert (frame.shadows is not None) == shadows
+
+
+def test_a_grazing_view_reflects_by_fresnel():
+    """A floor that reflects almost nothing head-on (F0 0.001) seen at grazing angles (a low
+    follow camera): what it reflects is Schlick's term alone, which GL must follow (a mirror
+    mixed by F0 alone is half a count or more off on average here)."""
+    overrides = {
+        "materials": {"floor": {"reflectivity": 0.001}},
+        "camera": {"follow_height": 0.25, "follow_distance": 2.0},
+    }
+    for frame, mirror, certain, error, _, ref in mirror_errors(overrides, "40:81:40"):
+        assert certain.sum() > 0.05 * certain.size, frame.index
+        assert error[certain].mean() <= 0.2 and error[certain].max() <= 2, (frame.index, error[certain].mean())
