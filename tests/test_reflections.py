@@ -86,7 +86,9 @@ def test_without_a_reflecting_floor_no_mirror_program_is_compiled_and_no_pass_ru
     for name in sorted(SHA256_BEFORE):
         builder = builder_of(name)
         assert not any("/" in key for key in builder.methods(True)), name
-    frames, resources, capacities = scene_frames(SceneSpec(str(CONFIGS / "default.toml"), INPUTS, "0:1"), "auto", "exact")
+    frames, resources, capacities = scene_frames(
+        SceneSpec(str(CONFIGS / "default.toml"), INPUTS, "0:1"), "auto", "exact"
+    )
     assert frames[0].mirror is None
     builder = builder_of("default")
     renderer = GLRenderer(
@@ -227,7 +229,7 @@ def test_the_polished_floor_is_within_two_counts_of_exact_rays(shadows):
     counts mean of exact rays; the uncertain ones reported apart. With shadows the reflected
     surfaces are shadowed (exact shadow rays in the reference)."""
     overrides = {"shadows": {"enabled": True}} if shadows else None
-    for frame, mirror, certain, error, _, ref in mirror_errors(overrides, "0:81:40"):
+    for frame, mirror, certain, error, _, _ in mirror_errors(overrides, "0:81:40"):
         assert mirror.sum() > 0.05 * mirror.size and certain.sum() > 0.5 * mirror.sum(), frame.index
         assert error[certain].mean() <= MIRROR_MEAN, (frame.index, error[certain].mean())
         assert error[mirror].mean() <= MIRROR_MEAN, (frame.index, error[mirror].mean())  # uncertain ones too, here
@@ -242,6 +244,6 @@ def test_a_grazing_view_reflects_by_fresnel():
         "materials": {"floor": {"reflectivity": 0.001}},
         "camera": {"follow_height": 0.25, "follow_distance": 2.0},
     }
-    for frame, mirror, certain, error, _, ref in mirror_errors(overrides, "40:81:40"):
+    for frame, _, certain, error, _, _ in mirror_errors(overrides, "40:81:40"):
         assert certain.sum() > 0.05 * certain.size, frame.index
         assert error[certain].mean() <= 0.2 and error[certain].max() <= 2, (frame.index, error[certain].mean())

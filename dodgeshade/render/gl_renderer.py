@@ -253,7 +253,9 @@ class GLRenderer:
         """What the floor's mirror shows (frame.reflected()), drawn into its texture, which is
         then bound for the floor (docs/reflections.md)."""
         if self.mirror is None:
-            raise RuntimeError("a frame with a mirror, but the mirror's programs were not compiled before the first frame")
+            raise RuntimeError(
+                "a frame with a mirror, but the mirror's programs were not compiled before the first frame"
+            )
         reflected = frame.reflected()
         self.mirror.begin(reflected)
         counts = self._draw_all(reflected, CLIPPED)
