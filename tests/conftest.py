@@ -144,6 +144,7 @@ SLOW_TESTS = {
     "test_rays::test_the_grids_give_the_brute_forces_answer",
     "test_reflections::test_a_smooth_mirror_is_the_exact_one_and_shows_the_scene_upside_down[shadows]",
     "test_reflections::test_the_polished_floor_is_within_two_counts_of_exact_rays[shadows]",
+    "test_reflections::test_a_grazing_view_reflects_by_fresnel",
     "test_wall_grid::test_grid_shadows_meet_the_edge_target_against_exact_and_the_maps_do_not",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",
@@ -168,9 +169,10 @@ SLOW_TESTS = {
     "test_shadow_hardcases::test_shadow_hard_case[shadows: point light touching a wall]",
     "test_shadow_hardcases::test_shadow_hard_case[shadows: caster touching its receiver, flat]",
     "test_shadow_hardcases::test_shadow_hard_case[shadows: caster touching its receiver, normalmap]",
-    # The two pages whose quick blocks take longest (5 - 8 s each): whole suite only.
+    # The three pages whose quick blocks take longest (5 - 8 s each): whole suite only.
     "test_docs_run::test_the_quick_blocks_of_a_page_run[accuracy.md]",
     "test_docs_run::test_the_quick_blocks_of_a_page_run[goldens.md]",
+    "test_docs_run::test_the_quick_blocks_of_a_page_run[reflections.md]",
     # The fast loop keeps one leak case of each kind: inside, on, and within NEAR_CLOSE of a caster.
     *(
         f"test_shadow_hardcases::test_a_light_inside_on_or_near_a_closed_caster_leaks_nothing[shadows: {case}]"

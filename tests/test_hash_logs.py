@@ -72,5 +72,6 @@ def test_a_log_made_with_another_config_is_refused(tmp_path):
 
 
 def test_the_logs_are_compact():
-    assert sum(p.stat().st_size for p in HASHES.iterdir()) < 500_000  # about 105 KB per bundled config
+    configs = len(list(CONFIGS.glob("*.toml")))
+    assert sum(p.stat().st_size for p in HASHES.iterdir()) < 110_000 * configs  # about 105 KB per bundled config
     assert all(Path(p).suffix in (".hashlog", ".inputs") for p in HASHES.iterdir())

@@ -34,7 +34,7 @@ def test_a_file_of_that_name_wins_over_the_bundled_config(tmp_path, monkeypatch)
 def test_an_unknown_name_lists_the_bundled_configs(tmp_path):
     result = run_cli("validate", "defualt", cwd=tmp_path)
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert "crowded, default, shadows, tiny" in result.stderr, result.stderr
+    assert "crowded, default, reflections, shadows, tiny" in result.stderr, result.stderr
 
 
 def test_a_missing_path_is_not_taken_for_a_name(tmp_path):

@@ -202,13 +202,14 @@ def mirror_errors(overrides, frames_arg, size=(80, 60), samples=1):
     return out
 
 
-@pytest.mark.parametrize("shadows", [False, True], ids=["no shadows", "shadows"])
-def test_a_smooth_mirror_is_the_exact_one_and_shows_the_scene_upside_down(shadows):
+@pytest.mark.parametrize("lights", ["unshadowed", "shadows"])
+def test_a_smooth_mirror_is_the_exact_one_and_shows_the_scene_upside_down(lights):
     """The floor without its normal map and reflecting all light (F0 1: the floor's colour is all
     reflection): GL's mirror texture is exact for a plane, so its certain pixels are exact rays'
     to a count; they show the scene (not only the sky), and with shadows on what they show is
     shadowed (darker than the same frame's exact rays without shadows)."""
     overrides = {"materials": {"floor": {"reflectivity": 1.0, "normal_map": ""}}}
+    shadows = lights == "shadows"
     overrides |= {"shadows": {"enabled": True}} if shadows else {}
     for frame, mirror, certain, error, image, ref in mirror_errors(overrides, "0:81:80"):
         assert certain.sum() > 0.05 * mirror.size, frame.index
@@ -222,12 +223,13 @@ def test_a_smooth_mirror_is_the_exact_one_and_shows_the_scene_upside_down(shadow
             assert darker.sum() > 0.02 * certain.sum(), (frame.index, darker.sum())
 
 
-@pytest.mark.parametrize("shadows", [False, True], ids=["no shadows", "shadows"])
-def test_the_polished_floor_is_within_two_counts_of_exact_rays(shadows):
+@pytest.mark.parametrize("lights", ["unshadowed", "shadows"])
+def test_the_polished_floor_is_within_two_counts_of_exact_rays(lights):
     """The bundled config (F0 0.3, the stones' normal map bending each ray), frames 0 and 80 of
     the golden script (frame 40 too) at 80 x 60: GL's mirror pixels, their certain ones, within MIRROR_MEAN
     counts mean of exact rays; the uncertain ones reported apart. With shadows the reflected
     surfaces are shadowed (exact shadow rays in the reference)."""
+    shadows = lights == "shadows"
     overrides = {"shadows": {"enabled": True}} if shadows else None
     for frame, mirror, certain, error, _, _ in mirror_errors(overrides, "0:81:40"):
         assert mirror.sum() > 0.05 * mirror.size and certain.sum() > 0.5 * mirror.sum(), frame.index
