@@ -86,6 +86,8 @@ def string_of(spec: Str, key: str) -> st.SearchStrategy[str] | None:
 
 def value_of(spec, key: str, arena: st.SearchStrategy | None):
     """A strategy for the value of `key` (dotted path), or None to leave the key out."""
+    if key in UNDRAWN:
+        return None
     if isinstance(spec, Optional):
         return value_of(spec.inner, key, arena)
     if isinstance(spec, Float):
@@ -107,8 +109,6 @@ def value_of(spec, key: str, arena: st.SearchStrategy | None):
     if isinstance(spec, Cell):
         return st.lists(st.integers(1, MAX_COLUMNS), min_size=2, max_size=2)
     if isinstance(spec, Table):
-        if key in UNDRAWN:
-            return None
         return table_of(spec, key, arena)
     if isinstance(spec, TableList):
         return st.lists(table_of(spec.item, key, arena), max_size=3)
@@ -133,9 +133,10 @@ def table_of(spec: Table, key: str, arena) -> st.SearchStrategy[dict]:
 # A drawn [shadows] table always says whether it is on: left to chance, a whole feature would be
 # switched on in a few configs in a hundred.
 REQUIRED = {"": ("arena",), "arena": ("map",), "shadows": ("enabled",)}
-# Tables left at their defaults (none: [shadows] is drawn too, held to GL against the
-# imitating reference).
-UNDRAWN: set[str] = set()
+# Keys and tables left at their defaults ([shadows] is drawn too, held to GL against the
+# imitating reference): the materials' reflection keys, until the search holds the mirror to
+# exact rays (docs/reflections.md, not built yet).
+UNDRAWN: set[str] = {"materials.reflectivity", "materials.transparency", "materials.ior"}
 
 
 @st.composite

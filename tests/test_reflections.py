@@ -5,20 +5,22 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import CONFIGS, ROOT
+from conftest import CONFIGS, ROOT, run_cli
 
 from dodgeshade.accuracy.study import SceneSpec, scene_frames
 from dodgeshade.config import load_config
 from dodgeshade.config.keys import MATERIAL
-from dodgeshade.errors import ConfigError
+from dodgeshade.errors import ConfigError, ScriptError
 from dodgeshade.frame.builder import FrameBuilder
 from dodgeshade.frame.description import look_at
 from dodgeshade.frame.mirror import eye_plane, mirror_view
 from dodgeshade.frame.scene import load_resources
+from dodgeshade.inputs.script import read_script
 from dodgeshade.reference import rays
 from dodgeshade.reference.mirror import mirror_points, reflected_rays, schlick
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.render.gl_renderer import GLRenderer
+from dodgeshade.runs.verify import check_config_matches
 
 # The bundled configs' sha256 before the reflection keys existed (main at 18053cf): unchanged.
 SHA256_BEFORE = {
@@ -175,14 +177,14 @@ def test_nearest_hits_are_the_brute_forces():
     assert np.allclose(points, o[hit] + t[hit, None] * d[hit])
 
 
-def mirror_errors(overrides, frames_arg, size=(80, 60), samples=1):
+def mirror_errors(overrides, frames_arg, size=(80, 60), samples=1, platform="osmesa"):
     """Per frame: (mirror pixels, certain ones, GL's error on the certain ones, on all, the
     images) of configs/reflections.toml with `overrides`, GL against exact rays."""
     spec = SceneSpec(str(CONFIGS / "reflections.toml"), INPUTS, frames_arg, size)
     frames, resources, capacities = scene_frames(spec, "auto", "exact", overrides=overrides)
     builder = FrameBuilder(load_config(spec.config, overrides), resources, *size)
     gl = GLRenderer(
-        resources, *size, samples=samples, platform="osmesa", methods=builder.methods(True), capacities=capacities
+        resources, *size, samples=samples, platform=platform, methods=builder.methods(True), capacities=capacities
     )
     reference = ReferenceRenderer(resources, samples, shadows="exact")
     out = []
@@ -223,15 +225,16 @@ def test_a_smooth_mirror_is_the_exact_one_and_shows_the_scene_upside_down(lights
             assert darker.sum() > 0.02 * certain.sum(), (frame.index, darker.sum())
 
 
-@pytest.mark.parametrize("lights", ["unshadowed", "shadows"])
-def test_the_polished_floor_is_within_two_counts_of_exact_rays(lights):
+@pytest.mark.parametrize("case", ["osmesa", "osmesa shadows", "egl", "egl shadows"])
+def test_the_polished_floor_is_within_two_counts_of_exact_rays(case):
     """The bundled config (F0 0.3, the stones' normal map bending each ray), frames 0 and 80 of
     the golden script (frame 40 too) at 80 x 60: GL's mirror pixels, their certain ones, within MIRROR_MEAN
     counts mean of exact rays; the uncertain ones reported apart. With shadows the reflected
     surfaces are shadowed (exact shadow rays in the reference)."""
+    platform, _, lights = case.partition(" ")
     shadows = lights == "shadows"
     overrides = {"shadows": {"enabled": True}} if shadows else None
-    for frame, mirror, certain, error, _, _ in mirror_errors(overrides, "0:81:40"):
+    for frame, mirror, certain, error, _, _ in mirror_errors(overrides, "0:81:40", platform=platform):
         assert mirror.sum() > 0.05 * mirror.size and certain.sum() > 0.5 * mirror.sum(), frame.index
         assert error[certain].mean() <= MIRROR_MEAN, (frame.index, error[certain].mean())
         assert error[mirror].mean() <= MIRROR_MEAN, (frame.index, error[mirror].mean())  # uncertain ones too, here
@@ -249,3 +252,29 @@ def test_a_grazing_view_reflects_by_fresnel():
     for frame, _, certain, error, _, _ in mirror_errors(overrides, "40:81:40"):
         assert certain.sum() > 0.05 * certain.size, frame.index
         assert error[certain].mean() <= 0.2 and error[certain].max() <= 2, (frame.index, error[certain].mean())
+
+
+def test_two_processes_draw_the_mirror_to_the_same_bytes(tmp_path):
+    """Determinism with the mirror: the same frames rendered by two separate processes are the
+    same bytes (and differ from the frames without the mirror)."""
+    outs = []
+    for k, extra in enumerate(([], [], ["--shading", "flat"])):
+        out = tmp_path / f"run{k}"
+        args = ("render", "reflections", "--out", out, "--frames", "0:81:40", "--size", "64x48", *extra)
+        result = run_cli(*args, "--inputs", INPUTS, "--allow-config-mismatch")
+        assert result.returncode == 0, result.stderr
+        outs.append([p.read_bytes() for p in sorted((out / "frames").glob("*.png"))])
+    assert len(outs[0]) == 3 and outs[0] == outs[1]
+    assert all(a != b for a, b in zip(outs[0], outs[2]))
+
+
+def test_a_script_recorded_before_the_keys_names_only_the_values_that_differ():
+    """The golden script was recorded against the default config before the reflection keys
+    existed: replayed against `reflections`, the refusal names what differs, not each material's
+    new keys at their defaults."""
+    with pytest.raises(ScriptError) as caught:
+        check_config_matches(read_script(INPUTS), load_config("reflections"), allow_mismatch=False)
+    message = str(caught.value)
+    assert "materials.floor.reflectivity: null -> 0.3" in message and 'player.material: "player" -> "chrome"' in message
+    assert ".ior" not in message and "enemy_chase" not in message, message
+    assert check_config_matches(read_script(INPUTS), load_config("default"), allow_mismatch=False) == []

@@ -85,22 +85,36 @@ def _merge(tree: dict, overrides: dict) -> None:
 LATER_SHADOW_KEYS = ("wall_shadows",)
 
 
+def without_later_defaults(values: dict) -> dict:
+    """`values` without the keys added after configs were first hashed while they hold their
+    defaults (each material's LATER_MATERIAL_KEYS, the [shadows] table's LATER_SHADOW_KEYS), so
+    that values recorded before those keys compare equal (a table it lacks is left alone)."""
+    later = {key: MATERIAL.fields[key].default_value() for key in LATER_MATERIAL_KEYS}
+    out = dict(values)
+    if isinstance(values.get("materials"), dict):
+        out["materials"] = {
+            name: {k: v for k, v in table.items() if not (k in later and v == later[k])}
+            if isinstance(table, dict)
+            else table
+            for name, table in values["materials"].items()
+        }
+    if isinstance(values.get("shadows"), dict):
+        defaults = SHADOWS.default_value()
+        out["shadows"] = {
+            k: v for k, v in values["shadows"].items() if not (k in LATER_SHADOW_KEYS and v == defaults[k])
+        }
+    return out
+
+
 def hashed_values(values: dict) -> dict:
     """The values the config's sha256 covers: all of them, except a [shadows] table left at its
     defaults, so that configs from before the table (and the input scripts, checkpoints and hash
-    logs recorded against them) keep their hash, and LATER_SHADOW_KEYS and each material's
-    LATER_MATERIAL_KEYS at their defaults."""
-    later = {key: MATERIAL.fields[key].default_value() for key in LATER_MATERIAL_KEYS}
-    materials = {
-        name: {k: v for k, v in table.items() if not (k in later and v == later[k])}
-        for name, table in values["materials"].items()
-    }
-    values = values | {"materials": materials}
-    defaults = SHADOWS.default_value()
-    if canonical_json(values["shadows"]) == canonical_json(defaults):
-        return {key: value for key, value in values.items() if key != "shadows"}
-    shadows = {k: v for k, v in values["shadows"].items() if not (k in LATER_SHADOW_KEYS and v == defaults[k])}
-    return values | {"shadows": shadows}
+    logs recorded against them) keep their hash, and the later keys at their defaults
+    (`without_later_defaults`)."""
+    out = without_later_defaults(values)
+    if canonical_json(values["shadows"]) == canonical_json(SHADOWS.default_value()):
+        del out["shadows"]
+    return out
 
 
 def parse_config(raw: bytes, path: str, overrides: dict | None = None) -> SceneConfig:

@@ -6,6 +6,7 @@ import json
 from dataclasses import dataclass, field
 
 from dodgeshade.config import SceneConfig
+from dodgeshade.config.loader import without_later_defaults
 from dodgeshade.errors import ScriptError
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.inputs.sources import ScriptSource
@@ -84,7 +85,11 @@ def check_config_matches(script: InputScript, config: SceneConfig, allow_mismatc
     if script.config_sha256 == config.sha256:
         return []
     recorded = script.recorded_config()
-    changes = config_differences(recorded, config.values) if recorded is not None else []
+    changes = (
+        config_differences(without_later_defaults(recorded), without_later_defaults(config.values))
+        if isinstance(recorded, dict)
+        else []
+    )
     detail = f" The values that differ: {'; '.join(changes)}." if changes else ""
     if not allow_mismatch:
         raise ScriptError(
