@@ -209,11 +209,14 @@ def test_a_smooth_mirror_is_the_exact_one_and_shows_the_scene_upside_down(lights
     """The floor without its normal map and reflecting all light (F0 1: the floor's colour is all
     reflection): GL's mirror texture is exact for a plane, so its certain pixels are exact rays'
     to a count; they show the scene (not only the sky), and with shadows on what they show is
-    shadowed (darker than the same frame's exact rays without shadows)."""
+    shadowed (darker than the same frame's exact rays without shadows). Frame 80 is in party
+    mode: the reflected walls sway as the walls do."""
     overrides = {"materials": {"floor": {"reflectivity": 1.0, "normal_map": ""}}}
     shadows = lights == "shadows"
     overrides |= {"shadows": {"enabled": True}} if shadows else {}
-    for frame, mirror, certain, error, image, ref in mirror_errors(overrides, "0:81:80"):
+    results = mirror_errors(overrides, "0:81:80")
+    assert [frame.draws[0].wobble > 0.0 for frame, *_ in results] == [False, True]
+    for frame, mirror, certain, error, image, ref in results:
         assert certain.sum() > 0.05 * mirror.size, frame.index
         assert error[certain].max() <= 1 and error[certain].mean() < 0.05, (frame.index, error[certain].max())
         walls = np.abs(image[certain] - np.asarray(frame.background) * 255.0).max(axis=-1) > 8
