@@ -12,7 +12,7 @@ from dodgeshade.config import load_config
 from dodgeshade.config.keys import MATERIAL
 from dodgeshade.errors import ConfigError, ScriptError
 from dodgeshade.frame.builder import FrameBuilder
-from dodgeshade.frame.description import look_at
+from dodgeshade.frame.description import look_at, translate_yaw_scale
 from dodgeshade.frame.mirror import eye_plane, mirror_view
 from dodgeshade.frame.scene import load_resources
 from dodgeshade.inputs.script import read_script
@@ -281,3 +281,32 @@ def test_a_script_recorded_before_the_keys_names_only_the_values_that_differ():
     assert "materials.floor.reflectivity: null -> 0.3" in message and 'player.material: "player" -> "chrome"' in message
     assert ".ior" not in message and "enemy_chase" not in message, message
     assert check_config_matches(read_script(INPUTS), load_config("default"), allow_mismatch=False) == []
+
+
+def test_what_lies_below_the_floor_is_not_reflected():
+    """Two big stars moved under the floor in front of the player: the floor hides them, and the
+    mirror's pass clips them away, so the smooth mirror still shows exact rays' image (without
+    the clip plane they shine in it, up to 245 counts off)."""
+    overrides = {"materials": {"floor": {"reflectivity": 1.0, "normal_map": ""}}}
+    spec = SceneSpec(str(CONFIGS / "reflections.toml"), INPUTS, "40:41", (80, 60))
+    frames, resources, capacities = scene_frames(spec, "auto", "exact", overrides=overrides)
+    frame = frames[0]
+    player = next(d for d in frame.draws if d.mesh.startswith("player"))
+    x, z = player.models[0][0, 3], player.models[0][2, 3]
+    k = next(k for k, d in enumerate(frame.draws) if d.mesh.startswith("star"))
+    below = np.stack([translate_yaw_scale(x + dx, -0.45, z + dz, 0.0, 1.0, 0.8) for dx, dz in ((0.0, 0.9), (0.5, 1.5))])
+    draws = list(frame.draws)
+    draws[k] = replace(draws[k], models=below, materials=(draws[k].materials[0],) * 2)
+    frame = replace(frame, draws=tuple(draws))
+    builder = FrameBuilder(load_config(spec.config, overrides), resources, 80, 60)
+    gl = GLRenderer(
+        resources, 80, 60, samples=1, platform="osmesa", methods=builder.methods(True), capacities=capacities
+    )
+    try:
+        image = gl.render(frame)[0].astype(int)
+    finally:
+        gl.delete()
+    ref = ReferenceRenderer(resources, 1, shadows="exact").render(frame)
+    certain = ref.mirror & ~ref.edges & ~ref.mirror_edges
+    error = np.abs(image - ref.color.astype(int)).max(axis=-1)
+    assert certain.sum() > 200 and error[certain].max() <= 1, error[certain].max()
