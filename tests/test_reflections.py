@@ -1,6 +1,7 @@
 """The floor's planar mirror (docs/reflections.md): the material keys and their hash, the bundled
 `reflections` config, nothing compiled or drawn without it, and GL against exact reflected rays."""
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -310,3 +311,16 @@ def test_what_lies_below_the_floor_is_not_reflected():
     certain = ref.mirror & ~ref.edges & ~ref.mirror_edges
     error = np.abs(image - ref.color.astype(int)).max(axis=-1)
     assert certain.sum() > 200 and error[certain].max() <= 1, error[certain].max()
+
+
+def test_the_pages_settings_table_is_the_schemas():
+    """docs/reflections.md's Settings table: each key's default and range as the schema has them."""
+    text = (ROOT / "docs" / "reflections.md").read_text()
+    rows = {
+        key: (default, span) for key, default, span in re.findall(r"^\| `(\w+)` \| ([^|]+) \| ([^|]+) \|", text, re.M)
+    }
+    assert set(rows) == {"reflectivity", "transparency", "ior"}
+    for key, (default, span) in rows.items():
+        spec = MATERIAL.fields[key]
+        assert float(default) == spec.default_value(), key
+        assert [float(v) for v in span.split(" - ")] == [spec.lo, spec.hi], key
