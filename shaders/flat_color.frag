@@ -21,6 +21,7 @@ void main() {
     g_shadow_normal = v_face_normal;
     g_sun_clip = v_sun_clip;
     g_light_d = v_light_d;
+    shadow_walls(P);
     vec3 color = v_color + v_sun_term * sun_fraction(P, u_dir_direction);
     float eps = position_eps(P);
     for (int i = 0; i < 2; ++i) {

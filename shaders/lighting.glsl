@@ -99,6 +99,7 @@ vec3 point_light(int i, vec3 P, vec3 N, vec3 V, float eps, vec3 kd, vec3 ks, flo
 #endif
 
 vec3 shade(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks, float n) {
+    SHADOW_WALLS(P);
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
     vec3 color = u_ambient * ka + sun_light(N, V, kd, ks, n) SUN_SHADOW;
     float eps = position_eps(P);

@@ -7,9 +7,11 @@
 #ifndef SHADOWS
 #define SUN_SHADOW
 #define POINT_SHADOW(i)
+#define SHADOW_WALLS(P)
 #else
 #define SUN_SHADOW * sun_fraction(P, u_dir_direction)
 #define POINT_SHADOW(i) * point_fraction(i, P, L, u_point_position[i])
+#define SHADOW_WALLS(P) shadow_walls(P)
 
 // Positions and directions arrive in eye space; each map's matrix takes eye
 // space to its clip space (its projection @ view @ the camera's inverse view, float64 on the CPU);
@@ -109,13 +111,28 @@ vec3 world_point(vec3 P) {
     return u_eye_to_world * P + u_eye_world;
 }
 
-// The walls' lit fraction along the unit world direction d (up to t_end) from eye-space P: their
-// grid walked where the program has it (WALL_GRID), else 1 (the walls, if they cast, are in the maps).
-float walls_fraction(vec3 P, vec3 d, float t_end) {
+vec3 g_walls = vec3(1.0);  // the walls' lit fractions for the sun and point lights 0, 1 (shadow_walls)
+
+// The walls' lit fractions of eye-space point P, walked through their grid where the program has
+// it (WALL_GRID), else 1 (the walls, if they cast, are in the maps); set once per fragment, before
+// the lights' terms (SHADOW_WALLS).
+void shadow_walls(vec3 P) {
 #ifdef WALL_GRID
-    return wall_fraction(world_point(P), u_eye_to_world * g_shadow_normal, d, t_end);
-#else
-    return 1.0;
+    vec3 p = world_point(P);
+    vec3 d[3];
+    float t_end[3];
+    bool live[3];
+    d[0] = u_sun_world;
+    t_end[0] = WALL_FAR;
+    live[0] = true;
+    for (int i = 0; i < 2; ++i) {
+        vec3 to = u_point_world[i] - p;
+        float dist = length(to);
+        live[i + 1] = dist > 0.0;
+        d[i + 1] = to / dist;
+        t_end[i + 1] = dist;
+    }
+    g_walls = wall_fractions(p, u_eye_to_world * g_shadow_normal, d, t_end, live);
 #endif
 }
 
@@ -129,7 +146,7 @@ float sun_map_fraction(vec3 L) {
 // The lit fraction of the fragment for the sun (L: unit, towards it; P: its eye-space position,
 // which g_sun_clip already carries): its map's, times the walls'.
 float sun_fraction(vec3 P, vec3 L) {
-    return sun_map_fraction(L) * walls_fraction(P, u_sun_world, 1e30);
+    return sun_map_fraction(L) * g_walls.x;
 }
 
 // Point light i's map at eye-space point P (L: unit, towards it). The face is that of the major
@@ -167,14 +184,7 @@ float point_map_fraction(int i, vec3 L) {
 // The lit fraction of eye-space point P for point light i at eye-space `light` (L: unit, towards
 // it): its map's, times the walls'.
 float point_fraction(int i, vec3 P, vec3 L, vec3 light) {
-#ifdef WALL_GRID
-    vec3 to = u_point_world[i] - world_point(P);
-    float d = length(to);
-    float walls = d > 0.0 ? walls_fraction(P, to / d, d) : 1.0;
-#else
-    float walls = 1.0;
-#endif
-    return point_map_fraction(i, L) * walls;
+    return point_map_fraction(i, L) * (i == 0 ? g_walls.y : g_walls.z);
 }
 
 #endif

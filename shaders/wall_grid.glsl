@@ -80,56 +80,128 @@ void clip_slab(float o, float d, float lo, float hi, inout float t0, inout float
     t1 = min(t1, max(a, b));
 }
 
-// 0 where the walls hide the light from world point p (unit geometric normal n) along the unit
-// world direction d, up to distance t_end (WALL_FAR for the sun); 1 where they do not.
-float wall_fraction(vec3 p, vec3 n, vec3 d, float t_end) {
-    if (u_wall_size.x == 0) return 1.0;
-    vec3 o = p + WALL_EPS * n;
+// One walk's state: the cell it is in, the t at which it leaves that cell across x and across z,
+// the t of its last crossing, the end of its part in the walls' slab; `live` until it is decided.
+struct WallWalk {
+    ivec2 cell;
+    ivec2 step;
+    vec2 inv;
+    vec2 next;
+    float t;
+    float t1;
+    bool live;
+};
+
+// The walk from o (the receiver moved out along its normal) along the unit world direction d, up
+// to t_end (WALL_FAR for the sun), clipped to y in [0, 1] and the grid; not live where that part
+// is no longer than WALL_EPS, or the frame has no grid.
+WallWalk wall_walk(vec3 o, vec3 d, float t_end) {
+    WallWalk w;
     float reach = abs(u_wall_sway) * WALL_HEIGHT;  // how far a swayed wall leaves its cell
     float t0 = 0.0, t1 = t_end;
     clip_slab(o.y, d.y, 0.0, WALL_HEIGHT, t0, t1);
     clip_slab(o.x, d.x, -reach, float(u_wall_size.x) + reach, t0, t1);
     clip_slab(o.z, d.z, -reach, float(u_wall_size.y) + reach, t0, t1);
-    if (!(t1 - t0 > WALL_EPS)) return 1.0;
+    w.live = u_wall_size.x != 0 && t1 - t0 > WALL_EPS;
     vec2 start = o.xz + t0 * d.xz;
-    ivec2 cell = ivec2(floor(start));
-    ivec2 step = ivec2(d.x > 0.0 ? 1 : -1, d.z > 0.0 ? 1 : -1);
-    vec2 inv = vec2(d.x != 0.0 ? 1.0 / abs(d.x) : WALL_FAR, d.z != 0.0 ? 1.0 / abs(d.z) : WALL_FAR);
-    // the t at which the ray leaves the current cell across x and across z
-    vec2 next = vec2(d.x != 0.0 ? (float(cell.x + (step.x > 0 ? 1 : 0)) - o.x) / d.x : WALL_FAR,
-                     d.z != 0.0 ? (float(cell.y + (step.y > 0 ? 1 : 0)) - o.z) / d.z : WALL_FAR);
-    float t = t0;
+    w.cell = ivec2(floor(start));
+    w.step = ivec2(d.x > 0.0 ? 1 : -1, d.z > 0.0 ? 1 : -1);
+    w.inv = vec2(d.x != 0.0 ? 1.0 / abs(d.x) : WALL_FAR, d.z != 0.0 ? 1.0 / abs(d.z) : WALL_FAR);
+    w.next = vec2(d.x != 0.0 ? (float(w.cell.x + (w.step.x > 0 ? 1 : 0)) - o.x) / d.x : WALL_FAR,
+                  d.z != 0.0 ? (float(w.cell.y + (w.step.y > 0 ? 1 : 0)) - o.z) / d.z : WALL_FAR);
+    w.t = t0;
+    w.t1 = t1;
+    return w;
+}
+
+#ifdef WALL_SWAY
+// 0 where the swayed walls hide the light from world point p (unit geometric normal n) along the
+// unit world direction d, up to distance t_end; 1 where they do not.
+float wall_fraction(vec3 p, vec3 n, vec3 d, float t_end) {
+    vec3 o = p + WALL_EPS * n;
+    WallWalk w = wall_walk(o, d, t_end);
+    if (!w.live) return 1.0;
+    float reach = abs(u_wall_sway) * WALL_HEIGHT;
     int steps = u_wall_size.x + u_wall_size.y + 4;
     for (int k = 0; k < steps; ++k) {
-        float leave = min(min(next.x, next.y), t1);
-#ifndef WALL_SWAY
-        if ((wall_cell(cell) & 1u) != 0u && leave - t > WALL_EPS) return 0.0;
-#else
+        float leave = min(min(w.next.x, w.next.y), w.t1);
         {
             // the cells whose swayed walls can reach the ray's run through this cell
-            vec2 a = o.xz + t * d.xz, b = o.xz + leave * d.xz;
-            vec2 lo = min(a, b) - vec2(cell), hi = max(a, b) - vec2(cell);
+            vec2 a = o.xz + w.t * d.xz, b = o.xz + leave * d.xz;
+            vec2 lo = min(a, b) - vec2(w.cell), hi = max(a, b) - vec2(w.cell);
             ivec2 from = ivec2(lo.x < reach ? -1 : 0, lo.y < reach ? -1 : 0);
             ivec2 to = ivec2(hi.x > 1.0 - reach ? 1 : 0, hi.y > 1.0 - reach ? 1 : 0);
             for (int j = from.y; j <= to.y; ++j)
                 for (int i = from.x; i <= to.x; ++i) {
-                    uint bits = wall_cell(cell + ivec2(i, j));
-                    if ((bits & 1u) != 0u && crosses_cell(o, d, 0.0, t_end - WALL_EPS, cell + ivec2(i, j), bits))
+                    uint bits = wall_cell(w.cell + ivec2(i, j));
+                    if ((bits & 1u) != 0u && crosses_cell(o, d, 0.0, t_end - WALL_EPS, w.cell + ivec2(i, j), bits))
                         return 0.0;
                 }
         }
-#endif
-        if (leave >= t1) break;
-        t = leave;
-        if (next.x <= next.y) {
-            cell.x += step.x;
-            next.x += inv.x;
+        if (leave >= w.t1) break;
+        w.t = leave;
+        if (w.next.x <= w.next.y) {
+            w.cell.x += w.step.x;
+            w.next.x += w.inv.x;
         } else {
-            cell.y += step.y;
-            next.y += inv.y;
+            w.cell.y += w.step.y;
+            w.next.y += w.inv.y;
         }
     }
     return 1.0;
+}
+#endif
+
+// The walls' lit fractions (0 or 1) of world point p (unit geometric normal n) for its three
+// lights: along the unit world directions d[k], up to t_end[k] (WALL_FAR for the sun); live[k]
+// false: lit. Unswayed, a run through a wall cell longer than WALL_EPS shadows; the three walks
+// take turns in one loop, each as it would alone: on llvmpipe every loop costs a masked pass of
+// its body even where no fragment needs it, so one loop, not three.
+vec3 wall_fractions(vec3 p, vec3 n, vec3 d[3], float t_end[3], bool live[3]) {
+#ifdef WALL_SWAY
+    vec3 lit = vec3(1.0);
+    for (int k = 0; k < 3; ++k)
+        if (live[k]) lit[k] = wall_fraction(p, n, d[k], t_end[k]);
+    return lit;
+#else
+    vec3 o = p + WALL_EPS * n;
+    WallWalk w0 = wall_walk(o, d[0], t_end[0]), w1 = wall_walk(o, d[1], t_end[1]), w2 = wall_walk(o, d[2], t_end[2]);
+    w0.live = w0.live && live[0];
+    w1.live = w1.live && live[1];
+    w2.live = w2.live && live[2];
+    vec3 lit = vec3(1.0);
+    int steps = u_wall_size.x + u_wall_size.y + 4;  // a walk's bound (it crosses fewer cells)
+    WallWalk w = w0;
+    int k = 0, s = 0;  // the walk in progress, its steps so far
+    for (int i = 0; i < 3 * (steps + 1) && k < 3; ++i) {
+        bool ended = !w.live || s >= steps;
+        if (!ended) {
+            float leave = min(min(w.next.x, w.next.y), w.t1);
+            if ((wall_cell(w.cell) & 1u) != 0u && leave - w.t > WALL_EPS) {
+                lit[k] = 0.0;
+                ended = true;
+            } else if (leave >= w.t1) {
+                ended = true;
+            } else {
+                w.t = leave;
+                if (w.next.x <= w.next.y) {
+                    w.cell.x += w.step.x;
+                    w.next.x += w.inv.x;
+                } else {
+                    w.cell.y += w.step.y;
+                    w.next.y += w.inv.y;
+                }
+                ++s;
+            }
+        }
+        if (ended) {
+            ++k;
+            s = 0;
+            w = k == 1 ? w1 : w2;
+        }
+    }
+    return lit;
+#endif
 }
 
 #endif
