@@ -92,3 +92,27 @@ def test_the_study_table_shows_the_near_edge_error_and_its_front():
     assert "| - | 0.500 / 2.00 |" in rows[0]  # no 160 figure; 640 misses the target
     assert "| 0.100 / 0.10 (met) | 0.200 / 0.50 (met) |" in rows[1] and rows[1].endswith("en |")
     assert shadow_study.meets_target(near(0.3, 0.01)) and not shadow_study.meets_target(near(0.31, 0.0))
+
+
+def test_the_near_edge_measure_reports_exacts_ties_apart_and_grows_only_from_real_edges():
+    """A tie pixel (its exact ray along its receiver's surface) counts in its own class, with its
+    error, never in the near-edge figures; a pixel near only a tie is not near an edge; a pixel
+    within 2 px of a real shadow edge is, and one 3 px off is not."""
+    from types import SimpleNamespace
+
+    h, w = 9, 12
+    exact = np.zeros((h, w, 3), np.uint8)
+    image = exact.copy()
+    shadow_edges = np.zeros((h, w), bool)
+    ties = np.zeros((h, w), bool)
+    shadow_edges[4, 2] = True  # a real edge
+    shadow_edges[:, 10] = ties[:, 10] = True  # a face of ties
+    image[:, 10] = 40  # wrong on every tie: their class, not the near-edge one
+    image[:, 8] = 30  # 2 px from the ties only: in no class
+    image[4, 4] = 3  # 2 px from the real edge: near
+    image[4, 5] = 50  # 3 px from it: away
+    ref = SimpleNamespace(color=exact, edges=np.zeros((h, w), bool), shadow_edges=shadow_edges, ties=ties)
+    near = shadow_study.near_edge([image], [ref])
+    assert near["ties"] == {"pixels": h, "mean_error": 40.0, "max_error": 40, "over_1": 1.0}
+    assert near["max_error"] == 3 and near["pixels"] == 13  # the edge's 2-px diamond
+    assert abs(near["mean_error"] - 3 / 13) < 1e-12 and abs(near["over_1"] - 1 / 13) < 1e-12

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import CONFIGS, ROOT
 
-from dodgeshade.accuracy.error_maps import beyond, error_map
+from dodgeshade.accuracy.shadow_study import meets_target, near_edge
 from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
 from dodgeshade.config import load_config
 from dodgeshade.frame.meshes import wall_mesh
@@ -147,40 +147,31 @@ def test_wall_shadows_maps_puts_the_walls_back_in_the_maps():
         assert frame.shadows.in_maps(walls) == (mode == "maps")
 
 
-NEAR = 2  # pixels: "within 2 px of a shadow edge" (issue 28)
-
-
-def near_edges(image, exact):
-    """Mean error and share over 1 count of the pixels within NEAR of an exact shadow edge (the
-    reference's shadow-edge pixels grown by NEAR), silhouettes apart."""
-    near = ~beyond(exact.shadow_edges, NEAR) & ~exact.edges
-    e = error_map(image, exact.color)[near]
-    return float(e.mean()), float((e > 1).mean())
-
-
 @pytest.mark.parametrize("size", [(160, 120)])
 def test_grid_shadows_meet_the_edge_target_against_exact_and_the_maps_do_not(size):
-    """Issue 28's target near shadow edges (mean <= 0.3 counts, <= 1% of pixels over 1): the
-    shadows scene's frames 40 (the follow camera) and 80 (party mode: the swayed walk). Frame 0
-    is left out: its sun lies in the planes of the walls' +-z faces, whose exact rays are ties
-    (docs/shadows.md, "Accuracy"). Measured (Mesa 22.3.6): grid 0.003 / 0.02% and 0.006 / 0.04%;
-    the walls in the maps 0.18 / 1.6% and 0.28 / 2.3%."""
-    spec = SceneSpec(str(CONFIGS / "shadows.toml"), str(ROOT / "tests/golden/inputs/shadows.inputs"), "40:81:40", size)
+    """Issue 28's target near shadow edges (mean <= 0.3 counts, <= 1% of pixels over 1;
+    shadow_study.near_edge, exact's ties apart): the shadows scene's frames 0 (its sun in the
+    planes of the walls' +-z faces, whose exact rays are ties), 40 (the follow camera) and 80
+    (party mode: the swayed walk). Measured (Mesa 22.3.6): grid 0.006 / 0.01%, 0.003 / 0.02%,
+    0.006 / 0.04%; the walls in the maps 0.045 / 0.23%, 0.18 / 1.6%, 0.28 / 2.3%. Frame 0's
+    ties are a class of their own, hundreds of pixels, which the measure must not count."""
+    spec = SceneSpec(str(CONFIGS / "shadows.toml"), str(ROOT / "tests/golden/inputs/shadows.inputs"), "0:81:40", size)
     results = {}
     for mode in ("grid", "maps"):
         frames, resources, caps = scene_frames(spec, "auto", "exact", overrides={"shadows": {"wall_shadows": mode}})
-        assert [f.index for f in frames] == [40, 80]
+        assert [f.index for f in frames] == [0, 40, 80]
         if mode == "grid":
-            assert frames[0].shadows.walls.wobble == 0.0 and frames[1].shadows.walls.wobble != 0.0  # the swayed walk
+            assert frames[1].shadows.walls.wobble == 0.0 and frames[2].shadows.walls.wobble != 0.0  # the swayed walk
         gl = GL().renderer(resources, *size, 1, "classic", caps, frames[0].shadows.settings)
         exact = ReferenceRenderer(resources, 1, shadows="exact")
         try:
-            results[mode] = [near_edges(gl.render(f)[0].copy(), exact.render(f)) for f in frames]
+            results[mode] = [near_edge([gl.render(f)[0].copy()], [exact.render(f)]) for f in frames]
         finally:
             gl.delete()
-    for mean, over in results["grid"]:
-        assert mean <= 0.3 and over <= 0.01, results
-    assert any(mean > 0.3 or over > 0.01 for mean, over in results["maps"]), results
+    for near in results["grid"]:
+        assert meets_target(near), results
+    assert results["grid"][0]["ties"]["pixels"] > 100 and results["grid"][1]["ties"]["pixels"] == 0, results
+    assert not all(meets_target(near) for near in results["maps"]), results
 
 
 def test_the_config_hash_counts_wall_shadows_only_away_from_its_default():

@@ -74,12 +74,23 @@ def label(s: dict) -> str:
 
 def near_edge(images, exacts) -> dict:
     """Mean error, max and share over 1 count of the pixels within NEAR px of an exact shadow
-    edge (the reference's shadow-edge pixels grown by NEAR), silhouettes apart, over frames."""
-    errors = []
+    edge (the reference's shadow-edge pixels that are not ties, grown by NEAR), silhouettes
+    apart, over frames; the pixels whose exact answer is itself a tie (ReferenceImage.ties: rays
+    along their receiver's surface) apart too, as their own class: their count and error."""
+    errors, tied = [], []
     for image, exact in zip(images, exacts):
-        near = ~beyond(exact.shadow_edges, NEAR) & ~exact.edges
-        errors.append(error_map(image, exact.color)[near].ravel())
-    e = np.concatenate(errors) if errors else np.zeros(0)
+        error = error_map(image, exact.color)
+        ties = exact.ties & ~exact.edges
+        near = ~beyond(exact.shadow_edges & ~exact.ties, NEAR) & ~exact.edges & ~ties
+        errors.append(error[near].ravel())
+        tied.append(error[ties].ravel())
+    return {
+        **_error_stats(np.concatenate(errors) if errors else np.zeros(0)),
+        "ties": _error_stats(np.concatenate(tied) if tied else np.zeros(0)),
+    }
+
+
+def _error_stats(e: np.ndarray) -> dict:
     if e.size == 0:
         return {"pixels": 0, "mean_error": 0.0, "max_error": 0, "over_1": 0.0}
     return {
@@ -259,6 +270,13 @@ def _near(p: dict, key: str) -> str:
     return f"{n['mean_error']:.3f} / {100 * n['over_1']:.2f}{' (met)' if meets_target(n) else ''}"
 
 
+def _ties(p: dict, key: str) -> str:
+    ties = (p.get(key) or {}).get("ties")
+    if ties is None:
+        return "-"
+    return f"{ties['pixels']:,} / {100 * ties['over_1']:.2f}"
+
+
 def table(result: dict) -> list[str]:
     sides = ("interior", "shadow_edge", "near_640")
     fronts = {side: {id(p) for p in pareto(result["points"], side)} for side in sides}
@@ -268,12 +286,13 @@ def table(result: dict) -> list[str]:
         f"{result['ms_without_shadows']:.1f} ms without shadows), against exact shadows at "
         f"{result['error_size'][0]}x{result['error_size'][1]}: mean error / max / % over 1 count per pixel class; "
         f"near an edge: the pixels within {NEAR} px of an exact shadow edge, mean / % over 1 at 160x120 and 640x480 "
-        "(met: mean <= 0.3 and <= 1% over 1). Front: on the Pareto front of time against interior (i), shadow-edge "
-        "(e) or near-edge at 640x480 (n) mean error.",
+        "(met: mean <= 0.3 and <= 1% over 1), exact's ties apart (pixels whose exact rays run along their "
+        "receiver's surface, at 640x480: pixels / % over 1). Front: on the Pareto front of time against interior (i), "
+        "shadow-edge (e) or near-edge at 640x480 (n) mean error.",
         "",
         "| setting | ms | x without | interior mean / max / % > 1 | shadow-edge mean / max / % > 1 "
-        "| silhouette mean / max | near edge 160 | near edge 640 | front |",
-        "|---|---:|---:|---|---|---|---|---|---|",
+        "| silhouette mean / max | near edge 160 | near edge 640 | ties 640 | front |",
+        "|---|---:|---:|---|---|---|---|---|---|---|",
     ]
     for p in result["points"]:
         i, e, s = p["interior"], p["shadow_edge"], p["silhouette"]
@@ -282,7 +301,8 @@ def table(result: dict) -> list[str]:
             f"| {label(p['setting'])} | {p['ms']:.1f} | {p['ms_without'] / p['ms']:.2f} | "
             f"{i['mean_error']:.3f} / {i['max_error']} / {100 * i['over_1']:.2f} | "
             f"{e['mean_error']:.2f} / {e['max_error']} / {100 * e['over_1']:.1f} | "
-            f"{s['mean_error']:.2f} / {s['max_error']} | {_near(p, 'near_160')} | {_near(p, 'near_640')} | {front} |"
+            f"{s['mean_error']:.2f} / {s['max_error']} | {_near(p, 'near_160')} | {_near(p, 'near_640')} | "
+            f"{_ties(p, 'near_640')} | {front} |"
         )
     if result.get("sphere"):
         lines += [

@@ -33,6 +33,7 @@ class ReferenceImage:
     visible: np.ndarray  # (H, W, 5) triangle ids seen at the probes (raster.PROBES), -1 none; top row first
     shadow_edges: np.ndarray | None = None  # (H, W) bool: shadow-edge pixels (docs/accuracy.md); None: no shadows
     lit: np.ndarray | None = None  # (H, W, 3) lit fractions of sun, point 0, point 1 (mean of the samples)
+    ties: np.ndarray | None = None  # (H, W) bool: shadow-edge pixels whose reference answer is itself a tie
 
 
 @dataclass
@@ -125,17 +126,20 @@ class ReferenceRenderer:
         minv = raster.interpolation_matrices(tris.clip, frame.width, frame.height)
         seen, at_far = raster.visibility(tris, minv, frame.width, frame.height)  # (H, W, 5), row 0 = GL y 0 (bottom)
         probes = seen[..., 1:] if self.samples == 4 else seen[..., :1]
-        colors, pair_of, lit, unsure, weight = self._fragment_stage(lights, model, batches, owner, local, minv, probes)
+        colors, pair_of, lit, unsure, tie, weight = self._fragment_stage(
+            lights, model, batches, owner, local, minv, probes
+        )
         background = np.asarray(frame.background, dtype=np.float64)
         colors = colors if len(colors) else np.zeros((1, 3))  # nothing drawn: every sample is background
         sample_exact = np.where((probes >= 0)[..., None], colors[np.maximum(pair_of, 0)], background)
         stored = to_unorm8(sample_exact)
         color = resolve(stored) if self.samples > 1 else stored[..., 0, :]
         edges = (seen != seen[..., :1]).any(axis=-1) | at_far.any(axis=-1)  # outlines, the far cut's too
-        shadow_edges = pixel_lit = None
+        shadow_edges = pixel_lit = ties = None
         if self._shadowing is not None:
             shadow_edges, pixel_lit = shadow_edge_pixels(probes, pair_of, lit, unsure, weight)
-            shadow_edges, pixel_lit = shadow_edges[::-1].copy(), pixel_lit[::-1].copy()
+            ties = uncertain_pixels(probes, pair_of, tie, weight)
+            shadow_edges, pixel_lit, ties = shadow_edges[::-1].copy(), pixel_lit[::-1].copy(), ties[::-1].copy()
         return ReferenceImage(
             color[::-1].copy(),
             sample_exact.mean(axis=-2)[::-1].copy(),
@@ -143,6 +147,7 @@ class ReferenceRenderer:
             seen[::-1].copy(),
             shadow_edges,
             pixel_lit,
+            ties,
         )
 
     def _vertex_stage(self, frame: Frame, lights, model):
@@ -224,13 +229,14 @@ class ReferenceRenderer:
         colors = np.zeros((len(unique), 3))
         lit = np.ones((len(unique), 3))
         unsure = np.zeros((len(unique), 3), bool)
+        tie = np.zeros((len(unique), 3), bool)
         weight = np.zeros((len(unique), 3))
         for b in np.unique(owner[pair_tri]) if len(unique) else []:
             rows = np.nonzero(owner[pair_tri] == b)[0]
-            colors[rows], lit[rows], unsure[rows], weight[rows] = self._shade_batch(
+            colors[rows], lit[rows], unsure[rows], tie[rows], weight[rows] = self._shade_batch(
                 lights, model, batches[b], local[pair_tri[rows]], minv[pair_tri[rows]], x[rows], y[rows]
             )
-        return colors, pair_of, lit, unsure, weight
+        return colors, pair_of, lit, unsure, tie, weight
 
     def _shade_batch(self, lights, model, batch: Batch, tri, minv, x, y) -> np.ndarray:
         corners = batch.tris[tri]  # (n, 3) vertex indices
@@ -241,24 +247,24 @@ class ReferenceRenderer:
             values = batch.vertex[name][corners]  # (n, 3, k)
             return np.einsum("nj,njk->nk", b, values)
 
-        no_shadow = np.ones((len(tri), 3)), np.zeros((len(tri), 3), bool)
+        no_shadow = np.ones((len(tri), 3)), np.zeros((len(tri), 3), bool), np.zeros((len(tri), 3), bool)
         if batch.method == "unlit" or (batch.method == "flat" and self._shadowing is None):
             return (batch.vertex["color"][corners[:, 2]], *no_shadow, np.zeros((len(tri), 3)))  # the provoking vertex
         m = batch.material
         P = at("position", x, y)
         V = shading.safe_normalize(-P, shading.VIEW_FALLBACK)
         N = shading.safe_normalize(at("normal", x, y), V)
-        lit, unsure = self._lit(batch, tri, P, N) if self._shadowing is not None else no_shadow
+        lit, unsure, tie = self._lit(batch, tri, P, N) if self._shadowing is not None else no_shadow
         if batch.method == "flat":
             provoking = corners[:, 2]
             terms = batch.vertex["terms"][provoking]
             color = shading.combine_terms(batch.vertex["base"][provoking], list(terms.swapaxes(0, 1)), lit)
-            return color, lit, unsure, terms.max(axis=-1)
+            return color, lit, unsure, tie, terms.max(axis=-1)
         ka, kd, ks = (np.asarray(c, dtype=np.float64) for c in (m.ambient, m.diffuse, m.specular))
         if batch.method == "phong":
             mean = self._color_mean(batch.draw)
             base, terms = shading.shade_terms(P, N, ka * mean, kd * mean, ks, m.shininess, lights, model)
-            return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1)
+            return shading.combine_terms(base, terms, lit), lit, unsure, tie, np.stack(terms, axis=1).max(axis=-1)
         # normalmap: derivatives of the uv across the pixel's 2x2 quad (its own row and column)
         qx, qy = x & ~1, y & ~1
         duv_dx = at("uv", qx + 1, y) - at("uv", qx, y)
@@ -280,11 +286,11 @@ class ReferenceRenderer:
             levels = self.levels(draw.color_map)
             albedo = trilinear(levels, uv, level_of_detail(footprint, levels[0].shape[1]))
         base, terms = shading.shade_terms(P, Nm, ka * albedo, kd * albedo, ks, m.shininess, lights, model)
-        return shading.combine_terms(base, terms, lit), lit, unsure, np.stack(terms, axis=1).max(axis=-1)
+        return shading.combine_terms(base, terms, lit), lit, unsure, tie, np.stack(terms, axis=1).max(axis=-1)
 
     def _lit(self, batch: Batch, tri, P, N):
-        """Lit fractions at eye points P with unit eye normals N (before any normal map): the
-        receiver's own triangle is never its own caster."""
+        """Lit fractions, uncertain flags and ties (Shadowing.lit) at eye points P with unit eye
+        normals N (before any normal map): the receiver's own triangle is never its own caster."""
         p = P @ self._world[:3, :3].T + self._world[:3, 3]
         n = shading.safe_normalize(N @ self._world[:3, :3].T, N)
         skip = self._shadowing.receiver_ids(batch.draw, batch.instance, batch.part, tri)
@@ -304,8 +310,7 @@ def shadow_edge_pixels(probes, pair_of, lit, unsure, weight) -> tuple[np.ndarray
     sample_lit = np.where(hit[..., None], lit[index] if len(lit) else 1.0, 1.0)
     sample_weight = np.where(hit[..., None], weight[index] if len(weight) else 0.0, 0.0)
     pixel_lit, pixel_weight = sample_lit.mean(axis=-2), sample_weight.max(axis=-2)
-    strong = sample_weight >= HALF_COUNT
-    edge = (hit[..., None] & strong & (unsure[index] if len(unsure) else False)).any(axis=(-1, -2))
+    edge = uncertain_pixels(probes, pair_of, unsure, weight)
 
     def differ(a, b, wa, wb):
         return (np.abs(a - b) * np.maximum(wa, wb) >= HALF_COUNT).any(axis=-1)
@@ -317,3 +322,13 @@ def shadow_edge_pixels(probes, pair_of, lit, unsure, weight) -> tuple[np.ndarray
     edge[:, 1:] |= dx
     edge[:, :-1] |= dx
     return edge, pixel_lit
+
+
+def uncertain_pixels(probes, pair_of, flags, weight) -> np.ndarray:
+    """(H, W) pixels (y up) at one of whose fragments a light that brings at least half a count
+    is flagged (`flags`, per fragment and light): shadow_edge_pixels' first rule, for the ties."""
+    hit = probes >= 0
+    index = np.maximum(pair_of, 0)
+    sample_weight = np.where(hit[..., None], weight[index] if len(weight) else 0.0, 0.0)
+    strong = sample_weight >= HALF_COUNT
+    return (hit[..., None] & strong & (flags[index] if len(flags) else False)).any(axis=(-1, -2))

@@ -18,7 +18,8 @@ per point whether a light's result is *uncertain*: an imitating tap compares wit
 DEPTH_MARGIN of its stored depth, lies within TEXEL_MARGIN of a texel boundary whose other
 side compares differently, or the face pick is a near tie; an exact ray runs within
 TANGENT_MARGIN of its receiver's tangent plane. Those points, and those whose lit
-fraction differs from a neighbour's, are the *shadow-edge* pixels of docs/accuracy.md.
+fraction differs from a neighbour's, are the *shadow-edge* pixels of docs/accuracy.md; the
+points whose answer is itself a tie are marked apart too (Shadowing.lit, ReferenceImage.ties).
 """
 
 from __future__ import annotations
@@ -413,11 +414,15 @@ class Shadowing:
         start = self.casters.start.get((id(draw), instance, part))
         return np.full(len(local), -1, np.int64) if start is None else start + local
 
-    def lit(self, p, n, skip) -> tuple[np.ndarray, np.ndarray]:
+    def lit(self, p, n, skip) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(N, 3) lit fractions, uncertain flags and ties per light. The ties are the marks of
+        the answer itself: exact rays along their receiver's surface or at FACING_AWAY
+        (along_surface), where no renderer can be wrong; exact's texel band is not one (it says
+        where a map cannot be finer, and a map's error there is error). All of imitate's marks
+        are ties of its comparisons."""
         if self.mode == "exact":
             lit = exact_lit(self.frame, self.casters, p, n, skip)
-            unsure = along_surface(self.frame, p, n, skip >= 0) | within_a_texel(
-                self.frame, self.casters, p, n, skip, lit
-            )
-            return lit, unsure
-        return self.imitation.lit(p, n, skip >= 0)
+            tie = along_surface(self.frame, p, n, skip >= 0)
+            return lit, tie | within_a_texel(self.frame, self.casters, p, n, skip, lit), tie
+        lit, unsure = self.imitation.lit(p, n, skip >= 0)
+        return lit, unsure, unsure
