@@ -114,6 +114,18 @@ WallWalk wall_walk(vec3 o, vec3 d, float t_end) {
     return w;
 }
 
+// The walk into its next cell, which it enters at t = leave: across x or across z.
+void wall_step(inout WallWalk w, float leave) {
+    w.t = leave;
+    if (w.next.x <= w.next.y) {
+        w.cell.x += w.step.x;
+        w.next.x += w.inv.x;
+    } else {
+        w.cell.y += w.step.y;
+        w.next.y += w.inv.y;
+    }
+}
+
 #ifdef WALL_SWAY
 // 0 where the swayed walls hide the light from world point p (unit geometric normal n) along the
 // unit world direction d, up to distance t_end; 1 where they do not.
@@ -139,14 +151,7 @@ float wall_fraction(vec3 p, vec3 n, vec3 d, float t_end) {
                 }
         }
         if (leave >= w.t1) break;
-        w.t = leave;
-        if (w.next.x <= w.next.y) {
-            w.cell.x += w.step.x;
-            w.next.x += w.inv.x;
-        } else {
-            w.cell.y += w.step.y;
-            w.next.y += w.inv.y;
-        }
+        wall_step(w, leave);
     }
     return 1.0;
 }
@@ -183,14 +188,7 @@ vec3 wall_fractions(vec3 p, vec3 n, vec3 d[3], float t_end[3], bool live[3]) {
             } else if (leave >= w.t1) {
                 ended = true;
             } else {
-                w.t = leave;
-                if (w.next.x <= w.next.y) {
-                    w.cell.x += w.step.x;
-                    w.next.x += w.inv.x;
-                } else {
-                    w.cell.y += w.step.y;
-                    w.next.y += w.inv.y;
-                }
+                wall_step(w, leave);
                 ++s;
             }
         }
