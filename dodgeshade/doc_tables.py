@@ -1,9 +1,11 @@
 """The tables the docs carry that are generated from the code: the command table (from click's
-own commands and parameters), the config key table (from config/keys.py), and the map of the
-stages with their import graph (dodgeshade.layout). Each sits in a docs file between
+own commands and parameters), the config key table (from config/keys.py), the map of the
+stages with their import graph (dodgeshade.layout), and the speed tables (from the committed
+bench record, dodgeshade.bench.records). Each sits in a docs file between
 `<!-- NAME:start -->` and `<!-- NAME:end -->`; a test keeps them current.
 
-`python -m dodgeshade.doc_tables` rewrites them in place; `--check` only says which are stale.
+`python -m dodgeshade.doc_tables` rewrites them in place; `--check` only says which are stale;
+`--plot` also redraws docs/speed_vs_error.png from the bench record.
 """
 
 from __future__ import annotations
@@ -12,6 +14,9 @@ import sys
 from pathlib import Path
 
 import click
+
+from dodgeshade.bench.records import TABLES as SPEED_TABLES
+from dodgeshade.bench.records import load_runs, tradeoff_result
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -79,12 +84,34 @@ def stage_graph_lines() -> list[str]:
     return graph_lines()
 
 
+# the bench runs docs/speed.md's figures come from
+SPEED_RECORD = ROOT / "docs" / "measurements" / "bench-2026-12-20"
+
+
+def speed_table(name: str):
+    def generate() -> list[str]:
+        record, runs = load_runs(SPEED_RECORD)
+        return SPEED_TABLES[name](record, runs)
+
+    return generate
+
+
+def speed_plot() -> bytes:
+    """docs/speed_vs_error.png from the record (needs the [bench] extra's matplotlib)."""
+    from dodgeshade.bench.tradeoff import plot
+
+    return plot(tradeoff_result(load_runs(SPEED_RECORD)[1]))
+
+
+SPEED_PAGES = {"bench-diff": "docs/goldens.md"}
+
 # marker name -> (docs file, generator)
 TABLES = {
     "commands": ("README.md", command_table),
     "keys": ("docs/config.md", key_table_rows),
     "stages": ("docs/layout.md", stage_rows),
     "graph": ("docs/layout.md", stage_graph_lines),
+    **{name: (SPEED_PAGES.get(name, "docs/speed.md"), speed_table(name)) for name in SPEED_TABLES},
 }
 
 
@@ -112,6 +139,9 @@ def main(argv: list[str]) -> int:
             stale.append(f"{relative} ({name})")
             if "--check" not in argv:
                 path.write_text(replace_block(text, name, rows))
+    if "--plot" in argv:
+        (ROOT / "docs" / "speed_vs_error.png").write_bytes(speed_plot())
+        print("wrote docs/speed_vs_error.png")
     if stale:
         verb = "stale" if "--check" in argv else "rewritten"
         print(f"{verb}: {', '.join(stale)}")

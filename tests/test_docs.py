@@ -6,6 +6,7 @@ import re
 import pytest
 from conftest import ROOT
 
+from dodgeshade.bench.records import load_runs
 from dodgeshade.doc_tables import TABLES, commands, current_block, option_names
 
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -148,16 +149,40 @@ def test_the_readmes_install_size_is_the_measured_one():
     assert f"base install is {base['packages']} packages besides dodgeshade and {base['site_packages_mb']} MB" in readme
 
 
-def test_the_speed_page_says_its_figures_are_examples_and_where_the_run_is_recorded():
-    """docs/speed.md's figures are not regenerated: the page says so, and the run most of its
-    tables quote is kept whole with its command, machine and versions."""
-    page = (ROOT / "docs" / "speed.md").read_text()
-    assert "**Every figure on this page is an example**" in page
-    record = ROOT / "docs" / "measurements" / "bench-2026-12-14.md"
-    assert f"`{record.relative_to(ROOT).as_posix()}`" in page
-    header = record.read_text().split("\n\n", 2)[2]
-    for field in ("- command: `dodgeshade bench", "- machine:", "- versions:"):
-        assert field in header
+def test_the_speed_record_is_whole_runs_of_one_install():
+    """docs/speed.md's tables come from at least three whole bench runs (not --quick, every
+    section measured) made with the same machine and the same package versions, and the record
+    names its command and commit."""
+    from dodgeshade.bench.report import SECTIONS
+    from dodgeshade.doc_tables import SPEED_RECORD
+
+    record, runs = load_runs(SPEED_RECORD)
+    assert len(runs) >= 3
+    assert record["command"].startswith("dodgeshade bench --out ") and "--quick" not in record["command"]
+    assert re.fullmatch(r"[0-9a-f]{7,40}", record["commit"])
+    for name, run in zip(record["runs"], runs, strict=True):
+        assert run["quick"] is False, name
+        for section in SECTIONS:
+            assert section in run and "error" not in run[section], f"{name}: {section}"
+        assert run["machine"] == runs[0]["machine"], name
+        assert set(record["load"][name]) == {"before", "after"}
+
+
+def measured_figures(text: str) -> list[str]:
+    """Times, rates, sizes, shares and ratios written as numbers."""
+    unit = r"\b\d[\d,]*(?:\.\d+)?\s?(?:ms|MiB|KiB|frames/s|ticks/s)\b|\b\d[\d,]*(?:\.\d+)?%|\b\d+(?:\.\d+)?x\b"
+    return re.findall(unit, text)
+
+
+def test_the_speed_page_has_no_figure_outside_its_generated_tables():
+    """Every figure on docs/speed.md is in a table generated from the record, or in a paragraph
+    that says its figures are examples."""
+    text = (ROOT / "docs" / "speed.md").read_text()
+    assert "<!-- bench-render:start -->" in text
+    prose = re.sub(r"(?s)<!-- (bench-[a-z]+):start -->.*?<!-- \1:end -->", "", text)
+    paragraphs = [p for p in prose.split("\n\n") if "**figures in this paragraph are examples**" not in p]
+    assert measured_figures("\n\n".join(paragraphs)) == []
+    assert measured_figures("0.56 counts in 1.1 ms, 4.2x, 92%") == ["1.1 ms", "4.2x", "92%"]
 
 
 EXAMPLE_FIGURES = "**Figures on this page are examples**"
@@ -166,6 +191,7 @@ FIGURES_EXEMPT = {
     "README.md": "its one measured figure, the install size, is docs/measurements/install.json's (tested above)",
     "game.md": "its visibility counts are docs/measurements/player-visibility.json's (tests/test_follow_camera.py)",
     "layout.md": "generated from the source",
+    "speed.md": "its tables are generated from its bench record (tested current), and it has no figure outside them",
 }
 
 

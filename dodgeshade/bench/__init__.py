@@ -1,7 +1,8 @@
 """Benchmarks: the project's own bench command measures speed; tests never time anything.
 
-In: the bundled configs and generated scenes.
-Out: speed tables (medians, spreads, ratios measured in the same run), bench.json and bench.md.
+In: the bundled configs and generated scenes; for the docs, a committed record of whole runs.
+Out: speed tables (medians, spreads, ratios measured in the same run), bench.json and bench.md;
+the docs' speed tables across runs.
 
 Modules:
 - report: the `bench` command: the sections asked for, their table and files
@@ -19,4 +20,5 @@ Modules:
 - tradeoff: speed against error (the speed_vs_error plot)
 - interrupt: Ctrl-C latency, and the frames written after the signal
 - play: the play window's frame pacing, from its own pacing records
+- records: docs/speed.md's tables from several runs' bench.json (median over runs, their spread)
 """

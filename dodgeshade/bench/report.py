@@ -27,6 +27,21 @@ def machine_description() -> dict:
     }
 
 
+def command_line(quick: bool, out_dir: str | None, sections) -> str:
+    words = ["dodgeshade", "bench"] + (["--quick"] if quick else []) + (["--out", str(out_dir)] if out_dir else [])
+    return " ".join(words + [f"--only {name}" for name in sections or ()])
+
+
+def load_average() -> list[float] | None:
+    """The 1, 5 and 15 minute load averages (None where the system has none)."""
+    import os
+
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except OSError:
+        return None
+
+
 # section -> (module in dodgeshade.bench, its measuring function, its table functions)
 SECTIONS = {
     "sim": ("sim", "bench_simulation", "simulation_table"),
@@ -156,8 +171,11 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo, quiet: bool =
     wanted = [name for name in SECTIONS if name in set(sections or SECTIONS)]
     result = {
         "when": datetime.now(UTC).isoformat(timespec="seconds"),
+        "command": command_line(quick, out_dir, sections),
         "machine": machine_description(),
         "quick": quick,
+        # how busy the machine was: a figure from a loaded machine says so in its own record
+        "load_average": {"before": load_average()},
     }
     lines = [
         f"Machine: {result['machine']['system']}, {result['machine']['cpus']} CPUs, Python "
@@ -177,6 +195,7 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo, quiet: bool =
             for table in tables:
                 lines += [""] + getattr(module, table)(result[name])
         progress.describe("")
+    result["load_average"]["after"] = load_average()
     lines += [""] + targets_table(result)
     text = "\n".join(lines) + "\n"
     if echo is not None:
