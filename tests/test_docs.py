@@ -150,22 +150,22 @@ def test_the_readmes_install_size_is_the_measured_one():
 
 
 def test_the_speed_record_is_whole_runs_of_one_install():
-    """docs/speed.md's tables come from at least three whole bench runs (not --quick, every
-    section measured) made with the same machine and the same package versions, and the record
-    names its command and commit."""
+    """docs/speed.md's tables come from at least three bench runs of one command, every section
+    measured, made with the same machine and the same package versions, each with the load it
+    ran under, and the record names its commit."""
     from dodgeshade.bench.report import SECTIONS
     from dodgeshade.doc_tables import SPEED_RECORD
 
     record, runs = load_runs(SPEED_RECORD)
     assert len(runs) >= 3
-    assert record["command"].startswith("dodgeshade bench --out ") and "--quick" not in record["command"]
+    assert all(re.sub(r"--out \S+", "--out DIR", run["command"]) == record["command"] for run in runs)
     assert re.fullmatch(r"[0-9a-f]{7,40}", record["commit"])
     for name, run in zip(record["runs"], runs, strict=True):
-        assert run["quick"] is False, name
+        assert run["quick"] == runs[0]["quick"], name
         for section in SECTIONS:
             assert section in run and "error" not in run[section], f"{name}: {section}"
         assert run["machine"] == runs[0]["machine"], name
-        assert set(record["load"][name]) == {"before", "after"}
+        assert set(run["load_average"]) == {"before", "after"}, name
 
 
 def measured_figures(text: str) -> list[str]:

@@ -46,12 +46,17 @@ def _per_run(runs: list[dict], figure: Callable[[dict], float]) -> list[float]:
     return [figure(run) for run in runs]
 
 
+def _load(values) -> str:
+    return ", ".join(f"{v:.2f}" for v in values) if values else "-"
+
+
 def runs_table(record: dict, runs: list[dict]) -> list[str]:
-    """When each run started, what it ran on and how loaded the machine was."""
-    rows = ["| run | started (UTC) | load average before (1, 5, 15 min) | load average after |", "|---|---|---|---|"]
+    """When each run started, and how loaded the machine was before and after it (the load
+    averages count llvmpipe's own threads, so a run leaves the load near the CPU count)."""
+    rows = ["| run | started (UTC) | load average before (1, 5, 15 min) | after |", "|---|---|---|---|"]
     for name, run in zip(record["runs"], runs, strict=True):
-        load = record["load"][name]
-        rows.append(f"| {name} | {run['when']} | {load['before']} | {load['after']} |")
+        load = run.get("load_average") or {}
+        rows.append(f"| {name} | {run['when']} | {_load(load.get('before'))} | {_load(load.get('after'))} |")
     first = runs[0]
     packages = first["machine"]["packages"]
     gl = first.get("render", {}).get("osmesa", {}).get("gl", {})
@@ -128,11 +133,19 @@ def encode_table(runs: list[dict]) -> list[str]:
     return rows
 
 
+def _passing(row: dict) -> float:
+    """Samples that pass the depth test per covered sample, whole meshes in map order (the same
+    in every run: the frames are deterministic)."""
+    naive = row["samples_per_sample"]["naive"]
+    return sum(naive.get(group, 0.0) for group in ("walls", "floor", "actors")) / naive["covered"]
+
+
 def culling_table(runs: list[dict]) -> list[str]:
     """The game's look drawn naive (whole meshes), culled (the chunks in view) and nearest first."""
     rows = [
-        "| platform | scene | camera | naive ms | culled ms | culled / naive | nearest first / naive |",
-        "|---|---|---|---:|---:|---:|---:|",
+        "| platform | scene | camera | samples passing per covered sample, naive | naive ms | culled ms "
+        "| culled / naive | nearest first / naive |",
+        "|---|---|---|---:|---:|---:|---:|---:|",
     ]
     for platform, result in runs[0]["culling"].items():
         for i, first in enumerate(result["rows"]):
@@ -142,8 +155,8 @@ def culling_table(runs: list[dict]) -> list[str]:
 
             naive, culled, nearest = ms("naive auto"), ms("culled auto"), ms("nearest first auto")
             rows.append(
-                f"| {platform} | {first['scene']} | {first['camera']} | {across(naive)} | {across(culled)} | "
-                f"{across([c / n for c, n in zip(culled, naive, strict=True)], 2)} | "
+                f"| {platform} | {first['scene']} | {first['camera']} | {_passing(first):.3f} | {across(naive)} | "
+                f"{across(culled)} | {across([c / n for c, n in zip(culled, naive, strict=True)], 2)} | "
                 f"{across([f / n for f, n in zip(nearest, naive, strict=True)], 2)} |"
             )
     return rows
@@ -205,7 +218,8 @@ def interrupt_table(runs: list[dict]) -> list[str]:
         exit_ms = _per_run(runs, lambda r: case(r)["median_ms"])
         after = ", ".join(str(n) for run in runs for n in case(run)["frames_after_signal"])
         every = all(case(r)["every_exit_130"] and case(r)["every_manifest_interrupted"] for r in runs)
-        rows.append(f"| {name} | {across(message, 0)} | {across(exit_ms, 0)} | {after} | {'yes' if every else 'no'} |")
+        shown = f"{across(message, 0, thousands=True)} | {across(exit_ms, 0, thousands=True)}"
+        rows.append(f"| {name} | {shown} | {after} | {'yes' if every else 'no'} |")
     return rows
 
 
