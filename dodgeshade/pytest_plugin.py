@@ -221,19 +221,19 @@ class _State:
         return self.workerinput.get("workerid", "") if self.workerinput else ""
 
     def report(self):
-        from dodgeshade.golden_suite.owned import OwnedFolder
+        from dodgeshade.outputs.owned import OwnedFolder
 
         if self._report is None:
-            self._report = OwnedFolder(self.report_path(), "--dodgeshade-report", self.worker())
+            self._report = OwnedFolder.session(self.report_path(), "--dodgeshade-report", self.worker())
             if not self.report_given and self.workerinput is None:
                 self._report.claim()  # the temporary default: new
         return self._report
 
     def results(self):
-        from dodgeshade.golden_suite.owned import OwnedFolder
+        from dodgeshade.outputs.owned import OwnedFolder
 
         if self._results is None and self.paths["results"] is not None:
-            self._results = OwnedFolder(self.paths["results"], "--dodgeshade-results", self.worker())
+            self._results = OwnedFolder.session(self.paths["results"], "--dodgeshade-results", self.worker())
         return self._results
 
     def apart(self) -> dict[str, Path]:
@@ -249,7 +249,7 @@ class _State:
     def configure(self) -> None:
         """Every option checked before anything is written (the main process only)."""
         from dodgeshade.errors import UserError
-        from dodgeshade.golden_suite.owned import overlap
+        from dodgeshade.outputs.policy import overlap
 
         if self.add_alternate and not self.update:
             raise pytest.UsageError("--dodgeshade-add-alternate approves frames: use it with --dodgeshade-update.")
@@ -305,8 +305,8 @@ class _State:
     def check_roots(self, roots: list[Path]) -> None:
         """No goldens folder is a symlink loop, or is, lies in or holds the report or results folder."""
         from dodgeshade.errors import UserError
-        from dodgeshade.golden_suite.owned import overlap
         from dodgeshade.golden_suite.prune import check_root
+        from dodgeshade.outputs.policy import overlap
 
         for root in roots:
             try:

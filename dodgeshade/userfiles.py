@@ -3,6 +3,7 @@ read, text decoded as UTF-8 with the offset of a bad byte, TOML with its nesting
 
 from __future__ import annotations
 
+import hashlib
 import os
 import stat
 import tomllib
@@ -121,9 +122,30 @@ def parse_toml(text: str, path: str, error: type[UserError]) -> dict:
         raise error(f"nests too deeply to parse; at most {MAX_TOML_DEPTH} levels are allowed.", path=path) from None
 
 
+def bytes_sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
 def file_sha256(path) -> str:
     """The sha256 of a file's bytes (an input script's identity in manifests and checkpoints)."""
-    import hashlib
-
     with open(path, "rb") as handle:
         return hashlib.file_digest(handle, "sha256").hexdigest()
+
+
+def regular_file(path) -> bool:
+    """A regular file, not reached through a symlink at its last step."""
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
+
+
+def regular_file_sha256(path) -> str | None:
+    """The sha256 of a regular file's bytes, None for anything else (a link, a folder, a missing or
+    unreadable file): how dodgeshade tells a file it wrote, unchanged, from anything else."""
+    if not regular_file(path):
+        return None
+    try:
+        return file_sha256(path)
+    except OSError:
+        return None

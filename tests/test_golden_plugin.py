@@ -684,3 +684,38 @@ def test_a_goldens_folder_that_is_a_symlink_loop_is_a_clear_error(project, centr
     result = run(project, "--dodgeshade-update")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
     assert "is a symlink loop" in text(result) and "Traceback" not in text(result)
+
+
+def test_a_report_folder_belongs_to_one_writer_and_an_earlier_versions_record_is_read(project):
+    """The plugin and `dodgeshade diff --report` keep their folders by one record format
+    (dodgeshade/outputs/owned.py): neither fills the other's, and the plugin's record of
+    before format 2 is still its own."""
+    import hashlib
+
+    from output_cases import invoke, snapshot
+
+    run(project, "--dodgeshade-update").assert_outcomes(passed=1)
+    copy = project.path / "copy"
+    shutil.copytree(golden(project), copy)
+    made = invoke("diff", golden(project), copy, "--report", project.path / "diffreport")
+    assert made.code == 0, made.stderr
+    before, rendered = snapshot(project.path / "diffreport"), renders(project)
+    refused = run(project, "--dodgeshade-report=diffreport")
+    assert refused.ret == pytest.ExitCode.USAGE_ERROR and "`dodgeshade diff --report`" in text(refused)
+    assert snapshot(project.path / "diffreport") == before and renders(project) == rendered
+
+    old = project.path / "old"
+    old.mkdir()
+    (old / "summary.json").write_text('{"earlier": true}')
+    digest = hashlib.sha256(b'{"earlier": true}').hexdigest()
+    (old / ".dodgeshade-files.json").write_text(
+        json.dumps({"format": "dodgeshade-files 1", "files": {"summary.json": digest}})
+    )
+    run(project, "--dodgeshade-report=old").assert_outcomes(passed=1)
+    assert json.loads((old / "summary.json").read_text())["ok"] is True
+    record = json.loads((old / ".dodgeshade-files.json").read_text())
+    assert record["format"] == "dodgeshade-files 2" and record["writer"] == "pytest --dodgeshade-report"
+    before = snapshot(old)
+    into_plugins = invoke("diff", golden(project), copy, "--report", old)
+    assert into_plugins.code == 2 and "`pytest --dodgeshade-report`" in into_plugins.stderr
+    assert snapshot(old) == before

@@ -7,11 +7,11 @@ from pathlib import Path
 import pytest
 
 from dodgeshade.errors import UserError
-from dodgeshade.golden_suite.owned import OwnedFolder
 from dodgeshade.golden_suite.prune import find_unused, remove_unused
 from dodgeshade.golden_suite.records import GoldenRecord
 from dodgeshade.golden_suite.renders import Identity
 from dodgeshade.golden_suite.suite import GoldenSuite, SuiteSettings
+from dodgeshade.outputs.owned import OwnedFolder
 from dodgeshade.runs.spec import RenderSpec
 
 
@@ -80,36 +80,40 @@ def test_render_output_style_golden_folders_are_one_case(tmp_path):
 
 
 def test_an_owned_folder_may_be_new_empty_or_hold_only_what_it_recorded(tmp_path):
-    new = OwnedFolder(tmp_path / "new", "--dodgeshade-report")
+    new = OwnedFolder.session(tmp_path / "new", "--dodgeshade-report")
     new.claim()
     assert (tmp_path / "new").is_dir()
-    earlier = OwnedFolder(tmp_path / "earlier", "--dodgeshade-report")
+    earlier = OwnedFolder.session(tmp_path / "earlier", "--dodgeshade-report")
     earlier.claim()
     earlier.write("summary.json", b"{}")
     earlier.write("cases/001-intro/index.html", b"<html>")
-    again = OwnedFolder(tmp_path / "earlier", "--dodgeshade-report")
+    again = OwnedFolder.session(tmp_path / "earlier", "--dodgeshade-report")
     again.claim()
     again.clear()
     assert not (tmp_path / "earlier" / "cases").exists() and not (tmp_path / "earlier" / "summary.json").exists()
     mine = touch(tmp_path / "mine" / "notes.txt", b"keep")
     with pytest.raises(UserError, match="notes.txt"):
-        OwnedFolder(mine.parent, "--dodgeshade-report").claim()
+        OwnedFolder.session(mine.parent, "--dodgeshade-report").claim()
     earlier.write("summary.json", b"{}")
     (tmp_path / "earlier" / "summary.json").write_bytes(b"changed")  # changed since: no longer ours
     with pytest.raises(UserError, match="summary.json"):
-        OwnedFolder(tmp_path / "earlier", "--dodgeshade-report").claim()
+        OwnedFolder.session(tmp_path / "earlier", "--dodgeshade-report").claim()
     assert mine.read_bytes() == b"keep"
 
 
 @pytest.mark.parametrize("case", ["", "/abs", "../up", "a/../b", "a//b", "./a", "tab\there", "back\\slash", 3])
 def test_case_names_stay_inside_the_goldens(tmp_path, case):
-    suite = GoldenSuite(SuiteSettings(OwnedFolder(tmp_path / "report", "--dodgeshade-report"), tmp_path), cache=None)
+    suite = GoldenSuite(
+        SuiteSettings(OwnedFolder.session(tmp_path / "report", "--dodgeshade-report"), tmp_path), cache=None
+    )
     with pytest.raises(UserError):
         suite.golden_dir(tmp_path / "golden", case)
 
 
 def test_nested_and_punctuated_case_names_are_folders(tmp_path):
-    suite = GoldenSuite(SuiteSettings(OwnedFolder(tmp_path / "report", "--dodgeshade-report"), tmp_path), cache=None)
+    suite = GoldenSuite(
+        SuiteSettings(OwnedFolder.session(tmp_path / "report", "--dodgeshade-report"), tmp_path), cache=None
+    )
     assert suite.golden_dir(tmp_path / "golden", "menu/title <b>|x") == tmp_path / "golden" / "menu" / "title <b>|x"
 
 

@@ -64,7 +64,7 @@ def error(gl_dir, ref_dir, maps_dir, quiet, as_json):
     if maps_dir:
         from dodgeshade.outputs import Outputs, OwnedFolder
 
-        maps = OwnedFolder(maps_dir, "error --maps", label="--maps")  # compare_folders names its files
+        maps = OwnedFolder(maps_dir, "dodgeshade error --maps", label="--maps")  # compare_folders names its files
         Outputs({"GL_DIR": gl_dir, "REF_DIR": ref_dir}).owned("--maps", maps).check()
     try:
         result = compare_folders(gl_dir, ref_dir, maps_dir)
@@ -123,7 +123,7 @@ def accuracy(out_dir, config_path, inputs_path, frames, size, platform_name, qui
         from dodgeshade.outputs import Outputs, OwnedFolder
 
         config = load_config(config_path)
-        out = OwnedFolder(out_dir, "accuracy --out", ("accuracy.md", "accuracy.json"), label="--out")
+        out = OwnedFolder(out_dir, "dodgeshade accuracy --out", ("accuracy.md", "accuracy.json"), label="--out")
         inputs = {"--config": config.path, "--inputs": inputs_path, **asset_paths(config)}
         Outputs(inputs).owned("--out", out).check()
     chosen = select_platform(platform_name)  # before anything imports OpenGL

@@ -101,7 +101,9 @@ def compare_folders(gl_dir: str | Path, ref_dir: str | Path, maps_dir: str | Pat
     notes = _notes(gl.manifest, ref.manifest)
     maps = None
     if maps_dir is not None:
-        maps = OwnedFolder(maps_dir, "error --maps", [f"{n}.png" for n in names] + [JSON_NAME, MARKDOWN_NAME], "--maps")
+        maps = OwnedFolder(
+            maps_dir, "dodgeshade error --maps", [f"{n}.png" for n in names] + [JSON_NAME, MARKDOWN_NAME], "--maps"
+        )
         maps.check()  # before the first map is drawn
         maps.open()
     shadow_dir = Path(ref_dir) / "shadow_edges"

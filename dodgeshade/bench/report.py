@@ -151,7 +151,7 @@ def run_bench(*, quick: bool, out_dir: str | None, sections, echo, quiet: bool =
         from dodgeshade.outputs import Outputs, OwnedFolder
 
         names = ("bench.json", "bench.md") + (("speed_vs_error.png",) if "tradeoff" in wanted else ())
-        out = OwnedFolder(out_dir, "bench --out", names, label="--out")
+        out = OwnedFolder(out_dir, "dodgeshade bench --out", names, label="--out")
         Outputs({}).owned("--out", out).check()  # before minutes of measuring
     wanted = [name for name in SECTIONS if name in set(sections or SECTIONS)]
     result = {

@@ -56,7 +56,7 @@ def _figure(png: bytes, caption: str, cls: str = "") -> str:
 def report_folder(out_dir) -> OwnedFolder:
     """The report's folder as the output policy sees it: only a report writes there
     (dodgeshade.outputs.owned), so a user's index.html is never replaced."""
-    return OwnedFolder(out_dir, "diff --report", (HTML_NAME, JSON_NAME), label="--report")
+    return OwnedFolder(out_dir, "dodgeshade diff --report", (HTML_NAME, JSON_NAME), label="--report")
 
 
 def report_files(result: DiffResult, *, limit: int = DEFAULT_LIMIT) -> dict[str, str]:

@@ -17,7 +17,6 @@ Modules:
 - hashes: `HashLibrary`, pixel SHA-256s in place of golden PNGs
 - results: the results folder of failing checks, and approving it without rendering again
 - approve_cli: `dodgeshade golden approve`
-- owned: folders only the plugin writes (report, results): recorded files, others refused
 - scope: whether a session ran the whole suite, every test to a pass
 - finish: the end of a session: unused goldens, prune, libraries, results index, report
 - session_report: the session's report folder

@@ -18,8 +18,8 @@ def approve_command(
     results_dir: Path, root: Path, hash_library: str | None, add_alternate: bool, dry_run: bool
 ) -> tuple[list[str], bool]:
     from dodgeshade.golden_suite.hashes import HashLibrary
-    from dodgeshade.golden_suite.owned import overlap
     from dodgeshade.golden_suite.results import Results, approve_results
+    from dodgeshade.outputs.policy import overlap
 
     results = Results.read(results_dir)
     if not root.is_dir():

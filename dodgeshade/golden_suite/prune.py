@@ -16,7 +16,8 @@ from pathlib import Path
 from dodgeshade.diff.folders import FRAMES, split_alternate
 from dodgeshade.diff.paths import shown
 from dodgeshade.errors import UserError
-from dodgeshade.golden_suite.records import RECORD_NAME, GoldenRecord, regular_file
+from dodgeshade.golden_suite.records import RECORD_NAME, GoldenRecord
+from dodgeshade.userfiles import regular_file
 
 
 @dataclass

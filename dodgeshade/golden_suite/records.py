@@ -9,44 +9,22 @@ that a check passed against). Two decisions are taken from it alone:
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import re
-import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite.renders import Identity
 from dodgeshade.outputs.atomic import write_text_atomic
+from dodgeshade.userfiles import bytes_sha256, regular_file, regular_file_sha256
 
 RECORD_NAME = "dodgeshade-goldens.json"
 FORMAT = "dodgeshade-goldens 1"
 MAX_RECORD_BYTES = 16 << 20
 # The names an update writes: a render's frame, or an approved alternate of one.
 FRAME_FILE = re.compile(r"^frame_[0-9]{6,}(\.alt[0-9]+)?\.png$")
-
-
-def bytes_sha256(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
-
-
-def regular_file(path: Path) -> bool:
-    """A regular file, not reached through a symlink at its last step."""
-    try:
-        return stat.S_ISREG(os.lstat(path).st_mode)
-    except OSError:
-        return False
-
-
-def file_bytes_sha256(path: Path) -> str | None:
-    if not regular_file(path):
-        return None
-    try:
-        return bytes_sha256(path.read_bytes())
-    except OSError:
-        return None
 
 
 @dataclass
@@ -111,7 +89,7 @@ class GoldenRecord:
         """Who rendered the golden `path`, as recorded; None when nothing says (an unrecorded file,
         one changed since it was recorded, or one approved without a known renderer)."""
         entry = self.entry(path)
-        if entry is None or entry.platform is None or file_bytes_sha256(path) != entry.sha256:
+        if entry is None or entry.platform is None or regular_file_sha256(path) != entry.sha256:
             return None
         return entry.identity
 
@@ -119,7 +97,9 @@ class GoldenRecord:
         """dodgeshade wrote or approved `path` and nobody changed it since: its name is a frame's,
         the record lists it, and its bytes are the ones recorded."""
         entry = self.entry(path)
-        return bool(FRAME_FILE.match(Path(path).name)) and entry is not None and file_bytes_sha256(path) == entry.sha256
+        return (
+            bool(FRAME_FILE.match(Path(path).name)) and entry is not None and regular_file_sha256(path) == entry.sha256
+        )
 
     def note(self, path: Path, data: bytes, identity: Identity | None, test: str) -> None:
         who = identity or Identity(None)

@@ -22,8 +22,8 @@ from pathlib import Path
 
 from dodgeshade.diff.paths import DiffResult, shown
 from dodgeshade.errors import UserError
-from dodgeshade.golden_suite.owned import OwnedFolder
 from dodgeshade.golden_suite.renders import Identity
+from dodgeshade.outputs.owned import OwnedFolder
 
 INDEX = "results.json"
 CHECK = "check.json"

@@ -12,7 +12,7 @@ from pathlib import Path
 from dodgeshade.diff.markdown import summary_markdown
 from dodgeshade.diff.report import e
 from dodgeshade.golden_suite.outcome import APPROVED, ERROR, FAILED, PASSED, VERDICTS, CheckOutcome
-from dodgeshade.golden_suite.owned import OwnedFolder
+from dodgeshade.outputs.owned import OwnedFolder
 
 # Nothing is fetched and nothing runs: images are data: URIs, styles inline.
 _CSP = (
@@ -113,7 +113,7 @@ def session_markdown(summary: SessionSummary, page: Path | None) -> str:
 
 
 def write_session_report(folder: OwnedFolder, summary: SessionSummary) -> Path:
-    """The session's files, each recorded as dodgeshade's (owned.py)."""
+    """The session's files, each recorded as dodgeshade's (outputs.owned)."""
     page = folder.path / HTML_NAME
     folder.write(JSON_NAME, (json.dumps(summary.as_dict(), indent=2) + "\n").encode())
     folder.write(MARKDOWN_NAME, session_markdown(summary, page).encode())

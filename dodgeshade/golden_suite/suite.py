@@ -16,8 +16,9 @@ from dodgeshade.diff.paths import PASSING, shown
 from dodgeshade.errors import UserError
 from dodgeshade.golden_suite import thumbnails
 from dodgeshade.golden_suite.outcome import APPROVED, ERROR, FAILED, PASSED, CheckOutcome
-from dodgeshade.golden_suite.owned import OwnedFolder, overlap
 from dodgeshade.golden_suite.renders import Render, RenderCache, resolve_platform
+from dodgeshade.outputs.owned import OwnedFolder
+from dodgeshade.outputs.policy import overlap
 
 UPDATE_HINT = "run with --dodgeshade-update to create them"
 TERMINAL_FRAMES = 3  # failing frames a check's failure text names; the rest are counted
@@ -352,7 +353,7 @@ class GoldenSuite:
         slug = self._slug(case)
         folder = self.settings.report
         case_dir = f"cases/{slug}"
-        # The plugin's own folder records the case's files (golden_suite.owned): no record of the diff's inside it.
+        # The plugin's own folder records the case's files (outputs.owned): no record of the diff's inside it.
         result.report = page = folder.path / case_dir / HTML_NAME
         for name, text in report_files(result, limit=self.settings.report_frames).items():
             folder.write(f"{case_dir}/{name}", text.encode("utf-8"))

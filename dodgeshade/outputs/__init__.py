@@ -8,9 +8,9 @@ deletions of the command's own files only.
 
 Modules:
 - policy: `Outputs` (everything one command writes, checked at once against its inputs),
-  `may_write`, `may_delete`, `remove_owned`, `FileKind`, `check_apart`
-- owned: `OwnedFolder`, a folder only one writer fills (a report, heat maps, a table), with the
-  record of the files it wrote
+  `may_write`, `may_delete`, `remove_owned`, `FileKind`, `check_apart`, `overlap`
+- owned: `OwnedFolder`, a folder only one writer fills (a report, heat maps, a table, the pytest
+  plugin's report and results), with the records of the files it wrote
 - atomic: files written under a temporary name, fsynced and renamed into place
 
 A run's output folder (frames, metrics, manifest) adds its own layout on top:
@@ -18,6 +18,6 @@ dodgeshade.runs.output.
 """
 
 from dodgeshade.outputs.owned import OwnedFolder
-from dodgeshade.outputs.policy import FileKind, Outputs, check_apart, may_delete, may_write, remove_owned
+from dodgeshade.outputs.policy import FileKind, Outputs, check_apart, may_delete, may_write, overlap, remove_owned
 
-__all__ = ["FileKind", "OwnedFolder", "Outputs", "check_apart", "may_delete", "may_write", "remove_owned"]
+__all__ = ["FileKind", "OwnedFolder", "Outputs", "check_apart", "may_delete", "may_write", "overlap", "remove_owned"]

@@ -136,6 +136,18 @@ def _inside(path: Path, folder: Path) -> bool:
     return path == folder or folder in path.parents
 
 
+def overlap(a: str | Path, b: str | Path) -> str | None:
+    """How two folders overlap ("is", "is inside", "holds"), or None: compared resolved."""
+    ra, rb = resolved(a), resolved(b)
+    if ra == rb:
+        return "is"
+    if rb in ra.parents:
+        return "is inside"
+    if ra in rb.parents:
+        return "holds"
+    return None
+
+
 def check_apart(
     inputs: dict[str, str | Path | None],
     outputs: dict[str, str | Path | None],
