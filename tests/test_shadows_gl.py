@@ -230,3 +230,49 @@ def test_each_maps_own_instances_give_the_frames_of_every_instance_in_every_map(
     finally:
         for r in renderers:
             r.delete()
+
+
+def _empty_faces(frame):
+    """The frame with every point-light face it left out (None) given a map of the whole face that
+    no caster reaches: drawn, cleared, and so lit everywhere; the light's depth range and its
+    coarsest texel (the bias) are those of its other faces."""
+    from dodgeshade.frame.shadows import CUBE_FACES, ShadowMap, light_view
+
+    points = []
+    for i, faces in enumerate(frame.shadows.points):
+        if faces is None:
+            points.append(None)
+            continue
+        some = next(f for f in faces if f is not None)
+        whole = some.projection.copy()
+        whole[0, 0], whole[0, 2], whole[1, 1], whole[1, 2] = 1.0, 0.0, 1.0, 0.0  # 90 degrees, centred
+        texel = max(f.texel_world for f in faces if f is not None)
+        light = frame.points[i].position
+        points.append(
+            tuple(
+                f if f is not None else ShadowMap(light_view(light, axis, up), whole, some.size, texel)
+                for f, (axis, up) in zip(faces, CUBE_FACES)
+            )
+        )
+    return dataclasses.replace(frame, shadows=dataclasses.replace(frame.shadows, points=tuple(points)))
+
+
+def test_a_cube_face_without_a_map_is_lit():
+    """With the walls out of the maps (casters = ["player", "enemies"]) a point light's faces that
+    nothing can cast into have no map: the shader's face mask takes such a face as lit, never
+    reading its layer (never drawn, or holding an earlier frame's depths). So the frames are those
+    of the same faces given maps that hold nothing, to the byte."""
+    from dodgeshade.bench.scenes import autopilot_frames
+
+    config = load_config(CONFIGS / "shadows.toml", overrides={"shadows": {"casters": ["player", "enemies"]}})
+    resources = load_resources(config)
+    frames = autopilot_frames(config, resources, "auto", 3, SIZE, frames_apart=10)
+    assert any(faces is not None and None in faces for f in frames for faces in f.shadows.points)
+    renderers = [open_pipeline(config, SIZE, platform="osmesa", resources=resources).renderer for _ in range(2)]
+    try:
+        for frame in frames:
+            left_out, drawn_empty = renderers[0].render(frame)[0], renderers[1].render(_empty_faces(frame))[0]
+            assert np.array_equal(left_out, drawn_empty), frame.index
+    finally:
+        for r in renderers:
+            r.delete()

@@ -105,6 +105,16 @@ def reaches_view(m: ShadowMap, region: np.ndarray, light: np.ndarray | None, cor
     return (points.max(axis=-2) >= lo).all(axis=-1) & (points.min(axis=-2) <= hi).all(axis=-1)
 
 
+def caster_corners(bounds, wobble: float, models: np.ndarray) -> np.ndarray:
+    """(n, 8, 4): the world corners of each instance's box: the mesh's box `bounds` (lo, hi, object
+    space) widened by the party sway's reach (swayed_box: the shader sways every vertex, and a
+    caster culled by its box at rest would drop a shadow its swayed vertices cast), placed by each
+    model matrix of `models` (n, 4, 4)."""
+    lo, hi = swayed_box(*(np.array(v) for v in bounds), wobble)
+    local = np.array([[(lo, hi)[k & 1][0], (lo, hi)[k >> 1 & 1][1], (lo, hi)[k >> 2 & 1][2], 1.0] for k in range(8)])
+    return np.einsum("nij,kj->nki", models, local)
+
+
 @dataclass
 class CasterMesh:
     """A caster's parts that share a face rule, merged, with the pass's own instance buffer:
@@ -162,12 +172,7 @@ class ShadowPass:
         return self.casters[key]
 
     def _corners(self, draw) -> np.ndarray:
-        """(n, 8, 4): the world corners of each instance's box (the mesh's box, the wobble's reach added)."""
-        lo, hi = swayed_box(*(np.array(v) for v in self.bounds[draw.mesh]), draw.wobble)
-        local = np.array(
-            [[(lo, hi)[k & 1][0], (lo, hi)[k >> 1 & 1][1], (lo, hi)[k >> 2 & 1][2], 1.0] for k in range(8)]
-        )
-        return np.einsum("nij,kj->nki", draw.models, local)
+        return caster_corners(self.bounds[draw.mesh], draw.wobble, draw.models)
 
     def _reach(self, frame: Frame, boxes: list[np.ndarray]) -> np.ndarray:
         """The vertices (m, 3) of the part of the arena in view, as the frame builder fits the maps
