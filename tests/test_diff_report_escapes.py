@@ -60,8 +60,9 @@ def hostile_folders(tmp_path):
     for folder in (goldens, actual):
         (folder / "manifest.json").write_text(json.dumps(manifest))
     reason = json.dumps(f"because {HOSTILE}")
+    section = f"[frame.{json.dumps(names[0])}]"
     (goldens / OVERRIDES_FILE).write_text(
-        f"[gates]\nthreshold = 3\nreason = {reason}\n\n[frame.{json.dumps(names[0])}]\nblob_limit = 4\nreason = {reason}\n"
+        f"[gates]\nthreshold = 3\nreason = {reason}\n\n{section}\nblob_limit = 4\nreason = {reason}\n"
     )
     return goldens, actual
 
