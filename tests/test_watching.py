@@ -1,7 +1,7 @@
-"""Runs you can watch and use: progress on stderr, honest summaries, the MP4 preview, --json on
-every command, per-frame scene data, shell completion."""
+"""Runs you can watch and use: progress on stderr (the Progress class itself is
+test_progress.py's), honest summaries, the MP4 preview, --json on every command, per-frame
+scene data, shell completion."""
 
-import io
 import json
 import os
 import re
@@ -16,110 +16,9 @@ import numpy as np
 import pytest
 from conftest import CONFIGS, ROOT, require_system, run_cli
 
-from dodgeshade.progress import Progress
 from dodgeshade.runs.output import LOCK_NAME
 
 TINY = CONFIGS / "tiny.toml"
-
-
-class FakeClock:
-    def __init__(self):
-        self.now = 100.0
-
-    def __call__(self):
-        return self.now
-
-
-class Terminal(io.StringIO):
-    def isatty(self):
-        return True
-
-
-# --- progress ---------------------------------------------------------------------------------
-
-
-def test_plain_progress_prints_a_line_every_few_seconds_and_at_the_end():
-    clock, stream = FakeClock(), io.StringIO()
-    progress = Progress("render", 100, stream=stream, every=5.0, clock=clock)
-    for done in range(1, 101):
-        clock.now += 0.25  # 4 frames/s: 25 s in all
-        progress.update(done)
-    progress.close()
-    lines = stream.getvalue().splitlines()
-    assert len(lines) == 5  # at 5, 10, 15, 20 and 25 s; the closing line would repeat the last
-    assert lines[0] == "render: 20/100 frames (20%), 4.0 frames/s, 00:05 elapsed, 00:20 to go"
-    assert lines[-1] == "render: 100/100 frames (100%), 4.0 frames/s, 00:25 elapsed, 00:00 to go"
-    assert "\r" not in stream.getvalue()
-
-
-def test_the_closing_line_is_not_a_repeat():
-    clock, stream = FakeClock(), io.StringIO()
-    progress = Progress("render", 10, stream=stream, every=5.0, clock=clock)
-    clock.now += 6.0
-    progress.update(10)  # a line, as 5 s have passed; it already says everything
-    clock.now += 0.5
-    progress.close()
-    assert stream.getvalue().splitlines() == ["render: 10/10 frames (100%), 1.7 frames/s, 00:06 elapsed, 00:00 to go"]
-    short = io.StringIO()
-    progress = Progress("render", 10, stream=short, every=5.0, clock=clock)
-    clock.now += 2.0
-    progress.update(10)  # too soon for a line: the closing line says it
-    progress.close()
-    assert short.getvalue().splitlines() == ["render: 10/10 frames (100%), 5.0 frames/s, 00:02 elapsed, 00:00 to go"]
-
-
-def test_a_failed_run_gets_no_closing_line():
-    stream = io.StringIO()
-    with pytest.raises(ValueError):
-        with Progress("render", 10, stream=stream) as progress:
-            progress.update(3)
-            raise ValueError
-    assert stream.getvalue() == ""
-
-
-def test_resumed_frames_count_in_the_total_but_not_in_the_rate():
-    clock, stream = FakeClock(), io.StringIO()
-    progress = Progress("render", 100, stream=stream, initial=60, clock=clock)
-    clock.now += 10.0
-    progress.update(80)
-    progress.close()
-    last = stream.getvalue().splitlines()[-1]
-    assert last.startswith("render: 80/100 frames (80%), 2.0 frames/s, 00:10 elapsed, 00:10")
-
-
-def test_slow_steps_show_seconds_per_step_and_what_is_being_done():
-    clock, stream = FakeClock(), io.StringIO()
-    progress = Progress("bench", 4, unit="sections", stream=stream, every=0.0, clock=clock)
-    clock.now += 30.0
-    progress.describe("section render, case osmesa")
-    clock.now += 30.0
-    progress.update(1)
-    lines = stream.getvalue().splitlines()
-    assert lines[0].endswith("; section render, case osmesa") and lines[0].startswith("bench: 0/4 sections (0%), ?")
-    assert lines[1].startswith("bench: 1/4 sections (25%), 60.0 s per section, 01:00 elapsed, 03:00 to go")
-
-
-def test_quiet_progress_prints_nothing_and_a_terminal_gets_a_bar():
-    stream = Terminal()
-    quiet = Progress("render", 10, stream=stream, quiet=True)
-    quiet.update(10)
-    quiet.close()
-    assert stream.getvalue() == ""
-    bar = Progress("render", 10, stream=stream)
-    bar.update(5)
-    bar.close()
-    text = stream.getvalue()
-    assert "\r" in text and "5/10 frames" in text and "frames/s" in text
-
-
-def test_bench_cases_are_announced_while_they_run():
-    from dodgeshade.bench.timing import cases_announced_to, interleaved
-
-    heard = []
-    with cases_announced_to(heard.append):
-        interleaved({"a": lambda: None, "b": lambda: None}, 2, {"a": 1, "b": 1})
-    interleaved({"c": lambda: None}, 1, {"c": 1})  # nobody listening: nothing heard
-    assert heard == ["a, round 1 of 2", "b, round 1 of 2", "a, round 2 of 2", "b, round 2 of 2"]
 
 
 def test_render_outside_a_terminal_reports_progress_on_stderr_and_results_on_stdout(tmp_path):
