@@ -178,3 +178,54 @@ def test_the_heartbeat_stops_with_the_run_and_only_plain_output_has_one():
     plain = Progress("render", 4, stream=io.StringIO(), every=0.01, clock=clock)
     assert threading.active_count() == count, "a thread without heartbeat"
     plain.close()
+
+
+class Closed(io.StringIO):
+    def isatty(self):
+        raise ValueError("I/O operation on closed file")
+
+
+def test_what_is_a_terminal():
+    from dodgeshade.progress import is_terminal
+
+    assert is_terminal(Terminal()) and not is_terminal(io.StringIO())
+    assert not is_terminal(object()) and not is_terminal(Closed())  # no isatty, or a closed stream
+
+
+def test_counting_by_steps_units_and_an_empty_total():
+    clock, stream = FakeClock(), io.StringIO()
+    progress = Progress("batch", 3, unit=" ", stream=stream, every=0.0, clock=clock)  # a blank unit: "items"
+    clock.now += 2.0
+    progress.advance()
+    progress.advance(5)  # never past the total
+    assert _lines(stream) == [
+        "batch: 1/3 items (33%), 2.0 s per item, 00:02 elapsed, 00:04 to go",
+        "batch: 3/3 items (100%), 1.5 items/s, 00:02 elapsed, 00:00 to go",
+    ]
+    none = io.StringIO()
+    empty = Progress("batch", 0, unit="jobs", stream=none, clock=clock)
+    empty.close()
+    empty.close()  # twice: one line
+    assert _lines(none) == ["batch: 0/0 jobs (100%), ? jobs/s, 00:00 elapsed, ? to go"]
+
+
+def test_a_terminal_bar_shows_what_is_being_done_and_ends_with_the_count():
+    stream = Terminal()
+    with Progress("bench", 4, unit="sections", stream=stream) as bar:
+        bar.describe("section sim")
+        bar.update(2)
+    text = stream.getvalue()
+    assert "section sim" in text and "2/4 sections" in text and text.rstrip().endswith("]")
+
+
+def test_a_reporter_makes_the_progress_its_caller_asks_for():
+    from dodgeshade.progress import reporter
+
+    clock, stream = FakeClock(), io.StringIO()
+    make = reporter("verify", unit="ticks", stream=stream, clock=clock)
+    progress = make(10, initial=4)
+    assert (progress.label, progress.total, progress.initial, progress.unit) == ("verify", 10, 4, "ticks")
+    progress.close()
+    assert _lines(stream) == ["verify: 4/10 ticks (40%), ? ticks/s, 00:00 elapsed, ? to go"]
+    quiet = reporter("verify", quiet=True, stream=stream)(3)
+    assert quiet.mode == "off"
