@@ -229,3 +229,47 @@ def test_a_reporter_makes_the_progress_its_caller_asks_for():
     assert _lines(stream) == ["verify: 4/10 ticks (40%), ? ticks/s, 00:00 elapsed, ? to go"]
     quiet = reporter("verify", quiet=True, stream=stream)(3)
     assert quiet.mode == "off"
+
+
+def test_a_bar_draws_each_update_and_its_last_state_stays():
+    stream = Terminal()
+    bar = Progress("bench", 4, unit="sections", stream=stream, initial=1)
+    assert "bench: " in stream.getvalue() and "1/4 sections" in stream.getvalue()
+    assert "0/4" not in stream.getvalue()  # the resumed count from the first draw
+    bar.update(3)
+    assert "3/4 sections" in stream.getvalue().rpartition("\r")[2]  # drawn now, not at the end
+    bar.close()
+    text = stream.getvalue()
+    assert text.endswith("\n") and "3/4 sections" in text.rstrip("\n").rpartition("\r")[2]  # left on screen
+
+
+def test_a_line_is_due_once_the_interval_has_passed_exactly():
+    clock, stream = FakeClock(), io.StringIO()
+    progress = Progress("bench", 4, stream=stream, every=0.0, clock=clock)
+    progress.describe("now")  # 0 s since the start, an interval of 0 s: due
+    progress.update(1)
+    assert len(_lines(stream)) == 2
+
+
+def test_a_closed_progress_stays_closed():
+    clock, stream = FakeClock(), io.StringIO()
+    before = set(threading.enumerate())
+    progress = Progress("render", 4, stream=stream, clock=clock, heartbeat=True, every=0.01)
+    (thread,) = set(threading.enumerate()) - before
+    assert thread.daemon  # a heartbeat never keeps the program alive
+    progress.close(failed=True)
+    progress.close()  # a second close (the context manager's, after a failure) adds no line
+    assert _lines(stream) == []
+
+
+def test_the_defaults():
+    import sys
+
+    from dodgeshade.progress import reporter
+
+    default = Progress("render", 1, quiet=True)
+    assert default.stream is sys.stderr
+    default.close()
+    made = reporter("render")(5)
+    assert (made.unit, made.initial, made.mode) == ("frames", 0, "plain" if not sys.stderr.isatty() else "bar")
+    made.close()
