@@ -33,48 +33,69 @@ class Page(HTMLParser):
         super().__init__(convert_charrefs=True)
         self.title, self.h1, self.h1_class = "", "", None
         self.paragraphs, self.sections, self.tables, self.figures = [], [], [], []
-        self.stack: list[str] = []
+        self.h2s, self.divs, self.row_classes, self.cell_classes, self.stray = [], [], [], [], ""
+        self.stack: list[tuple[str, str | None]] = []
         self.feed(text)
+        self.close()
+        assert self.stack == [], self.stack  # every element closed, in order
+        assert not self.stray.strip(), self.stray
+
+    @property
+    def tags(self) -> list[str]:
+        return [tag for tag, _ in self.stack]
 
     def handle_starttag(self, tag, attrs):
         attrs = dict(attrs)
         if tag in ("br", "img", "meta"):
             if tag == "img":
                 self.figures.append([attrs.get("alt"), attrs.get("class"), "", attrs["src"].split(",")[0]])
+                assert self.tags[-2:] == ["div", "figure"] and self.stack[-2][1] == "pictures", self.stack
             return
-        self.stack.append(tag)
+        self.stack.append((tag, attrs.get("class")))
         if tag == "h1":
             self.h1_class = attrs.get("class")
+        elif tag == "h2":
+            self.h2s.append("")
         elif tag == "section":
             self.sections.append([attrs.get("id"), "", None])
-        elif tag == "span" and self.sections and "h2" in self.stack:
+        elif tag == "span" and self.sections and "h2" in self.tags:
             self.sections[-1][2] = attrs.get("class")
+        elif tag == "div":
+            self.divs.append(attrs.get("class"))
         elif tag == "table":
             self.tables.append([])
+            self.row_classes.append([])
         elif tag == "tr":
             self.tables[-1].append([])
+            self.row_classes[-1].append(attrs.get("class"))
         elif tag in ("td", "th"):
             self.tables[-1][-1].append("")
+            self.cell_classes.append(attrs.get("class"))
         elif tag == "p":
             self.paragraphs.append("")
 
     def handle_endtag(self, tag):
-        if self.stack and self.stack[-1] == tag:
-            self.stack.pop()
+        assert self.stack and self.stack[-1][0] == tag, (tag, self.stack)
+        self.stack.pop()
 
     def handle_data(self, data):
-        if "title" in self.stack:
+        tags = self.tags
+        if "h2" in tags:
+            self.h2s[-1] += data
+        if "title" in tags:
             self.title += data
-        elif "h1" in self.stack:
+        elif "h1" in tags:
             self.h1 += data
-        elif "h2" in self.stack and "section" in self.stack:
+        elif "h2" in tags and "section" in tags:
             self.sections[-1][1] += data
-        elif "figcaption" in self.stack:
+        elif "figcaption" in tags:
             self.figures[-1][2] += data
-        elif "td" in self.stack or "th" in self.stack:
+        elif "td" in tags or "th" in tags:
             self.tables[-1][-1][-1] += data
-        elif "p" in self.stack:
+        elif "p" in tags:
             self.paragraphs[-1] += data
+        elif not tags or tags[-1] not in ("style", "h2"):
+            self.stray += data  # text outside any element that holds text: none belongs there
 
 
 def frame(seed):
@@ -94,7 +115,9 @@ def result(tmp_path):
     save_png(actual / "f3.png", shifted(c, 1))
     save_png(actual / "f4.png", a)
     save_png(actual / "f6.png", c)
-    (goldens / OVERRIDES_FILE).write_text('[gates]\nblob_limit = 4\nreason = "small sparks"\n')
+    (goldens / OVERRIDES_FILE).write_text(
+        '[gates]\nthreshold = 3\nblob_limit = 4\nreason = "small sparks"\n\n[frame.f2]\nhard_cap = 200\nreason = "a flash"\n'
+    )
     diffed = diff_paths(goldens, actual)
     diffed.environment = ENVIRONMENT
     return diffed
@@ -108,7 +131,12 @@ def test_the_verdict_the_folders_and_the_gates_head_the_page(result):
         f"{result.summary()}expected {result.expected}, actual {result.actual}gates: {result.gates.describe()}"
     )
     assert page.paragraphs[1] == f"Overrides from {result.overrides.path}:"
-    assert page.tables[0] == [["section", "gates", "reason"], ["[gates]", "blob_limit = 4", "small sparks"]]
+    assert page.tables[0] == [
+        ["section", "gates", "reason"],
+        ["[gates]", "threshold = 3, blob_limit = 4", "small sparks"],
+        ["[frame.f2]", "hard_cap = 200", "a flash"],
+    ]
+    assert page.h2s[-1] == "Environment"
 
 
 def test_one_section_per_frame_that_is_not_identical_worst_first(result):
@@ -134,7 +162,13 @@ def test_one_section_per_frame_that_is_not_identical_worst_first(result):
         * 5
     )
     overrides = [p for p in page.paragraphs if p.startswith("Overrides in force")]
-    assert overrides == ["Overrides in force: [gates] (small sparks)"] * 5
+    assert (
+        overrides
+        == ["Overrides in force: [gates] (small sparks)"]
+        + ["Overrides in force: [gates] (small sparks); [frame.f2] (a flash)"]
+        + ["Overrides in force: [gates] (small sparks)"] * 3
+    )
+    assert page.divs == ["pictures"] * 6 + ["pictures"] * 2  # f1 and f2: two rows each; new, missing; f3: two
 
 
 def test_a_differing_frame_shows_its_pictures_gates_and_metrics(result):
@@ -156,6 +190,7 @@ def test_a_differing_frame_shows_its_pictures_gates_and_metrics(result):
     ]
     assert page.figures[6][0].startswith("difference x") and page.figures[6][0].endswith(", zoom")
     gates = page.tables[1]
+    assert page.row_classes[1] == [None] + [None if r.passed else "fail-gate" for r in f1.comparison.results]
     assert gates[0] == ["gate", "verdict", "why"]
     assert gates[1:] == [[r.gate, "pass" if r.passed else "FAIL", r.why] for r in f1.comparison.results]
     assert "FAIL" in [row[1] for row in gates[1:]]
@@ -190,6 +225,7 @@ def test_frames_past_the_limit_are_listed_in_one_table(result):
     verdicts = {f.name: f for f in result.frames}
     rest = page.tables[-2]
     assert rest == [[verdicts[n].status, verdicts[n].message()] for n in ("f6", "f5", "f3")]
+    assert f"status {verdicts['f6'].status}" in page.cell_classes
     text = render_html(result, limit=2)
     assert "<h2>3 more frames not shown with pictures (raise --report-limit)</h2>" in text
 
@@ -231,7 +267,7 @@ def test_the_report_folder_holds_the_page_and_the_results_json(result, tmp_path)
     page = write_report(result, out, limit=1)
     assert page == out / HTML_NAME == result.report
     assert page.read_text() == render_html(result, limit=1)
-    assert json.loads((out / JSON_NAME).read_text()) == result.as_dict()
+    assert (out / JSON_NAME).read_text() == json.dumps(result.as_dict(), indent=2) + "\n"
     assert set(report_files(result)) == {HTML_NAME, JSON_NAME}
     folder = report_folder(out)
     assert (folder.writer, folder.label, folder.names) == (
@@ -250,3 +286,43 @@ def test_pictures_are_inline_pngs(result):
         assert kind == "data:image/png;base64"
     first = text.split('src="data:image/png;base64,')[1].split('"')[0]
     assert base64.b64decode(first).startswith(b"\x89PNG\r\n\x1a\n")
+
+
+def test_a_frame_of_another_size_shows_both_pictures(tmp_path):
+    save_png(tmp_path / "g" / "f.png", frame(1))
+    save_png(tmp_path / "o" / "f.png", base_frame(30, 50, seed=1))
+    result = diff_paths(tmp_path / "g", tmp_path / "o", size_mismatch="differ")
+    (verdict,) = result.frames
+    assert verdict.comparison is None and verdict.status == "differ"
+    page = Page(render_html(result))
+    assert [(alt, caption) for alt, _, caption, _ in page.figures] == [
+        (f"expected: {verdict.golden}", f"expected: {verdict.golden}"),
+        (f"actual: {verdict.actual}", f"actual: {verdict.actual}"),
+    ]
+    assert page.divs == ["pictures"] and len(page.tables) == 1  # no gates or metrics: only the environment
+
+
+def test_the_mask_shows_the_pixels_over_the_threshold_and_boxes_the_largest_blob(result):
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    from dodgeshade.diff.visuals import BOX_COLOUR, OVER_COLOUR
+
+    text = render_html(result)
+    sources = [s.split('"')[0] for s in text.split('src="data:image/png;base64,')[1:]]
+    mask = np.asarray(Image.open(io.BytesIO(base64.b64decode(sources[3]))).convert("RGB"))  # f1's fourth picture
+    f1 = next(f for f in result.frames if f.name == "f1")
+    assert (mask == OVER_COLOUR).all(axis=2).sum() == f1.comparison.metrics["over_pixels"] == 25
+    assert (mask == BOX_COLOUR).all(axis=2).sum() > 0
+
+
+def test_a_diff_without_the_diffing_machine_noted_still_reports(result):
+    result.environment = {"expected": None, "actual": None}
+    page = Page(render_html(result))
+    assert page.tables[-1] == [["actual", "no manifest"], ["expected", "no manifest"]]
+    line = next(p for p in page.paragraphs if p.startswith("Environment: "))
+    assert (
+        line == "Environment: actual rendered with no manifest; goldens with no manifest; diffed on None, Python None"
+    )

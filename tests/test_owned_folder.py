@@ -337,3 +337,111 @@ def test_only_the_names_checked_and_recorded_are_ever_deleted(tmp_path):
     again = report(folder)
     again.clear()
     assert (tmp_path / "outside.txt").read_bytes() == b"outside"
+
+
+def test_the_refusals_say_what_was_found_and_what_to_do(tmp_path):
+    folder = tmp_path / "r"
+    folder.mkdir()
+    for k in range(7):
+        (folder / f"mine{k}.txt").write_text("mine")
+    with pytest.raises(UserError) as refused:
+        report(folder).check()
+    assert str(refused.value) == (
+        f"{folder}: holds files dodgeshade did not write there, or that changed since (mine0.txt, mine1.txt, "
+        "mine2.txt, mine3.txt, mine4.txt and 2 more); --report writes only into a new or empty folder, or one "
+        "holding what an earlier `dodgeshade diff --report` wrote and nothing else, so that no file of yours is "
+        "replaced. Move them away or choose another folder."
+    )
+    other = tmp_path / "o"
+    session(other).claim()
+    session(other).write("index.html", b"x")
+    with pytest.raises(UserError) as refused:
+        report(other).check()
+    assert str(refused.value) == (
+        f"{other}: holds the files of `pytest --dodgeshade-report` (.dodgeshade-files.json), not of "
+        "`dodgeshade diff --report`; choose another folder for --report."
+    )
+    (other / RECORD).write_text("{")
+    with pytest.raises(UserError) as refused:
+        report(other).check()
+    assert str(refused.value).startswith(
+        f"{other}: holds .dodgeshade-files.json, which is not a record dodgeshade wrote ("
+    )
+    assert str(refused.value).endswith(
+        "); dodgeshade cannot tell its own files there from yours. Choose another folder for --report."
+    )
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(UserError) as refused:
+        session(tmp_path / "file").claim()
+    assert str(refused.value) == f"{tmp_path / 'file'}: is not a folder; --dodgeshade-report needs a folder of its own."
+
+
+def test_a_record_too_large_to_be_one_is_refused_unread(tmp_path):
+    folder = tmp_path / "r"
+    folder.mkdir()
+    with open(folder / RECORD, "wb") as handle:
+        handle.truncate(owned_module.MAX_RECORD_BYTES + 1)  # sparse: no disk used
+    with pytest.raises(UserError, match=r"not a record dodgeshade wrote \(too large\)"):
+        report(folder).check()
+    with open(folder / RECORD, "r+b") as handle:
+        handle.truncate(owned_module.MAX_RECORD_BYTES)  # at the limit it is read (and is not JSON)
+    with pytest.raises(UserError, match="not a record dodgeshade wrote") as refused:
+        report(folder).check()
+    assert "too large" not in str(refused.value)
+
+
+def test_a_file_named_as_a_record_below_the_top_is_a_users(tmp_path):
+    folder = tmp_path / "r"
+    report(folder).write_all({"index.html": "<p>a</p>", "report.json": "{}"})
+    (folder / "sub").mkdir()
+    (folder / "sub" / RECORD).write_text(
+        json.dumps({"format": FORMAT, "writer": "dodgeshade diff --report", "files": {}})
+    )
+    with pytest.raises(UserError, match=f"sub/{RECORD}"):
+        report(folder).check()
+
+
+def test_what_cannot_be_created_or_written_is_a_clear_error(tmp_path):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(UserError) as refused:
+        session(tmp_path / "file" / "report").claim()
+    assert str(refused.value).startswith(f"{tmp_path / 'file' / 'report'}: cannot be created (")
+    assert str(refused.value).endswith("; --dodgeshade-report).")
+    folder = tmp_path / "r"
+    mine = session(folder)
+    mine.claim()
+    mine.write("cases", b"a file where a folder will be needed")
+    with pytest.raises(UserError) as refused:
+        mine.write("cases/x/index.html", b"x")
+    assert str(refused.value).startswith(f"{folder / 'cases' / 'x' / 'index.html'}: cannot be written (")
+    (folder / ".dodgeshade-files.gw1.json").mkdir()  # where the worker's record goes
+    with pytest.raises(UserError, match="cannot be written"):
+        session(folder, "gw1").write("other.html", b"x")
+
+
+def test_a_run_that_fails_part_way_keeps_the_earlier_files_and_records_both(tmp_path):
+    folder = tmp_path / "r"
+    report(folder).write_all({"index.html": "<p>a</p>", "report.json": "{}"})
+    again = report(folder, ("index.html", "report.json"))
+    again.check()
+    with pytest.raises(RuntimeError):
+        with again:
+            again.write("index.html", "<p>b</p>")
+            raise RuntimeError("the diff failed")
+    assert (folder / "report.json").read_text() == "{}"  # not removed: the run did not finish
+    assert record_of(folder)["files"] == {"index.html": sha(b"<p>b</p>"), "report.json": None}
+    report(folder).write_all({"index.html": "<p>c</p>", "report.json": "[]"})  # and the next run may replace both
+    assert (folder / "report.json").read_text() == "[]"
+
+
+def test_write_all_names_what_could_not_be_written(tmp_path, monkeypatch):
+    folder = tmp_path / "r"
+
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(owned_module, "remove_owned", full)
+    report(folder).write_all({"index.html": "<p>a</p>", "report.json": "{}"})  # nothing to remove yet
+    with pytest.raises(UserError) as refused:
+        report(folder, ("index.html",)).write_all({"index.html": "<p>b</p>"})  # report.json must go: fails
+    assert str(refused.value) == f"{folder}: cannot be written (No space left on device)."
