@@ -116,7 +116,8 @@ def result(tmp_path):
     save_png(actual / "f4.png", a)
     save_png(actual / "f6.png", c)
     (goldens / OVERRIDES_FILE).write_text(
-        '[gates]\nthreshold = 3\nblob_limit = 4\nreason = "small sparks"\n\n[frame.f2]\nhard_cap = 200\nreason = "a flash"\n'
+        '[gates]\nthreshold = 3\nblob_limit = 4\nreason = "small sparks"\n\n'
+        '[frame.f2]\nhard_cap = 200\nreason = "a flash"\n'
     )
     diffed = diff_paths(goldens, actual)
     diffed.environment = ENVIRONMENT
