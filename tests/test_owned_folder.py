@@ -445,3 +445,129 @@ def test_write_all_names_what_could_not_be_written(tmp_path, monkeypatch):
     with pytest.raises(UserError) as refused:
         report(folder, ("index.html",)).write_all({"index.html": "<p>b</p>"})  # report.json must go: fails
     assert str(refused.value) == f"{folder}: cannot be written (No space left on device)."
+
+
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        ("[]", "not a JSON object"),
+        (
+            '{"format": "dodgeshade-files 2", "writer": "dodgeshade diff --report", "files": []}',
+            "its files are not names and sha256s",
+        ),
+        ('{"format": "dodgeshade-files 9", "files": {}}', 'no "format": "dodgeshade-files 2" and "writer"'),
+        (None, "not a regular file"),
+    ],
+)
+def test_a_record_that_is_not_one_says_why(tmp_path, text, problem):
+    folder = tmp_path / "r"
+    folder.mkdir()
+    if text is None:
+        (folder / RECORD).mkdir()
+    else:
+        (folder / RECORD).write_text(text)
+    with pytest.raises(UserError) as refused:
+        report(folder).check()
+    assert f"which is not a record dodgeshade wrote ({problem}); " in str(refused.value)
+
+
+def test_five_strangers_are_named_and_more_are_counted(tmp_path):
+    folder = tmp_path / "r"
+    folder.mkdir()
+    for k in range(5):
+        (folder / f"m{k}").write_text("x")
+    with pytest.raises(UserError, match=r"\(m0, m1, m2, m3, m4\); ") as refused:
+        report(folder).check()
+    assert "more" not in str(refused.value)
+    (folder / "m5").write_text("x")
+    with pytest.raises(UserError, match=r"\(m0, m1, m2, m3, m4 and 1 more\); "):
+        report(folder).check()
+    (tmp_path / "link").symlink_to(folder, target_is_directory=True)
+    with pytest.raises(UserError) as refused:
+        report(tmp_path / "link").check()
+    assert str(refused.value) == f"{tmp_path / 'link'}: is a symbolic link; --report needs a folder of its own."
+
+
+def test_the_record_is_one_json_object_a_line_per_file(tmp_path):
+    folder = tmp_path / "r"
+    report(folder).write_all({"index.html": "<p>a</p>", "report.json": "{}"})
+    files = {"index.html": sha(b"<p>a</p>"), "report.json": sha(b"{}")}
+    expected = json.dumps({"format": FORMAT, "writer": "dodgeshade diff --report", "files": files}, indent=1) + "\n"
+    assert (folder / RECORD).read_text() == expected
+
+
+def test_a_folder_is_made_with_its_parents_and_errors_name_the_reason(tmp_path):
+    session(tmp_path / "a" / "b" / "report").claim()
+    assert (tmp_path / "a" / "b" / "report").is_dir()
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(UserError) as refused:
+        session(tmp_path / "file" / "r").claim()
+    assert str(refused.value) == f"{tmp_path / 'file' / 'r'}: cannot be created (Not a directory; --dodgeshade-report)."
+    folder = tmp_path / "r"
+    mine = session(folder)
+    mine.claim()
+    mine.write("cases", b"x")
+    with pytest.raises(UserError) as refused:
+        mine.write("cases/y", b"y")
+    assert str(refused.value) == f"{folder / 'cases' / 'y'}: cannot be written (File exists; --dodgeshade-report)."
+    (folder / ".dodgeshade-files.gw1.json").mkdir()
+    with pytest.raises(UserError) as refused:
+        session(folder, "gw1").write("z", b"z")
+    assert str(refused.value) == f"{folder}: cannot be written (Is a directory; --dodgeshade-report)."
+
+
+@pytest.mark.parametrize(
+    "partial, ours",
+    [
+        (".a.png.partial", True),
+        (".b.png.partial", True),
+        ("..dodgeshade-files.json.partial", True),
+        (".c.png.partial", False),
+    ],
+)
+def test_a_killed_writers_temporary_files_are_its_own_and_go(tmp_path, partial, ours):
+    folder = tmp_path / "maps"
+    OwnedFolder(folder, "dodgeshade error --maps", ("a.png",), "--maps").write_all({"a.png": b"1"})
+    (folder / partial).write_bytes(b"torn")  # a.png recorded; b.png to be written by the next run
+    again = OwnedFolder(folder, "dodgeshade error --maps", ("b.png",), "--maps")
+    if not ours:
+        with pytest.raises(UserError, match=partial):
+            again.check()
+        return
+    again.write_all({"b.png": b"2"})
+    assert sorted(os.listdir(folder)) == [RECORD, "b.png"]
+
+
+def test_a_killed_workers_file_is_kept_known_by_the_merge(tmp_path):
+    folder = tmp_path / "results"
+    main = session(folder, option="--dodgeshade-results")
+    main.claim()
+    worker = session(folder, "gw0", "--dodgeshade-results")
+    worker.write("done/check.json", b"{}")
+    worker.names.add("torn/check.json")  # recorded, then the worker died writing it
+    worker.save()
+    (folder / "torn").mkdir()
+    (folder / "torn" / "check.json").write_bytes(b"half")
+    main.merge_workers()
+    assert record_of(folder)["files"] == {"done/check.json": sha(b"{}"), "torn/check.json": None}
+    nxt = session(folder, option="--dodgeshade-results")
+    nxt.claim()
+    nxt.clear()
+    assert tree(folder) == {}
+
+
+def test_a_folder_named_like_a_record_is_no_record(tmp_path):
+    folder = tmp_path / "r"
+    report(folder).write_all({"index.html": "<p>a</p>", "report.json": "{}"})
+    (folder / ".dodgeshade-files.x").mkdir()
+    (folder / ".dodgeshade-files.x" / "y.json").write_text("{}")
+    with pytest.raises(UserError, match=r"\.dodgeshade-files\.x"):
+        report(folder).check()
+
+
+def test_a_session_folder_of_the_main_process_keeps_the_main_record(tmp_path):
+    folder = tmp_path / "report"
+    main = OwnedFolder.session(folder, "--dodgeshade-report")
+    main.claim()
+    main.write("summary.json", b"{}")
+    assert [p.name for p in folder.glob(".dodgeshade-files*")] == [RECORD]
