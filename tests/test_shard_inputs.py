@@ -50,3 +50,45 @@ def test_a_script_edited_during_the_run_is_refused_in_the_worker(files):
     script.write_bytes(script.read_bytes() + b"\n")
     with pytest.raises(UserError, match="changed since the run started"):
         worker.script  # noqa: B018
+
+
+def test_a_worker_gets_the_fields_only_and_reads_them_when_asked(files):
+    config, script = files
+    spec = RenderSpec.load(str(config), str(script))
+    assert "scene" in spec.__dict__ and "script" in spec.__dict__  # loaded here
+    worker = _in_a_worker(spec)
+    assert "scene" not in worker.__dict__ and "script" not in worker.__dict__ and worker == spec
+    assert worker.script.events == spec.script.events
+    changed = spec.but(frames="0:2")
+    assert changed.__dict__["scene"] is spec.scene and changed.frames != spec.frames
+
+
+def test_a_worker_given_the_bytes_needs_neither_file(files):
+    config, script = files
+    spec = RenderSpec.load(str(config), str(script)).with_bytes()
+    assert spec.config.data == config.read_bytes() and spec.inputs.data == script.read_bytes()
+    worker = _in_a_worker(spec)
+    config.unlink()
+    script.unlink()
+    assert worker.scene.sha256 == spec.config.sha256
+    assert worker.script.events == spec.script.events
+
+
+def test_bytes_that_are_not_the_runs_are_refused(files):
+    import dataclasses
+
+    config, script = files
+    spec = RenderSpec.load(str(config), str(script)).with_bytes()
+    edited = dataclasses.replace(spec.config, data=spec.config.data.replace(b"seed = 3", b"seed = 4"))
+    with pytest.raises(UserError, match="changed since the run started") as refused:
+        _in_a_worker(spec.but(config=edited)).scene  # noqa: B018
+    assert f"the run's {spec.config.sha256})" in str(refused.value)
+    torn = dataclasses.replace(spec.inputs, data=spec.inputs.data[:-1])
+    with pytest.raises(UserError, match="a shard must replay the same inputs"):
+        _in_a_worker(spec.but(inputs=torn)).script  # noqa: B018
+
+
+def test_the_autopilot_has_no_script_to_check(files):
+    config, _ = files
+    worker = _in_a_worker(RenderSpec.load(str(config)))
+    assert worker.inputs is None and worker.script is None
