@@ -131,8 +131,9 @@ SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 # "module::test[id]" for one parameter of a test whose other parameters stay in the fast loop.
 SLOW_TESTS = {
     "test_docs_run::test_every_block_of_a_page_runs",
-    # The fault classes' slow cases (tests/faults): the fast loop keeps one or two quick ones of
-    # classes 4 to 7 and 10; classes 1 - 3, 8 and 9 (renders, locks, workers) run in the whole suite.
+    # The fault classes' slow cases (tests/faults): the fast loop keeps the quick ones of classes
+    # 4 to 7 and 10 (8 cases, a few seconds); classes 1 - 3, 8 and 9 (renders, locks, workers) run in the
+    # whole suite.
     "test_c04_verified_state::test_a_good_checkpoint_plays_on_to_the_same_hash",
     "test_c04_verified_state::test_any_flipped_bit_is_refused",
     "test_c04_verified_state::test_values_out_of_range_are_refused_even_with_a_valid_checksum",
@@ -155,6 +156,8 @@ SLOW_TESTS = {
     "test_c07_bounded::test_a_texture_over_the_pixel_cap_is_refused_from_its_header",
     "test_c07_bounded::test_input_scripts_are_parsed_in_memory_proportional_to_their_events",
     "test_c10_exit_codes::test_bad_input_is_2_on_every_command_never_1",
+    "test_c10_exit_codes::test_an_interrupted_render_exits_130_and_says_so_in_its_manifest",
+    "test_c07_bounded::test_E_cells_count_against_the_enemy_limit",
     "test_shadow_reference_cli::test_reference_shadows_in_both_modes_and_the_manifest_says_which",
     "test_shadow_accuracy::test_gl_shadows_meet_the_target_against_the_imitating_reference",
     "test_shadow_accuracy::test_gl_shadows_are_the_exact_ones_away_from_shadow_edges",
