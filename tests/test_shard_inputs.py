@@ -59,8 +59,11 @@ def test_a_worker_gets_the_fields_only_and_reads_them_when_asked(files):
     worker = _in_a_worker(spec)
     assert "scene" not in worker.__dict__ and "script" not in worker.__dict__ and worker == spec
     assert worker.script.events == spec.script.events
+    spec.resources  # noqa: B018  (loaded once, kept by `but`)
     changed = spec.but(frames="0:2")
-    assert changed.__dict__["scene"] is spec.scene and changed.frames != spec.frames
+    assert changed.frames != spec.frames
+    for loaded in ("scene", "script", "resources"):
+        assert changed.__dict__[loaded] is spec.__dict__[loaded], loaded
 
 
 def test_a_worker_given_the_bytes_needs_neither_file(files):
@@ -90,5 +93,5 @@ def test_bytes_that_are_not_the_runs_are_refused(files):
 
 def test_the_autopilot_has_no_script_to_check(files):
     config, _ = files
-    worker = _in_a_worker(RenderSpec.load(str(config)))
-    assert worker.inputs is None and worker.script is None
+    worker = _in_a_worker(RenderSpec.load(str(config)).with_bytes())
+    assert worker.inputs is None and worker.script is None and worker.config.data == config.read_bytes()
