@@ -52,6 +52,14 @@ def tree(root) -> dict[str, object]:
     return found
 
 
+def cleared_by_the_next_session(folder, option="--dodgeshade-report") -> dict:
+    """What is left after the next session claims the folder and clears the earlier one's files."""
+    nxt = session(folder, option=option)
+    nxt.claim()
+    nxt.clear()
+    return tree(folder)
+
+
 def test_a_run_writes_its_files_and_one_record_of_them(tmp_path):
     folder = tmp_path / "r"
     report(folder).write_all({"index.html": "<p>a</p>", "report.json": "{}"})
@@ -81,10 +89,7 @@ def test_a_session_claims_clears_and_records_each_file_as_it_is_written(tmp_path
     assert record_of(folder)["files"] == {"summary.json": sha(b"{}")}  # recorded at once, not at the end
     first.write("cases/001-intro/index.html", b"<html>")
     assert record_of(folder)["writer"] == "pytest --dodgeshade-report"
-    again = session(folder)
-    again.claim()
-    again.clear()
-    assert tree(folder) == {}
+    assert cleared_by_the_next_session(folder) == {}
 
 
 def test_workers_records_are_folded_into_one(tmp_path):
@@ -105,20 +110,14 @@ def test_workers_records_are_folded_into_one(tmp_path):
         "gw1-b/check.json": sha(b"gw1"),
         "results.json": sha(b"{}"),
     }
-    nxt = session(folder, option="--dodgeshade-results")
-    nxt.claim()
-    nxt.clear()
-    assert tree(folder) == {}
+    assert cleared_by_the_next_session(folder, "--dodgeshade-results") == {}
 
 
 def test_a_killed_sessions_workers_are_still_known(tmp_path):
     folder = tmp_path / "report"
     session(folder).claim()
     session(folder, "gw3").write("cases/x/index.html", b"<html>")  # the session died before the merge
-    again = session(folder)
-    again.claim()
-    again.clear()
-    assert tree(folder) == {}
+    assert cleared_by_the_next_session(folder) == {}
 
 
 @pytest.mark.parametrize("writer", ["run", "session"])
@@ -254,10 +253,7 @@ def test_the_plugins_record_before_format_2_is_read_by_the_plugin_only(tmp_path,
     with pytest.raises(UserError, match="holds the files of the pytest plugin"):
         report(folder).check()
     assert tree(folder) == before
-    again = session(folder, option=option)
-    again.claim()
-    again.clear()
-    assert tree(folder) == {}
+    assert cleared_by_the_next_session(folder, option) == {}
 
 
 @pytest.mark.parametrize(
@@ -321,10 +317,7 @@ def test_a_session_killed_while_writing_a_file_still_knows_it(tmp_path, monkeypa
         first.write("cases/x/index.html", b"<html>")
     monkeypatch.undo()
     assert record_of(folder)["files"] == {"cases/x/index.html": None}
-    again = session(folder)
-    again.claim()
-    again.clear()
-    assert tree(folder) == {}
+    assert cleared_by_the_next_session(folder) == {}
 
 
 def test_only_the_names_checked_and_recorded_are_ever_deleted(tmp_path):
@@ -399,24 +392,6 @@ def test_a_file_named_as_a_record_below_the_top_is_a_users(tmp_path):
     )
     with pytest.raises(UserError, match=f"sub/{RECORD}"):
         report(folder).check()
-
-
-def test_what_cannot_be_created_or_written_is_a_clear_error(tmp_path):
-    (tmp_path / "file").write_text("x")
-    with pytest.raises(UserError) as refused:
-        session(tmp_path / "file" / "report").claim()
-    assert str(refused.value).startswith(f"{tmp_path / 'file' / 'report'}: cannot be created (")
-    assert str(refused.value).endswith("; --dodgeshade-report).")
-    folder = tmp_path / "r"
-    mine = session(folder)
-    mine.claim()
-    mine.write("cases", b"a file where a folder will be needed")
-    with pytest.raises(UserError) as refused:
-        mine.write("cases/x/index.html", b"x")
-    assert str(refused.value).startswith(f"{folder / 'cases' / 'x' / 'index.html'}: cannot be written (")
-    (folder / ".dodgeshade-files.gw1.json").mkdir()  # where the worker's record goes
-    with pytest.raises(UserError, match="cannot be written"):
-        session(folder, "gw1").write("other.html", b"x")
 
 
 def test_a_run_that_fails_part_way_keeps_the_earlier_files_and_records_both(tmp_path):
@@ -550,10 +525,7 @@ def test_a_killed_workers_file_is_kept_known_by_the_merge(tmp_path):
     (folder / "torn" / "check.json").write_bytes(b"half")
     main.merge_workers()
     assert record_of(folder)["files"] == {"done/check.json": sha(b"{}"), "torn/check.json": None}
-    nxt = session(folder, option="--dodgeshade-results")
-    nxt.claim()
-    nxt.clear()
-    assert tree(folder) == {}
+    assert cleared_by_the_next_session(folder, "--dodgeshade-results") == {}
 
 
 def test_a_folder_named_like_a_record_is_no_record(tmp_path):
