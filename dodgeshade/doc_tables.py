@@ -103,7 +103,7 @@ def speed_plot() -> bytes:
     return plot(tradeoff_result(load_runs(SPEED_RECORD)[1]))
 
 
-SPEED_PAGES = {"bench-diff": "docs/goldens.md"}
+SPEED_PAGES = {"bench-diff": "docs/goldens.md", "bench-shadows": "docs/shadows.md"}
 
 # marker name -> (docs file, generator)
 TABLES = {

@@ -50,8 +50,7 @@ def test_targets_are_counted_run_by_run():
 
 def test_the_record_is_read_in_the_order_record_toml_names_the_runs(tmp_path):
     (tmp_path / "record.toml").write_text(
-        'runs = ["b", "a"]\ncommand = "dodgeshade bench --out DIR"\ncommit = "abc1234"\n'
-        'conditions = "quiet"\n'
+        'runs = ["b", "a"]\ncommand = "dodgeshade bench --out DIR"\ncommit = "abc1234"\nconditions = "quiet"\n'
     )
     for name, rate in (("a", 1.0), ("b", 2.0)):
         (tmp_path / name).mkdir()

@@ -119,6 +119,27 @@ def sizes_table(runs: list[dict]) -> list[str]:
     return rows
 
 
+def shadows_table(runs: list[dict]) -> list[str]:
+    """The frame rate with shadows against without (configs/shadows.toml against the default
+    scene at 640x480, the game's look), the walls walked through their grid or drawn in the maps."""
+    from dodgeshade.bench.render import WALLS_IN_MAPS
+
+    rows = [
+        "| platform | without ms | grid ms | frame rate grid / without | maps ms | frame rate maps / without |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for platform in runs[0]["render"]:
+        off = _per_run(runs, lambda r, p=platform: _ms(r, p, SIZE, "render auto"))
+        grid = _per_run(runs, lambda r, p=platform: _ms(r, p, SIZE, "shadows render auto"))
+        maps = _per_run(runs, lambda r, p=platform: _ms(r, p, SIZE, WALLS_IN_MAPS))
+        rows.append(
+            f"| {platform} | {across(off)} | {across(grid)} | "
+            f"{across([a / b for a, b in zip(off, grid, strict=True)], 2, 'x')} | {across(maps)} | "
+            f"{across([a / b for a, b in zip(off, maps, strict=True)], 2, 'x')} |"
+        )
+    return rows
+
+
 def encode_table(runs: list[dict]) -> list[str]:
     """Encoding one 640x480 frame, each format and level the bench times (OSMesa's process)."""
     rows = ["| format | ms per frame | KiB |", "|---|---:|---:|"]
@@ -306,6 +327,7 @@ TABLES: dict[str, Callable[[dict, list[dict]], list[str]]] = {
     "bench-sim": lambda record, runs: sim_table(runs),
     "bench-render": lambda record, runs: render_table(runs),
     "bench-sizes": lambda record, runs: sizes_table(runs),
+    "bench-shadows": lambda record, runs: shadows_table(runs),
     "bench-encode": lambda record, runs: encode_table(runs),
     "bench-diff": lambda record, runs: diff_table(runs),
     "bench-culling": lambda record, runs: culling_table(runs),
