@@ -131,8 +131,15 @@ SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
 # "module::test[id]" for one parameter of a test whose other parameters stay in the fast loop.
 SLOW_TESTS = {
     "test_docs_run::test_every_block_of_a_page_runs",
+    # the slowest of the fast loop after the stop-34 merges, to keep it under 60 s
+    "test_c06_user_faults::test_a_disk_that_fills_during_a_run",
+    "test_packaging::test_a_command_that_needs_a_missing_extra_names_it",
+    "test_packaging::test_bundled_configs_can_be_named_from_any_folder",
+    "test_diff_markdown::test_diff_markdown_writes_the_summary",
+    "test_reflections::test_the_polished_floor_is_within_two_counts_of_exact_rays",
+    "test_reflections::test_a_reflecting_floor_compiles_the_mirrors_programs_and_draws_the_pass",
     # The fault classes' slow cases (tests/faults): the fast loop keeps the quick ones of classes
-    # 4 to 7 and 10 (8 cases, a few seconds); classes 1 - 3, 8 and 9 (renders, locks, workers) run in the
+    # 4 to 7 and 10 (7 cases, a few seconds); classes 1 - 3, 8 and 9 (renders, locks, workers) run in the
     # whole suite.
     "test_c04_verified_state::test_a_good_checkpoint_plays_on_to_the_same_hash",
     "test_c04_verified_state::test_any_flipped_bit_is_refused",
