@@ -46,6 +46,11 @@ def _per_run(runs: list[dict], figure: Callable[[dict], float]) -> list[float]:
     return [figure(run) for run in runs]
 
 
+def _ratios(tops: list[float], bottoms: list[float]) -> list[float]:
+    """Run by run: a ratio is taken within each run, never between runs."""
+    return [a / b for a, b in zip(tops, bottoms, strict=True)]
+
+
 def _load(values) -> str:
     return ", ".join(f"{v:.2f}" for v in values) if values else "-"
 
@@ -101,9 +106,9 @@ def render_table(runs: list[dict]) -> list[str]:
             stock = _per_run(runs, lambda r: ms("stock pyrender", r))
             rows.append(
                 f"| {platform} | {method} | {across(render)} | {across(raw)} | "
-                f"{across([a / b for a, b in zip(render, raw, strict=True)], 2)} | {across(e2e)} | "
+                f"{across(_ratios(render, raw), 2)} | {across(e2e)} | "
                 f"{across([1000 / e for e in e2e])} | {across(stock, 0)} | "
-                f"{across([s / a for s, a in zip(stock, render, strict=True)], 1, 'x')} |"
+                f"{across(_ratios(stock, render), 1, 'x')} |"
             )
     return rows
 
@@ -134,8 +139,8 @@ def shadows_table(runs: list[dict]) -> list[str]:
         maps = _per_run(runs, lambda r, p=platform: _ms(r, p, SIZE, WALLS_IN_MAPS))
         rows.append(
             f"| {platform} | {across(off)} | {across(grid)} | "
-            f"{across([a / b for a, b in zip(off, grid, strict=True)], 2, 'x')} | {across(maps)} | "
-            f"{across([a / b for a, b in zip(off, maps, strict=True)], 2, 'x')} |"
+            f"{across(_ratios(off, grid), 2, 'x')} | {across(maps)} | "
+            f"{across(_ratios(off, maps), 2, 'x')} |"
         )
     return rows
 
@@ -177,8 +182,8 @@ def culling_table(runs: list[dict]) -> list[str]:
             naive, culled, nearest = ms("naive auto"), ms("culled auto"), ms("nearest first auto")
             rows.append(
                 f"| {platform} | {first['scene']} | {first['camera']} | {_passing(first):.3f} | {across(naive)} | "
-                f"{across(culled)} | {across([c / n for c, n in zip(culled, naive, strict=True)], 2)} | "
-                f"{across([f / n for f, n in zip(nearest, naive, strict=True)], 2)} |"
+                f"{across(culled)} | {across(_ratios(culled, naive), 2)} | "
+                f"{across(_ratios(nearest, naive), 2)} |"
             )
     return rows
 
@@ -190,7 +195,7 @@ def scaling_table(runs: list[dict]) -> list[str]:
     for name in runs[0]["scaling"]["fits"]:
         ours = _per_run(runs, lambda r, n=name: r["scaling"]["fits"][n]["ours"]["slope_ms"])
         raw = _per_run(runs, lambda r, n=name: r["scaling"]["fits"][n]["raw"]["slope_ms"])
-        ratio = [o / r for o, r in zip(ours, raw, strict=True)]
+        ratio = _ratios(ours, raw)
         rows.append(
             f"| {name} (per {unit.get(name, 'unit')}) | {across(ours, 3)} | {across(raw, 3)} | {across(ratio, 2)} |"
         )
