@@ -38,10 +38,6 @@ def across(values: list[float], digits: int = 1, unit: str = "", thousands: bool
     return f"{show(statistics.median(values))} ({show(min(values))} - {show(max(values))})"
 
 
-def _median_of(rounds: list[float]) -> float:
-    return statistics.median(rounds)
-
-
 def _per_run(runs: list[dict], figure: Callable[[dict], float]) -> list[float]:
     return [figure(run) for run in runs]
 
@@ -83,8 +79,9 @@ def sim_table(runs: list[dict]) -> list[str]:
     return rows
 
 
-def _ms(run: dict, platform: str, size: str, case: str) -> float:
-    return _median_of(run["render"][platform]["ms_per_frame"][size][case])
+def _render_ms(runs: list[dict], platform: str, case: str, size: str = SIZE) -> list[float]:
+    """A render-section case's ms per frame, run by run (each the median of that run's rounds)."""
+    return [statistics.median(run["render"][platform]["ms_per_frame"][size][case]) for run in runs]
 
 
 def render_table(runs: list[dict]) -> list[str]:
@@ -96,14 +93,10 @@ def render_table(runs: list[dict]) -> list[str]:
     ]
     for platform in runs[0]["render"]:
         for method in SHADINGS:
-
-            def ms(case, run, platform=platform):
-                return _ms(run, platform, SIZE, case)
-
-            render = _per_run(runs, lambda r, m=method: ms(f"render {m}", r))
-            raw = _per_run(runs, lambda r, m=method: ms(f"raw GL {m}", r))
-            e2e = _per_run(runs, lambda r, m=method: ms(f"end to end {m}", r))
-            stock = _per_run(runs, lambda r: ms("stock pyrender", r))
+            render = _render_ms(runs, platform, f"render {method}")
+            raw = _render_ms(runs, platform, f"raw GL {method}")
+            e2e = _render_ms(runs, platform, f"end to end {method}")
+            stock = _render_ms(runs, platform, "stock pyrender")
             rows.append(
                 f"| {platform} | {method} | {across(render)} | {across(raw)} | "
                 f"{across(_ratios(render, raw), 2)} | {across(e2e)} | "
@@ -118,8 +111,8 @@ def sizes_table(runs: list[dict]) -> list[str]:
     rows = ["| platform | size | render ms | end to end frames/s |", "|---|---|---:|---:|"]
     for platform, result in runs[0]["render"].items():
         for size in result["ms_per_frame"]:
-            render = _per_run(runs, lambda r, p=platform, s=size: _ms(r, p, s, "render auto"))
-            e2e = _per_run(runs, lambda r, p=platform, s=size: 1000 / _ms(r, p, s, "end to end auto"))
+            render = _render_ms(runs, platform, "render auto", size)
+            e2e = [1000 / ms for ms in _render_ms(runs, platform, "end to end auto", size)]
             rows.append(f"| {platform} | {size.replace('x', ' x ')} | {across(render)} | {across(e2e)} |")
     return rows
 
@@ -134,9 +127,9 @@ def shadows_table(runs: list[dict]) -> list[str]:
         "|---|---:|---:|---:|---:|---:|",
     ]
     for platform in runs[0]["render"]:
-        off = _per_run(runs, lambda r, p=platform: _ms(r, p, SIZE, "render auto"))
-        grid = _per_run(runs, lambda r, p=platform: _ms(r, p, SIZE, "shadows render auto"))
-        maps = _per_run(runs, lambda r, p=platform: _ms(r, p, SIZE, WALLS_IN_MAPS))
+        off = _render_ms(runs, platform, "render auto")
+        grid = _render_ms(runs, platform, "shadows render auto")
+        maps = _render_ms(runs, platform, WALLS_IN_MAPS)
         rows.append(
             f"| {platform} | {across(off)} | {across(grid)} | "
             f"{across(_ratios(off, grid), 2, 'x')} | {across(maps)} | "
@@ -152,7 +145,7 @@ def encode_table(runs: list[dict]) -> list[str]:
     for case in first["ms_per_frame"][SIZE]:
         if not case.startswith("encode "):
             continue
-        ms = _per_run(runs, lambda r, c=case: _ms(r, "osmesa", SIZE, c))
+        ms = _render_ms(runs, "osmesa", case)
         size = first.get("encoded_bytes", {}).get(case[len("encode ") :])
         kib = f"{size / 1024:.0f}" if size else "-"
         rows.append(f"| {case[len('encode ') :]} | {across(ms, 2)} | {kib} |")
@@ -177,7 +170,7 @@ def culling_table(runs: list[dict]) -> list[str]:
         for i, first in enumerate(result["rows"]):
 
             def ms(case, platform=platform, i=i):
-                return _per_run(runs, lambda r: _median_of(r["culling"][platform]["rows"][i]["ms"][case]))
+                return _per_run(runs, lambda r: statistics.median(r["culling"][platform]["rows"][i]["ms"][case]))
 
             naive, culled, nearest = ms("naive auto"), ms("culled auto"), ms("nearest first auto")
             rows.append(
