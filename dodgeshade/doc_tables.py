@@ -103,6 +103,18 @@ def speed_plot() -> bytes:
     return plot(tradeoff_result(load_runs(SPEED_RECORD)[1]))
 
 
+# the memory bounds' record (docs/reliability.md, Limits)
+MEMORY_RECORD = ROOT / "docs" / "measurements" / "memory-bounds.json"
+
+
+def memory_bound_rows() -> list[str]:
+    import json
+
+    from dodgeshade.bench.memory_bounds import bound_table
+
+    return bound_table(json.loads(MEMORY_RECORD.read_text()))
+
+
 SPEED_PAGES = {"bench-diff": "docs/goldens.md", "bench-shadows": "docs/shadows.md"}
 
 # marker name -> (docs file, generator)
@@ -111,6 +123,7 @@ TABLES = {
     "keys": ("docs/config.md", key_table_rows),
     "stages": ("docs/layout.md", stage_rows),
     "graph": ("docs/layout.md", stage_graph_lines),
+    "memory-bounds": ("docs/reliability.md", memory_bound_rows),
     **{name: (SPEED_PAGES.get(name, "docs/speed.md"), speed_table(name)) for name in SPEED_TABLES},
 }
 

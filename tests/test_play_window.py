@@ -42,13 +42,13 @@ def display():
 
 
 class Play:
-    """One `dodgeshade play` process on its own copy of tiny.toml (so that its window title
-    and its renderer's command line are its own)."""
+    """One `dodgeshade play` process on its own copy of a bundled config, tiny.toml unless
+    named (so that its window title and its renderer's command line are its own)."""
 
-    def __init__(self, display, tmp_path, name, *args, env=None, size=SIZE):
+    def __init__(self, display, tmp_path, name, *args, env=None, size=SIZE, config="tiny"):
         self.display = display
         self.config = tmp_path / f"{name}.toml"
-        shutil.copy(CONFIGS / "tiny.toml", self.config)
+        shutil.copy(CONFIGS / f"{config}.toml", self.config)
         self.record = tmp_path / f"{name}.inputs"
         self.title = f"play: .*{name}[.]toml"
         width, height = size
@@ -196,14 +196,15 @@ def events_of(script) -> list[str]:
     return words
 
 
-def replay_final_frame(config_path, script) -> np.ndarray:
-    """The final state of the script's replay, drawn the way `render` draws a frame."""
+def replay_final_frame(config_path, script, overrides=None) -> np.ndarray:
+    """The final state of the script's replay, drawn the way `render` draws a frame (of the
+    config with `overrides`, if given)."""
     from dodgeshade.config import load_config
     from dodgeshade.inputs.sources import ScriptSource
     from dodgeshade.render.pipeline import open_pipeline
     from dodgeshade.sim.game import Game
 
-    config = load_config(config_path)
+    config = load_config(config_path, overrides=overrides)
     game = Game(config, script.seed)
     source = ScriptSource(script)
     while game.state.tick < script.ticks:
@@ -281,6 +282,25 @@ def test_a_played_session_replays_to_what_the_window_showed(session, tmp_path):
     assert image.shape[1] == SIZE[0] and image.shape[0] > SIZE[1]
     assert np.array_equal(image[: SIZE[1]], replay_final_frame(play.config, script))
     assert not play.renderer_alive()
+
+
+def test_the_window_shows_the_mirror_floor_as_render_draws_it(session, tmp_path):
+    """configs/reflections.toml in the window: its last image is render's frame of the same state,
+    and that frame differs from the one without the floor's mirror (docs/reflections.md)."""
+    from PIL import Image
+
+    shot = tmp_path / "shot.png"
+    play = session("mirror", "--screenshot", shot, config="reflections")
+    play.wait_ticks(40)
+    play.xdo("windowfocus", "--sync", play.window())
+    play.xdo("key", "Escape")
+    code, out, err = play.finish()
+    assert code == 0, err
+    script = read_script(play.record)
+    image = np.asarray(Image.open(shot).convert("RGB"))[: SIZE[1]]
+    assert np.array_equal(image, replay_final_frame(play.config, script))
+    unpolished = replay_final_frame(play.config, script, {"materials": {"floor": {"reflectivity": 0.0}}})
+    assert np.abs(image.astype(int) - unpolished).max() > 8
 
 
 @pytest.mark.parametrize("how", ["close button", "window destroyed", "ctrl-c", "ctrl-c in the window"])

@@ -156,7 +156,13 @@ def test_reflected_rays_leave_the_floor_and_fresnel_grows_to_one_at_grazing():
     assert np.allclose(schlick(0.3, np.array([1.0, 0.0, 0.5])), [0.3, 1.0, 0.3 + 0.7 / 32])
 
 
-def test_nearest_hits_are_the_brute_forces():
+@pytest.mark.parametrize("steps", [None, (1 << 9, 1 << 7)], ids=["whole", "streamed"])
+def test_nearest_hits_are_the_brute_forces(steps, monkeypatch):
+    """Also with the candidate pairs and slab tests taken a few hundred at a time (what bounds
+    the reference's memory at any size: docs/reliability.md, Limits)."""
+    if steps:
+        monkeypatch.setattr(rays, "PAIR_STEP", steps[0])
+        monkeypatch.setattr(rays, "SLAB_STEP", steps[1])
     rng = np.random.default_rng(7)
     tris = rng.uniform(-3.0, 3.0, (300, 3, 3))
     tris[:100] = tris[:100] * [1.0, 0.0, 1.0] + [0.0, 1.0, 0.0]  # a flat layer: ties along shared planes

@@ -15,6 +15,7 @@ Modules:
 - scenes: generated scenes for the sweeps, and autopilot frames
 - sim: simulation speed
 - memory: peak memory of a whole render
+- memory_bounds: the memory bounds render and reference check, against their measured peaks
 - workers: throughput with local workers
 - diff: diff speed
 - tradeoff: speed against error (the speed_vs_error plot)

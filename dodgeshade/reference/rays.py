@@ -30,6 +30,7 @@ import numpy as np
 KAPPA = 1e-9  # |det| below KAPPA |e1| |e2| (unit d): the ray lies along the triangle's plane, no hit
 ULP = 2.0**-52
 PAIR_STEP = 1 << 20  # (ray, triangle) pairs decided per vectorised step
+SLAB_STEP = 1 << 17  # (ray, box) slab tests per vectorised step (a dozen float64 arrays of it at once)
 MAX_CELLS = 256  # cells per grid side at most (so that a cell's index fits 16 bits)
 MAX_ENTRIES = 1 << 20  # (cell, triangle) entries of one grid at most
 
@@ -94,8 +95,9 @@ def hits(c: Triangles, o, d, tri, t_lo, t_hi, skip) -> np.ndarray:
 CLUSTER = 32  # triangles per box of `nearest`'s candidates (consecutive ones: meshes are built cell by cell)
 
 
-def cluster_pairs(c: Triangles, o, d, t_lo) -> tuple[np.ndarray, np.ndarray]:
-    """(ray, triangle) candidate pairs for rays o + t d, t > t_lo: the triangles of every box of
+def cluster_pairs(c: Triangles, o, d, t_lo):
+    """(ray, triangle) candidate pairs for rays o + t d, t > t_lo, at most PAIR_STEP at a time
+    (so memory stays bounded whatever the number of rays): the triangles of every box of
     CLUSTER consecutive triangles, padded by `max_miss`, whose slab test the ray passes (so no
     pair `intersect` accepts is left out)."""
     n = len(c)
@@ -103,8 +105,7 @@ def cluster_pairs(c: Triangles, o, d, t_lo) -> tuple[np.ndarray, np.ndarray]:
     pad = max_miss(c.reach(o)) + 1e-12
     lo = np.minimum.reduceat(c.lo, starts, axis=0) - pad
     hi = np.maximum.reduceat(c.hi, starts, axis=0) + pad
-    rays, boxes = [], []
-    step = max(1, PAIR_STEP // len(starts))
+    step = max(1, SLAB_STEP // len(starts))
     with np.errstate(divide="ignore", invalid="ignore"):
         for s in range(0, len(o), step):
             oo, dd = o[s : s + step, None, :], d[s : s + step, None, :]
@@ -113,14 +114,12 @@ def cluster_pairs(c: Triangles, o, d, t_lo) -> tuple[np.ndarray, np.ndarray]:
             inside = (oo >= lo[None]) & (oo <= hi[None])
             near = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)).max(axis=2)
             far = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)).min(axis=2)
-            r, b = np.nonzero(far >= np.maximum(near, t_lo[s : s + step, None]))
-            rays.append(r + s)
-            boxes.append(b)
-    r, b = np.concatenate(rays), np.concatenate(boxes)
-    size = np.minimum(starts[b] + CLUSTER, n) - starts[b]
-    ray = np.repeat(r, size)
-    k = np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
-    return ray, np.repeat(starts[b], size) + k
+            hit_r, hit_b = np.nonzero(far >= np.maximum(near, t_lo[s : s + step, None]))
+            for h in range(0, len(hit_r), max(1, PAIR_STEP // CLUSTER)):  # each box expands to CLUSTER pairs
+                r, b = hit_r[h : h + PAIR_STEP // CLUSTER] + s, hit_b[h : h + PAIR_STEP // CLUSTER]
+                size = np.minimum(starts[b] + CLUSTER, n) - starts[b]
+                k = np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
+                yield np.repeat(r, size), np.repeat(starts[b], size) + k
 
 
 def nearest(c: Triangles, o, d, t_lo) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -133,9 +132,7 @@ def nearest(c: Triangles, o, d, t_lo) -> tuple[np.ndarray, np.ndarray, np.ndarra
     bary = np.zeros((len(o), 3))
     if len(c) == 0 or len(o) == 0:
         return best, best_t, bary
-    ray, tri = cluster_pairs(c, o, d, t_lo)
-    for s in range(0, len(ray), PAIR_STEP):
-        r, k = ray[s : s + PAIR_STEP], tri[s : s + PAIR_STEP]
+    for r, k in cluster_pairs(c, o, d, t_lo):
         inside, t, u, v = intersect(c, o[r], d[r], k)
         ok = inside & (t > t_lo[r])
         r, k, t, u, v = r[ok], k[ok], t[ok], u[ok], v[ok]

@@ -47,7 +47,7 @@ def described_frames(config: SceneConfig, script: InputScript | None, frames: ra
 PROCESS_BYTES = 200 << 20
 BYTES_PER_PIXEL = 560  # one sample, no shadows or imitated ones
 BYTES_PER_EXTRA_SAMPLE = 60
-EXACT_SHADOW_BYTES_PER_PIXEL = 170
+EXACT_SHADOW_BYTES_PER_PIXEL = 500  # docs/reliability.md, Limits: measured 1,100 a pixel in all from 320x240 to 960x720
 
 
 def reference_bytes(width: int, height: int, samples: int, shadows: str | None) -> int:

@@ -62,17 +62,26 @@ def serial_hashes(spec: RenderSpec, ticks: list[int]) -> dict[int, str]:
     return out
 
 
+def render_need(scene, resources, width: int, height: int, samples: int) -> int:
+    """The bytes one process rendering frames of `scene` at this size needs at its peak: its size,
+    samples, shadow maps and textures (docs/reliability.md, Limits: measured against this)."""
+    from dodgeshade.render.framebuffer import render_bytes
+
+    shadows = scene.shadows
+    texels = shadows.map_size**2 + 2 * 6 * shadows.face_size**2 if shadows.enabled else 0  # the sun, two cubes
+    textures = sum(t.nbytes for t in resources.textures.values())
+    return render_bytes(width, height, samples, texels, textures)
+
+
 def check_memory(spec: RenderSpec, setup: RunSetup, options: RunOptions) -> None:
     """Refuse a run whose rendering processes would need more memory than this machine (or the
-    process's limits) leaves: its size, samples, shadow maps and textures, times the local
-    workers (a Dask worker's memory is its own machine's)."""
+    process's limits) leaves: render_need, times the local workers (a Dask worker's memory is
+    its own machine's)."""
     from dodgeshade.memory import check_fits
-    from dodgeshade.render.framebuffer import GL_MAPPED_BYTES, render_bytes
+    from dodgeshade.render.framebuffer import GL_MAPPED_BYTES
 
     shadows = spec.scene.shadows
-    texels = shadows.map_size**2 + 2 * 6 * shadows.face_size**2 if shadows.enabled else 0  # the sun, two cubes
-    textures = sum(t.nbytes for t in spec.resources.textures.values())
-    need = render_bytes(setup.width, setup.height, setup.samples, texels, textures)
+    need = render_need(spec.scene, spec.resources, setup.width, setup.height, setup.samples)
     local = options.workers if options.workers > 1 and not options.scheduler else 1
     what = f"--size {setup.width}x{setup.height} with {setup.samples} samples"
     what += f" and shadow maps of {shadows.map_size} and {shadows.face_size} texels" if shadows.enabled else ""
