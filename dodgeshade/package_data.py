@@ -61,7 +61,15 @@ def is_config_name(text: str) -> bool:
 def resolve_config_path(text: str) -> str:
     """A config argument as the commands take it: a file path, or, when no such file exists and
     the text has no folder separator and no .toml suffix, the name of a bundled config."""
-    if os.path.lexists(text) or not is_config_name(text):  # a dangling link is the user's file, not a name
+    if not is_config_name(text):
+        return text
+    if os.path.lexists(text):  # the user's entry wins (a dangling link too): a name never hides a file
+        if not os.path.isfile(text) and bundled_config(text).is_file():
+            what = "a folder" if os.path.isdir(text) else "not a regular file (a dangling link, a pipe, ...)"
+            raise UserError(
+                f"{text!r} names the bundled config {text!r}, but ./{text} exists here and is {what}, which is "
+                f"read first; give the path of a .toml file, or run from another folder to use the bundled one."
+            )
         return text
     path = bundled_config(text)
     if path.is_file():

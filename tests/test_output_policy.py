@@ -155,6 +155,25 @@ def test_validate_reads_a_dangling_link_named_like_a_bundled_config_as_the_users
     assert_refused(invoke("validate", "default"), names=("default",))
 
 
+@pytest.mark.parametrize("entry", ["folder", "dangling link"])
+@pytest.mark.parametrize("command", ["validate", "simulate", "render", "reference"])
+def test_a_bundled_name_shadowed_by_a_folder_or_link_here_says_both(command, entry, tmp_path, monkeypatch):
+    """`./default` read first, and not a file: the refusal names the bundled config it hides and
+    how to reach it, and nothing is written."""
+    monkeypatch.chdir(tmp_path)
+    if entry == "folder":
+        (tmp_path / "default").mkdir()
+    else:
+        (tmp_path / "default").symlink_to(tmp_path / "nowhere")
+    extra = (
+        ["--out", tmp_path / "out", "--frames", "0:1", "--size", "16x16"] if command in ("render", "reference") else []
+    )
+    before = snapshot(tmp_path)
+    result = invoke(command, "default", *extra)
+    assert_refused(result, "names the bundled config 'default'", "run from another folder", names=("default",))
+    assert snapshot(tmp_path) == before
+
+
 # Cases only one rule refuses (the others would let them through), so that each rule is proven alone.
 def test_an_output_onto_its_own_input_of_the_same_kind_is_refused(tmp_path):
     """`--record` onto the very script `--inputs` reads: an earlier script, so only the rule that
