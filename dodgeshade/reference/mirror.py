@@ -1,9 +1,9 @@
 """The floor's planar mirror, exactly (docs/reflections.md): from each reflecting floor
 fragment one float64 ray, reflected off its shading normal (the normal map's), to the first
-triangle it meets (reference/rays.py: nearest, every triangle but the floor's, as the colour
-pass places them), shaded there with the frame's lights and shadows, seen along the ray, and
-mixed into the floor's colour by Schlick's Fresnel term, as shaders/mirror.glsl mixes what
-GL's mirror texture holds. A ray that meets nothing sees the background.
+triangle it meets (reference/bounce.py: every triangle but the floor's, as the colour pass
+places them), shaded there with the frame's lights and shadows, seen along the ray, and mixed
+into the floor's colour by Schlick's Fresnel term, as shaders/mirror.glsl mixes what GL's
+mirror texture holds. A ray that meets nothing sees the background.
 
 The texture level of a reflected surface is the one its mirror image's pixel picks (the uv
 footprint of the pixel's 2x2 quad on the mirrored triangle's plane, as GL's pass rasterises it):
@@ -15,9 +15,7 @@ import numpy as np
 
 from dodgeshade.frame.mirror import eye_plane
 from dodgeshade.reference import raster, shading
-from dodgeshade.reference.rays import Triangles, nearest
-
-EPS = 1e-9  # relative: a reflected ray's self-intersection margin (as a shadow ray's)
+from dodgeshade.reference.bounce import Targets, pixel_masks
 
 
 def mirror_points(x: np.ndarray, plane: np.ndarray) -> np.ndarray:
@@ -48,13 +46,8 @@ class MirrorRays:
         self.f0 = float(frame.mirror.reflectivity)
         self.plane = eye_plane(frame.view)
         self.background = np.asarray(frame.background, dtype=np.float64)
-        self.batches = batches
-        chosen = [b for b, batch in enumerate(batches) if batch.draw is not self.floor]
-        tris = [batches[b].vertex["eye"][batches[b].tris] for b in chosen]
-        self.owner = np.repeat(np.array(chosen, np.int64), [len(t) for t in tris])
-        self.local = np.concatenate([np.arange(len(t)) for t in tris]) if tris else np.zeros(0, np.int64)
-        eye = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
-        self.triangles = Triangles(eye)
+        self.targets = Targets(batches, [b for b, batch in enumerate(batches) if batch.draw is not self.floor])
+        eye = self.targets.eye
         clip = np.concatenate([mirror_points(eye, self.plane), np.ones(eye.shape[:2] + (1,))], axis=2)
         self.minv = raster.interpolation_matrices(clip @ frame.projection.T, frame.width, frame.height)
         self.records: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (x, y, batch met or -1)
@@ -64,53 +57,27 @@ class MirrorRays:
         own `color` mixed with what the reflected rays see."""
         V = shading.safe_normalize(-P, shading.VIEW_FALLBACK)
         R = reflected_rays(V, N, self.plane[:3])
-        scale = np.maximum(1.0, np.sqrt(shading.dot(P, P)))
-        tri, _, bary = nearest(self.triangles, P, R, EPS * scale)
-        met = np.where(tri >= 0, self.owner[np.maximum(tri, 0)], -1)
-        seen = np.tile(self.background, (len(P), 1))
-        for b in np.unique(met[met >= 0]):
-            rows = np.nonzero(met == b)[0]
-            seen[rows] = self._shade_hits(renderer, lights, model, b, tri[rows], bary[rows], -R[rows], x[rows], y[rows])
+        tri, _, bary, met = self.targets.first_hits(P, R)
+
+        def footprint_of(rows, b):
+            """The uv footprint of the mirror image's pixel quad on the mirrored triangle."""
+            corners = self.targets.batches[b].tris[self.targets.local[tri[rows]]]
+            minv, px, py = self.minv[tri[rows]], x[rows], y[rows]
+
+            def uv_at(qx, qy):
+                bary = raster.barycentrics(minv, qx + 0.5, qy + 0.5)
+                return np.einsum("nj,njk->nk", bary, self.targets.batches[b].vertex["uv"][corners])
+
+            qx, qy = px & ~1, py & ~1
+            return shading.footprint_log2(uv_at(qx + 1, py) - uv_at(qx, py), uv_at(px, qy + 1) - uv_at(px, qy))
+
+        seen = self.targets.seen(renderer, lights, model, tri, bary, met, R, self.background, footprint_of)
         self.records.append((x, y, met))
         F = schlick(self.f0, shading.dot(N, V))[:, None]
         return np.clip(color * (1.0 - F) + seen * F, 0.0, 1.0)
-
-    def _shade_hits(self, renderer, lights, model, b, tri, bary, V, x, y) -> np.ndarray:
-        batch = self.batches[b]
-        local = self.local[tri]
-        corners = batch.tris[local]
-        minv = self.minv[tri]
-
-        def at(name):
-            return np.einsum("nj,njk->nk", bary, batch.vertex[name][corners])
-
-        def uv_at(px, py):
-            return np.einsum("nj,njk->nk", raster.barycentrics(minv, px + 0.5, py + 0.5), batch.vertex["uv"][corners])
-
-        def footprint():
-            qx, qy = x & ~1, y & ~1
-            return shading.footprint_log2(uv_at(qx + 1, y) - uv_at(qx, y), uv_at(x, qy + 1) - uv_at(x, qy))
-
-        return renderer._shade_at(lights, model, batch, local, at, footprint, V)[0]
 
     def masks(self, height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
         """(H, W) bool, y up: the pixels with a reflecting floor fragment, and the uncertain ones
         among them: their rays (or a 4-neighbour's) meet different objects, or some meet nothing
         (a reflected silhouette, which one pixel's shift moves)."""
-        first = np.full((height, width), -2, np.int64)
-        mixed = np.zeros((height, width), bool)
-        for x, y, met in self.records:
-            seen = first[y, x]
-            mixed[y, x] |= (seen != -2) & (seen != met)
-            first[y, x] = met
-        floor = first != -2
-        uncertain = mixed.copy()
-        for a, b in ((first[1:], first[:-1]), (first[:, 1:], first[:, :-1])):
-            differ = (a != b) & (a != -2) & (b != -2)
-            if a.shape[0] < height:
-                uncertain[1:] |= differ
-                uncertain[:-1] |= differ
-            else:
-                uncertain[:, 1:] |= differ
-                uncertain[:, :-1] |= differ
-        return floor, uncertain & floor
+        return pixel_masks(self.records, height, width)

@@ -17,6 +17,7 @@ from dodgeshade.frame.chunks import chunk_order, triangle_permutation
 from dodgeshade.frame.description import Frame, draw_order, normal_matrix
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.reference import raster, shading
+from dodgeshade.reference.curved import CurvedRays, curved_instances
 from dodgeshade.reference.mirror import MirrorRays
 from dodgeshade.reference.shadows import MODES as SHADOW_MODES
 from dodgeshade.reference.shadows import Shadowing
@@ -37,6 +38,8 @@ class ReferenceImage:
     mirror: np.ndarray | None = None  # (H, W) bool: pixels of the reflecting floor; None: no mirror
     mirror_edges: np.ndarray | None = None  # (H, W) bool: those whose reflected rays meet different things
     ties: np.ndarray | None = None  # (H, W) bool: shadow-edge pixels whose reference answer is itself a tie
+    curved: np.ndarray | None = None  # (H, W) bool: pixels of curved reflectors and refractors; None: none drawn
+    curved_edges: np.ndarray | None = None  # (H, W) bool: those whose rays or inside paths differ from a neighbour's
 
 
 @dataclass
@@ -107,6 +110,7 @@ class ReferenceRenderer:
         self.samples = samples
         self.model = model
         self._levels: dict[str, list[np.ndarray]] = {}
+        self.curved_rays = None
         self.texture_means = {n: im.reshape(-1, 3).mean(axis=0) / 255.0 for n, im in resources.textures.items()}
 
     def levels(self, name: str) -> list[np.ndarray]:
@@ -122,6 +126,8 @@ class ReferenceRenderer:
         self._world = np.linalg.inv(frame.view)
         batches, clip, front = self._vertex_stage(frame, lights, model)
         self._mirror = MirrorRays(frame, batches) if frame.mirror is not None else None
+        self._curved = CurvedRays(frame, batches) if curved_instances(frame) else None
+        self.curved_rays = self._curved  # the last frame's curved surfaces' rays (their inside paths), or None
         tris = raster.Triangles(
             np.concatenate(clip) if clip else np.zeros((0, 3, 4)), np.concatenate(front) if front else np.zeros(0, bool)
         )
@@ -147,6 +153,9 @@ class ReferenceRenderer:
         mirror = mirror_edges = None
         if self._mirror is not None:
             mirror, mirror_edges = (m[::-1].copy() for m in self._mirror.masks(frame.height, frame.width))
+        curved = curved_edges = None
+        if self._curved is not None:
+            curved, curved_edges = (m[::-1].copy() for m in self._curved.masks(frame.height, frame.width))
         return ReferenceImage(
             color[::-1].copy(),
             sample_exact.mean(axis=-2)[::-1].copy(),
@@ -157,6 +166,8 @@ class ReferenceRenderer:
             mirror,
             mirror_edges,
             ties,
+            curved,
+            curved_edges,
         )
 
     def _vertex_stage(self, frame: Frame, lights, model):
@@ -265,6 +276,9 @@ class ReferenceRenderer:
         if self._mirror is not None and batch.draw is self._mirror.floor:
             color, P, Nm = result[0], at("position", x, y), result[-1]
             return (self._mirror.mix(self, lights, model, P, Nm, color, x, y), *result[1:-1])
+        if self._curved is not None and self._curved.is_curved(batch):
+            color = self._curved.mix(self, lights, model, batch, result[0], result[-1], at, x, y)
+            return (color, *result[1:-1])
         return result[:-1]
 
     def _shade_at(self, lights, model, batch: Batch, tri, at, footprint, V=None):
