@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from dodgeshade.accuracy import scenes as s
+from dodgeshade.accuracy.hardcases import curved_cases
 from dodgeshade.frame.description import DirectionalLight, Material, PointLight
 from dodgeshade.reference import curved
 from dodgeshade.reference.bounce import Targets
@@ -119,23 +120,23 @@ def test_refraction_obeys_snell_and_turns_back_past_the_critical_angle():
     N = np.tile([0.0, 0.0, 1.0], (500, 1))
     theta = rng.uniform(0.0, math.pi / 2 * 0.999, 500)
     phi = rng.uniform(0.0, 2 * math.pi, 500)
-    I = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), -np.cos(theta)], axis=1)
+    D = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), -np.cos(theta)], axis=1)
     for n1, n2 in ((1.0, 1.5), (1.0, 2.4)):
-        T, ok = refract(I, N, n1 / n2)
+        T, ok = refract(D, N, n1 / n2)
         assert ok.all()
         assert np.allclose(np.linalg.norm(T, axis=1), 1.0, atol=1e-12)
         sin_t = np.linalg.norm(np.cross(T, N), axis=1)
         assert np.allclose(n1 * np.sin(theta), n2 * sin_t, atol=1e-12)
-        assert np.allclose(np.einsum("ij,ij->i", np.cross(I, N), T), 0.0, atol=1e-12)  # in the plane of incidence
+        assert np.allclose(np.einsum("ij,ij->i", np.cross(D, N), T), 0.0, atol=1e-12)  # in the plane of incidence
         assert (T[:, 2] < 0).all()  # goes on through
     critical = math.asin(1 / 1.5)
     for angle, through in ((critical * (1 - 1e-9), True), (critical * (1 + 1e-9), False)):
-        I = np.array([[math.sin(angle), 0.0, -math.cos(angle)]])
-        T, ok = refract(I, N[:1], 1.5)
+        D = np.array([[math.sin(angle), 0.0, -math.cos(angle)]])
+        T, ok = refract(D, N[:1], 1.5)
         assert bool(ok[0]) is through
         assert np.isfinite(T).all()
-    assert np.array_equal(refract(I, N[:1], 1.0)[0], I)  # index 1: not bent, bit for bit
-    assert np.array_equal(refract(I, -N[:1], 1.0 / 1.5)[0], refract(I, N[:1], 1.0 / 1.5)[0])  # either side's normal
+    assert np.array_equal(refract(D, N[:1], 1.0)[0], D)  # index 1: not bent, bit for bit
+    assert np.array_equal(refract(D, -N[:1], 1.0 / 1.5)[0], refract(D, N[:1], 1.0 / 1.5)[0])  # either side's normal
 
 
 def _own(mesh) -> Targets:
@@ -146,17 +147,17 @@ def _own(mesh) -> Targets:
 
 def _entering(theta: float, at=(0.0, 0.5, 0.0)):
     """A ray coming down onto the plane y = 0.5 at `at`, theta from its normal, in the x-y plane."""
-    I = np.array([[math.sin(theta), -math.cos(theta), 0.0]])
-    return np.array([at]), -I, np.array([[0.0, 1.0, 0.0]]), I
+    D = np.array([[math.sin(theta), -math.cos(theta), 0.0]])
+    return np.array([at]), -D, np.array([[0.0, 1.0, 0.0]]), D
 
 
 def test_a_slab_lets_a_ray_out_parallel_shifted_by_snell():
     own = _own(s.box("slab", (-5.0, -0.5, -5.0), (5.0, 0.5, 5.0)))
     for theta in (0.0, 0.3, 1.0, 1.4):
-        P, V, N, I = _entering(theta)
+        P, V, N, D = _entering(theta)
         path = inside_path(own, P, V, N, 1.5)
         assert path.end[0] == LEFT and path.segments[0] == 1
-        assert np.allclose(path.directions, I, atol=1e-12)
+        assert np.allclose(path.directions, D, atol=1e-12)
         inside = math.asin(math.sin(theta) / 1.5)
         assert np.allclose(path.origins, [[math.tan(inside), -0.5, 0.0]], atol=1e-12)
 
@@ -166,10 +167,10 @@ def test_total_internal_reflection_turns_the_ray_and_three_segments_trap_it():
     inside = math.asin(math.sin(theta) / n)
     # a low wide box: down, off the side x = 0.3 (past the critical angle), out of the bottom
     low = _own(s.box("low", (-0.3, -0.5, -5.0), (0.3, 0.5, 5.0)))
-    P, V, N, I = _entering(theta)
+    P, V, N, D = _entering(theta)
     path = inside_path(low, P, V, N, n)
     assert path.end[0] == LEFT and path.segments[0] == 2
-    assert np.allclose(path.directions, I * [-1.0, 1.0, 1.0], atol=1e-12)
+    assert np.allclose(path.directions, D * [-1.0, 1.0, 1.0], atol=1e-12)
     side_y = 0.5 - 0.3 / math.tan(inside)
     assert np.allclose(path.origins, [[0.3 - (side_y + 0.5) * math.tan(inside), -0.5, 0.0]], atol=1e-12)
     # a tall thin one: side to side, still inside after MAX_INSIDE segments
@@ -183,10 +184,10 @@ def test_total_internal_reflection_turns_the_ray_and_three_segments_trap_it():
 
 def test_an_open_surface_lets_the_ray_out_at_once():
     own = _own(s.quad("sheet", (0.0, 0.5, 0.0), (0, 1, 0), size=4.0))
-    P, V, N, I = _entering(0.7)
+    P, V, N, D = _entering(0.7)
     path = inside_path(own, P, V, N, 1.5)
     assert path.end[0] == MISSED and path.segments[0] == 0
-    assert np.allclose(path.origins, P) and np.allclose(path.directions, refract(I, N, 1 / 1.5)[0])
+    assert np.allclose(path.origins, P) and np.allclose(path.directions, refract(D, N, 1 / 1.5)[0])
 
 
 # --- whole frames against what is known of them ----------------------------------------------
@@ -354,18 +355,16 @@ def test_total_internal_reflection_keeps_the_light_in_the_glass():
     assert np.isfinite(image.exact).all()
     inner = image.curved & ~image.edges
     trapped = np.zeros_like(inner)
-    for x, y, _, end in renderer.curved_rays.paths:
-        trapped[48 - 1 - y[end == TRAPPED], x[end == TRAPPED]] = True
+    for part in renderer.curved_rays.fragments:
+        trapped[48 - 1 - part.y[part.end == TRAPPED], part.x[part.end == TRAPPED]] = True
     out = inner & ~trapped
     assert (inner & trapped).sum() > 20 and out.sum() > 20
     assert np.abs(image.exact[out] - 1.0).max() < 1e-12
-    world = np.linalg.inv(f.view)
     for row, x in zip(*np.nonzero(inner & trapped)):
         origin, direction = s.window_ray(f, x + 0.5, 48 - 1 - row + 0.5)
         n = _entry_normal(lo, hi, origin, direction)
         Fd = dielectric_fresnel(np.array([-direction @ n]), 2.4)[0]
         assert np.allclose(image.exact[row, x], Fd, atol=1e-9), (row, x)
-    assert world.shape == (4, 4)
 
 
 def _digest(code: str) -> str:
@@ -390,3 +389,63 @@ def test_curved_pixels_are_the_same_bits_in_separate_processes():
 
 def test_max_inside_is_three():
     assert curved.MAX_INSIDE == 3  # the spec's constant, which GL writes on its side too
+
+
+# --- the hard cases (accuracy/hardcases.py: curved_cases), what the exact side can check alone --
+
+CASES = {case.name: case for case in curved_cases()}
+
+
+def _without(frame, mesh: str):
+    return replace(frame, draws=tuple(d for d in frame.draws if d.mesh != mesh))
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_hard_case_is_finite_and_in_range(name):
+    frame, resources = CASES[name].build("exact")
+    assert curved_instances(frame)
+    image, _ = render((frame, resources))
+    assert np.isfinite(image.exact).all() and image.exact.min() >= 0.0 and image.exact.max() <= 1.0
+    assert image.curved.any() and not (image.curved_edges & ~image.curved).any()
+
+
+def test_hard_case_clear_glass_vanishes():
+    frame, resources = CASES["curved: glass of index 1"].build("exact")
+    image, _ = render((frame, resources))
+    without, _ = render((_without(frame, "glass"), resources))
+    assert image.curved.sum() > 300
+    assert np.array_equal(image.color, without.color)
+    assert np.abs(image.exact - without.exact).max() < 1e-9
+
+
+def test_hard_case_total_internal_reflection():
+    frame, resources = CASES["curved: total internal reflection"].build("exact")
+    image, renderer = render((frame, resources))
+    segments = np.concatenate([f.segments for f in renderer.curved_rays.fragments])
+    ends = np.concatenate([f.end for f in renderer.curved_rays.fragments])
+    assert (ends == TRAPPED).any() and (segments[ends == LEFT] > 1).any()
+    for f in renderer.curved_rays.fragments:
+        assert np.isfinite(image.exact[frame.height - 1 - f.y, f.x]).all()
+
+
+def test_hard_case_eye_inside_a_refractor_sees_the_scene_unbent():
+    """From inside, the glass ball's faces are back faces, culled as every back face is: none of
+    its pixels are drawn, so what is not the chrome ball is the frame without the glass."""
+    frame, resources = CASES["curved: the eye inside a refractor"].build("exact")
+    image, _ = render((frame, resources))
+    without, _ = render((_without(frame, "glass"), resources))
+    assert np.array_equal(image.curved, without.curved) and image.curved.any()
+    other = ~image.curved
+    assert np.array_equal(image.color[other], without.color[other])
+
+
+def test_hard_case_reflectors_in_a_wall_see_the_wall():
+    frame, resources = CASES["curved: reflectors inside a wall cell"].build("exact")
+    image, renderer = render((frame, resources))
+    rays = renderer.curved_rays
+    wall = next(b for b, batch in enumerate(rays.batches) if batch.draw.mesh == "walls")
+    for mesh in ("chrome", "glass"):
+        met = [f.reflected for f in rays.fragments if rays.batches[f.batch].draw.mesh == mesh]
+        assert (np.concatenate(met) == wall).any(), mesh
+    through = [f.through for f in rays.fragments if rays.batches[f.batch].draw.mesh == "glass"]
+    assert (np.concatenate(through) == wall).any()

@@ -625,3 +625,101 @@ def leak_cases() -> list[HardCase]:
         )
     )
     return cases
+
+
+# Curved reflectors and refractors (docs/reflections.md, "Chrome and glass"): the exact side's
+# properties are tested in tests/test_curved_reference.py; each frame's curved instances wear a
+# material of their own name ("glass", "chrome") on a mesh of that name, so a test can find them.
+GLASS_CLEAR = replace(s.material(diffuse=(0.1, 0.15, 0.25), specular=0.8, shininess=128.0), transparency=1.0, ior=1.0)
+GLASS = replace(GLASS_CLEAR, transparency=0.9, ior=1.5)
+CHROME = replace(s.material(ambient=0.03, diffuse=0.12, specular=0.9, shininess=96.0), reflectivity=0.75)
+CURVED_MESHES = ("glass", "chrome", "prism")
+
+
+def _curved_scene(draws, meshes, eye=(0.0, 0.9, 2.2), target=(0.0, 0.4, 0.0)):
+    """`draws` on a normal- and colour-mapped floor before a wall of boxes, lit by the sun and
+    two lamps; meshes by name (the floor and backdrop added)."""
+    meshes = dict(meshes) | {
+        "floor": s.quad("floor", (0.0, 0.0, 0.0), (0, 1, 0), size=8.0),
+        "backdrop": s.box("backdrop", (-3.0, 0.0, -2.6), (3.0, 1.6, -2.2)),
+        "pillar": s.box("pillar", (0.9, 0.0, -1.2), (1.3, 1.2, -0.8)),
+    }
+    surround = [
+        s.draw("floor", "normalmap", None, s.material(), normal_map="bumps", color_map="checker"),
+        s.draw("backdrop", "normalmap", None, s.material(diffuse=(0.7, 0.35, 0.25)), normal_map="ridges"),
+        s.draw("pillar", "phong", None, s.material(diffuse=(0.2, 0.5, 0.8))),
+    ]
+    lamp = PointLight((0.6, 1.4, 0.8), (0.8, 0.75, 0.6), (1.0, 0.2, 0.1))
+    f = s.frame(surround + list(draws), eye=eye, target=target, directional=LIGHT, points=(lamp, COOL))
+    return f, meshes
+
+
+def _curved_case(kind: str):
+    def build(texture_filter):
+        if kind == "vanish":  # the bundled enemy (three parts, not convex), clear glass of index 1
+            enemy = _bundled("enemy")
+            meshes = {"glass": replace(enemy, name="glass")}
+            draws = [s.draw("glass", "phong", s.translate(-0.1, 0.0, 0.4) @ np.diag([2.0, 2.0, 2.0, 1.0]), GLASS_CLEAR)]
+            f, meshes = _curved_scene(draws, meshes)
+        elif kind == "tir":  # glass of index 2.4: a tall prism and a sphere, seen from above
+            meshes = {
+                "prism": s.box("prism", (-0.6, 0.0, -0.1), (-0.4, 1.2, 0.1)),
+                "glass": s.uv_sphere("glass", 24, 16),
+            }
+            dense = replace(GLASS, ior=2.4)
+            draws = [
+                s.draw("prism", "phong", None, dense),
+                s.draw("glass", "phong", s.translate(0.3, 0.45, 0.0) @ np.diag([0.45, 0.45, 0.45, 1.0]), dense),
+            ]
+            f, meshes = _curved_scene(draws, meshes, eye=(0.3, 2.2, 1.6), target=(0.0, 0.3, 0.0))
+        elif kind == "inside":  # the eye at the centre of a glass ball, a chrome ball in view
+            meshes = {"glass": s.uv_sphere("glass", 24, 16), "chrome": s.uv_sphere("chrome", 24, 16)}
+            draws = [
+                s.draw("glass", "phong", s.translate(0.0, 0.9, 2.2) @ np.diag([0.6, 0.6, 0.6, 1.0]), GLASS),
+                s.draw("chrome", "phong", s.translate(0.2, 0.4, 0.0) @ np.diag([0.4, 0.4, 0.4, 1.0]), CHROME),
+            ]
+            f, meshes = _curved_scene(draws, meshes)
+        elif kind == "wall":  # the chrome player and a glass ball, each half inside a wall's cell
+            player = _bundled("player")
+            meshes = {
+                "chrome": replace(player, name="chrome"),
+                "glass": s.uv_sphere("glass", 24, 16),
+                "walls": s.box("walls", (-1.0, 0.0, -0.5), (1.0, 1.0, 0.0)),
+            }
+            wall = s.draw("walls", "normalmap", None, s.material(diffuse=(0.7, 0.35, 0.25)), normal_map="bumps")
+            draws = [
+                wall,
+                s.draw("chrome", "phong", s.translate(-0.45, 0.0, 0.02) @ np.diag([1.2, 1.2, 1.2, 1.0]), CHROME),
+                s.draw("glass", "phong", s.translate(0.45, 0.5, 0.0) @ np.diag([0.3, 0.3, 0.3, 1.0]), GLASS),
+            ]
+            f, meshes = _curved_scene(draws, meshes)
+        else:
+            raise ValueError(kind)
+        return f, s.resources(meshes, MAPS, texture_filter)
+
+    return build
+
+
+def curved_cases() -> list[HardCase]:
+    return [
+        HardCase(
+            "curved: glass of index 1",
+            "transparency 1, ior 1 on the bundled enemy: the object vanishes",
+            _curved_case("vanish"),
+        ),
+        HardCase(
+            "curved: total internal reflection",
+            "glass of index 2.4, a tall prism and a ball: rays turned inside, some trapped",
+            _curved_case("tir"),
+        ),
+        HardCase(
+            "curved: the eye inside a refractor",
+            "the eye at a glass ball's centre (its back faces culled), a chrome ball in view",
+            _curved_case("inside"),
+        ),
+        HardCase(
+            "curved: reflectors inside a wall cell",
+            "the chrome player and a glass ball each half inside a wall box",
+            _curved_case("wall"),
+        ),
+    ]

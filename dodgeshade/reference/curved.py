@@ -63,26 +63,26 @@ def dielectric_fresnel(cos_i: np.ndarray, n: float) -> np.ndarray:
     return 0.5 * (rs + rp)
 
 
-def facing(N: np.ndarray, I: np.ndarray) -> np.ndarray:
-    """N turned to face against the incident directions I (N.I <= 0), as faceforward does."""
-    return np.where((shading.dot(N, I) > 0.0)[:, None], -N, N)
+def facing(N: np.ndarray, D: np.ndarray) -> np.ndarray:
+    """N turned to face against the incident directions D (N.D <= 0), as faceforward does."""
+    return np.where((shading.dot(N, D) > 0.0)[:, None], -N, N)
 
 
-def refract(I: np.ndarray, N: np.ndarray, eta) -> tuple[np.ndarray, np.ndarray]:
-    """GLSL's refract of unit incident directions I at unit normals N turned against them
+def refract(D: np.ndarray, N: np.ndarray, eta) -> tuple[np.ndarray, np.ndarray]:
+    """GLSL's refract of unit incident directions D at unit normals N turned against them
     (`facing`), eta = n1 / n2: (directions, ok); not ok (zero direction) at a total internal
-    reflection. At eta 1 the direction is I itself, bit for bit."""
-    N = facing(N, I)
-    c = shading.dot(N, I)
+    reflection. At eta 1 the direction is D itself, bit for bit."""
+    N = facing(N, D)
+    c = shading.dot(N, D)
     k = 1.0 - eta * eta * (1.0 - c * c)
     ok = k >= 0.0
-    T = eta * I - (eta * c + np.sqrt(np.where(ok, k, 0.0)))[:, None] * N
+    T = eta * D - (eta * c + np.sqrt(np.where(ok, k, 0.0)))[:, None] * N
     return np.where(ok[:, None], T, 0.0), ok
 
 
-def reflect(I: np.ndarray, N: np.ndarray) -> np.ndarray:
-    """GLSL's reflect: I - 2 (N.I) N."""
-    return I - 2.0 * shading.dot(N, I)[:, None] * N
+def reflect(D: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """GLSL's reflect: D - 2 (N.D) N."""
+    return D - 2.0 * shading.dot(N, D)[:, None] * N
 
 
 class InsidePath(NamedTuple):
@@ -140,6 +140,18 @@ def inside_path(own: Targets, P, V, N, ior: float, quad=()) -> InsidePath:
     return InsidePath(out_o, out_d, segments, end, q_out_o, q_out_d)
 
 
+class CurvedFragments(NamedTuple):
+    """What the rays of one batch's curved fragments met (`CurvedRays.fragments`)."""
+
+    batch: int
+    x: np.ndarray  # window pixels, y up
+    y: np.ndarray
+    reflected: np.ndarray  # the batch the reflected ray met, -1 none
+    through: np.ndarray  # the batch the leaving ray met, -1 none (or trapped, or opaque)
+    segments: np.ndarray  # inside path's segments (0: opaque, or no own triangle met)
+    end: np.ndarray  # LEFT (or opaque), MISSED or TRAPPED
+
+
 class CurvedRays:
     """One frame's curved surfaces: for each, the triangles it may see (all but its own) and its
     own (its inside), and what is recorded of its fragments (pixels, what their rays met)."""
@@ -157,11 +169,7 @@ class CurvedRays:
         self._batch_index = {id(batches[b]): b for b in self.instance_of}
         self._own: dict[tuple[int, int], Targets] = {}
         self._others: dict[tuple[int, int], Targets] = {}
-        self.records: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (x, y, path key)
-        self.missed: list[
-            tuple[np.ndarray, np.ndarray]
-        ] = []  # (x, y) of fragments whose inside ray met no own triangle
-        self.paths: list[tuple[np.ndarray, ...]] = []  # (x, y, segments, end) of the transparent fragments
+        self.fragments: list[CurvedFragments] = []
 
     def is_curved(self, batch) -> bool:
         return id(batch) in self._batch_index
@@ -177,7 +185,8 @@ class CurvedRays:
         """The colour of curved fragments at window pixels (x, y) of `batch`: its own `color`
         with shading normals N (the normal map's, if any); `at(name, px, py)` interpolates the
         batch's vertex outputs on the fragments' triangles at other window pixels."""
-        own, others = self._targets(self.instance_of[self._batch_index[id(batch)]])
+        b = self._batch_index[id(batch)]
+        own, others = self._targets(self.instance_of[b])
         m = batch.material
         P = at("position", x, y)
         V = shading.safe_normalize(-P, shading.VIEW_FALLBACK)
@@ -189,7 +198,7 @@ class CurvedRays:
         seen_r = others.seen(renderer, lights, model, tri_r, bary_r, met_r, R, self.background, footprints)
         Fs = schlick(m.reflectivity, shading.dot(N, V))[:, None]
         color_out = color * (1.0 - Fs) + seen_r * Fs
-        key = met_r + 1
+        met_t, segments, end = np.full(len(P), -1), np.zeros(len(P), np.int64), np.full(len(P), LEFT)
         if m.transparency > 0.0:
             path = inside_path(own, P, V, N, m.ior, quad)
             segments, end = path.segments, path.end
@@ -202,11 +211,8 @@ class CurvedRays:
             Fd = dielectric_fresnel(shading.dot(N, V), m.ior)[:, None]
             T = m.transparency
             color_out = (1.0 - T) * color_out + T * (Fd * seen_r + (1.0 - Fd) * seen_t)
-            width = len(self.batches) + 2
-            key = ((key * width + np.where(end == TRAPPED, -1, met_t) + 1) * (MAX_INSIDE + 1) + segments) * 3 + end
-            self.missed.append((x[end == MISSED], y[end == MISSED]))
-            self.paths.append((x, y, segments, end))
-        self.records.append((x, y, key))
+            met_t = np.where(end == TRAPPED, -1, met_t)
+        self.fragments.append(CurvedFragments(b, x, y, met_r, met_t, segments, end))
         return np.clip(color_out, 0.0, 1.0)
 
     @staticmethod
@@ -226,9 +232,14 @@ class CurvedRays:
         reflected or leaving rays (or a 4-neighbour's) meet different objects, or one meets
         nothing where the other meets something, or their inside paths differ (segments, total
         internal reflection, an exit missed)."""
-        curved, uncertain = pixel_masks(self.records, height, width)
-        for x, y in self.missed:
-            uncertain[y, x] = True
+        span = len(self.batches) + 1
+        records = [
+            (f.x, f.y, (((f.reflected + 1) * span + f.through + 1) * (MAX_INSIDE + 1) + f.segments) * 3 + f.end)
+            for f in self.fragments
+        ]
+        curved, uncertain = pixel_masks(records, height, width)
+        for f in self.fragments:  # an inside ray that met none of its own triangles: a guess
+            uncertain[f.y[f.end == MISSED], f.x[f.end == MISSED]] = True
         return curved, uncertain
 
 
