@@ -220,6 +220,18 @@ SLOW_TESTS = {
             "point light 0.03 above the player",
         )
     ),
+    # the curved surfaces' whole frames (tests/test_curved_reference.py): the unit tests stay fast
+    "test_curved_reference::test_glass_of_index_one_vanishes",
+    "test_curved_reference::test_a_chrome_sphere_shows_the_checker_behind_the_camera_where_the_mirrored_ray_meets_it",
+    "test_curved_reference::test_thin_glass_mixes_its_own_colour_the_reflection_and_what_lies_behind_by_the_formula",
+    "test_curved_reference::test_curved_pixels_are_finite_and_within_range",
+    "test_curved_reference::test_total_internal_reflection_keeps_the_light_in_the_glass",
+    "test_curved_reference::test_curved_pixels_are_the_same_bits_in_separate_processes",
+    "test_curved_reference::test_hard_case_is_finite_and_in_range",
+    "test_curved_reference::test_hard_case_clear_glass_vanishes",
+    "test_curved_reference::test_hard_case_total_internal_reflection",
+    "test_curved_reference::test_hard_case_eye_inside_a_refractor_sees_the_scene_unbent",
+    "test_curved_reference::test_hard_case_reflectors_in_a_wall_see_the_wall",
 }
 
 
