@@ -232,6 +232,7 @@ SLOW_TESTS = {
     "test_curved_reference::test_hard_case_total_internal_reflection",
     "test_curved_reference::test_hard_case_eye_inside_a_refractor_sees_the_scene_unbent",
     "test_curved_reference::test_hard_case_reflectors_in_a_wall_see_the_wall",
+    "test_curved_reference::test_the_reflections_config_draws_chrome_and_glass_in_the_reference",
 }
 
 

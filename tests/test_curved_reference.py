@@ -10,6 +10,7 @@ import math
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -449,3 +450,56 @@ def test_hard_case_reflectors_in_a_wall_see_the_wall():
         assert (np.concatenate(met) == wall).any(), mesh
     through = [f.through for f in rays.fragments if rays.batches[f.batch].draw.mesh == "glass"]
     assert (np.concatenate(through) == wall).any()
+
+
+# --- with shadows, and in the game ------------------------------------------------------------
+
+
+def shadowed_scene(mat: Material):
+    """A ball wearing `mat` above a lit floor, the sun high: the floor below it lies in its shadow."""
+    meshes = {"ball": s.uv_sphere("ball", 24, 16), "floor": s.quad("ground", (0.0, 0.0, 0.0), (0, 1, 0), size=6.0)}
+    sun = DirectionalLight(s.unit((0.2, 1.0, 0.3)), (0.8, 0.8, 0.8))
+    draws = [
+        s.draw("floor", "phong", None, s.material(diffuse=(0.8, 0.7, 0.5))),
+        s.draw("ball", "phong", s.translate(0.0, 0.7, 0.0) @ np.diag([0.5, 0.5, 0.5, 1.0]), mat),
+    ]
+    f = s.frame(draws, eye=(0.0, 0.9, 2.0), target=(0.0, 0.5, 0.0), directional=sun, points=(s.OFF, s.OFF))
+    resources = s.resources(meshes)
+    return s.with_shadows(f, (-3.0, -0.1, -3.0), (3.0, 1.5, 3.0), resources=resources), resources
+
+
+@pytest.mark.parametrize("mode", ["exact", "imitate"])
+def test_what_a_curved_surface_reflects_is_shadowed(mode):
+    frame, resources = shadowed_scene(CHROME)
+    shadowed, _ = render((frame, resources), shadows=mode)
+    lit, _ = render((replace(frame, shadows=None), resources))
+    ball = shadowed.curved & lit.curved
+    assert ball.sum() > 200 and np.isfinite(shadowed.exact).all()
+    assert (shadowed.exact[ball] <= lit.exact[ball] + 1e-12).all()  # a shadow only takes light away
+    assert (lit.exact[ball] - shadowed.exact[ball]).max(axis=-1).max() > 0.1  # the floor below, in the ball's shadow
+
+
+def test_a_transparent_object_casts_its_full_shadow():
+    glass, _ = render(shadowed_scene(replace(GLASS, transparency=0.9)), shadows="exact")
+    opaque, _ = render(shadowed_scene(s.material()), shadows="exact")
+    outside = ~glass.curved
+    assert np.array_equal(glass.exact[outside], opaque.exact[outside])
+
+
+@pytest.mark.parametrize("shadows", [None, "exact"])
+def test_the_reflections_config_draws_chrome_and_glass_in_the_reference(shadows):
+    from dodgeshade.accuracy.study import SceneSpec, scene_frames
+
+    overrides = {"shadows": {"enabled": True}} if shadows else None
+    spec = SceneSpec(
+        str(Path(__file__).resolve().parent.parent / "configs/reflections.toml"), None, "40:121:80", (80, 60)
+    )
+    frames, resources, _ = scene_frames(spec, "auto", "exact", overrides=overrides)
+    renderer = ReferenceRenderer(resources, 1, shadows=shadows or "imitate")
+    for frame in frames:
+        image = renderer.render(frame)
+        meshes = {renderer.curved_rays.batches[f.batch].draw.mesh for f in renderer.curved_rays.fragments}
+        assert "player:player.obj" in meshes and np.isfinite(image.exact).all()
+        assert image.exact.min() >= 0.0 and image.exact.max() <= 1.0
+        assert image.curved.any() and not (image.curved_edges & ~image.curved).any()
+    assert "enemy:enemy.obj" in meshes  # frame 120: the glass enemy in view
