@@ -19,7 +19,7 @@ from dodgeshade.accuracy import scenes as s
 from dodgeshade.accuracy.hardcases import curved_cases
 from dodgeshade.frame.description import DirectionalLight, Material, PointLight
 from dodgeshade.reference import curved
-from dodgeshade.reference.bounce import Targets
+from dodgeshade.reference.bounce import EPS, Targets
 from dodgeshade.reference.curved import (
     LEFT,
     MAX_INSIDE,
@@ -388,8 +388,11 @@ def test_curved_pixels_are_the_same_bits_in_separate_processes():
     assert _digest(DIGEST) == _digest(DIGEST) == here
 
 
-def test_max_inside_is_three():
+def test_max_inside_is_three_as_the_docs_say():
     assert curved.MAX_INSIDE == 3  # the spec's constant, which GL writes on its side too
+    page = (Path(__file__).resolve().parent.parent / "docs/reflections.md").read_text()
+    assert f"`MAX_INSIDE` = {curved.MAX_INSIDE} segments" in page
+    assert "margin of {} times".format(f"{EPS:.0e}".replace("e-0", "e-")) in page
 
 
 # --- the hard cases (accuracy/hardcases.py: curved_cases), what the exact side can check alone --
