@@ -99,6 +99,22 @@ def test_flat_shading_draws_none_of_it():
 # --- the optics, one function at a time ------------------------------------------------------
 
 
+def fresnel_by_angles(cos_i: float, n: float) -> float:
+    """Fresnel's sine and tangent laws, from the angles Snell gives (an independent form)."""
+    i = math.acos(cos_i)
+    t = math.asin(math.sin(i) / n)
+    if i == 0.0:
+        return ((n - 1) / (n + 1)) ** 2
+    return 0.5 * ((math.sin(i - t) / math.sin(i + t)) ** 2 + (math.tan(i - t) / math.tan(i + t)) ** 2)
+
+
+def test_dielectric_fresnel_is_fresnels_laws():
+    for n in (1.05, 1.33, 1.5, 2.4, 3.0):
+        c = np.linspace(0.02, 1.0, 50)
+        want = [fresnel_by_angles(float(x), n) for x in c]
+        assert np.allclose(dielectric_fresnel(c, n), want, rtol=1e-9, atol=1e-15)
+
+
 def test_dielectric_fresnel_known_values():
     n = np.array([1.2, 1.5, 2.4])
     for k in n:
@@ -309,7 +325,7 @@ def test_thin_glass_mixes_its_own_colour_the_reflection_and_what_lies_behind_by_
             origin, direction = s.window_ray(frames[0], x + 0.5, 48 - 1 - row + 0.5)
             cos_i = float(-direction @ normal)
             Fs = 0.1 + 0.9 * (1 - cos_i) ** 5
-            Fd = dielectric_fresnel(np.array([cos_i]), n)[0]
+            Fd = fresnel_by_angles(cos_i, n)
             c = plain.exact[row, x]
             want = (1 - T) * ((1 - Fs) * c + Fs * bg) + T * (Fd * bg + (1 - Fd) * wall_color)
             assert np.allclose(image.exact[row, x], np.clip(want, 0, 1), atol=1e-6)
@@ -364,8 +380,13 @@ def test_total_internal_reflection_keeps_the_light_in_the_glass():
     for row, x in zip(*np.nonzero(inner & trapped)):
         origin, direction = s.window_ray(f, x + 0.5, 48 - 1 - row + 0.5)
         n = _entry_normal(lo, hi, origin, direction)
-        Fd = dielectric_fresnel(np.array([-direction @ n]), 2.4)[0]
+        Fd = fresnel_by_angles(float(-direction @ n), 2.4)
         assert np.allclose(image.exact[row, x], Fd, atol=1e-9), (row, x)
+    # near the critical angle: a pixel trapped where a 4-neighbour is not is uncertain
+    for a, b in ((np.s_[1:, :], np.s_[:-1, :]), (np.s_[:, 1:], np.s_[:, :-1])):
+        differ = (trapped[a] != trapped[b]) & image.curved[a] & image.curved[b]
+        assert differ.any()
+        assert image.curved_edges[a][differ].all() and image.curved_edges[b][differ].all()
 
 
 def _digest(code: str) -> str:
