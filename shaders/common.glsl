@@ -32,4 +32,11 @@ vec3 tangent_from_normal(vec3 n) {
     return vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
 }
 
+// Schlick: F0 + (1 - F0) (1 - cos)^5 (the floor's mirror, the chrome and glass).
+float schlick(float f0, float c) {
+    float k = 1.0 - clamp(c, 0.0, 1.0);
+    float k2 = k * k;
+    return f0 + (1.0 - f0) * k2 * k2 * k;
+}
+
 #endif

@@ -25,13 +25,6 @@ vec3 reflected_ray(vec3 V, vec3 Nm) {
     return dot(R, u_mirror_plane.xyz) < 0.0 ? mirror_direction(R) : R;
 }
 
-// Schlick: F0 + (1 - F0) (1 - cos)^5.
-float schlick(float f0, float c) {
-    float k = 1.0 - clamp(c, 0.0, 1.0);
-    float k2 = k * k;
-    return f0 + (1.0 - f0) * k2 * k2 * k;
-}
-
 // Refinements of the reflected ray's length: each reads the mirror's depth where the last
 // estimate looked (docs/reflections.md, Accuracy).
 #ifndef MIRROR_STEPS

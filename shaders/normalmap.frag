@@ -7,6 +7,9 @@
 #ifdef MIRROR
 #include "mirror.glsl"
 #endif
+#ifdef CURVED
+#include "curved.glsl"
+#endif
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -93,6 +96,9 @@ void main() {
     vec3 color = shade(v_position, Nm, v_ambient * albedo, v_diffuse_shininess.rgb * albedo, v_specular, v_diffuse_shininess.a);
 #ifdef MIRROR
     color = mirrored_floor(v_position, Nm, color);
+#endif
+#ifdef CURVED
+    color = curved_color(v_position, Nm, color);
 #endif
     frag_color = vec4(color, 1.0);
 }

@@ -6,6 +6,9 @@
 #ifdef MIRROR
 #include "mirror.glsl"
 #endif
+#ifdef CURVED
+#include "curved.glsl"
+#endif
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -33,6 +36,9 @@ void main() {
     vec3 color = shade(v_position, N, ka, kd, v_specular, v_diffuse_shininess.a);
 #ifdef MIRROR
     color = mirrored_floor(v_position, N, color);
+#endif
+#ifdef CURVED
+    color = curved_color(v_position, N, color);
 #endif
     frag_color = vec4(color, 1.0);
 }

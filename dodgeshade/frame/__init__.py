@@ -1,7 +1,7 @@
 """The frame stage: from game state to a frame description both renderers draw.
 
 In: a `GameState` and the run's `SceneConfig`.
-Out: a `Frame` (camera, lights, draws, shadow maps, the floor's mirror), the `SceneResources` a run loads once,
+Out: a `Frame` (camera, lights, draws, shadow maps, the floor's mirror, the chrome and glass), the `SceneResources` a run loads once,
 and how many instances of each mesh a frame can draw.
 
 Modules:
@@ -18,6 +18,8 @@ Modules:
 - culling: the conservative float64 frustum test (`frustum_planes`, `aabb_in_frustum`)
 - shadows: the shadow maps' fitting to the part of the arena in view
 - mirror: the floor's planar mirror (which draw reflects, the mirrored camera, its plane)
+- curved: the chrome and glass in view (which instances, their bounding spheres, materials and
+  cube-map face sizes; the cube faces' cameras)
 - shadow_faces: which caster parts a shadow map may draw front faces only of, and the near distance
 - wall_grid: the arena's walls as a grid of unit cells, whose shadows the lookups walk instead of a map
 - scene_data: a frame's camera (OpenCV-style K and pose), lights and actors, for cameras.jsonl

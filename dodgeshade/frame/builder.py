@@ -11,8 +11,10 @@ import numpy as np
 
 from dodgeshade.config import SceneConfig
 from dodgeshade.frame.chunks import chunk_order
+from dodgeshade.frame.curved import curved_surfaces, face_projection, face_views, far_plane, is_curved, mesh_sphere
 from dodgeshade.frame.description import (
     CLIPPED,
+    CURVED,
     MIRROR,
     SHADOW_PROGRAM,
     Draw,
@@ -109,6 +111,16 @@ class FrameBuilder:
         # not when every lit method is forced to one that does not.
         floor_f0 = m["floor"].reflectivity
         self.mirror_f0 = floor_f0 if floor_f0 > 0.0 and shading in ("auto", *MIRROR_METHODS) else 0.0
+        # The chrome and glass (docs/reflections.md, "Chrome and glass"): only where an actor's
+        # material reflects or lets light through, and the actors' method can draw it.
+        actor = "phong" if shading == "auto" else shading
+        actors = [(self.player_mesh, self.player_material)]
+        actors += [(mesh, material) for mesh, (_, materials) in self.enemy_groups.items() for material in materials]
+        curved_meshes = {mesh for mesh, material in actors if is_curved(material, actor)}
+        self.curved_method = actor if curved_meshes else None
+        self.spheres = {
+            mesh: mesh_sphere([p.positions for p in resources.meshes[mesh].parts]) for mesh in curved_meshes
+        }
         # the walls' shadows walked through their grid of cells instead of drawn into the maps
         by_grid = "walls" in self.casters and self.shadows.wall_shadows == "grid"
         self.wall_grid = arena_grid(config.arena) if by_grid else None
@@ -129,6 +141,8 @@ class FrameBuilder:
             floor = "normalmap" if self.shading == "auto" else self.shading
             keys |= {with_feature(k, CLIPPED) for k in keys if not k.startswith("flat")}
             keys |= {with_feature(program_key(floor, self.lighting, kernel, w), MIRROR) for w in walls}
+        if self.curved_method is not None:  # the chrome and glass sample their cube maps
+            keys |= {with_feature(program_key(self.curved_method, self.lighting, kernel, w), CURVED) for w in walls}
         return keys | ({SHADOW_PROGRAM} if kernel else set())
 
     def _method(self, state: GameState, own: str) -> str:
@@ -201,6 +215,7 @@ class FrameBuilder:
         view = look_at(pose.eye, pose.target, pose.up)
         projection = perspective(pose.fov_y, self.aspect, pose.near, pose.far)
         mirror = self._mirror(draws[1], view, projection)
+        curved = curved_surfaces(draws, view, projection, self.height, self.spheres) if self.spheres else ()
         return Frame(
             index=index,
             tick=s.tick,
@@ -215,8 +230,11 @@ class FrameBuilder:
             background=self.background,
             draws=tuple(draws),
             lighting=self.lighting,
-            shadows=self._shadows(draws, view, projection, rig, lights.near, mirror) if self.shadows.enabled else None,
+            shadows=self._shadows(draws, view, projection, rig, lights.near, mirror, curved)
+            if self.shadows.enabled
+            else None,
             mirror=mirror,
+            curved=curved,
         )
 
     def _mirror(self, floor: Draw, view, projection) -> FrameMirror | None:
@@ -229,7 +247,9 @@ class FrameBuilder:
             return None
         return FrameMirror(1, mirror_view(view), self.mirror_f0)
 
-    def _shadows(self, draws: list[Draw], view, projection, rig, near: set[int], mirror=None) -> FrameShadows:
+    def _shadows(
+        self, draws: list[Draw], view, projection, rig, near: set[int], mirror=None, curved=()
+    ) -> FrameShadows:
         """The maps of this frame (docs/shadows.md, "Fitting the maps"): fitted to where their
         casters can hide something in the part of the arena in view (the camera's frustum
         clipped to the box around every lit draw); a black light, or a frame with no caster in
@@ -254,6 +274,9 @@ class FrameBuilder:
         region = visible_region(view, projection, arena)
         if mirror is not None:  # what the mirror shows is shadowed too
             region = region + visible_region(mirror.view, projection, arena)
+        for surface in curved:  # and what the cube maps of the chrome and glass show
+            for face in face_views(surface.centre):
+                region = region + visible_region(face, face_projection(far_plane(projection)), arena)
         sun = rig.directional
         directional = sun_map(sun.direction, region, boxes, self.shadows.map_size) if max(sun.color) > 0.0 else None
         points = tuple(

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from dodgeshade.frame.check import check_frame
+from dodgeshade.frame.curved import CurvedSurface
 from dodgeshade.frame.mirror import FrameMirror
 from dodgeshade.frame.shadows import FrameShadows, view_matrix
 from dodgeshade.sim import detmath
@@ -34,8 +35,8 @@ class Material:
     diffuse: Vec3  # k_d (the constant colour of an unlit draw)
     specular: Vec3  # k_s O_s
     shininess: float  # n
-    reflectivity: float = 0.0  # Fresnel F0 (Schlick); drawn on the floor only (docs/reflections.md)
-    transparency: float = 0.0  # not drawn yet (docs/reflections.md)
+    reflectivity: float = 0.0  # Fresnel F0 (Schlick): the floor, the player, enemies (docs/reflections.md)
+    transparency: float = 0.0  # the share let through, refracted at `ior`: the player, enemies
     ior: float = 1.5
 
 
@@ -78,6 +79,7 @@ class Frame:
     lighting: str = "classic"  # one of dodgeshade.config.keys.LIGHTING_MODELS
     shadows: FrameShadows | None = None  # None: no shadows (docs/shadows.md)
     mirror: FrameMirror | None = None  # None: no reflecting floor in view (docs/reflections.md)
+    curved: tuple[CurvedSurface, ...] = ()  # the chrome and glass in view (docs/reflections.md)
 
     def validate(self) -> None:
         """Refuse a frame that cannot be drawn: NaN or infinity anywhere, a singular
@@ -88,7 +90,7 @@ class Frame:
         """What the floor's mirror shows: this frame seen from the camera mirrored in y = 0,
         without the floor (docs/reflections.md)."""
         draws = tuple(d for k, d in enumerate(self.draws) if k != self.mirror.floor)
-        return replace(self, view=self.mirror.view, draws=draws, mirror=None)
+        return replace(self, view=self.mirror.view, draws=draws, mirror=None, curved=())
 
 
 SHADOW_PROGRAM = "shadow"  # the depth-only program of the shadow passes (docs/shadows.md)
@@ -128,13 +130,14 @@ def program_key(method: str, lighting: str, kernel: int = 0, walls: str = "") ->
 
 
 # What a program does besides shading (docs/reflections.md), after a "/": CLIPPED draws into
-# the floor's mirror (what lies below the floor clipped away), MIRROR is the floor that samples it.
-CLIPPED, MIRROR = "clip", "mirror"
-FEATURES = (CLIPPED, MIRROR)
+# the floor's mirror (what lies below the floor clipped away), MIRROR is the floor that samples it,
+# CURVED a chrome or glass instance that samples its cube map.
+CLIPPED, MIRROR, CURVED = "clip", "mirror", "curved"
+FEATURES = (CLIPPED, MIRROR, CURVED)
 
 
 def with_feature(key: str, feature: str) -> str:
-    """A program key with one of FEATURES: "phong+shadows1+grid/clip", "normalmap/mirror"."""
+    """A program key with one of FEATURES: "phong+shadows1+grid/clip", "normalmap/mirror", "phong/curved"."""
     return f"{key}/{feature}"
 
 

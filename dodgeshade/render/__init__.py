@@ -1,5 +1,5 @@
 """Offscreen GL rendering, and nothing else: the platform, the pyrender bridge, our programs
-and framebuffer, the shadow and mirror passes and the renderer; the run machinery that drives it is
+and framebuffer, the shadow, mirror and cube-map passes and the renderer; the run machinery that drives it is
 dodgeshade.runs.
 
 In: a `Frame` and its `SceneResources` (or, through `pipeline`, a config).
@@ -14,6 +14,7 @@ Modules:
 - textures: the mip chain uploaded level by level
 - shadow_pass: each frame's shadow maps and the uniforms that look them up
 - mirror_pass: the floor's mirror texture, drawn from the mirrored camera, and its uniforms
+- curved_pass: the chrome and glass's cube maps, drawn from each one's centre, and their uniforms
 - wall_grid: the walls' grid as an integer texture, and the walk's uniforms
 - gl_renderer: `GLRenderer`, a Frame drawn in named stages (upload, choose, draw, read back)
 - pipeline: `open_pipeline`, the one assembly of config -> frame builder -> renderer

@@ -17,13 +17,16 @@ from functools import lru_cache
 import numpy as np
 
 from dodgeshade.frame.chunks import chunk_order, triangle_permutation
+from dodgeshade.frame.curved import face_frame, face_views, instances_of
 from dodgeshade.frame.description import (
     CLIPPED,
+    CURVED,
     MIRROR,
     SHADOW_PROGRAM,
     Frame,
     draw_order,
     normal_matrix,
+    program_feature,
     program_key,
     shadow_kernel,
     split_program_key,
@@ -32,6 +35,7 @@ from dodgeshade.frame.description import (
 )
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
+from dodgeshade.render.curved_pass import CubeMaps, curved_uniforms
 from dodgeshade.render.framebuffer import Framebuffer
 from dodgeshade.render.mirror_pass import MirrorTarget, floor_uniforms, pass_uniforms
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
@@ -115,6 +119,9 @@ class GLRenderer:
         # Only a run whose floor reflects has the mirror's programs, and with them its target.
         mirrored = any(key.endswith("/" + MIRROR) for key in methods)
         self.mirror = MirrorTarget(width, height) if mirrored else None
+        # Only a run with chrome or glass has the curved programs, and with them cube maps.
+        self.cubes = CubeMaps() if any(program_feature(key) == CURVED for key in methods) else None
+        self.cube_targets = []
         self._fixed_state()
 
     def _start_context(self) -> None:
@@ -206,8 +213,11 @@ class GLRenderer:
         self.context.make_current()  # another renderer in this process may have taken over
         self._shadow_maps(frame)
         calls = triangles = 0
+        if frame.curved:
+            calls, triangles = self._cube_pass(frame)
         if frame.mirror is not None:
-            calls, triangles = self._mirror_pass(frame)
+            more_calls, more_triangles = self._mirror_pass(frame)
+            calls, triangles = calls + more_calls, triangles + more_triangles
         fb = self.framebuffer
         fb.bind()
         GL.glClearColor(*frame.background, 1.0)
@@ -240,13 +250,56 @@ class GLRenderer:
         # rejects hidden floor fragments before they are shaded).
         calls = triangles = 0
         current = None
+        curved = self._curved_draws(frame) if not feature else {}
         for draw in draw_order(frame.draws):
             own = MIRROR if draw is floor else feature
-            current = self._choose(draw, frame, (kernel, walls), current, per_frame, own)
-            draw_calls, draw_triangles = self._draw(draw, frame, current)
-            calls, triangles = calls + draw_calls, triangles + draw_triangles
+            for part, surface, target in curved.get(id(draw), [(draw, None, None)]):
+                if surface is not None:
+                    target.bind()
+                current = self._choose(part, frame, (kernel, walls), current, per_frame, CURVED if surface else own)
+                if surface is not None:
+                    for name, value in curved_uniforms(frame, surface).items():
+                        if name in current.locations:  # (a build with no refinement reads no depth)
+                            current.set(name, value)
+                draw_calls, draw_triangles = self._draw(part, frame, current)
+                calls, triangles = calls + draw_calls, triangles + draw_triangles
         GL.glBindVertexArray(0)
         GL.glFrontFace(GL.GL_CCW)
+        return calls, triangles
+
+    def _curved_draws(self, frame: Frame) -> dict:
+        """For each draw holding curved surfaces (by id): its parts, (sub-draw, surface or None,
+        cube target or None), its plain instances first; a surface that vanishes (T = 1, n = 1:
+        its colour is exactly what lies behind it) is left out of the frame's pass."""
+        out = {}
+        for surface, target in zip(frame.curved, self.cube_targets):
+            draw = frame.draws[surface.draw]
+            if id(draw) not in out:
+                curved = {s.instance for s in frame.curved if s.draw == surface.draw}
+                plain = [i for i in range(draw.instances) if i not in curved]
+                out[id(draw)] = [(instances_of(draw, plain), None, None)] if plain else []
+            if not surface.vanishes:
+                out[id(draw)].append((instances_of(draw, [surface.instance]), surface, target))
+        return out
+
+    def _cube_pass(self, frame: Frame) -> tuple[int, int]:
+        """Each curved surface's cube map: the frame seen from its centre, six faces, without the
+        surface (docs/reflections.md, "GL"); a surface that vanishes needs none."""
+        if self.cubes is None:
+            raise RuntimeError(
+                "a frame with chrome or glass, but the curved programs were not compiled before the first frame"
+            )
+        calls = triangles = 0
+        self.cube_targets = []
+        for slot, surface in enumerate(frame.curved):
+            target = self.cubes.target(slot, surface.face)
+            self.cube_targets.append(target)
+            if surface.vanishes:
+                continue
+            for face, view in enumerate(face_views(surface.centre)):
+                target.begin(face, frame.background)
+                more_calls, more_triangles = self._draw_all(face_frame(frame, surface, face, view), "")
+                calls, triangles = calls + more_calls, triangles + more_triangles
         return calls, triangles
 
     def _mirror_pass(self, frame: Frame) -> tuple[int, int]:
@@ -403,6 +456,8 @@ class GLRenderer:
             self.shadow_pass.delete()
         if self.mirror is not None:
             self.mirror.delete()
+        if self.cubes is not None:
+            self.cubes.delete()
         self.programs.delete()
         self.framebuffer.delete()
         self.context.delete_context()

@@ -14,6 +14,7 @@ import numpy as np
 from dodgeshade.errors import AssetError
 from dodgeshade.frame.description import (
     CLIPPED,
+    CURVED,
     MIRROR,
     SHADOW_PROGRAM,
     program_feature,
@@ -22,6 +23,7 @@ from dodgeshade.frame.description import (
     split_program_key,
 )
 from dodgeshade.package_data import data_dir
+from dodgeshade.render.curved_pass import CURVED_STEPS, MAX_INSIDE
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(5): error: ..."; others: "ERROR: 0:12: ..."
@@ -43,8 +45,14 @@ LIGHTING_DEFINES = {"classic": (), "seed": ("SEED_LIGHTING",)}
 # The walls' grid walk (shaders/wall_grid.glsl), compiled in only where a run walks it: llvmpipe
 # runs the code of a branch not taken by any fragment too, so the swayed walk is a program of its own.
 WALL_DEFINES = {"": (), "grid": ("WALL_GRID",), "sway": ("WALL_GRID", "WALL_SWAY")}
-# The floor's mirror (docs/reflections.md): its pass clips what lies below the floor, the floor samples it.
-FEATURE_DEFINES = {"": (), CLIPPED: ("CLIP_PLANE",), MIRROR: ("MIRROR",)}
+# The floor's mirror (docs/reflections.md): its pass clips what lies below the floor, the floor samples
+# it; the chrome and glass sample their cube maps.
+FEATURE_DEFINES = {
+    "": (),
+    CLIPPED: ("CLIP_PLANE",),
+    MIRROR: ("MIRROR",),
+    CURVED: ("CURVED", f"CURVED_STEPS {CURVED_STEPS}", f"MAX_INSIDE {MAX_INSIDE}"),
+}
 
 
 class ShaderError(AssetError):

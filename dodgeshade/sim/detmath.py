@@ -36,6 +36,7 @@ GUARDED = (
     "dodgeshade/frame/builder.py",
     "dodgeshade/frame/shadows.py",
     "dodgeshade/frame/shadow_faces.py",
+    "dodgeshade/frame/curved.py",
 )
 GUARDED_FUNCTIONS = {
     "dodgeshade/frame/description.py": ("look_at", "perspective", "translate_yaw_scale", "_unit", "_cross", "_dot")
