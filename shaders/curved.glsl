@@ -8,16 +8,21 @@
 uniform samplerCube u_cube_color;   // what the centre sees, float RGB
 uniform samplerCube u_cube_depth;   // and the faces' window depth (1: nothing)
 uniform vec3 u_cube_centre;         // the bounding sphere's centre, eye space
-uniform float u_cube_radius;        // its radius
 uniform vec2 u_cube_planes;         // the faces' near and far planes
 uniform mat3 u_cube_world;          // eye -> world rotation (the faces are world-aligned)
 uniform float u_curved_f0;          // reflectivity (Schlick's F0)
 uniform float u_curved_transparency;
 uniform float u_curved_ior;
+uniform sampler2D u_inside_triangles;  // a glass's own triangles, a row each: v0, e1, e2, n0, n1, n2 (object space)
+uniform sampler2D u_inside_boxes;      // per INSIDE_CLUSTER of them, a row: the box's lo, hi
+uniform int u_inside_count;            // how many triangles
+uniform mat4 u_inside_object;          // eye -> the instance's object space
+uniform mat4 u_inside_eye;             // and back (its model-view)
 
 // CURVED_STEPS: refinements of a ray's length from the cube's depth, as the floor's
-// MIRROR_STEPS; MAX_INSIDE: the most segments a refracted ray runs inside before it is dark. Both
-// are defined by the program's build (render/curved_pass.py, docs/reflections.md, "GL").
+// MIRROR_STEPS; MAX_INSIDE: the most segments a refracted ray runs inside before it is dark;
+// INSIDE_CLUSTER, INSIDE_EPS: the own triangles' boxes and the inside rays' margin. All defined by
+// the program's build (render/curved_pass.py, docs/reflections.md, "GL").
 
 // How far from the centre the cube map shows something along eye direction d; -1: nothing.
 float cube_distance(vec3 d) {
@@ -58,32 +63,74 @@ float fresnel_dielectric(float cos_i, float n) {
     return 0.5 * (rs * rs + rp * rp);
 }
 
-// How far the ray p + s d (d unit) runs to leave the bounding sphere; -1: it meets none of it.
-float sphere_exit(vec3 p, vec3 d) {
-    vec3 q = p - u_cube_centre;
-    float b = dot(q, d);
-    float disc = b * b - (dot(q, q) - u_cube_radius * u_cube_radius);
-    if (disc < 0.0) return -1.0;
-    float s = -b + sqrt(disc);
-    return s > 0.0 ? s : -1.0;
+// The first of the instance's own triangles the ray o + t d meets at t > INSIDE_EPS (object space,
+// d unit): its point X and its interpolated unit normal N (outward); false if none. Each box of
+// INSIDE_CLUSTER consecutive triangles is tested first (slabs), then its triangles (Moller-Trumbore).
+vec3 own_row(int k, int column) {
+    return texelFetch(u_inside_triangles, ivec2(column, k), 0).xyz;
 }
 
-// What the light refracted into the glass at P brings: inside, the ray runs to the bounding
-// sphere (the inside path's method: docs/reflections.md, "GL"), leaves refracted by its normal
+bool own_hit(vec3 o, vec3 d, out vec3 X, out vec3 N) {
+    vec3 inv_d = 1.0 / mix(d, vec3(1e-30), equal(d, vec3(0.0)));
+    float best = 3.4e38;
+    int found = -1;
+    vec2 found_uv = vec2(0.0);
+    int clusters = (u_inside_count + INSIDE_CLUSTER - 1) / INSIDE_CLUSTER;
+    for (int c = 0; c < clusters; ++c) {
+        vec3 a = (texelFetch(u_inside_boxes, ivec2(0, c), 0).xyz - o) * inv_d;
+        vec3 b = (texelFetch(u_inside_boxes, ivec2(1, c), 0).xyz - o) * inv_d;
+        vec3 near = min(a, b), far = max(a, b);
+        float t0 = max(max(near.x, near.y), near.z), t1 = min(min(far.x, far.y), far.z);
+        if (t1 < max(t0, 0.0) || t0 > best) continue;
+        int end = min(c * INSIDE_CLUSTER + INSIDE_CLUSTER, u_inside_count);
+        for (int k = c * INSIDE_CLUSTER; k < end; ++k) {
+            vec3 e1 = own_row(k, 1), e2 = own_row(k, 2);
+            vec3 p = cross(d, e2);
+            float det = dot(e1, p);
+            if (det == 0.0) continue;  // the ray along the triangle's plane
+            float inv = 1.0 / det;
+            vec3 s = o - own_row(k, 0);
+            float u = dot(s, p) * inv;
+            vec3 q = cross(s, e1);
+            float v = dot(d, q) * inv;
+            float t = dot(e2, q) * inv;
+            if (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > INSIDE_EPS && t < best) {
+                best = t;
+                found = k;
+                found_uv = vec2(u, v);
+            }
+        }
+    }
+    if (found < 0) return false;
+    X = o + best * d;
+    vec3 n = (1.0 - found_uv.x - found_uv.y) * own_row(found, 3) + found_uv.x * own_row(found, 4) + found_uv.y * own_row(found, 5);
+    N = safe_normalize(n, -d);
+    return true;
+}
+
+// What the light refracted into the glass at P brings (docs/reflections.md, "GL"): inside, the
+// ray runs to the first of the instance's own triangles, traced in object space (the model-view
+// is a rotation times a scale, so angles are kept), leaves refracted by its interpolated normal
 // there, or is reflected inside (total internal reflection) and goes on, at most MAX_INSIDE
-// segments; still inside after them, it brings black. A ray meeting no sphere leaves at once.
+// segments; still inside after them, it brings black. A ray that meets none of its own triangles
+// (an open mesh, a grazing entry) leaves at once from where it is, unbent.
 vec3 refracted_seen(vec3 P, vec3 N, vec3 V, float n) {
-    vec3 d = refract(-V, N, 1.0 / n);
-    vec3 p = P;
+    vec3 t1 = refract(-V, N, 1.0 / n);
+    vec3 o = (u_inside_object * vec4(P, 1.0)).xyz;
+    vec3 d = safe_normalize(mat3(u_inside_object) * t1, vec3(0.0, 0.0, -1.0));
     for (int k = 0; k < MAX_INSIDE; ++k) {
-        float s = sphere_exit(p, d);
-        if (s < 0.0) return cube_seen(p, d);
-        vec3 exit_point = p + s * d;
-        vec3 N2 = safe_normalize(exit_point - u_cube_centre, d);
+        vec3 X, N2;
+        if (!own_hit(o, d, X, N2)) {
+            vec3 from = (u_inside_eye * vec4(o, 1.0)).xyz;
+            return cube_seen(from, safe_normalize(mat3(u_inside_eye) * d, t1));
+        }
         vec3 t2 = refract(d, -N2, n);
-        if (dot(t2, t2) > 0.0) return cube_seen(exit_point, safe_normalize(t2, d));
+        if (dot(t2, t2) > 0.0) {
+            vec3 exit_point = (u_inside_eye * vec4(X, 1.0)).xyz;
+            return cube_seen(exit_point, safe_normalize(mat3(u_inside_eye) * t2, t1));
+        }
         d = reflect(d, -N2);
-        p = exit_point;
+        o = X;
     }
     return vec3(0.0);
 }

@@ -24,8 +24,11 @@ INPUTS = str(ROOT / "tests/golden/inputs/default.inputs")  # its frame 80 is a p
 SIZE = (160, 120)  # the player covers about 70 pixels
 # The glass player of index 1 + 1e-4, T = 1, F0 0, the floor's mirror off: GL's cube-map lookup
 # against the frame drawn without it, mean counts over the player's pixels (docs/reflections.md,
-# "GL": frames 40 and 80 measured 4.7 and 6.1 with the refinement, 17.7 and 33.0 without).
-BEHIND_MEAN = 9.0
+# "GL": frames 40 and 80 measured 9.9 and 8.3 with the refinement, 19.8 and 34.1 without).
+BEHIND_MEAN = 14.0
+# Frame 40's glass player of index 3: the share of its pixels left dark (max channel below 12) by
+# light still inside after MAX_INSIDE segments: measured 0.029 (1 segment: 0.13, 8: 0.014).
+TRAPPED = (0.005, 0.08)
 GLASS_1 = {"reflectivity": 0.0, "transparency": 1.0}
 
 
@@ -186,7 +189,21 @@ def test_chrome_and_glass_compile_the_curved_programs_for_the_actors_method():
     shadowed = builder_of("reflections", overrides={"shadows": {"enabled": True}}).methods(True)
     assert "phong+shadows1+grid/curved" in shadowed
     assert "normalmap/curved" in builder_of("reflections", "normalmap").methods(False)
-    assert FEATURE_DEFINES["curved"] == ("CURVED", "CURVED_STEPS 6", "MAX_INSIDE 3")
+    assert FEATURE_DEFINES["curved"][:3] == ("CURVED", "CURVED_STEPS 6", "MAX_INSIDE 3")
+
+
+def test_the_own_triangles_are_packed_as_the_inside_path_reads_them():
+    resources = load_resources(load_config("reflections"))
+    parts = resources.meshes["enemy:enemy.obj"].parts
+    rows, boxes = curved_pass.own_triangles(parts)
+    corners = np.concatenate([p.positions[p.indices] for p in parts])
+    assert rows.shape == (len(corners), 6, 4) and rows.dtype == np.float32
+    assert np.allclose(rows[:, 0, :3] + rows[:, 1, :3], corners[:, 1], atol=1e-6)
+    assert np.allclose(rows[:, 0, :3] + rows[:, 2, :3], corners[:, 2], atol=1e-6)
+    assert np.allclose(np.linalg.norm(rows[:, 3:6, :3], axis=-1), 1.0, atol=1e-6)
+    assert len(boxes) == -(-len(corners) // curved_pass.CLUSTER)
+    cluster = np.arange(len(corners)) // curved_pass.CLUSTER
+    assert (corners >= boxes[cluster, 0, None, :3]).all() and (corners <= boxes[cluster, 1, None, :3]).all()
 
 
 def test_gls_max_inside_is_the_models():
@@ -269,7 +286,7 @@ def glass_behind(overrides, frames_arg="40:81:40", size=SIZE):
 def test_glass_of_index_one_vanishes_exactly():
     """T = 1, n = 1: the player's pixels are those of the frame drawn without it, to the bit (it
     still casts its shadow: with shadows on, the frame without it is lighter there)."""
-    for where, error, glass, gone in glass_behind(GLASS_1 | {"ior": 1.0}):
+    for where, _, glass, gone in glass_behind(GLASS_1 | {"ior": 1.0}):
         assert where.sum() > 50 and np.array_equal(glass, gone)
 
 
@@ -288,6 +305,16 @@ def test_glass_bends_what_lies_behind_it():
     where = bent[0]
     assert bent[1][where].mean() > near_one[1][where].mean() + 2.0
     assert (bent[2][where].max(axis=-1) > 10).mean() > 0.9
+
+
+def test_light_trapped_inside_after_max_inside_segments_is_dark():
+    """Index 3: some rays are reflected inside (total internal reflection) past MAX_INSIDE
+    segments and bring black, a few percent of the glass; at 1.5 none of this frame's."""
+    glass_3 = glass_behind(GLASS_1 | {"ior": 3.0}, "40:41")[0]
+    glass_15 = glass_behind(GLASS_1 | {"ior": 1.5}, "40:41")[0]
+    dark_3 = (glass_3[2][glass_3[0]].max(axis=-1) < 12).mean()
+    dark_15 = (glass_15[2][glass_15[0]].max(axis=-1) < 12).mean()
+    assert TRAPPED[0] < dark_3 < TRAPPED[1] and dark_15 == 0.0, (dark_3, dark_15)
 
 
 @pytest.mark.parametrize("overrides", [{"shadows": {"enabled": True}}, {}], ids=["shadows", "party"])

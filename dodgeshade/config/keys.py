@@ -245,22 +245,23 @@ MATERIAL = Table(
             0.0,
             1.0,
             "Fresnel F0: the share of light reflected head-on, more towards grazing angles (Schlick), all of it at "
-            "90 degrees; 0: none. Drawn on the floor (a planar mirror) only; the walls cannot reflect; on the "
-            "player, enemies and items not drawn yet (docs/reflections.md)",
+            "90 degrees; 0: none. Drawn on the floor (a planar mirror) and on the player and enemies (chrome: a "
+            "cube map each) when drawn by phong or normalmap; items and stars are unlit and do not reflect; the "
+            "walls cannot reflect (docs/reflections.md)",
         ),
         "transparency": Float(
             0.0,
             0.0,
             1.0,
-            "the share of light let through, refracted (0: opaque); not drawn yet (docs/reflections.md); the walls "
-            "and the floor must stay opaque",
+            "the share of light let through, refracted (0: opaque): drawn on the player and enemies (glass, "
+            "through both interfaces; docs/reflections.md); the walls and the floor must stay opaque",
         ),
         "ior": Float(
             1.5,
             1.0,
             3.0,
-            "index of refraction of a transparent material (1: light passes unbent, glass 1.5); not drawn yet "
-            "(docs/reflections.md)",
+            "index of refraction of a transparent material (1: light passes unbent, glass 1.5); drawn on the "
+            "player and enemies (docs/reflections.md)",
         ),
     }
 )

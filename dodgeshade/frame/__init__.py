@@ -1,8 +1,8 @@
 """The frame stage: from game state to a frame description both renderers draw.
 
 In: a `GameState` and the run's `SceneConfig`.
-Out: a `Frame` (camera, lights, draws, shadow maps, the floor's mirror, the chrome and glass), the `SceneResources` a run loads once,
-and how many instances of each mesh a frame can draw.
+Out: a `Frame` (camera, lights, draws, shadow maps, the floor's mirror, the chrome and glass), the
+`SceneResources` a run loads once, and how many instances of each mesh a frame can draw.
 
 Modules:
 - description: the `Frame` and its parts (draws, materials, lights), matrices and draw order;

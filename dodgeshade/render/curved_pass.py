@@ -1,7 +1,9 @@
 """The chrome and glass in GL (docs/reflections.md, "Chrome and glass"): per curved surface of a
 frame, a cube map rendered from its bounding sphere's centre (six faces, float colour and depth,
 every draw but the surface itself), which its own program (shaders/curved.glsl) samples for what
-its reflected and refracted rays meet. Made only in runs with a curved surface configured."""
+its reflected and refracted rays meet; and, for a glass's mesh, its own triangles in a float
+texture, which the program's refracted rays are traced against inside. Made only in runs with a
+curved surface configured."""
 
 from __future__ import annotations
 
@@ -9,9 +11,12 @@ import numpy as np
 
 from dodgeshade.frame.curved import CUBE_NEAR, CurvedSurface, far_plane
 
-COLOR_UNIT, DEPTH_UNIT = 7, 8  # texture units (0 - 4: material maps, shadow maps, wall cells; 5, 6: the mirror)
+# texture units (0 - 4: material maps, shadow maps, wall cells; 5, 6: the mirror)
+COLOR_UNIT, DEPTH_UNIT, TRIANGLES_UNIT, BOXES_UNIT = 7, 8, 9, 10
 CURVED_STEPS = 6  # refinements of a looked-up ray's length from the cube's depth (parallax)
 MAX_INSIDE = 3  # the most segments a refracted ray runs inside a glass (issue 29's model)
+CLUSTER = 32  # consecutive own triangles under one box, which a ray inside tests first
+INSIDE_EPS = 1e-4  # object units: an inside ray's self-intersection margin (the meshes' details are 0.01 and up)
 
 
 class CubeTarget:
@@ -76,13 +81,20 @@ class CubeTarget:
 
 class CubeMaps:
     """The run's cube maps, made on first use and kept: one per (place in a frame's curved list,
-    face size), so a frame's surfaces never share one."""
+    face size), so a frame's surfaces never share one; and each glass mesh's own triangles."""
 
-    def __init__(self):
+    def __init__(self, meshes: dict):
         from OpenGL import GL
 
         GL.glEnable(GL.GL_TEXTURE_CUBE_MAP_SEAMLESS)  # bilinear reads across a face's edge
         self.targets: dict[tuple[int, int], CubeTarget] = {}
+        self.meshes = meshes  # name -> MeshData
+        self.own: dict[str, OwnTriangles] = {}
+
+    def triangles(self, mesh: str) -> OwnTriangles:
+        if mesh not in self.own:
+            self.own[mesh] = OwnTriangles(self.meshes[mesh].parts)
+        return self.own[mesh]
 
     def target(self, slot: int, size: int) -> CubeTarget:
         key = slot, size
@@ -91,9 +103,62 @@ class CubeMaps:
         return self.targets[key]
 
     def delete(self) -> None:
-        for target in self.targets.values():
+        for target in (*self.targets.values(), *self.own.values()):
             target.delete()
         self.targets.clear()
+        self.own.clear()
+
+
+def own_triangles(parts) -> tuple[np.ndarray, np.ndarray]:
+    """A mesh's triangles as the inside path reads them (object space, float32): (T, 6, 4) rows
+    of v0, e1, e2 and the corners' unit normals; and the (ceil(T / CLUSTER), 2, 4) boxes (lo, hi)
+    of each CLUSTER consecutive triangles, padded by INSIDE_EPS."""
+    corners = np.concatenate([p.positions[p.indices] for p in parts])
+    normals = np.concatenate([p.normals[p.indices] for p in parts])
+    rows = np.zeros((len(corners), 6, 4), dtype=np.float32)
+    rows[:, 0, :3] = corners[:, 0]
+    rows[:, 1, :3] = corners[:, 1] - corners[:, 0]
+    rows[:, 2, :3] = corners[:, 2] - corners[:, 0]
+    rows[:, 3:6, :3] = normals
+    clusters = -(-len(corners) // CLUSTER)
+    boxes = np.zeros((clusters, 2, 4), dtype=np.float32)
+    for c in range(clusters):
+        points = corners[c * CLUSTER : (c + 1) * CLUSTER].reshape(-1, 3)
+        boxes[c, 0, :3] = points.min(axis=0) - INSIDE_EPS
+        boxes[c, 1, :3] = points.max(axis=0) + INSIDE_EPS
+    return rows, boxes
+
+
+class OwnTriangles:
+    """A glass mesh's own triangles and cluster boxes, as two RGBA32F textures read texel by texel."""
+
+    def __init__(self, parts):
+        from OpenGL import GL
+
+        rows, boxes = own_triangles(parts)
+        self.count = len(rows)
+        self.textures = [int(t) for t in GL.glGenTextures(2)]
+        for texture, data in zip(self.textures, (rows, boxes)):
+            GL.glBindTexture(GL.GL_TEXTURE_2D, texture)
+            height, width = data.shape[:2]
+            GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, width, height, 0, GL.GL_RGBA, GL.GL_FLOAT, data)
+            for name in (GL.GL_TEXTURE_MIN_FILTER, GL.GL_TEXTURE_MAG_FILTER):
+                GL.glTexParameteri(GL.GL_TEXTURE_2D, name, GL.GL_NEAREST)
+            GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAX_LEVEL, 0)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
+
+    def bind(self) -> None:
+        from OpenGL import GL
+
+        for unit, texture in zip((TRIANGLES_UNIT, BOXES_UNIT), self.textures):
+            GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
+            GL.glBindTexture(GL.GL_TEXTURE_2D, texture)
+        GL.glActiveTexture(GL.GL_TEXTURE0)
+
+    def delete(self) -> None:
+        from OpenGL import GL
+
+        GL.glDeleteTextures(2, self.textures)
 
 
 def curved_uniforms(frame, surface: CurvedSurface) -> dict:
@@ -101,11 +166,15 @@ def curved_uniforms(frame, surface: CurvedSurface) -> dict:
     faces' planes and its material."""
     view = frame.view
     centre = view[:3, :3] @ np.asarray(surface.centre) + view[:3, 3]
+    model_view = view @ frame.draws[surface.draw].models[surface.instance]
     return {
+        "u_inside_triangles": TRIANGLES_UNIT,
+        "u_inside_boxes": BOXES_UNIT,
+        "u_inside_object": np.linalg.inv(model_view),
+        "u_inside_eye": model_view,
         "u_cube_color": COLOR_UNIT,
         "u_cube_depth": DEPTH_UNIT,
         "u_cube_centre": centre,
-        "u_cube_radius": float(surface.radius),
         "u_cube_planes": np.array([CUBE_NEAR, far_plane(frame.projection)]),
         "u_cube_world": view[:3, :3].T.copy(),
         "u_curved_f0": float(surface.reflectivity),

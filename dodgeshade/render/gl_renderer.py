@@ -120,7 +120,8 @@ class GLRenderer:
         mirrored = any(key.endswith("/" + MIRROR) for key in methods)
         self.mirror = MirrorTarget(width, height) if mirrored else None
         # Only a run with chrome or glass has the curved programs, and with them cube maps.
-        self.cubes = CubeMaps() if any(program_feature(key) == CURVED for key in methods) else None
+        curved = any(program_feature(key) == CURVED for key in methods)
+        self.cubes = CubeMaps(resources.meshes) if curved else None
         self.cube_targets = []
         self._fixed_state()
 
@@ -254,13 +255,9 @@ class GLRenderer:
         for draw in draw_order(frame.draws):
             own = MIRROR if draw is floor else feature
             for part, surface, target in curved.get(id(draw), [(draw, None, None)]):
-                if surface is not None:
-                    target.bind()
                 current = self._choose(part, frame, (kernel, walls), current, per_frame, CURVED if surface else own)
                 if surface is not None:
-                    for name, value in curved_uniforms(frame, surface).items():
-                        if name in current.locations:  # (a build with no refinement reads no depth)
-                            current.set(name, value)
+                    self._curved_uniforms(current, frame, surface, target)
                 draw_calls, draw_triangles = self._draw(part, frame, current)
                 calls, triangles = calls + draw_calls, triangles + draw_triangles
         GL.glBindVertexArray(0)
@@ -281,6 +278,20 @@ class GLRenderer:
             if not surface.vanishes:
                 out[id(draw)].append((instances_of(draw, [surface.instance]), surface, target))
         return out
+
+    def _curved_uniforms(self, program, frame: Frame, surface, target) -> None:
+        """A curved draw's cube map bound, and for a glass its mesh's own triangles; its uniforms."""
+        target.bind()
+        uniforms = curved_uniforms(frame, surface)
+        if surface.transparency > 0.0:
+            own = self.cubes.triangles(frame.draws[surface.draw].mesh)
+            own.bind()
+            uniforms["u_inside_count"] = own.count
+        for name, value in uniforms.items():
+            if (
+                name in program.locations
+            ):  # (a chrome's program may read no triangles, a build without refinement no depth)
+                program.set(name, value)
 
     def _cube_pass(self, frame: Frame) -> tuple[int, int]:
         """Each curved surface's cube map: the frame seen from its centre, six faces, without the
