@@ -64,10 +64,20 @@ float fresnel_dielectric(float cos_i, float n) {
 }
 
 // The first of the instance's own triangles the ray o + t d meets at t > INSIDE_EPS (object space,
-// d unit): its point X and its interpolated unit normal N (outward); false if none. Each box of
-// INSIDE_CLUSTER consecutive triangles is tested first (slabs), then its triangles (Moller-Trumbore).
+// d unit): its point X and its interpolated unit normal N (outward); false if none. The boxes of
+// INSIDE_GROUP clusters are tested first (slabs), then those of their clusters of INSIDE_CLUSTER
+// triangles, then the triangles of the boxes met (Moller-Trumbore).
 vec3 own_row(int k, int column) {
     return texelFetch(u_inside_triangles, ivec2(column, k), 0).xyz;
+}
+
+// Does the ray meet box `row` of u_inside_boxes before `best`?
+bool box_hit(vec3 o, vec3 inv_d, int row, float best) {
+    vec3 a = (texelFetch(u_inside_boxes, ivec2(0, row), 0).xyz - o) * inv_d;
+    vec3 b = (texelFetch(u_inside_boxes, ivec2(1, row), 0).xyz - o) * inv_d;
+    vec3 near = min(a, b), far = max(a, b);
+    float t0 = max(max(near.x, near.y), near.z), t1 = min(min(far.x, far.y), far.z);
+    return t1 >= max(t0, 0.0) && t0 <= best;
 }
 
 bool own_hit(vec3 o, vec3 d, out vec3 X, out vec3 N) {
@@ -76,28 +86,29 @@ bool own_hit(vec3 o, vec3 d, out vec3 X, out vec3 N) {
     int found = -1;
     vec2 found_uv = vec2(0.0);
     int clusters = (u_inside_count + INSIDE_CLUSTER - 1) / INSIDE_CLUSTER;
-    for (int c = 0; c < clusters; ++c) {
-        vec3 a = (texelFetch(u_inside_boxes, ivec2(0, c), 0).xyz - o) * inv_d;
-        vec3 b = (texelFetch(u_inside_boxes, ivec2(1, c), 0).xyz - o) * inv_d;
-        vec3 near = min(a, b), far = max(a, b);
-        float t0 = max(max(near.x, near.y), near.z), t1 = min(min(far.x, far.y), far.z);
-        if (t1 < max(t0, 0.0) || t0 > best) continue;
-        int end = min(c * INSIDE_CLUSTER + INSIDE_CLUSTER, u_inside_count);
-        for (int k = c * INSIDE_CLUSTER; k < end; ++k) {
-            vec3 e1 = own_row(k, 1), e2 = own_row(k, 2);
-            vec3 p = cross(d, e2);
-            float det = dot(e1, p);
-            if (det == 0.0) continue;  // the ray along the triangle's plane
-            float inv = 1.0 / det;
-            vec3 s = o - own_row(k, 0);
-            float u = dot(s, p) * inv;
-            vec3 q = cross(s, e1);
-            float v = dot(d, q) * inv;
-            float t = dot(e2, q) * inv;
-            if (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > INSIDE_EPS && t < best) {
-                best = t;
-                found = k;
-                found_uv = vec2(u, v);
+    int groups = (clusters + INSIDE_GROUP - 1) / INSIDE_GROUP;
+    for (int g = 0; g < groups; ++g) {
+        if (!box_hit(o, inv_d, clusters + g, best)) continue;
+        int last = min(g * INSIDE_GROUP + INSIDE_GROUP, clusters);
+        for (int c = g * INSIDE_GROUP; c < last; ++c) {
+            if (!box_hit(o, inv_d, c, best)) continue;
+            int end = min(c * INSIDE_CLUSTER + INSIDE_CLUSTER, u_inside_count);
+            for (int k = c * INSIDE_CLUSTER; k < end; ++k) {
+                vec3 e1 = own_row(k, 1), e2 = own_row(k, 2);
+                vec3 p = cross(d, e2);
+                float det = dot(e1, p);
+                if (det == 0.0) continue;  // the ray along the triangle's plane
+                float inv = 1.0 / det;
+                vec3 s = o - own_row(k, 0);
+                float u = dot(s, p) * inv;
+                vec3 q = cross(s, e1);
+                float v = dot(d, q) * inv;
+                float t = dot(e2, q) * inv;
+                if (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > INSIDE_EPS && t < best) {
+                    best = t;
+                    found = k;
+                    found_uv = vec2(u, v);
+                }
             }
         }
     }

@@ -138,6 +138,14 @@ SLOW_TESTS = {
     "test_diff_markdown::test_diff_markdown_writes_the_summary",
     "test_reflections::test_the_polished_floor_is_within_two_counts_of_exact_rays",
     "test_reflections::test_a_reflecting_floor_compiles_the_mirrors_programs_and_draws_the_pass",
+    # chrome and glass: the renders of several configs, processes and frames (each over 1.5 s here)
+    "test_curved_gl::test_two_processes_draw_chrome_and_glass_to_the_same_bytes",
+    "test_curved_gl::test_without_a_curved_surface_no_program_is_compiled_no_pass_runs_no_texture_is_made",
+    "test_curved_gl::test_light_trapped_inside_after_max_inside_segments_is_dark",
+    "test_curved_gl::test_glass_bends_what_lies_behind_it",
+    "test_curved_gl::test_the_mesh_sphere_holds_every_vertex",
+    "test_curved_gl::test_shadows_and_party_frames_draw_the_cube_maps[shadows]",
+    "test_curved_gl::test_chrome_and_glass_compile_the_curved_programs_for_the_actors_method",
     # The fault classes' slow cases (tests/faults): the fast loop keeps the quick ones of classes
     # 4 to 7 and 10 (7 cases, a few seconds); classes 1 - 3, 8 and 9 (renders, locks, workers) run in the
     # whole suite.

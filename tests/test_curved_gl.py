@@ -193,17 +193,26 @@ def test_chrome_and_glass_compile_the_curved_programs_for_the_actors_method():
 
 
 def test_the_own_triangles_are_packed_as_the_inside_path_reads_them():
+    """Every triangle of the mesh once (v0, e1, e2, its corners' unit normals), and every box holds
+    its cluster's triangles, every group box its clusters'."""
     resources = load_resources(load_config("reflections"))
     parts = resources.meshes["enemy:enemy.obj"].parts
     rows, boxes = curved_pass.own_triangles(parts)
     corners = np.concatenate([p.positions[p.indices] for p in parts])
     assert rows.shape == (len(corners), 6, 4) and rows.dtype == np.float32
-    assert np.allclose(rows[:, 0, :3] + rows[:, 1, :3], corners[:, 1], atol=1e-6)
-    assert np.allclose(rows[:, 0, :3] + rows[:, 2, :3], corners[:, 2], atol=1e-6)
+    packed = np.stack([rows[:, 0, :3], rows[:, 0, :3] + rows[:, 1, :3], rows[:, 0, :3] + rows[:, 2, :3]], axis=1)
+
+    def keys(tris):
+        return sorted(map(tuple, np.round(tris.reshape(len(tris), 9).astype(np.float64), 4).tolist()))
+
+    assert keys(packed) == keys(corners)
     assert np.allclose(np.linalg.norm(rows[:, 3:6, :3], axis=-1), 1.0, atol=1e-6)
-    assert len(boxes) == -(-len(corners) // curved_pass.CLUSTER)
-    cluster = np.arange(len(corners)) // curved_pass.CLUSTER
-    assert (corners >= boxes[cluster, 0, None, :3]).all() and (corners <= boxes[cluster, 1, None, :3]).all()
+    size, group = curved_pass.CLUSTER, curved_pass.GROUP
+    clusters = -(-len(corners) // size)
+    assert len(boxes) == clusters + -(-clusters // group)
+    index = np.arange(len(corners))
+    for row_of in (index // size, clusters + index // (size * group)):
+        assert (packed >= boxes[row_of, 0, None, :3]).all() and (packed <= boxes[row_of, 1, None, :3]).all()
 
 
 def test_gls_max_inside_is_the_models():

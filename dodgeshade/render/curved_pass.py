@@ -15,7 +15,8 @@ from dodgeshade.frame.curved import CUBE_NEAR, CurvedSurface, far_plane
 COLOR_UNIT, DEPTH_UNIT, TRIANGLES_UNIT, BOXES_UNIT = 7, 8, 9, 10
 CURVED_STEPS = 6  # refinements of a looked-up ray's length from the cube's depth (parallax)
 MAX_INSIDE = 3  # the most segments a refracted ray runs inside a glass (issue 29's model)
-CLUSTER = 32  # consecutive own triangles under one box, which a ray inside tests first
+CLUSTER = 16  # consecutive own triangles under one box, which a ray inside tests first
+GROUP = 8  # consecutive clusters under one box, tested before theirs
 INSIDE_EPS = 1e-4  # object units: an inside ray's self-intersection margin (the meshes' details are 0.01 and up)
 
 
@@ -110,23 +111,42 @@ class CubeMaps:
 
 
 def own_triangles(parts) -> tuple[np.ndarray, np.ndarray]:
-    """A mesh's triangles as the inside path reads them (object space, float32): (T, 6, 4) rows
-    of v0, e1, e2 and the corners' unit normals; and the (ceil(T / CLUSTER), 2, 4) boxes (lo, hi)
-    of each CLUSTER consecutive triangles, padded by INSIDE_EPS."""
+    """A mesh's triangles as the inside path reads them (object space, float32), in the Morton
+    order of their centroids: (T, 6, 4) rows of v0, e1, e2 and the corners' unit normals; and the
+    boxes (lo, hi), padded by INSIDE_EPS: (C + G, 2, 4), first those of each CLUSTER consecutive
+    triangles (C of them), then those of each GROUP consecutive clusters (G)."""
     corners = np.concatenate([p.positions[p.indices] for p in parts])
     normals = np.concatenate([p.normals[p.indices] for p in parts])
+    order = morton_order(corners.mean(axis=1))  # neighbours together: small boxes
+    corners, normals = corners[order], normals[order]
     rows = np.zeros((len(corners), 6, 4), dtype=np.float32)
     rows[:, 0, :3] = corners[:, 0]
     rows[:, 1, :3] = corners[:, 1] - corners[:, 0]
     rows[:, 2, :3] = corners[:, 2] - corners[:, 0]
     rows[:, 3:6, :3] = normals
     clusters = -(-len(corners) // CLUSTER)
-    boxes = np.zeros((clusters, 2, 4), dtype=np.float32)
-    for c in range(clusters):
-        points = corners[c * CLUSTER : (c + 1) * CLUSTER].reshape(-1, 3)
-        boxes[c, 0, :3] = points.min(axis=0) - INSIDE_EPS
-        boxes[c, 1, :3] = points.max(axis=0) + INSIDE_EPS
+    groups = -(-clusters // GROUP)
+    boxes = np.zeros((clusters + groups, 2, 4), dtype=np.float32)
+    for row, (start, size) in enumerate(
+        [(c * CLUSTER, CLUSTER) for c in range(clusters)]
+        + [(g * GROUP * CLUSTER, GROUP * CLUSTER) for g in range(groups)]
+    ):
+        points = corners[start : start + size].reshape(-1, 3)
+        boxes[row, 0, :3] = points.min(axis=0) - INSIDE_EPS
+        boxes[row, 1, :3] = points.max(axis=0) + INSIDE_EPS
     return rows, boxes
+
+
+def morton_order(points: np.ndarray, bits: int = 10) -> np.ndarray:
+    """The order of `points` (N, 3) along the Z-order curve of their box, quantised to `bits` a
+    coordinate (stable: ties keep their order)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    q = ((points - lo) / np.maximum(hi - lo, 1e-12) * ((1 << bits) - 1)).astype(np.int64)
+    code = np.zeros(len(points), dtype=np.int64)
+    for bit in range(bits):
+        for axis in range(3):
+            code |= ((q[:, axis] >> bit) & 1) << (3 * bit + axis)
+    return np.argsort(code, kind="stable")
 
 
 class OwnTriangles:

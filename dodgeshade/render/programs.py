@@ -23,7 +23,7 @@ from dodgeshade.frame.description import (
     split_program_key,
 )
 from dodgeshade.package_data import data_dir
-from dodgeshade.render.curved_pass import CLUSTER, CURVED_STEPS, INSIDE_EPS, MAX_INSIDE
+from dodgeshade.render.curved_pass import CLUSTER, CURVED_STEPS, GROUP, INSIDE_EPS, MAX_INSIDE
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(5): error: ..."; others: "ERROR: 0:12: ..."
@@ -56,6 +56,7 @@ FEATURE_DEFINES = {
         f"CURVED_STEPS {CURVED_STEPS}",
         f"MAX_INSIDE {MAX_INSIDE}",
         f"INSIDE_CLUSTER {CLUSTER}",
+        f"INSIDE_GROUP {GROUP}",
         f"INSIDE_EPS {INSIDE_EPS!r}",
     ),
 }
