@@ -19,8 +19,8 @@ uniform int u_inside_count;            // how many triangles
 uniform mat4 u_inside_object;          // eye -> the instance's object space
 uniform mat4 u_inside_eye;             // and back (its model-view)
 
-// CURVED_STEPS: refinements of a ray's length from the cube's depth, as the floor's
-// MIRROR_STEPS; MAX_INSIDE: the most segments a refracted ray runs inside before it is dark;
+// CURVED_MARCH, CURVED_T0, CURVED_STEPS: the steps of a ray's march through the cube's depth, the
+// first step's length, the halvings of the step found (as the floor's MIRROR_STEPS); MAX_INSIDE: the most segments a refracted ray runs inside before it is dark;
 // INSIDE_CLUSTER, INSIDE_EPS: the own triangles' boxes and the inside rays' margin. All defined by
 // the program's build (render/curved_pass.py, docs/reflections.md, "GL").
 
@@ -35,22 +35,38 @@ float cube_distance(vec3 d) {
     return along * length(w) / max(max(a.x, a.y), a.z);
 }
 
-// What the ray q + t d (eye space, d unit) meets, from the cube map. The first look is along d
-// from the centre (a plain lookup: right for what lies far away); each refinement puts the hit on
-// the ray at the distance from the centre the last look showed, and looks towards that point,
-// CURVED_STEPS times, stopping where a look shows nothing. The colour is read bilinearly.
+// Is the point x (relative to the centre) past what the cube map shows in its direction?
+bool beyond(vec3 x) {
+    float r = cube_distance(x);
+    return r >= 0.0 && r * r <= dot(x, x);
+}
+
+// What the ray q + t d (eye space, d unit) meets, from the cube map: marched from q at lengths
+// growing geometrically (CURVED_T0 (2^(i/2) - 1), i = 1 .. CURVED_MARCH) to the first point past
+// what the cube shows in its direction, then that step halved CURVED_STEPS times; the colour is
+// read bilinearly towards the point found. A ray that is past nothing within the march meets
+// nothing there: the cube is read along its direction.
 vec3 cube_seen(vec3 q, vec3 d) {
     vec3 p = q - u_cube_centre;
-    vec3 look = d;
-    for (int k = 0; k < CURVED_STEPS; ++k) {
-        float r = cube_distance(look);
-        if (r < 0.0) break;
-        float b = dot(p, d);
-        float c = dot(p, p) - r * r;
-        float t = max(-b + sqrt(max(b * b - c, 0.0)), 0.0);
-        look = safe_normalize(p + t * d, d);
+    float lo = 0.0, hi = -1.0;
+    for (int i = 1; i <= CURVED_MARCH; ++i) {
+        float t = CURVED_T0 * (exp2(0.5 * float(i)) - 1.0);
+        if (beyond(p + t * d)) {
+            hi = t;
+            break;
+        }
+        lo = t;
     }
-    return texture(u_cube_color, u_cube_world * look).rgb;
+    if (hi < 0.0) return texture(u_cube_color, u_cube_world * d).rgb;
+    for (int k = 0; k < CURVED_STEPS; ++k) {
+        float mid = 0.5 * (lo + hi);
+        if (beyond(p + mid * d)) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    return texture(u_cube_color, u_cube_world * safe_normalize(p + hi * d, d)).rgb;
 }
 
 // The exact unpolarised reflectance of a dielectric of index n entered from index 1, at cos_i:
@@ -124,9 +140,11 @@ bool own_hit(vec3 o, vec3 d, out vec3 X, out vec3 N) {
 // is a rotation times a scale, so angles are kept), leaves refracted by its interpolated normal
 // there, or is reflected inside (total internal reflection) and goes on, at most MAX_INSIDE
 // segments; still inside after them, it brings black. A ray that meets none of its own triangles
-// (an open mesh, a grazing entry) leaves at once from where it is, unbent.
+// (an open mesh, a grazing entry) leaves at once from where it is, unbent. Every own triangle met
+// is taken as a way out, its normal faced along the ray (a ray leaving one part of the mesh may
+// meet another part from outside), as the entry's is faced towards the eye.
 vec3 refracted_seen(vec3 P, vec3 N, vec3 V, float n) {
-    vec3 t1 = refract(-V, N, 1.0 / n);
+    vec3 t1 = refract(-V, dot(N, V) < 0.0 ? -N : N, 1.0 / n);  // (an interpolated normal may face away)
     vec3 o = (u_inside_object * vec4(P, 1.0)).xyz;
     vec3 d = safe_normalize(mat3(u_inside_object) * t1, vec3(0.0, 0.0, -1.0));
     for (int k = 0; k < MAX_INSIDE; ++k) {
@@ -135,6 +153,7 @@ vec3 refracted_seen(vec3 P, vec3 N, vec3 V, float n) {
             vec3 from = (u_inside_eye * vec4(o, 1.0)).xyz;
             return cube_seen(from, safe_normalize(mat3(u_inside_eye) * d, t1));
         }
+        N2 = dot(N2, d) < 0.0 ? -N2 : N2;  // met from outside (another part of the mesh): faced along the ray
         vec3 t2 = refract(d, -N2, n);
         if (dot(t2, t2) > 0.0) {
             vec3 exit_point = (u_inside_eye * vec4(X, 1.0)).xyz;

@@ -24,10 +24,11 @@ INPUTS = str(ROOT / "tests/golden/inputs/default.inputs")  # its frame 80 is a p
 SIZE = (160, 120)  # the player covers about 70 pixels
 # The glass player of index 1 + 1e-4, T = 1, F0 0, the floor's mirror off: GL's cube-map lookup
 # against the frame drawn without it, mean counts over the player's pixels (docs/reflections.md,
-# "GL": frames 40 and 80 measured 9.9 and 8.3 with the refinement, 19.8 and 34.1 without).
-BEHIND_MEAN = 14.0
+# "GL": frames 40 and 80 measured 4.8 and 6.0 with the march and its 6 halvings, 11.0 and 10.0
+# with the march alone).
+BEHIND_MEAN = 8.0
 # Frame 40's glass player of index 3: the share of its pixels left dark (max channel below 12) by
-# light still inside after MAX_INSIDE segments: measured 0.029 (1 segment: 0.13, 8: 0.014).
+# light still inside after MAX_INSIDE segments: measured 0.029 (1 segment: 0.116, 8: 0.014).
 TRAPPED = (0.005, 0.08)
 GLASS_1 = {"reflectivity": 0.0, "transparency": 1.0}
 
@@ -189,7 +190,7 @@ def test_chrome_and_glass_compile_the_curved_programs_for_the_actors_method():
     shadowed = builder_of("reflections", overrides={"shadows": {"enabled": True}}).methods(True)
     assert "phong+shadows1+grid/curved" in shadowed
     assert "normalmap/curved" in builder_of("reflections", "normalmap").methods(False)
-    assert FEATURE_DEFINES["curved"][:3] == ("CURVED", "CURVED_STEPS 6", "MAX_INSIDE 3")
+    assert FEATURE_DEFINES["curved"][0] == "CURVED" and "MAX_INSIDE 3" in FEATURE_DEFINES["curved"]
 
 
 def test_the_own_triangles_are_packed_as_the_inside_path_reads_them():

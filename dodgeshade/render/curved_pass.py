@@ -13,7 +13,9 @@ from dodgeshade.frame.curved import CUBE_NEAR, CurvedSurface, far_plane
 
 # texture units (0 - 4: material maps, shadow maps, wall cells; 5, 6: the mirror)
 COLOR_UNIT, DEPTH_UNIT, TRIANGLES_UNIT, BOXES_UNIT = 7, 8, 9, 10
-CURVED_STEPS = 6  # refinements of a looked-up ray's length from the cube's depth (parallax)
+# A looked-up ray is marched through the cube's depth (parallax): CURVED_MARCH steps growing from
+# CURVED_T0 (world units) by 2^(1/2) each, to 25 units (the arena's size), then CURVED_STEPS halvings.
+CURVED_MARCH, CURVED_T0, CURVED_STEPS = 18, 0.05, 6
 MAX_INSIDE = 3  # the most segments a refracted ray runs inside a glass (issue 29's model)
 CLUSTER = 16  # consecutive own triangles under one box, which a ray inside tests first
 GROUP = 8  # consecutive clusters under one box, tested before theirs

@@ -23,7 +23,15 @@ from dodgeshade.frame.description import (
     split_program_key,
 )
 from dodgeshade.package_data import data_dir
-from dodgeshade.render.curved_pass import CLUSTER, CURVED_STEPS, GROUP, INSIDE_EPS, MAX_INSIDE
+from dodgeshade.render.curved_pass import (
+    CLUSTER,
+    CURVED_MARCH,
+    CURVED_STEPS,
+    CURVED_T0,
+    GROUP,
+    INSIDE_EPS,
+    MAX_INSIDE,
+)
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(5): error: ..."; others: "ERROR: 0:12: ..."
@@ -54,6 +62,8 @@ FEATURE_DEFINES = {
     CURVED: (
         "CURVED",
         f"CURVED_STEPS {CURVED_STEPS}",
+        f"CURVED_MARCH {CURVED_MARCH}",
+        f"CURVED_T0 {CURVED_T0!r}",
         f"MAX_INSIDE {MAX_INSIDE}",
         f"INSIDE_CLUSTER {CLUSTER}",
         f"INSIDE_GROUP {GROUP}",
