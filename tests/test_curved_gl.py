@@ -2,6 +2,7 @@
 curved surfaces, their cube maps' size and cameras, nothing compiled or drawn without them, and
 what GL draws: chrome showing the arena, glass of index 1 showing what lies behind it."""
 
+import shutil
 from dataclasses import replace
 
 import numpy as np
@@ -14,9 +15,10 @@ from dodgeshade.frame import curved
 from dodgeshade.frame.builder import FrameBuilder
 from dodgeshade.frame.description import Material, look_at, perspective
 from dodgeshade.frame.scene import load_resources
+from dodgeshade.package_data import data_dir
 from dodgeshade.render import curved_pass
 from dodgeshade.render.gl_renderer import GLRenderer
-from dodgeshade.render.programs import FEATURE_DEFINES
+from dodgeshade.render.programs import FEATURE_DEFINES, _compile, assemble
 
 EARLIER = ("crowded", "default", "shadows", "tiny")  # every bundled config but `reflections`
 REFLECTIONS = str(CONFIGS / "reflections.toml")
@@ -227,6 +229,68 @@ def test_gls_max_inside_is_the_models():
 
 
 # --- what GL draws -------------------------------------------------------------------------
+
+
+PROBE_VERT = """#version 330 core
+void main() { gl_Position = vec4(float((gl_VertexID & 1) * 4 - 1), float((gl_VertexID >> 1) * 4 - 1), 0.0, 1.0); }
+"""
+# cos_i from 0 to 1 along x, n from 1 to 3 along y, over a 64 x 64 face
+PROBE_FRAG = """#version 330 core
+#include "common.glsl"
+#include "curved.glsl"
+out vec4 frag_color;
+void main() {
+    float c = (gl_FragCoord.x - 0.5) / 63.0, n = 1.0 + 2.0 * (gl_FragCoord.y - 0.5) / 63.0;
+    frag_color = vec4(fresnel_dielectric(c, n), c, n, 1.0);
+}
+"""
+
+
+def exact_fresnel(c, n):
+    """Unpolarised dielectric reflectance entering index n from 1, float64 (Born and Wolf)."""
+    t = np.sqrt(1.0 - (1.0 - c * c) / (n * n))
+    rs, rp = (c - n * t) / (c + n * t), (t - n * c) / (t + n * c)
+    return np.where(n == 1.0, 0.0, 0.5 * (rs * rs + rp * rp))
+
+
+def test_the_glass_fresnel_is_the_exact_dielectric_one(tmp_path):
+    """shaders/curved.glsl's fresnel_dielectric, run in GL over cos_i in [0, 1] and n in [1, 3]:
+    the s and p mean within float32 rounding, 0 at every angle for n = 1 (Schlick's is not)."""
+    from OpenGL import GL
+
+    shaders = tmp_path / "shaders"
+    shutil.copytree(data_dir("shaders"), shaders)
+    (shaders / "probe.vert").write_text(PROBE_VERT)
+    (shaders / "probe.frag").write_text(PROBE_FRAG)
+    frames, resources, capacities = frames_of("40:41")
+    with Renderer(resources, capacities) as gl:
+        gl.context.make_current()
+        vert = _compile(GL.GL_VERTEX_SHADER, assemble("probe.vert", shaders))
+        frag = _compile(GL.GL_FRAGMENT_SHADER, assemble("probe.frag", shaders, FEATURE_DEFINES["curved"]))
+        program = GL.glCreateProgram()
+        for shader in (vert, frag):
+            GL.glAttachShader(program, shader)
+        GL.glLinkProgram(program)
+        target = curved_pass.CubeTarget(64)
+        target.begin(0, (0.0, 0.0, 0.0))
+        GL.glUseProgram(program)
+        vao = GL.glGenVertexArrays(1)
+        GL.glBindVertexArray(vao)
+        GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+        GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, target.color)
+        raw = GL.glGetTexImage(GL.GL_TEXTURE_CUBE_MAP_POSITIVE_X, 0, GL.GL_RGBA, GL.GL_FLOAT)
+        out = np.frombuffer(raw, np.float32).reshape(64, 64, 4).astype(np.float64)
+        GL.glBindVertexArray(0)
+        GL.glDeleteVertexArrays(1, [vao])
+        GL.glDeleteProgram(program)
+        target.delete()
+    c, n = out[..., 1], out[..., 2]
+    assert np.isclose(c[0, 0], 0.0) and np.isclose(n[-1, -1], 3.0)
+    assert np.abs(out[..., 0] - exact_fresnel(c, n)).max() < 2e-6
+    assert (out[0, :, 0] == 0.0).all() and (n[0] == 1.0).all()  # n = 1: nothing reflected, even grazing
+    assert np.isclose(out[-1, -1, 0], 0.25) and np.isclose(
+        out[-1, 0, 0], 1.0
+    )  # (3-1)^2/(3+1)^2 head-on; all at 90 degrees
 
 
 def programs_drawn(gl, frame):
