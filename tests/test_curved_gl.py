@@ -161,6 +161,28 @@ def test_a_cube_face_shows_every_draw_but_the_surface_itself():
     assert np.array_equal(enemies.models, np.delete(frame.draws[glass.draw].models, glass.instance, axis=0))
     chrome = next(s for s in frame.curved if s.transparency == 0.0)
     assert len(curved.without_instance(frame.draws, chrome)) == len(frame.draws) - 1  # the player's draw, gone
+    # a party frame's faces sway their walls as the frame does
+    party = frames_of("80:81", inputs=INPUTS)[0][0]
+    surface = party.curved[0]
+    face = curved.face_frame(party, surface, 3, curved.face_views(surface.centre)[3])
+    assert face.draws[0].mesh == "walls" and face.draws[0].wobble == party.draws[0].wobble != 0.0
+    assert face.wobble_phase == party.wobble_phase
+
+
+def test_with_shadows_the_maps_are_fitted_to_what_the_cube_maps_see_too():
+    """The shadow maps' region grows by what the cube faces see: the reflected and refracted
+    surfaces are shadowed (the region of the same frame without chrome and glass is smaller)."""
+    shadows = {"shadows": {"enabled": True}}
+    plain = shadows | {"materials": {"chrome": {"reflectivity": 0.0}, "glass": {"transparency": 0.0}}}
+    with_curved = frames_of("40:41", shadows)[0][0]
+    without = frames_of("40:41", plain)[0][0]
+    assert with_curved.curved and not without.curved
+
+    def extent(frame):
+        points = np.array(frame.shadows.region).reshape(-1, 3)
+        return np.ptp(points[:, 0]) * np.ptp(points[:, 2])
+
+    assert extent(with_curved) > 1.5 * extent(without), (extent(with_curved), extent(without))
 
 
 # --- nothing without them ------------------------------------------------------------------
@@ -249,7 +271,8 @@ void main() {
 def exact_fresnel(c, n):
     """Unpolarised dielectric reflectance entering index n from 1, float64 (Born and Wolf)."""
     t = np.sqrt(1.0 - (1.0 - c * c) / (n * n))
-    rs, rp = (c - n * t) / (c + n * t), (t - n * c) / (t + n * c)
+    with np.errstate(invalid="ignore", divide="ignore"):  # 0 / 0 at n = 1, cos 0: that case is 0
+        rs, rp = (c - n * t) / (c + n * t), (t - n * c) / (t + n * c)
     return np.where(n == 1.0, 0.0, 0.5 * (rs * rs + rp * rp))
 
 
