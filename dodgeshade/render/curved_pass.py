@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from dodgeshade.frame.curved import CUBE_NEAR, CurvedSurface, far_plane
+from dodgeshade.render.textures import bind_units, clamp_one_level
 
 # texture units (0 - 4: material maps, shadow maps, wall cells; 5, 6: the mirror)
 COLOR_UNIT, DEPTH_UNIT, TRIANGLES_UNIT, BOXES_UNIT = 7, 8, 9, 10
@@ -39,15 +40,7 @@ class CubeTarget:
             for face in range(6):
                 target = GL.GL_TEXTURE_CUBE_MAP_POSITIVE_X + face
                 GL.glTexImage2D(target, 0, internal, size, size, 0, fmt, GL.GL_FLOAT, None)
-            for name, value in (
-                (GL.GL_TEXTURE_MIN_FILTER, filt),
-                (GL.GL_TEXTURE_MAG_FILTER, filt),
-                (GL.GL_TEXTURE_WRAP_S, GL.GL_CLAMP_TO_EDGE),
-                (GL.GL_TEXTURE_WRAP_T, GL.GL_CLAMP_TO_EDGE),
-                (GL.GL_TEXTURE_WRAP_R, GL.GL_CLAMP_TO_EDGE),
-                (GL.GL_TEXTURE_MAX_LEVEL, 0),
-            ):
-                GL.glTexParameteri(GL.GL_TEXTURE_CUBE_MAP, name, value)
+            clamp_one_level(GL.GL_TEXTURE_CUBE_MAP, filt)
         GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, 0)
         self.fbo = int(GL.glGenFramebuffers(1))
 
@@ -68,12 +61,7 @@ class CubeTarget:
 
     def bind(self) -> None:
         """The cube's textures bound for a curved draw."""
-        from OpenGL import GL
-
-        for unit, texture in ((COLOR_UNIT, self.color), (DEPTH_UNIT, self.depth)):
-            GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
-            GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, texture)
-        GL.glActiveTexture(GL.GL_TEXTURE0)
+        bind_units(((COLOR_UNIT, self.color), (DEPTH_UNIT, self.depth)), cube=True)
 
     def delete(self) -> None:
         from OpenGL import GL
@@ -164,18 +152,11 @@ class OwnTriangles:
             GL.glBindTexture(GL.GL_TEXTURE_2D, texture)
             height, width = data.shape[:2]
             GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, width, height, 0, GL.GL_RGBA, GL.GL_FLOAT, data)
-            for name in (GL.GL_TEXTURE_MIN_FILTER, GL.GL_TEXTURE_MAG_FILTER):
-                GL.glTexParameteri(GL.GL_TEXTURE_2D, name, GL.GL_NEAREST)
-            GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAX_LEVEL, 0)
+            clamp_one_level(GL.GL_TEXTURE_2D, GL.GL_NEAREST)
         GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
 
     def bind(self) -> None:
-        from OpenGL import GL
-
-        for unit, texture in zip((TRIANGLES_UNIT, BOXES_UNIT), self.textures):
-            GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
-            GL.glBindTexture(GL.GL_TEXTURE_2D, texture)
-        GL.glActiveTexture(GL.GL_TEXTURE0)
+        bind_units(zip((TRIANGLES_UNIT, BOXES_UNIT), self.textures))
 
     def delete(self) -> None:
         from OpenGL import GL

@@ -9,6 +9,7 @@ import numpy as np
 
 from dodgeshade.frame.description import Frame
 from dodgeshade.frame.mirror import eye_plane
+from dodgeshade.render.textures import bind_units, clamp_one_level
 
 COLOR_UNIT, DEPTH_UNIT = 5, 6  # texture units (0 - 4: material maps, shadow maps, wall cells)
 
@@ -28,14 +29,7 @@ class MirrorTarget:
         ):
             GL.glBindTexture(GL.GL_TEXTURE_2D, texture)
             GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, internal, width, height, 0, fmt, kind, None)
-            for name, value in (
-                (GL.GL_TEXTURE_MIN_FILTER, filt),
-                (GL.GL_TEXTURE_MAG_FILTER, filt),
-                (GL.GL_TEXTURE_WRAP_S, GL.GL_CLAMP_TO_EDGE),
-                (GL.GL_TEXTURE_WRAP_T, GL.GL_CLAMP_TO_EDGE),
-                (GL.GL_TEXTURE_MAX_LEVEL, 0),
-            ):
-                GL.glTexParameteri(GL.GL_TEXTURE_2D, name, value)
+            clamp_one_level(GL.GL_TEXTURE_2D, filt)
         GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
         self.fbo = int(GL.glGenFramebuffers(1))
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
@@ -60,10 +54,7 @@ class MirrorTarget:
         from OpenGL import GL
 
         GL.glDisable(GL.GL_CLIP_DISTANCE0)
-        for unit, texture in ((COLOR_UNIT, self.color), (DEPTH_UNIT, self.depth)):
-            GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
-            GL.glBindTexture(GL.GL_TEXTURE_2D, texture)
-        GL.glActiveTexture(GL.GL_TEXTURE0)
+        bind_units(((COLOR_UNIT, self.color), (DEPTH_UNIT, self.depth)))
 
     def delete(self) -> None:
         from OpenGL import GL

@@ -41,6 +41,34 @@ def bind_texture(texture: int, unit: int) -> None:
     GL.glBindTexture(GL.GL_TEXTURE_2D, texture)
 
 
+def clamp_one_level(kind, filt) -> None:
+    """The bound texture of `kind` (GL_TEXTURE_2D or a cube map): filter `filt` both ways, clamped
+    to its edges, its base level only (the passes' float targets)."""
+    from OpenGL import GL
+
+    wraps = (GL.GL_TEXTURE_WRAP_S, GL.GL_TEXTURE_WRAP_T)
+    wraps += (GL.GL_TEXTURE_WRAP_R,) if kind == GL.GL_TEXTURE_CUBE_MAP else ()
+    for name, value in (
+        (GL.GL_TEXTURE_MIN_FILTER, filt),
+        (GL.GL_TEXTURE_MAG_FILTER, filt),
+        *((wrap, GL.GL_CLAMP_TO_EDGE) for wrap in wraps),
+        (GL.GL_TEXTURE_MAX_LEVEL, 0),
+    ):
+        GL.glTexParameteri(kind, name, value)
+
+
+def bind_units(units, cube: bool = False) -> None:
+    """Bind each (unit, texture) of `units` (2D textures, or cube maps), then make unit 0 active
+    again (the material maps' binds assume it)."""
+    from OpenGL import GL
+
+    kind = GL.GL_TEXTURE_CUBE_MAP if cube else GL.GL_TEXTURE_2D
+    for unit, texture in units:
+        GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
+        GL.glBindTexture(kind, texture)
+    GL.glActiveTexture(GL.GL_TEXTURE0)
+
+
 def delete_texture(texture: int) -> None:
     from OpenGL import GL
 
