@@ -414,10 +414,11 @@ def test_light_trapped_inside_after_max_inside_segments_is_dark():
     assert TRAPPED[0] < dark_3 < TRAPPED[1] and dark_15 == 0.0, (dark_3, dark_15)
 
 
-@pytest.mark.parametrize("overrides", [{"shadows": {"enabled": True}}, {}], ids=["shadows", "party"])
-def test_shadows_and_party_frames_draw_the_cube_maps(overrides):
+@pytest.mark.parametrize("case", ["shadows", "party"])
+def test_shadows_and_party_frames_draw_the_cube_maps(case):
     """Shadows on (the shadowed curved programs, the maps fitted to what the cubes see) and a party
     frame (the cubes' walls sway as the frame's): drawn, finite, chrome unlike its own colour."""
+    overrides = {"shadows": {"enabled": True}} if case == "shadows" else {}
     frames_arg, inputs = ("40:41", "") if overrides else ("80:81", INPUTS)
     frames, resources, capacities = frames_of(frames_arg, overrides, inputs=inputs)
     frame = frames[0]
