@@ -651,7 +651,17 @@ def _curved_scene(draws, meshes, eye=(0.0, 0.9, 2.2), target=(0.0, 0.4, 0.0)):
     ]
     lamp = PointLight((0.6, 1.4, 0.8), (0.8, 0.75, 0.6), (1.0, 0.2, 0.1))
     f = s.frame(surround + list(draws), eye=eye, target=target, directional=LIGHT, points=(lamp, COOL))
-    return f, meshes
+    return with_curved(f, meshes), meshes
+
+
+def with_curved(f: Frame, meshes: dict) -> Frame:
+    """`f` with its curved surfaces listed as the frame builder lists them (Frame.curved, what GL's
+    cube maps are drawn for); the reference finds them from the draws alone."""
+    from dodgeshade.frame.curved import curved_surfaces, is_curved, mesh_sphere
+
+    names = {d.mesh for d in f.draws if any(is_curved(m, d.method) for m in d.materials)}
+    spheres = {name: mesh_sphere([part.positions for part in meshes[name].parts]) for name in names}
+    return replace(f, curved=curved_surfaces(f.draws, f.view, f.projection, f.height, spheres))
 
 
 def _curved_case(kind: str):

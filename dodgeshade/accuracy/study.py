@@ -39,9 +39,14 @@ class GL:
     def __init__(self, platform: str = "osmesa"):
         self.platform = platform
 
-    def renderer(self, resources, width, height, samples, lighting="classic", capacities=None, shadows=()):
+    def renderer(
+        self, resources, width, height, samples, lighting="classic", capacities=None, shadows=(), curved=False
+    ):
         """`shadows`: the PCF kernels (1 for filter none) whose shadowed programs to compile too,
-        with the shadow pass (docs/shadows.md); or one frame's ShadowSettings."""
+        with the shadow pass (docs/shadows.md); or one frame's ShadowSettings. `curved`: the
+        chrome and glass programs too (docs/reflections.md), with their cube maps."""
+        from dodgeshade.frame.curved import CURVED_METHODS
+        from dodgeshade.frame.description import CURVED, with_feature
         from dodgeshade.render.gl_renderer import GLRenderer
 
         if isinstance(shadows, ShadowSettings):
@@ -50,6 +55,15 @@ class GL:
         if shadows:
             methods |= {program_key(m, lighting, k, w) for m in METHODS for k in shadows for w in ("", *WALL_MODES)}
             methods |= {SHADOW_PROGRAM}
+        if curved:
+            kernels = (0, *shadows)
+            walls = ("", *WALL_MODES) if shadows else ("",)
+            methods |= {
+                with_feature(program_key(m, lighting, k, w if k else ""), CURVED)
+                for m in CURVED_METHODS
+                for k in kernels
+                for w in walls
+            }
         return GLRenderer(
             resources,
             width,
@@ -72,6 +86,7 @@ class GL:
             frame.lighting,
             capacities,
             shadows=frame.shadows.settings if frame.shadows else (),
+            curved=bool(frame.curved),
         )
         try:
             return renderer.render(frame)[0].copy()
