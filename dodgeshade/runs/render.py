@@ -67,10 +67,18 @@ def render_need(scene, resources, width: int, height: int, samples: int) -> int:
     samples, shadow maps and textures (docs/reliability.md, Limits: measured against this)."""
     from dodgeshade.render.framebuffer import render_bytes
 
+    from dodgeshade.frame.curved import CUBE_MAX, is_curved
+
     shadows = scene.shadows
     texels = shadows.map_size**2 + 2 * 6 * shadows.face_size**2 if shadows.enabled else 0  # the sun, two cubes
     textures = sum(t.nbytes for t in resources.textures.values())
-    return render_bytes(width, height, samples, texels, textures)
+    # The floor's mirror (colour and depth at the frame's size), and a cube map at most CUBE_MAX a
+    # side for each chrome or glass actor (docs/reflections.md): float RGBA and depth, 20 bytes a texel.
+    materials = resources.materials
+    mirror = width * height * 20 if materials["floor"].reflectivity > 0.0 else 0
+    actors = [materials[scene["player"]["material"]]] + [materials[e.material] for e in scene.enemies]
+    cubes = sum(is_curved(m, "phong") for m in actors) * 6 * CUBE_MAX**2 * 20
+    return render_bytes(width, height, samples, texels, textures) + mirror + cubes
 
 
 def check_memory(spec: RenderSpec, setup: RunSetup, options: RunOptions) -> None:
