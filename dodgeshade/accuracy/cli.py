@@ -42,6 +42,13 @@ def reference(config_path, quiet, as_json, **values):
         f"{options.out}: {manifest['frames_written']} reference frames at {width}x{height}, {manifest['samples']} "
         f"sample(s), {manifest['seconds_per_frame']} s per frame."
     )
+    from dodgeshade.reference.surfaces import BY_NAME
+
+    for name, count in manifest["surfaces"].items():
+        click.echo(
+            f"{name} pixels: {count['pixels']} ({count['uncertain']} uncertain), masks in {name}/ and "
+            f"{BY_NAME[name].edges}/."
+        )
 
 
 @click.command()
@@ -57,8 +64,9 @@ def reference(config_path, quiet, as_json, **values):
 @json_option
 def error(gl_dir, ref_dir, maps_dir, quiet, as_json):
     """Compare GL frames with reference frames: errors of interior and silhouette pixels (and,
-    with shadows, shadow-edge pixels apart); exit 1 when a frame misses the accuracy target on
-    its interior pixels."""
+    with shadows, shadow-edge pixels apart; with a mirror, its certain and uncertain pixels
+    apart); exit 1 when a frame misses the accuracy target on its interior pixels, or the
+    mirror's mean on its certain pixels."""
     from dodgeshade.accuracy.compare import compare_folders
 
     if maps_dir:
@@ -89,7 +97,9 @@ def error(gl_dir, ref_dir, maps_dir, quiet, as_json):
             + (f"; heat maps in {maps_dir}" if maps_dir else "")
             + "."
         )
-        edge = getattr(result.total, "shadow_edge", None)
+        for line in surface_lines(result):
+            click.echo(line)
+        edge = result.total.classes.get("shadow_edge")
         if edge is not None:
             share = 100 * edge.pixels / max(result.total.all.pixels, 1)
             click.echo(
@@ -98,6 +108,24 @@ def error(gl_dir, ref_dir, maps_dir, quiet, as_json):
             )
     if not result.meets_target:
         sys.exit(EXIT_MISMATCH)
+
+
+def surface_lines(result) -> list[str]:
+    """A line per reflective surface: its certain pixels against its target, its uncertain ones apart."""
+    from dodgeshade.reference.surfaces import BY_NAME
+
+    lines = []
+    for name, judged in result.surfaces().items():
+        certain, unsure = result.total.classes[name], result.total.classes[judged["uncertain"]]
+        verdict = "meet" if judged["meets_target"] else "miss"
+        share = 100 * unsure.pixels / max(certain.pixels + unsure.pixels, 1)
+        lines.append(
+            f"{name} pixels ({BY_NAME[name].what}), certain: {certain.pixels}, mean {certain.pixel_mean:.3f} counts, "
+            f"max {certain.max_error}: they {verdict} its target (mean at most {judged['target_mean']:g} counts in "
+            f"every frame); uncertain, judged apart: {unsure.pixels} ({share:.1f}% of its pixels), mean "
+            f"{unsure.pixel_mean:.3f}, max {unsure.max_error}."
+        )
+    return lines
 
 
 @click.command()

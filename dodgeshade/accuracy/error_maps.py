@@ -14,7 +14,7 @@ splits them by pixel class, combines frames and draws the maps.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -36,6 +36,7 @@ class Metrics:
     over_0: float  # fraction of pixels that differ at all
     over_1: float  # fraction of pixels whose error is more than 1 count
     over_2: float  # ... more than 2 counts
+    pixel_mean: float = 0.0  # counts, the mean of each pixel's error (its largest channel difference)
 
     @property
     def meets_target(self) -> bool:
@@ -43,6 +44,9 @@ class Metrics:
 
     def as_dict(self) -> dict:
         return {**asdict(self), "meets_target": self.meets_target}
+
+
+NO_PIXELS = Metrics(0, 0, 0.0, 0.0, None, 0.0, 0.0, 0.0)
 
 
 def error_map(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -55,7 +59,7 @@ def metrics(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> Met
     mask = np.ones(a.shape[:2], bool) if mask is None else mask
     n = int(mask.sum())
     if n == 0:
-        return Metrics(0, 0, 0.0, 0.0, None, 0.0, 0.0, 0.0)
+        return NO_PIXELS
     absdiff = abs_difference(a, b)
     worst = pixel_delta(absdiff)[mask]
     return Metrics(
@@ -64,6 +68,7 @@ def metrics(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> Met
         over_0=float((worst > 0).mean()),
         over_1=float((worst > 1).mean()),
         over_2=float((worst > 2).mean()),
+        pixel_mean=float(worst.mean()),
     )
 
 
@@ -72,6 +77,14 @@ class ErrorComparison:
     interior: Metrics
     silhouette: Metrics
     all: Metrics
+
+    @property
+    def classes(self) -> dict[str, Metrics]:
+        return {"interior": self.interior, "silhouette": self.silhouette}
+
+    @property
+    def meets_target(self) -> bool:
+        return self.interior.meets_target
 
     def as_dict(self) -> dict:
         return {"interior": self.interior.as_dict(), "silhouette": self.silhouette.as_dict(), "all": self.all.as_dict()}
@@ -91,6 +104,14 @@ class ShadowComparison:
     silhouette: Metrics
     all: Metrics
 
+    @property
+    def classes(self) -> dict[str, Metrics]:
+        return {side: getattr(self, side) for side in SHADOW_CLASSES}
+
+    @property
+    def meets_target(self) -> bool:
+        return self.interior.meets_target
+
     def as_dict(self) -> dict:
         return {side: getattr(self, side).as_dict() for side in SHADOW_CLASSES + ("all",)}
 
@@ -104,6 +125,28 @@ def pixel_classes(edges: np.ndarray, shadow_edges: np.ndarray | None) -> dict[st
     return {"interior": ~edges & ~shadow, "shadow_edge": shadow, "silhouette": edges}
 
 
+def classes_with_surfaces(edges, shadow_edges, surfaces) -> dict[str, np.ndarray]:
+    """The pixel classes of a frame with reflective surfaces (reference/surfaces.py): each pixel
+    in the first class it fits of silhouette, shadow-edge (when `shadow_edges` is given: a flip
+    there outweighs a reflection's error), a surface's uncertain pixels, its certain ones; the
+    rest interior. `surfaces`: (certain class, uncertain class, its pixels, its uncertain ones)."""
+    taken = edges.copy()
+    found = {}
+    if shadow_edges is not None:
+        found["shadow_edge"] = shadow_edges & ~taken
+        taken |= shadow_edges
+    for certain, uncertain, pixels, unsure in surfaces:
+        found[uncertain] = unsure & pixels & ~taken
+        taken |= found[uncertain]
+        found[certain] = pixels & ~taken
+        taken |= pixels
+    ordered = {"interior": ~taken}
+    for certain, uncertain, *_ in surfaces:
+        ordered[certain] = found.pop(certain)
+        ordered[uncertain] = found.pop(uncertain)
+    return ordered | found | {"silhouette": edges}
+
+
 def beyond(mask: np.ndarray, reach: int) -> np.ndarray:
     """The pixels more than `reach` 4-neighbour steps from every pixel of `mask`."""
     near = mask.copy()
@@ -115,6 +158,47 @@ def beyond(mask: np.ndarray, reach: int) -> np.ndarray:
         grown[:, :-1] |= near[:, 1:]
         near = grown
     return ~near
+
+
+@dataclass(frozen=True)
+class ClassComparison:
+    """An image against its reference by pixel classes (each pixel in one, in the order of
+    `classes`), and all pixels. `targets`: the classes held to a mean error (a reflective
+    surface's certain pixels, reference/surfaces.py), beside the interior's target."""
+
+    classes: dict[str, Metrics]
+    all: Metrics
+    targets: dict[str, float] = field(default_factory=dict)  # class -> most mean counts (Metrics.pixel_mean)
+
+    @property
+    def interior(self) -> Metrics:
+        return self.classes["interior"]
+
+    def class_meets(self, name: str) -> bool:
+        m = self.classes[name]
+        return m.pixels == 0 or m.pixel_mean <= self.targets[name]
+
+    @property
+    def meets_target(self) -> bool:
+        return self.interior.meets_target and all(self.class_meets(name) for name in self.targets)
+
+    def as_dict(self) -> dict:
+        out = {name: m.as_dict() for name, m in self.classes.items()}
+        for name, bound in self.targets.items():
+            out[name] |= {"target_mean": bound, "meets_target": self.class_meets(name)}
+        return out | {"all": self.all.as_dict()}
+
+
+def compare_classes(image, reference, masks: dict[str, np.ndarray], targets=None) -> ClassComparison:
+    """`image` against `reference` on each class's mask (disjoint, covering every pixel)."""
+    return ClassComparison({c: metrics(image, reference, m) for c, m in masks.items()}, metrics(image, reference), targets or {})
+
+
+def combine_class_comparisons(parts: list[ClassComparison]) -> ClassComparison:
+    names = list(dict.fromkeys(c for p in parts for c in p.classes))
+    classes = {c: combine([p.classes.get(c, NO_PIXELS) for p in parts]) for c in names}
+    targets = {c: t for p in parts for c, t in p.targets.items()}
+    return ClassComparison(classes, combine([p.all for p in parts]), targets)
 
 
 def compare_shadows(image: np.ndarray, reference: np.ndarray, edges, shadow_edges) -> ShadowComparison:
@@ -137,7 +221,7 @@ def combine(parts: list[Metrics]) -> Metrics:
     """The metrics of several frames' pixels together (weighted by their pixel counts)."""
     n = sum(p.pixels for p in parts)
     if n == 0:
-        return Metrics(0, 0, 0.0, 0.0, None, 0.0, 0.0, 0.0)
+        return NO_PIXELS
     squares = sum(p.rmse**2 * p.pixels for p in parts) / n
     return Metrics(
         pixels=n,
@@ -148,6 +232,7 @@ def combine(parts: list[Metrics]) -> Metrics:
         over_0=sum(p.over_0 * p.pixels for p in parts) / n,
         over_1=sum(p.over_1 * p.pixels for p in parts) / n,
         over_2=sum(p.over_2 * p.pixels for p in parts) / n,
+        pixel_mean=sum(p.pixel_mean * p.pixels for p in parts) / n,
     )
 
 
@@ -170,8 +255,9 @@ def heatmap(errors: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
 
 
 def table(rows: list[tuple[str, ErrorComparison | ShadowComparison]], title: str = "frames") -> list[str]:
-    """Markdown rows: interior, shadow-edge (where the rows have them) and silhouette metrics
-    side by side, and the target's verdict (on interior pixels)."""
+    """Markdown rows: each pixel class's metrics side by side (interior, shadow-edge and the
+    reflective surfaces' where the rows have them, silhouette), and the target's verdict (the
+    interior's, and the reflective surfaces' certain pixels')."""
 
     def cells(m: Metrics) -> str:
         psnr = "inf" if m.psnr_db is None else f"{m.psnr_db:.1f}"
@@ -180,12 +266,11 @@ def table(rows: list[tuple[str, ErrorComparison | ShadowComparison]], title: str
             f"{100 * m.over_1:.3f} | {100 * m.over_2:.3f}"
         )
 
-    shadowed = any(isinstance(c, ShadowComparison) for _, c in rows)
-    sides = SHADOW_CLASSES if shadowed else ("interior", "silhouette")
+    sides = list(dict.fromkeys(side for _, c in rows for side in c.classes))
     columns = "px | max | mean | RMSE | PSNR dB | % > 0 | % > 1 | % > 2"
     heads = " | ".join(f"{side.replace('_', '-')} {columns}" for side in sides)
     lines = [f"| {title} | {heads} | target |", "|---|" + "---:|" * (8 * len(sides)) + "---|"]
     for name, c in rows:
-        verdict = "met" if c.interior.meets_target else "missed"
-        lines.append(f"| {name} | {' | '.join(cells(getattr(c, side)) for side in sides)} | {verdict} |")
+        verdict = "met" if c.meets_target else "missed"
+        lines.append(f"| {name} | {' | '.join(cells(c.classes.get(side, NO_PIXELS)) for side in sides)} | {verdict} |")
     return lines

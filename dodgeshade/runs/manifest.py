@@ -156,4 +156,7 @@ def manifest_problem(data) -> str | None:
         return f"its format {data.get('format')!r} is not one of {', '.join(FORMATS)}"
     if not isinstance(data.get("complete"), bool):
         return "its complete field is not true or false"
+    surfaces = data.get("surfaces", {})
+    if not (isinstance(surfaces, dict) and all(isinstance(v, dict) for v in surfaces.values())):
+        return "its surfaces are not an object of {pixels, uncertain} counts"
     return None

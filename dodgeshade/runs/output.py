@@ -6,6 +6,7 @@
     OUT/cameras.jsonl             camera, lights and actors of every frame (render --scene-data)
     OUT/contact_sheet.png, OUT/preview.mp4, OUT/preview.gif   render --preview / --preview-gif
     OUT/edges/, OUT/exact/        a reference run's silhouette masks and float32 colours
+    OUT/mirror/, OUT/mirror_edges/  its reflective surfaces' masks (reference/surfaces.py)
     OUT/.partial-metrics/         records of a render in progress (runs/records.py)
     OUT/.dodgeshade.lock          held (flock) by the run writing the folder
 
@@ -38,6 +39,8 @@ from dodgeshade.errors import UserError
 from dodgeshade.image_files import npy_bytes
 from dodgeshade.outputs.atomic import partial_base, write_bytes_atomic, write_text_atomic
 from dodgeshade.outputs.policy import check_output_folder, remove_owned
+from dodgeshade.reference.surfaces import BY_NAME
+from dodgeshade.reference.surfaces import FOLDERS as SURFACE_FOLDERS
 from dodgeshade.runs.manifest import MANIFEST, Manifest
 from dodgeshade.runs.records import (
     PARTIAL_DIR,
@@ -50,7 +53,7 @@ from dodgeshade.runs.records import (
 from dodgeshade.runs.spec import RESUME_KEYS  # the manifest fields --resume must find unchanged
 
 LOCK_NAME = ".dodgeshade.lock"
-SUBFOLDERS = ("frames", "depth", "edges", "shadow_edges", "exact", PARTIAL_DIR)
+SUBFOLDERS = ("frames", "depth", "edges", "shadow_edges", *SURFACE_FOLDERS, "exact", PARTIAL_DIR)
 
 
 def no_run_to_resume(folder) -> UserError:
@@ -93,7 +96,12 @@ def subfolders(manifest: Manifest) -> list[str]:
     if manifest.kind == "render":
         return ["frames", PARTIAL_DIR] + (["depth"] if manifest.get("depth") else [])
     shadowed = ["shadow_edges"] if manifest.get("shadows") else []
-    return ["frames", "edges"] + shadowed + (["exact"] if manifest.get("exact") else [])
+    return ["frames", "edges"] + shadowed + surface_folders(manifest) + (["exact"] if manifest.get("exact") else [])
+
+
+def surface_folders(manifest: Manifest) -> list[str]:
+    """The mask folders of the reflective surfaces a reference run marks (its `surfaces`)."""
+    return [f for name in manifest.get("surfaces") or {} if name in BY_NAME for f in BY_NAME[name].folders]
 
 
 def owns(manifest: Manifest, name: str) -> bool:
@@ -110,7 +118,8 @@ def owns(manifest: Manifest, name: str) -> bool:
         return (folder == "frames" and kind == manifest.image_format) or (
             folder == "depth" and kind == "npy" and bool(manifest.get("depth"))
         )
-    return (folder in ("frames", "edges", "shadow_edges") and kind == "png") or (
+    masks = ("frames", "edges", "shadow_edges", *surface_folders(manifest))
+    return (folder in masks and kind == "png") or (
         folder == "exact" and kind == "npy" and bool(manifest.get("exact"))
     )
 

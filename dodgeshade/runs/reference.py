@@ -4,8 +4,11 @@ the float64 reference renderer.
     DIR/frames/frame_000123.png   the reference frame (8-bit RGB, as GL would store it)
     DIR/edges/frame_000123.png    its silhouette pixels (white; docs/accuracy.md)
     DIR/shadow_edges/frame_000123.png  with [shadows] enabled: its shadow-edge pixels (white)
+    DIR/mirror/frame_000123.png   with a reflecting floor: the mirror's pixels (white), and
+    DIR/mirror_edges/frame_000123.png  the uncertain ones among them (reference/surfaces.py)
     DIR/exact/frame_000123.npy    with --exact: the unquantised colour, float32 (H, W, 3)
-    DIR/manifest.json             the run (config, frames, size, samples, lighting, texture filter)
+    DIR/manifest.json             the run (config, frames, size, samples, lighting, texture filter;
+                                  `surfaces`: each marked surface's pixels and uncertain ones, counted)
 """
 
 from __future__ import annotations
@@ -20,8 +23,9 @@ from dodgeshade.errors import UserError
 from dodgeshade.image_files import encode_png, npy_bytes
 from dodgeshade.inputs.script import InputScript
 from dodgeshade.outputs.atomic import write_bytes_atomic
+from dodgeshade.reference.surfaces import BY_NAME, marked_surfaces
 from dodgeshade.runs.manifest import Manifest, now, run_setup
-from dodgeshade.runs.output import OutputFolder, frame_name
+from dodgeshade.runs.output import OutputFolder, frame_name, subfolders
 from dodgeshade.runs.spec import RenderSpec, RunOptions
 
 
@@ -84,7 +88,10 @@ def reference_run(spec: RenderSpec, options: RunOptions, make_progress=None) -> 
     inputs = {"CONFIG": config.path, "--inputs": script.path if script else None, **asset_paths(config)}
     Outputs(inputs).folder("--out", options.out).check()
     resolved = spec.but(size=(setup.width, setup.height), samples=setup.samples)
-    manifest = Manifest.new("reference", resolved, setup, renderer="reference", seconds_per_frame=None)
+    surfaces = {s.name: {"pixels": 0, "uncertain": 0} for s in marked_surfaces(builder)}
+    manifest = Manifest.new(
+        "reference", resolved, setup, renderer="reference", seconds_per_frame=None, surfaces=surfaces
+    )
     folder = OutputFolder(options.out, "reference")
     folder.inspect(manifest, options.force)  # before the folder is created or changed (again under its lock)
     with folder:
@@ -101,8 +108,7 @@ def reference_run(spec: RenderSpec, options: RunOptions, make_progress=None) -> 
 def _render_locked(spec, options, folder, manifest, renderer, builder, make_progress) -> dict:
     out, frames = folder.path, manifest.frame_range
     folder.start_new(manifest, options.force)
-    shadowed = ("shadow_edges",) if spec.scene.shadows.enabled else ()
-    for sub in ("frames", "edges") + shadowed + (("exact",) if spec.exact else ()):
+    for sub in subfolders(manifest):
         (out / sub).mkdir(exist_ok=True)
     manifest.write(out)
     began = time.perf_counter()
@@ -115,6 +121,7 @@ def _render_locked(spec, options, folder, manifest, renderer, builder, make_prog
             if image.shadow_edges is not None:
                 mask = encode_png(image.shadow_edges.astype(np.uint8) * 255)
                 write_bytes_atomic(out / "shadow_edges" / frame_name(index), mask)
+            _write_surfaces(out, index, image, manifest["surfaces"])
             if spec.exact:
                 write_bytes_atomic(out / "exact" / frame_name(index, "npy"), npy_bytes(image.exact.astype(np.float32)))
             manifest["frames_written"] = done
@@ -128,3 +135,18 @@ def _render_locked(spec, options, folder, manifest, renderer, builder, make_prog
     )
     manifest.write(out)
     return manifest
+
+
+def _write_surfaces(out, index: int, image, counts: dict) -> None:
+    """Each marked surface's masks of one frame (none drawn in it: empty masks), and their counts."""
+    blank = np.zeros(image.edges.shape, bool)
+    for name, count in counts.items():
+        surface = BY_NAME[name]
+        pixels = getattr(image, surface.name)
+        pixels = blank if pixels is None else pixels
+        uncertain = getattr(image, surface.edges)
+        uncertain = blank if uncertain is None else uncertain & pixels
+        for folder, mask in ((surface.name, pixels), (surface.edges, uncertain)):
+            write_bytes_atomic(out / folder / frame_name(index), encode_png(mask.astype(np.uint8) * 255))
+        count["pixels"] += int(pixels.sum())
+        count["uncertain"] += int(uncertain.sum())
