@@ -191,7 +191,9 @@ class ClassComparison:
 
 def compare_classes(image, reference, masks: dict[str, np.ndarray], targets=None) -> ClassComparison:
     """`image` against `reference` on each class's mask (disjoint, covering every pixel)."""
-    return ClassComparison({c: metrics(image, reference, m) for c, m in masks.items()}, metrics(image, reference), targets or {})
+    return ClassComparison(
+        {c: metrics(image, reference, m) for c, m in masks.items()}, metrics(image, reference), targets or {}
+    )
 
 
 def combine_class_comparisons(parts: list[ClassComparison]) -> ClassComparison:

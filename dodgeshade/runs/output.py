@@ -119,9 +119,7 @@ def owns(manifest: Manifest, name: str) -> bool:
             folder == "depth" and kind == "npy" and bool(manifest.get("depth"))
         )
     masks = ("frames", "edges", "shadow_edges", *surface_folders(manifest))
-    return (folder in masks and kind == "png") or (
-        folder == "exact" and kind == "npy" and bool(manifest.get("exact"))
-    )
+    return (folder in masks and kind == "png") or (folder == "exact" and kind == "npy" and bool(manifest.get("exact")))
 
 
 def _regular(path: Path) -> bool:
