@@ -196,6 +196,18 @@ def compare_classes(image, reference, masks: dict[str, np.ndarray], targets=None
     )
 
 
+def compare_to_reference(image, ref) -> ClassComparison:
+    """`image` against a ReferenceImage by every class it marks: silhouette, shadow-edge (with
+    shadows), each reflective surface's uncertain and certain pixels (reference/surfaces.py,
+    held to its mean), interior: the classes and verdict of `dodgeshade error`."""
+    from dodgeshade.reference.surfaces import SURFACES
+
+    shown = [s for s in SURFACES if getattr(ref, s.name, None) is not None]
+    marked = [(s.name, s.uncertain_class, getattr(ref, s.name), getattr(ref, s.edges)) for s in shown]
+    masks = classes_with_surfaces(ref.edges, ref.shadow_edges, marked)
+    return compare_classes(image, ref.color, masks, {s.name: s.target_mean for s in shown})
+
+
 def combine_class_comparisons(parts: list[ClassComparison]) -> ClassComparison:
     names = list(dict.fromkeys(c for p in parts for c in p.classes))
     classes = {c: combine([p.classes.get(c, NO_PIXELS) for p in parts]) for c in names}

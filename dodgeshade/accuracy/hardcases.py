@@ -625,3 +625,81 @@ def leak_cases() -> list[HardCase]:
         )
     )
     return cases
+
+
+# The floor's mirror (docs/reflections.md): frames of configs/reflections.toml, changed where
+# each case says, drawn by GL and by the reference with exact reflected rays
+# (tests/test_mirror_hardcases.py) and judged as `dodgeshade error` judges them
+# (error_maps.compare_to_reference: the mirror's certain pixels within its mean, the interior
+# within the accuracy target, the mirror's uncertain pixels apart).
+SMOOTH = {"materials": {"floor": {"normal_map": ""}}}
+GRAZING = {"camera": {"mode": "first", "eye_height": 0.03}}  # first person, the eye 0.03 above the floor
+FAR = {"camera": {"mode": "first", "far": 2.5}}  # down a corridor: the floor runs into the far plane
+PARTY = {"shadows": {"enabled": True}, "lights": {"party": {"wobble_amplitude": 0.3}}}  # a strong sway
+
+
+def _mirror_game(overrides: dict, party: bool = False, frame: int = 40):
+    """One frame of configs/reflections.toml with `overrides`, at the hard
+    cases' size, built by the frame builder; with `party`, the game in party mode there."""
+
+    def build(texture_filter):
+        from dodgeshade.config import load_config
+        from dodgeshade.frame.builder import FrameBuilder
+        from dodgeshade.frame.scene import load_resources
+        from dodgeshade.package_data import bundled_config
+        from dodgeshade.runs.playthrough import Playthrough
+
+        merged = _merged({"render": {"texture_filter": texture_filter}}, overrides)
+        config = load_config(bundled_config("reflections"), overrides=merged)
+        resources = load_resources(config)
+        play = Playthrough(config, None)
+        play.advance_to(frame * config["game"]["ticks_per_frame"])
+        state = play.state
+        if party:
+            state.party, state.party_ticks = True, 17
+        return FrameBuilder(config, resources, 64, 48).describe(state, frame), resources
+
+    return build
+
+
+def _merged(*parts: dict) -> dict:
+    """Config overrides merged, tables into tables at every depth."""
+    out: dict = {}
+    for part in parts:
+        for key, value in part.items():
+            out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def mirror_cases() -> list[HardCase]:
+    return [
+        HardCase(
+            "mirror: grazing view, smooth",
+            "first person, the eye 0.03 above the floor: Fresnel towards 1, the floor nearly all reflection",
+            _mirror_game(_merged(GRAZING, SMOOTH)),
+        ),
+        HardCase(
+            "mirror: grazing view, polished",
+            "the same with the stones' normal map (rays tilted into the floor, mirrored back out)",
+            _mirror_game(GRAZING),
+        ),
+        HardCase(
+            "mirror: the floor reaching the far plane, smooth",
+            "first person, camera.far 2.5: the mirror's image beyond the far plane is clipped as the scene is",
+            _mirror_game(_merged(FAR, SMOOTH)),
+        ),
+        HardCase("mirror: the floor reaching the far plane, polished", "the same, normal-mapped", _mirror_game(FAR)),
+        HardCase(
+            "mirror: shadows and party mode, smooth",
+            "[shadows] on, party mode (wobble 0.3): the reflected walls sway and are shadowed; F0 1",
+            _mirror_game(
+                _merged(SMOOTH, PARTY, {"materials": {"floor": {"reflectivity": 1.0}}}),
+                party=True,
+            ),
+        ),
+        HardCase(
+            "mirror: shadows and party mode, polished",
+            "the same, the bundled floor (F0 0.3, normal-mapped)",
+            _mirror_game(PARTY, party=True),
+        ),
+    ]

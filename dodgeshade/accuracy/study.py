@@ -26,7 +26,17 @@ from dodgeshade.accuracy.error_maps import (
     table,
 )
 from dodgeshade.accuracy.hardcases import all_cases, leak_cases, shadow_cases
-from dodgeshade.frame.description import SHADOW_PROGRAM, WALL_MODES, program_key, shadow_kernel
+from dodgeshade.frame.builder import MIRROR_METHODS
+from dodgeshade.frame.description import (
+    CLIPPED,
+    MIRROR,
+    SHADOW_PROGRAM,
+    WALL_MODES,
+    program_key,
+    shadow_kernel,
+    split_program_key,
+    with_feature,
+)
 from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.frame.shadows import ShadowSettings
 from dodgeshade.reference.render import ReferenceRenderer
@@ -39,9 +49,12 @@ class GL:
     def __init__(self, platform: str = "osmesa"):
         self.platform = platform
 
-    def renderer(self, resources, width, height, samples, lighting="classic", capacities=None, shadows=()):
+    def renderer(
+        self, resources, width, height, samples, lighting="classic", capacities=None, shadows=(), mirror=False
+    ):
         """`shadows`: the PCF kernels (1 for filter none) whose shadowed programs to compile too,
-        with the shadow pass (docs/shadows.md); or one frame's ShadowSettings."""
+        with the shadow pass (docs/shadows.md); or one frame's ShadowSettings. `mirror`: the floor's
+        mirror programs too (docs/reflections.md)."""
         from dodgeshade.render.gl_renderer import GLRenderer
 
         if isinstance(shadows, ShadowSettings):
@@ -50,6 +63,10 @@ class GL:
         if shadows:
             methods |= {program_key(m, lighting, k, w) for m in METHODS for k in shadows for w in ("", *WALL_MODES)}
             methods |= {SHADOW_PROGRAM}
+        if mirror:
+            lit = {k for k in methods if split_program_key(k)[0] in MIRROR_METHODS}
+            methods |= {with_feature(k, CLIPPED) for k in methods if k != SHADOW_PROGRAM and not k.startswith("flat")}
+            methods |= {with_feature(k, MIRROR) for k in lit}
         return GLRenderer(
             resources,
             width,
@@ -72,6 +89,7 @@ class GL:
             frame.lighting,
             capacities,
             shadows=frame.shadows.settings if frame.shadows else (),
+            mirror=frame.mirror is not None,
         )
         try:
             return renderer.render(frame)[0].copy()

@@ -3,7 +3,9 @@ fragment one float64 ray, reflected off its shading normal (the normal map's), t
 triangle it meets (reference/rays.py: nearest, every triangle but the floor's, as the colour
 pass places them), shaded there with the frame's lights and shadows, seen along the ray, and
 mixed into the floor's colour by Schlick's Fresnel term, as shaders/mirror.glsl mixes what
-GL's mirror texture holds. A ray that meets nothing sees the background.
+GL's mirror texture holds. A ray that meets nothing sees the background, and so does one whose
+mirror image lies beyond the far plane (the eye's path unfolded: the frame's far plane clips the
+mirror's image as it clips the scene).
 
 The texture level of a reflected surface is the one its mirror image's pixel picks (the uv
 footprint of the pixel's 2x2 quad on the mirrored triangle's plane, as GL's pass rasterises it):
@@ -65,7 +67,8 @@ class MirrorRays:
         V = shading.safe_normalize(-P, shading.VIEW_FALLBACK)
         R = reflected_rays(V, N, self.plane[:3])
         scale = np.maximum(1.0, np.sqrt(shading.dot(P, P)))
-        tri, _, bary = nearest(self.triangles, P, R, EPS * scale)
+        tri, t, bary = nearest(self.triangles, P, R, EPS * scale)
+        tri = np.where(self._beyond_far(P, V, t), -1, tri)
         met = np.where(tri >= 0, self.owner[np.maximum(tri, 0)], -1)
         seen = np.tile(self.background, (len(P), 1))
         for b in np.unique(met[met >= 0]):
@@ -74,6 +77,15 @@ class MirrorRays:
         self.records.append((x, y, met))
         F = schlick(self.f0, shading.dot(N, V))[:, None]
         return np.clip(color * (1.0 - F) + seen * F, 0.0, 1.0)
+
+    def _beyond_far(self, P, V, t) -> np.ndarray:
+        """The rays whose unfolded path (eye to floor, on along the view ray by the reflected
+        ray's length) ends beyond the far plane: the mirror's image lies there, which the frame's
+        far plane clips as it clips the scene (and as GL's mirrored view clips its pass)."""
+        hit = np.isfinite(t)
+        image = P - np.where(hit, t, 0.0)[:, None] * V
+        clip = image @ self.frame.projection[:, :3].T + self.frame.projection[:, 3]
+        return hit & (clip[:, 2] > clip[:, 3])
 
     def _shade_hits(self, renderer, lights, model, b, tri, bary, V, x, y) -> np.ndarray:
         batch = self.batches[b]
