@@ -90,6 +90,8 @@ GL_MODULES = {
     "test_reference_analytic",
     "test_reference_cli",
     "test_reference_hardcases",
+    "test_mirror_hardcases",
+    "test_mirror_classes",
     "test_reference_render",
     "test_reference_resolve",
     "test_docs_run",
@@ -122,15 +124,17 @@ SLOW_MODULES = {
     "test_reference_analytic",
     "test_reference_cli",
     "test_reference_hardcases",
+    "test_mirror_hardcases",
     "test_reference_render",
     "test_render_run",
     "test_outputs_runs",  # renders; the output policy's fast cases are test_output_policy's table
 }
-SLOW_FIXTURES = {"generated"}  # test_assets: runs the asset generator
+SLOW_FIXTURES = {"generated", "reflections_runs"}  # the asset generator; test_mirror_classes' GL and reference runs
 # "module::test" of slow tests in otherwise quick modules (child processes, a browser), or
 # "module::test[id]" for one parameter of a test whose other parameters stay in the fast loop.
 SLOW_TESTS = {
     "test_docs_run::test_every_block_of_a_page_runs",
+    "test_mirror_classes::test_a_config_without_a_mirror_writes_no_mask_and_marks_no_surface",
     # the slowest of the fast loop after the stop-34 merges, to keep it under 60 s
     "test_c06_user_faults::test_a_disk_that_fills_during_a_run",
     "test_packaging::test_a_command_that_needs_a_missing_extra_names_it",
