@@ -103,7 +103,11 @@ def speed_plot() -> bytes:
     return plot(tradeoff_result(load_runs(SPEED_RECORD)[1]))
 
 
-SPEED_PAGES = {"bench-diff": "docs/goldens.md", "bench-shadows": "docs/shadows.md"}
+SPEED_PAGES = {
+    "bench-diff": "docs/goldens.md",
+    "bench-shadows": "docs/shadows.md",
+    "bench-reflections": "docs/reflections.md",
+}
 
 # marker name -> (docs file, generator)
 TABLES = {

@@ -20,5 +20,6 @@ Modules:
 - tradeoff: speed against error (the speed_vs_error plot)
 - interrupt: Ctrl-C latency, and the frames written after the signal
 - play: the play window's frame pacing, from its own pacing records
+- reflections: the floor mirror's cost, the reflections config against its floor not reflecting
 - records: docs/speed.md's tables from several runs' bench.json (median over runs, their spread)
 """

@@ -138,6 +138,26 @@ def shadows_table(runs: list[dict]) -> list[str]:
     return rows
 
 
+def reflections_table(runs: list[dict]) -> list[str]:
+    """The floor mirror's cost (configs/reflections.toml against its floor not reflecting, 640x480,
+    4 samples); a record made before the section says so instead of a table."""
+    from dodgeshade.bench.reflections import WITH, WITHOUT
+
+    if not all("reflections" in run for run in runs):
+        return [
+            "(The committed record predates the bench's reflections section: `dodgeshade bench --only "
+            "reflections` measures it, and the next record fills this table.)"
+        ]
+    rows = ["| platform | without ms | with the mirror ms | frame rate with / without |", "|---|---:|---:|---:|"]
+    for platform in runs[0]["reflections"]:
+        off, on = (
+            [statistics.median(run["reflections"][platform]["ms_per_frame"][case]) for run in runs]
+            for case in (WITHOUT, WITH)
+        )
+        rows.append(f"| {platform} | {across(off)} | {across(on)} | {across(_ratios(off, on), 2, 'x')} |")
+    return rows
+
+
 def encode_table(runs: list[dict]) -> list[str]:
     """Encoding one 640x480 frame, each format and level the bench times (OSMesa's process)."""
     rows = ["| format | ms per frame | KiB |", "|---|---:|---:|"]
@@ -326,6 +346,7 @@ TABLES: dict[str, Callable[[dict, list[dict]], list[str]]] = {
     "bench-render": lambda record, runs: render_table(runs),
     "bench-sizes": lambda record, runs: sizes_table(runs),
     "bench-shadows": lambda record, runs: shadows_table(runs),
+    "bench-reflections": lambda record, runs: reflections_table(runs),
     "bench-encode": lambda record, runs: encode_table(runs),
     "bench-diff": lambda record, runs: diff_table(runs),
     "bench-culling": lambda record, runs: culling_table(runs),

@@ -54,6 +54,7 @@ SECTIONS = {
     "tradeoff": ("tradeoff", "bench_tradeoff", "tradeoff_table"),
     "interrupt": ("interrupt", "bench_interrupt", "interrupt_table"),
     "play": ("play", "bench_play", "play_table"),
+    "reflections": ("reflections", "bench_reflections", "reflections_table"),
 }
 
 
@@ -146,6 +147,11 @@ def targets_table(result: dict) -> list[str]:
         row("2 workers keep both cores at least 90% busy (best setting)", f"{two['busy']:.0%}", two["busy"] >= 0.9)
         scale = two["fps"] / (2 * base["fps"])
         row("2 workers at least 0.8 x 2 x one worker on one core", f"{scale:.2f}", scale >= 0.8)
+    if "reflections" in result:
+        from dodgeshade.bench.reflections import target_rows
+
+        for target, measured, ok in target_rows(result["reflections"]):
+            row(target, measured, ok)
     if "sim" in result:
         slowest = min(c["rate_median"] for c in result["sim"]["cases"])
         row("at least 20,000 ticks/s (slowest case)", f"{slowest:,.0f}", slowest >= 20000)
