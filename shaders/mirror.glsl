@@ -1,5 +1,5 @@
 // The floor's planar mirror (docs/reflections.md): the scene seen from the camera mirrored in
-// the floor's plane, drawn into u_mirror_color (and u_mirror_depth) at the frame's size, mixed
+// the floor's plane, drawn into u_mirror_color (and u_mirror_depth) at a scale of the frame's size, mixed
 // into the floor's own shading by Schlick's Fresnel term. The float64 reference
 // (dodgeshade/reference/mirror.py) traces each reflected ray instead.
 
@@ -9,6 +9,7 @@ uniform vec4 u_mirror_plane;        // the floor's plane in eye space: n unit, n
 uniform mat4 u_mirror_projection;   // the camera's projection, the mirror's too
 uniform mat4 u_mirror_unproject;    // its inverse
 uniform float u_mirror_f0;          // the floor's reflectivity (Fresnel F0)
+uniform vec2 u_mirror_window;       // the frame's size in pixels (the texture's may differ)
 
 vec3 mirror_point(vec3 x) {
     return x - 2.0 * (dot(u_mirror_plane.xyz, x) + u_mirror_plane.w) * u_mirror_plane.xyz;
@@ -48,7 +49,7 @@ vec3 mirrored_floor(vec3 P, vec3 Nm, vec3 shaded) {
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
     vec3 R = reflected_ray(V, Nm);
     vec2 size = vec2(textureSize(u_mirror_depth, 0));
-    vec2 uv = gl_FragCoord.xy / size;
+    vec2 uv = gl_FragCoord.xy / u_mirror_window;
     for (int k = 0; k < MIRROR_STEPS; ++k) {
         ivec2 texel = clamp(ivec2(floor(uv * size)), ivec2(0), ivec2(size) - 1);
         float z = texelFetch(u_mirror_depth, texel, 0).r;
@@ -61,7 +62,7 @@ vec3 mirrored_floor(vec3 P, vec3 Nm, vec3 shaded) {
         } else {
             clip = u_mirror_projection * vec4(mirror_direction(R), 0.0);
         }
-        uv = clip.w > 0.0 ? clip.xy / clip.w * 0.5 + 0.5 : gl_FragCoord.xy / size;
+        uv = clip.w > 0.0 ? clip.xy / clip.w * 0.5 + 0.5 : gl_FragCoord.xy / u_mirror_window;
     }
     vec3 seen = texture(u_mirror_color, uv).rgb;
     return clamp(mix(shaded, seen, schlick(u_mirror_f0, dot(Nm, V))), 0.0, 1.0);

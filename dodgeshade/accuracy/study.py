@@ -50,11 +50,20 @@ class GL:
         self.platform = platform
 
     def renderer(
-        self, resources, width, height, samples, lighting="classic", capacities=None, shadows=(), mirror=False
+        self,
+        resources,
+        width,
+        height,
+        samples,
+        lighting="classic",
+        capacities=None,
+        shadows=(),
+        mirror=False,
+        **options,
     ):
         """`shadows`: the PCF kernels (1 for filter none) whose shadowed programs to compile too,
         with the shadow pass (docs/shadows.md); or one frame's ShadowSettings. `mirror`: the floor's
-        mirror programs too (docs/reflections.md)."""
+        mirror programs too (docs/reflections.md); `options`: GLRenderer's own (the mirror's scale and steps)."""
         from dodgeshade.render.gl_renderer import GLRenderer
 
         if isinstance(shadows, ShadowSettings):
@@ -75,6 +84,7 @@ class GL:
             platform=self.platform,
             methods=methods,
             capacities=capacities or {name: 1 for name in resources.meshes},
+            **options,
         )
 
     def image(self, frame, resources, samples=1) -> np.ndarray:

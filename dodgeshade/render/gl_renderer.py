@@ -33,7 +33,14 @@ from dodgeshade.frame.description import (
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
 from dodgeshade.render.framebuffer import Framebuffer
-from dodgeshade.render.mirror_pass import MirrorTarget, floor_uniforms, pass_uniforms
+from dodgeshade.render.mirror_pass import (
+    MIRROR_SCALE,
+    MIRROR_STEPS,
+    MirrorTarget,
+    floor_uniforms,
+    mirror_size,
+    pass_uniforms,
+)
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
 from dodgeshade.render.programs import ProgramCache
 from dodgeshade.render.shadow_pass import ShadowPass
@@ -92,10 +99,14 @@ class GLRenderer:
         culling: bool = True,
         nearest_first: bool = False,
         cull_instances: bool = True,
+        mirror_scale: float = MIRROR_SCALE,
+        mirror_steps: int = MIRROR_STEPS,
     ):
         """`culling`, `nearest_first` (the chunks in view only, nearest first: the bench
         measures both; the reference draws in index order) and `cull_instances` (the shadow
         maps take only the caster instances that can shadow the view; a test turns it off).
+        `mirror_scale` (the mirror texture's size over the frame's) and `mirror_steps` (the
+        floor's lookup refinements): the study of docs/reflections.md varies them.
         Set up in stages: the context, the programs, the meshes, the textures, the shadow
         pass, the fixed GL state."""
         self.width, self.height, self.samples = width, height, samples
@@ -103,6 +114,7 @@ class GLRenderer:
         self.culling, self.nearest_first = culling, nearest_first
         self._start_context()
         self.framebuffer = Framebuffer(width, height, samples)
+        self.mirror_steps = mirror_steps
         self._compile(methods)
         self._upload_meshes(resources, capacities)
         self._upload_textures(resources)
@@ -114,7 +126,7 @@ class GLRenderer:
         self.shadow_stats = None
         # Only a run whose floor reflects has the mirror's programs, and with them its target.
         mirrored = any(key.endswith("/" + MIRROR) for key in methods)
-        self.mirror = MirrorTarget(width, height) if mirrored else None
+        self.mirror = MirrorTarget(*mirror_size(width, height, mirror_scale)) if mirrored else None
         self._fixed_state()
 
     def _start_context(self) -> None:
@@ -135,7 +147,7 @@ class GLRenderer:
 
     def _compile(self, methods: set[str]) -> None:
         """Every program the run can need, now: none is compiled after the first frame."""
-        self.programs = ProgramCache()
+        self.programs = ProgramCache(mirror_steps=self.mirror_steps)
         for method in sorted(methods):
             self.programs.get(method)
         self.methods = set(methods)

@@ -1,5 +1,5 @@
-"""The floor's planar mirror in GL (docs/reflections.md): a texture at the frame's size, float
-colour and depth, into which the frame is drawn from the camera mirrored in y = 0 (without the
+"""The floor's planar mirror in GL (docs/reflections.md): a texture at MIRROR_SCALE times the
+frame's size, float colour and depth, into which the frame is drawn from the camera mirrored in y = 0 (without the
 floor, what lies below the floor clipped away) before the frame itself; the floor's program
 (shaders/mirror.glsl) samples it. Made only in runs whose floor reflects."""
 
@@ -11,6 +11,14 @@ from dodgeshade.frame.description import Frame
 from dodgeshade.frame.mirror import eye_plane
 
 COLOR_UNIT, DEPTH_UNIT = 5, 6  # texture units (0 - 4: material maps, shadow maps, wall cells)
+# The defaults, chosen from the study of speed against error (docs/reflections.md, "Study"):
+MIRROR_SCALE = 1.0  # the mirror texture's width and height over the frame's
+MIRROR_STEPS = 3  # the floor's lookup refinements (shaders/mirror.glsl)
+
+
+def mirror_size(width: int, height: int, scale: float) -> tuple[int, int]:
+    """The mirror texture's size for a frame's: `scale` times it, at least a texel."""
+    return max(1, round(width * scale)), max(1, round(height * scale))
 
 
 class MirrorTarget:
@@ -86,4 +94,5 @@ def floor_uniforms(frame: Frame) -> dict:
         "u_mirror_projection": frame.projection,
         "u_mirror_unproject": np.linalg.inv(frame.projection),
         "u_mirror_f0": float(frame.mirror.reflectivity),
+        "u_mirror_window": np.array([frame.width, frame.height], dtype=np.float64),
     }

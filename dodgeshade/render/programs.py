@@ -179,8 +179,9 @@ class Program:
                 raise ValueError(f"uniform {name!r}: unsupported shape {array.shape}")
 
 
-def build_program(name: str, shader_dir: Path | None = None) -> Program:
-    """Compile the program `name`, a key of dodgeshade.frame.description.program_key ("phong", "phong:seed")."""
+def build_program(name: str, shader_dir: Path | None = None, mirror_steps: int | None = None) -> Program:
+    """Compile the program `name`, a key of dodgeshade.frame.description.program_key ("phong", "phong:seed");
+    `mirror_steps`: the floor's mirror lookup refinements (shaders/mirror.glsl's MIRROR_STEPS)."""
     from OpenGL import GL
 
     method, lighting = split_program_key(name)
@@ -190,6 +191,8 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
     shadows = ("SHADOWS", f"PCF_RADIUS {(kernel - 1) // 2}") if kernel else ()
     defines = LIGHTING_DEFINES[lighting] + shadows + WALL_DEFINES[program_walls(name)]
     defines += FEATURE_DEFINES[program_feature(name)]
+    if mirror_steps is not None and program_feature(name) == MIRROR:
+        defines += (f"MIRROR_STEPS {int(mirror_steps)}",)
     vert, frag = assemble(vert_name, shader_dir, defines), assemble(frag_name, shader_dir, defines)
     shaders = [_compile(GL.GL_VERTEX_SHADER, vert), _compile(GL.GL_FRAGMENT_SHADER, frag)]
     handle = GL.glCreateProgram()
@@ -218,15 +221,16 @@ class ProgramCache:
     """One program per shading method and lighting model, keyed by those alone (never by a
     context object, which is what keeps pyrender's own cache from ever hitting under OSMesa)."""
 
-    def __init__(self, shader_dir: Path | None = None):
+    def __init__(self, shader_dir: Path | None = None, mirror_steps: int | None = None):
         self.shader_dir = shader_dir
+        self.mirror_steps = mirror_steps
         self.programs: dict[str, Program] = {}
         self.compiled = 0
 
     def get(self, method: str) -> Program:
         program = self.programs.get(method)
         if program is None:
-            program = build_program(method, self.shader_dir)
+            program = build_program(method, self.shader_dir, self.mirror_steps)
             self.programs[method] = program
             self.compiled += 1
         return program

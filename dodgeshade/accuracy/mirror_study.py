@@ -1,0 +1,167 @@
+"""Speed against error for the floor's mirror (docs/reflections.md, "Study"): the mirror
+texture's scale (its size over the frame's) x the floor's lookup refinements (MIRROR_STEPS) on
+configs/reflections.toml, GL's frame time against its error to exact reflected rays on the
+mirror's certain and uncertain pixels (as `dodgeshade error` classes them), with the Pareto
+fronts.
+
+    python -m dodgeshade.accuracy.mirror_study [--quick] [--inputs SCRIPT] [--out DIR]
+    (JSON on stdout; DIR gets mirror_study.md and mirror_study.json)
+
+GL renders in this process (osmesa). Errors: ERROR_SIZE, SAMPLES samples, the frames FRAMES
+against the exact reference of the same frames. Times: GL's ms per frame at TIMING_SIZE with
+SAMPLES samples over autopilot frames, every setting's renderer and the scene without the mirror
+(the floor's reflectivity 0) in turn in every round (interleaved), the median of the rounds.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import statistics
+import sys
+from pathlib import Path
+
+SCALES = (0.5, 1.0, 2.0)
+STEPS = (1, 3, 6)
+ERROR_SIZE = (320, 240)
+TIMING_SIZE = (640, 480)
+SAMPLES = 4
+FRAMES = "0:81:40"
+TIMED_FRAMES = 8
+SIDES = {"mirror": "c", "mirror_edge": "u"}  # the pixel classes a front is taken on, and its letter
+
+
+def label(scale: float, steps: int) -> str:
+    return f"scale {scale:g}, {steps} step{'s' if steps > 1 else ''}"
+
+
+def measure(quick: bool, inputs: str | None = None) -> dict:
+    from dodgeshade.render.platform import select_platform
+
+    select_platform("osmesa")
+    from dodgeshade.accuracy.error_maps import combine_class_comparisons, compare_to_reference
+    from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
+    from dodgeshade.bench.render import _interleave
+    from dodgeshade.bench.scenes import autopilot_frames
+    from dodgeshade.config import load_config
+    from dodgeshade.frame.scene import instance_capacities, load_resources
+    from dodgeshade.package_data import bundled_config
+    from dodgeshade.reference.render import ReferenceRenderer
+
+    config_path = str(bundled_config("reflections"))
+    frames_arg = "40:41" if quick else FRAMES
+    frames, resources, capacities = scene_frames(
+        SceneSpec(config_path, inputs, frames_arg, ERROR_SIZE), "auto", "exact"
+    )
+    exact = [ReferenceRenderer(resources, SAMPLES).render(f) for f in frames]
+    gl = GL("osmesa")
+    grid = list(itertools.product(SCALES, STEPS))
+    points = []
+    for scale, steps in grid:
+        renderer = gl.renderer(
+            resources, *ERROR_SIZE, SAMPLES, capacities=capacities, mirror=True, mirror_scale=scale, mirror_steps=steps
+        )
+        try:
+            parts = [compare_to_reference(renderer.render(f)[0].copy(), ref) for f, ref in zip(frames, exact)]
+        finally:
+            renderer.delete()
+        c = combine_class_comparisons(parts)
+        points.append({"scale": scale, "steps": steps, **{side: c.classes[side].as_dict() for side in SIDES}})
+
+    timed = {}
+    without = load_config(config_path, overrides={"materials": {"floor": {"reflectivity": 0.0}}})
+    for name, config in (("with", load_config(config_path)), ("without", without)):
+        res = load_resources(config)
+        timed[name] = (
+            res,
+            instance_capacities(config, res),
+            autopilot_frames(config, res, "auto", TIMED_FRAMES, TIMING_SIZE),
+        )
+    renderers = {}
+    try:
+        res, caps, plain = timed["without"]
+        renderers["without"] = (gl.renderer(res, *TIMING_SIZE, SAMPLES, capacities=caps), plain)
+        res, caps, mirrored = timed["with"]
+        for scale, steps in grid:
+            r = gl.renderer(
+                res, *TIMING_SIZE, SAMPLES, capacities=caps, mirror=True, mirror_scale=scale, mirror_steps=steps
+            )
+            renderers[label(scale, steps)] = (r, mirrored)
+        cases = {name: (lambda r=r, fs=fs: [r.render(f) for f in fs], len(fs)) for name, (r, fs) in renderers.items()}
+        wall, _ = _interleave(cases, 2 if quick else 3)
+    finally:
+        for r, _ in renderers.values():
+            r.delete()
+    ms_without = statistics.median(wall["without"])
+    for p in points:
+        p["ms"] = statistics.median(wall[label(p["scale"], p["steps"])])
+        p["ms_rounds"] = wall[label(p["scale"], p["steps"])]
+    return {
+        "config": "configs/reflections.toml",
+        "inputs": inputs,
+        "frames": frames_arg,
+        "error_size": list(ERROR_SIZE),
+        "timing_size": list(TIMING_SIZE),
+        "samples": SAMPLES,
+        "timed_frames": TIMED_FRAMES,
+        "rounds": len(wall["without"]),
+        "ms_without_mirror": ms_without,
+        "ms_without_rounds": wall["without"],
+        "points": points,
+    }
+
+
+def pareto(points: list[dict], side: str) -> list[dict]:
+    """The points no other beats on both time and mean error (of each pixel's largest channel)
+    on pixel class `side`, by time."""
+    front, best = [], float("inf")
+    for p in sorted(points, key=lambda p: (p["ms"], p[side]["pixel_mean"])):
+        if p[side]["pixel_mean"] < best:
+            front.append(p)
+            best = p[side]["pixel_mean"]
+    return front
+
+
+def table(result: dict) -> list[str]:
+    fronts = {side: {(p["scale"], p["steps"]) for p in pareto(result["points"], side)} for side in SIDES}
+    (ew, eh), (tw, th) = result["error_size"], result["timing_size"]
+    lines = [
+        "| mirror scale | steps | ms | frame rate x without | certain px | certain mean / max / % > 1 "
+        "| uncertain px | uncertain mean / max | front |",
+        "|---:|---:|---:|---:|---:|---|---:|---|---|",
+    ]
+    for p in result["points"]:
+        c, u = p["mirror"], p["mirror_edge"]
+        front = "".join(letter for side, letter in SIDES.items() if (p["scale"], p["steps"]) in fronts[side])
+        lines.append(
+            f"| {p['scale']:g} | {p['steps']} | {p['ms']:.1f} | {result['ms_without_mirror'] / p['ms']:.2f} | "
+            f"{c['pixels']:,} | {c['pixel_mean']:.2f} / {c['max_error']} / {100 * c['over_1']:.1f} | {u['pixels']:,} | "
+            f"{u['pixel_mean']:.2f} / {u['max_error']} | {front} |"
+        )
+    lines += [
+        "",
+        f"GL ms per frame at {tw} x {th}, {result['samples']} samples (median of {result['rounds']} interleaved rounds "
+        f"of {result['timed_frames']} autopilot frames; {result['ms_without_mirror']:.1f} ms without the mirror), "
+        f"errors against exact rays at {ew} x {eh}, {result['samples']} samples, frames {result['frames']}, in counts "
+        "of each pixel's largest channel. Front: on the Pareto front of time against the certain (c) or uncertain "
+        "(u) pixels' mean.",
+    ]
+    return lines
+
+
+def main(argv: list[str]) -> None:
+    quick = "--quick" in argv
+    inputs = argv[argv.index("--inputs") + 1] if "--inputs" in argv else None
+    result = measure(quick, inputs=inputs)
+    if "--out" in argv:
+        from dodgeshade.outputs.atomic import write_text_atomic
+
+        out = Path(argv[argv.index("--out") + 1])
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(out / "mirror_study.json", json.dumps(result, indent=2) + "\n")
+        write_text_atomic(out / "mirror_study.md", "\n".join(table(result)) + "\n")
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
