@@ -1,7 +1,8 @@
 """The tables the docs carry that are generated from the code: the command table (from click's
 own commands and parameters), the config key table (from config/keys.py), the map of the
-stages with their import graph (dodgeshade.layout), and the speed tables (from the committed
-bench record, dodgeshade.bench.records). Each sits in a docs file between
+stages with their import graph (dodgeshade.layout), the speed tables (from the committed
+bench record, dodgeshade.bench.records) and the mirror's study (from its committed run,
+docs/measurements/mirror-study.json). Each sits in a docs file between
 `<!-- NAME:start -->` and `<!-- NAME:end -->`; a test keeps them current.
 
 `python -m dodgeshade.doc_tables` rewrites them in place; `--check` only says which are stale;
@@ -103,6 +104,18 @@ def speed_plot() -> bytes:
     return plot(tradeoff_result(load_runs(SPEED_RECORD)[1]))
 
 
+MIRROR_STUDY = ROOT / "docs" / "measurements" / "mirror-study.json"
+
+
+def mirror_study_table() -> list[str]:
+    """docs/reflections.md's Study table, from the committed run of accuracy/mirror_study.py."""
+    import json
+
+    from dodgeshade.accuracy.mirror_study import table
+
+    return table(json.loads(MIRROR_STUDY.read_text()))
+
+
 SPEED_PAGES = {
     "bench-diff": "docs/goldens.md",
     "bench-shadows": "docs/shadows.md",
@@ -115,6 +128,7 @@ TABLES = {
     "keys": ("docs/config.md", key_table_rows),
     "stages": ("docs/layout.md", stage_rows),
     "graph": ("docs/layout.md", stage_graph_lines),
+    "mirror-study": ("docs/reflections.md", mirror_study_table),
     **{name: (SPEED_PAGES.get(name, "docs/speed.md"), speed_table(name)) for name in SPEED_TABLES},
 }
 

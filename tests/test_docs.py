@@ -149,6 +149,11 @@ def test_the_readmes_install_size_is_the_measured_one():
     assert f"base install is {base['packages']} packages besides dodgeshade and {base['site_packages_mb']} MB" in readme
 
 
+# Bench sections added after the committed record was made: the next record measures them (in
+# every run, as every other section), and their tables say so until then.
+SECTIONS_AFTER_RECORD = {"reflections"}
+
+
 def test_the_speed_record_is_whole_runs_of_one_install():
     """docs/speed.md's tables come from at least three bench runs of one command, every section
     measured, made with the same machine and the same package versions, each with the load it
@@ -163,6 +168,8 @@ def test_the_speed_record_is_whole_runs_of_one_install():
     for name, run in zip(record["runs"], runs, strict=True):
         assert run["quick"] == runs[0]["quick"], name
         for section in SECTIONS:
+            if section in SECTIONS_AFTER_RECORD and not any(section in r for r in runs):
+                continue  # its table says the record predates it (bench/records.py)
             assert section in run and "error" not in run[section], f"{name}: {section}"
         assert run["machine"] == runs[0]["machine"], name
         assert set(run["load_average"]) == {"before", "after"}, name

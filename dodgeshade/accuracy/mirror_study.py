@@ -9,7 +9,7 @@ fronts.
 
 GL renders in this process (osmesa). Errors: ERROR_SIZE, SAMPLES samples, the frames FRAMES
 against the exact reference of the same frames. Times: GL's ms per frame at TIMING_SIZE with
-SAMPLES samples over autopilot frames, every setting's renderer and the scene without the mirror
+SAMPLES samples over the frames TIMED, every setting's renderer and the scene without the mirror
 (the floor's reflectivity 0) in turn in every round (interleaved), the median of the rounds.
 """
 
@@ -17,8 +17,11 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 import statistics
 import sys
+import time
+from datetime import UTC, datetime
 from pathlib import Path
 
 SCALES = (0.5, 1.0, 2.0)
@@ -27,7 +30,7 @@ ERROR_SIZE = (320, 240)
 TIMING_SIZE = (640, 480)
 SAMPLES = 4
 FRAMES = "0:81:40"
-TIMED_FRAMES = 8
+TIMED = "0:120:15"  # the frames timed: 8 of the golden script's 120
 SIDES = {"mirror": "c", "mirror_edge": "u"}  # the pixel classes a front is taken on, and its letter
 
 
@@ -41,12 +44,9 @@ def measure(quick: bool, inputs: str | None = None) -> dict:
     select_platform("osmesa")
     from dodgeshade.accuracy.error_maps import combine_class_comparisons, compare_to_reference
     from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
-    from dodgeshade.bench.render import _interleave
-    from dodgeshade.bench.scenes import autopilot_frames
-    from dodgeshade.config import load_config
-    from dodgeshade.frame.scene import instance_capacities, load_resources
     from dodgeshade.package_data import bundled_config
     from dodgeshade.reference.render import ReferenceRenderer
+    from dodgeshade.versions import package_versions
 
     config_path = str(bundled_config("reflections"))
     frames_arg = "40:41" if quick else FRAMES
@@ -69,18 +69,16 @@ def measure(quick: bool, inputs: str | None = None) -> dict:
         points.append({"scale": scale, "steps": steps, **{side: c.classes[side].as_dict() for side in SIDES}})
 
     timed = {}
-    without = load_config(config_path, overrides={"materials": {"floor": {"reflectivity": 0.0}}})
-    for name, config in (("with", load_config(config_path)), ("without", without)):
-        res = load_resources(config)
-        timed[name] = (
-            res,
-            instance_capacities(config, res),
-            autopilot_frames(config, res, "auto", TIMED_FRAMES, TIMING_SIZE),
-        )
+    timing = SceneSpec(config_path, inputs, TIMED, TIMING_SIZE)
+    for name, overrides in (("with", None), ("without", {"materials": {"floor": {"reflectivity": 0.0}}})):
+        frames_of, res, caps = scene_frames(timing, "auto", "exact", overrides=overrides)
+        timed[name] = (res, caps, frames_of)
     renderers = {}
+    load_before = load_average()
     try:
         res, caps, plain = timed["without"]
         renderers["without"] = (gl.renderer(res, *TIMING_SIZE, SAMPLES, capacities=caps), plain)
+        gl_info = renderers["without"][0].gl_info
         res, caps, mirrored = timed["with"]
         for scale, steps in grid:
             r = gl.renderer(
@@ -88,7 +86,7 @@ def measure(quick: bool, inputs: str | None = None) -> dict:
             )
             renderers[label(scale, steps)] = (r, mirrored)
         cases = {name: (lambda r=r, fs=fs: [r.render(f) for f in fs], len(fs)) for name, (r, fs) in renderers.items()}
-        wall, _ = _interleave(cases, 2 if quick else 3)
+        wall = _interleave(cases, 2 if quick else 3)
     finally:
         for r, _ in renderers.values():
             r.delete()
@@ -97,18 +95,44 @@ def measure(quick: bool, inputs: str | None = None) -> dict:
         p["ms"] = statistics.median(wall[label(p["scale"], p["steps"])])
         p["ms_rounds"] = wall[label(p["scale"], p["steps"])]
     return {
+        "when": datetime.now(UTC).isoformat(timespec="seconds"),
+        "load_average": {"before": load_before, "after": load_average()},
+        "gl": gl_info,
+        "versions": {name: package_versions()[name] for name in ("PyOpenGL", "numpy")},
         "config": "configs/reflections.toml",
         "inputs": inputs,
         "frames": frames_arg,
         "error_size": list(ERROR_SIZE),
         "timing_size": list(TIMING_SIZE),
         "samples": SAMPLES,
-        "timed_frames": TIMED_FRAMES,
+        "timed_frames": len(timed["with"][2]),
+        "timed": TIMED,
         "rounds": len(wall["without"]),
         "ms_without_mirror": ms_without,
         "ms_without_rounds": wall["without"],
         "points": points,
     }
+
+
+def _interleave(cases: dict, rounds: int) -> dict[str, list[float]]:
+    """ms per frame of each case (run, frame count), one sample per round, every case in turn;
+    each runs once first to warm up (its programs' first use, the textures)."""
+    for run, _ in cases.values():
+        run()
+    wall = {name: [] for name in cases}
+    for _ in range(rounds):
+        for name, (run, n) in cases.items():
+            started = time.perf_counter()
+            run()
+            wall[name].append((time.perf_counter() - started) * 1e3 / n)
+    return wall
+
+
+def load_average() -> list[float] | None:
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except OSError:
+        return None
 
 
 def pareto(points: list[dict], side: str) -> list[dict]:
@@ -141,12 +165,26 @@ def table(result: dict) -> list[str]:
     lines += [
         "",
         f"GL ms per frame at {tw} x {th}, {result['samples']} samples (median of {result['rounds']} interleaved rounds "
-        f"of {result['timed_frames']} autopilot frames; {result['ms_without_mirror']:.1f} ms without the mirror), "
+        f"of {result['timed_frames']} frames, {result.get('timed', TIMED)}; {result['ms_without_mirror']:.1f} ms "
+        "without the mirror), "
         f"errors against exact rays at {ew} x {eh}, {result['samples']} samples, frames {result['frames']}, in counts "
         "of each pixel's largest channel. Front: on the Pareto front of time against the certain (c) or uncertain "
-        "(u) pixels' mean.",
+        f"(u) pixels' mean. Measured {result.get('when', '?')} on {result.get('gl', {}).get('renderer', '?')}, "
+        f"PyOpenGL {result.get('versions', {}).get('PyOpenGL', '?')}, numpy "
+        f"{result.get('versions', {}).get('numpy', '?')}, load average {_load(result)}: a shared machine, so the "
+        "times are one process's interleaved rounds, for comparing the settings with each other.",
     ]
     return lines
+
+
+def _load(result: dict) -> str:
+    load = result.get("load_average") or {}
+    return (
+        " to ".join(
+            ", ".join(f"{v:.1f}" for v in values) for values in (load.get("before"), load.get("after")) if values
+        )
+        or "?"
+    )
 
 
 def main(argv: list[str]) -> None:
