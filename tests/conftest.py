@@ -92,6 +92,7 @@ GL_MODULES = {
     "test_reference_hardcases",
     "test_mirror_hardcases",
     "test_mirror_classes",
+    "test_mirror_imitate",
     "test_reference_render",
     "test_reference_resolve",
     "test_docs_run",
@@ -125,6 +126,7 @@ SLOW_MODULES = {
     "test_reference_cli",
     "test_reference_hardcases",
     "test_mirror_hardcases",
+    "test_mirror_imitate",
     "test_reference_render",
     "test_render_run",
     "test_outputs_runs",  # renders; the output policy's fast cases are test_output_policy's table

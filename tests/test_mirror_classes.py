@@ -212,3 +212,18 @@ def test_a_config_without_a_mirror_writes_no_mask_and_marks_no_surface(tmp_path)
     assert done.returncode == 0, done.stderr
     assert json.loads((ref / "manifest.json").read_text())["surfaces"] == {}
     assert not any((ref / f).exists() for f in FOLDERS) and "mirror pixels" not in done.stdout
+
+
+def test_a_reference_that_imitates_the_mirror_is_gls_picture_and_noted(reflections_runs, tmp_path):
+    """`reference --mirror imitate` (GL's pass reproduced) records its mode, and `error` against it
+    finds GL's mirror within a count, with a note that it is no oracle."""
+    gl, _, _ = reflections_runs
+    imitated = tmp_path / "imitated"
+    done = run_cli(
+        "reference", "reflections", "--out", imitated, "--frames", "40:41", "--size", "80x60", "--mirror", "imitate"
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads((imitated / "manifest.json").read_text())["mirror"] == "imitate"
+    report = json.loads(run_cli("error", gl, imitated, "--json").stdout)
+    assert report["total"]["mirror"]["max_error"] <= 1 and report["total"]["mirror_edge"]["max_error"] <= 1
+    assert any("imitates GL's mirror pass" in note for note in report["notes"])

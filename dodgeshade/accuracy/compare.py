@@ -96,6 +96,11 @@ def _notes(gl_manifest: dict | None, ref_manifest: dict | None) -> list[str]:
             "the reference imitates GL's shadow maps (--shadows imitate): it finds which GL step differs but "
             "shares the maps' assumptions; judge the shadows against `dodgeshade reference --shadows exact`"
         )
+    if ref_manifest.get("mirror") == "imitate":
+        notes.append(
+            "the reference imitates GL's mirror pass (--mirror imitate): it finds which GL step differs but shares "
+            "the texture's assumptions; judge the mirror against `dodgeshade reference --mirror exact`"
+        )
     return notes
 
 

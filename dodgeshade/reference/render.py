@@ -18,11 +18,13 @@ from dodgeshade.frame.description import Frame, draw_order, normal_matrix
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.reference import raster, shading
 from dodgeshade.reference.mirror import MirrorRays
+from dodgeshade.reference.mirror_imitate import ImitatedMirror
 from dodgeshade.reference.shadows import MODES as SHADOW_MODES
 from dodgeshade.reference.shadows import Shadowing
 from dodgeshade.reference.textures import level_of_detail, sampler_levels, trilinear
 
 SAMPLE_COUNTS = (1, 4)
+MIRROR_MODES = ("exact", "imitate")
 TAU = 6.283185307179586
 
 
@@ -86,7 +88,9 @@ class ReferenceRenderer:
     `model` overrides the frame's lighting model with any mix of the seed's formulas
     (shading.Model), which GL does not compile: for studying them one at a time.
     `shadows` says how a frame with `Frame.shadows` is shadowed (reference/shadows.py):
-    "imitate" (GL's maps, in float64: what GL should draw) or "exact" (shadow rays)."""
+    "imitate" (GL's maps, in float64: what GL should draw) or "exact" (shadow rays); `mirror`
+    how the floor's mirror is drawn: "exact" (reflected rays, reference/mirror.py, the judge) or
+    "imitate" (GL's pass reproduced, reference/mirror_imitate.py, to find which step differs)."""
 
     def __init__(
         self,
@@ -94,10 +98,14 @@ class ReferenceRenderer:
         samples: int = 1,
         model: shading.Model | None = None,
         shadows: str = "imitate",
+        mirror: str = "exact",
     ):
         if shadows not in SHADOW_MODES:
             raise UserError(f"shadows {shadows!r}: the reference shadows frames 'exact' or 'imitate'.")
+        if mirror not in MIRROR_MODES:
+            raise UserError(f"mirror {mirror!r}: the reference draws the floor's mirror 'exact' or 'imitate'.")
         self.shadows = shadows
+        self.mirror = mirror
         if samples not in SAMPLE_COUNTS:
             raise UserError(
                 f"{samples} samples per pixel: the reference renderer emulates 1 or 4 (llvmpipe's counts); "
@@ -121,7 +129,9 @@ class ReferenceRenderer:
         self._shadowing = Shadowing(frame, self.resources, self.shadows, wobbled) if frame.shadows else None
         self._world = np.linalg.inv(frame.view)
         batches, clip, front = self._vertex_stage(frame, lights, model)
-        self._mirror = MirrorRays(frame, batches) if frame.mirror is not None else None
+        self._mirror = None
+        if frame.mirror is not None:
+            self._mirror = ImitatedMirror(self, frame) if self.mirror == "imitate" else MirrorRays(frame, batches)
         tris = raster.Triangles(
             np.concatenate(clip) if clip else np.zeros((0, 3, 4)), np.concatenate(front) if front else np.zeros(0, bool)
         )
@@ -129,6 +139,7 @@ class ReferenceRenderer:
         local = np.concatenate([np.arange(len(b.tris)) for b in batches]) if batches else np.zeros(0, np.int64)
         minv = raster.interpolation_matrices(tris.clip, frame.width, frame.height)
         seen, at_far = raster.visibility(tris, minv, frame.width, frame.height)  # (H, W, 5), row 0 = GL y 0 (bottom)
+        self.last_raster = (tris, minv, owner)  # what the imitating mirror reads its texture's depth from
         probes = seen[..., 1:] if self.samples == 4 else seen[..., :1]
         colors, pair_of, lit, unsure, tie, weight = self._fragment_stage(
             lights, model, batches, owner, local, minv, probes

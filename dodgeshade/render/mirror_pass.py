@@ -8,12 +8,9 @@ from __future__ import annotations
 import numpy as np
 
 from dodgeshade.frame.description import Frame
-from dodgeshade.frame.mirror import eye_plane
+from dodgeshade.frame.mirror import MIRROR_SCALE, MIRROR_STEPS, eye_plane  # noqa: F401 (the renderer's defaults)
 
 COLOR_UNIT, DEPTH_UNIT = 5, 6  # texture units (0 - 4: material maps, shadow maps, wall cells)
-# The defaults, chosen from the study of speed against error (docs/reflections.md, "Study"):
-MIRROR_SCALE = 1.0  # the mirror texture's width and height over the frame's
-MIRROR_STEPS = 3  # the floor's lookup refinements (shaders/mirror.glsl)
 
 
 def mirror_size(width: int, height: int, scale: float) -> tuple[int, int]:

@@ -82,7 +82,8 @@ def reference_run(spec: RenderSpec, options: RunOptions, make_progress=None) -> 
     config, script = spec.scene, spec.script
     setup = run_setup(config, script, spec.frames, spec.size, spec.samples)
     resources = spec.resources
-    renderer = ReferenceRenderer(resources, setup.samples, shadows=spec.shadows)  # refuses samples it does not emulate
+    # refuses samples it does not emulate
+    renderer = ReferenceRenderer(resources, setup.samples, shadows=spec.shadows, mirror=spec.mirror)
     check_memory(setup.width, setup.height, setup.samples, spec.shadows if config.shadows.enabled else None)
     builder = FrameBuilder(config, resources, setup.width, setup.height, spec.shading)
     inputs = {"CONFIG": config.path, "--inputs": script.path if script else None, **asset_paths(config)}

@@ -38,6 +38,7 @@ RENDER, REFERENCE, BATCH = "render", "reference", "batch"
 # must find unchanged; the spec's own resume options follow (RESUME_KEYS).
 IDENTITY_KEYS = ("config_sha256", "seed", "inputs_sha256", "frames", "size", "samples")
 REFERENCE_SHADOWS = ("imitate", "exact")
+REFERENCE_MIRRORS = ("exact", "imitate")
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,11 @@ class RunFile:
 
 def _shadow_mode(value: str, spec: RenderSpec) -> str | None:
     return value if spec.scene.shadows.enabled else None  # the mode means nothing without shadows
+
+
+def _mirror_mode(value: str, spec: RenderSpec) -> str | None:
+    reflects = spec.scene["materials"]["floor"]["reflectivity"] > 0.0
+    return value if reflects else None  # the mode means nothing without a reflecting floor
 
 
 @dataclass(frozen=True)
@@ -210,6 +216,14 @@ class RenderSpec:
         (REFERENCE,),
         manifest=True,
         recorded=_shadow_mode,
+    )
+    mirror: str = option(
+        Choice("exact", REFERENCE_MIRRORS),
+        "With a reflecting floor: trace exact reflected rays (the judge), or imitate GL's mirror pass in float64 "
+        "(its texture and lookup: what GL should draw, to find which step differs; docs/reflections.md).",
+        (REFERENCE,),
+        manifest=True,
+        recorded=_mirror_mode,
     )
 
     @classmethod
