@@ -11,6 +11,7 @@ Modules:
 - textures: trilinear sampling of the stored mip levels (dodgeshade.frame.textures)
 - shadows: exact shadow rays, or an imitation of GL's shadow maps
 - mirror: the floor's mirror by exact reflected rays, with its pixels and uncertain ones
+- mirror_imitate: the floor's mirror as GL's pass draws it (its texture, its lookup), imitated
 - surfaces: the reflective surfaces whose pixels are classes of their own (masks, targets)
 - rays: the one place rays meet triangles: float64 hit tests, candidates from light-space grids
 - wall_grid: GL's walk through the walls' grid, imitated (with the cases float32 may tip marked)

@@ -25,12 +25,9 @@ class MirrorTexture:
     """What GL's pass draws: the reflected frame's colour (H, W, 3) and window depth (H, W)
     (1 where nothing is drawn), and which batch each texel shows (-1: none), rows from GL's y 0."""
 
-    def __init__(self, renderer, frame):
-        from dodgeshade.reference.render import ReferenceRenderer
-
-        reflected = frame.reflected()
-        inner = ReferenceRenderer(renderer.resources, 1, renderer.model, renderer.shadows)
-        image = inner.render(reflected)
+    def __init__(self, inner, frame):
+        """`inner`: a one-sample ReferenceRenderer, which draws the reflected frame."""
+        image = inner.render(frame.reflected())
         self.color = image.exact[::-1]
         tris, minv, owner = inner.last_raster
         seen = image.visible[::-1][..., 0]
@@ -71,13 +68,13 @@ class MirrorTexture:
 class ImitatedMirror:
     """The floor's mirror as GL draws it, with MirrorRays' interface (mix, masks)."""
 
-    def __init__(self, renderer, frame, steps: int = MIRROR_STEPS):
+    def __init__(self, inner, frame, steps: int = MIRROR_STEPS):
         self.frame = frame
         self.floor = frame.draws[frame.mirror.floor]
         self.f0 = float(frame.mirror.reflectivity)
         self.plane = eye_plane(frame.view)
         self.steps = steps
-        self.texture = MirrorTexture(renderer, frame)
+        self.texture = MirrorTexture(inner, frame)
         self.projection = frame.projection
         self.unproject = np.linalg.inv(frame.projection)
         self.window = np.array([frame.width, frame.height], dtype=np.float64)

@@ -131,7 +131,10 @@ class ReferenceRenderer:
         batches, clip, front = self._vertex_stage(frame, lights, model)
         self._mirror = None
         if frame.mirror is not None:
-            self._mirror = ImitatedMirror(self, frame) if self.mirror == "imitate" else MirrorRays(frame, batches)
+            if self.mirror == "imitate":  # the texture is drawn as GL's pass draws it: one sample, no mirror
+                self._mirror = ImitatedMirror(ReferenceRenderer(self.resources, 1, self.model, self.shadows), frame)
+            else:
+                self._mirror = MirrorRays(frame, batches)
         tris = raster.Triangles(
             np.concatenate(clip) if clip else np.zeros((0, 3, 4)), np.concatenate(front) if front else np.zeros(0, bool)
         )
