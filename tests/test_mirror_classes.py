@@ -215,15 +215,30 @@ def test_a_config_without_a_mirror_writes_no_mask_and_marks_no_surface(tmp_path)
 
 
 def test_a_reference_that_imitates_the_mirror_is_gls_picture_and_noted(reflections_runs, tmp_path):
-    """`reference --mirror imitate` (GL's pass reproduced) records its mode, and `error` against it
+    """`reference --mirror imitate` (GL's pass reproduced) records its mode (and --json prints the
+    manifest with the mirror's counts), and `error` against it
     finds GL's mirror within a count, with a note that it is no oracle."""
     gl, _, _ = reflections_runs
     imitated = tmp_path / "imitated"
     done = run_cli(
-        "reference", "reflections", "--out", imitated, "--frames", "40:41", "--size", "80x60", "--mirror", "imitate"
+        "reference",
+        "reflections",
+        "--out",
+        imitated,
+        "--frames",
+        "40:41",
+        "--size",
+        "80x60",
+        "--mirror",
+        "imitate",
+        "--json",
     )
     assert done.returncode == 0, done.stderr
-    assert json.loads((imitated / "manifest.json").read_text())["mirror"] == "imitate"
+    said = json.loads(done.stdout)  # --json: the manifest, with the mirror's counts
+    assert said["mirror"] == "imitate" and said["out"] == str(imitated)
+    counts = said["surfaces"]["mirror"]
+    assert 0 < counts["uncertain"] < counts["pixels"]
+    assert json.loads((imitated / "manifest.json").read_text())["surfaces"] == said["surfaces"]
     report = json.loads(run_cli("error", gl, imitated, "--json").stdout)
     assert report["total"]["mirror"]["max_error"] <= 1 and report["total"]["mirror_edge"]["max_error"] <= 1
     assert any("imitates GL's mirror pass" in note for note in report["notes"])
