@@ -16,13 +16,11 @@ SAMPLES samples over the frames TIMED, every setting's renderer and the scene wi
 from __future__ import annotations
 
 import itertools
-import json
 import os
 import statistics
 import sys
 import time
 from datetime import UTC, datetime
-from pathlib import Path
 
 SCALES = (0.5, 1.0, 2.0)
 STEPS = (1, 3, 6)
@@ -138,12 +136,9 @@ def load_average() -> list[float] | None:
 def pareto(points: list[dict], side: str) -> list[dict]:
     """The points no other beats on both time and mean error (of each pixel's largest channel)
     on pixel class `side`, by time."""
-    front, best = [], float("inf")
-    for p in sorted(points, key=lambda p: (p["ms"], p[side]["pixel_mean"])):
-        if p[side]["pixel_mean"] < best:
-            front.append(p)
-            best = p[side]["pixel_mean"]
-    return front
+    from dodgeshade.accuracy.study import time_error_front
+
+    return time_error_front(points, lambda p: p[side]["pixel_mean"])
 
 
 def table(result: dict) -> list[str]:
@@ -188,17 +183,9 @@ def _load(result: dict) -> str:
 
 
 def main(argv: list[str]) -> None:
-    quick = "--quick" in argv
-    inputs = argv[argv.index("--inputs") + 1] if "--inputs" in argv else None
-    result = measure(quick, inputs=inputs)
-    if "--out" in argv:
-        from dodgeshade.outputs.atomic import write_text_atomic
+    from dodgeshade.accuracy.study import study_main
 
-        out = Path(argv[argv.index("--out") + 1])
-        out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(out / "mirror_study.json", json.dumps(result, indent=2) + "\n")
-        write_text_atomic(out / "mirror_study.md", "\n".join(table(result)) + "\n")
-    print(json.dumps(result))
+    study_main(argv, measure, table, "mirror_study")
 
 
 if __name__ == "__main__":

@@ -18,12 +18,10 @@ shadows timed in the same loop for the ratio.
 from __future__ import annotations
 
 import itertools
-import json
 import statistics
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
@@ -254,13 +252,9 @@ def measure(quick: bool, config_path: str | None = None, inputs: str | None = No
 def pareto(points: list[dict], side: str) -> list[dict]:
     """The points no other beats on both time and mean error of pixel class `side` (or of the
     near-edge pixels, "near_640"), by time."""
-    points = [p for p in points if side in p]
-    front, best = [], float("inf")
-    for p in sorted(points, key=lambda p: (p["ms"], p[side]["mean_error"])):
-        if p[side]["mean_error"] < best:
-            front.append(p)
-            best = p[side]["mean_error"]
-    return front
+    from dodgeshade.accuracy.study import time_error_front
+
+    return time_error_front([p for p in points if side in p], lambda p: p[side]["mean_error"])
 
 
 def _near(p: dict, key: str) -> str:
@@ -319,17 +313,9 @@ def table(result: dict) -> list[str]:
 
 
 def main(argv: list[str]) -> None:
-    quick = "--quick" in argv
-    inputs = argv[argv.index("--inputs") + 1] if "--inputs" in argv else None
-    result = measure(quick, inputs=inputs)
-    if "--out" in argv:
-        from dodgeshade.outputs.atomic import write_text_atomic
+    from dodgeshade.accuracy.study import study_main
 
-        out = Path(argv[argv.index("--out") + 1])
-        out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(out / "shadow_study.json", json.dumps(result, indent=2) + "\n")
-        write_text_atomic(out / "shadow_study.md", "\n".join(table(result)) + "\n")
-    print(json.dumps(result))
+    study_main(argv, measure, table, "shadow_study")
 
 
 if __name__ == "__main__":

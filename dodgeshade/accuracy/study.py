@@ -434,3 +434,32 @@ def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print, progress=N
     ]
     data["markdown"] = "\n".join(sections)
     return data
+
+
+def study_main(argv: list[str], measure, table, stem: str) -> None:
+    """The command line of a study module (`python -m dodgeshade.accuracy.STEM [--quick]
+    [--inputs SCRIPT] [--out DIR]`): JSON on stdout; DIR gets STEM.md and STEM.json."""
+    import json
+    from pathlib import Path
+
+    quick = "--quick" in argv
+    inputs = argv[argv.index("--inputs") + 1] if "--inputs" in argv else None
+    result = measure(quick, inputs=inputs)
+    if "--out" in argv:
+        from dodgeshade.outputs.atomic import write_text_atomic
+
+        out = Path(argv[argv.index("--out") + 1])
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(out / f"{stem}.json", json.dumps(result, indent=2) + "\n")
+        write_text_atomic(out / f"{stem}.md", "\n".join(table(result)) + "\n")
+    print(json.dumps(result))
+
+
+def time_error_front(points: list[dict], error) -> list[dict]:
+    """The points (each with its "ms") no other beats on both time and `error(point)`, by time."""
+    front, best = [], float("inf")
+    for p in sorted(points, key=lambda p: (p["ms"], error(p))):
+        if error(p) < best:
+            front.append(p)
+            best = error(p)
+    return front
