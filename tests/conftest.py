@@ -93,6 +93,7 @@ GL_MODULES = {
     "test_mirror_hardcases",
     "test_mirror_classes",
     "test_mirror_imitate",
+    "test_mirror_study",
     "test_reference_render",
     "test_reference_resolve",
     "test_docs_run",
@@ -138,6 +139,8 @@ SLOW_TESTS = {
     "test_docs_run::test_every_block_of_a_page_runs",
     "test_mirror_classes::test_a_config_without_a_mirror_writes_no_mask_and_marks_no_surface",
     "test_reflection_bench::test_one_quick_measurement_draws_the_mirror_in_one_scene_only",
+    "test_mirror_study::test_a_scaled_mirror_texture_is_sampled_at_the_frames_pixels",
+    "test_mirror_study::test_the_steps_reach_the_floors_program",
     # the slowest of the fast loop after the stop-34 merges, to keep it under 60 s
     "test_c06_user_faults::test_a_disk_that_fills_during_a_run",
     "test_packaging::test_a_command_that_needs_a_missing_extra_names_it",
