@@ -36,7 +36,7 @@ float schlick(float f0, float c) {
 // Refinements of the reflected ray's length: each reads the mirror's depth where the last
 // estimate looked (docs/reflections.md, Accuracy).
 #ifndef MIRROR_STEPS
-#define MIRROR_STEPS 3
+#define MIRROR_STEPS 6
 #endif
 
 // The floor's colour at eye point P with shading normal Nm (the normal map's): `shaded` mixed

@@ -148,7 +148,9 @@ def test_a_wrong_mirror_fails_the_run_and_a_wrong_uncertain_pixel_does_not(refle
     assert missed.returncode == 1
     report = json.loads(missed.stdout)
     assert report["surfaces"]["mirror"]["meets_target"] is False and report["total"]["interior"]["meets_target"]
-    assert "they miss its target" in run_cli("error", dim, ref).stdout
+    said = run_cli("error", dim, ref).stdout  # each verdict its own: the interior's holds, the mirror's not
+    assert "they miss its target" in said and "the interior pixels meet the accuracy target" in said
+    assert f"missed in {FRAME} " in said
     edge = _with_frame(tmp_path, ref, "uncertain", brighten(unsure & ~edges, 60))
     reported = run_cli("error", edge, ref, "--json")
     assert reported.returncode == 0, reported.stdout

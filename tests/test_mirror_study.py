@@ -24,14 +24,22 @@ def test_the_mirror_texture_is_the_scale_of_the_frame_at_least_a_texel():
 
 
 def test_the_defaults_are_the_studys_choice():
+    """The committed study's pick (mirror_study.choice: the least work whose certain pixels meet
+    the target in every frame at 640 x 480) is the renderer's default, and it meets the target."""
     record = json.loads((ROOT / "docs" / "measurements" / "mirror-study.json").read_text())
-    chosen = [p for p in record["points"] if (p["scale"], p["steps"]) == (MIRROR_SCALE, MIRROR_STEPS)]
-    assert len(chosen) == 1
-    assert chosen[0]["mirror"]["pixel_mean"] <= 2.0  # the target, on the certain pixels
-    fronts = {
-        (p["scale"], p["steps"]) for side in mirror_study.SIDES for p in mirror_study.pareto(record["points"], side)
-    }
-    assert (MIRROR_SCALE, MIRROR_STEPS) in fronts
+    assert {(p["scale"], p["steps"]) for p in record["points"]} == {(a, b) for a in (0.5, 1.0, 2.0) for b in (1, 3, 6)}
+    assert mirror_study.choice(record["points"]) == (MIRROR_SCALE, MIRROR_STEPS)
+    chosen = next(p for p in record["points"] if (p["scale"], p["steps"]) == (MIRROR_SCALE, MIRROR_STEPS))
+    assert max(chosen["at_target_size"]["mirror"]) <= 2.0 and chosen["mirror"]["pixel_mean"] <= 2.0
+
+
+def test_the_choice_is_the_least_work_that_meets_the_target_or_the_nearest():
+    def at(scale, steps, *means):
+        return {"scale": scale, "steps": steps, "at_target_size": {"mirror": list(means)}}
+
+    points = [at(0.5, 6, 2.4, 1.0), at(1.0, 3, 2.04, 1.6), at(1.0, 6, 1.97, 1.6), at(2.0, 1, 1.5, 1.5)]
+    assert mirror_study.choice(points) == (1.0, 6)
+    assert mirror_study.choice([at(0.5, 1, 3.0), at(1.0, 1, 2.5), at(2.0, 6, 2.6)]) == (1.0, 1)  # none meets
 
 
 def point(scale, steps, ms, certain, uncertain):
@@ -56,8 +64,12 @@ def test_the_front_keeps_the_points_no_other_beats_on_time_and_error():
         "frames": "0:81:40",
     }
     lines = mirror_study.table(result)
-    assert lines[2] == "| 0.5 | 1 | 10.0 | 0.60 | 100 | 3.00 / 9 / 10.0 | 100 | 5.00 / 9 | cu |"
-    assert lines[4].endswith("| u |")
+    assert lines[2] == "| 0.5 | 1 | 10.0 | 0.60 | 100 | 3.00 / 9 / 10.0 | 100 | 5.00 / 9 | - | cu |"
+    assert lines[4].endswith("| - | u |")
+    for p, means in zip(points, ([2.5, 2.1], [1.9, 1.2], [2.2, 1.0])):
+        p["at_target_size"] = {"mirror": means, "mirror_edge": means}
+    lines = mirror_study.table(result)
+    assert lines[3].endswith("| 1.90 / 1.20 (met) | c default |")
 
 
 @pytest.fixture(scope="module")

@@ -90,7 +90,7 @@ def error(gl_dir, ref_dir, maps_dir, quiet, as_json):
                 f"{', ...' if len(result.missing) > 5 else ''}); a comparison with frames missing fails. Render the "
                 f"same --frames into {gl_dir}."
             )
-        verdict = "meet" if result.meets_target else "miss"
+        verdict = "meet" if result.interior_meets else "miss"
         click.echo(
             f"the interior pixels {verdict} the accuracy target (max 2 counts, 99.9% within 1)"
             + (" (frames are missing)" if result.missing else "")
@@ -119,10 +119,16 @@ def surface_lines(result) -> list[str]:
         certain, unsure = result.total.classes[name], result.total.classes[judged["uncertain"]]
         verdict = "meet" if judged["meets_target"] else "miss"
         share = 100 * unsure.pixels / max(certain.pixels + unsure.pixels, 1)
+        missed = [
+            f"{frame} {c.classes[name].pixel_mean:.3f}"
+            for frame, c in result.frames
+            if name in c.targets and not c.class_meets(name)
+        ]
+        where = f", missed in {', '.join(missed[:5])}{', ...' if len(missed) > 5 else ''}" if missed else ""
         lines.append(
             f"{name} pixels ({BY_NAME[name].what}), certain: {certain.pixels}, mean {certain.pixel_mean:.3f} counts, "
             f"max {certain.max_error}: they {verdict} its target (mean at most {judged['target_mean']:g} counts in "
-            f"every frame); uncertain, judged apart: {unsure.pixels} ({share:.1f}% of its pixels), mean "
+            f"every frame{where}); uncertain, judged apart: {unsure.pixels} ({share:.1f}% of its pixels), mean "
             f"{unsure.pixel_mean:.3f}, max {unsure.max_error}."
         )
     return lines

@@ -49,6 +49,11 @@ class FolderComparison:
     def meets_target(self) -> bool:
         return not self.missing and all(c.meets_target for _, c in self.frames)
 
+    @property
+    def interior_meets(self) -> bool:
+        """Whether every frame's interior pixels meet the accuracy target (no frame missing)."""
+        return not self.missing and all(c.interior.meets_target for _, c in self.frames)
+
     def surface_meets(self, name: str) -> bool:
         """Whether a reflective surface's certain pixels meet its mean in every frame."""
         return all(c.class_meets(name) for _, c in self.frames if name in c.targets)

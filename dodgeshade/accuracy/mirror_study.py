@@ -25,6 +25,8 @@ from datetime import UTC, datetime
 SCALES = (0.5, 1.0, 2.0)
 STEPS = (1, 3, 6)
 ERROR_SIZE = (320, 240)
+TARGET_SIZE = (640, 480)  # the issue's: each frame's certain pixels within MEAN_TARGET there
+MEAN_TARGET = 2.0
 TIMING_SIZE = (640, 480)
 SAMPLES = 4
 FRAMES = "0:81:40"
@@ -48,23 +50,32 @@ def measure(quick: bool, inputs: str | None = None) -> dict:
 
     config_path = str(bundled_config("reflections"))
     frames_arg = "40:41" if quick else FRAMES
-    frames, resources, capacities = scene_frames(
-        SceneSpec(config_path, inputs, frames_arg, ERROR_SIZE), "auto", "exact"
-    )
-    exact = [ReferenceRenderer(resources, SAMPLES).render(f) for f in frames]
     gl = GL("osmesa")
     grid = list(itertools.product(SCALES, STEPS))
-    points = []
-    for scale, steps in grid:
-        renderer = gl.renderer(
-            resources, *ERROR_SIZE, SAMPLES, capacities=capacities, mirror=True, mirror_scale=scale, mirror_steps=steps
-        )
-        try:
-            parts = [compare_to_reference(renderer.render(f)[0].copy(), ref) for f, ref in zip(frames, exact)]
-        finally:
-            renderer.delete()
-        c = combine_class_comparisons(parts)
-        points.append({"scale": scale, "steps": steps, **{side: c.classes[side].as_dict() for side in SIDES}})
+    points = [{"scale": scale, "steps": steps} for scale, steps in grid]
+    for size, key in ((ERROR_SIZE, None), (TARGET_SIZE, "at_target_size")):
+        frames, resources, capacities = scene_frames(SceneSpec(config_path, inputs, frames_arg, size), "auto", "exact")
+        exact = [ReferenceRenderer(resources, SAMPLES).render(f) for f in frames]
+        for p in points:
+            renderer = gl.renderer(
+                resources,
+                *size,
+                SAMPLES,
+                capacities=capacities,
+                mirror=True,
+                mirror_scale=p["scale"],
+                mirror_steps=p["steps"],
+            )
+            try:
+                parts = [compare_to_reference(renderer.render(f)[0].copy(), ref) for f, ref in zip(frames, exact)]
+            finally:
+                renderer.delete()
+            if key is None:  # the frames together, by class
+                c = combine_class_comparisons(parts)
+                p.update({side: c.classes[side].as_dict() for side in SIDES})
+            else:  # the issue's size: each frame's certain and uncertain means (its target is per frame)
+                p[key] = {side: [c.classes[side].pixel_mean for c in parts] for side in SIDES}
+        del exact
 
     timed = {}
     timing = SceneSpec(config_path, inputs, TIMED, TIMING_SIZE)
@@ -101,6 +112,7 @@ def measure(quick: bool, inputs: str | None = None) -> dict:
         "inputs": inputs,
         "frames": frames_arg,
         "error_size": list(ERROR_SIZE),
+        "target_size": list(TARGET_SIZE),
         "timing_size": list(TIMING_SIZE),
         "samples": SAMPLES,
         "timed_frames": len(timed["with"][2]),
@@ -141,21 +153,39 @@ def pareto(points: list[dict], side: str) -> list[dict]:
     return time_error_front(points, lambda p: p[side]["pixel_mean"])
 
 
+def choice(points: list[dict]) -> tuple[float, int]:
+    """The default the study picks: the least work (the smallest texture, then the fewest steps)
+    whose certain pixels meet the target in every frame at the issue's size; where none does, the
+    one nearest it (the smallest worst frame)."""
+
+    def worst(p):
+        return max(p["at_target_size"]["mirror"])
+
+    meeting = [p for p in points if worst(p) <= MEAN_TARGET]
+    best = min(meeting, key=lambda p: (p["scale"], p["steps"])) if meeting else min(points, key=worst)
+    return best["scale"], best["steps"]
+
+
 def table(result: dict) -> list[str]:
     fronts = {side: {(p["scale"], p["steps"]) for p in pareto(result["points"], side)} for side in SIDES}
+    chosen = choice(result["points"]) if all("at_target_size" in p for p in result["points"]) else None
     (ew, eh), (tw, th) = result["error_size"], result["timing_size"]
     lines = [
         "| mirror scale | steps | ms | frame rate x without | certain px | certain mean / max / % > 1 "
-        "| uncertain px | uncertain mean / max | front |",
-        "|---:|---:|---:|---:|---:|---|---:|---|---|",
+        "| uncertain px | uncertain mean / max | certain mean at 640 x 480, by frame | front |",
+        "|---:|---:|---:|---:|---:|---|---:|---|---|---|",
     ]
     for p in result["points"]:
         c, u = p["mirror"], p["mirror_edge"]
         front = "".join(letter for side, letter in SIDES.items() if (p["scale"], p["steps"]) in fronts[side])
+        at = p.get("at_target_size", {}).get("mirror")
+        big = " / ".join(f"{m:.2f}" for m in at) if at else "-"
+        big += " (met)" if at and max(at) <= MEAN_TARGET else ""
+        front += " default" if (p["scale"], p["steps"]) == chosen else ""
         lines.append(
             f"| {p['scale']:g} | {p['steps']} | {p['ms']:.1f} | {result['ms_without_mirror'] / p['ms']:.2f} | "
             f"{c['pixels']:,} | {c['pixel_mean']:.2f} / {c['max_error']} / {100 * c['over_1']:.1f} | {u['pixels']:,} | "
-            f"{u['pixel_mean']:.2f} / {u['max_error']} | {front} |"
+            f"{u['pixel_mean']:.2f} / {u['max_error']} | {big} | {front} |"
         )
     lines += [
         "",
@@ -164,7 +194,9 @@ def table(result: dict) -> list[str]:
         "without the mirror), "
         f"errors against exact rays at {ew} x {eh}, {result['samples']} samples, frames {result['frames']}, in counts "
         "of each pixel's largest channel. Front: on the Pareto front of time against the certain (c) or uncertain "
-        f"(u) pixels' mean. Measured {result.get('when', '?')} on {result.get('gl', {}).get('renderer', '?')}, "
+        "(u) pixels' mean; default: the least work (smallest texture, then fewest steps) whose certain pixels meet "
+        f"the target (mean at most {MEAN_TARGET:g} counts) in every frame at {TARGET_SIZE[0]} x {TARGET_SIZE[1]}. "
+        f"Measured {result.get('when', '?')} on {result.get('gl', {}).get('renderer', '?')}, "
         f"PyOpenGL {result.get('versions', {}).get('PyOpenGL', '?')}, numpy "
         f"{result.get('versions', {}).get('numpy', '?')}, load average {_load(result)}: a shared machine, so the "
         "times are one process's interleaved rounds, for comparing the settings with each other.",

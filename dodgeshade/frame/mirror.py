@@ -11,7 +11,7 @@ import numpy as np
 # The GL pass's defaults, chosen by the study of speed against error (docs/reflections.md, "Study");
 # the imitating reference (reference/mirror_imitate.py) follows the same steps.
 MIRROR_SCALE = 1.0  # the mirror texture's width and height over the frame's
-MIRROR_STEPS = 3  # the floor's lookup refinements (shaders/mirror.glsl)
+MIRROR_STEPS = 6  # the floor's lookup refinements (shaders/mirror.glsl)
 
 
 @dataclass(frozen=True, eq=False)
