@@ -26,7 +26,17 @@ from dodgeshade.accuracy.error_maps import (
     table,
 )
 from dodgeshade.accuracy.hardcases import all_cases, leak_cases, shadow_cases
-from dodgeshade.frame.description import SHADOW_PROGRAM, WALL_MODES, program_key, shadow_kernel
+from dodgeshade.frame.builder import MIRROR_METHODS
+from dodgeshade.frame.description import (
+    CLIPPED,
+    MIRROR,
+    SHADOW_PROGRAM,
+    WALL_MODES,
+    program_key,
+    shadow_kernel,
+    split_program_key,
+    with_feature,
+)
 from dodgeshade.frame.methods import METHODS, SHADINGS
 from dodgeshade.frame.shadows import ShadowSettings
 from dodgeshade.reference.render import ReferenceRenderer
@@ -40,13 +50,24 @@ class GL:
         self.platform = platform
 
     def renderer(
-        self, resources, width, height, samples, lighting="classic", capacities=None, shadows=(), curved=False
+        self,
+        resources,
+        width,
+        height,
+        samples,
+        lighting="classic",
+        capacities=None,
+        shadows=(),
+        mirror=False,
+        curved=False,
+        **options,
     ):
         """`shadows`: the PCF kernels (1 for filter none) whose shadowed programs to compile too,
-        with the shadow pass (docs/shadows.md); or one frame's ShadowSettings. `curved`: the
-        chrome and glass programs too (docs/reflections.md), with their cube maps."""
+        with the shadow pass (docs/shadows.md); or one frame's ShadowSettings. `mirror`: the floor's
+        mirror programs too (docs/reflections.md); `curved`: the chrome and glass programs too, with
+        their cube maps; `options`: GLRenderer's own (the mirror's scale and steps)."""
         from dodgeshade.frame.curved import CURVED_METHODS
-        from dodgeshade.frame.description import CURVED, with_feature
+        from dodgeshade.frame.description import CURVED
         from dodgeshade.render.gl_renderer import GLRenderer
 
         if isinstance(shadows, ShadowSettings):
@@ -55,6 +76,10 @@ class GL:
         if shadows:
             methods |= {program_key(m, lighting, k, w) for m in METHODS for k in shadows for w in ("", *WALL_MODES)}
             methods |= {SHADOW_PROGRAM}
+        if mirror:
+            lit = {k for k in methods if split_program_key(k)[0] in MIRROR_METHODS}
+            methods |= {with_feature(k, CLIPPED) for k in methods if k != SHADOW_PROGRAM and not k.startswith("flat")}
+            methods |= {with_feature(k, MIRROR) for k in lit}
         if curved:
             kernels = (0, *shadows)
             walls = ("", *WALL_MODES) if shadows else ("",)
@@ -72,6 +97,7 @@ class GL:
             platform=self.platform,
             methods=methods,
             capacities=capacities or {name: 1 for name in resources.meshes},
+            **options,
         )
 
     def image(self, frame, resources, samples=1) -> np.ndarray:
@@ -86,6 +112,7 @@ class GL:
             frame.lighting,
             capacities,
             shadows=frame.shadows.settings if frame.shadows else (),
+            mirror=frame.mirror is not None,
             curved=bool(frame.curved),
         )
         try:
@@ -421,3 +448,32 @@ def report(gl: GL, scene: SceneSpec, quick: bool = False, echo=print, progress=N
     ]
     data["markdown"] = "\n".join(sections)
     return data
+
+
+def study_main(argv: list[str], measure, table, stem: str) -> None:
+    """The command line of a study module (`python -m dodgeshade.accuracy.STEM [--quick]
+    [--inputs SCRIPT] [--out DIR]`): JSON on stdout; DIR gets STEM.md and STEM.json."""
+    import json
+    from pathlib import Path
+
+    quick = "--quick" in argv
+    inputs = argv[argv.index("--inputs") + 1] if "--inputs" in argv else None
+    result = measure(quick, inputs=inputs)
+    if "--out" in argv:
+        from dodgeshade.outputs.atomic import write_text_atomic
+
+        out = Path(argv[argv.index("--out") + 1])
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(out / f"{stem}.json", json.dumps(result, indent=2) + "\n")
+        write_text_atomic(out / f"{stem}.md", "\n".join(table(result)) + "\n")
+    print(json.dumps(result))
+
+
+def time_error_front(points: list[dict], error) -> list[dict]:
+    """The points (each with its "ms") no other beats on both time and `error(point)`, by time."""
+    front, best = [], float("inf")
+    for p in sorted(points, key=lambda p: (p["ms"], error(p))):
+        if error(p) < best:
+            front.append(p)
+            best = error(p)
+    return front

@@ -12,6 +12,8 @@ Modules:
 - shadows: exact shadow rays, or an imitation of GL's shadow maps
 - bounce: one bounce of rays: some of the frame's triangles, what a ray meets, shaded there
 - mirror: the floor's mirror by exact reflected rays, with its pixels and uncertain ones
+- mirror_imitate: the floor's mirror as GL's pass draws it (its texture, its lookup), imitated
+- surfaces: the reflective surfaces whose pixels are classes of their own (masks, targets)
 - curved: chrome and glass on the actors by exact reflected and refracted rays, with their pixels and uncertain ones
 - rays: the one place rays meet triangles: float64 hit tests, candidates from light-space grids
 - wall_grid: GL's walk through the walls' grid, imitated (with the cases float32 may tip marked)

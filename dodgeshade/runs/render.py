@@ -65,9 +65,8 @@ def serial_hashes(spec: RenderSpec, ticks: list[int]) -> dict[int, str]:
 def render_need(scene, resources, width: int, height: int, samples: int) -> int:
     """The bytes one process rendering frames of `scene` at this size needs at its peak: its size,
     samples, shadow maps and textures (docs/reliability.md, Limits: measured against this)."""
-    from dodgeshade.render.framebuffer import render_bytes
-
     from dodgeshade.frame.curved import CUBE_MAX, is_curved
+    from dodgeshade.render.framebuffer import render_bytes
 
     shadows = scene.shadows
     texels = shadows.map_size**2 + 2 * 6 * shadows.face_size**2 if shadows.enabled else 0  # the sun, two cubes
