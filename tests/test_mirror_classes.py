@@ -68,7 +68,7 @@ def test_the_mirrors_certain_pixels_are_held_to_its_mean_and_its_uncertain_ones_
 
 
 def test_the_registry_names_the_folders_the_output_policy_owns():
-    assert [s.name for s in SURFACES] == ["mirror"] and set(FOLDERS) <= set(SUBFOLDERS)
+    assert [s.name for s in SURFACES] == ["mirror", "curved"] and set(FOLDERS) <= set(SUBFOLDERS)
     manifest = Manifest({"kind": "reference", "frames": {"start": 0, "stop": 2, "step": 1}, "surfaces": {"mirror": {}}})
     assert {"mirror", "mirror_edges"} <= set(subfolders(manifest))
     assert owns(manifest, "mirror/frame_000001.png") and owns(manifest, "mirror_edges/frame_000000.png")
@@ -178,12 +178,12 @@ def test_a_reference_folder_from_before_the_masks_is_read_and_a_torn_one_refused
     assert refused.returncode == 2 and "has no mirror_edges/ folder" in refused.stderr
     assert "Traceback" not in refused.stderr
     manifest = json.loads((ref / "manifest.json").read_text())
-    manifest["surfaces"]["curved"] = {"pixels": 0, "uncertain": 0}
+    manifest["surfaces"]["caustics"] = {"pixels": 0, "uncertain": 0}
     future = tmp_path / "future"
     shutil.copytree(ref, future)
     (future / "manifest.json").write_text(json.dumps(manifest))
     refused = run_cli("error", gl, future)
-    assert refused.returncode == 2 and "'curved', a surface this dodgeshade does not know" in refused.stderr
+    assert refused.returncode == 2 and "'caustics', a surface this dodgeshade does not know" in refused.stderr
 
 
 def test_force_replaces_the_mirror_masks_and_keeps_a_users_file(reflections_runs, tmp_path):

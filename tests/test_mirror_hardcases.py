@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from dodgeshade.accuracy.error_maps import compare_to_reference
-from dodgeshade.accuracy.hardcases import SMOOTH, _merged, _mirror_game, mirror_cases
+from dodgeshade.accuracy.hardcases import SMOOTH, _mirror_game, merged_overrides, mirror_cases
 from dodgeshade.accuracy.study import GL
 from dodgeshade.reference.mirror import schlick
 from dodgeshade.reference.render import ReferenceRenderer
@@ -67,7 +67,7 @@ def test_the_far_plane_cuts_the_floor_and_what_it_reflects():
     its far reflections are the background (the dark sky), not the walls exact rays meet further
     on."""
     frame, resources = CASES["mirror: the floor reaching the far plane, smooth"].build("exact")
-    wide, _ = _mirror_game(_merged(SMOOTH, {"camera": {"mode": "first"}}))("exact")
+    wide, _ = _mirror_game(merged_overrides(SMOOTH, {"camera": {"mode": "first"}}))("exact")
     cut, whole = _exact(frame, resources), _exact(wide, resources)
     assert (whole.mirror & ~cut.mirror).sum() >= 10
     both = cut.mirror & whole.mirror & ~cut.edges & ~whole.edges

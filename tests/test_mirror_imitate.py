@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 from conftest import CONFIGS, ROOT
 
+from dodgeshade.accuracy.hardcases import merged_overrides
+from dodgeshade.accuracy.mirror_study import MIRROR_ONLY
 from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
 from dodgeshade.errors import UserError
 from dodgeshade.reference.render import ReferenceRenderer
@@ -19,7 +21,9 @@ FLOORS = {"polished": None, "smooth": {"materials": {"floor": {"reflectivity": 1
 @pytest.mark.parametrize("floor", list(FLOORS))
 def test_the_imitation_is_gls_mirror_and_closer_to_gl_than_exact_rays_where_they_are_uncertain(floor):
     spec = SceneSpec(str(CONFIGS / "reflections.toml"), INPUTS, "0:81:40", (80, 60))
-    frames, resources, capacities = scene_frames(spec, "auto", "exact", overrides=FLOORS[floor])
+    frames, resources, capacities = scene_frames(
+        spec, "auto", "exact", overrides=merged_overrides(FLOORS[floor] or {}, MIRROR_ONLY)
+    )
     renderer = GL("osmesa").renderer(resources, 80, 60, 1, capacities=capacities, mirror=True)
     far_apart = 0
     try:

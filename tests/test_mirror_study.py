@@ -10,6 +10,8 @@ from conftest import CONFIGS, ROOT
 
 from dodgeshade.accuracy import mirror_study
 from dodgeshade.accuracy.error_maps import compare_to_reference
+from dodgeshade.accuracy.hardcases import merged_overrides
+from dodgeshade.accuracy.mirror_study import MIRROR_ONLY
 from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
 from dodgeshade.reference.render import ReferenceRenderer
 from dodgeshade.render.mirror_pass import MIRROR_SCALE, MIRROR_STEPS, mirror_size
@@ -75,7 +77,7 @@ def test_the_front_keeps_the_points_no_other_beats_on_time_and_error():
 @pytest.fixture(scope="module")
 def smooth_frame():
     spec = SceneSpec(str(CONFIGS / "reflections.toml"), None, "40:41", (80, 60))
-    frames, resources, capacities = scene_frames(spec, "auto", "exact", overrides=SMOOTH)
+    frames, resources, capacities = scene_frames(spec, "auto", "exact", overrides=merged_overrides(SMOOTH, MIRROR_ONLY))
     return frames[0], resources, capacities, ReferenceRenderer(resources, 1).render(frames[0])
 
 
@@ -104,7 +106,7 @@ def test_a_scaled_mirror_texture_is_sampled_at_the_frames_pixels(scale, smooth_f
 def test_the_steps_reach_the_floors_program():
     """One refinement and three draw the polished floor apart; the same count twice, alike."""
     spec = SceneSpec(str(CONFIGS / "reflections.toml"), None, "40:41", (80, 60))
-    frames, resources, capacities = scene_frames(spec, "auto", "exact")
+    frames, resources, capacities = scene_frames(spec, "auto", "exact", overrides=MIRROR_ONLY)
     gl = GL("osmesa")
     images = []
     for steps in (1, 3, 3):

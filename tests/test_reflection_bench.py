@@ -1,5 +1,5 @@
 """The bench's reflections section (dodgeshade/bench/reflections.py): the frame-rate ratio of the
-reflections config against its floor not reflecting, in its table, against the 0.5x target in
+reflections config against the same scene without reflections, in its table, against the 0.5x target in
 the targets table, and in the record's tables, which a record made before the section still
 generates (synthetic timings: the arithmetic only; the one measuring run is slow)."""
 
@@ -26,7 +26,7 @@ def test_the_table_gives_the_frame_rate_ratio_per_platform_and_a_failed_child_sa
 
 def test_the_target_is_met_at_0_5x_and_missed_below():
     rows = targets_table({"reflections": {"osmesa": result(50.0, 100.0), "egl": result(40.0, 81.0)}})
-    mirror_rows = [r for r in rows if "with the mirror" in r]
+    mirror_rows = [r for r in rows if "with reflections" in r]
     assert any("osmesa" in r and "at least 0.5x" in r and "0.50x | met" in r for r in mirror_rows)
     assert any("egl" in r and "0.49x | missed" in r for r in mirror_rows)
     assert not [r for r in targets_table({"sim": {"cases": [{"rate_median": 1e5}]}}) if "mirror" in r]
@@ -40,7 +40,7 @@ def test_the_records_table_takes_each_runs_ratio_and_a_record_without_the_sectio
     older = records.reflections_table(runs[:2] + [{"sim": {}}])
     assert len(older) == 1 and "predates the bench's reflections section" in older[0]
     judged = records.targets_table(runs)
-    assert any("with the mirror" in r and "2 of 3 runs" in r for r in judged), judged
+    assert any("with reflections" in r and "2 of 3 runs" in r for r in judged), judged
 
 
 def test_the_committed_record_generates_its_tables_without_the_section():

@@ -707,6 +707,8 @@ def _curved_case(kind: str):
             raise ValueError(kind)
         return f, s.resources(meshes, MAPS, texture_filter)
 
+    return build
+
 
 # The floor's mirror (docs/reflections.md): frames of configs/reflections.toml, changed where
 # each case says, drawn by GL and by the reference with exact reflected rays
@@ -730,7 +732,7 @@ def _mirror_game(overrides: dict, party: bool = False, frame: int = 40):
         from dodgeshade.package_data import bundled_config
         from dodgeshade.runs.playthrough import Playthrough
 
-        merged = _merged({"render": {"texture_filter": texture_filter}}, overrides)
+        merged = merged_overrides({"render": {"texture_filter": texture_filter}}, overrides)
         config = load_config(bundled_config("reflections"), overrides=merged)
         resources = load_resources(config)
         play = Playthrough(config, None)
@@ -768,12 +770,16 @@ def curved_cases() -> list[HardCase]:
     ]
 
 
-def _merged(*parts: dict) -> dict:
+def merged_overrides(*parts: dict) -> dict:
     """Config overrides merged, tables into tables at every depth."""
     out: dict = {}
     for part in parts:
         for key, value in part.items():
-            out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+            out[key] = (
+                merged_overrides(out[key], value)
+                if isinstance(value, dict) and isinstance(out.get(key), dict)
+                else value
+            )
     return out
 
 
@@ -782,7 +788,7 @@ def mirror_cases() -> list[HardCase]:
         HardCase(
             "mirror: grazing view, smooth",
             "first person, the eye 0.03 above the floor: Fresnel towards 1, the floor nearly all reflection",
-            _mirror_game(_merged(GRAZING, SMOOTH)),
+            _mirror_game(merged_overrides(GRAZING, SMOOTH)),
         ),
         HardCase(
             "mirror: grazing view, polished",
@@ -792,14 +798,14 @@ def mirror_cases() -> list[HardCase]:
         HardCase(
             "mirror: the floor reaching the far plane, smooth",
             "first person, camera.far 2.5: the mirror's image beyond the far plane is clipped as the scene is",
-            _mirror_game(_merged(FAR, SMOOTH)),
+            _mirror_game(merged_overrides(FAR, SMOOTH)),
         ),
         HardCase("mirror: the floor reaching the far plane, polished", "the same, normal-mapped", _mirror_game(FAR)),
         HardCase(
             "mirror: shadows and party mode, smooth",
             "[shadows] on, party mode (wobble 0.3): the reflected walls sway and are shadowed; F0 1",
             _mirror_game(
-                _merged(SMOOTH, PARTY, {"materials": {"floor": {"reflectivity": 1.0}}}),
+                merged_overrides(SMOOTH, PARTY, {"materials": {"floor": {"reflectivity": 1.0}}}),
                 party=True,
             ),
         ),

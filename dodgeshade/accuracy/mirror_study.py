@@ -31,6 +31,8 @@ TIMING_SIZE = (640, 480)
 SAMPLES = 4
 FRAMES = "0:81:40"
 TIMED = "0:120:15"  # the frames timed: 8 of the golden script's 120
+# the study is the mirror's: the chrome player and the glass enemy drawn with their own colour
+MIRROR_ONLY = {"materials": {"chrome": {"reflectivity": 0.0}, "glass": {"transparency": 0.0}}}
 SIDES = {"mirror": "c", "mirror_edge": "u"}  # the pixel classes a front is taken on, and its letter
 
 
@@ -54,7 +56,8 @@ def measure(quick: bool, inputs: str | None = None) -> dict:
     grid = list(itertools.product(SCALES, STEPS))
     points = [{"scale": scale, "steps": steps} for scale, steps in grid]
     for size, key in ((ERROR_SIZE, None), (TARGET_SIZE, "at_target_size")):
-        frames, resources, capacities = scene_frames(SceneSpec(config_path, inputs, frames_arg, size), "auto", "exact")
+        spec = SceneSpec(config_path, inputs, frames_arg, size)
+        frames, resources, capacities = scene_frames(spec, "auto", "exact", overrides=MIRROR_ONLY)
         exact = [ReferenceRenderer(resources, SAMPLES).render(f) for f in frames]
         for p in points:
             renderer = gl.renderer(
@@ -79,7 +82,8 @@ def measure(quick: bool, inputs: str | None = None) -> dict:
 
     timed = {}
     timing = SceneSpec(config_path, inputs, TIMED, TIMING_SIZE)
-    for name, overrides in (("with", None), ("without", {"materials": {"floor": {"reflectivity": 0.0}}})):
+    floor_off = {"materials": {**MIRROR_ONLY["materials"], "floor": {"reflectivity": 0.0}}}
+    for name, overrides in (("with", MIRROR_ONLY), ("without", floor_off)):
         frames_of, res, caps = scene_frames(timing, "auto", "exact", overrides=overrides)
         timed[name] = (res, caps, frames_of)
     renderers = {}

@@ -139,7 +139,7 @@ def shadows_table(runs: list[dict]) -> list[str]:
 
 
 def reflections_table(runs: list[dict]) -> list[str]:
-    """The floor mirror's cost (configs/reflections.toml against its floor not reflecting, 640x480,
+    """The cost of reflections (configs/reflections.toml against the same scene without them, 640x480,
     4 samples); a record made before the section says so instead of a table."""
     from dodgeshade.bench.reflections import WITH, WITHOUT
 
@@ -148,7 +148,7 @@ def reflections_table(runs: list[dict]) -> list[str]:
             "(The committed record predates the bench's reflections section: `dodgeshade bench --only "
             "reflections` measures it, and the next record fills this table.)"
         ]
-    rows = ["| platform | without ms | with the mirror ms | frame rate with / without |", "|---|---:|---:|---:|"]
+    rows = ["| platform | without ms | with reflections ms | frame rate with / without |", "|---|---:|---:|---:|"]
     for platform in runs[0]["reflections"]:
         off, on = (
             [statistics.median(run["reflections"][platform]["ms_per_frame"][case]) for run in runs]

@@ -1,7 +1,8 @@
-"""The cost of the floor's mirror (docs/reflections.md): configs/reflections.toml at 640 x 480
-with 4 samples against the same scene with the floor's reflectivity 0 (no mirror pass, no
-mirror lookup), the same autopilot frames, rounds interleaved, in a child process per GL
-platform (`python -m dodgeshade.bench.reflections PLATFORM [--quick]`, which prints JSON)."""
+"""The cost of reflections (docs/reflections.md): configs/reflections.toml at 640 x 480 with 4
+samples (the floor's mirror, the chrome player's and the glass enemy's cube maps) against the same
+scene without reflections (the floor's reflectivity, the chrome's and the glass's keys 0: no
+mirror pass, no cube maps), the same autopilot frames, rounds interleaved, in a child process per
+GL platform (`python -m dodgeshade.bench.reflections PLATFORM [--quick]`, which prints JSON)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,12 @@ import sys
 
 SIZE = (640, 480)
 SAMPLES = 4
-MIRROR_TARGET = 0.5  # frame rate with the mirror / without (issue 29)
-WITH, WITHOUT = "mirror", "no mirror"
+MIRROR_TARGET = 0.5  # frame rate with reflections / without (issue 29)
+WITH, WITHOUT = "reflections", "no reflections"
+# the bundled config's reflections turned off: the floor's mirror, the chrome and the glass
+NO_REFLECTIONS = {
+    "materials": {"floor": {"reflectivity": 0.0}, "chrome": {"reflectivity": 0.0}, "glass": {"transparency": 0.0}}
+}
 
 
 def measure(platform: str, quick: bool) -> dict:
@@ -31,7 +36,7 @@ def measure(platform: str, quick: bool) -> dict:
     rounds = 3 if quick else 5
     configs = {
         WITH: load_config(bundled_config("reflections")),
-        WITHOUT: load_config(bundled_config("reflections"), overrides={"materials": {"floor": {"reflectivity": 0.0}}}),
+        WITHOUT: load_config(bundled_config("reflections"), overrides=NO_REFLECTIONS),
     }
     pipelines, frames = {}, {}
     for name, config in configs.items():
@@ -39,8 +44,10 @@ def measure(platform: str, quick: bool) -> dict:
         pipelines[name] = open_pipeline(config, SIZE, platform=platform, samples=SAMPLES, resources=resources)
         frames[name] = autopilot_frames(config, resources, "auto", count, SIZE)
     mirrored = {name: sum(f.mirror is not None for f in frames[name]) for name in configs}
-    if mirrored[WITHOUT] or pipelines[WITHOUT].renderer.mirror is not None:
-        raise RuntimeError("the scene without reflections has a mirror")
+    curved = {name: sum(bool(f.curved) for f in frames[name]) for name in configs}
+    plain = pipelines[WITHOUT].renderer
+    if mirrored[WITHOUT] or curved[WITHOUT] or plain.mirror is not None or plain.cubes is not None:
+        raise RuntimeError("the scene without reflections has a mirror or cube maps")
 
     def render(name):
         for frame in frames[name]:
@@ -59,6 +66,7 @@ def measure(platform: str, quick: bool) -> dict:
         "samples": SAMPLES,
         "frames_per_round": count,
         "frames_with_mirror": mirrored[WITH],
+        "frames_with_curved": curved[WITH],
         "rounds": rounds,
         "ms_per_frame": wall,
         "cpu_ms_per_frame": cpu,
@@ -73,18 +81,18 @@ def bench_reflections(quick: bool) -> dict:
 
 
 def frame_rate_ratio(result: dict) -> float:
-    """Frame rate with the mirror / without: the median rounds' ms, without / with."""
+    """Frame rate with reflections / without: the median rounds' ms, without / with."""
     ms = result["ms_per_frame"]
     return statistics.median(ms[WITHOUT]) / statistics.median(ms[WITH])
 
 
 def reflections_table(results: dict) -> list[str]:
     lines = [
-        "Reflections, configs/reflections.toml at 640x480, 4 samples, against the same scene with the floor's "
-        f"reflectivity 0 (render ms per frame: median of interleaved rounds; target: frame rate with the mirror at "
-        f"least {MIRROR_TARGET}x of without):",
+        "Reflections, configs/reflections.toml at 640x480, 4 samples (the floor's mirror, the chrome and the glass), "
+        "against the same scene without them (render ms per frame: median of interleaved rounds; target: frame rate "
+        f"with reflections at least {MIRROR_TARGET}x of without):",
         "",
-        "| platform | without ms | with the mirror ms | frame rate with / without | CPU ms without | CPU ms with "
+        "| platform | without ms | with reflections ms | frame rate with / without | CPU ms without | CPU ms with "
         "| frames with a mirror |",
         "|---|---:|---:|---:|---:|---:|---:|",
     ]
@@ -110,7 +118,7 @@ def target_rows(results: dict) -> list[tuple[str, str, bool]]:
         ratio = frame_rate_ratio(r)
         rows.append(
             (
-                f"{platform}: frame rate with the mirror at least {MIRROR_TARGET}x of without (reflections, 640x480, "
+                f"{platform}: frame rate with reflections at least {MIRROR_TARGET}x of without (reflections, 640x480, "
                 f"{SAMPLES} samples)",
                 f"{ratio:.2f}x",
                 ratio >= MIRROR_TARGET,

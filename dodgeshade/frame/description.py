@@ -88,9 +88,16 @@ class Frame:
 
     def reflected(self) -> Frame:
         """What the floor's mirror shows: this frame seen from the camera mirrored in y = 0,
-        without the floor (docs/reflections.md)."""
-        draws = tuple(d for k, d in enumerate(self.draws) if k != self.mirror.floor)
+        without the floor, the chrome and glass in their own colour (one bounce: docs/reflections.md)."""
+        draws = tuple(_own_colour(d) for k, d in enumerate(self.draws) if k != self.mirror.floor)
         return replace(self, view=self.mirror.view, draws=draws, mirror=None, curved=())
+
+
+def _own_colour(draw: Draw) -> Draw:
+    """`draw` with its materials neither reflecting nor letting light through (how a bounced ray sees them)."""
+    if not any(m.reflectivity or m.transparency for m in draw.materials):
+        return draw
+    return replace(draw, materials=tuple(replace(m, reflectivity=0.0, transparency=0.0) for m in draw.materials))
 
 
 SHADOW_PROGRAM = "shadow"  # the depth-only program of the shadow passes (docs/shadows.md)

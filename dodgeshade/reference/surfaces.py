@@ -13,7 +13,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-
 # counts: the stated bound on the chrome and glass's certain pixels (docs/reflections.md, "Chrome
 # and glass": cube maps filter what they show at their own texels, the exact rays at the ray's footprint)
 CURVED_MEAN = 10.0
