@@ -19,14 +19,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 from hypothesis import HealthCheck, Phase, settings
 
-from dodgeshade.accuracy.error_maps import compare_errors, compare_shadows
-from dodgeshade.accuracy.study import GL, against_exact
+from dodgeshade.accuracy.error_maps import beyond, compare_to_reference, metrics
+from dodgeshade.accuracy.study import AWAY, GL
 from dodgeshade.config import parse_config
 from dodgeshade.errors import ConfigError, UserError
 from dodgeshade.frame.builder import FrameBuilder
 from dodgeshade.frame.scene import instance_capacities, load_resources
 from dodgeshade.inputs.autopilot import Autopilot
 from dodgeshade.reference.render import ReferenceRenderer
+from dodgeshade.reference.surfaces import SURFACES
 from dodgeshade.sim.game import Game
 
 WIDTH, HEIGHT = 64, 48
@@ -110,14 +111,18 @@ def check_config(text: str, path: str, taps: dict[int, int], budget: Budget, sam
     picked = set(np.linspace(0, count - 1, budget.compared).round().astype(int).tolist())
     capacities = instance_capacities(config, resources)
     shadows = config.shadows if config.shadows.enabled else ()
-    gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities, shadows)
+    reflects = {"mirror": builder.mirror_f0 > 0.0, "curved": builder.curved_method is not None}
+    lighting = config["lighting"]["model"]
+    gl = GL().renderer(resources, WIDTH, HEIGHT, samples, lighting, capacities, shadows, **reflects)
     reference = ReferenceRenderer(resources, samples)
     judged = None  # with shadows: (builder, GL, exact reference) of the frames with JUDGED_SHADOWS
     if config.shadows.enabled:
         fine = replace(config.shadows, **JUDGED_SHADOWS)
         fine_builder = FrameBuilder(config, resources, WIDTH, HEIGHT)
         fine_builder.shadows = fine
-        fine_gl = GL().renderer(resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities, fine)
+        fine_gl = GL().renderer(
+            resources, WIDTH, HEIGHT, samples, config["lighting"]["model"], capacities, fine, **reflects
+        )
         judged = fine_builder, fine_gl, ReferenceRenderer(resources, samples, shadows="exact")
     outcome = Outcome()
     try:
@@ -147,8 +152,15 @@ def check_exact_shadows(judged, state, index: int, where: str) -> None:
     builder, gl, exact = judged
     frame = builder.describe(state, index)
     ref = exact.render(frame)
-    away = against_exact(gl.render(frame)[0].copy(), ref)["away"]
-    assert away.max_error <= AWAY_MAX, f"{where}: GL against exact shadows, away from their edges {away}"
+    image = gl.render(frame)[0].copy()
+    # a reflective surface's pixels show shadows seen along its rays: judged by their own class
+    # (check_pixels), not here
+    reflective = np.zeros(ref.edges.shape, bool)
+    for s in SURFACES:
+        reflective |= getattr(ref, s.name) if getattr(ref, s.name, None) is not None else False
+    away = beyond(ref.edges | ref.shadow_edges, AWAY) & ~reflective
+    worst = metrics(image, ref.color, away)
+    assert worst.max_error <= AWAY_MAX, f"{where}: GL against exact shadows, away from their edges {worst}"
 
 
 def check_pixels(gl, reference, frame, texture_filter: str, where: str) -> None:
@@ -161,8 +173,8 @@ def check_pixels(gl, reference, frame, texture_filter: str, where: str) -> None:
     ref = reference.render(frame)
     assert np.isfinite(ref.exact).all(), f"{where}: the reference holds NaN or infinity"
     if texture_filter == "exact":
-        if ref.shadow_edges is None:
-            c = compare_errors(image, ref.color, ref.edges)
-        else:  # shadows on: against the imitating reference, shadow-edge pixels apart
-            c = compare_shadows(image, ref.color, ref.edges, ref.shadow_edges)
-        assert c.interior.meets_target, f"{where}: GL against the reference, interior {c.interior}"
+        # by class, as `dodgeshade error` judges: shadow edges (against the imitating reference's
+        # maps), the mirror's and the chrome and glass's uncertain pixels apart, their certain
+        # pixels held to their means (reference/surfaces.py), the interior to the accuracy target
+        c = compare_to_reference(image, ref)
+        assert c.meets_target, f"{where}: GL against the reference, {c.as_dict()}"

@@ -114,8 +114,29 @@ def value_of(spec, key: str, arena: st.SearchStrategy | None):
         return st.lists(table_of(spec.item, key, arena), max_size=3)
     if isinstance(spec, TableMap):
         names = st.sampled_from(sorted(spec.defaults) + ["spare"])
-        return st.dictionaries(names, table_of(spec.item, key, arena), max_size=3)
+        item = table_of(spec.item, key, arena)
+        drawn = st.dictionaries(names, item, max_size=3)
+        if key != "materials":
+            return drawn
+        # the floor's and the player's materials each drawn half the time: the mirror and the chrome
+        # and glass are features of those two (a name drawn at random is one of eight); in most
+        # draws the walls and the floor keep to what they may be (a transparent floor or a
+        # reflecting wall is refused: one draw in ten still tries it)
+        favoured = st.fixed_dictionaries({}, optional={"floor": item, "player": item})
+        merged = st.tuples(drawn, favoured).map(lambda both: {**both[0], **both[1]})
+        return st.tuples(merged, st.integers(0, 9)).map(lambda m: m[0] if m[1] == 0 else without_refused(m[0]))
     raise TypeError(f"no strategy for {type(spec).__name__} at {key}")
+
+
+REFUSED_MATERIAL_KEYS = {"wall": ("reflectivity", "transparency"), "floor": ("transparency",)}
+
+
+def without_refused(materials: dict) -> dict:
+    """Material tables without the keys their surface may not have (config/loader.py refuses them)."""
+    return {
+        name: {k: v for k, v in table.items() if k not in REFUSED_MATERIAL_KEYS.get(name, ())}
+        for name, table in materials.items()
+    }
 
 
 def table_of(spec: Table, key: str, arena) -> st.SearchStrategy[dict]:
@@ -130,13 +151,17 @@ def table_of(spec: Table, key: str, arena) -> st.SearchStrategy[dict]:
     return st.fixed_dictionaries(required, optional=optional)
 
 
-# A drawn [shadows] table always says whether it is on: left to chance, a whole feature would be
-# switched on in a few configs in a hundred.
-REQUIRED = {"": ("arena",), "arena": ("map",), "shadows": ("enabled",)}
-# Keys and tables left at their defaults ([shadows] is drawn too, held to GL against the
-# imitating reference): the materials' reflection keys, until the search holds the mirror to
-# exact rays (docs/reflections.md, not built yet).
-UNDRAWN: set[str] = {"materials.reflectivity", "materials.transparency", "materials.ior"}
+# A drawn [shadows] table always says whether it is on, and a drawn material whether it reflects:
+# left to chance, a whole feature would be switched on in a few configs in a hundred.
+REQUIRED = {
+    "": ("arena",),
+    "arena": ("map",),
+    "shadows": ("enabled",),
+    "materials": ("reflectivity",),
+}
+# Keys left at their defaults: none ([shadows] and the materials' reflection keys are drawn, held
+# to GL against the reference: the mirror and the chrome and glass by exact rays).
+UNDRAWN: set[str] = set()
 
 
 @st.composite

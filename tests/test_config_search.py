@@ -107,3 +107,27 @@ def test_the_strategy_draws_every_key_within_its_declared_range():
         SCENE.check(tree, "", "drawn.toml")
 
     draw()
+
+
+def test_the_strategy_draws_reflecting_floors_and_chrome_or_glass_actors():
+    """The reflection keys are drawn (not left at their defaults): some valid configs have a mirror
+    floor, some a chrome or glass player or enemy. Derandomized, as the search's default profile."""
+    from dodgeshade.config import parse_config
+    from dodgeshade.errors import UserError
+
+    drawn = {"mirror": 0, "curved": 0}
+
+    @settings(max_examples=100, database=None, derandomize=True)
+    @given(configs())
+    def draw(tree):
+        try:
+            config = parse_config(to_toml(tree).encode(), "drawn.toml")
+        except UserError:
+            return
+        materials = config["materials"]
+        drawn["mirror"] += materials["floor"]["reflectivity"] > 0.0
+        actors = [config["player"]["material"]] + [e.material for e in config.enemies]
+        drawn["curved"] += any(materials[n]["reflectivity"] > 0.0 or materials[n]["transparency"] > 0.0 for n in actors)
+
+    draw()
+    assert drawn["mirror"] >= 2 and drawn["curved"] >= 2, drawn
