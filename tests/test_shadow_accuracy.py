@@ -39,23 +39,28 @@ def test_gl_shadows_meet_the_target_against_the_imitating_reference(shading, sam
     assert frames[0].shadows.settings.filter == filter
     gl = GL().renderer(resources, 160, 120, samples, "classic", capacities, frames[0].shadows.settings)
     reference = ReferenceRenderer(resources, samples, shadows="imitate")
-    worst, share = SHADOW_EDGE[filter]
     try:
         for frame in frames:
             image = gl.render(frame)[0].copy()
-            ref = reference.render(frame)
-            assert (ref.lit < 1.0).any(axis=-1).mean() > 0.1, "a shadowed frame with hardly a shadow"
-            c = compare_shadows(image, ref.color, ref.edges, ref.shadow_edges)
-            where = f"{shading}, {filter}, frame {frame.index}, {samples} sample(s)"
-            assert c.interior.pixels > 0.5 * 160 * 120, where
-            assert c.interior.meets_target, (where, c.interior)
-            assert c.shadow_edge.max_error <= worst and c.shadow_edge.over_1 <= share, (where, c.shadow_edge)
-            # Silhouettes as without shadows, but for those that are shadow edges too (held as those).
-            plain = metrics(image, ref.color, ref.edges & ~ref.shadow_edges)
-            assert 1.0 - plain.over_1 >= TARGET_WITHIN_1 and c.silhouette.max_error <= worst, (where, c.silhouette)
-            assert np.isfinite(ref.exact).all()
+            check_imitated(
+                image, reference.render(frame), filter, f"{shading}, {filter}, frame {frame.index}, {samples} sample(s)"
+            )
     finally:
         gl.delete()
+
+
+def check_imitated(image, ref, filter, where):
+    """GL's frame against the imitating reference's (also scripts/mutate-glsl's oracle)."""
+    worst, share = SHADOW_EDGE[filter]
+    assert (ref.lit < 1.0).any(axis=-1).mean() > 0.1, "a shadowed frame with hardly a shadow"
+    c = compare_shadows(image, ref.color, ref.edges, ref.shadow_edges)
+    assert c.interior.pixels > 0.5 * 160 * 120, where
+    assert c.interior.meets_target, (where, c.interior)
+    assert c.shadow_edge.max_error <= worst and c.shadow_edge.over_1 <= share, (where, c.shadow_edge)
+    # Silhouettes as without shadows, but for those that are shadow edges too (held as those).
+    plain = metrics(image, ref.color, ref.edges & ~ref.shadow_edges)
+    assert 1.0 - plain.over_1 >= TARGET_WITHIN_1 and c.silhouette.max_error <= worst, (where, c.silhouette)
+    assert np.isfinite(ref.exact).all()
 
 
 @pytest.mark.parametrize("samples, filter", [(1, "none"), (4, "pcf")])
@@ -74,12 +79,15 @@ def test_gl_shadows_are_the_exact_ones_away_from_shadow_edges(samples, filter):
     try:
         for frame in frames:
             image = gl.render(frame)[0].copy()
-            ref = exact.render(frame)
-            assert (ref.lit < 1.0).any(axis=-1).mean() > 0.1, "a shadowed frame with hardly a shadow"
-            away = beyond(ref.edges | ref.shadow_edges, 2)
-            errors = error_map(image, ref.color)[away]
-            where = f"{filter}, frame {frame.index}, {samples} sample(s)"
-            assert away.sum() > 0.4 * 160 * 120, where
-            assert errors.max() <= 3 and (errors > 1).mean() <= 0.0005, (where, errors.max(), (errors > 1).sum())
+            check_exact(image, exact.render(frame), f"{filter}, frame {frame.index}, {samples} sample(s)")
     finally:
         gl.delete()
+
+
+def check_exact(image, ref, where):
+    """GL's frame against exact shadow rays, away from every edge (also scripts/mutate-glsl's oracle)."""
+    assert (ref.lit < 1.0).any(axis=-1).mean() > 0.1, "a shadowed frame with hardly a shadow"
+    away = beyond(ref.edges | ref.shadow_edges, 2)
+    errors = error_map(image, ref.color)[away]
+    assert away.sum() > 0.4 * 160 * 120, where
+    assert errors.max() <= 3 and (errors > 1).mean() <= 0.0005, (where, errors.max(), (errors > 1).sum())

@@ -7,7 +7,7 @@ import numpy as np
 
 from dodgeshade.frame.shadows import ShadowMap
 from dodgeshade.reference.render import wobbled
-from dodgeshade.render.shadow_pass import caster_corners, reaches_view
+from dodgeshade.render.shadow_pass import caster_corners, clip_matrix, in_frustum, reaches_view
 
 
 def yawed(x: float, z: float, angle: float) -> np.ndarray:
@@ -70,3 +70,86 @@ def test_every_box_on_a_segment_from_a_point_in_view_to_the_light_is_kept():
         on_the_way = seen + rng.uniform(0.0, 1.0, (200, 1)) * (light - seen)
         boxes = np.stack([_box(q - 0.01, q + 0.01) for q in on_the_way])
         assert reaches_view(_face(light), REGION, light, boxes).all(), light
+
+
+def test_a_maps_clip_matrix_is_its_projection_after_its_view(rng):
+    view, projection = np.eye(4), np.eye(4)
+    view[:3] = rng.uniform(-1, 1, (3, 4))
+    projection[:3] = rng.uniform(-1, 1, (3, 4))
+    m = ShadowMap(view=view, projection=projection, size=8, texel_world=0.5)
+    assert np.allclose(clip_matrix(m), projection @ view, rtol=0, atol=1e-15)
+
+
+# in_frustum with the identity as the clip matrix: the clip volume is the cube |x|, |y|, |z| <= 1.
+SIDES = [(axis, sign) for axis in range(3) for sign in (1.0, -1.0)]
+
+
+def _shifted(axis: int, offset: float, half: float = 0.5) -> np.ndarray:
+    centre = np.zeros(3)
+    centre[axis] = offset
+    return _box(centre - half, centre + half)
+
+
+def test_a_box_wholly_beyond_one_plane_of_the_clip_volume_is_dropped():
+    for axis, sign in SIDES:
+        beyond, straddling, inside = _shifted(axis, sign * 2.0), _shifted(axis, sign * 1.2), _shifted(axis, 0.0)
+        boxes = np.stack([beyond, straddling, inside])
+        assert in_frustum(np.eye(4), boxes).tolist() == [False, True, True], (axis, sign)
+
+
+def test_a_box_beyond_the_clip_volume_in_w_is_compared_with_its_w():
+    clip = np.diag([1.0, 1.0, 1.0, 3.0])  # the volume is |x|, |y|, |z| <= 3
+    for axis, sign in SIDES:
+        boxes = np.stack([_shifted(axis, sign * 2.0), _shifted(axis, sign * 4.0)])
+        assert in_frustum(clip, boxes).tolist() == [True, False], (axis, sign)
+
+
+def test_a_box_across_the_volume_and_one_diagonal_to_it_are_kept():
+    across = _box((-5.0, -0.2, -0.2), (5.0, 0.2, 0.2))  # corners beyond both x planes, none wholly
+    corner = _box((0.9, 0.9, 0.9), (1.5, 1.5, 1.5))  # only its lowest corner inside
+    assert in_frustum(np.eye(4), np.stack([across, corner])).tolist() == [True, True]
+
+
+def test_in_frustum_takes_every_map_at_once():
+    clips = np.stack([np.eye(4), np.diag([1.0, 1.0, 1.0, 3.0])])
+    boxes = np.stack([_shifted(0, 2.0), _shifted(1, -4.0), _shifted(2, 0.0)])
+    assert in_frustum(clips, boxes).tolist() == [[False, False, True], [True, False, True]]
+
+
+def _sun(towards) -> ShadowMap:
+    view = np.eye(4)
+    view[2, :3] = towards  # the sun's view looks down -z: row 2 points to the sun
+    return ShadowMap(view=view, projection=np.eye(4), size=64, texel_world=0.1)
+
+
+def test_the_sun_keeps_a_box_no_farther_from_it_than_the_regions_farthest_point():
+    sun = _sun((0.0, 1.0, 0.0))  # overhead: larger y is nearer the sun
+    boxes = np.stack([
+        _box((1.0, 0.2, 1.0), (2.0, 1.0, 2.0)),  # above the region's lowest point
+        _box((1.0, -3.0, 1.0), (2.0, -1.0, 2.0)),  # wholly below the region
+        _box((1.0, -1.0, 1.0), (2.0, -1e-7, 2.0)),  # below by less than the slack
+        _box((1.0, -1.0, 1.0), (2.0, -1e-5, 2.0)),  # below by more
+    ])  # fmt: skip
+    assert reaches_view(sun, REGION, None, boxes).tolist() == [True, False, True, False]
+    slanted = _sun((0.0, 0.6, 0.8))
+    deep = np.stack([boxes[0], _box((1.0, -30.0, 1.0), (2.0, -20.0, 2.0))])
+    assert reaches_view(slanted, REGION, None, deep).tolist() == [True, False]
+
+
+def _beyond(edge, axis: int, sign: float, gap: float) -> np.ndarray:
+    """A unit-thick box whose nearest face is `gap` beyond `edge` along the axis's side."""
+    near = edge.copy()
+    near[axis] += sign * gap
+    far = near.copy()
+    far[axis] += sign * 1.0
+    return _box(np.minimum(near, far), np.maximum(near, far))
+
+
+def test_a_point_lights_box_has_a_slack_on_every_side():
+    light = np.array([2.0, 6.0, 1.5])
+    lo, hi = np.minimum(REGION.min(axis=0), light), np.maximum(REGION.max(axis=0), light)
+    for axis in range(3):
+        for sign, edge in ((1.0, hi), (-1.0, lo)):
+            boxes = np.stack([_beyond(edge, axis, sign, 1e-7), _beyond(edge, axis, sign, 1e-5)])
+            kept = reaches_view(_face(light), REGION, light, boxes)
+            assert kept.tolist() == [True, False], (axis, sign)
