@@ -12,7 +12,7 @@ from conftest import CONFIGS
 from dodgeshade.config import load_config
 from dodgeshade.frame.description import SHADOW_PROGRAM, DirectionalLight
 from dodgeshade.frame.scene import load_resources
-from dodgeshade.frame.shadows import FrameShadows, ShadowSettings, sun_map, visible_region
+from dodgeshade.frame.shadows import FrameShadows, ShadowMap, ShadowSettings, light_view, ortho, sun_map, visible_region
 from dodgeshade.render.pipeline import open_pipeline
 from dodgeshade.sim.game import Game
 
@@ -276,3 +276,40 @@ def test_a_cube_face_without_a_map_is_lit():
     finally:
         for r in renderers:
             r.delete()
+
+
+def test_a_point_beyond_the_sun_maps_window_by_more_than_half_a_texel_is_lit():
+    """The lookup's edge rule (shaders/shadows.glsl: outside_map): within half a texel of the map's
+    window a point takes the edge texel, farther out it is lit. A map of 4 x 4 texels fitted inside
+    a caster's shadow (every texel holds the caster), on a wall the sun lights: the wall is dark
+    exactly over the window widened by half a texel on each side, and lit around it."""
+    size, half = 4, 0.6  # texel 0.3 world units, margin 0.15
+    settings = dataclasses.replace(SETTINGS, map_size=size, filter="none", pcf_kernel=1)
+    res = g.resources({"wall": g.quad(6.0), "box": box_mesh()})
+    wall = g.draw("wall", "phong", g.translate(0.0, 0.0, -6.0), g.material(diffuse=(0.8, 0.8, 0.8)))
+    box = g.draw("box", "phong", g.translate(2.0, 0.0, -3.0, scale=(2.0, 2.0, 2.0)), g.material(), casts_shadow=True)
+    f = g.frame([wall, box], 192, 192, ambient=(0.1, 0.1, 0.1), directional=SUN)
+    view = light_view((0.0, 0.0, 0.0), tuple(-c for c in SUN.direction), (0.0, 1.0, 0.0))
+    cx, cy, _ = (view @ np.array([2.0, 0.0, -3.0, 1.0]))[:3]  # the box's centre, seen from the sun
+    depths = [(view @ np.array([x, y, z, 1.0]))[2] for x in (-3, 3) for y in (-3, 3) for z in (-6.0, -4.0, -2.0)]
+    near, far = -max(depths) - 0.1, -min(depths) + 0.1
+    sun = ShadowMap(view, ortho(cx - half, cx + half, cy - half, cy + half, near, far), size, 2 * half / size)
+    images = []
+    for directional in (None, sun):
+        shadowed = dataclasses.replace(f, shadows=FrameShadows(settings, directional, (None, None)))
+        images.append(g.render(res, shadowed, methods=("phong+shadows1", SHADOW_PROGRAM)).astype(int).sum(axis=2))
+    lit, image = images
+    inside = outside = 0
+    margin, slack = 0.5 / size, 0.25 / size  # in map units; the slack keeps a quarter texel off the boundary
+    for x in np.linspace(-2.0, 1.2, 90):  # right of 1.2 the box hides the wall
+        for y in np.linspace(-2.0, 2.0, 90):
+            u, v = ((sun.projection @ view @ np.array([x, y, -6.0, 1.0]))[:2] + 1.0) / 2.0
+            beyond = max(-u, -v, u - 1.0, v - 1.0)  # how far outside the window, in map units
+            px, py = (int(c) for c in g.project((x, y, -6.0), f))
+            if beyond < margin - slack:
+                inside += 1
+                assert image[py, px] < 0.5 * lit[py, px], (x, y, u, v)
+            elif beyond > margin + slack:
+                outside += 1
+                assert abs(image[py, px] - lit[py, px]) <= 3, (x, y, u, v)
+    assert inside > 100 and outside > 1000, (inside, outside)
