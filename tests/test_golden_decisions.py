@@ -98,6 +98,10 @@ def test_the_first_reason_is_given(tmp_path):
         assert narrowed(facts(tmp_path, **left)) == expected, key
 
 
+def test_an_argument_with_a_space_is_one_path(tmp_path):
+    assert narrowed(facts(tmp_path, args=["my tests"], whole={tmp_path / "my tests"})) is None
+
+
 def test_args_are_taken_from_the_invocation_folder(tmp_path):
     sub = tmp_path / "tests"
     assert narrowed(facts(tmp_path, args=[".."], invocation_dir=sub)) is None
@@ -151,7 +155,10 @@ def test_a_record_reads_back_what_it_wrote(tmp_path):
         ('{"format": "other", "files": {}}', "is not a golden record"),
         (json.dumps({"format": FORMAT}), "is not a golden record"),
         (json.dumps({"format": FORMAT, "files": []}), "is not a golden record"),
-        (json.dumps({"format": FORMAT, "files": {"a": 1}}), "has no sha256 for 'a'; it is not a golden record dodgeshade wrote."),
+        (
+            json.dumps({"format": FORMAT, "files": {"a": 1}}),
+            "has no sha256 for 'a'; it is not a golden record dodgeshade wrote.",
+        ),
         (json.dumps({"format": FORMAT, "files": {"a": {"sha256": 3}}}), "has no sha256 for 'a'"),
     ],
 )
@@ -165,8 +172,11 @@ def test_a_record_that_is_not_dodgeshades_is_refused(tmp_path, text, why):
 def test_a_record_that_is_a_link_or_too_large_is_refused(tmp_path, monkeypatch):
     touch(tmp_path / "real.json", json.dumps({"format": FORMAT, "files": {}}).encode())
     os.symlink(tmp_path / "real.json", tmp_path / RECORD_NAME)
-    with pytest.raises(UserError, match="is not a regular file; a golden folder's record must be one."):
+    with pytest.raises(UserError) as caught:
         GoldenRecord.read(tmp_path)
+    assert (
+        str(caught.value) == f"{tmp_path / RECORD_NAME}: is not a regular file; a golden folder's record must be one."
+    )
     os.unlink(tmp_path / RECORD_NAME)
     os.symlink(tmp_path / "missing.json", tmp_path / RECORD_NAME)  # dangling: still not read as none
     with pytest.raises(UserError, match="is not a regular file"):
@@ -177,8 +187,29 @@ def test_a_record_that_is_a_link_or_too_large_is_refused(tmp_path, monkeypatch):
     with pytest.raises(UserError) as caught:
         GoldenRecord.read(tmp_path)
     assert str(caught.value) == f"{tmp_path / RECORD_NAME}: is larger than 0 MiB; it is not a golden record."
-    monkeypatch.setattr(records, "MAX_RECORD_BYTES", 3 << 20)
-    assert GoldenRecord.read(tmp_path).files == {}
+    monkeypatch.setattr(records, "MAX_RECORD_BYTES", (tmp_path / RECORD_NAME).stat().st_size)
+    assert GoldenRecord.read(tmp_path).files == {}  # exactly the bound is accepted
+    monkeypatch.setattr(records, "MAX_RECORD_BYTES", 2 << 20)
+    touch(tmp_path / RECORD_NAME, b" " * ((2 << 20) + 1))
+    with pytest.raises(UserError, match="is larger than 2 MiB;"):
+        GoldenRecord.read(tmp_path)
+
+
+def test_a_record_is_read_as_utf8_whatever_the_locale(tmp_path, monkeypatch):
+    import codecs
+
+    asked = []
+    read_text = Path.read_text
+
+    def recording(self, *args, **kwargs):
+        asked.append(kwargs.get("encoding", args[0] if args else None))
+        return read_text(self, *args, **kwargs)
+
+    record = GoldenRecord(tmp_path, case="café")
+    record.write()
+    monkeypatch.setattr(Path, "read_text", recording)
+    assert GoldenRecord.read(tmp_path).case == "café"
+    assert codecs.lookup(asked[-1] or "locale").name == "utf-8"
 
 
 def test_a_record_is_owned_only_for_a_frames_name_listed_with_its_bytes(tmp_path):
@@ -214,7 +245,7 @@ def test_a_record_that_cannot_be_written_is_a_users_problem(tmp_path):
     touch(tmp_path / "file")
     with pytest.raises(UserError) as caught:
         record.write()
-    assert str(caught.value).startswith(f"{record.path}: cannot be written (")
+    assert str(caught.value) == f"{record.path}: cannot be written (Not a directory)."
 
 
 # --- prune -------------------------------------------------------------------------------------
@@ -233,7 +264,10 @@ def test_unused_lines_say_what_was_found_and_what_is_kept(tmp_path):
     assert Unused(folder, [a, b], [], False).line(removed=False) == (
         f"unused: frame_000001.png, frame_000002.png in {folder}, rendered by no check"
     )
-    assert Unused(folder, [a], [], False).line(removed=True) == f"removed: frame_000001.png in {folder}, rendered by no check"
+    assert (
+        Unused(folder, [a], [], False).line(removed=True)
+        == f"removed: frame_000001.png in {folder}, rendered by no check"
+    )
     assert Unused(folder, [], kept[:1], False).line(removed=False) == (
         f"unused: frames in {folder} rendered by no check; 1 more file (k0.png) not in its record or changed "
         "since: not dodgeshade's to remove, delete by hand if obsolete"
@@ -253,7 +287,10 @@ def test_a_goldens_root_is_absent_or_a_folder(tmp_path):
     os.symlink("nowhere", tmp_path / "dangling")
     with pytest.raises(UserError) as caught:
         prune.check_root(tmp_path / "dangling", "X")
-    assert str(caught.value) == f"{tmp_path / 'dangling'}: is a symlink to nothing (it points to nowhere); X must be a folder."
+    assert (
+        str(caught.value)
+        == f"{tmp_path / 'dangling'}: is a symlink to nothing (it points to nowhere); X must be a folder."
+    )
     os.symlink(tmp_path / "loop", tmp_path / "loop")
     with pytest.raises(UserError) as caught:
         prune.check_root(tmp_path / "loop", "X")
@@ -262,8 +299,7 @@ def test_a_goldens_root_is_absent_or_a_folder(tmp_path):
     )
     with pytest.raises(UserError) as caught:
         prune.check_root(tmp_path / "file" / "below", "X")  # ENOTDIR: cannot be read
-    assert str(caught.value).startswith(f"{tmp_path / 'file' / 'below'}: cannot be read (")
-    assert str(caught.value).endswith("); X must be a folder.")
+    assert str(caught.value) == f"{tmp_path / 'file' / 'below'}: cannot be read (Not a directory); X must be a folder."
 
 
 def test_recorded_folders_are_found_below_the_root_without_following_links_or_hidden_folders(tmp_path):
@@ -317,6 +353,21 @@ def test_a_folder_reached_twice_is_listed_once(tmp_path):
     assert [u.folder for u in unused] == [root / "intro"]
     # a check that used the folder by another spelling of its path used it
     assert find_unused([root], {tmp_path / "again" / "intro": {"frame_000000"}}) == []
+
+
+def test_a_folder_seen_or_used_does_not_end_the_search(tmp_path):
+    root = tmp_path / "golden"
+    recorded(root / "a", "frame_000000.png")
+    recorded(root / "b", "frame_000000.png")
+    assert [u.folder for u in find_unused([root / "a", root], {})] == [root / "a", root / "b"]
+    assert [u.folder for u in find_unused([root], {root / "a": None})] == [root / "b"]
+
+
+def test_removal_goes_on_past_an_entry_outside_the_roots(tmp_path):
+    root = tmp_path / "golden"
+    (a,) = recorded(root / "a", "frame_000000.png")
+    stray = Unused(tmp_path / "other", [tmp_path / "other" / "frame_000000.png"], [], True)
+    assert remove_unused([stray] + find_unused([root], {}), [root]) == [a]
 
 
 def test_removal_deletes_only_what_is_reached_directly_and_still_owned(tmp_path):
@@ -468,13 +519,17 @@ def test_a_folder_checked_with_two_renders_or_spelt_two_ways_is_a_conflict():
     # a check with no folder or no render (it failed before rendering) takes no part
     assert finish.conflicts([outcome("", "r1"), outcome("/g/a", None), outcome("/g/a", "r2")]) == []
     three = [outcome("/g/a", r, f"t::{r}") for r in ("r1", "r2", "r3")] + [outcome("/g/b", "r1"), outcome("/g/b", "r9")]
-    assert [line.split(" is checked")[0] for line in finish.conflicts(three)] == ["the golden folder /g/a", "the golden folder /g/b"]
+    assert [line.split(" is checked")[0] for line in finish.conflicts(three)] == [
+        "the golden folder /g/a",
+        "the golden folder /g/b",
+    ]
     assert "checked with 3 different renders (by t::r1, t::r2, t::r3)" in finish.conflicts(three)[0]
 
 
 def test_the_used_frames_of_each_folder_are_gathered_and_unknown_means_all():
     used = finish._used(
         [
+            outcome("", frames_used=["x"]),
             outcome("/g/a", frames_used=["f0"]),
             outcome("/g/a", frames_used=["f1"]),
             outcome("/g/b", frames_used=None),
@@ -493,3 +548,15 @@ def test_capped_lists_keep_their_first_lines_and_count_the_rest():
     assert finish.capped(lines, "and {n} more", keep=3) == ["l0", "l1", "l2", "and 2 more"]
     assert finish.capped(lines, "{n}") == lines  # the terminal's default keeps more than five
     assert finish.capped([f"l{i}" for i in range(finish.TERMINAL_LINES + 1)], "+{n}")[-1] == "+1"
+
+
+def test_a_linked_goldens_roots_frames_folder_is_looked_into(tmp_path):
+    real = tmp_path / "real"
+    (frame,) = recorded(real / "frames", "frame_000001.png")
+    (real / "frames" / RECORD_NAME).rename(real / RECORD_NAME)
+    record = GoldenRecord.read(real)
+    record.files = {"frames/frame_000001.png": record.files["frame_000001.png"]}
+    record.write()
+    os.symlink(real, tmp_path / "root")
+    (unused,) = find_unused([tmp_path / "root"], {})
+    assert unused.files == [tmp_path / "root" / "frames" / "frame_000001.png"]

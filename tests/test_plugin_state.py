@@ -63,7 +63,13 @@ def test_the_options_are_read_and_paths_taken_from_the_invocation_folder(tmp_pat
     assert s.report_given and s.workerinput is None and s.worker() == ""
     bare = state(tmp_path)
     assert set(bare.paths.values()) == {None} and not bare.report_given
-    assert (bare.deselected, bare.collection_errors, bare.not_passed, bare.modules, bare.remote) == (0, 0, set(), set(), [])
+    assert (bare.deselected, bare.collection_errors, bare.not_passed, bare.modules, bare.remote) == (
+        0,
+        0,
+        set(),
+        set(),
+        [],
+    )
 
 
 def test_strict_comes_from_the_option_or_the_ini(tmp_path):
@@ -146,7 +152,10 @@ def test_a_hash_library_is_not_inside_the_report_or_results_folder(tmp_path, opt
     here = tmp_path / "here"
     for folder_option, folder_key in (("--dodgeshade-report", "report"), ("--dodgeshade-results", "results")):
         s = state(tmp_path, update=True, **{folder_key: "out", key: "out/h.json"})
-        assert usage(s.configure) == f"{option} {here / 'out' / 'h.json'} is inside the {folder_option} folder {here / 'out'}."
+        assert (
+            usage(s.configure)
+            == f"{option} {here / 'out' / 'h.json'} is inside the {folder_option} folder {here / 'out'}."
+        )
         s = state(tmp_path, update=True, **{folder_key: "out", key: "out"})
         assert usage(s.configure).startswith(f"{option} {here / 'out'} is inside")
     # beside the folder, or holding it, is allowed
@@ -176,6 +185,7 @@ def test_configure_checks_the_ini_goldens_folder(tmp_path):
     os.symlink(tmp_path / "ini" / "loop", tmp_path / "ini" / "loop")
     message = usage(state(tmp_path, ini={"dodgeshade_goldens": "loop"}).configure)
     assert message.startswith(f"dodgeshade goldens: {tmp_path / 'ini' / 'loop'}: is a symlink loop")
+    assert message.endswith("); the goldens folder must be a folder.")
     state(tmp_path, ini={"dodgeshade_goldens": "fine"}).configure()  # absent: made when first written
 
 
@@ -183,11 +193,15 @@ def test_configure_reads_the_inputs_and_names_the_option_of_a_bad_one(tmp_path):
     here = tmp_path / "here"
     here.mkdir()
     (here / "bad.json").write_text("{")
-    assert usage(state(tmp_path, hash_library="bad.json").configure).startswith(f"--dodgeshade-hash-library: {here / 'bad.json'}")
+    assert usage(state(tmp_path, hash_library="bad.json").configure).startswith(
+        f"--dodgeshade-hash-library: {here / 'bad.json'}"
+    )
     assert usage(state(tmp_path, generate_hash_library="bad.json").configure).startswith(
         f"--dodgeshade-generate-hash-library: {here / 'bad.json'}"
     )
-    assert usage(state(tmp_path, update=True, from_results="missing").configure).startswith("--dodgeshade-from-results: ")
+    assert usage(state(tmp_path, update=True, from_results="missing").configure).startswith(
+        "--dodgeshade-from-results: "
+    )
     # a missing library is an error only when not updating (an update may create it)
     assert usage(state(tmp_path, hash_library="none.json").configure).startswith("--dodgeshade-hash-library: ")
     s = state(tmp_path, update=True, hash_library="none.json", generate_hash_library="gen.json")
@@ -269,3 +283,54 @@ def test_the_report_frames_ini_value(tmp_path, value, frames):
 def test_a_report_frames_value_that_is_not_a_whole_number_is_refused(tmp_path, value):
     message = usage(lambda: plugin._report_frames(config(tmp_path, ini={"dodgeshade_report_frames": value})))
     assert message == f"dodgeshade_report_frames: expected a whole number of frames, found {value!r}."
+
+
+def test_a_worker_without_an_id_is_named_as_the_main_process(tmp_path):
+    assert state(tmp_path, worker={"testrunuid": "x"}).worker() == ""
+
+
+def test_the_report_and_results_folders_are_the_plugins_own_writers_per_worker(tmp_path):
+    from dodgeshade.outputs.owned import PLUGIN
+
+    worker = {"workerid": "gw1", plugin.WORKER_KEY: {"report": str(tmp_path / "r"), "results": str(tmp_path / "s")}}
+    s = state(tmp_path, worker=worker)
+    report, results = s.report(), s.results()
+    assert (report.writer, report.label, report.worker) == (
+        PLUGIN + "--dodgeshade-report",
+        "--dodgeshade-report",
+        "gw1",
+    )
+    assert (results.writer, results.label, results.worker) == (
+        PLUGIN + "--dodgeshade-results",
+        "--dodgeshade-results",
+        "gw1",
+    )
+
+
+def test_the_suite_is_made_once_from_the_sessions_options(tmp_path):
+    worker = {"workerid": "gw2", plugin.WORKER_KEY: {"report": str(tmp_path / "r")}}
+    s = state(tmp_path, worker=worker, update=True, add_alternate=True, platform="egl")
+    assert s.final_lines == [] and s.library is None and not s.cleared
+    factory = SimpleNamespace(mktemp=lambda name: tmp_path / name)
+    suite = s.suite(factory)
+    assert s.suite(factory) is suite
+    settings = suite.settings
+    assert (settings.update, settings.add_alternate, settings.platform, settings.slug_prefix) == (
+        True,
+        True,
+        "egl",
+        "gw2-",
+    )
+    assert settings.hash_library is None and settings.results is None and settings.report_frames == 5
+    assert settings.rootdir == tmp_path and settings.apart == {"--dodgeshade-report": tmp_path / "r"}
+
+
+def test_a_sessions_outcomes_and_renders_are_its_own_and_its_workers(tmp_path):
+    s = state(tmp_path)
+    mine = CheckOutcome("mine", "t::m", "failed", "differs")
+    s._suite = SimpleNamespace(outcomes=[mine], cache=SimpleNamespace(count=2))
+    s.merge({"outcomes": [CheckOutcome("theirs", "t::t", "passed", "ok").as_dict()], "renders": 3, "deselected": 0,
+             "collection_errors": 0, "modules": []})  # fmt: skip
+    assert [o.case for o in s.outcomes()] == ["mine", "theirs"] and s.renders() == 5
+    output = s.worker_output()
+    assert output["renders"] == 2 and [o["case"] for o in output["outcomes"]] == ["mine"]

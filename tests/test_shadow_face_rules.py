@@ -76,6 +76,8 @@ def test_near_lights_names_the_parts_each_light_comes_near():
     assert sf.near_lights(m, [moved(x=2.5)], 0.0, lights) == (frozenset({3}), frozenset())
     # two models: each part takes the lights of either
     assert sf.near_lights(m, [EYE, moved(x=2.5)], 0.0, lights) == (frozenset({0, 3}), frozenset({1}))
+    # a first model near no light does not end the search
+    assert sf.near_lights(m, [moved(x=50.0), EYE], 0.0, lights) == (frozenset({0}), frozenset({1}))
     # a light near the whole mesh's box but near none of its parts' boxes
     assert sf.near_lights(m, [EYE], 0.0, [(7.0, 0.5, 0.5)]) == (frozenset(), frozenset())
 
@@ -119,6 +121,7 @@ def test_front_faces_only_for_closed_parts_far_from_lights_under_models_that_kee
     assert sf.front_only_parts(m, [moved(sx=-1.0)], 0.0, far, False) == (False, False, False)  # mirrored
     assert sf.front_only_parts(m, [EYE, moved(sx=-1.0)], 0.0, far, False) == (False, False, False)
     assert sf.front_only_parts(m, [moved(x=3.0, z=2.0)], 0.0, far, False) == (True, True, False)
+    assert sf.front_only_parts(m, [moved(sx=0.0)], 0.0, far, False) == (False, False, False)  # flattened
 
 
 def test_open_on_the_floor_needs_every_model_to_keep_the_floor_plane():

@@ -125,14 +125,25 @@ def test_a_hulls_planes_face_inwards_and_hold_their_faces():
         assert sh._dot3(n, centre) + d > 0.0
 
 
+def test_a_small_hulls_planes_far_from_the_origin_face_inwards():
+    """The centre that orients each plane must lie inside the hull wherever the hull is."""
+    corners = sh.box_corners(((10.0, -20.0, 30.0), (10.5, -19.75, 30.25)))
+    for (n, d), axis in zip(
+        sh._planes_of_hull(corners), ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
+    ):
+        length = math.sqrt(sh._dot3(n, n))
+        assert close([c / length for c in n], axis)
+
+
 def test_the_inside_test_allows_a_slack_relative_to_the_scale_and_the_normal():
-    planes = [((1.0, 2.0, 2.0), 0.0)]  # |n|_1 = 5
+    planes = [((1.0, 2.0, 3.0), 0.0)]  # |n|_1 = 6
     assert sh._inside((0.0, 0.0, 0.0), planes, 1.0)
-    assert sh._inside((-4.9e-9, 0.0, 0.0), planes, 1.0)  # within 1e-9 * 1 * 5
-    assert not sh._inside((-5.1e-9, 0.0, 0.0), planes, 1.0)
-    assert sh._inside((-9.9e-9, 0.0, 0.0), planes, 2.0)
-    assert not sh._inside((-10.1e-9, 0.0, 0.0), planes, 2.0)
-    assert sh._inside((0.0, -2.4e-9, 0.0), planes, 1.0) and not sh._inside((0.0, 0.0, -2.6e-9), planes, 1.0)
+    assert sh._inside((-5.9e-9, 0.0, 0.0), planes, 1.0)  # within 1e-9 * 1 * 6
+    assert not sh._inside((-6.1e-9, 0.0, 0.0), planes, 1.0)
+    assert sh._inside((-11.9e-9, 0.0, 0.0), planes, 2.0)
+    assert not sh._inside((-12.1e-9, 0.0, 0.0), planes, 2.0)
+    assert sh._inside((0.0, -2.9e-9, 0.0), planes, 1.0) and not sh._inside((0.0, 0.0, -2.1e-9), planes, 1.0)
+    assert sh._inside((-1e-9, 0.0, 0.0), [((1.0, 0.0, 0.0), 0.0)], 1.0)  # exactly the slack: inside
     two = planes + [((-1.0, 0.0, 0.0), 1.0)]
     assert sh._inside((0.5, 0.0, 0.0), two, 1.0) and not sh._inside((1.5, 0.0, 0.0), two, 1.0)
 
@@ -241,6 +252,7 @@ def test_rectangles_meet_and_join():
     a, b = (0.0, 0.0, 2.0, 2.0), (1.0, -1.0, 3.0, 1.0)
     assert sh._rect_union(None, a) == a
     assert sh._rect_union(a, b) == (0.0, -1.0, 3.0, 2.0)
+    assert sh._rect_union((0.0, -5.0, 1.0, 1.0), (2.0, 0.0, 3.0, 3.0)) == (0.0, -5.0, 3.0, 3.0)
     assert sh._rect_meet(a, b) == (1.0, 0.0, 2.0, 1.0)
     assert sh._rect_meet(a, (2.0, 2.0, 4.0, 4.0)) == (2.0, 2.0, 2.0, 2.0)  # touching meets
     assert sh._rect_meet(a, (2.5, 0.0, 4.0, 1.0)) is None
@@ -263,6 +275,15 @@ def test_the_sun_map_is_fitted_to_the_casters_part_of_the_region_on_whole_texels
     # extent 0.9 over 4 texel steps: 0.225, up the ladder to 0.25; the corner snapped down
     assert m.size == 5 and m.texel_world == 0.25
     assert close(m.projection, sh.ortho(1.0, 2.25, -1.5, -0.25, -1.0 - sh.DEPTH_PAD, sh.DEPTH_PAD))
+
+
+def test_the_sun_maps_texel_takes_the_larger_side():
+    tall = ((1.1, 0.0, 0.2), (1.3, 1.0, 1.7))  # light x 1.1 .. 1.3, y -1.7 .. -0.2: 1.5 tall
+    m = sh.sun_map((0.0, 1.0, 0.0), FLOOR, [tall], 5)
+    assert m.texel_world == 0.5  # 1.5 / 4 = 0.375, up the ladder
+    assert close(m.projection, sh.ortho(1.0, 3.5, -2.0, 0.5, -1.0 - sh.DEPTH_PAD, sh.DEPTH_PAD))
+    low = ((1.1, 0.0, 0.2), (1.3, 1.0, 0.4))  # y -0.4 .. -0.2: y1 + y0 = -0.6, the width 0.2 decides
+    assert sh.sun_map((0.0, 1.0, 0.0), FLOOR, [low], 1).texel_world == pytest.approx(0.2)
 
 
 def test_a_one_texel_sun_map_is_the_footprint_itself():
@@ -390,10 +411,22 @@ def test_a_faces_window_is_a_power_of_two_fraction_snapped_or_the_whole_face():
 
 def test_a_windows_texel_just_below_the_whole_faces_is_taken():
     # extent 1.5 / 7 = 0.214: the ladder gives 0.25 = 2 / 8, the whole face's: no finer
-    assert sh.face_window((-0.75, -0.75, 0.75, 0.75), 8)[1] == 0.25
+    assert sh.face_window((-0.75, -0.75, 0.75, 0.75), 8) == ((-1.0, -1.0, 1.0, 1.0), 0.25)
+    assert sh.face_window((0.0, 0.0, 1.0, 1.0), 8) == ((-1.0, -1.0, 1.0, 1.0), 0.25)  # not (0, 0, 2, 2)
     # 0.8 / 7 = 0.114: 0.125 < 0.25
     window, texel = sh.face_window((-0.4, 0.0, 0.4, 0.1), 8)
     assert texel == 0.125 and window == (-0.5, 0.0, 0.5, 1.0)
+
+
+def test_a_windows_texel_takes_the_larger_side():
+    # 0.1 wide, 0.5 tall, over 7 steps: 0.071, up the ladder to 1/8 (the width alone: 1/64)
+    assert sh.face_window((0.3, 0.2, 0.4, 0.7), 8) == ((0.25, 0.125, 1.25, 1.125), 0.125)
+    # y1 + y0 (1.2) would give 1/4: the whole face
+    assert sh.face_window((0.3, 0.55, 0.4, 0.65), 8)[1] == 1.0 / 64.0
+
+
+def test_a_two_texel_face_is_fitted_too():
+    assert sh.face_window((0.1, 0.1, 0.2, 0.2), 2) == ((0.0, 0.0, 0.25, 0.25), 0.125)
 
 
 def test_point_maps_far_plane_and_faces():
@@ -445,3 +478,75 @@ def test_no_face_when_the_casters_part_is_out_of_what_the_face_sees():
     region = [(x, -1.0, z) for x in (2.0, 3.0) for z in (-0.5, 0.5)]  # a patch on +x, below
     caster = ((-3.0, -1.0, -0.5), (-2.0, 0.0, 0.5))  # on -x: can hide nothing in view
     assert sh.point_maps(LIGHT, region, [caster], 16) is None
+
+
+def test_a_face_holds_points_exactly_on_its_near_far_and_side_planes():
+    axis = (1.0, 0.0, 0.0)
+    assert sh._face_holds(axis, LIGHT, [(sh.POINT_NEAR, 0.0, 0.0)], far=10.0)
+    assert sh._face_holds(axis, LIGHT, [(10.0, 0.0, 0.0)], far=10.0)
+    assert sh._face_holds(axis, LIGHT, [(2.0, 2.0, 0.0), (3.0, 3.0, 0.5)], far=10.0)  # on the +y side plane
+    assert sh._face_holds(axis, LIGHT, [(2.0, 0.0, -2.0), (3.0, 0.5, -3.0)], far=10.0)  # on the -z side plane
+
+
+def test_a_face_holds_points_between_half_and_all_of_its_side_angle():
+    axis = (0.0, 0.0, 1.0)
+    assert sh._face_holds(axis, LIGHT, cloud((1.5, 0.0, 2.0), 0.1), far=10.0)  # x / z from 0.67 to 0.84
+    assert sh._face_holds(axis, LIGHT, cloud((-1.5, 0.0, 2.0), 0.1), far=10.0)
+    assert sh._face_holds(axis, LIGHT, cloud((0.0, -1.5, 2.0), 0.1), far=10.0)
+
+
+def test_a_faces_rectangle_cuts_a_segment_at_its_near_plane_where_it_crosses():
+    rows = face_rows(*sh.CUBE_FACES[4])  # +z: eye (x, -y, z)
+    assert close(rows, [(1, 0, 0), (0, -1, 0), (0, 0, -1)])
+    ahead, behind = (0.5, 0.3, 2.0), (-1.0, -0.6, -2.0)
+    # t = (2 - 0.5) / 4: the cut at (-0.0625, 0.0375) in the face's eye, at z = 0.5
+    assert close(sh._face_rect(LIGHT, rows, [ahead, behind], 0.5), (-0.125, -0.15, 0.25, 0.075))
+
+
+A_POINT, B_POINT = (4.0, 0.0, 2.0), (-2.0, 0.0, -1.0)  # beyond the +z face's side, and behind it
+
+
+def test_a_face_its_planes_cannot_rule_out_may_still_see_nothing():
+    rows = face_rows(*sh.CUBE_FACES[4])
+    assert sh._face_holds((0.0, 0.0, 1.0), LIGHT, [A_POINT, B_POINT], far=10.0)
+    assert sh._face_rect(LIGHT, rows, [A_POINT, B_POINT], sh.POINT_NEAR) is None
+
+
+def test_a_face_that_sees_none_of_the_region_has_no_map_and_the_faces_after_it_are_fitted():
+    region = [A_POINT, B_POINT, (0.0, 0.0, -3.0), (0.3, 0.3, -3.0)]
+    casters = [((-0.5, -0.5, 1.0), (0.5, 0.5, 2.0)), ((-0.5, -0.5, -2.5), (0.5, 0.5, -2.0))]
+    faces = sh.point_maps(LIGHT, region, casters, 8)
+    assert len(faces) == 6 and faces[4] is None and faces[5] is not None
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_point_lights_far_plane_is_past_the_farthest_corner_along_any_axis(axis):
+    far_point = [0.0, 0.0, 0.0]
+    far_point[axis] = -7.0  # the farthest thing, along this axis
+    region = [tuple(far_point)] + [(x, y, z) for x in (1.0, 1.5) for y in (-0.2, 0.2) for z in (-0.2, 0.2)]
+    caster = ((0.5, -0.1, -0.1), (0.6, 0.1, 0.1))
+    faces = sh.point_maps(LIGHT, region, [caster], 8)
+    f = faces[0]  # +x: the caster over the region's near part
+    a, b = f.projection[2, 2], f.projection[2, 3]
+    assert b / (a + 1.0) == pytest.approx(7.0 + sh.DEPTH_PAD)
+
+
+def test_a_point_lights_far_plane_is_at_least_twice_its_near_distance():
+    region = [(x, y, z) for x in (0.021, 0.025) for y in (-0.001, 0.001) for z in (-0.001, 0.001)]
+    caster = ((0.0205, -0.0005, -0.0005), (0.0206, 0.0005, 0.0005))
+    f = sh.point_maps(LIGHT, region, [caster], 8)[0]
+    a, b = f.projection[2, 2], f.projection[2, 3]
+    assert b / (a + 1.0) == pytest.approx(2.0 * sh.POINT_NEAR)  # the reach, 0.025 + DEPTH_PAD, is less
+
+
+def test_a_sun_nearly_straight_overhead_takes_the_fallback_at_exactly_the_threshold():
+    x = 1e-6
+    assert math.sqrt(x * x) == x  # |forward x up| is exactly the threshold
+    m = sh.light_view((0.0, 0.0, 0.0), (x, -1.0, 0.0), (0.0, 1.0, 0.0))
+    assert close(m[0, :3], [1.0, x, 0.0], 1e-9)  # the fallback's side, not (0, 0, 1)
+
+
+def test_a_region_touching_the_frustums_near_plane_lists_each_corner_once():
+    box = ((-0.5, -0.5, -3.0), (0.5, 0.5, -1.0))  # its front face in the near plane
+    region = sh.visible_region(VIEW, PROJECTION, box)
+    assert point_set(region) == point_set(sh.box_corners(box))

@@ -153,3 +153,36 @@ def test_a_point_lights_box_has_a_slack_on_every_side():
             boxes = np.stack([_beyond(edge, axis, sign, 1e-7), _beyond(edge, axis, sign, 1e-5)])
             kept = reaches_view(_face(light), REGION, light, boxes)
             assert kept.tolist() == [True, False], (axis, sign)
+
+
+def test_a_flat_box_lying_on_a_plane_of_the_clip_volume_is_kept():
+    for axis, sign in SIDES:
+        lo, hi = np.full(3, -0.5), np.full(3, 0.5)
+        lo[axis] = hi[axis] = sign * 1.0  # all its corners on the plane
+        assert in_frustum(np.eye(4), _box(lo, hi)[None]).tolist() == [True], (axis, sign)
+
+
+def test_in_frustum_applies_the_clip_matrix_not_its_transpose():
+    shift = np.eye(4)
+    shift[0, 3] = 3.0  # clip x = x + 3 w: the volume is -4 <= x <= -2
+    assert in_frustum(shift, np.stack([_shifted(0, -3.0), _shifted(0, 0.0)])).tolist() == [True, False]
+    clips = np.stack([shift, np.eye(4)])
+    assert in_frustum(clips, np.stack([_shifted(0, -3.0), _shifted(0, 0.0)])).tolist() == [[True, False], [False, True]]
+
+
+def test_the_sun_keeps_a_box_exactly_at_the_slack():
+    sun = _sun((0.0, 1.0, 0.0))
+    box = _box((1.0, -1.0, 1.0), (2.0, -1e-6, 2.0))  # its top exactly 1e-6 below the region's lowest point
+    assert reaches_view(sun, REGION, None, box[None]).tolist() == [True]
+
+
+def test_a_point_lights_box_is_per_axis_and_kept_exactly_at_its_slack():
+    region = _box((2.0, 3.0, 4.0), (3.0, 3.5, 5.0))[:, :3]  # away from 0 on every axis
+    light = np.array([2.5, 6.0, 4.5])
+    lo = np.minimum(region.min(axis=0), light) - 1e-6
+    hi = np.maximum(region.max(axis=0), light) + 1e-6
+    below_x = _box((1.0, 3.0, 4.0), (1.5, 3.5, 5.0))  # above the region's least coordinate (2), left of it in x
+    assert reaches_view(_face(light), region, light, below_x[None]).tolist() == [False]
+    touching_lo = _box(lo - 1.0, (lo[0], hi[1], hi[2]))  # its highest x exactly at lo
+    touching_hi = _box((hi[0], lo[1], lo[2]), hi + 1.0)  # its lowest x exactly at hi
+    assert reaches_view(_face(light), region, light, np.stack([touching_lo, touching_hi])).tolist() == [True, True]
