@@ -128,11 +128,11 @@ def test_a_hulls_planes_face_inwards_and_hold_their_faces():
 def test_a_small_hulls_planes_far_from_the_origin_face_inwards():
     """The centre that orients each plane must lie inside the hull wherever the hull is."""
     corners = sh.box_corners(((10.0, -20.0, 30.0), (10.5, -19.75, 30.25)))
-    for (n, d), axis in zip(
-        sh._planes_of_hull(corners), ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
-    ):
+    axes = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
+    for (n, d), axis in zip(sh._planes_of_hull(corners), axes):
         length = math.sqrt(sh._dot3(n, n))
         assert close([c / length for c in n], axis)
+        assert sh._dot3(n, (10.25, -19.875, 30.125)) + d > 0.0
 
 
 def test_the_inside_test_allows_a_slack_relative_to_the_scale_and_the_normal():
