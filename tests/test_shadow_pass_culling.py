@@ -182,7 +182,8 @@ def test_a_point_lights_box_is_per_axis_and_kept_exactly_at_its_slack():
     lo = np.minimum(region.min(axis=0), light) - 1e-6
     hi = np.maximum(region.max(axis=0), light) + 1e-6
     below_x = _box((1.0, 3.0, 4.0), (1.5, 3.5, 5.0))  # above the region's least coordinate (2), left of it in x
-    assert reaches_view(_face(light), region, light, below_x[None]).tolist() == [False]
+    below_y = _box((2.2, 2.2, 4.2), (2.8, 2.8, 4.8))  # below the region in y (3), above its least coordinate
+    assert reaches_view(_face(light), region, light, np.stack([below_x, below_y])).tolist() == [False, False]
     touching_lo = _box(lo - 1.0, (lo[0], hi[1], hi[2]))  # its highest x exactly at lo
     touching_hi = _box((hi[0], lo[1], lo[2]), hi + 1.0)  # its lowest x exactly at hi
     assert reaches_view(_face(light), region, light, np.stack([touching_lo, touching_hi])).tolist() == [True, True]
