@@ -293,16 +293,22 @@ def test_frame_and_depth_files_are_written_where_a_run_reads_them(tmp_path):
 # --- the lock --------------------------------------------------------------------------------
 
 
+def locked_without_umask(folder) -> FolderLock:
+    """A lock taken with the umask cleared, so that the lock file's mode is the one asked for."""
+    old = os.umask(0)
+    try:
+        lock = FolderLock(folder)
+        lock.acquire()
+    finally:
+        os.umask(old)
+    return lock
+
+
 def test_the_lock_holds_out_a_second_writer_naming_the_first(tmp_path, monkeypatch):
     stops = []
     monkeypatch.setattr(output.test_hooks, "stop_at", stops.append)
     write(tmp_path / LOCK_NAME, "99999999999\n")
-    old = os.umask(0)
-    try:
-        first = FolderLock(tmp_path)
-        first.acquire()
-    finally:
-        os.umask(old)
+    first = locked_without_umask(tmp_path)
     assert stops == ["lock"]
     assert (tmp_path / LOCK_NAME).read_text() == f"{os.getpid()}\n"
     second = FolderLock(tmp_path)
@@ -323,13 +329,7 @@ def test_the_lock_holds_out_a_second_writer_naming_the_first(tmp_path, monkeypat
 
 def test_a_new_lock_file_is_readable_by_all_and_writable_by_its_owner(tmp_path, monkeypatch):
     monkeypatch.setattr(output.test_hooks, "stop_at", lambda point: None)
-    old = os.umask(0)
-    try:
-        lock = FolderLock(tmp_path)
-        lock.acquire()
-    finally:
-        os.umask(old)
-    lock.release()
+    locked_without_umask(tmp_path).release()
     assert os.stat(tmp_path / LOCK_NAME).st_mode & 0o777 == 0o644
 
 
