@@ -561,18 +561,25 @@ def test_prune_removes_only_recorded_unused_goldens_on_a_whole_passing_update(pr
 @pytest.mark.parametrize("goldens", [".", ".."])
 def test_prune_never_touches_pngs_that_are_not_recorded_goldens(project, goldens):
     """The goldens folder set to the project's folder or above it: a logo in docs/ and a
-    screenshot in tests/fixtures are not goldens, and stay."""
+    screenshot in tests/fixtures are not goldens, and stay. (Above it: the project one folder
+    down in a folder of this test's own, not pytest's shared temporary folder, whose other tests'
+    files the plugin would rightly read.)"""
     root = project.path
-    project.makeini(f"[pytest]\ndodgeshade_goldens = {goldens}\n")
+    if goldens == "..":
+        root = project.path / "outer" / "repo"
+        root.mkdir(parents=True)
+        for name in ("scenes", "tests"):
+            shutil.move(project.path / name, root / name)
+    (root / "pytest.ini").write_text(f"[pytest]\ndodgeshade_goldens = {goldens}\n")
     logo, shot = root / "docs" / "logo.png", root / "tests" / "fixtures" / "frame_000000.png"
     for path in (logo, shot):
         path.parent.mkdir(parents=True)
         shutil.copy(FAKES, path)  # any bytes: never read
     (root / "tests" / "test_scenes.py").write_text(UNUSED_TESTS)
-    run(project, "--dodgeshade-update").assert_outcomes(passed=2)
+    run(project, "--dodgeshade-update", cwd=root).assert_outcomes(passed=2)
     base = (root / goldens).resolve()
     (root / "tests" / "test_scenes.py").write_text(TEST)
-    result = run(project, "--dodgeshade-prune", "--dodgeshade-update")
+    result = run(project, "--dodgeshade-prune", "--dodgeshade-update", cwd=root)
     result.assert_outcomes(passed=1)
     assert logo.exists() and shot.exists()
     assert not (base / "outro").exists() and pngs(base / "intro") == ["frame_000000.png", "frame_000001.png"]
