@@ -89,9 +89,14 @@ def stage_graph_lines() -> list[str]:
 SPEED_RECORD = ROOT / "docs" / "measurements" / "bench-2026-12-20"
 
 
+# the bench runs of the reflections section alone (docs/reflections.md, Cost), made after the main record
+REFLECTIONS_RECORD = ROOT / "docs" / "measurements" / "bench-reflections-2026-12-20"
+RECORD_OF = {"bench-reflections": REFLECTIONS_RECORD}
+
+
 def speed_table(name: str):
     def generate() -> list[str]:
-        record, runs = load_runs(SPEED_RECORD)
+        record, runs = load_runs(RECORD_OF.get(name, SPEED_RECORD))
         return SPEED_TABLES[name](record, runs)
 
     return generate

@@ -175,6 +175,20 @@ def test_the_speed_record_is_whole_runs_of_one_install():
         assert set(run["load_average"]) == {"before", "after"}, name
 
 
+def test_the_reflections_record_is_whole_runs_of_one_install():
+    """docs/reflections.md's cost table comes from at least three runs of the bench's reflections
+    section, one command, both platforms measured, one machine, each with its load."""
+    from dodgeshade.doc_tables import REFLECTIONS_RECORD
+
+    record, runs = load_runs(REFLECTIONS_RECORD)
+    assert len(runs) >= 3 and re.fullmatch(r"[0-9a-f]{7,40}", record["commit"])
+    for name, run in zip(record["runs"], runs, strict=True):
+        assert re.sub(r"--out \S+", "--out DIR", run["command"]) == record["command"], name
+        assert set(run["reflections"]) == {"osmesa", "egl"}, name
+        assert not any("error" in r for r in run["reflections"].values()), name
+        assert run["machine"] == runs[0]["machine"] and set(run["load_average"]) == {"before", "after"}, name
+
+
 def measured_figures(text: str) -> list[str]:
     """Times, rates, sizes, shares and ratios written as numbers."""
     unit = r"\b\d[\d,]*(?:\.\d+)?\s?(?:ms|MiB|KiB|frames/s|ticks/s)\b|\b\d[\d,]*(?:\.\d+)?%|\b\d+(?:\.\d+)?x\b"
