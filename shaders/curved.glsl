@@ -41,23 +41,43 @@ bool beyond(vec3 x) {
     return r >= 0.0 && r * r <= dot(x, x);
 }
 
-// What the ray q + t d (eye space, d unit) meets, from the cube map: marched from q at lengths
-// growing geometrically (CURVED_T0 (2^(i/2) - 1), i = 1 .. CURVED_MARCH) to the first point past
-// what the cube shows in its direction, then that step halved CURVED_STEPS times; the colour is
-// read bilinearly towards the point found. A ray that is past nothing within the march meets
-// nothing there: the cube is read along its direction.
-vec3 cube_seen(vec3 q, vec3 d) {
+// The colour the cube map shows along eye direction d: bilinear at its base level; with CURVED_MIP,
+// trilinear at the level of d's footprint on screen (its derivatives across the pixel quad), as the
+// frame reads its own textures; with CURVED_MIP_SHORTER, of the shorter of the two derivatives (one
+// neighbour across an edge does not blur it). `footprint` false: the base level (a refracted ray,
+// whose neighbours' paths inside may part). Called in uniform control flow only (the derivatives).
+vec3 cube_color(vec3 d, bool footprint) {
+    vec3 w = u_cube_world * d;
+#ifdef CURVED_MIP
+    vec3 dx = dFdx(w), dy = dFdy(w);
+#ifdef CURVED_MIP_SHORTER
+    dx = dot(dx, dx) < dot(dy, dy) ? dx : dy;
+    dy = dx;
+#endif
+    if (footprint) return textureGrad(u_cube_color, w, dx, dy).rgb;
+    return textureLod(u_cube_color, w, 0.0).rgb;
+#else
+    return texture(u_cube_color, w).rgb;
+#endif
+}
+
+// Where the ray q + t d (eye space, d unit) meets what the cube map shows: the direction from the
+// centre to read. Marched from q at lengths growing geometrically (CURVED_T0 (2^(i CURVED_GROWTH) -
+// 1), i = 1 .. CURVED_MARCH, out to the same reach for any CURVED_MARCH) to the first point past
+// what the cube shows in its direction, then that step halved CURVED_STEPS times, towards the
+// point found. A ray that is past nothing within the march meets nothing there: its own direction.
+vec3 cube_direction(vec3 q, vec3 d) {
     vec3 p = q - u_cube_centre;
     float lo = 0.0, hi = -1.0;
     for (int i = 1; i <= CURVED_MARCH; ++i) {
-        float t = CURVED_T0 * (exp2(0.5 * float(i)) - 1.0);
+        float t = CURVED_T0 * (exp2(CURVED_GROWTH * float(i)) - 1.0);
         if (beyond(p + t * d)) {
             hi = t;
             break;
         }
         lo = t;
     }
-    if (hi < 0.0) return texture(u_cube_color, u_cube_world * d).rgb;
+    if (hi < 0.0) return d;
     for (int k = 0; k < CURVED_STEPS; ++k) {
         float mid = 0.5 * (lo + hi);
         if (beyond(p + mid * d)) {
@@ -66,7 +86,12 @@ vec3 cube_seen(vec3 q, vec3 d) {
             lo = mid;
         }
     }
-    return texture(u_cube_color, u_cube_world * safe_normalize(p + hi * d, d)).rgb;
+    return safe_normalize(p + hi * d, d);
+}
+
+// What the ray q + t d meets, from the cube map (`footprint`: as cube_color's).
+vec3 cube_seen(vec3 q, vec3 d, bool footprint) {
+    return cube_color(cube_direction(q, d), footprint);
 }
 
 // The exact unpolarised reflectance of a dielectric of index n entered from index 1, at cos_i:
@@ -147,22 +172,30 @@ vec3 refracted_seen(vec3 P, vec3 N, vec3 V, float n) {
     vec3 t1 = refract(-V, dot(N, V) < 0.0 ? -N : N, 1.0 / n);  // (an interpolated normal may face away)
     vec3 o = (u_inside_object * vec4(P, 1.0)).xyz;
     vec3 d = safe_normalize(mat3(u_inside_object) * t1, vec3(0.0, 0.0, -1.0));
+    // where the ray leaves and along what (eye space); trapped: still inside after MAX_INSIDE
+    vec3 from = P, out_d = t1;
+    bool trapped = true;
     for (int k = 0; k < MAX_INSIDE; ++k) {
         vec3 X, N2;
         if (!own_hit(o, d, X, N2)) {
-            vec3 from = (u_inside_eye * vec4(o, 1.0)).xyz;
-            return cube_seen(from, safe_normalize(mat3(u_inside_eye) * d, t1));
+            from = (u_inside_eye * vec4(o, 1.0)).xyz;
+            out_d = safe_normalize(mat3(u_inside_eye) * d, t1);
+            trapped = false;
+            break;
         }
         N2 = dot(N2, d) < 0.0 ? -N2 : N2;  // met from outside (another part of the mesh): faced along the ray
         vec3 t2 = refract(d, -N2, n);
         if (dot(t2, t2) > 0.0) {
-            vec3 exit_point = (u_inside_eye * vec4(X, 1.0)).xyz;
-            return cube_seen(exit_point, safe_normalize(mat3(u_inside_eye) * t2, t1));
+            from = (u_inside_eye * vec4(X, 1.0)).xyz;
+            out_d = safe_normalize(mat3(u_inside_eye) * t2, t1);
+            trapped = false;
+            break;
         }
         d = reflect(d, -N2);
         o = X;
     }
-    return vec3(0.0);
+    vec3 seen = cube_seen(from, out_d, CURVED_MIP_REFRACTED);  // out of the loop: in uniform control flow
+    return trapped ? vec3(0.0) : seen;
 }
 
 // The instance's colour at eye point P with shading normal N, its own colour being c:
@@ -170,7 +203,7 @@ vec3 refracted_seen(vec3 P, vec3 N, vec3 V, float n) {
 vec3 curved_color(vec3 P, vec3 N, vec3 c) {
     vec3 V = safe_normalize(-P, vec3(0.0, 0.0, 1.0));
     float cos_v = clamp(dot(N, V), 0.0, 1.0);
-    vec3 reflected = cube_seen(P, reflect(-V, N));
+    vec3 reflected = cube_seen(P, reflect(-V, N), true);
     vec3 o = mix(c, reflected, schlick(u_curved_f0, cos_v));
     if (u_curved_transparency > 0.0) {
         float fd = fresnel_dielectric(cos_v, u_curved_ior);

@@ -7,6 +7,9 @@ curved surface configured."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 from dodgeshade.frame.curved import CUBE_NEAR, CurvedSurface, far_plane
@@ -17,20 +20,61 @@ COLOR_UNIT, DEPTH_UNIT, TRIANGLES_UNIT, BOXES_UNIT = 7, 8, 9, 10
 # A looked-up ray is marched through the cube's depth (parallax): CURVED_MARCH steps growing from
 # CURVED_T0 (world units) by 2^(1/2) each, to 25 units (the arena's size), then CURVED_STEPS halvings.
 CURVED_MARCH, CURVED_T0, CURVED_STEPS = 18, 0.05, 6
+CURVED_REACH = CURVED_T0 * 511.0  # the march's last step, world units (2^9 - 1 steps of CURVED_T0)
+# The colour cube mip-mapped after its faces are drawn ("": not), read at the level of the
+# looked-up direction's footprint on screen (textureGrad), as the frame reads its own textures:
+# "grad" its larger derivative across the pixel quad (GL's rule), "shorter" its shorter one;
+# "reflected": as "shorter" for the reflected rays, the refracted ones at the base level.
+MIP_MODES = ("", "grad", "shorter", "reflected")
+CURVED_MIP = ""
 MAX_INSIDE = 3  # the most segments a refracted ray runs inside a glass (issue 29's model)
 CLUSTER = 16  # consecutive own triangles under one box, which a ray inside tests first
 GROUP = 8  # consecutive clusters under one box, tested before theirs
 INSIDE_EPS = 1e-4  # object units: an inside ray's self-intersection margin (the meshes' details are 0.01 and up)
 
 
-class CubeTarget:
-    """One cube map: an RGBA32F colour cube (bilinear, seamless) and a 32-bit float depth cube
-    (read texel by texel), `size` texels a side, with a framebuffer that draws one face at a time."""
+# The cube faces draw back faces too: what a ray from inside another object meets is that object's
+# inside, as the exact rays meet it (a reflector half inside a wall cell; docs/reflections.md).
+CUBE_BACK_FACES = True
+MIP_DEFINES = {
+    "": ("CURVED_MIP_REFRACTED true",),
+    "grad": ("CURVED_MIP", "CURVED_MIP_REFRACTED true"),
+    "shorter": ("CURVED_MIP", "CURVED_MIP_SHORTER", "CURVED_MIP_REFRACTED true"),
+    "reflected": ("CURVED_MIP", "CURVED_MIP_SHORTER", "CURVED_MIP_REFRACTED false"),
+}
 
-    def __init__(self, size: int):
+
+@dataclass(frozen=True)
+class CurvedLookup:
+    """How GL makes and looks up a cube map: the march's steps (its growth chosen so that it
+    reaches CURVED_REACH in any number of them), the halvings of the step found, whether the
+    colour cube is mip-mapped, and whether its faces draw back faces. The study of
+    docs/reflections.md varies them; the defaults are its choice."""
+
+    march: int = CURVED_MARCH
+    steps: int = CURVED_STEPS
+    mip: str = CURVED_MIP  # one of MIP_MODES
+    back_faces: bool = CUBE_BACK_FACES
+
+    def defines(self) -> tuple[str, ...]:
+        growth = math.log2(CURVED_REACH / CURVED_T0 + 1.0) / self.march  # 0.5 for 18 steps
+        return (
+            f"CURVED_STEPS {int(self.steps)}",
+            f"CURVED_MARCH {int(self.march)}",
+            f"CURVED_GROWTH {growth!r}",
+            f"CURVED_T0 {CURVED_T0!r}",
+        ) + MIP_DEFINES[self.mip]
+
+
+class CubeTarget:
+    """One cube map: an RGBA32F colour cube (bilinear, seamless; with `mip`, trilinear over a mip
+    chain made after its faces are drawn) and a 32-bit float depth cube (read texel by texel),
+    `size` texels a side, with a framebuffer that draws one face at a time."""
+
+    def __init__(self, size: int, mip: bool = False):
         from OpenGL import GL
 
-        self.size = size
+        self.size, self.mip = size, mip
         self.color, self.depth = (int(t) for t in GL.glGenTextures(2))
         for texture, internal, fmt, filt in (
             (self.color, GL.GL_RGBA32F, GL.GL_RGBA, GL.GL_LINEAR),
@@ -41,6 +85,11 @@ class CubeTarget:
                 target = GL.GL_TEXTURE_CUBE_MAP_POSITIVE_X + face
                 GL.glTexImage2D(target, 0, internal, size, size, 0, fmt, GL.GL_FLOAT, None)
             clamp_one_level(GL.GL_TEXTURE_CUBE_MAP, filt)
+        if mip:
+            GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, self.color)
+            GL.glTexParameteri(GL.GL_TEXTURE_CUBE_MAP, GL.GL_TEXTURE_MIN_FILTER, GL.GL_LINEAR_MIPMAP_LINEAR)
+            GL.glTexParameteri(GL.GL_TEXTURE_CUBE_MAP, GL.GL_TEXTURE_MAX_LEVEL, int(math.log2(size)))
+            GL.glGenerateMipmap(GL.GL_TEXTURE_CUBE_MAP)  # the levels' storage
         GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, 0)
         self.fbo = int(GL.glGenFramebuffers(1))
 
@@ -59,6 +108,15 @@ class CubeTarget:
         GL.glClearColor(*background, 1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
 
+    def finish(self) -> None:
+        """After its six faces are drawn: the colour cube's mip chain made from them (with `mip`)."""
+        if self.mip:
+            from OpenGL import GL
+
+            GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, self.color)
+            GL.glGenerateMipmap(GL.GL_TEXTURE_CUBE_MAP)
+            GL.glBindTexture(GL.GL_TEXTURE_CUBE_MAP, 0)
+
     def bind(self) -> None:
         """The cube's textures bound for a curved draw."""
         bind_units(((COLOR_UNIT, self.color), (DEPTH_UNIT, self.depth)), cube=True)
@@ -74,9 +132,10 @@ class CubeMaps:
     """The run's cube maps, made on first use and kept: one per (place in a frame's curved list,
     face size), so a frame's surfaces never share one; and each glass mesh's own triangles."""
 
-    def __init__(self, meshes: dict):
+    def __init__(self, meshes: dict, mip: bool = bool(CURVED_MIP)):
         from OpenGL import GL
 
+        self.mip = mip
         GL.glEnable(GL.GL_TEXTURE_CUBE_MAP_SEAMLESS)  # bilinear reads across a face's edge
         self.targets: dict[tuple[int, int], CubeTarget] = {}
         self.meshes = meshes  # name -> MeshData
@@ -90,7 +149,7 @@ class CubeMaps:
     def target(self, slot: int, size: int) -> CubeTarget:
         key = slot, size
         if key not in self.targets:
-            self.targets[key] = CubeTarget(size)
+            self.targets[key] = CubeTarget(size, self.mip)
         return self.targets[key]
 
     def delete(self) -> None:

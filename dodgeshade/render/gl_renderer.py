@@ -35,7 +35,7 @@ from dodgeshade.frame.description import (
 )
 from dodgeshade.frame.scene import SceneResources
 from dodgeshade.render import pyrender_bridge as bridge
-from dodgeshade.render.curved_pass import CubeMaps, curved_uniforms
+from dodgeshade.render.curved_pass import CubeMaps, CurvedLookup, curved_uniforms
 from dodgeshade.render.framebuffer import Framebuffer
 from dodgeshade.render.mirror_pass import MirrorTarget, floor_uniforms, pass_uniforms
 from dodgeshade.render.platform import INSTALL_HINTS, PlatformError
@@ -96,17 +96,20 @@ class GLRenderer:
         culling: bool = True,
         nearest_first: bool = False,
         cull_instances: bool = True,
+        curved_lookup: CurvedLookup | None = None,
     ):
         """`culling`, `nearest_first` (the chunks in view only, nearest first: the bench
         measures both; the reference draws in index order) and `cull_instances` (the shadow
         maps take only the caster instances that can shadow the view; a test turns it off).
-        Set up in stages: the context, the programs, the meshes, the textures, the shadow
-        pass, the fixed GL state."""
+        `curved_lookup`: the chrome and glass's cube maps and their lookup, if not the default
+        (the study of docs/reflections.md varies them). Set up in stages: the context, the
+        programs, the meshes, the textures, the shadow pass, the fixed GL state."""
         self.width, self.height, self.samples = width, height, samples
         self.platform = platform
         self.culling, self.nearest_first = culling, nearest_first
         self._start_context()
         self.framebuffer = Framebuffer(width, height, samples)
+        self.curved_lookup = curved_lookup or CurvedLookup()
         self._compile(methods)
         self._upload_meshes(resources, capacities)
         self._upload_textures(resources)
@@ -121,7 +124,7 @@ class GLRenderer:
         self.mirror = MirrorTarget(width, height) if mirrored else None
         # Only a run with chrome or glass has the curved programs, and with them cube maps.
         curved = any(program_feature(key) == CURVED for key in methods)
-        self.cubes = CubeMaps(resources.meshes) if curved else None
+        self.cubes = CubeMaps(resources.meshes, bool(self.curved_lookup.mip)) if curved else None
         self.cube_targets = []
         self._fixed_state()
 
@@ -143,7 +146,7 @@ class GLRenderer:
 
     def _compile(self, methods: set[str]) -> None:
         """Every program the run can need, now: none is compiled after the first frame."""
-        self.programs = ProgramCache()
+        self.programs = ProgramCache(curved=self.curved_lookup)
         for method in sorted(methods):
             self.programs.get(method)
         self.methods = set(methods)
@@ -300,8 +303,12 @@ class GLRenderer:
             raise RuntimeError(
                 "a frame with chrome or glass, but the curved programs were not compiled before the first frame"
             )
+        from OpenGL import GL
+
         calls = triangles = 0
         self.cube_targets = []
+        if self.curved_lookup.back_faces:
+            GL.glDisable(GL.GL_CULL_FACE)
         for slot, surface in enumerate(frame.curved):
             target = self.cubes.target(slot, surface.face)
             self.cube_targets.append(target)
@@ -311,6 +318,8 @@ class GLRenderer:
                 target.begin(face, frame.background)
                 more_calls, more_triangles = self._draw_all(face_frame(frame, surface, face, view), "")
                 calls, triangles = calls + more_calls, triangles + more_triangles
+            target.finish()
+        GL.glEnable(GL.GL_CULL_FACE)
         return calls, triangles
 
     def _mirror_pass(self, frame: Frame) -> tuple[int, int]:

@@ -25,12 +25,10 @@ from dodgeshade.frame.description import (
 from dodgeshade.package_data import data_dir
 from dodgeshade.render.curved_pass import (
     CLUSTER,
-    CURVED_MARCH,
-    CURVED_STEPS,
-    CURVED_T0,
     GROUP,
     INSIDE_EPS,
     MAX_INSIDE,
+    CurvedLookup,
 )
 
 INCLUDE_RE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -61,9 +59,7 @@ FEATURE_DEFINES = {
     MIRROR: ("MIRROR",),
     CURVED: (
         "CURVED",
-        f"CURVED_STEPS {CURVED_STEPS}",
-        f"CURVED_MARCH {CURVED_MARCH}",
-        f"CURVED_T0 {CURVED_T0!r}",
+        *CurvedLookup().defines(),
         f"MAX_INSIDE {MAX_INSIDE}",
         f"INSIDE_CLUSTER {CLUSTER}",
         f"INSIDE_GROUP {GROUP}",
@@ -204,8 +200,9 @@ class Program:
                 raise ValueError(f"uniform {name!r}: unsupported shape {array.shape}")
 
 
-def build_program(name: str, shader_dir: Path | None = None) -> Program:
-    """Compile the program `name`, a key of dodgeshade.frame.description.program_key ("phong", "phong:seed")."""
+def build_program(name: str, shader_dir: Path | None = None, curved: CurvedLookup | None = None) -> Program:
+    """Compile the program `name`, a key of dodgeshade.frame.description.program_key ("phong", "phong:seed");
+    `curved`: the chrome and glass's cube-map lookup, if not the default (the study varies it)."""
     from OpenGL import GL
 
     method, lighting = split_program_key(name)
@@ -215,6 +212,8 @@ def build_program(name: str, shader_dir: Path | None = None) -> Program:
     shadows = ("SHADOWS", f"PCF_RADIUS {(kernel - 1) // 2}") if kernel else ()
     defines = LIGHTING_DEFINES[lighting] + shadows + WALL_DEFINES[program_walls(name)]
     defines += FEATURE_DEFINES[program_feature(name)]
+    if curved is not None and program_feature(name) == CURVED:
+        defines = tuple(d for d in defines if not d.startswith("CURVED_")) + curved.defines()
     vert, frag = assemble(vert_name, shader_dir, defines), assemble(frag_name, shader_dir, defines)
     shaders = [_compile(GL.GL_VERTEX_SHADER, vert), _compile(GL.GL_FRAGMENT_SHADER, frag)]
     handle = GL.glCreateProgram()
@@ -243,15 +242,15 @@ class ProgramCache:
     """One program per shading method and lighting model, keyed by those alone (never by a
     context object, which is what keeps pyrender's own cache from ever hitting under OSMesa)."""
 
-    def __init__(self, shader_dir: Path | None = None):
-        self.shader_dir = shader_dir
+    def __init__(self, shader_dir: Path | None = None, curved: CurvedLookup | None = None):
+        self.shader_dir, self.curved = shader_dir, curved
         self.programs: dict[str, Program] = {}
         self.compiled = 0
 
     def get(self, method: str) -> Program:
         program = self.programs.get(method)
         if program is None:
-            program = build_program(method, self.shader_dir)
+            program = build_program(method, self.shader_dir, self.curved)
             self.programs[method] = program
             self.compiled += 1
         return program
