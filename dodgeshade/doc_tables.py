@@ -115,6 +115,18 @@ def memory_bound_rows() -> list[str]:
     return bound_table(json.loads(MEMORY_RECORD.read_text()))
 
 
+# the chrome and glass study's committed run (docs/reflections.md, "Chrome and glass: study")
+CURVED_RECORD = ROOT / "docs" / "measurements" / "curved-study.json"
+
+
+def curved_study_rows() -> list[str]:
+    import json
+
+    from dodgeshade.accuracy.curved_study import table
+
+    return table(json.loads(CURVED_RECORD.read_text()))
+
+
 SPEED_PAGES = {"bench-diff": "docs/goldens.md", "bench-shadows": "docs/shadows.md"}
 
 # marker name -> (docs file, generator)
@@ -124,6 +136,7 @@ TABLES = {
     "stages": ("docs/layout.md", stage_rows),
     "graph": ("docs/layout.md", stage_graph_lines),
     "memory-bounds": ("docs/reliability.md", memory_bound_rows),
+    "curved-study": ("docs/reflections.md", curved_study_rows),
     **{name: (SPEED_PAGES.get(name, "docs/speed.md"), speed_table(name)) for name in SPEED_TABLES},
 }
 

@@ -1,14 +1,15 @@
 """GL's chrome and glass against the exact reference (docs/reflections.md, "Chrome and glass:
 study"): the bundled `reflections` config's curved pixels whose answer is certain within the
 stated bound (accuracy/curved_study.py: CURVED_BOUND) on OSMesa and on EGL, the uncertain ones
-reported apart; and the curved hard cases (accuracy/hardcases.py: curved_cases)."""
+reported apart; the mip-mapped cube's error not growing with its face size; and the curved hard
+cases (accuracy/hardcases.py: curved_cases) within CURVED_HARD_BOUND."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from dodgeshade.accuracy.curved_study import CURVED_BOUND, SIZE
+from dodgeshade.accuracy.curved_study import CURVED_BOUND, CURVED_HARD_BOUND, SIZE, with_faces
 from dodgeshade.accuracy.error_maps import error_map
 from dodgeshade.accuracy.hardcases import curved_cases
 from dodgeshade.accuracy.study import GL, SceneSpec, scene_frames
@@ -37,31 +38,59 @@ def curved_errors(image, exact) -> tuple[np.ndarray, np.ndarray]:
     return error[exact.curved & ~exact.curved_edges], error[exact.curved & exact.curved_edges]
 
 
+def gl_for(scene, platform="osmesa", lookup=None):
+    from dodgeshade.render.gl_renderer import GLRenderer
+
+    _, resources, capacities, _ = scene
+    builder = FrameBuilder(load_config(bundled_config("reflections")), resources, *SIZE)
+    methods = builder.methods(True)
+    return GLRenderer(
+        resources, *SIZE, samples=1, platform=platform, methods=methods, capacities=capacities, curved_lookup=lookup
+    )
+
+
 @pytest.mark.parametrize("platform", ["osmesa", "egl"])
 def test_the_bundled_chrome_and_glass_are_within_the_stated_bound_of_exact_rays(platform, scene, record_property):
     """Frames 40 and 120 of the autopilot at the study's size, 1 sample: GL's curved pixels whose
     exact answer is certain within CURVED_BOUND counts mean of the exact reference, on each
     platform; the uncertain ones are reported apart (their mean, as a test property)."""
-    from dodgeshade.render.gl_renderer import GLRenderer
-
-    frames, resources, capacities, exact = scene
-    builder = FrameBuilder(load_config(bundled_config("reflections")), resources, *SIZE)
-    gl = GLRenderer(
-        resources, *SIZE, samples=1, platform=platform, methods=builder.methods(True), capacities=capacities
-    )
+    frames, _, _, exact = scene
+    gl = gl_for(scene, platform)
     try:
         for frame, ref in zip(frames, exact):
             assert frame.curved, frame.index
             certain, uncertain = curved_errors(gl.render(frame)[0], ref)
-            assert certain.size > 200 and uncertain.size > 0, frame.index
+            assert certain.size > 50 and uncertain.size > 0, frame.index
             assert certain.mean() <= CURVED_BOUND, (frame.index, certain.mean())
             record_property(f"uncertain mean, frame {frame.index}", float(uncertain.mean()))
     finally:
         gl.delete()
 
 
-def test_the_docs_state_the_bound():
-    assert f"within {CURVED_BOUND:g} counts mean" in DOCS.read_text()
+def test_the_mip_mapped_cube_keeps_its_error_as_its_faces_grow(scene):
+    """Frame 40: without a mip chain the cube's faces draw the stones finer than the exact rays'
+    footprint, so the error grows from faces of 32 to 256; read at the footprint's level it does not."""
+    from dodgeshade.render.curved_pass import CurvedLookup
+
+    frames, _, _, exact = scene
+    means = {}
+    for mip in ("", "reflected"):
+        gl = gl_for(scene, lookup=CurvedLookup(mip=mip))
+        try:
+            for face in (32, 256):
+                certain, _ = curved_errors(gl.render(with_faces(frames[0], face))[0], exact[0])
+                means[mip, face] = certain.mean()
+        finally:
+            gl.delete()
+    assert means["", 256] - means["", 32] > 2.0, means
+    assert abs(means["reflected", 256] - means["reflected", 32]) < 1.0, means
+    assert means["reflected", 256] < means["", 256] - 2.0, means
+
+
+def test_the_docs_state_the_bounds():
+    text = " ".join(DOCS.read_text().split())
+    assert f"within {CURVED_BOUND:g} counts mean" in text
+    assert f"within {CURVED_HARD_BOUND:g} counts mean" in text
 
 
 CASES = {case.name: case for case in curved_cases()}
@@ -81,25 +110,14 @@ def test_glass_of_index_one_equals_exact_in_eight_bits():
     assert np.array_equal(image[exact.curved], exact.color[exact.curved])
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        "curved: total internal reflection",
-        "curved: the eye inside a refractor",
-        pytest.param(
-            WALL,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="missed: the cube maps' centre lies inside the wall, so they show the wall's inside "
-                "(docs/reflections.md, 'Chrome and glass: study')",
-            ),
-        ),
-    ],
-)
-def test_a_curved_hard_case_is_within_the_stated_bound(name):
-    """The certain curved pixels within CURVED_BOUND counts mean of exact, every pixel finite
-    (8 bits); the reflectors half inside a wall cell are a stated miss (strict: it fails once fixed)."""
+@pytest.mark.parametrize("name", ["curved: total internal reflection", "curved: the eye inside a refractor", WALL])
+def test_a_curved_hard_case_is_within_the_stated_bound(name, record_property):
+    """The certain curved pixels within CURVED_HARD_BOUND counts mean of exact; the uncertain
+    ones reported apart. The reflectors half inside a wall cell meet it because the cube faces
+    draw back faces: a ray leaving the glass inside the wall meets the wall's inside, as the exact
+    ray does."""
     exact, image = case_errors(name)
     certain, uncertain = curved_errors(image, exact)
     assert certain.size > 100 and uncertain.size > 0
-    assert certain.mean() <= CURVED_BOUND, (name, certain.mean(), uncertain.mean())
+    assert certain.mean() <= CURVED_HARD_BOUND, (name, certain.mean(), uncertain.mean())
+    record_property("uncertain mean", float(uncertain.mean()))

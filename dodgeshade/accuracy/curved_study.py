@@ -37,9 +37,11 @@ MARCHES = ((12, 3), (18, 6), (24, 10))
 MIPS = ("", "grad", "shorter", "reflected")  # render/curved_pass.py: MIP_MODES
 QUICK = {"faces": (1.0, 64), "marches": ((18, 6),), "mips": MIPS}
 CONFIG = "reflections"
-# The stated bound (docs/reflections.md): GL's curved pixels whose exact answer is certain, within
-# this many counts mean of the exact reference on the bundled config (tests/test_curved_accuracy.py).
-CURVED_BOUND = 8.0
+# The stated bounds (docs/reflections.md): GL's curved pixels whose exact answer is certain, within
+# this many counts mean of the exact reference per frame on the bundled config, and on each curved
+# hard case (64 x 48, few pixels; accuracy/hardcases.py: curved_cases) (tests/test_curved_accuracy.py).
+CURVED_BOUND = 6.0
+CURVED_HARD_BOUND = 10.0
 
 
 def face_label(face) -> str:

@@ -13,9 +13,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 CURVED_METHODS = ("normalmap", "phong")  # the lit methods that reflect; flat and unlit draw none of it
-# The cube map's face size: the power of two at or above the bounding sphere's diameter on screen,
-# in pixels, clamped to this range (docs/reflections.md, "GL").
+# The cube map's face size: the power of two at or above CUBE_SCALE times the bounding sphere's
+# diameter on screen, in pixels, clamped to this range (docs/reflections.md, "GL"; the scale is the
+# study's choice: coarser faces are nearer the exact rays' texture filtering, and cheaper).
 CUBE_MIN, CUBE_MAX = 16, 256
+CUBE_SCALE = 0.5
 CUBE_NEAR = 0.01  # the cube faces' near plane, world units: nearer than this, another object is cut
 # World -> face-camera rotations of the six faces, in GL's cube-map order (+x, -x, +y, -y, +z,
 # -z): the rows are the face's right, up and backward axes (a face looks along its axis, with
@@ -85,13 +87,14 @@ def sphere_in_frustum(centre_eye, radius: float, projection: np.ndarray) -> bool
 
 
 def face_size(centre_eye: np.ndarray, radius: float, projection: np.ndarray, height: int) -> int:
-    """The cube map's face size for a sphere seen at `centre_eye`: the power of two at or above its
-    diameter on screen in pixels (projection's y scale times the frame's height over the depth),
-    clamped to [CUBE_MIN, CUBE_MAX]; CUBE_MAX where the camera is within the sphere's depth."""
+    """The cube map's face size for a sphere seen at `centre_eye`: the power of two at or above
+    CUBE_SCALE times its diameter on screen in pixels (projection's y scale times the frame's height
+    over the depth), clamped to [CUBE_MIN, CUBE_MAX]; CUBE_MAX where the camera is within the
+    sphere's depth."""
     depth = -float(centre_eye[2])
     if depth <= radius:
         return CUBE_MAX
-    diameter = radius * float(projection[1, 1]) * height / depth
+    diameter = CUBE_SCALE * radius * float(projection[1, 1]) * height / depth
     size = CUBE_MIN
     while size < diameter and size < CUBE_MAX:
         size *= 2

@@ -26,7 +26,7 @@ CURVED_REACH = CURVED_T0 * 511.0  # the march's last step, world units (2^9 - 1 
 # "grad" its larger derivative across the pixel quad (GL's rule), "shorter" its shorter one;
 # "reflected": as "shorter" for the reflected rays, the refracted ones at the base level.
 MIP_MODES = ("", "grad", "shorter", "reflected")
-CURVED_MIP = ""
+CURVED_MIP = "reflected"  # the study's choice (docs/reflections.md)
 MAX_INSIDE = 3  # the most segments a refracted ray runs inside a glass (issue 29's model)
 CLUSTER = 16  # consecutive own triangles under one box, which a ray inside tests first
 GROUP = 8  # consecutive clusters under one box, tested before theirs
