@@ -9,6 +9,7 @@ Modules:
 - compare: the `error` command's folder comparison
 - study: the `accuracy` command (every figure of docs/accuracy.md in one run)
 - shadow_study: the choice of the shadow maps' sizes, filter and bias
+- curved_study: the choice of the chrome and glass's cube maps (face size, march, mip chain)
 - analytic: a sphere and a torus ray-cast exactly, against their tessellations
 - hardcases: the numerically hard scenes both renderers are held to
 - scenes: the builders of those scenes (meshes, lights, frames)

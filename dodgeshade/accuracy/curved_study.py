@@ -111,7 +111,7 @@ def lookup_key(setting: dict) -> tuple:
     return tuple(setting["march"]), setting["mip"], setting["back_faces"]
 
 
-def measure(quick: bool = False, frames=FRAMES, size=SIZE, repeats: int | None = None) -> dict:
+def measure(quick: bool = False, frames=FRAMES, size=SIZE, repeats: int | None = None, grid: dict | None = None) -> dict:
     from dodgeshade.render.platform import select_platform
 
     select_platform("osmesa")
@@ -124,7 +124,7 @@ def measure(quick: bool = False, frames=FRAMES, size=SIZE, repeats: int | None =
     from dodgeshade.render.gl_renderer import GLRenderer
 
     config_path = str(bundled_config(CONFIG))
-    grid = QUICK if quick else {"faces": FACES, "marches": MARCHES, "mips": MIPS}
+    grid = grid or (QUICK if quick else {"faces": FACES, "marches": MARCHES, "mips": MIPS})
     repeats = repeats or (3 if quick else 5)
     spec = SceneSpec(config_path, "", f"{min(frames)}:{max(frames) + 1}", size)
     drawn, resources, capacities = scene_frames(spec, "auto", "exact")
