@@ -185,6 +185,11 @@ SLOW_TESTS = {
     "test_reflections::test_the_polished_floor_is_within_two_counts_of_exact_rays[egl shadows]",
     "test_reflections::test_two_processes_draw_the_mirror_to_the_same_bytes",
     "test_reflections::test_a_grazing_view_reflects_by_fresnel",
+    # GL against the exact reference on the chrome and glass (reference frames of 8 - 10 s at 320 x 240)
+    "test_curved_accuracy::test_the_bundled_chrome_and_glass_are_within_the_stated_bound_of_exact_rays",
+    "test_curved_accuracy::test_the_mip_mapped_cube_keeps_its_error_as_its_faces_grow",
+    "test_curved_accuracy::test_a_curved_hard_case_is_within_the_stated_bound",
+    "test_curved_accuracy::test_glass_of_index_one_equals_exact_in_eight_bits",
     "test_wall_grid::test_grid_shadows_meet_the_edge_target_against_exact_and_the_maps_do_not",
     "test_assets::test_stone_normals_lean_towards_the_gaps",
     "test_determinism::test_two_processes_give_identical_hash_logs",

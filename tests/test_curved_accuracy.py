@@ -121,3 +121,51 @@ def test_a_curved_hard_case_is_within_the_stated_bound(name, record_property):
     assert certain.size > 100 and uncertain.size > 0
     assert certain.mean() <= CURVED_HARD_BOUND, (name, certain.mean(), uncertain.mean())
     record_property("uncertain mean", float(uncertain.mean()))
+
+
+def test_the_study_grid_varies_each_setting_once_around_the_default():
+    from dodgeshade.accuracy import curved_study as study
+
+    rows = study.settings({"faces": study.FACES, "marches": study.MARCHES, "mips": study.MIPS})
+    keys = [(r["face"], tuple(r["march"]), r["mip"], r["back_faces"]) for r in rows]
+    assert len(keys) == len(set(keys)) == len(study.FACES) * 4 + 2 * 4 + 4
+    default = (study.CURVED_MARCH, study.CURVED_STEPS)
+    assert {(f, m) for f, d, m, b in keys if d == default and b} == {(f, m) for f in study.FACES for m in study.MIPS}
+    assert {d for _, d, _, _ in keys} == set(study.MARCHES)
+
+
+def test_every_march_reaches_as_far_and_each_mip_mode_compiles_its_own_defines():
+    from dodgeshade.render.curved_pass import CURVED_REACH, CURVED_T0, MIP_MODES, CurvedLookup
+
+    for march in (12, 18, 24):
+        growth = float(next(d for d in CurvedLookup(march=march).defines() if d.startswith("CURVED_GROWTH")).split()[1])
+        assert CURVED_T0 * (2.0 ** (growth * march) - 1.0) == pytest.approx(CURVED_REACH)
+    assert len({CurvedLookup(mip=m).defines() for m in MIP_MODES}) == len(MIP_MODES)
+
+
+def test_the_committed_studys_fronts_hold_no_dominated_setting():
+    import json
+
+    from dodgeshade.accuracy.curved_study import pareto
+    from dodgeshade.doc_tables import CURVED_RECORD
+
+    points = json.loads(CURVED_RECORD.read_text())["points"]
+    for side in ("certain", "uncertain"):
+        for p in pareto(points, side):
+            assert not any(q["ms"] < p["ms"] and q[side]["mean_error"] < p[side]["mean_error"] for q in points)
+
+
+def test_with_faces_scales_the_rules_size_or_fixes_it():
+    from dataclasses import dataclass
+
+    from dodgeshade.frame.curved import CurvedSurface
+
+    @dataclass(frozen=True)
+    class Frame:
+        curved: tuple
+
+    frame = Frame(
+        tuple(CurvedSurface(0, i, (0.0, 0.0, 0.0), 1.0, 0.5, 0.0, 1.0, face) for i, face in enumerate((16, 64)))
+    )
+    assert [s.face for s in with_faces(frame, 2.0).curved] == [2 * s.face for s in frame.curved]
+    assert [s.face for s in with_faces(frame, 128).curved] == [128] * len(frame.curved)

@@ -80,8 +80,8 @@ def test_only_reflecting_or_transparent_lit_actors_are_curved():
 def test_the_face_size_is_the_power_of_two_at_or_above_the_scaled_diameter_on_screen_clamped():
     projection = perspective(1.0, 4 / 3, 0.1, 100.0)
     f = projection[1, 1]
-    assert curved.CUBE_SCALE == 0.5  # the study's choice (docs/reflections.md)
-    for depth, height, expected in ((10.0, 240, 16), (4.0, 240, 32), (2.0, 240, 64), (1.0, 240, 128), (0.5, 480, 256)):
+    assert curved.CUBE_SCALE == 0.25  # the study's choice (docs/reflections.md)
+    for depth, height, expected in ((10.0, 240, 16), (2.0, 240, 32), (1.0, 240, 64), (0.5, 240, 128), (0.5, 480, 256)):
         diameter = curved.CUBE_SCALE * 0.3 * f * height / depth  # 0.3: the radius
         assert curved.face_size(np.array([0.0, 0.0, -depth]), 0.3, projection, height) == expected, diameter
         assert expected >= min(diameter, curved.CUBE_MAX) and (expected == curved.CUBE_MIN or expected / 2 < diameter)

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dodgeshade.frame.curved import CUBE_SCALE
 from dodgeshade.render.curved_pass import CURVED_MARCH, CURVED_STEPS
 
 FRAMES = (40, 120, 240, 300)  # of the autopilot: the chrome player in all, the glass enemy at 120 and 300
@@ -111,7 +112,14 @@ def lookup_key(setting: dict) -> tuple:
     return tuple(setting["march"]), setting["mip"], setting["back_faces"]
 
 
-def measure(quick: bool = False, frames=FRAMES, size=SIZE, repeats: int | None = None, grid: dict | None = None) -> dict:
+def measure(
+    quick: bool = False,
+    frames=FRAMES,
+    size=SIZE,
+    repeats: int | None = None,
+    grid: dict | None = None,
+    samples: int = SAMPLES,
+) -> dict:
     from dodgeshade.render.platform import select_platform
 
     select_platform("osmesa")
@@ -129,7 +137,7 @@ def measure(quick: bool = False, frames=FRAMES, size=SIZE, repeats: int | None =
     spec = SceneSpec(config_path, "", f"{min(frames)}:{max(frames) + 1}", size)
     drawn, resources, capacities = scene_frames(spec, "auto", "exact")
     scene = [f for f in drawn if f.index in frames]
-    exact = [ReferenceRenderer(resources, SAMPLES, shadows="exact").render(f) for f in scene]
+    exact = [ReferenceRenderer(resources, samples, shadows="exact").render(f) for f in scene]
     methods = FrameBuilder(load_config(config_path), resources, *size).methods(True)
     points = [{"setting": s} for s in settings(grid)]
     lookups = {lookup_key(p["setting"]) for p in points}
@@ -137,7 +145,7 @@ def measure(quick: bool = False, frames=FRAMES, size=SIZE, repeats: int | None =
         key: GLRenderer(
             resources,
             *size,
-            samples=SAMPLES,
+            samples=samples,
             platform="osmesa",
             methods=methods,
             capacities=capacities,
@@ -176,8 +184,9 @@ def measure(quick: bool = False, frames=FRAMES, size=SIZE, repeats: int | None =
         )
     return {
         "config": CONFIG,
+        "cube_scale": CUBE_SCALE,
         "size": list(size),
-        "samples": SAMPLES,
+        "samples": samples,
         "frames": list(frames),
         "repeats": repeats,
         "ms_without": statistics.median(without),
@@ -216,10 +225,13 @@ def table(result: dict) -> list[str]:
     w, h = result["size"]
     frames = ", ".join(str(f) for f in result["frames"])
     lines = [
-        f"GL ms per frame at {w}x{h}, {result['samples']} sample (median of {result['repeats']} x "
+        f"GL ms per frame at {w}x{h}, {result['samples']} sample{'s' if result['samples'] > 1 else ''} "
+        f"(median of {result['repeats']} x "
         f"{len(result['frames'])} frames, interleaved; {result['ms_without']:.1f} ms without chrome and glass), "
         f"against the exact reference on frames {frames} of the `{result['config']}` autopilot: mean / max error "
-        "in counts on the curved pixels, certain and uncertain apart. Front: on the Pareto front of time against "
+        "in counts on the curved pixels, certain and uncertain apart. The rule: the power of two at or above "
+        f"{result['cube_scale']:g} x the sphere's diameter on screen, clamped to 16 - 256. "
+        "Front: on the Pareto front of time against "
         "the certain (c) or the uncertain (u) pixels' mean error.",
         "",
         "| faces | march / halvings | mip | back faces | ms | x without | certain mean / max | uncertain mean / max "

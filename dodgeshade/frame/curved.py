@@ -17,7 +17,7 @@ CURVED_METHODS = ("normalmap", "phong")  # the lit methods that reflect; flat an
 # diameter on screen, in pixels, clamped to this range (docs/reflections.md, "GL"; the scale is the
 # study's choice: coarser faces are nearer the exact rays' texture filtering, and cheaper).
 CUBE_MIN, CUBE_MAX = 16, 256
-CUBE_SCALE = 0.5
+CUBE_SCALE = 0.25
 CUBE_NEAR = 0.01  # the cube faces' near plane, world units: nearer than this, another object is cut
 # World -> face-camera rotations of the six faces, in GL's cube-map order (+x, -x, +y, -y, +z,
 # -z): the rows are the face's right, up and backward axes (a face looks along its axis, with
