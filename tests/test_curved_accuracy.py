@@ -146,7 +146,7 @@ def test_every_march_reaches_as_far_and_each_mip_mode_compiles_its_own_defines()
 def test_the_committed_studys_fronts_hold_no_dominated_setting():
     import json
 
-    from dodgeshade.accuracy.curved_study import pareto
+    from dodgeshade.accuracy.shadow_study import pareto
     from dodgeshade.doc_tables import CURVED_RECORD
 
     points = json.loads(CURVED_RECORD.read_text())["points"]

@@ -16,12 +16,10 @@ every setting is measured against it.
 from __future__ import annotations
 
 import itertools
-import json
 import statistics
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
@@ -210,17 +208,9 @@ def versions(gl_info: dict) -> dict:
     return {"numpy": np.__version__, "PyOpenGL": OpenGL.__version__, **gl_info}
 
 
-def pareto(points: list[dict], side: str) -> list[dict]:
-    """The points no other beats on both time and mean error of class `side`, by time."""
-    front, best = [], float("inf")
-    for p in sorted(points, key=lambda p: (p["ms"], p[side]["mean_error"])):
-        if p[side]["mean_error"] < best:
-            front.append(p)
-            best = p[side]["mean_error"]
-    return front
-
-
 def table(result: dict) -> list[str]:
+    from dodgeshade.accuracy.shadow_study import pareto  # the points no other beats on time and mean error
+
     fronts = {side: {id(p) for p in pareto(result["points"], side)} for side in ("certain", "uncertain")}
     w, h = result["size"]
     frames = ", ".join(str(f) for f in result["frames"])
@@ -251,15 +241,10 @@ def table(result: dict) -> list[str]:
 
 
 def main(argv: list[str]) -> None:
-    result = measure("--quick" in argv)
-    if "--out" in argv:
-        from dodgeshade.outputs.atomic import write_text_atomic
+    from dodgeshade.accuracy.shadow_study import write_run
 
-        out = Path(argv[argv.index("--out") + 1])
-        out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(out / "curved_study.json", json.dumps(result, indent=2) + "\n")
-        write_text_atomic(out / "curved_study.md", "\n".join(table(result)) + "\n")
-    print(json.dumps(result))
+    result = measure("--quick" in argv)
+    write_run(argv, "curved_study", result, table(result))
 
 
 if __name__ == "__main__":

@@ -318,18 +318,24 @@ def table(result: dict) -> list[str]:
     return lines
 
 
-def main(argv: list[str]) -> None:
-    quick = "--quick" in argv
-    inputs = argv[argv.index("--inputs") + 1] if "--inputs" in argv else None
-    result = measure(quick, inputs=inputs)
+def write_run(argv: list[str], name: str, result: dict, lines: list[str]) -> None:
+    """A study's run: with `--out DIR` in argv, DIR/name.json and DIR/name.md (its table); the
+    JSON on stdout."""
     if "--out" in argv:
         from dodgeshade.outputs.atomic import write_text_atomic
 
         out = Path(argv[argv.index("--out") + 1])
         out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(out / "shadow_study.json", json.dumps(result, indent=2) + "\n")
-        write_text_atomic(out / "shadow_study.md", "\n".join(table(result)) + "\n")
+        write_text_atomic(out / f"{name}.json", json.dumps(result, indent=2) + "\n")
+        write_text_atomic(out / f"{name}.md", "\n".join(lines) + "\n")
     print(json.dumps(result))
+
+
+def main(argv: list[str]) -> None:
+    quick = "--quick" in argv
+    inputs = argv[argv.index("--inputs") + 1] if "--inputs" in argv else None
+    result = measure(quick, inputs=inputs)
+    write_run(argv, "shadow_study", result, table(result))
 
 
 if __name__ == "__main__":
