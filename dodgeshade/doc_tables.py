@@ -133,6 +133,18 @@ def mirror_study_table() -> list[str]:
     return table(json.loads(MIRROR_STUDY.read_text()))
 
 
+# the chrome and glass study's committed run (docs/reflections.md, "Chrome and glass: study")
+CURVED_RECORD = ROOT / "docs" / "measurements" / "curved-study.json"
+
+
+def curved_study_rows() -> list[str]:
+    import json
+
+    from dodgeshade.accuracy.curved_study import table
+
+    return table(json.loads(CURVED_RECORD.read_text()))
+
+
 SPEED_PAGES = {
     "bench-diff": "docs/goldens.md",
     "bench-shadows": "docs/shadows.md",
@@ -147,6 +159,7 @@ TABLES = {
     "graph": ("docs/layout.md", stage_graph_lines),
     "memory-bounds": ("docs/reliability.md", memory_bound_rows),
     "mirror-study": ("docs/reflections.md", mirror_study_table),
+    "curved-study": ("docs/reflections.md", curved_study_rows),
     **{name: (SPEED_PAGES.get(name, "docs/speed.md"), speed_table(name)) for name in SPEED_TABLES},
 }
 

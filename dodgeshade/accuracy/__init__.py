@@ -10,6 +10,7 @@ Modules:
 - study: the `accuracy` command (every figure of docs/accuracy.md in one run)
 - shadow_study: the choice of the shadow maps' sizes, filter and bias
 - mirror_study: the choice of the mirror texture's scale and the floor's lookup steps
+- curved_study: the choice of the chrome and glass's cube maps (face size, march, mip chain)
 - analytic: a sphere and a torus ray-cast exactly, against their tessellations
 - hardcases: the numerically hard scenes both renderers are held to
 - scenes: the builders of those scenes (meshes, lights, frames)

@@ -13,9 +13,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-# counts: the stated bound on the chrome and glass's certain pixels (docs/reflections.md, "Chrome
-# and glass": cube maps filter what they show at their own texels, the exact rays at the ray's footprint)
-CURVED_MEAN = 10.0
+# counts: the stated bound on the chrome and glass's certain pixels, per frame (docs/reflections.md,
+# "Chrome and glass: Study": cube maps see from the object's centre and filter at their own texels)
+CURVED_MEAN = 6.0
 
 
 @dataclass(frozen=True)
