@@ -45,7 +45,10 @@ if __name__ == "__main__":
     import tempfile
 
     platform = sys.argv[1] if len(sys.argv) > 1 else "osmesa"
+    wanted = set(sys.argv[2:])  # case names: only those (default: every case)
     for name, case in load_cases().items():
+        if wanted and name not in wanted:
+            continue
         with tempfile.TemporaryDirectory() as tmp:
             done = render_case(case, Path(tmp), platform)
             if done.returncode:
