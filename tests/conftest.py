@@ -108,6 +108,9 @@ GL_MODULES = {
 GL_FIXTURES = {"gl", "gl_sampler", "gl_rows"}
 X11_MODULES = {"test_play_window"}
 SLOW_MODULES = {
+    # the plugin's whole pytest sessions (pytester, 0.3 s a test); its decisions are in the fast
+    # loop as functions of their inputs (test_golden_decisions, test_plugin_state)
+    "test_golden_plugin",
     "test_c01_one_writer",
     "test_c02_own_files",
     "test_c03_inputs_apart",
@@ -141,6 +144,12 @@ SLOW_TESTS = {
     "test_reflection_bench::test_one_quick_measurement_draws_the_mirror_in_one_scene_only",
     "test_mirror_study::test_a_scaled_mirror_texture_is_sampled_at_the_frames_pixels",
     "test_mirror_study::test_the_steps_reach_the_floors_program",
+    # the slowest of the fast loop after the stop-35 merges (0.9 - 2.2 s each), to keep it under 60 s
+    "test_cli::test_validate_accepts_the_bundled_configs",
+    "test_packaging::test_sample_counts_the_platform_does_not_honour_are_refused[2]",
+    "test_shadows_gl::test_each_maps_own_instances_give_the_frames_of_every_instance_in_every_map",
+    "test_reflections::test_without_a_reflecting_floor_no_mirror_program_is_compiled_and_no_pass_runs",
+    "test_camera::test_gl_and_the_reference_agree_at_and_near_the_vertical[3.5]",
     # the slowest of the fast loop after the stop-34 merges, to keep it under 60 s
     "test_c06_user_faults::test_a_disk_that_fills_during_a_run",
     "test_packaging::test_a_command_that_needs_a_missing_extra_names_it",

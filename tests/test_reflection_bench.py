@@ -43,17 +43,20 @@ def test_the_records_table_takes_each_runs_ratio_and_a_record_without_the_sectio
     assert any("with reflections" in r and "2 of 3 runs" in r for r in judged), judged
 
 
-def test_the_committed_record_generates_its_tables_without_the_section():
-    from dodgeshade.doc_tables import SPEED_RECORD, TABLES
+def test_the_committed_records_generate_their_tables():
+    """The main record (which predates the section) generates every bench table, and the
+    reflections table comes from the section's own record (doc_tables.RECORD_OF)."""
+    from dodgeshade.doc_tables import REFLECTIONS_RECORD, SPEED_RECORD, TABLES
 
-    record, runs = records.load_runs(SPEED_RECORD)
+    _, runs = records.load_runs(SPEED_RECORD)
+    assert "predates" in records.reflections_table(runs)[0] or all("reflections" in run for run in runs)
     for name, (_, generate) in TABLES.items():
         if name.startswith("bench-"):
             assert generate(), name
     page, generate = TABLES["bench-reflections"]
     assert page == "docs/reflections.md"
-    if not all("reflections" in run for run in runs):
-        assert "predates" in generate()[0]
+    _, own = records.load_runs(REFLECTIONS_RECORD)
+    assert generate() == records.reflections_table(own) and generate()[2].startswith("| osmesa |")
 
 
 def test_one_quick_measurement_draws_the_mirror_in_one_scene_only():
