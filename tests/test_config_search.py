@@ -4,9 +4,9 @@ minimal configs it found, kept as named regression cases in tests/config_cases/.
 from pathlib import Path
 
 import pytest
-from config_search import BUDGET, PROFILES, SEARCH_SETTINGS, Budget, check_config
+from config_search import BUDGET, PROFILES, SEARCH_SEED, SEARCH_SETTINGS, Budget, check_config
 from config_strategies import configs, to_toml
-from hypothesis import given, note, settings
+from hypothesis import given, note, seed, settings
 from hypothesis import strategies as st
 
 from dodgeshade.sim.keys import TAP_C, TAP_F, TAP_P, TAP_SPACE, TOGGLE_KEYS
@@ -19,6 +19,12 @@ def taps_of(ticks: int):
     return st.dictionaries(st.integers(0, ticks - 1), TOGGLES, max_size=4)
 
 
+def search_seed(test):
+    """The default profile's fixed seed (the same configs in any process); the deep profile's own."""
+    return seed(SEARCH_SEED)(test) if SEARCH_SEED is not None else test
+
+
+@search_seed
 @SEARCH_SETTINGS
 @given(configs(), taps_of(BUDGET.ticks), st.sampled_from(BUDGET.samples))
 def test_every_config_the_schema_accepts_renders_and_meets_the_target(tree, taps, samples):
@@ -28,14 +34,15 @@ def test_every_config_the_schema_accepts_renders_and_meets_the_target(tree, taps
 
 
 def test_the_strategy_draws_both_valid_and_refused_configs():
-    """A search that only ever drew refused configs would check nothing. Derandomized: a count
+    """A search that only ever drew refused configs would check nothing. A fixed seed: a count
     of draws must not depend on the luck of one run."""
     from dodgeshade.config import parse_config
     from dodgeshade.errors import UserError
 
     outcomes = []
 
-    @settings(max_examples=60, database=None, derandomize=True)
+    @seed(20261220)
+    @settings(max_examples=60, database=None)
     @given(configs())
     def draw(tree):
         try:
@@ -111,13 +118,14 @@ def test_the_strategy_draws_every_key_within_its_declared_range():
 
 def test_the_strategy_draws_reflecting_floors_and_chrome_or_glass_actors():
     """The reflection keys are drawn (not left at their defaults): some valid configs have a mirror
-    floor, some a chrome or glass player or enemy. Derandomized, as the search's default profile."""
+    floor, some a chrome or glass player or enemy (about one in ten each)."""
     from dodgeshade.config import parse_config
     from dodgeshade.errors import UserError
 
     drawn = {"mirror": 0, "curved": 0}
 
-    @settings(max_examples=100, database=None, derandomize=True)
+    @seed(20261220)  # derandomize's draws depend on what ran before in the process; a seed's do not
+    @settings(max_examples=200, database=None)
     @given(configs())
     def draw(tree):
         try:
