@@ -109,40 +109,35 @@ def speed_plot() -> bytes:
     return plot(tradeoff_result(load_runs(SPEED_RECORD)[1]))
 
 
-# the memory bounds' record (docs/reliability.md, Limits)
-MEMORY_RECORD = ROOT / "docs" / "measurements" / "memory-bounds.json"
+MEASUREMENTS = ROOT / "docs" / "measurements"
+MEMORY_RECORD = MEASUREMENTS / "memory-bounds.json"  # docs/reliability.md, Limits
+MIRROR_STUDY = MEASUREMENTS / "mirror-study.json"  # docs/reflections.md, Study
+CURVED_RECORD = MEASUREMENTS / "curved-study.json"  # docs/reflections.md, "Chrome and glass: Study"
+
+
+def from_record(record: Path, table) -> list[str]:
+    """The rows `table` makes from a committed JSON record."""
+    import json
+
+    return table(json.loads(record.read_text()))
 
 
 def memory_bound_rows() -> list[str]:
-    import json
+    from dodgeshade.bench.memory_bounds import bound_table  # imported here: the studies import GL
 
-    from dodgeshade.bench.memory_bounds import bound_table
-
-    return bound_table(json.loads(MEMORY_RECORD.read_text()))
-
-
-MIRROR_STUDY = ROOT / "docs" / "measurements" / "mirror-study.json"
+    return from_record(MEMORY_RECORD, bound_table)
 
 
 def mirror_study_table() -> list[str]:
-    """docs/reflections.md's Study table, from the committed run of accuracy/mirror_study.py."""
-    import json
-
     from dodgeshade.accuracy.mirror_study import table
 
-    return table(json.loads(MIRROR_STUDY.read_text()))
-
-
-# the chrome and glass study's committed run (docs/reflections.md, "Chrome and glass: study")
-CURVED_RECORD = ROOT / "docs" / "measurements" / "curved-study.json"
+    return from_record(MIRROR_STUDY, table)
 
 
 def curved_study_rows() -> list[str]:
-    import json
-
     from dodgeshade.accuracy.curved_study import table
 
-    return table(json.loads(CURVED_RECORD.read_text()))
+    return from_record(CURVED_RECORD, table)
 
 
 SPEED_PAGES = {

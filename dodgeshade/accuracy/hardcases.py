@@ -657,11 +657,10 @@ def _curved_scene(draws, meshes, eye=(0.0, 0.9, 2.2), target=(0.0, 0.4, 0.0)):
 def with_curved(f: Frame, meshes: dict) -> Frame:
     """`f` with its curved surfaces listed as the frame builder lists them (Frame.curved, what GL's
     cube maps are drawn for); the reference finds them from the draws alone."""
-    from dodgeshade.frame.curved import curved_surfaces, is_curved, mesh_sphere
+    from dodgeshade.frame.curved import curved_surfaces, is_curved, mesh_spheres
 
     names = {d.mesh for d in f.draws if any(is_curved(m, d.method) for m in d.materials)}
-    spheres = {name: mesh_sphere([part.positions for part in meshes[name].parts]) for name in names}
-    return replace(f, curved=curved_surfaces(f.draws, f.view, f.projection, f.height, spheres))
+    return replace(f, curved=curved_surfaces(f.draws, f.view, f.projection, f.height, mesh_spheres(meshes, names)))
 
 
 def _curved_case(kind: str):

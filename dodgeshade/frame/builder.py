@@ -11,7 +11,7 @@ import numpy as np
 
 from dodgeshade.config import SceneConfig
 from dodgeshade.frame.chunks import chunk_order
-from dodgeshade.frame.curved import curved_surfaces, face_projection, face_views, far_plane, is_curved, mesh_sphere
+from dodgeshade.frame.curved import curved_surfaces, face_projection, face_views, far_plane, is_curved, mesh_spheres
 from dodgeshade.frame.description import (
     CLIPPED,
     CURVED,
@@ -118,9 +118,7 @@ class FrameBuilder:
         actors += [(mesh, material) for mesh, (_, materials) in self.enemy_groups.items() for material in materials]
         curved_meshes = {mesh for mesh, material in actors if is_curved(material, actor)}
         self.curved_method = actor if curved_meshes else None
-        self.spheres = {
-            mesh: mesh_sphere([p.positions for p in resources.meshes[mesh].parts]) for mesh in curved_meshes
-        }
+        self.spheres = mesh_spheres(resources.meshes, curved_meshes)
         # the walls' shadows walked through their grid of cells instead of drawn into the maps
         by_grid = "walls" in self.casters and self.shadows.wall_shadows == "grid"
         self.wall_grid = arena_grid(config.arena) if by_grid else None

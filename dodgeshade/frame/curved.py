@@ -68,6 +68,11 @@ def mesh_sphere(parts) -> tuple[tuple[float, float, float], float]:
     return centre, math.sqrt(far)
 
 
+def mesh_spheres(meshes: dict, names) -> dict:
+    """Each named mesh's object-space bounding sphere (mesh_sphere), as curved_surfaces takes them."""
+    return {name: mesh_sphere([part.positions for part in meshes[name].parts]) for name in names}
+
+
 def _apply(m, p) -> tuple[float, float, float]:
     """The point p transformed by the 4 x 4 matrix m (written out)."""
     return tuple(float(m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3]) for r in range(3))
